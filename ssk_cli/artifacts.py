@@ -23,14 +23,13 @@ import io
 import json
 import os
 import sys
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, ClassVar, Iterable
 
 import numpy as np
 
-from . import __version__
+from . import __version__, files, tolerances
 from .errors import ArtifactError, InputError, UsageError
 
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
@@ -142,6 +141,9 @@ class Artifact:
                         f"but another dataset has {dims[dim]}")
             if f.metadata["dtype"] == "f" and value.size and not np.all(np.isfinite(value)):
                 raise ArtifactError(f"{self.schema}: dataset '{f.name}' holds NaN or infinite values")
+            if f.metadata["unit"] == "m" and value.size and np.abs(value).max() > tolerances.PLAUSIBLE_COORDINATE:
+                raise ArtifactError(f"{self.schema}: dataset '{f.name}' holds coordinates beyond "
+                                    f"{tolerances.PLAUSIBLE_COORDINATE:g} m; lengths are metres: rescale the input")
         for f in self.fields_by_role("group"):
             sub = getattr(self, f.name)
             if sub is None:
@@ -195,12 +197,19 @@ def _check_stroke_index(schema: str, name: str, stroke: np.ndarray, n_strokes: i
         raise ArtifactError(f"{schema}: '{name}' refers to stroke {stroke.max()} of {n_strokes}")
 
 
+def _check_unit_rows(schema: str, name: str, rows: np.ndarray) -> None:
+    """Every row of ``rows`` (n, d) must have unit length within UNIT_TOLERANCE."""
+    if rows.size and np.any(np.abs(np.linalg.norm(rows, axis=1) - 1.0) > tolerances.UNIT_TOLERANCE):
+        raise ArtifactError(f"{schema}: '{name}' must hold unit vectors (some rows have another length)")
+
+
 def _check_layers(schema: str, stroke_layer: np.ndarray, layer_color: list[str]):
     if stroke_layer.size and (stroke_layer.min() < 0 or stroke_layer.max() >= len(layer_color)):
         raise ArtifactError(f"{schema}: 'stroke_layer' refers to a layer not in 'layer_color'")
-    for c in layer_color:
+    for i, c in enumerate(layer_color):
         if len(c) != 7 or c[0] != "#" or any(ch not in "0123456789abcdefABCDEF" for ch in c[1:]):
-            raise ArtifactError(f"{schema}: layer colour '{c}' is not #rrggbb")
+            shown = c if len(c) <= 16 and c.isprintable() else f"of {len(c)} characters"
+            raise ArtifactError(f"{schema}: layer colour {i} ({shown}) is not #rrggbb")
 
 
 # ----------------------------------------------------------------------------------------
@@ -269,7 +278,7 @@ class Surface(Artifact):
             raise ArtifactError(f"{self.schema}: 'faces' index a vertex that does not exist")
         if len(self.vertex_normals):
             norms = np.linalg.norm(self.vertex_normals, axis=1)
-            if np.any(np.abs(norms - 1.0) > 1e-6):
+            if np.any(np.abs(norms - 1.0) > tolerances.UNIT_TOLERANCE):
                 raise ArtifactError(f"{self.schema}: 'vertex_normals' must be unit vectors")
 
 
@@ -313,6 +322,8 @@ class Poses(Artifact):
         _check_layers(self.schema, self.stroke_layer, self.layer_color)
         if self.face.size and (self.face.min() < 0 or self.face.max() >= len(self.surface.faces)):
             raise ArtifactError(f"{self.schema}: 'face' indexes a face not in 'surface/'")
+        _check_unit_rows(self.schema, "normal", self.normal)
+        _check_unit_rows(self.schema, "quaternion", self.quaternion)
 
 
 @dataclass(kw_only=True)
@@ -366,6 +377,11 @@ class Plan(Artifact):
     def check(self):
         n = len(self.poses.position)
         j = len(self.base_pose)
+        for name in ("base_pose", "cover_pose", "base_path"):
+            rows = getattr(self, name)
+            if rows is not None and rows.size and np.abs(rows[:, :2]).max() > tolerances.PLAUSIBLE_COORDINATE:
+                raise ArtifactError(f"{self.schema}: '{name}' holds base positions beyond "
+                                    f"{tolerances.PLAUSIBLE_COORDINATE:g} m")
         if len(self.point_base) != n:
             raise ArtifactError(f"{self.schema}: 'point_base' has {len(self.point_base)} rows for {n} poses")
         if self.point_base.size and (self.point_base.min() < -1 or self.point_base.max() >= j):
@@ -461,13 +477,60 @@ def _jsonable(value: Any) -> Any:
 
 # ----------------------------------------------------------------------------------------
 # HDF5 encoding
-def _write_group(h5group, art: Artifact) -> None:
+#: root (and group) attribute holding :func:`content_digest` of what the group stores
+DIGEST_ATTR = "ssk_digest"
+
+
+def content_digest(art: Artifact, provenance_text: str, sub_digests: dict[str, str]) -> str:
+    """SHA-256 over everything a group stores: schema, provenance text, each attribute and
+    dataset (dtype, shape and bytes, in declaration order) and the digests of its groups.
+    fletcher32 would cover chunked data only; this covers the whole content."""
+    h = hashlib.sha256()
+
+    def put(b: bytes) -> None:
+        h.update(len(b).to_bytes(8, "little"))
+        h.update(b)
+
+    put(art.schema.encode())
+    put(provenance_text.encode("utf-8", "surrogatepass"))
+    for f in art.fields_by_role("attribute"):
+        value = getattr(art, f.name)
+        if value is None:
+            continue
+        put(f.name.encode())
+        if isinstance(value, bool) or isinstance(value, np.bool_):
+            put(b"1" if value else b"0")
+        elif isinstance(value, float):
+            put(float(value).hex().encode())
+        else:
+            put(str(value).encode("utf-8", "surrogatepass"))
+    for f in art.fields_by_role("dataset"):
+        value = getattr(art, f.name)
+        if value is None:
+            continue
+        put(f.name.encode())
+        if f.metadata["dtype"] == STRING_DTYPE_TAG:
+            put(len(value).to_bytes(8, "little"))
+            for text in value:
+                put(text.encode("utf-8", "surrogatepass"))
+        else:
+            put(value.dtype.str.encode() + repr(value.shape).encode())
+            put(np.ascontiguousarray(value).tobytes())
+    for name in sorted(sub_digests):
+        put(name.encode())
+        put(sub_digests[name].encode())
+    return "sha256:" + h.hexdigest()
+
+
+def _write_group(h5group, art: Artifact) -> str:
+    """Write ``art`` into ``h5group``; return the digest stored with it."""
     import h5py
 
     art.validate()
+    provenance_text = json.dumps(_jsonable(art.provenance), sort_keys=True)
     h5group.attrs["ssk_schema"] = art.schema
     h5group.attrs["ssk_version"] = __version__
-    h5group.attrs["provenance"] = json.dumps(_jsonable(art.provenance), sort_keys=True)
+    h5group.attrs["provenance"] = provenance_text
     for f in art.fields_by_role("attribute"):
         value = getattr(art, f.name)
         if value is not None:
@@ -484,13 +547,103 @@ def _write_group(h5group, art: Artifact) -> None:
             if value.size > 4096:
                 kwargs = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
             h5group.create_dataset(f.name, data=value, track_times=False, **kwargs)
+    subs = {}
     for f in art.fields_by_role("group"):
         sub = getattr(art, f.name)
         if sub is not None:
-            _write_group(h5group.create_group(f.name, track_order=True), sub)
+            subs[f.name] = _write_group(h5group.create_group(f.name, track_order=True), sub)
+    digest = content_digest(art, provenance_text, subs)
+    h5group.attrs[DIGEST_ATTR] = digest
+    return digest
 
 
-def _read_group(h5group, where: str) -> Artifact:
+def _quote(text: Any, limit: int = 40) -> str:
+    """A value from a file, safe to show in a message: escaped and cut short."""
+    text = repr(str(text))
+    return text if len(text) <= limit else text[:limit] + "…'"
+
+
+def _check_links(h5group, where: str) -> None:
+    """Refuse any member that is not a plain object of this file (external or soft links)."""
+    import h5py
+
+    for name in h5group:
+        link = h5group.get(name, getlink=True)
+        if isinstance(link, h5py.ExternalLink):
+            raise ArtifactError(f"{where} holds an external link '{_quote(name)[1:-1]}' to another file; ssk "
+                                f"artifacts are self-contained and this file was not written by ssk")
+        if not isinstance(link, h5py.HardLink):
+            raise ArtifactError(f"{where} holds a soft link '{_quote(name)[1:-1]}'; ssk artifacts hold no links "
+                                f"and this file was not written by ssk")
+
+
+class _Budget:
+    """Numbers declared so far by one file, against :data:`tolerances.ARTIFACT_MAX_VALUES`."""
+
+    def __init__(self):
+        self.values = 0
+
+    def take(self, n: int, where: str) -> None:
+        self.values += int(n)
+        if self.values > tolerances.ARTIFACT_MAX_VALUES:
+            raise ArtifactError(f"{where} declares more than {tolerances.ARTIFACT_MAX_VALUES:,} numbers, more than "
+                                f"ssk reads from one artifact; it is damaged or not a drawing-sized artifact")
+
+
+def _read_dataset(h5group, f: dataclasses.Field, where: str, budget: _Budget) -> Any:
+    """The stored array of field ``f``, after checking what it declares (kind, rank, size,
+    storage) without reading it."""
+    import h5py
+
+    ds = h5group[f.name]
+    label = f"{where}: '{f.name}'"
+    if not isinstance(ds, h5py.Dataset):
+        raise ArtifactError(f"{label} is a group where a dataset belongs; the file is damaged or not from ssk")
+    if ds.is_virtual or ds.external:
+        raise ArtifactError(f"{label} keeps its data in another file (external or virtual storage); ssk "
+                            f"artifacts are self-contained: refusing to read it")
+    is_text = f.metadata["dtype"] == STRING_DTYPE_TAG
+    if is_text != (h5py.check_string_dtype(ds.dtype) is not None) or (not is_text and ds.dtype.kind not in "biuf"):
+        raise ArtifactError(f"{label} has the wrong type ({ds.dtype.kind!r}); expected "
+                            f"{'strings' if is_text else 'numbers'}")
+    want = f.metadata["shape"]
+    if len(ds.shape) != len(want) or any(isinstance(d, int) and g != d for g, d in zip(ds.shape, want)):
+        raise ArtifactError(f"{label} has shape {tuple(ds.shape)}, expected {_shape_text(want)}")
+    budget.take(ds.size, where)
+    nbytes = ds.size * ds.dtype.itemsize
+    stored = ds.id.get_storage_size()
+    if nbytes and (stored * tolerances.ARTIFACT_MAX_COMPRESSION < nbytes or (ds.chunks is None and stored < nbytes)):
+        raise ArtifactError(f"{label} declares {ds.size:,} values but stores only {stored:,} bytes; the file "
+                            f"is truncated or crafted: rerun the stage that wrote it")
+    if is_text:
+        return [v.decode() if isinstance(v, bytes) else str(v) for v in ds[()]]
+    return ds[()]
+
+
+def _read_attribute(h5group, name: str, kind: type, where: str) -> Any:
+    if h5group.attrs.get_id(name).shape not in ((), (1,)):
+        raise ArtifactError(f"{where}: attribute '{name}' must be a single value")
+    raw = h5group.attrs[name]
+    if isinstance(raw, np.ndarray):
+        raw = raw.reshape(-1)[0]
+    try:
+        if kind is str:
+            return _attr_str(raw)
+        if kind is bool:
+            return bool(raw)
+        value = kind(raw)
+    except (TypeError, ValueError, OverflowError, UnicodeDecodeError):
+        raise ArtifactError(f"{where}: attribute '{name}' is not a {kind.__name__}") from None
+    if kind is float and isinstance(raw, (str, bytes)):
+        raise ArtifactError(f"{where}: attribute '{name}' is not a float")
+    return value
+
+
+def _read_group(h5group, where: str, budget: _Budget) -> tuple[Artifact, str]:
+    """The artifact stored in ``h5group`` (validated, digest checked) and its digest."""
+    import h5py
+
+    _check_links(h5group, where)
     schema = _attr_str(h5group.attrs.get("ssk_schema"))
     if not schema:
         raise ArtifactError(f"{where} has no 'ssk_schema' attribute: it was not written by ssk")
@@ -499,45 +652,51 @@ def _read_group(h5group, where: str) -> Artifact:
     if cls is None:
         known = sorted(f"ssk.{k}/{m}" for k, m in READERS if k == kind)
         if not known:
-            raise ArtifactError(f"{where} is of unknown kind '{schema}'")
+            raise ArtifactError(f"{where} is of unknown kind {_quote(schema)}")
         raise ArtifactError(
             f"{where} is {schema}, which this ssk {__version__} cannot read (it reads {', '.join(known)}); "
             f"convert it with the ssk version that wrote it, or rerun the stage that made it")
     values: dict[str, Any] = {}
     for f in cls.fields_by_role("dataset"):
         if f.name in h5group:
-            ds = h5group[f.name]
-            if f.metadata["dtype"] == STRING_DTYPE_TAG:
-                values[f.name] = [v.decode() if isinstance(v, bytes) else str(v) for v in ds[()]]
-            else:
-                values[f.name] = ds[()]
+            values[f.name] = _read_dataset(h5group, f, f"{where} ({schema})", budget)
         elif not f.metadata["optional"]:
             raise ArtifactError(f"{where} ({schema}) lacks the dataset '{f.name}': the file is incomplete")
     for f in cls.fields_by_role("attribute"):
         if f.name in h5group.attrs:
-            raw = h5group.attrs[f.name]
-            values[f.name] = _attr_str(raw) if f.metadata["type"] is str else f.metadata["type"](raw)
+            values[f.name] = _read_attribute(h5group, f.name, f.metadata["type"], f"{where} ({schema})")
         elif f.default is dataclasses.MISSING:
             raise ArtifactError(f"{where} ({schema}) lacks the attribute '{f.name}': the file is incomplete")
+    subs = {}
     for f in cls.fields_by_role("group"):
         if f.name in h5group:
-            values[f.name] = _read_group(h5group[f.name], f"{where}:{f.name}/")
+            if not isinstance(h5group[f.name], h5py.Group):
+                raise ArtifactError(f"{where} ({schema}): '{f.name}' is a dataset where a group belongs")
+            values[f.name], subs[f.name] = _read_group(h5group[f.name], f"{where}:{f.name}/", budget)
         elif not f.metadata["optional"]:
             raise ArtifactError(f"{where} ({schema}) lacks the group '{f.name}/': the file is incomplete")
+    provenance_text = _attr_str(h5group.attrs.get("provenance", "{}")) or "{}"
     try:
-        prov = json.loads(_attr_str(h5group.attrs.get("provenance", "{}")) or "{}")
-    except json.JSONDecodeError:
+        prov = json.loads(provenance_text)
+    except (json.JSONDecodeError, RecursionError):
         prov = {}
     try:
-        art = cls(provenance=prov, **values)
+        art = cls(provenance=prov if isinstance(prov, dict) else {}, **values)
     except (TypeError, ValueError) as exc:
-        raise ArtifactError(f"{where} ({schema}) is malformed: {exc}") from exc
-    return art.validate()
+        raise ArtifactError(f"{where} ({schema}) is malformed: {type(exc).__name__}") from None
+    digest = content_digest(art, provenance_text, subs)
+    stored = h5group.attrs.get(DIGEST_ATTR)
+    if stored is not None and _attr_str(stored) != digest:  # files from before the digest have none
+        raise ArtifactError(f"{where} ({schema}) is corrupted: its content does not match the digest stored "
+                            f"when it was written; rerun the stage that wrote it")
+    return art.validate(), digest
 
 
 def _attr_str(value: Any) -> str:
     if value is None:
         return ""
+    if isinstance(value, np.ndarray):
+        value = value.reshape(-1)[0] if value.size else ""
     if isinstance(value, bytes):
         return value.decode()
     return str(value)
@@ -546,11 +705,11 @@ def _attr_str(value: Any) -> str:
 def parse_schema(schema: str, where: str = "artifact") -> tuple[str, int]:
     try:
         prefix, major = schema.rsplit("/", 1)
-        if not prefix.startswith("ssk."):
+        if not prefix.startswith("ssk.") or not major.isdigit() or len(major) > 6:
             raise ValueError
         return prefix[4:], int(major)
     except ValueError:
-        raise ArtifactError(f"{where} has a malformed ssk_schema '{schema}'") from None
+        raise ArtifactError(f"{where} has a malformed ssk_schema {_quote(schema)}") from None
 
 
 def to_bytes(art: Artifact) -> bytes:
@@ -564,7 +723,8 @@ def to_bytes(art: Artifact) -> bytes:
 
 
 def from_bytes(data: bytes, where: str = "input") -> Artifact:
-    """Decode the bytes of an HDF5 artifact file."""
+    """Decode the bytes of an HDF5 artifact file. Whatever the bytes, this returns a valid
+    artifact or raises :class:`ArtifactError` (no data from the file is echoed)."""
     import h5py
 
     if not data:
@@ -573,28 +733,21 @@ def from_bytes(data: bytes, where: str = "input") -> Artifact:
         raise ArtifactError(f"{where} is not an HDF5 file: expected an ssk artifact (.h5) written by an ssk stage")
     try:
         with h5py.File(io.BytesIO(data), "r") as h5:
-            return _read_group(h5, where)
+            return _read_group(h5, where, _Budget())[0]
     except OSError as exc:
-        raise ArtifactError(f"{where} is a damaged HDF5 file ({exc}); rerun the stage that wrote it") from exc
+        raise ArtifactError(f"{where} is a damaged HDF5 file ({_quote(exc, 120)[1:-1]}); rerun the stage "
+                            f"that wrote it") from None
+    except (KeyError, ValueError, TypeError, RuntimeError, UnicodeDecodeError, IndexError, OverflowError,
+            RecursionError) as exc:
+        raise ArtifactError(f"{where} is a damaged HDF5 file ({type(exc).__name__} while reading it); rerun "
+                            f"the stage that wrote it") from None
 
 
 # ----------------------------------------------------------------------------------------
-# files, stdin and stdout
+# files, stdin and stdout (the safe file plumbing lives in ssk_cli.files)
 def read_bytes(path: str | os.PathLike) -> bytes:
     """Bytes of a file, or of stdin for ``-``."""
-    if str(path) == "-":
-        if sys.stdin is None or sys.stdin.isatty():
-            raise InputError("input '-' means stdin, but nothing is piped in: pipe an artifact or give a path")
-        return sys.stdin.buffer.read()
-    p = Path(path)
-    if not p.exists():
-        raise InputError(f"{p}: no such file; check the path")
-    if p.is_dir():
-        raise InputError(f"{p} is a directory; give a file")
-    try:
-        return p.read_bytes()
-    except OSError as exc:
-        raise InputError(f"{p}: cannot read ({exc.strerror})") from exc
+    return files.read_bytes(path)
 
 
 def read_artifact(path: str | os.PathLike, kinds: type[Artifact] | tuple[type[Artifact], ...] | None = None,
@@ -603,7 +756,7 @@ def read_artifact(path: str | os.PathLike, kinds: type[Artifact] | tuple[type[Ar
 
     A subclass counts as its parent (a ``uv`` is accepted where a ``surface`` is wanted).
     """
-    where = "stdin" if str(path) == "-" else str(path)
+    where = "stdin" if str(path) == "-" else files.shown(path)
     art = from_bytes(read_bytes(path) if data is None else data, where)
     if kinds is not None:
         kinds_t = kinds if isinstance(kinds, tuple) else (kinds,)
@@ -613,31 +766,14 @@ def read_artifact(path: str | os.PathLike, kinds: type[Artifact] | tuple[type[Ar
     return art
 
 
-def write_atomic(path: str | os.PathLike, data: bytes) -> None:
-    """Write bytes to ``path`` through a temporary file in the same folder and a rename."""
-    p = Path(path)
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.exists():
-        raise UsageError(f"cannot write {p}: the folder {parent} does not exist; create it first")
-    if p.is_dir():
-        raise UsageError(f"cannot write {p}: it is a directory; give a file name")
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, p)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+def write_atomic(path: str | os.PathLike, data: bytes, protect: Iterable[tuple[int, int]] = ()) -> None:
+    """Write bytes to what ``path`` names: a regular file atomically (temporary file and
+    rename), a FIFO or device streamed; never onto a ``protect``ed input (see ssk_cli.files)."""
+    files.write_file(path, data, protect)
 
 
-def write_output(data: bytes, output: str | os.PathLike | None, *, binary: bool = True) -> str:
+def write_output(data: bytes, output: str | os.PathLike | None, *, binary: bool = True,
+                 protect: Iterable[tuple[int, int]] = ()) -> str:
     """Write ``data`` to ``output`` (a path, ``-`` or None = stdout when it is not a terminal).
 
     Returns a short name of where it went. Refuses to write binary data to a terminal.
@@ -651,13 +787,14 @@ def write_output(data: bytes, output: str | os.PathLike | None, *, binary: bool 
         stream.buffer.write(data)
         stream.buffer.flush()
         return "stdout"
-    write_atomic(output, data)
+    write_atomic(output, data, protect)
     return str(output)
 
 
-def write_artifact(art: Artifact, output: str | os.PathLike | None) -> str:
+def write_artifact(art: Artifact, output: str | os.PathLike | None,
+                   protect: Iterable[tuple[int, int]] = ()) -> str:
     """Validate, encode and write an artifact atomically (``-``/None = stdout)."""
-    return write_output(to_bytes(art), output)
+    return write_output(to_bytes(art), output, protect=protect)
 
 
 def save(art: Artifact, path: str | os.PathLike) -> None:

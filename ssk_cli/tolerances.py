@@ -24,3 +24,14 @@ PEN_LENGTH = 0.12                      # flange to pen tip, metres
 
 # --- simulation -------------------------------------------------------------------------
 PEN_FORCE = 2.5                        # newtons, paper VII-A
+
+# --- limits on what is read and made (hostile or mistaken input; raise with the named option) ---
+MAX_INPUT_BYTES = 2_000_000_000        # largest input file read, bytes
+ARTIFACT_MAX_VALUES = 60_000_000       # numbers one artifact file may declare (about 480 MB of float64)
+ARTIFACT_MAX_COMPRESSION = 2000.0      # declared bytes per stored byte a dataset may claim (gzip tops out near 1000)
+PLAUSIBLE_COORDINATE = 1e4             # |coordinate| above this many metres is not a wall or a drawing
+UNIT_TOLERANCE = 1e-6                  # |norm - 1| allowed of stored unit normals and quaternions
+MAX_POINTS = 5_000_000                 # drawing points / poses a stage may make (--max-points)
+MAX_CANDIDATES = 200_000               # cover: candidate base circles (--candidates)
+MAX_CANVAS_POINTS = 20_000_000         # canvas: simulated scan points (--points)
+MAX_USE_ELEMENTS = 200_000             # SVG: elements made by <use> expansion

@@ -22,6 +22,7 @@ except ImportError:  # pragma: no cover - older typer
 from typer.core import TyperGroup
 
 from .. import artifacts as A
+from .. import files
 from ..errors import SskError, SskWarning, UsageError
 
 _NO_ARGS_HELP = getattr(click_exceptions, "NoArgsIsHelpError", ())
@@ -107,6 +108,7 @@ class SskGroup(TyperGroup):
         warnings.showwarning = _show_warning
         warnings.simplefilter("default", SskWarning)
         _HELD.clear()
+        _INPUT_IDS.clear()
         try:
             rv = super().main(args=args, prog_name=prog_name or "ssk", **extra)
         except typer.Exit as exc:
@@ -178,10 +180,29 @@ SEED = typer.Option(0, "--seed", metavar="S", help="random seed (integer >= 0): 
 QUIET = typer.Option(False, "-q", "--quiet", help="no summary line on stderr")
 
 
+#: (device, inode) of every file the running command read: its outputs may not replace them
+_INPUT_IDS: set[tuple[int, int]] = set()
+
+
 def read_input(path: str) -> tuple[str, bytes]:
-    """(display name, bytes) of an input path or '-'."""
+    """(display name, bytes) of an input path or '-'; the file is remembered as an input."""
     name = "stdin" if path == "-" else str(path)
-    return name, A.read_bytes(path)
+    data = A.read_bytes(path)
+    if path != "-":
+        ident = files.file_id(path)
+        if ident is not None:
+            _INPUT_IDS.add(ident)
+    return name, data
+
+
+def write_output(data: bytes, output: str | None, *, binary: bool = True) -> str:
+    """:func:`ssk_cli.artifacts.write_output`, refusing to overwrite any input of the command."""
+    return A.write_output(data, output, binary=binary, protect=frozenset(_INPUT_IDS))
+
+
+def write_file(path, data: bytes) -> None:
+    """Write one file of a folder output, refusing to overwrite any input of the command."""
+    A.write_atomic(path, data, protect=frozenset(_INPUT_IDS))
 
 
 def read_artifact(path: str, kinds=None) -> tuple[A.Artifact, tuple[str, bytes]]:
@@ -195,7 +216,7 @@ def finish(art: A.Artifact, output: str | None, summary: str, *, inputs: Iterabl
            started: float | None = None) -> None:
     """Attach provenance, write the artifact atomically, print the one-line summary."""
     art.provenance = A.make_provenance(inputs, parameters, seed)
-    where = A.write_artifact(art, output)
+    where = A.write_artifact(art, output, protect=frozenset(_INPUT_IDS))
     flush_warnings()
     if not quiet:
         took = f" in {time.perf_counter() - started:.2f} s" if started is not None else ""

@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 
 from .. import tolerances
-from .common import DEBUG, QUIET, app, finish, output_option, parse_floats, read_artifact, read_input
+from .common import DEBUG, QUIET, app, finish, output_option, parse_floats, read_artifact, read_input, write_output
 
 PATTERN_KINDS = "grid, hilbert, arrowhead, snowflake"
 
@@ -99,7 +99,7 @@ def pattern(
     size_m = parse_floats(size, 2, "--size")
     polylines, (width, height) = pattern_polylines(kind, size=size_m, order=order)
     text = polylines_to_svg(polylines, width, height)
-    where = A.write_output(text.encode(), output, binary=False)
+    where = write_output(text.encode(), output, binary=False)
     if not quiet:
         n_points = sum(len(p) for p in polylines)
         typer.echo(f"ssk: pattern {kind}: {len(polylines)} strokes, {n_points} vertices, "

@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 
 from .common import (DEBUG, QUIET, SEED, app, echo_err, finish, output_option, params, parse_crop, parse_floats,
-                     positive_length, read_input)
+                     positive_length, read_input, write_output)
 from ..errors import UsageError
 
 
@@ -153,6 +153,6 @@ def canvas_command(
                    f"{','.join(f'{c:g}' for c in vp)}")
     extent = np.ptp(result[0] if points is None else result, axis=0)
     summary += f", size {extent[0]:.3g} x {extent[1]:.3g} x {extent[2]:.3g} m"
-    where = A.write_output(data, output)
+    where = write_output(data, output)
     if not quiet:
         echo_err(f"ssk: {summary} -> {where} in {time.perf_counter() - started:.2f} s")

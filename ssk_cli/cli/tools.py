@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from .common import DEBUG, QUIET, app, read_artifact, echo_err
+from .common import DEBUG, QUIET, app, echo_err, read_artifact, write_file, write_output
 
 
 @app.command()
@@ -75,7 +75,7 @@ def render(
     if title is not None:
         options["title"] = title
     data = R.png_bytes(art, dpi=dpi, **options)
-    where = A.write_output(data, output)
+    where = write_output(data, output)
     if not quiet:
         echo_err(f"ssk: rendered {art.schema} -> {where}")
 
@@ -101,15 +101,18 @@ def export(
     fmt = (fmt or out.suffix.lstrip(".") or "dir").lower()
     files = do_export(art, fmt)
     if list(files) == [""]:
-        A.write_output(files[""], output, binary=False)
+        write_output(files[""], output, binary=False)
         written = [output]
     else:
+        if out.suffix and not out.is_dir():
+            raise UsageError(f"a {art.kind} exports to a folder of files, not to '{out.name}': give -o DIR "
+                             f"(no suffix) and --format csv|json to choose the files' format")
         if out.exists() and not out.is_dir():
             raise UsageError(f"{out} exists and is not a folder; exporting a {art.kind} writes a folder")
         written = [str(out / name) for name in files]
         if out.exists():  # the user's folder: each file atomically
             for name, data in files.items():
-                A.write_atomic(out / name, data)
+                write_file(out / name, data)
         else:  # a new folder appears whole or not at all
             import shutil
             import tempfile
