@@ -87,7 +87,7 @@ def write_file(path: str | os.PathLike, data: bytes, protect: Iterable[tuple[int
     except FileNotFoundError:
         st = None
     except OSError as exc:
-        raise UsageError(f"cannot write {shown(p)}: {exc.strerror}") from None
+        raise UsageError(_write_problem(p, p.parent, exc)) from None
     if st is not None:
         if (st.st_dev, st.st_ino) in set(protect):
             raise UsageError(f"refusing to write {shown(p)}: it is one of this command's inputs and would be "
@@ -98,7 +98,7 @@ def write_file(path: str | os.PathLike, data: bytes, protect: Iterable[tuple[int
             _stream(p, data)
             return
     target = Path(os.path.realpath(p))
-    _replace_atomically(target, data, None if st is None else stat.S_IMODE(st.st_mode), shown=p)
+    _replace_atomically(target, data, None if st is None else stat.S_IMODE(st.st_mode), display=p)
 
 
 def _stream(p: Path, data: bytes) -> None:
@@ -114,15 +114,15 @@ def _stream(p: Path, data: bytes) -> None:
         raise UsageError(f"cannot write {shown(p)}: {exc.strerror}") from None
 
 
-def _replace_atomically(target: Path, data: bytes, mode: int | None, shown: Path) -> None:
+def _replace_atomically(target: Path, data: bytes, mode: int | None, display: Path) -> None:
     parent = target.parent
     if not parent.is_dir():
-        raise UsageError(f"cannot write {shown(shown)}: the folder {shown(parent)} does not exist; create it first")
+        raise UsageError(f"cannot write {shown(display)}: the folder {shown(parent)} does not exist; create it first")
     clean_stale_tmp(parent, target.name)
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.ssk{os.getpid()}-", suffix=".tmp", dir=parent)
     except OSError as exc:
-        raise UsageError(_write_problem(shown, parent, exc)) from None
+        raise UsageError(_write_problem(display, parent, exc)) from None
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
@@ -136,18 +136,18 @@ def _replace_atomically(target: Path, data: bytes, mode: int | None, shown: Path
         except FileNotFoundError:
             pass
         if isinstance(exc, OSError):
-            raise UsageError(_write_problem(shown, parent, exc)) from None
+            raise UsageError(_write_problem(display, parent, exc)) from None
         raise
 
 
-def _write_problem(shown: Path, parent: Path, exc: OSError) -> str:
+def _write_problem(display: Path, parent: Path, exc: OSError) -> str:
     if exc.errno in (errno.EACCES, errno.EPERM, errno.EROFS):
-        return f"cannot write {shown(shown)}: the folder {shown(parent)} is not writable; choose another -o"
+        return f"cannot write {shown(display)}: the folder {shown(parent)} is not writable; choose another -o"
     if exc.errno == errno.ENAMETOOLONG:
-        return f"cannot write {shown(shown)}: the file name is too long for the file system; choose a shorter -o"
+        return f"cannot write {shown(display)}: the file name is too long for the file system; choose a shorter -o"
     if exc.errno == errno.ENOSPC:
-        return f"cannot write {shown(shown)}: no space left on the device; free some or choose another -o"
-    return f"cannot write {shown(shown)}: {exc.strerror}"
+        return f"cannot write {shown(display)}: no space left on the device; free some or choose another -o"
+    return f"cannot write {shown(display)}: {exc.strerror}"
 
 
 def _new_file_mode() -> int:

@@ -31,8 +31,9 @@ def store_text(relative: str, text: str) -> Path:
             return path
         path.parent.mkdir(parents=True, exist_ok=True)
         A.write_atomic(path, text.encode())
-    except OSError as exc:
-        raise SskError(f"cannot write the cache file {path} ({exc.strerror}); set SSK_CACHE to a writable folder") from None
+    except (OSError, SskError) as exc:
+        why = exc.strerror if isinstance(exc, OSError) else "not writable"
+        raise SskError(f"cannot write the cache file {path} ({why}); set SSK_CACHE to a writable folder") from None
     return path
 
 
