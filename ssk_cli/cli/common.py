@@ -176,8 +176,17 @@ def output_option(help_text: str = "output artifact (HDF5); '-' or omitted = std
 
 DEBUG = typer.Option(False, "--debug", help="show the full traceback on error", callback=_set_debug,
                      is_eager=True)
-SEED = typer.Option(0, "--seed", metavar="S", help="random seed (integer >= 0): same seed, same result", min=0)
+SEED = typer.Option(0, "--seed", metavar="S", help="random seed (integer 0 .. 2^63-1): same seed, same result",
+                    min=0, max=2 ** 63 - 1)
 QUIET = typer.Option(False, "-q", "--quiet", help="no summary line on stderr")
+
+
+def max_points_option():
+    from .. import tolerances
+
+    return typer.Option(tolerances.MAX_POINTS, "--max-points", min=1, metavar="N",
+                        help=f"refuse to make more than N drawing points or poses (a guard against "
+                             f"runaway densities) [default: {tolerances.MAX_POINTS}]", show_default=False)
 
 
 #: (device, inode) of every file the running command read: its outputs may not replace them

@@ -8,7 +8,8 @@ from typing import Optional
 import typer
 
 from .. import tolerances
-from .common import DEBUG, QUIET, app, finish, output_option, parse_floats, read_artifact, read_input, write_output
+from .common import (DEBUG, QUIET, app, finish, max_points_option, output_option, parse_floats, read_artifact,
+                     read_input, write_output)
 
 PATTERN_KINDS = "grid, hilbert, arrowhead, snowflake"
 
@@ -61,6 +62,7 @@ def sample(
     max_spacing: float = typer.Option(tolerances.SAMPLE_MAX_SPACING, "--max-spacing", metavar="M",
                                       help="longest step between consecutive points, metres "
                                            "[default: 0.005 = 5 mm]", show_default=False),
+    max_points: int = max_points_option(),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -70,7 +72,7 @@ def sample(
 
     started = time.perf_counter()
     art, source = read_artifact(strokes_path, Strokes)
-    points = sample_strokes(art, tolerance=tolerance, max_spacing=max_spacing)
+    points = sample_strokes(art, tolerance=tolerance, max_spacing=max_spacing, max_points=max_points)
     summary = (f"sample: {len(points.xy)} points, {len(points.stroke_layer)} strokes, "
                f"{len(points.layer_color)} layers, {_mm(points.width)} x {_mm(points.height)} mm")
     finish(points, output, summary, inputs=[source],

@@ -11,8 +11,8 @@ import typer
 
 from .. import tolerances
 from ..errors import SskWarning
-from .common import (DEBUG, QUIET, app, finish, output_option, params, parse_crop, parse_floats,
-                     positive_length, read_artifact, read_input)
+from .common import (DEBUG, QUIET, app, finish, max_points_option, output_option, params, parse_crop,
+                     parse_floats, positive_length, read_artifact, read_input)
 
 METHOD_HELP = ("parameterization: lscm (conformal), projection (orthographic, the paper's baseline) or "
                "arap (keeps areas: curved caps and noisy scans)")
@@ -105,12 +105,12 @@ def _poses_summary(poses, n_points: int) -> str:
             f"on {poses.surface.method} Ω (sigma1/sigma2 p95 {poses.surface.conformal_p95:.4f})")
 
 
-def _place(points, uv, center, width, height, rotate, fit, margin, chord_tol, outside):
+def _place(points, uv, center, width, height, rotate, fit, margin, chord_tol, outside, max_points):
     from ..surface.place import place
 
     return place(points, uv, center=parse_floats(center, 2, "--center"), width=positive_length(width, "--width"),
                  height=positive_length(height, "--height"), rotate_deg=rotate, fit=fit, margin=margin,
-                 chord_tol=chord_tol, outside=outside)
+                 chord_tol=chord_tol, outside=outside, max_points=max_points)
 
 
 def _unwrap(surface, method):
@@ -160,6 +160,7 @@ def place(
     margin: float = _P["margin"],
     chord_tol: float = _P["chord_tol"],
     outside: str = _P["outside"],
+    max_points: int = max_points_option(),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -172,7 +173,7 @@ def place(
         raise UsageError("only one input can come from stdin ('-'): give the other as a file")
     pts, pts_src = read_artifact(points, A.Points)
     omega, uv_src = read_artifact(uv, A.UV)
-    poses = _place(pts, omega, center, width, height, rotate, fit, margin, chord_tol, outside)
+    poses = _place(pts, omega, center, width, height, rotate, fit, margin, chord_tol, outside, max_points)
     finish(poses, output, _poses_summary(poses, len(pts.xy)), inputs=[pts_src, uv_src],
            parameters=params(center=center, width=width, height=height, rotate=rotate, fit=fit, margin=margin,
                              chord_tol=chord_tol, outside=outside),
@@ -203,6 +204,7 @@ def map_(
     margin: float = _P["margin"],
     chord_tol: float = _P["chord_tol"],
     outside: str = _P["outside"],
+    max_points: int = max_points_option(),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -220,10 +222,10 @@ def map_(
     # at the drawn size (place would scale the sampled points instead)
     strokes = load_drawing(drawing_name, drawing_data, fills=fills, width=positive_length(width, "--width"),
                            height=positive_length(height, "--height"))
-    points = sample_strokes(strokes, tolerance=tolerance, max_spacing=max_spacing)
+    points = sample_strokes(strokes, tolerance=tolerance, max_spacing=max_spacing, max_points=max_points)
     surf, scan_src = _read_surface(scan, surface_options)
     omega = _unwrap(surf, method)
-    poses = _place(points, omega, center, None, None, rotate, fit, margin, chord_tol, outside)
+    poses = _place(points, omega, center, None, None, rotate, fit, margin, chord_tol, outside, max_points)
     finish(poses, output, _poses_summary(poses, len(points.xy)) + "; " + _uv_summary(omega),
            inputs=[scan_src, (drawing_name, drawing_data)],
            parameters=params(fills=fills, tolerance=tolerance, max_spacing=max_spacing, viewpoint=viewpoint,

@@ -7,6 +7,8 @@ from typing import Optional
 
 import typer
 
+from .. import tolerances
+
 from .common import DEBUG, QUIET, SEED, app, finish, output_option, params, read_artifact
 
 
@@ -24,8 +26,9 @@ def cover(
     universe: str = typer.Option("surface", "--universe", metavar="surface|drawing",
                                  help="points to cover: the whole wall inside the reach slab (paper) or "
                                       "only the drawing poses; default surface"),
-    candidates: int = typer.Option(2000, "--candidates", min=1, metavar="N",
-                                   help="random candidate circles sampled before topping up; default 2000"),
+    candidates: int = typer.Option(2000, "--candidates", min=1, max=tolerances.MAX_CANDIDATES, metavar="N",
+                                   help="random candidate circles sampled before topping up; default 2000, "
+                                        f"at most {tolerances.MAX_CANDIDATES}"),
     seed: int = SEED,
     time_limit: float = typer.Option(60.0, "--time-limit", min=0.1, metavar="S",
                                      help="ILP time limit in seconds; default 60"),

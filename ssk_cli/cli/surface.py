@@ -7,6 +7,8 @@ from typing import Optional
 
 import typer
 
+from .. import tolerances
+
 from .common import (DEBUG, QUIET, SEED, app, echo_err, finish, output_option, params, parse_crop, parse_floats,
                      positive_length, read_input, write_output)
 from ..errors import UsageError
@@ -97,6 +99,9 @@ def parse_grid(text: str | None):
         columns, rows = (int(p) for p in parts)
     except ValueError:
         raise UsageError(f"--grid expects COLUMNSxROWS (e.g. 49x2), got '{text}'") from None
+    if columns * rows > tolerances.MAX_CANVAS_POINTS:
+        raise UsageError(f"--grid {columns}x{rows} makes more than {tolerances.MAX_CANVAS_POINTS:,} vertices; "
+                         f"give a coarser --grid")
     return columns, rows
 
 
@@ -119,9 +124,9 @@ def canvas_command(
                                             "49x2, 97x2, 376x2 give Table IV's counts (default: about 2 cm spacing)"),
     bumps: float = typer.Option(0.0, "--bumps", metavar="M", min=0.0,
                                 help="peak height of smooth random bumps along the normal, metres (default: 0)"),
-    points: Optional[int] = typer.Option(None, "--points", metavar="N", min=3,
+    points: Optional[int] = typer.Option(None, "--points", metavar="N", min=3, max=tolerances.MAX_CANVAS_POINTS,
                                          help="write a simulated RGB-D scan of about N points instead of a mesh "
-                                              "(default: a mesh)"),
+                                              f"(default: a mesh; at most {tolerances.MAX_CANVAS_POINTS})"),
     noise: float = typer.Option(0.0, "--noise", metavar="M", min=0.0,
                                 help="scan noise: standard deviation along the normal, metres (default: 0)"),
     seed: int = SEED,

@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import tolerances
 from ..artifacts import Points, Strokes
-from ..errors import EmptyInputError, UsageError
+from ..errors import EmptyInputError, InputError, UsageError
 
 #: subdivision levels before a piece is accepted whatever its flatness
 MAX_LEVELS = 40
@@ -107,8 +107,14 @@ def subsegment(segments: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray
                      blossom(segments, a, b, b), blossom(segments, b, b, b)], axis=1)
 
 
-def flat_pieces(segments: np.ndarray, tolerance: float, max_spacing: float
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def too_many_points(count: int, max_points: int) -> UsageError:
+    """The error of a sampling that would make more than ``max_points`` points."""
+    return UsageError(f"sampling would make more than {max_points:,} points (at least {count:,}): raise "
+                      f"--max-spacing or --tolerance, shrink the drawing, or raise --max-points")
+
+
+def flat_pieces(segments: np.ndarray, tolerance: float, max_spacing: float,
+                max_points: int = tolerances.MAX_POINTS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Subdivide every segment by de Casteljau until each piece is flat within ``tolerance``.
 
     All pieces of a level are handled at once. A piece that is not flat is cut at m − 1
@@ -137,6 +143,9 @@ def flat_pieces(segments: np.ndarray, tolerance: float, max_spacing: float
             m = np.maximum(np.ceil(np.sqrt(flat_by[rest] / tolerance)),
                            np.ceil(control_length(active[rest]) / max_spacing))
         m = np.clip(np.nan_to_num(m, nan=2.0), 2, MAX_SPLIT).astype(int)
+        pending = sum(len(o) for o in done_owner) + int(m.sum())
+        if pending > max_points:  # checked before the pieces are made
+            raise too_many_points(pending, max_points)
         parent = np.repeat(np.arange(int(rest.sum())), m)
         first = np.concatenate([[0], np.cumsum(m)[:-1]])
         j = np.arange(len(parent)) - first[parent]
@@ -151,7 +160,8 @@ def flat_pieces(segments: np.ndarray, tolerance: float, max_spacing: float
 
 
 def spaced_parameters(segments: np.ndarray, owner: np.ndarray, t0: np.ndarray, t1: np.ndarray,
-                      max_spacing: float, tolerance: float) -> tuple[np.ndarray, np.ndarray]:
+                      max_spacing: float, tolerance: float, max_points: int = tolerances.MAX_POINTS
+                      ) -> tuple[np.ndarray, np.ndarray]:
     """Parameters of the points of each piece, its end excluded, so that no step exceeds
     ``max_spacing`` and every step is still flat within ``tolerance``.
 
@@ -166,8 +176,14 @@ def spaced_parameters(segments: np.ndarray, owner: np.ndarray, t0: np.ndarray, t
     cum = np.concatenate([np.zeros((len(owner), 1)),
                           np.cumsum(np.linalg.norm(np.diff(pts, axis=1), axis=2), axis=1)], axis=1)
     length = cum[:, -1]
-    steps = np.maximum(1, np.ceil(length / max_spacing * (1 + 1e-12))).astype(int)
+    with np.errstate(over="ignore", invalid="ignore"):
+        wanted = np.nan_to_num(np.ceil(length / max_spacing * (1 + 1e-12)), nan=np.inf)
+    if wanted.sum() > max_points:
+        raise too_many_points(int(min(wanted.sum(), 1e18)), max_points)
+    steps = np.maximum(1, wanted).astype(int)
     for _ in range(MAX_LEVELS):
+        if steps.sum() > max_points:
+            raise too_many_points(int(steps.sum()), max_points)
         params = _arc_length_params(cum, t_fine, steps)              # list per piece, flattened
         point_piece = np.repeat(np.arange(len(owner)), steps)
         nxt = np.append(params[1:], 0.0)
@@ -207,9 +223,10 @@ def _arc_length_params(cum: np.ndarray, t_fine: np.ndarray, steps: np.ndarray) -
 
 
 def sample_strokes(strokes: Strokes, *, tolerance: float = tolerances.SAMPLE_TOLERANCE,
-                   max_spacing: float = tolerances.SAMPLE_MAX_SPACING) -> Points:
+                   max_spacing: float = tolerances.SAMPLE_MAX_SPACING,
+                   max_points: int = tolerances.MAX_POINTS) -> Points:
     """Drawing points of ``strokes``: within ``tolerance`` (m) of the curves, steps ≤
-    ``max_spacing`` (m).
+    ``max_spacing`` (m); refuses (before allocating) to make more than ``max_points``.
 
     Points of one stroke are in drawing order; a segment's end point that is the next
     segment's start appears once. Pressure is linear in each segment's parameter.
@@ -217,11 +234,21 @@ def sample_strokes(strokes: Strokes, *, tolerance: float = tolerances.SAMPLE_TOL
     for name, value in (("--tolerance", tolerance), ("--max-spacing", max_spacing)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
             raise UsageError(f"{name} must be a positive length in metres, got {value}")
+    if not (isinstance(max_points, int) and max_points > 0):
+        raise UsageError(f"--max-points must be a positive integer, got {max_points}")
     segments = strokes.segments
     if len(segments) == 0:
         raise EmptyInputError("the strokes artifact holds no segments: nothing to sample")
-    owner, t0, t1 = flat_pieces(segments, tolerance, max_spacing)
-    point_owner, point_t = spaced_parameters(segments, owner, t0, t1, max_spacing, tolerance)
+    extent = float(np.abs(segments).max())
+    if not extent <= tolerances.PLAUSIBLE_COORDINATE:
+        raise InputError(f"the drawing reaches {extent:.3g} m from its origin, beyond "
+                         f"{tolerances.PLAUSIBLE_COORDINATE:g} m: check its width/height units, or give --width")
+    chords = np.linalg.norm(segments[:, 3] - segments[:, 0], axis=1)
+    at_least = int(np.ceil(chords / max_spacing).sum())  # an arc is never shorter than its chord
+    if at_least > max_points:
+        raise too_many_points(at_least, max_points)
+    owner, t0, t1 = flat_pieces(segments, tolerance, max_spacing, max_points)
+    point_owner, point_t = spaced_parameters(segments, owner, t0, t1, max_spacing, tolerance, max_points)
     # add each segment's end point (t = 1) after its last point
     seg_end = np.append(point_owner[1:] != point_owner[:-1], True)
     insert_at = np.flatnonzero(seg_end) + 1

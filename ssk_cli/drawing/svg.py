@@ -81,8 +81,8 @@ _INHERITED = ("stroke", "fill", "color", "visibility", "stroke-width", "stroke-o
               "fill-opacity")
 _ROOT_PROPS = {"fill": "black", "stroke": "none", "color": "black", "visibility": "visible"}
 _MAX_DEPTH = 200
-_MAX_SEGMENTS = 5_000_000
-_MAX_ELEMENTS = 2_000_000             # element instances drawn, counting each <use> copy
+_MAX_SEGMENTS = tolerances.MAX_SVG_SEGMENTS
+_MAX_ELEMENTS = tolerances.MAX_USE_ELEMENTS   # element instances drawn, counting each <use> copy
 _MAX_SVGZ_BYTES = 512 << 20
 _CSS_DEFAULT_VIEWPORT = (300.0, 150.0)
 

@@ -282,6 +282,14 @@ class StyleSheet:
                 specificity = (len(ids), len(classes), int(tag is not None))
                 self.rules.append((specificity, len(self.rules), tag, ids, classes, decls))
         self.rules.sort(key=lambda r: (r[0], r[1]))
+        # each rule filed under one key it cannot match without (its id, else a class, else
+        # its tag, else none): an element looks only at the rules filed under its own keys,
+        # so matching is linear in the rules that could apply, not in all rules
+        self._index: dict[tuple[str, str], list[int]] = {}
+        for i, (_, _, rtag, ids, rclasses, _) in enumerate(self.rules):
+            key = (("#", min(ids)) if ids else (".", min(rclasses)) if rclasses
+                   else ("t", rtag) if rtag is not None else ("*", ""))
+            self._index.setdefault(key, []).append(i)
 
     def __bool__(self) -> bool:
         return bool(self.rules)
@@ -289,8 +297,13 @@ class StyleSheet:
     def declarations(self, tag: str, ident: str | None, class_attr: str | None) -> dict[str, str]:
         """The declarations that apply to an element, lowest to highest priority merged."""
         classes = set(class_attr.split()) if class_attr else set()
+        keys = [("t", tag), ("*", "")] + [(".", c) for c in classes]
+        if ident is not None:
+            keys.append(("#", ident))
+        candidates = sorted({i for key in keys for i in self._index.get(key, ())})
         out: dict[str, str] = {}
-        for _, _, rtag, ids, rclasses, decls in self.rules:
+        for i in candidates:  # self.rules is in priority order, so are the candidates
+            _, _, rtag, ids, rclasses, decls = self.rules[i]
             if rtag is not None and rtag != tag:
                 continue
             if ids and (ident is None or ids != {ident}):

@@ -21,6 +21,7 @@ from .. import artifacts as A
 from ..errors import EmptyInputError, GeometryError, InputError, SskWarning
 from . import cloud as C
 from . import mesh as M
+from .mesh_check import check_mesh_file
 
 MESH_SUFFIXES = ("ply", "obj", "stl", "off", "glb")
 CLOUD_SUFFIXES = ("ply", "xyz", "npy")
@@ -58,6 +59,7 @@ def _read_trimesh(name: str, data: bytes, kind: str):
         data = data.encode()
     if kind == "ply" and not data.startswith(b"ply"):
         raise InputError(f"{name} is not a PLY file (it does not start with 'ply'); check the file")
+    declared = check_mesh_file(name, data, kind)  # before trimesh allocates what a header claims
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -75,6 +77,10 @@ def _read_trimesh(name: str, data: bytes, kind: str):
             loaded = trimesh.PointCloud(np.vstack([c.vertices for c in clouds]))
         else:
             raise EmptyInputError(f"{name} holds no triangles and no points; check the file")
+    if "vertex" in declared and kind != "obj" and hasattr(loaded, "vertices") \
+            and len(loaded.vertices) != declared["vertex"]:
+        raise InputError(f"{name} declares {declared['vertex']:,} vertices but {len(loaded.vertices):,} were "
+                         f"read; the file is damaged: re-export it")
     if isinstance(loaded, trimesh.PointCloud):
         return np.asarray(loaded.vertices, dtype=float), None
     if isinstance(loaded, trimesh.Trimesh):

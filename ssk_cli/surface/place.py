@@ -282,7 +282,7 @@ def _map_points(uv: UV, locator: UVLocator, query_uv: np.ndarray, side: float, f
 
 def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotate_deg: float = 0.0,
           fit: bool = False, margin: float = 0.0, chord_tol: float = tolerances.CHORD_TOLERANCE,
-          outside: str = "error") -> Poses:
+          outside: str = "error", max_points: int = tolerances.MAX_POINTS) -> Poses:
     """Place drawing ``points`` (N paper-space points, metres) in Ω of ``uv`` and map them onto
     the surface; return the ``Poses`` artifact.
 
@@ -292,7 +292,8 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     lies inside Ω, ``margin`` metres from its edge. ``rotate_deg``: counter-clockwise, degrees.
     ``chord_tol`` metres: points are inserted until the straight move between consecutive
     poses stays that close to the surface (midpoint estimate). ``outside``: ``"error"`` or
-    ``"clip"`` (drop points outside Ω, splitting strokes at its edge).
+    ``"clip"`` (drop points outside Ω, splitting strokes at its edge). Refuses to make more
+    than ``max_points`` poses.
     """
     if outside not in OUTSIDE_MODES:
         raise UsageError(f"--outside must be one of {', '.join(OUTSIDE_MODES)}, got '{outside}'")
@@ -320,8 +321,9 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     omega_centre = 0.5 * (uv.uv.min(axis=0) + uv.uv.max(axis=0))
     if center is not None:
         center = np.asarray(center, dtype=float).ravel()
-        if center.shape != (2,) or not np.all(np.isfinite(center)):
-            raise UsageError(f"--center must be two finite numbers U,V in metres, got {center.tolist()}")
+        if center.shape != (2,) or not np.all(np.abs(center) <= tolerances.PLAUSIBLE_COORDINATE):
+            raise UsageError(f"--center must be two numbers U,V in metres within "
+                             f"{tolerances.PLAUSIBLE_COORDINATE:g} m of Ω's origin, got {center.tolist()}")
     centre = omega_centre if center is None else center
     rotation = _rotation(rotate_deg)
     offsets = (xy - page_centre) @ rotation.T
@@ -369,7 +371,8 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
         position, normal, face, _ = _map_points(uv, locator, placed, side, face_normal)
 
     xy, placed, pressure, stroke, position, normal, face = _densify(
-        uv, locator, side, face_normal, chord_tol, xy, placed, pressure, stroke, position, normal, face)
+        uv, locator, side, face_normal, chord_tol, xy, placed, pressure, stroke, position, normal, face,
+        max_points=max_points)
 
     bad = uv.face_area_ratio[face] <= 0
     if bad.any():
@@ -389,7 +392,8 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
                  uv=placed, face=face, surface=uv, width=float(scale * page_w), height=float(scale * page_h))
 
 
-def _densify(uv, locator, side, face_normal, chord_tol, xy, placed, pressure, stroke, position, normal, face):
+def _densify(uv, locator, side, face_normal, chord_tol, xy, placed, pressure, stroke, position, normal, face,
+             max_points: int = tolerances.MAX_POINTS):
     """Insert paper-space midpoints where the 3-D chord between consecutive poses strays more
     than ``chord_tol`` from the surface (estimated at the midpoint); repeat until none does."""
     for _ in range(MAX_DENSIFY_ROUNDS):
@@ -403,6 +407,10 @@ def _densify(uv, locator, side, face_normal, chord_tol, xy, placed, pressure, st
         split = (deviation > chord_tol) & (mid_dist <= INSIDE_TOLERANCE)
         if not split.any():
             break
+        if len(stroke) + int(split.sum()) > max_points:
+            raise UsageError(f"keeping the moves within --chord-tol {chord_tol:g} m would make more than "
+                             f"{max_points:,} poses: raise --chord-tol (default {tolerances.CHORD_TOLERANCE:g}) "
+                             f"or --max-points")
         at = idx[split] + 1
         s = split
         xy = np.insert(xy, at, 0.5 * (xy[idx[s]] + xy[idx[s] + 1]), axis=0)

@@ -224,7 +224,7 @@ def test_ply_viewpoint_comment_is_the_default_viewpoint():
 
 @pytest.mark.parametrize("name, data, error, fragment", [
     ("junk.ply", b"this is not a ply file at all", InputError, "not a PLY"),
-    ("junk.ply", b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1 2", InputError, "readable"),
+    ("junk.ply", b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1 2", InputError, "truncated"),
     ("junk.obj", b"\x00\x01\x02garbage", EmptyInputError, "no triangles"),
     ("empty.off", b"", EmptyInputError, "empty"),
     ("wall.dwg", b"whatever", InputError, "unknown file type"),
