@@ -72,8 +72,8 @@ def render(
         raise UsageError(f"render writes PNG pictures: give an output ending in .png, not '{output}'")
     art, _ = read_artifact(artifact)
     options = {"view": view, "pen_up": pen_up}
-    if title is not None:
-        options["title"] = title
+    if title is not None:  # plain text: a '$' is a dollar sign, not matplotlib math
+        options["title"] = title.replace("$", r"\$")
     data = R.png_bytes(art, dpi=dpi, **options)
     where = write_output(data, output)
     if not quiet:

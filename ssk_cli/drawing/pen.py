@@ -65,6 +65,9 @@ def parse_recording(data: bytes | str) -> list[np.ndarray]:
     except json.JSONDecodeError as exc:
         raise InputError(f"pen recording is not valid JSON (line {exc.lineno}, column {exc.colno}: "
                          f"{exc.msg}); fix the file") from None
+    except RecursionError:
+        raise InputError("pen recording nests JSON lists or objects thousands deep; a recording is "
+                         "{'strokes': [[[x, y, pressure, t], ...], ...]}: fix the file") from None
     if not isinstance(doc, dict):
         raise InputError("pen recording must be a JSON object with 'units', 'y_down' and 'strokes'")
     units = doc.get("units", "mm")

@@ -677,6 +677,8 @@ class _Reader:
             reasons.append(f"{c['unpainted']} with neither stroke nor fill")
         if c["text"]:
             reasons.append(f"{c['text']} <text> skipped")
+        if self.problems:  # e.g. path data broken before its first segment
+            reasons.append(self.problems[0])
         detail = f" ({', '.join(reasons)})" if reasons else ""
         return (f"the SVG holds no drawable shape{detail}; give a drawing with paths or basic "
                 f"shapes (text must be converted to paths)")

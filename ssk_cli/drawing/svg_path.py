@@ -13,6 +13,8 @@ import re
 
 import numpy as np
 
+from ..errors import InputError
+
 NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 NUMBER_RE = re.compile(NUMBER)
 
@@ -342,16 +344,17 @@ def arc_centers(params: np.ndarray) -> tuple[np.ndarray, ...]:
     c, s = np.cos(phi), np.sin(phi)
     hx, hy = (x0 - x) / 2.0, (y0 - y) / 2.0
     x1p, y1p = c * hx + s * hy, -s * hx + c * hy                     # (F.6.5.1)
-    lam = (x1p / rx) ** 2 + (y1p / ry) ** 2                          # (F.6.6.2)
+    with np.errstate(over="ignore"):
+        lam = (x1p / rx) ** 2 + (y1p / ry) ** 2                      # (F.6.6.2)
     scaled = lam >= 1.0            # radii scaled up: the centre is the chord midpoint
-    k = np.sqrt(np.where(scaled, lam, 1.0))
-    rx, ry = rx * k, ry * k                                          # (F.6.6.3)
-    num = rx * rx * ry * ry - rx * rx * y1p * y1p - ry * ry * x1p * x1p
-    den = rx * rx * y1p * y1p + ry * ry * x1p * x1p
-    ratio = np.divide(num, den, out=np.zeros_like(num), where=den > 0)
+    # rx·√λ and ry·√λ (F.6.6.3) written so that tiny radii (1e-300) do not overflow
+    rx, ry = (np.where(scaled, np.hypot(x1p, y1p * (rx / ry)), rx),
+              np.where(scaled, np.hypot(x1p * (ry / rx), y1p), ry))
+    # (F.6.5.2)'s radicand divided through by rx²ry²: (1 - λ) / λ, no overflow for huge radii
+    ratio = np.divide(1.0 - lam, lam, out=np.zeros_like(lam), where=lam > 0)
     coef = np.where(scaled, 0.0, np.sqrt(np.maximum(ratio, 0.0)))
     coef = np.where(large == sweep, -coef, coef)
-    cxp, cyp = coef * rx * y1p / ry, -coef * ry * x1p / rx           # (F.6.5.2)
+    cxp, cyp = coef * y1p * (rx / ry), -coef * x1p * (ry / rx)       # (F.6.5.2)
     cx = c * cxp - s * cyp + (x0 + x) / 2.0                          # (F.6.5.3)
     cy = s * cxp + c * cyp + (y0 + y) / 2.0
     theta1 = np.arctan2((y1p - cyp) / ry, (x1p - cxp) / rx)          # (F.6.5.5)
@@ -409,10 +412,21 @@ def arcs_to_cubics(params: np.ndarray, linear: np.ndarray, tolerance: float) -> 
     params : (A, 9) endpoint form; linear : (A, 2, 2) each arc's map to paper metres. Arc i
     is the image of a unit-circle arc under S_i = R(φ)·diag(rx, ry); its cubics deviate from
     it by at most σ_max(linear_i·S_i) × the unit-circle error, kept ≤ ``tolerance``."""
-    cx, cy, rx, ry, phi, theta1, dtheta = arc_centers(params)
-    c, s = np.cos(phi), np.sin(phi)
-    shape = np.stack([np.stack([c * rx, -s * ry], -1), np.stack([s * rx, c * ry], -1)], -2)   # (A, 2, 2)
-    counts = arc_segment_counts(dtheta, largest_singular_values(linear @ shape), tolerance)
+    with np.errstate(over="ignore", invalid="ignore"):
+        cx, cy, rx, ry, phi, theta1, dtheta = arc_centers(params)
+        c, s = np.cos(phi), np.sin(phi)
+        shape = np.stack([np.stack([c * rx, -s * ry], -1), np.stack([s * rx, c * ry], -1)], -2)   # (A, 2, 2)
+        scale = largest_singular_values(linear @ shape)
+        counts = arc_segment_counts(dtheta, scale, tolerance)
+    # radii a billion times the half chord: the arc is its chord (sagitta < 1e-9 chord)
+    straight = (np.minimum(rx, ry) > 1e9 * np.hypot(params[:, 7] - params[:, 0], params[:, 8] - params[:, 1])) | ~np.isfinite(dtheta)
+    if np.any(straight & (params[:, 5] != 0)):
+        raise InputError("an arc whose radius is a billion times its chord goes the long way round: it would be "
+                         "far larger than any wall; fix its rx/ry")
+    if not np.all(np.isfinite(params)) or np.any(~straight & ~np.isfinite(scale)):
+        raise InputError("a circle, ellipse or arc is too large to draw in double precision (a radius near "
+                         "1e308?); fix its r or rx/ry")
+    counts[straight] = 1
     same_ends = (params[:, 0] == params[:, 7]) & (params[:, 1] == params[:, 8])
     counts[same_ends] = 0                            # an arc to its own start is omitted (F.6.2)
     arc = np.repeat(np.arange(len(params)), counts)
@@ -427,7 +441,13 @@ def arcs_to_cubics(params: np.ndarray, linear: np.ndarray, tolerance: float) -> 
     t0 = np.stack([-p0[:, 1], p0[:, 0]], -1)
     t3 = np.stack([-p3[:, 1], p3[:, 0]], -1)
     unit = np.stack([p0, p0 + k * t0, p3 - k * t3, p3], axis=1)       # (M, 4, 2)
-    out = apply_affine(shape[arc], np.stack([cx, cy], -1)[arc], unit)
+    with np.errstate(over="ignore", invalid="ignore"):
+        out = apply_affine(shape[arc], np.stack([cx, cy], -1)[arc], unit)
+    line = straight & (counts > 0)
+    ends = np.stack([params[line, 0:2], params[line, 7:9]], 1)            # (l, 2, 2)
+    out[first[line]] = ends[:, :1] + (ends[:, 1:] - ends[:, :1]) * np.array([0, 1, 2, 3])[None, :, None] / 3.0
+    if not np.all(np.isfinite(out)):
+        raise InputError("an arc's radius is too large to draw in double precision (e.g. 1e308); fix its rx/ry or r")
     drawn = counts > 0                               # exact endpoints keep C0 continuity
     out[first[drawn], 0] = params[drawn, 0:2]
     out[(first + counts - 1)[drawn], 3] = params[drawn, 7:9]
