@@ -207,6 +207,8 @@ class _Reader:
             raise EmptyInputError("the root <svg> has display:none; nothing is drawn")
         ctx = _Context(matrix, self._add_matrix(matrix), viewport, props, None, (), 0)
         try:
+            if self._expanded_size(root) > _MAX_ELEMENTS:  # before expanding anything
+                raise self._too_many_elements()
             self._children(root, ctx)
         except RecursionError:
             raise InputError("the SVG nests groups too deeply to read; flatten it in your editor") from None
@@ -376,8 +378,7 @@ class _Reader:
             return                                     # comment / processing instruction
         self.n_elements += 1
         if self.n_elements > _MAX_ELEMENTS:
-            raise InputError(f"the SVG expands to more than {_MAX_ELEMENTS:,} elements "
-                             f"(nested <use>?); simplify the drawing")
+            raise self._too_many_elements()
         ns, tag = _split_tag(elem.tag)
         if ns not in ("", SVG_NS):
             return                                     # Inkscape/Sodipodi/RDF metadata
@@ -407,6 +408,40 @@ class _Reader:
             self.counts["image"] += 1
         # everything else (defs, symbol, clipPath, mask, marker, pattern, gradients,
         # style, metadata, animation, ...) is not drawn by itself
+
+    @staticmethod
+    def _too_many_elements() -> InputError:
+        return InputError(f"the SVG expands to more than {_MAX_ELEMENTS:,} elements (nested <use>?); "
+                          f"simplify the drawing")
+
+    def _expanded_size(self, root) -> int:
+        """Element instances a walk from ``root`` visits, each <use> copy counted, computed
+        without expanding: every element's size once (memoised), so a few KB of nested
+        <use> cannot cost time before it is refused. Not-drawn containers count 1 unless used."""
+        memo: dict[tuple[int, bool], int] = {}
+        busy: set[int] = set()
+        hidden = ("defs", "symbol", "clipPath", "mask", "marker", "pattern")
+
+        def size(e, used: bool) -> int:
+            key = (id(e), used)
+            if key in memo:
+                return memo[key]
+            if id(e) in busy:  # a <use> cycle: the walk reports it
+                return 0
+            busy.add(id(e))
+            tag = _split_tag(e.tag)[1]
+            n = 1
+            if used or tag not in hidden:
+                n += sum(size(c, False) for c in e if isinstance(c.tag, str))
+            if tag == "use":
+                href = (e.get(XLINK_HREF) or e.get("href") or "").strip()
+                target = self.ids.get(href[1:]) if href.startswith("#") else None
+                n += size(target, True) if target is not None else 0
+            busy.discard(id(e))
+            memo[key] = n
+            return n
+
+        return size(root, True)
 
     def _viewport_context(self, elem, ctx: _Context, x, y, w, h, viewbox_source) -> _Context | None:
         """Context for the children of a nested <svg> (or an instanced <symbol>)."""

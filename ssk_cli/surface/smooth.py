@@ -243,6 +243,11 @@ def smooth_cloud(points: np.ndarray, *, tree=None,
         k_source = int(np.ceil(k * len(source) / len(points)))
     else:
         source, counts, source_tree, k_source = points, None, tree, k
+    if len(source) < MIN_NEIGHBOURS:  # one fit would span the whole scan (and flatten it)
+        from ..errors import UsageError
+
+        raise UsageError(f"--smooth-radius {radius:g} m spans the whole scan ({len(points)} points, spacing "
+                         f"{spacing * 1000:.3g} mm): give a radius of a few spacings, or omit it")
     k_source = int(min(max(k_source, MIN_NEIGHBOURS), MAX_NEIGHBOURS, len(source)))
     new_points = np.empty_like(points)
     new_normals = np.empty_like(normals)
