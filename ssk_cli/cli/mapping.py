@@ -87,9 +87,9 @@ def _read_surface(path: str, options: dict):
             warnings.warn(f"{', '.join(given)} only apply to mesh/scan files; ignored for the artifact {name}",
                           SskWarning)
         return A.read_artifact(path, (A.Surface,), data=data), (name, data)
-    from ..surface.load import load_surface
+    from ..surface.load import load_surface_report  # warns about options that do not apply to meshes
 
-    return load_surface(name, data, **options), (name, data)
+    return load_surface_report(name, data, **options)[0], (name, data)
 
 
 def _uv_summary(uv) -> str:
@@ -216,6 +216,8 @@ def map_(
     started = time.perf_counter()
     if scan == "-" and drawing == "-":
         raise UsageError("only one input can come from stdin ('-'): give the other as a file")
+    if fit and (width is not None or height is not None):
+        raise UsageError("--fit chooses the size itself: give either --fit or --width/--height")
     surface_options = _surface_options(viewpoint, voxel, crop, fill_holes)
     drawing_name, drawing_data = read_input(drawing)
     # --width/--height rescale the Béziers before sampling, so --tolerance and --max-spacing hold

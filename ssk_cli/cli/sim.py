@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import sys
 import time
+import warnings
 from typing import Optional
 
+import numpy as np
 import typer
 
+from ..errors import SskWarning
 from .common import DEBUG, QUIET, SEED, app, finish, output_option, params, progress_enabled, read_artifact
 
 
@@ -84,10 +87,16 @@ def simulate(
     if progress is not None:
         print("\r", end="", file=sys.stderr)
     mm = 1000.0
+    if len(run.ink) and np.isfinite(run.ink_error_mean):
+        ink_text = f"ink error {run.ink_error_mean * mm:.2f}/{run.ink_error_p95 * mm:.2f} mm mean/p95"
+    else:
+        ink_text = "no ink, so no ink error"
+        hint = (" (the position controller does not press toward a wall that is off its model: try "
+                "--controller impedance)" if controller == "position" else "")
+        warnings.warn(f"the pen never touched the wall while drawing: the run left no ink{hint}", SskWarning)
     summary = (f"{controller} run: contact {run.contact_ratio:.1%}, force {run.force_mean:.2f} ± "
-               f"{run.force_std:.2f} N (max {run.force_max:.1f}), ink error {run.ink_error_mean * mm:.2f}/"
-               f"{run.ink_error_p95 * mm:.2f} mm mean/p95, wall deviation {run.surface_deviation * mm:.1f} mm, "
-               f"{run.real_time_factor:.1f}x real time")
+               f"{run.force_std:.2f} N (max {run.force_max:.1f}), {ink_text}, wall deviation "
+               f"{run.surface_deviation * mm:.1f} mm, {run.real_time_factor:.1f}x real time")
     finish(run, output, summary, inputs=inputs,
            parameters=params(controller=controller, force=force, speed=speed, offset=offset, perturb=perturb,
                              true_surface=true_surface, rate=rate, force_feedback=force_feedback),

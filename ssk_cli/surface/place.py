@@ -304,6 +304,9 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     for name, value in (("--width", width), ("--height", height)):
         if value is not None and not (value > 0 and np.isfinite(value)):
             raise UsageError(f"{name} must be a positive length in metres, got {value}")
+    if margin and not fit:
+        raise UsageError("--margin only applies with --fit (it is the distance --fit keeps from Ω's edge): "
+                         "add --fit or drop --margin")
     if fit and (width is not None or height is not None):
         raise UsageError("--fit chooses the size itself: give either --fit or --width/--height")
     if not np.isfinite(rotate_deg):
