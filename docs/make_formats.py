@@ -22,6 +22,13 @@ they always match the code; `ssk info FILE --json` prints the same for any file.
 | `ssk_schema` | `ssk.<kind>/<major>`, e.g. `ssk.points/1`. A reader refuses another kind, or a major version it does not know, with a one-line error. |
 | `ssk_version` | the ssk version that wrote the file |
 | `provenance` | JSON: `command` (argv), `inputs` (each input's `name` and `sha256`), `parameters`, `seed`, `ssk_version` |
+| `ssk_digest` | `sha256:<hex>` over everything the group stores (schema, provenance text, each attribute, each dataset's dtype, shape and bytes, and its groups' digests); a reader refuses a file whose content does not match it. Files written before it have none and are read as before. Every group carries its own. |
+
+A reader takes nothing from outside the file: external links, soft links, external or virtual
+dataset storage are refused; so are declared sizes beyond what the file stores or more than
+`tolerances.ARTIFACT_MAX_VALUES` numbers, checked before anything is read. `validate()` also checks
+that unit vectors (normals, quaternions) are unit within `tolerances.UNIT_TOLERANCE` and that
+coordinates in metres stay within `tolerances.PLAUSIBLE_COORDINATE`.
 
 Conventions (see also `../shared/SPEC.md`, the contract between stages):
 
