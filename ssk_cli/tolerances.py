@@ -33,6 +33,6 @@ PLAUSIBLE_COORDINATE = 1e4             # |coordinate| above this many metres is 
 UNIT_TOLERANCE = 1e-6                  # |norm - 1| allowed of stored unit normals and quaternions
 MAX_POINTS = 2_000_000                 # drawing points / poses a stage may make (--max-points)
 MAX_CANDIDATES = 200_000               # cover: candidate base circles (--candidates)
-MAX_CANVAS_POINTS = 20_000_000         # canvas: simulated scan points (--points)
+MAX_CANVAS_POINTS = 5_000_000          # canvas: simulated scan points (--points)
 MAX_USE_ELEMENTS = 200_000             # SVG: element instances drawn, counting each <use> copy
 MAX_SVG_SEGMENTS = 1_000_000           # SVG: path segments after <use> expansion
