@@ -610,6 +610,9 @@ def _read_dataset(h5group, f: dataclasses.Field, where: str, budget: _Budget) ->
     if len(ds.shape) != len(want) or any(isinstance(d, int) and g != d for g, d in zip(ds.shape, want)):
         raise ArtifactError(f"{label} has shape {tuple(ds.shape)}, expected {_shape_text(want)}")
     budget.take(ds.size, where)
+    if ds.chunks is not None and int(np.prod(ds.chunks)) * ds.dtype.itemsize > tolerances.ARTIFACT_MAX_CHUNK_BYTES:
+        raise ArtifactError(f"{label} is stored in chunks of {np.prod(ds.chunks) * ds.dtype.itemsize / 1e6:,.0f} MB, "
+                            f"each decompressed whole to read it; ssk writes chunks under 1 MB: the file is crafted")
     nbytes = ds.size * ds.dtype.itemsize
     stored = ds.id.get_storage_size()
     if nbytes and (stored * tolerances.ARTIFACT_MAX_COMPRESSION < nbytes or (ds.chunks is None and stored < nbytes)):

@@ -28,6 +28,7 @@ PEN_FORCE = 2.5                        # newtons, paper VII-A
 # --- limits on what is read and made (hostile or mistaken input; raise with the named option) ---
 MAX_INPUT_BYTES = 2_000_000_000        # largest input file read, bytes
 ARTIFACT_MAX_VALUES = 60_000_000       # numbers one artifact file may declare (about 480 MB of float64)
+ARTIFACT_MAX_CHUNK_BYTES = 64_000_000   # one HDF5 chunk, decompressed whole whatever is read of it
 ARTIFACT_MAX_COMPRESSION = 2000.0      # declared bytes per stored byte a dataset may claim (gzip tops out near 1000)
 PLAUSIBLE_COORDINATE = 1e4             # |coordinate| above this many metres is not a wall or a drawing
 UNIT_TOLERANCE = 1e-6                  # |norm - 1| allowed of stored unit normals and quaternions

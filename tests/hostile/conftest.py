@@ -46,3 +46,11 @@ def legacy(tmp_path):
 
 def one_line(proc, *fragments) -> str:
     return assert_one_line_error(proc, *fragments)
+
+
+#: Python that prints the process's peak resident memory (VmHWM of its own address space: unlike
+#: getrusage's ru_maxrss it does not inherit the forking pytest process's peak) as 'peak_kb N'
+PEAK_RSS_CODE = ("def _peak_kb():\n"
+                 "    for line in open('/proc/self/status'):\n"
+                 "        if line.startswith('VmHWM:'):\n"
+                 "            return int(line.split()[1])\n")

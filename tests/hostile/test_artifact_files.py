@@ -3,7 +3,6 @@ declared sizes are checked before reading, corruption is detected (issue 15, ite
 
 from __future__ import annotations
 
-import resource
 import subprocess
 import sys
 
@@ -14,7 +13,7 @@ import pytest
 from ssk_cli import artifacts as A
 from ssk_cli.errors import ArtifactError
 
-from .conftest import one_line
+from .conftest import PEAK_RSS_CODE, one_line
 
 SECRET = "root:x:0:0:SECRET-LINE-from-a-local-file:/root:/bin/bash\n" * 4
 
@@ -147,14 +146,25 @@ def test_declared_size_beyond_stored_bytes_refused(fresh, ssk):
     one_line(ssk("info", _edit(fresh("reach.h5"), craft)), "tested_cells", "stores only", "truncated or crafted")
 
 
+def test_huge_chunk_of_a_small_dataset_refused(fresh, ssk):
+    """10 values in one 800 MB chunk (a 0.8 MB file): reading them would inflate the whole chunk."""
+    def craft(h5):
+        seg = h5["segment_stroke"][()]
+        del h5["segment_stroke"]
+        h5.create_dataset("segment_stroke", data=seg, chunks=(100_000_000,), maxshape=(None,), compression="gzip")
+
+    path = _edit(fresh("strokes.h5"), craft)
+    assert path.stat().st_size < 1_000_000
+    one_line(ssk("info", path), "segment_stroke", "chunks of 800 MB")
+
+
 def test_huge_declared_dataset_stays_small_in_a_real_process(fresh):
-    """The 80M x 4 x 2 file in a subprocess limited to 1.5 GB of address space beyond the
-    interpreter's start: the cap message, not an out-of-memory."""
+    """The 80M x 4 x 2 file (5.7 GB before issue 15) read in a real process: the cap message, and
+    the process's peak resident memory stays that of the interpreter and its imports."""
     path = _edit(fresh("strokes.h5"), _huge)
-    code = ("import resource,sys;from ssk_cli import artifacts as A;"
-            "soft=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss;"
-            "\ntry:\n A.load(sys.argv[1])\nexcept Exception as e:\n print(type(e).__name__, e)\n"
-            "print('maxrss_kb', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+    code = (PEAK_RSS_CODE + "import sys\nfrom ssk_cli import artifacts as A\n"
+            "try:\n A.load(sys.argv[1])\nexcept Exception as e:\n print(type(e).__name__, e)\n"
+            "print('maxrss_kb', _peak_kb())")
     out = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True, timeout=120)
     assert "ArtifactError" in out.stdout and "declares more than" in out.stdout, out.stdout + out.stderr
     rss_kb = int(out.stdout.split("maxrss_kb")[1])

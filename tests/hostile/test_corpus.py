@@ -14,7 +14,7 @@ import pytest
 from ssk_cli import artifacts as A
 
 from . import corpus as K
-from .conftest import GOLDEN, one_line
+from .conftest import GOLDEN, PEAK_RSS_CODE, one_line
 
 SVG_HEAD = '<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm" viewBox="0 0 100 100">'
 
@@ -144,16 +144,16 @@ def test_tiny_arc_radius_is_scaled_up_like_any_too_small_radius(ssk):
 
 @pytest.mark.parametrize("name, argv, word", K.WORST, ids=[w[0] for w in K.WORST])
 def test_worst_inputs_stay_far_below_2_gb(name, argv, word, tmp_path):
-    """A real process per command; peak RSS from getrusage; a 4 GB address-space limit keeps a
-    regression from taking the machine."""
+    """A real process per command, its peak resident memory read from /proc (VmHWM); a 4 GB
+    address-space limit keeps a regression from taking the machine."""
     K.write_inputs(tmp_path)
     args = _argv(argv, tmp_path)
-    code = ("import resource, runpy, sys\n"
+    code = (PEAK_RSS_CODE + "import resource, runpy, sys\n"
             "resource.setrlimit(resource.RLIMIT_AS, (4 << 30, 4 << 30))\n"
             f"sys.argv = ['ssk'] + {args!r}\n"
             "try:\n    runpy.run_module('ssk_cli', run_name='__main__')\n"
             "except SystemExit as e:\n    status = e.code\n"
-            "print('peak_kb', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, 'status', status, file=sys.stderr)\n")
+            "print('peak_kb', _peak_kb(), 'status', status, file=sys.stderr)\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     lines = proc.stderr.strip().splitlines()
     peak_kb, status = int(lines[-1].split()[1]), int(lines[-1].split()[3])
