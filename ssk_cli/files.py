@@ -26,6 +26,9 @@ from .errors import InputError, UsageError
 #: a temporary file of ours older than this is stale even when its writer's pid is alive again
 STALE_TMP_AGE = 24 * 3600.0
 _TMP_RE = re.compile(r"^\.(?P<name>.+)\.ssk(?P<pid>\d+)-[A-Za-z0-9_]+\.tmp$")
+#: the naming of ssk before the pid was part of it (tempfile's 8 characters): stale after an hour
+_LEGACY_TMP_RE = re.compile(r"^\.(?P<name>.+)\.[a-z0-9_]{8}\.tmp$")
+LEGACY_TMP_AGE = 3600.0
 
 
 # ---- inputs ------------------------------------------------------------------------------
@@ -159,7 +162,8 @@ def _new_file_mode() -> int:
 
 def clean_stale_tmp(folder: Path, name: str, now: float | None = None) -> list[Path]:
     """Remove ``.NAME.ssk<pid>-XXXX.tmp`` files in ``folder`` whose writer is gone (its pid is
-    not running) or that are older than a day; return what was removed. Other files are never
+    not running) or that are older than a day, and ``.NAME.XXXXXXXX.tmp`` ones (the naming of
+    earlier ssk versions) older than an hour; return what was removed. Other files are never
     touched."""
     now = time.time() if now is None else now
     removed = []
@@ -169,13 +173,15 @@ def clean_stale_tmp(folder: Path, name: str, now: float | None = None) -> list[P
         return removed
     for entry in entries:
         m = _TMP_RE.match(entry.name)
-        if not m or m["name"] != name or int(m["pid"]) == os.getpid():
+        legacy = None if m else _LEGACY_TMP_RE.match(entry.name)
+        if not (m or legacy) or (m or legacy)["name"] != name or (m and int(m["pid"]) == os.getpid()):
             continue
         try:
             st = entry.stat(follow_symlinks=False)
             if not stat.S_ISREG(st.st_mode):
                 continue
-            if _pid_alive(int(m["pid"])) and now - st.st_mtime < STALE_TMP_AGE:
+            age = now - st.st_mtime
+            if (m and _pid_alive(int(m["pid"])) and age < STALE_TMP_AGE) or (legacy and age < LEGACY_TMP_AGE):
                 continue
             os.unlink(entry.path)
             removed.append(Path(entry.path))

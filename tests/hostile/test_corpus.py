@@ -163,3 +163,10 @@ def test_worst_inputs_stay_far_below_2_gb(name, argv, word, tmp_path):
     else:
         assert status == 0, proc.stderr
     assert peak_kb < 1_000_000, f"{name}: peak {peak_kb / 1024:.0f} MB"
+
+
+def test_render_title_with_dollar_signs_is_plain_text(ssk):
+    out = ssk.root / "t.png"
+    proc = ssk("render", GOLDEN / "strokes.h5", "--title", "x $a^$ costs $5", "-o", out)
+    assert proc.returncode == 0, proc.stderr.decode()
+    assert out.read_bytes().startswith(b"\x89PNG")

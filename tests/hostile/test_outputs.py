@@ -118,14 +118,17 @@ def test_stale_temporary_files_of_ours_are_cleaned(ssk, svg, tmp_path):
         alive = tmp_path / f".out.h5.ssk{alive_proc.pid}-abcd.tmp"  # a writer still at work
         old_alive = tmp_path / f".out.h5.ssk{alive_proc.pid}-old1.tmp"
         foreign = tmp_path / ".out.h5.someone.tmp"                  # not our naming
+        legacy_old = tmp_path / ".out.h5.k2j_4fq9.tmp"               # an earlier ssk's, two hours old
+        legacy_new = tmp_path / ".out.h5.a8d0zz1x.tmp"               # an earlier ssk's, being written
         other = tmp_path / ".other.h5.ssk99999999-zz.tmp"           # another output's
-        for p in (dead, alive, old_alive, foreign, other):
+        for p in (dead, alive, old_alive, foreign, other, legacy_old, legacy_new):
             p.write_bytes(b"partial")
-        week = time.time() - 7 * 86400
+        week, hours = time.time() - 7 * 86400, time.time() - 7200
         os.utime(old_alive, (week, week))
+        os.utime(legacy_old, (hours, hours))
         _ok(ssk("strokes", svg, "-o", tmp_path / "out.h5"))
-        assert not dead.exists() and not old_alive.exists()
-        assert alive.exists() and foreign.exists() and other.exists()
+        assert not dead.exists() and not old_alive.exists() and not legacy_old.exists()
+        assert alive.exists() and foreign.exists() and other.exists() and legacy_new.exists()
     finally:
         alive_proc.kill()
         alive_proc.wait()
