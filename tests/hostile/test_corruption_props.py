@@ -14,7 +14,7 @@ from ssk_cli.errors import ArtifactError
 
 from .conftest import GOLDEN
 
-ORIGINALS = {name: A.to_bytes(A.load(GOLDEN / name)) for name in ("strokes.h5", "points.h5", "reach.h5")}
+ORIGINALS = {name: A.to_bytes(A.load(GOLDEN / name)) for name in ("strokes.h5", "points.h5", "reach.h5", "poses.h5")}
 
 
 def _same(a: A.Artifact, b: A.Artifact) -> bool:
@@ -28,6 +28,10 @@ def _same(a: A.Artifact, b: A.Artifact) -> bool:
             return False
     for f in a.fields_by_role("attribute"):
         if getattr(a, f.name) != getattr(b, f.name):
+            return False
+    for f in a.fields_by_role("group"):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if (x is None) != (y is None) or (x is not None and not _same(x, y)):
             return False
     return a.provenance == b.provenance
 
