@@ -17,6 +17,7 @@ from ..errors import InputError
 _PLY_SIZES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2, "int16": 2, "uint16": 2,
               "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4, "double": 8, "float64": 8}
 _HEADER_LIMIT = 1 << 20
+_ROW_RE = re.compile(rb"^[ \t\r\f\v]*[^\s]", re.M)
 
 
 def check_mesh_file(name: str, data: bytes, kind: str) -> dict[str, int]:
@@ -62,7 +63,7 @@ def _check_ply(name: str, data: bytes) -> dict[str, int]:
     counts = {el: n for el, n, _ in elements}
     body = data[start:]
     if fmt == "ascii":
-        rows = sum(1 for line in body.splitlines() if line.strip())
+        rows = sum(1 for _ in _ROW_RE.finditer(body))  # non-blank lines, without a list of them
         declared = sum(n for _, n, _ in elements)
         if rows != declared:
             detail = ", ".join(f"{n:,} {el}" for el, n, _ in elements)
