@@ -18,6 +18,7 @@ from pathlib import PurePath
 import numpy as np
 
 from .. import artifacts as A
+from .. import tolerances
 from ..errors import EmptyInputError, GeometryError, InputError, SskWarning
 from . import cloud as C
 from . import mesh as M
@@ -42,13 +43,24 @@ def read_geometry(name: str, data: bytes) -> tuple[np.ndarray, np.ndarray | None
         raise EmptyInputError(f"{name} is empty; give a mesh ({', '.join(MESH_SUFFIXES)}) or a point cloud "
                               f"({', '.join(CLOUD_SUFFIXES)})")
     if kind == "xyz":
-        return _read_xyz(name, data), None
+        return _plausible(name, _read_xyz(name, data)), None
     if kind == "npy":
-        return _read_npy(name, data), None
+        return _plausible(name, _read_npy(name, data)), None
     if kind not in MESH_SUFFIXES:
         raise InputError(f"{name}: unknown file type '.{kind}'; give a mesh (.ply .obj .stl .off .glb) "
                          f"or a point cloud (.ply .xyz .npy)")
-    return _read_trimesh(name, data, kind)
+    vertices, faces = _read_trimesh(name, data, kind)
+    return _plausible(name, vertices), faces
+
+
+def _plausible(name: str, vertices: np.ndarray) -> np.ndarray:
+    """``vertices`` unchanged; refused when not finite or beyond RAW_COORDINATE_LIMIT in any unit."""
+    if vertices.size and not np.all(np.isfinite(vertices)):
+        raise InputError(f"{name} holds NaN or infinite coordinates; fix or re-export the file")
+    if vertices.size and np.abs(vertices).max() > tolerances.RAW_COORDINATE_LIMIT:
+        raise InputError(f"{name} holds coordinates up to {np.abs(vertices).max():.3g}, beyond "
+                         f"{tolerances.RAW_COORDINATE_LIMIT:g} in any unit: not a wall; check the file")
+    return vertices
 
 
 

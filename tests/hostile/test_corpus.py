@@ -48,6 +48,11 @@ FILES = {
     "zero_based.obj": K.obj_zero_based,
     "far_index.obj": lambda: b"v 0 0 0\nv 1 0 0\nv 1 0 1\nf 1 2 9\n",
     "short.off": lambda: b"OFF\n4 2 0\n0 0 0\n1 0 0\n1 0 1\n0 0 1\n3 0 1 2\n",
+    "far.ply": lambda: (b"ply\nformat ascii 1.0\nelement vertex 4\nproperty double x\nproperty double y\n"
+                        b"property double z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n"
+                        b"0 0 0\n1e304 0 0\n1e304 0 1e304\n0 0 1e304\n3 0 1 2\n3 0 2 3\n"),
+    "ok.svg": lambda: _svg("<path d='M 10 10 L 90 90' stroke='#000' fill='none'/>"),
+    "far.xyz": lambda: b"0 0 0\n1e304 0 0\n0 0 1e304\n1e304 0 1e304\n5e303 0 5e303\n",
 }
 
 CASES = [
@@ -74,6 +79,9 @@ CASES = [
     ("strokes", ["{d}/arc_far_way.svg"], ["long way round"]),
     ("strokes", ["{d}/coords_1e304.svg"], ["coordinates beyond"]),
     ("strokes", ["{d}/wide.svg"], ["'wide' is not a length"]),
+    ("surface", ["{d}/far.ply"], ["up to 1e+304", "not a wall"]),
+    ("surface", ["{d}/far.xyz"], ["up to 1e+304", "not a wall"]),
+    ("map", ["{d}/far.ply", "{d}/ok.svg"], ["up to 1e+304"]),
     ("strokes", ["{d}/deep.json"], ["nests json"]),
     ("place", ["{g}/points.h5", "{g}/uv.h5", "--center", "1e300,0"], ["--center"]),
     ("cover", ["{g}/poses.h5", "--reach", "{g}/reach.h5", "--seed", str(2 ** 70)], ["--seed"]),
