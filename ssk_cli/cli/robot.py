@@ -47,6 +47,9 @@ def reach_command(
     zr = parse_floats(z_range, 2, "--z-range")
     if zr[0] > zr[1]:
         raise UsageError(f"--z-range wants ZMIN,ZMAX with ZMIN <= ZMAX, got '{z_range}'")
+    if zr[1] - zr[0] > 100.0:  # the grid of cells spans the slab: a robot reaches metres, not more
+        raise UsageError(f"--z-range spans {zr[1] - zr[0]:.3g} m; a reach map covers a height slab of at most "
+                         f"100 m (an arm reaches a few metres): give the wall's height range")
     if not 0.005 <= resolution <= 0.5:
         raise UsageError(f"--resolution must be between 0.005 and 0.5 m, got {resolution:g}")
     if not 0.0 <= cone < 90.0:

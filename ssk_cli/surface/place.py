@@ -347,6 +347,9 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     elif fit:
         scale = _fit_scale(offsets, centre, uv, margin, locator)
     placed = centre + scale * offsets
+    if not np.all(np.abs(placed) <= tolerances.PLAUSIBLE_COORDINATE):
+        raise UsageError(f"the placed drawing reaches {np.abs(placed).max():.3g} m from Ω's origin, beyond "
+                         f"{tolerances.PLAUSIBLE_COORDINATE:g} m: check --width/--height (metres)")
 
     vertices = uv.vertices
     _, _, face_normal, face_area, _ = face_geometry(vertices, uv.faces)

@@ -84,6 +84,8 @@ CASES = [
     ("map", ["{d}/far.ply", "{d}/ok.svg"], ["up to 1e+304"]),
     ("strokes", ["{d}/deep.json"], ["nests json"]),
     ("place", ["{g}/points.h5", "{g}/uv.h5", "--center", "1e300,0"], ["--center"]),
+    ("place", ["{g}/points.h5", "{g}/uv.h5", "--width", "1e300"], ["placed drawing reaches", "--width"]),
+    ("reach", ["--z-range", "0.5,1e300", "--resolution", "0.2"], ["--z-range spans"]),
     ("cover", ["{g}/poses.h5", "--reach", "{g}/reach.h5", "--seed", str(2 ** 70)], ["--seed"]),
     # item 8
     ("strokes", ["{d}/nan_path.svg"], ["no drawable shape", "cannot read 'N'"]),
