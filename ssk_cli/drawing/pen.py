@@ -88,7 +88,6 @@ def parse_recording(data: bytes | str) -> list[np.ndarray]:
         raise InputError("pen recording: 'strokes' must be a list of strokes, each a list of "
                          "[x, y, pressure, t] samples")
     out = []
-    last_time = -math.inf
     for i, stroke in enumerate(strokes):
         if not isinstance(stroke, list) or not stroke:
             raise InputError(f"pen recording: stroke {i} must be a non-empty list of "
@@ -102,8 +101,7 @@ def parse_recording(data: bytes | str) -> list[np.ndarray]:
                     name = ("x", "y", "pressure", "t")[k]
                     raise InputError(f"pen recording: stroke {i} sample {j}: {name} must be a finite "
                                      f"number, got {_short(value)}")
-        _check_times(i, stroke, last_time)
-        last_time = next((s[3] for s in reversed(stroke) if len(s) == 4), last_time)
+        _check_times(i, stroke)
         arr = np.array([s[:3] for s in stroke], dtype=float)
         bad = np.flatnonzero((arr[:, 2] < 0) | (arr[:, 2] > 1))
         if bad.size:
@@ -118,9 +116,10 @@ def parse_recording(data: bytes | str) -> list[np.ndarray]:
     return out
 
 
-def _check_times(i: int, stroke: list, before: float) -> None:
-    """Timestamps ``t`` (seconds, where given) never run backwards, within a stroke or from the
-    previous stroke's last one (``before``)."""
+def _check_times(i: int, stroke: list) -> None:
+    """Timestamps ``t`` (seconds, where given) never run backwards within a stroke (each stroke
+    may count from its own start)."""
+    before = -math.inf
     for j, sample in enumerate(stroke):
         if len(sample) == 4:
             if sample[3] < before:
