@@ -59,24 +59,25 @@ def export_poses(poses, fmt: str) -> dict[str, bytes]:
 def world_to_base(base_pose, positions: np.ndarray, quaternions: np.ndarray):
     """Positions (n, 3) and quaternions (n, 4, xyzw) from the world into the frame of a base at
     ``base_pose`` = (x, y, yaw): p_b = R_z(yaw)ᵀ (p − (x, y, 0)), q_b = q_z(yaw)⁻¹ q."""
-    from scipy.spatial.transform import Rotation
-
     x, y, yaw = (float(v) for v in base_pose)
-    turn = Rotation.from_euler("z", yaw)
-    p = turn.inv().apply(np.asarray(positions, dtype=float) - np.array([x, y, 0.0]))
-    q = (turn.inv() * Rotation.from_quat(quaternions)).as_quat()
-    return p, q
+    return _turn(-yaw, np.asarray(positions, dtype=float) - np.array([x, y, 0.0]), quaternions)
 
 
 def base_to_world(base_pose, positions: np.ndarray, quaternions: np.ndarray):
     """Inverse of :func:`world_to_base`."""
-    from scipy.spatial.transform import Rotation
-
     x, y, yaw = (float(v) for v in base_pose)
-    turn = Rotation.from_euler("z", yaw)
-    p = turn.apply(np.asarray(positions, dtype=float)) + np.array([x, y, 0.0])
-    q = (turn * Rotation.from_quat(quaternions)).as_quat()
-    return p, q
+    p, q = _turn(yaw, np.asarray(positions, dtype=float), quaternions)
+    return p + np.array([x, y, 0.0]), q
+
+
+def _turn(yaw: float, positions: np.ndarray, quaternions: np.ndarray):
+    """Positions (n, 3) and unit quaternions (n, 4, xyzw) turned by ``yaw`` rad about world z."""
+    from ..geometry import axis_angle_quat, quat_multiply, quat_to_matrix
+
+    turn = axis_angle_quat(np.array([0.0, 0.0, 1.0]), yaw)
+    q = np.asarray(quaternions, dtype=float)
+    q = quat_multiply(turn, q / np.linalg.norm(q, axis=-1, keepdims=True))
+    return positions @ quat_to_matrix(turn).T, q
 
 
 def base_trajectory(plan, base: int, lift: float = PEN_LIFT) -> np.ndarray:

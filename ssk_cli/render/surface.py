@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..geometry import surface_area
+
 #: most triangles drawn; larger meshes are shown through a random subset of faces
 MAX_DRAWN_FACES = 20000
 DRAWN_NORMALS = 60
@@ -65,8 +67,7 @@ def decimate(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, max_f
     lo, hi = vertices.min(axis=0), vertices.max(axis=0)
     extent = np.maximum(hi - lo, 1e-12)
     # a surface's vertex count grows with cell size^-2: pick the cell from the area
-    area = float(0.5 * np.linalg.norm(np.cross(vertices[faces[:, 1]] - vertices[faces[:, 0]],
-                                               vertices[faces[:, 2]] - vertices[faces[:, 0]]), axis=1).sum())
+    area = surface_area(vertices, faces)
     cell = max(np.sqrt(2.0 * area / max(max_faces, 2)), 1e-9 * float(extent.max()))
     key = np.floor((vertices - lo) / cell).astype(np.int64)
     _, cluster = np.unique(key, axis=0, return_inverse=True)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import artifacts as A
+from ..geometry import interpolate, surface_area, vertex_normals
 from ..surface.frames import pen_frames
 
 
@@ -15,8 +16,6 @@ def grid_surface(width: float, height: float, *, centre=(0.0, 0.0, 1.0), cells: 
     Vertices x ∈ centre_x ± width/2, z ∈ centre_z ± height/2, y = centre_y + depth(x, z)
     (``depth`` a callable, default flat); uv = (x, z) relative to the centre.
     """
-    from .perturb import vertex_normals
-
     u = np.linspace(-width / 2, width / 2, cells + 1)
     v = np.linspace(-height / 2, height / 2, cells + 1)
     U, W = np.meshgrid(u, v, indexing="xy")
@@ -29,7 +28,7 @@ def grid_surface(width: float, height: float, *, centre=(0.0, 0.0, 1.0), cells: 
     a = (j * k + i).ravel()
     F = np.vstack([np.column_stack([a, a + 1, a + k + 1]), np.column_stack([a, a + k + 1, a + k])])
     N = vertex_normals(V, F, np.tile([0.0, -1.0, 0.0], (len(V), 1)))
-    area = 0.5 * float(np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1).sum())
+    area = surface_area(V, F)
     nf = len(F)
     return A.UV(vertices=V, faces=F, vertex_normals=N, area=area, uv=np.column_stack([U, W]),
                 face_conformal=np.ones(nf), face_area_ratio=np.ones(nf), method="projection")
@@ -40,24 +39,14 @@ def poses_on(surface: A.UV, strokes_uv: list[np.ndarray]) -> A.Poses:
     run), mapped barycentrically through the surface's UV triangles."""
     uvs = np.vstack(strokes_uv)
     stroke = np.concatenate([np.full(len(s), k) for k, s in enumerate(strokes_uv)])
-    F, T = surface.faces, surface.uv
-    a, b, c = T[F[:, 0]], T[F[:, 1]], T[F[:, 2]]
-    # barycentric coordinates of every point in every face; pick the face that holds it
-    v0, v1 = b - a, c - a
-    det = v0[:, 0] * v1[:, 1] - v0[:, 1] * v1[:, 0]
-    d = uvs[:, None, :] - a[None]
-    l1 = (d[..., 0] * v1[:, 1] - d[..., 1] * v1[:, 0]) / det
-    l2 = (v0[:, 0] * d[..., 1] - v0[:, 1] * d[..., 0]) / det
-    l0 = 1 - l1 - l2
-    inside = np.minimum(np.minimum(l0, l1), l2)
-    face = np.argmax(inside, axis=1)
-    if np.any(inside[np.arange(len(uvs)), face] < -1e-9):
+    from ..surface.place import UVLocator
+
+    face, w, distance = UVLocator(surface.uv, surface.faces).locate(uvs)
+    if np.any(distance > 1e-9):
         raise ValueError("a stroke point lies outside the surface's UV domain")
-    r = np.arange(len(uvs))
-    w = np.column_stack([l0[r, face], l1[r, face], l2[r, face]])
-    tri = F[face]
-    pos = np.einsum("ij,ijk->ik", w, surface.vertices[tri])
-    nrm = np.einsum("ij,ijk->ik", w, surface.vertex_normals[tri])
+    tri = surface.faces[face]
+    pos = interpolate(w, tri, surface.vertices)
+    nrm = interpolate(w, tri, surface.vertex_normals)
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
     n_strokes = len(strokes_uv)
     return A.Poses(position=pos, normal=nrm, quaternion=pen_frames(nrm), stroke=stroke, xy=uvs,
@@ -121,9 +110,6 @@ def hemisphere_model(radius: float = 0.3, centre_height: float = 1.0, subdivisio
     triangles at once (in pybullet's soft contact each touched triangle adds its own spring).
     The cut at y = 0 is along triangle edges, so the rim is slightly jagged."""
     import trimesh
-
-    from .perturb import vertex_normals
-
     from scipy.spatial.transform import Rotation
 
     sphere = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
@@ -139,7 +125,7 @@ def hemisphere_model(radius: float = 0.3, centre_height: float = 1.0, subdivisio
     V, F = V[used] + np.array([0.0, radius, centre_height]), remap[F]
     centre = np.array([0.0, radius, centre_height])
     N = vertex_normals(V, F, V - centre)          # outward = toward the robot at −y
-    area = 0.5 * float(np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1).sum())
+    area = surface_area(V, F)
     return A.Surface(vertices=V, faces=F, vertex_normals=N, area=area, source="mesh")
 
 

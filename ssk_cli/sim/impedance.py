@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..geometry import quat_to_matrix
+
 
 @dataclass(frozen=True)
 class ImpedanceGains:
@@ -36,30 +38,11 @@ class ImpedanceGains:
     k_limit: float = 40.0                   # N m/rad, that push
 
 
-def quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) of quaternions (..., 4) = (x, y, z, w)."""
-    q = np.asarray(q, float)
-    x, y, z, w = np.moveaxis(q / np.linalg.norm(q, axis=-1, keepdims=True), -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
-
-
 def orientation_error(R: np.ndarray, R_d: np.ndarray) -> np.ndarray:
     """Rotation vector (3,) (world frame, rad) turning R toward R_d (first order in the angle):
     ½ Σ_i r_i × r_d,i, i.e. the axial vector of the skew part of R_d Rᵀ."""
     E = R_d @ R.T
     return 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-
-
-def _quat_matrix(q) -> np.ndarray:
-    """Rotation matrix (3, 3) of one unit quaternion (x, y, z, w), without array broadcasting."""
-    x, y, z, w = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 class _Model:
@@ -156,7 +139,7 @@ class CartesianImpedance:
             self._D = (d_t, d_r)
             self._brake = 50.0 * np.diag(M)
         d_t, d_r = self._D
-        R = _quat_matrix(quat)
+        R = quat_to_matrix(quat, normalize=False)
         twist = J @ qd
         # position and velocity errors expressed in the target frame
         e_p = R_d.T @ (x_d - x)

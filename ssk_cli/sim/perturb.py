@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import artifacts as A
+from ..geometry import surface_area, vertex_normals
 
 
 def deviation_field(vertices: np.ndarray, amplitude: float, *, seed: int = 0, bumps: int = 6,
@@ -29,26 +30,12 @@ def deviation_field(vertices: np.ndarray, amplitude: float, *, seed: int = 0, bu
     return field * (amplitude / peak)
 
 
-def vertex_normals(vertices: np.ndarray, faces: np.ndarray, toward: np.ndarray | None = None) -> np.ndarray:
-    """Unit area-weighted vertex normals (V, 3), flipped to agree with ``toward`` (V, 3) if given."""
-    v = vertices[faces]
-    fn = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
-    if toward is not None:
-        fn *= np.where(np.einsum("ij,ij->i", fn, toward[faces].sum(axis=1)) < 0, -1.0, 1.0)[:, None]
-    n = np.zeros_like(vertices)
-    for k in range(3):
-        np.add.at(n, faces[:, k], fn)
-    norm = np.linalg.norm(n, axis=1, keepdims=True)
-    return n / np.where(norm > 0, norm, 1.0)
-
-
 def displace(surface: A.Surface, offsets: np.ndarray) -> A.Surface:
     """The surface with each vertex moved ``offsets`` (V,) metres along its normal."""
     V = surface.vertices + offsets[:, None] * surface.vertex_normals
     F = surface.faces
     N = vertex_normals(V, F, surface.vertex_normals)
-    area = 0.5 * float(np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1).sum())
-    return A.Surface(vertices=V, faces=F.copy(), vertex_normals=N, area=area, source="perturbed")
+    return A.Surface(vertices=V, faces=F.copy(), vertex_normals=N, area=surface_area(V, F), source="perturbed")
 
 
 def perturb_surface(surface: A.Surface, amplitude: float, *, seed: int = 0) -> A.Surface:

@@ -71,7 +71,7 @@ def stroke_targets(positions: np.ndarray, normals: np.ndarray, quaternions: np.n
     along −n (Eq. 7), v_d (T, 3) m/s, R_d (T, 3, 3), s (T,) planned arc length (m) and the
     pose index (T,) the step lies after.
     """
-    from .impedance import quat_to_matrix
+    from ..geometry import quat_to_matrix
 
     seg = np.linalg.norm(np.diff(positions, axis=0), axis=1)
     cum = np.concatenate([[0.0], np.cumsum(seg)])
@@ -263,7 +263,8 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
     """Run the whole plan in ``world``; return (_Record, simulated time s, steps)."""
     import pybullet as p
 
-    from .impedance import CartesianImpedance, JointTorquePD, quat_to_matrix
+    from ..geometry import quat_to_matrix
+    from .impedance import CartesianImpedance, JointTorquePD
     from .world import PEN_CONTACT_DAMPING, PEN_CONTACT_STIFFNESS, TUCK, hold_base, reset_state
 
     c, dt = world.client, world.dt
@@ -444,7 +445,7 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
 def _travel(a: np.ndarray, b: np.ndarray, qa: np.ndarray, qb: np.ndarray, dt: float, speed: float = TRAVEL_SPEED):
     """Min-jerk straight move a → b (m) with the pen frame turning from qa to qb (normalised
     linear interpolation): positions (n, 3), velocities (n, 3), frames (n, 3, 3)."""
-    from .impedance import quat_to_matrix
+    from ..geometry import quat_to_matrix
 
     dist = float(np.linalg.norm(b - a))
     qb = qb if float(np.dot(qa, qb)) >= 0 else -qb
@@ -498,18 +499,13 @@ def _ik_step(world, x, R):
     """IK target (7,) for the pen tip at x with frame R, seeded from the current state."""
     import pybullet as p
 
+    from ..geometry import matrix_to_quat
     from .world import solve_ik
 
-    quat = _matrix_to_quat(R)
+    quat = matrix_to_quat(R)
     q, _, _ = solve_ik(world, x, quat, q_seed=np.array([s[0] for s in p.getJointStates(
         world.body, world.arm_joints, physicsClientId=world.client)]), iterations=50)
     return q
-
-
-def _matrix_to_quat(R: np.ndarray) -> np.ndarray:
-    from scipy.spatial.transform import Rotation
-
-    return Rotation.from_matrix(R).as_quat()
 
 
 def _drive_base(world, waypoints: np.ndarray, jpd, step):

@@ -115,18 +115,6 @@ def _robot_defaults(urdf: str | None):
             get("REST_POSTURE", _REST)[-7:], get("JOINT_LOWER", None), get("JOINT_UPPER", None))
 
 
-def orient_faces(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray) -> np.ndarray:
-    """Faces (F, 3) re-wound so that each triangle's geometric normal agrees with its vertex
-    normals (toward the robot): pybullet's concave trimesh collides from the front side."""
-    v = vertices[faces]
-    geometric = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
-    wanted = normals[faces].sum(axis=1)
-    flip = np.einsum("ij,ij->i", geometric, wanted) < 0
-    out = faces.copy()
-    out[flip] = out[flip][:, ::-1]
-    return out
-
-
 def create_world(wall_vertices: np.ndarray, wall_faces: np.ndarray, wall_normals: np.ndarray, *,
                  rate: float = 1000.0, gui: bool = False, urdf: str | None = None) -> World:
     """Connect pybullet and load the robot and the wall.
@@ -184,6 +172,8 @@ def create_world(wall_vertices: np.ndarray, wall_faces: np.ndarray, wall_normals
                              physicsClientId=client)
         p.changeDynamics(body, tip, lateralFriction=PEN_FRICTION, physicsClientId=client)
         pen_length = float(np.linalg.norm(p.getJointInfo(body, tip, physicsClientId=client)[14]))
+
+        from ..geometry import orient_faces
 
         faces = orient_faces(np.asarray(wall_vertices, float), np.asarray(wall_faces, int),
                              np.asarray(wall_normals, float))
@@ -254,7 +244,8 @@ def solve_ik(world: World, position, quaternion, q_seed=None, iterations: int = 
     arm's state is restored afterwards."""
     import pybullet as p
 
-    from .impedance import _quat_matrix, orientation_error, quat_to_matrix
+    from ..geometry import quat_to_matrix
+    from .impedance import orientation_error
 
     c, b = world.client, world.body
     saved = [s[:2] for s in p.getJointStates(b, world.arm_joints, physicsClientId=c)]
@@ -269,7 +260,7 @@ def solve_ik(world: World, position, quaternion, q_seed=None, iterations: int = 
         for j, v in zip(world.arm_joints, q):
             p.resetJointState(b, j, float(v), physicsClientId=c)
         ls = p.getLinkState(b, world.tip, computeForwardKinematics=1, physicsClientId=c)
-        R = _quat_matrix(ls[5])
+        R = quat_to_matrix(ls[5], normalize=False)
         # the pen is round: its roll about its own axis is left free (a 5-D task)
         z_d = R_d[:, 2]
         e_o = orientation_error(R, R_d)

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import EmptyInputError, GeometryError, InputError
+from ..geometry import face_cross, triangle_areas
 from . import mesh as M
 from . import smooth as S
 
@@ -172,7 +173,7 @@ def choose_chart(points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, s
 def _long_or_thin(tri: np.ndarray, limit) -> np.ndarray:
     """(F,) True where a triangle (F, 3, 3) has an edge or circumradius longer than ``limit`` (F,)."""
     lengths = np.linalg.norm(tri[:, [1, 2, 0]] - tri, axis=2)
-    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    area = triangle_areas(tri)
     circumradius = np.prod(lengths, axis=1) / np.maximum(4.0 * area, 1e-300)
     return (lengths.max(axis=1) > limit) | (circumradius > limit)
 
@@ -311,8 +312,7 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
     # one side for everything: PCA normals and the winding both follow the chart's reference
     # direction, then the whole mesh turns toward the viewpoint (never per vertex)
     normals = normals * np.where(np.einsum("ij,ij->i", normals, reference) < 0, -1.0, 1.0)[:, None]
-    tri = vertices[faces]
-    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    cross = face_cross(vertices, faces)
     if np.sum(np.einsum("ij,ij->i", cross, normals[faces].sum(axis=1))) < 0:
         faces = faces[:, ::-1].copy()
     oriented, _ = M.orient_toward(vertices, faces, viewpoint)

@@ -3,12 +3,14 @@
 Convention (SPEC): the pen frame's z axis is ``-normal`` (into the surface), its x axis is
 the surface's horizontal tangent, oriented to the right as seen from the drawing side
 (``x = normalise(world_up x normal)``), and ``y = z x x`` completes a right-handed frame.
-Quaternions are (x, y, z, w), as pybullet and ``scipy.spatial.transform.Rotation`` use them.
+Quaternions are (x, y, z, w), as pybullet uses them; the rotation algebra is in ``ssk_cli.geometry``.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from ..geometry import axis_angle_quat, matrix_to_quat, quat_multiply, quat_to_matrix
 
 WORLD_UP = np.array([0.0, 0.0, 1.0])
 #: below this |world_up x n| (sine of the angle to vertical) the horizontal tangent is undefined
@@ -66,12 +68,10 @@ def pen_frames(normals: np.ndarray, tangent_hint: np.ndarray | None = None) -> n
 
     ``tangent_hint`` (N,3) or (3,): the x direction to use where the normal is vertical.
     """
-    from scipy.spatial.transform import Rotation
-
     n = np.asarray(normals, dtype=float).reshape(-1, 3)
     if len(n) == 0:
         return np.zeros((0, 4))
-    return sign_continuous(Rotation.from_matrix(frame_matrices(n, tangent_hint)).as_quat())
+    return sign_continuous(matrix_to_quat(frame_matrices(n, tangent_hint)))
 
 
 def sign_continuous(quaternions: np.ndarray) -> np.ndarray:
@@ -87,12 +87,10 @@ def sign_continuous(quaternions: np.ndarray) -> np.ndarray:
 
 def pen_axes(quaternions: np.ndarray) -> np.ndarray:
     """The pen-frame z axes (N,3) (pointing into the surface) of quaternions (N,4) (x,y,z,w)."""
-    from scipy.spatial.transform import Rotation
-
     q = np.asarray(quaternions, dtype=float).reshape(-1, 4)
     if len(q) == 0:
         return np.zeros((0, 3))
-    return Rotation.from_quat(q).as_matrix()[:, :, 2]
+    return quat_to_matrix(q)[:, :, 2]
 
 
 def rotate_about_pen_axis(quaternions: np.ndarray, angle: float | np.ndarray) -> np.ndarray:
@@ -100,14 +98,12 @@ def rotate_about_pen_axis(quaternions: np.ndarray, angle: float | np.ndarray) ->
 
     The pen axis stays fixed; useful to pick the wrist angle of an axisymmetric pen.
     """
-    from scipy.spatial.transform import Rotation
-
     q = np.asarray(quaternions, dtype=float).reshape(-1, 4)
     if len(q) == 0:
         return q.copy()
     angles = np.broadcast_to(np.asarray(angle, dtype=float), (len(q),))
-    spin = Rotation.from_rotvec(np.outer(angles, [0.0, 0.0, 1.0]))
-    return (Rotation.from_quat(q) * spin).as_quat()
+    spin = axis_angle_quat(np.array([0.0, 0.0, 1.0]), angles)
+    return quat_multiply(_unit(q), spin)
 
 
 def tilt_pen(quaternions: np.ndarray, tilt: float, azimuth: float = 0.0) -> np.ndarray:
@@ -115,10 +111,13 @@ def tilt_pen(quaternions: np.ndarray, tilt: float, azimuth: float = 0.0) -> np.n
 
     The tilt axis lies in the frame's xy-plane at ``azimuth`` (radians from x).
     """
-    from scipy.spatial.transform import Rotation
-
     q = np.asarray(quaternions, dtype=float).reshape(-1, 4)
     if len(q) == 0:
         return q.copy()
     axis = np.array([np.cos(azimuth), np.sin(azimuth), 0.0])
-    return (Rotation.from_quat(q) * Rotation.from_rotvec(axis * tilt)).as_quat()
+    return quat_multiply(_unit(q), axis_angle_quat(axis, tilt))
+
+
+def _unit(q: np.ndarray) -> np.ndarray:
+    """Quaternions (N,4) scaled to unit length."""
+    return q / np.linalg.norm(q, axis=1, keepdims=True)

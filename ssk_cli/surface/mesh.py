@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import GeometryError, SskWarning
+from ..geometry import face_areas, face_cross, vertex_normals  # noqa: F401  (re-exported: M.face_areas)
 from .. import tolerances as T
 
 
@@ -55,23 +56,6 @@ def bbox_diagonal(vertices: np.ndarray) -> float:
     if len(vertices) == 0:
         return 0.0
     return float(np.linalg.norm(vertices.max(axis=0) - vertices.min(axis=0)))
-
-
-def face_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """(F,) triangle areas."""
-    v = vertices[faces]
-    return 0.5 * np.linalg.norm(np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), axis=1)
-
-
-def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """(V, 3) unit area-weighted normals following the face winding (zero rows stay zero)."""
-    v = vertices[faces]
-    cross = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])  # |cross| = 2 * area
-    normals = np.zeros_like(vertices, dtype=float)
-    for k in range(3):
-        np.add.at(normals, faces[:, k], cross)
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
 
 
 # ----------------------------------------------------------------------------------------
@@ -349,9 +333,8 @@ def orient_toward(vertices: np.ndarray, faces: np.ndarray, viewpoint) -> tuple[n
     """
     normals = vertex_normals(vertices, faces)
     if viewpoint is not None:
-        v = vertices[faces]
-        cross = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])  # area-weighted face normals
-        to_view = np.asarray(viewpoint, dtype=float) - v.mean(axis=1)
+        cross = face_cross(vertices, faces)                     # area-weighted face normals
+        to_view = np.asarray(viewpoint, dtype=float) - vertices[faces].mean(axis=1)
         length = np.linalg.norm(to_view, axis=1, keepdims=True)
         to_view = np.divide(to_view, length, out=np.zeros_like(to_view), where=length > 0)
         if np.sum(np.einsum("ij,ij->i", cross, to_view)) < 0:

@@ -19,6 +19,7 @@ import numpy as np
 from .. import tolerances
 from ..artifacts import UV, Points, Poses
 from ..errors import EmptyInputError, GeometryError, UsageError
+from ..geometry import barycentric, interpolate
 from .frames import pen_frames
 from .unwrap import drawing_side, face_geometry, face_uv_tangents
 
@@ -60,20 +61,6 @@ class UVLocator:
         face = np.asarray(face, dtype=np.int64)
         bary = barycentric(self.uv[self.faces[face]], np.asarray(closest)[:, :2])
         return face, bary, np.sqrt(np.maximum(sq_dist, 0.0))
-
-
-def barycentric(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Barycentric coordinates (N,3) of points (N,2) in triangles (N,3,2), clipped to ≥ 0 and
-    renormalised (the points are meant to lie in, or on the edge of, their triangle)."""
-    a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
-    v0, v1, v2 = b - a, c - a, points - a
-    det = v0[:, 0] * v1[:, 1] - v0[:, 1] * v1[:, 0]
-    safe = np.where(np.abs(det) > 0, det, 1.0)
-    w1 = (v2[:, 0] * v1[:, 1] - v2[:, 1] * v1[:, 0]) / safe
-    w2 = (v0[:, 0] * v2[:, 1] - v0[:, 1] * v2[:, 0]) / safe
-    w = np.clip(np.stack([1.0 - w1 - w2, w1, w2], axis=1), 0.0, None)
-    w[np.abs(det) == 0] = 1.0 / 3.0
-    return w / w.sum(axis=1, keepdims=True)
 
 
 # ----------------------------------------------------------------------------------------
@@ -271,8 +258,8 @@ def _map_points(uv: UV, locator: UVLocator, query_uv: np.ndarray, side: float, f
     """Positions (N,3), normals (N,3), faces (N,), distance to Ω (N,) of UV points (N,2)."""
     face, bary, dist = locator.locate(query_uv)
     corners = uv.faces[face]
-    position = np.einsum("nk,nkd->nd", bary, uv.vertices[corners])
-    normal = np.einsum("nk,nkd->nd", bary, uv.vertex_normals[corners])
+    position = interpolate(bary, corners, uv.vertices)
+    normal = interpolate(bary, corners, uv.vertex_normals)
     length = np.linalg.norm(normal, axis=1)
     weak = length < 1e-6  # opposite vertex normals cancel: use the face's drawing-side normal
     normal[weak] = side * face_normal[face[weak]]

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from ssk_cli.geometry import quat_to_matrix
 from ssk_cli.sim import experiments as E
 from ssk_cli.sim import impedance as I
 from ssk_cli.sim import run as R
@@ -13,12 +14,6 @@ from ssk_cli.sim import world as W
 from ssk_cli.surface.frames import pen_frames
 
 BASE = (0.0, -0.75, np.pi / 2)
-
-
-def test_quat_to_matrix_matches_scipy():
-    q = Rotation.random(20, random_state=4).as_quat()
-    assert np.allclose(I.quat_to_matrix(q), Rotation.from_quat(q).as_matrix(), atol=1e-12)
-    assert np.allclose(I._quat_matrix(q[3]), Rotation.from_quat(q[3]).as_matrix(), atol=1e-12)
 
 
 def test_orientation_error_is_the_rotation_vector_to_the_target():
@@ -49,7 +44,7 @@ def pressed():
 
     wall = E.grid_surface(1.0, 1.0, cells=4)
     quat = pen_frames(np.array([[0.0, -1.0, 0.0]]))[0]
-    R_d = I.quat_to_matrix(quat)
+    R_d = quat_to_matrix(quat)
     out = {}
     for k_axial, depth in ((31.25, 0.08), (100.0, 0.03)):
         w = W.create_world(wall.vertices, wall.faces, wall.vertex_normals)
