@@ -377,6 +377,42 @@ class Plan(Artifact):
             if s[:, 1:3].min() < 0 or s[:, 1:3].max() >= n or np.any(s[:, 2] < s[:, 1]):
                 raise ArtifactError(f"{self.schema}: 'sequence' point ranges are invalid")
 
+    # derived views (computed, never stored)
+    def run_points(self, r: int) -> np.ndarray:
+        """Pose indices (k,) of ``sequence`` row ``r`` in drawing order."""
+        return sequence_run_points(self.sequence[r])
+
+    def runs(self) -> list[np.ndarray]:
+        """Pose indices of every ``sequence`` row in drawing order (one (k,) array per row)."""
+        return [sequence_run_points(row) for row in self.sequence]
+
+    def runs_of_base(self, j: int) -> np.ndarray:
+        """Row numbers (into ``sequence``) of the runs drawn from base pose ``j``, in order."""
+        return np.flatnonzero(self.sequence[:, 0] == j)
+
+    def runs_length(self) -> float:
+        """Pen-down length (m) of the runs in ``sequence``, measured on the poses."""
+        return runs_length(self.sequence, self.poses.position, self.poses.stroke)
+
+
+def sequence_run_points(row) -> np.ndarray:
+    """Pose indices (k,) of one ``sequence`` row (base, first, last, reversed) in drawing order."""
+    idx = np.arange(int(row[1]), int(row[2]) + 1)
+    return idx[::-1] if int(row[3]) else idx
+
+
+def runs_length(sequence: np.ndarray, position: np.ndarray, stroke: np.ndarray) -> float:
+    """Pen-down length (m): the steps between consecutive poses (N, 3) of one stroke (N,) that
+    lie inside a run of ``sequence`` (R, 4); a run never crosses strokes, this also holds if it did."""
+    n = len(position)
+    if n < 2:
+        return 0.0
+    steps = np.linalg.norm(np.diff(position, axis=0), axis=1)
+    in_run = np.zeros(n - 1, dtype=bool)
+    for _, first, last, _ in np.asarray(sequence).reshape(-1, 4):
+        in_run[first:last] = True
+    return float(steps[in_run & (np.diff(stroke) == 0)].sum())
+
 
 @dataclass(kw_only=True)
 class Run(Artifact):

@@ -626,12 +626,7 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
 
     # --- base moves and time ---
     base_path = plan_base_moves(final_bases, wall_tree, reach.base_radius, clearance)
-    steps = np.linalg.norm(np.diff(pos, axis=0), axis=1)
-    same = np.diff(poses.stroke) == 0
-    in_run = np.zeros(n - 1, dtype=bool)
-    for _, f, l, _ in sequence:
-        in_run[f:l] = True
-    pen_down = float(steps[in_run & same].sum())
+    pen_down = A.runs_length(sequence, pos, poses.stroke)
     est = estimate_time(sequence, pos, base_path, q_of if solve is not None else None,
                         base_order, speed_fraction, base_speed, pen_down, up_out, reach.base_radius)
     info.update({

@@ -50,12 +50,6 @@ def point_polyline_distance(points: np.ndarray, polyline: np.ndarray, near: np.n
     return best
 
 
-def run_indices(plan: A.Plan, row) -> np.ndarray:
-    """Pose indices of one ``sequence`` row in drawing order."""
-    idx = np.arange(int(row[1]), int(row[2]) + 1)
-    return idx[::-1] if int(row[3]) else idx
-
-
 def ink_errors(plan: A.Plan, ink: np.ndarray, ink_run: np.ndarray, vertices: np.ndarray, faces: np.ndarray):
     """(ink_point (M,) nearest planned pose, ink_error (M,) metres) for ink (M, 3) drawn in runs
     ``ink_run`` (M,): the distance to the planned run mapped onto the true wall along the normals."""
@@ -67,7 +61,7 @@ def ink_errors(plan: A.Plan, ink: np.ndarray, ink_run: np.ndarray, vertices: np.
     err = np.zeros(len(ink))
     for r in np.unique(ink_run).astype(int):
         sel = np.flatnonzero(ink_run == r)
-        idx = run_indices(plan, plan.sequence[r])
+        idx = plan.run_points(r)
         line = true_path[idx]
         _, near = cKDTree(line).query(ink[sel])
         ink_point[sel] = idx[near]
@@ -92,8 +86,6 @@ def make_run(plan: A.Plan, ink_rows, trace_rows, *, wall_vertices, wall_faces, s
              force_feedback: bool = False) -> A.Run:
     """Assemble the Run artifact and its metrics from the raw ink (x, y, z, f, t, run) and the
     per-step trace (t, f, contact, run, s)."""
-    from .run import plan_length
-
     ink = np.asarray(ink_rows, float).reshape(-1, 6)
     trace = np.asarray(trace_rows, float).reshape(-1, 5)
     ink_point, err = ink_errors(plan, ink[:, :3], ink[:, 5].astype(int), wall_vertices, wall_faces)
@@ -102,7 +94,7 @@ def make_run(plan: A.Plan, ink_rows, trace_rows, *, wall_vertices, wall_faces, s
     nan = float("nan")
     return A.Run(
         ink=ink[:, :3], ink_force=ink[:, 3], ink_time=ink[:, 4], ink_point=ink_point,
-        contact_ratio=contact_ratio(trace, plan_length(plan)),
+        contact_ratio=contact_ratio(trace, plan.runs_length()),
         force_mean=float(f_on.mean()) if f_on.size else 0.0,
         force_std=float(f_on.std()) if f_on.size else 0.0,
         force_max=float(trace[:, 1].max()) if len(trace) else 0.0,

@@ -96,12 +96,6 @@ def stroke_targets(positions: np.ndarray, normals: np.ndarray, quaternions: np.n
     return x, v, R, s, i
 
 
-def _run_points(plan: A.Plan, row) -> np.ndarray:
-    first, last, rev = int(row[1]), int(row[2]), int(row[3])
-    idx = np.arange(first, last + 1)
-    return idx[::-1] if rev else idx
-
-
 def _base_moves(plan: A.Plan):
     """List of (J-index, waypoints (k, 3)) to drive before drawing at each base pose."""
     moves = []
@@ -170,10 +164,10 @@ def check_reach(world, plan: A.Plan, max_per_base: int = 400) -> None:
     pos, quat = plan.poses.position, plan.poses.quaternion
     tol_p, tol_a = 2 * T.IK_POSITION_TOLERANCE, np.radians(2 * T.IK_ANGLE_TOLERANCE_DEG)
     for j, base in enumerate(plan.base_pose):
-        rows = plan.sequence[plan.sequence[:, 0] == j]
+        rows = plan.runs_of_base(j)
         if not len(rows):
             continue
-        idx = np.concatenate([_run_points(plan, r) for r in rows])
+        idx = np.concatenate([plan.run_points(r) for r in rows])
         if len(idx) > max_per_base:
             idx = idx[np.linspace(0, len(idx) - 1, max_per_base).round().astype(int)]
         reset_state(world, base, world.rest)
@@ -279,7 +273,7 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
     jpd = JointTorquePD(world)
     ink_every = max(1, int(round(INK_SPACING / (speed * dt))))
     clock = {"t": 0.0, "steps": 0}
-    total_len = max(plan_length(plan), 1e-9)
+    total_len = max(plan.runs_length(), 1e-9)
     done_len = [0.0]
 
     soft = bool(PEN_CONTACT_STIFFNESS) and SHARE_STIFFNESS
@@ -371,8 +365,8 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
 
     moves = _base_moves(plan)
     for j, base in enumerate(plan.base_pose):
-        rows = [(r_i, r) for r_i, r in enumerate(plan.sequence) if r[0] == j]
-        if not rows:
+        rows = plan.runs_of_base(j)
+        if not len(rows):
             continue
         if j == 0 or clock["steps"] == 0:
             reset_state(world, base, TUCK)
@@ -383,8 +377,8 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
             _drive_base(world, moves[j], jpd, step)
         hold_base(world, base)
         last = None                                   # (far point, quaternion) after the last lift
-        for r_i, row in rows:
-            idx = _run_points(plan, row)
+        for r_i in rows:
+            idx = plan.run_points(r_i)
             P, N, Q = pos[idx], nrm[idx], quat[idx]
             R0, R1 = quat_to_matrix(Q[0]), quat_to_matrix(Q[-1])
             above = P[0] + standoff * N[0]
@@ -535,11 +529,3 @@ def _drive_base(world, waypoints: np.ndarray, jpd, step):
         step()
 
 
-def plan_length(plan: A.Plan) -> float:
-    """Planned pen-down length (m) of every run in ``sequence``."""
-    pos = plan.poses.position
-    total = 0.0
-    for row in plan.sequence:
-        seg = pos[int(row[1]):int(row[2]) + 1]
-        total += float(np.linalg.norm(np.diff(seg, axis=0), axis=1).sum())
-    return total

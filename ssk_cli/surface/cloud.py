@@ -28,6 +28,7 @@ from ..errors import EmptyInputError, GeometryError, InputError
 from ..geometry import face_cross, triangle_areas
 from . import mesh as M
 from . import smooth as S
+from .smooth import pca_normals  # noqa: F401  (re-exported: C.pca_normals)
 
 #: a point whose normal is within this cosine of perpendicular to the chart's projection
 #: direction is "seen edge-on" (about 76 degrees from the direction)
@@ -94,32 +95,6 @@ def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
     counts = np.bincount(label)
     sums = np.column_stack([np.bincount(label, weights=points[:, k]) for k in range(3)])
     return sums / counts[:, None]
-
-
-def pca_normals(points: np.ndarray, neighbors: int = 16, tree=None,
-                project: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Unit normals (N, 3) from the k-NN covariance (smallest eigenvector; sign arbitrary).
-
-    With ``project`` the points are also moved onto their neighbourhood's least-squares plane
-    (a one-step moving-least-squares denoise: the noise along the normal shrinks by about
-    sqrt(k), while the bias on a surface of radius R is only about r^2 / 2R). Returns
-    (normals, points).
-    """
-    from scipy.spatial import cKDTree
-
-    k = int(min(max(neighbors, 3), len(points)))
-    tree = cKDTree(points) if tree is None else tree
-    _, idx = tree.query(points, k=k, workers=-1)
-    nb = points[idx]                                   # (N, k, 3)
-    centroid = nb.mean(axis=1)
-    centred = nb - centroid[:, None, :]
-    cov = np.matmul(centred.transpose(0, 2, 1), centred) / k
-    _, vecs = np.linalg.eigh(cov)                      # ascending eigenvalues
-    normals = vecs[:, :, 0]
-    if project:
-        offset = np.einsum("ni,ni->n", points - centroid, normals)
-        points = points - offset[:, None] * normals
-    return normals, points
 
 
 def _plane_chart(points: np.ndarray):

@@ -164,7 +164,7 @@ def noise_and_strays(points: np.ndarray, tree) -> tuple[float, float, np.ndarray
                                                    weighted=False, residuals=True)
         heights[rows], mean_squares[rows], reach[rows] = height, mean_square, dist[:, -1]
         # and the plain PCA normals of the k nearest, the point itself included (as
-        # ssk_cli.surface.cloud.pca_normals), for the chart and the meshing's edge allowance
+        # pca_normals), for the chart and the meshing's edge allowance
         near = points[idx[:, :k]]
         centred = near - near.mean(axis=1, keepdims=True)
         normals[rows] = np.linalg.eigh(np.matmul(centred.transpose(0, 2, 1), centred))[1][:, :, 0]
@@ -200,6 +200,32 @@ def voxel_centroids(points: np.ndarray, size: float) -> tuple[np.ndarray, np.nda
     return sums / counts[:, None], counts.astype(float), label
 
 
+def pca_normals(points: np.ndarray, neighbors: int = 16, tree=None,
+                project: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Unit normals (N, 3) from the k-NN covariance (smallest eigenvector; sign arbitrary).
+
+    With ``project`` the points are also moved onto their neighbourhood's least-squares plane
+    (a one-step moving-least-squares denoise: the noise along the normal shrinks by about
+    sqrt(k), while the bias on a surface of radius R is only about r^2 / 2R). Returns
+    (normals, points).
+    """
+    from scipy.spatial import cKDTree
+
+    k = int(min(max(neighbors, 3), len(points)))
+    tree = cKDTree(points) if tree is None else tree
+    _, idx = tree.query(points, k=k, workers=-1)
+    nb = points[idx]                                   # (N, k, 3)
+    centroid = nb.mean(axis=1)
+    centred = nb - centroid[:, None, :]
+    cov = np.matmul(centred.transpose(0, 2, 1), centred) / k
+    _, vecs = np.linalg.eigh(cov)                      # ascending eigenvalues
+    normals = vecs[:, :, 0]
+    if project:
+        offset = np.einsum("ni,ni->n", points - centroid, normals)
+        points = points - offset[:, None] * normals
+    return normals, points
+
+
 def smooth_cloud(points: np.ndarray, *, tree=None,
                  radius: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, SmoothReport]:
     """MLS-quadric denoise of a sheet-like cloud.
@@ -221,8 +247,6 @@ def smooth_cloud(points: np.ndarray, *, tree=None,
     report = SmoothReport(noise=noise, strays=int(stray.sum()))
     keep = ~stray
     if not density > 0 or keep.sum() < MIN_NEIGHBOURS:
-        from .cloud import pca_normals
-
         pca = pca_normals(points, tree=tree)[0]
         return np.ones(len(points), dtype=bool), points, pca, pca, report
     sheet_normals = normals[keep]

@@ -118,3 +118,23 @@ def test_atomic_write_leaves_existing_file_on_failure(tmp_path, monkeypatch):
 def test_missing_input_file(tmp_path):
     with pytest.raises(InputError, match="no such file"):
         A.read_bytes(tmp_path / "none.h5")
+
+
+def test_plan_views_decode_runs_and_measure_pen_down_length():
+    from ssk_cli.sim import experiments as E
+
+    surface = E.grid_surface(0.4, 0.4, cells=4)
+    lines = E.line_strokes([((-0.1, 0.0), (0.1, 0.0)), ((0.0, -0.1), (0.0, 0.1))], spacing=0.01)
+    plan = E.single_base_plan(E.poses_on(surface, lines))
+    # two straight 0.2 m strokes on a flat wall: 0.4 m pen-down (analytic)
+    assert plan.runs_length() == pytest.approx(0.4, abs=1e-9)
+    runs = plan.runs()
+    assert [len(r) for r in runs] == [len(lines[0]), len(lines[1])]
+    assert (np.concatenate(runs) == np.arange(len(plan.poses.position))).all()
+    flipped = plan.sequence.copy()
+    flipped[1, 3] = 1
+    assert (A.sequence_run_points(flipped[1]) == runs[1][::-1]).all()
+    assert (plan.runs_of_base(0) == [0, 1]).all()
+    # a run that crossed a stroke boundary would not count the jump between strokes
+    joined = np.array([[0, 0, len(plan.poses.position) - 1, 0]])
+    assert A.runs_length(joined, plan.poses.position, plan.poses.stroke) == pytest.approx(0.4, abs=1e-9)
