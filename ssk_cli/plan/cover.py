@@ -380,21 +380,15 @@ def _stroke_ranges(stroke: np.ndarray) -> np.ndarray:
 # ----------------------------------------------------------------------------------------
 # IK
 def _ik_solver():
-    try:
-        from ..robot import ik
-    except ImportError as exc:
-        raise UsageError(
-            f"verifying reachability needs the IK module ssk_cli.robot.ik ({exc}); "
-            f"pass --no-ik to plan without the check") from None
+    from ..robot import ik
+
     return ik.solve_pen_poses
 
 
 def _ik_options(reach: A.Reach) -> dict:
-    """The robot the reach map was made for: URDF path (None = default robot), pen length, tip."""
-    robot = reach.robot or ""
-    return {"urdf": robot if robot.endswith(".urdf") else None,
-            "pen_length": reach.pen_length if reach.pen_length > 0 else None,
-            "tip": reach.tip_link or "pen_tip"}
+    from ..robot import ik
+
+    return ik.robot_of_reach(reach)
 
 
 # ----------------------------------------------------------------------------------------
@@ -652,12 +646,9 @@ def estimate_time(sequence, positions, base_path, q_of, base_order, fraction, ba
     speed limits, plus pen lifts and the base's drive (turning no faster than lets its rim,
     ``base_radius`` m out, move at ``base_speed``). Without joint solutions (``q_of`` None)
     the pen moves at :func:`timing.nominal_tip_speed`. Returns seconds by part and "total"."""
-    try:
-        from ..robot.model import BASE_YAW_VELOCITY, JOINT_VELOCITY_LIMITS
-        limits, yaw_speed = np.asarray(JOINT_VELOCITY_LIMITS, dtype=float), float(BASE_YAW_VELOCITY)
-    except ImportError:  # KUKA iiwa 7 R800 data sheet: 98, 98, 100, 130, 140, 180, 180 deg/s
-        limits = np.radians([98.0, 98.0, 100.0, 130.0, 140.0, 180.0, 180.0])
-        yaw_speed = 1.0
+    from ..robot.model import BASE_YAW_VELOCITY, JOINT_VELOCITY_LIMITS
+
+    limits, yaw_speed = np.asarray(JOINT_VELOCITY_LIMITS, dtype=float), float(BASE_YAW_VELOCITY)
     yaw_speed = min(yaw_speed, base_speed / max(base_radius, 1e-3))
     tip_speed = timing.nominal_tip_speed(limits, fraction)
     down = up = 0.0

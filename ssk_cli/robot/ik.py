@@ -411,6 +411,15 @@ def solve_pen_poses(base_pose, positions, pen_axes, *, urdf=None, pen_length=Non
                          warm_start=True, prefilter=prefilter)
 
 
+def robot_of_reach(reach) -> dict:
+    """Keyword options (urdf, pen_length, tip) of :func:`solve_pen_poses` for the robot a reach
+    map (an ``artifacts.Reach``) was made for: URDF path (None = default robot), pen length, tip."""
+    robot = reach.robot or ""
+    return {"urdf": robot if robot.endswith(".urdf") else None,
+            "pen_length": reach.pen_length if reach.pen_length > 0 else None,
+            "tip": reach.tip_link or model.TIP_LINK}
+
+
 def forward_kinematics(q, base_pose=(0.0, 0.0, 0.0), *, urdf=None, pen_length=None, tip: str = model.TIP_LINK):
     """World pen-tip positions (N, 3) m and pen axes (N, 3) for arm joints ``q`` (N, n) rad."""
     chain = arm_chain(urdf, pen_length, tip)

@@ -156,35 +156,37 @@ def check_plan(plan: A.Plan) -> None:
                          f"'sequence'; re-plan with 'ssk cover'")
 
 
-def check_reach(world, plan: A.Plan, max_per_base: int = 400) -> None:
-    """IK every planned pose (at most ``max_per_base`` evenly spread per base) from its base pose;
-    raise ReachError naming the base and how many poses are out of reach."""
-    from .world import reset_state, solve_ik
+def unreachable_poses(plan: A.Plan, urdf: str | None = None) -> dict[int, np.ndarray]:
+    """For each base pose j that draws: the pose indices (sorted) of its runs that the robot
+    cannot reach from it. The judge is :func:`ssk_cli.robot.ik.solve_pen_poses`, the IK that
+    ``cover`` verifies with, called as cover calls it (pen along −normal, the plan's seed, the
+    reach map's robot, the tolerances of :mod:`ssk_cli.tolerances`), so both agree."""
+    from ..robot import ik
 
-    pos, quat = plan.poses.position, plan.poses.quaternion
-    tol_p, tol_a = 2 * T.IK_POSITION_TOLERANCE, np.radians(2 * T.IK_ANGLE_TOLERANCE_DEG)
+    options = ik.robot_of_reach(plan.reach)
+    if urdf is not None:
+        options.update(urdf=urdf, pen_length=None)
+    out = {}
     for j, base in enumerate(plan.base_pose):
         rows = plan.runs_of_base(j)
         if not len(rows):
             continue
-        idx = np.concatenate([plan.run_points(r) for r in rows])
-        if len(idx) > max_per_base:
-            idx = idx[np.linspace(0, len(idx) - 1, max_per_base).round().astype(int)]
-        reset_state(world, base, world.rest)
-        q = world.rest
-        bad = 0
-        for i in idx:
-            q_new, err, ang = solve_ik(world, pos[i], quat[i], q_seed=q)
-            if err > tol_p or ang > tol_a:
-                q_new, err, ang = solve_ik(world, pos[i], quat[i], q_seed=world.rest)
-            if err > tol_p or ang > tol_a:
-                bad += 1
-            else:
-                q = q_new
-        if bad:
-            raise ReachError(f"the robot cannot reach {bad} of {len(idx)} checked poses from base pose {j} "
-                             f"(x={base[0]:.3f}, y={base[1]:.3f}, yaw={base[2]:.3f}); re-plan with "
-                             "'ssk cover' using this robot's reach map")
+        idx = np.unique(np.concatenate([plan.run_points(r) for r in rows]))
+        res = ik.solve_pen_poses(base, plan.poses.position[idx], -plan.poses.normal[idx], seed=plan.seed,
+                                 **options)
+        out[j] = idx[~np.asarray(res.ok, dtype=bool)]
+    return out
+
+
+def check_reach(plan: A.Plan, urdf: str | None = None) -> None:
+    """Raise ReachError naming the first base pose with poses out of reach (see :func:`unreachable_poses`)."""
+    for j, bad in unreachable_poses(plan, urdf).items():
+        if bad.size:
+            base = plan.base_pose[j]
+            total = int((plan.point_base == j).sum())
+            raise ReachError(f"the robot cannot reach {bad.size} of {total} poses from base pose {j} "
+                             f"(x={base[0]:.3f}, y={base[1]:.3f}, yaw={base[2]:.3f}), first pose {bad[0]}; "
+                             "re-plan with 'ssk cover' using this robot's reach map")
 
 
 def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PEN_FORCE, speed: float = 0.05,
@@ -234,11 +236,11 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     deviation = 0.0 if wall is model else surface_deviation(model, wall.vertices, wall.faces)
     near = wall_near(wall, plan.poses.position, WALL_MARGIN)  # what pybullet needs (and can hold)
 
+    if check:
+        check_reach(plan, urdf)
     world = create_world(near.vertices, near.faces, near.vertex_normals, rate=rate, gui=gui, urdf=urdf)
     started = time.perf_counter()
     try:
-        if check:
-            check_reach(world, plan)
         standoff = STANDOFF + deviation if clearance is None else float(clearance)
         impedance = ImpedanceGains(**{"k_axial": force / offset, "d_axial": AXIAL_DAMPING, **(gains or {})})
         rec, sim_time, steps = _execute(world, plan, controller, force, speed, offset, standoff, progress, impedance,

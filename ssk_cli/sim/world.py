@@ -1,7 +1,7 @@
 """The pybullet world of a simulated drawing: the mobile robot and the wall as a static mesh.
 
-The robot comes from :mod:`ssk_cli.robot.model` (its URDF, limits and rest posture); joints
-are looked up by name (``base_x``, ``base_y``, ``base_yaw``, ``iiwa_joint_1..7``, link
+The robot comes from :mod:`ssk_cli.robot.model` (its URDF, limits and rest posture, loaded by
+:func:`ssk_cli.robot.model.load_robot`, the one pybullet robot loader); joints are looked up by name (``base_x``, ``base_y``, ``base_yaw``, ``iiwa_joint_1..7``, link
 ``pen_tip``), so any URDF that keeps those names works.
 """
 
@@ -12,20 +12,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import SimulationError
-
-BASE_JOINTS = ("base_x", "base_y", "base_yaw")
-ARM_JOINTS = tuple(f"iiwa_joint_{i}" for i in range(1, 8))
-TIP_LINK = "pen_tip"
+from ..robot import model as M
+from ..robot.model import ARM_JOINTS, BASE_JOINTS, TIP_LINK  # noqa: F401  (the world's joint names)
 
 #: softened pen-tip contact (N/m, N s/m): rigid default contact gives force spikes > 100 N
 PEN_CONTACT_STIFFNESS = 1.0e4
 PEN_CONTACT_DAMPING = 200.0
 PEN_FRICTION = 0.15                      # felt tip on paint, Coulomb coefficient
 
-# published iiwa 7 R800 limits (KUKA spec sheet), used if the robot module does not give them
-_IIWA7_TORQUE = np.array([176.0, 176.0, 110.0, 110.0, 110.0, 40.0, 40.0])
-_IIWA7_VELOCITY = np.radians([98.0, 98.0, 100.0, 130.0, 140.0, 180.0, 180.0])
-_REST = np.array([0.0, 0.5, 0.0, -1.6, 0.0, 1.0, 0.0])
 #: arm folded back for base moves: pen horizontal and forward, tip about 0.42 m ahead of the
 #: base centre and 1.38 m high (iiwa on the default riser), clear of a wall 0.6 m away
 TUCK = np.array([0.0, -0.6, 0.0, -2.05, 0.0, 0.1, 0.0])
@@ -92,29 +86,6 @@ class World:
             p.disconnect(self.client)
 
 
-def _robot_defaults(urdf: str | None):
-    """(urdf, torque limits, velocity limits, rest posture, joint lower, upper) from the robot module."""
-    try:
-        from ..robot import model as M
-    except ImportError:  # the robot stage is not installed in this build
-        if urdf is None:
-            raise SimulationError("the robot model (ssk_cli.robot.model) is not available in this ssk build; "
-                                  "install the full ssk") from None
-        return urdf, _IIWA7_TORQUE, _IIWA7_VELOCITY, _REST, None, None
-
-    def get(name, default):
-        value = getattr(M, name, None)
-        if value is None:
-            return default
-        if isinstance(value, dict):
-            return np.array([value[j] for j in ARM_JOINTS], float)
-        return np.asarray(value, float)
-
-    urdf = urdf or str(getattr(M, "DEFAULT_URDF", ""))
-    return (urdf, get("JOINT_TORQUE_LIMITS", _IIWA7_TORQUE)[-7:], get("JOINT_VELOCITY_LIMITS", _IIWA7_VELOCITY)[-7:],
-            get("REST_POSTURE", _REST)[-7:], get("JOINT_LOWER", None), get("JOINT_UPPER", None))
-
-
 def create_world(wall_vertices: np.ndarray, wall_faces: np.ndarray, wall_normals: np.ndarray, *,
                  rate: float = 1000.0, gui: bool = False, urdf: str | None = None) -> World:
     """Connect pybullet and load the robot and the wall.
@@ -124,7 +95,6 @@ def create_world(wall_vertices: np.ndarray, wall_faces: np.ndarray, wall_normals
     """
     p = import_pybullet()
 
-    urdf, torque, velocity, rest, lower, upper = _robot_defaults(urdf)
     mode = p.DIRECT
     if gui:
         import os
@@ -139,28 +109,18 @@ def create_world(wall_vertices: np.ndarray, wall_faces: np.ndarray, wall_normals
         dt = 1.0 / float(rate)
         p.setPhysicsEngineParameter(fixedTimeStep=dt, numSolverIterations=50, numSubSteps=0,
                                     physicsClientId=client)
-        try:
-            body = p.loadURDF(urdf, [0, 0, 0], useFixedBase=True,
-                              flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
-        except p.error as exc:
-            raise SimulationError(f"cannot load the robot URDF {urdf} ({exc}); check the file") from None
-        names, links, movable = {}, {}, []
-        for j in range(p.getNumJoints(body, physicsClientId=client)):
-            info = p.getJointInfo(body, j, physicsClientId=client)
-            names[info[1].decode()] = j
-            links[info[12].decode()] = j
-            if info[2] != p.JOINT_FIXED:
-                movable.append(j)
-        missing = [n for n in BASE_JOINTS + ARM_JOINTS if n not in names]
-        if missing or TIP_LINK not in links:
-            raise SimulationError(f"the robot URDF {urdf} lacks {', '.join(missing) or TIP_LINK}; "
+        handle = M.load_robot(client, urdf=urdf, flags=p.URDF_USE_INERTIA_FROM_FILE)
+        body, tip, urdf = handle.body, handle.tip_link, str(handle.urdf)
+        names = dict(zip(handle.joint_names, handle.arm_joints))
+        missing = [n for n in ARM_JOINTS if n not in names]
+        if len(handle.base_joints) != len(BASE_JOINTS):
+            missing += list(BASE_JOINTS)
+        if missing:
+            raise SimulationError(f"the robot URDF {urdf} lacks {', '.join(missing)}; "
                                   "use a URDF with the ssk joint names")
-        base_joints = [names[n] for n in BASE_JOINTS]
+        base_joints = list(handle.base_joints)
         arm_joints = [names[n] for n in ARM_JOINTS]
-        if lower is None or upper is None:
-            lim = np.array([p.getJointInfo(body, j, physicsClientId=client)[8:10] for j in arm_joints])
-            lower, upper = lim[:, 0], lim[:, 1]
-        tip = links[TIP_LINK]
+        movable = sorted(base_joints + list(handle.arm_joints))
         # release the default velocity motors of the arm: torque control needs them off
         p.setJointMotorControlArray(body, arm_joints, p.VELOCITY_CONTROL, forces=[0.0] * 7,
                                     physicsClientId=client)
@@ -197,9 +157,9 @@ def create_world(wall_vertices: np.ndarray, wall_faces: np.ndarray, wall_normals
                      arm_joints=arm_joints, movable=movable,
                      arm_dofs=np.array([index[j] for j in arm_joints]),
                      base_dofs=np.array([index[j] for j in base_joints]),
-                     lower=np.asarray(lower, float), upper=np.asarray(upper, float),
-                     velocity_limit=np.asarray(velocity, float), torque_limit=np.asarray(torque, float),
-                     rest=np.asarray(rest, float), dt=dt, pen_length=pen_length, urdf=str(urdf))
+                     lower=M.JOINT_LOWER.copy(), upper=M.JOINT_UPPER.copy(),
+                     velocity_limit=M.JOINT_VELOCITY_LIMITS.copy(), torque_limit=M.JOINT_TORQUE_LIMITS.copy(),
+                     rest=M.REST_POSTURE.copy(), dt=dt, pen_length=pen_length, urdf=urdf)
     except BaseException:
         p.disconnect(client)
         raise
