@@ -225,8 +225,8 @@ def bench_coverage(table: Table):
         @guarded(rows, f"Table IV {kind}")
         def one(kind=kind):
             poses = _tick_poses(kind, grid=grids[kind])
-            g, tg = timed(plan_cover, poses, state["reach"], solver="greedy", universe="surface", seed=0, verify_ik=False)
-            i, ti = timed(plan_cover, poses, state["reach"], solver="ilp", universe="surface", seed=0, verify_ik=False)
+            (g, _), tg = timed(plan_cover, poses, state["reach"], solver="greedy", universe="surface", seed=0, verify_ik=False)
+            (i, _), ti = timed(plan_cover, poses, state["reach"], solver="ilp", universe="surface", seed=0, verify_ik=False)
             v, f = len(poses.surface.vertices), len(poses.surface.faces)
             rows.append((f"Table IV {kind} (V={v}, F={f}): greedy", f"{tg:.2f} s, {g.cover_size} base poses",
                          paper[kind][1], "whole surface inside the slab"))
@@ -255,7 +255,7 @@ def bench_coverage(table: Table):
             res = {}
             for solver in ("greedy", "ilp"):
                 res[solver] = timed(plan_cover, poses, reach_map, solver=solver, universe="drawing", seed=0)
-            (g, tg), (i, ti) = res["greedy"], res["ilp"]
+            ((g, _), tg), ((i, _), ti) = res["greedy"], res["ilp"]
             rows.append((f"Table II {1000 * width:.0f}×500 mm on the curved wall: base poses",
                          f"ILP {len(i.base_pose)} ({ti:.1f} s), greedy {len(g.base_pose)} ({tg:.1f} s)",
                          f"{paper_bases}", f"IK-verified {100 * i.reachable_fraction:.0f} %, seams {i.seams}, "

@@ -69,15 +69,14 @@ def cover(
         if z_hi - z_lo < 0.05:
             z_lo, z_hi = z_lo - 0.025, z_hi + 0.025
         reach_art, _ = cached_reach(z_range=(z_lo, z_hi))
-    report: dict = {}
-    plan = plan_cover(poses_art, reach_art, solver=solver, universe=universe, candidates=candidates, seed=seed,
+    plan, report = plan_cover(poses_art, reach_art, solver=solver, universe=universe, candidates=candidates, seed=seed,
                       time_limit=time_limit, verify_ik=not no_ik, speed_fraction=speed_fraction,
-                      base_speed=base_speed, clearance=clearance, report=report)
+                      base_speed=base_speed, clearance=clearance)
     if solver == "ilp":
-        proof = "optimal" if report.get("optimal") else f"gap {plan.optimality_gap:.0%}, bound {plan.lower_bound}"
-        cover_text = f"ilp cover {report.get('cover_size')} ({proof}; greedy {report.get('greedy_size')})"
+        proof = "optimal" if report.optimal else f"gap {plan.optimality_gap:.0%}, bound {plan.lower_bound}"
+        cover_text = f"ilp cover {report.cover_size} ({proof}; greedy {report.greedy_size})"
     else:
-        cover_text = f"greedy cover {report.get('cover_size')} (bound {plan.lower_bound})"
+        cover_text = f"greedy cover {report.cover_size} (bound {plan.lower_bound})"
     reach_text = "IK not checked" if no_ik else f"reachable {plan.reachable_fraction:.0%}"
     j = len(plan.base_pose)
     summary = (f"{j} base pose{'s' * (j != 1)}, {cover_text}, covered {plan.covered_fraction:.0%}, "

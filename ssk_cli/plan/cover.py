@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -426,26 +426,97 @@ def plan_base_moves(bases: np.ndarray, wall_tree, base_radius: float, clearance:
 
 
 # ----------------------------------------------------------------------------------------
-def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", universe: str = "surface",
-               candidates: int = 2000, seed: int = 0, time_limit: float = 60.0, verify_ik: bool = True,
-               speed_fraction: float = 0.2, base_speed: float = 0.3, clearance: float = BASE_CLEARANCE,
-               facing_deg: float = FACING_DEG, report: dict | None = None) -> A.Plan:
-    """Plan the base poses that draw ``poses`` and split and order the drawing among them.
+# ----------------------------------------------------------------------------------------
+# the planner, phase by phase: universe -> cover -> assign and verify -> order -> time
+@dataclass
+class CoverReport:
+    """Diagnostics of one :func:`plan_cover` run (counts, first-pass IK fraction, timings).
 
-    poses : the drawing poses D′ (world, m) with their surface; reach : the arm's coverage map
-    solver : "greedy" (Algorithm 1) or "ilp" (exact set cover, HiGHS, ``time_limit`` s)
-    universe : "surface" (S′ = the whole wall inside the slab, paper) or "drawing" (the poses)
-    candidates : number of random candidate circles before topping up; seed : their RNG seed
-    verify_ik : check every pose by IK from its base (pen along −normal)
-    speed_fraction : share of the joint speed limits for the time estimate; base_speed : m/s
-    clearance : m, how far the base backs off from the wall before driving
-    report : if a dict, filled with diagnostics (counts, first-pass IK fraction, timings)
-    """
-    import time as _time
+    Also readable as a mapping (``report["cover_size"]``, ``report.get("optimal")``)."""
 
-    from scipy.spatial import cKDTree
+    universe_grid: float = DEDUPE_GRID          # m, S′ dedupe grid actually used
+    universe_points: int = 0                    # S′ points before dedupe
+    universe_unique: int = 0                    # ... after
+    uncoverable_universe: int = 0               # S′ points no candidate covers
+    candidates: int = 0
+    cover_size: int = 0
+    greedy_size: int = 0
+    reduced_rows: int = 0
+    cover_time: float = 0.0                     # s, in the set-cover solver
+    status: str = ""
+    optimal: bool = False
+    base_poses: int = 0
+    added_bases: int = 0
+    seams: int = 0
+    ik_first_pass: float | None = None          # share of poses IK accepted in the first round
+    timing: dict = field(default_factory=dict)  # s by part ("pen_down", "pen_up", "base", "total")
+    time: float = 0.0                           # s, whole planner
 
-    t0 = _time.perf_counter()
+    def __getitem__(self, key: str):
+        return getattr(self, key)
+
+    def get(self, key: str, default=None):
+        return getattr(self, key, default)
+
+
+@dataclass
+class Universe:
+    """The wall in the floor plane and the universe S′ to cover.
+
+    wall_xy (W, 2) m and its KD-tree (for base collisions); pose_nxy (N, 2) unit floor-plane
+    normals of the poses; points (U, 2) m and normals (U, 2) of S′ after deduplication."""
+
+    wall_xy: np.ndarray
+    wall_tree: object
+    pose_nxy: np.ndarray
+    points: np.ndarray
+    normals: np.ndarray
+
+
+@dataclass
+class Cover:
+    """The set cover of S′: chosen bases (J, 3) (x, y, yaw), their circle centres (J, 2),
+    the share of S′ covered and the solver's result."""
+
+    bases: np.ndarray
+    centres: np.ndarray
+    covered_fraction: float
+    result: object
+
+
+@dataclass
+class Assignment:
+    """Bases (J, 3) and centres (J, 2) after repair, the stroke pieces (P, 3) = (base, first,
+    last), seams, each pose's base (N,), the IK joints q_of[(base, pose)] (7,), and the share of
+    poses IK-verified from their base (0 when IK was not run)."""
+
+    bases: np.ndarray
+    centres: np.ndarray
+    pieces: np.ndarray
+    seams: int
+    point_base: np.ndarray
+    q_of: dict
+    reachable_fraction: float
+    added_bases: int = 0
+    ik_first_pass: float | None = None
+
+
+@dataclass
+class Ordering:
+    """Bases in execution order (J', 3), their indices into the assignment's bases (J',), the
+    sequence (R, 4), each pose's new base index (N,), pen-up travel before/after ordering (m)."""
+
+    bases: np.ndarray
+    base_order: np.ndarray
+    sequence: np.ndarray
+    point_base: np.ndarray
+    pen_up_input: float
+    pen_up: float
+
+
+def check_cover_options(poses: A.Poses, reach: A.Reach, *, solver: str, universe: str, candidates: int,
+                        speed_fraction: float, base_speed: float) -> None:
+    """Raise UsageError / ReachError / EmptyInputError for options or inputs the planner cannot use."""
     if solver not in ("greedy", "ilp"):
         raise UsageError(f"--solver must be 'greedy' or 'ilp', got '{solver}'")
     if universe not in ("surface", "drawing"):
@@ -462,17 +533,19 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     if reach.coverage_radius <= 0 or reach.base_radius <= 0:
         raise ReachError(f"the reach map has no coverage circle (radius {reach.coverage_radius} m); "
                          f"recompute it with ssk reach")
-    n = len(poses.position)
-    if n == 0:
+    if len(poses.position) == 0:
         raise EmptyInputError("the poses artifact holds no poses: nothing to plan; place a drawing first")
     check_heights(poses, reach)
-    rng = np.random.default_rng(seed)
-    info = report if report is not None else {}
 
-    # --- the wall in the floor plane (for collisions) and the universe S′ ---
+
+def build_universe(poses: A.Poses, reach: A.Reach, universe: str, report: CoverReport) -> Universe:
+    """Phase 1: the wall's floor-plane samples and S′ ("surface": the wall inside the reach slab
+    and the poses; "drawing": the poses), deduplicated on a grid that doubles until S′ holds at
+    most MAX_UNIVERSE points."""
+    from scipy.spatial import cKDTree
+
     surf_pts, surf_n = surface_samples(poses.surface)
     wall_xy, _, _ = dedupe_xy(np.vstack([surf_pts[:, :2], poses.position[:, :2]]))
-    wall_tree = cKDTree(wall_xy)
     pose_nxy = _unit_xy(poses.normal)
     if universe == "surface":
         z = surf_pts[:, 2]
@@ -486,12 +559,18 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     while len(s_xy) > MAX_UNIVERSE:
         grid *= 2
         s_xy, s_n, _ = dedupe_xy(u_xy, u_n, grid)
-    info["universe_grid"] = grid
-    info["universe_points"] = int(len(u_xy))
-    info["universe_unique"] = int(len(s_xy))
+    report.universe_grid, report.universe_points, report.universe_unique = grid, int(len(u_xy)), int(len(s_xy))
+    return Universe(wall_xy=wall_xy, wall_tree=cKDTree(wall_xy), pose_nxy=pose_nxy, points=s_xy, normals=s_n)
 
-    # --- Algorithm 1 candidates and the set cover ---
-    cands, uncovered = candidates_covering(s_xy, s_n, wall_tree, reach, candidates, rng, facing_deg=facing_deg)
+
+def choose_cover(universe: Universe, reach: A.Reach, *, solver: str, candidates: int, rng, time_limit: float,
+                 seed: int, facing_deg: float, report: CoverReport) -> Cover:
+    """Phase 2: Algorithm 1's candidate circles over S′ and the set cover ("greedy" or "ilp")."""
+    import time as _time
+
+    s_xy = universe.points
+    cands, uncovered = candidates_covering(s_xy, universe.normals, universe.wall_tree, reach, candidates, rng,
+                                           facing_deg=facing_deg)
     coverable = np.setdiff1d(np.arange(len(s_xy)), uncovered)
     if coverable.size == 0:
         raise ReachError("no collision-free base pose reaches any point of the wall: the coverage circle "
@@ -502,105 +581,149 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     cands_c = Candidates(cands.centre, cands.base, [remap[m] for m in cands.members])
     t_cover = _time.perf_counter()
     chosen, result = solve_cover(cands_c, coverable.size, solver, time_limit=time_limit, seed=seed)
-    info["cover_time"] = _time.perf_counter() - t_cover
-    info["candidates"] = len(cands.members)
-    info["cover_size"] = len(chosen)
-    info["greedy_size"] = len(setcover.greedy_cover(cands_c.matrix(coverable.size))) if solver == "ilp" else len(chosen)
-    info["reduced_rows"] = result.extra.get("rows", 0)
-    bases = cands.base[chosen]
-    cover_pose = bases.copy()
-    centres = cands.centre[chosen]
-    covered_fraction = coverable.size / len(s_xy)
+    report.cover_time = _time.perf_counter() - t_cover
+    report.candidates = len(cands.members)
+    report.cover_size = len(chosen)
+    report.greedy_size = len(setcover.greedy_cover(cands_c.matrix(coverable.size))) if solver == "ilp" \
+        else len(chosen)
+    report.reduced_rows = result.extra.get("rows", 0)
+    report.uncoverable_universe = int(uncovered.size)
+    report.status, report.optimal = result.status, result.optimal
+    return Cover(bases=cands.base[chosen], centres=cands.centre[chosen],
+                 covered_fraction=coverable.size / len(s_xy), result=result)
 
-    # --- drawing poses: geometric coverage, then stroke assignment with IK repair ---
-    def coverage_of(b, c):
-        cov = np.column_stack([covered_mask(poses.position[:, :2], pose_nxy, bb, cc, reach, facing_deg)
-                               for bb, cc in zip(b, c)]) if len(b) else np.zeros((n, 0), bool)
-        marg = reach.coverage_radius - np.linalg.norm(poses.position[:, None, :2] - c[None], axis=2) \
-            if len(b) else np.zeros((n, 0))
-        return cov, marg
 
-    drawable, margin = coverage_of(bases, centres)
-    added_bases = 0
-    ranges = _stroke_ranges(poses.stroke)
+def coverage_of(poses: A.Poses, pose_nxy: np.ndarray, bases: np.ndarray, centres: np.ndarray, reach: A.Reach,
+                facing_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """(drawable (N, J) bool, margin (N, J) m): which poses each base's circle covers, and how
+    far inside the circle each pose lies."""
+    n = len(poses.position)
+    if not len(bases):
+        return np.zeros((n, 0), bool), np.zeros((n, 0))
+    cov = np.column_stack([covered_mask(poses.position[:, :2], pose_nxy, b, c, reach, facing_deg)
+                           for b, c in zip(bases, centres)])
+    marg = reach.coverage_radius - np.linalg.norm(poses.position[:, None, :2] - centres[None], axis=2)
+    return cov, marg
+
+
+def bases_for_orphans(poses: A.Poses, orphans: np.ndarray, universe: Universe, reach: A.Reach, *,
+                      candidates: int, rng, facing_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """New bases (K, 3) and centres (K, 2) covering poses no base draws: Algorithm 1 again on
+    those poses only (K = 0 when no candidate reaches any of them)."""
+    o_xy, o_n, _ = dedupe_xy(poses.position[orphans, :2], universe.pose_nxy[orphans])
+    extra, missing = candidates_covering(o_xy, o_n, universe.wall_tree, reach, max(candidates // 4, 64), rng,
+                                         facing_deg=facing_deg)
+    ok_pts = np.setdiff1d(np.arange(len(o_xy)), missing)
+    if ok_pts.size == 0:
+        return np.zeros((0, 3)), np.zeros((0, 2))
+    rm = -np.ones(len(o_xy), dtype=np.int64)
+    rm[ok_pts] = np.arange(ok_pts.size)
+    sub = Candidates(extra.centre, extra.base, [rm[m][rm[m] >= 0] for m in extra.members])
+    keep = [k for k, m in enumerate(sub.members) if m.size]
+    sub = Candidates(sub.centre[keep], sub.base[keep], [sub.members[k] for k in keep])
+    pick = setcover.greedy_cover(sub.matrix(ok_pts.size))
+    return sub.base[pick], sub.centre[pick]
+
+
+def verify_by_ik(poses: A.Poses, bases: np.ndarray, point_base: np.ndarray, todo: np.ndarray, solve,
+                 ik_options: dict, seed: int) -> tuple[np.ndarray, dict]:
+    """IK-check poses ``todo`` (T,) from their bases ``point_base`` (N,), pen along −normal, by
+    ``solve`` (:func:`ssk_cli.robot.ik.solve_pen_poses`, the one reachability judge). Returns
+    (ok (T,) bool, joints {(base, pose): q (7,)} of the poses accepted)."""
+    ok_all = np.zeros(len(todo), dtype=bool)
+    q_of = {}
+    for b in np.unique(point_base[todo]):
+        sel = np.flatnonzero(point_base[todo] == b)
+        idx = todo[sel]
+        res = solve(bases[b], poses.position[idx], -poses.normal[idx], seed=seed, **ik_options)
+        ok = np.asarray(res.ok, dtype=bool)
+        ok_all[sel] = ok
+        for i, qq in zip(idx[ok], np.asarray(res.q)[ok]):
+            q_of[(int(b), int(i))] = qq
+    return ok_all, q_of
+
+
+def _point_base(pieces: np.ndarray, n: int) -> np.ndarray:
+    point_base = np.full(n, -1, dtype=np.int64)
+    for b, f, l in pieces:
+        point_base[f:l + 1] = b
+    return point_base
+
+
+def assign_and_verify(poses: A.Poses, reach: A.Reach, universe: Universe, cover: Cover, *, candidates: int, rng,
+                      seed: int, facing_deg: float, solve, ik_options: dict) -> Assignment:
+    """Phase 3: split the strokes among the bases; with ``solve`` (an IK, or None) verify every
+    pose from its base, drop the failures from that base and reassign, adding bases (Algorithm
+    1 on the orphans) for poses no base draws, for at most MAX_REPAIR_ROUNDS rounds; then join
+    seams where a neighbouring base can draw one more pose."""
+    n = len(poses.position)
+    bases, centres = cover.bases, cover.centres
+    drawable, margin = coverage_of(poses, universe.pose_nxy, bases, centres, reach, facing_deg)
     verified = np.zeros_like(drawable)      # IK succeeded for (pose, base)
-    q_of = {}                               # (base, pose) -> (7,) joints
-    first_pass = None
-    solve = _ik_solver() if verify_ik else None
-    ik_options = _ik_options(reach)
+    ranges = _stroke_ranges(poses.stroke)
+    q_of, first_pass, added = {}, None, 0
     for round_ in range(MAX_REPAIR_ROUNDS + 1):
         orphans = np.flatnonzero(~drawable.any(axis=1))
         if orphans.size:
             if round_ == MAX_REPAIR_ROUNDS:
                 break
-            # add bases: Algorithm 1 again on the orphaned poses only
-            o_xy, o_n, _ = dedupe_xy(poses.position[orphans, :2], pose_nxy[orphans])
-            extra, missing = candidates_covering(o_xy, o_n, wall_tree, reach, max(candidates // 4, 64), rng,
-                                                 facing_deg=facing_deg)
-            ok_pts = np.setdiff1d(np.arange(len(o_xy)), missing)
-            if ok_pts.size == 0:
+            new_b, new_c = bases_for_orphans(poses, orphans, universe, reach, candidates=candidates, rng=rng,
+                                             facing_deg=facing_deg)
+            if not len(new_b):
                 break
-            rm = -np.ones(len(o_xy), dtype=np.int64)
-            rm[ok_pts] = np.arange(ok_pts.size)
-            sub = Candidates(extra.centre, extra.base, [rm[m][rm[m] >= 0] for m in extra.members])
-            keep = [k for k, m in enumerate(sub.members) if m.size]
-            sub = Candidates(sub.centre[keep], sub.base[keep], [sub.members[k] for k in keep])
-            pick = setcover.greedy_cover(sub.matrix(ok_pts.size))
-            bases = np.vstack([bases, sub.base[pick]])
-            centres = np.vstack([centres, sub.centre[pick]])
-            added_bases += len(pick)
-            new_cov, new_marg = coverage_of(sub.base[pick], sub.centre[pick])
-            drawable = np.hstack([drawable, new_cov])
-            margin = np.hstack([margin, new_marg])
+            bases, centres, added = np.vstack([bases, new_b]), np.vstack([centres, new_c]), added + len(new_b)
+            new_cov, new_marg = coverage_of(poses, universe.pose_nxy, new_b, new_c, reach, facing_deg)
+            drawable, margin = np.hstack([drawable, new_cov]), np.hstack([margin, new_marg])
             verified = np.hstack([verified, np.zeros_like(new_cov)])
             continue
-        pieces, seams = assign_strokes(ranges, drawable, margin)
         if solve is None:
             break
-        point_base = np.full(n, -1, dtype=np.int64)
-        for b, f, l in pieces:
-            point_base[f:l + 1] = b
+        pieces, _ = assign_strokes(ranges, drawable, margin)
+        point_base = _point_base(pieces, n)
         todo = np.flatnonzero(~verified[np.arange(n), point_base])
         if todo.size == 0:
             break
-        failed = 0
-        for b in np.unique(point_base[todo]):
-            idx = todo[point_base[todo] == b]
-            res = solve(bases[b], poses.position[idx], -poses.normal[idx], seed=seed, **ik_options)
-            ok = np.asarray(res.ok, dtype=bool)
-            verified[idx[ok], b] = True
-            drawable[idx[~ok], b] = False
-            failed += int((~ok).sum())
-            for i, qq in zip(idx[ok], np.asarray(res.q)[ok]):
-                q_of[(int(b), int(i))] = qq
+        ok, found = verify_by_ik(poses, bases, point_base, todo, solve, ik_options, seed)
+        verified[todo[ok], point_base[todo[ok]]] = True
+        drawable[todo[~ok], point_base[todo[~ok]]] = False
+        q_of.update(found)
         if first_pass is None:
-            first_pass = 1.0 - failed / n
-        if failed == 0:
+            first_pass = 1.0 - int((~ok).sum()) / n
+        if ok.all():
             break
-    orphans = np.flatnonzero(~drawable.any(axis=1))
-    if orphans.size:
-        where = poses.position[orphans]
-        raise ReachError(
-            f"{orphans.size} of {n} poses cannot be drawn from any collision-free base pose "
-            f"(first at pose {orphans[0]}, x={where[0, 0]:.3f} y={where[0, 1]:.3f} z={where[0, 2]:.3f} m; "
-            f"heights {where[:, 2].min():.2f}..{where[:, 2].max():.2f} m); the arm cannot reach them with "
-            f"the pen perpendicular to the wall: move the drawing or use a robot with more reach")
+    _refuse_orphans(poses, drawable)
     pieces, seams = assign_strokes(ranges, drawable, margin)
-    point_base = np.full(n, -1, dtype=np.int64)
-    for b, f, l in pieces:
-        point_base[f:l + 1] = b
-    reach_fraction = float(np.mean(verified[np.arange(n), point_base])) if solve is not None else 0.0
-    if solve is not None and not np.all(verified[np.arange(n), point_base]):
-        bad = np.flatnonzero(~verified[np.arange(n), point_base])
+    point_base = _point_base(pieces, n)
+    mine = verified[np.arange(n), point_base]
+    if solve is not None and not np.all(mine):
+        bad = np.flatnonzero(~mine)
         raise ReachError(f"{bad.size} of {n} poses failed IK from every base that covers them (first at pose "
                          f"{bad[0]}); the reach map is optimistic for this wall: recompute it with a smaller "
                          f"--cone or a larger --safety")
     pieces = bridge_seams(pieces, poses, bases, drawable, verified, q_of, solve, seed,
                           ik_options if solve is not None else {})
+    return Assignment(bases=bases, centres=centres, pieces=pieces, seams=seams, point_base=point_base, q_of=q_of,
+                      reachable_fraction=float(np.mean(mine)) if solve is not None else 0.0, added_bases=added,
+                      ik_first_pass=first_pass)
 
-    # --- drop unused bases, order bases along the wall, runs within each base ---
+
+def _refuse_orphans(poses: A.Poses, drawable: np.ndarray) -> None:
+    orphans = np.flatnonzero(~drawable.any(axis=1))
+    if orphans.size:
+        where = poses.position[orphans]
+        raise ReachError(
+            f"{orphans.size} of {len(drawable)} poses cannot be drawn from any collision-free base pose "
+            f"(first at pose {orphans[0]}, x={where[0, 0]:.3f} y={where[0, 1]:.3f} z={where[0, 2]:.3f} m; "
+            f"heights {where[:, 2].min():.2f}..{where[:, 2].max():.2f} m); the arm cannot reach them with "
+            f"the pen perpendicular to the wall: move the drawing or use a robot with more reach")
+
+
+def order_plan(poses: A.Poses, assignment: Assignment, wall_xy: np.ndarray) -> Ordering:
+    """Phase 4: drop bases that draw nothing, order the rest along the wall and each base's runs
+    for short pen-up travel."""
+    pieces, bases = assignment.pieces, assignment.bases
     used = np.unique(pieces[:, 0])
-    base_order = used[order_mod.order_bases(centres[used], wall_xy)]
+    base_order = used[order_mod.order_bases(assignment.centres[used], wall_xy)]
     new_index = -np.ones(len(bases), dtype=np.int64)
     new_index[base_order] = np.arange(len(base_order))
     pos = poses.position
@@ -614,30 +737,61 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         up_out += order_mod.pen_up_length(starts, ends, o, r)
         for k in o:
             sequence.append((new_index[b], mine[k, 1], mine[k, 2], int(r[k])))
-    sequence = np.array(sequence, dtype=np.int64).reshape(-1, 4)
-    final_bases = bases[base_order]
-    point_base = new_index[point_base]
+    return Ordering(bases=bases[base_order], base_order=base_order,
+                    sequence=np.array(sequence, dtype=np.int64).reshape(-1, 4),
+                    point_base=new_index[assignment.point_base], pen_up_input=float(up_in), pen_up=float(up_out))
 
-    # --- base moves and time ---
-    base_path = plan_base_moves(final_bases, wall_tree, reach.base_radius, clearance)
-    pen_down = A.runs_length(sequence, pos, poses.stroke)
-    est = estimate_time(sequence, pos, base_path, q_of if solve is not None else None,
-                        base_order, speed_fraction, base_speed, pen_down, up_out, reach.base_radius)
-    info.update({
-        "base_poses": len(final_bases), "added_bases": added_bases, "seams": seams,
-        "ik_first_pass": first_pass, "time": _time.perf_counter() - t0, "status": result.status,
-        "optimal": result.optimal, "uncoverable_universe": int(uncovered.size), "timing": est,
-    })
+
+def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", universe: str = "surface",
+               candidates: int = 2000, seed: int = 0, time_limit: float = 60.0, verify_ik: bool = True,
+               speed_fraction: float = 0.2, base_speed: float = 0.3, clearance: float = BASE_CLEARANCE,
+               facing_deg: float = FACING_DEG) -> tuple[A.Plan, CoverReport]:
+    """Plan the base poses that draw ``poses`` and split and order the drawing among them.
+
+    poses : the drawing poses D′ (world, m) with their surface; reach : the arm's coverage map
+    solver : "greedy" (Algorithm 1) or "ilp" (exact set cover, HiGHS, ``time_limit`` s)
+    universe : "surface" (S′ = the whole wall inside the slab, paper) or "drawing" (the poses)
+    candidates : number of random candidate circles before topping up; seed : their RNG seed
+    verify_ik : check every pose by IK from its base (pen along −normal)
+    speed_fraction : share of the joint speed limits for the time estimate; base_speed : m/s
+    clearance : m, how far the base backs off from the wall before driving
+    Returns the plan and a :class:`CoverReport`. The phases: :func:`build_universe` →
+    :func:`choose_cover` → :func:`assign_and_verify` → :func:`order_plan` → time
+    (:func:`plan_base_moves`, :func:`estimate_time`).
+    """
+    import time as _time
+
+    t0 = _time.perf_counter()
+    check_cover_options(poses, reach, solver=solver, universe=universe, candidates=candidates,
+                        speed_fraction=speed_fraction, base_speed=base_speed)
+    rng = np.random.default_rng(seed)
+    report = CoverReport()
+    space = build_universe(poses, reach, universe, report)
+    cover = choose_cover(space, reach, solver=solver, candidates=candidates, rng=rng, time_limit=time_limit,
+                         seed=seed, facing_deg=facing_deg, report=report)
+    solve = _ik_solver() if verify_ik else None
+    assignment = assign_and_verify(poses, reach, space, cover, candidates=candidates, rng=rng, seed=seed,
+                                   facing_deg=facing_deg, solve=solve,
+                                   ik_options=_ik_options(reach) if verify_ik else {})
+    ordering = order_plan(poses, assignment, space.wall_xy)
+    base_path = plan_base_moves(ordering.bases, space.wall_tree, reach.base_radius, clearance)
+    pen_down = A.runs_length(ordering.sequence, poses.position, poses.stroke)
+    est = estimate_time(ordering.sequence, poses.position, base_path, assignment.q_of if verify_ik else None,
+                        ordering.base_order, speed_fraction, base_speed, pen_down, ordering.pen_up,
+                        reach.base_radius)
+    report.base_poses, report.added_bases, report.seams = len(ordering.bases), assignment.added_bases, assignment.seams
+    report.ik_first_pass, report.timing = assignment.ik_first_pass, est
+    result = cover.result
     plan = A.Plan(
-        base_pose=final_bases, point_base=point_base, sequence=sequence, poses=poses, reach=reach,
-        solver=solver, universe=universe, seed=int(seed), covered_fraction=float(covered_fraction),
-        reachable_fraction=reach_fraction, pen_down_length=pen_down, pen_up_length=float(up_out),
-        estimated_time=float(est["total"]), base_path=base_path,
-        optimality_gap=float(result.gap),
-        lower_bound=int(result.lower_bound), seams=int(seams), pen_up_length_input=float(up_in),
-        cover_size=int(info["cover_size"]), greedy_size=int(info["greedy_size"]), cover_pose=cover_pose,
+        base_pose=ordering.bases, point_base=ordering.point_base, sequence=ordering.sequence, poses=poses,
+        reach=reach, solver=solver, universe=universe, seed=int(seed), covered_fraction=float(cover.covered_fraction),
+        reachable_fraction=assignment.reachable_fraction, pen_down_length=pen_down, pen_up_length=ordering.pen_up,
+        estimated_time=float(est["total"]), base_path=base_path, optimality_gap=float(result.gap),
+        lower_bound=int(result.lower_bound), seams=int(assignment.seams), pen_up_length_input=ordering.pen_up_input,
+        cover_size=int(report.cover_size), greedy_size=int(report.greedy_size), cover_pose=cover.bases.copy(),
     )
-    return plan.validate()
+    report.time = _time.perf_counter() - t0
+    return plan.validate(), report
 
 
 def estimate_time(sequence, positions, base_path, q_of, base_order, fraction, base_speed,

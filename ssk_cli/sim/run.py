@@ -243,8 +243,9 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     try:
         standoff = STANDOFF + deviation if clearance is None else float(clearance)
         impedance = ImpedanceGains(**{"k_axial": force / offset, "d_axial": AXIAL_DAMPING, **(gains or {})})
-        rec, sim_time, steps = _execute(world, plan, controller, force, speed, offset, standoff, progress, impedance,
-                                        force_feedback)
+        rec, sim_time, steps = Execution(world, plan, controller=controller, force=force, speed=speed, offset=offset,
+                                         standoff=standoff, gains=impedance, force_feedback=force_feedback,
+                                         progress=progress).run()
     finally:
         world.close()
     wall_time = time.perf_counter() - started
@@ -255,187 +256,247 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
                        force_feedback=force_feedback and controller == "impedance")
 
 
-def _execute(world, plan, controller, force, speed, offset, standoff, progress, gains, force_feedback=True):
-    """Run the whole plan in ``world``; return (_Record, simulated time s, steps)."""
-    import pybullet as p
+class Execution:
+    """One plan executed in a :class:`~ssk_cli.sim.world.World`: the simulated clock, the pen's
+    contact state and the record of ink and force, with one method per kind of motion.
 
-    from ..geometry import quat_to_matrix
-    from .impedance import CartesianImpedance, JointTorquePD
-    from .world import PEN_CONTACT_DAMPING, PEN_CONTACT_STIFFNESS, TUCK, hold_base, reset_state
+    pybullet is reached only through the world's methods (``step``, ``tip_contacts``,
+    ``servo_arm``, ...) and the controllers. ``controller`` "impedance" or "position"; ``force``
+    N; ``speed`` m/s along the path; ``offset`` m (γz of Eq. 7; the position servo presses only
+    force / contact stiffness); ``standoff`` m pen-up clearance; ``gains`` ImpedanceGains;
+    ``progress`` callable(fraction) or None.
+    """
 
-    c, dt = world.client, world.dt
-    if controller == "position":
+    def __init__(self, world, plan: A.Plan, *, controller: str, force: float, speed: float, offset: float,
+                 standoff: float, gains, force_feedback: bool = True, progress=None):
+        from .impedance import CartesianImpedance, JointTorquePD
+        from .world import PEN_CONTACT_STIFFNESS
+
+        self.world, self.plan, self.controller = world, plan, controller
+        self.force, self.speed, self.standoff, self.progress = force, speed, standoff, progress
         # a stiff servo presses only as deep as the pen's contact spring needs for the force on
         # the *model*: the best a position controller can be tuned to (the impedance offset,
         # centimetres, would drive the pen through the wall)
-        offset = force / PEN_CONTACT_STIFFNESS
-    pos, nrm, quat = plan.poses.position, plan.poses.normal, plan.poses.quaternion
-    rec = _Record()
-    imp = CartesianImpedance(world, gains)
-    jpd = JointTorquePD(world)
-    ink_every = max(1, int(round(INK_SPACING / (speed * dt))))
-    clock = {"t": 0.0, "steps": 0}
-    total_len = max(plan.runs_length(), 1e-9)
-    done_len = [0.0]
+        self.offset = force / PEN_CONTACT_STIFFNESS if controller == "position" else offset
+        self.dt = world.dt
+        self.rec = _Record()
+        self.imp = CartesianImpedance(world, gains)
+        self.jpd = JointTorquePD(world)
+        self.k_axial = gains.k_axial
+        self.feedback = force_feedback and controller == "impedance"
+        self.ink_every = max(1, int(round(INK_SPACING / (speed * self.dt))))
+        self.ik_every = max(1, int(round(0.005 / self.dt)))   # position baseline: IK every 5 ms
+        self.soft = bool(PEN_CONTACT_STIFFNESS) and SHARE_STIFFNESS
+        self.t, self.steps = 0.0, 0
+        self.contacts, self.contact_force, self.contact_point = 1, 0.0, None
+        self.travelling, self.smear = False, 0
+        self.total_length, self.done_length = max(plan.runs_length(), 1e-9), 0.0
 
-    soft = bool(PEN_CONTACT_STIFFNESS) and SHARE_STIFFNESS
-    touch = {"n": 1, "force": 0.0, "where": None, "travel": False, "smear": 0}
+    # --- one physics step and what the pen touches ---
+    def step(self) -> None:
+        from .world import PEN_CONTACT_DAMPING, PEN_CONTACT_STIFFNESS
 
-    def step():
-        p.stepSimulation(physicsClientId=c)
-        clock["t"] += dt
-        clock["steps"] += 1
-        best, total, n = None, 0.0, 0
-        for cp in p.getContactPoints(world.body, world.wall, world.tip, -1, physicsClientId=c):
-            if cp[8] <= CONTACT_GAP and cp[9] > 0.0:
-                total += cp[9]
-                n += 1
-                if best is None or cp[9] > best[1]:
-                    best = (cp[6], cp[9])
-        touch["force"], touch["where"] = total, (best[0] if best else None)
-        if touch["travel"] and total > CONTACT_FORCE:
-            touch["smear"] += 1                       # the pen touched the wall while moving pen-up
+        w = self.world
+        w.step()
+        self.t += self.dt
+        self.steps += 1
+        total, n, where = w.tip_contacts(CONTACT_GAP)
+        self.contact_force, self.contact_point = total, where
+        if self.travelling and total > CONTACT_FORCE:
+            self.smear += 1                       # the pen touched the wall while moving pen-up
         # one pen, one spring: where the tip touches several triangles at once (near a mesh
         # edge or vertex) pybullet's soft contact adds a spring per triangle; share the pen's
         # stiffness among them so the mesh's triangulation does not multiply the force
         n = max(n, 1)
-        if soft and n != touch["n"]:
-            p.changeDynamics(world.body, world.tip, contactStiffness=PEN_CONTACT_STIFFNESS / n,
-                             contactDamping=PEN_CONTACT_DAMPING / n, physicsClientId=c)
-            touch["n"] = n
+        if self.soft and n != self.contacts:
+            w.set_tip_contact(PEN_CONTACT_STIFFNESS / n, PEN_CONTACT_DAMPING / n)
+            self.contacts = n
 
-    def contact():
-        return touch["force"], touch["where"]
-
-    def joint_move(q_from, q_to, base):
+    # --- motions ---
+    def joint_move(self, q_from: np.ndarray, q_to: np.ndarray) -> None:
+        """Min-jerk joint-space move (7,) → (7,) rad at half the velocity limits, then settle 0.2 s."""
+        dt = self.dt
         dq = np.abs(q_to - q_from)
-        duration = max(0.4, float(np.max(1.875 * dq / (0.5 * world.velocity_limit))))
+        duration = max(0.4, float(np.max(1.875 * dq / (0.5 * self.world.velocity_limit))))
         n = max(1, int(round(duration / dt)))
         s, ds = _min_jerk(n)
         tau = np.arange(1, n + 1) / n
         dds = 60 * tau - 180 * tau ** 2 + 120 * tau ** 3
         d = q_to - q_from
-        jpd.start()
-        touch["travel"] = True
+        self.jpd.start()
+        self.travelling = True
         for k in range(n):
-            jpd.step(q_from + s[k] * d, ds[k] / duration * d, dds[k] / duration ** 2 * d)
-            step()
+            self.jpd.step(q_from + s[k] * d, ds[k] / duration * d, dds[k] / duration ** 2 * d)
+            self.step()
         for _ in range(int(0.2 / dt)):
-            jpd.step(q_to, np.zeros(7), np.zeros(7))
-            step()
-        touch["travel"] = False
+            self.jpd.step(q_to, np.zeros(7), np.zeros(7))
+            self.step()
+        self.travelling = False
 
-    # position baseline: IK targets pushed into the model wall, stiff joint servo
-    ik_every = max(1, int(round(0.005 / dt)))
-
-    feedback = force_feedback and controller == "impedance"
-    k_axial = gains.k_axial
-
-    def cart_track(x, v, R, pen_down=False, run=-1, s=None, ink_state=None):
-        if controller == "impedance":
-            imp.start()
+    def track(self, x: np.ndarray, v: np.ndarray, R: np.ndarray, *, run: int = -1, s: np.ndarray | None = None) -> None:
+        """Follow Cartesian targets x (T, 3) m, v (T, 3) m/s, frames R (T, 3, 3); with ``s`` (T,)
+        (planned arc length, m) it is pen-down run ``run``: force tracking on and ink recorded."""
+        pen_down = s is not None
+        if self.controller == "impedance":
+            self.imp.start()
         q_t = None
         # force tracking (beyond the paper): an integral term moves the target along the pen
         # axis until the measured force equals the target, so the force no longer varies with
         # the wall's deviation from its model as k_z * (gamma_z + deviation) would
         extra = 0.0
+        inked_steps = 0
         for k in range(len(x)):
-            if controller == "impedance":
-                if pen_down and feedback:
-                    extra += dt * (force - touch["force"]) / (k_axial * FORCE_TRACKING_TIME)
-                    extra = min(max(extra, -0.9 * offset), FORCE_TRACKING_REACH)
-                    imp.step(x[k] + extra * R[k][:, 2], R[k], v[k])
+            if self.controller == "impedance":
+                if pen_down and self.feedback:
+                    extra += self.dt * (self.force - self.contact_force) / (self.k_axial * FORCE_TRACKING_TIME)
+                    extra = min(max(extra, -0.9 * self.offset), FORCE_TRACKING_REACH)
+                    self.imp.step(x[k] + extra * R[k][:, 2], R[k], v[k])
                 else:
-                    imp.step(x[k], R[k], v[k])
-            else:
-                if k % ik_every == 0 or q_t is None:
-                    q_t = _ik_step(world, x[k], R[k])
-                    p.setJointMotorControlArray(world.body, world.arm_joints, p.POSITION_CONTROL,
-                                                targetPositions=q_t.tolist(), forces=world.torque_limit.tolist(),
-                                                physicsClientId=c)
-            step()
+                    self.imp.step(x[k], R[k], v[k])
+            elif k % self.ik_every == 0 or q_t is None:
+                q_t = _ik_step(self.world, x[k], R[k])
+                self.world.servo_arm(q_t)
+            self.step()
             if pen_down:
-                f, where = contact()
+                f, where = self.contact_force, self.contact_point
                 inked = f > CONTACT_FORCE
-                rec.trace.append((clock["t"], f, float(inked), run, s[k]))
-                if inked and where is not None and (ink_state[0] % ink_every == 0):
-                    rec.ink.append((*where, f, clock["t"], run))
-                ink_state[0] += 1
+                self.rec.trace.append((self.t, f, float(inked), run, s[k]))
+                if inked and where is not None and (inked_steps % self.ink_every == 0):
+                    self.rec.ink.append((*where, f, self.t, run))
+                inked_steps += 1
 
-    def current_arm():
-        return np.array([st[0] for st in p.getJointStates(world.body, world.arm_joints, physicsClientId=c)])
-
-    moves = _base_moves(plan)
-    for j, base in enumerate(plan.base_pose):
-        rows = plan.runs_of_base(j)
-        if not len(rows):
-            continue
-        if j == 0 or clock["steps"] == 0:
-            reset_state(world, base, TUCK)
-            hold_base(world, base)
+    def dwell(self, x: np.ndarray, R: np.ndarray) -> None:
+        """Hold the pushed start target x (3,) until the pen force stays within 10 % of the target
+        for 0.2 s (at most DWELL_MAX)."""
+        zero = np.zeros(3)
+        impedance = self.controller == "impedance"
+        if impedance:
+            self.imp.start()
         else:
-            q_now = current_arm()
-            joint_move(q_now, TUCK, None)
-            _drive_base(world, moves[j], jpd, step)
-        hold_base(world, base)
-        last = None                                   # (far point, quaternion) after the last lift
-        for r_i in rows:
-            idx = plan.run_points(r_i)
-            P, N, Q = pos[idx], nrm[idx], quat[idx]
-            R0, R1 = quat_to_matrix(Q[0]), quat_to_matrix(Q[-1])
-            above = P[0] + standoff * N[0]
-            # pen-up moves between runs happen RETREAT further out, then straight in along the
-            # normal: a joint-space move close to a curved wall would brush it
-            far = above + RETREAT * N[0]
-            q_far, err = _ik_best(world, far, Q[0], (world.rest, current_arm()))
-            if err > 0.02:
-                q_far, err = _ik_best(world, above, Q[0], (world.rest, current_arm()))
-                far = above
-            if err > 0.02:
-                raise SimulationError(f"cannot place the pen above the start of run {r_i} (IK error "
-                                      f"{err * 1000:.0f} mm); re-plan with 'ssk cover'")
-            if last is not None and controller == "impedance" and far is not above:
-                # between runs at one base: a straight Cartesian move at the retreat distance (the
-                # arm keeps its posture; a joint-space move can swing the pen across a curved wall)
-                x, v, R = _travel(last[0], far, last[1], Q[0], dt)
-                touch["travel"] = True
-                cart_track(x, v, R)
-                touch["travel"] = False
+            self.world.servo_arm(_ik_step(self.world, x, R))
+        pressed, settle = 0, int(0.2 / self.dt)
+        for _ in range(int(DWELL_MAX / self.dt)):
+            if impedance:
+                self.imp.step(x, R, zero)
+            self.step()
+            pressed = pressed + 1 if abs(self.contact_force - self.force) < 0.1 * self.force else 0
+            if pressed >= settle:
+                break
+
+    def drive_base(self, waypoints: np.ndarray) -> None:
+        """Position-control the base along waypoints (k, 3) at BASE_SPEED, arm held tucked."""
+        from .world import TUCK, hold_base
+
+        if len(waypoints) < 2:
+            return
+        dt = self.dt
+        self.jpd.start()
+        zero = np.zeros(7)
+        for a, b in zip(waypoints[:-1], waypoints[1:]):
+            d = b - a
+            d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
+            duration = max(0.5, 1.875 * max(np.hypot(d[0], d[1]), abs(d[2])) / BASE_SPEED)
+            n = max(1, int(round(duration / dt)))
+            s, _ = _min_jerk(n)
+            for k in range(n):
+                hold_base(self.world, a + s[k] * d)
+                self.jpd.step(TUCK, zero, zero)
+                self.step()
+        for _ in range(int(0.5 / dt)):
+            self.jpd.step(TUCK, zero, zero)
+            self.step()
+
+    # --- the plan ---
+    def approach(self, r: int, last) -> None:
+        """Pen-up from the previous run's retreat point ``last`` (point, quaternion) or None to
+        the standoff above run ``r``'s first pose, via the retreat point above it."""
+        poses, w = self.plan.poses, self.world
+        i = self.plan.run_points(r)[0]
+        P, N, Q = poses.position[i], poses.normal[i], poses.quaternion[i]
+        above = P + self.standoff * N
+        # pen-up moves between runs happen RETREAT further out, then straight in along the
+        # normal: a joint-space move close to a curved wall would brush it
+        far = above + RETREAT * N
+        q_far, err = _ik_best(w, far, Q, (w.rest, w.arm_positions()))
+        if err > 0.02:
+            q_far, err = _ik_best(w, above, Q, (w.rest, w.arm_positions()))
+            far = above
+        if err > 0.02:
+            raise SimulationError(f"cannot place the pen above the start of run {r} (IK error "
+                                  f"{err * 1000:.0f} mm); re-plan with 'ssk cover'")
+        if last is not None and self.controller == "impedance" and far is not above:
+            # between runs at one base: a straight Cartesian move at the retreat distance (the
+            # arm keeps its posture; a joint-space move can swing the pen across a curved wall)
+            x, v, R = _travel(last[0], far, last[1], Q, self.dt)
+            self.travelling = True
+            self.track(x, v, R)
+            self.travelling = False
+        else:
+            self.joint_move(w.arm_positions(), q_far)
+        if far is not above:
+            x, v = _segment(far, above, RETREAT_TIME, self.dt)
+            self.track(x, v, _frames(Q, len(x)))
+
+    def draw_run(self, r: int):
+        """Approach the wall, press, draw run ``r`` and lift; returns (retreat point, quaternion)."""
+        dt, off, up = self.dt, self.offset, self.standoff
+        idx = self.plan.run_points(r)
+        P, N, Q = self.plan.poses.position[idx], self.plan.poses.normal[idx], self.plan.poses.quaternion[idx]
+        # approach along the normal to the modelled surface, then push the target γz beyond
+        # it (Eq. 7) with zero velocity feed-forward: the force ramps up instead of an impact
+        x, v = _segment(P[0] + up * N[0], P[0], APPROACH_TIME * max(1.0, up / STANDOFF) ** 0.5, dt)
+        self.track(x, v, _frames(Q[0], len(x)))
+        x, _ = _segment(P[0], P[0] - off * N[0], PRESS_TIME, dt)
+        self.track(x, np.zeros_like(x), _frames(Q[0], len(x)))
+        self.dwell(P[0] - off * N[0], _frames(Q[0], 1)[0])
+        x, v, R, s, _ = stroke_targets(P, N, Q, off, self.speed, dt)
+        self.track(x, v, R, run=r, s=s)
+        # lift along the normal
+        x, v = _segment(P[-1] - off * N[-1], P[-1] + up * N[-1], LIFT_TIME, dt)
+        self.track(x, v, _frames(Q[-1], len(x)))
+        x, v = _segment(P[-1] + up * N[-1], P[-1] + (up + RETREAT) * N[-1], RETREAT_TIME, dt)
+        self.track(x, v, _frames(Q[-1], len(x)))
+        self.done_length += float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum())
+        if self.progress is not None:
+            self.progress(min(1.0, self.done_length / self.total_length))
+        return P[-1] + (up + RETREAT) * N[-1], Q[-1]
+
+    def run(self) -> tuple[_Record, float, int]:
+        """Execute every base pose's runs; return (record, simulated time s, steps)."""
+        from .world import TUCK, hold_base, reset_state
+
+        moves = _base_moves(self.plan)
+        for j, base in enumerate(self.plan.base_pose):
+            rows = self.plan.runs_of_base(j)
+            if not len(rows):
+                continue
+            if j == 0 or self.steps == 0:
+                reset_state(self.world, base, TUCK)
+                hold_base(self.world, base)
             else:
-                joint_move(current_arm(), q_far, base)
-            if far is not above:
-                x, v = _segment(far, above, RETREAT_TIME, dt)
-                cart_track(x, v, np.broadcast_to(R0, (len(x), 3, 3)))
-            # approach along the normal to the modelled surface, then push the target γz beyond
-            # it (Eq. 7) with zero velocity feed-forward: the force ramps up instead of an impact
-            x, v = _segment(above, P[0], APPROACH_TIME * max(1.0, standoff / STANDOFF) ** 0.5, dt)
-            cart_track(x, v, np.broadcast_to(R0, (len(x), 3, 3)))
-            x, _ = _segment(P[0], P[0] - offset * N[0], PRESS_TIME, dt)
-            cart_track(x, np.zeros_like(x), np.broadcast_to(R0, (len(x), 3, 3)))
-            ink_state = [0]
-            _dwell(world, imp if controller == "impedance" else None, P[0] - offset * N[0], R0, contact, step,
-                   int(DWELL_MAX / dt), int(0.2 / dt), force, lambda: _ik_step(world, P[0] - offset * N[0], R0))
-            x, v, R, s, _ = stroke_targets(P, N, Q, offset, speed, dt)
-            cart_track(x, v, R, pen_down=True, run=r_i, s=s, ink_state=ink_state)
-            # lift along the normal
-            x_end = P[-1] - offset * N[-1]
-            x, v = _segment(x_end, P[-1] + standoff * N[-1], LIFT_TIME, dt)
-            cart_track(x, v, np.broadcast_to(R1, (len(x), 3, 3)))
-            x, v = _segment(P[-1] + standoff * N[-1], P[-1] + (standoff + RETREAT) * N[-1], RETREAT_TIME, dt)
-            cart_track(x, v, np.broadcast_to(R1, (len(x), 3, 3)))
-            last = (P[-1] + (standoff + RETREAT) * N[-1], Q[-1])
-            done_len[0] += float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum())
-            if progress is not None:
-                progress(min(1.0, done_len[0] / total_len))
-    rec.pen_up_contact = touch["smear"] * dt
-    if touch["smear"]:
-        import warnings
+                self.joint_move(self.world.arm_positions(), TUCK)
+                self.drive_base(moves[j])
+            hold_base(self.world, base)
+            last = None                                   # (far point, quaternion) after the last lift
+            for r in rows:
+                self.approach(r, last)
+                last = self.draw_run(r)
+        self.rec.pen_up_contact = self.smear * self.dt
+        if self.smear:
+            import warnings
 
-        from ..errors import SskWarning
+            from ..errors import SskWarning
 
-        warnings.warn(f"the pen touched the wall during {touch['smear'] * dt:.2f} s of pen-up moves "
-                      "(no ink recorded there); raise the clearance or re-plan the strokes' order", SskWarning)
-    return rec, clock["t"], clock["steps"]
+            warnings.warn(f"the pen touched the wall during {self.smear * self.dt:.2f} s of pen-up moves "
+                          "(no ink recorded there); raise the clearance or re-plan the strokes' order", SskWarning)
+        return self.rec, self.t, self.steps
+
+
+def _frames(q: np.ndarray, n: int) -> np.ndarray:
+    """The rotation matrix of quaternion q (4,) repeated n times: (n, 3, 3) (read-only view)."""
+    from ..geometry import quat_to_matrix
+
+    return np.broadcast_to(quat_to_matrix(q), (n, 3, 3))
 
 
 def _travel(a: np.ndarray, b: np.ndarray, qa: np.ndarray, qb: np.ndarray, dt: float, speed: float = TRAVEL_SPEED):
@@ -450,29 +511,6 @@ def _travel(a: np.ndarray, b: np.ndarray, qa: np.ndarray, qb: np.ndarray, dt: fl
     x, v = _segment(a, b, duration, dt)
     s, _ = _min_jerk(len(x))
     return x, v, quat_to_matrix(qa + s[:, None] * (qb - qa))
-
-
-def _dwell(world, imp, x, R, contact, step, n_max, settle, force, ik):
-    """Hold the pushed start target until the pen force stays within 10 % of the target for
-    ``settle`` steps (at most n_max steps)."""
-    import pybullet as p
-
-    zero = np.zeros(3)
-    if imp is not None:
-        imp.start()
-    else:
-        q_t = ik()
-        p.setJointMotorControlArray(world.body, world.arm_joints, p.POSITION_CONTROL, targetPositions=q_t.tolist(),
-                                    forces=world.torque_limit.tolist(), physicsClientId=world.client)
-    pressed = 0
-    for _ in range(n_max):
-        if imp is not None:
-            imp.step(x, R, zero)
-        step()
-        f, _ = contact()
-        pressed = pressed + 1 if abs(f - force) < 0.1 * force else 0
-        if pressed >= settle:
-            break
 
 
 def _ik_best(world, x, quat, seeds):
@@ -492,42 +530,12 @@ def _ik_best(world, x, quat, seeds):
 
 
 def _ik_step(world, x, R):
-    """IK target (7,) for the pen tip at x with frame R, seeded from the current state."""
-    import pybullet as p
-
+    """IK target (7,) for the pen tip at x with frame R, seeded from the current state (pybullet's
+    solver refines the motion; reachability was decided by robot/ik before the run)."""
     from ..geometry import matrix_to_quat
     from .world import solve_ik
 
-    quat = matrix_to_quat(R)
-    q, _, _ = solve_ik(world, x, quat, q_seed=np.array([s[0] for s in p.getJointStates(
-        world.body, world.arm_joints, physicsClientId=world.client)]), iterations=50)
+    q, _, _ = solve_ik(world, x, matrix_to_quat(R), q_seed=world.arm_positions(), iterations=50)
     return q
-
-
-def _drive_base(world, waypoints: np.ndarray, jpd, step):
-    """Position-control the base along waypoints (k, 3) at BASE_SPEED, arm held tucked."""
-    from .world import hold_base
-
-    if len(waypoints) < 2:
-        return
-    dt = world.dt
-    jpd.start()
-    from .world import TUCK
-
-    q_rest = TUCK
-    zero = np.zeros(7)
-    for a, b in zip(waypoints[:-1], waypoints[1:]):
-        d = b - a
-        d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
-        duration = max(0.5, 1.875 * max(np.hypot(d[0], d[1]), abs(d[2])) / BASE_SPEED)
-        n = max(1, int(round(duration / dt)))
-        s, _ = _min_jerk(n)
-        for k in range(n):
-            hold_base(world, a + s[k] * d)
-            jpd.step(q_rest, zero, zero)
-            step()
-    for _ in range(int(0.5 / dt)):
-        jpd.step(q_rest, zero, zero)
-        step()
 
 

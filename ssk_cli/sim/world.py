@@ -85,6 +85,47 @@ class World:
         if p.isConnected(self.client):
             p.disconnect(self.client)
 
+    # the simulation's calls into pybullet, one method each
+    def step(self) -> None:
+        """Advance the physics by one step of ``dt`` seconds."""
+        import pybullet as p
+
+        p.stepSimulation(physicsClientId=self.client)
+
+    def tip_contacts(self, gap: float) -> tuple[float, int, tuple | None]:
+        """The pen tip's live contacts with the wall (distance <= ``gap`` m, force > 0):
+        (total normal force N, how many, the strongest one's point on the wall (3,) or None)."""
+        import pybullet as p
+
+        best, total, n = None, 0.0, 0
+        for cp in p.getContactPoints(self.body, self.wall, self.tip, -1, physicsClientId=self.client):
+            if cp[8] <= gap and cp[9] > 0.0:
+                total += cp[9]
+                n += 1
+                if best is None or cp[9] > best[1]:
+                    best = (cp[6], cp[9])
+        return total, n, (best[0] if best else None)
+
+    def set_tip_contact(self, stiffness: float, damping: float) -> None:
+        """The pen tip's soft-contact spring (N/m) and damper (N s/m)."""
+        import pybullet as p
+
+        p.changeDynamics(self.body, self.tip, contactStiffness=stiffness, contactDamping=damping,
+                         physicsClientId=self.client)
+
+    def arm_positions(self) -> np.ndarray:
+        """The arm's joint angles (7,) rad."""
+        import pybullet as p
+
+        return np.array([st[0] for st in p.getJointStates(self.body, self.arm_joints, physicsClientId=self.client)])
+
+    def servo_arm(self, q: np.ndarray) -> None:
+        """Position-control the arm joints toward ``q`` (7,) rad within the torque limits."""
+        import pybullet as p
+
+        p.setJointMotorControlArray(self.body, self.arm_joints, p.POSITION_CONTROL, targetPositions=list(q.tolist()),
+                                    forces=self.torque_limit.tolist(), physicsClientId=self.client)
+
 
 def create_world(wall_vertices: np.ndarray, wall_faces: np.ndarray, wall_normals: np.ndarray, *,
                  rate: float = 1000.0, gui: bool = False, urdf: str | None = None) -> World:

@@ -233,7 +233,7 @@ def test_multi_base_plan_from_the_coverage_planner():
     lines = [((-0.9, 0.013), (-0.87, 0.013)), ((0.86, -0.01), (0.9, -0.01))]
     poses = E.poses_on(wall, E.line_strokes(lines))
     reach, _ = cached_reach(z_range=(0.95, 1.05))
-    plan = plan_cover(poses, reach, universe="drawing", seed=0)
+    plan, _ = plan_cover(poses, reach, universe="drawing", seed=0)
     assert len(plan.base_pose) == 2
     run = simulate(plan)
     assert run.contact_ratio > 0.99
@@ -246,3 +246,35 @@ def test_multi_base_plan_from_the_coverage_planner():
     for s, x0 in ((0, -0.9), (1, 0.86)):
         xs = run.ink[drawn == s, 0]
         assert xs.min() > x0 - 2e-3 and xs.max() < x0 + 0.04 + 2e-3
+
+
+def test_cover_and_simulate_agree_on_what_is_reachable():
+    """One IK decides: on a wall wider than the arm reaches, cover's IK verification and
+    simulate's reach check accept exactly the same poses, and a second method (forward
+    kinematics of the joints the IK found) confirms the accepted ones."""
+    from ssk_cli.errors import ReachError
+    from ssk_cli.plan import cover as C
+    from ssk_cli.robot import ik
+    from ssk_cli.sim.run import check_reach, unreachable_poses
+
+    surface = E.grid_surface(2.4, 0.6, cells=12)
+    lines = E.line_strokes([((-1.15, 0.1), (1.15, 0.1)), ((-1.15, -0.15), (1.15, -0.15))], spacing=0.05)
+    plan = E.single_base_plan(E.poses_on(surface, lines))
+    poses, n = plan.poses, len(plan.poses.position)
+    ok, q_of = C.verify_by_ik(poses, plan.base_pose, np.zeros(n, np.int64), np.arange(n), C._ik_solver(),
+                              C._ik_options(plan.reach), plan.seed)
+    bad_sim = unreachable_poses(plan)[0]
+    assert 0 < ok.sum() < n                               # a real mix of reachable and not
+    assert (np.flatnonzero(~ok) == bad_sim).all()
+    # the middle of the wall (in front of the base) is reachable, its far ends are not
+    x = poses.position[:, 0]
+    assert ok[np.abs(x) < 0.3].all() and not ok[np.abs(x) > 1.1].any()
+    # the accepted joints put the pen on its pose (FK, independent of the solver's own errors)
+    good = np.flatnonzero(ok)
+    tip, axis = ik.forward_kinematics(np.array([q_of[(0, int(i))] for i in good]), plan.base_pose[0])
+    assert np.abs(tip - poses.position[good]).max() < 2e-3
+    assert np.min(np.einsum("ij,ij->i", axis, -poses.normal[good])) > np.cos(np.radians(3))
+    with pytest.raises(ReachError, match="cannot reach"):
+        check_reach(plan)
+    inner = plan.replace(sequence=np.array([[0, i, i, 0] for i in good]), point_base=np.where(ok, 0, -1))
+    check_reach(inner)                                    # only accepted poses: no error

@@ -79,10 +79,6 @@ def long_functions(limit: int = MAX_FUNCTION_LINES) -> list[str]:
     return out
 
 
-import pytest  # noqa: E402
-
-
-@pytest.mark.xfail(strict=True, reason="plan_cover and _execute are split in the next step")
 def test_no_function_is_longer_than_the_limit():
     assert not long_functions(), long_functions()
 
