@@ -15,11 +15,9 @@ PEN_UP_COLOR = "#9a9a9a"
 
 
 def _footprint():
-    try:
-        from ..robot.model import BASE_FOOTPRINT
-        return tuple(BASE_FOOTPRINT)
-    except ImportError:
-        return (0.96, 0.79)
+    from ..robot.model import BASE_FOOTPRINT
+
+    return tuple(BASE_FOOTPRINT)
 
 
 def _palette(count: int):

@@ -20,9 +20,7 @@ PEN_CONTACT_STIFFNESS = 1.0e4
 PEN_CONTACT_DAMPING = 200.0
 PEN_FRICTION = 0.15                      # felt tip on paint, Coulomb coefficient
 
-#: arm folded back for base moves: pen horizontal and forward, tip about 0.42 m ahead of the
-#: base centre and 1.38 m high (iiwa on the default riser), clear of a wall 0.6 m away
-TUCK = np.array([0.0, -0.6, 0.0, -2.05, 0.0, 0.1, 0.0])
+TUCK = M.TUCK_POSTURE                    # arm folded for base moves (robot/model)
 
 
 def import_pybullet():
