@@ -55,8 +55,10 @@ def read_geometry(name: str, data: bytes) -> tuple[np.ndarray, np.ndarray | None
 
 def _plausible(name: str, vertices: np.ndarray) -> np.ndarray:
     """``vertices`` unchanged; refused when not finite or beyond RAW_COORDINATE_LIMIT in any unit."""
-    if vertices.size and not np.all(np.isfinite(vertices)):
-        raise InputError(f"{name} holds NaN or infinite coordinates; fix or re-export the file")
+    bad = int((~np.isfinite(vertices).all(axis=1)).sum()) if vertices.size else 0
+    if bad:
+        raise InputError(f"{name}: {bad} of {len(vertices)} points have NaN or infinite coordinates; fix or "
+                         f"re-export the file")
     if vertices.size and np.abs(vertices).max() > tolerances.RAW_COORDINATE_LIMIT:
         raise InputError(f"{name} holds coordinates up to {np.abs(vertices).max():.3g}, beyond "
                          f"{tolerances.RAW_COORDINATE_LIMIT:g} in any unit: not a wall; check the file")
