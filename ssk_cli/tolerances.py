@@ -4,6 +4,8 @@
 SVG_USER_UNIT = 0.0254 / 96.0          # one SVG px (CSS: 96 px per inch), metres
 ARC_TOLERANCE = 1e-6                   # arcs -> cubic Beziers, max deviation, metres
 SAMPLE_TOLERANCE = 1e-4                # de Casteljau flatness, metres (0.1 mm)
+CLIP_MARGIN = 1e-9                     # clip regions and the page grown by this, metres (edges kept)
+CLIP_TOLERANCE = 1e-5                  # curves flattened for clipping, fill areas and hatching, metres
 SAMPLE_MAX_SPACING = 5e-3              # longest step between drawing points, metres (5 mm)
 PEN_MEDIAN_WINDOW = 5                  # paper IV-A: median filter, five points
 PEN_COLLINEAR_TOLERANCE = 2e-4         # a point within this of its neighbours' chord is dropped, m

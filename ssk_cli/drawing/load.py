@@ -9,7 +9,7 @@ import numpy as np
 from ..artifacts import Strokes
 from ..errors import EmptyInputError, InputError, UsageError
 
-FILLS = ("outline", "skip")
+FILLS = ("outline", "skip", "hatch")
 
 
 def drawing_format(name: str, data: bytes) -> str:

@@ -63,6 +63,7 @@ import numpy as np
 from .. import tolerances
 from ..artifacts import Strokes
 from ..errors import EmptyInputError, InputError, SskWarning, UsageError
+from . import svg_clip
 from . import svg_geom as G
 from .svg_path import (PathBuilder, Subpath, apply_affine, arcs_to_cubics, ellipse_subpaths, parse_path_data,
                        polyline_subpaths, rect_subpaths)
@@ -70,16 +71,17 @@ from .svg_path import (PathBuilder, Subpath, apply_affine, arcs_to_cubics, ellip
 SVG_NS = "http://www.w3.org/2000/svg"
 XLINK_HREF = "{http://www.w3.org/1999/xlink}href"
 INKSCAPE_NS = "http://www.inkscape.org/namespaces/inkscape"
-FILLS = ("outline", "skip")
+FILLS = ("outline", "skip", "hatch")
 
 _SHAPES = {"path", "rect", "circle", "ellipse", "line", "polyline", "polygon"}
 _CONTAINERS = {"g", "a", "switch"}
 _TEXT = {"text", "textPath", "tspan", "tref", "flowRoot", "textArea"}
 _PROPERTIES = ("stroke", "fill", "color", "visibility", "stroke-width", "stroke-opacity",
-               "fill-opacity", "display")
+               "fill-opacity", "display", "fill-rule", "clip-rule")
 _INHERITED = ("stroke", "fill", "color", "visibility", "stroke-width", "stroke-opacity",
               "fill-opacity")
-_ROOT_PROPS = {"fill": "black", "stroke": "none", "color": "black", "visibility": "visible"}
+_ROOT_PROPS = {"fill": "black", "stroke": "none", "color": "black", "visibility": "visible",
+               "fill-rule": "nonzero", "clip-rule": "nonzero"}
 _MAX_DEPTH = 200
 _MAX_SEGMENTS = 5_000_000
 _MAX_ELEMENTS = 2_000_000             # element instances drawn, counting each <use> copy
@@ -88,7 +90,7 @@ _CSS_DEFAULT_VIEWPORT = (300.0, 150.0)
 
 
 def svg_to_strokes(data: bytes, *, fills: str = "outline",
-                   arc_tolerance: float = tolerances.ARC_TOLERANCE) -> Strokes:
+                   arc_tolerance: float = tolerances.ARC_TOLERANCE, **compose_options) -> Strokes:
     """Read an SVG document into strokes in paper space (metres, y up; see the module doc).
 
     data : the file's bytes. fills : "outline" (fill-only shapes give their outline) or
@@ -96,11 +98,25 @@ def svg_to_strokes(data: bytes, *, fills: str = "outline",
     Raises InputError (malformed XML, not an SVG, bad attribute values), EmptyInputError
     (nothing drawable), UsageError (bad ``fills`` or tolerance)."""
     if fills not in FILLS:
-        raise UsageError(f"fills must be 'outline' or 'skip', not '{fills}'")
+        raise UsageError(f"fills must be one of {', '.join(FILLS)}, not '{fills}'")
+    if not (isinstance(arc_tolerance, (int, float)) and math.isfinite(arc_tolerance) and arc_tolerance > 0):
+        raise UsageError(f"arc tolerance must be a positive number of metres, got {arc_tolerance}")
+    from .compose import compose
+
+    scene = svg_scene(data, arc_tolerance=arc_tolerance, viewports=compose_options.get("clip", "page") != "none")
+    return compose(scene, fills=fills, **compose_options)[0]
+
+
+def svg_scene(data: bytes, *, arc_tolerance: float = tolerances.ARC_TOLERANCE, viewports: bool = True):
+    """Read an SVG document into a :class:`~ssk_cli.drawing.compose.Scene`: every painted
+    shape's geometry in paper space (metres, y up), its paints, fill rule and clip region
+    (``clip-path`` and, when ``viewports``, nested viewports, as shapely geometry), and the page.
+    Raises like :func:`svg_to_strokes`."""
     if not (isinstance(arc_tolerance, (int, float)) and math.isfinite(arc_tolerance) and arc_tolerance > 0):
         raise UsageError(f"arc tolerance must be a positive number of metres, got {arc_tolerance}")
     root = _parse_xml(data)
-    reader = _Reader(root, fills, float(arc_tolerance))
+    reader = _Reader(root, "outline", float(arc_tolerance))
+    reader.viewport_clip = bool(viewports)
     return reader.read()
 
 
@@ -164,20 +180,24 @@ class _Context:
     """What an element inherits: the map user units → metres (y down), the viewport size
     in user units (for %), CSS properties, the Inkscape layer, the <use> chain."""
 
-    __slots__ = ("matrix", "matrix_index", "viewport", "props", "layer", "chain", "depth")
+    __slots__ = ("matrix", "matrix_index", "viewport", "props", "layer", "chain", "depth", "clip")
 
-    def __init__(self, matrix, matrix_index, viewport, props, layer, chain, depth):
+    def __init__(self, matrix, matrix_index, viewport, props, layer, chain, depth, clip=-1):
         self.matrix, self.matrix_index = matrix, matrix_index
         self.viewport, self.props, self.layer = viewport, props, layer
         self.chain, self.depth = chain, depth
+        self.clip = clip          # innermost clip node (svg_clip), -1 for none
 
 
 class _Reader:
-    def __init__(self, root, fills: str, tolerance: float):
+    def __init__(self, root, fills: str, tolerance: float, parent: "_Reader | None" = None):
         self.root = root
         self.fills = fills
         self.tolerance = tolerance
-        self.ids = {e.get("id"): e for e in root.iter() if isinstance(e.tag, str) and e.get("id")}
+        self.clip_mode = parent is not None       # reading a <clipPath>'s children
+        self.viewport_clip = parent.viewport_clip if parent else True
+        self.ids = parent.ids if parent else {e.get("id"): e for e in root.iter()
+                                                if isinstance(e.tag, str) and e.get("id")}
         self.matrices: list[np.ndarray] = []
         # every stroke's geometry in its local user units: cubic control points (8 floats
         # each) and arcs in endpoint form, converted together at the end
@@ -187,19 +207,50 @@ class _Reader:
         self.arc_position: list[int] = []         # the arc precedes this cubic of its stroke
         self.arc_stroke: list[int] = []
         self.stroke_matrix: list[int] = []
-        self.stroke_color: list[str] = []
-        self.stroke_name: list[str] = []
+        self.stroke_item: list[int] = []
+        # painted shapes, in paint order: see compose.Scene
+        self.item_stroke: list[str | None] = []
+        self.item_fill: list[str | None] = []
+        self.item_rule: list[str] = []
+        self.item_clip: list[int] = []
+        self.item_name: list[str] = []
+        self.item_fill_name: list[str] = []
+        self.clip_nodes: list[tuple] = []          # see svg_clip.add_node
+        self.clip_chain: tuple = parent.clip_chain if parent else ()
         self.n_segments = 0
         self.n_elements = 0
         self.counts = {"text": 0, "image": 0, "fill_skipped": 0, "hidden": 0, "unpainted": 0,
                        "shapes": 0}
-        self.problems: list[str] = []
-        self.sheet = self._stylesheet(root)
+        self.problems: list[str] = parent.problems if parent else []
+        self.sheet = parent.sheet if parent else self._stylesheet(root)
+
+    def spawn(self) -> "_Reader":
+        """A reader for a <clipPath>'s children sharing this one's ids, styles and problems."""
+        return _Reader(self.root, self.fills, self.tolerance, parent=self)
+
+    def clip_geometry(self, target, matrix: np.ndarray, chain: tuple):
+        """Filled area (shapely, metres, y down) of the children of the <clipPath> ``target``
+        placed by ``matrix`` (its user space → metres); chain : the clip paths being read."""
+        sub = self.spawn()
+        sub.clip_chain = chain
+        props = sub._properties(target, dict(_ROOT_PROPS))
+        if props is None:
+            return svg_clip.Polygon()
+        sub.root_viewport = self.root_viewport
+        sub._children(target, _Context(matrix, sub._add_matrix(matrix), self.root_viewport, props,
+                                       None, (), 0))
+        if not sub.stroke_matrix:
+            return svg_clip.Polygon()
+        segments, seg_stroke = sub._metre_segments()
+        kept, seg_stroke = np.unique(seg_stroke, return_inverse=True)
+        return svg_clip.items_region(sub, segments, seg_stroke, kept)
 
     # -- driver --
-    def read(self) -> Strokes:
+    def read(self):
         root = self.root
         width_px, height_px, vb_matrix, viewport = self._root_viewport(root)
+        vb = self.root_viewbox
+        self.root_viewport = viewport
         to_metres = G.scale(tolerances.SVG_USER_UNIT, tolerances.SVG_USER_UNIT)
         matrix = to_metres @ self._transform(root) @ vb_matrix
         props = self._properties(root, dict(_ROOT_PROPS))
@@ -211,11 +262,12 @@ class _Reader:
         except RecursionError:
             raise InputError("the SVG nests groups too deeply to read; flatten it in your editor") from None
         self._report()
-        return self._assemble(width_px, height_px)
+        return self._assemble(width_px, height_px, has_page=vb is not None or None not in (width_px, height_px))
 
     def _root_viewport(self, root):
         """Document size in px, the viewBox map, and the user-space viewport size."""
         vb = self._viewbox(root)
+        self.root_viewbox = vb
 
         def absolute(name):
             text = root.get(name)
@@ -347,11 +399,12 @@ class _Reader:
         return len(self.matrices) - 1
 
     def _child_context(self, ctx: _Context, elem, extra: np.ndarray | None = None,
-                       viewport=None) -> _Context | None:
+                       viewport=None, viewport_rect=None) -> _Context | None:
         props = self._properties(elem, ctx.props)
         if props is None:
             return None
         transform = self._transform(elem)
+        clip = svg_clip.element_clip(self, elem, ctx, ctx.matrix @ transform, viewport_rect)
         if extra is not None:
             transform = transform @ extra
         if transform is G.IDENTITY:
@@ -364,7 +417,7 @@ class _Reader:
             layer = elem.get(f"{{{INKSCAPE_NS}}}label") or elem.get("id") or layer
         if ctx.depth > _MAX_DEPTH:
             raise InputError(f"the SVG nests elements more than {_MAX_DEPTH} deep; flatten it in your editor")
-        return _Context(matrix, index, viewport or ctx.viewport, props, layer, ctx.chain, ctx.depth + 1)
+        return _Context(matrix, index, viewport or ctx.viewport, props, layer, ctx.chain, ctx.depth + 1, clip)
 
     # -- tree walk (document order) --
     def _children(self, elem, ctx: _Context) -> None:
@@ -420,7 +473,7 @@ class _Reader:
         else:
             extra = self._viewbox_matrix(viewbox_source, vb, (x, y, w, h))
             viewport = (vb[2], vb[3])
-        return self._child_context(ctx, elem, extra, viewport)
+        return self._child_context(ctx, elem, extra, viewport, viewport_rect=(x, y, w, h))
 
     def _nested_svg(self, elem, ctx: _Context, width: float | None, height: float | None) -> None:
         vw, vh = ctx.viewport
@@ -479,25 +532,29 @@ class _Reader:
         fill = _paint(props.get("fill", "black"), current)
         if fill is not None and (_zero(props.get("fill-opacity")) or tag == "line"):
             fill = None
+        hidden = props.get("visibility", "visible").strip() in ("hidden", "collapse")
+        if self.clip_mode:          # a clip path's child: its geometry, whatever its paint
+            stroke, fill = None, (None if hidden else "#000000")
         if stroke is None and fill is None:
             self.counts["unpainted"] += 1
             return
-        if props.get("visibility", "visible").strip() in ("hidden", "collapse"):
+        if hidden:
             self.counts["hidden"] += 1
-            return
-        outline_of_fill = stroke is None
-        if outline_of_fill and self.fills == "skip":
-            self.counts["fill_skipped"] += 1
             return
         subpaths = self._geometry(elem, tag, ctx)
         if not subpaths:
             return
         self.counts["shapes"] += 1
-        color_hex = stroke if stroke is not None else fill
-        name = ctx.layer or (props.get("stroke") if stroke is not None else props.get("fill")) or color_hex
-        name = name.strip()
+        item = len(self.item_stroke)
+        rule = props.get("clip-rule" if self.clip_mode else "fill-rule", "nonzero").strip()
+        self.item_stroke.append(stroke)
+        self.item_fill.append(fill)
+        self.item_rule.append("evenodd" if rule == "evenodd" else "nonzero")
+        self.item_clip.append(ctx.clip)
+        self.item_name.append((ctx.layer or props.get("stroke") or str(stroke)).strip())
+        self.item_fill_name.append((ctx.layer or props.get("fill") or str(fill)).strip())
         for sp in subpaths:
-            if outline_of_fill and not sp.closed and sp.start != sp.end:   # the fill's boundary
+            if stroke is None and not sp.closed and sp.start != sp.end:   # the fill's boundary
                 (x0, y0), (x1, y1) = sp.end, sp.start
                 dx, dy = (x1 - x0) / 3.0, (y1 - y0) / 3.0
                 sp.flat.extend((x0, y0, x0 + dx, y0 + dy, x1 - dx, y1 - dy, x1, y1))
@@ -509,8 +566,7 @@ class _Reader:
                 self.arc_position.append(pos)
                 self.arc_stroke.append(stroke_index)
             self.stroke_matrix.append(ctx.matrix_index)
-            self.stroke_color.append(color_hex)
-            self.stroke_name.append(name)
+            self.stroke_item.append(item)
             self.n_segments += sp.n_primitives
         if self.n_segments > _MAX_SEGMENTS:
             raise InputError(f"the SVG expands to more than {_MAX_SEGMENTS:,} segments "
@@ -616,9 +672,9 @@ class _Reader:
         seg_stroke = np.repeat(stroke[order], count[order])
         return out, seg_stroke
 
-    def _assemble(self, width_px: float | None, height_px: float | None) -> Strokes:
-        if not self.stroke_matrix:
-            raise EmptyInputError(self._empty_message())
+    def _metre_segments(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every subpath's cubics in metres, y down (K, 4, 2), single-point cubics dropped, and
+        the subpath of each (K,)."""
         local, seg_stroke = self._local_segments()
         mats = np.stack(self.matrices)[np.asarray(self.stroke_matrix)[seg_stroke]]   # (K, 3, 3)
         with np.errstate(invalid="ignore", over="ignore"):     # 1e999-style input: refused below
@@ -627,7 +683,14 @@ class _Reader:
             raise InputError("the SVG has coordinates or transforms too large to compute with "
                              "(e.g. 1e999); fix those numbers")
         keep = np.any(segments != segments[:, :1, :], axis=(1, 2))   # drop single-point segments
-        segments, seg_stroke = segments[keep], seg_stroke[keep]
+        return segments[keep], seg_stroke[keep]
+
+    def _assemble(self, width_px: float | None, height_px: float | None, has_page: bool):
+        from .compose import Scene
+
+        if not self.stroke_matrix:
+            raise EmptyInputError(self._empty_message())
+        segments, seg_stroke = self._metre_segments()
         if not len(segments):
             raise EmptyInputError("every shape in the SVG has zero length; nothing is drawn")
         kept_strokes, seg_stroke = np.unique(seg_stroke, return_inverse=True)
@@ -647,21 +710,14 @@ class _Reader:
             height = extent if extent > 0 else _CSS_DEFAULT_VIEWPORT[1] * unit
         else:
             height = height_px * unit
+        clips = svg_clip.resolve(self, segments, seg_stroke, kept_strokes, height)
         segments[..., 1] = height - segments[..., 1]                # y down → y up
-        layer_of: dict[str, int] = {}
-        names: list[str] = []
-        stroke_layer = np.empty(len(kept_strokes), dtype=np.int64)
-        for i, s in enumerate(kept_strokes.tolist()):
-            color = self.stroke_color[s]
-            if color not in layer_of:
-                layer_of[color] = len(layer_of)
-                names.append(self.stroke_name[s])
-            stroke_layer[i] = layer_of[color]
-        strokes = Strokes(segments=segments, segment_stroke=seg_stroke.astype(np.int64),
-                          segment_pressure=np.ones((len(segments), 2)), stroke_layer=stroke_layer,
-                          layer_color=list(layer_of), layer_name=names, width=width,
-                          height=height, source="svg")
-        return strokes.validate()
+        return Scene(segments=segments, segment_stroke=seg_stroke.astype(np.int64),
+                     stroke_item=np.asarray(self.stroke_item, dtype=np.int64)[kept_strokes],
+                     item_stroke=self.item_stroke, item_fill=self.item_fill, item_rule=self.item_rule,
+                     item_clip=[clips[c] if c >= 0 else None for c in self.item_clip],
+                     item_name=self.item_name, item_fill_name=self.item_fill_name,
+                     width=width, height=height, has_page=has_page)
 
     def _empty_message(self) -> str:
         c = self.counts

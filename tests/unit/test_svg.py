@@ -59,6 +59,9 @@ def stroke_length(strokes, index: int | None = None) -> float:
 
 
 def read(data: bytes, **kw):
+    """Strokes of an SVG, warnings as errors; unclipped unless ``clip`` is given (these tests
+    check the geometry the reader builds, the page clip has its own tests)."""
+    kw.setdefault("clip", "none")
     with warnings.catch_warnings():
         warnings.simplefilter("error", SskWarning)
         return svg_to_strokes(data, **kw)
@@ -124,7 +127,7 @@ def test_circle_length_and_points_within_tolerance():
 def test_arc_tolerance_holds_in_metres_after_transform(tolerance):
     # a 2 m circle (r = 1000 px under scale(2)) with a strongly anisotropic skew
     body = '<g transform="scale(2) skewX(30)"><circle cx="0" cy="0" r="1000" stroke="black"/></g>'
-    s = svg_to_strokes(svg(body), arc_tolerance=tolerance)
+    s = svg_to_strokes(svg(body), arc_tolerance=tolerance, clip="none")
     pts = user(bezier_points(s.segments, 400).reshape(-1, 2), 100)
     m = np.array([[2.0, 2.0 * math.tan(math.radians(30))], [0.0, 2.0]])
     local = pts @ np.linalg.inv(m).T
@@ -311,7 +314,7 @@ def test_nested_svg_preserve_aspect_ratio(align, mode):
     # viewport 200x100 at (20,10) shows viewBox 0 0 100 100
     body = (f'<svg x="20" y="10" width="200" height="100" viewBox="0 0 100 100" preserveAspectRatio="{align} {mode}">'
             f'<rect width="100" height="100" stroke="black"/></svg>')
-    s = read(svg(body, 'width="400" height="300"'))
+    s = read(svg(body, 'width="400" height="300"'), clip="page")     # the page holds the viewport
     if align == "none":
         sx, sy, ox, oy = 2.0, 1.0, 0.0, 0.0
     else:
@@ -321,7 +324,15 @@ def test_nested_svg_preserve_aspect_ratio(align, mode):
         ox = {"xMin": 0, "xMid": free_x / 2, "xMax": free_x}[align[:4]]
         oy = {"YMin": 0, "YMid": free_y / 2, "YMax": free_y}[align[4:]]
     want = np.array([[0, 0], [100 * sx, 0], [100 * sx, 100 * sy], [0, 100 * sy]]) + [20 + ox, 10 + oy]
-    np.testing.assert_allclose(user(s.segments[:, 0], 300), want, atol=1e-10)
+    if mode == "meet" or align == "none":
+        np.testing.assert_allclose(user(s.segments[:, 0], 300), want, atol=1e-10)
+        return
+    # slice: the 200 x 200 square is cut to the 200 x 100 viewport; both its sides lie on the
+    # viewport's sides (kept), its top shows for YMin, its bottom for YMax
+    ink = user(bezier_points(s.segments, 50).reshape(-1, 2), 300)
+    assert ink.min(axis=0) == pytest.approx([20, 10], abs=1e-5)      # the 1e-9 m clip margin
+    assert ink.max(axis=0) == pytest.approx([220, 110], abs=1e-5)
+    assert stroke_length(s) / U == pytest.approx(200 + (200 if oy in (0, -100) else 0), rel=1e-7)
 
 
 def test_nested_svg_without_viewbox_translates_and_percentages_follow_viewport():
@@ -463,7 +474,7 @@ def test_bad_input_raises_a_clear_error(data, error, fragment):
 
 def test_bad_options():
     with pytest.raises(UsageError, match="fills"):
-        svg_to_strokes(svg('<line x2="5" stroke="black"/>'), fills="hatch")
+        svg_to_strokes(svg('<line x2="5" stroke="black"/>'), fills="crayon")
     with pytest.raises(UsageError, match="tolerance"):
         svg_to_strokes(svg('<line x2="5" stroke="black"/>'), arc_tolerance=0.0)
 

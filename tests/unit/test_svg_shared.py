@@ -13,7 +13,8 @@ import pytest
 from ssk_cli.drawing.svg import svg_to_strokes
 from ssk_cli.errors import EmptyInputError, SskError
 from tests.conftest import SHARED
-from tests.unit.test_svg import TOL_PX, U, bezier_points, polyline_length, stroke_segments, user
+from ssk_cli import tolerances
+from tests.unit.test_svg import TOL_PX, U, bezier_points, polyline_length, stroke_length, stroke_segments, user
 
 SVG_DIR = SHARED / "data" / "svg"
 FILES = sorted(p.relative_to(SVG_DIR).as_posix() for p in SVG_DIR.rglob("*.svg")) if SVG_DIR.is_dir() else ["absent"]
@@ -106,7 +107,8 @@ def test_svgpathtools_groups_path00(shared_data):
     ("svg__viewBox-not-at-zero-pos", 0, [[170, 70], [230, 70], [230, 130], [170, 130]], 1e-9),
 ])
 def test_resvg_transformed_rect_corners(shared_data, test, index, want, atol):
-    s, h = resvg(shared_data, test)
+    s = load(shared_data, f"conformance/resvg/{test}.svg", clip="none")     # whole shapes
+    h = s.height / U
     np.testing.assert_allclose(corners(s, index, h), want, atol=atol)
 
 
@@ -174,6 +176,28 @@ def test_resvg_rounded_rect_matches_the_red_path(shared_data):
 def test_resvg_nested_svg_circle(shared_data):
     s, h = resvg(shared_data, "svg__nested-svg-with-rect-and-viewBox-1")
     np.testing.assert_allclose(np.linalg.norm(points_of(s, 0, h) - [100, 100], axis=1), 30, atol=TOL_PX)
+    # the nested viewport (75..125 square) clips the r = 30 circle: four arcs of
+    # 90° - 2 acos(25/30) each are left, the frame (198 x 198) is whole
+    circle = [i for i in range(s.n_strokes) if s.layer_color[s.stroke_layer[i]] == "#008000"]
+    inside = np.vstack([points_of(s, i, h) for i in circle])
+    assert np.abs(inside - 100).max() <= 25 + tolerances.CLIP_TOLERANCE / U     # cut within it
+    arcs = 30 * (2 * math.pi - 8 * math.acos(25 / 30))
+    assert sum(stroke_length(s, i) for i in circle) / U == pytest.approx(arcs, rel=1e-3)
+
+
+def test_resvg_viewbox_offset_is_clipped_to_the_page(shared_data):
+    """viewBox="-100 -50 200 100" on a 200 x 100 page: of the frame (198 x 98 at 101, 51 on
+    the page) 99 + 49 px show, of the green 60 x 60 square (at 170, 70) 30 + 30 px; a browser
+    shows these 208 px, unclipped there are 832."""
+    name = "conformance/resvg/svg__viewBox-not-at-zero-pos.svg"
+    clipped, whole = load(shared_data, name), load(shared_data, name, clip="none")
+    def length(s):
+        return sum(stroke_length(s, i) for i in range(s.n_strokes)) / U
+
+    assert length(whole) == pytest.approx(832, rel=1e-9)
+    assert length(clipped) == pytest.approx(208, rel=1e-7)
+    ink = user(bezier_points(clipped.segments, 50).reshape(-1, 2), 100)
+    assert ink.min() >= -1e-5 and ink[:, 0].max() <= 200 + 1e-5 and ink[:, 1].max() <= 100 + 1e-5
 
 
 def test_resvg_line_with_transform(shared_data):
@@ -269,8 +293,8 @@ def test_w3c_units_pairs_coincide(shared_data):
 def test_w3c_viewattr_01_every_preserve_aspect_ratio_case(shared_data):
     # each nested <svg viewBox="0 0 30 40"> sits on a blue rect marking its viewport; the
     # orange-stroked 29x39 rect at (.5, .5) inside it must land where the align/meet/slice
-    # rule of SVG 1.1 §7.8 puts it (clipping is ignored, so slice overflows)
-    s = load(shared_data, "conformance/w3c/coords-viewattr-01-b.svg")
+    # rule of SVG 1.1 §7.8 puts it (read unclipped, so slice overflows its viewport)
+    s = load(shared_data, "conformance/w3c/coords-viewattr-01-b.svg", clip="none")
     h = s.height / U
     cases = [("xMin", "YMin", "meet", 50, 30), ("xMid", "YMid", "meet", 50, 30), ("xMax", "YMax", "meet", 50, 30),
              ("xMin", "YMin", "meet", 30, 60), ("xMid", "YMid", "meet", 30, 60), ("xMax", "YMax", "meet", 30, 60),

@@ -1,0 +1,270 @@
+"""What the pen draws of a read SVG document: fills, clipping, hidden lines (paint order).
+
+The SVG reader gives a :class:`Scene`: every painted shape ("item", in paint order) with
+its subpaths as cubics in paper space, its stroke and fill colours, fill rule and clip region.
+:func:`compose` turns it into :class:`~ssk_cli.artifacts.Strokes`:
+
+1. ``fills``: a stroked shape draws its subpaths in the stroke colour; a fill is drawn as
+   its outline when the shape has no stroke (``outline``), as hatch lines inside its area in
+   the fill colour (``hatch``, also under a stroke, which is painted after the fill), or not
+   at all (``skip``).
+2. clipping: each item's strokes and hatch lines are cut to its clip region (``clip-path``,
+   nested viewports) and, with ``clip="page"``, to the page ``[0, width] × [0, height]``.
+3. ``occlude``: every filled area (drawn or not, white too) hides, inside its clip and the
+   page, what the items painted before it drew beneath it.
+
+Then layers: the distinct colours in order, named by the Inkscape layer label of their first
+stroke, else the colour as written. The :class:`ComposeReport` says what was cut.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon, box
+
+from .. import tolerances
+from ..artifacts import Strokes
+from ..errors import EmptyInputError, SskWarning, UsageError
+from .regions import clip_segments, fill_region, hatch_region, polyline_length, stroke_rings
+
+FILLS = ("outline", "skip", "hatch")
+CLIPS = ("page", "none")
+
+
+@dataclass
+class Scene:
+    """Painted shapes of an SVG document in paper space (metres, y up), in paint order.
+
+    segments (K, 4, 2), segment_stroke (K) non-decreasing: subpaths; stroke_item (S) the item
+    of each subpath. Per item: item_stroke / item_fill ``#rrggbb`` or None, item_rule
+    ``nonzero`` | ``evenodd``, item_clip a shapely region or None, item_name / item_fill_name
+    the layer name for the stroke / fill colour. has_page : the document gives a page
+    (a size or a viewBox)."""
+
+    segments: np.ndarray
+    segment_stroke: np.ndarray
+    stroke_item: np.ndarray
+    item_stroke: list
+    item_fill: list
+    item_rule: list
+    item_clip: list
+    item_name: list
+    item_fill_name: list
+    width: float
+    height: float
+    has_page: bool = True
+
+
+@dataclass
+class ComposeReport:
+    """Lengths in metres of what was drawn and cut."""
+
+    drawn_length: float = 0.0        # before clipping and hiding
+    cut_page: float = 0.0
+    cut_clip: float = 0.0
+    cut_hidden: float = 0.0
+    hatch_lines: int = 0
+    hatch_length: float = 0.0
+    page_clip: bool = False
+    fills_skipped: int = 0
+    notes: list = field(default_factory=list)
+
+    def summary(self) -> str:
+        parts = []
+        if self.cut_page > 0:
+            parts.append(f"{self.cut_page:.3f} m outside the page cut")
+        if self.cut_clip > 0:
+            parts.append(f"{self.cut_clip:.3f} m outside clip paths cut")
+        if self.cut_hidden > 0:
+            parts.append(f"{self.cut_hidden:.3f} m hidden")
+        if self.hatch_lines:
+            parts.append(f"{self.hatch_lines} hatch runs {self.hatch_length:.3f} m")
+        return ", ".join(parts)
+
+
+def check_hatch(spacing: float, angle_deg: float) -> None:
+    if not (isinstance(spacing, (int, float)) and math.isfinite(spacing) and spacing > 0):
+        raise UsageError(f"--hatch-spacing must be a positive length in metres, got {spacing}")
+    if not math.isfinite(angle_deg):
+        raise UsageError(f"--hatch-angle must be a finite number of degrees, got {angle_deg}")
+
+
+def compose(scene: Scene, *, fills: str = "outline", clip: str = "page", occlude: bool = False,
+            hatch_spacing: float = 0.003, hatch_angle: float = 45.0, crosshatch: bool = False,
+            tolerance: float = tolerances.CLIP_TOLERANCE) -> tuple[Strokes, ComposeReport]:
+    """Strokes the pen draws of ``scene`` (see the module doc) and what was cut.
+
+    hatch_spacing : metres on the paper of the scene; hatch_angle : degrees counter-clockwise
+    from +x; tolerance : metres, flattening at cut points and of fill areas."""
+    if fills not in FILLS:
+        raise UsageError(f"--fills must be one of {', '.join(FILLS)}, got '{fills}'")
+    if clip not in CLIPS:
+        raise UsageError(f"--clip must be 'page' or 'none', got '{clip}'")
+    if fills == "hatch":
+        check_hatch(hatch_spacing, hatch_angle)
+    report = ComposeReport()
+    page = None
+    if clip == "page":
+        if scene.has_page:
+            page = box(0.0, 0.0, scene.width, scene.height).buffer(tolerances.CLIP_MARGIN, join_style="mitre")
+            report.page_clip = True
+        elif len(scene.segments) and (scene.segments[..., 0].min() < 0 or scene.segments[..., 1].max() > scene.height):
+            warnings.warn("the SVG has neither width/height nor a viewBox, so it has no page to clip "
+                          "to and shapes left of or above its origin are kept (give the root <svg> a "
+                          "viewBox)", SskWarning, stacklevel=2)
+    seg_item = scene.stroke_item[scene.segment_stroke]
+    n_items = len(scene.item_stroke)
+    areas = _fill_areas(scene, tolerance) if (occlude or fills == "hatch") else [None] * n_items
+    covers = _covers(scene, areas, page) if occlude else [None] * n_items
+    pieces: list[tuple[int, np.ndarray, np.ndarray, str, str]] = []   # item, segments, stroke, colour, name
+    for item in range(n_items):
+        stroke, fill = scene.item_stroke[item], scene.item_fill[item]
+        if fill is not None and fills == "hatch" and areas[item] is not None:
+            hatch = _hatch(areas[item], scene.item_clip[item], page, covers[item], hatch_spacing,
+                           hatch_angle, crosshatch, report)
+            if hatch is not None:
+                pieces.append((item, *hatch, fill, scene.item_fill_name[item]))
+        if stroke is None and (fill is None or fills != "outline"):
+            report.fills_skipped += int(stroke is None and fill is not None and fills == "skip")
+            continue
+        mine = seg_item == item
+        color, name = (stroke, scene.item_name[item]) if stroke is not None else (fill, scene.item_fill_name[item])
+        pieces.append((item, scene.segments[mine], scene.segment_stroke[mine], color, name))
+    if fills == "hatch" and any(f is not None for f in scene.item_fill) and not report.hatch_lines:
+        raise UsageError(f"--hatch-spacing {hatch_spacing:g} m is larger than every filled shape, so no "
+                         f"hatch line fits; give a smaller spacing")
+    segments, seg_stroke, colors, names = _cut(pieces, scene, page, covers, tolerance, report)
+    if not len(segments):
+        raise EmptyInputError(_empty_reason(report, fills))
+    return _layers(segments, seg_stroke, colors, names, scene), report
+
+
+# ----------------------------------------------------------------------------------------
+def _fill_areas(scene: Scene, tolerance: float) -> list:
+    """Filled area (shapely) of every item with a fill, inside its clip; None without fill."""
+    rings = stroke_rings(scene.segments, scene.segment_stroke, tolerance)
+    by_item: dict[int, list] = {}
+    for s, item in enumerate(scene.stroke_item.tolist()):
+        by_item.setdefault(item, []).append(rings[s])
+    out = []
+    for item in range(len(scene.item_stroke)):
+        if scene.item_fill[item] is None or item not in by_item:
+            out.append(None)
+            continue
+        area = fill_region(by_item[item], scene.item_rule[item])
+        if scene.item_clip[item] is not None:
+            area = area.intersection(scene.item_clip[item])
+        out.append(area)
+    return out
+
+
+def _covers(scene: Scene, areas: list, page) -> list:
+    """For each item, the union of the filled areas painted after it (None when nothing is)."""
+    out = [None] * len(areas)
+    above = []
+    for item in range(len(areas) - 1, -1, -1):
+        out[item] = shapely.union_all(above) if above else None
+        area = areas[item]
+        if area is not None and not area.is_empty:
+            above = [out[item], area] if out[item] is not None else [area]
+            above = [shapely.union_all(above)]
+    if page is not None:
+        out = [c.intersection(page) if c is not None else None for c in out]
+    return out
+
+
+def _hatch(area, item_clip, page, cover, spacing, angle_deg, crosshatch, report):
+    """Hatch lines of one filled area (segments (K, 4, 2), segment_stroke (K)) or None."""
+    region = area.intersection(page) if page is not None else area
+    if cover is not None:
+        region = region.difference(cover)
+    lines = hatch_region(region, spacing, math.radians(angle_deg))
+    if crosshatch:
+        lines += hatch_region(region, spacing, math.radians(angle_deg + 90.0))
+    lines = [ln for ln in lines if len(ln) >= 2]
+    if not lines:
+        return None
+    segments = np.concatenate([_line_cubics(ln) for ln in lines])
+    stroke = np.repeat(np.arange(len(lines)), [len(ln) - 1 for ln in lines])
+    report.hatch_lines += len(lines)
+    report.hatch_length += float(sum(np.linalg.norm(np.diff(ln, axis=0), axis=1).sum() for ln in lines))
+    return segments, stroke
+
+
+def _line_cubics(polyline: np.ndarray) -> np.ndarray:
+    """A polyline (n, 2) as n − 1 straight cubics (control points at 1/3 and 2/3)."""
+    a, b = polyline[:-1], polyline[1:]
+    return np.stack([a, a + (b - a) / 3.0, b - (b - a) / 3.0, b], axis=1)
+
+
+def _cut(pieces, scene: Scene, page, covers, tolerance, report):
+    """Clip every piece to its item's clip, the page, and what covers it; lengths reported."""
+    out_seg, out_stroke, colors, names = [], [], [], []
+    n = 0
+    for item, segments, stroke, color, name in pieces:
+        if not len(segments):
+            continue
+        before = polyline_length(segments, tolerance)
+        report.drawn_length += before
+        steps = ((scene.item_clip[item], "cut_clip"), (page, "cut_page"), (covers[item], "cut_hidden"))
+        for region, what in steps:
+            if region is None:
+                continue
+            if what == "cut_hidden":
+                region = _complement(region, segments)
+            segments, stroke, _ = clip_segments(segments, stroke, region, tolerance)
+            after = polyline_length(segments, tolerance)
+            setattr(report, what, getattr(report, what) + max(before - after, 0.0))
+            before = after
+            if not len(segments):
+                break
+        if not len(segments):
+            continue
+        ids, stroke = np.unique(stroke, return_inverse=True)
+        out_seg.append(segments)
+        out_stroke.append(stroke + n)
+        colors += [color] * len(ids)
+        names += [name] * len(ids)
+        n += len(ids)
+    if not out_seg:
+        return np.zeros((0, 4, 2)), np.zeros(0, np.int64), [], []
+    return np.concatenate(out_seg), np.concatenate(out_stroke), colors, names
+
+
+def _complement(cover, segments):
+    """The part of the strokes' bounding box (padded) that ``cover`` leaves visible."""
+    lo, hi = segments.reshape(-1, 2).min(axis=0) - 1.0, segments.reshape(-1, 2).max(axis=0) + 1.0
+    return box(lo[0], lo[1], hi[0], hi[1]).difference(cover)
+
+
+def _layers(segments, seg_stroke, colors, names, scene: Scene) -> Strokes:
+    layer_of: dict[str, int] = {}
+    layer_name: list[str] = []
+    stroke_layer = np.empty(len(colors), dtype=np.int64)
+    for i, color in enumerate(colors):
+        if color not in layer_of:
+            layer_of[color] = len(layer_of)
+            layer_name.append(names[i])
+        stroke_layer[i] = layer_of[color]
+    return Strokes(segments=segments, segment_stroke=seg_stroke.astype(np.int64),
+                   segment_pressure=np.ones((len(segments), 2)), stroke_layer=stroke_layer,
+                   layer_color=list(layer_of), layer_name=layer_name, width=scene.width,
+                   height=scene.height, source="svg").validate()
+
+
+def _empty_reason(report: ComposeReport, fills: str) -> str:
+    if report.fills_skipped and report.drawn_length == 0:
+        return (f"nothing to draw: all {report.fills_skipped} shape(s) are fill-only and --fills skip "
+                f"was given; use --fills outline or hatch to draw them")
+    if report.drawn_length > 0:
+        return ("nothing is left to draw: every stroke lies outside the page, its clip path, or under "
+                "a filled shape; try --clip none or drop --occlude")
+    return "the SVG holds no drawable shape; give a drawing with paths or basic shapes"
+
+
+__all__ = ["Scene", "ComposeReport", "compose", "FILLS", "CLIPS", "Polygon"]

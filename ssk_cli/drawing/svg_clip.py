@@ -1,0 +1,187 @@
+"""Clipping of the SVG reader: ``clip-path`` (SVG 1.1 §14.3) and nested viewports.
+
+A clip is a node of a tree (``reader.clip_nodes``): an element with ``clip-path="url(#c)"``
+or a nested ``<svg>``/instanced ``<symbol>`` (whose viewport clips unless ``overflow`` is
+``visible`` or ``auto``) adds a node whose parent is the clip in force around it, so nested
+clips intersect. A node is ``("rect", (x, y, w, h), matrix, parent)`` or
+``("path", clipPath element, matrix, parent)``; ``matrix`` maps the referencing element's user
+space to metres (y down). After the tree walk :func:`resolve` turns every node into a shapely
+region: a ``<clipPath>``'s children (shapes and ``<use>``, each with its own ``transform``,
+visibility and ``clip-rule``) are read by a sub-reader and their filled areas united, in the
+user space of the referencing element (``clipPathUnits="userSpaceOnUse"``, the default) or of
+its bounding box (``objectBoundingBox``: the exact box of the geometry under the node, in
+that user space); the ``<clipPath>``'s own ``transform`` and ``clip-path`` apply. A reference
+to no element, or to one that is not a ``<clipPath>``, or a clip path that clips itself,
+is an InputError.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from .. import tolerances
+from ..errors import InputError
+from . import svg_geom as G
+from .regions import fill_region, stroke_rings
+from .sample import bernstein_range
+
+_URL_RE = re.compile(r"url\(\s*['\"]?#([^'\")\s]+)['\"]?\s*\)")
+_MAX_CLIP_DEPTH = 32
+
+
+def _local(tag) -> str:
+    return tag.rpartition("}")[2] if isinstance(tag, str) else ""
+
+
+def own_property(reader, elem, name: str) -> str | None:
+    """A non-inherited property of ``elem``: ``style`` > style sheet > attribute."""
+    style = elem.get("style")
+    if style:
+        value = G.parse_style(style).get(name)
+        if value is not None:
+            return value.strip()
+    if reader.sheet:
+        value = reader.sheet.declarations(_local(elem.tag), elem.get("id"), elem.get("class")).get(name)
+        if value is not None:
+            return value.strip()
+    value = elem.get(name)
+    return value.strip() if value is not None else None
+
+
+def _reference(reader, elem, text: str):
+    """The <clipPath> element that ``clip-path`` value ``text`` names, or None for ``none``."""
+    if text in ("", "none"):
+        return None
+    m = _URL_RE.fullmatch(text)
+    where = reader._where(elem)
+    if m is None:
+        reader.problems.append(f"{where} clip-path '{text}' is not url(#id), ignored")
+        return None
+    target = reader.ids.get(m.group(1))
+    if target is None:
+        raise InputError(f"{where} has clip-path '{text}', but no element has the id "
+                         f"'{m.group(1)}'; fix the reference or remove the clip-path")
+    if _local(target.tag) != "clipPath":
+        raise InputError(f"{where} has clip-path '{text}', which names a <{_local(target.tag)}>, "
+                         f"not a <clipPath>; point it at a clipPath")
+    return target
+
+
+def element_clip(reader, elem, ctx, matrix: np.ndarray, viewport_rect) -> int:
+    """The clip node in force for ``elem``'s content (``ctx.clip`` when it adds none).
+    matrix : (3, 3) its user space → metres; viewport_rect : (x, y, w, h) of a nested
+    viewport in that space, or None."""
+    node = ctx.clip
+    if viewport_rect is not None and reader.viewport_clip and (own_property(reader, elem, "overflow") or "hidden") not in ("visible", "auto"):
+        reader.clip_nodes.append(("rect", viewport_rect, matrix, node))
+        node = len(reader.clip_nodes) - 1
+    target = _reference(reader, elem, own_property(reader, elem, "clip-path") or "")
+    if target is not None:
+        reader.clip_nodes.append(("path", target, matrix, node))
+        node = len(reader.clip_nodes) - 1
+    return node
+
+
+# ----------------------------------------------------------------------------------------
+def _transform_points(matrix: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    return xy @ matrix[:2, :2].T + matrix[:2, 2]
+
+
+def _rect_region(rect, matrix) -> Polygon:
+    x, y, w, h = rect
+    corners = _transform_points(matrix, np.array([[x, y], [x + w, y], [x + w, y + h], [x, y + h]]))
+    return grown(Polygon(corners))
+
+
+def grown(region):
+    """``region`` grown by :data:`~ssk_cli.tolerances.CLIP_MARGIN`, so that a line drawn on
+    its edge (a frame on the page's border) is kept whatever the rounding."""
+    return region.buffer(tolerances.CLIP_MARGIN, join_style="mitre") if not region.is_empty else region
+
+
+def _bounding_box(matrix, segments) -> tuple[float, float, float, float] | None:
+    """Exact box (x, y, w, h) in the user space of ``matrix`` of cubics in metres (K, 4, 2)."""
+    if not len(segments):
+        return None
+    local = _transform_points(np.linalg.inv(matrix), segments.reshape(-1, 2)).reshape(-1, 4, 2)
+    lo, hi = bernstein_range(np.swapaxes(local, 1, 2))
+    lo, hi = lo.min(axis=0), hi.max(axis=0)
+    return float(lo[0]), float(lo[1]), float(hi[0] - lo[0]), float(hi[1] - lo[1])
+
+
+def _clip_path_region(reader, target, matrix, under_segments, depth: int):
+    """Region (metres, y down) of the <clipPath> ``target`` referenced from user space
+    ``matrix``; under_segments : the cubics it clips (for objectBoundingBox)."""
+    ident = target.get("id")
+    if ident in reader.clip_chain or depth > _MAX_CLIP_DEPTH:
+        raise InputError(f"<clipPath id=\"{ident}\"> refers back to itself through clip-path; "
+                         f"remove the circular reference")
+    if (target.get("clipPathUnits") or "").strip() == "objectBoundingBox":
+        box = _bounding_box(matrix, under_segments)
+        if box is None or box[2] <= 0 or box[3] <= 0:
+            return Polygon()
+        matrix = matrix @ G.translate(box[0], box[1]) @ G.scale(box[2], box[3])
+    region = grown(reader.clip_geometry(target, matrix @ reader._transform(target), reader.clip_chain + (ident,)))
+    outer = _reference(reader, target, own_property(reader, target, "clip-path") or "")
+    if outer is not None:
+        region = region.intersection(_clip_path_region(reader, outer, matrix, under_segments, depth + 1))
+    return region
+
+
+def items_region(sub, segments: np.ndarray, seg_stroke: np.ndarray, kept: np.ndarray):
+    """Union of the filled areas of a clip sub-reader's shapes (metres, y down), each under
+    its ``clip-rule`` and its own clip."""
+    clips = resolve(sub, segments, seg_stroke, kept, None)
+    stroke_item = np.asarray(sub.stroke_item)[kept]
+    rings = stroke_rings(segments, seg_stroke, tolerances.CLIP_TOLERANCE)
+    parts = []
+    for item in np.unique(stroke_item):
+        mine = [rings[i] for i in np.flatnonzero(stroke_item == item)]
+        area = fill_region(mine, sub.item_rule[item])
+        node = sub.item_clip[item]
+        parts.append(area if node < 0 else area.intersection(clips[node]))
+    return shapely.union_all(parts) if parts else Polygon()
+
+
+def resolve(reader, segments: np.ndarray, seg_stroke: np.ndarray, kept: np.ndarray,
+            height: float | None) -> list:
+    """Shapely region of every clip node of ``reader``. segments : (K, 4, 2) every kept
+    subpath's cubics in metres, y down; seg_stroke (K) renumbered 0..S−1; kept (S) the
+    reader's subpath index of each. height : metres, flip the regions to y up; None keeps y
+    down."""
+    nodes = reader.clip_nodes
+    if not nodes:
+        return []
+    node_items = _items_under(reader, nodes)
+    sub_item = np.asarray(reader.stroke_item, dtype=np.int64)[kept]
+    out = []
+    for index, (kind, what, matrix, parent) in enumerate(nodes):
+        if kind == "rect":
+            region = _rect_region(what, matrix)
+        else:
+            under = np.isin(sub_item[seg_stroke], node_items[index]) if node_items else None
+            region = _clip_path_region(reader, what, matrix, segments[under] if under is not None else
+                                       segments[:0], 0)
+        if parent >= 0:
+            region = region.intersection(out[parent])
+        out.append(region)
+    if height is not None:
+        out = [shapely.transform(g, lambda xy: xy * [1.0, -1.0] + [0.0, height]) for g in out]
+    return out
+
+
+def _items_under(reader, nodes) -> list[np.ndarray] | None:
+    """Items whose clip chain holds each node (only when some clip uses objectBoundingBox)."""
+    if not any(k == "path" and (w.get("clipPathUnits") or "").strip() == "objectBoundingBox"
+               for k, w, _, _ in nodes):
+        return None
+    under: list[list[int]] = [[] for _ in nodes]
+    for item, node in enumerate(reader.item_clip):
+        while node >= 0:
+            under[node].append(item)
+            node = nodes[node][3]
+    return [np.asarray(u, dtype=np.int64) for u in under]
