@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from typing import Optional
+from typing import List, Optional
 
 import typer
 
@@ -17,15 +17,57 @@ def _mm(value: float) -> str:
     return f"{value * 1e3:.1f}"
 
 
+def drawing_options() -> dict:
+    """The options of reading a drawing (``ssk strokes``, passed on by ``ssk map``)."""
+    return {
+        "fills": typer.Option("outline", "--fills", metavar="outline|skip|hatch",
+                              help="filled SVG shapes: the outline of fill-only shapes, nothing, or "
+                                   "hatch lines inside every fill, in the fill's colour [default: outline]",
+                              show_default=False),
+        "clip": typer.Option("page", "--clip", metavar="page|none",
+                             help="page: cut what lies outside the page (the viewport as the viewBox "
+                                  "maps it) and outside nested viewports; clip-path is always honoured "
+                                  "[default: page]", show_default=False),
+        "occlude": typer.Option(False, "--occlude",
+                                help="hidden lines: a filled shape hides what was painted beneath it "
+                                     "(white fills too, drawn or not)"),
+        "hatch_spacing": typer.Option(0.003, "--hatch-spacing", metavar="M",
+                                      help="--fills hatch: distance between hatch lines, metres, on the "
+                                           "drawing as sized by --width/--height [default: 0.003]",
+                                      show_default=False),
+        "hatch_angle": typer.Option(45.0, "--hatch-angle", metavar="DEG",
+                                    help="--fills hatch: line direction, degrees counter-clockwise from "
+                                         "paper +x [default: 45]", show_default=False),
+        "crosshatch": typer.Option(False, "--crosshatch", help="--fills hatch: a second set of lines at "
+                                                               "right angles"),
+        "layer": typer.Option(None, "--layer", metavar="SPEC",
+                              help="keep only this layer: its colour #rrggbb, 0-based index or Inkscape "
+                                   "layer label; repeat for several [default: all]", show_default=False),
+    }
+
+
+_D = drawing_options()
+
+
+def drawing_parameters(fills, clip, occlude, hatch_spacing, hatch_angle, crosshatch, layer) -> dict:
+    """The drawing options as keyword arguments of ``read_drawing`` (and provenance)."""
+    return {"fills": fills, "clip": clip, "occlude": occlude, "hatch_spacing": hatch_spacing,
+            "hatch_angle": hatch_angle, "crosshatch": crosshatch, "layers": list(layer) if layer else None}
+
+
 @app.command()
 def strokes(
     drawing: str = typer.Argument(..., metavar="DRAWING", help="an SVG drawing (.svg), a pen recording (.json), or '-' "
                                             "for stdin (format told by its content)"),
     output: Optional[str] = output_option("output strokes artifact (HDF5, ssk.strokes/1); '-' or "
                                           "omitted = stdout when piped"),
-    fills: str = typer.Option("outline", "--fills", metavar="outline|skip",
-                              help="fill-only SVG shapes: draw their outline or skip them "
-                                   "[default: outline]", show_default=False),
+    fills: str = _D["fills"],
+    clip: str = _D["clip"],
+    occlude: bool = _D["occlude"],
+    hatch_spacing: float = _D["hatch_spacing"],
+    hatch_angle: float = _D["hatch_angle"],
+    crosshatch: bool = _D["crosshatch"],
+    layer: Optional[List[str]] = _D["layer"],
     width: Optional[float] = typer.Option(None, "--width", metavar="M",
                                           help="rescale to this width, metres, keeping the aspect "
                                                "ratio [default: the drawing's own size]"),
@@ -37,15 +79,18 @@ def strokes(
     debug: bool = DEBUG,
 ):
     """Turn a drawing into cubic Bézier strokes in paper space (metres, y up)."""
-    from ..drawing.load import load_drawing
+    from ..drawing.load import read_drawing
 
     started = time.perf_counter()
     name, data = read_input(drawing)
-    art = load_drawing(name, data, fills=fills, width=width, height=height)
+    options = drawing_parameters(fills, clip, occlude, hatch_spacing, hatch_angle, crosshatch, layer)
+    art, report = read_drawing(name, data, width=width, height=height, **options)
     summary = (f"strokes: {art.n_strokes} strokes, {len(art.segments)} segments, "
                f"{len(art.layer_color)} layers, {_mm(art.width)} x {_mm(art.height)} mm")
+    if report.summary():
+        summary += "; " + report.summary()
     finish(art, output, summary, inputs=[(name, data)],
-           parameters={"fills": fills, "width": width, "height": height}, quiet=quiet,
+           parameters={**options, "width": width, "height": height}, quiet=quiet,
            started=started)
 
 

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import time
 import warnings
-from typing import Optional
+from typing import List, Optional
 
 import numpy as np
 import typer
 
 from .. import tolerances
 from ..errors import SskWarning
+from .drawing import _D, drawing_parameters
 from .common import (DEBUG, QUIET, app, finish, output_option, params, parse_crop, parse_floats,
                      positive_length, read_artifact, read_input)
 
@@ -184,8 +185,13 @@ def map_(
     scan: str = typer.Argument(..., help="wall: mesh/scan file, or a surface/uv artifact (.h5)"),
     drawing: str = typer.Argument(..., help="drawing: SVG or pen recording (.json), or '-'"),
     output: Optional[str] = output_option(),
-    fills: str = typer.Option("outline", "--fills", metavar="outline|skip",
-                              help="fill-only SVG shapes: draw their outline or skip them"),
+    fills: str = _D["fills"],
+    clip: str = _D["clip"],
+    occlude: bool = _D["occlude"],
+    hatch_spacing: float = _D["hatch_spacing"],
+    hatch_angle: float = _D["hatch_angle"],
+    crosshatch: bool = _D["crosshatch"],
+    layer: Optional[List[str]] = _D["layer"],
     tolerance: float = typer.Option(tolerances.SAMPLE_TOLERANCE, "--tolerance", metavar="M",
                                     help="sampling: largest gap to the curves, metres"),
     max_spacing: float = typer.Option(tolerances.SAMPLE_MAX_SPACING, "--max-spacing", metavar="M",
@@ -218,15 +224,16 @@ def map_(
     drawing_name, drawing_data = read_input(drawing)
     # --width/--height rescale the Béziers before sampling, so --tolerance and --max-spacing hold
     # at the drawn size (place would scale the sampled points instead)
-    strokes = load_drawing(drawing_name, drawing_data, fills=fills, width=positive_length(width, "--width"),
-                           height=positive_length(height, "--height"))
+    drawing_options = drawing_parameters(fills, clip, occlude, hatch_spacing, hatch_angle, crosshatch, layer)
+    strokes = load_drawing(drawing_name, drawing_data, width=positive_length(width, "--width"),
+                           height=positive_length(height, "--height"), **drawing_options)
     points = sample_strokes(strokes, tolerance=tolerance, max_spacing=max_spacing)
     surf, scan_src = _read_surface(scan, surface_options)
     omega = _unwrap(surf, method)
     poses = _place(points, omega, center, None, None, rotate, fit, margin, chord_tol, outside)
     finish(poses, output, _poses_summary(poses, len(points.xy)) + "; " + _uv_summary(omega),
            inputs=[scan_src, (drawing_name, drawing_data)],
-           parameters=params(fills=fills, tolerance=tolerance, max_spacing=max_spacing, viewpoint=viewpoint,
+           parameters=params(**drawing_options, tolerance=tolerance, max_spacing=max_spacing, viewpoint=viewpoint,
                              voxel=voxel, crop=crop, fill_holes=fill_holes, method=method, center=center,
                              width=width, height=height, rotate=rotate, fit=fit, margin=margin,
                              chord_tol=chord_tol, outside=outside),

@@ -29,40 +29,95 @@ def drawing_format(name: str, data: bytes) -> str:
 
 
 def load_drawing(name: str, data: bytes, *, fills: str = "outline", width: float | None = None,
-                 height: float | None = None) -> Strokes:
-    """Strokes of the drawing ``data`` (SVG or pen-recording JSON), optionally rescaled.
+                 height: float | None = None, **options) -> Strokes:
+    """Strokes of the drawing ``data`` (SVG or pen-recording JSON), optionally rescaled; see
+    :func:`read_drawing` for the options."""
+    return read_drawing(name, data, fills=fills, width=width, height=height, **options)[0]
+
+
+def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float | None = None,
+                 height: float | None = None, clip: str = "page", occlude: bool = False,
+                 hatch_spacing: float = 0.003, hatch_angle: float = 45.0, crosshatch: bool = False,
+                 layers: list[str] | None = None):
+    """Strokes of the drawing ``data`` (SVG or pen recording) and a
+    :class:`~ssk_cli.drawing.compose.ComposeReport` of what was cut.
 
     name : file name or ``"stdin"`` (its suffix picks the format, else the content does);
-    fills : ``"outline"`` | ``"skip"`` for fill-only SVG shapes; width, height : metres,
-    see :func:`rescale_strokes`.
+    fills : ``"outline"`` | ``"skip"`` | ``"hatch"`` for filled SVG shapes; clip : ``"page"`` |
+    ``"none"``; occlude : hidden-line removal; hatch_spacing : metres on the drawing as placed
+    (after width/height); hatch_angle : degrees CCW from +x; layers : ``--layer`` specs,
+    chosen after occlusion; width, height : metres, see :func:`rescale_strokes`.
     """
+    from .compose import CLIPS, ComposeReport, check_hatch
+
     if fills not in FILLS:
         raise UsageError(f"--fills must be one of {', '.join(FILLS)}, got '{fills}'")
+    if clip not in CLIPS:
+        raise UsageError(f"--clip must be 'page' or 'none', got '{clip}'")
+    if fills == "hatch":
+        check_hatch(hatch_spacing, hatch_angle)
     _check_size(width, "--width")
     _check_size(height, "--height")
     if not data.strip():
         raise EmptyInputError(f"{name} is empty: give an SVG drawing or a pen recording")
     kind = drawing_format(name, data)
+    report = ComposeReport()
     try:
         if kind == "json":
             from .pen import recording_to_strokes
 
             strokes = recording_to_strokes(data)
         else:
-            from .svg import svg_to_strokes
-
-            strokes = svg_to_strokes(data, fills=fills)
+            strokes, report = _read_svg(data, fills=fills, width=width, height=height, clip=clip,
+                                        occlude=occlude, hatch_spacing=hatch_spacing,
+                                        hatch_angle=hatch_angle, crosshatch=crosshatch)
     except InputError as exc:  # the parsers see bytes only: say which file
         message = str(exc)
         if not message.startswith(f"{name}:"):
             raise type(exc)(f"{name}: {message}") from exc
         raise
-    return rescale_strokes(strokes, width=width, height=height)
+    from .layers import select_layers
+
+    strokes = select_layers(strokes, layers)
+    return rescale_strokes(strokes, width=width, height=height), report
+
+
+def _read_svg(data: bytes, *, fills, width, height, clip, occlude, hatch_spacing, hatch_angle, crosshatch):
+    """SVG → (strokes at the document's size, report); hatch spacing and the cutting
+    tolerance are taken on the drawing as it will be scaled."""
+    from .. import tolerances
+    from .compose import compose
+    from .svg import svg_scene
+
+    scene = svg_scene(data, viewports=clip != "none")
+    scale = scale_factor(scene.width, scene.height, width, height)
+    return compose(scene, fills=fills, clip=clip, occlude=occlude, hatch_spacing=hatch_spacing / scale,
+                   hatch_angle=hatch_angle, crosshatch=crosshatch,
+                   tolerance=tolerances.CLIP_TOLERANCE / scale)
 
 
 def _check_size(value: float | None, option: str) -> None:
     if value is not None and not (math.isfinite(value) and value > 0):
         raise UsageError(f"{option} must be a positive length in metres, got {value}")
+
+
+def scale_factor(drawing_width: float, drawing_height: float, width: float | None = None,
+                 height: float | None = None) -> float:
+    """The uniform scale that brings a drawing_width × drawing_height drawing (metres) to
+    ``width`` and/or ``height`` (see :func:`rescale_strokes`); 1 when neither is given."""
+    _check_size(width, "--width")
+    _check_size(height, "--height")
+    if width is None and height is None:
+        return 1.0
+    if (width is not None and not drawing_width > 0) or (height is not None and not drawing_height > 0):
+        raise InputError("the drawing has zero width or height, so it cannot be scaled to a size; "
+                         "drop --width/--height")
+    factors = []
+    if width is not None:
+        factors.append(width / drawing_width)
+    if height is not None:
+        factors.append(height / drawing_height)
+    return min(factors)
 
 
 def rescale_strokes(strokes: Strokes, width: float | None = None, height: float | None = None) -> Strokes:
@@ -72,19 +127,9 @@ def rescale_strokes(strokes: Strokes, width: float | None = None, height: float 
     ratio. Both: the largest drawing that fits inside width × height (aspect kept; the other
     side comes out smaller). Neither: unchanged.
     """
-    _check_size(width, "--width")
-    _check_size(height, "--height")
     if width is None and height is None:
         return strokes
-    if (width is not None and not strokes.width > 0) or (height is not None and not strokes.height > 0):
-        raise InputError("the drawing has zero width or height, so it cannot be scaled to a size; "
-                         "drop --width/--height")
-    factors = []
-    if width is not None:
-        factors.append(width / strokes.width)
-    if height is not None:
-        factors.append(height / strokes.height)
-    scale = min(factors)
+    scale = scale_factor(strokes.width, strokes.height, width, height)
     return strokes.replace(segments=np.asarray(strokes.segments) * scale,
                            width=float(strokes.width * scale),
                            height=float(strokes.height * scale))

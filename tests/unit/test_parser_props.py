@@ -36,9 +36,10 @@ def document(body: str) -> bytes:
 
 
 def quiet_parse(data: bytes):
+    """Strokes, unclipped: random shapes may leave the page, their geometry is what is checked."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return svg_to_strokes(data)
+        return svg_to_strokes(data, clip="none")
 
 
 def curve_points(segments: np.ndarray, n: int = 33) -> np.ndarray:

@@ -88,7 +88,7 @@ def test_rounded_rect_under_transforms_lies_on_its_outline(x, y, w, h, r_fractio
             body = f'<g transform="{transform_text([(name, v)], sep)}">{body}</g>'
     else:
         body = shape.replace("<rect", f'<rect transform="{transform_text(ops, sep)}"')
-    s = svg_to_strokes(svg(body, f'width="{H}" height="{H}"'))
+    s = svg_to_strokes(svg(body, f'width="{H}" height="{H}"'), clip="none")
     pts = to_local(user(bezier_points(s.segments, 60).reshape(-1, 2), H), matrix)
     rr = min(r, w / 2, h / 2)
     half = np.array([w / 2, h / 2])
@@ -104,7 +104,7 @@ def test_rounded_rect_under_transforms_lies_on_its_outline(x, y, w, h, r_fractio
 def test_circle_under_transforms_stays_within_the_arc_tolerance(cx, cy, r, ops, tolerance):
     matrix = transform_matrix(ops)
     body = f'<circle cx="{cx}" cy="{cy}" r="{r}" stroke="black" transform="{transform_text(ops, " ")}"/>'
-    s = svg_to_strokes(svg(body, f'width="{H}" height="{H}"'), arc_tolerance=tolerance)
+    s = svg_to_strokes(svg(body, f'width="{H}" height="{H}"'), arc_tolerance=tolerance, clip="none")
     pts = to_local(user(bezier_points(s.segments, 60).reshape(-1, 2), H), matrix)
     radial = np.abs(np.linalg.norm(pts - [cx, cy], axis=1) - r)
     sigma_max = np.linalg.norm(matrix[:2, :2], 2)
