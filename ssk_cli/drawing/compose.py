@@ -117,31 +117,73 @@ def compose(scene: Scene, *, fills: str = "outline", clip: str = "page", occlude
             warnings.warn("the SVG has neither width/height nor a viewBox, so it has no page to clip "
                           "to and shapes left of or above its origin are kept (give the root <svg> a "
                           "viewBox)", SskWarning, stacklevel=2)
-    seg_item = scene.stroke_item[scene.segment_stroke]
     n_items = len(scene.item_stroke)
     areas = _fill_areas(scene, tolerance) if (occlude or fills == "hatch") else [None] * n_items
-    covers = _covers(scene, areas, page) if occlude else [None] * n_items
-    pieces: list[tuple[int, np.ndarray, np.ndarray, str, str]] = []   # item, segments, stroke, colour, name
-    for item in range(n_items):
-        stroke, fill = scene.item_stroke[item], scene.item_fill[item]
-        if fill is not None and fills == "hatch" and areas[item] is not None:
-            hatch = _hatch(areas[item], scene.item_clip[item], page, covers[item], hatch_spacing,
-                           hatch_angle, crosshatch, report)
-            if hatch is not None:
-                pieces.append((item, *hatch, fill, scene.item_fill_name[item]))
-        if stroke is None and (fill is None or fills != "outline"):
-            report.fills_skipped += int(stroke is None and fill is not None and fills == "skip")
-            continue
-        mine = seg_item == item
-        color, name = (stroke, scene.item_name[item]) if stroke is not None else (fill, scene.item_fill_name[item])
-        pieces.append((item, scene.segments[mine], scene.segment_stroke[mine], color, name))
-    if fills == "hatch" and any(f is not None for f in scene.item_fill) and not report.hatch_lines:
-        raise UsageError(f"--hatch-spacing {hatch_spacing:g} m is larger than every filled shape, so no "
-                         f"hatch line fits; give a smaller spacing")
-    segments, seg_stroke, colors, names = _cut(pieces, scene, page, covers, tolerance, report)
-    if not len(segments):
+    covers = _covers(areas, page) if occlude else [None] * n_items
+    drawn = _Drawn.of_scene(scene, fills, report)
+    drawn = _cut(drawn, scene, page, covers, tolerance, report)
+    if fills == "hatch":
+        hatches = [_hatch(item, areas[item], page, covers[item], hatch_spacing, hatch_angle, crosshatch, report)
+                   for item in range(n_items) if scene.item_fill[item] is not None and areas[item] is not None]
+        if any(f is not None for f in scene.item_fill) and not report.hatch_lines:
+            raise UsageError(f"--hatch-spacing {hatch_spacing:g} m is larger than every filled shape, so "
+                             f"no hatch line fits; give a smaller spacing")
+        drawn = _Drawn.concatenate([drawn] + [h for h in hatches if h is not None])
+    if not len(drawn.segments):
         raise EmptyInputError(_empty_reason(report, fills))
-    return _layers(segments, seg_stroke, colors, names, scene), report
+    return _layers(drawn, scene), report
+
+
+@dataclass
+class _Drawn:
+    """Strokes being composed: cubics (K, 4, 2) with their stroke (K) non-decreasing, and per
+    stroke its item, phase (0 the fill's hatch, 1 the stroke or outline, painted after) and
+    whether it takes the fill's colour."""
+
+    segments: np.ndarray
+    seg_stroke: np.ndarray
+    item: np.ndarray
+    phase: np.ndarray
+    of_fill: np.ndarray
+
+    @classmethod
+    def of_scene(cls, scene: Scene, fills: str, report: ComposeReport) -> "_Drawn":
+        """The stroked subpaths, and the outlines of fill-only shapes with ``fills="outline"``."""
+        stroked = np.array([c is not None for c in scene.item_stroke], dtype=bool)
+        filled = np.array([c is not None for c in scene.item_fill], dtype=bool)
+        report.fills_skipped = int((filled & ~stroked).sum()) if fills == "skip" else 0
+        drawn_item = stroked | (filled & (fills == "outline"))
+        keep = drawn_item[scene.stroke_item]
+        seg_keep = keep[scene.segment_stroke]
+        _, seg_stroke = np.unique(scene.segment_stroke[seg_keep], return_inverse=True)
+        item = scene.stroke_item[keep]
+        return cls(scene.segments[seg_keep], seg_stroke.astype(np.int64), item,
+                   np.ones(len(item), np.int64), ~stroked[item])
+
+    def take(self, strokes: np.ndarray) -> "_Drawn":
+        """The strokes with a True in the (S,) mask ``strokes``, renumbered."""
+        seg_keep = strokes[self.seg_stroke]
+        _, seg_stroke = np.unique(self.seg_stroke[seg_keep], return_inverse=True)
+        return _Drawn(self.segments[seg_keep], seg_stroke.astype(np.int64), self.item[strokes],
+                      self.phase[strokes], self.of_fill[strokes])
+
+    @staticmethod
+    def concatenate(parts: list) -> "_Drawn":
+        """Parts joined and put in paint order (item, then phase; stable)."""
+        parts = [p for p in parts if len(p.item)]
+        if not parts:
+            z = np.zeros(0, np.int64)
+            return _Drawn(np.zeros((0, 4, 2)), z, z, z, z.astype(bool))
+        offsets = np.cumsum([0] + [len(p.item) for p in parts])[:-1]
+        seg_stroke = np.concatenate([p.seg_stroke + o for p, o in zip(parts, offsets)])
+        item, phase = np.concatenate([p.item for p in parts]), np.concatenate([p.phase for p in parts])
+        order = np.lexsort((np.arange(len(item)), phase, item))
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        seg_rank = rank[seg_stroke]
+        seg_order = np.argsort(seg_rank, kind="stable")
+        return _Drawn(np.concatenate([p.segments for p in parts])[seg_order], seg_rank[seg_order],
+                      item[order], phase[order], np.concatenate([p.of_fill for p in parts])[order])
 
 
 # ----------------------------------------------------------------------------------------
@@ -163,7 +205,7 @@ def _fill_areas(scene: Scene, tolerance: float) -> list:
     return out
 
 
-def _covers(scene: Scene, areas: list, page) -> list:
+def _covers(areas: list, page) -> list:
     """For each item, the union of the filled areas painted after it (None when nothing is)."""
     out = [None] * len(areas)
     above = []
@@ -178,8 +220,8 @@ def _covers(scene: Scene, areas: list, page) -> list:
     return out
 
 
-def _hatch(area, item_clip, page, cover, spacing, angle_deg, crosshatch, report):
-    """Hatch lines of one filled area (segments (K, 4, 2), segment_stroke (K)) or None."""
+def _hatch(item, area, page, cover, spacing, angle_deg, crosshatch, report) -> _Drawn | None:
+    """Hatch lines of one item's filled area (inside its clip, the page, not under ``cover``)."""
     region = area.intersection(page) if page is not None else area
     if cover is not None:
         region = region.difference(cover)
@@ -193,7 +235,8 @@ def _hatch(area, item_clip, page, cover, spacing, angle_deg, crosshatch, report)
     stroke = np.repeat(np.arange(len(lines)), [len(ln) - 1 for ln in lines])
     report.hatch_lines += len(lines)
     report.hatch_length += float(sum(np.linalg.norm(np.diff(ln, axis=0), axis=1).sum() for ln in lines))
-    return segments, stroke
+    n = len(lines)
+    return _Drawn(segments, stroke, np.full(n, item), np.zeros(n, np.int64), np.ones(n, bool))
 
 
 def _line_cubics(polyline: np.ndarray) -> np.ndarray:
@@ -202,38 +245,31 @@ def _line_cubics(polyline: np.ndarray) -> np.ndarray:
     return np.stack([a, a + (b - a) / 3.0, b - (b - a) / 3.0, b], axis=1)
 
 
-def _cut(pieces, scene: Scene, page, covers, tolerance, report):
-    """Clip every piece to its item's clip, the page, and what covers it; lengths reported."""
-    out_seg, out_stroke, colors, names = [], [], [], []
-    n = 0
-    for item, segments, stroke, color, name in pieces:
-        if not len(segments):
-            continue
-        before = polyline_length(segments, tolerance)
-        report.drawn_length += before
-        steps = ((scene.item_clip[item], "cut_clip"), (page, "cut_page"), (covers[item], "cut_hidden"))
-        for region, what in steps:
-            if region is None:
-                continue
+def _cut(drawn: _Drawn, scene: Scene, page, covers, tolerance, report) -> _Drawn:
+    """Clip the strokes to their item's clip, the page, and what covers them, strokes that
+    share a region at once; the lengths cut are added to ``report``."""
+    report.drawn_length = polyline_length(drawn.segments, tolerance)
+    steps = (("cut_clip", scene.item_clip), ("cut_page", [page] * len(scene.item_clip)), ("cut_hidden", covers))
+    for what, region_of_item in steps:
+        groups: dict[int, tuple] = {}
+        for item in np.unique(drawn.item).tolist():
+            region = region_of_item[item]
+            if region is not None:
+                groups.setdefault(id(region), (region, []))[1].append(item)
+        parts, untouched = [], np.ones(len(drawn.item), dtype=bool)
+        for region, items in groups.values():
+            mine = np.isin(drawn.item, items)
+            untouched &= ~mine
+            sub = drawn.take(mine)
             if what == "cut_hidden":
-                region = _complement(region, segments)
-            segments, stroke, _ = clip_segments(segments, stroke, region, tolerance)
-            after = polyline_length(segments, tolerance)
-            setattr(report, what, getattr(report, what) + max(before - after, 0.0))
-            before = after
-            if not len(segments):
-                break
-        if not len(segments):
-            continue
-        ids, stroke = np.unique(stroke, return_inverse=True)
-        out_seg.append(segments)
-        out_stroke.append(stroke + n)
-        colors += [color] * len(ids)
-        names += [name] * len(ids)
-        n += len(ids)
-    if not out_seg:
-        return np.zeros((0, 4, 2)), np.zeros(0, np.int64), [], []
-    return np.concatenate(out_seg), np.concatenate(out_stroke), colors, names
+                region = _complement(region, sub.segments)
+            segments, seg_stroke, parent = clip_segments(sub.segments, sub.seg_stroke, region, tolerance)
+            cut = polyline_length(sub.segments, tolerance) - polyline_length(segments, tolerance)
+            setattr(report, what, getattr(report, what) + max(cut, 0.0))
+            parts.append(_Drawn(segments, seg_stroke, sub.item[parent], sub.phase[parent], sub.of_fill[parent]))
+        if groups:
+            drawn = _Drawn.concatenate([drawn.take(untouched)] + parts)
+    return drawn
 
 
 def _complement(cover, segments):
@@ -242,7 +278,10 @@ def _complement(cover, segments):
     return box(lo[0], lo[1], hi[0], hi[1]).difference(cover)
 
 
-def _layers(segments, seg_stroke, colors, names, scene: Scene) -> Strokes:
+def _layers(drawn: _Drawn, scene: Scene) -> Strokes:
+    """Strokes with layers: the distinct colours in paint order."""
+    colors = [scene.item_fill[i] if f else scene.item_stroke[i] for i, f in zip(drawn.item.tolist(), drawn.of_fill)]
+    names = [scene.item_fill_name[i] if f else scene.item_name[i] for i, f in zip(drawn.item.tolist(), drawn.of_fill)]
     layer_of: dict[str, int] = {}
     layer_name: list[str] = []
     stroke_layer = np.empty(len(colors), dtype=np.int64)
@@ -251,8 +290,8 @@ def _layers(segments, seg_stroke, colors, names, scene: Scene) -> Strokes:
             layer_of[color] = len(layer_of)
             layer_name.append(names[i])
         stroke_layer[i] = layer_of[color]
-    return Strokes(segments=segments, segment_stroke=seg_stroke.astype(np.int64),
-                   segment_pressure=np.ones((len(segments), 2)), stroke_layer=stroke_layer,
+    return Strokes(segments=drawn.segments, segment_stroke=drawn.seg_stroke.astype(np.int64),
+                   segment_pressure=np.ones((len(drawn.segments), 2)), stroke_layer=stroke_layer,
                    layer_color=list(layer_of), layer_name=layer_name, width=scene.width,
                    height=scene.height, source="svg").validate()
 
