@@ -181,3 +181,53 @@ def test_load_dispatches_by_suffix_or_content_and_rescales():
         rescale_strokes(pen, height=0.0)
     with pytest.raises(InputError, match="f.json"):
         load_drawing("f.json", b'{"units": "inch", "strokes": [[[0, 0, 1]]]}')
+
+
+# ---- clipping, hatching, hidden lines, layers (issue 11) ----------------------------------
+CLIPPED = (b'<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm" viewBox="0 0 100 100">'
+           b'<clipPath id="left"><rect width="50" height="100"/></clipPath>'
+           b'<circle cx="50" cy="50" r="30" stroke="#ff0000" fill="none" clip-path="url(#left)"/>'
+           b'<rect x="10" y="10" width="30" height="30" fill="#0000ff"/>'
+           b'<rect x="80" y="80" width="40" height="40" stroke="#000000" fill="none"/></svg>')
+
+
+@needs_svg
+def test_strokes_reports_what_is_cut_and_hatch_hide_layer_options(tmp_path):
+    src = tmp_path / "d.svg"
+    src.write_bytes(CLIPPED)
+    out = tmp_path / "s.h5"
+    err = run_ssk("strokes", src, "-o", out, check=True).stderr.decode()
+    # the black square keeps 2 x 20 mm of its 160 mm; the circle keeps half of 188.5 mm
+    assert "0.120 m outside the page cut" in err and "0.094 m outside clip paths cut" in err
+    err = run_ssk("strokes", src, "-o", out, "--fills", "hatch", "--hatch-spacing", "0.005",
+                  "--hatch-angle", "0", "--occlude", "--layer", "#0000ff", check=True).stderr.decode()
+    s = A.load(out, A.Strokes)
+    assert s.layer_color == ["#0000ff"] and "hatch runs" in err and "hidden" in err
+    assert s.provenance["parameters"]["layers"] == ["#0000ff"]
+    assert s.provenance["parameters"]["hatch_spacing"] == 0.005
+    none = run_ssk("strokes", src, "-o", out, "--clip", "none", check=True).stderr.decode()
+    assert "outside the page" not in none and "0.094 m outside clip paths cut" in none   # clip-path stays
+
+
+@needs_svg
+@pytest.mark.parametrize("args,message", [
+    (["--fills", "hatch", "--hatch-spacing", "0"], "--hatch-spacing must be a positive"),
+    (["--fills", "hatch", "--hatch-spacing", "0.5"], "larger than every filled shape"),
+    (["--layer", "#00ff00"], "--layer '#00ff00' names no layer"),
+    (["--clip", "viewport"], "--clip must be"),
+    (["--fills", "crayon"], "--fills must be one of"),
+])
+def test_bad_drawing_options_are_one_line_errors(tmp_path, args, message):
+    src = tmp_path / "d.svg"
+    src.write_bytes(CLIPPED)
+    proc = run_ssk("strokes", src, "-o", tmp_path / "s.h5", *args)
+    assert_one_line_error(proc, message)
+
+
+@needs_svg
+def test_clip_path_pointing_nowhere_is_a_one_line_error(tmp_path):
+    src = tmp_path / "d.svg"
+    src.write_bytes(CLIPPED.replace(b'url(#left)', b'url(#gone)'))
+    proc = run_ssk("strokes", src, "-o", tmp_path / "s.h5")
+    assert_one_line_error(proc, "no element has the id 'gone'")
+    assert not (tmp_path / "s.h5").exists()
