@@ -115,7 +115,9 @@ def _inside_intervals(segments: np.ndarray, region, tolerance: float):
     owners, tas, tbs = [np.flatnonzero(inside)], [np.zeros(int(inside.sum()))], [np.ones(int(inside.sum()))]
     mixed = np.flatnonzero(touch)
     if len(mixed):
-        owner, t0, t1, ends = flatten(segments[mixed], tolerance)
+        # a tenth of the tolerance: a chord's point and the curve at the same parameter may
+        # be further apart than chord and curve are
+        owner, t0, t1, ends = flatten(segments[mixed], tolerance / 10.0)
         chords = shapely.linestrings(ends)
         cut = shapely.intersection(chords, region)
         parts, index = shapely.get_parts(cut, return_index=True)

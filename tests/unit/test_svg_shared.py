@@ -412,3 +412,56 @@ def test_arcs_under_nested_rotations(shared_data):
     # the last one: translate(80,120) rotate(18) rotate(18) scale(2)
     start = [80 + 24 * math.cos(a) + 24 * math.sin(a), 120 + 24 * math.sin(a) - 24 * math.cos(a)]
     np.testing.assert_allclose(corners(s, 5, h)[0], start, atol=1e-9)
+
+
+# ----------------------------------------------------------------------------------------
+# the page clip on every file (issue 11): nothing outside the page, never longer than unclipped
+@pytest.mark.parametrize("name", FILES)
+def test_every_shared_svg_stays_on_its_page(shared_data, name):
+    from ssk_cli.drawing.regions import polyline_length as length
+
+    try:
+        page, whole = load(shared_data, name), load(shared_data, name, clip="none")
+    except SskError:
+        return                         # refused files are checked above
+    ink = bezier_points(page.segments, 9).reshape(-1, 2)
+    margin = tolerances.CLIP_MARGIN + tolerances.CLIP_TOLERANCE     # cut points within the tolerance
+    assert ink.min() >= -margin
+    assert ink[:, 0].max() <= page.width + margin and ink[:, 1].max() <= page.height + margin
+    assert length(page.segments, 1e-6) <= length(whole.segments, 1e-6) * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("name,clipped_px,whole_px", [
+    # measured against vpype 1.15 (read --crop, quantization 0.01 px): the same page cut
+    ("parser/svgpathtools_transforms.svg", 1481.4, 1712.7),
+    ("conformance/resvg/svg__viewBox-not-at-zero-pos.svg", 208.0, 832.0),
+])
+def test_page_clip_matches_vpype_crop(shared_data, name, clipped_px, whole_px):
+    from ssk_cli.drawing.regions import polyline_length as length
+
+    page, whole = load(shared_data, name), load(shared_data, name, clip="none")
+    assert length(page.segments, 1e-7) / U == pytest.approx(clipped_px, abs=0.2)
+    assert length(whole.segments, 1e-7) / U == pytest.approx(whole_px, abs=0.2)
+
+
+def test_fill_only_line_art_hatches_inside_its_outline(shared_data):
+    """ocal_peace_dove is fill-only: hatch lines lie inside the outline's filled area."""
+    from shapely import multipoints
+
+    from ssk_cli.drawing.compose import compose
+    from ssk_cli.drawing.regions import fill_region, stroke_rings
+    from ssk_cli.drawing.svg import svg_scene
+
+    data = (shared_data / "svg" / "lineart/ocal_peace_dove.svg").read_bytes()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scene = svg_scene(data)
+        hatched, report = compose(scene, fills="hatch", hatch_spacing=0.002)
+    area = None
+    for item in range(len(scene.item_fill)):
+        rings = stroke_rings(scene.segments[scene.stroke_item[scene.segment_stroke] == item],
+                             scene.segment_stroke[scene.stroke_item[scene.segment_stroke] == item], 1e-6)
+        a = fill_region(rings, scene.item_rule[item])
+        area = a if area is None else area.union(a)
+    assert report.hatch_lines > 0 and report.hatch_length > 0.5
+    assert area.buffer(2e-5).covers(multipoints(bezier_points(hatched.segments, 3).reshape(-1, 2)))
