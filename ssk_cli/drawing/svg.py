@@ -13,7 +13,9 @@ What is read, and how:
   every align value, meet/slice), ``<use>`` (href or xlink:href to ``#id``, x/y, ``<symbol>``
   and ``<svg>`` targets with their viewBox). ``<defs>``, ``<symbol>``, ``<clipPath>``,
   ``<mask>``, ``<marker>``, ``<pattern>``, gradients and metadata are drawn only through a
-  ``<use>``. **Clipping is ignored**: a nested viewport or clip path does not cut strokes.
+  ``<use>``. Clipping: ``clip-path`` and nested viewports (``overflow`` other than
+  ``visible``/``auto``) give each shape a clip region (:mod:`.svg_clip`); the page clip,
+  fills, hatching and hidden lines are applied by :mod:`.compose`. Masks are ignored.
   Markers, dashes and stroke widths are not drawn (a pen draws one line).
 * Transforms: matrix, translate, scale, rotate(a [cx cy]), skewX, skewY and lists of them,
   on elements, groups, nested ``<svg>`` and ``<use>``.
@@ -36,13 +38,11 @@ What is read, and how:
   between presentation attributes and ``style``; other selectors and @-rules are ignored.
   ``display:none`` hides a subtree; ``visibility:hidden`` hides an element but a child may
   set ``visible``; a stroke with ``stroke-width`` 0 or ``stroke-opacity`` 0 does not count.
-* Strokes: one per subpath (pen-down run); a closed subpath ends on its start point.
-  Segments whose four control points coincide are dropped. A shape with a stroke gives
-  strokes of its stroke colour. A fill-only shape (no stroke, a fill; SVG's default fill is
-  black) gives its outline in its fill colour (``fills="outline"``, open subpaths closed as
-  the fill's boundary; ``<line>`` has no fill) or nothing (``fills="skip"``).
-  Layers are the distinct colours in document order; a layer's name is the Inkscape layer
-  label (or id) of its first stroke, else the colour as written.
+* Shapes: every painted shape is recorded with its subpaths (one per pen-down run; a
+  closed subpath ends on its start point), its stroke and fill colours, ``fill-rule`` and clip.
+  Segments whose four control points coincide are dropped. A fill-only shape's open
+  subpaths are closed as the fill's boundary (``<line>`` has no fill). What is drawn of them
+  (outline, hatch, nothing) and the layers are decided by :func:`~.compose.compose`.
 * Skipped with an :class:`~ssk_cli.errors.SskWarning`: ``<text>`` (convert it to paths),
   ``<image>``, ``<use>`` of external files, path data after a syntax error (drawn up to it,
   SVG F.2), an odd last number of ``points``. Refused with an InputError: malformed XML,
