@@ -25,8 +25,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import EmptyInputError, GeometryError, InputError
+from ..geometry import face_cross, triangle_areas
 from . import mesh as M
 from . import smooth as S
+from .smooth import pca_normals  # noqa: F401  (re-exported: C.pca_normals)
 
 #: a point whose normal is within this cosine of perpendicular to the chart's projection
 #: direction is "seen edge-on" (about 76 degrees from the direction)
@@ -95,32 +97,6 @@ def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
     return sums / counts[:, None]
 
 
-def pca_normals(points: np.ndarray, neighbors: int = 16, tree=None,
-                project: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Unit normals (N, 3) from the k-NN covariance (smallest eigenvector; sign arbitrary).
-
-    With ``project`` the points are also moved onto their neighbourhood's least-squares plane
-    (a one-step moving-least-squares denoise: the noise along the normal shrinks by about
-    sqrt(k), while the bias on a surface of radius R is only about r^2 / 2R). Returns
-    (normals, points).
-    """
-    from scipy.spatial import cKDTree
-
-    k = int(min(max(neighbors, 3), len(points)))
-    tree = cKDTree(points) if tree is None else tree
-    _, idx = tree.query(points, k=k, workers=-1)
-    nb = points[idx]                                   # (N, k, 3)
-    centroid = nb.mean(axis=1)
-    centred = nb - centroid[:, None, :]
-    cov = np.matmul(centred.transpose(0, 2, 1), centred) / k
-    _, vecs = np.linalg.eigh(cov)                      # ascending eigenvalues
-    normals = vecs[:, :, 0]
-    if project:
-        offset = np.einsum("ni,ni->n", points - centroid, normals)
-        points = points - offset[:, None] * normals
-    return normals, points
-
-
 def _plane_chart(points: np.ndarray):
     centre = points.mean(axis=0)
     _, vecs = np.linalg.eigh(np.cov((points - centre).T))
@@ -172,7 +148,7 @@ def choose_chart(points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, s
 def _long_or_thin(tri: np.ndarray, limit) -> np.ndarray:
     """(F,) True where a triangle (F, 3, 3) has an edge or circumradius longer than ``limit`` (F,)."""
     lengths = np.linalg.norm(tri[:, [1, 2, 0]] - tri, axis=2)
-    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    area = triangle_areas(tri)
     circumradius = np.prod(lengths, axis=1) / np.maximum(4.0 * area, 1e-300)
     return (lengths.max(axis=1) > limit) | (circumradius > limit)
 
@@ -311,8 +287,7 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
     # one side for everything: PCA normals and the winding both follow the chart's reference
     # direction, then the whole mesh turns toward the viewpoint (never per vertex)
     normals = normals * np.where(np.einsum("ij,ij->i", normals, reference) < 0, -1.0, 1.0)[:, None]
-    tri = vertices[faces]
-    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    cross = face_cross(vertices, faces)
     if np.sum(np.einsum("ij,ij->i", cross, normals[faces].sum(axis=1))) < 0:
         faces = faces[:, ::-1].copy()
     oriented, _ = M.orient_toward(vertices, faces, viewpoint)
