@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import math
 
 import numpy as np
 import pytest
@@ -86,3 +87,23 @@ def test_dispatch_gives_png_bytes_for_both_kinds():
     assert R.png_bytes(pts, dpi=40, pen_up=True, view="paper").startswith(b"\x89PNG")
     with pytest.raises(UsageError, match="does not apply"):  # a view points do not have
         R.png_bytes(pts, dpi=40, view="3d")
+
+
+def test_light_strokes_are_outlined_and_the_legend_names_layers_and_moves():
+    from matplotlib.colors import to_hex
+
+    from ssk_cli.render.drawing import OUTLINE_COLOR, luminance
+
+    assert luminance("#ffffff") == pytest.approx(1.0) and luminance("#000000") == 0.0
+    assert luminance("#ffff00") > 0.8 > luminance("#ff0000")
+    s = two_layer_strokes().replace(layer_color=["#000000", "#ffffff"], layer_name=["ink", "eye"])
+    fig = render_strokes(s, pen_up=True)
+    outline, drawn, moves = line_collections(fig)
+    # the white stroke (the 2nd; the 3rd is a dot) is drawn over a wider dark outline
+    assert to_hex(outline.get_colors()[0]) == OUTLINE_COLOR and len(outline.get_segments()) == 1
+    assert outline.get_linewidths()[0] > drawn.get_linewidths()[0]
+    np.testing.assert_allclose(outline.get_segments()[0], drawn.get_segments()[1])
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    moved = (math.hypot(20, 10) + math.hypot(20, 30)) * 1e-3      # (30,30)→(50,20), (80,20)→(100,50) mm
+    assert labels == ["0: ink (#000000), 1 stroke", "1: eye (#ffffff), 2 strokes",
+                      f"pen-up moves: 2, {moved:.3f} m"]
