@@ -362,6 +362,10 @@ class Plan(Artifact):
     cover_size: int = attribute(int, default=0, doc="circles in the set cover of the universe (bases drawing nothing are not kept in base_pose)")
     greedy_size: int = attribute(int, default=0, doc="circles the greedy algorithm needed on the same candidates")
     cover_pose: np.ndarray = dataset(("C", 3), "f", optional=True, doc="(x, y, yaw) of every base pose of the set cover, drawing or not")
+    run_layer: np.ndarray = dataset(("R",), "i", optional=True, doc="layer (colour) each pen-down run of sequence draws")
+    pen_changes: int = attribute(int, default=0, doc="colour switches along sequence (the first pen is not a change)")
+    pen_change_time: float = attribute(float, default=0.0, unit="s", doc="time priced per pen change")
+    color_mode: str = attribute(str, default="base-major", doc="'base-major' (one visit per base) or 'colour-major' (one pass per colour)")
 
     def check(self):
         n = len(self.poses.position)
@@ -376,6 +380,8 @@ class Plan(Artifact):
                 raise ArtifactError(f"{self.schema}: 'sequence' refers to a base pose that does not exist")
             if s[:, 1:3].min() < 0 or s[:, 1:3].max() >= n or np.any(s[:, 2] < s[:, 1]):
                 raise ArtifactError(f"{self.schema}: 'sequence' point ranges are invalid")
+        if self.run_layer is not None and len(self.run_layer) != len(s):
+            raise ArtifactError(f"{self.schema}: 'run_layer' has {len(self.run_layer)} rows for {len(s)} runs")
 
     # derived views (computed, never stored)
     def run_points(self, r: int) -> np.ndarray:
@@ -393,6 +399,15 @@ class Plan(Artifact):
     def runs_length(self) -> float:
         """Pen-down length (m) of the runs in ``sequence``, measured on the poses."""
         return runs_length(self.sequence, self.poses.position, self.poses.stroke)
+
+    def runs_layer(self) -> np.ndarray:
+        """Layer (R,) each run draws: ``run_layer``, or for plans made before it the layer of
+        each run's stroke."""
+        if self.run_layer is not None:
+            return np.asarray(self.run_layer, dtype=np.int64)
+        if not len(self.sequence):
+            return np.zeros(0, np.int64)
+        return np.asarray(self.poses.stroke_layer, dtype=np.int64)[self.poses.stroke[self.sequence[:, 1]]]
 
 
 def sequence_run_points(row) -> np.ndarray:
@@ -423,6 +438,7 @@ class Run(Artifact):
     ink_force: np.ndarray = dataset(("M",), "f", unit="N", doc="normal contact force")
     ink_time: np.ndarray = dataset(("M",), "f", unit="s", doc="simulated time")
     ink_point: np.ndarray = dataset(("M",), "i", doc="nearest planned pose")
+    ink_layer: np.ndarray = dataset(("M",), "i", optional=True, doc="layer (colour) of each ink sample's run")
     contact_ratio: float = attribute(float, doc="inked length / planned pen-down length")
     force_mean: float = attribute(float, unit="N")
     force_std: float = attribute(float, unit="N")

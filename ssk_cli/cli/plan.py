@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from typing import Optional
 
+import numpy as np
 import typer
 
 from .common import DEBUG, QUIET, SEED, app, finish, output_option, params, read_artifact
@@ -39,6 +40,10 @@ def cover(
     clearance: float = typer.Option(0.25, "--clearance", min=0.0, max=5.0, metavar="M",
                                     help="how far the base backs off from the wall before driving, m; "
                                          "default 0.25"),
+    pen_change_time: float = typer.Option(60.0, "--pen-change-time", min=0.0, metavar="S",
+                                          help="seconds an operator needs to change the pen, priced against "
+                                               "base moves when choosing one visit per base (all its colours) "
+                                               "or one pass per colour; default 60"),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -71,7 +76,7 @@ def cover(
         reach_art, _ = cached_reach(z_range=(z_lo, z_hi))
     plan, report = plan_cover(poses_art, reach_art, solver=solver, universe=universe, candidates=candidates, seed=seed,
                       time_limit=time_limit, verify_ik=not no_ik, speed_fraction=speed_fraction,
-                      base_speed=base_speed, clearance=clearance)
+                      base_speed=base_speed, clearance=clearance, pen_change_time=pen_change_time)
     if solver == "ilp":
         proof = "optimal" if report.optimal else f"gap {plan.optimality_gap:.0%}, bound {plan.lower_bound}"
         cover_text = f"ilp cover {report.cover_size} ({proof}; greedy {report.greedy_size})"
@@ -79,11 +84,16 @@ def cover(
         cover_text = f"greedy cover {report.cover_size} (bound {plan.lower_bound})"
     reach_text = "IK not checked" if no_ik else f"reachable {plan.reachable_fraction:.0%}"
     j = len(plan.base_pose)
-    summary = (f"{j} base pose{'s' * (j != 1)}, {cover_text}, covered {plan.covered_fraction:.0%}, "
+    distinct = len(np.unique(np.round(plan.base_pose, 9), axis=0))
+    visits = f" ({j} visits, {plan.color_mode})" if distinct != j else ""
+    n_colours = len(np.unique(plan.runs_layer()))
+    colours = (f", {n_colours} colours, {plan.pen_changes} pen change{'s' * (plan.pen_changes != 1)}"
+               if n_colours > 1 else "")
+    summary = (f"{distinct} base pose{'s' * (distinct != 1)}{visits}, {cover_text}, covered {plan.covered_fraction:.0%}, "
                f"{reach_text}, {plan.seams} seam{'s' * (plan.seams != 1)}, pen-up {plan.pen_up_length_input:.2f} -> "
-               f"{plan.pen_up_length:.2f} m, about {plan.estimated_time / 60:.1f} min")
+               f"{plan.pen_up_length:.2f} m{colours}, about {plan.estimated_time / 60:.1f} min")
     finish(plan, output, summary, inputs=inputs,
            parameters=params(solver=solver, universe=universe, candidates=candidates, time_limit=time_limit,
                              verify_ik=not no_ik, speed_fraction=speed_fraction, base_speed=base_speed,
-                             clearance=clearance, reach=reach),
+                             clearance=clearance, reach=reach, pen_change_time=pen_change_time),
            seed=seed, quiet=quiet, started=started)

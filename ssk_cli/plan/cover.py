@@ -44,6 +44,8 @@ FACING_DEG = 60.0
 BASE_CLEARANCE = 0.25
 #: pen lift (m) along the normal between runs (export and timing)
 PEN_LIFT = 0.02
+#: seconds an operator needs to change the pen (``ssk cover --pen-change-time``)
+PEN_CHANGE_TIME = 60.0
 #: rounds of "reassign, else add bases" after IK failures
 MAX_REPAIR_ROUNDS = 4
 
@@ -503,8 +505,10 @@ class Assignment:
 
 @dataclass
 class Ordering:
-    """Bases in execution order (J', 3), their indices into the assignment's bases (J',), the
-    sequence (R, 4), each pose's new base index (N,), pen-up travel before/after ordering (m)."""
+    """Base visits in execution order (J', 3), their indices into the assignment's bases (J',;
+    a base repeats when visited once per colour), the sequence (R, 4), each pose's visit (N,),
+    pen-up travel before/after ordering (m), each run's layer (R,), the pen changes, the
+    colour mode chosen and the cost (s) of each mode tried."""
 
     bases: np.ndarray
     base_order: np.ndarray
@@ -512,6 +516,10 @@ class Ordering:
     point_base: np.ndarray
     pen_up_input: float
     pen_up: float
+    run_layer: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    pen_changes: int = 0
+    color_mode: str = "base-major"
+    color_costs: dict = field(default_factory=dict)
 
 
 def check_cover_options(poses: A.Poses, reach: A.Reach, *, solver: str, universe: str, candidates: int,
@@ -718,34 +726,53 @@ def _refuse_orphans(poses: A.Poses, drawable: np.ndarray) -> None:
             f"the pen perpendicular to the wall: move the drawing or use a robot with more reach")
 
 
-def order_plan(poses: A.Poses, assignment: Assignment, wall_xy: np.ndarray) -> Ordering:
-    """Phase 4: drop bases that draw nothing, order the rest along the wall and each base's runs
-    for short pen-up travel."""
+def order_plan(poses: A.Poses, assignment: Assignment, wall_xy: np.ndarray, *, pen_change_time: float = 60.0,
+               travel_time=None, color_mode: str = "auto") -> Ordering:
+    """Phase 4: drop bases that draw nothing, order the rest along the wall, choose the base
+    visits and the colour blocks of each (:func:`colors.plan_colors`, priced by
+    ``travel_time(bases (V, 3)) -> s`` and ``pen_change_time`` s per change), and order each
+    block's runs for short pen-up travel."""
+    from . import colors
+
     pieces, bases = assignment.pieces, assignment.bases
     used = np.unique(pieces[:, 0])
     base_order = used[order_mod.order_bases(assignment.centres[used], wall_xy)]
-    new_index = -np.ones(len(bases), dtype=np.int64)
-    new_index[base_order] = np.arange(len(base_order))
+    layer = colors.run_layers(pieces, poses.stroke, poses.stroke_layer)
+    colours_at = {int(b): set(layer[pieces[:, 0] == b].tolist()) for b in base_order}
+    travel = (lambda visits: travel_time(bases[np.asarray(visits, dtype=np.int64)])) if travel_time else (lambda v: 0.0)
+    plan = colors.plan_colors([int(b) for b in base_order], colours_at, pen_change_time, travel, color_mode)
     pos = poses.position
-    sequence = []
+    sequence, run_layer, visit_base, visit_of = [], [], [], {}
     up_in = up_out = 0.0
-    for b in base_order:
-        mine = pieces[pieces[:, 0] == b]
-        starts, ends = pos[mine[:, 1]], pos[mine[:, 2]]
-        o, r = order_mod.order_runs(starts, ends)
-        up_in += order_mod.pen_up_length(starts, ends)
-        up_out += order_mod.pen_up_length(starts, ends, o, r)
-        for k in o:
-            sequence.append((new_index[b], mine[k, 1], mine[k, 2], int(r[k])))
-    return Ordering(bases=bases[base_order], base_order=base_order,
+    for v, (b, cs) in enumerate(plan.visits):
+        visit_base.append(b)
+        for c in cs:
+            visit_of[(b, c)] = v
+            mine = pieces[(pieces[:, 0] == b) & (layer == c)]
+            starts, ends = pos[mine[:, 1]], pos[mine[:, 2]]
+            o, r = order_mod.order_runs(starts, ends)
+            up_in += order_mod.pen_up_length(starts, ends)
+            up_out += order_mod.pen_up_length(starts, ends, o, r)
+            for k in o:
+                sequence.append((v, mine[k, 1], mine[k, 2], int(r[k])))
+                run_layer.append(c)
+    visit_base = np.asarray(visit_base, dtype=np.int64)
+    point_base = np.full(len(pos), -1, dtype=np.int64)
+    pose_layer = np.asarray(poses.stroke_layer, dtype=np.int64)[poses.stroke]
+    for (b, c), v in visit_of.items():
+        point_base[(assignment.point_base == b) & (pose_layer == c)] = v
+    return Ordering(bases=bases[visit_base], base_order=visit_base,
                     sequence=np.array(sequence, dtype=np.int64).reshape(-1, 4),
-                    point_base=new_index[assignment.point_base], pen_up_input=float(up_in), pen_up=float(up_out))
+                    point_base=point_base, pen_up_input=float(up_in), pen_up=float(up_out),
+                    run_layer=np.asarray(run_layer, dtype=np.int64), pen_changes=plan.pen_changes,
+                    color_mode=plan.mode, color_costs=plan.costs)
 
 
 def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", universe: str = "surface",
                candidates: int = 2000, seed: int = 0, time_limit: float = 60.0, verify_ik: bool = True,
                speed_fraction: float = 0.2, base_speed: float = 0.3, clearance: float = BASE_CLEARANCE,
-               facing_deg: float = FACING_DEG) -> tuple[A.Plan, CoverReport]:
+               facing_deg: float = FACING_DEG, pen_change_time: float = PEN_CHANGE_TIME,
+               color_mode: str = "auto") -> tuple[A.Plan, CoverReport]:
     """Plan the base poses that draw ``poses`` and split and order the drawing among them.
 
     poses : the drawing poses D′ (world, m) with their surface; reach : the arm's coverage map
@@ -755,6 +782,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     verify_ik : check every pose by IK from its base (pen along −normal)
     speed_fraction : share of the joint speed limits for the time estimate; base_speed : m/s
     clearance : m, how far the base backs off from the wall before driving
+    pen_change_time : s an operator needs to change the pen; color_mode : "auto" (the cheaper
+    of base-major and colour-major, see :mod:`.colors`), "base-major" or "colour-major"
     Returns the plan and a :class:`CoverReport`. The phases: :func:`build_universe` →
     :func:`choose_cover` → :func:`assign_and_verify` → :func:`order_plan` → time
     (:func:`plan_base_moves`, :func:`estimate_time`).
@@ -773,12 +802,14 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     assignment = assign_and_verify(poses, reach, space, cover, candidates=candidates, rng=rng, seed=seed,
                                    facing_deg=facing_deg, solve=solve,
                                    ik_options=_ik_options(reach) if verify_ik else {})
-    ordering = order_plan(poses, assignment, space.wall_xy)
+    ordering = order_plan(poses, assignment, space.wall_xy, pen_change_time=pen_change_time, color_mode=color_mode,
+                          travel_time=lambda b: base_travel_time(b, space.wall_tree, reach.base_radius, clearance,
+                                                                 base_speed))
     base_path = plan_base_moves(ordering.bases, space.wall_tree, reach.base_radius, clearance)
     pen_down = A.runs_length(ordering.sequence, poses.position, poses.stroke)
     est = estimate_time(ordering.sequence, poses.position, base_path, assignment.q_of if verify_ik else None,
                         ordering.base_order, speed_fraction, base_speed, pen_down, ordering.pen_up,
-                        reach.base_radius)
+                        reach.base_radius, pen_changes=ordering.pen_changes, pen_change_time=pen_change_time)
     report.base_poses, report.added_bases, report.seams = len(ordering.bases), assignment.added_bases, assignment.seams
     report.ik_first_pass, report.timing = assignment.ik_first_pass, est
     result = cover.result
@@ -789,17 +820,33 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         estimated_time=float(est["total"]), base_path=base_path, optimality_gap=float(result.gap),
         lower_bound=int(result.lower_bound), seams=int(assignment.seams), pen_up_length_input=ordering.pen_up_input,
         cover_size=int(report.cover_size), greedy_size=int(report.greedy_size), cover_pose=cover.bases.copy(),
+        run_layer=ordering.run_layer, pen_changes=int(ordering.pen_changes), pen_change_time=float(pen_change_time),
+        color_mode=ordering.color_mode,
     )
     report.time = _time.perf_counter() - t0
     return plan.validate(), report
 
 
+def base_travel_time(bases: np.ndarray, wall_tree, base_radius: float, clearance: float, base_speed: float) -> float:
+    """Seconds the base needs to drive through ``bases`` (V, 3) in order (:func:`plan_base_moves`,
+    turning no faster than lets its rim move at ``base_speed``); quiet about tight drives."""
+    from ..robot.model import BASE_YAW_VELOCITY
+
+    yaw_speed = min(float(BASE_YAW_VELOCITY), base_speed / max(base_radius, 1e-3))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SskWarning)
+        path = plan_base_moves(np.asarray(bases, dtype=float).reshape(-1, 3), wall_tree, base_radius, clearance)
+    return timing.base_path_time(path, base_speed, yaw_speed)
+
+
 def estimate_time(sequence, positions, base_path, q_of, base_order, fraction, base_speed,
-                  pen_down_length, pen_up_length, base_radius: float) -> dict:
+                  pen_down_length, pen_up_length, base_radius: float, *, pen_changes: int = 0,
+                  pen_change_time: float = 0.0) -> dict:
     """Drawing time (s): joint-space pen-down steps and pen-up moves at ``fraction`` of the joint
     speed limits, plus pen lifts and the base's drive (turning no faster than lets its rim,
-    ``base_radius`` m out, move at ``base_speed``). Without joint solutions (``q_of`` None)
-    the pen moves at :func:`timing.nominal_tip_speed`. Returns seconds by part and "total"."""
+    ``base_radius`` m out, move at ``base_speed``) and ``pen_change_time`` s per pen change.
+    Without joint solutions (``q_of`` None) the pen moves at :func:`timing.nominal_tip_speed`.
+    Returns seconds by part and "total"."""
     from ..robot.model import BASE_YAW_VELOCITY, JOINT_VELOCITY_LIMITS
 
     limits, yaw_speed = np.asarray(JOINT_VELOCITY_LIMITS, dtype=float), float(BASE_YAW_VELOCITY)
@@ -822,4 +869,6 @@ def estimate_time(sequence, positions, base_path, q_of, base_order, fraction, ba
             last_q, last_base = q[-1], b
     lifts = 2 * PEN_LIFT * len(sequence) / tip_speed
     drive = timing.base_path_time(base_path, base_speed, yaw_speed)
-    return {"pen_down": down, "pen_up": up + lifts, "base": drive, "total": down + up + lifts + drive}
+    changes = float(pen_changes) * float(pen_change_time)
+    return {"pen_down": down, "pen_up": up + lifts, "base": drive, "pen_change": changes,
+            "total": down + up + lifts + drive + changes}

@@ -94,6 +94,7 @@ def make_run(plan: A.Plan, ink_rows, trace_rows, *, wall_vertices, wall_faces, s
     nan = float("nan")
     return A.Run(
         ink=ink[:, :3], ink_force=ink[:, 3], ink_time=ink[:, 4], ink_point=ink_point,
+        ink_layer=plan.runs_layer()[ink[:, 5].astype(np.int64)] if len(ink) else np.zeros(0, np.int64),
         contact_ratio=contact_ratio(trace, plan.runs_length()),
         force_mean=float(f_on.mean()) if f_on.size else 0.0,
         force_std=float(f_on.std()) if f_on.size else 0.0,
