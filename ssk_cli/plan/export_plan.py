@@ -4,8 +4,10 @@
 - :func:`export_plan`: a folder — per base pose ``base_00.csv`` / ``base_00.json``: the pen
   poses in **that base's frame** (origin on the floor under the base centre, x forward, z up)
   in execution order, with pen flags (1 = drawing; 0 = approach/retract points ``PEN_LIFT``
-  off the wall along the normal before and after each run); and ``plan.json``: the base poses
-  in the world, their order, the base's waypoints and the plan's figures.
+  off the wall along the normal before and after each run) and the colour of each run
+  (``layer``, ``color``); and ``plan.json``: the base poses (visits) in the world, their order,
+  the base's waypoints, the operator's events (the first pen, every pen change: before which
+  run, at which visit, from and to which colour) and the plan's figures.
 """
 
 from __future__ import annotations
@@ -20,18 +22,25 @@ from ..errors import UsageError
 from .cover import PEN_LIFT
 
 POSE_COLUMNS = ["x", "y", "z", "qx", "qy", "qz", "qw", "stroke"]
-BASE_COLUMNS = ["x", "y", "z", "qx", "qy", "qz", "qw", "pen", "point", "run"]
+BASE_COLUMNS = ["x", "y", "z", "qx", "qy", "qz", "qw", "pen", "point", "run", "layer", "color"]
+#: the numeric columns of a base trajectory (``color`` is added as text)
+_BASE_NUMERIC = BASE_COLUMNS[:-1]
 
 
-def _csv(columns: list[str], table: np.ndarray, int_columns: int) -> bytes:
-    """CSV text: float columns with 6 decimals (µm, 1e-6 for quaternions), the last
-    ``int_columns`` as integers."""
+def _csv(columns: list[str], table: np.ndarray, int_columns: int, text: list | None = None) -> bytes:
+    """CSV text: float columns with 6 decimals (µm, 1e-6 for quaternions), then
+    ``int_columns`` integers, then (when given) one text column ``text`` (one string a row)."""
     buf = io.StringIO()
     buf.write(",".join(columns) + "\n")
-    n_float = len(columns) - int_columns
+    n_float = len(columns) - int_columns - (text is not None)
     fmt = ",".join(["%.6f"] * n_float + ["%d"] * int_columns)
     if len(table):
-        np.savetxt(buf, table, fmt=fmt, delimiter=",")
+        body = io.StringIO()
+        np.savetxt(body, table, fmt=fmt, delimiter=",")
+        lines = body.getvalue().splitlines()
+        if text is not None:
+            lines = [f"{line},{t}" for line, t in zip(lines, text)]
+        buf.write("\n".join(lines) + "\n")
     return buf.getvalue().encode()
 
 
@@ -81,9 +90,11 @@ def _turn(yaw: float, positions: np.ndarray, quaternions: np.ndarray):
 
 
 def base_trajectory(plan, base: int, lift: float = PEN_LIFT) -> np.ndarray:
-    """The rows (m, 10) a base's arm runs, in the base frame: BASE_COLUMNS, runs in order,
-    each framed by an approach and a retract point ``lift`` m off the wall along the normal."""
+    """The rows (m, 11) a base's arm runs, in the base frame: BASE_COLUMNS but ``color``, runs
+    in order, each framed by an approach and a retract point ``lift`` m off the wall along the
+    normal."""
     poses = plan.poses
+    run_layer = plan.runs_layer()
     parts = []
     for r, (b, first, last, rev) in enumerate(plan.sequence):
         if b != base:
@@ -99,14 +110,33 @@ def base_trajectory(plan, base: int, lift: float = PEN_LIFT) -> np.ndarray:
         q = np.vstack([quat[:1], quat, quat[-1:]])
         pen = np.r_[0, np.ones(len(idx)), 0]
         point = np.r_[idx[0], idx, idx[-1]]
-        parts.append((p, q, pen, point, np.full(len(p), r)))
+        parts.append((p, q, pen, point, np.full(len(p), r), np.full(len(p), run_layer[r])))
     if not parts:
-        return np.zeros((0, len(BASE_COLUMNS)))
+        return np.zeros((0, len(_BASE_NUMERIC)))
     p = np.vstack([x[0] for x in parts])
     q = np.vstack([x[1] for x in parts])
     pb, qb = world_to_base(plan.base_pose[base], p, q)
-    return np.column_stack([pb, qb, np.concatenate([x[2] for x in parts]),
-                            np.concatenate([x[3] for x in parts]), np.concatenate([x[4] for x in parts])])
+    return np.column_stack([pb, qb] + [np.concatenate([x[k] for x in parts]) for k in (2, 3, 4, 5)])
+
+
+def pen_events(plan) -> list[dict]:
+    """The operator's steps along ``sequence``: the first pen, then every pen change (the run
+    it comes before, the visit, from and to which layer and colour)."""
+    layer = plan.runs_layer()
+    names = plan.poses.layer_name if getattr(plan.poses, "layer_name", None) else plan.poses.layer_color
+    events = []
+    for r in range(len(layer)):
+        if r and layer[r] == layer[r - 1]:
+            continue
+        c = int(layer[r])
+        event = {"type": "pen" if r == 0 else "pen_change", "before_run": r, "visit": int(plan.sequence[r, 0]),
+                 "layer": c, "color": plan.poses.layer_color[c],
+                 "message": f"put in the {plan.poses.layer_color[c]} pen (layer {c} '{names[c]}')"}
+        if r:
+            event["from_layer"] = int(layer[r - 1])
+            event["from_color"] = plan.poses.layer_color[int(layer[r - 1])]
+        events.append(event)
+    return events
 
 
 def export_plan(plan, fmt: str) -> dict[str, bytes]:
@@ -121,18 +151,20 @@ def export_plan(plan, fmt: str) -> dict[str, bytes]:
     for j, pose in enumerate(plan.base_pose):
         name = f"base_{j:0{width}d}"
         table = base_trajectory(plan, j)
+        colors = [plan.poses.layer_color[int(k)] for k in table[:, -1]] if len(table) else []
         entry = {"index": j, "x": float(pose[0]), "y": float(pose[1]), "yaw": float(pose[2]),
                  "runs": int(np.sum(plan.sequence[:, 0] == j)), "points": int(np.sum(plan.point_base == j)),
                  "files": []}
         if fmt in ("csv", "dir"):
-            files[f"{name}.csv"] = _csv(BASE_COLUMNS, table, 3)
+            files[f"{name}.csv"] = _csv(BASE_COLUMNS, table, 4, colors)
             entry["files"].append(f"{name}.csv")
         if fmt in ("json", "dir"):
             files[f"{name}.json"] = _json({
                 "base": j, "base_pose": [float(v) for v in pose], "frame": "base",
                 "frame_doc": "origin on the floor under the base centre, x forward, z up; metres; quaternion xyzw",
                 "pen_doc": "1 = pen on the wall (drawing), 0 = approach/retract off the wall",
-                "columns": BASE_COLUMNS, "rows": _rows(table, 3)})
+                "colors": sorted(set(colors)),
+                "columns": BASE_COLUMNS, "rows": [row + [c] for row, c in zip(_rows(table, 4), colors)]})
             entry["files"].append(f"{name}.json")
         bases.append(entry)
     summary = {
@@ -146,6 +178,8 @@ def export_plan(plan, fmt: str) -> dict[str, bytes]:
         "covered_fraction": float(plan.covered_fraction), "reachable_fraction": float(plan.reachable_fraction),
         "pen_down_length": float(plan.pen_down_length), "pen_up_length": float(plan.pen_up_length),
         "estimated_time": float(plan.estimated_time), "seams": int(plan.seams),
+        "pen_changes": int(plan.pen_changes), "pen_change_time": float(plan.pen_change_time),
+        "color_mode": plan.color_mode, "events": pen_events(plan),
         "heading_doc": "a base faces yaw (radians, world); its arm draws in front of it",
     }
     if not all(math.isfinite(v) for v in (summary["estimated_time"],)):

@@ -58,9 +58,10 @@ def test_plan_files_transform_back_to_the_world_poses(plan):
         x, y, yaw = entry["x"], entry["y"], entry["yaw"]
         assert np.allclose([x, y, yaw], plan.base_pose[j])
         rows = list(csv.reader(io.StringIO(files[f"base_{j:02d}.csv"].decode())))
-        assert rows[0] == ["x", "y", "z", "qx", "qy", "qz", "qw", "pen", "point", "run"]
-        t = np.array(rows[1:], dtype=float)
-        js = np.array(json.loads(files[f"base_{j:02d}.json"])["rows"], dtype=float)
+        assert rows[0] == ["x", "y", "z", "qx", "qy", "qz", "qw", "pen", "point", "run", "layer", "color"]
+        assert {r[-1] for r in rows[1:]} == {"#000000"}
+        t = np.array([r[:-1] for r in rows[1:]], dtype=float)
+        js = np.array([r[:-1] for r in json.loads(files[f"base_{j:02d}.json"])["rows"]], dtype=float)
         assert np.abs(js - t).max() < 2e-6
         c, s = math.cos(yaw), math.sin(yaw)
         turn = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])

@@ -1,0 +1,81 @@
+"""Colour planning through plan_cover and the export: a drawing of three interleaved colours
+spread over several base poses (synthetic wall and reach, no IK)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+
+import numpy as np
+import pytest
+
+from ssk_cli.plan.cover import plan_cover
+from ssk_cli.plan.export_plan import export_plan
+from tests.unit.test_cover import grid_drawing, make_poses, make_reach, make_wall
+
+COLOURS = ["#ff0000", "#00ff00", "#0000ff"]
+
+
+@pytest.fixture(scope="module")
+def poses():
+    strokes = grid_drawing(cols=9, rows=4)
+    p = make_poses(make_wall("wave"), strokes)
+    layer = np.arange(len(strokes)) % 3                 # interleaved in the input order
+    return p.replace(stroke_layer=layer, layer_color=COLOURS)
+
+
+def switches(plan) -> int:
+    lay = plan.runs_layer()
+    return int((lay[1:] != lay[:-1]).sum())
+
+
+def check_blocks(plan):
+    """Every run's layer is its stroke's, and each visit draws one block per colour."""
+    stroke_layer = plan.poses.stroke_layer[plan.poses.stroke[plan.sequence[:, 1]]]
+    np.testing.assert_array_equal(plan.run_layer, stroke_layer)
+    for v in range(len(plan.base_pose)):
+        lay = plan.run_layer[plan.sequence[:, 0] == v]
+        assert int((lay[1:] != lay[:-1]).sum()) == len(np.unique(lay)) - 1
+    assert plan.pen_changes == switches(plan)
+    drawn = np.concatenate(plan.runs())
+    np.testing.assert_array_equal(np.unique(drawn), np.arange(len(plan.poses.position)))
+    assert np.all(plan.point_base >= 0)
+    np.testing.assert_array_equal(plan.point_base[plan.sequence[:, 1]], plan.sequence[:, 0])
+
+
+def test_three_colours_base_major_and_colour_major(poses):
+    cheap, _ = plan_cover(poses, make_reach(), verify_ik=False, seed=1, pen_change_time=0.0)
+    dear, _ = plan_cover(poses, make_reach(), verify_ik=False, seed=1, pen_change_time=600.0)
+    bases = len(np.unique(np.round(cheap.base_pose, 9), axis=0))
+    assert bases >= 3 and len(cheap.base_pose) == bases and cheap.color_mode == "base-major"
+    check_blocks(cheap)
+    assert cheap.pen_changes <= 3 * bases - 1
+    # with dear pens the base visits each pose once per colour and changes pens twice
+    assert dear.color_mode == "colour-major" and dear.pen_changes == 2
+    check_blocks(dear)
+    assert len(dear.base_pose) > bases
+    assert len(np.unique(np.round(dear.base_pose, 9), axis=0)) == bases
+    # the price is in the estimate
+    assert dear.estimated_time >= 2 * 600.0
+    assert cheap.pen_change_time == 0.0 and dear.pen_change_time == 600.0
+
+
+def test_export_names_each_run_colour_and_the_pen_changes(poses):
+    plan, _ = plan_cover(poses, make_reach(), verify_ik=False, seed=1, pen_change_time=60.0)
+    files = export_plan(plan, "dir")
+    summary = json.loads(files["plan.json"])
+    events = summary["events"]
+    assert events[0]["type"] == "pen" and len(events) == plan.pen_changes + 1
+    assert summary["pen_changes"] == plan.pen_changes
+    for e in events:
+        assert e["color"] == COLOURS[int(plan.run_layer[e["before_run"]])]
+        assert e["visit"] == plan.sequence[e["before_run"], 0]
+    for j in range(len(plan.base_pose)):
+        rows = list(csv.reader(io.StringIO(files[f"base_{j:02d}.csv"].decode())))
+        assert rows[0][-2:] == ["layer", "color"]
+        point = np.array([int(r[8]) for r in rows[1:]])
+        want = [COLOURS[k] for k in plan.poses.stroke_layer[plan.poses.stroke[point]]]
+        assert [r[-1] for r in rows[1:]] == want
+        js = json.loads(files[f"base_{j:02d}.json"])
+        assert [r[-1] for r in js["rows"]] == want
