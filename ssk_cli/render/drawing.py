@@ -33,9 +33,10 @@ def light_outline(width: float):
 
 
 def layer_legend(ax, layer_color: list, layer_name: list | None, counts: np.ndarray,
-                 pen_up: tuple[int, float] | None = None) -> None:
-    """Legend of the layers (colour, name, stroke count; light colours outlined) and, when
-    given as (count, metres), the pen-up moves."""
+                 pen_up: tuple[int, float] | None = None, unit: str = "stroke") -> None:
+    """Legend of the layers (colour, name, count of ``unit``; light colours outlined) and,
+    when given as (count, metres), the pen-up moves."""
+    unit = unit.rstrip("s")
     from matplotlib.lines import Line2D
 
     names = layer_name if layer_name and len(layer_name) == len(layer_color) else layer_color
@@ -47,7 +48,7 @@ def layer_legend(ax, layer_color: list, layer_name: list | None, counts: np.ndar
             break
         label = f"{i}: {name}" if name == color else f"{i}: {name} ({color})"
         n = int(counts[i])
-        line = Line2D([], [], color=color, lw=2.0, label=f"{label}, {n} stroke{'s' if n != 1 else ''}")
+        line = Line2D([], [], color=color, lw=2.0, label=f"{label}, {n} {unit}{'s' if n != 1 else ''}")
         if luminance(color) > LIGHT_LUMINANCE:
             line.set_path_effects(light_outline(2.0))
         handles.append(line)

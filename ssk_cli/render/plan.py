@@ -43,6 +43,14 @@ def _wall_subset(plan) -> np.ndarray:
     return v
 
 
+def _visit_labels(base_pose: np.ndarray) -> dict:
+    """Label of each base pose's first visit: its visit numbers (1-based) joined, e.g. "1,6,7"."""
+    groups: dict = {}
+    for k, bp in enumerate(np.round(base_pose, 9)):
+        groups.setdefault(tuple(bp), []).append(k)
+    return {ks[0]: ",".join(str(k + 1) for k in ks) for ks in groups.values()}
+
+
 def render_plan(art, *, view: str | None = None, title: str | None = None, pen_up: bool = False, **_):
     """Figure of a plan (top view by default; ``view`` "3d" or "uv")."""
     import matplotlib.pyplot as plt
@@ -57,9 +65,15 @@ def render_plan(art, *, view: str | None = None, title: str | None = None, pen_u
     pos = plan.poses.position
     point_color = np.array([colors[b] if b >= 0 else (0, 0, 0, 1) for b in plan.point_base]).reshape(-1, 4)
     size = _footprint()
-    head = (f"{j} base pose{'s' * (j != 1)} ({plan.solver}, universe {plan.universe}), "
+    run_layer = plan.runs_layer()
+    n_colours = len(np.unique(run_layer))
+    visit_labels = _visit_labels(plan.base_pose)
+    distinct = len(set(visit_labels.values()))
+    visits = f" ({j} visits)" if distinct != j else ""
+    head = (f"{distinct} base pose{'s' * (distinct != 1)}{visits} ({plan.solver}, universe {plan.universe}), "
             f"{plan.seams} seam{'s' * (plan.seams != 1)}"
-            + (f"; cover of the universe: {plan.cover_size}" if plan.cover_size > j else ""))
+            + (f"; cover of the universe: {plan.cover_size}" if plan.cover_size > j else "")
+            + (f"; {n_colours} colours, {plan.pen_changes} pen changes ({plan.color_mode})" if n_colours > 1 else ""))
     view = (view or "top").lower()
 
     if view == "3d":
@@ -82,16 +96,29 @@ def render_plan(art, *, view: str | None = None, title: str | None = None, pen_u
         return fig
 
     if view == "uv":
+        from .drawing import LIGHT_LUMINANCE, OUTLINE_COLOR, layer_legend, luminance
+
         fig, ax = plt.subplots(figsize=(9, 5))
         uv = plan.poses.uv
+        # several colours: each run in its layer's colour (light ones outlined); else by base
+        by_layer = n_colours > 1
+        layer_color = plan.poses.layer_color
         for k, (b, f, l, _r) in enumerate(plan.sequence):
-            ax.plot(uv[f:l + 1, 0], uv[f:l + 1, 1], color=colors[b], lw=1)
+            c = layer_color[run_layer[k]] if by_layer else colors[b]
+            if by_layer and luminance(c) > LIGHT_LUMINANCE:
+                ax.plot(uv[f:l + 1, 0], uv[f:l + 1, 1], color=OUTLINE_COLOR, lw=2.0)
+            ax.plot(uv[f:l + 1, 0], uv[f:l + 1, 1], color=c, lw=1)
+        moves = None
         if pen_up and len(plan.sequence) > 1:
             seq = plan.sequence
             exit_ = np.where(seq[:, 3] == 1, seq[:, 1], seq[:, 2])
             entry = np.where(seq[:, 3] == 1, seq[:, 2], seq[:, 1])
             for a, b in zip(exit_[:-1], entry[1:]):
                 ax.plot(uv[[a, b], 0], uv[[a, b], 1], ls="--", lw=0.5, color=PEN_UP_COLOR)
+            moves = (len(seq) - 1, float(np.linalg.norm(uv[entry[1:]] - uv[exit_[:-1]], axis=1).sum()))
+        if by_layer or moves is not None:
+            counts = np.bincount(run_layer, minlength=len(layer_color))
+            layer_legend(ax, list(layer_color), None, counts, moves, unit="runs")
         ax.set_aspect("equal")
         ax.set_xlabel("u (m)")
         ax.set_ylabel("v (m)")
@@ -119,7 +146,8 @@ def render_plan(art, *, view: str | None = None, title: str | None = None, pen_u
         ax.plot(outline[:, 0], outline[:, 1], color=colors[k], lw=1.5)
         ax.arrow(bp[0], bp[1], heading[k, 0] * 0.35, heading[k, 1] * 0.35, width=0.015, color="#c000c0",
                  length_includes_head=True, zorder=4)
-        ax.text(bp[0], bp[1], str(k + 1), ha="center", va="center", fontsize=10, weight="bold", zorder=5)
+        if k in visit_labels:
+            ax.text(bp[0], bp[1], visit_labels[k], ha="center", va="center", fontsize=10, weight="bold", zorder=5)
     bases_xy = plan.base_pose[:, :2] if plan.cover_pose is None else np.vstack([plan.base_pose[:, :2],
                                                                                  plan.cover_pose[:, :2]])
     every = np.vstack([wall[:, :2], bases_xy - reach.base_radius, bases_xy + reach.base_radius])

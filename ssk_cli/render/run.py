@@ -67,6 +67,21 @@ def _force_scale(run) -> float:
     return 2.0 * (run.force_mean if run.force_mean > 0 else 2.5)
 
 
+def _ink_colors(run):
+    """Colour (M,) of each ink sample when the run draws several layers, else None."""
+    if run.ink_layer is None or run.plan is None or len(np.unique(run.ink_layer)) < 2:
+        return None
+    return np.asarray(run.plan.poses.layer_color)[run.ink_layer]
+
+
+def _edges(colors) -> list:
+    """Marker edges: a dark rim around light colours (white ink on a white wall)."""
+    from .drawing import LIGHT_LUMINANCE, OUTLINE_COLOR, luminance
+
+    light = {c: luminance(c) > LIGHT_LUMINANCE for c in set(colors.tolist())}
+    return [OUTLINE_COLOR if light[c] else c for c in colors.tolist()]
+
+
 def _title(run) -> str:
     return (f"{run.controller}: contact {run.contact_ratio:.1%}, force {run.force_mean:.2f} ± {run.force_std:.2f} N, "
             f"ink error p95 {run.ink_error_p95 * 1000:.2f} mm, wall deviation {run.surface_deviation * 1000:.0f} mm")
@@ -89,6 +104,7 @@ def render_run(art, view: str | None = None, title: str | None = None, **_ignore
 
     fig = plt.figure(figsize=(8, 6.5))
     top = _force_scale(art)
+    ink_colors = _ink_colors(art)          # several colours: ink in its layer's colour
     if view == "uv":
         ax = fig.add_subplot(111)
         uv_poses = art.plan.poses.uv
@@ -97,7 +113,10 @@ def render_run(art, view: str | None = None, title: str | None = None, **_ignore
         if len(gaps):
             ax.add_collection(LineCollection(gaps, colors=GAP_COLOR, linewidths=2.0, label="gap (no ink)"))
         pts = ink_uv(art)
-        sc = ax.scatter(pts[:, 0], pts[:, 1], c=art.ink_force, s=2, cmap="viridis", vmin=0, vmax=top)
+        if ink_colors is None:
+            sc = ax.scatter(pts[:, 0], pts[:, 1], c=art.ink_force, s=2, cmap="viridis", vmin=0, vmax=top)
+        else:
+            sc = ax.scatter(pts[:, 0], pts[:, 1], c=ink_colors, s=2, edgecolors=_edges(ink_colors), linewidths=0.2)
         allp = np.vstack([uv_poses, pts]) if len(pts) else uv_poses
         pad = 0.02 * max(np.ptp(allp, axis=0).max(), 1e-3)
         ax.set_xlim(allp[:, 0].min() - pad, allp[:, 0].max() + pad)
@@ -121,8 +140,12 @@ def render_run(art, view: str | None = None, title: str | None = None, **_ignore
             if len(gaps):
                 ax.add_collection3d(Line3DCollection(gaps, colors=GAP_COLOR, linewidths=2.0, label="gap (no ink)"))
         ink = art.ink
-        sc = ax.scatter(ink[:, 0], ink[:, 1], ink[:, 2], c=art.ink_force, s=2, cmap="viridis", vmin=0, vmax=top,
-                        depthshade=False)
+        if ink_colors is None:
+            sc = ax.scatter(ink[:, 0], ink[:, 1], ink[:, 2], c=art.ink_force, s=2, cmap="viridis", vmin=0, vmax=top,
+                            depthshade=False)
+        else:
+            sc = ax.scatter(ink[:, 0], ink[:, 1], ink[:, 2], c=ink_colors, s=2, edgecolors=_edges(ink_colors),
+                            linewidths=0.2, depthshade=False)
         ref = art.plan.poses.position if art.plan is not None else (ink if len(ink) else V)
         if len(ref):
             lo, hi = ref.min(axis=0), ref.max(axis=0)
@@ -133,8 +156,14 @@ def render_run(art, view: str | None = None, title: str | None = None, **_ignore
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.set_zlabel("z (m)")
-    fig.colorbar(sc, ax=ax, shrink=0.7, label="pen force (N)")
-    if view == "uv" or art.plan is not None:
+    if ink_colors is None:
+        fig.colorbar(sc, ax=ax, shrink=0.7, label="pen force (N)")
+    else:
+        from .drawing import layer_legend
+
+        colours = art.plan.poses.layer_color
+        layer_legend(ax, list(colours), None, np.bincount(art.ink_layer, minlength=len(colours)), unit="ink sample")
+    if ink_colors is None and (view == "uv" or art.plan is not None):
         handles, labels = ax.get_legend_handles_labels()
         if handles:
             ax.legend(loc="upper right", fontsize=8)
