@@ -79,3 +79,21 @@ def test_export_names_each_run_colour_and_the_pen_changes(poses):
         assert [r[-1] for r in rows[1:]] == want
         js = json.loads(files[f"base_{j:02d}.json"])
         assert [r[-1] for r in js["rows"]] == want
+
+
+def test_simulated_ink_carries_the_layer_of_its_run(poses):
+    """make_run (the assembly of a simulated run) labels each ink sample with the layer of the
+    run that drew it; here the 'ink' is put exactly on the planned poses of each run."""
+    from ssk_cli.sim.metrics import make_run
+
+    plan, _ = plan_cover(poses, make_reach(), verify_ik=False, seed=1, pen_change_time=600.0)
+    rows = []
+    for r, idx in enumerate(plan.runs()):
+        for t, i in enumerate(idx):
+            rows.append([*plan.poses.position[i], 2.5, float(t), float(r)])
+    wall = plan.poses.surface
+    run = make_run(plan, rows, [[0.0, 2.5, 1.0, 0.0, 0.0]], wall_vertices=wall.vertices, wall_faces=wall.faces,
+                   sim_time=1.0, wall_time=1.0, steps=1, deviation=0.0, controller="impedance", seed=0)
+    want = plan.poses.stroke_layer[plan.poses.stroke[run.ink_point]]
+    np.testing.assert_array_equal(run.ink_layer, want)
+    assert set(run.ink_layer.tolist()) == {0, 1, 2}
