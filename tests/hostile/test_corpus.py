@@ -77,7 +77,7 @@ CASES = [
     # item 7: each its own message
     ("strokes", ["{d}/circle_1e308.svg"], ["too large to draw in double precision"]),
     ("strokes", ["{d}/arc_far_way.svg"], ["long way round"]),
-    ("strokes", ["{d}/coords_1e304.svg"], ["coordinates beyond"]),
+    ("strokes", ["{d}/coords_1e304.svg", "--clip", "none"], ["coordinates beyond"]),
     ("strokes", ["{d}/wide.svg"], ["'wide' is not a length"]),
     ("surface", ["{d}/far.ply"], ["up to 1e+304", "not a wall"]),
     ("surface", ["{d}/far.xyz"], ["up to 1e+304", "not a wall"]),
@@ -144,7 +144,8 @@ def test_css_matching_is_linear(ssk):
 def test_tiny_arc_radius_is_scaled_up_like_any_too_small_radius(ssk):
     for name, r in (("tiny.svg", "1e-300"), ("small.svg", "1e-5")):
         (ssk.root / name).write_bytes(_svg(f"<path d='M 10 10 A {r} {r} 0 0 1 90 90' stroke='#000' fill='none'/>"))
-        assert ssk("strokes", ssk.root / name, "-o", ssk.root / f"{name}.h5").returncode == 0
+        # the half circle bulges past the 100-unit page: unclipped, to see all of it
+        assert ssk("strokes", ssk.root / name, "--clip", "none", "-o", ssk.root / f"{name}.h5").returncode == 0
     tiny, small = A.load(ssk.root / "tiny.svg.h5"), A.load(ssk.root / "small.svg.h5")
     np.testing.assert_allclose(tiny.segments, small.segments, atol=1e-12)   # both: the half circle on the chord
     ends = np.concatenate([tiny.segments[:, 0], tiny.segments[:, 3]])
