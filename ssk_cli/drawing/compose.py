@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
-from shapely.geometry import Polygon, box
+from shapely.geometry import box
 
 from .. import tolerances
 from ..artifacts import Strokes
@@ -87,6 +87,16 @@ class ComposeReport:
         return ", ".join(parts)
 
 
+def check_options(fills: str, clip: str, hatch_spacing: float, hatch_angle: float) -> None:
+    """UsageError for a ``--fills``, ``--clip`` or (with hatching) hatch option that is wrong."""
+    if fills not in FILLS:
+        raise UsageError(f"--fills must be one of {', '.join(FILLS)}, got '{fills}'")
+    if clip not in CLIPS:
+        raise UsageError(f"--clip must be 'page' or 'none', got '{clip}'")
+    if fills == "hatch":
+        check_hatch(hatch_spacing, hatch_angle)
+
+
 def check_hatch(spacing: float, angle_deg: float) -> None:
     if not (isinstance(spacing, (int, float)) and math.isfinite(spacing) and spacing > 0):
         raise UsageError(f"--hatch-spacing must be a positive length in metres, got {spacing}")
@@ -101,12 +111,7 @@ def compose(scene: Scene, *, fills: str = "outline", clip: str = "page", occlude
 
     hatch_spacing : metres on the paper of the scene; hatch_angle : degrees counter-clockwise
     from +x; tolerance : metres, flattening at cut points and of fill areas."""
-    if fills not in FILLS:
-        raise UsageError(f"--fills must be one of {', '.join(FILLS)}, got '{fills}'")
-    if clip not in CLIPS:
-        raise UsageError(f"--clip must be 'page' or 'none', got '{clip}'")
-    if fills == "hatch":
-        check_hatch(hatch_spacing, hatch_angle)
+    check_options(fills, clip, hatch_spacing, hatch_angle)
     report = ComposeReport()
     page = None
     if clip == "page":
@@ -304,6 +309,3 @@ def _empty_reason(report: ComposeReport, fills: str) -> str:
         return ("nothing is left to draw: every stroke lies outside the page, its clip path, or under "
                 "a filled shape; try --clip none or drop --occlude")
     return "the SVG holds no drawable shape; give a drawing with paths or basic shapes"
-
-
-__all__ = ["Scene", "ComposeReport", "compose", "FILLS", "CLIPS", "Polygon"]

@@ -9,7 +9,6 @@ import numpy as np
 from ..artifacts import Strokes
 from ..errors import EmptyInputError, InputError, UsageError
 
-FILLS = ("outline", "skip", "hatch")
 
 
 def drawing_format(name: str, data: bytes) -> str:
@@ -48,14 +47,9 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
     (after width/height); hatch_angle : degrees CCW from +x; layers : ``--layer`` specs,
     chosen after occlusion; width, height : metres, see :func:`rescale_strokes`.
     """
-    from .compose import CLIPS, ComposeReport, check_hatch
+    from .compose import ComposeReport, check_options
 
-    if fills not in FILLS:
-        raise UsageError(f"--fills must be one of {', '.join(FILLS)}, got '{fills}'")
-    if clip not in CLIPS:
-        raise UsageError(f"--clip must be 'page' or 'none', got '{clip}'")
-    if fills == "hatch":
-        check_hatch(hatch_spacing, hatch_angle)
+    check_options(fills, clip, hatch_spacing, hatch_angle)
     _check_size(width, "--width")
     _check_size(height, "--height")
     if not data.strip():

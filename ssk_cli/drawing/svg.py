@@ -71,7 +71,6 @@ from .svg_path import (PathBuilder, Subpath, apply_affine, arcs_to_cubics, ellip
 SVG_NS = "http://www.w3.org/2000/svg"
 XLINK_HREF = "{http://www.w3.org/1999/xlink}href"
 INKSCAPE_NS = "http://www.inkscape.org/namespaces/inkscape"
-FILLS = ("outline", "skip", "hatch")
 
 _SHAPES = {"path", "rect", "circle", "ellipse", "line", "polyline", "polygon"}
 _CONTAINERS = {"g", "a", "switch"}
@@ -97,12 +96,12 @@ def svg_to_strokes(data: bytes, *, fills: str = "outline",
     "skip". arc_tolerance : metres, largest deviation of the cubics from an arc.
     Raises InputError (malformed XML, not an SVG, bad attribute values), EmptyInputError
     (nothing drawable), UsageError (bad ``fills`` or tolerance)."""
-    if fills not in FILLS:
-        raise UsageError(f"fills must be one of {', '.join(FILLS)}, not '{fills}'")
     if not (isinstance(arc_tolerance, (int, float)) and math.isfinite(arc_tolerance) and arc_tolerance > 0):
         raise UsageError(f"arc tolerance must be a positive number of metres, got {arc_tolerance}")
-    from .compose import compose
+    from .compose import check_options, compose
 
+    check_options(fills, compose_options.get("clip", "page"), compose_options.get("hatch_spacing", 0.003),
+                  compose_options.get("hatch_angle", 45.0))
     scene = svg_scene(data, arc_tolerance=arc_tolerance, viewports=compose_options.get("clip", "page") != "none")
     return compose(scene, fills=fills, **compose_options)[0]
 
