@@ -97,3 +97,25 @@ def test_simulated_ink_carries_the_layer_of_its_run(poses):
     want = plan.poses.stroke_layer[plan.poses.stroke[run.ink_point]]
     np.testing.assert_array_equal(run.ink_layer, want)
     assert set(run.ink_layer.tolist()) == {0, 1, 2}
+
+
+def test_plan_picture_draws_runs_in_their_colours_with_a_legend(poses):
+    from matplotlib.colors import to_hex
+
+    from ssk_cli.render.plan import render_plan
+
+    plan, _ = plan_cover(poses, make_reach(), verify_ik=False, seed=1, pen_change_time=600.0)
+    fig = render_plan(plan, view="uv", pen_up=True)
+    ax = fig.axes[0]
+    drawn = [to_hex(line.get_color()) for line in ax.get_lines() if line.get_linestyle() == "-"]
+    assert drawn == [COLOURS[k] for k in plan.run_layer]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    counts = np.bincount(plan.run_layer, minlength=3)
+    assert labels[:3] == [f"{k}: {c}, {counts[k]} runs" for k, c in enumerate(COLOURS)]
+    assert labels[3].startswith(f"pen-up moves: {len(plan.sequence) - 1},")
+    assert "2 pen changes (colour-major)" in ax.get_title()
+    top = render_plan(plan)
+    texts = sorted(t.get_text() for t in top.axes[0].texts)
+    visits = sorted(",".join(str(k + 1) for k in np.flatnonzero(np.all(np.isclose(plan.base_pose, b), axis=1)))
+                    for b in np.unique(np.round(plan.base_pose, 9), axis=0))
+    assert texts == visits
