@@ -73,7 +73,8 @@ def render_plan(art, *, view: str | None = None, title: str | None = None, pen_u
     head = (f"{distinct} base pose{'s' * (distinct != 1)}{visits} ({plan.solver}, universe {plan.universe}), "
             f"{plan.seams} seam{'s' * (plan.seams != 1)}"
             + (f"; cover of the universe: {plan.cover_size}" if plan.cover_size > j else "")
-            + (f"; {n_colours} colours, {plan.pen_changes} pen changes ({plan.color_mode})" if n_colours > 1 else ""))
+            + (f"; {n_colours} colours, {plan.pen_changes} pen change{'s' * (plan.pen_changes != 1)} "
+               f"({plan.color_mode})" if n_colours > 1 else ""))
     view = (view or "top").lower()
 
     if view == "3d":
