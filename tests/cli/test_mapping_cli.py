@@ -145,3 +145,20 @@ def test_bad_input(files, case):
         proc, fragments = run_ssk("map", root / "tetra.off", root / "square.svg", "-o", out), ["closed"]
     assert_one_line_error(proc, *fragments)
     assert not out.exists()
+
+
+def test_map_passes_the_drawing_options_on(files):
+    """ssk map --fills hatch: a filled 100 mm square drawn 0.5 m wide is 50 lines 10 mm apart
+    on the drawing as placed, joined into one run (49 connectors of 10 mm); --layer picks it."""
+    root, _ = files
+    svg = root / "filled.svg"
+    svg.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm" viewBox="0 0 100 100">'
+                   '<rect width="100" height="100" fill="#00ff00"/><circle cx="50" cy="50" r="10" '
+                   'stroke="#ff0000" fill="none"/></svg>')
+    proc = run_ssk("map", root / "wall.ply", svg, "--width", "0.5", "--fills", "hatch", "--hatch-spacing", "0.01",
+                   "--hatch-angle", "0", "--layer", "#00ff00", "-o", root / "hatched.h5")
+    assert proc.returncode == 0, proc.stderr.decode()
+    poses = A.load(root / "hatched.h5", A.Poses)
+    assert poses.layer_color == ["#00ff00"] and len(poses.stroke_layer) == 1
+    assert wall_length(poses) == pytest.approx(50 * 0.5 + 49 * 0.01, rel=0.005)
+    assert poses.provenance["parameters"]["hatch_spacing"] == 0.01
