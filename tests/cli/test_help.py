@@ -29,10 +29,11 @@ QUANTITY_BY_METAVAR = {
     "XMIN,XMAX,YMIN,YMAX,ZMIN,ZMAX": "length", "M/S": "speed", "DEG": "angle", "HZ": "rate",
 }
 #: options whose metavar alone does not tell (N is also a count, S also a number of deviations)
-QUANTITY_BY_OPTION = {("simulate", "--force"): "force", ("cover", "--time-limit"): "time"}
+QUANTITY_BY_OPTION = {("simulate", "--force"): "force", ("cover", "--time-limit"): "time",
+                     ("cover", "--pen-change-time"): "time"}
 #: metavars of values without a physical unit (names, counts, ratios, choices)
 UNITLESS_METAVARS = {"PATH", "EXT", "K", "N", "S", "F", "LINK", "URDF", "SCAN", "REACH", "COLSxROWS", "VIEW",
-                     "TEXT", "DPI", "<int range>"}
+                     "TEXT", "DPI", "SPEC", "<int range>"}
 
 
 def help_text(command: str) -> str:
