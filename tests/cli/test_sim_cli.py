@@ -67,7 +67,7 @@ def test_unreachable_plan_is_refused(tmp_path):
 
 def test_empty_plan_is_refused(tmp_path):
     full = _plan()
-    empty = full.replace(base_pose=np.zeros((0, 3)), sequence=np.zeros((0, 4), np.int64),
+    empty = full.replace(base_pose=np.zeros((0, 3)), sequence=np.zeros((0, 4), np.int64), run_layer=None,
                          point_base=np.full(len(full.point_base), -1))
     plan = tmp_path / "empty.h5"
     A.save(empty, plan)
