@@ -92,8 +92,11 @@ def svg_to_strokes(data: bytes, *, fills: str = "outline",
                    arc_tolerance: float = tolerances.ARC_TOLERANCE, **compose_options) -> Strokes:
     """Read an SVG document into strokes in paper space (metres, y up; see the module doc).
 
-    data : the file's bytes. fills : "outline" (fill-only shapes give their outline) or
-    "skip". arc_tolerance : metres, largest deviation of the cubics from an arc.
+    data : the file's bytes. fills : "outline" (fill-only shapes give their outline), "skip"
+    or "hatch". arc_tolerance : metres, largest deviation of the cubics from an arc.
+    compose_options : ``clip``, ``occlude``, ``hatch_spacing``, ... of
+    :func:`~ssk_cli.drawing.compose.compose` (``clip="none"`` also leaves nested viewports
+    unclipped).
     Raises InputError (malformed XML, not an SVG, bad attribute values), EmptyInputError
     (nothing drawable), UsageError (bad ``fills`` or tolerance)."""
     if not (isinstance(arc_tolerance, (int, float)) and math.isfinite(arc_tolerance) and arc_tolerance > 0):
