@@ -8,7 +8,8 @@ from typing import List, Optional
 import typer
 
 from .. import tolerances
-from .common import DEBUG, QUIET, app, finish, output_option, parse_floats, read_artifact, read_input
+from .common import (DEBUG, QUIET, app, finish, max_points_option, output_option, parse_floats, read_artifact,
+                     read_input, write_output)
 
 PATTERN_KINDS = "grid, hilbert, arrowhead, snowflake"
 
@@ -106,6 +107,7 @@ def sample(
     max_spacing: float = typer.Option(tolerances.SAMPLE_MAX_SPACING, "--max-spacing", metavar="M",
                                       help="longest step between consecutive points, metres "
                                            "[default: 0.005 = 5 mm]", show_default=False),
+    max_points: int = max_points_option(),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -115,7 +117,7 @@ def sample(
 
     started = time.perf_counter()
     art, source = read_artifact(strokes_path, Strokes)
-    points = sample_strokes(art, tolerance=tolerance, max_spacing=max_spacing)
+    points = sample_strokes(art, tolerance=tolerance, max_spacing=max_spacing, max_points=max_points)
     summary = (f"sample: {len(points.xy)} points, {len(points.stroke_layer)} strokes, "
                f"{len(points.layer_color)} layers, {_mm(points.width)} x {_mm(points.height)} mm")
     finish(points, output, summary, inputs=[source],
@@ -144,7 +146,7 @@ def pattern(
     size_m = parse_floats(size, 2, "--size")
     polylines, (width, height) = pattern_polylines(kind, size=size_m, order=order)
     text = polylines_to_svg(polylines, width, height)
-    where = A.write_output(text.encode(), output, binary=False)
+    where = write_output(text.encode(), output, binary=False)
     if not quiet:
         n_points = sum(len(p) for p in polylines)
         typer.echo(f"ssk: pattern {kind}: {len(polylines)} strokes, {n_points} vertices, "
