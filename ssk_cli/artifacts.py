@@ -263,6 +263,10 @@ class Surface(Artifact):
     vertex_normals: np.ndarray = dataset(("V", 3), "f", doc="unit normals toward the drawing side")
     area: float = attribute(float, unit="m^2")
     source: str = attribute(str, default="", doc="'mesh' or 'cloud'")
+    noise: float = attribute(float, default=0.0, unit="m",
+                             doc="measurement noise estimated along the normals (0: not estimated)")
+    smooth_radius: float = attribute(float, default=0.0, unit="m",
+                                     doc="radius of the denoising fits (0: not denoised)")
 
     def check(self):
         if self.faces.size and (self.faces.min() < 0 or self.faces.max() >= len(self.vertices)):

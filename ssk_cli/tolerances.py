@@ -15,6 +15,15 @@ PEN_PRESSURE_TOLERANCE = 0.05          # a pressure change above this keeps a po
 MERGE_TOLERANCE = 1e-9                 # duplicate vertices, metres
 CHORD_TOLERANCE = 5e-4                 # straight move between poses vs surface, metres
 DEGENERATE_AREA = 1e-14                # triangle area below which a face is degenerate, m^2
+LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}   # --units: metres per unit
+WALL_MAX_SPAN = 30.0                   # a wall wider or taller than this warns about --units, m
+WALL_MAX_DEPTH = 5.0                   # ... or deeper than this in its thinnest extent, m
+WALL_MIN_SPAN = 0.05                   # ... or smaller than this across, m
+# where the drawing lies: σ1/σ2 p95 or an area ratio outside this band warns (visible distortion)
+DRAWING_CONFORMAL_P95 = 1.05
+DRAWING_AREA_RATIO = (0.95, 1.05)
+# a drawing whose share of points on flipped (reversed) UV triangles exceeds this is refused
+DRAWING_FLIPPED_FRACTION = 0.0
 
 # --- robot ------------------------------------------------------------------------------
 IK_POSITION_TOLERANCE = 2e-3           # metres

@@ -247,3 +247,39 @@ def echo_err(text: str) -> None:
 
 def params(**kwargs: Any) -> dict:
     return {k: v for k, v in kwargs.items() if k not in ("debug", "quiet", "output")}
+
+
+# ---- the wall options `ssk surface`, `ssk unwrap` and `ssk map` share --------------------
+SMOOTH = typer.Option(True, "--smooth/--no-smooth",
+                      help="denoise: move each point or mesh vertex onto a local quadric (moving least squares) "
+                           "fitted over a radius set from the estimated noise and spacing; clouds always, meshes "
+                           "when their estimated noise is measurement noise above 2 % of the vertex spacing "
+                           "(default: on)")
+SMOOTH_RADIUS = typer.Option(None, "--smooth-radius", metavar="M",
+                             help="fit radius of the denoising, metres; meshes are then always denoised (default: "
+                                  "chosen from the estimated noise and spacing)")
+UNITS = typer.Option("m", "--units", metavar="m|cm|mm|in",
+                     help="length unit of the mesh's or scan's coordinates (default: m); a wall of implausible "
+                          "size warns")
+
+
+def smoothing(smooth: bool, smooth_radius: float | None) -> bool | float:
+    """The core's ``smooth`` argument from ``--smooth/--no-smooth`` and ``--smooth-radius``."""
+    if positive_length(smooth_radius, "--smooth-radius") is None:
+        return smooth
+    if not smooth:
+        raise UsageError("--smooth-radius and --no-smooth contradict each other: give one")
+    return float(smooth_radius)
+
+
+def smoothing_summary(report) -> str:
+    """', noise 0.5 mm smoothed over 20 mm' for a mesh's smoothing report (or '' if none)."""
+    if report is None or not report.noise and not report.smoothed:
+        return ""
+    if report.smoothed:
+        return (f", noise {report.noise * 1000:.2g} mm smoothed over {report.radius * 1000:.0f} mm "
+                f"({report.neighbours} neighbours)")
+    if report.noise < 1e-6:
+        return ""
+    return (f", residual {report.noise * 1000:.2g} mm at {report.spacing * 1000:.2g} mm spacing left as it is "
+            f"(shape, or under the denoising threshold; --smooth-radius forces it)")

@@ -11,8 +11,8 @@ import typer
 
 from .. import tolerances
 from ..errors import SskWarning
-from .common import (DEBUG, QUIET, app, finish, output_option, params, parse_crop, parse_floats,
-                     positive_length, read_artifact, read_input)
+from .common import (DEBUG, QUIET, SMOOTH, SMOOTH_RADIUS, UNITS, app, finish, output_option, params, parse_crop,
+                     parse_floats, positive_length, read_artifact, read_input, smoothing)
 
 METHOD_HELP = ("parameterization: lscm (conformal), projection (orthographic, the paper's baseline) or "
                "arap (keeps areas: curved caps and noisy scans)")
@@ -67,13 +67,20 @@ def _placement_options():
 _P = _placement_options()
 
 
-def _surface_options(viewpoint, voxel, crop, fill_holes) -> dict:
+def _surface_options(viewpoint, voxel, crop, fill_holes, smooth, smooth_radius, units) -> dict:
     return {
         "viewpoint": parse_floats(viewpoint, 3, "--viewpoint"),
         "voxel": positive_length(voxel, "--voxel"),
         "crop": parse_crop(crop),
         "fill_holes": fill_holes,
+        "smooth": smoothing(smooth, smooth_radius),
+        "units": units,
     }
+
+
+#: the loading options' defaults: any other value given with an artifact input is ignored (warned)
+_SURFACE_DEFAULTS = {"viewpoint": None, "voxel": None, "crop": None, "fill_holes": False, "smooth": True,
+                     "units": "m"}
 
 
 def _read_surface(path: str, options: dict):
@@ -82,7 +89,7 @@ def _read_surface(path: str, options: dict):
 
     name, data = read_input(path)
     if data.startswith(A.HDF5_SIGNATURE):
-        given = [f"--{k.replace('_', '-')}" for k, v in options.items() if v not in (None, False)]
+        given = [f"--{k.replace('_', '-')}" for k, v in options.items() if v != _SURFACE_DEFAULTS[k]]
         if given:
             warnings.warn(f"{', '.join(given)} only apply to mesh/scan files; ignored for the artifact {name}",
                           SskWarning)
@@ -132,6 +139,9 @@ def unwrap(
     voxel: Optional[float] = _voxel_option(),
     crop: Optional[str] = _crop_option(),
     fill_holes: bool = _fill_holes_option(),
+    smooth: bool = SMOOTH,
+    smooth_radius: Optional[float] = SMOOTH_RADIUS,
+    units: str = UNITS,
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -140,10 +150,12 @@ def unwrap(
     from ..surface.unwrap import unwrap as core_unwrap
 
     started = time.perf_counter()
-    surf, source = _read_surface(surface, _surface_options(viewpoint, voxel, crop, fill_holes))
+    surf, source = _read_surface(surface, _surface_options(viewpoint, voxel, crop, fill_holes, smooth,
+                                                           smooth_radius, units))
     uv = core_unwrap(surf, method=method)
     finish(uv, output, _uv_summary(uv), inputs=[source],
-           parameters=params(method=method, viewpoint=viewpoint, voxel=voxel, crop=crop, fill_holes=fill_holes),
+           parameters=params(method=method, viewpoint=viewpoint, voxel=voxel, crop=crop, fill_holes=fill_holes,
+                             smooth=smooth, smooth_radius=smooth_radius, units=units),
            quiet=quiet, started=started)
 
 
@@ -194,6 +206,9 @@ def map_(
     voxel: Optional[float] = _voxel_option(),
     crop: Optional[str] = _crop_option(),
     fill_holes: bool = _fill_holes_option(),
+    smooth: bool = SMOOTH,
+    smooth_radius: Optional[float] = SMOOTH_RADIUS,
+    units: str = UNITS,
     method: str = _method_option(),
     center: Optional[str] = _P["center"],
     width: Optional[float] = _P["width"],
@@ -214,7 +229,7 @@ def map_(
     started = time.perf_counter()
     if scan == "-" and drawing == "-":
         raise UsageError("only one input can come from stdin ('-'): give the other as a file")
-    surface_options = _surface_options(viewpoint, voxel, crop, fill_holes)
+    surface_options = _surface_options(viewpoint, voxel, crop, fill_holes, smooth, smooth_radius, units)
     drawing_name, drawing_data = read_input(drawing)
     # --width/--height rescale the Béziers before sampling, so --tolerance and --max-spacing hold
     # at the drawn size (place would scale the sampled points instead)
@@ -227,7 +242,8 @@ def map_(
     finish(poses, output, _poses_summary(poses, len(points.xy)) + "; " + _uv_summary(omega),
            inputs=[scan_src, (drawing_name, drawing_data)],
            parameters=params(fills=fills, tolerance=tolerance, max_spacing=max_spacing, viewpoint=viewpoint,
-                             voxel=voxel, crop=crop, fill_holes=fill_holes, method=method, center=center,
+                             voxel=voxel, crop=crop, fill_holes=fill_holes, smooth=smooth,
+                             smooth_radius=smooth_radius, units=units, method=method, center=center,
                              width=width, height=height, rotate=rotate, fit=fit, margin=margin,
                              chord_tol=chord_tol, outside=outside),
            quiet=quiet, started=started)

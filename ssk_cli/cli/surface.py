@@ -7,8 +7,8 @@ from typing import Optional
 
 import typer
 
-from .common import (DEBUG, QUIET, SEED, app, echo_err, finish, output_option, params, parse_crop, parse_floats,
-                     positive_length, read_input)
+from .common import (DEBUG, QUIET, SEED, SMOOTH, SMOOTH_RADIUS, UNITS, app, echo_err, finish, output_option,
+                     params, parse_crop, parse_floats, positive_length, read_input, smoothing, smoothing_summary)
 from ..errors import UsageError
 
 
@@ -38,13 +38,9 @@ def surface_command(
     outlier_std: float = typer.Option(2.0, "--outlier-std", min=0.0, metavar="S",
                                       help="clouds: drop points whose mean neighbour distance exceeds the mean by "
                                            "S standard deviations (default: 2.0)"),
-    smooth: bool = typer.Option(True, "--smooth/--no-smooth",
-                                help="clouds: denoise by moving each point onto a local quadric (moving least "
-                                     "squares) fitted over a radius set from the estimated noise and spacing "
-                                     "(default: on)"),
-    smooth_radius: Optional[float] = typer.Option(None, "--smooth-radius", metavar="M",
-                                                  help="clouds: fit radius of the denoising, metres (default: "
-                                                       "chosen from the estimated noise and point spacing)"),
+    smooth: bool = SMOOTH,
+    smooth_radius: Optional[float] = SMOOTH_RADIUS,
+    units: str = UNITS,
     fmt: Optional[str] = typer.Option(None, "--format", metavar="EXT",
                                       help="input format when reading stdin: ply obj stl off glb xyz npy "
                                            "(default: from the file's suffix)"),
@@ -59,15 +55,12 @@ def surface_command(
     box = parse_crop(crop)
     positive_length(voxel, "--voxel")
     positive_length(max_edge, "--max-edge")
-    if positive_length(smooth_radius, "--smooth-radius") is not None:
-        if not smooth:
-            raise UsageError("--smooth-radius and --no-smooth contradict each other: give one")
-        smooth = float(smooth_radius)
+    smooth = smoothing(smooth, smooth_radius)
     name, data = read_input(scan)
     parse_name = f"{name}.{fmt.lstrip('.')}" if fmt else name
     surface, report = load_surface_report(parse_name, data, viewpoint=vp, voxel=voxel, crop=box,
                                           fill_holes=fill_holes, outlier_neighbors=outlier_neighbors,
-                                          outlier_std=outlier_std, max_edge=max_edge, smooth=smooth)
+                                          outlier_std=outlier_std, max_edge=max_edge, smooth=smooth, units=units)
     summary = f"surface V={len(surface.vertices)} F={len(surface.faces)} area={surface.area:.4g} m^2"
     if report["input"] == "cloud":
         cr = report["cloud"]
@@ -83,9 +76,11 @@ def surface_command(
         summary += f" from a mesh of {report['input_faces']} faces"
         if dropped > 0:
             summary += f" ({dropped} dropped)"
+        summary += smoothing_summary(report["smoothing"])
     finish(surface, output, summary, inputs=[(name, data)],
            parameters=params(viewpoint=vp, voxel=voxel, crop=box, fill_holes=fill_holes, max_edge=max_edge,
-                             outlier_neighbors=outlier_neighbors, outlier_std=outlier_std, smooth=smooth),
+                             outlier_neighbors=outlier_neighbors, outlier_std=outlier_std, smooth=smooth,
+                             units=units),
            quiet=quiet, started=started)
 
 

@@ -18,9 +18,11 @@ from pathlib import PurePath
 import numpy as np
 
 from .. import artifacts as A
-from ..errors import EmptyInputError, GeometryError, InputError, SskWarning
+from .. import tolerances as T
+from ..errors import EmptyInputError, GeometryError, InputError, SskWarning, UsageError
 from . import cloud as C
 from . import mesh as M
+from . import smooth as S
 
 MESH_SUFFIXES = ("ply", "obj", "stl", "off", "glb")
 CLOUD_SUFFIXES = ("ply", "xyz", "npy")
@@ -132,14 +134,23 @@ def file_viewpoint(name: str, data: bytes) -> tuple[float, float, float] | None:
 
 # ----------------------------------------------------------------------------------------
 def mesh_to_surface(vertices: np.ndarray, faces: np.ndarray, *, viewpoint=None, fill_holes: bool = False,
-                    crop=None, what: str = "mesh") -> A.Surface:
+                    crop=None, what: str = "mesh", smooth: bool | float = True) -> A.Surface:
     """Clean and check a triangle mesh and return it as a Surface.
 
     vertices : (V, 3) float, faces : (F, 3) int. Merges duplicate vertices, drops degenerate
     faces and unreferenced vertices, keeps the largest component (warns), checks it is a
-    disk (fills holes with ``fill_holes``) and orients it toward ``viewpoint`` (None: keep the
-    face winding).
+    disk (fills holes with ``fill_holes``), denoises it (``smooth``, see
+    :func:`ssk_cli.surface.smooth.denoise_mesh`: True = when its estimated noise calls for
+    it, a float = always, over that radius in metres, False = never) and orients it toward
+    ``viewpoint`` (None: keep the face winding).
     """
+    return mesh_to_surface_report(vertices, faces, viewpoint=viewpoint, fill_holes=fill_holes, crop=crop,
+                                  what=what, smooth=smooth)[0]
+
+
+def mesh_to_surface_report(vertices: np.ndarray, faces: np.ndarray, *, viewpoint=None, fill_holes: bool = False,
+                           crop=None, what: str = "mesh", smooth: bool | float = True):
+    """:func:`mesh_to_surface` plus the :class:`~ssk_cli.surface.smooth.SmoothReport` of its denoising."""
     vertices = np.asarray(vertices, dtype=float)
     faces = np.asarray(faces)
     if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3:
@@ -178,9 +189,12 @@ def mesh_to_surface(vertices: np.ndarray, faces: np.ndarray, *, viewpoint=None, 
         warnings.warn(note, SskWarning, stacklevel=2)
     if filled:
         warnings.warn(f"filled {filled} hole(s) of the {what}", SskWarning, stacklevel=2)
+    vertices, smoothing = S.denoise_mesh(vertices, smooth)
     faces, normals = M.orient_toward(vertices, faces, viewpoint)
     area = float(M.face_areas(vertices, faces).sum())
-    return A.Surface(vertices=vertices, faces=faces, vertex_normals=normals, area=area, source="mesh")
+    surface = A.Surface(vertices=vertices, faces=faces, vertex_normals=normals, area=area, source="mesh",
+                        noise=smoothing.noise, smooth_radius=smoothing.radius if smoothing.smoothed else 0.0)
+    return surface, smoothing
 
 
 def _attempt(vertices, faces, fill_holes, what):
@@ -248,46 +262,79 @@ def cloud_to_surface_report(points, *, viewpoint=None, voxel=None, crop=None, ou
         points, viewpoint=vp, voxel=voxel, crop=crop, outlier_neighbors=outlier_neighbors,
         outlier_std=outlier_std, max_edge=max_edge, smooth=smooth)
     area = float(M.face_areas(vertices, faces).sum())
-    surface = A.Surface(vertices=vertices, faces=faces, vertex_normals=normals, area=area, source="cloud")
+    surface = A.Surface(vertices=vertices, faces=faces, vertex_normals=normals, area=area, source="cloud",
+                        noise=report.noise, smooth_radius=report.smooth_radius)
     return surface, report
 
 
-def load_surface(name: str, data: bytes, *, viewpoint=None, voxel=None, crop=None, fill_holes: bool = False,
-                 outlier_neighbors: int = 16, outlier_std: float = 2.0, max_edge=None,
-                 smooth: bool | float = True) -> A.Surface:
-    """A Surface from a mesh or cloud file's ``name`` (its suffix picks the format) and bytes.
+def scale_units(vertices: np.ndarray, units: str) -> np.ndarray:
+    """Coordinates (N, 3) in ``units`` (``m cm mm in``, :data:`ssk_cli.tolerances.LENGTH_UNITS`)
+    converted to metres (the very array for ``m``)."""
+    if units not in T.LENGTH_UNITS:
+        raise UsageError(f"--units must be one of {', '.join(T.LENGTH_UNITS)}, got '{units}'")
+    scale = T.LENGTH_UNITS[units]
+    return vertices if scale == 1.0 else vertices * scale
 
-    viewpoint : (3,) metres or None — meshes: None keeps the face winding; clouds: None uses the
-    PLY's ``ssk_viewpoint`` comment, else the scan origin. ``voxel``, ``max_edge``,
-    ``outlier_*`` and ``smooth`` apply to clouds only (``smooth``: True = denoise with a fit radius
-    chosen from the estimated noise, a float = that radius in metres, False = no denoising).
+
+def size_warning(vertices: np.ndarray, units: str = "m") -> str | None:
+    """A warning naming ``--units`` when a wall of these vertices (V, 3), metres, has a size no
+    wall a mobile robot draws on has (bounding box over ``WALL_MAX_SPAN`` across, over
+    ``WALL_MAX_DEPTH`` in its smallest extent, or under ``WALL_MIN_SPAN`` across); else None."""
+    extent = np.sort(np.ptp(vertices, axis=0)) if len(vertices) else np.zeros(3)
+    size = " x ".join(f"{e:.3g}" for e in np.ptp(vertices, axis=0)) if len(vertices) else "0"
+    given = f"read as {units} (--units {units})"
+    if extent[2] > T.WALL_MAX_SPAN or extent[0] > T.WALL_MAX_DEPTH:
+        fits = [u for u, k in T.LENGTH_UNITS.items() if k < T.LENGTH_UNITS[units]
+                and T.WALL_MIN_SPAN <= extent[2] * k / T.LENGTH_UNITS[units] <= T.WALL_MAX_SPAN]
+        hint = f"if its coordinates are in {' or '.join(fits)}, give --units {fits[0]}" if fits else \
+            "check its units (--units m|cm|mm|in)"
+        return (f"the wall is {size} m, {given}: too large for a wall a mobile robot draws on; {hint}")
+    if extent[2] < T.WALL_MIN_SPAN:
+        return (f"the wall is only {size} m across, {given}: too small to draw on; if its coordinates are "
+                f"not {units}, give --units (m|cm|mm|in)")
+    return None
+
+
+def load_surface(name: str, data: bytes, **options) -> A.Surface:
+    """A Surface from a mesh or cloud file's ``name`` (its suffix picks the format) and bytes;
+    the options of :func:`load_surface_report`."""
+    return load_surface_report(name, data, **options)[0]
+
+
+def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, crop=None, fill_holes: bool = False,
+                        outlier_neighbors: int = 16, outlier_std: float = 2.0, max_edge=None,
+                        smooth: bool | float = True, units: str = "m"):
+    """A Surface from a mesh or cloud file's ``name`` and bytes, and a report dict for the CLI
+    summary (``input``: "mesh" or "cloud", the cloud's or the mesh's smoothing report).
+
+    ``units``: the file's length unit (``m cm mm in``); everything else is in metres.
+    viewpoint : (3,) or None — meshes: None keeps the face winding; clouds: None uses the
+    PLY's ``ssk_viewpoint`` comment (in ``units``), else the scan origin. ``voxel``,
+    ``max_edge`` and ``outlier_*`` apply to clouds only; ``smooth`` to both (True = denoise
+    when the estimated noise calls for it — always for clouds —, a float = that fit radius in
+    metres, False = no denoising). A wall of implausible size warns, naming ``--units``.
     """
     vertices, faces = read_geometry(name, data)
+    vertices = scale_units(vertices, units)
     if faces is None:
         if viewpoint is None:
             viewpoint = file_viewpoint(name, data)
-        return cloud_to_surface(vertices, viewpoint=viewpoint, voxel=voxel, crop=crop,
-                                outlier_neighbors=outlier_neighbors, outlier_std=outlier_std,
-                                max_edge=max_edge, smooth=smooth)
-    return mesh_to_surface(vertices, faces, viewpoint=viewpoint, fill_holes=fill_holes, crop=crop)
-
-
-def load_surface_report(name: str, data: bytes, **options):
-    """:func:`load_surface` plus a report dict for the CLI summary (kind, cloud report)."""
-    vertices, faces = read_geometry(name, data)
-    if faces is None:
-        viewpoint = options.get("viewpoint")
-        if viewpoint is None:
-            viewpoint = file_viewpoint(name, data)
+            if viewpoint is not None:
+                viewpoint = tuple(float(c) * T.LENGTH_UNITS[units] for c in viewpoint)
         surface, report = cloud_to_surface_report(
-            vertices, viewpoint=viewpoint, voxel=options.get("voxel"), crop=options.get("crop"),
-            outlier_neighbors=options.get("outlier_neighbors", 16), outlier_std=options.get("outlier_std", 2.0),
-            max_edge=options.get("max_edge"), smooth=options.get("smooth", True))
-        return surface, {"input": "cloud", "points": len(vertices), "cloud": report, "viewpoint": viewpoint}
-    ignored = [f"--{k.replace('_', '-')}" for k in ("voxel", "max_edge") if options.get(k) is not None]
-    if ignored:
-        warnings.warn(f"{' and '.join(ignored)} apply to point clouds only; ignored for the mesh {name}",
-                      SskWarning, stacklevel=2)
-    surface = mesh_to_surface(vertices, faces, viewpoint=options.get("viewpoint"),
-                              fill_holes=options.get("fill_holes", False), crop=options.get("crop"))
-    return surface, {"input": "mesh", "input_vertices": len(vertices), "input_faces": len(faces)}
+            vertices, viewpoint=viewpoint, voxel=voxel, crop=crop, outlier_neighbors=outlier_neighbors,
+            outlier_std=outlier_std, max_edge=max_edge, smooth=smooth)
+        result = {"input": "cloud", "points": len(vertices), "cloud": report, "viewpoint": viewpoint}
+    else:
+        ignored = [f"--{k.replace('_', '-')}" for k, v in (("voxel", voxel), ("max_edge", max_edge)) if v is not None]
+        if ignored:
+            warnings.warn(f"{' and '.join(ignored)} apply to point clouds only; ignored for the mesh {name}",
+                          SskWarning, stacklevel=2)
+        surface, smoothing = mesh_to_surface_report(vertices, faces, viewpoint=viewpoint, fill_holes=fill_holes,
+                                                    crop=crop, smooth=smooth)
+        result = {"input": "mesh", "input_vertices": len(vertices), "input_faces": len(faces),
+                  "smoothing": smoothing}
+    message = size_warning(surface.vertices, units)
+    if message:
+        warnings.warn(message, SskWarning, stacklevel=2)
+    return surface, result

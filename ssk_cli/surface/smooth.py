@@ -22,6 +22,18 @@ neighbourhood is lopsided (the scan's rim, where a quadric extrapolates wildly) 
 into a plane fit. Large fits run on the centroids of cubes of side R/3, weighted by their
 counts: the same weighted sums to within the cube size, several times fewer terms.
 
+Meshes (:func:`denoise_mesh`): a scanned or photogrammetry mesh is the same crumpled sheet
+with its triangles given. Its vertices get the same noise estimate, from ``NOISE_SAMPLE``
+vertices spread through the array, twice: over 16 and over 48 nearest. Measurement noise is
+white, so its estimate does not depend on the fit's size (ratio 1.00-1.01 on ssk's walls with
+0.5-2 mm of noise); a clean mesh's residual is its shape's fourth-order variation, which grows
+with the fit's radius (ratio 1.3-8 on the meshes of ../shared/data/mesh; 2.3 at the least on
+the clean ones of sculpted or CAD shapes, 1.33 on the Stanford bunny range scan, which is
+noisy). A mesh is denoised when σ exceeds ``NOISE_SPACINGS`` vertex spacings and the ratio
+stays under ``NOISE_GROWTH``; a clean mesh is left as it is, byte for byte. Its vertices then
+move onto their MLS quadrics (:func:`mls_project`, the step 2 above); the triangles are kept.
+A mesh whose noise is as large as ``ALL_NOISE_SPACINGS`` spacings has no surface to speak of.
+
 Choice of k (documented rule, :func:`neighbour_count`): over a uniform disk of k points a
 quadric fit's centre value has variance 4σ²/k (the intercept's Schur complement against the
 r² term), so the residual height noise is σ_r = 2σ/√k, correlated over the fit's radius
@@ -59,6 +71,17 @@ STRAY_SPACINGS = 0.5
 CUBES_PER_RADIUS = 3.0
 #: points per vectorised block (bounds the (block, k, 6) design arrays)
 BLOCK = 16384
+#: points whose leave-one-out fits estimate a mesh's noise (:func:`estimate_noise`)
+NOISE_SAMPLE = 4096
+#: a mesh is denoised when its noise σ exceeds this many vertex spacings (0.5 mm at 8 mm
+#: is 0.06; the clean walls of ``ssk canvas`` measure under 0.001) ...
+NOISE_SPACINGS = 0.02
+#: ... and its estimate over 48 neighbours is at most this times the one over 16 (white noise: 1)
+NOISE_GROWTH = 1.5
+#: the larger fits of that test
+NOISE_NEIGHBOURS_WIDE = 48
+#: noise this many spacings or more: the triangles tilt by ~45 degrees, there is no sheet
+ALL_NOISE_SPACINGS = 0.5
 
 
 @dataclass
@@ -70,6 +93,11 @@ class SmoothReport:
     strays: int = 0
     neighbours: int = 0
     radius: float = 0.0
+    #: meshes: mean vertex spacing (m), the noise estimate's growth from 16 to 48 neighbours,
+    #: and whether the vertices were moved
+    spacing: float = 0.0
+    growth: float = 0.0
+    smoothed: bool = False
 
 
 def tangent_frames(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -140,6 +168,36 @@ def _quadric_fits(centres, normals, neighbours, counts=None, weighted: bool = Tr
     return fit[:, 0], fit[:, 1:3] / size, mean_square, t1, t2, normals
 
 
+def _leave_one_out(points: np.ndarray, tree, rows: np.ndarray, k: int):
+    """Leave-one-out quadric fits of the points ``rows`` (n,) to their ``k`` nearest others:
+    (heights (n,), residual mean squares (n,), distance to the k-th (n,), plain PCA normals
+    (n, 3) of the k nearest, the point itself included, sign arbitrary)."""
+    heights, mean_squares, reach = np.zeros(len(rows)), np.zeros(len(rows)), np.zeros(len(rows))
+    normals = np.zeros((len(rows), 3))
+    for start in range(0, len(rows), BLOCK):
+        part = slice(start, min(start + BLOCK, len(rows)))
+        query = points[rows[part]]
+        dist, idx = tree.query(query, k=k + 1, workers=-1)
+        height, _, mean_square, *_ = _quadric_fits(query, None, points[idx[:, 1:]], weighted=False,
+                                                   residuals=True)
+        heights[part], mean_squares[part], reach[part] = height, mean_square, dist[:, -1]
+        # and the plain PCA normals of the k nearest, the point itself included (as
+        # ssk_cli.surface.cloud.pca_normals), for the chart and the meshing's edge allowance
+        near = points[idx[:, :k]]
+        centred = near - near.mean(axis=1, keepdims=True)
+        normals[part] = np.linalg.eigh(np.matmul(centred.transpose(0, 2, 1), centred))[1][:, :, 0]
+    return heights, mean_squares, reach, normals
+
+
+def _noise_density(mean_squares: np.ndarray, reach: np.ndarray, k: int) -> tuple[float, float]:
+    """σ (metres, the median residual χ²-corrected) and ρ (points per m²) from leave-one-out fits."""
+    median_reach = float(np.median(reach))
+    density = (k + 0.5) / (np.pi * median_reach ** 2) if median_reach > 0 else 0.0
+    # the median of chi2(dof) / dof is about (1 - 2 / (9 dof))^3 (Wilson-Hilferty)
+    dof = k - 6
+    return float(np.sqrt(np.median(mean_squares) / (1.0 - 2.0 / (9.0 * dof)) ** 3)), density
+
+
 def noise_and_strays(points: np.ndarray, tree) -> tuple[float, float, np.ndarray, np.ndarray]:
     """(σ, ρ, stray, normals): leave-one-out quadric fits, each point's ``NOISE_NEIGHBOURS``
     nearest others in the frame of their weighted PCA. σ (metres) is the median residual of
@@ -151,31 +209,80 @@ def noise_and_strays(points: np.ndarray, tree) -> tuple[float, float, np.ndarray
     itself included (sign arbitrary)."""
     k = int(min(NOISE_NEIGHBOURS, len(points) - 1))
     stray = np.zeros(len(points), dtype=bool)
-    heights = np.zeros(len(points))
-    mean_squares = np.zeros(len(points))
-    reach = np.zeros(len(points))
-    normals = np.tile([0.0, 0.0, 1.0], (len(points), 1))
     if k < 8:
-        return 0.0, 0.0, stray, normals
-    for start in range(0, len(points), BLOCK):
-        rows = np.arange(start, min(start + BLOCK, len(points)))
-        dist, idx = tree.query(points[rows], k=k + 1, workers=-1)
-        height, _, mean_square, *_ = _quadric_fits(points[rows], None, points[idx[:, 1:]],
-                                                   weighted=False, residuals=True)
-        heights[rows], mean_squares[rows], reach[rows] = height, mean_square, dist[:, -1]
-        # and the plain PCA normals of the k nearest, the point itself included (as
-        # ssk_cli.surface.cloud.pca_normals), for the chart and the meshing's edge allowance
-        near = points[idx[:, :k]]
-        centred = near - near.mean(axis=1, keepdims=True)
-        normals[rows] = np.linalg.eigh(np.matmul(centred.transpose(0, 2, 1), centred))[1][:, :, 0]
-    median_reach = float(np.median(reach))
-    density = (k + 0.5) / (np.pi * median_reach ** 2) if median_reach > 0 else 0.0
-    # the median of chi2(dof) / dof is about (1 - 2 / (9 dof))^3 (Wilson-Hilferty)
-    dof = k - 6
-    noise = float(np.sqrt(np.median(mean_squares) / (1.0 - 2.0 / (9.0 * dof)) ** 3))
+        return 0.0, 0.0, stray, np.tile([0.0, 0.0, 1.0], (len(points), 1))
+    heights, mean_squares, reach, normals = _leave_one_out(points, tree, np.arange(len(points)), k)
+    noise, density = _noise_density(mean_squares, reach, k)
     if density > 0:
         stray = np.abs(heights) > STRAY_SIGMAS * noise + STRAY_SPACINGS / np.sqrt(density)
     return noise, density, stray, normals
+
+
+def estimate_noise(points: np.ndarray, tree=None, sample: int = NOISE_SAMPLE,
+                   neighbours: int = NOISE_NEIGHBOURS) -> tuple[float, float]:
+    """(σ metres, ρ points per m²) of a sheet of points (N, 3), from the leave-one-out fits of
+    :func:`noise_and_strays` (to ``neighbours`` nearest others) at ``sample`` points spread
+    evenly through the array (every ⌈N / sample⌉-th: deterministic, and a median over
+    thousands of fits is already stable)."""
+    from scipy.spatial import cKDTree
+
+    points = np.asarray(points, dtype=float)
+    k = int(min(neighbours, len(points) - 1))
+    if k < 8:
+        return 0.0, 0.0
+    tree = cKDTree(points) if tree is None else tree
+    rows = np.arange(0, len(points), max(1, -(-len(points) // sample)))
+    _, mean_squares, reach, _ = _leave_one_out(points, tree, rows, k)
+    return _noise_density(mean_squares, reach, k)
+
+
+def mesh_noise(vertices: np.ndarray, tree=None) -> SmoothReport:
+    """The noise test of a mesh's vertices (V, 3), metres (module docstring, "Meshes"): σ,
+    spacing and growth filled in, ``smoothed`` False."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(vertices) if tree is None else tree
+    noise, density = estimate_noise(vertices, tree)
+    report = SmoothReport(noise=noise)
+    if density > 0:
+        report.spacing = float(1.0 / np.sqrt(density))
+        wide = estimate_noise(vertices, tree, neighbours=NOISE_NEIGHBOURS_WIDE)[0] if noise > 0 else 0.0
+        report.growth = float(wide / noise) if noise > 0 else 0.0
+    return report
+
+
+def is_noisy(report: SmoothReport) -> bool:
+    """Whether a mesh with this :func:`mesh_noise` report carries measurement noise worth removing."""
+    return (report.spacing > 0 and report.noise > NOISE_SPACINGS * report.spacing
+            and report.growth < NOISE_GROWTH)
+
+
+def denoise_mesh(vertices: np.ndarray, smooth: bool | float = True) -> tuple[np.ndarray, SmoothReport]:
+    """A mesh's vertices (V, 3), metres, denoised: moved onto their MLS quadrics when
+    :func:`is_noisy` (``smooth`` True), always with ``smooth`` = a fit radius in metres, never
+    with False. Returns (vertices — the very array given when left alone, :class:`SmoothReport`)."""
+    from scipy.spatial import cKDTree
+
+    from ..errors import GeometryError
+
+    if smooth is False or smooth is None or len(vertices) <= NOISE_NEIGHBOURS:
+        return vertices, SmoothReport()
+    tree = cKDTree(vertices)
+    report = mesh_noise(vertices, tree)
+    if report.spacing > 0 and report.noise >= ALL_NOISE_SPACINGS * report.spacing:
+        raise GeometryError(
+            f"the mesh looks like noise, not a wall: its vertices scatter {report.noise * 1000:.3g} mm off any "
+            f"smooth sheet at a spacing of {report.spacing * 1000:.3g} mm; check the scan or re-export it")
+    if smooth is True and not is_noisy(report):
+        return vertices, report
+    if not report.spacing > 0:
+        return vertices, report
+    radius = None if smooth is True else float(smooth)
+    density = 1.0 / report.spacing ** 2
+    moved, _, report.neighbours, report.radius = mls_project(vertices, report.noise, density, tree=tree,
+                                                             radius=radius)
+    report.smoothed = True
+    return moved, report
 
 
 def neighbour_count(noise: float, spacing: float) -> int:
@@ -206,12 +313,11 @@ def smooth_cloud(points: np.ndarray, *, tree=None,
 
     points : (N, 3) metres.
     ``radius`` R (metres): fit over the points within about R; None chooses it from the
-    estimated noise (:func:`neighbour_count`, R = √(k / πρ)). Large fits use the centroids
-    of cubes of side R / ``CUBES_PER_RADIUS`` weighted by their counts instead of the points
-    themselves (same weighted sums up to the cube size, far fewer terms). Strays (see
-    :func:`noise_and_strays`) are dropped first. Returns (keep (N,) bool, the kept points
-    smoothed (M, 3), their unit normals (M, 3) from the fitted quadrics (sign arbitrary), the
-    plain PCA normals (M, 3) of their 16 nearest (sign arbitrary), :class:`SmoothReport`).
+    estimated noise (:func:`neighbour_count`, R = √(k / πρ)). Strays (see
+    :func:`noise_and_strays`) are dropped first; the rest is :func:`mls_project`. Returns
+    (keep (N,) bool, the kept points smoothed (M, 3), their unit normals (M, 3) from the fitted
+    quadrics (sign arbitrary), the plain PCA normals (M, 3) of their 16 nearest (sign
+    arbitrary), :class:`SmoothReport`).
     """
     from scipy.spatial import cKDTree
 
@@ -227,8 +333,28 @@ def smooth_cloud(points: np.ndarray, *, tree=None,
         return np.ones(len(points), dtype=bool), points, pca, pca, report
     sheet_normals = normals[keep]
     if report.strays:
-        points, normals = points[keep], normals[keep]
+        points = points[keep]
         tree = cKDTree(points)
+    new_points, new_normals, report.neighbours, report.radius = mls_project(points, noise, density, tree=tree,
+                                                                            radius=radius)
+    return keep, new_points, new_normals, sheet_normals, report
+
+
+def mls_project(points: np.ndarray, noise: float, density: float, *, tree=None,
+                radius: float | None = None) -> tuple[np.ndarray, np.ndarray, int, float]:
+    """Move every point (N, 3), metres, onto the quadric fitted to its neighbourhood (the
+    module docstring's step 2); none is dropped.
+
+    ``noise`` σ (m) and ``density`` ρ (points per m²) as from :func:`estimate_noise`; ``radius``
+    R (m) or None to choose it from them (:func:`neighbour_count`, R = √(k / πρ)). Large fits
+    use the centroids of cubes of side R / ``CUBES_PER_RADIUS`` weighted by their counts
+    instead of the points themselves (same weighted sums up to the cube size, far fewer terms).
+    Returns (points (N, 3), unit normals (N, 3) of the fitted quadrics, sign arbitrary, points
+    per fit, median fit radius (m)).
+    """
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(points) if tree is None else tree
     spacing = 1.0 / np.sqrt(density)
     if radius is None:
         k = neighbour_count(noise, spacing)
@@ -245,7 +371,7 @@ def smooth_cloud(points: np.ndarray, *, tree=None,
         source, counts, source_tree, k_source = points, None, tree, k
     k_source = int(min(max(k_source, MIN_NEIGHBOURS), MAX_NEIGHBOURS, len(source)))
     new_points = np.empty_like(points)
-    new_normals = np.empty_like(normals)
+    new_normals = np.empty_like(points)
     reach = np.empty(len(points))
     for start in range(0, len(points), BLOCK):
         rows = np.arange(start, min(start + BLOCK, len(points)))
@@ -261,6 +387,5 @@ def smooth_cloud(points: np.ndarray, *, tree=None,
         tilted = n_dir - slopes[:, :1] * t1 - slopes[:, 1:] * t2
         new_normals[rows] = tilted / np.linalg.norm(tilted, axis=1, keepdims=True)
         reach[rows] = dist[:, -1]
-    report.neighbours = int(k_source if counts is None else round(k_source * len(points) / len(source)))
-    report.radius = float(np.median(reach))
-    return keep, new_points, new_normals, sheet_normals, report
+    neighbours = int(k_source if counts is None else round(k_source * len(points) / len(source)))
+    return new_points, new_normals, neighbours, float(np.median(reach))
