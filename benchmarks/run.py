@@ -166,37 +166,58 @@ def bench_mapping(table: Table):
 
     @guarded(rows, "ssk map / igl.lscm ratio")
     def ratio():
-        import igl
-
-        from ssk_cli.surface.canvas import make_canvas, to_ply_bytes
-        from ssk_cli.surface.load import load_surface
-
-        v, f = make_canvas("column", grid=(430, 400), bumps=0.005, seed=1, **PILLAR)  # 172k vertices
-        ply = to_ply_bytes(v, f)
-        rng = np.random.default_rng(0)
-        n, per = 160_000, 200  # a drawing as dense as the paper's Owl (159,895 points)
-        xy = np.cumsum(rng.normal(0, 0.0004, size=(n, 2)), axis=0)
-        xy = (xy - xy.min(0)) / np.maximum(np.ptp(xy, axis=0), 1e-9) * np.array([0.252, 0.491])
-        pts = A.Points(xy=xy, stroke=np.repeat(np.arange(n // per), per), pressure=np.ones(n),
-                       stroke_layer=np.zeros(n // per, int), layer_color=["#000000"], tolerance=1e-4,
-                       max_spacing=5e-3, width=0.252, height=0.491)
-        t0 = time.perf_counter()
-        surface = load_surface("wall.ply", ply)
-        uv = unwrap(surface, method="lscm")
-        poses = place(pts, uv, chord_tol=1.0)
-        t_map = time.perf_counter() - t0
-        from ssk_cli.surface.unwrap import _far_apart_pins
-
-        # the same two far-apart boundary pins unwrap uses, so both solve the same system
-        b = _far_apart_pins(surface.vertices, np.asarray(igl.boundary_loop(surface.faces)))
-        t0 = time.perf_counter()
-        igl.lscm(surface.vertices, surface.faces, b, np.array([[0.0, 0.0], [1.0, 0.0]]))
-        t_lscm = time.perf_counter() - t0
-        rows.append((f"map: {len(surface.vertices):,}-vertex mesh + 160k-point drawing", f"{t_map:.2f} s",
-                     "Owl 159,895 points; Table III 300–635 s", f"{len(poses.position):,} poses"))
-        rows.append(("map time / bare igl.lscm on the same mesh", f"{t_map / t_lscm:.2f}×", "goal ≤ 1.5×",
-                     f"igl.lscm alone {t_lscm:.2f} s"))
+        for sigma in (0.0, 0.001):
+            map_ratio(rows, sigma)
     ratio()
+
+
+RUNS = 3  # timed runs of each command: the fastest is the figure, the slowest is quoted beside it
+
+
+def _best_of(fn, runs: int = RUNS) -> tuple[float, float]:
+    times = [timed(fn)[1] for _ in range(runs)]
+    return min(times), max(times)
+
+
+def map_ratio(rows, sigma: float):
+    """The whole ``ssk map`` command with its defaults (a subprocess, as a user runs it) on a
+    174k-vertex column mesh (``sigma`` metres of noise along its normals) with a 131k-point
+    drawing, against a bare igl.lscm of the same mesh."""
+    import subprocess
+    import tempfile
+
+    import igl
+
+    from benchmarks.noisy_mesh import noisy
+    from ssk_cli.drawing.patterns import make_pattern
+    from ssk_cli.surface.canvas import make_canvas, to_ply_bytes
+    from ssk_cli.surface.unwrap import _far_apart_pins
+
+    v, f = make_canvas("column", grid=(435, 400), bumps=0.005, seed=1)  # 2.6 x 2 m, 174k vertices
+    if sigma > 0:
+        v = noisy(v, f, sigma)
+    ssk = str(Path(sys.executable).with_name("ssk"))
+    with tempfile.TemporaryDirectory(prefix="ssk-bench-") as tmp:
+        wall, drawing, out = Path(tmp, "wall.ply"), Path(tmp, "hilbert.svg"), Path(tmp, "poses.h5")
+        wall.write_bytes(to_ply_bytes(v, f))
+        drawing.write_text(make_pattern("hilbert", size=(1.8, 1.8), order=8))   # 131,071 points
+        command = [ssk, "map", str(wall), str(drawing), "-o", str(out)]
+
+        def run_map():
+            subprocess.run(command, check=True, capture_output=True)
+        t_map, t_map_max = _best_of(run_map)
+        poses = A.read_artifact(str(out), (A.Poses,))
+    vertices, faces = np.ascontiguousarray(v), np.ascontiguousarray(f, dtype=np.int64)
+    pins = _far_apart_pins(vertices, np.asarray(igl.boundary_loop(faces)))
+    t_lscm, t_lscm_max = _best_of(lambda: igl.lscm(vertices, faces, pins, np.array([[0.0, 0.0], [1.0, 0.0]])))
+    what = "clean" if sigma == 0 else f"{sigma * 1000:g} mm noise"
+    rows.append((f"`ssk map` CLI, defaults: {len(v):,}-vertex column mesh ({what}) + {len(poses.xy):,}-point "
+                 f"Hilbert drawing", f"{t_map:.2f} s (max {t_map_max:.2f})", "Table III 300–635 s",
+                 f"{len(poses.position):,} poses; Ω {np.ptp(poses.surface.uv[:, 0]):.3f} x "
+                 f"{np.ptp(poses.surface.uv[:, 1]):.3f} m; denoised: {poses.surface.smooth_radius > 0}"))
+    goal = "≤ 1.5×" if sigma == 0 else "≤ 2.5×"
+    rows.append((f"`ssk map` / bare igl.lscm of that mesh ({what})", f"{t_map / t_lscm:.2f}×",
+                 f"goal {goal}", f"igl.lscm alone {t_lscm:.2f} s (max {t_lscm_max:.2f}); best of {RUNS}"))
 
 
 def bench_coverage(table: Table):

@@ -311,6 +311,12 @@ class Poses(Artifact):
     surface: UV = group(doc="the uv artifact the poses were placed on")
     width: float = attribute(float, default=0.0, unit="m", doc="placed drawing width")
     height: float = attribute(float, default=0.0, unit="m", doc="placed drawing height")
+    drawing_conformal_p95: float = attribute(float, default=1.0,
+                                             doc="sigma1/sigma2 p95 over the faces the drawing covers")
+    drawing_area_ratio_p05: float = attribute(float, default=1.0,
+                                              doc="UV / 3-D area ratio p05 over the faces the drawing covers")
+    drawing_area_ratio_p95: float = attribute(float, default=1.0,
+                                              doc="UV / 3-D area ratio p95 over the faces the drawing covers")
 
     def check(self):
         _check_stroke_index(self.schema, "stroke", self.stroke, len(self.stroke_layer))

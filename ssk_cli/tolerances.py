@@ -22,8 +22,6 @@ WALL_MIN_SPAN = 0.05                   # ... or smaller than this across, m
 # where the drawing lies: σ1/σ2 p95 or an area ratio outside this band warns (visible distortion)
 DRAWING_CONFORMAL_P95 = 1.05
 DRAWING_AREA_RATIO = (0.95, 1.05)
-# a drawing whose share of points on flipped (reversed) UV triangles exceeds this is refused
-DRAWING_FLIPPED_FRACTION = 0.0
 
 # --- robot ------------------------------------------------------------------------------
 IK_POSITION_TOLERANCE = 2e-3           # metres

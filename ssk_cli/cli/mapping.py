@@ -103,13 +103,16 @@ def _uv_summary(uv) -> str:
     return (f"uv ({uv.method}): {len(uv.vertices)} vertices, {len(uv.faces)} faces, Ω "
             f"{np.ptp(uv.uv[:, 0]):.3f} x {np.ptp(uv.uv[:, 1]):.3f} m, sigma1/sigma2 median "
             f"{uv.conformal_median:.4f} p95 {uv.conformal_p95:.4f}, area ratio p05-p95 "
-            f"{uv.area_ratio_p05:.3f}-{uv.area_ratio_p95:.3f}, {uv.flipped_faces} flipped")
+            f"{uv.area_ratio_p05:.3f}-{uv.area_ratio_p95:.3f}, {uv.flipped_faces} flipped"
+            + (f"; denoised over {uv.smooth_radius * 1000:.0f} mm (noise {uv.noise * 1000:.2g} mm)"
+               if uv.smooth_radius > 0 else ""))
 
 
 def _poses_summary(poses, n_points: int) -> str:
     return (f"poses: {len(poses.position)} poses from {n_points} drawing points, "
             f"{len(poses.stroke_layer)} strokes, drawing {poses.width:.3f} x {poses.height:.3f} m "
-            f"on {poses.surface.method} Ω (sigma1/sigma2 p95 {poses.surface.conformal_p95:.4f})")
+            f"on {poses.surface.method} Ω, where it lies sigma1/sigma2 p95 {poses.drawing_conformal_p95:.4f}, "
+            f"area ratio p05-p95 {poses.drawing_area_ratio_p05:.3f}-{poses.drawing_area_ratio_p95:.3f}")
 
 
 def _place(points, uv, center, width, height, rotate, fit, margin, chord_tol, outside):

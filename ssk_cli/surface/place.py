@@ -14,13 +14,15 @@ counter-clockwise about the page centre.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from .. import tolerances
 from ..artifacts import UV, Points, Poses
-from ..errors import EmptyInputError, GeometryError, UsageError
+from ..errors import EmptyInputError, GeometryError, SskWarning, UsageError
 from .frames import pen_frames
-from .unwrap import drawing_side, face_geometry, face_uv_tangents
+from .unwrap import drawing_side, face_geometry, face_uv_tangents, weighted_quantile
 
 OUTSIDE_MODES = ("error", "clip")
 MAX_DENSIFY_ROUNDS = 30
@@ -368,13 +370,10 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
         xy, placed, pressure = kept["xy"], kept["uv"], kept["pressure"]
         position, normal, face, _ = _map_points(uv, locator, placed, side, face_normal)
 
+    _refuse_flipped(uv, face)  # before densifying: chords across a fold never converge
     xy, placed, pressure, stroke, position, normal, face = _densify(
         uv, locator, side, face_normal, chord_tol, xy, placed, pressure, stroke, position, normal, face)
-
-    bad = uv.face_area_ratio[face] <= 0
-    if bad.any():
-        raise GeometryError(f"{int(bad.sum())} drawing points land on flipped UV triangles, where the map "
-                            "is not one-to-one: try --method arap, or move the drawing with --center")
+    _refuse_flipped(uv, face)
     if boundary_crosses_itself(uv):  # Ω folds over itself somewhere: does the drawing land there?
         twice = covered_twice(uv, placed)
         if twice.any():
@@ -384,9 +383,47 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     used, where = np.unique(face, return_inverse=True)
     du, _ = face_uv_tangents(vertices, uv.faces[used], uv.uv)  # +u on the wall: x where n is vertical
     quaternion = pen_frames(normal, du[where])
+    conformal_p95, ratio_p05, ratio_p95 = drawing_distortion(uv, used, face_area[used])
+    message = distortion_warning(conformal_p95, ratio_p05, ratio_p95, uv.method)
+    if message:
+        warnings.warn(message, SskWarning, stacklevel=2)
     return Poses(position=position, normal=normal, quaternion=quaternion, stroke=stroke, xy=xy,
                  pressure=pressure, stroke_layer=stroke_layer, layer_color=list(points.layer_color),
-                 uv=placed, face=face, surface=uv, width=float(scale * page_w), height=float(scale * page_h))
+                 uv=placed, face=face, surface=uv, width=float(scale * page_w), height=float(scale * page_h),
+                 drawing_conformal_p95=conformal_p95, drawing_area_ratio_p05=ratio_p05,
+                 drawing_area_ratio_p95=ratio_p95)
+
+
+def _refuse_flipped(uv: UV, face: np.ndarray) -> None:
+    """Raise when drawing points land on flipped UV triangles (faces (N,) of the points)."""
+    bad = uv.face_area_ratio[face] <= 0
+    if bad.any():
+        other = "--method lscm" if uv.method != "lscm" else "--method arap"
+        raise GeometryError(f"{int(bad.sum())} of {len(face)} drawing points land on flipped UV triangles of the "
+                            f"{uv.method} Ω ({uv.flipped_faces} of {len(uv.faces)} faces flipped), where the map "
+                            f"is not one-to-one: try {other}, --crop the surface, or move the drawing with --center")
+
+
+def drawing_distortion(uv: UV, faces: np.ndarray, areas: np.ndarray) -> tuple[float, float, float]:
+    """(σ1/σ2 p95, area ratio p05, area ratio p95) of Ω over the faces (K,) a drawing covers,
+    weighted by their 3-D areas (K,) m² (each face counted once, however many poses it holds)."""
+    return (weighted_quantile(uv.face_conformal[faces], areas, 0.95),
+            weighted_quantile(uv.face_area_ratio[faces], areas, 0.05),
+            weighted_quantile(uv.face_area_ratio[faces], areas, 0.95))
+
+
+def distortion_warning(conformal_p95: float, ratio_p05: float, ratio_p95: float, method: str) -> str | None:
+    """A warning naming the ways out when the map is visibly distorted where the drawing lies
+    (σ1/σ2 p95 over ``DRAWING_CONFORMAL_P95`` or an area ratio outside ``DRAWING_AREA_RATIO``,
+    :mod:`ssk_cli.tolerances`), else None."""
+    low, high = tolerances.DRAWING_AREA_RATIO
+    if conformal_p95 <= tolerances.DRAWING_CONFORMAL_P95 and low <= ratio_p05 and ratio_p95 <= high:
+        return None
+    ways = ["--method arap (keeps areas)" if method != "arap" else "--method lscm (keeps angles)",
+            "--smooth-radius M (a scan's noise)", "--crop to the part drawn on"]
+    return (f"the drawing lands where Ω is distorted (σ1/σ2 p95 {conformal_p95:.3f}, area ratio p05-p95 "
+            f"{ratio_p05:.3f}-{ratio_p95:.3f} there, {method}): it will be visibly stretched; try "
+            + ", ".join(ways))
 
 
 def _densify(uv, locator, side, face_normal, chord_tol, xy, placed, pressure, stroke, position, normal, face):

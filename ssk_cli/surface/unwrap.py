@@ -17,11 +17,13 @@ orthonormal frame of the face: ``face_conformal = σ1/σ2`` (1 = conformal) and
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from .. import tolerances
 from ..artifacts import UV, Surface
-from ..errors import GeometryError, UsageError
+from ..errors import GeometryError, SskWarning, UsageError
 
 METHODS = ("lscm", "projection", "arap")
 #: σ1/σ2 reported for UV triangles collapsed to a segment or a point (σ2 = 0)
@@ -115,9 +117,10 @@ def weighted_quantile(values: np.ndarray, weights: np.ndarray, q: float) -> floa
 
 # ----------------------------------------------------------------------------------------
 # checks
-def _check_disk(surface: Surface) -> np.ndarray:
-    """The boundary vertex ids of a single-piece open surface (numpy edge counting and a
-    scipy component count: cheaper than igl.boundary_loop + igl.facet_components)."""
+def _check_disk(surface: Surface) -> tuple[np.ndarray, np.ndarray]:
+    """The boundary vertex ids (B,) and boundary half-edges (E, 2), in face order, of a
+    single-piece open surface (numpy edge counting and a scipy component count: cheaper than
+    igl.boundary_loop + igl.facet_components)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
@@ -130,18 +133,20 @@ def _check_disk(surface: Surface) -> np.ndarray:
     if not used.all():
         raise GeometryError(f"the surface has {int((~used).sum())} vertices that no triangle uses: "
                             "clean it with 'ssk surface' first")
-    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    edges = np.sort(directed, axis=1)
     graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
     n_comp, _ = connected_components(graph, directed=False)
     if n_comp > 1:
         raise GeometryError(f"the surface has {n_comp} separate pieces; unwrap needs one disk: "
                             "keep the largest piece with 'ssk surface'")
-    keys, counts = np.unique(edges[:, 0] * n + edges[:, 1], return_counts=True)
-    boundary = np.unique(np.c_[keys[counts == 1] // n, keys[counts == 1] % n])
+    _, inverse, counts = np.unique(edges[:, 0] * n + edges[:, 1], return_inverse=True, return_counts=True)
+    boundary_edges = directed[counts[inverse.ravel()] == 1]
+    boundary = np.unique(boundary_edges)
     if len(boundary) < 3:
         raise GeometryError("the surface is closed (it has no boundary), so it cannot be unwrapped "
                             "into a plane: cut it open or crop it to the part to draw on")
-    return boundary
+    return boundary, boundary_edges
 
 
 def _far_apart_pins(vertices: np.ndarray, boundary: np.ndarray) -> np.ndarray:
@@ -155,18 +160,53 @@ def _far_apart_pins(vertices: np.ndarray, boundary: np.ndarray) -> np.ndarray:
 
 # ----------------------------------------------------------------------------------------
 # the three maps (raw: orientation and scale are normalised afterwards)
-def _lscm(vertices: np.ndarray, faces: np.ndarray, boundary: np.ndarray) -> np.ndarray:
+def lscm_matrix(vertices: np.ndarray, faces: np.ndarray, boundary_edges: np.ndarray):
+    """The LSCM energy's matrix Q (2V, 2V), sparse symmetric, in x = (u_0..u_V-1, v_0..v_V-1):
+    E(x) = ½ xᵀ Q x = Dirichlet energy − UV area (Lévy et al. 2002 as Mullen et al. 2008 write
+    it), the cotangent Laplacian twice minus twice the area form of the ``boundary_edges``
+    (E, 2) half-edges, in face order (Ω's area is ½ Σ u_i v_j − u_j v_i over them)."""
     import igl
+    from scipy import sparse
 
+    n = len(vertices)
+    laplacian = -igl.cotmatrix(vertices, faces)                       # positive semi-definite
+    i, j = boundary_edges[:, 0], boundary_edges[:, 1]
+    half = np.full(len(i), 0.5)
+    # the area form xᵀ A x with A[u_i, v_j] = ½, A[u_j, v_i] = -½, symmetrised
+    area = sparse.coo_matrix((np.r_[half, -half], (np.r_[i, j], np.r_[j + n, i + n])), shape=(2 * n, 2 * n))
+    area = area + area.T
+    return (sparse.block_diag([laplacian, laplacian]) - area).tocsr()
+
+
+def _lscm(vertices: np.ndarray, faces: np.ndarray, boundary: np.ndarray, boundary_edges: np.ndarray) -> np.ndarray:
+    """LSCM with two far-apart boundary vertices pinned at (0, 0) and (span, 0): Q's free block
+    solved by a supernodal sparse Cholesky (CHOLMOD, through cholespy) — the same system as
+    igl.lscm, about twice as fast as its simplicial factorisation."""
+    from cholespy import CholeskySolverD, MatrixType
+
+    n = len(vertices)
     pins = _far_apart_pins(vertices, boundary)
     span = float(np.linalg.norm(vertices[pins[1]] - vertices[pins[0]]))
-    bc = np.array([[0.0, 0.0], [span, 0.0]])
+    fixed = np.r_[pins, pins + n]
+    known = np.array([0.0, span, 0.0, 0.0])
+    free = np.ones(2 * n, dtype=bool)
+    free[fixed] = False
+    matrix = lscm_matrix(vertices, faces, boundary_edges)
+    rows = matrix[free]
+    system = rows[:, free].tocsc()
+    system.sort_indices()
+    rhs = np.ascontiguousarray(-(rows[:, fixed] @ known))
+    solution = np.zeros_like(rhs)
     try:
-        uv, _ = igl.lscm(vertices, faces, pins, bc)
+        solver = CholeskySolverD(system.shape[0], system.indptr.astype(np.int32), system.indices.astype(np.int32),
+                                 np.ascontiguousarray(system.data, dtype=float), MatrixType.CSC)
+        solver.solve(rhs, solution)
     except (RuntimeError, ValueError) as exc:
         raise GeometryError(f"LSCM failed on this surface ({exc}); check it is a clean disk "
                             "mesh (run it through 'ssk surface')") from None
-    return np.asarray(uv, dtype=float)
+    x = np.zeros(2 * n)
+    x[free], x[fixed] = solution, known
+    return x.reshape(2, n).T
 
 
 def _projection(vertices: np.ndarray, faces: np.ndarray, drawing_normal: np.ndarray) -> np.ndarray:
@@ -272,7 +312,7 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
     """
     if method not in METHODS:
         raise UsageError(f"unknown unwrap method '{method}': use one of {', '.join(METHODS)}")
-    boundary = _check_disk(surface)
+    boundary, boundary_edges = _check_disk(surface)
     centre = 0.5 * (surface.vertices.min(axis=0) + surface.vertices.max(axis=0))
     vertices = np.ascontiguousarray(surface.vertices - centre)  # conditioning: far-off meshes
     faces = np.ascontiguousarray(surface.faces, dtype=np.int64)
@@ -290,7 +330,7 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
                                 "projection plane: use --method lscm")
         raw = _projection(vertices, faces, mean_normal / length)
     else:
-        raw = _lscm(vertices, faces, boundary)
+        raw = _lscm(vertices, faces, boundary, boundary_edges)
     if not np.all(np.isfinite(raw)):
         raise GeometryError(f"{method.upper()} gave non-finite coordinates: the mesh has degenerate "
                             "(zero-area) or badly shaped triangles; clean it with 'ssk surface' "
@@ -304,6 +344,12 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
 
     conformal, ratio, flipped = distortion(vertices, faces, uv, side, geometry)
     ok = area > tolerances.DEGENERATE_AREA
+    if flipped.any():
+        share = float(area[flipped].sum() / area.sum())
+        other = "--method lscm" if method != "lscm" else "--method arap"
+        warnings.warn(f"{method} flips {int(flipped.sum())} of {len(faces)} faces ({100 * share:.0f} % of the area): "
+                      f"Ω folds over itself there and a drawing landing there is refused; try {other}, or "
+                      f"--crop the surface to the part drawn on", SskWarning, stacklevel=2)
     return UV(
         vertices=surface.vertices, faces=surface.faces, vertex_normals=surface.vertex_normals,
         area=float(surface.area), source=surface.source, noise=surface.noise,
