@@ -174,9 +174,21 @@ def bench_mapping(table: Table):
 RUNS = 3  # timed runs of each command: the fastest is the figure, the slowest is quoted beside it
 
 
-def _best_of(fn, runs: int = RUNS) -> tuple[float, float]:
-    times = [timed(fn)[1] for _ in range(runs)]
-    return min(times), max(times)
+def _best_of(fn, runs: int = RUNS) -> tuple[float, float, float]:
+    """(fastest, slowest wall time, fastest CPU time (this process and its children)), seconds:
+    on a shared machine the CPU time is the steadier figure."""
+    import resource
+
+    def cpu():
+        own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+        return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+    walls, cpus = [], []
+    for _ in range(runs):
+        c0 = cpu()
+        walls.append(timed(fn)[1])
+        cpus.append(cpu() - c0)
+    return min(walls), max(walls), min(cpus)
 
 
 def map_ratio(rows, sigma: float):
@@ -205,11 +217,11 @@ def map_ratio(rows, sigma: float):
 
         def run_map():
             subprocess.run(command, check=True, capture_output=True)
-        t_map, t_map_max = _best_of(run_map)
+        t_map, t_map_max, cpu_map = _best_of(run_map)
         poses = A.read_artifact(str(out), (A.Poses,))
     vertices, faces = np.ascontiguousarray(v), np.ascontiguousarray(f, dtype=np.int64)
     pins = _far_apart_pins(vertices, np.asarray(igl.boundary_loop(faces)))
-    t_lscm, t_lscm_max = _best_of(lambda: igl.lscm(vertices, faces, pins, np.array([[0.0, 0.0], [1.0, 0.0]])))
+    t_lscm, t_lscm_max, cpu_lscm = _best_of(lambda: igl.lscm(vertices, faces, pins, np.array([[0.0, 0.0], [1.0, 0.0]])))
     what = "clean" if sigma == 0 else f"{sigma * 1000:g} mm noise"
     rows.append((f"`ssk map` CLI, defaults: {len(v):,}-vertex column mesh ({what}) + {len(poses.xy):,}-point "
                  f"Hilbert drawing", f"{t_map:.2f} s (max {t_map_max:.2f})", "Table III 300–635 s",
@@ -217,7 +229,8 @@ def map_ratio(rows, sigma: float):
                  f"{np.ptp(poses.surface.uv[:, 1]):.3f} m; denoised: {poses.surface.smooth_radius > 0}"))
     goal = "≤ 1.5×" if sigma == 0 else "≤ 2.5×"
     rows.append((f"`ssk map` / bare igl.lscm of that mesh ({what})", f"{t_map / t_lscm:.2f}×",
-                 f"goal {goal}", f"igl.lscm alone {t_lscm:.2f} s (max {t_lscm_max:.2f}); best of {RUNS}"))
+                 f"goal {goal}", f"igl.lscm alone {t_lscm:.2f} s (max {t_lscm_max:.2f}); best of {RUNS}; CPU time "
+                 f"{cpu_map:.2f} s / {cpu_lscm:.2f} s = {cpu_map / cpu_lscm:.2f}×"))
 
 
 def bench_coverage(table: Table):

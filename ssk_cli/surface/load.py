@@ -295,6 +295,31 @@ def size_warning(vertices: np.ndarray, units: str = "m") -> str | None:
     return None
 
 
+def facing_fraction(surface: A.Surface, point) -> float:
+    """The share (0..1) of ``surface``'s area whose drawing side (its vertex normals) faces
+    ``point`` (3,), metres."""
+    tri = surface.vertices[surface.faces]
+    area = M.face_areas(surface.vertices, surface.faces)
+    normal = surface.vertex_normals[surface.faces].sum(axis=1)
+    toward = np.einsum("ij,ij->i", normal, np.asarray(point, dtype=float) - tri.mean(axis=1)) > 0
+    return float(area[toward].sum() / max(area.sum(), 1e-300))
+
+
+def _check_scanned_side(surface: A.Surface, scanner, viewpoint) -> None:
+    """Refuse a cloud whose scanner (its file's ``ssk_viewpoint``, else the scan origin when it
+    is off the surface) saw the other side from the one facing the given ``viewpoint``: the
+    wall's far side was scanned, and the side to draw on is unknown."""
+    if scanner is None:
+        if np.min(np.linalg.norm(surface.vertices, axis=1)) <= 0.01 * M.bbox_diagonal(surface.vertices):
+            return                                  # world coordinates: no scanner position known
+        scanner = SCAN_ORIGIN
+    if facing_fraction(surface, scanner) < 0.5 <= facing_fraction(surface, viewpoint):
+        where = ",".join(f"{c:g}" for c in scanner)
+        raise GeometryError(f"the scan saw the wall from {where}, the other side from --viewpoint "
+                            f"{','.join(f'{c:g}' for c in viewpoint)}: it is a scan of the wrong side; scan "
+                            f"the side the robot draws on, or give --viewpoint on the scanner's side")
+
+
 def load_surface(name: str, data: bytes, **options) -> A.Surface:
     """A Surface from a mesh or cloud file's ``name`` (its suffix picks the format) and bytes;
     the options of :func:`load_surface_report`."""
@@ -317,14 +342,16 @@ def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, c
     vertices, faces = read_geometry(name, data)
     vertices = scale_units(vertices, units)
     if faces is None:
-        if viewpoint is None:
-            viewpoint = file_viewpoint(name, data)
-            if viewpoint is not None:
-                viewpoint = tuple(float(c) * T.LENGTH_UNITS[units] for c in viewpoint)
+        scanner = file_viewpoint(name, data)
+        if scanner is not None:
+            scanner = tuple(float(c) * T.LENGTH_UNITS[units] for c in scanner)
         surface, report = cloud_to_surface_report(
-            vertices, viewpoint=viewpoint, voxel=voxel, crop=crop, outlier_neighbors=outlier_neighbors,
-            outlier_std=outlier_std, max_edge=max_edge, smooth=smooth)
-        result = {"input": "cloud", "points": len(vertices), "cloud": report, "viewpoint": viewpoint}
+            vertices, viewpoint=scanner if viewpoint is None else viewpoint, voxel=voxel, crop=crop,
+            outlier_neighbors=outlier_neighbors, outlier_std=outlier_std, max_edge=max_edge, smooth=smooth)
+        if viewpoint is not None:
+            _check_scanned_side(surface, scanner, viewpoint)
+        result = {"input": "cloud", "points": len(vertices), "cloud": report,
+                  "viewpoint": scanner if viewpoint is None else viewpoint}
     else:
         ignored = [f"--{k.replace('_', '-')}" for k, v in (("voxel", voxel), ("max_edge", max_edge)) if v is not None]
         if ignored:
