@@ -19,6 +19,7 @@ LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}   # --units: me
 WALL_MAX_SPAN = 30.0                   # a wall wider or taller than this warns about --units, m
 WALL_MAX_DEPTH = 5.0                   # ... or deeper than this in its thinnest extent, m
 WALL_MIN_SPAN = 0.05                   # ... or smaller than this across, m
+WALL_TYPICAL_SPAN = 2.0                # the --units suggested first gives the size nearest this, m
 # where the drawing lies: σ1/σ2 p95 or an area ratio outside this band warns (visible distortion)
 DRAWING_CONFORMAL_P95 = 1.05
 DRAWING_AREA_RATIO = (0.95, 1.05)

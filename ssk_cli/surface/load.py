@@ -281,11 +281,14 @@ def size_warning(vertices: np.ndarray, units: str = "m") -> str | None:
     wall a mobile robot draws on has (bounding box over ``WALL_MAX_SPAN`` across, over
     ``WALL_MAX_DEPTH`` in its smallest extent, or under ``WALL_MIN_SPAN`` across); else None."""
     extent = np.sort(np.ptp(vertices, axis=0)) if len(vertices) else np.zeros(3)
-    size = " x ".join(f"{e:.3g}" for e in np.ptp(vertices, axis=0)) if len(vertices) else "0"
+    size = " x ".join(f"{e:.4g}" for e in np.ptp(vertices, axis=0)) if len(vertices) else "0"
     given = f"read as {units} (--units {units})"
     if extent[2] > T.WALL_MAX_SPAN or extent[0] > T.WALL_MAX_DEPTH:
-        fits = [u for u, k in T.LENGTH_UNITS.items() if k < T.LENGTH_UNITS[units]
-                and T.WALL_MIN_SPAN <= extent[2] * k / T.LENGTH_UNITS[units] <= T.WALL_MAX_SPAN]
+        # the smaller units that give a plausible size, the likeliest (nearest a storey's height) first
+        spans = {u: extent[2] * k / T.LENGTH_UNITS[units] for u, k in T.LENGTH_UNITS.items()
+                 if k < T.LENGTH_UNITS[units]}
+        fits = sorted((u for u, span in spans.items() if T.WALL_MIN_SPAN <= span <= T.WALL_MAX_SPAN),
+                      key=lambda u: abs(np.log(spans[u] / T.WALL_TYPICAL_SPAN)))
         hint = f"if its coordinates are in {' or '.join(fits)}, give --units {fits[0]}" if fits else \
             "check its units (--units m|cm|mm|in)"
         return (f"the wall is {size} m, {given}: too large for a wall a mobile robot draws on; {hint}")
