@@ -43,7 +43,7 @@ def rect_svg(width: float, height: float) -> bytes:
 
 def noisy(vertices, faces, sigma: float, seed: int = 0) -> np.ndarray:
     """``vertices`` moved along their unit normals by N(0, σ²) metres."""
-    from ssk_cli.surface.mesh import vertex_normals
+    from ssk_cli.geometry import vertex_normals
 
     rng = np.random.default_rng(seed)
     return vertices + rng.normal(0.0, sigma, len(vertices))[:, None] * vertex_normals(vertices, faces)

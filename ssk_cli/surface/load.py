@@ -313,10 +313,11 @@ def _check_scanned_side(surface: A.Surface, scanner, viewpoint) -> None:
     is off the surface) saw the other side from the one facing the given ``viewpoint``: the
     wall's far side was scanned, and the side to draw on is unknown."""
     if scanner is None:
-        if np.min(np.linalg.norm(surface.vertices, axis=1)) <= 0.01 * M.bbox_diagonal(surface.vertices):
+        if np.min(np.linalg.norm(surface.vertices, axis=1)) <= 0.1 * M.bbox_diagonal(surface.vertices):
             return                                  # world coordinates: no scanner position known
         scanner = SCAN_ORIGIN
-    if facing_fraction(surface, scanner) < 0.5 <= facing_fraction(surface, viewpoint):
+    # clear-cut only: most of the sheet faces away from the scanner and toward the viewpoint
+    if facing_fraction(surface, scanner) < 0.25 and facing_fraction(surface, viewpoint) >= 0.75:
         where = ",".join(f"{c:g}" for c in scanner)
         raise GeometryError(f"the scan saw the wall from {where}, the other side from --viewpoint "
                             f"{','.join(f'{c:g}' for c in viewpoint)}: it is a scan of the wrong side; scan "

@@ -8,7 +8,7 @@ import numpy as np
 
 from ssk_cli import artifacts as A
 from ssk_cli.surface.canvas import make_canvas, to_ply_bytes
-from ssk_cli.surface.mesh import vertex_normals
+from ssk_cli.geometry import vertex_normals
 from tests.conftest import assert_one_line_error, run_ssk
 
 SQUARE = ('<svg xmlns="http://www.w3.org/2000/svg" width="200mm" height="200mm" viewBox="0 0 200 200">'

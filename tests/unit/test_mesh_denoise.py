@@ -16,7 +16,7 @@ from ssk_cli.errors import GeometryError
 from ssk_cli.surface import smooth as S
 from ssk_cli.surface.canvas import make_canvas
 from ssk_cli.surface.load import mesh_to_surface, read_geometry
-from ssk_cli.surface.mesh import vertex_normals
+from ssk_cli.geometry import vertex_normals
 from ssk_cli.surface.place import place
 from ssk_cli.surface.unwrap import unwrap
 
