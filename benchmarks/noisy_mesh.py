@@ -51,21 +51,10 @@ def noisy(vertices, faces, sigma: float, seed: int = 0) -> np.ndarray:
 
 def side_errors(poses_path: str, truth) -> float:
     """Worst |length on the exact wall / length on paper − 1| over the grid's lines."""
-    from scipy.spatial import cKDTree
-
     from ssk_cli import artifacts as A
+    from ssk_cli.surface.measure import stroke_length_error
 
-    poses = A.read_artifact(poses_path, (A.Poses,))
-    _, near = cKDTree(truth.vertices).query(poses.position)
-    n = truth.vertex_normals[near]
-    snapped = poses.position - np.einsum("ij,ij->i", poses.position - truth.vertices[near], n)[:, None] * n
-    worst = 0.0
-    for s in np.unique(poses.stroke):
-        rows = poses.stroke == s
-        paper = np.linalg.norm(np.diff(poses.xy[rows], axis=0), axis=1).sum()
-        wall = np.linalg.norm(np.diff(snapped[rows], axis=0), axis=1).sum()
-        worst = max(worst, abs(wall / paper - 1.0))
-    return worst
+    return stroke_length_error(A.read_artifact(poses_path, (A.Poses,)), truth)
 
 
 def run(cmd):

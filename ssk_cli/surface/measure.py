@@ -42,3 +42,25 @@ def straight_stroke_stretch(poses: Poses, *, window: float = 0.03, straightness:
         ratio = (wall_cum[j] - wall_cum[i]) / ((paper_cum[j] - paper_cum[i]) * paper_scale)
         worst = max(worst, float(np.max(np.abs(ratio - 1.0))))
     return worst
+
+
+def stroke_length_error(poses: Poses, truth) -> float:
+    """Worst relative length error of whole strokes measured on a reference wall.
+
+    Each pose is moved onto ``truth`` (a Surface: the exact wall the placed one approximates,
+    e.g. before noise was added) along the normal of its nearest vertex; each stroke's 3-D
+    polyline length there is compared with its paper length. Returns max |wall / paper − 1|.
+    """
+    from scipy.spatial import cKDTree
+
+    _, near = cKDTree(truth.vertices).query(poses.position)
+    n = truth.vertex_normals[near]
+    snapped = poses.position - np.einsum("ij,ij->i", poses.position - truth.vertices[near], n)[:, None] * n
+    worst = 0.0
+    for s in np.unique(poses.stroke):
+        rows = poses.stroke == s
+        paper = np.linalg.norm(np.diff(poses.xy[rows], axis=0), axis=1).sum()
+        wall = np.linalg.norm(np.diff(snapped[rows], axis=0), axis=1).sum()
+        if paper > 0:
+            worst = max(worst, abs(wall / paper - 1.0))
+    return worst

@@ -34,3 +34,18 @@ def test_curved_strokes_are_ignored():
     xy = np.column_stack([np.cos(t), np.sin(t)]) * 0.1
     xyz = np.column_stack([xy[:, 0] * 2, np.zeros(50), xy[:, 1] * 2])  # doubled, but not a straight line
     assert straight_stroke_stretch(poses_with(xy, xyz, np.zeros(50, int))) == 0.0
+
+
+def test_stroke_length_error_measures_on_the_reference_wall():
+    """Poses 3 mm in front of the plane y = 0 snap back onto it; a line drawn 2 % long reads 2 %."""
+    from ssk_cli.surface.measure import stroke_length_error
+
+    wall = A.Surface(vertices=np.array([[x, 0.0, z] for x in (0.0, 0.5, 1.0) for z in (0.0, 0.5, 1.0)]),
+                     faces=[[0, 1, 3]], vertex_normals=np.tile([0.0, -1.0, 0.0], (9, 1)), area=0.125)
+    x = np.linspace(0.1, 0.6, 51)
+    xy = np.column_stack([x, np.zeros_like(x)])
+    stroke = np.r_[np.zeros(51, int), np.ones(51, int)]
+    on = np.column_stack([x, np.full_like(x, -0.003), np.full_like(x, 0.3)])
+    long = np.column_stack([0.1 + 1.02 * (x - 0.1), np.full_like(x, -0.003), np.full_like(x, 0.6)])
+    poses = poses_with(np.r_[xy, xy], np.r_[on, long], stroke)
+    assert stroke_length_error(poses, wall) == pytest.approx(0.02, abs=1e-12)

@@ -16,6 +16,7 @@ from ssk_cli.errors import GeometryError
 from ssk_cli.surface import smooth as S
 from ssk_cli.surface.canvas import make_canvas
 from ssk_cli.surface.load import mesh_to_surface, read_geometry
+from ssk_cli.surface.measure import stroke_length_error
 from ssk_cli.geometry import vertex_normals
 from ssk_cli.surface.place import place
 from ssk_cli.surface.unwrap import unwrap
@@ -40,21 +41,6 @@ def grid_lines(size=1.0, step=0.25, per_line=101) -> A.Points:
                     max_spacing=0.05, width=size, height=size)
 
 
-def worst_side_error(poses, truth) -> float:
-    """Worst |length on the exact wall / length on paper - 1| over the drawing's lines, the
-    poses moved onto the exact wall along its normals first."""
-    _, near = cKDTree(truth.vertices).query(poses.position)
-    n = truth.vertex_normals[near]
-    snapped = poses.position - np.einsum("ij,ij->i", poses.position - truth.vertices[near], n)[:, None] * n
-    worst = 0.0
-    for s in np.unique(poses.stroke):
-        rows = poses.stroke == s
-        paper = np.linalg.norm(np.diff(poses.xy[rows], axis=0), axis=1).sum()
-        wall = np.linalg.norm(np.diff(snapped[rows], axis=0), axis=1).sum()
-        worst = max(worst, abs(wall / paper - 1.0))
-    return worst
-
-
 @pytest.fixture(scope="module")
 def exact():
     v, f = make_canvas("column", grid=GRID, **WALL)
@@ -77,7 +63,7 @@ def test_clean_wall_mesh_is_left_byte_for_byte(exact):
     assert surface.vertices.tobytes() == raw.vertices.tobytes()
     assert surface.smooth_radius == 0.0 and surface.noise < 1e-6
     # and the exact wall maps a 1 m grid within 0.1 %
-    assert worst_side_error(place(grid_lines(), uv, chord_tol=1.0), surface) < 0.001
+    assert stroke_length_error(place(grid_lines(), uv, chord_tol=1.0), surface) < 0.001
 
 
 @pytest.mark.parametrize("sigma", [0.0005, 0.002])
@@ -94,7 +80,7 @@ def test_noisy_mesh_keeps_the_exact_walls_size(exact, sigma):
     uv = unwrap(surface)
     size, true_size = np.ptp(uv.uv, axis=0), np.ptp(truth_uv.uv, axis=0)
     assert np.all(np.abs(size / true_size - 1.0) < 0.03), (size, true_size)
-    assert worst_side_error(place(grid_lines(), uv, chord_tol=1.0), truth) < 0.01
+    assert stroke_length_error(place(grid_lines(), uv, chord_tol=1.0), truth) < 0.01
     # without the denoising the same mesh's area (and so Ω) is visibly too large
     assert raw.area > (1.0 + 0.5 * (sigma / 0.005) ** 2) * truth.area > surface.area * 0.999
 
