@@ -18,11 +18,12 @@ from pathlib import PurePath
 import numpy as np
 
 from .. import artifacts as A
-from .. import tolerances as T
+from .. import tolerances
 from ..errors import EmptyInputError, GeometryError, InputError, SskWarning, UsageError
 from . import cloud as C
 from . import mesh as M
 from . import smooth as S
+from .mesh_check import check_mesh_file
 
 MESH_SUFFIXES = ("ply", "obj", "stl", "off", "glb")
 CLOUD_SUFFIXES = ("ply", "xyz", "npy")
@@ -43,13 +44,24 @@ def read_geometry(name: str, data: bytes) -> tuple[np.ndarray, np.ndarray | None
         raise EmptyInputError(f"{name} is empty; give a mesh ({', '.join(MESH_SUFFIXES)}) or a point cloud "
                               f"({', '.join(CLOUD_SUFFIXES)})")
     if kind == "xyz":
-        return _read_xyz(name, data), None
+        return _plausible(name, _read_xyz(name, data)), None
     if kind == "npy":
-        return _read_npy(name, data), None
+        return _plausible(name, _read_npy(name, data)), None
     if kind not in MESH_SUFFIXES:
         raise InputError(f"{name}: unknown file type '.{kind}'; give a mesh (.ply .obj .stl .off .glb) "
                          f"or a point cloud (.ply .xyz .npy)")
-    return _read_trimesh(name, data, kind)
+    vertices, faces = _read_trimesh(name, data, kind)
+    return _plausible(name, vertices), faces
+
+
+def _plausible(name: str, vertices: np.ndarray) -> np.ndarray:
+    """``vertices`` unchanged; refused when not finite or beyond RAW_COORDINATE_LIMIT in any unit."""
+    if vertices.size and not np.all(np.isfinite(vertices)):
+        raise InputError(f"{name} holds NaN or infinite coordinates; fix or re-export the file")
+    if vertices.size and np.abs(vertices).max() > tolerances.RAW_COORDINATE_LIMIT:
+        raise InputError(f"{name} holds coordinates up to {np.abs(vertices).max():.3g}, beyond "
+                         f"{tolerances.RAW_COORDINATE_LIMIT:g} in any unit: not a wall; check the file")
+    return vertices
 
 
 
@@ -60,6 +72,7 @@ def _read_trimesh(name: str, data: bytes, kind: str):
         data = data.encode()
     if kind == "ply" and not data.startswith(b"ply"):
         raise InputError(f"{name} is not a PLY file (it does not start with 'ply'); check the file")
+    declared = check_mesh_file(name, data, kind)  # before trimesh allocates what a header claims
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -77,6 +90,10 @@ def _read_trimesh(name: str, data: bytes, kind: str):
             loaded = trimesh.PointCloud(np.vstack([c.vertices for c in clouds]))
         else:
             raise EmptyInputError(f"{name} holds no triangles and no points; check the file")
+    if "vertex" in declared and kind != "obj" and hasattr(loaded, "vertices") \
+            and len(loaded.vertices) != declared["vertex"]:
+        raise InputError(f"{name} declares {declared['vertex']:,} vertices but {len(loaded.vertices):,} were "
+                         f"read; the file is damaged: re-export it")
     if isinstance(loaded, trimesh.PointCloud):
         return np.asarray(loaded.vertices, dtype=float), None
     if isinstance(loaded, trimesh.Trimesh):
@@ -270,9 +287,9 @@ def cloud_to_surface_report(points, *, viewpoint=None, voxel=None, crop=None, ou
 def scale_units(vertices: np.ndarray, units: str) -> np.ndarray:
     """Coordinates (N, 3) in ``units`` (``m cm mm in``, :data:`ssk_cli.tolerances.LENGTH_UNITS`)
     converted to metres (the very array for ``m``)."""
-    if units not in T.LENGTH_UNITS:
-        raise UsageError(f"--units must be one of {', '.join(T.LENGTH_UNITS)}, got '{units}'")
-    scale = T.LENGTH_UNITS[units]
+    if units not in tolerances.LENGTH_UNITS:
+        raise UsageError(f"--units must be one of {', '.join(tolerances.LENGTH_UNITS)}, got '{units}'")
+    scale = tolerances.LENGTH_UNITS[units]
     return vertices if scale == 1.0 else vertices * scale
 
 
@@ -283,16 +300,16 @@ def size_warning(vertices: np.ndarray, units: str = "m") -> str | None:
     extent = np.sort(np.ptp(vertices, axis=0)) if len(vertices) else np.zeros(3)
     size = " x ".join(f"{e:.4g}" for e in np.ptp(vertices, axis=0)) if len(vertices) else "0"
     given = f"read as {units} (--units {units})"
-    if extent[2] > T.WALL_MAX_SPAN or extent[0] > T.WALL_MAX_DEPTH:
+    if extent[2] > tolerances.WALL_MAX_SPAN or extent[0] > tolerances.WALL_MAX_DEPTH:
         # the smaller units that give a plausible size, the likeliest (nearest a storey's height) first
-        spans = {u: extent[2] * k / T.LENGTH_UNITS[units] for u, k in T.LENGTH_UNITS.items()
-                 if k < T.LENGTH_UNITS[units]}
-        fits = sorted((u for u, span in spans.items() if T.WALL_MIN_SPAN <= span <= T.WALL_MAX_SPAN),
-                      key=lambda u: abs(np.log(spans[u] / T.WALL_TYPICAL_SPAN)))
+        spans = {u: extent[2] * k / tolerances.LENGTH_UNITS[units] for u, k in tolerances.LENGTH_UNITS.items()
+                 if k < tolerances.LENGTH_UNITS[units]}
+        fits = sorted((u for u, span in spans.items() if tolerances.WALL_MIN_SPAN <= span <= tolerances.WALL_MAX_SPAN),
+                      key=lambda u: abs(np.log(spans[u] / tolerances.WALL_TYPICAL_SPAN)))
         hint = f"if its coordinates are in {' or '.join(fits)}, give --units {fits[0]}" if fits else \
             "check its units (--units m|cm|mm|in)"
         return (f"the wall is {size} m, {given}: too large for a wall a mobile robot draws on; {hint}")
-    if extent[2] < T.WALL_MIN_SPAN:
+    if extent[2] < tolerances.WALL_MIN_SPAN:
         return (f"the wall is only {size} m across, {given}: too small to draw on; if its coordinates are "
                 f"not {units}, give --units (m|cm|mm|in)")
     return None
@@ -348,7 +365,7 @@ def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, c
     if faces is None:
         scanner = file_viewpoint(name, data)
         if scanner is not None:
-            scanner = tuple(float(c) * T.LENGTH_UNITS[units] for c in scanner)
+            scanner = tuple(float(c) * tolerances.LENGTH_UNITS[units] for c in scanner)
         surface, report = cloud_to_surface_report(
             vertices, viewpoint=scanner if viewpoint is None else viewpoint, voxel=voxel, crop=crop,
             outlier_neighbors=outlier_neighbors, outlier_std=outlier_std, max_edge=max_edge, smooth=smooth)
