@@ -12,8 +12,8 @@ import typer
 from .. import tolerances
 from ..errors import SskWarning
 from .drawing import _D, drawing_parameters
-from .common import (DEBUG, QUIET, app, finish, max_points_option, output_option, params, parse_crop,
-                     parse_floats, positive_length, read_artifact, read_input)
+from .common import (DEBUG, QUIET, SMOOTH, SMOOTH_RADIUS, UNITS, app, finish, max_points_option, output_option,
+                     params, parse_crop, parse_floats, positive_length, read_artifact, read_input, smoothing)
 
 METHOD_HELP = ("parameterization: lscm (conformal), projection (orthographic, the paper's baseline) or "
                "arap (keeps areas: curved caps and noisy scans)")
@@ -68,13 +68,20 @@ def _placement_options():
 _P = _placement_options()
 
 
-def _surface_options(viewpoint, voxel, crop, fill_holes) -> dict:
+def _surface_options(viewpoint, voxel, crop, fill_holes, smooth, smooth_radius, units) -> dict:
     return {
         "viewpoint": parse_floats(viewpoint, 3, "--viewpoint"),
         "voxel": positive_length(voxel, "--voxel"),
         "crop": parse_crop(crop),
         "fill_holes": fill_holes,
+        "smooth": smoothing(smooth, smooth_radius),
+        "units": units,
     }
+
+
+#: the loading options' defaults: any other value given with an artifact input is ignored (warned)
+_SURFACE_DEFAULTS = {"viewpoint": None, "voxel": None, "crop": None, "fill_holes": False, "smooth": True,
+                     "units": "m"}
 
 
 def _read_surface(path: str, options: dict):
@@ -83,7 +90,7 @@ def _read_surface(path: str, options: dict):
 
     name, data = read_input(path)
     if data.startswith(A.HDF5_SIGNATURE):
-        given = [f"--{k.replace('_', '-')}" for k, v in options.items() if v not in (None, False)]
+        given = [f"--{k.replace('_', '-')}" for k, v in options.items() if v != _SURFACE_DEFAULTS[k]]
         if given:
             warnings.warn(f"{', '.join(given)} only apply to mesh/scan files; ignored for the artifact {name}",
                           SskWarning)
@@ -97,13 +104,16 @@ def _uv_summary(uv) -> str:
     return (f"uv ({uv.method}): {len(uv.vertices)} vertices, {len(uv.faces)} faces, Ω "
             f"{np.ptp(uv.uv[:, 0]):.3f} x {np.ptp(uv.uv[:, 1]):.3f} m, sigma1/sigma2 median "
             f"{uv.conformal_median:.4f} p95 {uv.conformal_p95:.4f}, area ratio p05-p95 "
-            f"{uv.area_ratio_p05:.3f}-{uv.area_ratio_p95:.3f}, {uv.flipped_faces} flipped")
+            f"{uv.area_ratio_p05:.3f}-{uv.area_ratio_p95:.3f}, {uv.flipped_faces} flipped"
+            + (f"; denoised over {uv.smooth_radius * 1000:.0f} mm (noise {uv.noise * 1000:.2g} mm)"
+               if uv.smooth_radius > 0 else ""))
 
 
 def _poses_summary(poses, n_points: int) -> str:
     return (f"poses: {len(poses.position)} poses from {n_points} drawing points, "
             f"{len(poses.stroke_layer)} strokes, drawing {poses.width:.3f} x {poses.height:.3f} m "
-            f"on {poses.surface.method} Ω (sigma1/sigma2 p95 {poses.surface.conformal_p95:.4f})")
+            f"on {poses.surface.method} Ω, where it lies sigma1/sigma2 p95 {poses.drawing_conformal_p95:.4f}, "
+            f"area ratio p05-p95 {poses.drawing_area_ratio_p05:.3f}-{poses.drawing_area_ratio_p95:.3f}")
 
 
 def _place(points, uv, center, width, height, rotate, fit, margin, chord_tol, outside, max_points):
@@ -133,6 +143,9 @@ def unwrap(
     voxel: Optional[float] = _voxel_option(),
     crop: Optional[str] = _crop_option(),
     fill_holes: bool = _fill_holes_option(),
+    smooth: bool = SMOOTH,
+    smooth_radius: Optional[float] = SMOOTH_RADIUS,
+    units: str = UNITS,
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -141,10 +154,12 @@ def unwrap(
     from ..surface.unwrap import unwrap as core_unwrap
 
     started = time.perf_counter()
-    surf, source = _read_surface(surface, _surface_options(viewpoint, voxel, crop, fill_holes))
+    surf, source = _read_surface(surface, _surface_options(viewpoint, voxel, crop, fill_holes, smooth,
+                                                           smooth_radius, units))
     uv = core_unwrap(surf, method=method)
     finish(uv, output, _uv_summary(uv), inputs=[source],
-           parameters=params(method=method, viewpoint=viewpoint, voxel=voxel, crop=crop, fill_holes=fill_holes),
+           parameters=params(method=method, viewpoint=viewpoint, voxel=voxel, crop=crop, fill_holes=fill_holes,
+                             smooth=smooth, smooth_radius=smooth_radius, units=units),
            quiet=quiet, started=started)
 
 
@@ -201,6 +216,9 @@ def map_(
     voxel: Optional[float] = _voxel_option(),
     crop: Optional[str] = _crop_option(),
     fill_holes: bool = _fill_holes_option(),
+    smooth: bool = SMOOTH,
+    smooth_radius: Optional[float] = SMOOTH_RADIUS,
+    units: str = UNITS,
     method: str = _method_option(),
     center: Optional[str] = _P["center"],
     width: Optional[float] = _P["width"],
@@ -224,7 +242,7 @@ def map_(
         raise UsageError("only one input can come from stdin ('-'): give the other as a file")
     if fit and (width is not None or height is not None):
         raise UsageError("--fit chooses the size itself: give either --fit or --width/--height")
-    surface_options = _surface_options(viewpoint, voxel, crop, fill_holes)
+    surface_options = _surface_options(viewpoint, voxel, crop, fill_holes, smooth, smooth_radius, units)
     drawing_name, drawing_data = read_input(drawing)
     # --width/--height rescale the Béziers before sampling, so --tolerance and --max-spacing hold
     # at the drawn size (place would scale the sampled points instead)
@@ -238,7 +256,8 @@ def map_(
     finish(poses, output, _poses_summary(poses, len(points.xy)) + "; " + _uv_summary(omega),
            inputs=[scan_src, (drawing_name, drawing_data)],
            parameters=params(**drawing_options, tolerance=tolerance, max_spacing=max_spacing, viewpoint=viewpoint,
-                             voxel=voxel, crop=crop, fill_holes=fill_holes, method=method, center=center,
+                             voxel=voxel, crop=crop, fill_holes=fill_holes, smooth=smooth,
+                             smooth_radius=smooth_radius, units=units, method=method, center=center,
                              width=width, height=height, rotate=rotate, fit=fit, margin=margin,
                              chord_tol=chord_tol, outside=outside),
            quiet=quiet, started=started)
