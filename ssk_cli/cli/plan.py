@@ -39,6 +39,16 @@ def cover(
     clearance: float = typer.Option(0.25, "--clearance", min=0.0, max=5.0, metavar="M",
                                     help="how far the base backs off from the wall before driving, m; "
                                          "default 0.25"),
+    speed: float = typer.Option(0.05, "--speed", metavar="M/S",
+                                help="drawing speed along the path, m/s, for the time estimate (simulate draws "
+                                     "at the plan's speed unless told otherwise); default 0.05"),
+    model_error: float = typer.Option(0.05, "--model-error", metavar="M",
+                                      help="the wall may lie anywhere within ±M of its model along its normals: "
+                                           "every pose, approach and retreat is verified for it; default 0.05 "
+                                           "(the paper's 5 cm); 0 = trust the model"),
+    pen_lift: Optional[float] = typer.Option(None, "--pen-lift", metavar="M",
+                                             help="pen-up hop off the wall between runs, m (export and simulate "
+                                                  "use it); default --model-error + 0.02"),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -72,7 +82,8 @@ def cover(
     report: dict = {}
     plan = plan_cover(poses_art, reach_art, solver=solver, universe=universe, candidates=candidates, seed=seed,
                       time_limit=time_limit, verify_ik=not no_ik, speed_fraction=speed_fraction,
-                      base_speed=base_speed, clearance=clearance, report=report)
+                      base_speed=base_speed, clearance=clearance, speed=speed, model_error=model_error,
+                      pen_lift=pen_lift, report=report)
     if solver == "ilp":
         proof = "optimal" if report.get("optimal") else f"gap {plan.optimality_gap:.0%}, bound {plan.lower_bound}"
         cover_text = f"ilp cover {report.get('cover_size')} ({proof}; greedy {report.get('greedy_size')})"
@@ -82,9 +93,11 @@ def cover(
     j = len(plan.base_pose)
     summary = (f"{j} base pose{'s' * (j != 1)}, {cover_text}, covered {plan.covered_fraction:.0%}, "
                f"{reach_text}, {plan.seams} seam{'s' * (plan.seams != 1)}, pen-up {plan.pen_up_length_input:.2f} -> "
-               f"{plan.pen_up_length:.2f} m, about {plan.estimated_time / 60:.1f} min")
+               f"{plan.pen_up_length:.2f} m, margin ±{plan.model_error:.3f} m, pen lift {plan.pen_lift:.3f} m, "
+               f"about {plan.estimated_time / 60:.1f} min")
     finish(plan, output, summary, inputs=inputs,
            parameters=params(solver=solver, universe=universe, candidates=candidates, time_limit=time_limit,
                              verify_ik=not no_ik, speed_fraction=speed_fraction, base_speed=base_speed,
-                             clearance=clearance, reach=reach),
+                             clearance=clearance, reach=reach, speed=speed, model_error=model_error,
+                             pen_lift=plan.pen_lift),
            seed=seed, quiet=quiet, started=started)

@@ -29,7 +29,9 @@ import numpy as np
 from .. import artifacts as A
 from ..errors import EmptyInputError, ReachError, SskWarning, UsageError
 from . import order as order_mod
-from . import setcover, timing
+from . import margin as margin_mod
+from . import motion as motion_mod
+from . import setcover
 
 #: S′ points closer than this (m) in the floor plane are merged ...
 DEDUPE_GRID = 1e-3
@@ -42,8 +44,10 @@ EDGE_SPACING = 0.02
 FACING_DEG = 60.0
 #: the base backs off this far (m) from its drawing pose before driving to the next one
 BASE_CLEARANCE = 0.25
-#: pen lift (m) along the normal between runs (export and timing)
-PEN_LIFT = 0.02
+#: pen lift (m) along the normal between runs of a plan without a model-error margin
+PEN_LIFT = motion_mod.PEN_LIFT
+#: the default pen lift clears the model-error margin by this much (m)
+MARGIN_CLEARANCE = 0.02
 #: rounds of "reassign, else add bases" after IK failures
 MAX_REPAIR_ROUNDS = 4
 
@@ -435,7 +439,8 @@ def plan_base_moves(bases: np.ndarray, wall_tree, base_radius: float, clearance:
 def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", universe: str = "surface",
                candidates: int = 2000, seed: int = 0, time_limit: float = 60.0, verify_ik: bool = True,
                speed_fraction: float = 0.2, base_speed: float = 0.3, clearance: float = BASE_CLEARANCE,
-               facing_deg: float = FACING_DEG, report: dict | None = None) -> A.Plan:
+               facing_deg: float = FACING_DEG, speed: float = 0.05, pen_lift: float | None = None,
+               model_error: float = 0.0, report: dict | None = None) -> A.Plan:
     """Plan the base poses that draw ``poses`` and split and order the drawing among them.
 
     poses : the drawing poses D′ (world, m) with their surface; reach : the arm's coverage map
@@ -444,6 +449,9 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     candidates : number of random candidate circles before topping up; seed : their RNG seed
     verify_ik : check every pose by IK from its base (pen along −normal)
     speed_fraction : share of the joint speed limits for the time estimate; base_speed : m/s
+    speed : drawing speed, m/s; pen_lift : m, the pen-up hop off the wall (default
+    ``model_error`` + 2 cm); model_error : m, the wall may lie anywhere within ±model_error of its
+    model along its normals: poses, approaches and retreats are verified for it (plan/margin.py)
     clearance : m, how far the base backs off from the wall before driving
     report : if a dict, filled with diagnostics (counts, first-pass IK fraction, timings)
     """
@@ -462,6 +470,16 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         raise UsageError(f"--speed-fraction must lie in (0, 1], got {speed_fraction}")
     if base_speed <= 0:
         raise UsageError(f"--base-speed must be positive, got {base_speed} m/s")
+    if not (np.isfinite(speed) and 0 < speed <= 0.5):
+        raise UsageError(f"--speed must be a drawing speed in (0, 0.5] m/s, got {speed}")
+    if not (np.isfinite(model_error) and 0 <= model_error <= 0.5):
+        raise UsageError(f"--model-error must be a length in [0, 0.5] m, got {model_error}")
+    pen_lift = model_error + MARGIN_CLEARANCE if pen_lift is None else float(pen_lift)
+    if not (np.isfinite(pen_lift) and 0 < pen_lift <= 0.5):
+        raise UsageError(f"--pen-lift must be a length in (0, 0.5] m, got {pen_lift}")
+    if pen_lift < model_error:
+        raise UsageError(f"--pen-lift {pen_lift:g} m is below --model-error {model_error:g} m: a wall that much "
+                         f"closer would meet the pen between runs; use --pen-lift {model_error + MARGIN_CLEARANCE:g}")
     if len(reach.cells) == 0:
         raise ReachError(f"the reach map has no reachable cells for the slab {reach.z_min:.2f}..{reach.z_max:.2f} m; "
                          f"recompute it with ssk reach and a --z-range the arm reaches (about 0.2..1.8 m)")
@@ -532,7 +550,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     verified = np.zeros_like(drawable)      # IK succeeded for (pose, base)
     q_of = {}                               # (base, pose) -> (7,) joints
     first_pass = None
-    solve = _ik_solver() if verify_ik else None
+    raw_solve = _ik_solver() if verify_ik else None
+    solve = margin_mod.margin_solver(raw_solve, model_error) if verify_ik else None
     ik_options = _ik_options(reach)
     for round_ in range(MAX_REPAIR_ROUNDS + 1):
         orphans = np.flatnonzero(~drawable.any(axis=1))
@@ -584,6 +603,9 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         if failed == 0:
             break
     orphans = np.flatnonzero(~drawable.any(axis=1))
+    if orphans.size and model_error > 0 and solve is not None:
+        raise margin_mod.pose_refusal(raw_solve, bases, np.full(n, -1), poses.position, poses.normal, orphans,
+                                      model_error, seed=seed, **ik_options)
     if orphans.size:
         where = poses.position[orphans]
         raise ReachError(
@@ -598,6 +620,9 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     reach_fraction = float(np.mean(verified[np.arange(n), point_base])) if solve is not None else 0.0
     if solve is not None and not np.all(verified[np.arange(n), point_base]):
         bad = np.flatnonzero(~verified[np.arange(n), point_base])
+        if model_error > 0:
+            raise margin_mod.pose_refusal(raw_solve, bases, point_base, poses.position, poses.normal, bad,
+                                          model_error, seed=seed, **ik_options)
         raise ReachError(f"{bad.size} of {n} poses failed IK from every base that covers them (first at pose "
                          f"{bad[0]}); the reach map is optimistic for this wall: recompute it with a smaller "
                          f"--cone or a larger --safety")
@@ -632,54 +657,26 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     for _, f, l, _ in sequence:
         in_run[f:l] = True
     pen_down = float(steps[in_run & same].sum())
-    est = estimate_time(sequence, pos, base_path, q_of if solve is not None else None,
-                        base_order, speed_fraction, base_speed, pen_down, up_out, reach.base_radius)
     info.update({
         "base_poses": len(final_bases), "added_bases": added_bases, "seams": seams,
         "ik_first_pass": first_pass, "time": _time.perf_counter() - t0, "status": result.status,
-        "optimal": result.optimal, "uncoverable_universe": int(uncovered.size), "timing": est,
+        "optimal": result.optimal, "uncoverable_universe": int(uncovered.size),
     })
     plan = A.Plan(
         base_pose=final_bases, point_base=point_base, sequence=sequence, poses=poses, reach=reach,
         solver=solver, universe=universe, seed=int(seed), covered_fraction=float(covered_fraction),
         reachable_fraction=reach_fraction, pen_down_length=pen_down, pen_up_length=float(up_out),
-        estimated_time=float(est["total"]), base_path=base_path,
+        estimated_time=0.0, base_path=base_path, pen_lift=float(pen_lift), draw_speed=float(speed),
+        model_error=float(model_error),
         optimality_gap=float(result.gap),
         lower_bound=int(result.lower_bound), seams=int(seams), pen_up_length_input=float(up_in),
         cover_size=int(info["cover_size"]), greedy_size=int(info["greedy_size"]), cover_pose=cover_pose,
     )
+    motion = motion_mod.Motion(joint_fraction=speed_fraction, base_speed=base_speed).with_plan(plan)
+    if raw_solve is not None:
+        margin_mod.check_hops(plan, motion, raw_solve, model_error, seed=seed, **ik_options)
+    timeline = motion_mod.plan_timeline(plan, motion, motion_mod.travel_configs(plan, motion, seed=seed,
+                                                                                **_ik_options(reach)))
+    plan.estimated_time = timeline.total
+    info["timing"] = timeline.by_kind()
     return plan.validate()
-
-
-def estimate_time(sequence, positions, base_path, q_of, base_order, fraction, base_speed,
-                  pen_down_length, pen_up_length, base_radius: float) -> dict:
-    """Drawing time (s): joint-space pen-down steps and pen-up moves at ``fraction`` of the joint
-    speed limits, plus pen lifts and the base's drive (turning no faster than lets its rim,
-    ``base_radius`` m out, move at ``base_speed``). Without joint solutions (``q_of`` None)
-    the pen moves at :func:`timing.nominal_tip_speed`. Returns seconds by part and "total"."""
-    try:
-        from ..robot.model import BASE_YAW_VELOCITY, JOINT_VELOCITY_LIMITS
-        limits, yaw_speed = np.asarray(JOINT_VELOCITY_LIMITS, dtype=float), float(BASE_YAW_VELOCITY)
-    except ImportError:  # KUKA iiwa 7 R800 data sheet: 98, 98, 100, 130, 140, 180, 180 deg/s
-        limits = np.radians([98.0, 98.0, 100.0, 130.0, 140.0, 180.0, 180.0])
-        yaw_speed = 1.0
-    yaw_speed = min(yaw_speed, base_speed / max(base_radius, 1e-3))
-    tip_speed = timing.nominal_tip_speed(limits, fraction)
-    down = up = 0.0
-    if q_of is None:
-        down = pen_down_length / tip_speed
-        up = pen_up_length / tip_speed
-    else:
-        last_q = None
-        last_base = None
-        for b, f, l, r in sequence:
-            old_b = int(base_order[b])
-            idx = np.arange(f, l + 1)[::-1] if r else np.arange(f, l + 1)
-            q = np.array([q_of[(old_b, int(i))] for i in idx])
-            down += float(timing.step_times(q, limits, fraction).sum())
-            if last_q is not None and last_base == b:
-                up += timing.move_time(last_q, q[0], limits, fraction)
-            last_q, last_base = q[-1], b
-    lifts = 2 * PEN_LIFT * len(sequence) / tip_speed
-    drive = timing.base_path_time(base_path, base_speed, yaw_speed)
-    return {"pen_down": down, "pen_up": up + lifts, "base": drive, "total": down + up + lifts + drive}

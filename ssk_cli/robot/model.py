@@ -83,6 +83,9 @@ TIP_RADIUS = 0.003                    # m, collision sphere; its front point is 
 
 #: a comfortable drawing posture: pen horizontal, pointing forward (+x), tip near (0.80, 0, 1.00) m
 REST_POSTURE: np.ndarray = np.array([0.0, 0.764, 0.0, -1.613, 0.0, -0.806, 0.0])
+#: the arm folded back for base moves: pen horizontal and forward, tip about 0.42 m ahead of the
+#: base centre and 1.38 m high on the default riser, clear of a wall 0.6 m away
+TUCK_POSTURE: np.ndarray = np.array([0.0, -0.6, 0.0, -2.05, 0.0, 0.1, 0.0])
 
 
 # ----------------------------------------------------------------------------------------

@@ -9,30 +9,24 @@ model (paper Eq. 7), and a lift along the normal. Ink is recorded only during pe
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .. import artifacts as A
 from .. import tolerances as T
 from ..errors import ReachError, SimulationError, UsageError
+from ..plan.motion import PEN_LIFT
 
 CONTROLLERS = ("impedance", "position")
-STANDOFF = 0.02            # pen-up clearance above the surface, metres
+STANDOFF = PEN_LIFT        # pen-up clearance above the surface of a plan without a pen_lift, metres
 DEFAULT_OFFSET = 0.08      # γz, metres: the virtual frame's depth beyond the modelled surface
-APPROACH_TIME = 0.8        # s, target from standoff to the modelled surface
-PRESS_TIME = 0.5           # s, target from the surface to γz beyond it
 DWELL_MAX = 1.5            # s, longest wait for contact before a stroke starts
-LIFT_TIME = 0.6            # s
-RETREAT = 0.06             # m beyond the standoff for pen-up joint moves
 WALL_MARGIN = 0.3          # m of wall kept around the drawing in the simulation
 PYBULLET_MAX_VERTICES = 131072
 PYBULLET_MAX_INDICES = 524288
 FORCE_TRACKING_TIME = 0.02 # s, time constant of the force-tracking integral term (tuned: 0.3 s left 0.8 N std on small curves)
 FORCE_TRACKING_REACH = 0.1 # m, how far beyond gamma_z the force tracking may move the target
-RETREAT_TIME = 0.5         # s
-TRAVEL_SPEED = 0.2         # m/s, peak of pen-up moves between runs
-BASE_SPEED = 0.3           # m/s and rad/s of the base between poses
 INK_SPACING = 5e-4         # metres between recorded ink points
 AXIAL_DAMPING = 60.0       # N s/m along the pen: damps the pen-on-wall contact mode
 CONTACT_GAP = 1e-3          # m: live contacts may sit this far apart (rigid contact margin)
@@ -245,9 +239,9 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     try:
         if check:
             check_reach(world, plan)
-        standoff = STANDOFF + deviation if clearance is None else float(clearance)
+        mot = execution_motion(plan, speed=speed, offset=offset, clearance=clearance, deviation=deviation)
         impedance = ImpedanceGains(**{"k_axial": force / offset, "d_axial": AXIAL_DAMPING, **(gains or {})})
-        rec, sim_time, steps = _execute(world, plan, controller, force, speed, offset, standoff, progress, impedance,
+        rec, sim_time, steps = _execute(world, plan, controller, force, speed, offset, mot, progress, impedance,
                                         force_feedback)
     finally:
         world.close()
@@ -259,8 +253,24 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
                        force_feedback=force_feedback and controller == "impedance")
 
 
-def _execute(world, plan, controller, force, speed, offset, standoff, progress, gains, force_feedback=True):
-    """Run the whole plan in ``world``; return (_Record, simulated time s, steps)."""
+def execution_motion(plan: A.Plan, *, speed: float, offset: float, clearance: float | None = None,
+                     deviation: float = 0.0):
+    """The motion model (plan/motion.py) simulate executes: the plan's pen lift (``clearance``
+    overrides it; a plan without one gets STANDOFF + the wall's ``deviation``), the drawing
+    ``speed`` m/s and γz ``offset`` m."""
+    from ..plan.motion import Motion
+
+    lift = float(getattr(plan, "pen_lift", 0.0) or 0.0)
+    if clearance is not None:
+        lift = float(clearance)
+    elif lift <= 0:
+        lift = STANDOFF + deviation
+    return replace(Motion().with_plan(plan), pen_lift=lift, draw_speed=float(speed), offset=float(offset))
+
+
+def _execute(world, plan, controller, force, speed, offset, mot, progress, gains, force_feedback=True):
+    """Run the whole plan in ``world`` with the segment durations of the motion model ``mot``;
+    return (_Record, simulated time s, steps)."""
     import pybullet as p
 
     from .impedance import CartesianImpedance, JointTorquePD, quat_to_matrix
@@ -310,9 +320,14 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
     def contact():
         return touch["force"], touch["where"]
 
+    from ..plan.motion import base_leg_times, joint_move_time, run_phase_times, travel_time
+
+    phase = run_phase_times(mot)
+    standoff = mot.pen_lift
+    mot_arm = replace(mot, joint_velocity=tuple(float(v) for v in world.velocity_limit))
+
     def joint_move(q_from, q_to, base):
-        dq = np.abs(q_to - q_from)
-        duration = max(0.4, float(np.max(1.875 * dq / (0.5 * world.velocity_limit))))
+        duration = joint_move_time(q_from, q_to, mot_arm)
         n = max(1, int(round(duration / dt)))
         s, ds = _min_jerk(n)
         tau = np.arange(1, n + 1) / n
@@ -323,7 +338,7 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
         for k in range(n):
             jpd.step(q_from + s[k] * d, ds[k] / duration * d, dds[k] / duration ** 2 * d)
             step()
-        for _ in range(int(0.2 / dt)):
+        for _ in range(int(round(mot.settle_time / dt))):
             jpd.step(q_to, np.zeros(7), np.zeros(7))
             step()
         touch["travel"] = False
@@ -379,7 +394,7 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
         else:
             q_now = current_arm()
             joint_move(q_now, TUCK, None)
-            _drive_base(world, moves[j], jpd, step)
+            _drive_base(world, moves[j], jpd, step, mot)
         hold_base(world, base)
         last = None                                   # (far point, quaternion) after the last lift
         for r_i, row in rows:
@@ -387,9 +402,9 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
             P, N, Q = pos[idx], nrm[idx], quat[idx]
             R0, R1 = quat_to_matrix(Q[0]), quat_to_matrix(Q[-1])
             above = P[0] + standoff * N[0]
-            # pen-up moves between runs happen RETREAT further out, then straight in along the
-            # normal: a joint-space move close to a curved wall would brush it
-            far = above + RETREAT * N[0]
+            # pen-up moves between runs happen at the travel point (motion.TRAVEL_HEIGHT off the
+            # wall at least), then straight in along the normal: a move close to a curved wall brushes it
+            far = above + (mot.hop_out - standoff) * N[0]
             q_far, err = _ik_best(world, far, Q[0], (world.rest, current_arm()))
             if err > 0.02:
                 q_far, err = _ik_best(world, above, Q[0], (world.rest, current_arm()))
@@ -397,23 +412,25 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
             if err > 0.02:
                 raise SimulationError(f"cannot place the pen above the start of run {r_i} (IK error "
                                       f"{err * 1000:.0f} mm); re-plan with 'ssk cover'")
+            if far is not above and np.allclose(far, above):
+                far = above
             if last is not None and controller == "impedance" and far is not above:
                 # between runs at one base: a straight Cartesian move at the retreat distance (the
                 # arm keeps its posture; a joint-space move can swing the pen across a curved wall)
-                x, v, R = _travel(last[0], far, last[1], Q[0], dt)
+                x, v, R = _travel(last[0], far, last[1], Q[0], dt, travel_time(last[0], far, last[1], Q[0], mot))
                 touch["travel"] = True
                 cart_track(x, v, R)
                 touch["travel"] = False
             else:
                 joint_move(current_arm(), q_far, base)
             if far is not above:
-                x, v = _segment(far, above, RETREAT_TIME, dt)
+                x, v = _segment(far, above, phase["descend"], dt)
                 cart_track(x, v, np.broadcast_to(R0, (len(x), 3, 3)))
             # approach along the normal to the modelled surface, then push the target γz beyond
             # it (Eq. 7) with zero velocity feed-forward: the force ramps up instead of an impact
-            x, v = _segment(above, P[0], APPROACH_TIME * max(1.0, standoff / STANDOFF) ** 0.5, dt)
+            x, v = _segment(above, P[0], phase["approach"], dt)
             cart_track(x, v, np.broadcast_to(R0, (len(x), 3, 3)))
-            x, _ = _segment(P[0], P[0] - offset * N[0], PRESS_TIME, dt)
+            x, _ = _segment(P[0], P[0] - offset * N[0], phase["press"], dt)
             cart_track(x, np.zeros_like(x), np.broadcast_to(R0, (len(x), 3, 3)))
             ink_state = [0]
             _dwell(world, imp if controller == "impedance" else None, P[0] - offset * N[0], R0, contact, step,
@@ -422,11 +439,12 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
             cart_track(x, v, R, pen_down=True, run=r_i, s=s, ink_state=ink_state)
             # lift along the normal
             x_end = P[-1] - offset * N[-1]
-            x, v = _segment(x_end, P[-1] + standoff * N[-1], LIFT_TIME, dt)
+            x, v = _segment(x_end, P[-1] + standoff * N[-1], phase["lift"], dt)
             cart_track(x, v, np.broadcast_to(R1, (len(x), 3, 3)))
-            x, v = _segment(P[-1] + standoff * N[-1], P[-1] + (standoff + RETREAT) * N[-1], RETREAT_TIME, dt)
-            cart_track(x, v, np.broadcast_to(R1, (len(x), 3, 3)))
-            last = (P[-1] + (standoff + RETREAT) * N[-1], Q[-1])
+            if phase["retreat"] > 0:
+                x, v = _segment(P[-1] + standoff * N[-1], P[-1] + mot.hop_out * N[-1], phase["retreat"], dt)
+                cart_track(x, v, np.broadcast_to(R1, (len(x), 3, 3)))
+            last = (P[-1] + mot.hop_out * N[-1], Q[-1])
             done_len[0] += float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum())
             if progress is not None:
                 progress(min(1.0, done_len[0] / total_len))
@@ -441,15 +459,12 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
     return rec, clock["t"], clock["steps"]
 
 
-def _travel(a: np.ndarray, b: np.ndarray, qa: np.ndarray, qb: np.ndarray, dt: float, speed: float = TRAVEL_SPEED):
-    """Min-jerk straight move a → b (m) with the pen frame turning from qa to qb (normalised
-    linear interpolation): positions (n, 3), velocities (n, 3), frames (n, 3, 3)."""
+def _travel(a: np.ndarray, b: np.ndarray, qa: np.ndarray, qb: np.ndarray, dt: float, duration: float):
+    """Min-jerk straight move a → b (m) in ``duration`` s with the pen frame turning from qa to
+    qb (normalised linear interpolation): positions (n, 3), velocities (n, 3), frames (n, 3, 3)."""
     from .impedance import quat_to_matrix
 
-    dist = float(np.linalg.norm(b - a))
     qb = qb if float(np.dot(qa, qb)) >= 0 else -qb
-    angle = 2 * np.arccos(min(1.0, abs(float(np.dot(qa, qb)) / (np.linalg.norm(qa) * np.linalg.norm(qb)))))
-    duration = max(0.5, 1.875 * dist / speed, 1.875 * angle / 0.5)
     x, v = _segment(a, b, duration, dt)
     s, _ = _min_jerk(len(x))
     return x, v, quat_to_matrix(qa + s[:, None] * (qb - qa))
@@ -512,8 +527,11 @@ def _matrix_to_quat(R: np.ndarray) -> np.ndarray:
     return Rotation.from_matrix(R).as_quat()
 
 
-def _drive_base(world, waypoints: np.ndarray, jpd, step):
-    """Position-control the base along waypoints (k, 3) at BASE_SPEED, arm held tucked."""
+def _drive_base(world, waypoints: np.ndarray, jpd, step, mot):
+    """Position-control the base along waypoints (k, 3), each leg as long as the motion model
+    ``mot`` says, arm held tucked."""
+    from ..plan.motion import base_leg_times
+
     from .world import hold_base
 
     if len(waypoints) < 2:
@@ -524,17 +542,16 @@ def _drive_base(world, waypoints: np.ndarray, jpd, step):
 
     q_rest = TUCK
     zero = np.zeros(7)
-    for a, b in zip(waypoints[:-1], waypoints[1:]):
+    for a, b, duration in zip(waypoints[:-1], waypoints[1:], base_leg_times(waypoints, mot)):
         d = b - a
         d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
-        duration = max(0.5, 1.875 * max(np.hypot(d[0], d[1]), abs(d[2])) / BASE_SPEED)
         n = max(1, int(round(duration / dt)))
         s, _ = _min_jerk(n)
         for k in range(n):
             hold_base(world, a + s[k] * d)
             jpd.step(q_rest, zero, zero)
             step()
-    for _ in range(int(0.5 / dt)):
+    for _ in range(int(round(mot.base_settle_time / dt))):
         jpd.step(q_rest, zero, zero)
         step()
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import SimulationError
+from ..robot.model import TUCK_POSTURE
 
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
 ARM_JOINTS = tuple(f"iiwa_joint_{i}" for i in range(1, 8))
@@ -26,9 +27,8 @@ PEN_FRICTION = 0.15                      # felt tip on paint, Coulomb coefficien
 _IIWA7_TORQUE = np.array([176.0, 176.0, 110.0, 110.0, 110.0, 40.0, 40.0])
 _IIWA7_VELOCITY = np.radians([98.0, 98.0, 100.0, 130.0, 140.0, 180.0, 180.0])
 _REST = np.array([0.0, 0.5, 0.0, -1.6, 0.0, 1.0, 0.0])
-#: arm folded back for base moves: pen horizontal and forward, tip about 0.42 m ahead of the
-#: base centre and 1.38 m high (iiwa on the default riser), clear of a wall 0.6 m away
-TUCK = np.array([0.0, -0.6, 0.0, -2.05, 0.0, 0.1, 0.0])
+#: arm folded back for base moves
+TUCK = TUCK_POSTURE
 
 
 def import_pybullet():

@@ -365,17 +365,23 @@ def test_render_shows_two_circles_and_a_footprint_per_base(wave_plan):
         plt.close(render_plan(plan, view=view, pen_up=True))
 
 
-def test_time_estimate_scales_with_the_speed_fraction_and_adds_the_drive():
-    """All arm motion times scale with 1/fraction and the drive does not: with T(f) the total,
-    D = 2·T(0.2) − T(0.1) must be the drive time — path length / base speed + turning / turn rate."""
+def test_time_estimate_is_the_motion_models_timeline():
+    """estimated_time is plan/motion.py's timeline of the plan; its pen-down part is the
+    planned length at the drawing speed, and halving the joint-speed share adds exactly the
+    joint moves' time again (they scale with 1/fraction, nothing else does)."""
+    from ssk_cli.plan import motion as M
+
     _ik()
     poses = make_poses(make_wall("plane", length=2.0), grid_drawing(u0=0.2, u1=1.8, v0=0.6, v1=1.4, cols=3, rows=2))
-    a = plan_cover(poses, real_reach(), seed=2, speed_fraction=0.2, base_speed=0.4)
-    b = plan_cover(poses, real_reach(), seed=2, speed_fraction=0.1, base_speed=0.4)
-    assert np.array_equal(a.base_path, b.base_path)
-    path = a.base_path
-    length = np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1).sum()
-    turning = np.abs(np.angle(np.exp(1j * np.diff(path[:, 2])))).sum()
-    drive = length / 0.4 + turning / min(2.0, 0.4 / a.reach.base_radius)
-    assert 2 * a.estimated_time - b.estimated_time == pytest.approx(drive, rel=1e-6)
-    assert a.estimated_time > drive
+    a = plan_cover(poses, real_reach(), seed=2, speed_fraction=0.2, base_speed=0.4, speed=0.04)
+    b = plan_cover(poses, real_reach(), seed=2, speed_fraction=0.1, base_speed=0.4, speed=0.04)
+    assert np.array_equal(a.base_path, b.base_path) and np.array_equal(a.sequence, b.sequence)
+    m = M.Motion(joint_fraction=0.2, base_speed=0.4).with_plan(a)
+    q = M.travel_configs(a, m, seed=2)
+    parts = M.plan_timeline(a, m, q).by_kind()
+    assert a.estimated_time == pytest.approx(parts["total"])
+    assert parts["draw"] == pytest.approx(a.pen_down_length / 0.04, rel=1e-6)
+    assert a.draw_speed == 0.04 and a.pen_lift == pytest.approx(a.model_error + 0.02)
+    joint = sum(parts[k] for k in ("move", "tuck"))
+    settle = (m.settle_time + 0.0) * sum(1 for k in M.plan_timeline(a, m, q).kind if k in ("move", "tuck"))
+    assert b.estimated_time - a.estimated_time == pytest.approx(joint - settle, rel=1e-6)

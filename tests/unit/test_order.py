@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 
-from ssk_cli.plan import timing
 from ssk_cli.plan.order import nearest_neighbour, order_bases, order_runs, pen_up_length, two_opt, wall_direction
 
 
@@ -71,16 +70,3 @@ def test_bases_are_ordered_along_the_wall():
     assert list(order_bases(centres, wall)) == [1, 3, 0, 2]
     assert wall_direction(wall) == pytest.approx(d)
     assert wall_direction(wall[::-1]) == pytest.approx(d)  # sign does not depend on point order
-
-
-def test_step_time_is_set_by_the_slowest_joint():
-    limits = np.array([1.0, 2.0, 4.0])
-    q = np.array([[0.0, 0.0, 0.0], [0.1, 0.4, 0.4], [0.1, 0.4, 1.2]])
-    # step 1: max(0.1/0.2, 0.4/0.4, 0.4/0.8) = 1.0 s ; step 2: 0.8/0.8 = 1.0 s, at 20 %
-    assert timing.step_times(q, limits, 0.2) == pytest.approx([1.0, 1.0])
-    assert timing.move_time(q[0], q[2], limits, 0.2) == pytest.approx(max(0.1 / 0.2, 0.4 / 0.4, 1.2 / 0.8))
-
-
-def test_base_path_time():
-    path = np.array([[0.0, 0.0, 0.0, 0], [3.0, 4.0, 0.0, 1], [3.0, 4.0, math.pi / 2, 1]])
-    assert timing.base_path_time(path, 0.5, 1.0) == pytest.approx(5.0 / 0.5 + math.pi / 2)

@@ -239,9 +239,9 @@ def test_multi_base_plan_from_the_coverage_planner():
     assert run.contact_ratio > 0.99
     drawn = plan.poses.stroke[run.ink_point]
     assert set(drawn.tolist()) == {0, 1}
-    from ssk_cli.sim.run import BASE_SPEED
+    from ssk_cli.plan.motion import Motion
 
-    assert run.sim_time > np.linalg.norm(np.diff(plan.base_pose[:, :2], axis=0)) / BASE_SPEED
+    assert run.sim_time > np.linalg.norm(np.diff(plan.base_pose[:, :2], axis=0)) / Motion().base_speed
     # each stroke's ink is where it was planned, 1.8 m apart: the base really drove between them
     for s, x0 in ((0, -0.9), (1, 0.86)):
         xs = run.ink[drawn == s, 0]

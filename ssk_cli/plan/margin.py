@@ -1,0 +1,135 @@
+"""Plans with a margin for model error: the wall may lie anywhere within ±M of its model.
+
+The real wall is not its scan: the paper handles up to 5 cm of model error. A pose drawn on a
+wall displaced by s along the normal puts the pen tip at ``p + s n`` (the impedance controller
+follows the wall), so a pose is verified at the three offsets s ∈ {−M, 0, +M}; the pen-up hops
+(approach and retreat along the normal, :mod:`.motion`) are fixed in the model's frame and
+verified where they are. The default pen lift clears the margin: M + 2 cm.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ReachError
+from . import motion as motion_mod
+
+#: resolution (m) of the margin reported when the asked one cannot be met
+MARGIN_STEP = 0.005
+
+
+def offset_targets(positions: np.ndarray, pen_axes: np.ndarray, margin: float) -> np.ndarray:
+    """(3, N, 3) pen-tip targets at −margin, 0, +margin along the wall normal (= −pen axis):
+    positions (N, 3) m, pen_axes (N, 3) unit, into the wall."""
+    p = np.asarray(positions, dtype=float)
+    n = -np.asarray(pen_axes, dtype=float)
+    return np.stack([p - margin * n, p, p + margin * n])
+
+
+def margin_solver(solve, margin: float):
+    """Wrap an IK ``solve(base_pose, positions, pen_axes, **options) -> IKResult`` (robot.ik)
+    so that a target counts as reached only when the targets ``margin`` m in front of and behind
+    it along the normal are reached too (seeded from its own solution). The returned result's
+    ``q`` is the solution at the target itself. ``margin`` 0 returns ``solve`` unchanged."""
+    if margin <= 0:
+        return solve
+
+    def solve_with_margin(base_pose, positions, pen_axes, **options):
+        res = solve(base_pose, positions, pen_axes, **options)
+        ok = np.asarray(res.ok, dtype=bool).copy()
+        if not ok.any():
+            return res
+        lo, _, hi = offset_targets(positions, pen_axes, margin)
+        sel = np.flatnonzero(ok)
+        seeded = {**options, "q_start": np.asarray(res.q)[sel]}
+        for shifted in (lo, hi):
+            ok[sel] &= np.asarray(solve(base_pose, shifted[sel], np.asarray(pen_axes)[sel], **seeded).ok, dtype=bool)
+        return type(res)(ok=ok, q=res.q, position_error=res.position_error, axis_error=res.axis_error)
+
+    return solve_with_margin
+
+
+def largest_margin(solve, base_pose, positions: np.ndarray, pen_axes: np.ndarray, margin: float,
+                   step: float = MARGIN_STEP, **options) -> float:
+    """The largest multiple of ``step`` below ``margin`` (m) at which every target passes
+    :func:`margin_solver` from ``base_pose``; -1.0 when not even the targets themselves pass."""
+    for m in np.arange(np.floor((margin - 1e-9) / step) * step, -1e-12, -step):
+        res = margin_solver(solve, float(m))(base_pose, positions, pen_axes, **options)
+        if np.all(res.ok):
+            return float(max(m, 0.0))
+    return -1.0
+
+
+def pose_refusal(solve, plan_bases: np.ndarray, assigned: np.ndarray, positions: np.ndarray, normals: np.ndarray,
+                 bad: np.ndarray, margin: float, **options) -> ReachError:
+    """The error for poses ``bad`` that no base reaches within ±``margin``: names the first
+    poses and the margin that can be met for them from their bases (``assigned`` (N,) base index,
+    -1 = none: the nearest base then)."""
+    met = margin
+    for i in bad[:50]:
+        b = int(assigned[i]) if assigned[i] >= 0 else \
+            int(np.argmin(np.linalg.norm(plan_bases[:, :2] - positions[i, :2], axis=1)))
+        met = min(met, largest_margin(solve, plan_bases[b], positions[i:i + 1], -normals[i:i + 1], margin, **options))
+        if met < 0:
+            break
+    names = ", ".join(str(int(i)) for i in bad[:5]) + (", …" if len(bad) > 5 else "")
+    where = positions[bad[0]]
+    can = (f"they are reached with a margin of {met:.3f} m: pass --model-error {met:.3f}" if met >= 0 else
+           "they are out of reach even on the model wall")
+    return ReachError(f"with the wall anywhere within ±{margin:.3f} m of its model, {len(bad)} poses cannot be "
+                      f"drawn from any base pose (poses {names}; first at x={where[0]:.3f} y={where[1]:.3f} "
+                      f"z={where[2]:.3f} m); {can}, or move the drawing")
+
+
+def hop_targets(plan, motion: motion_mod.Motion, rows: np.ndarray | None = None):
+    """Pen-up hop points of sequence ``rows`` (default all): (positions (4R, 3), pen axes
+    (4R, 3), run (4R,)) — hop and travel points before the start and after the end of each run."""
+    pos, nrm = plan.poses.position, plan.poses.normal
+    rows = np.arange(len(plan.sequence)) if rows is None else np.asarray(rows)
+    pts, axes, run = [], [], []
+    for r in rows:
+        idx = motion_mod.run_points(plan.sequence[r])
+        for i in (idx[0], idx[-1]):
+            travel, hop = motion_mod.hop_points(pos[i], nrm[i], motion)
+            pts += [hop, travel]
+            axes += [-nrm[i], -nrm[i]]
+            run += [r, r]
+    return np.array(pts).reshape(-1, 3), np.array(axes).reshape(-1, 3), np.array(run, dtype=np.int64)
+
+
+def check_hops(plan, motion: motion_mod.Motion, solve, margin: float, *, seed: int = 0, **options) -> None:
+    """ReachError when an approach or retreat point of a run cannot be reached from its base:
+    names the runs and the margin (pen lift − 2 cm) that can be met there."""
+    bad_runs = []
+    for j in range(len(plan.base_pose)):
+        rows = np.flatnonzero(plan.sequence[:, 0] == j)
+        if not rows.size:
+            continue
+        pts, axes, run = hop_targets(plan, motion, rows)
+        res = solve(plan.base_pose[j], pts, axes, seed=seed, **options)
+        bad_runs += sorted(set(int(r) for r in run[~np.asarray(res.ok, dtype=bool)]))
+    if not bad_runs:
+        return
+    lift = _largest_lift(plan, motion, solve, bad_runs, seed=seed, **options)
+    names = ", ".join(str(r) for r in bad_runs[:5]) + (", …" if len(bad_runs) > 5 else "")
+    can = (f"a pen lift of {lift:.3f} m can be reached there (a margin of {max(lift - 0.02, 0.0):.3f} m: "
+           f"--model-error {max(lift - 0.02, 0.0):.3f})" if lift > 0 else "no pen lift can be reached there")
+    raise ReachError(f"the pen-up approach or retreat of {len(bad_runs)} runs (sequence rows {names}) cannot be "
+                     f"reached with the pen {motion.pen_lift:.3f} m off the wall (--model-error {margin:.3f}); "
+                     f"{can}; or pass a smaller --pen-lift, or move the drawing")
+
+
+def _largest_lift(plan, motion, solve, runs, *, seed: int = 0, **options) -> float:
+    """The largest pen lift (multiple of MARGIN_STEP, m) whose hops of ``runs`` all pass; 0 if none."""
+    from dataclasses import replace
+
+    for lift in np.arange(np.floor((motion.pen_lift - 1e-9) / MARGIN_STEP) * MARGIN_STEP, 1e-9, -MARGIN_STEP):
+        trial = replace(motion, pen_lift=float(lift))
+        ok = True
+        for j in np.unique(plan.sequence[runs, 0]):
+            rows = [r for r in runs if plan.sequence[r, 0] == j]
+            pts, axes, _ = hop_targets(plan, trial, np.array(rows))
+            ok &= bool(np.all(solve(plan.base_pose[j], pts, axes, seed=seed, **options).ok))
+        if ok:
+            return float(lift)
+    return 0.0

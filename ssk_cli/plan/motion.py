@@ -1,0 +1,338 @@
+"""The motion model: what the robot cell does to execute a plan, and how long each part takes.
+
+One timeline serves ``cover``'s ``estimated_time``, the exports' time stamps and ``simulate``'s
+execution. Per base visit (a row of ``base_pose`` with runs in ``sequence``), in order:
+
+* ``tuck``   — joint move of the arm to :data:`TUCK_POSTURE` (not before the first visit);
+* ``pen_change`` — the operator swaps the pen (``pen_change_time``) when the layer changes;
+* ``drive``  — the base along its waypoints (``base_path``), leg by leg, then settles;
+* ``lift_axis`` — the lift travels to the visit's height (plans with ``base_lift``).
+
+Per pen-down run of the visit:
+
+* ``move``   — first run of the visit (or after a pen change): joint move from the tuck to the
+  *travel point* ``travel_height`` m off the start along its normal;
+  ``travel`` — otherwise a Cartesian pen-up move from the previous travel point;
+* ``descend`` — travel point → *hop point* ``pen_lift`` m off the wall (skipped when equal);
+* ``approach`` — hop point → the modelled surface; ``press`` — the target pushed γz beyond it;
+* ``dwell``  — contact settles; ``draw`` — the run at the drawing speed;
+* ``lift``   — the pen back to the hop point; ``retreat`` — on to the travel point.
+
+Joint moves are minimum-jerk with every joint's peak speed at most ``joint_fraction`` of its
+limit (the paper drew at 20 % of the iiwa's limits); Cartesian moves are minimum-jerk with a
+peak speed; base legs also respect a peak acceleration. A minimum-jerk move of length d and
+duration T peaks at 1.875 d / T in speed and 5.7735 d / T² in acceleration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..errors import UsageError
+from ..robot import model
+
+#: minimum-jerk profile: peak speed = MJ_SPEED * d / T, peak acceleration = MJ_ACCEL * d / T²
+MJ_SPEED = 1.875
+MJ_ACCEL = 5.7735
+#: the arm folded back for base moves
+TUCK_POSTURE = model.TUCK_POSTURE
+#: pen-up clearance (m) off the wall of a plan made without a model-error margin
+PEN_LIFT = 0.02
+#: pen-up travel between runs happens at least this far (m) off the wall: a move close to a
+#: curved wall brushes it
+TRAVEL_HEIGHT = 0.08
+#: the kinds of timeline segments, in the order they occur within a run
+KINDS = ("tuck", "pen_change", "drive", "lift_axis", "move", "travel", "descend", "approach", "press", "dwell",
+         "draw", "lift", "retreat")
+
+
+@dataclass(frozen=True)
+class Motion:
+    """Speeds (m/s, rad/s), accelerations (m/s²) and fixed times (s) of the robot cell."""
+
+    joint_velocity: tuple = tuple(float(v) for v in model.JOINT_VELOCITY_LIMITS)
+    joint_fraction: float = 0.2          # share of the joint speed limits at the peak of a move
+    joint_min_time: float = 0.4          # s, shortest joint move
+    settle_time: float = 0.2             # s, holding still after a joint move
+    draw_speed: float = 0.05             # m/s along the path, pen down
+    travel_speed: float = 0.2            # m/s, peak of Cartesian pen-up travel
+    turn_speed: float = 0.5              # rad/s, peak turn of the pen frame during travel
+    travel_min_time: float = 0.5
+    approach_speed: float = 0.05         # m/s, peak of the move onto the wall
+    approach_min_time: float = 0.8
+    hop_speed: float = 0.2               # m/s, peak of descend / retreat moves
+    hop_min_time: float = 0.5
+    lift_speed: float = 0.3              # m/s, peak of the target leaving the wall (γz + pen_lift)
+    lift_min_time: float = 0.6
+    press_time: float = 0.5              # s, the target pushed γz beyond the surface
+    dwell_time: float = 0.25             # s, contact settling before the stroke (simulate: measured)
+    offset: float = 0.08                 # m, γz (paper Eq. 7)
+    pen_lift: float = PEN_LIFT           # m, hop point off the wall
+    travel_height: float = TRAVEL_HEIGHT # m, pen-up travel at max(pen_lift, this)
+    base_speed: float = 0.3              # m/s
+    base_yaw_speed: float = 0.3          # rad/s
+    base_accel: float = 0.5              # m/s²
+    base_min_time: float = 0.5           # s per leg
+    base_settle_time: float = 0.5        # s after the last leg
+    lift_axis_speed: float = 0.1         # m/s of a vertical lift axis
+    pen_change_time: float = 60.0        # s, operator swaps the pen
+
+    def with_plan(self, plan) -> "Motion":
+        """This motion with the plan's own pen lift, drawing speed and pen-change time (when set)."""
+        changes = {}
+        for name, attr in (("pen_lift", "pen_lift"), ("draw_speed", "draw_speed"),
+                           ("pen_change_time", "pen_change_time")):
+            value = getattr(plan, attr, None)
+            if value is not None and float(value) > 0:
+                changes[name] = float(value)
+        return replace(self, **changes) if changes else self
+
+    @property
+    def hop_out(self) -> float:
+        """Distance (m) off the wall of the pen-up travel points."""
+        return max(self.pen_lift, self.travel_height)
+
+
+def check_motion(m: Motion) -> None:
+    """UsageError when a speed or time is not a positive finite number (times may be 0)."""
+    for name in ("joint_fraction", "draw_speed", "travel_speed", "turn_speed", "approach_speed", "hop_speed",
+                 "lift_speed", "base_speed", "base_yaw_speed", "base_accel", "lift_axis_speed"):
+        v = float(getattr(m, name))
+        if not np.isfinite(v) or v <= 0:
+            raise UsageError(f"the motion model's {name} must be a positive number, got {v}")
+    if m.joint_fraction > 1:
+        raise UsageError(f"the share of the joint speed limits must lie in (0, 1], got {m.joint_fraction}")
+    for name in ("pen_lift", "pen_change_time", "dwell_time", "press_time"):
+        v = float(getattr(m, name))
+        if not np.isfinite(v) or v < 0:
+            raise UsageError(f"the motion model's {name} must be a number >= 0, got {v}")
+
+
+# ----------------------------------------------------------------------------------------
+# primitives (pure numpy)
+def min_jerk_time(distance, peak_speed: float, minimum: float = 0.0, peak_accel: float | None = None):
+    """Duration (s) of a minimum-jerk move over ``distance`` (m or rad, scalar or array) whose
+    speed peaks at ``peak_speed`` and, if given, acceleration at ``peak_accel``; at least ``minimum``."""
+    d = np.abs(np.asarray(distance, dtype=float))
+    t = MJ_SPEED * d / peak_speed
+    if peak_accel is not None:
+        t = np.maximum(t, np.sqrt(MJ_ACCEL * d / peak_accel))
+    return np.maximum(t, minimum)
+
+
+def joint_move_time(q_from, q_to, m: Motion) -> float:
+    """Duration (s) of a joint move q_from → q_to (n,) rad, without the settle time: the joint
+    that needs longest at ``joint_fraction`` of its limit sets it."""
+    dq = np.abs(np.asarray(q_to, dtype=float) - np.asarray(q_from, dtype=float))
+    limits = np.asarray(m.joint_velocity, dtype=float)[-len(dq):] * m.joint_fraction
+    return float(max(m.joint_min_time, MJ_SPEED * float(np.max(dq / limits)) if len(dq) else 0.0))
+
+
+def travel_time(a, b, qa, qb, m: Motion) -> float:
+    """Duration (s) of a Cartesian pen-up move a → b (3,) m turning the pen frame qa → qb (xyzw)."""
+    dist = float(np.linalg.norm(np.asarray(b, float) - np.asarray(a, float)))
+    qa, qb = np.asarray(qa, float), np.asarray(qb, float)
+    cos_half = abs(float(np.dot(qa, qb))) / max(float(np.linalg.norm(qa) * np.linalg.norm(qb)), 1e-12)
+    angle = 2.0 * float(np.arccos(min(1.0, cos_half)))
+    return float(max(m.travel_min_time, MJ_SPEED * dist / m.travel_speed, MJ_SPEED * angle / m.turn_speed))
+
+
+def draw_time(positions: np.ndarray, m: Motion) -> float:
+    """Duration (s) of a pen-down run through ``positions`` (n, 3) m at the drawing speed."""
+    p = np.asarray(positions, dtype=float)
+    return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum() / m.draw_speed) if len(p) > 1 else 0.0
+
+
+def base_leg_times(waypoints: np.ndarray, m: Motion) -> np.ndarray:
+    """Durations (k-1,) s of the base legs between ``waypoints`` (k, >=3) = (x, y, yaw): each a
+    minimum-jerk move whose translation and turn both keep within the base's speed and
+    acceleration (the yaw difference taken the short way round)."""
+    w = np.asarray(waypoints, dtype=float)
+    if len(w) < 2:
+        return np.zeros(0)
+    d = np.diff(w[:, :3], axis=0)
+    dxy = np.hypot(d[:, 0], d[:, 1])
+    dyaw = np.abs((d[:, 2] + np.pi) % (2 * np.pi) - np.pi)
+    t_xy = min_jerk_time(dxy, m.base_speed, m.base_min_time, m.base_accel)
+    t_yaw = min_jerk_time(dyaw, m.base_yaw_speed, m.base_min_time)
+    return np.maximum(t_xy, t_yaw)
+
+
+def hop_points(position, normal, m: Motion):
+    """(travel point, hop point) (3,) each, m: ``hop_out`` and ``pen_lift`` off ``position`` along ``normal``."""
+    p, n = np.asarray(position, float), np.asarray(normal, float)
+    return p + m.hop_out * n, p + m.pen_lift * n
+
+
+def run_phase_times(m: Motion) -> dict:
+    """Durations (s) of the fixed phases around every pen-down run: descend, approach, press,
+    dwell, lift, retreat (descend and retreat 0 when the travel point is the hop point)."""
+    hop = m.hop_out - m.pen_lift
+    hop_t = float(min_jerk_time(hop, m.hop_speed, m.hop_min_time)) if hop > 1e-9 else 0.0
+    return {"descend": hop_t,
+            "approach": float(min_jerk_time(m.pen_lift, m.approach_speed, m.approach_min_time)),
+            "press": float(m.press_time), "dwell": float(m.dwell_time),
+            "lift": float(min_jerk_time(m.offset + m.pen_lift, m.lift_speed, m.lift_min_time)),
+            "retreat": hop_t}
+
+
+# ----------------------------------------------------------------------------------------
+# the plan's timeline
+@dataclass
+class Timeline:
+    """Segments of a plan's execution in order: ``kind`` (str, one of :data:`KINDS`), ``visit``
+    (base visit index), ``run`` (sequence row, -1 for visit-level segments), ``start`` and
+    ``duration`` in seconds from the start of the (resumed) execution."""
+
+    kind: list = field(default_factory=list)
+    visit: list = field(default_factory=list)
+    run: list = field(default_factory=list)
+    start: list = field(default_factory=list)
+    duration: list = field(default_factory=list)
+
+    def add(self, kind: str, visit: int, run: int, duration: float) -> None:
+        self.start.append(self.total)
+        self.kind.append(kind)
+        self.visit.append(int(visit))
+        self.run.append(int(run))
+        self.duration.append(float(duration))
+
+    @property
+    def total(self) -> float:
+        return float(self.start[-1] + self.duration[-1]) if self.start else 0.0
+
+    def by_kind(self) -> dict:
+        """Seconds spent in each kind of segment, and "total"."""
+        out = {k: 0.0 for k in KINDS}
+        for k, d in zip(self.kind, self.duration):
+            out[k] += d
+        out["total"] = self.total
+        return out
+
+    def segment(self, kind: str, run: int) -> tuple[float, float]:
+        """(start, duration) s of the segment of ``kind`` belonging to ``run`` (KeyError if none)."""
+        for k, r, s, d in zip(self.kind, self.run, self.start, self.duration):
+            if k == kind and r == run:
+                return s, d
+        raise KeyError((kind, run))
+
+
+def run_points(row) -> np.ndarray:
+    """Pose indices of a sequence row (base, first, last, reversed) in drawing order."""
+    idx = np.arange(int(row[1]), int(row[2]) + 1)
+    return idx[::-1] if int(row[3]) else idx
+
+
+def visit_runs(plan, first_run: int = 0) -> list:
+    """[(visit j, [sequence rows r of j, in order])] for the visits with runs at or after
+    ``first_run``, in execution order (visits by index, runs in sequence order)."""
+    seq = np.asarray(plan.sequence)
+    if not 0 <= first_run < max(len(seq), 1):
+        raise UsageError(f"--from-run {first_run} is not a row of the plan's sequence (0..{len(seq) - 1})")
+    rows = np.arange(first_run, len(seq))
+    out = []
+    for j in range(len(plan.base_pose)):
+        mine = rows[seq[rows, 0] == j]
+        if mine.size:
+            out.append((j, [int(r) for r in mine]))
+    return out
+
+
+def drive_waypoints(plan, j_from: int, j_to: int) -> np.ndarray:
+    """Base waypoints (k, 3) from visit ``j_from`` to visit ``j_to`` through the plan's
+    ``base_path`` legs (and any visits in between)."""
+    bp = np.asarray(plan.base_pose, dtype=float)
+    path = getattr(plan, "base_path", None)
+    pts = [bp[j_from]]
+    for leg in range(j_from + 1, j_to + 1):
+        if path is not None and len(path):
+            pts.extend(path[path[:, 3].astype(int) == leg, :3])
+        pts.append(bp[leg])
+    return np.array(pts)
+
+
+def _layer(plan, r: int):
+    layers = getattr(plan, "run_layer", None)
+    return None if layers is None or len(layers) <= r else int(layers[r])
+
+
+def _lift_height(plan, j: int) -> float:
+    lift = getattr(plan, "base_lift", None)
+    return float(lift[j]) if lift is not None and len(lift) > j else 0.0
+
+
+def plan_timeline(plan, m: Motion, q_travel: dict | None = None, first_run: int = 0) -> Timeline:
+    """The timeline of ``plan`` from sequence row ``first_run`` (the arm starts tucked at that
+    run's base visit). ``q_travel`` maps (run, 0) / (run, 1) to the arm joints (n,) at the run's
+    travel point before / after it (:func:`travel_configs`); missing entries use the robot's
+    rest posture."""
+    check_motion(m)
+    pos, nrm, quat = plan.poses.position, plan.poses.normal, plan.poses.quaternion
+    q_travel = q_travel or {}
+    rest = np.asarray(model.REST_POSTURE, dtype=float)
+    phases = run_phase_times(m)
+    tl = Timeline()
+    prev = None                                  # (visit, last run) executed
+    for j, runs in visit_runs(plan, first_run):
+        if prev is not None:
+            tl.add("tuck", j, -1, joint_move_time(q_travel.get((prev[1], 1), rest), TUCK_POSTURE, m) + m.settle_time)
+            if _layer(plan, runs[0]) != _layer(plan, prev[1]):
+                tl.add("pen_change", j, -1, m.pen_change_time)
+            legs = base_leg_times(drive_waypoints(plan, prev[0], j), m)
+            tl.add("drive", j, -1, float(legs.sum()) + m.base_settle_time)
+            dz = abs(_lift_height(plan, j) - _lift_height(plan, prev[0]))
+            if dz > 0:
+                tl.add("lift_axis", j, -1, float(min_jerk_time(dz, m.lift_axis_speed)))
+        last = None
+        for r in runs:
+            idx = run_points(plan.sequence[r])
+            if last is not None and _layer(plan, r) != _layer(plan, last):
+                tl.add("tuck", j, r, joint_move_time(q_travel.get((last, 1), rest), TUCK_POSTURE, m) + m.settle_time)
+                tl.add("pen_change", j, r, m.pen_change_time)
+                last = None
+            if last is None:
+                tl.add("move", j, r, joint_move_time(TUCK_POSTURE, q_travel.get((r, 0), rest), m) + m.settle_time)
+            else:
+                end = run_points(plan.sequence[last])[-1]
+                a, _ = hop_points(pos[end], nrm[end], m)
+                b, _ = hop_points(pos[idx[0]], nrm[idx[0]], m)
+                tl.add("travel", j, r, travel_time(a, b, quat[end], quat[idx[0]], m))
+            for kind in ("descend", "approach", "press", "dwell"):
+                if phases[kind] > 0:
+                    tl.add(kind, j, r, phases[kind])
+            tl.add("draw", j, r, draw_time(pos[idx], m))
+            for kind in ("lift", "retreat"):
+                if phases[kind] > 0:
+                    tl.add(kind, j, r, phases[kind])
+            last = r
+        prev = (j, last)
+    return tl
+
+
+def travel_configs(plan, m: Motion, first_run: int = 0, *, urdf=None, pen_length=None, tip: str = model.TIP_LINK,
+                   seed: int = 0) -> dict:
+    """Arm joints at the travel points next to every joint move: {(run, 0): q before the
+    first run of a visit (or after a pen change), (run, 1): q after the last one}, solved by the
+    numpy IK (robot.ik) with the pen along −normal; unreachable points are left out."""
+    from ..robot import ik
+
+    pos, nrm = plan.poses.position, plan.poses.normal
+    layers = [_layer(plan, r) for r in range(len(plan.sequence))]
+    out = {}
+    for j, runs in visit_runs(plan, first_run):
+        want = []
+        for k, r in enumerate(runs):
+            idx = run_points(plan.sequence[r])
+            if k == 0 or layers[r] != layers[runs[k - 1]]:
+                want.append(((r, 0), idx[0]))
+            if k == len(runs) - 1 or layers[r] != layers[runs[k + 1]]:
+                want.append(((r, 1), idx[-1]))
+        points = np.array([hop_points(pos[i], nrm[i], m)[0] for _, i in want])
+        res = ik.solve_pen_poses(plan.base_pose[j], points, -nrm[[i for _, i in want]], urdf=urdf,
+                                 pen_length=pen_length, tip=tip, seed=seed)
+        for (key, _), ok, q in zip(want, res.ok, res.q):
+            if ok:
+                out[key] = np.asarray(q, dtype=float)
+    return out
