@@ -364,6 +364,8 @@ class Plan(Artifact):
     cover_pose: np.ndarray = dataset(("C", 3), "f", optional=True, doc="(x, y, yaw) of every base pose of the set cover, drawing or not")
     pen_lift: float = attribute(float, default=0.0, unit="m", doc="pen-up hop off the wall between runs (0 = a plan from before: 0.02)")
     draw_speed: float = attribute(float, default=0.0, unit="m/s", doc="pen-down speed the estimated time assumes (0 = 0.05)")
+    run_travel: np.ndarray = dataset(("R",), "f", optional=True, unit="m",
+                                     doc="how far off the wall each run's pen-up travel points lie (>= pen_lift)")
     model_error: float = attribute(float, default=0.0, unit="m", doc="poses, approaches and retreats were verified with the wall anywhere within this of its model along its normals")
 
     def check(self):

@@ -85,9 +85,12 @@ def export(
     artifact: str = typer.Argument(..., help="poses, plan or run artifact (.h5) or '-'"),
     output: str = typer.Option(..., "-o", "--output", metavar="PATH",
                                help="output file (.csv .json .ply) or, for a plan, a folder"),
-    fmt: Optional[str] = typer.Option(None, "--format", metavar="csv|json|ply",
-                                      help="csv, json or ply (default: from the output's suffix; a plan "
-                                           "without a suffix: a folder)"),
+    fmt: Optional[str] = typer.Option(None, "--format", metavar="csv|json|ply|rosbag",
+                                      help="csv, json, ply, or rosbag (a plan as a ROS 2 bag folder) (default: "
+                                           "from the output's suffix; a plan without a suffix: a folder)"),
+    from_run: Optional[int] = typer.Option(None, "--from-run", metavar="N",
+                                           help="plans: start at row N of the plan's sequence (0-based), as "
+                                                "'ssk simulate --from-run N' does; times count from there"),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -99,7 +102,7 @@ def export(
     art, _ = read_artifact(artifact)
     out = Path(output)
     fmt = (fmt or out.suffix.lstrip(".") or "dir").lower()
-    files = do_export(art, fmt)
+    files = do_export(art, fmt, from_run=from_run)
     if list(files) == [""]:
         A.write_output(files[""], output, binary=False)
         written = [output]

@@ -47,7 +47,7 @@ BASE_CLEARANCE = 0.25
 #: pen lift (m) along the normal between runs of a plan without a model-error margin
 PEN_LIFT = motion_mod.PEN_LIFT
 #: the default pen lift clears the model-error margin by this much (m)
-MARGIN_CLEARANCE = 0.02
+MARGIN_CLEARANCE = margin_mod.CLEARANCE
 #: rounds of "reassign, else add bases" after IK failures
 MAX_REPAIR_ROUNDS = 4
 
@@ -551,7 +551,7 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     q_of = {}                               # (base, pose) -> (7,) joints
     first_pass = None
     raw_solve = _ik_solver() if verify_ik else None
-    solve = margin_mod.margin_solver(raw_solve, model_error) if verify_ik else None
+    solve = margin_mod.margin_solver(raw_solve, model_error, pen_lift) if verify_ik else None
     ik_options = _ik_options(reach)
     for round_ in range(MAX_REPAIR_ROUNDS + 1):
         orphans = np.flatnonzero(~drawable.any(axis=1))
@@ -675,6 +675,7 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     motion = motion_mod.Motion(joint_fraction=speed_fraction, base_speed=base_speed).with_plan(plan)
     if raw_solve is not None:
         margin_mod.check_hops(plan, motion, raw_solve, model_error, seed=seed, **ik_options)
+        plan.run_travel = margin_mod.travel_heights(plan, motion, raw_solve, seed=seed, **ik_options)
     timeline = motion_mod.plan_timeline(plan, motion, motion_mod.travel_configs(plan, motion, seed=seed,
                                                                                 **_ik_options(reach)))
     plan.estimated_time = timeline.total

@@ -1,4 +1,4 @@
-"""Export artifacts to formats other tools read (CSV, JSON, PLY).
+"""Export artifacts to formats other tools read (CSV, JSON, PLY, ROS 2 bags).
 
 An exporter is ``export_<kind>(artifact, fmt) -> dict[str, bytes]``: file names relative
 to the output (``""`` = the output path itself) mapped to their bytes. The CLI writes them.
@@ -18,7 +18,9 @@ EXPORTERS = {
 }
 
 
-def export(art, fmt: str) -> dict[str, bytes]:
+def export(art, fmt: str, from_run: int | None = None) -> dict[str, bytes]:
+    """``{name: bytes}`` of ``art`` in ``fmt``; ``from_run`` (plans only): resume at that
+    0-based row of the plan's ``sequence``."""
     target = EXPORTERS.get(art.kind)
     if target is None:
         raise UsageError(f"cannot export an artifact of kind '{art.kind}' (can: {', '.join(sorted(EXPORTERS))})")
@@ -27,4 +29,10 @@ def export(art, fmt: str) -> dict[str, bytes]:
         fn = getattr(importlib.import_module(module), func)
     except (ImportError, AttributeError):
         raise UsageError(f"export of '{art.kind}' artifacts is not available in this ssk build") from None
-    return fn(art, fmt)
+    if from_run is None:
+        return fn(art, fmt)
+    if art.kind != "plan":
+        raise UsageError(f"--from-run applies to plans (a row of their sequence), not to a {art.kind} artifact")
+    if not 0 <= from_run < len(art.sequence):
+        raise UsageError(f"--from-run {from_run} is not a row of the plan's sequence (0..{len(art.sequence) - 1})")
+    return fn(art, fmt, first_run=int(from_run))

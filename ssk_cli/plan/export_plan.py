@@ -3,7 +3,7 @@
 - :func:`export_poses`: one file, a row per pose in the world: x y z qx qy qz qw stroke.
 - :func:`export_plan`: a folder — per base pose ``base_00.csv`` / ``base_00.json``: the pen
   poses in **that base's frame** (origin on the floor under the base centre, x forward, z up)
-  in execution order, with pen flags (1 = drawing; 0 = approach/retract points ``PEN_LIFT``
+  in execution order, with pen flags (1 = drawing; 0 = approach/retract points the plan's ``pen_lift``
   off the wall along the normal before and after each run); and ``plan.json``: the base poses
   in the world, their order, the base's waypoints and the plan's figures.
 """
@@ -17,10 +17,10 @@ import math
 import numpy as np
 
 from ..errors import UsageError
-from .cover import PEN_LIFT
+from . import motion as motion_mod
 
 POSE_COLUMNS = ["x", "y", "z", "qx", "qy", "qz", "qw", "stroke"]
-BASE_COLUMNS = ["x", "y", "z", "qx", "qy", "qz", "qw", "pen", "point", "run"]
+BASE_COLUMNS = ["x", "y", "z", "qx", "qy", "qz", "qw", "time", "pen", "point", "run"]
 
 
 def _csv(columns: list[str], table: np.ndarray, int_columns: int) -> bytes:
@@ -79,50 +79,75 @@ def base_to_world(base_pose, positions: np.ndarray, quaternions: np.ndarray):
     return p, q
 
 
-def base_trajectory(plan, base: int, lift: float = PEN_LIFT) -> np.ndarray:
-    """The rows (m, 10) a base's arm runs, in the base frame: BASE_COLUMNS, runs in order,
-    each framed by an approach and a retract point ``lift`` m off the wall along the normal."""
+def plan_motion(plan, first_run: int = 0):
+    """(motion, timeline) of ``plan`` from sequence row ``first_run``: the motion model with the
+    plan's pen lift and speed, joint moves timed from IK of the travel points."""
+    motion = motion_mod.Motion().with_plan(plan)
+    robot = plan.reach.robot or ""
+    options = {"urdf": robot if robot.endswith(".urdf") else None,
+               "pen_length": plan.reach.pen_length if plan.reach.pen_length > 0 else None,
+               "tip": plan.reach.tip_link or "pen_tip"}
+    q = motion_mod.travel_configs(plan, motion, first_run, seed=int(plan.seed), **options)
+    return motion, motion_mod.plan_timeline(plan, motion, q, first_run)
+
+
+def base_trajectory(plan, base: int, motion=None, timeline=None, first_run: int = 0) -> np.ndarray:
+    """The rows (m, 11) a base's arm runs, in the base frame: BASE_COLUMNS, runs from
+    ``first_run`` in order, each framed by an approach and a retract point the pen lift off the
+    wall along the normal; ``time`` (s from the start of the execution) from the motion model:
+    the approach row when the pen leaves the hop point, pen-down rows at the drawing speed, the
+    retract row when the lift ends."""
+    if motion is None or timeline is None:
+        motion, timeline = plan_motion(plan, first_run)
     poses = plan.poses
     parts = []
     for r, (b, first, last, rev) in enumerate(plan.sequence):
-        if b != base:
+        if b != base or r < first_run:
             continue
-        idx = np.arange(first, last + 1)
-        if rev:
-            idx = idx[::-1]
+        idx = motion_mod.run_points(plan.sequence[r])
         pos = poses.position[idx]
         quat = poses.quaternion[idx]
-        approach = poses.position[idx[0]] + lift * poses.normal[idx[0]]
-        retract = poses.position[idx[-1]] + lift * poses.normal[idx[-1]]
+        approach = pos[0] + motion.pen_lift * poses.normal[idx[0]]
+        retract = pos[-1] + motion.pen_lift * poses.normal[idx[-1]]
+        t_draw, _ = timeline.segment("draw", r)
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pos, axis=0), axis=1))])
+        t_lift, d_lift = timeline.segment("lift", r)
+        time = np.r_[timeline.segment("approach", r)[0], t_draw + s / motion.draw_speed, t_lift + d_lift]
         p = np.vstack([approach, pos, retract])
         q = np.vstack([quat[:1], quat, quat[-1:]])
         pen = np.r_[0, np.ones(len(idx)), 0]
         point = np.r_[idx[0], idx, idx[-1]]
-        parts.append((p, q, pen, point, np.full(len(p), r)))
+        parts.append((p, q, time, pen, point, np.full(len(p), r)))
     if not parts:
         return np.zeros((0, len(BASE_COLUMNS)))
     p = np.vstack([x[0] for x in parts])
     q = np.vstack([x[1] for x in parts])
     pb, qb = world_to_base(plan.base_pose[base], p, q)
-    return np.column_stack([pb, qb, np.concatenate([x[2] for x in parts]),
-                            np.concatenate([x[3] for x in parts]), np.concatenate([x[4] for x in parts])])
+    return np.column_stack([pb, qb] + [np.concatenate([x[k] for x in parts]) for k in (2, 3, 4, 5)])
 
 
-def export_plan(plan, fmt: str) -> dict[str, bytes]:
+def export_plan(plan, fmt: str, first_run: int = 0) -> dict[str, bytes]:
     """A plan as a folder of files: ``base_NN.csv`` and/or ``base_NN.json`` per base pose
-    (fmt ``csv``, ``json``, or ``dir`` = both) and ``plan.json``."""
+    (fmt ``csv``, ``json``, or ``dir`` = both) and ``plan.json``; ``rosbag``: a ROS 2 bag
+    (:mod:`.export_ros`). ``first_run``: resume at that row of ``sequence`` (0-based)."""
     fmt = fmt.lower()
+    if fmt == "rosbag":
+        from .export_ros import export_rosbag
+
+        return export_rosbag(plan, first_run)
     if fmt not in ("csv", "json", "dir"):
-        raise UsageError(f"plan export to '{fmt}' is not supported: give a folder (-o DIR), or --format csv|json")
+        raise UsageError(f"plan export to '{fmt}' is not supported: give a folder (-o DIR), or "
+                         f"--format csv|json|rosbag")
+    motion, timeline = plan_motion(plan, first_run)
     width = max(2, len(str(max(len(plan.base_pose) - 1, 0))))
     files: dict[str, bytes] = {}
     bases = []
     for j, pose in enumerate(plan.base_pose):
         name = f"base_{j:0{width}d}"
-        table = base_trajectory(plan, j)
+        table = base_trajectory(plan, j, motion, timeline, first_run)
         entry = {"index": j, "x": float(pose[0]), "y": float(pose[1]), "yaw": float(pose[2]),
-                 "runs": int(np.sum(plan.sequence[:, 0] == j)), "points": int(np.sum(plan.point_base == j)),
-                 "files": []}
+                 "runs": int(np.sum(plan.sequence[first_run:, 0] == j)),
+                 "points": int(np.sum(plan.point_base == j)), "files": []}
         if fmt in ("csv", "dir"):
             files[f"{name}.csv"] = _csv(BASE_COLUMNS, table, 3)
             entry["files"].append(f"{name}.csv")
@@ -131,6 +156,7 @@ def export_plan(plan, fmt: str) -> dict[str, bytes]:
                 "base": j, "base_pose": [float(v) for v in pose], "frame": "base",
                 "frame_doc": "origin on the floor under the base centre, x forward, z up; metres; quaternion xyzw",
                 "pen_doc": "1 = pen on the wall (drawing), 0 = approach/retract off the wall",
+                "time_doc": "seconds from the start of the execution (motion model of ssk cover / simulate)",
                 "columns": BASE_COLUMNS, "rows": _rows(table, 3)})
             entry["files"].append(f"{name}.json")
         bases.append(entry)
@@ -141,7 +167,8 @@ def export_plan(plan, fmt: str) -> dict[str, bytes]:
                       "rows": [] if plan.base_path is None else
                       [[round(float(a), 6), round(float(b), 6), round(float(c), 6), int(d)]
                        for a, b, c, d in plan.base_path]},
-        "pen_lift": PEN_LIFT, "solver": plan.solver, "universe": plan.universe, "seed": int(plan.seed),
+        "pen_lift": motion.pen_lift, "first_run": int(first_run), "execution_time": timeline.total,
+        "solver": plan.solver, "universe": plan.universe, "seed": int(plan.seed),
         "covered_fraction": float(plan.covered_fraction), "reachable_fraction": float(plan.reachable_fraction),
         "pen_down_length": float(plan.pen_down_length), "pen_up_length": float(plan.pen_up_length),
         "estimated_time": float(plan.estimated_time), "seams": int(plan.seams),

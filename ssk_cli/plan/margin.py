@@ -2,12 +2,17 @@
 
 The real wall is not its scan: the paper handles up to 5 cm of model error. A pose drawn on a
 wall displaced by s along the normal puts the pen tip at ``p + s n`` (the impedance controller
-follows the wall), so a pose is verified at the three offsets s ∈ {−M, 0, +M}; the pen-up hops
-(approach and retreat along the normal, :mod:`.motion`) are fixed in the model's frame and
-verified where they are. The default pen lift clears the margin: M + 2 cm.
+follows the wall), so a pose is verified at the offsets s ∈ {−M, 0, +M} and at its hop point
+``pen_lift`` in front (any pose may start or end a run once strokes are split and ordered), so
+that cover's IK repair moves poses that fail to other or new bases. The pen-up hops (approach
+and retreat along the normal, :mod:`.motion`) are fixed in the model's frame and verified where
+they are; pen-up travel lies as far out as the arm reaches (:func:`travel_heights`). The
+default pen lift clears the margin: M + 2 cm.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 
@@ -16,6 +21,8 @@ from . import motion as motion_mod
 
 #: resolution (m) of the margin reported when the asked one cannot be met
 MARGIN_STEP = 0.005
+#: the default pen lift clears the margin by this much (m)
+CLEARANCE = 0.02
 
 
 def offset_targets(positions: np.ndarray, pen_axes: np.ndarray, margin: float) -> np.ndarray:
@@ -26,12 +33,14 @@ def offset_targets(positions: np.ndarray, pen_axes: np.ndarray, margin: float) -
     return np.stack([p - margin * n, p, p + margin * n])
 
 
-def margin_solver(solve, margin: float):
+def margin_solver(solve, margin: float, lift: float = 0.0):
     """Wrap an IK ``solve(base_pose, positions, pen_axes, **options) -> IKResult`` (robot.ik)
     so that a target counts as reached only when the targets ``margin`` m in front of and behind
-    it along the normal are reached too (seeded from its own solution). The returned result's
-    ``q`` is the solution at the target itself. ``margin`` 0 returns ``solve`` unchanged."""
-    if margin <= 0:
+    it along the normal, and the hop point ``lift`` m in front (where a run starting or ending
+    there is approached and left), are reached too (each seeded from the target's own solution).
+    The returned result's ``q`` is the solution at the target itself. Both 0: ``solve`` itself."""
+    offsets = [s for s in (-margin, margin, lift) if s != 0]
+    if not offsets:
         return solve
 
     def solve_with_margin(base_pose, positions, pen_axes, **options):
@@ -39,11 +48,13 @@ def margin_solver(solve, margin: float):
         ok = np.asarray(res.ok, dtype=bool).copy()
         if not ok.any():
             return res
-        lo, _, hi = offset_targets(positions, pen_axes, margin)
-        sel = np.flatnonzero(ok)
-        seeded = {**options, "q_start": np.asarray(res.q)[sel]}
-        for shifted in (lo, hi):
-            ok[sel] &= np.asarray(solve(base_pose, shifted[sel], np.asarray(pen_axes)[sel], **seeded).ok, dtype=bool)
+        p, axes = np.asarray(positions, dtype=float), np.asarray(pen_axes, dtype=float)
+        for s in offsets:
+            sel = np.flatnonzero(ok)
+            if not sel.size:
+                break
+            seeded = {**options, "q_start": np.asarray(res.q)[sel]}
+            ok[sel] &= np.asarray(solve(base_pose, p[sel] - s * axes[sel], axes[sel], **seeded).ok, dtype=bool)
         return type(res)(ok=ok, q=res.q, position_error=res.position_error, axis_error=res.axis_error)
 
     return solve_with_margin
@@ -54,7 +65,7 @@ def largest_margin(solve, base_pose, positions: np.ndarray, pen_axes: np.ndarray
     """The largest multiple of ``step`` below ``margin`` (m) at which every target passes
     :func:`margin_solver` from ``base_pose``; -1.0 when not even the targets themselves pass."""
     for m in np.arange(np.floor((margin - 1e-9) / step) * step, -1e-12, -step):
-        res = margin_solver(solve, float(m))(base_pose, positions, pen_axes, **options)
+        res = margin_solver(solve, float(m), float(m) + CLEARANCE)(base_pose, positions, pen_axes, **options)
         if np.all(res.ok):
             return float(max(m, 0.0))
     return -1.0
@@ -81,55 +92,66 @@ def pose_refusal(solve, plan_bases: np.ndarray, assigned: np.ndarray, positions:
                       f"z={where[2]:.3f} m); {can}, or move the drawing")
 
 
-def hop_targets(plan, motion: motion_mod.Motion, rows: np.ndarray | None = None):
-    """Pen-up hop points of sequence ``rows`` (default all): (positions (4R, 3), pen axes
-    (4R, 3), run (4R,)) — hop and travel points before the start and after the end of each run."""
+def hop_targets(plan, motion: motion_mod.Motion, rows: np.ndarray, travel: float | None = None):
+    """Pen-up points of sequence ``rows``: (positions (2R, 3), pen axes (2R, 3), run (2R,)) —
+    before the start and after the end of each run, ``travel`` m off the wall (default: the
+    hop point, ``pen_lift``)."""
     pos, nrm = plan.poses.position, plan.poses.normal
-    rows = np.arange(len(plan.sequence)) if rows is None else np.asarray(rows)
     pts, axes, run = [], [], []
     for r in rows:
         idx = motion_mod.run_points(plan.sequence[r])
         for i in (idx[0], idx[-1]):
-            travel, hop = motion_mod.hop_points(pos[i], nrm[i], motion)
-            pts += [hop, travel]
-            axes += [-nrm[i], -nrm[i]]
-            run += [r, r]
+            far, hop = motion_mod.hop_points(pos[i], nrm[i], motion, travel)
+            pts.append(hop if travel is None else far)
+            axes.append(-nrm[i])
+            run.append(r)
     return np.array(pts).reshape(-1, 3), np.array(axes).reshape(-1, 3), np.array(run, dtype=np.int64)
 
 
+def _hops_ok(plan, motion, solve, rows, travel=None, *, seed: int = 0, **options) -> np.ndarray:
+    """(len(rows),) bool: both pen-up points of each run reached from its base."""
+    ok = np.ones(len(rows), dtype=bool)
+    rows = np.asarray(rows)
+    for j in np.unique(plan.sequence[rows, 0]):
+        sel = np.flatnonzero(plan.sequence[rows, 0] == j)
+        pts, axes, _ = hop_targets(plan, motion, rows[sel], travel)
+        res = np.asarray(solve(plan.base_pose[j], pts, axes, seed=seed, **options).ok, dtype=bool)
+        ok[sel] = res.reshape(-1, 2).all(axis=1)
+    return ok
+
+
 def check_hops(plan, motion: motion_mod.Motion, solve, margin: float, *, seed: int = 0, **options) -> None:
-    """ReachError when an approach or retreat point of a run cannot be reached from its base:
-    names the runs and the margin (pen lift − 2 cm) that can be met there."""
-    bad_runs = []
-    for j in range(len(plan.base_pose)):
-        rows = np.flatnonzero(plan.sequence[:, 0] == j)
-        if not rows.size:
-            continue
-        pts, axes, run = hop_targets(plan, motion, rows)
-        res = solve(plan.base_pose[j], pts, axes, seed=seed, **options)
-        bad_runs += sorted(set(int(r) for r in run[~np.asarray(res.ok, dtype=bool)]))
-    if not bad_runs:
+    """ReachError when the hop point (``pen_lift`` off the wall, where every approach starts and
+    every lift ends) of a run cannot be reached from its base: names the runs and the margin
+    (pen lift − 2 cm) that can be met there."""
+    rows = np.arange(len(plan.sequence))
+    bad_runs = rows[~_hops_ok(plan, motion, solve, rows, seed=seed, **options)]
+    if not bad_runs.size:
         return
-    lift = _largest_lift(plan, motion, solve, bad_runs, seed=seed, **options)
+    lift = 0.0
+    for trial in np.arange(np.floor((motion.pen_lift - 1e-9) / MARGIN_STEP) * MARGIN_STEP, 1e-9, -MARGIN_STEP):
+        if _hops_ok(plan, replace(motion, pen_lift=float(trial)), solve, bad_runs, seed=seed, **options).all():
+            lift = float(trial)
+            break
     names = ", ".join(str(r) for r in bad_runs[:5]) + (", …" if len(bad_runs) > 5 else "")
-    can = (f"a pen lift of {lift:.3f} m can be reached there (a margin of {max(lift - 0.02, 0.0):.3f} m: "
-           f"--model-error {max(lift - 0.02, 0.0):.3f})" if lift > 0 else "no pen lift can be reached there")
+    can = (f"a pen lift of {lift:.3f} m can be reached there (a margin of {max(lift - CLEARANCE, 0.0):.3f} m: "
+           f"--model-error {max(lift - CLEARANCE, 0.0):.3f})" if lift > 0 else "no pen lift can be reached there")
     raise ReachError(f"the pen-up approach or retreat of {len(bad_runs)} runs (sequence rows {names}) cannot be "
                      f"reached with the pen {motion.pen_lift:.3f} m off the wall (--model-error {margin:.3f}); "
                      f"{can}; or pass a smaller --pen-lift, or move the drawing")
 
 
-def _largest_lift(plan, motion, solve, runs, *, seed: int = 0, **options) -> float:
-    """The largest pen lift (multiple of MARGIN_STEP, m) whose hops of ``runs`` all pass; 0 if none."""
-    from dataclasses import replace
-
-    for lift in np.arange(np.floor((motion.pen_lift - 1e-9) / MARGIN_STEP) * MARGIN_STEP, 1e-9, -MARGIN_STEP):
-        trial = replace(motion, pen_lift=float(lift))
-        ok = True
-        for j in np.unique(plan.sequence[runs, 0]):
-            rows = [r for r in runs if plan.sequence[r, 0] == j]
-            pts, axes, _ = hop_targets(plan, trial, np.array(rows))
-            ok &= bool(np.all(solve(plan.base_pose[j], pts, axes, seed=seed, **options).ok))
-        if ok:
-            return float(lift)
-    return 0.0
+def travel_heights(plan, motion: motion_mod.Motion, solve, *, seed: int = 0, **options) -> np.ndarray:
+    """(R,) m: per run, the largest of ``hop_out``, ``hop_out`` − 1 cm, … down to ``pen_lift``
+    at which both its pen-up travel points are reached (pen-up travel keeps clear of a curved
+    wall; close to the base the arm cannot back off as far)."""
+    rows = np.arange(len(plan.sequence))
+    heights = np.full(len(rows), motion.pen_lift)
+    todo = rows
+    for h in np.arange(motion.hop_out, motion.pen_lift + 1e-9, -0.01):
+        if not todo.size:
+            break
+        ok = _hops_ok(plan, motion, solve, todo, travel=float(h), seed=seed, **options)
+        heights[todo[ok]] = h
+        todo = todo[~ok]
+    return heights

@@ -160,16 +160,27 @@ def base_leg_times(waypoints: np.ndarray, m: Motion) -> np.ndarray:
     return np.maximum(t_xy, t_yaw)
 
 
-def hop_points(position, normal, m: Motion):
-    """(travel point, hop point) (3,) each, m: ``hop_out`` and ``pen_lift`` off ``position`` along ``normal``."""
+def run_travel(plan, m: Motion, r: int) -> float:
+    """How far (m) off the wall run ``r``'s pen-up travel points lie: the plan's ``run_travel``
+    (cover lowers it where the arm cannot reach ``hop_out``), else ``m.hop_out``; never below
+    the pen lift."""
+    heights = getattr(plan, "run_travel", None)
+    h = float(heights[r]) if heights is not None and len(heights) > r else m.hop_out
+    return max(h, m.pen_lift)
+
+
+def hop_points(position, normal, m: Motion, travel: float | None = None):
+    """(travel point, hop point) (3,) each, m: ``travel`` (default ``hop_out``) and ``pen_lift``
+    off ``position`` along ``normal``."""
     p, n = np.asarray(position, float), np.asarray(normal, float)
-    return p + m.hop_out * n, p + m.pen_lift * n
+    return p + (m.hop_out if travel is None else travel) * n, p + m.pen_lift * n
 
 
-def run_phase_times(m: Motion) -> dict:
-    """Durations (s) of the fixed phases around every pen-down run: descend, approach, press,
-    dwell, lift, retreat (descend and retreat 0 when the travel point is the hop point)."""
-    hop = m.hop_out - m.pen_lift
+def run_phase_times(m: Motion, travel: float | None = None) -> dict:
+    """Durations (s) of the fixed phases around a pen-down run whose travel points lie
+    ``travel`` m (default ``hop_out``) off the wall: descend, approach, press, dwell, lift,
+    retreat (descend and retreat 0 when the travel point is the hop point)."""
+    hop = (m.hop_out if travel is None else travel) - m.pen_lift
     hop_t = float(min_jerk_time(hop, m.hop_speed, m.hop_min_time)) if hop > 1e-9 else 0.0
     return {"descend": hop_t,
             "approach": float(min_jerk_time(m.pen_lift, m.approach_speed, m.approach_min_time)),
@@ -272,7 +283,6 @@ def plan_timeline(plan, m: Motion, q_travel: dict | None = None, first_run: int 
     pos, nrm, quat = plan.poses.position, plan.poses.normal, plan.poses.quaternion
     q_travel = q_travel or {}
     rest = np.asarray(model.REST_POSTURE, dtype=float)
-    phases = run_phase_times(m)
     tl = Timeline()
     prev = None                                  # (visit, last run) executed
     for j, runs in visit_runs(plan, first_run):
@@ -296,9 +306,10 @@ def plan_timeline(plan, m: Motion, q_travel: dict | None = None, first_run: int 
                 tl.add("move", j, r, joint_move_time(TUCK_POSTURE, q_travel.get((r, 0), rest), m) + m.settle_time)
             else:
                 end = run_points(plan.sequence[last])[-1]
-                a, _ = hop_points(pos[end], nrm[end], m)
-                b, _ = hop_points(pos[idx[0]], nrm[idx[0]], m)
+                a, _ = hop_points(pos[end], nrm[end], m, run_travel(plan, m, last))
+                b, _ = hop_points(pos[idx[0]], nrm[idx[0]], m, run_travel(plan, m, r))
                 tl.add("travel", j, r, travel_time(a, b, quat[end], quat[idx[0]], m))
+            phases = run_phase_times(m, run_travel(plan, m, r))
             for kind in ("descend", "approach", "press", "dwell"):
                 if phases[kind] > 0:
                     tl.add(kind, j, r, phases[kind])
@@ -329,7 +340,7 @@ def travel_configs(plan, m: Motion, first_run: int = 0, *, urdf=None, pen_length
                 want.append(((r, 0), idx[0]))
             if k == len(runs) - 1 or layers[r] != layers[runs[k + 1]]:
                 want.append(((r, 1), idx[-1]))
-        points = np.array([hop_points(pos[i], nrm[i], m)[0] for _, i in want])
+        points = np.array([hop_points(pos[i], nrm[i], m, run_travel(plan, m, key[0]))[0] for key, i in want])
         res = ik.solve_pen_poses(plan.base_pose[j], points, -nrm[[i for _, i in want]], urdf=urdf,
                                  pen_length=pen_length, tip=tip, seed=seed)
         for (key, _), ok, q in zip(want, res.ok, res.q):

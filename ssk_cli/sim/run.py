@@ -320,9 +320,8 @@ def _execute(world, plan, controller, force, speed, offset, mot, progress, gains
     def contact():
         return touch["force"], touch["where"]
 
-    from ..plan.motion import base_leg_times, joint_move_time, run_phase_times, travel_time
+    from ..plan.motion import joint_move_time, run_phase_times, run_travel, travel_time
 
-    phase = run_phase_times(mot)
     standoff = mot.pen_lift
     mot_arm = replace(mot, joint_velocity=tuple(float(v) for v in world.velocity_limit))
 
@@ -404,7 +403,9 @@ def _execute(world, plan, controller, force, speed, offset, mot, progress, gains
             above = P[0] + standoff * N[0]
             # pen-up moves between runs happen at the travel point (motion.TRAVEL_HEIGHT off the
             # wall at least), then straight in along the normal: a move close to a curved wall brushes it
-            far = above + (mot.hop_out - standoff) * N[0]
+            travel = run_travel(plan, mot, r_i)
+            phase = run_phase_times(mot, travel)
+            far = above + (travel - standoff) * N[0]
             q_far, err = _ik_best(world, far, Q[0], (world.rest, current_arm()))
             if err > 0.02:
                 q_far, err = _ik_best(world, above, Q[0], (world.rest, current_arm()))
@@ -414,7 +415,7 @@ def _execute(world, plan, controller, force, speed, offset, mot, progress, gains
                                       f"{err * 1000:.0f} mm); re-plan with 'ssk cover'")
             if far is not above and np.allclose(far, above):
                 far = above
-            if last is not None and controller == "impedance" and far is not above:
+            if last is not None and controller == "impedance":
                 # between runs at one base: a straight Cartesian move at the retreat distance (the
                 # arm keeps its posture; a joint-space move can swing the pen across a curved wall)
                 x, v, R = _travel(last[0], far, last[1], Q[0], dt, travel_time(last[0], far, last[1], Q[0], mot))
@@ -442,9 +443,9 @@ def _execute(world, plan, controller, force, speed, offset, mot, progress, gains
             x, v = _segment(x_end, P[-1] + standoff * N[-1], phase["lift"], dt)
             cart_track(x, v, np.broadcast_to(R1, (len(x), 3, 3)))
             if phase["retreat"] > 0:
-                x, v = _segment(P[-1] + standoff * N[-1], P[-1] + mot.hop_out * N[-1], phase["retreat"], dt)
+                x, v = _segment(P[-1] + standoff * N[-1], P[-1] + travel * N[-1], phase["retreat"], dt)
                 cart_track(x, v, np.broadcast_to(R1, (len(x), 3, 3)))
-            last = (P[-1] + mot.hop_out * N[-1], Q[-1])
+            last = (P[-1] + travel * N[-1], Q[-1])
             done_len[0] += float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum())
             if progress is not None:
                 progress(min(1.0, done_len[0] / total_len))
