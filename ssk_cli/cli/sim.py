@@ -25,8 +25,9 @@ def simulate(
                                              "(beyond the paper); --no-force-feedback = Eq. 7 alone; default on"),
     force: float = typer.Option(2.5, "--force", metavar="N",
                                 help="target pen force, newtons (= k_z * gamma_z, Eq. 7); default 2.5"),
-    speed: float = typer.Option(0.05, "--speed", metavar="M/S",
-                                help="pen speed along the path, m/s; default 0.05"),
+    speed: Optional[float] = typer.Option(None, "--speed", metavar="M/S",
+                                          help="pen speed along the path, m/s; default: the plan's drawing "
+                                               "speed ('ssk cover --speed', 0.05 for older plans)"),
     offset: float = typer.Option(0.08, "--offset", metavar="M",
                                  help="gamma_z: depth of the virtual target beyond the modelled surface, metres "
                                       "(Eq. 7); larger tolerates larger model error; default 0.08"),
@@ -61,7 +62,7 @@ def simulate(
         raise UsageError(f"--perturb must be a length >= 0 in metres, got {perturb:g}")
     if not force > 0 or force > 50:
         raise UsageError(f"--force must be above 0 and at most 50 N, got {force:g}")
-    if not 0 < speed <= 0.5:
+    if speed is not None and not 0 < speed <= 0.5:
         raise UsageError(f"--speed must be above 0 and at most 0.5 m/s, got {speed:g}")
     if not 0 < offset <= 0.5:
         raise UsageError(f"--offset must be above 0 and at most 0.5 m, got {offset:g}")
@@ -71,6 +72,8 @@ def simulate(
     if perturb > 0 and true_surface is not None:
         raise UsageError("give either --perturb or --true-surface, not both")
     plan_art, plan_in = read_artifact(plan, A.Plan)
+    if speed is None:
+        speed = float(plan_art.draw_speed) if plan_art.draw_speed > 0 else 0.05
     inputs = [plan_in]
     wall = None
     if true_surface is not None:

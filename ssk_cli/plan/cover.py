@@ -440,7 +440,7 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
                candidates: int = 2000, seed: int = 0, time_limit: float = 60.0, verify_ik: bool = True,
                speed_fraction: float = 0.2, base_speed: float = 0.3, clearance: float = BASE_CLEARANCE,
                facing_deg: float = FACING_DEG, speed: float = 0.05, pen_lift: float | None = None,
-               model_error: float = 0.0, report: dict | None = None) -> A.Plan:
+               model_error: float = 0.05, report: dict | None = None) -> A.Plan:
     """Plan the base poses that draw ``poses`` and split and order the drawing among them.
 
     poses : the drawing poses D′ (world, m) with their surface; reach : the arm's coverage map

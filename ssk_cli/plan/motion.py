@@ -67,7 +67,8 @@ class Motion:
     lift_speed: float = 0.3              # m/s, peak of the target leaving the wall (γz + pen_lift)
     lift_min_time: float = 0.6
     press_time: float = 0.5              # s, the target pushed γz beyond the surface
-    dwell_time: float = 0.25             # s, contact settling before the stroke (simulate: measured)
+    dwell_time: float = 1.0              # s, the pressed pen held still before the stroke (measured: 0.5 s leaves
+                                         # 12 % of a 3 cm-off wall uninked, the soft pen spring needs ~1 s to meet it)
     offset: float = 0.08                 # m, γz (paper Eq. 7)
     pen_lift: float = PEN_LIFT           # m, hop point off the wall
     travel_height: float = TRAVEL_HEIGHT # m, pen-up travel at max(pen_lift, this)

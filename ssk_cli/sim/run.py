@@ -21,7 +21,6 @@ from ..plan.motion import PEN_LIFT
 CONTROLLERS = ("impedance", "position")
 STANDOFF = PEN_LIFT        # pen-up clearance above the surface of a plan without a pen_lift, metres
 DEFAULT_OFFSET = 0.08      # γz, metres: the virtual frame's depth beyond the modelled surface
-DWELL_MAX = 1.5            # s, longest wait for contact before a stroke starts
 WALL_MARGIN = 0.3          # m of wall kept around the drawing in the simulation
 PYBULLET_MAX_VERTICES = 131072
 PYBULLET_MAX_INDICES = 524288
@@ -323,6 +322,7 @@ def _execute(world, plan, controller, force, speed, offset, mot, progress, gains
     from ..plan.motion import joint_move_time, run_phase_times, run_travel, travel_time
 
     standoff = mot.pen_lift
+    dwell_steps = max(1, int(round(mot.dwell_time / dt)))   # the motion model's dwell, exactly: time is the plan's
     mot_arm = replace(mot, joint_velocity=tuple(float(v) for v in world.velocity_limit))
 
     def joint_move(q_from, q_to, base):
@@ -434,8 +434,8 @@ def _execute(world, plan, controller, force, speed, offset, mot, progress, gains
             x, _ = _segment(P[0], P[0] - offset * N[0], phase["press"], dt)
             cart_track(x, np.zeros_like(x), np.broadcast_to(R0, (len(x), 3, 3)))
             ink_state = [0]
-            _dwell(world, imp if controller == "impedance" else None, P[0] - offset * N[0], R0, contact, step,
-                   int(DWELL_MAX / dt), int(0.2 / dt), force, lambda: _ik_step(world, P[0] - offset * N[0], R0))
+            _dwell(world, imp if controller == "impedance" else None, P[0] - offset * N[0], R0, step,
+                   dwell_steps, lambda: _ik_step(world, P[0] - offset * N[0], R0))
             x, v, R, s, _ = stroke_targets(P, N, Q, offset, speed, dt)
             cart_track(x, v, R, pen_down=True, run=r_i, s=s, ink_state=ink_state)
             # lift along the normal
@@ -471,9 +471,9 @@ def _travel(a: np.ndarray, b: np.ndarray, qa: np.ndarray, qb: np.ndarray, dt: fl
     return x, v, quat_to_matrix(qa + s[:, None] * (qb - qa))
 
 
-def _dwell(world, imp, x, R, contact, step, n_max, settle, force, ik):
-    """Hold the pushed start target until the pen force stays within 10 % of the target for
-    ``settle`` steps (at most n_max steps)."""
+def _dwell(world, imp, x, R, step, n_steps, ik):
+    """Hold the pushed start target for ``n_steps`` steps (the motion model's dwell: a fixed
+    time, so the run takes the time the plan says)."""
     import pybullet as p
 
     zero = np.zeros(3)
@@ -483,15 +483,10 @@ def _dwell(world, imp, x, R, contact, step, n_max, settle, force, ik):
         q_t = ik()
         p.setJointMotorControlArray(world.body, world.arm_joints, p.POSITION_CONTROL, targetPositions=q_t.tolist(),
                                     forces=world.torque_limit.tolist(), physicsClientId=world.client)
-    pressed = 0
-    for _ in range(n_max):
+    for _ in range(n_steps):
         if imp is not None:
             imp.step(x, R, zero)
         step()
-        f, _ = contact()
-        pressed = pressed + 1 if abs(f - force) < 0.1 * force else 0
-        if pressed >= settle:
-            break
 
 
 def _ik_best(world, x, quat, seeds):

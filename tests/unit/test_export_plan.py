@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ssk_cli.errors import UsageError
-from ssk_cli.plan.cover import PEN_LIFT, plan_cover
+from ssk_cli.plan.cover import plan_cover
 from ssk_cli.plan.export_plan import export_plan, export_poses
 from tests.unit.test_cover import grid_drawing, make_poses, make_reach, make_wall
 
@@ -58,27 +58,32 @@ def test_plan_files_transform_back_to_the_world_poses(plan):
         x, y, yaw = entry["x"], entry["y"], entry["yaw"]
         assert np.allclose([x, y, yaw], plan.base_pose[j])
         rows = list(csv.reader(io.StringIO(files[f"base_{j:02d}.csv"].decode())))
-        assert rows[0] == ["x", "y", "z", "qx", "qy", "qz", "qw", "pen", "point", "run"]
+        assert rows[0] == ["x", "y", "z", "qx", "qy", "qz", "qw", "time", "pen", "point", "run"]
         t = np.array(rows[1:], dtype=float)
         js = np.array(json.loads(files[f"base_{j:02d}.json"])["rows"], dtype=float)
         assert np.abs(js - t).max() < 2e-6
         c, s = math.cos(yaw), math.sin(yaw)
         turn = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
         world = t[:, :3] @ turn.T + np.array([x, y, 0.0])
-        point = t[:, 8].astype(int)
-        down = t[:, 7] == 1
+        point = t[:, 9].astype(int)
+        down = t[:, 8] == 1
         assert np.abs(world[down] - poses.position[point[down]]).max() < 2e-6
         rot = turn @ quat_to_matrix(t[:, 3:7])
         want = quat_to_matrix(poses.quaternion[point])
         assert np.abs(rot - want).max() < 1e-5
-        # approach / retract points hover PEN_LIFT off the wall along the normal
+        # approach / retract points hover the plan's pen lift off the wall along the normal
         up = ~down
         offset = world[up] - poses.position[point[up]]
-        assert np.allclose(offset, PEN_LIFT * poses.normal[point[up]], atol=2e-6)
-        # each run is framed: pen up, pen down..., pen up
-        for r in np.unique(t[:, 9]):
-            pen = t[t[:, 9] == r, 7]
+        assert np.allclose(offset, plan.pen_lift * poses.normal[point[up]], atol=2e-6)
+        assert summary["pen_lift"] == plan.pen_lift
+        # each run is framed: pen up, pen down..., pen up; time rises, at the drawing speed pen-down
+        for r in np.unique(t[:, 10]):
+            mine = t[t[:, 10] == r]
+            pen = mine[:, 8]
             assert pen[0] == 0 and pen[-1] == 0 and np.all(pen[1:-1] == 1)
+            assert np.all(np.diff(mine[:, 7]) > 0)
+            step = np.linalg.norm(np.diff(mine[1:-1, :3], axis=0), axis=1)
+            assert np.allclose(np.diff(mine[1:-1, 7]), step / plan.draw_speed, atol=1e-4)  # µm, µs in the CSV
         drawn.append(point[down])
     assert np.array_equal(np.unique(np.concatenate(drawn)), np.arange(len(poses.position)))
 
