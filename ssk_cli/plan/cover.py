@@ -474,6 +474,7 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         raise UsageError(f"--speed must be a drawing speed in (0, 0.5] m/s, got {speed}")
     if not (np.isfinite(model_error) and 0 <= model_error <= 0.5):
         raise UsageError(f"--model-error must be a length in [0, 0.5] m, got {model_error}")
+    lift_asked = pen_lift
     pen_lift = model_error + MARGIN_CLEARANCE if pen_lift is None else float(pen_lift)
     if not (np.isfinite(pen_lift) and 0 < pen_lift <= 0.5):
         raise UsageError(f"--pen-lift must be a length in (0, 0.5] m, got {pen_lift}")
@@ -603,9 +604,9 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         if failed == 0:
             break
     orphans = np.flatnonzero(~drawable.any(axis=1))
-    if orphans.size and model_error > 0 and solve is not None:
+    if orphans.size and (model_error > 0 or lift_asked is not None) and solve is not None:
         raise margin_mod.pose_refusal(raw_solve, bases, np.full(n, -1), poses.position, poses.normal, orphans,
-                                      model_error, seed=seed, **ik_options)
+                                      model_error, lift_asked, seed=seed, **ik_options)
     if orphans.size:
         where = poses.position[orphans]
         raise ReachError(
@@ -620,9 +621,9 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     reach_fraction = float(np.mean(verified[np.arange(n), point_base])) if solve is not None else 0.0
     if solve is not None and not np.all(verified[np.arange(n), point_base]):
         bad = np.flatnonzero(~verified[np.arange(n), point_base])
-        if model_error > 0:
+        if model_error > 0 or lift_asked is not None:
             raise margin_mod.pose_refusal(raw_solve, bases, point_base, poses.position, poses.normal, bad,
-                                          model_error, seed=seed, **ik_options)
+                                          model_error, lift_asked, seed=seed, **ik_options)
         raise ReachError(f"{bad.size} of {n} poses failed IK from every base that covers them (first at pose "
                          f"{bad[0]}); the reach map is optimistic for this wall: recompute it with a smaller "
                          f"--cone or a larger --safety")

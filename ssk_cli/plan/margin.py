@@ -61,32 +61,43 @@ def margin_solver(solve, margin: float, lift: float = 0.0):
 
 
 def largest_margin(solve, base_pose, positions: np.ndarray, pen_axes: np.ndarray, margin: float,
-                   step: float = MARGIN_STEP, **options) -> float:
+                   step: float = MARGIN_STEP, lift: float | None = None, **options) -> float:
     """The largest multiple of ``step`` below ``margin`` (m) at which every target passes
-    :func:`margin_solver` from ``base_pose``; -1.0 when not even the targets themselves pass."""
+    :func:`margin_solver` from ``base_pose`` with the hop ``lift`` m in front (default: the
+    margin + CLEARANCE, as cover's default pen lift); -1.0 when not even margin 0 passes."""
     for m in np.arange(np.floor((margin - 1e-9) / step) * step, -1e-12, -step):
-        res = margin_solver(solve, float(m), float(m) + CLEARANCE)(base_pose, positions, pen_axes, **options)
+        hop = float(m) + CLEARANCE if lift is None else float(lift)
+        res = margin_solver(solve, float(m), hop)(base_pose, positions, pen_axes, **options)
         if np.all(res.ok):
             return float(max(m, 0.0))
     return -1.0
 
 
 def pose_refusal(solve, plan_bases: np.ndarray, assigned: np.ndarray, positions: np.ndarray, normals: np.ndarray,
-                 bad: np.ndarray, margin: float, **options) -> ReachError:
-    """The error for poses ``bad`` that no base reaches within ±``margin``: names the first
-    poses and the margin that can be met for them from their bases (``assigned`` (N,) base index,
-    -1 = none: the nearest base then)."""
-    met = margin
+                 bad: np.ndarray, margin: float, lift: float | None = None, **options) -> ReachError:
+    """The error for poses ``bad`` that no base reaches within ±``margin`` (with the hop ``lift``
+    in front; None = cover's default, margin + CLEARANCE): names the first poses and the margin
+    that can be met for them from their bases (``assigned`` (N,) base index, -1 = none: the
+    nearest base then)."""
+    met, on_model = margin, True
     for i in bad[:50]:
         b = int(assigned[i]) if assigned[i] >= 0 else \
             int(np.argmin(np.linalg.norm(plan_bases[:, :2] - positions[i, :2], axis=1)))
-        met = min(met, largest_margin(solve, plan_bases[b], positions[i:i + 1], -normals[i:i + 1], margin, **options))
+        args = (plan_bases[b], positions[i:i + 1], -normals[i:i + 1])
+        met = min(met, largest_margin(solve, *args, margin, lift=lift, **options))
         if met < 0:
+            on_model = bool(np.all(solve(*args, **options).ok))
             break
     names = ", ".join(str(int(i)) for i in bad[:5]) + (", …" if len(bad) > 5 else "")
     where = positions[bad[0]]
-    can = (f"they are reached with a margin of {met:.3f} m: pass --model-error {met:.3f}" if met >= 0 else
-           "they are out of reach even on the model wall")
+    hop = f"{lift:.3f}" if lift is not None else f"{margin + CLEARANCE:.3f}"
+    if met >= 0:
+        can = f"they are reached with a margin of {met:.3f} m: pass --model-error {met:.3f}"
+    elif on_model:
+        can = (f"they are reached on the model wall but not with the pen-up hop {hop} m in front of them: "
+               f"pass a smaller --pen-lift (and --model-error)")
+    else:
+        can = "they are out of reach even on the model wall"
     return ReachError(f"with the wall anywhere within ±{margin:.3f} m of its model, {len(bad)} poses cannot be "
                       f"drawn from any base pose (poses {names}; first at x={where[0]:.3f} y={where[1]:.3f} "
                       f"z={where[2]:.3f} m); {can}, or move the drawing")
