@@ -393,14 +393,6 @@ def _ik_solver():
     return ik.solve_pen_poses
 
 
-def _ik_options(reach: A.Reach) -> dict:
-    """The robot the reach map was made for: URDF path (None = default robot), pen length, tip."""
-    robot = reach.robot or ""
-    return {"urdf": robot if robot.endswith(".urdf") else None,
-            "pen_length": reach.pen_length if reach.pen_length > 0 else None,
-            "tip": reach.tip_link or "pen_tip"}
-
-
 # ----------------------------------------------------------------------------------------
 # base moves
 def _segment_clear(a: np.ndarray, b: np.ndarray, wall_tree, radius: float, step: float = 0.02) -> bool:
@@ -470,17 +462,7 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         raise UsageError(f"--speed-fraction must lie in (0, 1], got {speed_fraction}")
     if base_speed <= 0:
         raise UsageError(f"--base-speed must be positive, got {base_speed} m/s")
-    if not (np.isfinite(speed) and 0 < speed <= 0.5):
-        raise UsageError(f"--speed must be a drawing speed in (0, 0.5] m/s, got {speed}")
-    if not (np.isfinite(model_error) and 0 <= model_error <= 0.5):
-        raise UsageError(f"--model-error must be a length in [0, 0.5] m, got {model_error}")
-    lift_asked = pen_lift
-    pen_lift = model_error + MARGIN_CLEARANCE if pen_lift is None else float(pen_lift)
-    if not (np.isfinite(pen_lift) and 0 < pen_lift <= 0.5):
-        raise UsageError(f"--pen-lift must be a length in (0, 0.5] m, got {pen_lift}")
-    if pen_lift < model_error:
-        raise UsageError(f"--pen-lift {pen_lift:g} m is below --model-error {model_error:g} m: a wall that much "
-                         f"closer would meet the pen between runs; use --pen-lift {model_error + MARGIN_CLEARANCE:g}")
+    lift_asked, pen_lift = pen_lift, motion_options(speed, model_error, pen_lift)
     if len(reach.cells) == 0:
         raise ReachError(f"the reach map has no reachable cells for the slab {reach.z_min:.2f}..{reach.z_max:.2f} m; "
                          f"recompute it with ssk reach and a --z-range the arm reaches (about 0.2..1.8 m)")
@@ -553,7 +535,7 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     first_pass = None
     raw_solve = _ik_solver() if verify_ik else None
     solve = margin_mod.margin_solver(raw_solve, model_error, pen_lift) if verify_ik else None
-    ik_options = _ik_options(reach)
+    ik_options = motion_mod.robot_options(reach)
     for round_ in range(MAX_REPAIR_ROUNDS + 1):
         orphans = np.flatnonzero(~drawable.any(axis=1))
         if orphans.size:
@@ -673,12 +655,35 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         lower_bound=int(result.lower_bound), seams=int(seams), pen_up_length_input=float(up_in),
         cover_size=int(info["cover_size"]), greedy_size=int(info["greedy_size"]), cover_pose=cover_pose,
     )
-    motion = motion_mod.Motion(joint_fraction=speed_fraction, base_speed=base_speed).with_plan(plan)
-    if raw_solve is not None:
-        margin_mod.check_hops(plan, motion, raw_solve, model_error, seed=seed, **ik_options)
-        plan.run_travel = margin_mod.travel_heights(plan, motion, raw_solve, seed=seed, **ik_options)
-    timeline = motion_mod.plan_timeline(plan, motion, motion_mod.travel_configs(plan, motion, seed=seed,
-                                                                                **_ik_options(reach)))
-    plan.estimated_time = timeline.total
-    info["timing"] = timeline.by_kind()
+    info["timing"] = finish_motion(plan, motion_mod.Motion(joint_fraction=speed_fraction, base_speed=base_speed),
+                                   raw_solve, model_error, seed, ik_options)
     return plan.validate()
+
+
+def motion_options(speed: float, model_error: float, pen_lift: float | None) -> float:
+    """Check the drawing speed (m/s), model error (m) and pen lift (m, None = model_error +
+    MARGIN_CLEARANCE); return the pen lift. UsageError naming the option otherwise."""
+    if not (np.isfinite(speed) and 0 < speed <= 0.5):
+        raise UsageError(f"--speed must be a drawing speed in (0, 0.5] m/s, got {speed}")
+    if not (np.isfinite(model_error) and 0 <= model_error <= 0.5):
+        raise UsageError(f"--model-error must be a length in [0, 0.5] m, got {model_error}")
+    lift = model_error + MARGIN_CLEARANCE if pen_lift is None else float(pen_lift)
+    if not (np.isfinite(lift) and 0 < lift <= 0.5):
+        raise UsageError(f"--pen-lift must be a length in (0, 0.5] m, got {lift}")
+    if lift < model_error:
+        raise UsageError(f"--pen-lift {lift:g} m is below --model-error {model_error:g} m: a wall that much "
+                         f"closer would meet the pen between runs; use --pen-lift {model_error + MARGIN_CLEARANCE:g}")
+    return lift
+
+
+def finish_motion(plan: A.Plan, motion, solve, model_error: float, seed: int, ik_options: dict) -> dict:
+    """Verify the plan's pen-up hops (when ``solve`` is given), set its per-run travel heights
+    and its ``estimated_time`` from the motion model; return the time by kind of segment (s)."""
+    motion = motion.with_plan(plan)
+    if solve is not None:
+        margin_mod.check_hops(plan, motion, solve, model_error, seed=seed, **ik_options)
+        plan.run_travel = margin_mod.travel_heights(plan, motion, solve, seed=seed, **ik_options)
+    timeline = motion_mod.plan_timeline(plan, motion, motion_mod.travel_configs(plan, motion, seed=seed,
+                                                                                **ik_options))
+    plan.estimated_time = timeline.total
+    return timeline.by_kind()

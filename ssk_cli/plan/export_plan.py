@@ -83,11 +83,7 @@ def plan_motion(plan, first_run: int = 0):
     """(motion, timeline) of ``plan`` from sequence row ``first_run``: the motion model with the
     plan's pen lift and speed, joint moves timed from IK of the travel points."""
     motion = motion_mod.Motion().with_plan(plan)
-    robot = plan.reach.robot or ""
-    options = {"urdf": robot if robot.endswith(".urdf") else None,
-               "pen_length": plan.reach.pen_length if plan.reach.pen_length > 0 else None,
-               "tip": plan.reach.tip_link or "pen_tip"}
-    q = motion_mod.travel_configs(plan, motion, first_run, seed=int(plan.seed), **options)
+    q = motion_mod.travel_configs(plan, motion, first_run, seed=int(plan.seed), **motion_mod.robot_options(plan.reach))
     return motion, motion_mod.plan_timeline(plan, motion, q, first_run)
 
 

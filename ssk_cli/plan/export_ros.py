@@ -134,18 +134,13 @@ def visit_joints(plan, j: int, positions: list, axes: list, options: dict) -> np
 
 def bag_messages(plan, first_run: int = 0) -> list:
     """[(time s, topic, msgtype, message)] of the bag, in time order."""
-    from ..robot import model
+    from ..robot import ik
     from .export_plan import plan_motion
 
     ts = _typestore()
     T = ts.types
     motion, timeline = plan_motion(plan, first_run)
-    robot = plan.reach.robot or ""
-    options = {"urdf": robot if robot.endswith(".urdf") else None,
-               "pen_length": plan.reach.pen_length if plan.reach.pen_length > 0 else None,
-               "tip": plan.reach.tip_link or model.TIP_LINK}
-    from ..robot import ik
-
+    options = motion_mod.robot_options(plan.reach)
     names = list(ik.arm_chain(options["urdf"], options["pen_length"], options["tip"]).names)
     out = [(0.0, TOPIC_EVENTS, "std_msgs/msg/String", T["std_msgs/msg/String"](data=json.dumps(
         {"event": "start", "first_run": int(first_run), "runs": int(len(plan.sequence) - first_run),

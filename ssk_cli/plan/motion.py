@@ -323,6 +323,15 @@ def plan_timeline(plan, m: Motion, q_travel: dict | None = None, first_run: int 
     return tl
 
 
+def robot_options(reach) -> dict:
+    """The robot a reach map was made for, as robot.ik's keyword options: URDF path (None =
+    the default robot), pen length (None = default), tip link."""
+    robot = reach.robot or ""
+    return {"urdf": robot if robot.endswith(".urdf") else None,
+            "pen_length": reach.pen_length if reach.pen_length > 0 else None,
+            "tip": reach.tip_link or model.TIP_LINK}
+
+
 def travel_configs(plan, m: Motion, first_run: int = 0, *, urdf=None, pen_length=None, tip: str = model.TIP_LINK,
                    seed: int = 0) -> dict:
     """Arm joints at the travel points next to every joint move: {(run, 0): q before the

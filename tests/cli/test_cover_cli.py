@@ -40,6 +40,10 @@ def test_cover_writes_a_complete_plan(plan_file, inputs):
     err = proc.stderr.decode()
     assert "base pose" in err and "pen-up" in err and "IK not checked" in err
     assert plan.provenance["seed"] == 4
+    # the margin for model error and the pen-up hop that clears it (the defaults)
+    assert plan.model_error == 0.05 and plan.pen_lift == pytest.approx(0.07) and plan.draw_speed == 0.05
+    assert plan.estimated_time > plan.pen_down_length / 0.05
+    assert "margin ±0.050 m, pen lift 0.070 m" in err
 
 
 def test_ilp_to_stdout_is_a_clean_artifact(inputs):
@@ -62,6 +66,9 @@ def test_a_drawing_above_the_reach_fails_with_the_reachable_heights(inputs, tmp_
     (["--solver", "lp"], "greedy or ilp"),
     (["--universe", "moon"], "surface or drawing"),
     (["--candidates", "0"], "--candidates"),
+    (["--model-error", "-0.01"], "--model-error"),
+    (["--model-error", "0.05", "--pen-lift", "0.03"], "--pen-lift 0.03 m is below --model-error"),
+    (["--speed", "0"], "--speed"),
 ])
 def test_bad_options(inputs, tmp_path, args, fragment):
     out = tmp_path / "p.h5"

@@ -50,6 +50,31 @@ def test_export_plan_folder_and_refusals(tmp_path):
     assert_one_line_error(run_ssk("export", GOLDEN / "strokes.h5", "-o", tmp_path / "s.csv"), "cannot export")
 
 
+def test_export_plan_as_a_ros2_bag_and_from_a_run(tmp_path):
+    """The bag folder as rosbags' reader sees it; --from-run drops the earlier rows and restarts the clock."""
+    from rosbags.rosbag2 import Reader
+
+    plan = A.load(GOLDEN / "plan.h5")
+    bag = tmp_path / "bag"
+    run_ssk("export", GOLDEN / "plan.h5", "--format", "rosbag", "-o", bag, check=True)
+    assert sorted(p.name for p in bag.iterdir()) == ["metadata.yaml", "ssk_plan.db3"]
+    with Reader(bag) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        assert counts["/ssk/arm_trajectory"] == counts["/ssk/base_goal"] == len(np.unique(plan.sequence[:, 0]))
+        assert reader.duration * 1e-9 == pytest.approx(plan.estimated_time, rel=1e-6)
+    last = len(plan.sequence) - 1
+    folder = tmp_path / "resume"
+    run_ssk("export", GOLDEN / "plan.h5", "-o", folder, "--from-run", str(last), check=True)
+    summary = json.loads((folder / "plan.json").read_text())
+    assert summary["first_run"] == last and summary["execution_time"] < plan.estimated_time
+    rows = np.loadtxt(folder / f"base_{plan.sequence[last, 0]:02d}.csv", delimiter=",", skiprows=1, ndmin=2)
+    assert set(rows[:, -1].astype(int)) == {last}
+    assert_one_line_error(run_ssk("export", GOLDEN / "plan.h5", "-o", tmp_path / "x", "--from-run", str(last + 1)),
+                          "--from-run", f"0..{last}")
+    assert_one_line_error(run_ssk("export", GOLDEN / "poses.h5", "-o", tmp_path / "p.csv", "--from-run", "0"),
+                          "--from-run applies to plans")
+
+
 def test_cover_refuses_a_reach_map_without_cells(tmp_path):
     reach = A.load(GOLDEN / "reach.h5")
     empty = reach.replace(cells=np.zeros((0, 3)))
