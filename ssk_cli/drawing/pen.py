@@ -65,6 +65,9 @@ def parse_recording(data: bytes | str) -> list[np.ndarray]:
     except json.JSONDecodeError as exc:
         raise InputError(f"pen recording is not valid JSON (line {exc.lineno}, column {exc.colno}: "
                          f"{exc.msg}); fix the file") from None
+    except RecursionError:
+        raise InputError("pen recording nests JSON lists or objects thousands deep; a recording is "
+                         "{'strokes': [[[x, y, pressure, t], ...], ...]}: fix the file") from None
     if not isinstance(doc, dict):
         raise InputError("pen recording must be a JSON object with 'units', 'y_down' and 'strokes'")
     units = doc.get("units", "mm")
@@ -98,6 +101,7 @@ def parse_recording(data: bytes | str) -> list[np.ndarray]:
                     name = ("x", "y", "pressure", "t")[k]
                     raise InputError(f"pen recording: stroke {i} sample {j}: {name} must be a finite "
                                      f"number, got {_short(value)}")
+        _check_times(i, stroke)
         arr = np.array([s[:3] for s in stroke], dtype=float)
         bad = np.flatnonzero((arr[:, 2] < 0) | (arr[:, 2] > 1))
         if bad.size:
@@ -110,6 +114,18 @@ def parse_recording(data: bytes | str) -> list[np.ndarray]:
     if not out:
         raise EmptyInputError("pen recording holds no strokes: nothing to draw")
     return out
+
+
+def _check_times(i: int, stroke: list) -> None:
+    """Timestamps ``t`` (seconds, where given) never run backwards within a stroke (each stroke
+    may count from its own start)."""
+    before = -math.inf
+    for j, sample in enumerate(stroke):
+        if len(sample) == 4:
+            if sample[3] < before:
+                raise InputError(f"pen recording: stroke {i} sample {j}: t = {sample[3]:g} s is before the "
+                                 f"previous sample's {before:g} s; timestamps must not decrease")
+            before = sample[3]
 
 
 def _reject_constant(name: str):

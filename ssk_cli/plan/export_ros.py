@@ -140,7 +140,7 @@ def bag_messages(plan, first_run: int = 0) -> list:
     ts = _typestore()
     T = ts.types
     motion, timeline = plan_motion(plan, first_run)
-    options = motion_mod.robot_options(plan.reach)
+    options = ik.robot_of_reach(plan.reach)
     names = list(ik.arm_chain(options["urdf"], options["pen_length"], options["tip"]).names)
     out = [(0.0, TOPIC_EVENTS, "std_msgs/msg/String", T["std_msgs/msg/String"](data=json.dumps(
         {"event": "start", "first_run": int(first_run), "runs": int(len(plan.sequence) - first_run),

@@ -19,6 +19,7 @@ import numpy as np
 from .. import tolerances
 from ..artifacts import UV, Points, Poses
 from ..errors import EmptyInputError, GeometryError, UsageError
+from ..geometry import barycentric, interpolate
 from .frames import pen_frames
 from .unwrap import drawing_side, face_geometry, face_uv_tangents
 
@@ -60,20 +61,6 @@ class UVLocator:
         face = np.asarray(face, dtype=np.int64)
         bary = barycentric(self.uv[self.faces[face]], np.asarray(closest)[:, :2])
         return face, bary, np.sqrt(np.maximum(sq_dist, 0.0))
-
-
-def barycentric(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Barycentric coordinates (N,3) of points (N,2) in triangles (N,3,2), clipped to ≥ 0 and
-    renormalised (the points are meant to lie in, or on the edge of, their triangle)."""
-    a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
-    v0, v1, v2 = b - a, c - a, points - a
-    det = v0[:, 0] * v1[:, 1] - v0[:, 1] * v1[:, 0]
-    safe = np.where(np.abs(det) > 0, det, 1.0)
-    w1 = (v2[:, 0] * v1[:, 1] - v2[:, 1] * v1[:, 0]) / safe
-    w2 = (v0[:, 0] * v2[:, 1] - v0[:, 1] * v2[:, 0]) / safe
-    w = np.clip(np.stack([1.0 - w1 - w2, w1, w2], axis=1), 0.0, None)
-    w[np.abs(det) == 0] = 1.0 / 3.0
-    return w / w.sum(axis=1, keepdims=True)
 
 
 # ----------------------------------------------------------------------------------------
@@ -271,8 +258,8 @@ def _map_points(uv: UV, locator: UVLocator, query_uv: np.ndarray, side: float, f
     """Positions (N,3), normals (N,3), faces (N,), distance to Ω (N,) of UV points (N,2)."""
     face, bary, dist = locator.locate(query_uv)
     corners = uv.faces[face]
-    position = np.einsum("nk,nkd->nd", bary, uv.vertices[corners])
-    normal = np.einsum("nk,nkd->nd", bary, uv.vertex_normals[corners])
+    position = interpolate(bary, corners, uv.vertices)
+    normal = interpolate(bary, corners, uv.vertex_normals)
     length = np.linalg.norm(normal, axis=1)
     weak = length < 1e-6  # opposite vertex normals cancel: use the face's drawing-side normal
     normal[weak] = side * face_normal[face[weak]]
@@ -282,7 +269,7 @@ def _map_points(uv: UV, locator: UVLocator, query_uv: np.ndarray, side: float, f
 
 def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotate_deg: float = 0.0,
           fit: bool = False, margin: float = 0.0, chord_tol: float = tolerances.CHORD_TOLERANCE,
-          outside: str = "error") -> Poses:
+          outside: str = "error", max_points: int = tolerances.MAX_POINTS) -> Poses:
     """Place drawing ``points`` (N paper-space points, metres) in Ω of ``uv`` and map them onto
     the surface; return the ``Poses`` artifact.
 
@@ -292,7 +279,8 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     lies inside Ω, ``margin`` metres from its edge. ``rotate_deg``: counter-clockwise, degrees.
     ``chord_tol`` metres: points are inserted until the straight move between consecutive
     poses stays that close to the surface (midpoint estimate). ``outside``: ``"error"`` or
-    ``"clip"`` (drop points outside Ω, splitting strokes at its edge).
+    ``"clip"`` (drop points outside Ω, splitting strokes at its edge). Refuses to make more
+    than ``max_points`` poses.
     """
     if outside not in OUTSIDE_MODES:
         raise UsageError(f"--outside must be one of {', '.join(OUTSIDE_MODES)}, got '{outside}'")
@@ -303,6 +291,9 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     for name, value in (("--width", width), ("--height", height)):
         if value is not None and not (value > 0 and np.isfinite(value)):
             raise UsageError(f"{name} must be a positive length in metres, got {value}")
+    if margin and not fit:
+        raise UsageError("--margin only applies with --fit (it is the distance --fit keeps from Ω's edge): "
+                         "add --fit or drop --margin")
     if fit and (width is not None or height is not None):
         raise UsageError("--fit chooses the size itself: give either --fit or --width/--height")
     if not np.isfinite(rotate_deg):
@@ -320,8 +311,9 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     omega_centre = 0.5 * (uv.uv.min(axis=0) + uv.uv.max(axis=0))
     if center is not None:
         center = np.asarray(center, dtype=float).ravel()
-        if center.shape != (2,) or not np.all(np.isfinite(center)):
-            raise UsageError(f"--center must be two finite numbers U,V in metres, got {center.tolist()}")
+        if center.shape != (2,) or not np.all(np.abs(center) <= tolerances.PLAUSIBLE_COORDINATE):
+            raise UsageError(f"--center must be two numbers U,V in metres within "
+                             f"{tolerances.PLAUSIBLE_COORDINATE:g} m of Ω's origin, got {center.tolist()}")
     centre = omega_centre if center is None else center
     rotation = _rotation(rotate_deg)
     offsets = (xy - page_centre) @ rotation.T
@@ -342,6 +334,9 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     elif fit:
         scale = _fit_scale(offsets, centre, uv, margin, locator)
     placed = centre + scale * offsets
+    if not np.all(np.abs(placed) <= tolerances.PLAUSIBLE_COORDINATE):
+        raise UsageError(f"the placed drawing reaches {np.abs(placed).max():.3g} m from Ω's origin, beyond "
+                         f"{tolerances.PLAUSIBLE_COORDINATE:g} m: check --width/--height (metres)")
 
     vertices = uv.vertices
     _, _, face_normal, face_area, _ = face_geometry(vertices, uv.faces)
@@ -369,7 +364,8 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
         position, normal, face, _ = _map_points(uv, locator, placed, side, face_normal)
 
     xy, placed, pressure, stroke, position, normal, face = _densify(
-        uv, locator, side, face_normal, chord_tol, xy, placed, pressure, stroke, position, normal, face)
+        uv, locator, side, face_normal, chord_tol, xy, placed, pressure, stroke, position, normal, face,
+        max_points=max_points)
 
     bad = uv.face_area_ratio[face] <= 0
     if bad.any():
@@ -389,7 +385,8 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
                  uv=placed, face=face, surface=uv, width=float(scale * page_w), height=float(scale * page_h))
 
 
-def _densify(uv, locator, side, face_normal, chord_tol, xy, placed, pressure, stroke, position, normal, face):
+def _densify(uv, locator, side, face_normal, chord_tol, xy, placed, pressure, stroke, position, normal, face,
+             max_points: int = tolerances.MAX_POINTS):
     """Insert paper-space midpoints where the 3-D chord between consecutive poses strays more
     than ``chord_tol`` from the surface (estimated at the midpoint); repeat until none does."""
     for _ in range(MAX_DENSIFY_ROUNDS):
@@ -403,6 +400,10 @@ def _densify(uv, locator, side, face_normal, chord_tol, xy, placed, pressure, st
         split = (deviation > chord_tol) & (mid_dist <= INSIDE_TOLERANCE)
         if not split.any():
             break
+        if len(stroke) + int(split.sum()) > max_points:
+            raise UsageError(f"keeping the moves within --chord-tol {chord_tol:g} m would make more than "
+                             f"{max_points:,} poses: raise --chord-tol (default {tolerances.CHORD_TOLERANCE:g}) "
+                             f"or --max-points")
         at = idx[split] + 1
         s = split
         xy = np.insert(xy, at, 0.5 * (xy[idx[s]] + xy[idx[s] + 1]), axis=0)
