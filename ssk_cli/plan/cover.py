@@ -48,6 +48,8 @@ BASE_CLEARANCE = 0.25
 PEN_LIFT = motion_mod.PEN_LIFT
 #: the default pen lift clears the model-error margin by this much (m)
 MARGIN_CLEARANCE = margin_mod.CLEARANCE
+#: seconds an operator needs to change the pen (``ssk cover --pen-change-time``)
+PEN_CHANGE_TIME = 60.0
 #: rounds of "reassign, else add bases" after IK failures
 MAX_REPAIR_ROUNDS = 4
 
@@ -507,8 +509,10 @@ class Assignment:
 
 @dataclass
 class Ordering:
-    """Bases in execution order (J', 3), their indices into the assignment's bases (J',), the
-    sequence (R, 4), each pose's new base index (N,), pen-up travel before/after ordering (m)."""
+    """Base visits in execution order (J', 3), their indices into the assignment's bases (J',;
+    a base repeats when visited once per colour), the sequence (R, 4), each pose's visit (N,),
+    pen-up travel before/after ordering (m), each run's layer (R,), the pen changes, the
+    colour mode chosen and the cost (s) of each mode tried."""
 
     bases: np.ndarray
     base_order: np.ndarray
@@ -516,6 +520,10 @@ class Ordering:
     point_base: np.ndarray
     pen_up_input: float
     pen_up: float
+    run_layer: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    pen_changes: int = 0
+    color_mode: str = "base-major"
+    color_costs: dict = field(default_factory=dict)
 
 
 def check_cover_options(poses: A.Poses, reach: A.Reach, *, solver: str, universe: str, candidates: int,
@@ -729,34 +737,53 @@ def _refuse_orphans(poses: A.Poses, drawable: np.ndarray) -> None:
             f"the pen perpendicular to the wall: move the drawing or use a robot with more reach")
 
 
-def order_plan(poses: A.Poses, assignment: Assignment, wall_xy: np.ndarray) -> Ordering:
-    """Phase 4: drop bases that draw nothing, order the rest along the wall and each base's runs
-    for short pen-up travel."""
+def order_plan(poses: A.Poses, assignment: Assignment, wall_xy: np.ndarray, *, pen_change_time: float = 60.0,
+               travel_time=None, color_mode: str = "auto") -> Ordering:
+    """Phase 4: drop bases that draw nothing, order the rest along the wall, choose the base
+    visits and the colour blocks of each (:func:`colors.plan_colors`, priced by
+    ``travel_time(bases (V, 3)) -> s`` and ``pen_change_time`` s per change), and order each
+    block's runs for short pen-up travel."""
+    from . import colors
+
     pieces, bases = assignment.pieces, assignment.bases
     used = np.unique(pieces[:, 0])
     base_order = used[order_mod.order_bases(assignment.centres[used], wall_xy)]
-    new_index = -np.ones(len(bases), dtype=np.int64)
-    new_index[base_order] = np.arange(len(base_order))
+    layer = colors.run_layers(pieces, poses.stroke, poses.stroke_layer)
+    colours_at = {int(b): set(layer[pieces[:, 0] == b].tolist()) for b in base_order}
+    travel = (lambda visits: travel_time(bases[np.asarray(visits, dtype=np.int64)])) if travel_time else (lambda v: 0.0)
+    plan = colors.plan_colors([int(b) for b in base_order], colours_at, pen_change_time, travel, color_mode)
     pos = poses.position
-    sequence = []
+    sequence, run_layer, visit_base, visit_of = [], [], [], {}
     up_in = up_out = 0.0
-    for b in base_order:
-        mine = pieces[pieces[:, 0] == b]
-        starts, ends = pos[mine[:, 1]], pos[mine[:, 2]]
-        o, r = order_mod.order_runs(starts, ends)
-        up_in += order_mod.pen_up_length(starts, ends)
-        up_out += order_mod.pen_up_length(starts, ends, o, r)
-        for k in o:
-            sequence.append((new_index[b], mine[k, 1], mine[k, 2], int(r[k])))
-    return Ordering(bases=bases[base_order], base_order=base_order,
+    for v, (b, cs) in enumerate(plan.visits):
+        visit_base.append(b)
+        for c in cs:
+            visit_of[(b, c)] = v
+            mine = pieces[(pieces[:, 0] == b) & (layer == c)]
+            starts, ends = pos[mine[:, 1]], pos[mine[:, 2]]
+            o, r = order_mod.order_runs(starts, ends)
+            up_in += order_mod.pen_up_length(starts, ends)
+            up_out += order_mod.pen_up_length(starts, ends, o, r)
+            for k in o:
+                sequence.append((v, mine[k, 1], mine[k, 2], int(r[k])))
+                run_layer.append(c)
+    visit_base = np.asarray(visit_base, dtype=np.int64)
+    point_base = np.full(len(pos), -1, dtype=np.int64)
+    pose_layer = np.asarray(poses.stroke_layer, dtype=np.int64)[poses.stroke]
+    for (b, c), v in visit_of.items():
+        point_base[(assignment.point_base == b) & (pose_layer == c)] = v
+    return Ordering(bases=bases[visit_base], base_order=visit_base,
                     sequence=np.array(sequence, dtype=np.int64).reshape(-1, 4),
-                    point_base=new_index[assignment.point_base], pen_up_input=float(up_in), pen_up=float(up_out))
+                    point_base=point_base, pen_up_input=float(up_in), pen_up=float(up_out),
+                    run_layer=np.asarray(run_layer, dtype=np.int64), pen_changes=plan.pen_changes,
+                    color_mode=plan.mode, color_costs=plan.costs)
 
 
 def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", universe: str = "surface",
                candidates: int = 2000, seed: int = 0, time_limit: float = 60.0, verify_ik: bool = True,
                speed_fraction: float = 0.2, base_speed: float = 0.3, clearance: float = BASE_CLEARANCE,
-               facing_deg: float = FACING_DEG, speed: float = 0.05, pen_lift: float | None = None,
+               facing_deg: float = FACING_DEG, pen_change_time: float = PEN_CHANGE_TIME,
+               color_mode: str = "auto", speed: float = 0.05, pen_lift: float | None = None,
                model_error: float = 0.05) -> tuple[A.Plan, CoverReport]:
     """Plan the base poses that draw ``poses`` and split and order the drawing among them.
 
@@ -770,6 +797,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     speed : drawing speed, m/s; pen_lift : m, the pen-up hop off the wall (default
     ``model_error`` + 2 cm); model_error : m, the wall may lie anywhere within ±model_error of its
     model along its normals: poses, approaches and retreats are verified for it (plan/margin.py)
+    pen_change_time : s an operator needs to change the pen; color_mode : "auto" (the cheaper
+    of base-major and colour-major, see :mod:`.colors`), "base-major" or "colour-major"
     Returns the plan and a :class:`CoverReport`. The phases: :func:`build_universe` →
     :func:`choose_cover` → :func:`assign_and_verify` → :func:`order_plan` → time
     (:func:`plan_base_moves`, :func:`finish_motion`: the motion model of plan/motion.py).
@@ -795,7 +824,9 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
                                    facing_deg=facing_deg,
                                    solve=margin_mod.margin_solver(raw_solve, model_error, pen_lift) if verify_ik else None,
                                    ik_options=_ik_options(reach) if verify_ik else {}, refuse=refuse)
-    ordering = order_plan(poses, assignment, space.wall_xy)
+    ordering = order_plan(poses, assignment, space.wall_xy, pen_change_time=pen_change_time, color_mode=color_mode,
+                          travel_time=lambda b: base_travel_time(b, space.wall_tree, reach.base_radius, clearance,
+                                                                 base_speed))
     base_path = plan_base_moves(ordering.bases, space.wall_tree, reach.base_radius, clearance)
     pen_down = A.runs_length(ordering.sequence, poses.position, poses.stroke)
     report.base_poses, report.added_bases, report.seams = len(ordering.bases), assignment.added_bases, assignment.seams
@@ -809,6 +840,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         draw_speed=float(speed), model_error=float(model_error),
         lower_bound=int(result.lower_bound), seams=int(assignment.seams), pen_up_length_input=ordering.pen_up_input,
         cover_size=int(report.cover_size), greedy_size=int(report.greedy_size), cover_pose=cover.bases.copy(),
+        run_layer=ordering.run_layer, pen_changes=int(ordering.pen_changes), pen_change_time=float(pen_change_time),
+        color_mode=ordering.color_mode,
     )
     report.timing = finish_motion(plan, motion_mod.Motion(joint_fraction=speed_fraction, base_speed=base_speed),
                                   raw_solve, model_error, seed, _ik_options(reach))
@@ -843,3 +876,12 @@ def finish_motion(plan: A.Plan, motion, solve, model_error: float, seed: int, ik
                                                                                 **ik_options))
     plan.estimated_time = timeline.total
     return timeline.by_kind()
+
+
+def base_travel_time(bases: np.ndarray, wall_tree, base_radius: float, clearance: float, base_speed: float) -> float:
+    """Seconds the base needs to drive through ``bases`` (V, 3) in order (:func:`plan_base_moves`,
+    its legs timed by the motion model at ``base_speed``); quiet about tight drives."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SskWarning)
+        path = plan_base_moves(np.asarray(bases, dtype=float).reshape(-1, 3), wall_tree, base_radius, clearance)
+    return float(motion_mod.base_leg_times(path[:, :3], motion_mod.Motion(base_speed=base_speed)).sum())

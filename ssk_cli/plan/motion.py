@@ -266,7 +266,8 @@ def drive_waypoints(plan, j_from: int, j_to: int) -> np.ndarray:
 
 
 def _layer(plan, r: int):
-    layers = getattr(plan, "run_layer", None)
+    """The layer run ``r`` draws (the plan's ``runs_layer()``, or ``run_layer``), None if unknown."""
+    layers = plan.runs_layer() if hasattr(plan, "runs_layer") else getattr(plan, "run_layer", None)
     return None if layers is None or len(layers) <= r else int(layers[r])
 
 

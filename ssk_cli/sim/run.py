@@ -397,6 +397,11 @@ class Execution:
                 self.imp.step(x, R, zero)
             self.step()
 
+    def pen_change(self) -> None:
+        """The operator swaps the pen, arm tucked: the clock advances by the motion model's
+        ``pen_change_time`` (nothing moves, so no physics is stepped)."""
+        self.t += self.motion.pen_change_time
+
     def drive_base(self, waypoints: np.ndarray) -> None:
         """Position-control the base along waypoints (k, 3), each leg as long as the motion model
         says, arm held tucked."""
@@ -491,6 +496,7 @@ class Execution:
         from .world import TUCK, hold_base, reset_state
 
         moves = _base_moves(self.plan)
+        layers, layer = self.plan.runs_layer(), None
         for j, base in enumerate(self.plan.base_pose):
             rows = self.plan.runs_of_base(j)
             if not len(rows):
@@ -500,12 +506,19 @@ class Execution:
                 hold_base(self.world, base)
             else:
                 self.joint_move(self.world.arm_positions(), TUCK)
+                if layers[rows[0]] != layer:
+                    self.pen_change()
                 self.drive_base(moves[j])
             hold_base(self.world, base)
             last = None                                   # (far point, quaternion) after the last lift
             for r in rows:
+                if last is not None and layers[r] != layer:
+                    self.joint_move(self.world.arm_positions(), TUCK)
+                    self.pen_change()
+                    last = None                           # the next run starts from the tuck
                 self.approach(r, last)
                 last = self.draw_run(r)
+                layer = layers[r]
         self.rec.pen_up_contact = self.smear * self.dt
         if self.smear:
             import warnings
