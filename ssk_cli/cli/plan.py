@@ -47,9 +47,9 @@ def cover(
                                 help="drawing speed along the path, m/s, for the time estimate (simulate draws "
                                      "at the plan's speed unless told otherwise); default 0.05"),
     model_error: float = typer.Option(0.05, "--model-error", metavar="M",
-                                      help="the wall may lie anywhere within ±M of its model along its normals: "
-                                           "every pose, approach and retreat is verified for it; default 0.05 "
-                                           "(the paper's 5 cm); 0 = trust the model"),
+                                      help="the wall may lie anywhere within ±M metres of its model along its "
+                                           "normals: every pose, approach and retreat is verified for it; default "
+                                           "0.05 (the paper's 5 cm); 0 = trust the model"),
     pen_lift: Optional[float] = typer.Option(None, "--pen-lift", metavar="M",
                                              help="pen-up hop off the wall between runs, m (export and simulate "
                                                   "use it); default --model-error + 0.02"),

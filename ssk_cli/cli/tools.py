@@ -90,7 +90,8 @@ def export(
                                            "from the output's suffix; a plan without a suffix: a folder)"),
     from_run: Optional[int] = typer.Option(None, "--from-run", metavar="N",
                                            help="plans: start at row N of the plan's sequence (0-based), as "
-                                                "'ssk simulate --from-run N' does; times count from there"),
+                                                "'ssk simulate --from-run N' does; times count from there; "
+                                                "default: the whole plan"),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
