@@ -127,7 +127,7 @@ def ssk(tmp_path_factory) -> Ssk:
     A.save(empty_poses, d / "poses0.h5")
     plan = A.load(d / "plan.h5")
     A.save(plan.replace(poses=empty_poses, point_base=plan.point_base[:0], sequence=plan.sequence[:0],
-                        base_path=None), d / "plan0.h5")
+                        base_path=None, run_layer=None, run_travel=None), d / "plan0.h5")
     return run
 
 
