@@ -67,8 +67,11 @@ def test_export_plan_as_a_ros2_bag_and_from_a_run(tmp_path):
     run_ssk("export", GOLDEN / "plan.h5", "-o", folder, "--from-run", str(last), check=True)
     summary = json.loads((folder / "plan.json").read_text())
     assert summary["first_run"] == last and summary["execution_time"] < plan.estimated_time
-    rows = np.loadtxt(folder / f"base_{plan.sequence[last, 0]:02d}.csv", delimiter=",", skiprows=1, ndmin=2)
-    assert set(rows[:, -1].astype(int)) == {last}
+    import csv
+
+    with open(folder / f"base_{plan.sequence[last, 0]:02d}.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert {int(r["run"]) for r in rows} == {last}
     assert_one_line_error(run_ssk("export", GOLDEN / "plan.h5", "-o", tmp_path / "x", "--from-run", str(last + 1)),
                           "--from-run", f"0..{last}")
     assert_one_line_error(run_ssk("export", GOLDEN / "poses.h5", "-o", tmp_path / "p.csv", "--from-run", "0"),

@@ -34,11 +34,19 @@ def fresh(tmp_path):
 
 @pytest.fixture
 def legacy(tmp_path):
-    """``legacy(name)``: a copy of a golden artifact as stored (written before the digest)."""
+    """``legacy(name)``: a copy of a golden artifact as written before the digest: its digest
+    attributes (root and nested groups) removed, whether or not the golden file has them."""
+    import h5py
 
     def make(name: str) -> Path:
         out = tmp_path / ("legacy_" + name)
         shutil.copy(GOLDEN / name, out)
+        with h5py.File(out, "r+") as h5:
+            groups = [h5]
+            h5.visititems(lambda _, obj: groups.append(obj) if isinstance(obj, h5py.Group) else None)
+            for g in groups:
+                if A.DIGEST_ATTR in g.attrs:
+                    del g.attrs[A.DIGEST_ATTR]
         return out
 
     return make

@@ -74,7 +74,8 @@ def test_export_names_each_run_colour_and_the_pen_changes(poses):
     for j in range(len(plan.base_pose)):
         rows = list(csv.reader(io.StringIO(files[f"base_{j:02d}.csv"].decode())))
         assert rows[0][-2:] == ["layer", "color"]
-        point = np.array([int(r[8]) for r in rows[1:]])
+        at = rows[0].index("point")
+        point = np.array([int(r[at]) for r in rows[1:]])
         want = [COLOURS[k] for k in plan.poses.stroke_layer[plan.poses.stroke[point]]]
         assert [r[-1] for r in rows[1:]] == want
         js = json.loads(files[f"base_{j:02d}.json"])
