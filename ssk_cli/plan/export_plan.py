@@ -90,16 +90,6 @@ def _turn(yaw: float, positions: np.ndarray, quaternions: np.ndarray):
     return positions @ quat_to_matrix(turn).T, q
 
 
-def plan_motion(plan, first_run: int = 0):
-    """(motion, timeline) of ``plan`` from sequence row ``first_run``: the motion model with the
-    plan's pen lift and speed, joint moves timed from IK of the travel points."""
-    from ..robot.ik import robot_of_reach
-
-    motion = motion_mod.Motion().with_plan(plan)
-    q = motion_mod.travel_configs(plan, motion, first_run, seed=int(plan.seed), **robot_of_reach(plan.reach))
-    return motion, motion_mod.plan_timeline(plan, motion, q, first_run)
-
-
 def base_trajectory(plan, base: int, motion=None, timeline=None, first_run: int = 0) -> np.ndarray:
     """The rows (m, 12) a base's arm runs, in the base frame: BASE_COLUMNS but ``color``, runs
     from ``first_run`` in order, each framed by an approach and a retract point the pen lift off
@@ -107,7 +97,7 @@ def base_trajectory(plan, base: int, motion=None, timeline=None, first_run: int 
     model: the approach row when the pen leaves the hop point, pen-down rows at the drawing
     speed, the retract row when the lift ends."""
     if motion is None or timeline is None:
-        motion, timeline = plan_motion(plan, first_run)
+        motion, timeline = motion_mod.plan_motion(plan, first_run)
     poses = plan.poses
     run_layer = plan.runs_layer()
     parts = []
@@ -168,7 +158,7 @@ def export_plan(plan, fmt: str, first_run: int = 0) -> dict[str, bytes]:
     if fmt not in ("csv", "json", "dir"):
         raise UsageError(f"plan export to '{fmt}' is not supported: give a folder (-o DIR), or "
                          f"--format csv|json|rosbag")
-    motion, timeline = plan_motion(plan, first_run)
+    motion, timeline = motion_mod.plan_motion(plan, first_run)
     width = max(2, len(str(max(len(plan.base_pose) - 1, 0))))
     files: dict[str, bytes] = {}
     bases = []

@@ -135,11 +135,10 @@ def visit_joints(plan, j: int, positions: list, axes: list, options: dict) -> np
 def bag_messages(plan, first_run: int = 0) -> list:
     """[(time s, topic, msgtype, message)] of the bag, in time order."""
     from ..robot import ik
-    from .export_plan import plan_motion
 
     ts = _typestore()
     T = ts.types
-    motion, timeline = plan_motion(plan, first_run)
+    motion, timeline = motion_mod.plan_motion(plan, first_run)
     options = ik.robot_of_reach(plan.reach)
     names = list(ik.arm_chain(options["urdf"], options["pen_length"], options["tip"]).names)
     out = [(0.0, TOPIC_EVENTS, "std_msgs/msg/String", T["std_msgs/msg/String"](data=json.dumps(

@@ -349,3 +349,14 @@ def travel_configs(plan, m: Motion, first_run: int = 0, *, urdf=None, pen_length
             if ok:
                 out[key] = np.asarray(q, dtype=float)
     return out
+
+
+def plan_motion(plan, first_run: int = 0) -> tuple[Motion, Timeline]:
+    """(motion, timeline) of ``plan`` from sequence row ``first_run``: the default motion with
+    the plan's pen lift, drawing speed and pen-change time, joint moves timed from IK of the
+    travel points (the robot the plan's reach map was made for)."""
+    from ..robot.ik import robot_of_reach
+
+    motion = Motion().with_plan(plan)
+    q = travel_configs(plan, motion, first_run, seed=int(plan.seed), **robot_of_reach(plan.reach))
+    return motion, plan_timeline(plan, motion, q, first_run)
