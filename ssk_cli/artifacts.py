@@ -383,6 +383,11 @@ class Plan(Artifact):
     cover_size: int = attribute(int, default=0, doc="circles in the set cover of the universe (bases drawing nothing are not kept in base_pose)")
     greedy_size: int = attribute(int, default=0, doc="circles the greedy algorithm needed on the same candidates")
     cover_pose: np.ndarray = dataset(("C", 3), "f", optional=True, doc="(x, y, yaw) of every base pose of the set cover, drawing or not")
+    pen_lift: float = attribute(float, default=0.0, unit="m", doc="pen-up hop off the wall between runs (0 = a plan from before: 0.02)")
+    draw_speed: float = attribute(float, default=0.0, unit="m/s", doc="pen-down speed the estimated time assumes (0 = 0.05)")
+    run_travel: np.ndarray = dataset(("R",), "f", optional=True, unit="m",
+                                     doc="how far off the wall each run's pen-up travel points lie (>= pen_lift)")
+    model_error: float = attribute(float, default=0.0, unit="m", doc="poses, approaches and retreats were verified with the wall anywhere within this of its model along its normals")
     run_layer: np.ndarray = dataset(("R",), "i", optional=True, doc="layer (colour) each pen-down run of sequence draws")
     pen_changes: int = attribute(int, default=0, doc="colour switches along sequence (the first pen is not a change)")
     pen_change_time: float = attribute(float, default=0.0, unit="s", doc="time priced per pen change")

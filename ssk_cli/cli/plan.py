@@ -43,6 +43,16 @@ def cover(
     clearance: float = typer.Option(0.25, "--clearance", min=0.0, max=5.0, metavar="M",
                                     help="how far the base backs off from the wall before driving, m; "
                                          "default 0.25"),
+    speed: float = typer.Option(0.05, "--speed", metavar="M/S",
+                                help="drawing speed along the path, m/s, for the time estimate (simulate draws "
+                                     "at the plan's speed unless told otherwise); default 0.05"),
+    model_error: float = typer.Option(0.05, "--model-error", metavar="M",
+                                      help="the wall may lie anywhere within ±M metres of its model along its "
+                                           "normals: every pose, approach and retreat is verified for it; default "
+                                           "0.05 (the paper's 5 cm); 0 = trust the model"),
+    pen_lift: Optional[float] = typer.Option(None, "--pen-lift", metavar="M",
+                                             help="pen-up hop off the wall between runs, m (export and simulate "
+                                                  "use it); default --model-error + 0.02"),
     pen_change_time: float = typer.Option(60.0, "--pen-change-time", min=0.0, metavar="S",
                                           help="seconds an operator needs to change the pen, priced against "
                                                "base moves when choosing one visit per base (all its colours) "
@@ -79,7 +89,8 @@ def cover(
         reach_art, _ = cached_reach(z_range=(z_lo, z_hi))
     plan, report = plan_cover(poses_art, reach_art, solver=solver, universe=universe, candidates=candidates, seed=seed,
                       time_limit=time_limit, verify_ik=not no_ik, speed_fraction=speed_fraction,
-                      base_speed=base_speed, clearance=clearance, pen_change_time=pen_change_time)
+                      base_speed=base_speed, clearance=clearance, pen_change_time=pen_change_time, speed=speed,
+                      model_error=model_error, pen_lift=pen_lift)
     if solver == "ilp":
         proof = "optimal" if report.optimal else f"gap {plan.optimality_gap:.0%}, bound {plan.lower_bound}"
         cover_text = f"ilp cover {report.cover_size} ({proof}; greedy {report.greedy_size})"
@@ -94,9 +105,11 @@ def cover(
                if n_colours > 1 else "")
     summary = (f"{distinct} base pose{'s' * (distinct != 1)}{visits}, {cover_text}, covered {plan.covered_fraction:.0%}, "
                f"{reach_text}, {plan.seams} seam{'s' * (plan.seams != 1)}, pen-up {plan.pen_up_length_input:.2f} -> "
-               f"{plan.pen_up_length:.2f} m{colours}, about {plan.estimated_time / 60:.1f} min")
+               f"{plan.pen_up_length:.2f} m{colours}, margin ±{plan.model_error:.3f} m, pen lift {plan.pen_lift:.3f} m, "
+               f"about {plan.estimated_time / 60:.1f} min")
     finish(plan, output, summary, inputs=inputs,
            parameters=params(solver=solver, universe=universe, candidates=candidates, time_limit=time_limit,
                              verify_ik=not no_ik, speed_fraction=speed_fraction, base_speed=base_speed,
-                             clearance=clearance, reach=reach, pen_change_time=pen_change_time),
+                             clearance=clearance, reach=reach, pen_change_time=pen_change_time, speed=speed,
+                             model_error=model_error, pen_lift=plan.pen_lift),
            seed=seed, quiet=quiet, started=started)

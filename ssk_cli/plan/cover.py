@@ -29,7 +29,9 @@ import numpy as np
 from .. import artifacts as A
 from ..errors import EmptyInputError, ReachError, SskWarning, UsageError
 from . import order as order_mod
-from . import setcover, timing
+from . import margin as margin_mod
+from . import motion as motion_mod
+from . import setcover
 
 #: S′ points closer than this (m) in the floor plane are merged ...
 DEDUPE_GRID = 1e-3
@@ -42,8 +44,10 @@ EDGE_SPACING = 0.02
 FACING_DEG = 60.0
 #: the base backs off this far (m) from its drawing pose before driving to the next one
 BASE_CLEARANCE = 0.25
-#: pen lift (m) along the normal between runs (export and timing)
-PEN_LIFT = 0.02
+#: pen lift (m) along the normal between runs of a plan without a model-error margin
+PEN_LIFT = motion_mod.PEN_LIFT
+#: the default pen lift clears the model-error margin by this much (m)
+MARGIN_CLEARANCE = margin_mod.CLEARANCE
 #: seconds an operator needs to change the pen (``ssk cover --pen-change-time``)
 PEN_CHANGE_TIME = 60.0
 #: rounds of "reassign, else add bases" after IK failures
@@ -451,7 +455,7 @@ class CoverReport:
     added_bases: int = 0
     seams: int = 0
     ik_first_pass: float | None = None          # share of poses IK accepted in the first round
-    timing: dict = field(default_factory=dict)  # s by part ("pen_down", "pen_up", "base", "total")
+    timing: dict = field(default_factory=dict)  # s by kind of motion segment (plan/motion.py KINDS) and "total"
     time: float = 0.0                           # s, whole planner
 
     def __getitem__(self, key: str):
@@ -659,11 +663,13 @@ def _point_base(pieces: np.ndarray, n: int) -> np.ndarray:
 
 
 def assign_and_verify(poses: A.Poses, reach: A.Reach, universe: Universe, cover: Cover, *, candidates: int, rng,
-                      seed: int, facing_deg: float, solve, ik_options: dict) -> Assignment:
+                      seed: int, facing_deg: float, solve, ik_options: dict, refuse=None) -> Assignment:
     """Phase 3: split the strokes among the bases; with ``solve`` (an IK, or None) verify every
     pose from its base, drop the failures from that base and reassign, adding bases (Algorithm
     1 on the orphans) for poses no base draws, for at most MAX_REPAIR_ROUNDS rounds; then join
-    seams where a neighbouring base can draw one more pose."""
+    seams where a neighbouring base can draw one more pose. ``refuse(bases, point_base, bad)``
+    (plans with a model-error margin, :func:`margin.pose_refusal`) makes the error for poses no
+    base draws."""
     n = len(poses.position)
     bases, centres = cover.bases, cover.centres
     drawable, margin = coverage_of(poses, universe.pose_nxy, bases, centres, reach, facing_deg)
@@ -699,12 +705,17 @@ def assign_and_verify(poses: A.Poses, reach: A.Reach, universe: Universe, cover:
             first_pass = 1.0 - int((~ok).sum()) / n
         if ok.all():
             break
+    orphans = np.flatnonzero(~drawable.any(axis=1))
+    if orphans.size and refuse is not None:
+        raise refuse(bases, np.full(n, -1), orphans)
     _refuse_orphans(poses, drawable)
     pieces, seams = assign_strokes(ranges, drawable, margin)
     point_base = _point_base(pieces, n)
     mine = verified[np.arange(n), point_base]
     if solve is not None and not np.all(mine):
         bad = np.flatnonzero(~mine)
+        if refuse is not None:
+            raise refuse(bases, point_base, bad)
         raise ReachError(f"{bad.size} of {n} poses failed IK from every base that covers them (first at pose "
                          f"{bad[0]}); the reach map is optimistic for this wall: recompute it with a smaller "
                          f"--cone or a larger --safety")
@@ -772,7 +783,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
                candidates: int = 2000, seed: int = 0, time_limit: float = 60.0, verify_ik: bool = True,
                speed_fraction: float = 0.2, base_speed: float = 0.3, clearance: float = BASE_CLEARANCE,
                facing_deg: float = FACING_DEG, pen_change_time: float = PEN_CHANGE_TIME,
-               color_mode: str = "auto") -> tuple[A.Plan, CoverReport]:
+               color_mode: str = "auto", speed: float = 0.05, pen_lift: float | None = None,
+               model_error: float = 0.05) -> tuple[A.Plan, CoverReport]:
     """Plan the base poses that draw ``poses`` and split and order the drawing among them.
 
     poses : the drawing poses D′ (world, m) with their surface; reach : the arm's coverage map
@@ -782,93 +794,94 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     verify_ik : check every pose by IK from its base (pen along −normal)
     speed_fraction : share of the joint speed limits for the time estimate; base_speed : m/s
     clearance : m, how far the base backs off from the wall before driving
+    speed : drawing speed, m/s; pen_lift : m, the pen-up hop off the wall (default
+    ``model_error`` + 2 cm); model_error : m, the wall may lie anywhere within ±model_error of its
+    model along its normals: poses, approaches and retreats are verified for it (plan/margin.py)
     pen_change_time : s an operator needs to change the pen; color_mode : "auto" (the cheaper
     of base-major and colour-major, see :mod:`.colors`), "base-major" or "colour-major"
     Returns the plan and a :class:`CoverReport`. The phases: :func:`build_universe` →
     :func:`choose_cover` → :func:`assign_and_verify` → :func:`order_plan` → time
-    (:func:`plan_base_moves`, :func:`estimate_time`).
+    (:func:`plan_base_moves`, :func:`finish_motion`: the motion model of plan/motion.py).
     """
     import time as _time
 
     t0 = _time.perf_counter()
     check_cover_options(poses, reach, solver=solver, universe=universe, candidates=candidates,
                         speed_fraction=speed_fraction, base_speed=base_speed)
+    lift_asked, pen_lift = pen_lift, motion_options(speed, model_error, pen_lift)
     rng = np.random.default_rng(seed)
     report = CoverReport()
     space = build_universe(poses, reach, universe, report)
     cover = choose_cover(space, reach, solver=solver, candidates=candidates, rng=rng, time_limit=time_limit,
                          seed=seed, facing_deg=facing_deg, report=report)
-    solve = _ik_solver() if verify_ik else None
+    raw_solve = _ik_solver() if verify_ik else None
+    refuse = None
+    if verify_ik and (model_error > 0 or lift_asked is not None):
+        def refuse(bases, assigned, bad):
+            return margin_mod.pose_refusal(raw_solve, bases, assigned, poses.position, poses.normal, bad, model_error,
+                                           lift_asked, seed=seed, **_ik_options(reach))
     assignment = assign_and_verify(poses, reach, space, cover, candidates=candidates, rng=rng, seed=seed,
-                                   facing_deg=facing_deg, solve=solve,
-                                   ik_options=_ik_options(reach) if verify_ik else {})
+                                   facing_deg=facing_deg,
+                                   solve=margin_mod.margin_solver(raw_solve, model_error, pen_lift) if verify_ik else None,
+                                   ik_options=_ik_options(reach) if verify_ik else {}, refuse=refuse)
     ordering = order_plan(poses, assignment, space.wall_xy, pen_change_time=pen_change_time, color_mode=color_mode,
                           travel_time=lambda b: base_travel_time(b, space.wall_tree, reach.base_radius, clearance,
                                                                  base_speed))
     base_path = plan_base_moves(ordering.bases, space.wall_tree, reach.base_radius, clearance)
     pen_down = A.runs_length(ordering.sequence, poses.position, poses.stroke)
-    est = estimate_time(ordering.sequence, poses.position, base_path, assignment.q_of if verify_ik else None,
-                        ordering.base_order, speed_fraction, base_speed, pen_down, ordering.pen_up,
-                        reach.base_radius, pen_changes=ordering.pen_changes, pen_change_time=pen_change_time)
     report.base_poses, report.added_bases, report.seams = len(ordering.bases), assignment.added_bases, assignment.seams
-    report.ik_first_pass, report.timing = assignment.ik_first_pass, est
+    report.ik_first_pass = assignment.ik_first_pass
     result = cover.result
     plan = A.Plan(
         base_pose=ordering.bases, point_base=ordering.point_base, sequence=ordering.sequence, poses=poses,
         reach=reach, solver=solver, universe=universe, seed=int(seed), covered_fraction=float(cover.covered_fraction),
         reachable_fraction=assignment.reachable_fraction, pen_down_length=pen_down, pen_up_length=ordering.pen_up,
-        estimated_time=float(est["total"]), base_path=base_path, optimality_gap=float(result.gap),
+        estimated_time=0.0, base_path=base_path, optimality_gap=float(result.gap), pen_lift=float(pen_lift),
+        draw_speed=float(speed), model_error=float(model_error),
         lower_bound=int(result.lower_bound), seams=int(assignment.seams), pen_up_length_input=ordering.pen_up_input,
         cover_size=int(report.cover_size), greedy_size=int(report.greedy_size), cover_pose=cover.bases.copy(),
         run_layer=ordering.run_layer, pen_changes=int(ordering.pen_changes), pen_change_time=float(pen_change_time),
         color_mode=ordering.color_mode,
     )
+    report.timing = finish_motion(plan, motion_mod.Motion(joint_fraction=speed_fraction, base_speed=base_speed),
+                                  raw_solve, model_error, seed, _ik_options(reach))
     report.time = _time.perf_counter() - t0
     return plan.validate(), report
 
 
+def motion_options(speed: float, model_error: float, pen_lift: float | None) -> float:
+    """Check the drawing speed (m/s), model error (m) and pen lift (m, None = model_error +
+    MARGIN_CLEARANCE); return the pen lift. UsageError naming the option otherwise."""
+    if not (np.isfinite(speed) and 0 < speed <= 0.5):
+        raise UsageError(f"--speed must be a drawing speed in (0, 0.5] m/s, got {speed}")
+    if not (np.isfinite(model_error) and 0 <= model_error <= 0.5):
+        raise UsageError(f"--model-error must be a length in [0, 0.5] m, got {model_error}")
+    lift = model_error + MARGIN_CLEARANCE if pen_lift is None else float(pen_lift)
+    if not (np.isfinite(lift) and 0 < lift <= 0.5):
+        raise UsageError(f"--pen-lift must be a length in (0, 0.5] m, got {lift}")
+    if lift < model_error:
+        raise UsageError(f"--pen-lift {lift:g} m is below --model-error {model_error:g} m: a wall that much "
+                         f"closer would meet the pen between runs; use --pen-lift {model_error + MARGIN_CLEARANCE:g}")
+    return lift
+
+
+def finish_motion(plan: A.Plan, motion, solve, model_error: float, seed: int, ik_options: dict) -> dict:
+    """Phase 5: verify the plan's pen-up hops (when ``solve`` is given), set its per-run travel
+    heights and its ``estimated_time`` from the motion model; return the time by kind of segment (s)."""
+    motion = motion.with_plan(plan)
+    if solve is not None:
+        margin_mod.check_hops(plan, motion, solve, model_error, seed=seed, **ik_options)
+        plan.run_travel = margin_mod.travel_heights(plan, motion, solve, seed=seed, **ik_options)
+    timeline = motion_mod.plan_timeline(plan, motion, motion_mod.travel_configs(plan, motion, seed=seed,
+                                                                                **ik_options))
+    plan.estimated_time = timeline.total
+    return timeline.by_kind()
+
+
 def base_travel_time(bases: np.ndarray, wall_tree, base_radius: float, clearance: float, base_speed: float) -> float:
     """Seconds the base needs to drive through ``bases`` (V, 3) in order (:func:`plan_base_moves`,
-    turning no faster than lets its rim move at ``base_speed``); quiet about tight drives."""
-    from ..robot.model import BASE_YAW_VELOCITY
-
-    yaw_speed = min(float(BASE_YAW_VELOCITY), base_speed / max(base_radius, 1e-3))
+    its legs timed by the motion model at ``base_speed``); quiet about tight drives."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SskWarning)
         path = plan_base_moves(np.asarray(bases, dtype=float).reshape(-1, 3), wall_tree, base_radius, clearance)
-    return timing.base_path_time(path, base_speed, yaw_speed)
-
-
-def estimate_time(sequence, positions, base_path, q_of, base_order, fraction, base_speed,
-                  pen_down_length, pen_up_length, base_radius: float, *, pen_changes: int = 0,
-                  pen_change_time: float = 0.0) -> dict:
-    """Drawing time (s): joint-space pen-down steps and pen-up moves at ``fraction`` of the joint
-    speed limits, plus pen lifts and the base's drive (turning no faster than lets its rim,
-    ``base_radius`` m out, move at ``base_speed``) and ``pen_change_time`` s per pen change.
-    Without joint solutions (``q_of`` None) the pen moves at :func:`timing.nominal_tip_speed`.
-    Returns seconds by part and "total"."""
-    from ..robot.model import BASE_YAW_VELOCITY, JOINT_VELOCITY_LIMITS
-
-    limits, yaw_speed = np.asarray(JOINT_VELOCITY_LIMITS, dtype=float), float(BASE_YAW_VELOCITY)
-    yaw_speed = min(yaw_speed, base_speed / max(base_radius, 1e-3))
-    tip_speed = timing.nominal_tip_speed(limits, fraction)
-    down = up = 0.0
-    if q_of is None:
-        down = pen_down_length / tip_speed
-        up = pen_up_length / tip_speed
-    else:
-        last_q = None
-        last_base = None
-        for b, f, l, r in sequence:
-            old_b = int(base_order[b])
-            idx = np.arange(f, l + 1)[::-1] if r else np.arange(f, l + 1)
-            q = np.array([q_of[(old_b, int(i))] for i in idx])
-            down += float(timing.step_times(q, limits, fraction).sum())
-            if last_q is not None and last_base == b:
-                up += timing.move_time(last_q, q[0], limits, fraction)
-            last_q, last_base = q[-1], b
-    lifts = 2 * PEN_LIFT * len(sequence) / tip_speed
-    drive = timing.base_path_time(base_path, base_speed, yaw_speed)
-    changes = float(pen_changes) * float(pen_change_time)
-    return {"pen_down": down, "pen_up": up + lifts, "base": drive, "pen_change": changes,
-            "total": down + up + lifts + drive + changes}
+    return float(motion_mod.base_leg_times(path[:, :3], motion_mod.Motion(base_speed=base_speed)).sum())

@@ -3,8 +3,9 @@
 - :func:`export_poses`: one file, a row per pose in the world: x y z qx qy qz qw stroke.
 - :func:`export_plan`: a folder — per base pose ``base_00.csv`` / ``base_00.json``: the pen
   poses in **that base's frame** (origin on the floor under the base centre, x forward, z up)
-  in execution order, with pen flags (1 = drawing; 0 = approach/retract points ``PEN_LIFT``
-  off the wall along the normal before and after each run) and the colour of each run
+  in execution order, with their times (the motion model, :mod:`.motion`), pen flags (1 =
+  drawing; 0 = approach/retract points the plan's ``pen_lift`` off the wall along the normal
+  before and after each run) and the colour of each run
   (``layer``, ``color``); and ``plan.json``: the base poses (visits) in the world, their order,
   the base's waypoints, the operator's events (the first pen, every pen change: before which
   run, at which visit, from and to which colour) and the plan's figures.
@@ -19,10 +20,10 @@ import math
 import numpy as np
 
 from ..errors import UsageError
-from .cover import PEN_LIFT
+from . import motion as motion_mod
 
 POSE_COLUMNS = ["x", "y", "z", "qx", "qy", "qz", "qw", "stroke"]
-BASE_COLUMNS = ["x", "y", "z", "qx", "qy", "qz", "qw", "pen", "point", "run", "layer", "color"]
+BASE_COLUMNS = ["x", "y", "z", "qx", "qy", "qz", "qw", "time", "pen", "point", "run", "layer", "color"]
 #: the numeric columns of a base trajectory (``color`` is added as text)
 _BASE_NUMERIC = BASE_COLUMNS[:-1]
 
@@ -89,34 +90,40 @@ def _turn(yaw: float, positions: np.ndarray, quaternions: np.ndarray):
     return positions @ quat_to_matrix(turn).T, q
 
 
-def base_trajectory(plan, base: int, lift: float = PEN_LIFT) -> np.ndarray:
-    """The rows (m, 11) a base's arm runs, in the base frame: BASE_COLUMNS but ``color``, runs
-    in order, each framed by an approach and a retract point ``lift`` m off the wall along the
-    normal."""
+def base_trajectory(plan, base: int, motion=None, timeline=None, first_run: int = 0) -> np.ndarray:
+    """The rows (m, 12) a base's arm runs, in the base frame: BASE_COLUMNS but ``color``, runs
+    from ``first_run`` in order, each framed by an approach and a retract point the pen lift off
+    the wall along the normal; ``time`` (s from the start of the execution) from the motion
+    model: the approach row when the pen leaves the hop point, pen-down rows at the drawing
+    speed, the retract row when the lift ends."""
+    if motion is None or timeline is None:
+        motion, timeline = motion_mod.plan_motion(plan, first_run)
     poses = plan.poses
     run_layer = plan.runs_layer()
     parts = []
     for r, (b, first, last, rev) in enumerate(plan.sequence):
-        if b != base:
+        if b != base or r < first_run:
             continue
-        idx = np.arange(first, last + 1)
-        if rev:
-            idx = idx[::-1]
+        idx = motion_mod.run_points(plan.sequence[r])
         pos = poses.position[idx]
         quat = poses.quaternion[idx]
-        approach = poses.position[idx[0]] + lift * poses.normal[idx[0]]
-        retract = poses.position[idx[-1]] + lift * poses.normal[idx[-1]]
+        approach = pos[0] + motion.pen_lift * poses.normal[idx[0]]
+        retract = pos[-1] + motion.pen_lift * poses.normal[idx[-1]]
+        t_draw, _ = timeline.segment("draw", r)
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pos, axis=0), axis=1))])
+        t_lift, d_lift = timeline.segment("lift", r)
+        time = np.r_[timeline.segment("approach", r)[0], t_draw + s / motion.draw_speed, t_lift + d_lift]
         p = np.vstack([approach, pos, retract])
         q = np.vstack([quat[:1], quat, quat[-1:]])
         pen = np.r_[0, np.ones(len(idx)), 0]
         point = np.r_[idx[0], idx, idx[-1]]
-        parts.append((p, q, pen, point, np.full(len(p), r), np.full(len(p), run_layer[r])))
+        parts.append((p, q, time, pen, point, np.full(len(p), r), np.full(len(p), run_layer[r])))
     if not parts:
         return np.zeros((0, len(_BASE_NUMERIC)))
     p = np.vstack([x[0] for x in parts])
     q = np.vstack([x[1] for x in parts])
     pb, qb = world_to_base(plan.base_pose[base], p, q)
-    return np.column_stack([pb, qb] + [np.concatenate([x[k] for x in parts]) for k in (2, 3, 4, 5)])
+    return np.column_stack([pb, qb] + [np.concatenate([x[k] for x in parts]) for k in (2, 3, 4, 5, 6)])
 
 
 def pen_events(plan) -> list[dict]:
@@ -139,21 +146,28 @@ def pen_events(plan) -> list[dict]:
     return events
 
 
-def export_plan(plan, fmt: str) -> dict[str, bytes]:
+def export_plan(plan, fmt: str, first_run: int = 0) -> dict[str, bytes]:
     """A plan as a folder of files: ``base_NN.csv`` and/or ``base_NN.json`` per base pose
-    (fmt ``csv``, ``json``, or ``dir`` = both) and ``plan.json``."""
+    (fmt ``csv``, ``json``, or ``dir`` = both) and ``plan.json``; ``rosbag``: a ROS 2 bag
+    (:mod:`.export_ros`). ``first_run``: resume at that row of ``sequence`` (0-based)."""
     fmt = fmt.lower()
+    if fmt == "rosbag":
+        from .export_ros import export_rosbag
+
+        return export_rosbag(plan, first_run)
     if fmt not in ("csv", "json", "dir"):
-        raise UsageError(f"plan export to '{fmt}' is not supported: give a folder (-o DIR), or --format csv|json")
+        raise UsageError(f"plan export to '{fmt}' is not supported: give a folder (-o DIR), or "
+                         f"--format csv|json|rosbag")
+    motion, timeline = motion_mod.plan_motion(plan, first_run)
     width = max(2, len(str(max(len(plan.base_pose) - 1, 0))))
     files: dict[str, bytes] = {}
     bases = []
     for j, pose in enumerate(plan.base_pose):
         name = f"base_{j:0{width}d}"
-        table = base_trajectory(plan, j)
+        table = base_trajectory(plan, j, motion, timeline, first_run)
         colors = [plan.poses.layer_color[int(k)] for k in table[:, -1]] if len(table) else []
         entry = {"index": j, "x": float(pose[0]), "y": float(pose[1]), "yaw": float(pose[2]),
-                 "runs": int(np.sum(plan.sequence[:, 0] == j)), "points": int(np.sum(plan.point_base == j)),
+                 "runs": int(np.sum(plan.sequence[first_run:, 0] == j)), "points": int(np.sum(plan.point_base == j)),
                  "files": []}
         if fmt in ("csv", "dir"):
             files[f"{name}.csv"] = _csv(BASE_COLUMNS, table, 4, colors)
@@ -163,6 +177,7 @@ def export_plan(plan, fmt: str) -> dict[str, bytes]:
                 "base": j, "base_pose": [float(v) for v in pose], "frame": "base",
                 "frame_doc": "origin on the floor under the base centre, x forward, z up; metres; quaternion xyzw",
                 "pen_doc": "1 = pen on the wall (drawing), 0 = approach/retract off the wall",
+                "time_doc": "seconds from the start of the execution (motion model of ssk cover / simulate)",
                 "colors": sorted(set(colors)),
                 "columns": BASE_COLUMNS, "rows": [row + [c] for row, c in zip(_rows(table, 4), colors)]})
             entry["files"].append(f"{name}.json")
@@ -174,7 +189,8 @@ def export_plan(plan, fmt: str) -> dict[str, bytes]:
                       "rows": [] if plan.base_path is None else
                       [[round(float(a), 6), round(float(b), 6), round(float(c), 6), int(d)]
                        for a, b, c, d in plan.base_path]},
-        "pen_lift": PEN_LIFT, "solver": plan.solver, "universe": plan.universe, "seed": int(plan.seed),
+        "pen_lift": motion.pen_lift, "first_run": int(first_run), "execution_time": timeline.total,
+        "solver": plan.solver, "universe": plan.universe, "seed": int(plan.seed),
         "covered_fraction": float(plan.covered_fraction), "reachable_fraction": float(plan.reachable_fraction),
         "pen_down_length": float(plan.pen_down_length), "pen_up_length": float(plan.pen_up_length),
         "estimated_time": float(plan.estimated_time), "seams": int(plan.seams),

@@ -16,23 +16,16 @@ import numpy as np
 from .. import artifacts as A
 from .. import tolerances as T
 from ..errors import ReachError, SimulationError, UsageError
+from ..plan.motion import PEN_LIFT
 
 CONTROLLERS = ("impedance", "position")
-STANDOFF = 0.02            # pen-up clearance above the surface, metres
+STANDOFF = PEN_LIFT        # pen-up clearance above the surface of a plan without a pen_lift, metres
 DEFAULT_OFFSET = 0.08      # γz, metres: the virtual frame's depth beyond the modelled surface
-APPROACH_TIME = 0.8        # s, target from standoff to the modelled surface
-PRESS_TIME = 0.5           # s, target from the surface to γz beyond it
-DWELL_MAX = 1.5            # s, longest wait for contact before a stroke starts
-LIFT_TIME = 0.6            # s
-RETREAT = 0.06             # m beyond the standoff for pen-up joint moves
 WALL_MARGIN = 0.3          # m of wall kept around the drawing in the simulation
 PYBULLET_MAX_VERTICES = 131072
 PYBULLET_MAX_INDICES = 524288
 FORCE_TRACKING_TIME = 0.02 # s, time constant of the force-tracking integral term (tuned: 0.3 s left 0.8 N std on small curves)
 FORCE_TRACKING_REACH = 0.1 # m, how far beyond gamma_z the force tracking may move the target
-RETREAT_TIME = 0.5         # s
-TRAVEL_SPEED = 0.2         # m/s, peak of pen-up moves between runs
-BASE_SPEED = 0.3           # m/s and rad/s of the base between poses
 INK_SPACING = 5e-4         # metres between recorded ink points
 AXIAL_DAMPING = 60.0       # N s/m along the pen: damps the pen-on-wall contact mode
 CONTACT_GAP = 1e-3          # m: live contacts may sit this far apart (rigid contact margin)
@@ -201,8 +194,8 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     true_surface : the wall to draw on instead of the model; rate : Hz, physics and control;
     offset : m, γz of Eq. 7; progress : callable(fraction) or None; gains : overrides of
     :class:`ImpedanceGains` fields; check : IK-check every pose before simulating; clearance :
-    m, pen-up distance above the model (default STANDOFF + the wall's deviation from the model,
-    the error bound an operator would allow for); force_feedback : track the target force with an
+    m, pen-up distance above the model (default: the plan's ``pen_lift``; a plan without one gets
+    STANDOFF + the wall's deviation from the model); force_feedback : track the target force with an
     integral term on the measured contact force (beyond the paper's pure impedance; False = Eq. 7 alone).
     """
     from . import metrics as MX
@@ -241,10 +234,10 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     world = create_world(near.vertices, near.faces, near.vertex_normals, rate=rate, gui=gui, urdf=urdf)
     started = time.perf_counter()
     try:
-        standoff = STANDOFF + deviation if clearance is None else float(clearance)
+        mot = execution_motion(plan, speed=speed, offset=offset, clearance=clearance, deviation=deviation)
         impedance = ImpedanceGains(**{"k_axial": force / offset, "d_axial": AXIAL_DAMPING, **(gains or {})})
         rec, sim_time, steps = Execution(world, plan, controller=controller, force=force, speed=speed, offset=offset,
-                                         standoff=standoff, gains=impedance, force_feedback=force_feedback,
+                                         motion=mot, gains=impedance, force_feedback=force_feedback,
                                          progress=progress).run()
     finally:
         world.close()
@@ -256,6 +249,23 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
                        force_feedback=force_feedback and controller == "impedance")
 
 
+def execution_motion(plan: A.Plan, *, speed: float, offset: float, clearance: float | None = None,
+                     deviation: float = 0.0):
+    """The motion model (plan/motion.py) simulate executes: the plan's pen lift (``clearance``
+    overrides it; a plan without one gets STANDOFF + the wall's ``deviation``), the drawing
+    ``speed`` m/s and γz ``offset`` m."""
+    from dataclasses import replace
+
+    from ..plan.motion import Motion
+
+    lift = float(getattr(plan, "pen_lift", 0.0) or 0.0)
+    if clearance is not None:
+        lift = float(clearance)
+    elif lift <= 0:
+        lift = STANDOFF + deviation
+    return replace(Motion().with_plan(plan), pen_lift=lift, draw_speed=float(speed), offset=float(offset))
+
+
 class Execution:
     """One plan executed in a :class:`~ssk_cli.sim.world.World`: the simulated clock, the pen's
     contact state and the record of ink and force, with one method per kind of motion.
@@ -263,17 +273,23 @@ class Execution:
     pybullet is reached only through the world's methods (``step``, ``tip_contacts``,
     ``servo_arm``, ...) and the controllers. ``controller`` "impedance" or "position"; ``force``
     N; ``speed`` m/s along the path; ``offset`` m (γz of Eq. 7; the position servo presses only
-    force / contact stiffness); ``standoff`` m pen-up clearance; ``gains`` ImpedanceGains;
-    ``progress`` callable(fraction) or None.
+    force / contact stiffness); ``motion`` the motion model (plan/motion.py, :func:`execution_motion`)
+    whose durations every segment takes, its ``pen_lift`` the pen-up clearance; ``gains``
+    ImpedanceGains; ``progress`` callable(fraction) or None.
     """
 
     def __init__(self, world, plan: A.Plan, *, controller: str, force: float, speed: float, offset: float,
-                 standoff: float, gains, force_feedback: bool = True, progress=None):
+                 motion, gains, force_feedback: bool = True, progress=None):
         from .impedance import CartesianImpedance, JointTorquePD
         from .world import PEN_CONTACT_STIFFNESS
 
         self.world, self.plan, self.controller = world, plan, controller
-        self.force, self.speed, self.standoff, self.progress = force, speed, standoff, progress
+        from dataclasses import replace
+
+        self.force, self.speed, self.standoff, self.progress = force, speed, motion.pen_lift, progress
+        self.motion = motion
+        # the arm's own joint speed limits (a custom URDF's) at the model's share of them
+        self.arm_motion = replace(motion, joint_velocity=tuple(float(v) for v in world.velocity_limit))
         # a stiff servo presses only as deep as the pen's contact spring needs for the force on
         # the *model*: the best a position controller can be tuned to (the impedance offset,
         # centimetres, would drive the pen through the wall)
@@ -314,10 +330,12 @@ class Execution:
 
     # --- motions ---
     def joint_move(self, q_from: np.ndarray, q_to: np.ndarray) -> None:
-        """Min-jerk joint-space move (7,) → (7,) rad at half the velocity limits, then settle 0.2 s."""
+        """Min-jerk joint-space move (7,) → (7,) rad as long as the motion model says (every joint
+        at most its share of its speed limit), then settle."""
+        from ..plan.motion import joint_move_time
+
         dt = self.dt
-        dq = np.abs(q_to - q_from)
-        duration = max(0.4, float(np.max(1.875 * dq / (0.5 * self.world.velocity_limit))))
+        duration = joint_move_time(q_from, q_to, self.arm_motion)
         n = max(1, int(round(duration / dt)))
         s, ds = _min_jerk(n)
         tau = np.arange(1, n + 1) / n
@@ -328,7 +346,7 @@ class Execution:
         for k in range(n):
             self.jpd.step(q_from + s[k] * d, ds[k] / duration * d, dds[k] / duration ** 2 * d)
             self.step()
-        for _ in range(int(0.2 / dt)):
+        for _ in range(int(round(self.motion.settle_time / dt))):
             self.jpd.step(q_to, np.zeros(7), np.zeros(7))
             self.step()
         self.travelling = False
@@ -366,25 +384,28 @@ class Execution:
                 inked_steps += 1
 
     def dwell(self, x: np.ndarray, R: np.ndarray) -> None:
-        """Hold the pushed start target x (3,) until the pen force stays within 10 % of the target
-        for 0.2 s (at most DWELL_MAX)."""
+        """Hold the pushed start target x (3,) for the motion model's dwell time (a fixed time, so
+        the run takes the time the plan says)."""
         zero = np.zeros(3)
         impedance = self.controller == "impedance"
         if impedance:
             self.imp.start()
         else:
             self.world.servo_arm(_ik_step(self.world, x, R))
-        pressed, settle = 0, int(0.2 / self.dt)
-        for _ in range(int(DWELL_MAX / self.dt)):
+        for _ in range(max(1, int(round(self.motion.dwell_time / self.dt)))):
             if impedance:
                 self.imp.step(x, R, zero)
             self.step()
-            pressed = pressed + 1 if abs(self.contact_force - self.force) < 0.1 * self.force else 0
-            if pressed >= settle:
-                break
+
+    def pen_change(self) -> None:
+        """The operator swaps the pen, arm tucked: the clock advances by the motion model's
+        ``pen_change_time`` (nothing moves, so no physics is stepped)."""
+        self.t += self.motion.pen_change_time
 
     def drive_base(self, waypoints: np.ndarray) -> None:
-        """Position-control the base along waypoints (k, 3) at BASE_SPEED, arm held tucked."""
+        """Position-control the base along waypoints (k, 3), each leg as long as the motion model
+        says, arm held tucked."""
+        from ..plan.motion import base_leg_times
         from .world import TUCK, hold_base
 
         if len(waypoints) < 2:
@@ -392,31 +413,32 @@ class Execution:
         dt = self.dt
         self.jpd.start()
         zero = np.zeros(7)
-        for a, b in zip(waypoints[:-1], waypoints[1:]):
+        for a, b, duration in zip(waypoints[:-1], waypoints[1:], base_leg_times(waypoints, self.motion)):
             d = b - a
             d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
-            duration = max(0.5, 1.875 * max(np.hypot(d[0], d[1]), abs(d[2])) / BASE_SPEED)
             n = max(1, int(round(duration / dt)))
             s, _ = _min_jerk(n)
             for k in range(n):
                 hold_base(self.world, a + s[k] * d)
                 self.jpd.step(TUCK, zero, zero)
                 self.step()
-        for _ in range(int(0.5 / dt)):
+        for _ in range(int(round(self.motion.base_settle_time / dt))):
             self.jpd.step(TUCK, zero, zero)
             self.step()
 
     # --- the plan ---
     def approach(self, r: int, last) -> None:
         """Pen-up from the previous run's retreat point ``last`` (point, quaternion) or None to
-        the standoff above run ``r``'s first pose, via the retreat point above it."""
+        the standoff above run ``r``'s first pose, via its travel point (plan/motion.py)."""
+        from ..plan.motion import run_phase_times, run_travel, travel_time
+
         poses, w = self.plan.poses, self.world
         i = self.plan.run_points(r)[0]
         P, N, Q = poses.position[i], poses.normal[i], poses.quaternion[i]
         above = P + self.standoff * N
-        # pen-up moves between runs happen RETREAT further out, then straight in along the
-        # normal: a joint-space move close to a curved wall would brush it
-        far = above + RETREAT * N
+        # pen-up moves between runs happen at the travel point (motion.TRAVEL_HEIGHT off the wall
+        # at least), then straight in along the normal: a move close to a curved wall brushes it
+        far = above + (run_travel(self.plan, self.motion, r) - self.standoff) * N
         q_far, err = _ik_best(w, far, Q, (w.rest, w.arm_positions()))
         if err > 0.02:
             q_far, err = _ik_best(w, above, Q, (w.rest, w.arm_positions()))
@@ -424,48 +446,57 @@ class Execution:
         if err > 0.02:
             raise SimulationError(f"cannot place the pen above the start of run {r} (IK error "
                                   f"{err * 1000:.0f} mm); re-plan with 'ssk cover'")
-        if last is not None and self.controller == "impedance" and far is not above:
-            # between runs at one base: a straight Cartesian move at the retreat distance (the
+        if far is not above and np.allclose(far, above):
+            far = above
+        if last is not None and self.controller == "impedance":
+            # between runs at one base: a straight Cartesian move at the travel distance (the
             # arm keeps its posture; a joint-space move can swing the pen across a curved wall)
-            x, v, R = _travel(last[0], far, last[1], Q, self.dt)
+            x, v, R = _travel(last[0], far, last[1], Q, self.dt, travel_time(last[0], far, last[1], Q, self.motion))
             self.travelling = True
             self.track(x, v, R)
             self.travelling = False
         else:
             self.joint_move(w.arm_positions(), q_far)
         if far is not above:
-            x, v = _segment(far, above, RETREAT_TIME, self.dt)
+            descend = run_phase_times(self.motion, run_travel(self.plan, self.motion, r))["descend"]
+            x, v = _segment(far, above, descend, self.dt)
             self.track(x, v, _frames(Q, len(x)))
 
     def draw_run(self, r: int):
         """Approach the wall, press, draw run ``r`` and lift; returns (retreat point, quaternion)."""
+        from ..plan.motion import run_phase_times, run_travel
+
         dt, off, up = self.dt, self.offset, self.standoff
+        travel = run_travel(self.plan, self.motion, r)
+        phase = run_phase_times(self.motion, travel)
         idx = self.plan.run_points(r)
         P, N, Q = self.plan.poses.position[idx], self.plan.poses.normal[idx], self.plan.poses.quaternion[idx]
         # approach along the normal to the modelled surface, then push the target γz beyond
         # it (Eq. 7) with zero velocity feed-forward: the force ramps up instead of an impact
-        x, v = _segment(P[0] + up * N[0], P[0], APPROACH_TIME * max(1.0, up / STANDOFF) ** 0.5, dt)
+        x, v = _segment(P[0] + up * N[0], P[0], phase["approach"], dt)
         self.track(x, v, _frames(Q[0], len(x)))
-        x, _ = _segment(P[0], P[0] - off * N[0], PRESS_TIME, dt)
+        x, _ = _segment(P[0], P[0] - off * N[0], phase["press"], dt)
         self.track(x, np.zeros_like(x), _frames(Q[0], len(x)))
         self.dwell(P[0] - off * N[0], _frames(Q[0], 1)[0])
         x, v, R, s, _ = stroke_targets(P, N, Q, off, self.speed, dt)
         self.track(x, v, R, run=r, s=s)
         # lift along the normal
-        x, v = _segment(P[-1] - off * N[-1], P[-1] + up * N[-1], LIFT_TIME, dt)
+        x, v = _segment(P[-1] - off * N[-1], P[-1] + up * N[-1], phase["lift"], dt)
         self.track(x, v, _frames(Q[-1], len(x)))
-        x, v = _segment(P[-1] + up * N[-1], P[-1] + (up + RETREAT) * N[-1], RETREAT_TIME, dt)
-        self.track(x, v, _frames(Q[-1], len(x)))
+        if phase["retreat"] > 0:
+            x, v = _segment(P[-1] + up * N[-1], P[-1] + travel * N[-1], phase["retreat"], dt)
+            self.track(x, v, _frames(Q[-1], len(x)))
         self.done_length += float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum())
         if self.progress is not None:
             self.progress(min(1.0, self.done_length / self.total_length))
-        return P[-1] + (up + RETREAT) * N[-1], Q[-1]
+        return P[-1] + travel * N[-1], Q[-1]
 
     def run(self) -> tuple[_Record, float, int]:
         """Execute every base pose's runs; return (record, simulated time s, steps)."""
         from .world import TUCK, hold_base, reset_state
 
         moves = _base_moves(self.plan)
+        layers, layer = self.plan.runs_layer(), None
         for j, base in enumerate(self.plan.base_pose):
             rows = self.plan.runs_of_base(j)
             if not len(rows):
@@ -475,12 +506,19 @@ class Execution:
                 hold_base(self.world, base)
             else:
                 self.joint_move(self.world.arm_positions(), TUCK)
+                if layers[rows[0]] != layer:
+                    self.pen_change()
                 self.drive_base(moves[j])
             hold_base(self.world, base)
             last = None                                   # (far point, quaternion) after the last lift
             for r in rows:
+                if last is not None and layers[r] != layer:
+                    self.joint_move(self.world.arm_positions(), TUCK)
+                    self.pen_change()
+                    last = None                           # the next run starts from the tuck
                 self.approach(r, last)
                 last = self.draw_run(r)
+                layer = layers[r]
         self.rec.pen_up_contact = self.smear * self.dt
         if self.smear:
             import warnings
@@ -499,15 +537,12 @@ def _frames(q: np.ndarray, n: int) -> np.ndarray:
     return np.broadcast_to(quat_to_matrix(q), (n, 3, 3))
 
 
-def _travel(a: np.ndarray, b: np.ndarray, qa: np.ndarray, qb: np.ndarray, dt: float, speed: float = TRAVEL_SPEED):
-    """Min-jerk straight move a → b (m) with the pen frame turning from qa to qb (normalised
-    linear interpolation): positions (n, 3), velocities (n, 3), frames (n, 3, 3)."""
+def _travel(a: np.ndarray, b: np.ndarray, qa: np.ndarray, qb: np.ndarray, dt: float, duration: float):
+    """Min-jerk straight move a → b (m) in ``duration`` s with the pen frame turning from qa to
+    qb (normalised linear interpolation): positions (n, 3), velocities (n, 3), frames (n, 3, 3)."""
     from ..geometry import quat_to_matrix
 
-    dist = float(np.linalg.norm(b - a))
     qb = qb if float(np.dot(qa, qb)) >= 0 else -qb
-    angle = 2 * np.arccos(min(1.0, abs(float(np.dot(qa, qb)) / (np.linalg.norm(qa) * np.linalg.norm(qb)))))
-    duration = max(0.5, 1.875 * dist / speed, 1.875 * angle / 0.5)
     x, v = _segment(a, b, duration, dt)
     s, _ = _min_jerk(len(x))
     return x, v, quat_to_matrix(qa + s[:, None] * (qb - qa))
