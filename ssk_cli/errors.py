@@ -39,6 +39,10 @@ class SimulationError(SskError):
     """The physics simulation could not carry out the plan."""
 
 
+class LocalizationError(SskError):
+    """A scan cannot fix the base's pose: it misses the wall or matches many poses equally."""
+
+
 class SskWarning(UserWarning):
     """Something the user should know that does not stop the stage (skipped <text>, dropped
     components). Issue with ``warnings.warn(msg, SskWarning)``; the CLI prints

@@ -24,3 +24,11 @@ PEN_LENGTH = 0.12                      # flange to pen tip, metres
 
 # --- simulation -------------------------------------------------------------------------
 PEN_FORCE = 2.5                        # newtons, paper VII-A
+
+# --- re-localisation (sim/localize) ------------------------------------------------------
+SCAN_NOISE = 1e-3                      # m, std of a simulated range reading (industrial 3-D laser)
+LOCALIZE_MIN_POINTS = 200              # scan points on the wall model below which it is refused
+LOCALIZE_OBSERVABLE = 0.05             # RMS normal component of a unit motion a constrained direction must show
+LOCALIZE_MAX_CORRECTION = (0.3, 0.35)  # m, rad: a match farther than this from odometry is refused
+LOCALIZE_FLOOR_BAND = 0.05             # m: scan points below this height are the floor (drop them)
+SEAM_WINDOW = 0.01                     # m of path on each side of a split the seam error averages over

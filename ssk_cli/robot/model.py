@@ -81,6 +81,12 @@ PEN_RADIUS = 0.005
 PEN_MASS = 0.02
 TIP_RADIUS = 0.003                    # m, collision sphere; its front point is the pen tip
 
+# the wall scanner (re-localisation, sim/localize): a 3-D laser scanner on a mast behind the arm
+SENSOR_POSE = (-0.30, 0.0, 1.60, 0.0, 0.35, 0.0)   # x, y, z m, roll, pitch, yaw rad in the base frame (pitch > 0 looks down)
+SENSOR_FOV_DEG = (90.0, 60.0)         # horizontal, vertical field of view
+SENSOR_RAYS = (180, 120)              # readings across, up
+SENSOR_RANGE = (0.2, 6.0)             # m, nearest and farthest reading
+
 #: a comfortable drawing posture: pen horizontal, pointing forward (+x), tip near (0.80, 0, 1.00) m
 REST_POSTURE: np.ndarray = np.array([0.0, 0.764, 0.0, -1.613, 0.0, -0.806, 0.0])
 #: arm folded back for base moves: pen horizontal and forward, tip about 0.42 m ahead of the

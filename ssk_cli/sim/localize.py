@@ -1,0 +1,357 @@
+"""Re-localising the base against the wall model: a simulated depth scan and its registration.
+
+A base stops a few centimetres and a degree or two from where it was sent. A scanner on the
+robot sees the wall; registering that scan to the wall model gives the base's true pose, from
+which each visit's arm targets are re-expressed. The registration is point-to-plane ICP
+(Gauss-Newton) in the base's own three degrees of freedom (x, y, yaw; the floor fixes the rest),
+matched to the closest face of the model mesh through a scipy cKDTree of its vertices: the
+model is the plan's triangulated wall, so the closest face is exact where a fitted plane per
+vertex would bias a curved wall, and three unknowns need no general 6-DoF library (open3d is
+not a dependency). What the scan constrains is read from the normal equations: a direction
+whose motion barely changes the residuals (sliding along a plane) is *unconstrained*; the
+registration moves the pose only in the constrained directions, keeps odometry's value in the
+others and says so. A scan that misses the wall, or fixes only one direction, is refused.
+
+Frames: the sensor frame is x forward, y left, z up; its pose in the base frame is (x, y, z,
+roll, pitch, yaw) with R = Rz(yaw) Ry(pitch) Rx(roll), so a positive pitch looks down.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import tolerances as T
+from ..errors import LocalizationError, SimulationError
+from ..robot import model as M
+
+SCAN_BATCH = 8192                  # rays per pybullet rayTestBatch call
+MAX_ITERATIONS = 40
+FIRST_GATE = 0.3                   # m, correspondence distance accepted in the first iterations
+MIN_GATE = 0.004                   # m, the gate never closes below this (a few noise sigmas)
+PYBULLET_MAX_VERTICES = 131072
+MAX_POINTS = 6000                  # readings registered (an even stride through a larger scan)
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """A depth scanner: its mount ``pose`` (x, y, z m, roll, pitch, yaw rad) in the base frame,
+    field of view (deg), rays across and up, range (m) and the std of a reading (m)."""
+
+    pose: tuple = M.SENSOR_POSE
+    fov_deg: tuple = M.SENSOR_FOV_DEG
+    rays: tuple = M.SENSOR_RAYS
+    range: tuple = M.SENSOR_RANGE
+    noise: float = T.SCAN_NOISE
+
+
+@dataclass
+class Localization:
+    """The result of registering one scan: ``pose`` (3,) = (x, y, yaw) of the base in the world,
+    ``prior`` (3,) the pose it started from (odometry), ``residual_rms`` m over ``inliers`` of
+    ``points`` scan points, ``observability`` (3,) the RMS normal component of a unit motion along
+    each eigen-direction ``directions`` (3, 3) (columns, in (x, y, yaw·L) with L = ``lever`` m),
+    ``constrained`` (3,) bool per direction, ``time`` s, ``iterations``."""
+
+    pose: np.ndarray
+    prior: np.ndarray
+    residual_rms: float
+    points: int
+    inliers: int
+    observability: np.ndarray
+    directions: np.ndarray
+    constrained: np.ndarray
+    lever: float
+    time: float = 0.0
+    iterations: int = 0
+    notes: list = field(default_factory=list)
+
+    @property
+    def unconstrained(self) -> list[np.ndarray]:
+        """The directions (3,) in (x m, y m, yaw rad) the scan does not fix (each unit in (x, y, yaw·L))."""
+        scale = np.array([1.0, 1.0, 1.0 / self.lever])
+        return [self.directions[:, k] * scale for k in range(3) if not self.constrained[k]]
+
+    def describe_unconstrained(self) -> str:
+        """Human words for the unconstrained directions, e.g. 'sliding along (0.00, 1.00) m'."""
+        words = []
+        for d in self.unconstrained:
+            if np.hypot(d[0], d[1]) >= abs(d[2]) * self.lever:
+                words.append(f"sliding along ({d[0]:+.2f}, {d[1]:+.2f})")
+            else:
+                words.append("turning about the base")
+        return ", ".join(words)
+
+    def as_dict(self) -> dict:
+        return {"pose": [float(v) for v in self.pose], "prior": [float(v) for v in self.prior],
+                "correction": [float(v) for v in self.pose - self.prior],
+                "residual_rms": float(self.residual_rms), "points": int(self.points), "inliers": int(self.inliers),
+                "observability": [float(v) for v in self.observability],
+                "constrained_dof": int(np.count_nonzero(self.constrained)),
+                "unconstrained": [[float(v) for v in d] for d in self.unconstrained],
+                "time": float(self.time), "iterations": int(self.iterations)}
+
+
+# ----------------------------------------------------------------------------------------
+# frames
+def pose_matrix(pose) -> np.ndarray:
+    """4×4 transform of (x, y, z, roll, pitch, yaw) (m, rad), R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    x, y, z, r, p, w = (float(v) for v in pose)
+    cr, sr, cp, sp, cw, sw = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(w), np.sin(w)
+    out = np.eye(4)
+    out[:3, :3] = [[cw * cp, cw * sp * sr - sw * cr, cw * sp * cr + sw * sr],
+                   [sw * cp, sw * sp * sr + cw * cr, sw * sp * cr - cw * sr],
+                   [-sp, cp * sr, cp * cr]]
+    out[:3, 3] = (x, y, z)
+    return out
+
+
+def base_matrix(base_pose) -> np.ndarray:
+    """4×4 transform of a planar base pose (x, y, yaw) (m, rad)."""
+    x, y, yaw = (float(v) for v in base_pose)
+    return pose_matrix((x, y, 0.0, 0.0, 0.0, yaw))
+
+
+def ray_directions(sensor: Sensor) -> np.ndarray:
+    """Unit ray directions (rows·cols, 3) in the sensor frame, row-major from the bottom-left."""
+    cols, rows = (int(v) for v in sensor.rays)
+    h, v = np.radians(sensor.fov_deg[0]) / 2, np.radians(sensor.fov_deg[1]) / 2
+    az, el = np.meshgrid(np.linspace(h, -h, cols), np.linspace(-v, v, rows))
+    return np.column_stack([(np.cos(el) * np.cos(az)).ravel(), (np.cos(el) * np.sin(az)).ravel(),
+                            np.sin(el).ravel()])
+
+
+# ----------------------------------------------------------------------------------------
+# the simulated scan
+class Scanner:
+    """Ray casts against a wall mesh (V, 3) m, faces (F, 3), and the floor z = 0, in a private
+    pybullet client (pybullet's rayTestBatch: C++ BVH, about 20k rays in tens of milliseconds).
+    Use as a context manager or call :meth:`close`."""
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray, *, floor: bool = True):
+        from .world import import_pybullet
+
+        p = import_pybullet()
+        vertices, faces = np.asarray(vertices, float), np.asarray(faces, np.int64)
+        if len(vertices) > PYBULLET_MAX_VERTICES:
+            raise SimulationError(f"the wall has {len(vertices):,} vertices, more than the scanner's pybullet mesh "
+                                  f"holds ({PYBULLET_MAX_VERTICES:,}); make the surface coarser, e.g. "
+                                  f"'ssk surface SCAN --voxel 0.01'")
+        self.p = p
+        self.client = p.connect(p.DIRECT)
+        shape = p.createCollisionShape(p.GEOM_MESH, vertices=vertices.tolist(), indices=faces.ravel().tolist(),
+                                       flags=p.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=self.client)
+        self.wall = p.createMultiBody(0, shape, physicsClientId=self.client)
+        if floor:
+            plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=self.client)
+            p.createMultiBody(0, plane, physicsClientId=self.client)
+
+    def cast(self, origin: np.ndarray, directions: np.ndarray, max_range: float) -> np.ndarray:
+        """Distances (n,) m along unit ``directions`` (n, 3) from ``origin`` (3,) to the first hit, NaN for none."""
+        origin = np.asarray(origin, float)
+        ends = origin + max_range * np.asarray(directions, float)
+        out = np.full(len(ends), np.nan)
+        for a in range(0, len(ends), SCAN_BATCH):
+            chunk = ends[a:a + SCAN_BATCH]
+            hits = self.p.rayTestBatch([origin.tolist()] * len(chunk), chunk.tolist(), numThreads=1,
+                                       physicsClientId=self.client)
+            frac = np.array([h[2] if h[0] >= 0 else np.nan for h in hits])
+            out[a:a + len(chunk)] = frac * max_range
+        return out
+
+    def scan(self, base_pose, sensor: Sensor, rng: np.random.Generator) -> np.ndarray:
+        """A noisy scan (m, 3) in the sensor frame from the sensor mounted on a base at (x, y, yaw):
+        first hits within the sensor's range, each reading off by N(0, noise²) along its ray."""
+        world = base_matrix(base_pose) @ pose_matrix(sensor.pose)
+        local = ray_directions(sensor)
+        d = self.cast(world[:3, 3], local @ world[:3, :3].T, float(sensor.range[1]))
+        keep = np.isfinite(d) & (d >= sensor.range[0])
+        d = d[keep] + rng.normal(0.0, float(sensor.noise), int(keep.sum()))
+        return local[keep] * d[:, None]
+
+    def close(self) -> None:
+        if self.p.isConnected(self.client):
+            self.p.disconnect(self.client)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+# ----------------------------------------------------------------------------------------
+# the model and point-to-plane matching
+class WallModel:
+    """The wall mesh prepared for closest-face queries: vertices (V, 3), faces (F, 3)."""
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray):
+        from scipy.spatial import cKDTree
+
+        from ..geometry import face_normals
+
+        self.vertices = np.asarray(vertices, float)
+        self.faces = np.asarray(faces, np.int64)
+        self.normals = face_normals(self.vertices, self.faces)
+        self.tree = cKDTree(self.vertices)
+        # faces around each vertex, padded with -1: (V, k)
+        flat = self.faces.ravel()
+        owner = np.repeat(np.arange(len(self.faces)), 3)
+        order = np.argsort(flat, kind="stable")
+        flat, owner = flat[order], owner[order]
+        counts = np.bincount(flat, minlength=len(self.vertices))
+        start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        slot = np.arange(len(flat)) - start[flat]
+        self.around = np.full((len(self.vertices), max(int(counts.max()), 1)), -1, np.int64)
+        self.around[flat, slot] = owner
+        edges = np.linalg.norm(self.vertices[self.faces[:, 1]] - self.vertices[self.faces[:, 0]], axis=1)
+        self.edge = float(np.median(edges)) if len(edges) else 0.0
+
+    def match(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For points (n, 3): signed distance (n,) m to the plane of the closest face among those
+        around the nearest vertex, that face's unit normal (n, 3), and the distance to the nearest
+        vertex (n,) m (large where the point lies beyond the model)."""
+        near_d, near = self.tree.query(points)
+        cand = self.around[near]                                    # (n, k)
+        valid = cand >= 0
+        f = np.where(valid, cand, 0)
+        a, b, c = (self.vertices[self.faces[f, i]] for i in range(3))  # (n, k, 3)
+        n = self.normals[f]
+        rel = points[:, None, :] - a
+        dist = np.einsum("nkd,nkd->nk", rel, n)
+        foot = rel - dist[..., None] * n
+        e1, e2 = b - a, c - a
+        d11, d12, d22 = (np.einsum("nkd,nkd->nk", u, w) for u, w in ((e1, e1), (e1, e2), (e2, e2)))
+        p1, p2 = np.einsum("nkd,nkd->nk", foot, e1), np.einsum("nkd,nkd->nk", foot, e2)
+        det = np.where(np.abs(d11 * d22 - d12 ** 2) > 0, d11 * d22 - d12 ** 2, 1.0)
+        w1, w2 = (d22 * p1 - d12 * p2) / det, (d11 * p2 - d12 * p1) / det
+        inside = np.minimum(np.minimum(w1, w2), 1.0 - w1 - w2)     # >= 0 inside the triangle
+        score = np.where(valid, np.where(inside >= -1e-9, -np.abs(dist), inside - 1.0), -np.inf)
+        best = np.argmax(score, axis=1)
+        rows = np.arange(len(points))
+        return dist[rows, best], n[rows, best], near_d
+
+
+def _observability(J: np.ndarray, lever: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Eigen-analysis of the normal equations of residual Jacobian J (n, 3) in (x, y, yaw):
+    returns the RMS normal component of a unit motion per direction (3,), the directions (3, 3)
+    as columns in (x, y, yaw·lever), and which are constrained (3,) bool."""
+    S = np.diag([1.0, 1.0, 1.0 / lever])
+    Js = J @ S
+    lam, vec = np.linalg.eigh(Js.T @ Js / max(len(J), 1))
+    rms = np.sqrt(np.clip(lam, 0.0, None))
+    return rms, vec, rms >= T.LOCALIZE_OBSERVABLE
+
+
+def _points_in_base(points_sensor: np.ndarray, sensor_pose) -> np.ndarray:
+    """Scan points (n, 3) from the sensor frame into the base frame, floor readings dropped."""
+    X = pose_matrix(sensor_pose)
+    q = np.asarray(points_sensor, float).reshape(-1, 3) @ X[:3, :3].T + X[:3, 3]
+    q = q[np.all(np.isfinite(q), axis=1) & (q[:, 2] > T.LOCALIZE_FLOOR_BAND)]
+    return q[::max(1, int(np.ceil(len(q) / MAX_POINTS)))]
+
+
+def _to_world(q: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    return np.column_stack([pose[0] + c * q[:, 0] - s * q[:, 1], pose[1] + s * q[:, 0] + c * q[:, 1], q[:, 2]])
+
+
+def _jacobian(p: np.ndarray, n: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """d residual / d (x, y, yaw) (n, 3) of point-to-plane residuals at world points p with normals n."""
+    return np.column_stack([n[:, 0], n[:, 1], n[:, 1] * (p[:, 0] - pose[0]) - n[:, 0] * (p[:, 1] - pose[1])])
+
+
+def register(points_sensor: np.ndarray, model: WallModel, prior, sensor_pose=M.SENSOR_POSE) -> Localization:
+    """The base pose (x, y, yaw) that lays scan ``points_sensor`` (n, 3) m (sensor frame) onto
+    ``model``, starting from odometry's ``prior`` (3,). Point-to-plane Gauss-Newton, trimmed by a
+    gate that starts at FIRST_GATE and closes to 3.5 robust sigmas; steps only along the
+    constrained eigen-directions (see :class:`Localization`).
+
+    Raises LocalizationError when fewer than LOCALIZE_MIN_POINTS points lie on the model, when
+    the scan constrains fewer than two directions, or when the match lies farther from the
+    prior than LOCALIZE_MAX_CORRECTION."""
+    started = time.perf_counter()
+    prior = np.asarray(prior, float).copy()
+    q = _points_in_base(points_sensor, sensor_pose)
+    n_points = len(q)            # after the floor is dropped and a large scan thinned to MAX_POINTS
+    if n_points < T.LOCALIZE_MIN_POINTS:
+        raise LocalizationError(f"the scan has {n_points} readings above the floor (at least "
+                                f"{T.LOCALIZE_MIN_POINTS} are needed): the sensor does not see the wall; check "
+                                "the sensor pose (--sensor-pose) and that the wall is in its field of view")
+    pose, gate, iterations = prior.copy(), FIRST_GATE, 0
+    lever = 1.0
+    for iterations in range(1, MAX_ITERATIONS + 1):
+        p = _to_world(q, pose)
+        r, n, near = model.match(p)
+        use = (np.abs(r) < gate) & (near < gate + 2 * model.edge)
+        if use.sum() < T.LOCALIZE_MIN_POINTS:
+            raise LocalizationError(f"only {int(use.sum())} of {n_points} scan readings lie on the wall model near "
+                                    "the planned base pose: the scan does not show this wall, or the base is "
+                                    "far from its plan; check the scan, the plan and --base")
+        J = _jacobian(p[use], n[use], pose)
+        lever = float(np.sqrt(np.mean(np.sum((p[use, :2] - pose[:2]) ** 2, axis=1)))) or 1.0
+        rms, vec, ok = _observability(J, lever)
+        # Gauss-Newton step in (x, y, yaw·lever), restricted to the constrained directions
+        S = np.diag([1.0, 1.0, 1.0 / lever])
+        g = vec.T @ (S @ J.T @ r[use]) / len(J)
+        lam = rms ** 2
+        step = S @ vec @ np.where(ok, -g / np.where(ok, lam, 1.0), 0.0)
+        pose += step
+        robust = 1.4826 * float(np.median(np.abs(r[use] - np.median(r[use]))))
+        if iterations >= 3:
+            gate = max(MIN_GATE, 3.5 * robust, min(gate, 3.5 * robust + 0.5 * np.hypot(*step[:2])))
+        if np.hypot(step[0], step[1]) < 1e-7 and abs(step[2]) * lever < 1e-7 and iterations >= 4:
+            break
+    p = _to_world(q, pose)
+    r, n, near = model.match(p)
+    use = (np.abs(r) < gate) & (near < gate + 2 * model.edge)
+    rms, vec, ok = _observability(_jacobian(p[use], n[use], pose), lever)
+    result = Localization(pose=pose, prior=prior, residual_rms=float(np.sqrt(np.mean(r[use] ** 2))),
+                          points=n_points, inliers=int(use.sum()), observability=rms, directions=vec,
+                          constrained=ok, lever=lever, time=time.perf_counter() - started, iterations=iterations)
+    _check(result)
+    return result
+
+
+def _check(loc: Localization) -> None:
+    """Refuse a registration that fixes fewer than two directions or strays from the prior."""
+    if np.count_nonzero(loc.constrained) < 2:
+        raise LocalizationError(f"the scan fixes only {np.count_nonzero(loc.constrained)} of the base's 3 degrees of "
+                                f"freedom ({loc.describe_unconstrained()} leave the residual unchanged): it matches "
+                                "many base poses equally, like a featureless plane seen edge-on; scan a part of "
+                                "the wall with curvature or its edges in view")
+    d = loc.pose - loc.prior
+    d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
+    max_xy, max_yaw = T.LOCALIZE_MAX_CORRECTION
+    if np.hypot(d[0], d[1]) > max_xy or abs(d[2]) > max_yaw:
+        raise LocalizationError(f"the scan matches the wall {np.hypot(d[0], d[1]):.2f} m and "
+                                f"{np.degrees(d[2]):.1f} deg from the planned base pose (more than {max_xy} m / "
+                                f"{np.degrees(max_yaw):.0f} deg): a wrong match or a wrong --base; check the scan")
+
+
+# ----------------------------------------------------------------------------------------
+# base error and the correction of a visit's targets
+def draw_base_errors(visits: int, sigma_xy: float, sigma_yaw_deg: float, seed: int) -> np.ndarray:
+    """Odometry errors (visits, 3) = (dx m, dy m, dyaw rad), independent normal per visit, from ``seed``."""
+    rng = np.random.default_rng([int(seed), 16])
+    out = np.zeros((visits, 3))
+    out[:, :2] = rng.normal(0.0, float(sigma_xy), (visits, 2))
+    out[:, 2] = np.radians(rng.normal(0.0, float(sigma_yaw_deg), visits))
+    return out
+
+
+def correction(true_pose, believed_pose) -> np.ndarray:
+    """4×4 world transform T(true)·T(believed)⁻¹: where a target the robot computes from where it
+    believes it is ends up in the world when it really stands at ``true_pose``."""
+    return base_matrix(true_pose) @ np.linalg.inv(base_matrix(believed_pose))
+
+
+def move_poses(C: np.ndarray, position: np.ndarray, normal: np.ndarray, quaternion: np.ndarray):
+    """Positions (n, 3), normals (n, 3) and pen quaternions (n, 4) moved by the 4×4 rigid transform C."""
+    from ..geometry import matrix_to_quat, quat_multiply
+
+    R = C[:3, :3]
+    q = matrix_to_quat(R)
+    return position @ R.T + C[:3, 3], normal @ R.T, quat_multiply(q, quaternion)
