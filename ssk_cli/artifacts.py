@@ -440,6 +440,19 @@ class Run(Artifact):
     steps_per_second: float = attribute(float, default=0.0)
     real_time_factor: float = attribute(float, default=0.0)
     seed: int = attribute(int, default=0)
+    seam_error_max: float = attribute(float, default=0.0, unit="m",
+                                      doc="worst misalignment of a stroke's two inked halves where it is split "
+                                          "between base poses (step across the path and change of the gap along "
+                                          "it, on the true wall); 0 without seams")
+    base_error_xy: float = attribute(float, default=0.0, unit="m", doc="std of the simulated odometry error of each base visit, x and y")
+    base_error_yaw: float = attribute(float, default=0.0, unit="deg", doc="std of the simulated odometry error of each base visit, yaw")
+    localized: bool = attribute(bool, default=False, doc="each visit's base pose was re-registered from a simulated wall scan")
+    localize_residual_max: float = attribute(float, default=0.0, unit="m", doc="worst RMS scan-to-model residual of a visit's registration")
+    localize_time_max: float = attribute(float, default=0.0, unit="s", doc="longest registration of one visit")
+    localize_unconstrained: int = attribute(int, default=0, doc="visits whose scan left a direction of the base pose unconstrained (kept from odometry)")
+    seam_errors: np.ndarray = dataset(("S",), "f", optional=True, unit="m", doc="misalignment of each seam")
+    base_true: np.ndarray = dataset(("J", 3), "f", optional=True, doc="where the base really stood at each visit (x m, y m, yaw rad)")
+    base_believed: np.ndarray = dataset(("J", 3), "f", optional=True, doc="where the robot believed it stood (odometry, or the registration)")
     force_trace: np.ndarray = dataset(("T", 3), "f", optional=True,
                                       doc="(time s, force N, in contact 0/1) at every control step while pen down")
     ink_error: np.ndarray = dataset(("M",), "f", optional=True, unit="m", doc="distance of each ink point to the path")

@@ -271,3 +271,20 @@ def surface_deviation_experiment(amplitude: float = 0.05, *, seed: int = 0, cell
     lines = [l * (width / 1.0) - width / 2 for l in grid_polylines(cells)]
     plan = single_base_plan(poses_on(wall, lines))
     return simulate(plan, perturb=amplitude, seed=seed, controller=controller, **simulate_options)
+
+
+def split_plan(poses: A.Poses, bases, split_x: float = 0.0) -> A.Plan:
+    """A plan drawing each stroke of ``poses`` from two base visits ``bases`` ((x, y, yaw), (x, y, yaw)):
+    a stroke's poses with world x below ``split_x`` from the first, the rest from the second, so a
+    stroke crossing x = split_x has a seam there. Runs in stroke order, first visit's runs first."""
+    rows = []
+    point_base = (poses.position[:, 0] >= split_x).astype(np.int64)
+    for j in (0, 1):
+        for s in np.unique(poses.stroke):
+            idx = np.flatnonzero((poses.stroke == s) & (point_base == j))
+            if len(idx):
+                rows.append((j, idx[0], idx[-1], 0))
+    plan = single_base_plan(poses)
+    return A.Plan(base_pose=np.array(bases, float), point_base=point_base, sequence=np.array(rows, np.int64),
+                  poses=poses, reach=plan.reach, covered_fraction=1.0, reachable_fraction=1.0,
+                  pen_down_length=plan.pen_down_length)

@@ -355,3 +355,62 @@ def move_poses(C: np.ndarray, position: np.ndarray, normal: np.ndarray, quaterni
     R = C[:3, :3]
     q = matrix_to_quat(R)
     return position @ R.T + C[:3, 3], normal @ R.T, quat_multiply(q, quaternion)
+
+
+@dataclass
+class Visits:
+    """Where the base really stands at each visit and where the robot believes it stands:
+    ``true`` (J, 3) and ``believed`` (J, 3) = (x, y, yaw); ``results`` the registration of each
+    visit that draws (None where it was not localised)."""
+
+    true: np.ndarray
+    believed: np.ndarray
+    results: list
+
+    def correction(self, j: int) -> np.ndarray:
+        """4×4 world transform applied to visit j's planned targets (identity without error)."""
+        return correction(self.true[j], self.believed[j])
+
+
+def _wall_in_range(vertices: np.ndarray, faces: np.ndarray, centres: np.ndarray, reach: float):
+    """The faces with a vertex within ``reach`` m (horizontally) of any of ``centres`` (k, 2)."""
+    from scipy.spatial import cKDTree
+
+    d, _ = cKDTree(centres).query(vertices[:, :2])
+    keep = (d <= reach)[faces].any(axis=1)
+    used, remap = np.unique(faces[keep], return_inverse=True)
+    return vertices[used], remap.reshape(-1, 3)
+
+
+def plan_visits(plan, wall, *, base_error=(0.0, 0.0), localize: bool = True, seed: int = 0,
+                sensor: Sensor | None = None, warn=None) -> Visits:
+    """Each visit's true base pose (the plan's, off by ``base_error`` = (σ_xy m, σ_yaw deg) drawn
+    per visit from ``seed``) and the pose the robot believes: the plan's (odometry) without
+    ``localize``, else the registration of a simulated scan of ``wall`` (an ssk Surface: the wall
+    as it really is) to the plan's model wall. ``warn(message)`` is told of unconstrained
+    directions; a refused scan raises LocalizationError."""
+    sensor = sensor or Sensor()
+    planned = np.asarray(plan.base_pose, float)
+    true = planned + draw_base_errors(len(planned), base_error[0], base_error[1], seed)
+    believed = planned.copy()
+    results = [None] * len(planned)
+    draws = [j for j in range(len(planned)) if len(plan.runs_of_base(j))]
+    if not localize or not draws:
+        return Visits(true=true, believed=believed, results=results)
+    reach = float(sensor.range[1]) + float(np.linalg.norm(sensor.pose[:2]))
+    V, F = _wall_in_range(np.asarray(wall.vertices, float), np.asarray(wall.faces, np.int64),
+                          true[draws, :2], reach)
+    model = WallModel(plan.poses.surface.vertices, plan.poses.surface.faces)
+    rng = np.random.default_rng([int(seed), 17])
+    with Scanner(V, F) as scanner:
+        for j in draws:
+            points = scanner.scan(true[j], sensor, rng)
+            try:
+                loc = register(points, model, planned[j], sensor.pose)
+            except LocalizationError as exc:
+                raise LocalizationError(f"base visit {j}: {exc}; or simulate with --no-localize") from None
+            if not loc.constrained.all() and warn is not None:
+                warn(f"base visit {j}: the scan does not constrain {loc.describe_unconstrained()}; the base pose "
+                     "keeps odometry's value there (uncorrected)")
+            believed[j], results[j] = loc.pose, loc
+    return Visits(true=true, believed=believed, results=results)

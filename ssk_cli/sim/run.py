@@ -193,7 +193,8 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
              perturb: float = 0.0, true_surface: A.Surface | None = None, seed: int = 0, rate: float = 1000.0,
              gui: bool = False, progress=None, offset: float = DEFAULT_OFFSET, urdf: str | None = None,
              check: bool = True, gains: dict | None = None, clearance: float | None = None,
-             force_feedback: bool = True) -> A.Run:
+             force_feedback: bool = True, base_error=(0.0, 0.0), localize: bool = True,
+             sensor=None) -> A.Run:
     """Draw ``plan`` in pybullet and return the ink and its metrics as a Run.
 
     force : N, target pen force (= k_z γz); speed : m/s along the path; perturb : m, largest
@@ -203,7 +204,10 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     :class:`ImpedanceGains` fields; check : IK-check every pose before simulating; clearance :
     m, pen-up distance above the model (default STANDOFF + the wall's deviation from the model,
     the error bound an operator would allow for); force_feedback : track the target force with an
-    integral term on the measured contact force (beyond the paper's pure impedance; False = Eq. 7 alone).
+    integral term on the measured contact force (beyond the paper's pure impedance; False = Eq. 7 alone);
+    base_error : (σ_xy m, σ_yaw deg) odometry error of each base visit (seeded by ``seed``);
+    localize : re-register each visit's base pose from a simulated scan of the wall
+    (:mod:`ssk_cli.sim.localize`, ``sensor`` a :class:`~ssk_cli.sim.localize.Sensor` or the default mount).
     """
     from . import metrics as MX
     from .impedance import ImpedanceGains
@@ -235,6 +239,7 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
         wall = model
     deviation = 0.0 if wall is model else surface_deviation(model, wall.vertices, wall.faces)
     near = wall_near(wall, plan.poses.position, WALL_MARGIN)  # what pybullet needs (and can hold)
+    visits = _visits(plan, wall, base_error, localize, seed, sensor)
 
     if check:
         check_reach(plan, urdf)
@@ -245,15 +250,48 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
         impedance = ImpedanceGains(**{"k_axial": force / offset, "d_axial": AXIAL_DAMPING, **(gains or {})})
         rec, sim_time, steps = Execution(world, plan, controller=controller, force=force, speed=speed, offset=offset,
                                          standoff=standoff, gains=impedance, force_feedback=force_feedback,
-                                         progress=progress).run()
+                                         progress=progress, visits=visits).run()
     finally:
         world.close()
     wall_time = time.perf_counter() - started
-    return MX.make_run(plan, rec.ink, rec.trace, wall_vertices=wall.vertices, wall_faces=wall.faces,
+    run = MX.make_run(plan, rec.ink, rec.trace, wall_vertices=wall.vertices, wall_faces=wall.faces,
                        sim_time=sim_time, wall_time=wall_time, steps=steps, deviation=deviation,
                        controller=controller, seed=seed, force_target=force, offset=offset,
                        pen_up_contact_time=rec.pen_up_contact,
                        force_feedback=force_feedback and controller == "impedance")
+    return _with_seams(run, plan, visits, base_error, localize)
+
+
+def _visits(plan: A.Plan, wall: A.Surface, base_error, localize: bool, seed: int, sensor):
+    """Each base visit's true and believed pose (:func:`ssk_cli.sim.localize.plan_visits`)."""
+    import warnings
+
+    from ..errors import SskWarning
+    from .localize import plan_visits
+
+    sxy, syaw = (float(v) for v in base_error)
+    if not (np.isfinite(sxy) and np.isfinite(syaw) and sxy >= 0 and syaw >= 0):
+        raise UsageError(f"--base-error wants two standard deviations >= 0 (metres, degrees), got {sxy:g},{syaw:g}")
+    return plan_visits(plan, wall, base_error=(sxy, syaw), localize=localize, seed=seed, sensor=sensor,
+                       warn=lambda m: warnings.warn(m, SskWarning))
+
+
+def _with_seams(run: A.Run, plan: A.Plan, visits, base_error, localize: bool) -> A.Run:
+    """The run with its seam errors and each visit's base poses and registration."""
+    from .seams import seam_errors
+
+    err = seam_errors(plan, run.ink, run.ink_point)
+    run.seam_errors = err
+    run.seam_error_max = float(np.nanmax(err)) if np.isfinite(err).any() else (float("nan") if err.size else 0.0)
+    run.base_true, run.base_believed = visits.true, visits.believed
+    run.base_error_xy, run.base_error_yaw = float(base_error[0]), float(base_error[1])
+    run.localized = bool(localize)
+    done = [r for r in visits.results if r is not None]
+    if done:
+        run.localize_residual_max = max(r.residual_rms for r in done)
+        run.localize_time_max = max(r.time for r in done)
+        run.localize_unconstrained = sum(int(not r.constrained.all()) for r in done)
+    return run
 
 
 class Execution:
@@ -268,7 +306,7 @@ class Execution:
     """
 
     def __init__(self, world, plan: A.Plan, *, controller: str, force: float, speed: float, offset: float,
-                 standoff: float, gains, force_feedback: bool = True, progress=None):
+                 standoff: float, gains, force_feedback: bool = True, progress=None, visits=None):
         from .impedance import CartesianImpedance, JointTorquePD
         from .world import PEN_CONTACT_STIFFNESS
 
@@ -291,6 +329,21 @@ class Execution:
         self.contacts, self.contact_force, self.contact_point = 1, 0.0, None
         self.travelling, self.smear = False, 0
         self.total_length, self.done_length = max(plan.runs_length(), 1e-9), 0.0
+        # where the base really stands at each visit, and the targets as the robot draws them from
+        # where it believes it stands (sim/localize); without visits both are the plan's
+        self.visits = visits
+        self.P, self.N, self.Q = plan.poses.position, plan.poses.normal, plan.poses.quaternion
+
+    def visit(self, j: int) -> np.ndarray:
+        """Base visit j's true pose (3,); re-expresses the targets for it (self.P, N, Q)."""
+        if self.visits is None:
+            return self.plan.base_pose[j]
+        from .localize import move_poses
+
+        poses = self.plan.poses
+        self.P, self.N, self.Q = move_poses(self.visits.correction(j), poses.position, poses.normal,
+                                            poses.quaternion)
+        return self.visits.true[j]
 
     # --- one physics step and what the pen touches ---
     def step(self) -> None:
@@ -410,9 +463,9 @@ class Execution:
     def approach(self, r: int, last) -> None:
         """Pen-up from the previous run's retreat point ``last`` (point, quaternion) or None to
         the standoff above run ``r``'s first pose, via the retreat point above it."""
-        poses, w = self.plan.poses, self.world
+        w = self.world
         i = self.plan.run_points(r)[0]
-        P, N, Q = poses.position[i], poses.normal[i], poses.quaternion[i]
+        P, N, Q = self.P[i], self.N[i], self.Q[i]
         above = P + self.standoff * N
         # pen-up moves between runs happen RETREAT further out, then straight in along the
         # normal: a joint-space move close to a curved wall would brush it
@@ -441,7 +494,7 @@ class Execution:
         """Approach the wall, press, draw run ``r`` and lift; returns (retreat point, quaternion)."""
         dt, off, up = self.dt, self.offset, self.standoff
         idx = self.plan.run_points(r)
-        P, N, Q = self.plan.poses.position[idx], self.plan.poses.normal[idx], self.plan.poses.quaternion[idx]
+        P, N, Q = self.P[idx], self.N[idx], self.Q[idx]
         # approach along the normal to the modelled surface, then push the target γz beyond
         # it (Eq. 7) with zero velocity feed-forward: the force ramps up instead of an impact
         x, v = _segment(P[0] + up * N[0], P[0], APPROACH_TIME * max(1.0, up / STANDOFF) ** 0.5, dt)
@@ -466,17 +519,20 @@ class Execution:
         from .world import TUCK, hold_base, reset_state
 
         moves = _base_moves(self.plan)
-        for j, base in enumerate(self.plan.base_pose):
+        here = None
+        for j in range(len(self.plan.base_pose)):
             rows = self.plan.runs_of_base(j)
             if not len(rows):
                 continue
+            base = self.visit(j)
             if j == 0 or self.steps == 0:
                 reset_state(self.world, base, TUCK)
                 hold_base(self.world, base)
             else:
                 self.joint_move(self.world.arm_positions(), TUCK)
-                self.drive_base(moves[j])
+                self.drive_base(np.vstack([here, moves[j][1:-1], base]))
             hold_base(self.world, base)
+            here = base
             last = None                                   # (far point, quaternion) after the last lift
             for r in rows:
                 self.approach(r, last)
