@@ -8,7 +8,8 @@ from typing import Optional
 
 import typer
 
-from .common import DEBUG, QUIET, SEED, app, finish, output_option, params, progress_enabled, read_artifact
+from .common import (DEBUG, QUIET, SEED, app, finish, output_option, params, parse_floats, progress_enabled,
+                     read_artifact)
 
 
 @app.command()
@@ -37,6 +38,14 @@ def simulate(
                                                help="draw on this wall instead of the model: a mesh or scan "
                                                     "(.ply .obj .stl .off .glb, .xyz .npy) or an ssk.surface/1 "
                                                     "artifact; default: the plan's own surface"),
+    base_error: Optional[str] = typer.Option(None, "--base-error", metavar="XY,YAW",
+                                             help="stop each base visit off its plan as odometry would: standard "
+                                                  "deviations of the error in x and y (metres) and yaw (degrees), "
+                                                  "drawn per visit from --seed; default none"),
+    localize: bool = typer.Option(True, "--localize/--no-localize",
+                                  help="at each base visit re-register the base against the wall model from a "
+                                       "simulated scan (sensor on the robot, see docs/real-robot.md) and draw from "
+                                       "that pose; --no-localize = trust odometry; default on"),
     seed: int = SEED,
     rate: float = typer.Option(1000.0, "--rate", metavar="HZ",
                                help="physics and control rate, Hz, 400..10000; default 1000 (measured: "
@@ -70,6 +79,9 @@ def simulate(
                          f"rates), got {rate:g}")
     if perturb > 0 and true_surface is not None:
         raise UsageError("give either --perturb or --true-surface, not both")
+    errors = parse_floats(base_error, 2, "--base-error") or (0.0, 0.0)
+    if errors[0] < 0 or errors[1] < 0:
+        raise UsageError(f"--base-error wants standard deviations >= 0 (metres, degrees), got '{base_error}'")
     plan_art, plan_in = read_artifact(plan, A.Plan)
     inputs = [plan_in]
     wall = None
@@ -80,18 +92,33 @@ def simulate(
 
     run = run_simulation(plan_art, controller=controller, force=force, speed=speed, perturb=perturb,
                          true_surface=wall, seed=seed, rate=rate, gui=gui, progress=progress, offset=offset,
-                         check=not no_check, force_feedback=force_feedback)
+                         check=not no_check, force_feedback=force_feedback, base_error=errors,
+                         localize=localize)
     if progress is not None:
         print("\r", end="", file=sys.stderr)
     mm = 1000.0
     summary = (f"{controller} run: contact {run.contact_ratio:.1%}, force {run.force_mean:.2f} ± "
                f"{run.force_std:.2f} N (max {run.force_max:.1f}), ink error {run.ink_error_mean * mm:.2f}/"
                f"{run.ink_error_p95 * mm:.2f} mm mean/p95, wall deviation {run.surface_deviation * mm:.1f} mm, "
-               f"{run.real_time_factor:.1f}x real time")
+               f"{run.real_time_factor:.1f}x real time{_seam_summary(run)}")
     finish(run, output, summary, inputs=inputs,
            parameters=params(controller=controller, force=force, speed=speed, offset=offset, perturb=perturb,
-                             true_surface=true_surface, rate=rate, force_feedback=force_feedback),
+                             true_surface=true_surface, rate=rate, force_feedback=force_feedback,
+                             base_error=list(errors), localize=localize),
            seed=seed, quiet=quiet, started=started)
+
+
+def _seam_summary(run) -> str:
+    """', seam error 0.21 mm (2 seams), localised: residual 0.8 mm, 0.3 s' or '' for a run without seams or localisation."""
+    words = ""
+    if run.seam_errors is not None and len(run.seam_errors):
+        words += f", seam error {run.seam_error_max * 1000:.2f} mm ({len(run.seam_errors)} seams)"
+    if run.localized and run.localize_time_max > 0:
+        words += (f", localised: residual {run.localize_residual_max * 1000:.2f} mm, "
+                  f"{run.localize_time_max:.2f} s per visit")
+        if run.localize_unconstrained:
+            words += f", {run.localize_unconstrained} visits partly unconstrained"
+    return words
 
 
 def _print_progress(fraction: float) -> None:

@@ -69,7 +69,19 @@ def _force_scale(run) -> float:
 
 def _title(run) -> str:
     return (f"{run.controller}: contact {run.contact_ratio:.1%}, force {run.force_mean:.2f} ± {run.force_std:.2f} N, "
-            f"ink error p95 {run.ink_error_p95 * 1000:.2f} mm, wall deviation {run.surface_deviation * 1000:.0f} mm")
+            f"ink error p95 {run.ink_error_p95 * 1000:.2f} mm, wall deviation {run.surface_deviation * 1000:.0f} mm"
+            + _seam_words(run))
+
+
+def _seam_words(run) -> str:
+    """', seam error 0.12 mm (base error 3 cm / 2°, localised)' for runs with seams or base error, else ''."""
+    words = ""
+    if run.seam_errors is not None and len(run.seam_errors):
+        words = f", seam error {run.seam_error_max * 1000:.2f} mm"
+    if run.base_error_xy > 0 or run.base_error_yaw > 0:
+        how = "localised" if run.localized else "not localised"
+        words += f" (base error {run.base_error_xy * 100:.0f} cm / {run.base_error_yaw:.0f}°, {how})"
+    return words
 
 
 def render_run(art, view: str | None = None, title: str | None = None, **_ignored):

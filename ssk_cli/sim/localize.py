@@ -414,3 +414,18 @@ def plan_visits(plan, wall, *, base_error=(0.0, 0.0), localize: bool = True, see
                      "keeps odometry's value there (uncorrected)")
             believed[j], results[j] = loc.pose, loc
     return Visits(true=true, believed=believed, results=results)
+
+
+def localize_scan(points_sensor: np.ndarray, plan, base: int, sensor_pose=M.SENSOR_POSE) -> Localization:
+    """Register a real scan (n, 3) m in the sensor frame, captured at base visit ``base`` of
+    ``plan`` (an ssk Plan; its model wall and planned pose are the model and the prior), with the
+    sensor mounted at ``sensor_pose`` (x, y, z, roll, pitch, yaw) in the base frame."""
+    from ..errors import UsageError
+
+    visits = len(plan.base_pose)
+    if not 0 <= int(base) < visits:
+        raise UsageError(f"--base {base} is not a base visit of the plan (it has {visits}: 0..{visits - 1})")
+    points = np.asarray(points_sensor, float).reshape(-1, 3)
+    points = points[np.all(np.isfinite(points), axis=1)]
+    surface = plan.poses.surface
+    return register(points, WallModel(surface.vertices, surface.faces), plan.base_pose[int(base)], sensor_pose)

@@ -1,0 +1,64 @@
+"""``ssk localize``: the base's true pose at one visit, from a wall scan registered to the plan's wall."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from typing import Optional
+
+import typer
+
+from .common import DEBUG, QUIET, app, flush_warnings, parse_floats, read_artifact, read_input
+
+
+@app.command()
+def localize(
+    scan: str = typer.Argument(..., metavar="SCAN",
+                               help="the scan taken at the base visit: a point cloud (.ply .xyz .npy) in the "
+                                    "sensor frame (x forward, y left, z up), metres"),
+    plan: str = typer.Argument(..., metavar="PLAN", help="the coverage plan (ssk.plan/1) the cell is executing"),
+    base: int = typer.Option(..., "--base", metavar="J", help="the base visit (row of base_pose, 0-based) the scan was taken at"),
+    sensor_pose: Optional[str] = typer.Option(None, "--sensor-pose", metavar="X,Y,Z,ROLL,PITCH,YAW",
+                                              help="the sensor's pose in the base frame, metres and radians "
+                                                   "(R = Rz(yaw) Ry(pitch) Rx(roll)); default the robot model's "
+                                                   "mast scanner (-0.30,0,1.60,0,0.35,0)"),
+    output: Optional[str] = typer.Option(None, "-o", "--output", metavar="POSE.json",
+                                         help="output JSON: corrected pose, residual, constrained directions; "
+                                              "'-' or omitted = stdout"),
+    quiet: bool = QUIET,
+    debug: bool = DEBUG,
+):
+    """Register a wall scan to the plan's wall model: the base's corrected pose (x, y, yaw) and the residual."""
+    import warnings
+
+    import numpy as np
+
+    from .. import artifacts as A
+    from ..errors import SskWarning
+    from ..robot.model import SENSOR_POSE
+    from ..sim.localize import localize_scan
+    from ..surface.load import read_geometry
+
+    started = time.perf_counter()
+    mount = parse_floats(sensor_pose, 6, "--sensor-pose") or SENSOR_POSE
+    plan_art, _ = read_artifact(plan, A.Plan)
+    name, data = read_input(scan)
+    points, _faces = read_geometry(name, data)
+    loc = localize_scan(points, plan_art, base, mount)
+    if not loc.constrained.all():
+        warnings.warn(f"the scan does not constrain {loc.describe_unconstrained()}: the pose keeps the plan's "
+                      "value along it (listed under 'unconstrained' in the output); scan curvature or the "
+                      "wall's edges to fix it", SskWarning)
+    report = {"base": int(base), "planned": [float(v) for v in plan_art.base_pose[base]],
+              "sensor_pose": [float(v) for v in mount], **loc.as_dict()}
+    where = A.write_output((json.dumps(report, indent=2) + "\n").encode(), output if output is not None else "-",
+                           binary=False)
+    flush_warnings()
+    if not quiet:
+        x, y, yaw = loc.pose
+        d = loc.pose - loc.prior
+        print(f"ssk: base {base} at x={x:.4f} y={y:.4f} yaw={yaw:.4f} (moved {np.hypot(d[0], d[1]) * 1000:.1f} mm, "
+              f"{np.degrees(d[2]):.2f} deg from the plan), residual {loc.residual_rms * 1000:.2f} mm over "
+              f"{loc.inliers} points, {int(loc.constrained.sum())}/3 directions constrained -> {where} in "
+              f"{time.perf_counter() - started:.2f} s", file=sys.stderr)
