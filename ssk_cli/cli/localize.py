@@ -23,7 +23,7 @@ def localize(
                                               help="the sensor's pose in the base frame, metres and radians "
                                                    "(R = Rz(yaw) Ry(pitch) Rx(roll)); default the robot model's "
                                                    "mast scanner (-0.30,0,1.60,0,0.35,0)"),
-    output: Optional[str] = typer.Option(None, "-o", "--output", metavar="POSE.json",
+    output: Optional[str] = typer.Option(None, "-o", "--output", metavar="PATH",
                                          help="output JSON: corrected pose, residual, constrained directions; "
                                               "'-' or omitted = stdout"),
     quiet: bool = QUIET,

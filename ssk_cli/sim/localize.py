@@ -388,13 +388,17 @@ def plan_visits(plan, wall, *, base_error=(0.0, 0.0), localize: bool = True, see
     per visit from ``seed``) and the pose the robot believes: the plan's (odometry) without
     ``localize``, else the registration of a simulated scan of ``wall`` (an ssk Surface: the wall
     as it really is) to the plan's model wall. ``warn(message)`` is told of unconstrained
-    directions; a refused scan raises LocalizationError."""
+    directions; a refused scan raises LocalizationError. Without base error (the base stands
+    exactly on its plan) the registration still runs, so that a run shows it changes nothing, but
+    a refusal or an unconstrained direction there costs nothing: the visit keeps the plan's pose
+    (a refusal is warned about, an unconstrained direction only counted in the result)."""
     sensor = sensor or Sensor()
     planned = np.asarray(plan.base_pose, float)
     true = planned + draw_base_errors(len(planned), base_error[0], base_error[1], seed)
     believed = planned.copy()
     results = [None] * len(planned)
     draws = [j for j in range(len(planned)) if len(plan.runs_of_base(j))]
+    exact = not (base_error[0] > 0 or base_error[1] > 0)
     if not localize or not draws:
         return Visits(true=true, believed=believed, results=results)
     reach = float(sensor.range[1]) + float(np.linalg.norm(sensor.pose[:2]))
@@ -408,8 +412,12 @@ def plan_visits(plan, wall, *, base_error=(0.0, 0.0), localize: bool = True, see
             try:
                 loc = register(points, model, planned[j], sensor.pose)
             except LocalizationError as exc:
+                if exact:
+                    if warn is not None:
+                        warn(f"base visit {j} not localised: {exc}")
+                    continue
                 raise LocalizationError(f"base visit {j}: {exc}; or simulate with --no-localize") from None
-            if not loc.constrained.all() and warn is not None:
+            if not loc.constrained.all() and warn is not None and not exact:
                 warn(f"base visit {j}: the scan does not constrain {loc.describe_unconstrained()}; the base pose "
                      "keeps odometry's value there (uncorrected)")
             believed[j], results[j] = loc.pose, loc
