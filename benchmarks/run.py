@@ -4,7 +4,8 @@ Run with ``make bench``. Each section is independent; a section that cannot run 
 ../shared data, a stage failing) prints its reason in the table instead of stopping the rest.
 Sections: drawing (strokes+sample), mapping (Table III, the 172k scan, LSCM ratio, conformal vs
 projection), coverage (Table IV, Table II, reach map, ordering), simulation (real-time factor,
-force/contact/ink for 0/2/5 cm model error, the Fig. 13 hemisphere).
+force/contact/ink for 0/2/5 cm model error, the Fig. 13 hemisphere), localize (registration
+time and seam errors with and without re-localisation).
 """
 
 from __future__ import annotations
@@ -308,8 +309,68 @@ def bench_simulation(table: Table):
     hemisphere()
 
 
+def _wave_split_plan():
+    """Two base visits 24 cm apart before a wave wall (8 cm deep, 1.2 m period), a horizontal and
+    a diagonal stroke each split between them (the seam test of tests/unit/test_localize.py)."""
+    from ssk_cli.sim import experiments as E
+
+    wall = E.grid_surface(3.0, 2.0, centre=(0, 0, 1.0), cells=60, depth=lambda X, Z: 0.08 * np.cos(2 * np.pi * X / 1.2))
+    poses = E.poses_on(wall, E.line_strokes([((-0.06, 0.013), (0.06, 0.013)), ((-0.03, -0.04), (0.03, 0.03))]))
+    return E.split_plan(poses, [(-0.12, -0.72, np.pi / 2), (0.12, -0.72, np.pi / 2)], split_x=0.0), wall
+
+
+def bench_localize(table: Table):
+    rows = table.section("Re-localisation and seams (issue 16)")
+    import subprocess
+    import tempfile
+    import warnings
+
+    from ssk_cli.sim import localize as L
+    from ssk_cli.sim.run import simulate
+
+    plan, wall = _wave_split_plan()
+
+    @guarded(rows, "ssk localize")
+    def cli():
+        rng = np.random.default_rng(7)
+        inner, outer, errors = [], [], []
+        with tempfile.TemporaryDirectory() as tmp, L.Scanner(wall.vertices, wall.faces) as scanner:
+            A.save(plan, Path(tmp) / "plan.h5")
+            for k in range(10):
+                true = plan.base_pose[k % 2] + np.r_[rng.normal(0, 0.03, 2), np.radians(rng.normal(0, 2.0))]
+                np.savetxt(Path(tmp) / "scan.xyz", scanner.scan(true, L.Sensor(), rng))
+                t0 = time.perf_counter()
+                subprocess.run([sys.executable, "-m", "ssk_cli", "localize", str(Path(tmp) / "scan.xyz"),
+                                str(Path(tmp) / "plan.h5"), "--base", str(k % 2), "-o", str(Path(tmp) / "p.json"), "-q"],
+                               check=True, cwd=ROOT)
+                outer.append(time.perf_counter() - t0)
+                import json
+
+                out = json.loads((Path(tmp) / "p.json").read_text())
+                inner.append(out["time"])
+                errors.append(1000 * float(np.hypot(*(np.array(out["pose"][:2]) - true[:2]))))
+        rows.append(("registration of one scan (ICP inside `ssk localize`)",
+                     f"p95 {np.percentile(inner, 95):.2f} s, max {max(inner):.2f} s", "—",
+                     f"10 scans of 21,600 readings (thinned to 4,000), σ 3 cm / 2° start error"))
+        rows.append(("`ssk localize SCAN PLAN --base J` (whole command)",
+                     f"p95 {np.percentile(outer, 95):.2f} s, max {max(outer):.2f} s", "—", "with Python start-up"))
+        rows.append(("registered base position error", f"p95 {np.percentile(errors, 95):.3f} mm, max {max(errors):.3f} mm",
+                     "—", "wave wall, 1 mm range noise"))
+    cli()
+
+    @guarded(rows, "seams")
+    def seams():
+        warnings.simplefilter("ignore")
+        for loc in (False, True):
+            worst = [simulate(plan, base_error=(0.03, 2.0), localize=loc, seed=s).seam_error_max for s in (0, 1, 2)]
+            rows.append((f"seam misalignment, base error σ 3 cm / 2°, {'with' if loc else 'without'} localisation",
+                         f"max {1000 * max(worst):.2f} mm (seeds 0-2: {', '.join(f'{1000 * w:.2f}' for w in worst)})",
+                         "goal < 1 mm with", "2 visits, 2 seams, wave wall"))
+    seams()
+
+
 SECTIONS = {"drawing": bench_drawing, "mapping": bench_mapping, "coverage": bench_coverage,
-            "simulation": bench_simulation}
+            "simulation": bench_simulation, "localize": bench_localize}
 
 
 def main() -> int:

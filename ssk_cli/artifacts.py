@@ -453,6 +453,9 @@ class Run(Artifact):
     seam_errors: np.ndarray = dataset(("S",), "f", optional=True, unit="m", doc="misalignment of each seam")
     base_true: np.ndarray = dataset(("J", 3), "f", optional=True, doc="where the base really stood at each visit (x m, y m, yaw rad)")
     base_believed: np.ndarray = dataset(("J", 3), "f", optional=True, doc="where the robot believed it stood (odometry, or the registration)")
+    base_registered: np.ndarray = dataset(("J", 3), "f", optional=True,
+                                          doc="what each visit's scan registered the base to (the plan's pose where a "
+                                              "visit was not localised); without base error it is reported, not used")
     force_trace: np.ndarray = dataset(("T", 3), "f", optional=True,
                                       doc="(time s, force N, in contact 0/1) at every control step while pen down")
     ink_error: np.ndarray = dataset(("M",), "f", optional=True, unit="m", doc="distance of each ink point to the path")

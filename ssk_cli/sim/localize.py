@@ -32,7 +32,7 @@ MAX_ITERATIONS = 40
 FIRST_GATE = 0.3                   # m, correspondence distance accepted in the first iterations
 MIN_GATE = 0.004                   # m, the gate never closes below this (a few noise sigmas)
 PYBULLET_MAX_VERTICES = 131072
-MAX_POINTS = 6000                  # readings registered (an even stride through a larger scan)
+MAX_POINTS = 4000                  # readings registered (an even stride through a larger scan)
 
 
 @dataclass(frozen=True)
@@ -361,11 +361,12 @@ def move_poses(C: np.ndarray, position: np.ndarray, normal: np.ndarray, quaterni
 class Visits:
     """Where the base really stands at each visit and where the robot believes it stands:
     ``true`` (J, 3) and ``believed`` (J, 3) = (x, y, yaw); ``results`` the registration of each
-    visit that draws (None where it was not localised)."""
+    visit that draws (None where it was not localised), ``registered`` its pose (the plan's where none)."""
 
     true: np.ndarray
     believed: np.ndarray
     results: list
+    registered: np.ndarray | None = None     # (J, 3) what each visit's scan registered to (the plan's pose: none)
 
     def correction(self, j: int) -> np.ndarray:
         """4×4 world transform applied to visit j's planned targets (identity without error)."""
@@ -389,13 +390,16 @@ def plan_visits(plan, wall, *, base_error=(0.0, 0.0), localize: bool = True, see
     ``localize``, else the registration of a simulated scan of ``wall`` (an ssk Surface: the wall
     as it really is) to the plan's model wall. ``warn(message)`` is told of unconstrained
     directions; a refused scan raises LocalizationError. Without base error (the base stands
-    exactly on its plan) the registration still runs, so that a run shows it changes nothing, but
-    a refusal or an unconstrained direction there costs nothing: the visit keeps the plan's pose
-    (a refusal is warned about, an unconstrained direction only counted in the result)."""
+    exactly on its plan) the registration still runs and is reported (``registered``), but the
+    robot keeps the plan's pose: there is nothing to correct, and on a wall that differs from its
+    model (``--perturb``) the registration is biased by the difference (millimetres for
+    centimetres of smooth model error), which would move the drawing for nothing. A refusal
+    there is only warned about, an unconstrained direction only counted.""" 
     sensor = sensor or Sensor()
     planned = np.asarray(plan.base_pose, float)
     true = planned + draw_base_errors(len(planned), base_error[0], base_error[1], seed)
     believed = planned.copy()
+    registered = planned.copy()
     results = [None] * len(planned)
     draws = [j for j in range(len(planned)) if len(plan.runs_of_base(j))]
     exact = not (base_error[0] > 0 or base_error[1] > 0)
@@ -420,8 +424,10 @@ def plan_visits(plan, wall, *, base_error=(0.0, 0.0), localize: bool = True, see
             if not loc.constrained.all() and warn is not None and not exact:
                 warn(f"base visit {j}: the scan does not constrain {loc.describe_unconstrained()}; the base pose "
                      "keeps odometry's value there (uncorrected)")
-            believed[j], results[j] = loc.pose, loc
-    return Visits(true=true, believed=believed, results=results)
+            registered[j], results[j] = loc.pose, loc
+            if not exact:
+                believed[j] = loc.pose
+    return Visits(true=true, believed=believed, results=results, registered=registered)
 
 
 def localize_scan(points_sensor: np.ndarray, plan, base: int, sensor_pose=M.SENSOR_POSE) -> Localization:

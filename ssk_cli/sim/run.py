@@ -284,6 +284,7 @@ def _with_seams(run: A.Run, plan: A.Plan, visits, base_error, localize: bool) ->
     run.seam_errors = err
     run.seam_error_max = float(np.nanmax(err)) if np.isfinite(err).any() else (float("nan") if err.size else 0.0)
     run.base_true, run.base_believed = visits.true, visits.believed
+    run.base_registered = visits.registered
     run.base_error_xy, run.base_error_yaw = float(base_error[0]), float(base_error[1])
     run.localized = bool(localize)
     done = [r for r in visits.results if r is not None]

@@ -153,13 +153,16 @@ def split_runs(wave_split_plan):
 def test_localisation_without_base_error_leaves_the_run_as_it_was(split_runs):
     off, on = split_runs[(0.0, 0.0), False], split_runs[(0.0, 0.0), True]
     assert on.localized and not off.localized
-    moved = np.abs(on.base_believed - on.base_true)
-    assert moved[:, :2].max() < 3e-4 and moved[:, 2].max() < np.radians(0.02)   # within the residual
-    assert on.contact_ratio == pytest.approx(off.contact_ratio, abs=0.01)
-    assert on.force_mean == pytest.approx(off.force_mean, abs=0.05)
-    assert on.ink_error_mean == pytest.approx(off.ink_error_mean, abs=1e-4)
-    assert on.seam_error_max == pytest.approx(off.seam_error_max, abs=3e-4)
+    # the scans register each visit where the base stands, within the registration's residual ...
+    found = np.abs(on.base_registered - on.base_true)
+    assert found[:, :2].max() < 3e-4 and found[:, 2].max() < np.radians(0.02)
+    assert on.localize_residual_max < 1.5e-3
+    # ... and the drawing is the run without localisation
+    assert np.array_equal(on.base_believed, off.base_believed)
+    assert np.array_equal(on.ink, off.ink) and on.ink_error_p95 == off.ink_error_p95
+    assert on.seam_error_max == off.seam_error_max
     assert off.seam_error_max < 5e-4 and len(off.seam_errors) == 2
+    assert off.base_registered is None and on.base_registered is not None
 
 
 def test_seams_meet_with_localisation_and_miss_without(split_runs, wave_split_plan):
