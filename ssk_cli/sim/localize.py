@@ -32,7 +32,7 @@ MAX_ITERATIONS = 40
 FIRST_GATE = 0.3                   # m, correspondence distance accepted in the first iterations
 MIN_GATE = 0.004                   # m, the gate never closes below this (a few noise sigmas)
 PYBULLET_MAX_VERTICES = 131072
-MAX_POINTS = 4000                  # readings registered (an even stride through a larger scan)
+REGISTER_POINTS = 4000                  # readings registered (an even stride through a larger scan)
 
 
 @dataclass(frozen=True)
@@ -250,7 +250,7 @@ def _points_in_base(points_sensor: np.ndarray, sensor_pose) -> np.ndarray:
     X = pose_matrix(sensor_pose)
     q = np.asarray(points_sensor, float).reshape(-1, 3) @ X[:3, :3].T + X[:3, 3]
     q = q[np.all(np.isfinite(q), axis=1) & (q[:, 2] > T.LOCALIZE_FLOOR_BAND)]
-    return q[::max(1, int(np.ceil(len(q) / MAX_POINTS)))]
+    return q[::max(1, int(np.ceil(len(q) / REGISTER_POINTS)))]
 
 
 def _to_world(q: np.ndarray, pose: np.ndarray) -> np.ndarray:
@@ -275,7 +275,7 @@ def register(points_sensor: np.ndarray, model: WallModel, prior, sensor_pose=M.S
     started = time.perf_counter()
     prior = np.asarray(prior, float).copy()
     q = _points_in_base(points_sensor, sensor_pose)
-    n_points = len(q)            # after the floor is dropped and a large scan thinned to MAX_POINTS
+    n_points = len(q)            # after the floor is dropped and a large scan thinned to REGISTER_POINTS
     if n_points < T.LOCALIZE_MIN_POINTS:
         raise LocalizationError(f"the scan has {n_points} readings above the floor (at least "
                                 f"{T.LOCALIZE_MIN_POINTS} are needed): the sensor does not see the wall; check "
