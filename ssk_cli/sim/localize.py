@@ -32,6 +32,7 @@ MAX_ITERATIONS = 40
 FIRST_GATE = 0.3                   # m, correspondence distance accepted in the first iterations
 MIN_GATE = 0.004                   # m, the gate never closes below this (a few noise sigmas)
 PYBULLET_MAX_VERTICES = 131072
+MAX_VALENCE = 16                   # faces around a vertex searched for the closest one
 REGISTER_POINTS = 4000                  # readings registered (an even stride through a larger scan)
 
 
@@ -204,8 +205,9 @@ class WallModel:
         counts = np.bincount(flat, minlength=len(self.vertices))
         start = np.concatenate([[0], np.cumsum(counts)[:-1]])
         slot = np.arange(len(flat)) - start[flat]
-        self.around = np.full((len(self.vertices), max(int(counts.max()), 1)), -1, np.int64)
-        self.around[flat, slot] = owner
+        width = min(max(int(counts.max()), 1), MAX_VALENCE)       # bounded memory on fans of many faces
+        self.around = np.full((len(self.vertices), width), -1, np.int64)
+        self.around[flat[slot < width], slot[slot < width]] = owner[slot < width]
         edges = np.linalg.norm(self.vertices[self.faces[:, 1]] - self.vertices[self.faces[:, 0]], axis=1)
         self.edge = float(np.median(edges)) if len(edges) else 0.0
 

@@ -73,3 +73,20 @@ def test_simulate_refuses_a_bad_base_error(wave_case):
     tmp, _, _ = wave_case
     assert_one_line_error(run_ssk("simulate", tmp / "plan.h5", "--base-error", "0.03"), "--base-error", "2")
     assert_one_line_error(run_ssk("simulate", tmp / "plan.h5", "--base-error", "-0.01,2"), "--base-error")
+
+
+def test_simulate_with_base_error_on_a_flat_wall_warns_of_the_free_direction(tmp_path):
+    wall = E.grid_surface(3.0, 2.0, centre=(0.0, 0.0, 1.0), cells=20)
+    plan = E.single_base_plan(E.poses_on(wall, E.line_strokes([((0.0, 0.013), (0.02, 0.013))])))
+    A.save(plan, tmp_path / "plan.h5")
+    proc = run_ssk("simulate", tmp_path / "plan.h5", "--base-error", "0.01,0.5", "--seed", "4", "-o", tmp_path / "run.h5")
+    assert proc.returncode == 0, proc.stderr.decode()
+    err = proc.stderr.decode()
+    assert "does not constrain sliding along" in err and "localised: residual" in err
+    run = A.load(tmp_path / "run.h5", A.Run)
+    assert run.localized and run.localize_unconstrained == 1 and run.base_error_xy == 0.01
+    # the scan fixed the distance to the wall (world y) and the yaw, not the slide along it (x)
+    assert run.base_believed[0, 0] == pytest.approx(plan.base_pose[0, 0], abs=1e-12)
+    assert run.base_believed[0, 1] == pytest.approx(run.base_true[0, 1], abs=5e-4)
+    assert run.base_believed[0, 2] == pytest.approx(run.base_true[0, 2], abs=np.radians(0.03))
+    assert run.provenance["parameters"]["base_error"] == [0.01, 0.5]
