@@ -19,7 +19,9 @@ def wave(X, Z):
 
 
 def column_depth(X, Z, radius=0.6):
-    """A convex column of ``radius`` m around the axis x = 0, y = radius (its front at y = 0)."""
+    """A half column of ``radius`` m (axis x = 0, y = radius) standing out of a flat wall at
+    y = radius; the corners where it meets the wall break the column's own rotational symmetry
+    (a column alone cannot fix sliding around its axis, see the plane test)."""
     return radius - np.sqrt(np.maximum(radius ** 2 - X ** 2, 0.0))
 
 
