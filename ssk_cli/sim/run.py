@@ -337,11 +337,13 @@ class Execution:
 
     def visit(self, j: int) -> np.ndarray:
         """Base visit j's true pose (3,); re-expresses the targets for it (self.P, N, Q)."""
-        if self.visits is None:
-            return self.plan.base_pose[j]
+        poses = self.plan.poses
+        if self.visits is None or np.array_equal(self.visits.true[j], self.visits.believed[j]):
+            # the robot knows where it stands: the plan's targets, bit for bit
+            self.P, self.N, self.Q = poses.position, poses.normal, poses.quaternion
+            return self.plan.base_pose[j] if self.visits is None else self.visits.true[j]
         from .localize import move_poses
 
-        poses = self.plan.poses
         self.P, self.N, self.Q = move_poses(self.visits.correction(j), poses.position, poses.normal,
                                             poses.quaternion)
         return self.visits.true[j]
