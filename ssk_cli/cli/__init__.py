@@ -4,7 +4,7 @@ from .common import app
 
 # Each module registers its commands on ``app`` when imported. They import the core lazily,
 # inside the command functions, so ``ssk --help`` stays instant.
-from . import drawing, surface, mapping, robot, plan, sim, tools  # noqa: E402,F401
+from . import drawing, surface, mapping, robot, plan, sim, tools, view  # noqa: E402,F401
 
 
 def main() -> None:

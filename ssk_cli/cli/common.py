@@ -22,6 +22,7 @@ except ImportError:  # pragma: no cover - older typer
 from typer.core import TyperGroup
 
 from .. import artifacts as A
+from .. import progress
 from ..errors import SskError, SskWarning, UsageError
 
 _NO_ARGS_HELP = getattr(click_exceptions, "NoArgsIsHelpError", ())
@@ -107,6 +108,7 @@ class SskGroup(TyperGroup):
         warnings.showwarning = _show_warning
         warnings.simplefilter("default", SskWarning)
         _HELD.clear()
+        progress.set_reporter(progress_reporter())
         try:
             rv = super().main(args=args, prog_name=prog_name or "ssk", **extra)
         except typer.Exit as exc:
@@ -144,6 +146,8 @@ class SskGroup(TyperGroup):
                 traceback.print_exc()
             _error_line(f"internal error ({type(exc).__name__}: {exc}); rerun with --debug and report it")
             sys.exit(2)
+        finally:
+            progress.set_reporter(None)
         flush_warnings()
         sys.exit(rv if isinstance(rv, int) else 0)
 
@@ -175,7 +179,14 @@ def output_option(help_text: str = "output artifact (HDF5); '-' or omitted = std
 DEBUG = typer.Option(False, "--debug", help="show the full traceback on error", callback=_set_debug,
                      is_eager=True)
 SEED = typer.Option(0, "--seed", metavar="S", help="random seed (integer >= 0): same seed, same result", min=0)
-QUIET = typer.Option(False, "-q", "--quiet", help="no summary line on stderr")
+def _set_quiet(value: bool):
+    if value:
+        progress.set_reporter(None)
+    return value
+
+
+QUIET = typer.Option(False, "-q", "--quiet", help="no progress and no summary line on stderr", callback=_set_quiet,
+                     is_eager=True)
 
 
 def read_input(path: str) -> tuple[str, bytes]:
@@ -239,6 +250,54 @@ def _finite(x: float) -> bool:
 
 def progress_enabled() -> bool:
     return sys.stderr.isatty()
+
+
+def progress_reporter():
+    """The reporter of long work: a bar on a terminal (rich), else plain lines at most every
+    ``$SSK_PROGRESS_INTERVAL`` seconds (default 5) for work past that long."""
+    if sys.stderr.isatty():
+        return _BarReporter()
+    try:
+        every = float(os.environ.get("SSK_PROGRESS_INTERVAL", "5"))
+    except ValueError:
+        every = 5.0
+    return progress.LineReporter(sys.stderr, delay=every, interval=every)
+
+
+class _BarReporter:
+    """rich progress bars on stderr, one per open task (nested tasks indented)."""
+
+    def __init__(self):
+        self._bar = None
+        self._ids: dict[int, Any] = {}
+
+    def started(self, tasks):
+        from rich.console import Console
+        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                                   TimeRemainingColumn)
+
+        if self._bar is None:
+            self._bar = Progress(TextColumn("ssk: {task.description}"), BarColumn(), MofNCompleteColumn(),
+                                 TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                                 console=Console(stderr=True), transient=True)
+            self._bar.start()
+        inner = tasks[-1]
+        label = "  " * (len(tasks) - 1) + inner.label
+        self._ids[id(inner)] = self._bar.add_task(label, total=inner.total, completed=inner.done)
+
+    def updated(self, tasks):
+        inner = tasks[-1]
+        if self._bar is not None and id(inner) in self._ids:
+            label = "  " * (len(tasks) - 1) + inner.label + (f" [{inner.note}]" if inner.note else "")
+            self._bar.update(self._ids[id(inner)], completed=inner.done, total=inner.total, description=label)
+
+    def finished(self, tasks):
+        inner = tasks[-1]
+        if self._bar is not None and id(inner) in self._ids:
+            self._bar.remove_task(self._ids.pop(id(inner)))
+        if len(tasks) == 1 and self._bar is not None:
+            self._bar.stop()
+            self._bar = None
 
 
 def echo_err(text: str) -> None:
