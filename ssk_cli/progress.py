@@ -122,11 +122,13 @@ def note(text: str) -> None:
 
 
 def describe(tasks: list[Task], now: float) -> str:
-    """One plain line for the innermost of ``tasks``: 'a › b: 3/10 runs (30 %), 12 s, ETA 28 s'."""
+    """One plain line for the innermost of ``tasks``: 'a › b: 3/10 runs (30 %), 12 s so far, ETA 28 s'."""
     inner = tasks[-1]
     text = " › ".join(t.label for t in tasks) + ": "
     parts = []
-    if inner.total:
+    if inner.total and inner.unit.startswith("%"):      # a percentage: '32 % of the path'
+        parts.append(f"{inner.done} {inner.unit}")
+    elif inner.total:
         parts.append(f"{inner.done}/{inner.total} {inner.unit} ({100.0 * inner.done / inner.total:.0f} %)")
     elif inner.done:
         parts.append(f"{inner.done} {inner.unit}")
@@ -182,7 +184,8 @@ class LineReporter:
         if id(inner) in self._printed:
             self._printed.discard(id(inner))
             took = format_seconds(self.clock() - inner.started)
-            count = f"{inner.done}/{inner.total} {inner.unit} " if inner.total else ""
+            count = "" if not inner.total else f"{inner.done} {inner.unit} " if inner.unit.startswith("%") \
+                else f"{inner.done}/{inner.total} {inner.unit} "
             self._write(f"{' › '.join(t.label for t in tasks)}: done, {count}in {took}")
         self._tasks = tasks[:-1]
         if len(tasks) == 1:
@@ -193,7 +196,9 @@ class LineReporter:
         tasks = self._tasks
         if not tasks:
             return
-        now = self.clock()
+        inner, now = tasks[-1], self.clock()
+        if inner.total and inner.done >= inner.total:   # its 'done' line follows
+            return
         if now - tasks[0].started < self.delay or now - self._last < self.interval:
             return
         self._last = now

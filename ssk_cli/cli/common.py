@@ -248,10 +248,6 @@ def _finite(x: float) -> bool:
     return x == x and abs(x) != float("inf")
 
 
-def progress_enabled() -> bool:
-    return sys.stderr.isatty()
-
-
 def progress_reporter():
     """The reporter of long work: a bar on a terminal (rich), else plain lines at most every
     ``$SSK_PROGRESS_INTERVAL`` seconds (default 5) for work past that long."""

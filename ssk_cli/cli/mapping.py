@@ -9,7 +9,7 @@ from typing import Optional
 import numpy as np
 import typer
 
-from .. import tolerances
+from .. import progress, tolerances
 from ..errors import SskWarning
 from .common import (DEBUG, QUIET, app, finish, output_option, params, parse_crop, parse_floats,
                      positive_length, read_artifact, read_input)
@@ -218,12 +218,17 @@ def map_(
     drawing_name, drawing_data = read_input(drawing)
     # --width/--height rescale the Béziers before sampling, so --tolerance and --max-spacing hold
     # at the drawn size (place would scale the sampled points instead)
-    strokes = load_drawing(drawing_name, drawing_data, fills=fills, width=positive_length(width, "--width"),
-                           height=positive_length(height, "--height"))
-    points = sample_strokes(strokes, tolerance=tolerance, max_spacing=max_spacing)
-    surf, scan_src = _read_surface(scan, surface_options)
-    omega = _unwrap(surf, method)
-    poses = _place(points, omega, center, None, None, rotate, fit, margin, chord_tol, outside)
+    with progress.task("map", total=4, unit="stages") as stages:
+        strokes = load_drawing(drawing_name, drawing_data, fills=fills, width=positive_length(width, "--width"),
+                               height=positive_length(height, "--height"))
+        points = sample_strokes(strokes, tolerance=tolerance, max_spacing=max_spacing)
+        stages.advance(note="drawing sampled")
+        surf, scan_src = _read_surface(scan, surface_options)
+        stages.advance(note="wall read")
+        omega = _unwrap(surf, method)
+        stages.advance(note="wall unwrapped")
+        poses = _place(points, omega, center, None, None, rotate, fit, margin, chord_tol, outside)
+        stages.advance(note="drawing placed")
     finish(poses, output, _poses_summary(poses, len(points.xy)) + "; " + _uv_summary(omega),
            inputs=[scan_src, (drawing_name, drawing_data)],
            parameters=params(fills=fills, tolerance=tolerance, max_spacing=max_spacing, viewpoint=viewpoint,

@@ -7,8 +7,7 @@ from typing import Optional
 
 import typer
 
-from .common import (DEBUG, QUIET, SEED, app, echo_err, finish, output_option, params, parse_floats,
-                     progress_enabled)
+from .common import DEBUG, QUIET, SEED, app, finish, output_option, params, parse_floats
 from ..errors import UsageError
 
 
@@ -61,16 +60,16 @@ def reach_command(
         from .common import read_input
 
         inputs.append(read_input(robot))
-    def notice():
-        if progress_enabled() and not quiet:
-            echo_err("ssk: computing the reach map (about 15 s at 0.05 m; cached afterwards) ...")
+    from ..robot.cache import cache_dir
 
-    art, hit = cached_reach(use_cache=not no_cache, on_miss=notice, resolution=resolution, cone_deg=cone, z_range=zr,
+    art, hit = cached_reach(use_cache=not no_cache, resolution=resolution, cone_deg=cone, z_range=zr,
                             urdf=robot, pen_length=pen_length, tip=tip, safety=safety, seed=seed, workers=workers)
     n_tested = len(art.tested_cells) if art.tested_cells is not None else 0
     summary = (f"reach {len(art.cells)}/{n_tested} cells reachable, C radius {art.coverage_radius:.3f} m at "
                f"{art.coverage_offset:.3f} m, B radius {art.base_radius:.3f} m, "
-               f"slab {art.z_min:.2f}..{art.z_max:.2f} m, cache {'hit' if hit else 'miss'}")
+               f"slab {art.z_min:.2f}..{art.z_max:.2f} m, "
+               + ("cache miss, not stored (--no-cache)" if no_cache else
+                  f"cache {'hit' if hit else 'miss, now stored'} in {cache_dir()} (SSK_CACHE moves it)"))
     finish(art, output, summary, inputs=inputs,
            parameters=params(resolution=resolution, cone_deg=cone, z_range=list(zr), robot=robot, tip=tip,
                              pen_length=pen_length, safety=safety, workers=workers),

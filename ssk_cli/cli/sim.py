@@ -8,7 +8,8 @@ from typing import Optional
 
 import typer
 
-from .common import DEBUG, QUIET, SEED, app, finish, output_option, params, progress_enabled, read_artifact
+from .. import progress
+from .common import DEBUG, QUIET, SEED, app, finish, output_option, params, read_artifact
 
 
 @app.command()
@@ -76,13 +77,11 @@ def simulate(
     if true_surface is not None:
         wall, wall_in = _read_wall(true_surface)
         inputs.append(wall_in)
-    progress = _print_progress if progress_enabled() and not quiet else None
-
-    run = run_simulation(plan_art, controller=controller, force=force, speed=speed, perturb=perturb,
-                         true_surface=wall, seed=seed, rate=rate, gui=gui, progress=progress, offset=offset,
-                         check=not no_check, force_feedback=force_feedback)
-    if progress is not None:
-        print("\r", end="", file=sys.stderr)
+    with progress.task("simulate", total=100, unit="% of the pen-down path") as task:
+        run = run_simulation(plan_art, controller=controller, force=force, speed=speed, perturb=perturb,
+                             true_surface=wall, seed=seed, rate=rate, gui=gui, offset=offset,
+                             progress=lambda fraction: task.update(int(100 * fraction)),
+                             check=not no_check, force_feedback=force_feedback)
     mm = 1000.0
     summary = (f"{controller} run: contact {run.contact_ratio:.1%}, force {run.force_mean:.2f} ± "
                f"{run.force_std:.2f} N (max {run.force_max:.1f}), ink error {run.ink_error_mean * mm:.2f}/"
@@ -92,10 +91,6 @@ def simulate(
            parameters=params(controller=controller, force=force, speed=speed, offset=offset, perturb=perturb,
                              true_surface=true_surface, rate=rate, force_feedback=force_feedback),
            seed=seed, quiet=quiet, started=started)
-
-
-def _print_progress(fraction: float) -> None:
-    print(f"\rssk: simulating {fraction:6.1%}", end="", file=sys.stderr, flush=True)
 
 
 def _read_wall(path: str):

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import artifacts as A
+from .. import progress
 from ..errors import EmptyInputError, ReachError, SskWarning, UsageError
 from . import order as order_mod
 from . import setcover, timing
@@ -432,6 +433,7 @@ def plan_base_moves(bases: np.ndarray, wall_tree, base_radius: float, clearance:
 
 
 # ----------------------------------------------------------------------------------------
+@progress.timed("cover")
 def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", universe: str = "surface",
                candidates: int = 2000, seed: int = 0, time_limit: float = 60.0, verify_ik: bool = True,
                speed_fraction: float = 0.2, base_speed: float = 0.3, clearance: float = BASE_CLEARANCE,

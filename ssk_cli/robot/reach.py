@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import artifacts as A
-from .. import tolerances
+from .. import progress, tolerances
 from ..errors import ReachError, UsageError
 from . import ik, model
 
@@ -107,12 +107,12 @@ def reachable_cells(cells: np.ndarray, *, urdf=None, pen_length=None, tip=model.
                     min_chunk: int = 4000) -> np.ndarray:
     """(T,) bool: which base-frame ``cells`` (T, 3) are reachable for every tested pen axis.
 
-    Cells are split into at most ``workers`` chunks of at least ``min_chunk`` cells, one process
-    each (the vectorised solver's cost is per iteration, so tiny chunks only add overhead). The
+    Cells are split into at most 4 x ``workers`` chunks of at least ``min_chunk`` cells over
+    ``workers`` processes (the vectorised solver's cost is per iteration, so tiny chunks only add overhead). The
     result does not depend on ``workers``: each cell's attempts depend only on the cell and seed."""
     axes = pen_axes(cone_deg)
     workers = max(1, int(workers))
-    n_chunks = max(1, min(workers, len(cells) // max(1, int(min_chunk))))
+    n_chunks = max(1, min(4 * workers, len(cells) // max(1, int(min_chunk))))   # a few per worker: progress
     chunks = np.array_split(np.arange(len(cells)), n_chunks)
     jobs = [(cells[c], None if urdf is None else str(urdf), pen_length, tip, axes, restarts, seed)
             for c in chunks if c.size]
@@ -121,11 +121,11 @@ def reachable_cells(cells: np.ndarray, *, urdf=None, pen_length=None, tip=model.
     import multiprocessing as mp
 
     if workers == 1 or len(jobs) == 1 or mp.current_process().daemon:     # a daemon may not fork workers
-        flags = [_solve_chunk(j) for j in jobs]
+        flags = [_solve_chunk(j) for j in progress.iterate(jobs, "reach", unit="chunks of cells")]
     else:
         method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
         with mp.get_context(method).Pool(min(workers, len(jobs))) as pool:
-            flags = pool.map(_solve_chunk, jobs)
+            flags = list(progress.iterate(pool.imap(_solve_chunk, jobs), "reach", len(jobs), "chunks of cells"))
     return np.concatenate(flags) if flags else np.zeros(0, dtype=bool)
 
 

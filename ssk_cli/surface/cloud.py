@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import progress
 from ..errors import EmptyInputError, GeometryError, InputError
 from . import mesh as M
 from . import smooth as S
@@ -235,6 +236,7 @@ def median_spacing(points: np.ndarray, tree=None) -> float:
     return float(np.median(dist[:, 1]))
 
 
+@progress.timed("mesh the point cloud")
 def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | None = None, crop=None,
                outlier_neighbors: int = 16, outlier_std: float = 2.0, max_edge: float | None = None,
                normal_neighbors: int = 16, smooth: bool | float = True):
@@ -296,6 +298,7 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
     # chart and edge allowance from the plain 16-point PCA normals, as without smoothing: the
     # peeling of slivers is sensitive to them (with the fitted normals, better for the pen, it
     # cut a neck of the Stanford bunny scan and lost 8 % of the faces)
+    progress.note("triangulating")
     uv, report.chart, reference = choose_chart(smoothed, sheet_normals)
     facing = np.abs(np.einsum("ij,ij->i", sheet_normals, reference))
     faces, report.peeled_faces = triangulate_chart(uv, smoothed, report.max_edge, facing)

@@ -18,6 +18,7 @@ from pathlib import PurePath
 import numpy as np
 
 from .. import artifacts as A
+from .. import progress
 from ..errors import EmptyInputError, GeometryError, InputError, SskWarning
 from . import cloud as C
 from . import mesh as M
@@ -131,6 +132,7 @@ def file_viewpoint(name: str, data: bytes) -> tuple[float, float, float] | None:
 
 
 # ----------------------------------------------------------------------------------------
+@progress.timed("clean the mesh")
 def mesh_to_surface(vertices: np.ndarray, faces: np.ndarray, *, viewpoint=None, fill_holes: bool = False,
                     crop=None, what: str = "mesh") -> A.Surface:
     """Clean and check a triangle mesh and return it as a Surface.

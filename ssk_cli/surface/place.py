@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import tolerances
+from .. import progress, tolerances
 from ..artifacts import UV, Points, Poses
 from ..errors import EmptyInputError, GeometryError, UsageError
 from .frames import pen_frames
@@ -280,6 +280,7 @@ def _map_points(uv: UV, locator: UVLocator, query_uv: np.ndarray, side: float, f
     return position, normal, face, dist
 
 
+@progress.timed("place")
 def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotate_deg: float = 0.0,
           fit: bool = False, margin: float = 0.0, chord_tol: float = tolerances.CHORD_TOLERANCE,
           outside: str = "error") -> Poses:

@@ -40,6 +40,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import progress
+
 #: largest leftover random tilt of the smoothed sheet, radians (area excess ≈ tilt² / 2)
 TILT_TARGET = 0.01
 #: the fewest points of a fit (6 unknowns) and the most (a fit's radius stays local)
@@ -157,7 +159,7 @@ def noise_and_strays(points: np.ndarray, tree) -> tuple[float, float, np.ndarray
     normals = np.tile([0.0, 0.0, 1.0], (len(points), 1))
     if k < 8:
         return 0.0, 0.0, stray, normals
-    for start in range(0, len(points), BLOCK):
+    for start in progress.iterate(range(0, len(points), BLOCK), "estimate the scan noise", unit="blocks"):
         rows = np.arange(start, min(start + BLOCK, len(points)))
         dist, idx = tree.query(points[rows], k=k + 1, workers=-1)
         height, _, mean_square, *_ = _quadric_fits(points[rows], None, points[idx[:, 1:]],
@@ -247,7 +249,7 @@ def smooth_cloud(points: np.ndarray, *, tree=None,
     new_points = np.empty_like(points)
     new_normals = np.empty_like(normals)
     reach = np.empty(len(points))
-    for start in range(0, len(points), BLOCK):
+    for start in progress.iterate(range(0, len(points), BLOCK), "smooth the cloud", unit="blocks"):
         rows = np.arange(start, min(start + BLOCK, len(points)))
         # the point itself stays in (as a point or in its cube's centroid): every query position
         # sees the same data, so close points land on the same smooth surface

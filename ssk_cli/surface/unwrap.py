@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import tolerances
+from .. import progress, tolerances
 from ..artifacts import UV, Surface
 from ..errors import GeometryError, UsageError
 
@@ -257,6 +257,7 @@ def distortion(vertices: np.ndarray, faces: np.ndarray, uv: np.ndarray, side: fl
     return conformal, det, flipped
 
 
+@progress.timed("unwrap")
 def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
     """Parameterize ``surface`` (V vertices, F faces, metres) into Ω; return the ``UV`` artifact.
 
@@ -290,6 +291,7 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
                                 "projection plane: use --method lscm")
         raw = _projection(vertices, faces, mean_normal / length)
     else:
+        progress.note(f"solving {method.upper()} on {len(faces):,} faces")
         raw = _lscm(vertices, faces, boundary)
     if not np.all(np.isfinite(raw)):
         raise GeometryError(f"{method.upper()} gave non-finite coordinates: the mesh has degenerate "
@@ -302,6 +304,7 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
             raise GeometryError("ARAP gave non-finite coordinates: try --method lscm")
         uv = _normalise(uv, faces, geometry, side, rotate=True)
 
+    progress.note("measuring distortion")
     conformal, ratio, flipped = distortion(vertices, faces, uv, side, geometry)
     ok = area > tolerances.DEGENERATE_AREA
     return UV(
