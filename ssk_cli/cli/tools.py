@@ -55,6 +55,8 @@ def render(
     view: Optional[str] = typer.Option(None, "--view", metavar="VIEW",
                                        help="kind-specific view: 3d, uv, top, force, ... (default: the kind's own)"),
     pen_up: bool = typer.Option(False, "--pen-up", help="draw pen-up moves dashed (default: not drawn)"),
+    raw: bool = typer.Option(False, "--raw", help="run --view force: the force at every control step instead of "
+                                                  "its median and p5-p95 band"),
     dpi: int = typer.Option(150, "--dpi", min=20, max=1200, metavar="DPI",
                             help="picture resolution, dots per inch, 20..1200"),
     title: Optional[str] = typer.Option(None, "--title", metavar="TEXT",
@@ -71,7 +73,7 @@ def render(
     if output != "-" and Path(output).suffix.lower() != ".png":
         raise UsageError(f"render writes PNG pictures: give an output ending in .png, not '{output}'")
     art, _ = read_artifact(artifact)
-    options = {"view": view, "pen_up": pen_up}
+    options = {"view": view, "pen_up": pen_up, "raw": raw}
     if title is not None:
         options["title"] = title
     data = R.png_bytes(art, dpi=dpi, **options)

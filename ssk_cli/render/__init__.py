@@ -3,7 +3,8 @@
 A renderer is ``render_<kind>(artifact, **options) -> matplotlib.figure.Figure``; it must
 accept and ignore options it does not use. Common options: ``pen_up`` (bool, draw pen-up
 moves dashed), ``view`` (str, kind-specific: e.g. ``"3d"``, ``"uv"``, ``"top"``),
-``title`` (str).
+``title`` (str), ``raw`` (bool, a run's force unsmoothed). Shared looks (legends, fixed colour
+ranges, upright 3-D labels) live in ``render/style.py``.
 """
 
 from __future__ import annotations

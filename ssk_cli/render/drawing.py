@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .style import plural
+
 #: figure width, inches; the height follows the drawing's aspect ratio (clamped)
 FIGURE_WIDTH = 8.0
 #: below this many points the points view also marks each point
@@ -26,13 +28,15 @@ def _stroke_polylines(xy: np.ndarray, stroke: np.ndarray) -> list[np.ndarray]:
 
 
 def _draw(xy: np.ndarray, stroke: np.ndarray, stroke_layer: np.ndarray, layer_color: list,
-          width: float, height: float, title: str, pen_up: bool, dots: bool):
+          width: float, height: float, title: str, pen_up: bool, dots: bool, layer_name=None):
     import matplotlib
 
     matplotlib.use("Agg")
     from matplotlib.collections import LineCollection
     from matplotlib.figure import Figure
     from matplotlib.patches import Rectangle
+
+    from .style import layer_handles, outline_if_light
 
     fig = Figure(figsize=figure_size(width, height))
     ax = fig.add_subplot(1, 1, 1)
@@ -41,9 +45,11 @@ def _draw(xy: np.ndarray, stroke: np.ndarray, stroke_layer: np.ndarray, layer_co
     ids = np.unique(stroke) if len(stroke) else np.array([], dtype=int)
     colors = [layer_color[stroke_layer[i]] if len(layer_color) else "#000000" for i in ids]
     # a one-point stroke (a dot) is drawn as a marker
-    ax.add_collection(LineCollection([ln for ln in lines if len(ln) > 1],
-                                     colors=[c for c, ln in zip(colors, lines) if len(ln) > 1],
-                                     linewidths=0.8, capstyle="round", joinstyle="round"))
+    drawn = LineCollection([ln for ln in lines if len(ln) > 1],
+                           colors=[c for c, ln in zip(colors, lines) if len(ln) > 1],
+                           linewidths=0.8, capstyle="round", joinstyle="round")
+    outline_if_light(drawn, colors, 0.8)
+    ax.add_collection(drawn)
     single = [i for i, ln in enumerate(lines) if len(ln) == 1]
     if single:
         pts = np.vstack([lines[i] for i in single])
@@ -69,6 +75,10 @@ def _draw(xy: np.ndarray, stroke: np.ndarray, stroke_layer: np.ndarray, layer_co
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
+    handles = layer_handles(stroke_layer[ids] if len(ids) else [], layer_color, layer_name,
+                            PEN_UP_COLOR if pen_up and len(lines) > 1 else None)
+    if handles:
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.9)
     ax.set_title(title, fontsize=10)
     return fig
 
@@ -84,17 +94,17 @@ def render_strokes(art, *, pen_up: bool = False, title: str | None = None, **_ig
         xy, stroke = pts.xy, pts.stroke
     else:
         xy, stroke = np.zeros((0, 2)), np.zeros(0, dtype=int)
-    default = (f"strokes: {art.n_strokes} strokes, {len(art.segments)} segments, "
-               f"{len(art.layer_color)} layers, {art.width * 1e3:.1f} x {art.height * 1e3:.1f} mm")
+    default = (f"Drawing: {plural(art.n_strokes, 'stroke')} ({plural(len(art.segments), 'curve segment')}) in "
+               f"{plural(len(art.layer_color), 'layer')}, {art.width * 1e3:.1f} × {art.height * 1e3:.1f} mm")
     return _draw(xy, stroke, art.stroke_layer, art.layer_color, art.width, art.height,
-                 title or default, pen_up, dots=False)
+                 title or default, pen_up, dots=False, layer_name=art.layer_name)
 
 
 def render_points(art, *, pen_up: bool = False, title: str | None = None, **_ignored):
     """Figure of a :class:`~ssk_cli.artifacts.Points`: the polylines through the drawing points,
     coloured by layer, with the points marked when there are few."""
     n_strokes = len(np.unique(art.stroke))
-    default = (f"points: {len(art.xy)} points, {n_strokes} strokes, {len(art.layer_color)} layers, "
-               f"{art.width * 1e3:.1f} x {art.height * 1e3:.1f} mm")
+    default = (f"Drawing sampled: {plural(len(art.xy), 'point')} in {plural(n_strokes, 'stroke')}, "
+               f"{plural(len(art.layer_color), 'layer')}, {art.width * 1e3:.1f} × {art.height * 1e3:.1f} mm")
     return _draw(art.xy, art.stroke, art.stroke_layer, art.layer_color, art.width, art.height,
                  title or default, pen_up, dots=len(art.xy) <= DOT_LIMIT)

@@ -6,6 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from .style import OVER_COLOR, label_3d_axes, layer_handles, outline_if_light, plural, proxy_line
+
+#: fixed colour ranges of the distortion pictures (values beyond them are drawn in OVER_COLOR)
+CONFORMAL_RANGE = (1.0, 1.05)
+AREA_RANGE = (0.8, 1.25)
+
 #: above this many faces, Ω is drawn as a raster image instead of triangle by triangle
 TRIANGLE_LIMIT = 30000
 #: pixels along Ω's long side in the raster view
@@ -38,12 +44,11 @@ def _pen_up_segments(points: np.ndarray, stroke: np.ndarray) -> np.ndarray:
 def _distortion_values(uv, view: str):
     """(values per face, colormap, vmin, vmax, label) for ``view`` 'conformal' or 'area'."""
     if view == "area":
-        values = uv.face_area_ratio
-        spread = max(float(np.max(np.abs(np.quantile(values, [0.01, 0.99]) - 1.0))), 1e-3)
-        return values, "coolwarm", 1.0 - spread, 1.0 + spread, "face area ratio (UV / 3-D)"
-    values = uv.face_conformal
-    top = max(float(np.quantile(values, 0.99)), 1.0 + 1e-3)
-    return values, "viridis", 1.0, top, "conformal distortion σ1/σ2 (1 = none)"
+        lo, hi = AREA_RANGE
+        return (uv.face_area_ratio, "coolwarm", lo, hi,
+                f"face area ratio UV / 3-D (1 = true size)\nfixed range {lo:g}–{hi:g}")
+    lo, hi = CONFORMAL_RANGE
+    return uv.face_conformal, "viridis", lo, hi, f"angle distortion σ1/σ2 (1 = none)\nfixed range {lo:g}–{hi:g}"
 
 
 def _draw_omega(fig, ax, uv, view: str, alpha: float = 1.0, colorbar: bool = True):
@@ -58,6 +63,9 @@ def _draw_omega(fig, ax, uv, view: str, alpha: float = 1.0, colorbar: bool = Tru
         base = colormaps[cmap](np.linspace(0.0, 1.0, 256))
         base[:, :3] = alpha * base[:, :3] + (1.0 - alpha)
         cmap = ListedColormap(base)
+    from matplotlib import colormaps
+
+    cmap = (colormaps[cmap] if isinstance(cmap, str) else cmap).with_extremes(over=OVER_COLOR, under=OVER_COLOR)
     if len(uv.faces) <= TRIANGLE_LIMIT:
         mappable = ax.tripcolor(uv.uv[:, 0], uv.uv[:, 1], uv.faces, facecolors=values, cmap=cmap,
                                 vmin=vmin, vmax=vmax, rasterized=True, edgecolors="none",
@@ -82,7 +90,11 @@ def _draw_omega(fig, ax, uv, view: str, alpha: float = 1.0, colorbar: bool = Tru
                    label=f"{int(flipped.sum())} flipped")
         ax.legend(loc="upper right", fontsize=8)
     if colorbar:
-        fig.colorbar(mappable, ax=ax, label=label, shrink=0.8)
+        over, under = bool(np.any(values > vmax)), bool(np.any(values < vmin))
+        extend = {(True, True): "both", (True, False): "max", (False, True): "min"}.get((over, under), "neither")
+        if extend != "neither":
+            label += "; magenta: beyond it"
+        fig.colorbar(mappable, ax=ax, label=label, shrink=0.8, extend=extend)
     ax.set_aspect("equal")
     ax.set_xlabel("u (m)")
     ax.set_ylabel("v (m)")
@@ -102,12 +114,14 @@ def render_uv(art, *, view: str | None = None, title: str | None = None, **_igno
 
     matplotlib.use("Agg")
     view = "area" if view == "area" else "conformal"
+    view_word = {"area": "area ratio (UV / 3-D)", "conformal": "angle distortion σ1/σ2"}
     size = np.ptp(art.uv, axis=0)
     fig = _figure_for(float(size[0]), float(size[1]))
     ax = fig.add_subplot(1, 1, 1)
     _draw_omega(fig, ax, art, view)
-    ax.set_title(title or (f"Ω ({art.method}): {len(art.faces)} faces, σ1/σ2 median {art.conformal_median:.4f} "
-                           f"p95 {art.conformal_p95:.4f}, {art.flipped_faces} flipped"), fontsize=9)
+    ax.set_title(title or (f"Wall unwrapped ({art.method}): {view_word[view]} per face\n"
+                           f"σ1/σ2 median {art.conformal_median:.4f}, p95 {art.conformal_p95:.4f}; "
+                           f"{plural(len(art.faces), 'face')}, {int(art.flipped_faces)} flipped"), fontsize=9)
     return fig
 
 
@@ -118,8 +132,8 @@ def render_poses(art, *, view: str | None = None, pen_up: bool = False, title: s
     import matplotlib
 
     matplotlib.use("Agg")
-    default = (f"poses: {len(art.position)} poses, {len(art.stroke_layer)} strokes, drawing "
-               f"{art.width:.3f} x {art.height:.3f} m on {art.surface.method} Ω")
+    default = (f"Drawing on the wall: {plural(len(art.position), 'pose')} in {plural(len(art.stroke_layer), 'stroke')}, "
+               f"{art.width * 1e3:.0f} × {art.height * 1e3:.0f} mm, mapped by {art.surface.method}")
     if view == "uv":
         return _render_poses_uv(art, pen_up, title or default)
     return _render_poses_3d(art, pen_up, title or default)
@@ -132,12 +146,15 @@ def _render_poses_uv(art, pen_up: bool, title: str):
     fig = _figure_for(float(size[0]), float(size[1]))
     ax = fig.add_subplot(1, 1, 1)
     _draw_omega(fig, ax, art.surface, "conformal", alpha=0.35)
-    ax.add_collection(LineCollection(_segments(art.uv, art.stroke),
-                                     colors=_segment_colors(art.stroke, art.stroke_layer, art.layer_color),
-                                     linewidths=0.8, capstyle="round"))
+    colors = _segment_colors(art.stroke, art.stroke_layer, art.layer_color)
+    drawn = LineCollection(_segments(art.uv, art.stroke), colors=colors, linewidths=0.8, capstyle="round")
+    outline_if_light(drawn, colors, 0.8)
+    ax.add_collection(drawn)
     if pen_up:
         ax.add_collection(LineCollection(_pen_up_segments(art.uv, art.stroke), colors=PEN_UP_COLOR,
                                          linewidths=0.5, linestyles="dashed"))
+    ax.legend(handles=layer_handles(art.stroke_layer, art.layer_color, pen_up_color=PEN_UP_COLOR if pen_up else None),
+              loc="upper left", fontsize=8, framealpha=0.9)
     ax.set_title(title, fontsize=9)
     return fig
 
@@ -167,8 +184,10 @@ def _render_poses_3d(art, pen_up: bool, title: str):
         ax.scatter(sub[:, 0], sub[:, 1], sub[:, 2], s=0.3, c="#c8c8c8", depthshade=False)
     segments = _segments(art.position, art.stroke)
     if len(segments):
-        ax.add_collection3d(Line3DCollection(segments, linewidths=0.9,
-                                             colors=_segment_colors(art.stroke, art.stroke_layer, art.layer_color)))
+        colors = _segment_colors(art.stroke, art.stroke_layer, art.layer_color)
+        drawn = Line3DCollection(segments, linewidths=0.9, colors=colors)
+        outline_if_light(drawn, colors, 0.9)
+        ax.add_collection3d(drawn)
     moves = _pen_up_segments(art.position, art.stroke)
     if pen_up and len(moves):
         ax.add_collection3d(Line3DCollection(moves, colors=PEN_UP_COLOR, linewidths=0.5, linestyles="dashed"))
@@ -180,9 +199,9 @@ def _render_poses_3d(art, pen_up: bool, title: str):
     mean_normal = surface.vertex_normals.mean(axis=0)
     ax.view_init(elev=15.0 + float(np.degrees(np.arcsin(np.clip(mean_normal[2], -1, 1)))) * 0.5,
                  azim=float(np.degrees(np.arctan2(mean_normal[1], mean_normal[0]))) - 30.0)
-    ax.locator_params(nbins=5)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
+    label_3d_axes(ax, lo, hi)
+    handles = [proxy_line("#c8c8c8", lw=4, label="wall")]
+    handles += layer_handles(art.stroke_layer, art.layer_color, pen_up_color=PEN_UP_COLOR if pen_up else None)
+    ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
     ax.set_title(title, fontsize=9)
     return fig

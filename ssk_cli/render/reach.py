@@ -25,9 +25,10 @@ def render_reach(art, view: str = "top", title: str | None = None, **options):
         xx, yy = np.meshgrid([-span, span], [-span, span])
         for z in (art.z_min, art.z_max):
             ax.plot_surface(xx, yy, np.full_like(xx, z), color="grey", alpha=0.15)
+        from .style import label_3d_axes
+
+        label_3d_axes(ax, [-span, -span, art.z_min], [span, span, art.z_max])
         ax.set_xlabel("x (m, forward)")
-        ax.set_ylabel("y (m)")
-        ax.set_zlabel("z (m)")
         ax.set_title(title or heading)
         return fig
     fig, ax = plt.subplots(figsize=(7.5, 6.5))

@@ -64,40 +64,65 @@ def ink_uv(run) -> np.ndarray:
 
 
 def _force_scale(run) -> float:
-    return 2.0 * (run.force_mean if run.force_mean > 0 else 2.5)
+    """The top of the fixed force colour range: twice the target force (N)."""
+    target = run.force_target if run.force_target > 0 else (run.force_mean if run.force_mean > 0 else 2.5)
+    return 2.0 * target
 
 
 def _title(run) -> str:
-    return (f"{run.controller}: contact {run.contact_ratio:.1%}, force {run.force_mean:.2f} ± {run.force_std:.2f} N, "
-            f"ink error p95 {run.ink_error_p95 * 1000:.2f} mm, wall deviation {run.surface_deviation * 1000:.0f} mm")
+    mm = 1000.0
+    return (f"Simulated drawing ({run.controller} control): pen force {run.force_mean:.2f} ± {run.force_std:.2f} N "
+            f"(max {run.force_max:.1f} N); pen on the wall along {run.contact_ratio:.1%} of the path;\n"
+            f"ink off the path: mean {run.ink_error_mean * mm:.2f} mm, p95 {run.ink_error_p95 * mm:.2f} mm; "
+            f"wall {run.surface_deviation * mm:.0f} mm off its model")
 
 
-def render_run(art, view: str | None = None, title: str | None = None, **_ignored):
-    """A Figure of the run: ``view`` None/"3d" (ink on the wall), "uv" or "force"."""
+def force_bands(t: np.ndarray, f: np.ndarray, window: float, low: float = 5.0, high: float = 95.0):
+    """(time (B,), p_low (B,), median (B,), p_high (B,)): the force ``f`` (T,) N over time ``t``
+    (T,) s in consecutive windows of ``window`` s; windows without samples are NaN (a gap)."""
+    t, f = np.asarray(t, float), np.asarray(f, float)
+    if not len(t):
+        return (np.zeros(0),) * 4
+    edges = t.min() + window * np.arange(int(np.floor((t.max() - t.min()) / window)) + 1)
+    which = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, len(edges) - 1)
+    out = np.full((len(edges), 3), np.nan)
+    order = np.argsort(which, kind="stable")
+    cuts = np.flatnonzero(np.diff(which[order])) + 1
+    for part in np.split(order, cuts):
+        out[which[part[0]]] = np.percentile(f[part], [low, 50.0, high])
+    return edges + window / 2, out[:, 0], out[:, 1], out[:, 2]
+
+
+def render_run(art, view: str | None = None, title: str | None = None, raw: bool = False, **_ignored):
+    """A Figure of the run: ``view`` None/"3d" (ink on the wall), "uv" or "force" (``raw``: the
+    force at every control step instead of its smoothed median and p5–p95 band)."""
     import matplotlib.pyplot as plt
 
     from ..errors import UsageError
+    from .style import colorbar_fixed, fixed_cmap, label_3d_axes, proxy_line
 
     view = (view or "3d").lower()
     if view not in ("3d", "uv", "force"):
         raise UsageError(f"a run renders with --view 3d, uv or force, not '{view}'")
     if view == "force":
-        return _render_force(art, title)
+        return _render_force(art, title, raw)
     if art.plan is None and view == "uv":
         raise UsageError("this run holds no plan: the uv view needs it; rerun 'ssk simulate'")
     from matplotlib.collections import LineCollection
 
-    fig = plt.figure(figsize=(8, 6.5))
+    fig = plt.figure(figsize=(8.5, 6.5))
     top = _force_scale(art)
+    cmap = fixed_cmap("viridis")
+    handles = []
     if view == "uv":
         ax = fig.add_subplot(111)
         uv_poses = art.plan.poses.uv
         ax.add_collection(LineCollection(_path_segments(art, uv_poses), colors=PATH_COLOR, linewidths=0.6))
         gaps = gap_segments(art, uv_poses)
         if len(gaps):
-            ax.add_collection(LineCollection(gaps, colors=GAP_COLOR, linewidths=2.0, label="gap (no ink)"))
+            ax.add_collection(LineCollection(gaps, colors=GAP_COLOR, linewidths=2.0))
         pts = ink_uv(art)
-        sc = ax.scatter(pts[:, 0], pts[:, 1], c=art.ink_force, s=2, cmap="viridis", vmin=0, vmax=top)
+        sc = ax.scatter(pts[:, 0], pts[:, 1], c=art.ink_force, s=2, cmap=cmap, vmin=0, vmax=top)
         allp = np.vstack([uv_poses, pts]) if len(pts) else uv_poses
         pad = 0.02 * max(np.ptp(allp, axis=0).max(), 1e-3)
         ax.set_xlim(allp[:, 0].min() - pad, allp[:, 0].max() + pad)
@@ -112,6 +137,8 @@ def render_run(art, view: str | None = None, title: str | None = None, **_ignore
         if len(V):
             step = max(1, len(V) // WALL_POINTS)
             ax.scatter(V[::step, 0], V[::step, 1], V[::step, 2], s=0.5, c="#d8d8d8", depthshade=False)
+            handles.append(proxy_line("#c8c8c8", ls="none", marker=".", label="wall as simulated (points)"))
+        gaps = np.zeros((0, 2, 3))
         if art.plan is not None:
             from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
@@ -119,9 +146,9 @@ def render_run(art, view: str | None = None, title: str | None = None, **_ignore
             ax.add_collection3d(Line3DCollection(_path_segments(art, pos), colors=PATH_COLOR, linewidths=0.6))
             gaps = gap_segments(art, pos)
             if len(gaps):
-                ax.add_collection3d(Line3DCollection(gaps, colors=GAP_COLOR, linewidths=2.0, label="gap (no ink)"))
+                ax.add_collection3d(Line3DCollection(gaps, colors=GAP_COLOR, linewidths=2.0))
         ink = art.ink
-        sc = ax.scatter(ink[:, 0], ink[:, 1], ink[:, 2], c=art.ink_force, s=2, cmap="viridis", vmin=0, vmax=top,
+        sc = ax.scatter(ink[:, 0], ink[:, 1], ink[:, 2], c=art.ink_force, s=2, cmap=cmap, vmin=0, vmax=top,
                         depthshade=False)
         ref = art.plan.poses.position if art.plan is not None else (ink if len(ink) else V)
         if len(ref):
@@ -130,34 +157,42 @@ def render_run(art, view: str | None = None, title: str | None = None, **_ignore
             ax.set_xlim(mid[0] - half, mid[0] + half)
             ax.set_ylim(mid[1] - half, mid[1] + half)
             ax.set_zlim(mid[2] - half, mid[2] + half)
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
-        ax.set_zlabel("z (m)")
-    fig.colorbar(sc, ax=ax, shrink=0.7, label="pen force (N)")
-    if view == "uv" or art.plan is not None:
-        handles, labels = ax.get_legend_handles_labels()
-        if handles:
-            ax.legend(loc="upper right", fontsize=8)
+            label_3d_axes(ax, mid - half, mid + half)
+    if art.plan is not None:
+        handles.append(proxy_line(PATH_COLOR, lw=0.8, label="planned pen-down path"))
+        n_gaps = len(gap_segments(art))
+        handles.append(proxy_line(GAP_COLOR, lw=2.0, label=f"planned but not inked ({n_gaps} segments)"))
+    handles.append(proxy_line(cmap(0.5), ls="none", marker="o", label="ink, coloured by pen force"))
+    colorbar_fixed(fig, sc, ax, quantity="pen force", unit="N", top=top,
+                   largest=float(art.ink_force.max()) if len(art.ink_force) else 0.0, pad=0.12)
+    ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.85)
     ax.set_title(title or _title(art), fontsize=9)
     return fig
 
 
-def _render_force(art, title):
+def _render_force(art, title, raw: bool):
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(9, 4))
+    fig, ax = plt.subplots(figsize=(9, 4.2))
     trace = art.force_trace
     if trace is None or not len(trace):
         ax.text(0.5, 0.5, "no force trace in this run", ha="center", va="center", transform=ax.transAxes)
     else:
         t, f, c = trace[:, 0], trace[:, 1], trace[:, 2] > 0
-        # break the line between pen-down runs (gaps in time)
-        breaks = np.flatnonzero(np.diff(t) > 1.5 * np.median(np.diff(t)) if len(t) > 1 else [])
-        for part_t, part_f in zip(np.split(t, breaks + 1), np.split(f, breaks + 1)):
-            ax.plot(part_t, part_f, lw=0.7, color="#1f5fa8")
+        if raw:
+            # break the line between pen-down runs (gaps in time)
+            breaks = np.flatnonzero(np.diff(t) > 1.5 * np.median(np.diff(t)) if len(t) > 1 else [])
+            for k, (part_t, part_f) in enumerate(zip(np.split(t, breaks + 1), np.split(f, breaks + 1))):
+                ax.plot(part_t, part_f, lw=0.5, color="#1f5fa8",
+                        label="force at every control step" if k == 0 else None)
+        else:
+            window = max(0.25, float(np.ptp(t)) / 300.0)
+            mid, p5, p50, p95 = force_bands(t, f, window)
+            ax.fill_between(mid, p5, p95, color="#9ec1e8", lw=0, label=f"p5–p95 in {window:.2g} s windows")
+            ax.plot(mid, p50, lw=1.0, color="#1f5fa8", label="median")
         lost = ~c
         if lost.any():
-            ax.scatter(t[lost], f[lost], s=4, color=GAP_COLOR, label="no contact", zorder=3)
+            ax.scatter(t[lost], f[lost], s=4, color=GAP_COLOR, label="pen off the wall", zorder=3)
     target = art.force_target
     if target <= 0:  # runs written before force_target existed: the command's --force
         prov = art.provenance.get("parameters", {}) if isinstance(art.provenance, dict) else {}
@@ -165,6 +200,9 @@ def _render_force(art, title):
     ax.axhline(target, color="#333333", ls="--", lw=1.0, label=f"target {target:g} N")
     ax.set_xlabel("simulated time (s)")
     ax.set_ylabel("pen force (N)")
-    ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(title or _title(art), fontsize=9)
+    ax.set_ylim(bottom=0)
+    ax.legend(loc="upper right", fontsize=8, framealpha=0.85)
+    what = "every control step (raw)" if raw else "smoothed"
+    ax.set_title(title or f"Pen force over time, {what}: {art.force_mean:.2f} ± {art.force_std:.2f} N, "
+                          f"max {art.force_max:.1f} N", fontsize=9)
     return fig

@@ -48,14 +48,14 @@ def render_surface(art, *, title: str | None = None, max_faces: int = MAX_DRAWN_
     ax.set_ylim(centre[1] - half, centre[1] + half)
     ax.set_zlim(centre[2] - half, centre[2] + half)
     ax.set_box_aspect((1.0, 1.0, 1.0))
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
+    from .style import label_3d_axes
+
+    label_3d_axes(ax, centre - half, centre + half)
     # look from the robot's side (-y), a little from above and to the left
     ax.view_init(elev=20.0, azim=-60.0)
     sampled = f", drawn decimated to {len(shown)} faces" if len(shown) < len(faces) else ""
-    ax.set_title(title or f"surface: V={len(vertices)} F={len(faces)} area={float(art.area):.4g} m²"
-                          f"{sampled}\nred: normals (drawing side)", fontsize=9)
+    ax.set_title(title or f"Wall mesh: {len(vertices):,} vertices, {len(faces):,} faces, {float(art.area):.4g} m²"
+                          f"{sampled}\nred arrows: normals, pointing to the drawing side", fontsize=9)
     return fig
 
 

@@ -1,4 +1,5 @@
-"""Regenerate the golden artifacts (`make golden`). Look at the pictures it writes before committing."""
+"""Regenerate the golden artifacts (`make golden`; `--pictures`: only redraw their pictures). Look at
+the pictures it writes before committing."""
 
 from __future__ import annotations
 
@@ -13,17 +14,20 @@ from tests.golden.pipeline import STEPS, argv  # noqa: E402
 
 
 def main() -> int:
+    pictures_only = "--pictures" in sys.argv[1:]     # redraw the pictures of the stored artifacts
     for name, args, output in STEPS:
         out = HERE / output
         cmd = [sys.executable, "-m", "ssk_cli", *argv(args, out)]
-        print("$ ssk", " ".join(cmd[3:]), flush=True)
-        subprocess.run(cmd, check=True)
+        if not pictures_only:
+            print("$ ssk", " ".join(cmd[3:]), flush=True)
+            subprocess.run(cmd, check=True)
         if out.suffix == ".h5":
             png = HERE / "pictures" / (out.stem + ".png")
             png.parent.mkdir(exist_ok=True)
             subprocess.run([sys.executable, "-m", "ssk_cli", "render", str(out), "-o", str(png), "-q", "--dpi", "80"],
                            check=True)
-    _legacy()
+    if not pictures_only:
+        _legacy()
     return 0
 
 

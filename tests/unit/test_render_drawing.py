@@ -44,8 +44,8 @@ def test_strokes_picture_size_title_and_axes_in_mm():
     assert tuple(fig.get_size_inches()) == pytest.approx((w, h))
     assert png_shape(fig, 50)[:2] == (round(h * 50), round(w * 50))
     ax = fig.axes[0]
-    assert "3 strokes" in ax.get_title() and "4 segments" in ax.get_title()
-    assert "120.0 x 60.0 mm" in ax.get_title()
+    assert "3 strokes" in ax.get_title() and "4 curve segments" in ax.get_title()
+    assert "120.0 × 60.0 mm" in ax.get_title()
     assert ax.get_xlabel() == "x (mm)"
     lo, hi = ax.get_xlim()
     assert lo <= 0 and hi >= 120 and hi < 130
