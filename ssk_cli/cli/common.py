@@ -6,6 +6,7 @@ Commands only parse options, read inputs, call the core, write the output and re
 from __future__ import annotations
 
 import os
+import re
 import signal
 import sys
 import time
@@ -94,6 +95,17 @@ class SskGroup(TyperGroup):
         except KeyboardInterrupt as exc:
             raise _Interrupted(isinstance(exc, _Terminated)) from None
 
+    def format_commands(self, ctx, formatter):  # noqa: D401 - click API
+        """The command list with each command's whole first sentence (click cuts it at ~45 characters)."""
+        rows = []
+        for name in self.list_commands(ctx):
+            cmd = self.get_command(ctx, name)
+            if cmd is not None and not cmd.hidden:
+                rows.append((name, first_sentence(cmd.help or "")))
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
+
     def main(self, args=None, prog_name=None, **extra):  # noqa: D401 - click API
         previous = _install_sigterm()
         try:
@@ -110,6 +122,7 @@ class SskGroup(TyperGroup):
         _HELD.clear()
         progress.set_reporter(progress_reporter())
         try:
+            polish_help(self)
             rv = super().main(args=args, prog_name=prog_name or "ssk", **extra)
         except typer.Exit as exc:
             sys.exit(exc.exit_code)
@@ -163,6 +176,43 @@ app = typer.Typer(
     no_args_is_help=True,
     context_settings={"help_option_names": ["-h", "--help"]},
 )
+
+
+#: a sentence ends at '. ' before a capital, not after an abbreviation ('Figs. 10', 'e.g. X')
+_SENTENCE_END = re.compile(r"(?<!\bFigs)(?<!\bFig)(?<!\bEq)(?<!\be\.g)(?<!\bi\.e)(?<!\bvs)\.\s+(?=[A-Z(])")
+
+
+def first_sentence(text: str) -> str:
+    """The first sentence of a docstring, on one line."""
+    text = " ".join(text.split())
+    end = _SENTENCE_END.search(text)
+    return text[: end.start() + 1] if end else text
+
+
+def polish_help(group) -> None:
+    """Make every command's --help alike: arguments named in capitals, and no default printed
+    twice (an option whose help text already states its default does not get '[default: …]')."""
+    for cmd in group.commands.values():
+        for param in cmd.params:
+            if param.param_type_name == "argument" and not param.metavar:
+                param.metavar = (param.name or "").upper()
+            elif param.param_type_name == "option" and "default" in (getattr(param, "help", "") or "").lower():
+                param.show_default = False
+
+
+def _print_version(value: bool):
+    if value:
+        from .. import __version__
+
+        print(f"ssk {__version__}")
+        raise typer.Exit()
+    return value
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", callback=_print_version, is_eager=True,
+                                       help="print the version of ssk and exit")):
+    """Robotic pen art on large, non-planar walls."""
 
 
 def _set_debug(value: bool):

@@ -8,6 +8,7 @@ from typing import Optional
 import typer
 
 from .. import tolerances
+from ..words import plural
 from .common import DEBUG, QUIET, app, finish, output_option, parse_floats, read_artifact, read_input
 
 PATTERN_KINDS = "grid, hilbert, arrowhead, snowflake"
@@ -42,8 +43,8 @@ def strokes(
     started = time.perf_counter()
     name, data = read_input(drawing)
     art = load_drawing(name, data, fills=fills, width=width, height=height)
-    summary = (f"strokes: {art.n_strokes} strokes, {len(art.segments)} segments, "
-               f"{len(art.layer_color)} layers, {_mm(art.width)} x {_mm(art.height)} mm")
+    summary = (f"strokes: {plural(art.n_strokes, 'stroke')}, {plural(len(art.segments), 'segment')}, "
+               f"{plural(len(art.layer_color), 'layer')}, {_mm(art.width)} x {_mm(art.height)} mm")
     finish(art, output, summary, inputs=[(name, data)],
            parameters={"fills": fills, "width": width, "height": height}, quiet=quiet,
            started=started)
@@ -71,8 +72,8 @@ def sample(
     started = time.perf_counter()
     art, source = read_artifact(strokes_path, Strokes)
     points = sample_strokes(art, tolerance=tolerance, max_spacing=max_spacing)
-    summary = (f"sample: {len(points.xy)} points, {len(points.stroke_layer)} strokes, "
-               f"{len(points.layer_color)} layers, {_mm(points.width)} x {_mm(points.height)} mm")
+    summary = (f"sample: {plural(len(points.xy), 'point')}, {plural(len(points.stroke_layer), 'stroke')}, "
+               f"{plural(len(points.layer_color), 'layer')}, {_mm(points.width)} x {_mm(points.height)} mm")
     finish(points, output, summary, inputs=[source],
            parameters={"tolerance": tolerance, "max_spacing": max_spacing}, quiet=quiet,
            started=started)
@@ -102,5 +103,5 @@ def pattern(
     where = A.write_output(text.encode(), output, binary=False)
     if not quiet:
         n_points = sum(len(p) for p in polylines)
-        typer.echo(f"ssk: pattern {kind}: {len(polylines)} strokes, {n_points} vertices, "
+        typer.echo(f"ssk: pattern {kind}: {plural(len(polylines), 'stroke')}, {plural(n_points, 'vertex', 'vertices')}, "
                    f"{_mm(width)} x {_mm(height)} mm -> {where}", err=True)

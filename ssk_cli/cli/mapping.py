@@ -10,6 +10,7 @@ import numpy as np
 import typer
 
 from .. import progress, tolerances
+from ..words import plural
 from ..errors import SskWarning
 from .common import (DEBUG, QUIET, app, finish, output_option, params, parse_crop, parse_floats,
                      positive_length, read_artifact, read_input)
@@ -100,8 +101,8 @@ def _uv_summary(uv) -> str:
 
 
 def _poses_summary(poses, n_points: int) -> str:
-    return (f"poses: {len(poses.position)} poses from {n_points} drawing points, "
-            f"{len(poses.stroke_layer)} strokes, drawing {poses.width:.3f} x {poses.height:.3f} m "
+    return (f"poses: {plural(len(poses.position), 'pose')} from {plural(n_points, 'drawing point')}, "
+            f"{plural(len(poses.stroke_layer), 'stroke')}, drawing {poses.width:.3f} x {poses.height:.3f} m "
             f"on {poses.surface.method} Ω (sigma1/sigma2 p95 {poses.surface.conformal_p95:.4f})")
 
 

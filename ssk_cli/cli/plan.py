@@ -16,7 +16,7 @@ def cover(
     reach: Optional[str] = typer.Option(
         None, "--reach", metavar="REACH",
         help="reach map (ssk.reach/1, from 'ssk reach'); default: computed for the poses' height "
-             "range with the default robot (cached)"),
+             "range with the default robot, cached in $SSK_CACHE or ~/.cache/ssk"),
     output: Optional[str] = output_option("output plan (ssk.plan/1); '-' or omitted = stdout when piped"),
     solver: str = typer.Option("greedy", "--solver", metavar="greedy|ilp",
                                help="set-cover solver: greedy (paper Algorithm 1) or ilp (exact, HiGHS, "

@@ -32,7 +32,8 @@ def reach_command(
     safety: float = typer.Option(0.05, "--safety", metavar="M",
                                  help="margin added to the base bounding circle B, metres; default 0.05"),
     no_cache: bool = typer.Option(False, "--no-cache",
-                                  help="recompute even if a cached map exists (cache: $SSK_CACHE or ~/.cache/ssk)"),
+                                  help="recompute and do not store (the cache is $SSK_CACHE, else "
+                                       "~/.cache/ssk; set SSK_CACHE to move it)"),
     workers: int = typer.Option(2, "--workers", min=1, max=64, metavar="N",
                                 help="worker processes; the result does not depend on it; default 2"),
     seed: int = SEED,

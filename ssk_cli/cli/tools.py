@@ -46,14 +46,30 @@ def _print_summary(summary: dict, indent: str) -> None:
             print(f"    input: {item['name']} sha256={item['sha256'][:16]}…")
         if prov.get("seed") is not None:
             print(f"    seed: {prov['seed']}")
+        if prov.get("ssk_version"):
+            print(f"    ssk version: {prov['ssk_version']}")
+        parameters = prov.get("parameters") or {}
+        if parameters:
+            print("    parameters:")
+            for key, value in parameters.items():
+                print(f"      {key} = {json.dumps(value, default=str)}")
+
+
+def _view_help() -> str:
+    from ..render import VIEWS
+
+    kinds = "; ".join(f"{kind}: {', '.join(views)}" for kind, views in VIEWS.items())
+    return f"what to draw, by artifact kind (the first is the default) — {kinds}"
+
+
+_VIEW_HELP = _view_help()
 
 
 @app.command()
 def render(
     artifact: str = typer.Argument(..., help="any artifact (.h5) or '-' for stdin"),
     output: str = typer.Option(..., "-o", "--output", help="PNG file to write", metavar="PATH"),
-    view: Optional[str] = typer.Option(None, "--view", metavar="VIEW",
-                                       help="kind-specific view: 3d, uv, top, force, ... (default: the kind's own)"),
+    view: Optional[str] = typer.Option(None, "--view", metavar="VIEW", help=_VIEW_HELP),
     pen_up: bool = typer.Option(False, "--pen-up", help="draw pen-up moves dashed (default: not drawn)"),
     raw: bool = typer.Option(False, "--raw", help="run --view force: the force at every control step instead of "
                                                   "its median and p5-p95 band"),

@@ -5,13 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..words import plural  # noqa: F401  (the pictures' plain-word counts)
+
 #: colour of values above a colour bar's fixed range
 OVER_COLOR = "#ff00ff"
-
-
-def plural(n: int, word: str, many: str | None = None) -> str:
-    """'1 layer', '3 layers' (``many`` for irregular plurals)."""
-    return f"{n:,} {word if n == 1 else (many or word + 's')}"
 
 
 def label_3d_axes(ax, lo, hi, unit: str = "m") -> None:

@@ -9,14 +9,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..plan.cover import _stroke_ranges
+from ..words import plural as _plural
 from . import scene as S
 
 #: σ1/σ2 colour range of a uv view (1 = conformal; worse is shown in the top colour)
 CONFORMAL_RANGE = (1.0, 1.1)
-
-
-def _plural(n: int, word: str) -> str:
-    return f"{n} {word}{'s' * (n != 1)}"
 
 
 def scene_uv(art):

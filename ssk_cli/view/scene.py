@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from ..words import plural as _count
+
 #: the wall mesh is decimated to at most this many triangles for the page
 MAX_WALL_FACES = 60_000
 #: at most this many ink samples are drawn
@@ -22,10 +24,6 @@ OVERFLOW_COLOR = "#ff00ff"
 #: base visit colours (starting with orange, green, purple: drawings are often black and blue)
 BASE_PALETTE = ("#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#d62728",
                 "#1f77b4", "#7f7f7f")
-
-
-def _count(n: int, word: str) -> str:
-    return f"{n:,} {word}{'s' * (n != 1)}"
 
 
 def _coords(values: np.ndarray) -> list:
