@@ -11,6 +11,7 @@ Usage: python hemisphere.py OUT_DIR
 from __future__ import annotations
 
 import sys
+import warnings
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -20,7 +21,12 @@ from ssk_cli import artifacts as A  # noqa: E402
 from ssk_cli.sim.experiments import hemisphere_grid_experiment, surface_deviation_experiment  # noqa: E402
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    print(f"warning: {message}", file=sys.stderr)
+
+
 def main(out: Path) -> int:
+    warnings.showwarning = _one_line_warning      # one plain line, not Python's source-line dump
     out.mkdir(parents=True, exist_ok=True)
     result = hemisphere_grid_experiment()
     A.save(result["run"], out / "hemisphere.run.h5")

@@ -32,14 +32,19 @@ def table3(out: Path) -> None:
         conformal = A.load(out / f"{kind}.pillar.poses.h5")
         projection = A.load(out / f"{kind}.pillar-projection.poses.h5")
         size = f"{1000 * pts.width:.0f} x {1000 * pts.height:.0f}"
+        if kind == "grid":   # only the grid has straight sides to measure
+            errors = f"{100 * grid_side_error(conformal):27.2f}% {100 * grid_side_error(projection):10.2f}%"
+        else:
+            errors = f"{'n/a':>28} {'n/a':>11}"
         print(f"{kind:<10} {size:>10} {len(pts.stroke_layer):>8} {len(pts.xy):>8} {len(conformal.position):>7}  "
-              f"{100 * grid_side_error(conformal):27.2f}% {100 * grid_side_error(projection):10.2f}%")
+              f"{errors}")
         print(f"{'  paper':<10} {p_size:>10} {p_strokes:>8} {p_points:>8}")
     for method in ("", ".projection"):
         uv = A.load(out / f"pillar{method}.uv.h5")
         print(f"pillar{method or '.lscm'} Ω: σ1/σ2 median {uv.conformal_median:.5f} p95 {uv.conformal_p95:.5f}, "
               f"area ratio p05–p95 {uv.area_ratio_p05:.3f}–{uv.area_ratio_p95:.3f}")
-    print("(paper: projection mapping lengthens the grid sides by more than 20 % in the worst case)")
+    print("(paper: projection mapping lengthens the grid sides by more than 20 % in the worst case; "
+          "n/a: the curve has no straight sides to measure)")
 
 
 def table2(out: Path) -> None:
@@ -51,6 +56,10 @@ def table2(out: Path) -> None:
         size = f"{1000 * ilp.poses.width:.0f} x {1000 * ilp.poses.height:.0f} mm"
         print(f"{size:<22} {len(ilp.base_pose):>15} {len(greedy.base_pose):>7} {paper:>6} "
               f"{ilp.pen_down_length:>11.2f} {ilp.estimated_time / 60:>9.1f}")
+    reach = ilp.reach
+    print(f"(the counts follow this robot model's coverage circle C, radius {reach.coverage_radius:.2f} m at "
+          f"{reach.coverage_offset:.2f} m from the base, from its reach map; the paper bounds only the first rows "
+          f"of its map (Fig. 6) and does not give its C's radius, so its 5 and 3 need not match)")
 
 
 def table4(out: Path) -> None:
