@@ -45,6 +45,19 @@ def _wall_subset(plan) -> np.ndarray:
     return v
 
 
+def spread_labels(points: np.ndarray, sideways: np.ndarray, gap: float) -> np.ndarray:
+    """(K, 2) label positions: ``points`` (K, 2) m, each moved along its ``sideways`` (K, 2) unit
+    vector in steps of ``gap`` m (alternating sides) until it is ``gap`` away from the earlier ones."""
+    placed = []
+    for p, side in zip(np.asarray(points, float), np.asarray(sideways, float)):
+        q, k = p.copy(), 0
+        while placed and min(np.linalg.norm(np.asarray(placed) - q, axis=1)) < gap and k < 40:
+            k += 1
+            q = p + side * gap * ((k + 1) // 2) * (1 if k % 2 else -1)
+        placed.append(q)
+    return np.asarray(placed).reshape(-1, 2)
+
+
 def plan_title(plan) -> str:
     """The plan's title in plain words."""
     from .style import plural
@@ -165,6 +178,8 @@ def _render_top(plan, pen_up):
             ax.add_patch(Circle(cp[:2], reach.base_radius, fill=False, color="#bbbbbb", lw=0.5))
         if unused:
             handles.append(proxy_line("#888888", lw=1.0, ls=":", label="cover pose that draws nothing (C, B)"))
+    sideways = np.column_stack([-heading[:, 1], heading[:, 0]])
+    labels = spread_labels(plan.base_pose[:, :2] - 0.25 * heading, sideways, 0.16)
     for k, bp in enumerate(plan.base_pose):
         ax.add_patch(Circle(centres[k], reach.coverage_radius, fill=False, ls="--", color=colors[k], lw=1.2))
         ax.add_patch(Circle(bp[:2], reach.base_radius, fill=False, color="black", lw=0.6))
@@ -172,7 +187,7 @@ def _render_top(plan, pen_up):
         ax.plot(outline[:, 0], outline[:, 1], color=colors[k], lw=1.5)
         ax.arrow(bp[0], bp[1], heading[k, 0] * 0.35, heading[k, 1] * 0.35, width=0.015, color="#c000c0",
                  length_includes_head=True, zorder=4)
-        back = bp[:2] - 0.25 * heading[k]           # the order number behind the arrow, on white
+        back = labels[k]                             # the order number behind the arrow, on white, apart
         ax.text(back[0], back[1], str(k + 1), ha="center", va="center", fontsize=10, weight="bold", zorder=5,
                 bbox={"boxstyle": "circle,pad=0.2", "fc": "white", "ec": colors[k], "lw": 1.0})
     bases_xy = plan.base_pose[:, :2] if plan.cover_pose is None else np.vstack([plan.base_pose[:, :2],

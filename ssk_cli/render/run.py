@@ -134,6 +134,11 @@ def render_run(art, view: str | None = None, title: str | None = None, raw: bool
         ax = fig.add_subplot(111, projection="3d")
         V = art.true_vertices if art.true_vertices is not None else (
             art.plan.poses.surface.vertices if art.plan is not None else np.zeros((0, 3)))
+        ref = art.plan.poses.position if art.plan is not None else (art.ink if len(art.ink) else V)
+        if len(ref):
+            lo, hi = ref.min(axis=0), ref.max(axis=0)
+            mid, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 0.01) * 1.1
+            V = V[np.all(np.abs(V - mid) <= half, axis=1)]     # 3-D axes do not clip: keep the wall in the box
         if len(V):
             step = max(1, len(V) // WALL_POINTS)
             ax.scatter(V[::step, 0], V[::step, 1], V[::step, 2], s=0.5, c="#d8d8d8", depthshade=False)
@@ -150,10 +155,7 @@ def render_run(art, view: str | None = None, title: str | None = None, raw: bool
         ink = art.ink
         sc = ax.scatter(ink[:, 0], ink[:, 1], ink[:, 2], c=art.ink_force, s=2, cmap=cmap, vmin=0, vmax=top,
                         depthshade=False)
-        ref = art.plan.poses.position if art.plan is not None else (ink if len(ink) else V)
         if len(ref):
-            lo, hi = ref.min(axis=0), ref.max(axis=0)
-            mid, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 0.01) * 1.1
             ax.set_xlim(mid[0] - half, mid[0] + half)
             ax.set_ylim(mid[1] - half, mid[1] + half)
             ax.set_zlim(mid[2] - half, mid[2] + half)

@@ -39,7 +39,7 @@ def colorbar_fixed(fig, mappable, ax, *, quantity: str, unit: str, top: float, l
     over = largest > top
     label = f"{quantity} ({unit})\nfixed range 0–{top:g} {unit}"
     if over:
-        label += f"; magenta: above it (max {largest:.1f})"
+        label += f"; magenta: above it (up to {largest:.1f} {unit})"
     kw.setdefault("shrink", 0.7)
     return fig.colorbar(mappable, ax=ax, extend="max" if over else "neither", label=label, **kw)
 
