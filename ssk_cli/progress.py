@@ -34,6 +34,7 @@ class Task:
     done: int = 0
     note: str = ""
     started: float = field(default_factory=time.monotonic)
+    stopped: bool = False       # ended by an error or an interrupt, not done
 
     def advance(self, count: int = 1, note: str | None = None) -> None:
         """``count`` more units done (and optionally what it does now)."""
@@ -87,6 +88,9 @@ def task(label: str, total: int | None = None, unit: str = "steps") -> Iterator[
     try:
         _notify("started")
         yield item
+    except BaseException:
+        item.stopped = True
+        raise
     finally:
         _notify("finished")
         _STACK.remove(item)
@@ -186,7 +190,8 @@ class LineReporter:
             took = format_seconds(self.clock() - inner.started)
             count = "" if not inner.total else f"{inner.done} {inner.unit} " if inner.unit.startswith("%") \
                 else f"{inner.done}/{inner.total} {inner.unit} "
-            self._write(f"{' › '.join(t.label for t in tasks)}: done, {count}in {took}")
+            word = "stopped" if inner.stopped else "done"
+            self._write(f"{' › '.join(t.label for t in tasks)}: {word}, {count}in {took}")
         self._tasks = tasks[:-1]
         if len(tasks) == 1:
             self._stop.set()

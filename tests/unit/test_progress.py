@@ -108,3 +108,13 @@ def test_format_seconds():
     assert P.format_seconds(7.4) == "7 s"
     assert P.format_seconds(125) == "2 min 05 s"
     assert P.format_seconds(3720) == "1 h 02 min"
+
+
+def test_a_task_ended_by_an_error_says_stopped_not_done(lines):
+    clock, out = lines
+    with pytest.raises(KeyboardInterrupt):
+        with P.task("simulate", total=10, unit="runs") as t:
+            clock.now += 6
+            t.advance(4)
+            raise KeyboardInterrupt
+    assert out.getvalue().splitlines()[-1] == "ssk: simulate: stopped, 4/10 runs in 6 s"
