@@ -4,7 +4,8 @@ Run with ``make bench``. Each section is independent; a section that cannot run 
 ../shared data, a stage failing) prints its reason in the table instead of stopping the rest.
 Sections: drawing (strokes+sample), mapping (Table III, the 172k scan, LSCM ratio, conformal vs
 projection), coverage (Table IV, Table II, reach map, ordering), simulation (real-time factor,
-force/contact/ink for 0/2/5 cm model error, the Fig. 13 hemisphere).
+force/contact/ink for 0/2/5 cm model error, the Fig. 13 hemisphere), seeing (`ssk view` and `ssk render`
+on the golden artifacts).
 """
 
 from __future__ import annotations
@@ -308,8 +309,34 @@ def bench_simulation(table: Table):
     hemisphere()
 
 
+def bench_seeing(table: Table, repeats: int = 5):
+    """`ssk view` and `ssk render` as a user runs them (CLI, defaults) on the golden artifacts."""
+    import subprocess
+    import tempfile
+
+    rows = table.section("Seeing: ssk view (interactive HTML) and ssk render (PNG) (issue 14)")
+    golden = ROOT / "tests" / "golden"
+    for kind in ("uv", "poses", "plan", "run"):
+        @guarded(rows, f"view {kind}")
+        def one(kind=kind):
+            with tempfile.TemporaryDirectory() as tmp:
+                for command, out in (("view", "x.html"), ("render", "x.png")):
+                    times = []
+                    for _ in range(repeats):
+                        t0 = time.perf_counter()
+                        subprocess.run([sys.executable, "-m", "ssk_cli", command, str(golden / f"{kind}.h5"), "-o",
+                                        str(Path(tmp) / out), "-q"], check=True)
+                        times.append(time.perf_counter() - t0)
+                    size = (Path(tmp) / out).stat().st_size / 1e6
+                    rows.append((f"ssk {command} {kind}.h5 (golden)",
+                                 f"p95 {np.percentile(times, 95):.2f} s, max {max(times):.2f} s", "—",
+                                 f"{repeats} runs, {size:.1f} MB"
+                                 + (" (4.8 MB of it plotly.js)" if command == "view" else "")))
+        one()
+
+
 SECTIONS = {"drawing": bench_drawing, "mapping": bench_mapping, "coverage": bench_coverage,
-            "simulation": bench_simulation}
+            "simulation": bench_simulation, "seeing": bench_seeing}
 
 
 def main() -> int:
