@@ -23,6 +23,7 @@ except ImportError:  # pragma: no cover - older typer
 from typer.core import TyperGroup
 
 from .. import artifacts as A
+from .. import files
 from .. import progress
 from ..errors import SskError, SskWarning, UsageError
 
@@ -120,6 +121,7 @@ class SskGroup(TyperGroup):
         warnings.showwarning = _show_warning
         warnings.simplefilter("default", SskWarning)
         _HELD.clear()
+        _INPUT_IDS.clear()
         progress.set_reporter(progress_reporter())
         try:
             polish_help(self)
@@ -228,7 +230,10 @@ def output_option(help_text: str = "output artifact (HDF5); '-' or omitted = std
 
 DEBUG = typer.Option(False, "--debug", help="show the full traceback on error", callback=_set_debug,
                      is_eager=True)
-SEED = typer.Option(0, "--seed", metavar="S", help="random seed (integer >= 0): same seed, same result", min=0)
+SEED = typer.Option(0, "--seed", metavar="S", help="random seed (integer 0 .. 2^63-1): same seed, same result",
+                    min=0, max=2 ** 63 - 1)
+
+
 def _set_quiet(value: bool):
     if value:
         progress.set_reporter(None)
@@ -239,10 +244,37 @@ QUIET = typer.Option(False, "-q", "--quiet", help="no progress and no summary li
                      is_eager=True)
 
 
+def max_points_option():
+    from .. import tolerances
+
+    return typer.Option(tolerances.MAX_POINTS, "--max-points", min=1, metavar="N",
+                        help=f"refuse to make more than N drawing points or poses (a guard against "
+                             f"runaway densities) [default: {tolerances.MAX_POINTS}]", show_default=False)
+
+
+#: (device, inode) of every file the running command read: its outputs may not replace them
+_INPUT_IDS: set[tuple[int, int]] = set()
+
+
 def read_input(path: str) -> tuple[str, bytes]:
-    """(display name, bytes) of an input path or '-'."""
+    """(display name, bytes) of an input path or '-'; the file is remembered as an input."""
     name = "stdin" if path == "-" else str(path)
-    return name, A.read_bytes(path)
+    data = A.read_bytes(path)
+    if path != "-":
+        ident = files.file_id(path)
+        if ident is not None:
+            _INPUT_IDS.add(ident)
+    return name, data
+
+
+def write_output(data: bytes, output: str | None, *, binary: bool = True) -> str:
+    """:func:`ssk_cli.artifacts.write_output`, refusing to overwrite any input of the command."""
+    return A.write_output(data, output, binary=binary, protect=frozenset(_INPUT_IDS))
+
+
+def write_file(path, data: bytes) -> None:
+    """Write one file of a folder output, refusing to overwrite any input of the command."""
+    A.write_atomic(path, data, protect=frozenset(_INPUT_IDS))
 
 
 def read_artifact(path: str, kinds=None) -> tuple[A.Artifact, tuple[str, bytes]]:
@@ -256,7 +288,7 @@ def finish(art: A.Artifact, output: str | None, summary: str, *, inputs: Iterabl
            started: float | None = None) -> None:
     """Attach provenance, write the artifact atomically, print the one-line summary."""
     art.provenance = A.make_provenance(inputs, parameters, seed)
-    where = A.write_artifact(art, output)
+    where = A.write_artifact(art, output, protect=frozenset(_INPUT_IDS))
     flush_warnings()
     if not quiet:
         took = f" in {time.perf_counter() - started:.2f} s" if started is not None else ""

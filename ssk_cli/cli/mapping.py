@@ -12,8 +12,8 @@ import typer
 from .. import progress, tolerances
 from ..words import plural
 from ..errors import SskWarning
-from .common import (DEBUG, QUIET, app, finish, output_option, params, parse_crop, parse_floats,
-                     positive_length, read_artifact, read_input)
+from .common import (DEBUG, QUIET, app, finish, max_points_option, output_option, params, parse_crop,
+                     parse_floats, positive_length, read_artifact, read_input)
 
 METHOD_HELP = ("parameterization: lscm (conformal), projection (orthographic, the paper's baseline) or "
                "arap (keeps areas: curved caps and noisy scans)")
@@ -88,9 +88,9 @@ def _read_surface(path: str, options: dict):
             warnings.warn(f"{', '.join(given)} only apply to mesh/scan files; ignored for the artifact {name}",
                           SskWarning)
         return A.read_artifact(path, (A.Surface,), data=data), (name, data)
-    from ..surface.load import load_surface
+    from ..surface.load import load_surface_report  # warns about options that do not apply to meshes
 
-    return load_surface(name, data, **options), (name, data)
+    return load_surface_report(name, data, **options)[0], (name, data)
 
 
 def _uv_summary(uv) -> str:
@@ -106,12 +106,12 @@ def _poses_summary(poses, n_points: int) -> str:
             f"on {poses.surface.method} Ω (sigma1/sigma2 p95 {poses.surface.conformal_p95:.4f})")
 
 
-def _place(points, uv, center, width, height, rotate, fit, margin, chord_tol, outside):
+def _place(points, uv, center, width, height, rotate, fit, margin, chord_tol, outside, max_points):
     from ..surface.place import place
 
     return place(points, uv, center=parse_floats(center, 2, "--center"), width=positive_length(width, "--width"),
                  height=positive_length(height, "--height"), rotate_deg=rotate, fit=fit, margin=margin,
-                 chord_tol=chord_tol, outside=outside)
+                 chord_tol=chord_tol, outside=outside, max_points=max_points)
 
 
 def _unwrap(surface, method):
@@ -161,6 +161,7 @@ def place(
     margin: float = _P["margin"],
     chord_tol: float = _P["chord_tol"],
     outside: str = _P["outside"],
+    max_points: int = max_points_option(),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -173,7 +174,7 @@ def place(
         raise UsageError("only one input can come from stdin ('-'): give the other as a file")
     pts, pts_src = read_artifact(points, A.Points)
     omega, uv_src = read_artifact(uv, A.UV)
-    poses = _place(pts, omega, center, width, height, rotate, fit, margin, chord_tol, outside)
+    poses = _place(pts, omega, center, width, height, rotate, fit, margin, chord_tol, outside, max_points)
     finish(poses, output, _poses_summary(poses, len(pts.xy)), inputs=[pts_src, uv_src],
            parameters=params(center=center, width=width, height=height, rotate=rotate, fit=fit, margin=margin,
                              chord_tol=chord_tol, outside=outside),
@@ -204,6 +205,7 @@ def map_(
     margin: float = _P["margin"],
     chord_tol: float = _P["chord_tol"],
     outside: str = _P["outside"],
+    max_points: int = max_points_option(),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -215,6 +217,8 @@ def map_(
     started = time.perf_counter()
     if scan == "-" and drawing == "-":
         raise UsageError("only one input can come from stdin ('-'): give the other as a file")
+    if fit and (width is not None or height is not None):
+        raise UsageError("--fit chooses the size itself: give either --fit or --width/--height")
     surface_options = _surface_options(viewpoint, voxel, crop, fill_holes)
     drawing_name, drawing_data = read_input(drawing)
     # --width/--height rescale the Béziers before sampling, so --tolerance and --max-spacing hold
@@ -222,13 +226,13 @@ def map_(
     with progress.task("map", total=4, unit="stages") as stages:
         strokes = load_drawing(drawing_name, drawing_data, fills=fills, width=positive_length(width, "--width"),
                                height=positive_length(height, "--height"))
-        points = sample_strokes(strokes, tolerance=tolerance, max_spacing=max_spacing)
+        points = sample_strokes(strokes, tolerance=tolerance, max_spacing=max_spacing, max_points=max_points)
         stages.advance(note="drawing sampled")
         surf, scan_src = _read_surface(scan, surface_options)
         stages.advance(note="wall read")
         omega = _unwrap(surf, method)
         stages.advance(note="wall unwrapped")
-        poses = _place(points, omega, center, None, None, rotate, fit, margin, chord_tol, outside)
+        poses = _place(points, omega, center, None, None, rotate, fit, margin, chord_tol, outside, max_points)
         stages.advance(note="drawing placed")
     finish(poses, output, _poses_summary(poses, len(points.xy)) + "; " + _uv_summary(omega),
            inputs=[scan_src, (drawing_name, drawing_data)],
