@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -44,10 +45,21 @@ def ssk():
     return run_ssk
 
 
+#: a live progress line of long work ('ssk: place: 11 s so far', 'ssk: place: stopped, in 18 s'):
+#: printed while a stage runs, so also before the error line of a long stage that then fails
+PROGRESS_LINE = re.compile(r"^ssk: (?!error: |warning: )[^:]+: (?:.* so far(?:, ETA .*)?|(?:done|stopped), .*in .*)$")
+
+
+def without_progress(lines: list[str]) -> list[str]:
+    """``lines`` less the progress lines."""
+    return [ln for ln in lines if not PROGRESS_LINE.match(ln)]
+
+
 def assert_one_line_error(proc: subprocess.CompletedProcess, *fragments: str) -> str:
-    """Exit 2, exactly one stderr line starting 'ssk: error:', holding each fragment."""
+    """Exit 2, exactly one stderr line starting 'ssk: error:' (after any progress lines of a
+    long stage), holding each fragment."""
     err = proc.stderr.decode(errors="replace")
-    lines = [ln for ln in err.splitlines() if ln.strip()]
+    lines = without_progress([ln for ln in err.splitlines() if ln.strip()])
     assert proc.returncode == 2, f"exit {proc.returncode}, stderr:\n{err}"
     assert len(lines) == 1 and lines[0].startswith("ssk: error: "), f"stderr was:\n{err}"
     assert "Traceback" not in err

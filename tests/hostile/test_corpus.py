@@ -14,6 +14,8 @@ import pytest
 from ssk_cli import artifacts as A
 
 from . import corpus as K
+from tests.conftest import without_progress
+
 from .conftest import GOLDEN, PEAK_RSS_CODE, one_line
 
 SVG_HEAD = '<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm" viewBox="0 0 100 100">'
@@ -165,7 +167,7 @@ def test_worst_inputs_stay_far_below_2_gb(name, argv, word, tmp_path):
             "except SystemExit as e:\n    status = e.code\n"
             "print('peak_kb', _peak_kb(), 'status', status, file=sys.stderr)\n")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
-    lines = proc.stderr.strip().splitlines()
+    lines = without_progress(proc.stderr.strip().splitlines())   # a slow stage shows progress first
     peak_kb, status = int(lines[-1].split()[1]), int(lines[-1].split()[3])
     if word is not None:
         assert status == 2 and lines[0].startswith("ssk: error: ") and word in lines[0], proc.stderr

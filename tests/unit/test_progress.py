@@ -118,3 +118,21 @@ def test_a_task_ended_by_an_error_says_stopped_not_done(lines):
             t.advance(4)
             raise KeyboardInterrupt
     assert out.getvalue().splitlines()[-1] == "ssk: simulate: stopped, 4/10 runs in 6 s"
+
+
+def test_progress_lines_are_told_apart_from_error_lines(lines):
+    """tests.conftest.PROGRESS_LINE (how the one-line-error checks skip progress) matches what
+    the reporter writes, and no error line."""
+    from tests.conftest import PROGRESS_LINE
+
+    clock, out = lines
+    with pytest.raises(ValueError):
+        with P.task("map"):
+            with P.task("place", total=9, unit="strokes") as t:
+                for _ in range(4):
+                    clock.now += 3
+                    t.advance(note="clipping")
+                raise ValueError
+    text = out.getvalue().splitlines()
+    assert len(text) >= 3 and all(PROGRESS_LINE.match(line) for line in text), text
+    assert not PROGRESS_LINE.match("ssk: error: place: 3/9 strokes, 12 s so far")
