@@ -9,7 +9,8 @@ from typing import List, Optional
 import numpy as np
 import typer
 
-from .. import tolerances
+from .. import progress, tolerances
+from ..words import plural
 from ..errors import SskWarning
 from .drawing import _D, drawing_parameters
 from .common import (DEBUG, QUIET, app, finish, max_points_option, output_option, params, parse_crop,
@@ -101,8 +102,8 @@ def _uv_summary(uv) -> str:
 
 
 def _poses_summary(poses, n_points: int) -> str:
-    return (f"poses: {len(poses.position)} poses from {n_points} drawing points, "
-            f"{len(poses.stroke_layer)} strokes, drawing {poses.width:.3f} x {poses.height:.3f} m "
+    return (f"poses: {plural(len(poses.position), 'pose')} from {plural(n_points, 'drawing point')}, "
+            f"{plural(len(poses.stroke_layer), 'stroke')}, drawing {poses.width:.3f} x {poses.height:.3f} m "
             f"on {poses.surface.method} Ω (sigma1/sigma2 p95 {poses.surface.conformal_p95:.4f})")
 
 
@@ -229,12 +230,17 @@ def map_(
     # --width/--height rescale the Béziers before sampling, so --tolerance and --max-spacing hold
     # at the drawn size (place would scale the sampled points instead)
     drawing_options = drawing_parameters(fills, clip, occlude, hatch_spacing, hatch_angle, crosshatch, layer)
-    strokes = load_drawing(drawing_name, drawing_data, width=positive_length(width, "--width"),
-                           height=positive_length(height, "--height"), **drawing_options)
-    points = sample_strokes(strokes, tolerance=tolerance, max_spacing=max_spacing, max_points=max_points)
-    surf, scan_src = _read_surface(scan, surface_options)
-    omega = _unwrap(surf, method)
-    poses = _place(points, omega, center, None, None, rotate, fit, margin, chord_tol, outside, max_points)
+    with progress.task("map", total=4, unit="stages") as stages:
+        strokes = load_drawing(drawing_name, drawing_data, width=positive_length(width, "--width"),
+                               height=positive_length(height, "--height"), **drawing_options)
+        points = sample_strokes(strokes, tolerance=tolerance, max_spacing=max_spacing, max_points=max_points)
+        stages.advance(note="drawing sampled")
+        surf, scan_src = _read_surface(scan, surface_options)
+        stages.advance(note="wall read")
+        omega = _unwrap(surf, method)
+        stages.advance(note="wall unwrapped")
+        poses = _place(points, omega, center, None, None, rotate, fit, margin, chord_tol, outside, max_points)
+        stages.advance(note="drawing placed")
     finish(poses, output, _poses_summary(poses, len(points.xy)) + "; " + _uv_summary(omega),
            inputs=[scan_src, (drawing_name, drawing_data)],
            parameters=params(**drawing_options, tolerance=tolerance, max_spacing=max_spacing, viewpoint=viewpoint,

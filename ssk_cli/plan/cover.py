@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import artifacts as A
+from .. import progress
 from ..errors import EmptyInputError, ReachError, SskWarning, UsageError
 from . import order as order_mod
 from . import setcover, timing
@@ -428,7 +429,6 @@ def plan_base_moves(bases: np.ndarray, wall_tree, base_radius: float, clearance:
 
 
 # ----------------------------------------------------------------------------------------
-# ----------------------------------------------------------------------------------------
 # the planner, phase by phase: universe -> cover -> assign and verify -> order -> time
 @dataclass
 class CoverReport:
@@ -571,6 +571,7 @@ def build_universe(poses: A.Poses, reach: A.Reach, universe: str, report: CoverR
     return Universe(wall_xy=wall_xy, wall_tree=cKDTree(wall_xy), pose_nxy=pose_nxy, points=s_xy, normals=s_n)
 
 
+@progress.timed("set cover")
 def choose_cover(universe: Universe, reach: A.Reach, *, solver: str, candidates: int, rng, time_limit: float,
                  seed: int, facing_deg: float, report: CoverReport) -> Cover:
     """Phase 2: Algorithm 1's candidate circles over S′ and the set cover ("greedy" or "ilp")."""
@@ -640,7 +641,7 @@ def verify_by_ik(poses: A.Poses, bases: np.ndarray, point_base: np.ndarray, todo
     (ok (T,) bool, joints {(base, pose): q (7,)} of the poses accepted)."""
     ok_all = np.zeros(len(todo), dtype=bool)
     q_of = {}
-    for b in np.unique(point_base[todo]):
+    for b in progress.iterate(np.unique(point_base[todo]), "IK check", unit="bases"):
         sel = np.flatnonzero(point_base[todo] == b)
         idx = todo[sel]
         res = solve(bases[b], poses.position[idx], -poses.normal[idx], seed=seed, **ik_options)
@@ -658,6 +659,7 @@ def _point_base(pieces: np.ndarray, n: int) -> np.ndarray:
     return point_base
 
 
+@progress.timed("assign and verify")
 def assign_and_verify(poses: A.Poses, reach: A.Reach, universe: Universe, cover: Cover, *, candidates: int, rng,
                       seed: int, facing_deg: float, solve, ik_options: dict) -> Assignment:
     """Phase 3: split the strokes among the bases; with ``solve`` (an IK, or None) verify every
@@ -768,6 +770,7 @@ def order_plan(poses: A.Poses, assignment: Assignment, wall_xy: np.ndarray, *, p
                     color_mode=plan.mode, color_costs=plan.costs)
 
 
+@progress.timed("cover")
 def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", universe: str = "surface",
                candidates: int = 2000, seed: int = 0, time_limit: float = 60.0, verify_ik: bool = True,
                speed_fraction: float = 0.2, base_speed: float = 0.3, clearance: float = BASE_CLEARANCE,

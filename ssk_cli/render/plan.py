@@ -43,121 +43,210 @@ def _wall_subset(plan) -> np.ndarray:
     return v
 
 
+def _visit_pose(base_pose: np.ndarray) -> np.ndarray:
+    """(J,) index of the distinct base pose each visit (row of ``base_pose`` (J, 3)) stands at,
+    numbered in order of first visit (a colour-major plan visits a pose once per colour)."""
+    first: dict = {}
+    return np.array([first.setdefault(tuple(bp), len(first)) for bp in np.round(base_pose, 9)], dtype=np.int64)
+
+
 def _visit_labels(base_pose: np.ndarray) -> dict:
     """Label of each base pose's first visit: its visit numbers (1-based) joined, e.g. "1,6,7"."""
-    groups: dict = {}
-    for k, bp in enumerate(np.round(base_pose, 9)):
-        groups.setdefault(tuple(bp), []).append(k)
-    return {ks[0]: ",".join(str(k + 1) for k in ks) for ks in groups.values()}
+    pose = _visit_pose(base_pose)
+    return {int(np.argmax(pose == p)): ",".join(str(k + 1) for k in np.flatnonzero(pose == p))
+            for p in range(pose.max() + 1 if len(pose) else 0)}
+
+
+def spread_labels(points: np.ndarray, sideways: np.ndarray, gap: float) -> np.ndarray:
+    """(K, 2) label positions: ``points`` (K, 2) m, each moved along its ``sideways`` (K, 2) unit
+    vector in steps of ``gap`` m (alternating sides) until it is ``gap`` away from the earlier ones."""
+    placed = []
+    for p, side in zip(np.asarray(points, float), np.asarray(sideways, float)):
+        q, k = p.copy(), 0
+        while placed and min(np.linalg.norm(np.asarray(placed) - q, axis=1)) < gap and k < 40:
+            k += 1
+            q = p + side * gap * ((k + 1) // 2) * (1 if k % 2 else -1)
+        placed.append(q)
+    return np.asarray(placed).reshape(-1, 2)
+
+
+#: the colour orders in plain words
+COLOR_MODE_WORDS = {"base-major": "all colours at a base before moving on",
+                    "colour-major": "one pass over the bases per colour"}
+
+
+def plan_title(plan) -> str:
+    """The plan's title in plain words: base poses and visits, what they reach, the strokes split
+    between bases, and with several colours the pen changes and the colour order."""
+    from .style import plural
+
+    j = len(plan.base_pose)
+    distinct = len(set(_visit_labels(plan.base_pose).values()))
+    what = "every pose of the drawing" if plan.universe == "drawing" else "the whole wall"
+    visits = f" in {plural(j, 'visit')}" if distinct != j else ""
+    text = (f"Plan: {plural(distinct, 'base pose')}{visits} "
+            f"({plan.solver.upper() if plan.solver == 'ilp' else plan.solver}) "
+            f"to reach {what}; {plural(int(plan.seams), 'stroke')} split between bases")
+    n_colours = len(np.unique(plan.runs_layer()))
+    if n_colours > 1:
+        words = COLOR_MODE_WORDS.get(plan.color_mode, plan.color_mode)
+        text += (f";\n{plural(n_colours, 'colour')}, {plural(int(plan.pen_changes), 'pen change')} "
+                 f"({plan.color_mode}): {words}")
+    if plan.cover_size > distinct:
+        text += (f";\nthe cover of {what} has {plural(int(plan.cover_size), 'base pose')}, "
+                 f"{plan.cover_size - distinct} of which draw nothing")
+    return text
 
 
 def render_plan(art, *, view: str | None = None, title: str | None = None, pen_up: bool = False, **_):
     """Figure of a plan (top view by default; ``view`` "3d" or "uv")."""
+    view = (view or "top").lower()
+    draw = {"3d": _render_3d, "uv": _render_uv}.get(view, _render_top)
+    fig, ax = draw(art, pen_up)
+    ax.set_title(title or plan_title(art), fontsize=9)
+    return fig
+
+
+def _colors(plan):
+    """(J,) colour of each visit (one per base pose: repeated visits of a pose share it) and
+    (N, 4) of each pose (black where no base draws it)."""
+    pose = _visit_pose(plan.base_pose)
+    palette = _palette(int(pose.max()) + 1 if len(pose) else 0)
+    colors = [palette[p] for p in pose]
+    point_color = np.array([colors[b] if b >= 0 else (0, 0, 0, 1) for b in plan.point_base]).reshape(-1, 4)
+    return colors, point_color
+
+
+def _render_3d(plan, pen_up):
+    import matplotlib.pyplot as plt
+
+    from .style import label_3d_axes, proxy_line
+
+    colors, point_color = _colors(plan)
+    heading = np.column_stack([np.cos(plan.base_pose[:, 2]), np.sin(plan.base_pose[:, 2])])
+    pos = plan.poses.position
+    fig = plt.figure(figsize=(9, 7))
+    ax = fig.add_subplot(projection="3d")
+    wall = _wall_subset(plan)
+    ax.scatter(wall[:, 0], wall[:, 1], wall[:, 2], s=1, c="#c8c8c8", depthshade=False)
+    ax.scatter(pos[:, 0], pos[:, 1], pos[:, 2], s=2, c=point_color, depthshade=False)
+    handles = [proxy_line("#c8c8c8", ls="none", marker=".", label="wall (points)")]
+    visit_labels = _visit_labels(plan.base_pose)
+    for k, bp in enumerate(plan.base_pose):
+        outline = footprint_corners(bp, _footprint())
+        ax.plot(outline[:, 0], outline[:, 1], np.zeros(5), color=colors[k])
+        ax.quiver(bp[0], bp[1], 0, heading[k, 0] * 0.4, heading[k, 1] * 0.4, 0, color=colors[k])
+        if k in visit_labels:
+            ax.text(bp[0] - 0.55 * heading[k, 0], bp[1] - 0.55 * heading[k, 1], 0.05, visit_labels[k],
+                    color=colors[k], weight="bold")
+            handles.append(proxy_line(colors[k], label=f"base {visit_labels[k]}: footprint, heading; its drawing"))
+    lo, hi = np.vstack([wall, pos]).min(axis=0), np.vstack([wall, pos]).max(axis=0)
+    lo[2] = min(lo[2], 0.0)
+    ax.set_box_aspect(np.maximum(hi - lo, 0.1))
+    label_3d_axes(ax, lo, hi)
+    ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.85)
+    return fig, ax
+
+
+def _render_uv(plan, pen_up):
+    """The drawing in Ω: with several colours each run in its layer's colour (light ones
+    outlined), else coloured by the base that draws it; pen-up moves dashed with ``pen_up``."""
+    import matplotlib.pyplot as plt
+
+    from .style import is_light, layer_handles, light_outline, pen_up_handle, proxy_line
+
+    colors, _ = _colors(plan)
+    fig, ax = plt.subplots(figsize=(9, 5))
+    uv = plan.poses.uv
+    run_layer = plan.runs_layer()
+    layer_color = list(plan.poses.layer_color)
+    by_layer = len(np.unique(run_layer)) > 1
+    for k, (b, f, l, _r) in enumerate(plan.sequence):
+        c = layer_color[run_layer[k]] if by_layer else colors[b]
+        ax.plot(uv[f:l + 1, 0], uv[f:l + 1, 1], color=c, lw=1,
+                path_effects=light_outline(1.0) if by_layer and is_light(c) else None)
+    moves = None
+    if pen_up and len(plan.sequence) > 1:
+        seq = plan.sequence
+        exit_ = np.where(seq[:, 3] == 1, seq[:, 1], seq[:, 2])
+        entry = np.where(seq[:, 3] == 1, seq[:, 2], seq[:, 1])
+        for a, b in zip(exit_[:-1], entry[1:]):
+            ax.plot(uv[[a, b], 0], uv[[a, b], 1], ls="--", lw=0.5, color=PEN_UP_COLOR)
+        moves = (len(seq) - 1, float(np.linalg.norm(uv[entry[1:]] - uv[exit_[:-1]], axis=1).sum()))
+    if by_layer:
+        handles = layer_handles(run_layer, layer_color, getattr(plan.poses, "layer_name", None), unit="run")
+    else:
+        handles = [proxy_line(colors[k], label=f"drawn from base {label}")
+                   for k, label in _visit_labels(plan.base_pose).items()]
+    if moves is not None:
+        handles.append(pen_up_handle(PEN_UP_COLOR, moves))
+    ax.set_aspect("equal")
+    ax.set_xlabel("u (m)")
+    ax.set_ylabel("v (m)")
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.9)
+    return fig, ax
+
+
+def _render_top(plan, pen_up):
+    """Fig. 8 style: the wall from above, circles C and B, footprints, headings, order, drawing."""
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle
 
-    plan = art
-    j = len(plan.base_pose)
-    colors = _palette(j)
+    from .style import proxy_line
+
+    colors, point_color = _colors(plan)
     reach = plan.reach
     heading = np.column_stack([np.cos(plan.base_pose[:, 2]), np.sin(plan.base_pose[:, 2])])
     centres = plan.base_pose[:, :2] + reach.coverage_offset * heading
     pos = plan.poses.position
-    point_color = np.array([colors[b] if b >= 0 else (0, 0, 0, 1) for b in plan.point_base]).reshape(-1, 4)
-    size = _footprint()
-    run_layer = plan.runs_layer()
-    n_colours = len(np.unique(run_layer))
-    visit_labels = _visit_labels(plan.base_pose)
-    distinct = len(set(visit_labels.values()))
-    visits = f" ({j} visits)" if distinct != j else ""
-    head = (f"{distinct} base pose{'s' * (distinct != 1)}{visits} ({plan.solver}, universe {plan.universe}), "
-            f"{plan.seams} seam{'s' * (plan.seams != 1)}"
-            + (f"; cover of the universe: {plan.cover_size}" if plan.cover_size > j else "")
-            + (f"; {n_colours} colours, {plan.pen_changes} pen change{'s' * (plan.pen_changes != 1)} "
-               f"({plan.color_mode})" if n_colours > 1 else ""))
-    view = (view or "top").lower()
-
-    if view == "3d":
-        fig = plt.figure(figsize=(9, 7))
-        ax = fig.add_subplot(projection="3d")
-        wall = _wall_subset(plan)
-        ax.scatter(wall[:, 0], wall[:, 1], wall[:, 2], s=1, c="#c8c8c8", depthshade=False)
-        ax.scatter(pos[:, 0], pos[:, 1], pos[:, 2], s=2, c=point_color, depthshade=False)
-        for k, bp in enumerate(plan.base_pose):
-            outline = footprint_corners(bp, size)
-            ax.plot(outline[:, 0], outline[:, 1], np.zeros(5), color=colors[k])
-            ax.quiver(bp[0], bp[1], 0, heading[k, 0] * 0.4, heading[k, 1] * 0.4, 0, color=colors[k])
-            ax.text(bp[0], bp[1], 0.05, str(k + 1), color=colors[k])
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
-        ax.set_zlabel("z (m)")
-        lo, hi = np.vstack([wall, pos]).min(axis=0), np.vstack([wall, pos]).max(axis=0)
-        ax.set_box_aspect(np.maximum(hi - lo, 0.1))
-        ax.set_title(title or head)
-        return fig
-
-    if view == "uv":
-        from .drawing import LIGHT_LUMINANCE, OUTLINE_COLOR, layer_legend, luminance
-
-        fig, ax = plt.subplots(figsize=(9, 5))
-        uv = plan.poses.uv
-        # several colours: each run in its layer's colour (light ones outlined); else by base
-        by_layer = n_colours > 1
-        layer_color = plan.poses.layer_color
-        for k, (b, f, l, _r) in enumerate(plan.sequence):
-            c = layer_color[run_layer[k]] if by_layer else colors[b]
-            if by_layer and luminance(c) > LIGHT_LUMINANCE:
-                ax.plot(uv[f:l + 1, 0], uv[f:l + 1, 1], color=OUTLINE_COLOR, lw=2.0)
-            ax.plot(uv[f:l + 1, 0], uv[f:l + 1, 1], color=c, lw=1)
-        moves = None
-        if pen_up and len(plan.sequence) > 1:
-            seq = plan.sequence
-            exit_ = np.where(seq[:, 3] == 1, seq[:, 1], seq[:, 2])
-            entry = np.where(seq[:, 3] == 1, seq[:, 2], seq[:, 1])
-            for a, b in zip(exit_[:-1], entry[1:]):
-                ax.plot(uv[[a, b], 0], uv[[a, b], 1], ls="--", lw=0.5, color=PEN_UP_COLOR)
-            moves = (len(seq) - 1, float(np.linalg.norm(uv[entry[1:]] - uv[exit_[:-1]], axis=1).sum()))
-        if by_layer or moves is not None:
-            counts = np.bincount(run_layer, minlength=len(layer_color))
-            layer_legend(ax, list(layer_color), None, counts, moves, unit="runs")
-        ax.set_aspect("equal")
-        ax.set_xlabel("u (m)")
-        ax.set_ylabel("v (m)")
-        ax.set_title(title or head)
-        return fig
-
     fig, ax = plt.subplots(figsize=(9, 7))
     wall = _wall_subset(plan)
-    ax.scatter(wall[:, 0], wall[:, 1], s=1, c="#b0b0b0", label="surface S′", zorder=1)
+    ax.scatter(wall[:, 0], wall[:, 1], s=1, c="#b0b0b0", zorder=1)
     ax.scatter(pos[:, 0], pos[:, 1], s=3, c=point_color, zorder=3)
+    handles = [proxy_line("#b0b0b0", ls="none", marker=".", label="wall seen from above")]
+    handles += [proxy_line(colors[k], lw=2.0, label=f"base {label}: footprint and the drawing it reaches")
+                for k, label in _visit_labels(plan.base_pose).items()]
+    if np.any(plan.point_base < 0):
+        handles.append(proxy_line("black", ls="none", marker=".", label="poses no base draws"))
+    handles += [proxy_line("#555555", lw=1.2, ls="--", label="coverage circle C (where the pen reaches)"),
+                proxy_line("black", lw=0.6, label="base circle B (the base's clearance)"),
+                proxy_line("#c000c0", lw=0, marker=r"$\rightarrow$", label="heading of the base"),
+                proxy_line("black", lw=0, marker="$1$", label="visit order")]
     if plan.base_path is not None and len(plan.base_path) > 1:
-        ax.plot(plan.base_path[:, 0], plan.base_path[:, 1], ls=":", lw=1, color="#555555", label="base moves")
+        ax.plot(plan.base_path[:, 0], plan.base_path[:, 1], ls=":", lw=1, color="#555555")
+        handles.append(proxy_line("#555555", lw=1, ls=":", label="base moves"))
     if plan.cover_pose is not None:  # the whole set cover of the universe, drawing or not (Fig. 8)
         unused = [c for c in plan.cover_pose
                   if not np.any(np.all(np.isclose(plan.base_pose, c, atol=1e-9), axis=1))]
-        for k, cp in enumerate(unused):
+        for cp in unused:
             centre = cp[:2] + reach.coverage_offset * np.array([np.cos(cp[2]), np.sin(cp[2])])
-            ax.add_patch(Circle(centre, reach.coverage_radius, fill=False, ls=":", color="#888888", lw=1.0,
-                                label="cover, draws nothing" if k == 0 else None))
+            ax.add_patch(Circle(centre, reach.coverage_radius, fill=False, ls=":", color="#888888", lw=1.0))
             ax.add_patch(Circle(cp[:2], reach.base_radius, fill=False, color="#bbbbbb", lw=0.5))
+        if unused:
+            handles.append(proxy_line("#888888", lw=1.0, ls=":", label="cover pose that draws nothing (C, B)"))
+    sideways = np.column_stack([-heading[:, 1], heading[:, 0]])
+    visit_labels = _visit_labels(plan.base_pose)
+    labels = spread_labels(plan.base_pose[:, :2] - 0.25 * heading, sideways, 0.16)
     for k, bp in enumerate(plan.base_pose):
         ax.add_patch(Circle(centres[k], reach.coverage_radius, fill=False, ls="--", color=colors[k], lw=1.2))
         ax.add_patch(Circle(bp[:2], reach.base_radius, fill=False, color="black", lw=0.6))
-        outline = footprint_corners(bp, size)
+        outline = footprint_corners(bp, _footprint())
         ax.plot(outline[:, 0], outline[:, 1], color=colors[k], lw=1.5)
         ax.arrow(bp[0], bp[1], heading[k, 0] * 0.35, heading[k, 1] * 0.35, width=0.015, color="#c000c0",
                  length_includes_head=True, zorder=4)
-        if k in visit_labels:
-            ax.text(bp[0], bp[1], visit_labels[k], ha="center", va="center", fontsize=10, weight="bold", zorder=5)
+        if k in visit_labels:                        # its visit numbers behind the arrow, on white, apart
+            back = labels[k]
+            ax.text(back[0], back[1], visit_labels[k], ha="center", va="center", fontsize=10, weight="bold",
+                    zorder=5, bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": colors[k], "lw": 1.0})
     bases_xy = plan.base_pose[:, :2] if plan.cover_pose is None else np.vstack([plan.base_pose[:, :2],
                                                                                  plan.cover_pose[:, :2]])
-    every = np.vstack([wall[:, :2], bases_xy - reach.base_radius, bases_xy + reach.base_radius])
+    every = np.vstack([wall[:, :2], bases_xy - reach.base_radius, bases_xy + reach.base_radius,
+                       centres - reach.coverage_radius, centres + reach.coverage_radius])
     lo, hi = every.min(axis=0) - 0.2, every.max(axis=0) + 0.2
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title(title or head)
-    ax.legend(loc="upper right", fontsize=8)
-    return fig
+    ax.legend(handles=handles, loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8, framealpha=0.9)
+    return fig, ax

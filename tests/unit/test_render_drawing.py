@@ -45,8 +45,8 @@ def test_strokes_picture_size_title_and_axes_in_mm():
     assert tuple(fig.get_size_inches()) == pytest.approx((w, h))
     assert png_shape(fig, 50)[:2] == (round(h * 50), round(w * 50))
     ax = fig.axes[0]
-    assert "3 strokes" in ax.get_title() and "4 segments" in ax.get_title()
-    assert "120.0 x 60.0 mm" in ax.get_title()
+    assert "3 strokes" in ax.get_title() and "4 curve segments" in ax.get_title()
+    assert "120.0 × 60.0 mm" in ax.get_title()
     assert ax.get_xlabel() == "x (mm)"
     lo, hi = ax.get_xlim()
     assert lo <= 0 and hi >= 120 and hi < 130
@@ -90,20 +90,22 @@ def test_dispatch_gives_png_bytes_for_both_kinds():
 
 
 def test_light_strokes_are_outlined_and_the_legend_names_layers_and_moves():
+    from matplotlib import patheffects
     from matplotlib.colors import to_hex
 
-    from ssk_cli.render.drawing import OUTLINE_COLOR, luminance
+    from ssk_cli.render.style import OUTLINE_COLOR, luminance
 
     assert luminance("#ffffff") == pytest.approx(1.0) and luminance("#000000") == 0.0
     assert luminance("#ffff00") > 0.8 > luminance("#ff0000")
     s = two_layer_strokes().replace(layer_color=["#000000", "#ffffff"], layer_name=["ink", "eye"])
     fig = render_strokes(s, pen_up=True)
-    outline, drawn, moves = line_collections(fig)
-    # the white stroke (the 2nd; the 3rd is a dot) is drawn over a wider dark outline
-    assert to_hex(outline.get_colors()[0]) == OUTLINE_COLOR and len(outline.get_segments()) == 1
-    assert outline.get_linewidths()[0] > drawn.get_linewidths()[0]
-    np.testing.assert_allclose(outline.get_segments()[0], drawn.get_segments()[1])
+    drawn, moves = line_collections(fig)
+    # the white stroke is drawn over a wider dark outline (a path effect under the line)
+    under = drawn.get_path_effects()[0]
+    assert isinstance(under, patheffects.Stroke) and to_hex(under._gc["foreground"]) == OUTLINE_COLOR
+    assert under._gc["linewidth"] > drawn.get_linewidths()[0]
+    assert not render_strokes(two_layer_strokes()).axes[0].collections[0].get_path_effects()  # black, red
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     moved = (math.hypot(20, 10) + math.hypot(20, 30)) * 1e-3      # (30,30)→(50,20), (80,20)→(100,50) mm
-    assert labels == ["0: ink (#000000), 1 stroke", "1: eye (#ffffff), 2 strokes",
+    assert labels == ["layer 0 #000000 (ink): 1 stroke", "layer 1 #ffffff (eye): 2 strokes",
                       f"pen-up moves: 2, {moved:.3f} m"]
