@@ -6,6 +6,7 @@ Commands only parse options, read inputs, call the core, write the output and re
 from __future__ import annotations
 
 import os
+import re
 import signal
 import sys
 import time
@@ -23,6 +24,7 @@ from typer.core import TyperGroup
 
 from .. import artifacts as A
 from .. import files
+from .. import progress
 from ..errors import SskError, SskWarning, UsageError
 
 _NO_ARGS_HELP = getattr(click_exceptions, "NoArgsIsHelpError", ())
@@ -94,6 +96,17 @@ class SskGroup(TyperGroup):
         except KeyboardInterrupt as exc:
             raise _Interrupted(isinstance(exc, _Terminated)) from None
 
+    def format_commands(self, ctx, formatter):  # noqa: D401 - click API
+        """The command list with each command's whole first sentence (click cuts it at ~45 characters)."""
+        rows = []
+        for name in self.list_commands(ctx):
+            cmd = self.get_command(ctx, name)
+            if cmd is not None and not cmd.hidden:
+                rows.append((name, first_sentence(cmd.help or "")))
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
+
     def main(self, args=None, prog_name=None, **extra):  # noqa: D401 - click API
         previous = _install_sigterm()
         try:
@@ -109,7 +122,9 @@ class SskGroup(TyperGroup):
         warnings.simplefilter("default", SskWarning)
         _HELD.clear()
         _INPUT_IDS.clear()
+        progress.set_reporter(progress_reporter())
         try:
+            polish_help(self)
             rv = super().main(args=args, prog_name=prog_name or "ssk", **extra)
         except typer.Exit as exc:
             sys.exit(exc.exit_code)
@@ -146,6 +161,8 @@ class SskGroup(TyperGroup):
                 traceback.print_exc()
             _error_line(f"internal error ({type(exc).__name__}: {exc}); rerun with --debug and report it")
             sys.exit(2)
+        finally:
+            progress.set_reporter(None)
         flush_warnings()
         sys.exit(rv if isinstance(rv, int) else 0)
 
@@ -163,6 +180,43 @@ app = typer.Typer(
 )
 
 
+#: a sentence ends at '. ' before a capital, not after an abbreviation ('Figs. 10', 'e.g. X')
+_SENTENCE_END = re.compile(r"(?<!\bFigs)(?<!\bFig)(?<!\bEq)(?<!\be\.g)(?<!\bi\.e)(?<!\bvs)\.\s+(?=[A-Z(])")
+
+
+def first_sentence(text: str) -> str:
+    """The first sentence of a docstring, on one line."""
+    text = " ".join(text.split())
+    end = _SENTENCE_END.search(text)
+    return text[: end.start() + 1] if end else text
+
+
+def polish_help(group) -> None:
+    """Make every command's --help alike: arguments named in capitals, and no default printed
+    twice (an option whose help text already states its default does not get '[default: …]')."""
+    for cmd in group.commands.values():
+        for param in cmd.params:
+            if param.param_type_name == "argument" and not param.metavar:
+                param.metavar = (param.name or "").upper()
+            elif param.param_type_name == "option" and "default" in (getattr(param, "help", "") or "").lower():
+                param.show_default = False
+
+
+def _print_version(value: bool):
+    if value:
+        from .. import __version__
+
+        print(f"ssk {__version__}")
+        raise typer.Exit()
+    return value
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", callback=_print_version, is_eager=True,
+                                       help="print the version of ssk and exit")):
+    """Robotic pen art on large, non-planar walls."""
+
+
 def _set_debug(value: bool):
     if value:
         STATE["debug"] = True
@@ -178,7 +232,16 @@ DEBUG = typer.Option(False, "--debug", help="show the full traceback on error", 
                      is_eager=True)
 SEED = typer.Option(0, "--seed", metavar="S", help="random seed (integer 0 .. 2^63-1): same seed, same result",
                     min=0, max=2 ** 63 - 1)
-QUIET = typer.Option(False, "-q", "--quiet", help="no summary line on stderr")
+
+
+def _set_quiet(value: bool):
+    if value:
+        progress.set_reporter(None)
+    return value
+
+
+QUIET = typer.Option(False, "-q", "--quiet", help="no progress and no summary line on stderr", callback=_set_quiet,
+                     is_eager=True)
 
 
 def max_points_option():
@@ -267,8 +330,52 @@ def _finite(x: float) -> bool:
     return x == x and abs(x) != float("inf")
 
 
-def progress_enabled() -> bool:
-    return sys.stderr.isatty()
+def progress_reporter():
+    """The reporter of long work: a bar on a terminal (rich), else plain lines at most every
+    ``$SSK_PROGRESS_INTERVAL`` seconds (default 5) for work past that long."""
+    if sys.stderr.isatty():
+        return _BarReporter()
+    try:
+        every = float(os.environ.get("SSK_PROGRESS_INTERVAL", "5"))
+    except ValueError:
+        every = 5.0
+    return progress.LineReporter(sys.stderr, delay=every, interval=every)
+
+
+class _BarReporter:
+    """rich progress bars on stderr, one per open task (nested tasks indented)."""
+
+    def __init__(self):
+        self._bar = None
+        self._ids: dict[int, Any] = {}
+
+    def started(self, tasks):
+        from rich.console import Console
+        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                                   TimeRemainingColumn)
+
+        if self._bar is None:
+            self._bar = Progress(TextColumn("ssk: {task.description}"), BarColumn(), MofNCompleteColumn(),
+                                 TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                                 console=Console(stderr=True), transient=True)
+            self._bar.start()
+        inner = tasks[-1]
+        label = "  " * (len(tasks) - 1) + inner.label
+        self._ids[id(inner)] = self._bar.add_task(label, total=inner.total, completed=inner.done)
+
+    def updated(self, tasks):
+        inner = tasks[-1]
+        if self._bar is not None and id(inner) in self._ids:
+            label = "  " * (len(tasks) - 1) + inner.label + (f" [{inner.note}]" if inner.note else "")
+            self._bar.update(self._ids[id(inner)], completed=inner.done, total=inner.total, description=label)
+
+    def finished(self, tasks):
+        inner = tasks[-1]
+        if self._bar is not None and id(inner) in self._ids:
+            self._bar.remove_task(self._ids.pop(id(inner)))
+        if len(tasks) == 1 and self._bar is not None:
+            self._bar.stop()
+            self._bar = None
 
 
 def echo_err(text: str) -> None:

@@ -8,6 +8,7 @@ from typing import List, Optional
 import typer
 
 from .. import tolerances
+from ..words import plural
 from .common import (DEBUG, QUIET, app, finish, max_points_option, output_option, parse_floats, read_artifact,
                      read_input, write_output)
 
@@ -86,8 +87,8 @@ def strokes(
     name, data = read_input(drawing)
     options = drawing_parameters(fills, clip, occlude, hatch_spacing, hatch_angle, crosshatch, layer)
     art, report = read_drawing(name, data, width=width, height=height, **options)
-    summary = (f"strokes: {art.n_strokes} strokes, {len(art.segments)} segments, "
-               f"{len(art.layer_color)} layers, {_mm(art.width)} x {_mm(art.height)} mm")
+    summary = (f"strokes: {plural(art.n_strokes, 'stroke')}, {plural(len(art.segments), 'segment')}, "
+               f"{plural(len(art.layer_color), 'layer')}, {_mm(art.width)} x {_mm(art.height)} mm")
     if report.summary():
         summary += "; " + report.summary()
     finish(art, output, summary, inputs=[(name, data)],
@@ -118,8 +119,8 @@ def sample(
     started = time.perf_counter()
     art, source = read_artifact(strokes_path, Strokes)
     points = sample_strokes(art, tolerance=tolerance, max_spacing=max_spacing, max_points=max_points)
-    summary = (f"sample: {len(points.xy)} points, {len(points.stroke_layer)} strokes, "
-               f"{len(points.layer_color)} layers, {_mm(points.width)} x {_mm(points.height)} mm")
+    summary = (f"sample: {plural(len(points.xy), 'point')}, {plural(len(points.stroke_layer), 'stroke')}, "
+               f"{plural(len(points.layer_color), 'layer')}, {_mm(points.width)} x {_mm(points.height)} mm")
     finish(points, output, summary, inputs=[source],
            parameters={"tolerance": tolerance, "max_spacing": max_spacing}, quiet=quiet,
            started=started)
@@ -149,5 +150,5 @@ def pattern(
     where = write_output(text.encode(), output, binary=False)
     if not quiet:
         n_points = sum(len(p) for p in polylines)
-        typer.echo(f"ssk: pattern {kind}: {len(polylines)} strokes, {n_points} vertices, "
+        typer.echo(f"ssk: pattern {kind}: {plural(len(polylines), 'stroke')}, {plural(n_points, 'vertex', 'vertices')}, "
                    f"{_mm(width)} x {_mm(height)} mm -> {where}", err=True)

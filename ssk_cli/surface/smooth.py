@@ -52,6 +52,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import progress
+
 #: largest leftover random tilt of the smoothed sheet, radians (area excess ≈ tilt² / 2)
 TILT_TARGET = 0.01
 #: the fewest points of a fit (6 unknowns) and the most (a fit's radius stays local)
@@ -402,7 +404,7 @@ def mls_project(points: np.ndarray, noise: float, density: float, *, tree=None,
     new_points = np.empty_like(points)
     new_normals = np.empty_like(points)
     reach = np.empty(len(points))
-    for start in range(0, len(points), BLOCK):
+    for start in progress.iterate(range(0, len(points), BLOCK), "smooth the cloud", unit="blocks"):
         rows = np.arange(start, min(start + BLOCK, len(points)))
         # the point itself stays in (as a point or in its cube's centroid): every query position
         # sees the same data, so close points land on the same smooth surface

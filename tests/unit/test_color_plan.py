@@ -112,7 +112,7 @@ def test_plan_picture_draws_runs_in_their_colours_with_a_legend(poses):
     assert drawn == [COLOURS[k] for k in plan.run_layer]
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     counts = np.bincount(plan.run_layer, minlength=3)
-    assert labels[:3] == [f"{k}: {c}, {counts[k]} runs" for k, c in enumerate(COLOURS)]
+    assert labels[:3] == [f"layer {k} {c}: {counts[k]} runs" for k, c in enumerate(COLOURS)]
     assert labels[3].startswith(f"pen-up moves: {len(plan.sequence) - 1},")
     assert "2 pen changes (colour-major)" in ax.get_title()
     top = render_plan(plan)
