@@ -47,3 +47,19 @@ class SskWarning(UserWarning):
     """Something the user should know that does not stop the stage (skipped <text>, dropped
     components). Issue with ``warnings.warn(msg, SskWarning)``; the CLI prints
     ``ssk: warning: msg`` on stderr."""
+
+
+# ----------------------------------------------------------------------------------------
+# naming options: the core names a parameter as `name` (its Python keyword); the CLI shows
+# the flag the user typed (``--name``), the Python API the keyword itself
+import re as _re
+
+_PARAMETER = _re.compile(r"`([a-z][a-z0-9_]*)`")
+
+
+def name_options(message: str, flags: dict[str, str] | None = None) -> str:
+    """``message`` with each `parameter` written as its command-line flag from ``flags``
+    (keyword → flag, e.g. {"max_spacing": "--max-spacing"}); a parameter the mapping lacks is
+    written as the bare keyword (what a Python caller passes)."""
+    flags = flags or {}
+    return _PARAMETER.sub(lambda m: flags.get(m.group(1), m.group(1)), str(message))

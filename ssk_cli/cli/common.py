@@ -25,15 +25,28 @@ from typer.core import TyperGroup
 from .. import artifacts as A
 from .. import files
 from .. import progress
-from ..errors import SskError, SskWarning, UsageError
+from ..errors import SskError, SskWarning, UsageError, name_options
 
 _NO_ARGS_HELP = getattr(click_exceptions, "NoArgsIsHelpError", ())
 STATE = {"debug": bool(os.environ.get("SSK_DEBUG"))}
 
 
+def _flags_of(command) -> dict[str, str]:
+    """keyword → flag of a click command's options (``no_<name>`` → a boolean's ``--no-…``)."""
+    flags = {}
+    for param in getattr(command, "params", []):
+        long = [o for o in param.opts if o.startswith("--")] or list(param.opts)
+        if param.name and long:
+            flags[param.name] = long[0]
+        secondary = [o for o in getattr(param, "secondary_opts", []) if o.startswith("--")]
+        if param.name and secondary:
+            flags["no_" + param.name] = secondary[0]
+    return flags
+
+
 def _error_line(message: str) -> None:
     _HELD.clear()
-    text = " ".join(str(message).split())  # always one line
+    text = " ".join(name_options(message, STATE.get("flags")).split())  # always one line
     print(f"ssk: error: {text}", file=sys.stderr)
 
 
@@ -45,7 +58,7 @@ _HELD: list[str] = []
 def flush_warnings() -> None:
     """Print the held ``ssk: warning:`` lines."""
     while _HELD:
-        print(f"ssk: warning: {_HELD.pop(0)}", file=sys.stderr)
+        print(f"ssk: warning: {name_options(_HELD.pop(0), STATE.get('flags'))}", file=sys.stderr)
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
@@ -89,6 +102,16 @@ def _install_sigterm():
 
 class SskGroup(TyperGroup):
     """Click group that turns every failure into one ``ssk: error:`` line and exit 2."""
+
+    def resolve_command(self, ctx, args):  # noqa: D401 - click API
+        name, command, rest = super().resolve_command(ctx, args)
+        # core messages name `parameters`: shown as this command's flags, else another command's
+        flags = {}
+        for other in reversed(list(self.commands.values())):
+            flags.update(_flags_of(other))
+        flags.update(_flags_of(command))
+        STATE["flags"] = flags
+        return name, command, rest
 
     def invoke(self, ctx):  # noqa: D401 - click API
         try:
