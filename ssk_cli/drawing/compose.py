@@ -90,18 +90,18 @@ class ComposeReport:
 def check_options(fills: str, clip: str, hatch_spacing: float, hatch_angle: float) -> None:
     """UsageError for a ``--fills``, ``--clip`` or (with hatching) hatch option that is wrong."""
     if fills not in FILLS:
-        raise UsageError(f"--fills must be one of {', '.join(FILLS)}, got '{fills}'")
+        raise UsageError(f"`fills` must be one of {', '.join(FILLS)}, got '{fills}'")
     if clip not in CLIPS:
-        raise UsageError(f"--clip must be 'page' or 'none', got '{clip}'")
+        raise UsageError(f"`clip` must be 'page' or 'none', got '{clip}'")
     if fills == "hatch":
         check_hatch(hatch_spacing, hatch_angle)
 
 
 def check_hatch(spacing: float, angle_deg: float) -> None:
     if not (isinstance(spacing, (int, float)) and math.isfinite(spacing) and spacing > 0):
-        raise UsageError(f"--hatch-spacing must be a positive length in metres, got {spacing}")
+        raise UsageError(f"`hatch_spacing` must be a positive length in metres, got {spacing}")
     if not math.isfinite(angle_deg):
-        raise UsageError(f"--hatch-angle must be a finite number of degrees, got {angle_deg}")
+        raise UsageError(f"`hatch_angle` must be a finite number of degrees, got {angle_deg}")
 
 
 def compose(scene: Scene, *, fills: str = "outline", clip: str = "page", occlude: bool = False,
@@ -131,7 +131,7 @@ def compose(scene: Scene, *, fills: str = "outline", clip: str = "page", occlude
         hatches = [_hatch(item, areas[item], page, covers[item], hatch_spacing, hatch_angle, crosshatch, report)
                    for item in range(n_items) if scene.item_fill[item] is not None and areas[item] is not None]
         if any(f is not None for f in scene.item_fill) and not report.hatch_lines:
-            raise UsageError(f"--hatch-spacing {hatch_spacing:g} m is larger than every filled shape, so "
+            raise UsageError(f"`hatch_spacing` {hatch_spacing:g} m is larger than every filled shape, so "
                              f"no hatch line fits; give a smaller spacing")
         drawn = _Drawn.concatenate([drawn] + [h for h in hatches if h is not None])
     if not len(drawn.segments):

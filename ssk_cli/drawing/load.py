@@ -50,8 +50,8 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
     from .compose import ComposeReport, check_options
 
     check_options(fills, clip, hatch_spacing, hatch_angle)
-    _check_size(width, "--width")
-    _check_size(height, "--height")
+    _check_size(width, "`width`")
+    _check_size(height, "`height`")
     if not data.strip():
         raise EmptyInputError(f"{name} is empty: give an SVG drawing or a pen recording")
     kind = drawing_format(name, data)
@@ -99,13 +99,13 @@ def scale_factor(drawing_width: float, drawing_height: float, width: float | Non
                  height: float | None = None) -> float:
     """The uniform scale that brings a drawing_width × drawing_height drawing (metres) to
     ``width`` and/or ``height`` (see :func:`rescale_strokes`); 1 when neither is given."""
-    _check_size(width, "--width")
-    _check_size(height, "--height")
+    _check_size(width, "`width`")
+    _check_size(height, "`height`")
     if width is None and height is None:
         return 1.0
     if (width is not None and not drawing_width > 0) or (height is not None and not drawing_height > 0):
         raise InputError("the drawing has zero width or height, so it cannot be scaled to a size; "
-                         "drop --width/--height")
+                         "drop `width`/`height`")
     factors = []
     if width is not None:
         factors.append(width / drawing_width)

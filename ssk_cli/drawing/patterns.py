@@ -51,7 +51,7 @@ def _check(kind: str, size, order):
         raise UsageError(f"pattern size must be two positive lengths (width, height) in metres, got {size}")
     order = default_order if order is None else order
     if not isinstance(order, (int, np.integer)) or not lo <= order <= hi:
-        raise UsageError(f"--order for '{kind}' must be an integer in [{lo}, {hi}], got {order}")
+        raise UsageError(f"`order` for '{kind}' must be an integer in [{lo}, {hi}], got {order}")
     return size, int(order)
 
 

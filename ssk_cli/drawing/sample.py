@@ -231,18 +231,18 @@ def sample_strokes(strokes: Strokes, *, tolerance: float = tolerances.SAMPLE_TOL
     Points of one stroke are in drawing order; a segment's end point that is the next
     segment's start appears once. Pressure is linear in each segment's parameter.
     """
-    for name, value in (("--tolerance", tolerance), ("--max-spacing", max_spacing)):
+    for name, value in (("`tolerance`", tolerance), ("`max_spacing`", max_spacing)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
             raise UsageError(f"{name} must be a positive length in metres, got {value}")
     if not (isinstance(max_points, int) and max_points > 0):
-        raise UsageError(f"--max-points must be a positive integer, got {max_points}")
+        raise UsageError(f"`max_points` must be a positive integer, got {max_points}")
     segments = strokes.segments
     if len(segments) == 0:
         raise EmptyInputError("the strokes artifact holds no segments: nothing to sample")
     extent = float(np.abs(segments).max())
     if not extent <= tolerances.PLAUSIBLE_COORDINATE:
         raise InputError(f"the drawing reaches {extent:.3g} m from its origin, beyond "
-                         f"{tolerances.PLAUSIBLE_COORDINATE:g} m: check its width/height units, or give --width")
+                         f"{tolerances.PLAUSIBLE_COORDINATE:g} m: check its width/height units, or give `width`")
     chords = np.linalg.norm(segments[:, 3] - segments[:, 0], axis=1)
     at_least = int(np.ceil(chords / max_spacing).sum())  # an arc is never shorter than its chord
     if at_least > max_points:

@@ -57,21 +57,21 @@ def wall_size(kind: str, width=None, depth=None, height=None) -> tuple[float, fl
     d = d0 if depth is None else float(depth)
     h = h0 if height is None else float(height)
     if not (w > 0 and h > 0 and np.isfinite(w) and np.isfinite(h)):
-        raise UsageError(f"--width and --height must be positive metres, got {w:g} and {h:g}")
+        raise UsageError(f"`width` and `height` must be positive metres, got {w:g} and {h:g}")
     if min(w, h) < MIN_SIZE or max(w, h, d) > MAX_SIZE:
         raise UsageError(f"a test wall must be {MIN_SIZE * 100:g} cm to {MAX_SIZE:g} m in each direction, "
                          f"got {w:g} x {d:g} x {h:g} m (width x depth x height)")
     if kind == "plane" and depth is not None and float(depth) != 0.0:
-        raise UsageError("a plane has no depth: leave out --depth (or use 'curved' for a bent wall)")
+        raise UsageError("a plane has no depth: leave out `depth` (or use 'curved' for a bent wall)")
     if not (d >= 0 and np.isfinite(d)):
-        raise UsageError(f"--depth must be zero or positive metres, got {d:g}")
+        raise UsageError(f"`depth` must be zero or positive metres, got {d:g}")
     if kind in ("column", "curved") and not d > 0:
-        raise UsageError(f"a {kind} needs --depth > 0 (the arc's sagitta, metres)")
+        raise UsageError(f"a {kind} needs `depth` > 0 (the arc's sagitta, metres)")
     if kind in ("column", "curved") and d > w / 2:
-        raise UsageError(f"a {kind}'s --depth {d:g} m is more than half its width {w:g} m; "
+        raise UsageError(f"a {kind}'s `depth` {d:g} m is more than half its width {w:g} m; "
                          f"an arc can be at most a half circle")
     if kind == "hemisphere" and not d > 0:
-        raise UsageError("a hemisphere needs --depth > 0 (how far the dome stands out, metres)")
+        raise UsageError("a hemisphere needs `depth` > 0 (how far the dome stands out, metres)")
     return w, d, h
 
 
@@ -183,14 +183,14 @@ def _check_grid(grid, kind):
     try:
         columns, rows = (int(g) for g in grid)
     except (TypeError, ValueError):
-        raise UsageError(f"--grid must be COLUMNSxROWS integers, got {grid!r}") from None
+        raise UsageError(f"`grid` must be COLUMNSxROWS integers, got {grid!r}") from None
     if kind == "hemisphere":
         if columns < 6 or rows < 1:
-            raise UsageError(f"a hemisphere's --grid is RIMxRINGS with RIM >= 6 and RINGS >= 1, got {columns}x{rows}")
+            raise UsageError(f"a hemisphere's `grid` is RIMxRINGS with RIM >= 6 and RINGS >= 1, got {columns}x{rows}")
     elif columns < 2 or rows < 2:
-        raise UsageError(f"--grid needs at least 2 columns and 2 rows, got {columns}x{rows}")
+        raise UsageError(f"`grid` needs at least 2 columns and 2 rows, got {columns}x{rows}")
     if columns * rows > 5_000_000:
-        raise UsageError(f"--grid {columns}x{rows} is too fine (over 5 million vertices)")
+        raise UsageError(f"`grid` {columns}x{rows} is too fine (over 5 million vertices)")
     return columns, rows
 
 
@@ -211,11 +211,11 @@ def make_canvas(kind: str, *, width=None, height=None, depth=None, grid=None, bu
     bumps = float(bumps or 0.0)
     noise = float(noise or 0.0)
     if not (np.isfinite(bumps) and bumps >= 0):
-        raise UsageError(f"--bumps must be a height >= 0 in metres, got {bumps:g}")
+        raise UsageError(f"`bumps` must be a height >= 0 in metres, got {bumps:g}")
     if not (np.isfinite(noise) and noise >= 0):
-        raise UsageError(f"--noise must be a standard deviation >= 0 in metres, got {noise:g}")
+        raise UsageError(f"`noise` must be a standard deviation >= 0 in metres, got {noise:g}")
     if points is not None and not int(points) >= 3:
-        raise UsageError(f"--points must be at least 3, got {points}")
+        raise UsageError(f"`points` must be at least 3, got {points}")
     bump_rng = np.random.default_rng([int(seed), 1])
     scan_rng = np.random.default_rng([int(seed), 2])
 

@@ -235,7 +235,7 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
         report.n_cropped = int((~inside).sum())
         points = points[inside]
     if len(points) < 3:
-        raise EmptyInputError(f"the point cloud has {len(points)} points{' inside --crop' if crop else ''}; "
+        raise EmptyInputError(f"the point cloud has {len(points)} points{' inside `crop`' if crop else ''}; "
                               f"a surface needs at least 3 (check the scan or the crop box)")
     tree = cKDTree(points)
     keep = remove_outliers(points, outlier_neighbors, outlier_std, tree=tree)
@@ -245,12 +245,12 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
         tree = cKDTree(points)
     if voxel is not None:
         if not voxel > 0:
-            raise InputError(f"--voxel must be a positive size in metres, got {voxel}")
+            raise InputError(f"`voxel` must be a positive size in metres, got {voxel}")
         points = voxel_downsample(points, voxel)
         tree = cKDTree(points)
     report.n_after_voxel = len(points)
     if len(points) < 3:
-        raise EmptyInputError("fewer than 3 points are left after outlier removal; lower --voxel or check the scan")
+        raise EmptyInputError("fewer than 3 points are left after outlier removal; lower `voxel` or check the scan")
     spacing = median_spacing(points, tree=tree)
     if not spacing > 0:
         raise GeometryError("the cloud's points all coincide; it holds no surface")
@@ -269,7 +269,7 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
             smoothing.noise, smoothing.neighbours, smoothing.radius)
     report.max_edge = float(max_edge) if max_edge is not None else MAX_EDGE_SPACINGS * spacing
     if not report.max_edge > 0:
-        raise InputError(f"--max-edge must be a positive length in metres, got {max_edge}")
+        raise InputError(f"`max_edge` must be a positive length in metres, got {max_edge}")
     # the chart of the denoised points: on slanted parts the noise would reorder them in the chart
     # chart and edge allowance from the plain 16-point PCA normals, as without smoothing: the
     # peeling of slivers is sensitive to them (with the fitted normals, better for the pen, it
@@ -279,7 +279,7 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
     facing = np.abs(np.einsum("ij,ij->i", sheet_normals, reference))
     faces, report.peeled_faces = triangulate_chart(uv, smoothed, report.max_edge, facing)
     if len(faces) == 0:
-        raise GeometryError(f"no triangle of the cloud is shorter than --max-edge {report.max_edge:.4g} m; "
+        raise GeometryError(f"no triangle of the cloud is shorter than `max_edge` {report.max_edge:.4g} m; "
                             f"raise it (the median point spacing is {spacing:.4g} m)")
     faces = M.keep_largest_component(faces, what="meshed cloud")
     faces = M.remove_boundary_pinches(faces, len(smoothed))

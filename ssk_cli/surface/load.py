@@ -188,7 +188,7 @@ def mesh_to_surface_report(vertices: np.ndarray, faces: np.ndarray, *, viewpoint
     if crop is not None:
         faces = M.crop_faces(vertices, faces, crop)
         if len(faces) == 0:
-            raise GeometryError(f"no face of the {what} lies inside --crop {','.join(f'{c:g}' for c in crop)}; "
+            raise GeometryError(f"no face of the {what} lies inside `crop` {','.join(f'{c:g}' for c in crop)}; "
                                 f"check the box against the mesh's extent")
     vertices, faces, _ = M.compact(vertices, faces)
     welded = M.merge_vertices(vertices, faces, M.merge_tolerance(vertices))[1]
@@ -233,7 +233,7 @@ def _clean_disk(vertices, faces, fill_holes, what):
     non_manifold = int(np.count_nonzero(M.edge_table(faces).counts > 2))
     if non_manifold:
         raise GeometryError(f"the {what} has {non_manifold} non-manifold edges (shared by more than two "
-                            f"faces); repair it (e.g. in MeshLab) or --crop away the bad part")
+                            f"faces); repair it (e.g. in MeshLab) or `crop` away the bad part")
     n_before = len(faces)
     faces = M.remove_boundary_pinches(faces, len(vertices))
     if len(faces) < n_before:
@@ -270,7 +270,7 @@ def default_cloud_viewpoint(points) -> tuple[float, float, float]:
         return SCAN_ORIGIN
     centre = finite.mean(axis=0)
     warnings.warn("the scan origin (0,0,0) lies on the scanned surface, so it cannot tell the drawing side; "
-                  "normals were turned toward -y (give --viewpoint X,Y,Z to choose)", SskWarning, stacklevel=3)
+                  "normals were turned toward -y (give `viewpoint` X,Y,Z to choose)", SskWarning, stacklevel=3)
     return (float(centre[0]), float(centre[1] - 10.0 * diagonal), float(centre[2]))
 
 
@@ -291,7 +291,7 @@ def scale_units(vertices: np.ndarray, units: str) -> np.ndarray:
     """Coordinates (N, 3) in ``units`` (``m cm mm in``, :data:`ssk_cli.tolerances.LENGTH_UNITS`)
     converted to metres (the very array for ``m``)."""
     if units not in tolerances.LENGTH_UNITS:
-        raise UsageError(f"--units must be one of {', '.join(tolerances.LENGTH_UNITS)}, got '{units}'")
+        raise UsageError(f"`units` must be one of {', '.join(tolerances.LENGTH_UNITS)}, got '{units}'")
     scale = tolerances.LENGTH_UNITS[units]
     return vertices if scale == 1.0 else vertices * scale
 
@@ -339,9 +339,9 @@ def _check_scanned_side(surface: A.Surface, scanner, viewpoint) -> None:
     # clear-cut only: most of the sheet faces away from the scanner and toward the viewpoint
     if facing_fraction(surface, scanner) < 0.25 and facing_fraction(surface, viewpoint) >= 0.75:
         where = ",".join(f"{c:g}" for c in scanner)
-        raise GeometryError(f"the scan saw the wall from {where}, the other side from --viewpoint "
+        raise GeometryError(f"the scan saw the wall from {where}, the other side from `viewpoint` "
                             f"{','.join(f'{c:g}' for c in viewpoint)}: it is a scan of the wrong side; scan "
-                            f"the side the robot draws on, or give --viewpoint on the scanner's side")
+                            f"the side the robot draws on, or give `viewpoint` on the scanner's side")
 
 
 def load_surface(name: str, data: bytes, **options) -> A.Surface:
@@ -377,7 +377,7 @@ def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, c
         result = {"input": "cloud", "points": len(vertices), "cloud": report,
                   "viewpoint": scanner if viewpoint is None else viewpoint}
     else:
-        ignored = [f"--{k.replace('_', '-')}" for k, v in (("voxel", voxel), ("max_edge", max_edge)) if v is not None]
+        ignored = [f"`{k}`" for k, v in (("voxel", voxel), ("max_edge", max_edge)) if v is not None]
         if ignored:
             warnings.warn(f"{' and '.join(ignored)} apply to point clouds only; ignored for the mesh {name}",
                           SskWarning, stacklevel=2)

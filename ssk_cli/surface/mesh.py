@@ -260,16 +260,16 @@ def check_disk(vertices: np.ndarray, faces: np.ndarray, *, fill: bool = False,
     Euler characteristic other than 1 (handles).
     """
     if len(faces) == 0:
-        raise GeometryError(f"the {what} has no faces left; check --crop or the input file")
+        raise GeometryError(f"the {what} has no faces left; check `crop` or the input file")
     table = edge_table(faces)
     non_manifold = int(np.count_nonzero(table.counts > 2))
     if non_manifold:
         raise GeometryError(f"the {what} has {non_manifold} non-manifold edges (shared by more than two "
-                            f"faces); repair it (e.g. in MeshLab) or --crop away the bad part")
+                            f"faces); repair it (e.g. in MeshLab) or `crop` away the bad part")
     boundary = table.boundary
     if len(boundary) == 0:
         raise GeometryError(f"the {what} is closed (watertight); cut it open or crop it to the part "
-                            f"to draw on (--crop xmin,xmax,ymin,ymax,zmin,zmax)")
+                            f"to draw on (`crop` xmin,xmax,ymin,ymax,zmin,zmax)")
     if not orientation_consistent(table):
         faces = orient_consistently(faces)
         table = edge_table(faces)
@@ -282,24 +282,24 @@ def check_disk(vertices: np.ndarray, faces: np.ndarray, *, fill: bool = False,
     if n_loops > 1:
         if not fill:
             raise GeometryError(f"the {what} has {n_loops - 1} hole(s) ({n_loops} boundary loops) but must "
-                                f"be a disk; use --fill-holes to close them, or --crop around a hole-free part")
+                                f"be a disk; use `fill_holes` to close them, or `crop` around a hole-free part")
         vertices, faces, filled = fill_holes(vertices, faces)
         table = edge_table(faces)
         boundary = table.boundary
         _, n_loops = boundary_loop_labels(boundary)
         if np.any(table.counts > 2) or n_loops != 1:
             raise GeometryError(f"filling the {what}'s holes did not give a disk ({n_loops} boundary loops "
-                                f"left); --crop around a hole-free part")
+                                f"left); `crop` around a hole-free part")
     pinches = boundary_pinches(boundary, len(vertices))
     if len(pinches):
         raise GeometryError(f"the {what}'s boundary touches itself at {len(pinches)} vertices, so it is "
-                            f"not a disk; --crop away that part or repair the mesh")
+                            f"not a disk; `crop` away that part or repair the mesh")
     chi = int(np.count_nonzero(np.bincount(faces.ravel(), minlength=len(vertices))) - len(table.edges)
               + len(faces))
     if chi != 1:
         genus = (1 - chi) // 2
         raise GeometryError(f"the {what} is not a disk: Euler characteristic {chi} (one boundary loop, "
-                            f"so {genus} handle(s)); cut it open or --crop to the part to draw on")
+                            f"so {genus} handle(s)); cut it open or `crop` to the part to draw on")
     return vertices, faces, filled
 
 

@@ -184,7 +184,7 @@ def _fit_scale(offsets: np.ndarray, centre: np.ndarray, uv: UV, margin: float,
     hull = _hull(offsets)
     if not _fits(centre[None, :], path, polygon, margin):
         raise GeometryError(f"the placement centre ({centre[0]:.3f}, {centre[1]:.3f}) m is not inside Ω "
-                            f"with a {margin * 1000:.0f} mm margin: move it with --center or lower --margin")
+                            f"with a {margin * 1000:.0f} mm margin: move it with `center` or lower `margin`")
     span = np.max(np.abs(hull)) if len(hull) else 0.0
     if span == 0:
         return 1.0
@@ -208,7 +208,7 @@ def _fit_scale(offsets: np.ndarray, centre: np.ndarray, uv: UV, margin: float,
         lo = good
     if lo <= 0:
         raise GeometryError("the drawing cannot be fitted inside Ω around this centre: "
-                            "move it with --center or lower --margin")
+                            "move it with `center` or lower `margin`")
     return lo
 
 
@@ -286,21 +286,21 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     than ``max_points`` poses.
     """
     if outside not in OUTSIDE_MODES:
-        raise UsageError(f"--outside must be one of {', '.join(OUTSIDE_MODES)}, got '{outside}'")
+        raise UsageError(f"`outside` must be one of {', '.join(OUTSIDE_MODES)}, got '{outside}'")
     if not (chord_tol > 0 and np.isfinite(chord_tol)):
-        raise UsageError(f"--chord-tol must be a positive length in metres, got {chord_tol}")
+        raise UsageError(f"`chord_tol` must be a positive length in metres, got {chord_tol}")
     if not (margin >= 0 and np.isfinite(margin)):
-        raise UsageError(f"--margin must be a length >= 0 in metres, got {margin}")
-    for name, value in (("--width", width), ("--height", height)):
+        raise UsageError(f"`margin` must be a length >= 0 in metres, got {margin}")
+    for name, value in (("`width`", width), ("`height`", height)):
         if value is not None and not (value > 0 and np.isfinite(value)):
             raise UsageError(f"{name} must be a positive length in metres, got {value}")
     if margin and not fit:
-        raise UsageError("--margin only applies with --fit (it is the distance --fit keeps from Ω's edge): "
-                         "add --fit or drop --margin")
+        raise UsageError("`margin` only applies with `fit` (it is the distance `fit` keeps from Ω's edge): "
+                         "add `fit` or drop `margin`")
     if fit and (width is not None or height is not None):
-        raise UsageError("--fit chooses the size itself: give either --fit or --width/--height")
+        raise UsageError("`fit` chooses the size itself: give either `fit` or `width`/`height`")
     if not np.isfinite(rotate_deg):
-        raise UsageError("--rotate must be a finite angle in degrees")
+        raise UsageError("`rotate` must be a finite angle in degrees")
     if len(points.xy) == 0:
         raise EmptyInputError("the drawing has no points: sample a drawing with strokes first")
 
@@ -315,7 +315,7 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     if center is not None:
         center = np.asarray(center, dtype=float).ravel()
         if center.shape != (2,) or not np.all(np.abs(center) <= tolerances.PLAUSIBLE_COORDINATE):
-            raise UsageError(f"--center must be two numbers U,V in metres within "
+            raise UsageError(f"`center` must be two numbers U,V in metres within "
                              f"{tolerances.PLAUSIBLE_COORDINATE:g} m of Ω's origin, got {center.tolist()}")
     centre = omega_centre if center is None else center
     rotation = _rotation(rotate_deg)
@@ -327,11 +327,11 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
         scales = []
         if width is not None:
             if page_w <= 0:
-                raise UsageError("the drawing has no width (all points on a vertical line): use --height")
+                raise UsageError("the drawing has no width (all points on a vertical line): use `height`")
             scales.append(width / page_w)
         if height is not None:
             if page_h <= 0:
-                raise UsageError("the drawing has no height (all points on a horizontal line): use --width")
+                raise UsageError("the drawing has no height (all points on a horizontal line): use `width`")
             scales.append(height / page_h)
         scale = min(scales)
     elif fit:
@@ -339,7 +339,7 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     placed = centre + scale * offsets
     if not np.all(np.abs(placed) <= tolerances.PLAUSIBLE_COORDINATE):
         raise UsageError(f"the placed drawing reaches {np.abs(placed).max():.3g} m from Ω's origin, beyond "
-                         f"{tolerances.PLAUSIBLE_COORDINATE:g} m: check --width/--height (metres)")
+                         f"{tolerances.PLAUSIBLE_COORDINATE:g} m: check `width`/`height` (metres)")
 
     vertices = uv.vertices
     _, _, face_normal, face_area, _ = face_geometry(vertices, uv.faces)
@@ -355,10 +355,10 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
                 f"{n_out} of {len(xy)} drawing points fall outside the surface's Ω, up to "
                 f"{dist.max() * 1000:.1f} mm outside (Ω is {np.ptp(uv.uv[:, 0]):.3f} x "
                 f"{np.ptp(uv.uv[:, 1]):.3f} m, the drawing {scale * page_w:.3f} x {scale * page_h:.3f} m): "
-                "shrink it with --fit or --width, move it with --center, or drop them with --outside clip")
+                "shrink it with `fit` or `width`, move it with `center`, or drop them with `outside` clip")
         if not inside.any():
-            raise GeometryError("no drawing point lands on the surface: move the drawing with --center "
-                                "or shrink it with --fit")
+            raise GeometryError("no drawing point lands on the surface: move the drawing with `center` "
+                                "or shrink it with `fit`")
         kept = _clip(stroke, xy, placed, pressure, inside, locator)
         _, stroke = np.unique(kept["run"], return_inverse=True)
         first_of_run = np.r_[0, np.flatnonzero(np.diff(stroke)) + 1]
@@ -375,8 +375,8 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
         twice = covered_twice(uv, placed)
         if twice.any():
             raise GeometryError(f"{int(twice.sum())} drawing points land where Ω overlaps itself (two parts "
-                                "of the surface share those UV coordinates): try --method arap, or move "
-                                "the drawing with --center")
+                                "of the surface share those UV coordinates): try `method` arap, or move "
+                                "the drawing with `center`")
     used, where = np.unique(face, return_inverse=True)
     du, _ = face_uv_tangents(vertices, uv.faces[used], uv.uv)  # +u on the wall: x where n is vertical
     quaternion = pen_frames(normal, du[where])
@@ -398,7 +398,7 @@ def _refuse_flipped(uv: UV, face: np.ndarray) -> None:
         other = "--method lscm" if uv.method != "lscm" else "--method arap"
         raise GeometryError(f"{int(bad.sum())} of {len(face)} drawing points land on flipped UV triangles of the "
                             f"{uv.method} Ω ({uv.flipped_faces} of {len(uv.faces)} faces flipped), where the map "
-                            f"is not one-to-one: try {other}, --crop the surface, or move the drawing with --center")
+                            f"is not one-to-one: try {other}, `crop` the surface, or move the drawing with `center`")
 
 
 def drawing_distortion(uv: UV, faces: np.ndarray, areas: np.ndarray) -> tuple[float, float, float]:
@@ -439,9 +439,9 @@ def _densify(uv, locator, side, face_normal, chord_tol, xy, placed, pressure, st
         if not split.any():
             break
         if len(stroke) + int(split.sum()) > max_points:
-            raise UsageError(f"keeping the moves within --chord-tol {chord_tol:g} m would make more than "
-                             f"{max_points:,} poses: raise --chord-tol (default {tolerances.CHORD_TOLERANCE:g}) "
-                             f"or --max-points")
+            raise UsageError(f"keeping the moves within `chord_tol` {chord_tol:g} m would make more than "
+                             f"{max_points:,} poses: raise `chord_tol` (default {tolerances.CHORD_TOLERANCE:g}) "
+                             f"or `max_points`")
         at = idx[split] + 1
         s = split
         xy = np.insert(xy, at, 0.5 * (xy[idx[s]] + xy[idx[s] + 1]), axis=0)

@@ -398,7 +398,7 @@ def mls_project(points: np.ndarray, noise: float, density: float, *, tree=None,
     if len(source) < MIN_NEIGHBOURS:  # one fit would span the whole scan (and flatten it)
         from ..errors import UsageError
 
-        raise UsageError(f"--smooth-radius {radius:g} m spans the whole scan ({len(points)} points, spacing "
+        raise UsageError(f"`smooth_radius` {radius:g} m spans the whole scan ({len(points)} points, spacing "
                          f"{spacing * 1000:.3g} mm): give a radius of a few spacings, or omit it")
     k_source = int(min(max(k_source, MIN_NEIGHBOURS), MAX_NEIGHBOURS, len(source)))
     new_points = np.empty_like(points)

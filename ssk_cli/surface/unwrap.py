@@ -231,7 +231,7 @@ def _arap(vertices: np.ndarray, faces: np.ndarray, start: np.ndarray) -> np.ndar
         igl.arap_precomputation(vertices, faces, 2, np.zeros(0, dtype=np.int32), data)
         uv = igl.arap_solve(np.zeros((0, 2)), data, np.ascontiguousarray(start))
     except (RuntimeError, ValueError) as exc:
-        raise GeometryError(f"ARAP failed on this surface ({exc}); try --method lscm") from None
+        raise GeometryError(f"ARAP failed on this surface ({exc}); try `method` lscm") from None
     return np.asarray(uv, dtype=float)
 
 
@@ -328,7 +328,7 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
         length = np.linalg.norm(mean_normal)
         if length < 1e-12 * np.sum(area):
             raise GeometryError("the surface's normals cancel out (it wraps around), so it has no "
-                                "projection plane: use --method lscm")
+                                "projection plane: use `method` lscm")
         raw = _projection(vertices, faces, mean_normal / length)
     else:
         progress.note(f"solving {method.upper()} on {len(faces):,} faces")
@@ -341,7 +341,7 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
     if method == "arap":
         uv = _arap(vertices, faces, uv)
         if not np.all(np.isfinite(uv)):
-            raise GeometryError("ARAP gave non-finite coordinates: try --method lscm")
+            raise GeometryError("ARAP gave non-finite coordinates: try `method` lscm")
         uv = _normalise(uv, faces, geometry, side, rotate=True)
 
     progress.note("measuring distortion")
@@ -352,7 +352,7 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
         other = "--method lscm" if method != "lscm" else "--method arap"
         warnings.warn(f"{method} flips {int(flipped.sum())} of {len(faces)} faces ({100 * share:.0f} % of the area): "
                       f"Ω folds over itself there and a drawing landing there is refused; try {other}, or "
-                      f"--crop the surface to the part drawn on", SskWarning, stacklevel=2)
+                      f"`crop` the surface to the part drawn on", SskWarning, stacklevel=2)
     return UV(
         vertices=surface.vertices, faces=surface.faces, vertex_normals=surface.vertex_normals,
         area=float(surface.area), source=surface.source, noise=surface.noise,

@@ -177,7 +177,7 @@ def test_load_dispatches_by_suffix_or_content_and_rescales():
     wide = load_drawing("f.json", data, width=0.3)
     assert wide.width == pytest.approx(0.3) and wide.height == pytest.approx(0.3 * h / w)
     assert rescale_strokes(pen) is pen
-    with pytest.raises(UsageError, match="--height"):
+    with pytest.raises(UsageError, match="`height`"):
         rescale_strokes(pen, height=0.0)
     with pytest.raises(InputError, match="f.json"):
         load_drawing("f.json", b'{"units": "inch", "strokes": [[[0, 0, 1]]]}')

@@ -141,9 +141,9 @@ def test_svg_round_trip_through_the_parser():
 
 @pytest.mark.parametrize("kwargs, fragment", [
     ({"kind": "spiral"}, "unknown pattern"),
-    ({"kind": "grid", "order": 0}, "--order"),
-    ({"kind": "snowflake", "order": 99}, "--order"),
-    ({"kind": "hilbert", "order": 2.5}, "--order"),
+    ({"kind": "grid", "order": 0}, "`order`"),
+    ({"kind": "snowflake", "order": 99}, "`order`"),
+    ({"kind": "hilbert", "order": 2.5}, "`order`"),
     ({"kind": "grid", "size": (0.1, -0.1)}, "size"),
     ({"kind": "grid", "size": (0.1, float("nan"))}, "size"),
 ])

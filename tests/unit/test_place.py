@@ -197,7 +197,7 @@ def test_drawing_bigger_than_the_wall_is_refused(column_uv):
     n_out = int(np.sum(np.abs(drawing.xy[:, 0] - 1.5) > half_u + 1e-9))
     assert f"{n_out} of {len(drawing.xy)} drawing points" in message
     assert "720.0 mm outside" in message  # 1.5 − 0.78 m beyond Ω's edge
-    assert "--fit" in message and "--outside clip" in message
+    assert "`fit`" in message and "`outside` clip" in message
 
 
 def test_clip_splits_strokes_at_the_edge(column_uv):
@@ -250,13 +250,13 @@ def test_dense_drawing_maps_onto_the_surface(column_uv):
 
 def test_bad_requests(column_uv):
     drawing = points_artifact(grid_lines(0.5, 0.5, step=0.05))
-    with pytest.raises(UsageError, match="--outside"):
+    with pytest.raises(UsageError, match="`outside`"):
         place(drawing, column_uv, outside="wrap")
-    with pytest.raises(UsageError, match="--fit"):
+    with pytest.raises(UsageError, match="`fit`"):
         place(drawing, column_uv, fit=True, width=0.3)
-    with pytest.raises(UsageError, match="--width"):
+    with pytest.raises(UsageError, match="`width`"):
         place(drawing, column_uv, width=-1.0)
-    with pytest.raises(UsageError, match="--chord-tol"):
+    with pytest.raises(UsageError, match="`chord_tol`"):
         place(drawing, column_uv, chord_tol=0.0)
     empty = drawing.replace(xy=np.zeros((0, 2)), stroke=np.zeros(0, int), pressure=np.zeros(0),
                             stroke_layer=np.zeros(0, int))

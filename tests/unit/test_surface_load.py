@@ -75,7 +75,7 @@ def test_meshes_with_holes_are_refused_then_filled(shared_data, name, holes):
     path = shared_data / "mesh" / "libigl" / name
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SskWarning)
-        with pytest.raises(GeometryError, match=rf"{holes} hole.*--fill-holes"):
+        with pytest.raises(GeometryError, match=rf"{holes} hole.*`fill_holes`"):
             load_surface(path.name, path.read_bytes())
         s = load_surface(path.name, path.read_bytes(), fill_holes=True)
     assert_disk(s)
