@@ -86,6 +86,24 @@ def contact_ratio(trace: np.ndarray, plan_length: float) -> float:
     return float(min(1.0, np.sum(ds * contact) / plan_length))
 
 
+def ink_gap_max(trace: np.ndarray, run_lengths: dict) -> float:
+    """Longest stretch (m) of planned pen-down path left without ink.
+
+    trace : (T, 5) rows (time, force, contact, run, s) with s the planned arc length (m) reached
+    at that step; run_lengths : {run row: planned length (m)} of every run that was to be drawn
+    (a run with no trace row at all counts whole). Per run the gaps are the differences of the
+    sorted arc lengths [0, s of every inked step, length].
+    """
+    worst = 0.0
+    trace = np.asarray(trace, float).reshape(-1, 5)
+    for r, length in run_lengths.items():
+        rows = trace[trace[:, 3] == r]
+        inked = np.sort(rows[rows[:, 2] > 0, 4])
+        marks = np.concatenate([[0.0], inked, [max(float(length), float(inked[-1]) if len(inked) else 0.0)]])
+        worst = max(worst, float(np.max(np.diff(marks))))
+    return worst
+
+
 def make_run(plan: A.Plan, ink_rows, trace_rows, *, wall_vertices, wall_faces, sim_time: float, wall_time: float,
              steps: int, deviation: float, controller: str, seed: int, force_target: float = 0.0,
              offset: float = 0.0, pen_up_contact_time: float = 0.0,

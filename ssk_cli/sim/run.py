@@ -119,14 +119,20 @@ def _base_moves(plan: A.Plan):
 
 
 def wall_near(wall: A.Surface, points: np.ndarray, margin: float) -> A.Surface:
-    """The part of ``wall`` within ``margin`` metres (box distance) of ``points`` (n, 3).
+    """The faces of ``wall`` that meet the box of ``points`` (n, 3) grown by ``margin`` metres.
 
     Only the pen touches the wall in the simulation, so the rest of a large scanned wall is not
-    needed; pybullet also caps a collision mesh at 131,072 vertices and 524,288 indices.
+    needed; pybullet also caps a collision mesh at 131,072 vertices and 524,288 indices. Faces
+    are kept by the triangle itself meeting the box, not by their vertices (a CAD mesh's large
+    triangles can cross the drawing with every vertex far away).
     """
+    from .wallcut import triangles_box_overlap
+
     lo, hi = points.min(axis=0) - margin, points.max(axis=0) + margin
-    inside = np.all((wall.vertices >= lo) & (wall.vertices <= hi), axis=1)
-    keep = inside[wall.faces].any(axis=1)
+    keep = triangles_box_overlap(wall.vertices[wall.faces], lo, hi)
+    if not keep.any():
+        raise SimulationError(f"no part of the wall lies within {margin:g} m of the drawing; give the wall the "
+                              "drawing was placed on")
     if keep.all():
         faces, used = wall.faces, np.arange(len(wall.vertices))
     else:
