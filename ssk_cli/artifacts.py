@@ -395,7 +395,14 @@ class Run(Artifact):
     sim_time: float = attribute(float, unit="s")
     wall_time: float = attribute(float, unit="s")
     surface_deviation: float = attribute(float, unit="m")
-    force_max: float = attribute(float, default=0.0, unit="N")
+    force_max: float = attribute(float, default=0.0, unit="N", doc="largest pen force while pen down")
+    ink_gap_max: float = attribute(float, default=float("nan"), unit="m",
+                                   doc="longest stretch of planned pen-down path left without ink (NaN: not measured)")
+    first_run: int = attribute(int, default=0, doc="the sequence row the run started at (simulate --from-run)")
+    complete: bool = attribute(bool, default=True,
+                               doc="false: the run was interrupted and holds only the rows first_run..next_run-1")
+    next_run: int = attribute(int, default=-1,
+                              doc="the sequence row to resume from (--from-run); the row count when complete")
     controller: str = attribute(str, default="impedance")
     force_target: float = attribute(float, default=0.0, unit="N", doc="the pen force asked for (k_z * gamma_z)")
     force_feedback: bool = attribute(bool, default=False, doc="the impedance target also tracked the measured force")

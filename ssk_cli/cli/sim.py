@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from .common import DEBUG, QUIET, SEED, app, finish, output_option, params, progress_enabled, read_artifact
+from .common import DEBUG, QUIET, SEED, app, echo_err, finish, output_option, params, progress_enabled, read_artifact
 
 
 @app.command()
@@ -43,6 +43,12 @@ def simulate(
                                     "below 400 Hz the pen bounces off; 500 Hz is twice as fast and holds a "
                                     "flat wall but loses contact on a 5 cm-bumpy one)"),
     gui: bool = typer.Option(False, "--gui", help="show the pybullet GUI when a display exists (else DIRECT)"),
+    from_run: int = typer.Option(0, "--from-run", metavar="N", min=0,
+                                 help="resume at row N of the plan's sequence (0-based; an interrupted run "
+                                      "names its row); default 0"),
+    workers: int = typer.Option(2, "--workers", metavar="N", min=1, max=64,
+                                help="processes drawing base visits in parallel (the run is the same for any "
+                                     "number); default 2"),
     no_check: bool = typer.Option(False, "--no-check",
                                   help="skip the IK check of every pose before simulating"),
     quiet: bool = QUIET,
@@ -51,7 +57,7 @@ def simulate(
     """Drive the base and draw every pen-down run under impedance control; record the ink (ssk.run/1)."""
     from .. import artifacts as A
     from ..errors import UsageError
-    from ..sim.run import CONTROLLERS, simulate as run_simulation
+    from ..sim.run import CONTROLLERS, SimulationInterrupted, simulate as run_simulation
 
     started = time.perf_counter()
     controller = controller.lower()
@@ -78,20 +84,38 @@ def simulate(
         inputs.append(wall_in)
     progress = _print_progress if progress_enabled() and not quiet else None
 
-    run = run_simulation(plan_art, controller=controller, force=force, speed=speed, perturb=perturb,
-                         true_surface=wall, seed=seed, rate=rate, gui=gui, progress=progress, offset=offset,
-                         check=not no_check, force_feedback=force_feedback)
+    interrupted = None
+    try:
+        run = run_simulation(plan_art, controller=controller, force=force, speed=speed, perturb=perturb,
+                             true_surface=wall, seed=seed, rate=rate, gui=gui, progress=progress, offset=offset,
+                             check=not no_check, force_feedback=force_feedback, from_run=from_run,
+                             workers=workers)
+    except SimulationInterrupted as exc:
+        run, interrupted = exc.run, exc.signum
     if progress is not None:
         print("\r", end="", file=sys.stderr)
+    parameters = params(controller=controller, force=force, speed=speed, offset=offset, perturb=perturb,
+                        true_surface=true_surface, rate=rate, force_feedback=force_feedback, from_run=from_run)
+    if interrupted is not None:
+        if output is None or output == "-":
+            echo_err(f"ssk: error: interrupted; no output was written (the runs drawn so far are kept only "
+                     f"with -o FILE); resume with --from-run {run.next_run}")
+            raise typer.Exit(128 + interrupted)
+        finish(run, output, f"interrupted: runs {run.first_run}..{run.next_run - 1} drawn (complete = false); "
+               f"resume with --from-run {run.next_run}", inputs=inputs, parameters=parameters, seed=seed,
+               quiet=False, started=started)
+        raise typer.Exit(128 + interrupted)
+    finish(run, output, run_summary(run), inputs=inputs, parameters=parameters, seed=seed, quiet=quiet,
+           started=started)
+
+
+def run_summary(run) -> str:
+    """The one-line report of a run: contact, force, ink gap and error, speed."""
     mm = 1000.0
-    summary = (f"{controller} run: contact {run.contact_ratio:.1%}, force {run.force_mean:.2f} ± "
-               f"{run.force_std:.2f} N (max {run.force_max:.1f}), ink error {run.ink_error_mean * mm:.2f}/"
-               f"{run.ink_error_p95 * mm:.2f} mm mean/p95, wall deviation {run.surface_deviation * mm:.1f} mm, "
-               f"{run.real_time_factor:.1f}x real time")
-    finish(run, output, summary, inputs=inputs,
-           parameters=params(controller=controller, force=force, speed=speed, offset=offset, perturb=perturb,
-                             true_surface=true_surface, rate=rate, force_feedback=force_feedback),
-           seed=seed, quiet=quiet, started=started)
+    return (f"{run.controller} run: contact {run.contact_ratio:.1%}, force {run.force_mean:.2f} ± "
+            f"{run.force_std:.2f} N (max {run.force_max:.1f}), longest ink gap {run.ink_gap_max * mm:.1f} mm, "
+            f"ink error {run.ink_error_mean * mm:.2f}/{run.ink_error_p95 * mm:.2f} mm mean/p95, wall deviation "
+            f"{run.surface_deviation * mm:.1f} mm, {run.real_time_factor:.1f}x real time")
 
 
 def _print_progress(fraction: float) -> None:

@@ -34,6 +34,8 @@ class ImpedanceGains:
     d_null: float = 4.0                     # N m s/rad
     limit_margin: float = 0.15              # rad: joints closer to a limit are pushed back
     k_limit: float = 40.0                   # N m/rad, that push
+    wrist_margin: float = 0.0               # rad: |q6| below this is pushed back out (wrist singularity at q6 = 0)
+    k_wrist: float = 40.0                   # N m/rad, that push
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
@@ -169,6 +171,9 @@ class CartesianImpedance:
         # limit), both in the null space of the task
         posture = self.g.k_null * (self.q_rest - q) - self.g.d_null * qd
         posture += self.g.k_limit * (np.maximum(self.lo_soft - q, 0.0) - np.maximum(q - self.hi_soft, 0.0))
+        if self.g.wrist_margin > 0.0:
+            side = 1.0 if q[5] >= 0.0 else -1.0
+            posture[5] += self.g.k_wrist * max(self.g.wrist_margin - abs(q[5]), 0.0) * side
         tau += self.null @ posture
         tau += m.h
         # joint speed limit: brake joints beyond 90 % of their limit

@@ -107,10 +107,15 @@ def ink_gap_max(trace: np.ndarray, run_lengths: dict) -> float:
 def make_run(plan: A.Plan, ink_rows, trace_rows, *, wall_vertices, wall_faces, sim_time: float, wall_time: float,
              steps: int, deviation: float, controller: str, seed: int, force_target: float = 0.0,
              offset: float = 0.0, pen_up_contact_time: float = 0.0,
-             force_feedback: bool = False) -> A.Run:
+             force_feedback: bool = False, rows=None, first_run: int = 0, complete: bool = True) -> A.Run:
     """Assemble the Run artifact and its metrics from the raw ink (x, y, z, f, t, run) and the
-    per-step trace (t, f, contact, run, s)."""
-    from .run import plan_length
+    per-step trace (t, f, contact, run, s). ``rows``: the sequence rows drawn (default all);
+    contact and ink gaps are measured over their planned length only."""
+    from .run import run_lengths
+
+    lengths = run_lengths(plan)
+    rows = list(range(len(plan.sequence))) if rows is None else [int(r) for r in rows]
+    drawn_length = float(sum(lengths[r] for r in rows))
 
     ink = np.asarray(ink_rows, float).reshape(-1, 6)
     trace = np.asarray(trace_rows, float).reshape(-1, 5)
@@ -120,7 +125,9 @@ def make_run(plan: A.Plan, ink_rows, trace_rows, *, wall_vertices, wall_faces, s
     nan = float("nan")
     return A.Run(
         ink=ink[:, :3], ink_force=ink[:, 3], ink_time=ink[:, 4], ink_point=ink_point,
-        contact_ratio=contact_ratio(trace, plan_length(plan)),
+        contact_ratio=contact_ratio(trace, drawn_length),
+        ink_gap_max=ink_gap_max(trace, {r: lengths[r] for r in rows}),
+        first_run=int(first_run), complete=bool(complete), next_run=int(first_run) + len(rows),
         force_mean=float(f_on.mean()) if f_on.size else 0.0,
         force_std=float(f_on.std()) if f_on.size else 0.0,
         force_max=float(trace[:, 1].max()) if len(trace) else 0.0,

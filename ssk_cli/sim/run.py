@@ -37,14 +37,9 @@ INK_SPACING = 5e-4         # metres between recorded ink points
 AXIAL_DAMPING = 60.0       # N s/m along the pen: damps the pen-on-wall contact mode
 CONTACT_GAP = 1e-3          # m: live contacts may sit this far apart (rigid contact margin)
 SHARE_STIFFNESS = True      # split the pen-tip contact stiffness among simultaneous contacts
+JOINT_SPEED_FRACTION = 0.5  # strokes slow down where a joint would turn faster than this fraction of its limit
+FOLLOW_POSTURE = True       # the null-space posture follows the IK branch along each stroke (sim/posture.py)
 CONTACT_FORCE = 0.05       # N: weaker contact leaves no ink
-
-
-@dataclass
-class _Record:
-    ink: list = field(default_factory=list)            # (x, y, z, force, time, run)
-    trace: list = field(default_factory=list)          # (time, force, contact, run, s)
-    pen_up_contact: float = 0.0                        # s the pen touched the wall pen-up
 
 
 def _min_jerk(n: int):
@@ -64,8 +59,9 @@ def _segment(a: np.ndarray, b: np.ndarray, duration: float, dt: float):
 
 
 def stroke_targets(positions: np.ndarray, normals: np.ndarray, quaternions: np.ndarray, offset: float,
-                   speed: float, dt: float):
-    """Per-step targets of one pen-down run at constant path speed.
+                   speed: float, dt: float, s: np.ndarray | None = None):
+    """Per-step targets of one pen-down run at constant path speed (or along the arc lengths
+    ``s`` (T,) m reached at each step, when given).
 
     positions, normals : (n, 3); quaternions : (n, 4). Returns x_d (T, 3) pushed ``offset``
     along −n (Eq. 7), v_d (T, 3) m/s, R_d (T, 3, 3), s (T,) planned arc length (m) and the
@@ -76,8 +72,10 @@ def stroke_targets(positions: np.ndarray, normals: np.ndarray, quaternions: np.n
     seg = np.linalg.norm(np.diff(positions, axis=0), axis=1)
     cum = np.concatenate([[0.0], np.cumsum(seg)])
     length = cum[-1]
-    steps = max(1, int(np.ceil(length / (speed * dt))))
-    s = np.minimum(np.arange(1, steps + 1) * speed * dt, length)
+    if s is None:
+        steps = max(1, int(np.ceil(length / (speed * dt))))
+        s = np.minimum(np.arange(1, steps + 1) * speed * dt, length)
+    step_speed = np.diff(s, prepend=0.0) / dt
     i = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, max(len(positions) - 2, 0))
     if len(positions) == 1:
         frac = np.zeros(steps)
@@ -89,7 +87,7 @@ def stroke_targets(positions: np.ndarray, normals: np.ndarray, quaternions: np.n
     x = pts[i] + frac[:, None] * (pts[j] - pts[i])
     tangent = positions[j] - positions[i]
     tl = np.linalg.norm(tangent, axis=1, keepdims=True)
-    v = np.where(tl > 0, speed * tangent / np.where(tl > 0, tl, 1.0), 0.0)
+    v = np.where(tl > 0, step_speed[:, None] * tangent / np.where(tl > 0, tl, 1.0), 0.0)
     qa, qb = quaternions[i], quaternions[j].copy()
     qb[np.einsum("ij,ij->i", qa, qb) < 0] *= -1
     R = quat_to_matrix(qa + frac[:, None] * (qb - qa))
@@ -102,20 +100,13 @@ def _run_points(plan: A.Plan, row) -> np.ndarray:
     return idx[::-1] if rev else idx
 
 
-def _base_moves(plan: A.Plan):
-    """List of (J-index, waypoints (k, 3)) to drive before drawing at each base pose."""
-    moves = []
-    bp = plan.base_pose
-    for j in range(len(bp)):
-        if j == 0:
-            moves.append(np.empty((0, 3)))
-            continue
-        way = np.empty((0, 3))
-        if plan.base_path is not None and len(plan.base_path):
-            way = plan.base_path[plan.base_path[:, 3].astype(int) == j, :3]
-        pts = np.vstack([bp[j - 1], way, bp[j]])
-        moves.append(pts)
-    return moves
+def _drive_waypoints(plan: A.Plan, frm: int, to: int) -> np.ndarray:
+    """Waypoints (k, 3) of the base drive from base pose ``frm`` to ``to``: through the plan's
+    ``base_path`` when it holds the drive to ``to`` from the pose before it, else straight."""
+    way = np.empty((0, 3))
+    if to == frm + 1 and plan.base_path is not None and len(plan.base_path):
+        way = plan.base_path[plan.base_path[:, 3].astype(int) == to, :3]
+    return np.vstack([plan.base_pose[frm], way, plan.base_pose[to]])
 
 
 def wall_near(wall: A.Surface, points: np.ndarray, margin: float) -> A.Surface:
@@ -168,7 +159,7 @@ def check_plan(plan: A.Plan) -> None:
                          f"'sequence'; re-plan with 'ssk cover'")
 
 
-def check_reach(world, plan: A.Plan, max_per_base: int = 400) -> None:
+def check_reach(world, plan: A.Plan, max_per_base: int = 400, bases=None) -> None:
     """IK every planned pose (at most ``max_per_base`` evenly spread per base) from its base pose;
     raise ReachError naming the base and how many poses are out of reach."""
     from .world import reset_state, solve_ik
@@ -177,7 +168,7 @@ def check_reach(world, plan: A.Plan, max_per_base: int = 400) -> None:
     tol_p, tol_a = 2 * T.IK_POSITION_TOLERANCE, np.radians(2 * T.IK_ANGLE_TOLERANCE_DEG)
     for j, base in enumerate(plan.base_pose):
         rows = plan.sequence[plan.sequence[:, 0] == j]
-        if not len(rows):
+        if not len(rows) or (bases is not None and j not in bases):
             continue
         idx = np.concatenate([_run_points(plan, r) for r in rows])
         if len(idx) > max_per_base:
@@ -203,7 +194,7 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
              perturb: float = 0.0, true_surface: A.Surface | None = None, seed: int = 0, rate: float = 1000.0,
              gui: bool = False, progress=None, offset: float = DEFAULT_OFFSET, urdf: str | None = None,
              check: bool = True, gains: dict | None = None, clearance: float | None = None,
-             force_feedback: bool = True) -> A.Run:
+             force_feedback: bool = True, from_run: int = 0, workers: int = 1) -> A.Run:
     """Draw ``plan`` in pybullet and return the ink and its metrics as a Run.
 
     force : N, target pen force (= k_z γz); speed : m/s along the path; perturb : m, largest
@@ -213,12 +204,16 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     :class:`ImpedanceGains` fields; check : IK-check every pose before simulating; clearance :
     m, pen-up distance above the model (default STANDOFF + the wall's deviation from the model,
     the error bound an operator would allow for); force_feedback : track the target force with an
-    integral term on the measured contact force (beyond the paper's pure impedance; False = Eq. 7 alone).
+    integral term on the measured contact force (beyond the paper's pure impedance; False = Eq. 7 alone);
+    from_run : the sequence row to start at (0-based; the run records it as ``first_run``);
+    workers : processes drawing base visits in parallel (the run does not depend on it).
+    Ctrl-C raises :class:`SimulationInterrupted` holding the run of the rows drawn before it.
     """
     from . import metrics as MX
     from .impedance import ImpedanceGains
     from .perturb import orient_like, perturb_surface, surface_deviation
-    from .world import create_world
+    from .parallel import Interrupted, run_ordered
+    from .pieces import plan_pieces, stitch
 
     if controller not in CONTROLLERS:
         raise UsageError(f"unknown controller '{controller}'; use one of {', '.join(CONTROLLERS)}")
@@ -234,6 +229,9 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     if speed > 0.5:
         raise UsageError(f"--speed {speed} m/s is beyond what the pen can draw; use at most 0.5 m/s")
     check_plan(plan)
+    if not 0 <= int(from_run) < len(plan.sequence):
+        raise UsageError(f"--from-run must be a row of the plan's sequence, 0..{len(plan.sequence) - 1}, got {from_run}")
+    from_run, workers = int(from_run), max(1, int(workers))
     model = plan.poses.surface
     if true_surface is not None:
         if len(true_surface.faces) == 0:
@@ -246,30 +244,86 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     deviation = 0.0 if wall is model else surface_deviation(model, wall.vertices, wall.faces)
     near = wall_near(wall, plan.poses.position, WALL_MARGIN)  # what pybullet needs (and can hold)
 
-    world = create_world(near.vertices, near.faces, near.vertex_normals, rate=rate, gui=gui, urdf=urdf)
+    standoff = STANDOFF + deviation if clearance is None else float(clearance)
+    impedance = ImpedanceGains(**{"k_axial": force / offset, "d_axial": AXIAL_DAMPING, **(gains or {})})
+    pieces = plan_pieces(plan.sequence, from_run)
+    config = dict(wall=(near.vertices, near.faces, near.vertex_normals), rate=rate, gui=gui, urdf=urdf, check=check,
+                  args=(controller, force, speed, offset, standoff, None, impedance, force_feedback))
+    lengths = run_lengths(plan)
+    tick = None
+    if progress is not None:
+        total = max(sum(lengths[r] for r in range(from_run, len(lengths))), 1e-9)
+        done = [0.0]
+
+        def tick(metres):
+            done[0] += metres
+            progress(min(1.0, done[0] / total))
+
+    jobs = [(plan, piece, config, tick if workers == 1 else None) for piece in pieces]
     started = time.perf_counter()
+    interrupted = None
     try:
-        if check:
-            check_reach(world, plan)
-        standoff = STANDOFF + deviation if clearance is None else float(clearance)
-        impedance = ImpedanceGains(**{"k_axial": force / offset, "d_axial": AXIAL_DAMPING, **(gains or {})})
-        rec, sim_time, steps = _execute(world, plan, controller, force, speed, offset, standoff, progress, impedance,
-                                        force_feedback)
+        records = run_ordered(_run_piece, jobs, workers,
+                              None if tick is None or workers == 1 else
+                              (lambda k: tick(sum(lengths[r] for r in pieces[k - 1].rows))))
+    except Interrupted as exc:
+        records = list(exc.done) + ([exc.partial] if exc.partial is not None else [])
+        interrupted = exc.signum
+    rec = stitch(records)
+    wall_time = time.perf_counter() - started
+    if rec.pen_up_contact > 0:
+        import warnings
+
+        from ..errors import SskWarning
+
+        warnings.warn(f"the pen touched the wall during {rec.pen_up_contact:.2f} s of pen-up moves "
+                      "(no ink recorded there); raise the clearance or re-plan the strokes' order", SskWarning)
+    run = MX.make_run(plan, rec.ink, rec.trace, wall_vertices=wall.vertices, wall_faces=wall.faces,
+                      sim_time=rec.sim_time, wall_time=wall_time, steps=rec.steps, deviation=deviation,
+                      controller=controller, seed=seed, force_target=force, offset=offset,
+                      pen_up_contact_time=rec.pen_up_contact,
+                      force_feedback=force_feedback and controller == "impedance",
+                      rows=rec.rows, first_run=from_run, complete=interrupted is None)
+    if interrupted is not None:
+        raise SimulationInterrupted(run, interrupted)
+    return run
+
+
+def _run_piece(job):
+    """Execute one piece in a world of its own (a worker process calls this): its Record."""
+    from .world import create_world
+
+    plan, piece, config, tick = job
+    world = create_world(*config["wall"], rate=config["rate"], gui=config["gui"], urdf=config["urdf"])
+    try:
+        if config["check"]:
+            check_reach(world, plan, bases=[piece.base])
+        args = list(config["args"])
+        args[5] = tick
+        return _execute(world, plan, piece, *args)
     finally:
         world.close()
-    wall_time = time.perf_counter() - started
-    return MX.make_run(plan, rec.ink, rec.trace, wall_vertices=wall.vertices, wall_faces=wall.faces,
-                       sim_time=sim_time, wall_time=wall_time, steps=steps, deviation=deviation,
-                       controller=controller, seed=seed, force_target=force, offset=offset,
-                       pen_up_contact_time=rec.pen_up_contact,
-                       force_feedback=force_feedback and controller == "impedance")
 
 
-def _execute(world, plan, controller, force, speed, offset, standoff, progress, gains, force_feedback=True):
-    """Run the whole plan in ``world``; return (_Record, simulated time s, steps)."""
+class SimulationInterrupted(Exception):
+    """Ctrl-C or SIGTERM stopped ``simulate``: ``run`` holds the runs drawn before it
+    (``complete`` False, ``next_run`` the sequence row to resume from) and ``signum`` the signal."""
+
+    def __init__(self, run: A.Run, signum: int):
+        super().__init__(f"interrupted; resume with --from-run {run.next_run}")
+        self.run = run
+        self.signum = signum
+
+
+def _execute(world, plan, piece, controller, force, speed, offset, standoff, progress, gains, force_feedback=True):
+    """Execute one :class:`~.pieces.Piece` of the plan in a fresh ``world``; return its Record.
+    ``progress(metres)`` is told each finished run's planned length. A Ctrl-C raises
+    :class:`~.parallel.Interrupted` holding the record of the runs finished before it."""
     import pybullet as p
 
     from .impedance import CartesianImpedance, JointTorquePD, quat_to_matrix
+    from .pieces import Record
+    from .posture import arc_schedule, posture_at, posture_path, speed_profile
     from .world import PEN_CONTACT_DAMPING, PEN_CONTACT_STIFFNESS, TUCK, hold_base, reset_state
 
     c, dt = world.client, world.dt
@@ -279,13 +333,11 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
         # centimetres, would drive the pen through the wall)
         offset = force / PEN_CONTACT_STIFFNESS
     pos, nrm, quat = plan.poses.position, plan.poses.normal, plan.poses.quaternion
-    rec = _Record()
+    rec = Record()
     imp = CartesianImpedance(world, gains)
     jpd = JointTorquePD(world)
     ink_every = max(1, int(round(INK_SPACING / (speed * dt))))
     clock = {"t": 0.0, "steps": 0}
-    total_len = max(plan_length(plan), 1e-9)
-    done_len = [0.0]
 
     soft = bool(PEN_CONTACT_STIFFNESS) and SHARE_STIFFNESS
     touch = {"n": 1, "force": 0.0, "where": None, "travel": False, "smear": 0}
@@ -340,7 +392,7 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
     feedback = force_feedback and controller == "impedance"
     k_axial = gains.k_axial
 
-    def cart_track(x, v, R, pen_down=False, run=-1, s=None, ink_state=None):
+    def cart_track(x, v, R, pen_down=False, run=-1, s=None, ink_state=None, posture=None):
         if controller == "impedance":
             imp.start()
         q_t = None
@@ -353,6 +405,8 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
                 if pen_down and feedback:
                     extra += dt * (force - touch["force"]) / (k_axial * FORCE_TRACKING_TIME)
                     extra = min(max(extra, -0.9 * offset), FORCE_TRACKING_REACH)
+                    if posture is not None:
+                        imp.q_rest = posture[k]
                     imp.step(x[k] + extra * R[k][:, 2], R[k], v[k])
                 else:
                     imp.step(x[k], R[k], v[k])
@@ -374,20 +428,17 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
     def current_arm():
         return np.array([st[0] for st in p.getJointStates(world.body, world.arm_joints, physicsClientId=c)])
 
-    moves = _base_moves(plan)
-    for j, base in enumerate(plan.base_pose):
-        rows = [(r_i, r) for r_i, r in enumerate(plan.sequence) if r[0] == j]
-        if not rows:
-            continue
-        if j == 0 or clock["steps"] == 0:
-            reset_state(world, base, TUCK)
-            hold_base(world, base)
-        else:
-            q_now = current_arm()
-            joint_move(q_now, TUCK, None)
-            _drive_base(world, moves[j], jpd, step)
-        hold_base(world, base)
-        last = None                                   # (far point, quaternion) after the last lift
+    base = plan.base_pose[piece.base]
+    if piece.drive_from is None:
+        reset_state(world, base, TUCK)
+    else:
+        reset_state(world, plan.base_pose[piece.drive_from], TUCK)
+        hold_base(world, plan.base_pose[piece.drive_from])
+        _drive_base(world, _drive_waypoints(plan, piece.drive_from, piece.base), jpd, step)
+    hold_base(world, base)
+    last = None                                   # (far point, quaternion) after the last lift
+    rows = [(r_i, plan.sequence[r_i]) for r_i in piece.rows]
+    try:
         for r_i, row in rows:
             idx = _run_points(plan, row)
             P, N, Q = pos[idx], nrm[idx], quat[idx]
@@ -424,8 +475,16 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
             ink_state = [0]
             _dwell(world, imp if controller == "impedance" else None, P[0] - offset * N[0], R0, contact, step,
                    int(DWELL_MAX / dt), int(0.2 / dt), force, lambda: _ik_step(world, P[0] - offset * N[0], R0))
-            x, v, R, s, _ = stroke_targets(P, N, Q, offset, speed, dt)
-            cart_track(x, v, R, pen_down=True, run=r_i, s=s, ink_state=ink_state)
+            posture, s_steps = None, None
+            if FOLLOW_POSTURE and controller == "impedance":
+                s_path, q_path = posture_path(world, P, Q, current_arm())
+                v_path = speed_profile(s_path, q_path, world.velocity_limit, speed, JOINT_SPEED_FRACTION)
+                s_steps = arc_schedule(float(s_path[-1]), s_path, v_path, dt)
+            x, v, R, s, _ = stroke_targets(P, N, Q, offset, speed, dt, s=s_steps)
+            if s_steps is not None:
+                posture = posture_at(s_path, q_path, s)
+            cart_track(x, v, R, pen_down=True, run=r_i, s=s, ink_state=ink_state, posture=posture)
+            imp.q_rest = world.rest.copy()
             # lift along the normal
             x_end = P[-1] - offset * N[-1]
             x, v = _segment(x_end, P[-1] + standoff * N[-1], LIFT_TIME, dt)
@@ -433,18 +492,16 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
             x, v = _segment(P[-1] + standoff * N[-1], P[-1] + (standoff + RETREAT) * N[-1], RETREAT_TIME, dt)
             cart_track(x, v, np.broadcast_to(R1, (len(x), 3, 3)))
             last = (P[-1] + (standoff + RETREAT) * N[-1], Q[-1])
-            done_len[0] += float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum())
+            rec.rows.append(r_i)
             if progress is not None:
-                progress(min(1.0, done_len[0] / total_len))
-    rec.pen_up_contact = touch["smear"] * dt
-    if touch["smear"]:
-        import warnings
+                progress(float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum()))
+    except KeyboardInterrupt as exc:
+        from .parallel import Interrupted, _signum
 
-        from ..errors import SskWarning
-
-        warnings.warn(f"the pen touched the wall during {touch['smear'] * dt:.2f} s of pen-up moves "
-                      "(no ink recorded there); raise the clearance or re-plan the strokes' order", SskWarning)
-    return rec, clock["t"], clock["steps"]
+        rec.pen_up_contact, rec.sim_time, rec.steps = touch["smear"] * dt, clock["t"], clock["steps"]
+        raise Interrupted(rec.keep_rows(rec.rows), None, _signum(exc)) from None
+    rec.pen_up_contact, rec.sim_time, rec.steps = touch["smear"] * dt, clock["t"], clock["steps"]
+    return rec
 
 
 def _travel(a: np.ndarray, b: np.ndarray, qa: np.ndarray, qb: np.ndarray, dt: float, speed: float = TRAVEL_SPEED):
@@ -545,11 +602,12 @@ def _drive_base(world, waypoints: np.ndarray, jpd, step):
         step()
 
 
+def run_lengths(plan: A.Plan) -> list[float]:
+    """Planned pen-down length (m) of each run (row) of ``sequence``."""
+    pos = plan.poses.position
+    return [float(np.linalg.norm(np.diff(pos[int(r[1]):int(r[2]) + 1], axis=0), axis=1).sum()) for r in plan.sequence]
+
+
 def plan_length(plan: A.Plan) -> float:
     """Planned pen-down length (m) of every run in ``sequence``."""
-    pos = plan.poses.position
-    total = 0.0
-    for row in plan.sequence:
-        seg = pos[int(row[1]):int(row[2]) + 1]
-        total += float(np.linalg.norm(np.diff(seg, axis=0), axis=1).sum())
-    return total
+    return float(sum(run_lengths(plan)))
