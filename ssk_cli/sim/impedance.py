@@ -20,6 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 
 
+#: control steps between refreshes of J, M and the bias torques (4 ms at 1 kHz: the arm moves
+#: a few milliradians in that time; the refresh is most of the loop's cost)
+MODEL_EVERY = 4
+
+
 @dataclass(frozen=True)
 class ImpedanceGains:
     """Stiffness in N/m (translation, pen frame), N m/rad (rotation); damping ratio ζ."""
@@ -34,8 +39,6 @@ class ImpedanceGains:
     d_null: float = 4.0                     # N m s/rad
     limit_margin: float = 0.15              # rad: joints closer to a limit are pushed back
     k_limit: float = 40.0                   # N m/rad, that push
-    wrist_margin: float = 0.0               # rad: |q6| below this is pushed back out (wrist singularity at q6 = 0)
-    k_wrist: float = 40.0                   # N m/rad, that push
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
@@ -65,14 +68,18 @@ def _quat_matrix(q) -> np.ndarray:
 
 
 class _Model:
-    """Arm state and model terms from pybullet, refreshed every ``model_every`` steps."""
+    """Arm state and model terms from pybullet, refreshed every ``model_every`` steps.
+
+    The 1 kHz loop's cost is mostly Python around pybullet's calls: state and model terms are
+    read with as few calls and conversions as possible (index arrays made once)."""
 
     def __init__(self, world, model_every: int):
         self.w = world
         self.model_every = max(1, int(model_every))
         self.n = len(world.movable)
         self.zeros = [0.0] * self.n
-        self.arm = world.arm_dofs
+        self.arm = np.asarray(world.arm_dofs)
+        self.arm_block = np.ix_(self.arm, self.arm)
         self.count = 0
         self.J = self.M = self.h = None
 
@@ -81,22 +88,20 @@ class _Model:
 
         w = self.w
         js = p.getJointStates(w.body, w.movable, physicsClientId=w.client)
-        q = [s[0] for s in js]
-        qd = [s[1] for s in js]
+        q, qd = list(zip(*js))[:2]
         ls = p.getLinkState(w.body, w.tip, computeForwardKinematics=1, physicsClientId=w.client)
         refresh = self.count % self.model_every == 0 or self.J is None
         self.count += 1
         if refresh:
             # python lists only: numpy arrays here crash pybullet
-            jt, jr = p.calculateJacobian(w.body, w.tip, [0.0, 0.0, 0.0], q, self.zeros, self.zeros,
+            q_l, qd_l = list(q), list(qd)
+            jt, jr = p.calculateJacobian(w.body, w.tip, [0.0, 0.0, 0.0], q_l, self.zeros, self.zeros,
                                          physicsClientId=w.client)
-            self.J = np.vstack([np.asarray(jt)[:, self.arm], np.asarray(jr)[:, self.arm]])
-            self.M = np.asarray(p.calculateMassMatrix(w.body, q, physicsClientId=w.client))[np.ix_(self.arm, self.arm)]
-            self.h = np.asarray(p.calculateInverseDynamics(w.body, q, qd, self.zeros,
-                                                           physicsClientId=w.client))[self.arm]
-        qa = np.asarray(q)[self.arm]
-        qda = np.asarray(qd)[self.arm]
-        return qa, qda, np.asarray(ls[4]), ls[5], refresh
+            self.J = np.array(jt + jr)[:, self.arm]
+            self.M = np.array(p.calculateMassMatrix(w.body, q_l, physicsClientId=w.client))[self.arm_block]
+            self.h = np.array(p.calculateInverseDynamics(w.body, q_l, qd_l, self.zeros,
+                                                         physicsClientId=w.client))[self.arm]
+        return np.array(q)[self.arm], np.array(qd)[self.arm], np.array(ls[4]), ls[5], refresh
 
 
 class CartesianImpedance:
@@ -106,7 +111,7 @@ class CartesianImpedance:
     torque limits) and returns (x, R, q̇): tip position (3,) m, frame (3, 3), joint speeds (7,).
     """
 
-    def __init__(self, world, gains: ImpedanceGains = ImpedanceGains(), *, model_every: int = 2):
+    def __init__(self, world, gains: ImpedanceGains = ImpedanceGains(), *, model_every: int = MODEL_EVERY):
         self.w = world
         self.g = gains
         self.model = _Model(world, model_every)
@@ -116,6 +121,7 @@ class CartesianImpedance:
         self.k_rot = np.array([gains.k_rotation, gains.k_rotation, gains.k_roll])
         self.k_rot_damp = np.array([gains.k_rotation, gains.k_rotation, max(gains.k_roll, 1.0)])
         self.eye = np.eye(7)
+        self._reg = 1e-6 * np.eye(6)
         self.limit = world.torque_limit
         self.vmax = 0.9 * world.velocity_limit
         self.q_rest = world.rest.copy()
@@ -134,52 +140,52 @@ class CartesianImpedance:
                                     physicsClientId=w.client)
         self.model.count = 0
 
+    def _refresh_model(self, J: np.ndarray, M: np.ndarray, R_d: np.ndarray) -> None:
+        """Null-space projector, per-axis damping and speed brake from J (6, 7) and M (7, 7)."""
+        Minv = np.linalg.inv(M)
+        JM = J @ Minv
+        A = JM @ J.T
+        self.null = self.eye - J.T @ np.linalg.solve(A + self._reg, JM)
+        # critical damping per axis of the target frame, d_i = 2 ζ sqrt(λ_i k_i), with λ_i the
+        # inertia felt along that axis alone (1 / (Rᵀ A R)_ii), capped at λ_i / dt so that the
+        # explicit step stays stable for the light wrist joints
+        lam_t = 1.0 / (R_d * (A[:3, :3] @ R_d)).sum(axis=0)
+        lam_r = 1.0 / (R_d * (A[3:, 3:] @ R_d)).sum(axis=0)
+        zeta = self.g.damping_ratio
+        d_t = 2 * zeta * np.sqrt(lam_t * self.k)
+        d_t[2] = max(d_t[2], self.g.d_axial)
+        d_t = np.minimum(d_t, lam_t / self.dt)
+        d_r = np.minimum(2 * zeta * np.sqrt(lam_r * self.k_rot_damp), lam_r / self.dt)
+        self._D = (d_t, d_r)
+        self._brake = 50.0 * np.diag(M)
+
     def step(self, x_d: np.ndarray, R_d: np.ndarray, v_d: np.ndarray):
         import pybullet as p
 
         q, qd, x, quat, refresh = self.model.state()
         m = self.model
-        J, M = m.J, m.M
+        J = m.J
         if refresh or self._D is None:
-            Minv = np.linalg.inv(M)
-            A = J @ Minv @ J.T
-            Lam = np.linalg.inv(A + 1e-6 * np.eye(6))
-            self.null = self.eye - J.T @ (Lam @ J @ Minv)
-            # critical damping per axis of the target frame, d_i = 2 ζ sqrt(λ_i k_i), with λ_i the
-            # inertia felt along that axis alone (1 / (Rᵀ A R)_ii), capped at λ_i / dt so that the
-            # explicit step stays stable for the light wrist joints
-            lam_t = 1.0 / np.einsum("ji,jk,ki->i", R_d, A[:3, :3], R_d)
-            lam_r = 1.0 / np.einsum("ji,jk,ki->i", R_d, A[3:, 3:], R_d)
-            zeta = self.g.damping_ratio
-            d_t = 2 * zeta * np.sqrt(lam_t * self.k)
-            d_t[2] = max(d_t[2], self.g.d_axial)
-            d_t = np.minimum(d_t, lam_t / self.dt)
-            d_r = np.minimum(2 * zeta * np.sqrt(lam_r * self.k_rot_damp), lam_r / self.dt)
-            self._D = (d_t, d_r)
-            self._brake = 50.0 * np.diag(M)
+            self._refresh_model(J, m.M, R_d)
         d_t, d_r = self._D
         R = _quat_matrix(quat)
         twist = J @ qd
-        # position and velocity errors expressed in the target frame
-        e_p = R_d.T @ (x_d - x)
-        e_v = R_d.T @ (v_d - twist[:3])
-        force = R_d @ (self.k * e_p + d_t * e_v)
+        R_t = R_d.T
+        # the wrench in the target frame (position, velocity and orientation errors there), back
+        # in the world frame: force (3) and moment (3)
         e_o = orientation_error(R, R_d)
-        moment = R_d @ (self.k_rot * (R_d.T @ e_o) - d_r * (R_d.T @ twist[3:]))
-        tau = J[:3].T @ force + J[3:].T @ moment
+        local = np.concatenate([self.k * (R_t @ (x_d - x)) + d_t * (R_t @ (v_d - twist[:3])),
+                                self.k_rot * (R_t @ e_o) - d_r * (R_t @ twist[3:])])
+        wrench = np.concatenate([R_d @ local[:3], R_d @ local[3:]])
         # posture and joint-limit avoidance (a spring out of the last limit_margin before each
         # limit), both in the null space of the task
-        posture = self.g.k_null * (self.q_rest - q) - self.g.d_null * qd
-        posture += self.g.k_limit * (np.maximum(self.lo_soft - q, 0.0) - np.maximum(q - self.hi_soft, 0.0))
-        if self.g.wrist_margin > 0.0:
-            side = 1.0 if q[5] >= 0.0 else -1.0
-            posture[5] += self.g.k_wrist * max(self.g.wrist_margin - abs(q[5]), 0.0) * side
-        tau += self.null @ posture
-        tau += m.h
+        g = self.g
+        posture = g.k_null * (self.q_rest - q) - g.d_null * qd
+        posture += g.k_limit * (np.maximum(self.lo_soft - q, 0.0) - np.maximum(q - self.hi_soft, 0.0))
         # joint speed limit: brake joints beyond 90 % of their limit
-        over = qd - np.clip(qd, -self.vmax, self.vmax)
-        tau -= self._brake * over
-        np.clip(tau, -self.limit, self.limit, out=tau)
+        over = np.maximum(qd - self.vmax, 0.0) + np.minimum(qd + self.vmax, 0.0)
+        tau = J.T @ wrench + self.null @ posture + m.h - self._brake * over
+        tau = np.minimum(np.maximum(tau, -self.limit), self.limit)
         self.torque = tau
         p.setJointMotorControlArray(self.w.body, self.w.arm_joints, p.TORQUE_CONTROL, forces=tau.tolist(),
                                     physicsClientId=self.w.client)

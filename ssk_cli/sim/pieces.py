@@ -14,14 +14,21 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+#: m of planned pen-down path after which a base visit is cut into a further piece
+PIECE_LENGTH = 1.0
+
+
 @dataclass
 class Piece:
-    """Rows of ``sequence`` (drawing order) drawn from base pose ``base``; ``drive_from``: the
-    base pose the piece starts at and drives from (None = it starts at ``base``)."""
+    """Rows of ``sequence`` (drawing order) drawn from base pose ``base``. It starts tucked at
+    base pose ``drive_from`` and drives to ``base``; or (``after`` set) at ``base`` with the pen
+    where the run ``after`` (a row of the same visit) left it, backed off the wall; or (neither)
+    tucked at ``base``."""
 
     base: int
     rows: list
     drive_from: int | None = None
+    after: int | None = None
 
 
 @dataclass
@@ -43,16 +50,25 @@ class Record:
                       rows=[r for r in self.rows if r in rows])
 
 
-def plan_pieces(sequence: np.ndarray, first_run: int = 0) -> list[Piece]:
+def plan_pieces(sequence: np.ndarray, first_run: int = 0, lengths=None, piece_length: float = PIECE_LENGTH) -> list[Piece]:
     """The pieces drawing rows ``first_run`` .. R-1 of ``sequence`` (R, 4): consecutive rows of
-    one base pose form a piece; a piece after another drives from that one's base pose."""
+    one base pose form a visit, cut into pieces once a piece holds ``piece_length`` m of the
+    planned run lengths ``lengths`` (R,) (None: visits are not cut). The cut depends on the
+    plan alone, never on the number of workers."""
     pieces: list[Piece] = []
+    held = 0.0
     for r in range(int(first_run), len(sequence)):
         j = int(sequence[r, 0])
-        if pieces and pieces[-1].base == j:
+        same_visit = r > 0 and int(sequence[r - 1, 0]) == j
+        if pieces and pieces[-1].base == j and same_visit and (lengths is None or held < piece_length):
             pieces[-1].rows.append(r)
+        elif same_visit:                                  # a cut inside a visit, or a resume mid-visit
+            pieces.append(Piece(base=j, rows=[r], after=r - 1))
+            held = 0.0
         else:
             pieces.append(Piece(base=j, rows=[r], drive_from=pieces[-1].base if pieces else None))
+            held = 0.0
+        held += 0.0 if lengths is None else float(lengths[r])
     return pieces
 
 

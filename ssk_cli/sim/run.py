@@ -159,18 +159,20 @@ def check_plan(plan: A.Plan) -> None:
                          f"'sequence'; re-plan with 'ssk cover'")
 
 
-def check_reach(world, plan: A.Plan, max_per_base: int = 400, bases=None) -> None:
-    """IK every planned pose (at most ``max_per_base`` evenly spread per base) from its base pose;
+def check_reach(world, plan: A.Plan, max_per_base: int = 400, rows=None) -> None:
+    """IK every planned pose of ``rows`` (default all; at most ``max_per_base`` evenly spread per base) from its base pose;
     raise ReachError naming the base and how many poses are out of reach."""
     from .world import reset_state, solve_ik
 
     pos, quat = plan.poses.position, plan.poses.quaternion
     tol_p, tol_a = 2 * T.IK_POSITION_TOLERANCE, np.radians(2 * T.IK_ANGLE_TOLERANCE_DEG)
+    chosen = np.zeros(len(plan.sequence), bool)
+    chosen[list(range(len(plan.sequence))) if rows is None else list(rows)] = True
     for j, base in enumerate(plan.base_pose):
-        rows = plan.sequence[plan.sequence[:, 0] == j]
-        if not len(rows) or (bases is not None and j not in bases):
+        mine = plan.sequence[(plan.sequence[:, 0] == j) & chosen]
+        if not len(mine):
             continue
-        idx = np.concatenate([_run_points(plan, r) for r in rows])
+        idx = np.concatenate([_run_points(plan, r) for r in mine])
         if len(idx) > max_per_base:
             idx = idx[np.linspace(0, len(idx) - 1, max_per_base).round().astype(int)]
         reset_state(world, base, world.rest)
@@ -246,10 +248,10 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
 
     standoff = STANDOFF + deviation if clearance is None else float(clearance)
     impedance = ImpedanceGains(**{"k_axial": force / offset, "d_axial": AXIAL_DAMPING, **(gains or {})})
-    pieces = plan_pieces(plan.sequence, from_run)
+    lengths = run_lengths(plan)
+    pieces = plan_pieces(plan.sequence, from_run, lengths)
     config = dict(wall=(near.vertices, near.faces, near.vertex_normals), rate=rate, gui=gui, urdf=urdf, check=check,
                   args=(controller, force, speed, offset, standoff, None, impedance, force_feedback))
-    lengths = run_lengths(plan)
     tick = None
     if progress is not None:
         total = max(sum(lengths[r] for r in range(from_run, len(lengths))), 1e-9)
@@ -297,7 +299,7 @@ def _run_piece(job):
     world = create_world(*config["wall"], rate=config["rate"], gui=config["gui"], urdf=config["urdf"])
     try:
         if config["check"]:
-            check_reach(world, plan, bases=[piece.base])
+            check_reach(world, plan, rows=piece.rows)
         args = list(config["args"])
         args[5] = tick
         return _execute(world, plan, piece, *args)
@@ -429,14 +431,19 @@ def _execute(world, plan, piece, controller, force, speed, offset, standoff, pro
         return np.array([st[0] for st in p.getJointStates(world.body, world.arm_joints, physicsClientId=c)])
 
     base = plan.base_pose[piece.base]
-    if piece.drive_from is None:
+    last = None                                   # (far point, quaternion) after the last lift
+    if piece.after is not None:                   # the pen backed off the end of run `after`
+        end = _run_points(plan, plan.sequence[piece.after])[-1]
+        last = (pos[end] + (standoff + RETREAT) * nrm[end], quat[end])
+        reset_state(world, base, world.rest)
+        reset_state(world, base, _ik_best(world, last[0], last[1], (world.rest,))[0])
+    elif piece.drive_from is None:
         reset_state(world, base, TUCK)
     else:
         reset_state(world, plan.base_pose[piece.drive_from], TUCK)
         hold_base(world, plan.base_pose[piece.drive_from])
         _drive_base(world, _drive_waypoints(plan, piece.drive_from, piece.base), jpd, step)
     hold_base(world, base)
-    last = None                                   # (far point, quaternion) after the last lift
     rows = [(r_i, plan.sequence[r_i]) for r_i in piece.rows]
     try:
         for r_i, row in rows:

@@ -35,6 +35,15 @@ def test_pieces_are_the_base_visits_in_sequence_order():
                                                                             (0, [3], 1)]
 
 
+def test_a_long_visit_is_cut_into_pieces_of_about_the_piece_length():
+    seq = np.array([[0, 0, 1, 0], [0, 2, 3, 0], [0, 4, 5, 0], [0, 6, 7, 0], [1, 8, 9, 0]])
+    pieces = plan_pieces(seq, 0, lengths=[0.6, 0.5, 0.3, 0.9, 0.2], piece_length=1.0)
+    assert [(p.base, p.rows, p.drive_from, p.after) for p in pieces] == [
+        (0, [0, 1], None, None), (0, [2, 3], None, 1), (1, [4], 0, None)]
+    # resuming inside a visit starts where the row before it left the pen
+    assert [(p.rows, p.after) for p in plan_pieces(seq, 3, lengths=[1.0] * 5)] == [([3], 2), ([4], None)]
+
+
 @pytest.fixture(scope="module")
 def runs():
     plan = two_base_plan()
@@ -75,5 +84,8 @@ def test_resuming_at_a_row_draws_that_row_and_the_rest_only(runs):
     assert tail.ink_point.min() >= plan.sequence[2, 1]                 # nothing of rows 0 and 1
     assert tail.contact_ratio > 0.99                                   # measured over rows 2..3 only
     assert tail.sim_time < full.sim_time
+    inside = simulate(plan, perturb=0.01, seed=3, from_run=1)          # mid-visit: from where row 0 left the pen
+    assert inside.first_run == 1 and inside.next_run == 4 and inside.contact_ratio > 0.99
+    assert inside.ink_point.min() >= plan.sequence[1, 1]
     with pytest.raises(UsageError, match="--from-run"):
         simulate(plan, from_run=4)
