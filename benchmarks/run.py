@@ -4,7 +4,8 @@ Run with ``make bench``. Each section is independent; a section that cannot run 
 ../shared data, a stage failing) prints its reason in the table instead of stopping the rest.
 Sections: drawing (strokes+sample), mapping (Table III, the 172k scan, LSCM ratio, conformal vs
 projection), coverage (Table IV, Table II, reach map, ordering), simulation (real-time factor,
-force/contact/ink for 0/2/5 cm model error, the Fig. 13 hemisphere).
+force/contact/ink for 0/2/5 cm model error, the Fig. 13 hemisphere), demo_speed (the demo's
+`ssk simulate`, wall-clock and per-core real-time factors).
 """
 
 from __future__ import annotations
@@ -292,7 +293,8 @@ def bench_simulation(table: Table):
                 run = surface_deviation_experiment(amplitude, controller=controller)
                 rows.append((f"{controller}, wall {100 * amplitude:.0f} cm off its model",
                              f"contact {100 * run.contact_ratio:.1f} %, force {run.force_mean:.2f} ± {run.force_std:.2f} N "
-                             f"(max {run.force_max:.1f} N), ink p95 {1000 * run.ink_error_p95:.2f} mm",
+                             f"(max {run.force_max:.1f} N), longest ink gap {1000 * run.ink_gap_max:.1f} mm, "
+                             f"ink p95 {1000 * run.ink_error_p95:.2f} mm",
                              "up to 5 cm handled (§VIII-D)" if amplitude else "2.5 N target",
                              f"{run.real_time_factor:.1f}× real time, {run.steps_per_second:,.0f} steps/s"))
     sweep()
@@ -305,11 +307,51 @@ def bench_simulation(table: Table):
                      f"{result['cells_measured']} cells, Hausdorff {100 * result['hausdorff_relative']:.1f} %"))
         rows.append(("hemisphere 7×7 grid: corner-angle deviation", f"{100 * result['angle_deviation']:.1f} %",
                      "4.4 %", f"contact {100 * result['run'].contact_ratio:.1f} %"))
+        run = result["run"]
+        rows.append(("hemisphere 7×7 grid: force, longest ink gap",
+                     f"{run.force_mean:.2f} ± {run.force_std:.2f} N (max {run.force_max:.1f} N), "
+                     f"{1000 * run.ink_gap_max:.1f} mm", "—", "goals: max ≤ 10 N, std ≤ 0.5 N, gap ≤ 5 mm"))
     hemisphere()
 
 
+def bench_demo_speed(table: Table, repeats: int = 3):
+    """`ssk simulate` on the demo's plan (the demo's own command line, default --workers): wall
+    time real-time factor over ``repeats`` runs (min and max: the machine may be shared) and the
+    per-core factor, simulated time / CPU seconds of the command and its workers."""
+    import resource
+    import subprocess
+    import tempfile
+
+    rows = table.section("Simulation speed: the demo's `ssk simulate` (issue 12)")
+
+    @guarded(rows, "demo simulate")
+    def demo():
+        out = Path(tempfile.mkdtemp(prefix="ssk-bench-demo-"))
+        subprocess.run([sys.executable, str(ROOT / "examples" / "demo.py"), "--out", str(out)], check=True,
+                       stdout=subprocess.DEVNULL)
+        walls, cores = [], []
+        for k in range(repeats):
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "ssk_cli", "simulate", str(out / "plan.h5"), "--perturb", "0.02",
+                            "--seed", "0", "--speed", "0.06", "-o", str(out / f"bench{k}.run.h5"), "-q"], check=True)
+            wall = time.perf_counter() - t0
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+            run = A.load(out / f"bench{k}.run.h5")
+            walls.append(run.sim_time / wall)
+            cores.append(run.sim_time / cpu)
+        rows.append(("demo plan, 2 workers: real-time factor (wall clock)",
+                     f"{min(walls):.1f}–{max(walls):.1f}×", "—",
+                     f"{repeats} runs of {run.sim_time:.0f} s simulated; goal ≥ 10×"))
+        rows.append(("per core (simulated s / CPU s)", f"{min(cores):.1f}–{max(cores):.1f}×", "—",
+                     f"contact {100 * run.contact_ratio:.1f} %, force {run.force_mean:.2f} ± {run.force_std:.2f} N "
+                     f"(max {run.force_max:.1f}), longest ink gap {1000 * run.ink_gap_max:.1f} mm"))
+    demo()
+
+
 SECTIONS = {"drawing": bench_drawing, "mapping": bench_mapping, "coverage": bench_coverage,
-            "simulation": bench_simulation}
+            "simulation": bench_simulation, "demo_speed": bench_demo_speed}
 
 
 def main() -> int:

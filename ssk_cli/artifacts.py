@@ -431,7 +431,7 @@ class Run(Artifact):
     sim_time: float = attribute(float, unit="s")
     wall_time: float = attribute(float, unit="s")
     surface_deviation: float = attribute(float, unit="m")
-    force_max: float = attribute(float, default=0.0, unit="N", doc="largest pen force while pen down")
+    force_max: float = attribute(float, default=0.0, unit="N", doc="largest pen force at any step: strokes, touchdown, lift, pen-up contact")
     ink_gap_max: float = attribute(float, default=float("nan"), unit="m",
                                    doc="longest stretch of planned pen-down path left without ink (NaN: not measured)")
     first_run: int = attribute(int, default=0, doc="the sequence row the run started at (simulate --from-run)")

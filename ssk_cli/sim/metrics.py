@@ -101,10 +101,12 @@ def ink_gap_max(trace: np.ndarray, run_lengths: dict) -> float:
 def make_run(plan: A.Plan, ink_rows, trace_rows, *, wall_vertices, wall_faces, sim_time: float, wall_time: float,
              steps: int, deviation: float, controller: str, seed: int, force_target: float = 0.0,
              offset: float = 0.0, pen_up_contact_time: float = 0.0,
-             force_feedback: bool = False, rows=None, first_run: int = 0, complete: bool = True) -> A.Run:
+             force_feedback: bool = False, rows=None, first_run: int = 0, complete: bool = True,
+             force_peak: float = 0.0) -> A.Run:
     """Assemble the Run artifact and its metrics from the raw ink (x, y, z, f, t, run) and the
     per-step trace (t, f, contact, run, s). ``rows``: the sequence rows drawn (default all);
-    contact and ink gaps are measured over their planned length only."""
+    contact and ink gaps are measured over their planned length only; ``force_peak`` (N): the
+    largest pen force at any step (touchdown, lift, pen-up contact), for ``force_max``."""
     from .run import run_lengths
 
     lengths = run_lengths(plan)
@@ -123,7 +125,7 @@ def make_run(plan: A.Plan, ink_rows, trace_rows, *, wall_vertices, wall_faces, s
         first_run=int(first_run), complete=bool(complete), next_run=int(first_run) + len(rows),
         force_mean=float(f_on.mean()) if f_on.size else 0.0,
         force_std=float(f_on.std()) if f_on.size else 0.0,
-        force_max=float(trace[:, 1].max()) if len(trace) else 0.0,
+        force_max=max(float(trace[:, 1].max()) if len(trace) else 0.0, float(force_peak)),
         ink_error_mean=float(err.mean()) if err.size else nan,
         ink_error_p95=float(np.percentile(err, 95)) if err.size else nan,
         ink_error=err, sim_time=float(sim_time), wall_time=float(wall_time),

@@ -41,13 +41,14 @@ class Record:
     sim_time: float = 0.0                              # s simulated
     steps: int = 0
     rows: list = field(default_factory=list)           # sequence rows drawn to the end
+    force_peak: float = 0.0                            # N, the largest pen force at any step
 
     def keep_rows(self, rows) -> "Record":
         """This record cut to the runs of ``rows`` (for a piece interrupted mid-run)."""
         rows = set(int(r) for r in rows)
         return Record(ink=[i for i in self.ink if int(i[5]) in rows], trace=[t for t in self.trace if int(t[3]) in rows],
                       pen_up_contact=self.pen_up_contact, sim_time=self.sim_time, steps=self.steps,
-                      rows=[r for r in self.rows if r in rows])
+                      rows=[r for r in self.rows if r in rows], force_peak=self.force_peak)
 
 
 def plan_pieces(sequence: np.ndarray, first_run: int = 0, lengths=None, piece_length: float = PIECE_LENGTH) -> list[Piece]:
@@ -83,6 +84,7 @@ def stitch(records: list[Record]) -> Record:
         out.pen_up_contact += rec.pen_up_contact
         out.steps += rec.steps
         out.rows += list(rec.rows)
+        out.force_peak = max(out.force_peak, rec.force_peak)
         t0 += rec.sim_time
     out.sim_time = t0
     return out

@@ -39,6 +39,9 @@ CONTACT_GAP = 1e-3          # m: live contacts may sit this far apart (rigid con
 SHARE_STIFFNESS = True      # split the pen-tip contact stiffness among simultaneous contacts
 JOINT_SPEED_FRACTION = 0.5  # strokes slow down where a joint would turn faster than this fraction of its limit
 FOLLOW_POSTURE = True       # the null-space posture follows the IK branch along each stroke (sim/posture.py)
+CLEARANCE_OUT = 0.3         # m beyond the retreat point where a move from the tucked arm ends
+CREEP_SPEED = 0.02          # m/s of the last part of the approach, until the pen touches
+TOUCH_MARGIN = 0.003        # m in front of the nearest the wall can be, where the creep starts
 CONTACT_FORCE = 0.05       # N: weaker contact leaves no ink
 
 
@@ -283,7 +286,7 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
                       controller=controller, seed=seed, force_target=force, offset=offset,
                       pen_up_contact_time=rec.pen_up_contact,
                       force_feedback=force_feedback and controller == "impedance",
-                      rows=rec.rows, first_run=from_run, complete=interrupted is None)
+                      rows=rec.rows, first_run=from_run, complete=interrupted is None, force_peak=rec.force_peak)
     if interrupted is not None:
         raise SimulationInterrupted(run, interrupted)
     return run
@@ -357,6 +360,8 @@ class Execution:
         self.steps += 1
         total, n, where = w.tip_contacts(CONTACT_GAP)
         self.contact_force, self.contact_point = total, where
+        if total > self.rec.force_peak:
+            self.rec.force_peak = total               # touchdown and pen-up contact count too
         if self.travelling and total > CONTACT_FORCE:
             self.smear += 1                       # the pen touched the wall while moving pen-up
         # one pen, one spring: where the tip touches several triangles at once (near a mesh
@@ -389,10 +394,11 @@ class Execution:
         self.travelling = False
 
     def track(self, x: np.ndarray, v: np.ndarray, R: np.ndarray, *, run: int = -1, s: np.ndarray | None = None,
-              posture: np.ndarray | None = None) -> None:
+              posture: np.ndarray | None = None, extra: float = 0.0) -> None:
         """Follow Cartesian targets x (T, 3) m, v (T, 3) m/s, frames R (T, 3, 3); with ``s`` (T,)
         (planned arc length, m) it is pen-down run ``run``: force tracking on and ink recorded;
-        ``posture`` (T, 7) rad: the impedance null space's rest posture at each step."""
+        ``posture`` (T, 7) rad: the impedance null space's rest posture at each step; ``extra`` (m):
+        the force tracking's starting push along the pen axis beyond the targets."""
         pen_down = s is not None
         if self.controller == "impedance":
             self.imp.start()
@@ -400,7 +406,6 @@ class Execution:
         # force tracking (beyond the paper): an integral term moves the target along the pen
         # axis until the measured force equals the target, so the force no longer varies with
         # the wall's deviation from its model as k_z * (gamma_z + deviation) would
-        extra = 0.0
         inked_steps = 0
         for k in range(len(x)):
             if self.controller == "impedance":
@@ -491,7 +496,21 @@ class Execution:
             self.track(x, v, R)
             self.travelling = False
         else:
-            self.joint_move(w.arm_positions(), q_far)
+            # from the tucked arm: a joint-space move to a point CLEARANCE_OUT further out, then
+            # straight in (the joint-space sweep passes nearer a wall that bulges toward the robot)
+            for out in (CLEARANCE_OUT, CLEARANCE_OUT / 2):
+                clear = far + out * N
+                q_clear, err_clear = _ik_best(w, clear, Q, (q_far, w.rest))
+                if err_clear <= 0.02:
+                    break
+            if err_clear > 0.02 or self.controller != "impedance":
+                self.joint_move(w.arm_positions(), q_far)
+            else:
+                self.joint_move(w.arm_positions(), q_clear)
+                x, v = _segment(clear, far, RETREAT_TIME, self.dt)
+                self.travelling = True
+                self.track(x, v, _frames(Q, len(x)))
+                self.travelling = False
         if far is not above:
             x, v = _segment(far, above, RETREAT_TIME, self.dt)
             self.track(x, v, _frames(Q, len(x)))
@@ -501,15 +520,14 @@ class Execution:
         dt, off, up = self.dt, self.offset, self.standoff
         idx = self.plan.run_points(r)
         P, N, Q = self.plan.poses.position[idx], self.plan.poses.normal[idx], self.plan.poses.quaternion[idx]
-        # approach along the normal to the modelled surface, then push the target γz beyond
-        # it (Eq. 7) with zero velocity feed-forward: the force ramps up instead of an impact
-        x, v = _segment(P[0] + up * N[0], P[0], APPROACH_TIME * max(1.0, up / STANDOFF) ** 0.5, dt)
-        self.track(x, v, _frames(Q[0], len(x)))
-        x, _ = _segment(P[0], P[0] - off * N[0], PRESS_TIME, dt)
+        # approach along the normal until the pen touches, then push the target γz beyond the
+        # touch point (Eq. 7) with zero velocity feed-forward: the force ramps up instead of an impact
+        c = self.touch_down(P[0], N[0], Q[0])
+        x, _ = _segment(P[0] + c * N[0], P[0] + (c - off) * N[0], PRESS_TIME, dt)
         self.track(x, np.zeros_like(x), _frames(Q[0], len(x)))
-        self.dwell(P[0] - off * N[0], _frames(Q[0], 1)[0])
+        self.dwell(P[0] + (c - off) * N[0], _frames(Q[0], 1)[0])
         x, v, R, s, posture = self.stroke(P, N, Q)
-        self.track(x, v, R, run=r, s=s, posture=posture)
+        self.track(x, v, R, run=r, s=s, posture=posture, extra=-c)
         self.imp.q_rest = self.world.rest.copy()
         # lift along the normal
         x, v = _segment(P[-1] - off * N[-1], P[-1] + up * N[-1], LIFT_TIME, dt)
@@ -520,6 +538,34 @@ class Execution:
         if self.progress is not None:
             self.progress(float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum()))
         return P[-1] + (up + RETREAT) * N[-1], Q[-1]
+
+    def touch_down(self, P0: np.ndarray, N0: np.ndarray, Q0: np.ndarray) -> float:
+        """Bring the pen from the standoff above pose P0 (normal N0, frame Q0) onto the wall;
+        return c (m): where it touched along N0 from the model (0 for the position baseline,
+        which goes to the model). Impedance: a min-jerk move to TOUCH_MARGIN in front of where
+        the wall can first be (the clearance's allowance for model error), then a creep at
+        CREEP_SPEED until the pen touches, so it never meets the wall at speed."""
+        dt, up = self.dt, self.standoff
+        duration = APPROACH_TIME * max(1.0, up / STANDOFF) ** 0.5
+        if self.controller != "impedance":
+            x, v = _segment(P0 + up * N0, P0, duration, dt)
+            self.track(x, v, _frames(Q0, len(x)))
+            return 0.0
+        reach = max(up - STANDOFF, 0.0) + TOUCH_MARGIN
+        start = P0 + min(reach, up) * N0
+        x, v = _segment(P0 + up * N0, start, duration, dt)
+        self.track(x, v, _frames(Q0, len(x)))
+        R0 = _frames(Q0, 1)[0]
+        v_creep = -CREEP_SPEED * N0
+        self.imp.start()
+        x_k = start
+        for k in range(1, int(np.ceil((min(reach, up) + reach) / (CREEP_SPEED * dt))) + 1):
+            x_k = start + k * dt * v_creep
+            self.imp.step(x_k, R0, v_creep)
+            self.step()
+            if self.contact_force > CONTACT_FORCE:
+                break
+        return float((x_k - P0) @ N0)
 
     def stroke(self, P: np.ndarray, N: np.ndarray, Q: np.ndarray):
         """Targets of a pen-down run (poses P, N (n, 3), Q (n, 4)) from where the pen stands:
