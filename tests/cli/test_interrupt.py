@@ -71,15 +71,20 @@ def finish(proc: subprocess.Popen) -> tuple[int, str]:
     return proc.returncode, err.decode(errors="replace")
 
 
+def wait_for_workers(proc: subprocess.Popen, count: int = 2, timeout: float = 60) -> None:
+    """Wait until ``proc`` has ``count`` child processes; fail (killing its group) otherwise."""
+    deadline = time.monotonic() + timeout
+    while len(children(proc.pid)) < count:
+        if proc.poll() is not None or time.monotonic() > deadline:
+            kill_group(proc.pid)
+            pytest.fail(f"the command did not start its workers: {proc.communicate()[1].decode()}")
+        time.sleep(0.05)
+
+
 def interrupt_reach(folder: Path, sig: int) -> tuple[int, str]:
     """Start a long ``ssk reach -o out.h5`` (2 workers) and send ``sig`` once its workers run."""
     proc = start(["reach", "--resolution", "0.02", "--no-cache", "--workers", "2", "-o", "out.h5"], folder)
-    deadline = time.monotonic() + 60
-    while len(children(proc.pid)) < 2:
-        if proc.poll() is not None or time.monotonic() > deadline:
-            kill_group(proc.pid)
-            pytest.fail(f"reach did not start its workers: {proc.communicate()[1].decode()}")
-        time.sleep(0.05)
+    wait_for_workers(proc)
     time.sleep(0.2)
     proc.send_signal(sig)  # to the main process only, as `kill PID` does
     return finish(proc)

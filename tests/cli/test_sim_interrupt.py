@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from ssk_cli import artifacts as A
-from tests.cli.test_interrupt import children, finish, kill_group, start
+from tests.cli.test_interrupt import finish, kill_group, start, wait_for_workers
 from tests.unit.test_sim_resume import two_base_plan
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="POSIX signals and /proc")
@@ -79,12 +79,7 @@ def finish_slowly(proc, timeout: float = 600):
 
 def test_ctrl_c_with_workers_stops_them_and_writes_an_incomplete_run(plan_file):
     proc = start(["simulate", "plan.h5", "--workers", "2", "-o", "run.h5"], plan_file)
-    deadline = time.monotonic() + 120
-    while len(children(proc.pid)) < 2:
-        if proc.poll() is not None or time.monotonic() > deadline:
-            kill_group(proc.pid)
-            pytest.fail(f"simulate did not start its workers: {proc.communicate()[1].decode()}")
-        time.sleep(0.05)
+    wait_for_workers(proc, 2, timeout=120)
     time.sleep(0.5)
     proc.send_signal(signal.SIGINT)
     code, err = finish(proc)                 # fails if a worker outlives the command
