@@ -80,17 +80,23 @@ def contact_ratio(trace: np.ndarray, plan_length: float) -> float:
     return float(min(1.0, np.sum(ds * contact) / plan_length))
 
 
-def ink_gap_max(trace: np.ndarray, run_lengths: dict) -> float:
+def run_lengths(plan: A.Plan) -> list[float]:
+    """Planned pen-down length (m) of each row of ``sequence``, measured as Plan.runs_length does."""
+    pos, stroke = plan.poses.position, plan.poses.stroke
+    return [A.runs_length(plan.sequence[r:r + 1], pos, stroke) for r in range(len(plan.sequence))]
+
+
+def ink_gap_max(trace: np.ndarray, lengths: dict) -> float:
     """Longest stretch (m) of planned pen-down path left without ink.
 
     trace : (T, 5) rows (time, force, contact, run, s) with s the planned arc length (m) reached
-    at that step; run_lengths : {run row: planned length (m)} of every run that was to be drawn
+    at that step; lengths : {run row: planned length (m)} of every run that was to be drawn
     (a run with no trace row at all counts whole). Per run the gaps are the differences of the
     sorted arc lengths [0, s of every inked step, length].
     """
     worst = 0.0
     trace = np.asarray(trace, float).reshape(-1, 5)
-    for r, length in run_lengths.items():
+    for r, length in lengths.items():
         rows = trace[trace[:, 3] == r]
         inked = np.sort(rows[rows[:, 2] > 0, 4])
         marks = np.concatenate([[0.0], inked, [max(float(length), float(inked[-1]) if len(inked) else 0.0)]])
@@ -107,8 +113,6 @@ def make_run(plan: A.Plan, ink_rows, trace_rows, *, wall_vertices, wall_faces, s
     per-step trace (t, f, contact, run, s). ``rows``: the sequence rows drawn (default all);
     contact and ink gaps are measured over their planned length only; ``force_peak`` (N): the
     largest pen force at any step (touchdown, lift, pen-up contact), for ``force_max``."""
-    from .run import run_lengths
-
     lengths = run_lengths(plan)
     rows = list(range(len(plan.sequence))) if rows is None else [int(r) for r in rows]
     drawn_length = float(sum(lengths[r] for r in rows))

@@ -248,7 +248,7 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
         check_reach(plan, urdf)
     standoff = STANDOFF + deviation if clearance is None else float(clearance)
     impedance = ImpedanceGains(**{"k_axial": force / offset, "d_axial": AXIAL_DAMPING, **(gains or {})})
-    lengths = run_lengths(plan)
+    lengths = MX.run_lengths(plan)
     pieces = plan_pieces(plan.sequence, from_run, lengths)
     config = dict(wall=(near.vertices, near.faces, near.vertex_normals), rate=rate, gui=gui, urdf=urdf,
                   options=dict(controller=controller, force=force, speed=speed, offset=offset, standoff=standoff,
@@ -618,12 +618,6 @@ class Execution:
 
     def _close_record(self) -> None:
         self.rec.pen_up_contact, self.rec.sim_time, self.rec.steps = self.smear * self.dt, self.t, self.steps
-
-
-def run_lengths(plan: A.Plan) -> list[float]:
-    """Planned pen-down length (m) of each row of ``sequence``, measured as Plan.runs_length does."""
-    pos, stroke = plan.poses.position, plan.poses.stroke
-    return [A.runs_length(plan.sequence[r:r + 1], pos, stroke) for r in range(len(plan.sequence))]
 
 
 def _frames(q: np.ndarray, n: int) -> np.ndarray:
