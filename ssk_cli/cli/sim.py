@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import sys
 import time
+import warnings
 from typing import Optional
 
+import numpy as np
 import typer
 
+from ..errors import SskWarning
 from .common import DEBUG, QUIET, SEED, app, echo_err, finish, output_option, params, progress_enabled, read_artifact
 
 
@@ -105,6 +108,10 @@ def simulate(
                f"resume with --from-run {run.next_run}", inputs=inputs, parameters=parameters, seed=seed,
                quiet=False, started=started)
         raise typer.Exit(128 + interrupted)
+    if not (len(run.ink) and np.isfinite(run.ink_error_mean)):
+        hint = (" (the position controller does not press toward a wall that is off its model: try "
+                "--controller impedance)" if controller == "position" else "")
+        warnings.warn(f"the pen never touched the wall while drawing: the run left no ink{hint}", SskWarning)
     finish(run, output, run_summary(run), inputs=inputs, parameters=parameters, seed=seed, quiet=quiet,
            started=started)
 
@@ -112,10 +119,13 @@ def simulate(
 def run_summary(run) -> str:
     """The one-line report of a run: contact, force, ink gap and error, speed."""
     mm = 1000.0
+    if len(run.ink) and np.isfinite(run.ink_error_mean):
+        ink_text = f"ink error {run.ink_error_mean * mm:.2f}/{run.ink_error_p95 * mm:.2f} mm mean/p95"
+    else:
+        ink_text = "no ink, so no ink error"
     return (f"{run.controller} run: contact {run.contact_ratio:.1%}, force {run.force_mean:.2f} ± "
             f"{run.force_std:.2f} N (max {run.force_max:.1f}), longest ink gap {run.ink_gap_max * mm:.1f} mm, "
-            f"ink error {run.ink_error_mean * mm:.2f}/{run.ink_error_p95 * mm:.2f} mm mean/p95, wall deviation "
-            f"{run.surface_deviation * mm:.1f} mm, {run.real_time_factor:.1f}x real time")
+            f"{ink_text}, wall deviation {run.surface_deviation * mm:.1f} mm, {run.real_time_factor:.1f}x real time")
 
 
 def _print_progress(fraction: float) -> None:

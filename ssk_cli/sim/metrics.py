@@ -124,6 +124,7 @@ def make_run(plan: A.Plan, ink_rows, trace_rows, *, wall_vertices, wall_faces, s
     nan = float("nan")
     return A.Run(
         ink=ink[:, :3], ink_force=ink[:, 3], ink_time=ink[:, 4], ink_point=ink_point,
+        ink_layer=plan.runs_layer()[ink[:, 5].astype(np.int64)] if len(ink) else np.zeros(0, np.int64),
         contact_ratio=contact_ratio(trace, drawn_length),
         ink_gap_max=ink_gap_max(trace, {r: lengths[r] for r in rows}),
         first_run=int(first_run), complete=bool(complete), next_run=int(first_run) + len(rows),
