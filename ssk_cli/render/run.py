@@ -83,9 +83,11 @@ def _edges(colors) -> list:
 
 
 def _title(run) -> str:
-    return (f"{run.controller}: contact {run.contact_ratio:.1%}, force {run.force_mean:.2f} ± {run.force_std:.2f} N, "
-            f"ink error p95 {run.ink_error_p95 * 1000:.2f} mm, wall deviation {run.surface_deviation * 1000:.0f} mm"
-            + _seam_words(run))
+    gap = "" if not np.isfinite(run.ink_gap_max) else f", longest ink gap {run.ink_gap_max * 1000:.1f} mm"
+    part = "" if run.complete else f"\nINCOMPLETE: runs {run.first_run}..{run.next_run - 1} only"
+    return (f"{run.controller}: contact {run.contact_ratio:.1%}, force {run.force_mean:.2f} ± {run.force_std:.2f} N "
+            f"(max {run.force_max:.1f} N){gap},\nink error p95 {run.ink_error_p95 * 1000:.2f} mm, "
+            f"wall deviation {run.surface_deviation * 1000:.0f} mm{_seam_words(run)}{part}")
 
 
 def _seam_words(run) -> str:

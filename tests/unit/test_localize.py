@@ -175,8 +175,19 @@ def test_seams_meet_with_localisation_and_miss_without(split_runs, wave_split_pl
     assert seen.ink_error_p95 < 1e-3 < blind.ink_error_p95
     assert seen.localize_residual_max < 1.5e-3 and seen.localize_unconstrained == 0
     # the ink itself: both halves of the diagonal stroke lie on its planned line, from both visits
-    stroke = wave_split_plan.poses.stroke[seen.ink_point]
-    assert seen.ink_error[stroke == 1].max() < 1.5e-3 < blind.ink_error[stroke == 1].max()
+    on = {name: wave_split_plan.poses.stroke[r.ink_point] == 1 for name, r in (("seen", seen), ("blind", blind))}
+    assert seen.ink_error[on["seen"]].max() < 1.5e-3 < blind.ink_error[on["blind"]].max()
+
+
+def test_base_error_and_localisation_reach_the_worker_processes(split_runs, wave_split_plan):
+    """Each piece stands its base where the visit really is and draws from its registered pose in
+    whichever process runs it: the run with two workers is the in-process run, ink for ink."""
+    from ssk_cli.sim.run import simulate
+
+    one = split_runs[(0.03, 2.0), True]
+    two = simulate(wave_split_plan, base_error=(0.03, 2.0), localize=True, seed=0, workers=2)
+    assert np.array_equal(two.base_true, one.base_true) and np.array_equal(two.base_registered, one.base_registered)
+    assert np.array_equal(two.ink, one.ink) and two.seam_error_max == one.seam_error_max < 1e-3
 
 
 def test_the_run_artifact_keeps_the_seam_report(split_runs, tmp_path):
