@@ -362,7 +362,8 @@ def test_render_shows_two_circles_and_a_footprint_per_base(wave_plan):
 def test_time_estimate_is_the_motion_models_timeline():
     """estimated_time is plan/motion.py's timeline of the plan; its pen-down part is the
     planned length at the drawing speed, and halving the joint-speed share adds exactly the
-    joint moves' time again (they scale with 1/fraction, nothing else does)."""
+    joint moves' time again (they scale with 1/fraction, nothing else does: not their settle or
+    move-in times)."""
     from ssk_cli.plan import motion as M
 
     _ik()
@@ -377,5 +378,7 @@ def test_time_estimate_is_the_motion_models_timeline():
     assert parts["draw"] == pytest.approx(a.pen_down_length / 0.04, rel=1e-6)
     assert a.draw_speed == 0.04 and a.pen_lift == pytest.approx(a.model_error + 0.02)
     joint = sum(parts[k] for k in ("move", "tuck"))
-    settle = (m.settle_time + 0.0) * sum(1 for k in M.plan_timeline(a, m, q).kind if k in ("move", "tuck"))
+    kinds = M.plan_timeline(a, m, q).kind
+    settle = (m.settle_time * sum(1 for k in kinds if k in ("move", "tuck"))    # fixed times within them
+              + m.move_in_time * kinds.count("move"))
     assert b.estimated_time - a.estimated_time == pytest.approx(joint - settle, rel=1e-6)
