@@ -142,3 +142,22 @@ def test_estimate_matches_the_pybullet_run():
     m = replace(M.Motion().with_plan(plan), draw_speed=0.05)
     tl = M.plan_timeline(plan, m, M.travel_configs(plan, m))
     assert run.sim_time == pytest.approx(tl.total, rel=0.1)
+
+
+def test_a_pen_change_in_the_pybullet_run_takes_the_estimates_time():
+    """Two runs of different layers at one base: simulate tucks, waits the pen-change time and
+    moves out again, and its executed time still agrees with the estimate within 10 %; the
+    change adds at least the pen-change time to the one-colour run."""
+    from ssk_cli.sim.run import simulate
+
+    lines = [((-0.03, 0.013), (0.02, 0.013)), ((0.037, -0.03), (0.037, 0.02))]
+    same = _line_plan(lines)
+    two = _line_plan(lines)
+    two.run_layer, two.pen_change_time = np.array([0, 1]), 30.0
+    runs = {name: simulate(p, speed=0.05) for name, p in (("same", same), ("two", two))}
+    m = replace(M.Motion().with_plan(two), draw_speed=0.05)
+    tl = M.plan_timeline(two, m, M.travel_configs(two, m))
+    assert tl.by_kind()["pen_change"] == 30.0
+    assert runs["two"].sim_time == pytest.approx(tl.total, rel=0.1)
+    assert runs["two"].sim_time - runs["same"].sim_time > 30.0
+    assert runs["two"].contact_ratio > 0.9
