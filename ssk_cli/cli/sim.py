@@ -11,7 +11,7 @@ import typer
 
 from .. import progress
 from ..errors import SskWarning
-from .common import DEBUG, QUIET, SEED, app, finish, output_option, params, parse_floats, read_artifact
+from .common import DEBUG, QUIET, SEED, app, echo_err, finish, output_option, params, parse_floats, read_artifact
 
 
 @app.command()
@@ -55,6 +55,12 @@ def simulate(
                                     "below 400 Hz the pen bounces off; 500 Hz is twice as fast and holds a "
                                     "flat wall but loses contact on a 5 cm-bumpy one)"),
     gui: bool = typer.Option(False, "--gui", help="show the pybullet GUI when a display exists (else DIRECT)"),
+    from_run: int = typer.Option(0, "--from-run", metavar="N", min=0,
+                                 help="resume at row N of the plan's sequence (0-based; an interrupted run "
+                                      "names its row); default 0"),
+    workers: int = typer.Option(2, "--workers", metavar="N", min=1, max=64,
+                                help="processes drawing base visits in parallel (the run is the same for any "
+                                     "number); default 2"),
     no_check: bool = typer.Option(False, "--no-check",
                                   help="skip the IK check of every pose before simulating"),
     quiet: bool = QUIET,
@@ -63,7 +69,7 @@ def simulate(
     """Drive the base and draw every pen-down run under impedance control; record the ink (ssk.run/1)."""
     from .. import artifacts as A
     from ..errors import UsageError
-    from ..sim.run import CONTROLLERS, simulate as run_simulation
+    from ..sim.run import CONTROLLERS, SimulationInterrupted, simulate as run_simulation
 
     started = time.perf_counter()
     controller = controller.lower()
@@ -93,28 +99,46 @@ def simulate(
     if true_surface is not None:
         wall, wall_in = _read_wall(true_surface)
         inputs.append(wall_in)
+    interrupted = None
     with progress.task("simulate", total=100, unit="% of the pen-down path") as task:
-        run = run_simulation(plan_art, controller=controller, force=force, speed=speed, perturb=perturb,
-                             true_surface=wall, seed=seed, rate=rate, gui=gui, offset=offset,
-                             progress=lambda fraction: task.update(int(100 * fraction)),
-                             check=not no_check, force_feedback=force_feedback, base_error=errors,
-                             localize=localize)
+        try:
+            run = run_simulation(plan_art, controller=controller, force=force, speed=speed, perturb=perturb,
+                                 true_surface=wall, seed=seed, rate=rate, gui=gui, progress=lambda fraction: task.update(int(100 * fraction)), offset=offset,
+                                 check=not no_check, force_feedback=force_feedback, from_run=from_run,
+                                 workers=workers, base_error=errors, localize=localize)
+        except SimulationInterrupted as exc:
+            run, interrupted = exc.run, exc.signum
+    parameters = params(controller=controller, force=force, speed=speed, offset=offset, perturb=perturb,
+                        true_surface=true_surface, rate=rate, force_feedback=force_feedback, from_run=from_run,
+                        base_error=list(errors), localize=localize)
+    if interrupted is not None:
+        if output is None or output == "-":
+            echo_err(f"ssk: error: interrupted; no output was written (the runs drawn so far are kept only "
+                     f"with -o FILE); resume with --from-run {run.next_run}")
+            raise typer.Exit(128 + interrupted)
+        finish(run, output, f"interrupted: runs {run.first_run}..{run.next_run - 1} drawn (complete = false); "
+               f"resume with --from-run {run.next_run}", inputs=inputs, parameters=parameters, seed=seed,
+               quiet=False, started=started)
+        raise typer.Exit(128 + interrupted)
+    if not (len(run.ink) and np.isfinite(run.ink_error_mean)):
+        hint = (" (the position controller does not press toward a wall that is off its model: try "
+                "--controller impedance)" if controller == "position" else "")
+        warnings.warn(f"the pen never touched the wall while drawing: the run left no ink{hint}", SskWarning)
+    finish(run, output, run_summary(run), inputs=inputs, parameters=parameters, seed=seed, quiet=quiet,
+           started=started)
+
+
+def run_summary(run) -> str:
+    """The one-line report of a run: contact, force, ink gap and error, speed."""
     mm = 1000.0
     if len(run.ink) and np.isfinite(run.ink_error_mean):
         ink_text = f"ink error {run.ink_error_mean * mm:.2f}/{run.ink_error_p95 * mm:.2f} mm mean/p95"
     else:
         ink_text = "no ink, so no ink error"
-        hint = (" (the position controller does not press toward a wall that is off its model: try "
-                "--controller impedance)" if controller == "position" else "")
-        warnings.warn(f"the pen never touched the wall while drawing: the run left no ink{hint}", SskWarning)
-    summary = (f"{controller} run: contact {run.contact_ratio:.1%}, force {run.force_mean:.2f} ± "
-               f"{run.force_std:.2f} N (max {run.force_max:.1f}), {ink_text}, wall deviation "
-               f"{run.surface_deviation * mm:.1f} mm, {run.real_time_factor:.1f}x real time{_seam_summary(run)}")
-    finish(run, output, summary, inputs=inputs,
-           parameters=params(controller=controller, force=force, speed=speed, offset=offset, perturb=perturb,
-                             true_surface=true_surface, rate=rate, force_feedback=force_feedback,
-                             base_error=list(errors), localize=localize),
-           seed=seed, quiet=quiet, started=started)
+    return (f"{run.controller} run: contact {run.contact_ratio:.1%}, force {run.force_mean:.2f} ± "
+            f"{run.force_std:.2f} N (max {run.force_max:.1f}), longest ink gap {run.ink_gap_max * mm:.1f} mm, "
+            f"{ink_text}, wall deviation {run.surface_deviation * mm:.1f} mm, {run.real_time_factor:.1f}x real time"
+            f"{_seam_summary(run)}")
 
 
 def _seam_summary(run) -> str:

@@ -10,11 +10,13 @@ execution. Per base visit (a row of ``base_pose`` with runs in ``sequence``), in
 
 Per pen-down run of the visit:
 
-* ``move``   — first run of the visit (or after a pen change): joint move from the tuck to the
-  *travel point* ``travel_height`` m off the start along its normal;
+* ``move``   — first run of the visit (or after a pen change): joint move from the tuck to a
+  point further out, then ``move_in_time`` straight in to the *travel point* ``travel_height`` m
+  off the start along its normal;
   ``travel`` — otherwise a Cartesian pen-up move from the previous travel point;
 * ``descend`` — travel point → *hop point* ``pen_lift`` m off the wall (skipped when equal);
-* ``approach`` — hop point → the modelled surface; ``press`` — the target pushed γz beyond it;
+* ``approach`` — hop point → the modelled surface, its last ``creep_distance`` crept at
+  ``creep_speed`` (a guarded touchdown); ``press`` — the target pushed γz beyond it;
 * ``dwell``  — contact settles; ``draw`` — the run at the drawing speed;
 * ``lift``   — the pen back to the hop point; ``retreat`` — on to the travel point.
 
@@ -55,6 +57,8 @@ class Motion:
     joint_velocity: tuple = tuple(float(v) for v in model.JOINT_VELOCITY_LIMITS)
     joint_fraction: float = 0.2          # share of the joint speed limits at the peak of a move
     joint_min_time: float = 0.4          # s, shortest joint move
+    move_in_time: float = 0.5            # s, straight in to the travel point after a joint move from the tuck
+                                         # that ends further out (the joint sweep keeps off a bulging wall)
     settle_time: float = 0.2             # s, holding still after a joint move
     draw_speed: float = 0.05             # m/s along the path, pen down
     travel_speed: float = 0.2            # m/s, peak of Cartesian pen-up travel
@@ -62,6 +66,8 @@ class Motion:
     travel_min_time: float = 0.5
     approach_speed: float = 0.05         # m/s, peak of the move onto the wall
     approach_min_time: float = 0.8
+    creep_speed: float = 0.02            # m/s, the end of the approach (guarded touchdown) until the pen touches
+    touch_margin: float = 0.003          # m in front of the nearest the wall can be, where the creep starts
     hop_speed: float = 0.2               # m/s, peak of descend / retreat moves
     hop_min_time: float = 0.5
     lift_speed: float = 0.3              # m/s, peak of the target leaving the wall (γz + pen_lift)
@@ -177,14 +183,24 @@ def hop_points(position, normal, m: Motion, travel: float | None = None):
     return p + (m.hop_out if travel is None else travel) * n, p + m.pen_lift * n
 
 
+def creep_distance(m: Motion) -> float:
+    """m of the approach crept at ``creep_speed`` onto the model: from ``touch_margin`` in front
+    of the nearest the wall can be (the pen lift's allowance beyond :data:`PEN_LIFT` for model
+    error) to the surface."""
+    return min(max(m.pen_lift - PEN_LIFT, 0.0) + m.touch_margin, m.pen_lift)
+
+
 def run_phase_times(m: Motion, travel: float | None = None) -> dict:
     """Durations (s) of the fixed phases around a pen-down run whose travel points lie
     ``travel`` m (default ``hop_out``) off the wall: descend, approach, press, dwell, lift,
-    retreat (descend and retreat 0 when the travel point is the hop point)."""
+    retreat (descend and retreat 0 when the travel point is the hop point); ``creep`` is the
+    end of ``approach`` crept onto the wall (:func:`creep_distance`), the rest a min-jerk move."""
     hop = (m.hop_out if travel is None else travel) - m.pen_lift
     hop_t = float(min_jerk_time(hop, m.hop_speed, m.hop_min_time)) if hop > 1e-9 else 0.0
+    creep = creep_distance(m) / m.creep_speed
     return {"descend": hop_t,
-            "approach": float(min_jerk_time(m.pen_lift, m.approach_speed, m.approach_min_time)),
+            "approach": float(min_jerk_time(m.pen_lift, m.approach_speed, m.approach_min_time)) + creep,
+            "creep": creep,
             "press": float(m.press_time), "dwell": float(m.dwell_time),
             "lift": float(min_jerk_time(m.offset + m.pen_lift, m.lift_speed, m.lift_min_time)),
             "retreat": hop_t}
@@ -305,7 +321,8 @@ def plan_timeline(plan, m: Motion, q_travel: dict | None = None, first_run: int 
                 tl.add("pen_change", j, r, m.pen_change_time)
                 last = None
             if last is None:
-                tl.add("move", j, r, joint_move_time(TUCK_POSTURE, q_travel.get((r, 0), rest), m) + m.settle_time)
+                tl.add("move", j, r, joint_move_time(TUCK_POSTURE, q_travel.get((r, 0), rest), m) + m.settle_time
+                       + m.move_in_time)
             else:
                 end = run_points(plan.sequence[last])[-1]
                 a, _ = hop_points(pos[end], nrm[end], m, run_travel(plan, m, last))

@@ -85,11 +85,11 @@ def _edges(colors) -> list:
 
 
 def _title(run) -> str:
-    mm = 1000.0
-    return (f"Simulated drawing ({run.controller} control): pen force {run.force_mean:.2f} ± {run.force_std:.2f} N "
-            f"(max {run.force_max:.1f} N); pen on the wall along {run.contact_ratio:.1%} of the path;\n"
-            f"ink off the path: mean {run.ink_error_mean * mm:.2f} mm, p95 {run.ink_error_p95 * mm:.2f} mm; "
-            f"wall {run.surface_deviation * mm:.0f} mm off its model" + _seam_words(run))
+    gap = "" if not np.isfinite(run.ink_gap_max) else f", longest ink gap {run.ink_gap_max * 1000:.1f} mm"
+    part = "" if run.complete else f"\nINCOMPLETE: runs {run.first_run}..{run.next_run - 1} only"
+    return (f"{run.controller}: contact {run.contact_ratio:.1%}, force {run.force_mean:.2f} ± {run.force_std:.2f} N "
+            f"(max {run.force_max:.1f} N){gap},\nink error p95 {run.ink_error_p95 * 1000:.2f} mm, "
+            f"wall deviation {run.surface_deviation * 1000:.0f} mm{_seam_words(run)}{part}")
 
 
 def _seam_words(run) -> str:

@@ -80,12 +80,42 @@ def contact_ratio(trace: np.ndarray, plan_length: float) -> float:
     return float(min(1.0, np.sum(ds * contact) / plan_length))
 
 
+def run_lengths(plan: A.Plan) -> list[float]:
+    """Planned pen-down length (m) of each row of ``sequence``, measured as Plan.runs_length does."""
+    pos, stroke = plan.poses.position, plan.poses.stroke
+    return [A.runs_length(plan.sequence[r:r + 1], pos, stroke) for r in range(len(plan.sequence))]
+
+
+def ink_gap_max(trace: np.ndarray, lengths: dict) -> float:
+    """Longest stretch (m) of planned pen-down path left without ink.
+
+    trace : (T, 5) rows (time, force, contact, run, s) with s the planned arc length (m) reached
+    at that step; lengths : {run row: planned length (m)} of every run that was to be drawn
+    (a run with no trace row at all counts whole). Per run the gaps are the differences of the
+    sorted arc lengths [0, s of every inked step, length].
+    """
+    worst = 0.0
+    trace = np.asarray(trace, float).reshape(-1, 5)
+    for r, length in lengths.items():
+        rows = trace[trace[:, 3] == r]
+        inked = np.sort(rows[rows[:, 2] > 0, 4])
+        marks = np.concatenate([[0.0], inked, [max(float(length), float(inked[-1]) if len(inked) else 0.0)]])
+        worst = max(worst, float(np.max(np.diff(marks))))
+    return worst
+
+
 def make_run(plan: A.Plan, ink_rows, trace_rows, *, wall_vertices, wall_faces, sim_time: float, wall_time: float,
              steps: int, deviation: float, controller: str, seed: int, force_target: float = 0.0,
              offset: float = 0.0, pen_up_contact_time: float = 0.0,
-             force_feedback: bool = False) -> A.Run:
+             force_feedback: bool = False, rows=None, first_run: int = 0, complete: bool = True,
+             force_peak: float = 0.0) -> A.Run:
     """Assemble the Run artifact and its metrics from the raw ink (x, y, z, f, t, run) and the
-    per-step trace (t, f, contact, run, s)."""
+    per-step trace (t, f, contact, run, s). ``rows``: the sequence rows drawn (default all);
+    contact and ink gaps are measured over their planned length only; ``force_peak`` (N): the
+    largest pen force at any step (touchdown, lift, pen-up contact), for ``force_max``."""
+    lengths = run_lengths(plan)
+    rows = list(range(len(plan.sequence))) if rows is None else [int(r) for r in rows]
+    drawn_length = float(sum(lengths[r] for r in rows))
     ink = np.asarray(ink_rows, float).reshape(-1, 6)
     trace = np.asarray(trace_rows, float).reshape(-1, 5)
     ink_point, err = ink_errors(plan, ink[:, :3], ink[:, 5].astype(int), wall_vertices, wall_faces)
@@ -95,10 +125,12 @@ def make_run(plan: A.Plan, ink_rows, trace_rows, *, wall_vertices, wall_faces, s
     return A.Run(
         ink=ink[:, :3], ink_force=ink[:, 3], ink_time=ink[:, 4], ink_point=ink_point,
         ink_layer=plan.runs_layer()[ink[:, 5].astype(np.int64)] if len(ink) else np.zeros(0, np.int64),
-        contact_ratio=contact_ratio(trace, plan.runs_length()),
+        contact_ratio=contact_ratio(trace, drawn_length),
+        ink_gap_max=ink_gap_max(trace, {r: lengths[r] for r in rows}),
+        first_run=int(first_run), complete=bool(complete), next_run=int(first_run) + len(rows),
         force_mean=float(f_on.mean()) if f_on.size else 0.0,
         force_std=float(f_on.std()) if f_on.size else 0.0,
-        force_max=float(trace[:, 1].max()) if len(trace) else 0.0,
+        force_max=max(float(trace[:, 1].max()) if len(trace) else 0.0, float(force_peak)),
         ink_error_mean=float(err.mean()) if err.size else nan,
         ink_error_p95=float(np.percentile(err, 95)) if err.size else nan,
         ink_error=err, sim_time=float(sim_time), wall_time=float(wall_time),

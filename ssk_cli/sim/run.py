@@ -30,14 +30,10 @@ INK_SPACING = 5e-4         # metres between recorded ink points
 AXIAL_DAMPING = 60.0       # N s/m along the pen: damps the pen-on-wall contact mode
 CONTACT_GAP = 1e-3          # m: live contacts may sit this far apart (rigid contact margin)
 SHARE_STIFFNESS = True      # split the pen-tip contact stiffness among simultaneous contacts
+JOINT_SPEED_FRACTION = 0.5  # strokes slow down where a joint would turn faster than this fraction of its limit
+FOLLOW_POSTURE = True       # the null-space posture follows the IK branch along each stroke (sim/posture.py)
+CLEARANCE_OUT = 0.3         # m beyond the retreat point where a move from the tucked arm ends
 CONTACT_FORCE = 0.05       # N: weaker contact leaves no ink
-
-
-@dataclass
-class _Record:
-    ink: list = field(default_factory=list)            # (x, y, z, force, time, run)
-    trace: list = field(default_factory=list)          # (time, force, contact, run, s)
-    pen_up_contact: float = 0.0                        # s the pen touched the wall pen-up
 
 
 def _min_jerk(n: int):
@@ -57,8 +53,9 @@ def _segment(a: np.ndarray, b: np.ndarray, duration: float, dt: float):
 
 
 def stroke_targets(positions: np.ndarray, normals: np.ndarray, quaternions: np.ndarray, offset: float,
-                   speed: float, dt: float):
-    """Per-step targets of one pen-down run at constant path speed.
+                   speed: float, dt: float, s: np.ndarray | None = None):
+    """Per-step targets of one pen-down run at constant path speed (or along the arc lengths
+    ``s`` (T,) m reached at each step, when given).
 
     positions, normals : (n, 3); quaternions : (n, 4). Returns x_d (T, 3) pushed ``offset``
     along −n (Eq. 7), v_d (T, 3) m/s, R_d (T, 3, 3), s (T,) planned arc length (m) and the
@@ -69,8 +66,10 @@ def stroke_targets(positions: np.ndarray, normals: np.ndarray, quaternions: np.n
     seg = np.linalg.norm(np.diff(positions, axis=0), axis=1)
     cum = np.concatenate([[0.0], np.cumsum(seg)])
     length = cum[-1]
-    steps = max(1, int(np.ceil(length / (speed * dt))))
-    s = np.minimum(np.arange(1, steps + 1) * speed * dt, length)
+    if s is None:
+        steps = max(1, int(np.ceil(length / (speed * dt))))
+        s = np.minimum(np.arange(1, steps + 1) * speed * dt, length)
+    step_speed = np.diff(s, prepend=0.0) / dt
     i = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, max(len(positions) - 2, 0))
     if len(positions) == 1:
         frac = np.zeros(steps)
@@ -82,38 +81,28 @@ def stroke_targets(positions: np.ndarray, normals: np.ndarray, quaternions: np.n
     x = pts[i] + frac[:, None] * (pts[j] - pts[i])
     tangent = positions[j] - positions[i]
     tl = np.linalg.norm(tangent, axis=1, keepdims=True)
-    v = np.where(tl > 0, speed * tangent / np.where(tl > 0, tl, 1.0), 0.0)
+    v = np.where(tl > 0, step_speed[:, None] * tangent / np.where(tl > 0, tl, 1.0), 0.0)
     qa, qb = quaternions[i], quaternions[j].copy()
     qb[np.einsum("ij,ij->i", qa, qb) < 0] *= -1
     R = quat_to_matrix(qa + frac[:, None] * (qb - qa))
     return x, v, R, s, i
 
 
-def _base_moves(plan: A.Plan):
-    """List of (J-index, waypoints (k, 3)) to drive before drawing at each base pose."""
-    moves = []
-    bp = plan.base_pose
-    for j in range(len(bp)):
-        if j == 0:
-            moves.append(np.empty((0, 3)))
-            continue
-        way = np.empty((0, 3))
-        if plan.base_path is not None and len(plan.base_path):
-            way = plan.base_path[plan.base_path[:, 3].astype(int) == j, :3]
-        pts = np.vstack([bp[j - 1], way, bp[j]])
-        moves.append(pts)
-    return moves
-
-
 def wall_near(wall: A.Surface, points: np.ndarray, margin: float) -> A.Surface:
-    """The part of ``wall`` within ``margin`` metres (box distance) of ``points`` (n, 3).
+    """The faces of ``wall`` that meet the box of ``points`` (n, 3) grown by ``margin`` metres.
 
     Only the pen touches the wall in the simulation, so the rest of a large scanned wall is not
-    needed; pybullet also caps a collision mesh at 131,072 vertices and 524,288 indices.
+    needed; pybullet also caps a collision mesh at 131,072 vertices and 524,288 indices. Faces
+    are kept by the triangle itself meeting the box, not by their vertices (a CAD mesh's large
+    triangles can cross the drawing with every vertex far away).
     """
+    from .wallcut import triangles_box_overlap
+
     lo, hi = points.min(axis=0) - margin, points.max(axis=0) + margin
-    inside = np.all((wall.vertices >= lo) & (wall.vertices <= hi), axis=1)
-    keep = inside[wall.faces].any(axis=1)
+    keep = triangles_box_overlap(wall.vertices[wall.faces], lo, hi)
+    if not keep.any():
+        raise SimulationError(f"no part of the wall lies within {margin:g} m of the drawing; give the wall the "
+                              "drawing was placed on")
     if keep.all():
         faces, used = wall.faces, np.arange(len(wall.vertices))
     else:
@@ -187,7 +176,7 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
              gui: bool = False, progress=None, offset: float = DEFAULT_OFFSET, urdf: str | None = None,
              check: bool = True, gains: dict | None = None, clearance: float | None = None,
              force_feedback: bool = True, base_error=(0.0, 0.0), localize: bool = True,
-             sensor=None) -> A.Run:
+             sensor=None, from_run: int = 0, workers: int = 1) -> A.Run:
     """Draw ``plan`` in pybullet and return the ink and its metrics as a Run.
 
     force : N, target pen force (= k_z γz); speed : m/s along the path; perturb : m, largest
@@ -201,11 +190,16 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     base_error : (σ_xy m, σ_yaw deg) odometry error of each base visit (seeded by ``seed``);
     localize : re-register each visit's base pose from a simulated scan of the wall
     (:mod:`ssk_cli.sim.localize`, ``sensor`` a :class:`~ssk_cli.sim.localize.Sensor` or the default mount).
+    from_run : the sequence row to start at (0-based; the run records it as ``first_run``);
+    workers : processes drawing the pieces of the plan (:mod:`.pieces`) in parallel; the run does
+    not depend on it. Ctrl-C raises :class:`SimulationInterrupted` holding the run of the rows
+    drawn before it.
     """
     from . import metrics as MX
     from .impedance import ImpedanceGains
     from .perturb import orient_like, perturb_surface, surface_deviation
-    from .world import create_world
+    from .parallel import Interrupted, run_ordered
+    from .pieces import plan_pieces, stitch
 
     if controller not in CONTROLLERS:
         raise UsageError(f"unknown controller '{controller}'; use one of {', '.join(CONTROLLERS)}")
@@ -221,6 +215,9 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     if speed > 0.5:
         raise UsageError(f"--speed {speed} m/s is beyond what the pen can draw; use at most 0.5 m/s")
     check_plan(plan)
+    if not 0 <= int(from_run) < len(plan.sequence):
+        raise UsageError(f"--from-run must be a row of the plan's sequence, 0..{len(plan.sequence) - 1}, got {from_run}")
+    from_run, workers = int(from_run), max(1, int(workers))
     model = plan.poses.surface
     if true_surface is not None:
         if len(true_surface.faces) == 0:
@@ -236,23 +233,73 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
 
     if check:
         check_reach(plan, urdf)
-    world = create_world(near.vertices, near.faces, near.vertex_normals, rate=rate, gui=gui, urdf=urdf)
+    mot = execution_motion(plan, speed=speed, offset=offset, clearance=clearance, deviation=deviation)
+    impedance = ImpedanceGains(**{"k_axial": force / offset, "d_axial": AXIAL_DAMPING, **(gains or {})})
+    lengths = MX.run_lengths(plan)
+    pieces = plan_pieces(plan.sequence, from_run, lengths)
+    config = dict(wall=(near.vertices, near.faces, near.vertex_normals), rate=rate, gui=gui, urdf=urdf,
+                  options=dict(controller=controller, force=force, speed=speed, offset=offset, motion=mot,
+                               gains=impedance, force_feedback=force_feedback, visits=visits))
+    tick = None
+    if progress is not None:
+        total = max(sum(lengths[r] for r in range(from_run, len(lengths))), 1e-9)
+        done = [0.0]
+
+        def tick(metres):
+            done[0] += metres
+            progress(min(1.0, done[0] / total))
+
+    jobs = [(plan, piece, config, tick if workers == 1 else None) for piece in pieces]
     started = time.perf_counter()
+    interrupted = None
     try:
-        mot = execution_motion(plan, speed=speed, offset=offset, clearance=clearance, deviation=deviation)
-        impedance = ImpedanceGains(**{"k_axial": force / offset, "d_axial": AXIAL_DAMPING, **(gains or {})})
-        rec, sim_time, steps = Execution(world, plan, controller=controller, force=force, speed=speed, offset=offset,
-                                         motion=mot, gains=impedance, force_feedback=force_feedback,
-                                         progress=progress, visits=visits).run()
+        records = run_ordered(_run_piece, jobs, workers,
+                              None if tick is None or workers == 1 else
+                              (lambda k: tick(sum(lengths[r] for r in pieces[k - 1].rows))))
+    except Interrupted as exc:
+        records = list(exc.done) + ([exc.partial] if exc.partial is not None else [])
+        interrupted = exc.signum
+    rec = stitch(records)
+    wall_time = time.perf_counter() - started
+    if rec.pen_up_contact > 0:
+        import warnings
+
+        from ..errors import SskWarning
+
+        warnings.warn(f"the pen touched the wall during {rec.pen_up_contact:.2f} s of pen-up moves "
+                      "(no ink recorded there); raise the clearance or re-plan the strokes' order", SskWarning)
+    run = MX.make_run(plan, rec.ink, rec.trace, wall_vertices=wall.vertices, wall_faces=wall.faces,
+                      sim_time=rec.sim_time, wall_time=wall_time, steps=rec.steps, deviation=deviation,
+                      controller=controller, seed=seed, force_target=force, offset=offset,
+                      pen_up_contact_time=rec.pen_up_contact,
+                      force_feedback=force_feedback and controller == "impedance",
+                      rows=rec.rows, first_run=from_run, complete=interrupted is None, force_peak=rec.force_peak)
+    run = _with_seams(run, plan, visits, base_error, localize)
+    if interrupted is not None:
+        raise SimulationInterrupted(run, interrupted)
+    return run
+
+
+def _run_piece(job):
+    """Execute one piece in a world of its own (a worker process calls this): its Record."""
+    from .world import create_world
+
+    plan, piece, config, tick = job
+    world = create_world(*config["wall"], rate=config["rate"], gui=config["gui"], urdf=config["urdf"])
+    try:
+        return Execution(world, plan, progress=tick, **config["options"]).run_piece(piece)
     finally:
         world.close()
-    wall_time = time.perf_counter() - started
-    run = MX.make_run(plan, rec.ink, rec.trace, wall_vertices=wall.vertices, wall_faces=wall.faces,
-                       sim_time=sim_time, wall_time=wall_time, steps=steps, deviation=deviation,
-                       controller=controller, seed=seed, force_target=force, offset=offset,
-                       pen_up_contact_time=rec.pen_up_contact,
-                       force_feedback=force_feedback and controller == "impedance")
-    return _with_seams(run, plan, visits, base_error, localize)
+
+
+class SimulationInterrupted(Exception):
+    """Ctrl-C or SIGTERM stopped ``simulate``: ``run`` holds the runs drawn before it
+    (``complete`` False, ``next_run`` the sequence row to resume from) and ``signum`` the signal."""
+
+    def __init__(self, run: A.Run, signum: int):
+        super().__init__(f"interrupted; resume with --from-run {run.next_run}")
+        self.run = run
+        self.signum = signum
 
 
 def _visits(plan: A.Plan, wall: A.Surface, base_error, localize: bool, seed: int, sensor):
@@ -314,12 +361,15 @@ class Execution:
     N; ``speed`` m/s along the path; ``offset`` m (γz of Eq. 7; the position servo presses only
     force / contact stiffness); ``motion`` the motion model (plan/motion.py, :func:`execution_motion`)
     whose durations every segment takes, its ``pen_lift`` the pen-up clearance; ``gains``
-    ImpedanceGains; ``progress`` callable(fraction) or None.
+    ImpedanceGains; ``progress`` callable(metres) told each finished run's planned length, or None;
+    ``visits`` where the base really stands at each visit and where it believes it stands
+    (sim/localize ``Visits``) or None.
     """
 
     def __init__(self, world, plan: A.Plan, *, controller: str, force: float, speed: float, offset: float,
                  motion, gains, force_feedback: bool = True, progress=None, visits=None):
         from .impedance import CartesianImpedance, JointTorquePD
+        from .pieces import Record
         from .world import PEN_CONTACT_STIFFNESS
 
         self.world, self.plan, self.controller = world, plan, controller
@@ -334,7 +384,7 @@ class Execution:
         # centimetres, would drive the pen through the wall)
         self.offset = force / PEN_CONTACT_STIFFNESS if controller == "position" else offset
         self.dt = world.dt
-        self.rec = _Record()
+        self.rec = Record()
         self.imp = CartesianImpedance(world, gains)
         self.jpd = JointTorquePD(world)
         self.k_axial = gains.k_axial
@@ -345,7 +395,6 @@ class Execution:
         self.t, self.steps = 0.0, 0
         self.contacts, self.contact_force, self.contact_point = 1, 0.0, None
         self.travelling, self.smear = False, 0
-        self.total_length, self.done_length = max(plan.runs_length(), 1e-9), 0.0
         # where the base really stands at each visit, and the targets as the robot draws them from
         # where it believes it stands (sim/localize); without visits both are the plan's
         self.visits = visits
@@ -374,6 +423,8 @@ class Execution:
         self.steps += 1
         total, n, where = w.tip_contacts(CONTACT_GAP)
         self.contact_force, self.contact_point = total, where
+        if total > self.rec.force_peak:
+            self.rec.force_peak = total               # touchdown and pen-up contact count too
         if self.travelling and total > CONTACT_FORCE:
             self.smear += 1                       # the pen touched the wall while moving pen-up
         # one pen, one spring: where the tip touches several triangles at once (near a mesh
@@ -407,9 +458,12 @@ class Execution:
             self.step()
         self.travelling = False
 
-    def track(self, x: np.ndarray, v: np.ndarray, R: np.ndarray, *, run: int = -1, s: np.ndarray | None = None) -> None:
+    def track(self, x: np.ndarray, v: np.ndarray, R: np.ndarray, *, run: int = -1, s: np.ndarray | None = None,
+              posture: np.ndarray | None = None, extra: float = 0.0) -> None:
         """Follow Cartesian targets x (T, 3) m, v (T, 3) m/s, frames R (T, 3, 3); with ``s`` (T,)
-        (planned arc length, m) it is pen-down run ``run``: force tracking on and ink recorded."""
+        (planned arc length, m) it is pen-down run ``run``: force tracking on and ink recorded;
+        ``posture`` (T, 7) rad: the impedance null space's rest posture at each step; ``extra`` (m):
+        the force tracking's starting push along the pen axis beyond the targets."""
         pen_down = s is not None
         if self.controller == "impedance":
             self.imp.start()
@@ -417,13 +471,14 @@ class Execution:
         # force tracking (beyond the paper): an integral term moves the target along the pen
         # axis until the measured force equals the target, so the force no longer varies with
         # the wall's deviation from its model as k_z * (gamma_z + deviation) would
-        extra = 0.0
         inked_steps = 0
         for k in range(len(x)):
             if self.controller == "impedance":
                 if pen_down and self.feedback:
                     extra += self.dt * (self.force - self.contact_force) / (self.k_axial * FORCE_TRACKING_TIME)
                     extra = min(max(extra, -0.9 * self.offset), FORCE_TRACKING_REACH)
+                    if posture is not None:
+                        self.imp.q_rest = posture[k]
                     self.imp.step(x[k] + extra * R[k][:, 2], R[k], v[k])
                 else:
                     self.imp.step(x[k], R[k], v[k])
@@ -512,7 +567,21 @@ class Execution:
             self.track(x, v, R)
             self.travelling = False
         else:
-            self.joint_move(w.arm_positions(), q_far)
+            # from the tucked arm: a joint-space move to a point CLEARANCE_OUT further out, then
+            # straight in (the joint-space sweep passes nearer a wall that bulges toward the robot)
+            for out in (CLEARANCE_OUT, CLEARANCE_OUT / 2):
+                clear = far + out * N
+                q_clear, err_clear = _ik_best(w, clear, Q, (q_far, w.rest))
+                if err_clear <= 0.02:
+                    break
+            if err_clear > 0.02 or self.controller != "impedance":
+                self.joint_move(w.arm_positions(), q_far)
+            else:
+                self.joint_move(w.arm_positions(), q_clear)
+                x, v = _segment(clear, far, self.motion.move_in_time, self.dt)
+                self.travelling = True
+                self.track(x, v, _frames(Q, len(x)))
+                self.travelling = False
         if far is not above:
             descend = run_phase_times(self.motion, run_travel(self.plan, self.motion, r))["descend"]
             x, v = _segment(far, above, descend, self.dt)
@@ -527,66 +596,130 @@ class Execution:
         phase = run_phase_times(self.motion, travel)
         idx = self.plan.run_points(r)
         P, N, Q = self.P[idx], self.N[idx], self.Q[idx]
-        # approach along the normal to the modelled surface, then push the target γz beyond
-        # it (Eq. 7) with zero velocity feed-forward: the force ramps up instead of an impact
-        x, v = _segment(P[0] + up * N[0], P[0], phase["approach"], dt)
-        self.track(x, v, _frames(Q[0], len(x)))
-        x, _ = _segment(P[0], P[0] - off * N[0], phase["press"], dt)
+        # approach along the normal until the pen touches, then push the target γz beyond the
+        # touch point (Eq. 7) with zero velocity feed-forward: the force ramps up instead of an impact
+        c = self.touch_down(P[0], N[0], Q[0], phase)
+        x, _ = _segment(P[0] + c * N[0], P[0] + (c - off) * N[0], phase["press"], dt)
         self.track(x, np.zeros_like(x), _frames(Q[0], len(x)))
-        self.dwell(P[0] - off * N[0], _frames(Q[0], 1)[0])
-        x, v, R, s, _ = stroke_targets(P, N, Q, off, self.speed, dt)
-        self.track(x, v, R, run=r, s=s)
+        self.dwell(P[0] + (c - off) * N[0], _frames(Q[0], 1)[0])
+        x, v, R, s, posture = self.stroke(P, N, Q)
+        self.track(x, v, R, run=r, s=s, posture=posture, extra=-c)
+        self.imp.q_rest = self.world.rest.copy()
         # lift along the normal
         x, v = _segment(P[-1] - off * N[-1], P[-1] + up * N[-1], phase["lift"], dt)
         self.track(x, v, _frames(Q[-1], len(x)))
         if phase["retreat"] > 0:
             x, v = _segment(P[-1] + up * N[-1], P[-1] + travel * N[-1], phase["retreat"], dt)
             self.track(x, v, _frames(Q[-1], len(x)))
-        self.done_length += float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum())
+        self.rec.rows.append(int(r))
         if self.progress is not None:
-            self.progress(min(1.0, self.done_length / self.total_length))
+            self.progress(float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum()))
         return P[-1] + travel * N[-1], Q[-1]
 
-    def run(self) -> tuple[_Record, float, int]:
-        """Execute every base pose's runs; return (record, simulated time s, steps)."""
+    def touch_down(self, P0: np.ndarray, N0: np.ndarray, Q0: np.ndarray, phase: dict) -> float:
+        """Bring the pen from the standoff above pose P0 (normal N0, frame Q0) onto the wall in
+        the motion model's approach (``phase``: :func:`~ssk_cli.plan.motion.run_phase_times`);
+        return c (m): where it touched along N0 from the model (0 for the position baseline,
+        which goes to the model). Impedance: a min-jerk move to ``touch_margin`` in front of where
+        the wall can first be (the pen lift's allowance for model error), then a creep at
+        ``creep_speed`` until the pen touches, so it never meets the wall at speed."""
+        from ..plan.motion import creep_distance
+
+        dt, up, m = self.dt, self.standoff, self.motion
+        if self.controller != "impedance":
+            x, v = _segment(P0 + up * N0, P0, phase["approach"], dt)
+            self.track(x, v, _frames(Q0, len(x)))
+            return 0.0
+        creep = creep_distance(m)
+        start = P0 + creep * N0
+        x, v = _segment(P0 + up * N0, start, phase["approach"] - phase["creep"], dt)
+        self.track(x, v, _frames(Q0, len(x)))
+        R0 = _frames(Q0, 1)[0]
+        v_creep = -m.creep_speed * N0
+        self.imp.start()
+        x_k = start
+        beyond = max(up - STANDOFF, 0.0) + m.touch_margin     # as far behind the model as it can be
+        for k in range(1, int(np.ceil((creep + beyond) / (m.creep_speed * dt))) + 1):
+            x_k = start + k * dt * v_creep
+            self.imp.step(x_k, R0, v_creep)
+            self.step()
+            if self.contact_force > CONTACT_FORCE:
+                break
+        return float((x_k - P0) @ N0)
+
+    def stroke(self, P: np.ndarray, N: np.ndarray, Q: np.ndarray):
+        """Targets of a pen-down run (poses P, N (n, 3), Q (n, 4)) from where the pen stands:
+        (x_d, v_d, R_d, s, posture (T, 7) or None). The null-space posture follows the IK branch
+        of the arm's start posture along the run, and the pen slows where a joint would turn
+        faster than JOINT_SPEED_FRACTION of its limit (sim/posture.py)."""
+        from .posture import arc_schedule, posture_at, posture_path, speed_profile
+
+        if not (FOLLOW_POSTURE and self.controller == "impedance"):
+            return (*stroke_targets(P, N, Q, self.offset, self.speed, self.dt)[:4], None)
+        w = self.world
+        s_path, q_path = posture_path(w, P, Q, w.arm_positions())
+        v_path = speed_profile(s_path, q_path, w.velocity_limit, self.speed, JOINT_SPEED_FRACTION)
+        s_steps = arc_schedule(float(s_path[-1]), s_path, v_path, self.dt)
+        x, v, R, s, _ = stroke_targets(P, N, Q, self.offset, self.speed, self.dt, s=s_steps)
+        return x, v, R, s, posture_at(s_path, q_path, s)
+
+    def run_piece(self, piece):
+        """Execute one :class:`~.pieces.Piece` from the state the plan gives it (see
+        :mod:`.pieces`); return its Record. A Ctrl-C (or the CLI's SIGTERM) raises
+        :class:`~.parallel.Interrupted` holding the record of the runs finished before it."""
+        from ..plan.motion import drive_waypoints
+        from .parallel import Interrupted, _signum
         from .world import TUCK, hold_base, reset_state
 
-        moves = _base_moves(self.plan)
-        layers, layer = self.plan.runs_layer(), None
-        here = None
-        for j in range(len(self.plan.base_pose)):
-            rows = self.plan.runs_of_base(j)
-            if not len(rows):
-                continue
-            base = self.visit(j)
-            if j == 0 or self.steps == 0:
-                reset_state(self.world, base, TUCK)
-                hold_base(self.world, base)
+        plan, w = self.plan, self.world
+        layers = plan.runs_layer()
+        first = piece.rows[0]
+        layer = None if piece.after is None and piece.drive_from is None else layers[first - 1]
+        last = None                                   # (far point, quaternion) after the last lift
+        try:
+            if piece.drive_from is not None:          # tucked from the end of the previous visit's last run
+                here = self.visit(piece.drive_from)
+                reset_state(w, here, w.rest)
+                reset_state(w, here, _ik_best(w, *self._retreat_of(first - 1), (w.rest,))[0])
+                hold_base(w, here)
+                self.joint_move(w.arm_positions(), TUCK)
+                if layers[first] != layer:
+                    self.pen_change()
+                base = self.visit(piece.base)
+                self.drive_base(np.vstack([here, drive_waypoints(plan, piece.drive_from, piece.base)[1:-1], base]))
             else:
-                self.joint_move(self.world.arm_positions(), TUCK)
-                if layers[rows[0]] != layer:
-                    self.pen_change()
-                self.drive_base(np.vstack([here, moves[j][1:-1], base]))
-            hold_base(self.world, base)
-            here = base
-            last = None                                   # (far point, quaternion) after the last lift
-            for r in rows:
+                base = self.visit(piece.base)
+                if piece.after is not None:           # the pen backed off the end of run `after`
+                    last = self._retreat_of(piece.after)
+                    reset_state(w, base, w.rest)
+                    reset_state(w, base, _ik_best(w, last[0], last[1], (w.rest,))[0])
+                else:
+                    reset_state(w, base, TUCK)
+            hold_base(w, base)
+            for r in piece.rows:
                 if last is not None and layers[r] != layer:
-                    self.joint_move(self.world.arm_positions(), TUCK)
+                    self.joint_move(w.arm_positions(), TUCK)
                     self.pen_change()
-                    last = None                           # the next run starts from the tuck
+                    last = None                       # the next run starts from the tuck
                 self.approach(r, last)
                 last = self.draw_run(r)
                 layer = layers[r]
-        self.rec.pen_up_contact = self.smear * self.dt
-        if self.smear:
-            import warnings
+        except KeyboardInterrupt as exc:
+            self._close_record()
+            raise Interrupted(self.rec.keep_rows(self.rec.rows), None, _signum(exc)) from None
+        self._close_record()
+        return self.rec
 
-            from ..errors import SskWarning
+    def _retreat_of(self, r: int):
+        """(travel point (3,), quaternion (4,)) where the pen backs off to after run r, in the
+        current visit's targets."""
+        from ..plan.motion import run_travel
 
-            warnings.warn(f"the pen touched the wall during {self.smear * self.dt:.2f} s of pen-up moves "
-                          "(no ink recorded there); raise the clearance or re-plan the strokes' order", SskWarning)
-        return self.rec, self.t, self.steps
+        end = self.plan.run_points(r)[-1]
+        return self.P[end] + run_travel(self.plan, self.motion, r) * self.N[end], self.Q[end]
+
+    def _close_record(self) -> None:
+        self.rec.pen_up_contact, self.rec.sim_time, self.rec.steps = self.smear * self.dt, self.t, self.steps
 
 
 def _frames(q: np.ndarray, n: int) -> np.ndarray:

@@ -76,7 +76,8 @@ def test_timeline_of_a_one_base_plan_is_the_sum_of_its_parts():
     tl = M.plan_timeline(plan, m, q)
     parts = tl.by_kind()
     assert parts["draw"] == pytest.approx((0.2 + 0.2 + 0.2) / 0.04, rel=1e-6)   # lines drawn on a plane
-    assert parts["move"] == pytest.approx(M.joint_move_time(M.TUCK_POSTURE, q[(0, 0)], m) + m.settle_time)
+    assert parts["move"] == pytest.approx(M.joint_move_time(M.TUCK_POSTURE, q[(0, 0)], m) + m.settle_time
+                                        + m.move_in_time)
     assert parts["tuck"] == parts["drive"] == parts["pen_change"] == 0.0          # one visit
     # travel between runs at hop_out off the plane: from the end of one line to the start of the next
     hop = np.array([0.0, -m.hop_out, 0.0])
@@ -141,3 +142,22 @@ def test_estimate_matches_the_pybullet_run():
     m = replace(M.Motion().with_plan(plan), draw_speed=0.05)
     tl = M.plan_timeline(plan, m, M.travel_configs(plan, m))
     assert run.sim_time == pytest.approx(tl.total, rel=0.1)
+
+
+def test_a_pen_change_in_the_pybullet_run_takes_the_estimates_time():
+    """Two runs of different layers at one base: simulate tucks, waits the pen-change time and
+    moves out again, and its executed time still agrees with the estimate within 10 %; the
+    change adds at least the pen-change time to the one-colour run."""
+    from ssk_cli.sim.run import simulate
+
+    lines = [((-0.03, 0.013), (0.02, 0.013)), ((0.037, -0.03), (0.037, 0.02))]
+    same = _line_plan(lines)
+    two = _line_plan(lines)
+    two.run_layer, two.pen_change_time = np.array([0, 1]), 30.0
+    runs = {name: simulate(p, speed=0.05) for name, p in (("same", same), ("two", two))}
+    m = replace(M.Motion().with_plan(two), draw_speed=0.05)
+    tl = M.plan_timeline(two, m, M.travel_configs(two, m))
+    assert tl.by_kind()["pen_change"] == 30.0
+    assert runs["two"].sim_time == pytest.approx(tl.total, rel=0.1)
+    assert runs["two"].sim_time - runs["same"].sim_time > 30.0
+    assert runs["two"].contact_ratio > 0.9
