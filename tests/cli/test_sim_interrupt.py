@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.conftest import PROGRESS_LINE
+
 from ssk_cli import artifacts as A
 from tests.cli.test_interrupt import finish, kill_group, start, wait_for_workers
 from tests.unit.test_sim_resume import two_base_plan
@@ -56,7 +58,7 @@ def test_ctrl_c_keeps_the_finished_runs_and_from_run_draws_the_rest(plan_file):
                  code=SIGINT_AT_THIRD_RUN)
     code, err = finish(proc)
     assert code == 130, err
-    lines = err.strip().splitlines()
+    lines = [ln for ln in err.strip().splitlines() if not PROGRESS_LINE.match(ln)]   # progress lines aside
     assert len(lines) == 1 and "resume with --from-run 2" in lines[0] and "complete = false" in lines[0], err
     part = A.load(plan_file / "run.h5")
     assert not part.complete and part.first_run == 0 and part.next_run == 2
