@@ -69,25 +69,12 @@ def simulate(
     """Drive the base and draw every pen-down run under impedance control; record the ink (ssk.run/1)."""
     from .. import artifacts as A
     from ..errors import UsageError
-    from ..sim.run import CONTROLLERS, SimulationInterrupted, simulate as run_simulation
+    from ..sim.run import SimulationInterrupted, check_simulate_options, simulate as run_simulation
 
     started = time.perf_counter()
     controller = controller.lower()
-    if controller not in CONTROLLERS:
-        raise UsageError(f"--controller must be impedance or position, got '{controller}'")
-    if not perturb >= 0:
-        raise UsageError(f"--perturb must be a length >= 0 in metres, got {perturb:g}")
-    if not force > 0 or force > 50:
-        raise UsageError(f"--force must be above 0 and at most 50 N, got {force:g}")
-    if speed is not None and not 0 < speed <= 0.5:
-        raise UsageError(f"--speed must be above 0 and at most 0.5 m/s, got {speed:g}")
-    if not 0 < offset <= 0.5:
-        raise UsageError(f"--offset must be above 0 and at most 0.5 m, got {offset:g}")
-    if not 400 <= rate <= 10000:
-        raise UsageError(f"--rate must be between 400 and 10000 Hz (the pen bounces off the wall at lower "
-                         f"rates), got {rate:g}")
-    if perturb > 0 and true_surface is not None:
-        raise UsageError("give either --perturb or --true-surface, not both")
+    check_simulate_options(controller=controller, force=force, speed=0.05 if speed is None else speed,
+                           offset=offset, perturb=perturb, rate=rate, true_surface=true_surface)
     errors = parse_floats(base_error, 2, "--base-error") or (0.0, 0.0)
     if errors[0] < 0 or errors[1] < 0:
         raise UsageError(f"--base-error wants standard deviations >= 0 (metres, degrees), got '{base_error}'")

@@ -201,19 +201,8 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     from .parallel import Interrupted, run_ordered
     from .pieces import plan_pieces, stitch
 
-    if controller not in CONTROLLERS:
-        raise UsageError(f"unknown controller '{controller}'; use one of {', '.join(CONTROLLERS)}")
-    if not 400.0 <= rate <= 10000.0:
-        raise UsageError(f"--rate must be between 400 and 10000 Hz (the pen bounces off the wall at lower rates), "
-                         f"got {rate}")
-    for name, value, lo in (("force", force, 0.0), ("speed", speed, 0.0),
-                            ("offset", offset, 0.0)):
-        if not np.isfinite(value) or value <= lo:
-            raise UsageError(f"--{name} must be a finite number above {lo:g}, got {value}")
-    if not np.isfinite(perturb) or perturb < 0:
-        raise UsageError(f"--perturb must be a length >= 0 in metres, got {perturb}")
-    if speed > 0.5:
-        raise UsageError(f"--speed {speed} m/s is beyond what the pen can draw; use at most 0.5 m/s")
+    check_simulate_options(controller=controller, force=force, speed=speed, offset=offset, perturb=perturb,
+                           rate=rate, true_surface=true_surface)
     check_plan(plan)
     if not 0 <= int(from_run) < len(plan.sequence):
         raise UsageError(f"--from-run must be a row of the plan's sequence, 0..{len(plan.sequence) - 1}, got {from_run}")
@@ -278,6 +267,32 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     if interrupted is not None:
         raise SimulationInterrupted(run, interrupted)
     return run
+
+
+#: the largest pen force, N: beyond it a felt pen crushes (the paper draws at about 2.5 N)
+MAX_FORCE = 50.0
+#: the largest drawing speed (m/s) and impedance offset γz (m) simulate accepts
+MAX_SPEED = 0.5
+MAX_OFFSET = 0.5
+
+
+def check_simulate_options(*, controller: str, force: float, speed: float, offset: float, perturb: float,
+                           rate: float, true_surface=None) -> None:
+    """Refuse values ``simulate`` cannot honour (UsageError naming the `parameter`): the one
+    check of these options, for the CLI and the Python API alike."""
+    if controller not in CONTROLLERS:
+        raise UsageError(f"`controller` must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
+    if not 400.0 <= rate <= 10000.0:
+        raise UsageError(f"`rate` must be between 400 and 10000 Hz (the pen bounces off the wall at lower "
+                         f"rates), got {rate:g}")
+    for name, value, top, unit in (("force", force, MAX_FORCE, "N"), ("speed", speed, MAX_SPEED, "m/s"),
+                                   ("offset", offset, MAX_OFFSET, "m")):
+        if not (np.isfinite(value) and 0.0 < value <= top):
+            raise UsageError(f"`{name}` must be above 0 and at most {top:g} {unit}, got {value:g}")
+    if not (np.isfinite(perturb) and perturb >= 0):
+        raise UsageError(f"`perturb` must be a length >= 0 in metres, got {perturb:g}")
+    if perturb > 0 and true_surface is not None:
+        raise UsageError("give either `perturb` or `true_surface`, not both")
 
 
 def _run_piece(job):
