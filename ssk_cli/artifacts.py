@@ -333,6 +333,14 @@ class Reach(Artifact):
     tip_link: str = attribute(str, default="pen_tip")
     pen_length: float = attribute(float, default=0.0, unit="m")
     safety: float = attribute(float, default=0.0, unit="m")
+    table: np.ndarray = dataset(("TZ", "TD", "TP", "TE"), "b", optional=True,
+                                doc="3-D reach: pen perpendicular reachable at (height, distance from the mount axis, "
+                                    "azimuth of the pen from the tip's bearing, pen elevation); robot.reach_table")
+    table_z: np.ndarray = dataset(("TZ",), "f", optional=True, unit="m", doc="table heights, stock mount")
+    table_distance: np.ndarray = dataset(("TD",), "f", optional=True, unit="m", doc="table horizontal distances")
+    table_azimuth: np.ndarray = dataset(("TP",), "f", optional=True, unit="rad", doc="table pen azimuths")
+    table_elevation: np.ndarray = dataset(("TE",), "f", optional=True, unit="rad", doc="table pen elevations")
+    table_mount: np.ndarray = dataset((2,), "f", optional=True, unit="m", doc="the arm's mount axis (x, y), base frame")
 
 
 @dataclass(kw_only=True)
@@ -362,6 +370,12 @@ class Plan(Artifact):
     cover_size: int = attribute(int, default=0, doc="circles in the set cover of the universe (bases drawing nothing are not kept in base_pose)")
     greedy_size: int = attribute(int, default=0, doc="circles the greedy algorithm needed on the same candidates")
     cover_pose: np.ndarray = dataset(("C", 3), "f", optional=True, doc="(x, y, yaw) of every base pose of the set cover, drawing or not")
+    coverage: str = attribute(str, default="slab", doc="coverage model: slab (paper, circle C on a height slab) or 3d")
+    base_lift: np.ndarray = dataset(("J",), "f", optional=True, unit="m",
+                                    doc="lift height above the stock mount at each base visit (only with --lift)")
+    lift_min: float = attribute(float, default=0.0, unit="m", doc="the lift's travel, bottom (0 = stock mount)")
+    lift_max: float = attribute(float, default=0.0, unit="m", doc="the lift's travel, top; lift_min = lift_max = 0: no lift")
+    motion_splits: int = attribute(int, default=0, doc="pen-down runs split by the continuous-motion check")
 
     def check(self):
         n = len(self.poses.position)

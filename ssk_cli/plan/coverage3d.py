@@ -1,0 +1,250 @@
+"""3-D coverage: which wall points a base pose (x, y, yaw, lift) reaches with the pen perpendicular.
+
+The slab model (``plan.cover``, paper §VI) projects the wall onto the floor and covers it with
+one coverage circle that must reach every height of a slab. Here a candidate base pose covers a
+wall point when the arm's reach table (``robot.reach_table``) says the tip reaches it — at the
+point's own height above the (lifted) mount, its own horizontal distance from the mount and with
+the pen along the point's own −normal. A lift under the arm shifts the heights the arm reaches,
+so a base pose is (x, y, yaw, lift). Candidates are sampled around the points still to cover;
+the set cover (greedy or ILP, ``plan.setcover``) picks among them; the chosen poses are then
+verified by exact IK by the caller.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ReachError
+from ..robot import reach_table as RT
+
+#: 3-D points closer than this (m) are merged in the universe; the grid doubles until at most
+#: ``MAX_UNIVERSE`` points remain (every pose is still checked exactly afterwards)
+UNIVERSE_GRID = 0.01
+MAX_UNIVERSE = 20000
+#: lift positions are multiples of this step (m) inside the travel
+LIFT_STEP = 0.05
+#: a candidate's tip bearing from the wall normal, and its heading jitter (deg)
+BEARING_SPREAD_DEG = 45.0
+HEADING_JITTER_DEG = 30.0
+
+
+@dataclass
+class Coverage3D:
+    """The 3-D coverage model: the reach table, its node margins, the lift positions (L,) m
+    (``[0]`` without a lift) and the base circle's radius (m)."""
+
+    table: RT.ReachTable
+    margin: np.ndarray
+    lift_levels: np.ndarray
+    base_radius: float
+
+    @classmethod
+    def build(cls, table: RT.ReachTable, base_radius: float, lift: tuple[float, float] | None = None):
+        if lift is None:
+            levels = np.zeros(1)
+        else:
+            lo, hi = lift
+            count = int(math.floor((hi - lo) / LIFT_STEP + 1e-9)) + 1
+            levels = np.unique(np.r_[lo + LIFT_STEP * np.arange(count), hi])
+        return cls(table=table, margin=table.margin(), lift_levels=levels, base_radius=float(base_radius))
+
+    def band(self, elevation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) (N,) m: heights reachable with pens of ``elevation`` (N,) rad, lift included."""
+        t = self.table
+        bands = np.array([t.height_band(e) for e in t.elevation])
+        e = np.clip(np.round((elevation - t.elevation[0]) / (t.elevation[1] - t.elevation[0])), 0,
+                    len(t.elevation) - 1).astype(np.int64)
+        lo, hi = bands[e, 0], bands[e, 1]
+        outside = (elevation < t.elevation[0] - 1e-9) | (elevation > t.elevation[-1] + 1e-9)
+        lo, hi = np.where(outside, np.inf, lo), np.where(outside, -np.inf, hi)
+        return lo + self.lift_levels.min(), hi + self.lift_levels.max()
+
+    def covers(self, points: np.ndarray, pen_axes: np.ndarray, bases: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(ok, margin) (N,) for points (N, 3) with pen axes (N, 3) from bases (N, 4) or (4,) =
+        (x, y, yaw, lift); the margin in table grid steps."""
+        bases = np.broadcast_to(np.asarray(bases, dtype=float), (len(points), 4))
+        coords = RT.relative_coordinates(points, pen_axes, bases[:, :3], bases[:, 3], self.table.mount)
+        return RT.lookup(self.table, self.margin, *coords)
+
+    def coverage_of(self, points, pen_axes, bases: np.ndarray, chunk: int = 2_000_000):
+        """(N, J) bool coverage and (N, J) margin of every point from every base (J, 4)."""
+        n, j = len(points), len(bases)
+        ok = np.zeros((n, j), dtype=bool)
+        marg = np.zeros((n, j))
+        per = max(1, chunk // max(n, 1))
+        for s in range(0, j, per):
+            bb = bases[s:s + per]
+            rows = np.repeat(np.arange(n)[None], len(bb), axis=0).ravel()
+            o, m = self.covers(points[rows], pen_axes[rows], np.repeat(bb, n, axis=0))
+            ok[:, s:s + len(bb)] = o.reshape(len(bb), n).T
+            marg[:, s:s + len(bb)] = m.reshape(len(bb), n).T
+        return ok, marg
+
+
+def check_reachable(model: Coverage3D, positions: np.ndarray, normals: np.ndarray, lift) -> None:
+    """ReachError naming the poses no base pose can reach at their height, and the band it can."""
+    axes = -np.asarray(normals, dtype=float)
+    beta = np.arctan2(axes[:, 2], np.hypot(axes[:, 0], axes[:, 1]))
+    lo, hi = model.band(beta)
+    z = positions[:, 2]
+    bad = (z < lo - 1e-9) | (z > hi + 1e-9)
+    if not np.any(bad):
+        return
+    flat_lo, flat_hi = model.band(np.zeros(1))
+    where = positions[bad]
+    lift_text = "" if lift is None else f" with the lift at {lift[0]:g}..{lift[1]:g} m"
+    advice = "place the drawing inside that band" + ("" if lift is not None else
+                                                      ", or give the arm a lift with --lift 0,ZMAX")
+    above = int(np.count_nonzero(z[bad] > hi[bad]))
+    raise ReachError(
+        f"{int(bad.sum())} of {len(z)} poses are out of the arm's reach with the pen perpendicular "
+        f"({above} above, {int(bad.sum()) - above} below; heights {where[:, 2].min():.2f}..{where[:, 2].max():.2f} m, "
+        f"x {where[:, 0].min():.2f}..{where[:, 0].max():.2f} m, y {where[:, 1].min():.2f}..{where[:, 1].max():.2f} m): "
+        f"on a vertical wall it reaches heights {flat_lo[0]:.2f}..{flat_hi[0]:.2f} m{lift_text}; {advice}")
+
+
+def dedupe_3d(points: np.ndarray, normals: np.ndarray, max_points: int = MAX_UNIVERSE,
+              grid: float = UNIVERSE_GRID) -> tuple[np.ndarray, np.ndarray, float]:
+    """Points (n, 3) merged on a 3-D grid (m), doubled until at most ``max_points`` remain;
+    returns (points (m, 3), unit mean normals (m, 3), grid used)."""
+    while True:
+        keys = np.round(points / grid).astype(np.int64)
+        _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+        if len(first) <= max_points:
+            break
+        grid *= 2
+    summed = np.zeros((len(first), 3))
+    np.add.at(summed, inverse.ravel(), normals)
+    norm = np.linalg.norm(summed, axis=1, keepdims=True)
+    fallback = normals[first]
+    summed = np.where(norm > 1e-9, summed / np.maximum(norm, 1e-12), fallback)
+    return points[first], summed, grid
+
+
+# ----------------------------------------------------------------------------------------
+@dataclass
+class Candidates3D:
+    """base (K, 4) = (x, y, yaw, lift); centre (K, 2) the mean of the covered points' (x, y);
+    members: K int arrays, the universe indices each covers."""
+
+    base: np.ndarray
+    centre: np.ndarray
+    members: list
+
+    def extend(self, other: "Candidates3D") -> "Candidates3D":
+        return Candidates3D(np.vstack([self.base, other.base]), np.vstack([self.centre, other.centre]),
+                            self.members + other.members)
+
+
+def _seed_lifts(model: Coverage3D, z: np.ndarray, lo: np.ndarray, hi: np.ndarray, rng) -> np.ndarray:
+    """A lift level per seed point (K,) m: the point at the bottom, the top or anywhere of the
+    band the arm reaches (lo, hi are the band's ends on the stock mount)."""
+    levels = model.lift_levels
+    if len(levels) == 1:
+        return np.full(len(z), levels[0])
+    mode = rng.integers(3, size=len(z))
+    want = np.where(mode == 0, z - lo - rng.uniform(0, 0.1, len(z)),
+                    np.where(mode == 1, z - hi + rng.uniform(0, 0.1, len(z)), z - rng.uniform(lo, hi)))
+    idx = np.clip(np.round((want - levels[0]) / LIFT_STEP), 0, len(levels) - 1).astype(np.int64)
+    return levels[idx]
+
+
+def _seed_distances(model: Coverage3D, z_rel: np.ndarray, beta: np.ndarray, rng) -> np.ndarray:
+    """A random reachable horizontal distance (K,) m for tips at heights ``z_rel`` (stock mount)
+    with pen elevation ``beta``, pen straight out; NaN where none."""
+    t = model.table
+    zi = np.clip(np.round((z_rel - t.z[0]) / (t.z[1] - t.z[0])), 0, len(t.z) - 1).astype(np.int64)
+    ei = np.clip(np.round((beta - t.elevation[0]) / (t.elevation[1] - t.elevation[0])), 0,
+                 len(t.elevation) - 1).astype(np.int64)
+    p0 = int(np.argmin(np.abs(t.azimuth)))
+    rows = (model.margin[zi, :, p0, ei] > 0) & (t.distance[None] >= model.base_radius * 0.5)
+    counts = rows.sum(axis=1)
+    pick = np.floor(rng.random(len(z_rel)) * np.maximum(counts, 1)).astype(np.int64)
+    order = np.cumsum(rows, axis=1) - 1
+    hit = (order == pick[:, None]) & rows
+    col = np.argmax(hit, axis=1)
+    return np.where(counts > 0, t.distance[col] + rng.uniform(-0.5, 0.5, len(z_rel)) * (t.distance[1] - t.distance[0]),
+                    np.nan)
+
+
+def sample_candidates(model: Coverage3D, points: np.ndarray, normals: np.ndarray, wall_tree, count: int,
+                      rng: np.random.Generator, *, seeds: np.ndarray | None = None) -> Candidates3D:
+    """``count`` random base poses, each built around a seed point (drawn from ``seeds``, indices
+    into ``points``, when given): the lift puts it inside the arm's band, the mount stands a
+    reachable distance in front of it within ±BEARING_SPREAD_DEG of its normal, the heading
+    faces the wall within ±HEADING_JITTER_DEG. Poses whose base circle holds a wall point
+    (``wall_tree``: cKDTree of the wall's floor-plane samples) are dropped.
+
+    points : (n, 3) universe, m; normals : (n, 3) unit, toward the robot.
+    """
+    from scipy.spatial import cKDTree
+
+    pool = np.arange(len(points)) if seeds is None else np.asarray(seeds)
+    pick = pool[rng.integers(len(pool), size=count)]
+    p, n = points[pick], normals[pick]
+    nh = n[:, :2].copy()
+    norm = np.linalg.norm(nh, axis=1)
+    rand = rng.uniform(0, 2 * math.pi, count)
+    nh = np.where(norm[:, None] > 1e-6, nh / np.maximum(norm, 1e-12)[:, None],
+                  np.column_stack([np.cos(rand), np.sin(rand)]))
+    beta = np.arctan2(-n[:, 2], np.hypot(n[:, 0], n[:, 1]))
+    t = model.table
+    bands = np.array([t.height_band(e) for e in t.elevation])
+    ei = np.clip(np.round((beta - t.elevation[0]) / (t.elevation[1] - t.elevation[0])), 0,
+                 len(t.elevation) - 1).astype(np.int64)
+    lift = _seed_lifts(model, p[:, 2], bands[ei, 0], bands[ei, 1], rng)
+    dist = _seed_distances(model, p[:, 2] - lift, beta, rng)
+    phi = np.radians(rng.uniform(-BEARING_SPREAD_DEG, BEARING_SPREAD_DEG, count))
+    c, s = np.cos(phi), np.sin(phi)
+    out = np.column_stack([c * nh[:, 0] - s * nh[:, 1], s * nh[:, 0] + c * nh[:, 1]])
+    mount_xy = p[:, :2] + dist[:, None] * out
+    yaw = np.arctan2(-nh[:, 1], -nh[:, 0]) + np.radians(rng.uniform(-HEADING_JITTER_DEG, HEADING_JITTER_DEG, count))
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    m = t.mount
+    base_xy = mount_xy - np.column_stack([cy * m[0] - sy * m[1], sy * m[0] + cy * m[1]])
+    alive = np.isfinite(dist)
+    alive[alive] = wall_tree.query(base_xy[alive], k=1)[0] >= model.base_radius
+    keep = np.flatnonzero(alive)
+    if keep.size == 0:
+        return Candidates3D(np.zeros((0, 4)), np.zeros((0, 2)), [])
+    bases = np.column_stack([base_xy[keep], yaw[keep], lift[keep]])
+    tree = cKDTree(points[:, :2])
+    near = tree.query_ball_point(mount_xy[keep], t.max_distance + 0.05)
+    sizes = np.array([len(x) for x in near])
+    rows = np.concatenate([np.asarray(x, dtype=np.int64) for x in near]) if sizes.sum() else np.zeros(0, np.int64)
+    owner = np.repeat(np.arange(len(keep)), sizes)
+    ok, _ = model.covers(points[rows], -normals[rows], bases[owner])
+    out_b, out_c, out_m = [], [], []
+    starts = np.r_[0, np.cumsum(sizes)]
+    for k in range(len(keep)):
+        mine = np.sort(rows[starts[k]:starts[k + 1]][ok[starts[k]:starts[k + 1]]])
+        if mine.size:
+            out_b.append(bases[k])
+            out_c.append(points[mine, :2].mean(axis=0))
+            out_m.append(mine)
+    if not out_b:
+        return Candidates3D(np.zeros((0, 4)), np.zeros((0, 2)), [])
+    return Candidates3D(np.array(out_b), np.array(out_c), out_m)
+
+
+def candidates_covering(model: Coverage3D, points, normals, wall_tree, count: int, rng, *,
+                        max_rounds: int = 12) -> tuple[Candidates3D, np.ndarray]:
+    """``count`` candidates, then more around the still-uncovered points until every point is
+    covered or ``max_rounds`` rounds pass. Returns (candidates, uncovered point indices)."""
+    cands = sample_candidates(model, points, normals, wall_tree, count, rng)
+    covered = np.zeros(len(points), dtype=bool)
+    for m in cands.members:
+        covered[m] = True
+    for _ in range(max_rounds):
+        missing = np.flatnonzero(~covered)
+        if missing.size == 0:
+            break
+        extra = sample_candidates(model, points, normals, wall_tree, min(max(count // 4, 8 * missing.size, 64), 4 * count), rng,
+                                  seeds=missing)
+        cands = cands.extend(extra)
+        for m in extra.members:
+            covered[m] = True
+    return cands, np.flatnonzero(~covered)
