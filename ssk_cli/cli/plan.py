@@ -7,7 +7,45 @@ from typing import Optional
 
 import typer
 
-from .common import DEBUG, QUIET, SEED, app, finish, output_option, params, read_artifact
+from .common import (DEBUG, QUIET, SEED, app, echo_err, finish, output_option, params, parse_floats,
+                     progress_enabled, read_artifact)
+
+
+def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet: bool):
+    """The reach map to plan with: the one given (with the 3-D table attached for 3d coverage
+    when it lacks one), else for 3d the cached table with the drawing's height band as its slab,
+    for slab the cached map of the poses' height range."""
+    import dataclasses
+
+    from .. import artifacts as A
+    from ..robot import reach_table
+
+    def notice():
+        if progress_enabled() and not quiet:
+            echo_err("ssk: computing the 3-D reach table (about 30 s; cached afterwards) ...")
+
+    if reach is not None:
+        reach_art, reach_in = read_artifact(reach, A.Reach)
+        inputs.append(reach_in)
+        if coverage == "3d" and reach_table.from_reach(reach_art) is None:
+            if reach_art.robot.endswith(".urdf"):
+                urdf, pen = reach_art.robot, None
+            else:
+                urdf, pen = None, (reach_art.pen_length or None)
+            table_art, _ = reach_table.cached_table_reach(urdf=urdf, pen_length=pen, tip=reach_art.tip_link,
+                                                          safety=reach_art.safety, on_miss=notice)
+            reach_art = reach_table.attach(reach_art, reach_table.from_reach(table_art))
+        return reach_art
+    z = poses_art.position[:, 2]
+    z_lo, z_hi = float(z.min()), float(z.max())
+    if coverage == "3d":
+        table_art, _ = reach_table.cached_table_reach(on_miss=notice)
+        return dataclasses.replace(table_art, z_min=z_lo, z_max=z_hi).validate()
+    from ..robot.reach import cached_reach
+
+    if z_hi - z_lo < 0.05:
+        z_lo, z_hi = z_lo - 0.025, z_hi + 0.025
+    return cached_reach(z_range=(z_lo, z_hi))[0]
 
 
 @app.command()
@@ -39,6 +77,14 @@ def cover(
     clearance: float = typer.Option(0.25, "--clearance", min=0.0, max=5.0, metavar="M",
                                     help="how far the base backs off from the wall before driving, m; "
                                          "default 0.25"),
+    coverage: str = typer.Option("3d", "--coverage", metavar="3d|slab",
+                                 help="coverage model: 3d (each wall point tested at its own height and distance "
+                                      "against the arm's reach table) or slab (the paper's circle C on one height "
+                                      "slab); default 3d"),
+    lift: Optional[str] = typer.Option(None, "--lift", metavar="ZMIN,ZMAX",
+                                       help="a vertical lift under the arm with this travel, metres above the "
+                                            "stock mount (0 = stock height), e.g. 0,1; cover picks its height per "
+                                            "base pose (base_lift); 3d coverage only; default none"),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -56,23 +102,24 @@ def cover(
         raise UsageError(f"--universe must be surface or drawing, got '{universe}'")
     poses_art, poses_in = read_artifact(poses, A.Poses)
     inputs = [poses_in]
-    if reach is not None:
-        reach_art, reach_in = read_artifact(reach, A.Reach)
-        inputs.append(reach_in)
-    else:
-        from ..robot.reach import cached_reach
+    coverage = coverage.lower()
+    if coverage not in ("3d", "slab"):
+        raise UsageError(f"--coverage must be 3d or slab, got '{coverage}'")
+    lift_range = None
+    if lift is not None:
+        from ..robot.lift import check_lift
 
-        if len(poses_art.position) == 0:
-            raise UsageError("the poses artifact holds no poses: nothing to plan; place a drawing first")
-        z = poses_art.position[:, 2]
-        z_lo, z_hi = float(z.min()), float(z.max())
-        if z_hi - z_lo < 0.05:
-            z_lo, z_hi = z_lo - 0.025, z_hi + 0.025
-        reach_art, _ = cached_reach(z_range=(z_lo, z_hi))
+        lift_range = check_lift(parse_floats(lift, 2, "--lift"))
+        if coverage != "3d":
+            raise UsageError("--lift needs --coverage 3d: the slab model has a single height band")
+    if len(poses_art.position) == 0:
+        raise UsageError("the poses artifact holds no poses: nothing to plan; place a drawing first")
+    reach_art = _reach_for(poses_art, reach, coverage, inputs, quiet)
     report: dict = {}
     plan = plan_cover(poses_art, reach_art, solver=solver, universe=universe, candidates=candidates, seed=seed,
                       time_limit=time_limit, verify_ik=not no_ik, speed_fraction=speed_fraction,
-                      base_speed=base_speed, clearance=clearance, report=report)
+                      base_speed=base_speed, clearance=clearance, report=report, coverage=coverage,
+                      lift=lift_range)
     if solver == "ilp":
         proof = "optimal" if report.get("optimal") else f"gap {plan.optimality_gap:.0%}, bound {plan.lower_bound}"
         cover_text = f"ilp cover {report.get('cover_size')} ({proof}; greedy {report.get('greedy_size')})"
@@ -80,11 +127,13 @@ def cover(
         cover_text = f"greedy cover {report.get('cover_size')} (bound {plan.lower_bound})"
     reach_text = "IK not checked" if no_ik else f"reachable {plan.reachable_fraction:.0%}"
     j = len(plan.base_pose)
-    summary = (f"{j} base pose{'s' * (j != 1)}, {cover_text}, covered {plan.covered_fraction:.0%}, "
+    lift_text = "" if plan.base_lift is None else \
+        f" (lift {plan.base_lift.min():.2f}..{plan.base_lift.max():.2f} m)"
+    summary = (f"{j} base pose{'s' * (j != 1)}{lift_text}, {coverage}, {cover_text}, covered {plan.covered_fraction:.0%}, "
                f"{reach_text}, {plan.seams} seam{'s' * (plan.seams != 1)}, pen-up {plan.pen_up_length_input:.2f} -> "
                f"{plan.pen_up_length:.2f} m, about {plan.estimated_time / 60:.1f} min")
     finish(plan, output, summary, inputs=inputs,
            parameters=params(solver=solver, universe=universe, candidates=candidates, time_limit=time_limit,
                              verify_ik=not no_ik, speed_fraction=speed_fraction, base_speed=base_speed,
-                             clearance=clearance, reach=reach),
+                             clearance=clearance, reach=reach, coverage=coverage, lift=lift),
            seed=seed, quiet=quiet, started=started)

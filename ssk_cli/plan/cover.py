@@ -62,14 +62,7 @@ class Candidates:
 
     def matrix(self, n_points: int):
         """(n_points, K) sparse bool cover matrix."""
-        import scipy.sparse as sp
-
-        if not self.members:
-            return sp.csr_matrix((n_points, 0), dtype=np.int8)
-        cols = np.concatenate([np.full(len(m), k) for k, m in enumerate(self.members)])
-        rows = np.concatenate(self.members) if cols.size else np.zeros(0, dtype=np.int64)
-        data = np.ones(len(rows), dtype=np.int8)
-        return sp.csc_matrix((data, (rows, cols)), shape=(n_points, len(self.members))).tocsr()
+        return setcover.members_matrix(self.members, n_points)
 
 
 # ----------------------------------------------------------------------------------------
@@ -380,13 +373,14 @@ def _stroke_ranges(stroke: np.ndarray) -> np.ndarray:
 # ----------------------------------------------------------------------------------------
 # IK
 def _ik_solver():
+    """IK of the pen from a base pose (x, y, yaw[, lift]): ``solve(base, positions, axes, **options)``."""
     try:
-        from ..robot import ik
+        from ..robot import lift
     except ImportError as exc:
         raise UsageError(
             f"verifying reachability needs the IK module ssk_cli.robot.ik ({exc}); "
             f"pass --no-ik to plan without the check") from None
-    return ik.solve_pen_poses
+    return lift.solve_lifted
 
 
 def _ik_options(reach: A.Reach) -> dict:
@@ -432,10 +426,83 @@ def plan_base_moves(bases: np.ndarray, wall_tree, base_radius: float, clearance:
 
 
 # ----------------------------------------------------------------------------------------
+class SlabCoverage:
+    """The paper's coverage model: the wall projected on the floor, covered by circles C − B
+    that reach every height of the reach map's slab. Base poses are (x, y, yaw, 0)."""
+
+    def __init__(self, reach: A.Reach, facing_deg: float = FACING_DEG):
+        self.reach, self.facing_deg = reach, facing_deg
+
+    def targets(self, points: np.ndarray, normals: np.ndarray):
+        """Floor-plane targets S′ of 3-D points: merged on a 1 mm grid, doubled until at most
+        MAX_UNIVERSE remain. Returns (xy (m, 2), unit normals (m, 2), grid m)."""
+        grid = DEDUPE_GRID
+        while True:
+            xy, nxy, _ = dedupe_xy(points[:, :2], _unit_xy(normals), grid)
+            if len(xy) <= MAX_UNIVERSE:
+                return xy, nxy, grid
+            grid *= 2
+
+    def candidates(self, targets, normals, wall_tree, count, rng):
+        cands, uncovered = candidates_covering(targets, normals, wall_tree, self.reach, count, rng,
+                                               facing_deg=self.facing_deg)
+        base = np.column_stack([cands.base, np.zeros(len(cands.base))])
+        return Candidates(cands.centre, base, cands.members), uncovered
+
+    def coverage_of(self, positions, normals, bases, centres):
+        n = len(positions)
+        if not len(bases):
+            return np.zeros((n, 0), bool), np.zeros((n, 0))
+        nxy = _unit_xy(normals)
+        cov = np.column_stack([covered_mask(positions[:, :2], nxy, bb[:3], cc, self.reach, self.facing_deg)
+                               for bb, cc in zip(bases, centres)])
+        marg = self.reach.coverage_radius - np.linalg.norm(positions[:, None, :2] - centres[None], axis=2)
+        return cov, marg
+
+    def nothing_reached(self) -> str:
+        r = self.reach
+        return ("no collision-free base pose reaches any point of the wall: the coverage circle "
+                f"(radius {r.coverage_radius:.2f} m, {r.coverage_offset:.2f} m ahead) cannot "
+                f"get past the base circle (radius {r.base_radius:.2f} m); check the reach map")
+
+
+def _coverage_model(poses: A.Poses, reach: A.Reach, coverage: str, lift, facing_deg: float):
+    """The coverage model asked for, after checking the reach map suits it and the drawing is
+    within reach (ReachError saying what can be reached otherwise)."""
+    if coverage not in ("slab", "3d"):
+        raise UsageError(f"--coverage must be '3d' or 'slab', got '{coverage}'")
+    if coverage == "slab":
+        if lift is not None:
+            raise UsageError("--lift needs the 3-D coverage (--coverage 3d): a slab circle has one height band")
+        if len(reach.cells) == 0:
+            raise ReachError(f"the reach map has no reachable cells for the slab {reach.z_min:.2f}..{reach.z_max:.2f} m; "
+                             f"recompute it with ssk reach and a --z-range the arm reaches (about 0.2..1.8 m)")
+        if reach.coverage_radius <= 0 or reach.base_radius <= 0:
+            raise ReachError(f"the reach map has no coverage circle (radius {reach.coverage_radius} m); "
+                             f"recompute it with ssk reach")
+        check_heights(poses, reach)
+        return SlabCoverage(reach, facing_deg)
+    from ..robot import lift as lift_mod
+    from ..robot import reach_table
+    from . import coverage3d
+
+    table = reach_table.from_reach(reach)
+    if table is None:
+        raise ReachError("the reach map holds no 3-D reach table (it predates 3-D coverage); recompute it with "
+                         "ssk reach, or plan with --coverage slab")
+    if lift is not None:
+        lift = lift_mod.check_lift(lift)
+    model = coverage3d.Coverage3D.build(table, reach.base_radius, lift)
+    coverage3d.check_reachable(model, poses.position, poses.normal, lift)
+    return model
+
+
+# ----------------------------------------------------------------------------------------
 def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", universe: str = "surface",
                candidates: int = 2000, seed: int = 0, time_limit: float = 60.0, verify_ik: bool = True,
                speed_fraction: float = 0.2, base_speed: float = 0.3, clearance: float = BASE_CLEARANCE,
-               facing_deg: float = FACING_DEG, report: dict | None = None) -> A.Plan:
+               facing_deg: float = FACING_DEG, report: dict | None = None, coverage: str = "slab",
+               lift: tuple[float, float] | None = None) -> A.Plan:
     """Plan the base poses that draw ``poses`` and split and order the drawing among them.
 
     poses : the drawing poses D′ (world, m) with their surface; reach : the arm's coverage map
@@ -446,6 +513,9 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     speed_fraction : share of the joint speed limits for the time estimate; base_speed : m/s
     clearance : m, how far the base backs off from the wall before driving
     report : if a dict, filled with diagnostics (counts, first-pass IK fraction, timings)
+    coverage : "slab" (the paper's circle C on the reach slab) or "3d" (``plan.coverage3d``: the
+        reach table, each point at its own height; needs a reach map holding a table)
+    lift : (ZMIN, ZMAX) m, the travel of a lift under the arm (3-D coverage only); None = none
     """
     import time as _time
 
@@ -462,16 +532,10 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         raise UsageError(f"--speed-fraction must lie in (0, 1], got {speed_fraction}")
     if base_speed <= 0:
         raise UsageError(f"--base-speed must be positive, got {base_speed} m/s")
-    if len(reach.cells) == 0:
-        raise ReachError(f"the reach map has no reachable cells for the slab {reach.z_min:.2f}..{reach.z_max:.2f} m; "
-                         f"recompute it with ssk reach and a --z-range the arm reaches (about 0.2..1.8 m)")
-    if reach.coverage_radius <= 0 or reach.base_radius <= 0:
-        raise ReachError(f"the reach map has no coverage circle (radius {reach.coverage_radius} m); "
-                         f"recompute it with ssk reach")
     n = len(poses.position)
     if n == 0:
         raise EmptyInputError("the poses artifact holds no poses: nothing to plan; place a drawing first")
-    check_heights(poses, reach)
+    model = _coverage_model(poses, reach, coverage, lift, facing_deg)
     rng = np.random.default_rng(seed)
     info = report if report is not None else {}
 
@@ -479,31 +543,24 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     surf_pts, surf_n = surface_samples(poses.surface)
     wall_xy, _, _ = dedupe_xy(np.vstack([surf_pts[:, :2], poses.position[:, :2]]))
     wall_tree = cKDTree(wall_xy)
-    pose_nxy = _unit_xy(poses.normal)
     if universe == "surface":
         z = surf_pts[:, 2]
-        in_slab = (z >= reach.z_min) & (z <= reach.z_max)
-        u_xy = np.vstack([surf_pts[in_slab, :2], poses.position[:, :2]])
-        u_n = np.vstack([_unit_xy(surf_n[in_slab]), pose_nxy])
+        in_band = (z >= reach.z_min) & (z <= reach.z_max)
+        u_pts = np.vstack([surf_pts[in_band], poses.position])
+        u_n = np.vstack([surf_n[in_band], poses.normal])
     else:
-        u_xy, u_n = poses.position[:, :2], pose_nxy
-    grid = DEDUPE_GRID
-    s_xy, s_n, _ = dedupe_xy(u_xy, u_n, grid)
-    while len(s_xy) > MAX_UNIVERSE:
-        grid *= 2
-        s_xy, s_n, _ = dedupe_xy(u_xy, u_n, grid)
+        u_pts, u_n = poses.position, poses.normal
+    s_pts, s_n, grid = model.targets(u_pts, u_n)
     info["universe_grid"] = grid
-    info["universe_points"] = int(len(u_xy))
-    info["universe_unique"] = int(len(s_xy))
+    info["universe_points"] = int(len(u_pts))
+    info["universe_unique"] = int(len(s_pts))
 
-    # --- Algorithm 1 candidates and the set cover ---
-    cands, uncovered = candidates_covering(s_xy, s_n, wall_tree, reach, candidates, rng, facing_deg=facing_deg)
-    coverable = np.setdiff1d(np.arange(len(s_xy)), uncovered)
+    # --- candidates and the set cover ---
+    cands, uncovered = model.candidates(s_pts, s_n, wall_tree, candidates, rng)
+    coverable = np.setdiff1d(np.arange(len(s_pts)), uncovered)
     if coverable.size == 0:
-        raise ReachError("no collision-free base pose reaches any point of the wall: the coverage circle "
-                         f"(radius {reach.coverage_radius:.2f} m, {reach.coverage_offset:.2f} m ahead) cannot "
-                         f"get past the base circle (radius {reach.base_radius:.2f} m); check the reach map")
-    remap = -np.ones(len(s_xy), dtype=np.int64)
+        raise ReachError(model.nothing_reached())
+    remap = -np.ones(len(s_pts), dtype=np.int64)
     remap[coverable] = np.arange(coverable.size)
     cands_c = Candidates(cands.centre, cands.base, [remap[m] for m in cands.members])
     t_cover = _time.perf_counter()
@@ -516,15 +573,11 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     bases = cands.base[chosen]
     cover_pose = bases.copy()
     centres = cands.centre[chosen]
-    covered_fraction = coverable.size / len(s_xy)
+    covered_fraction = coverable.size / len(s_pts)
 
-    # --- drawing poses: geometric coverage, then stroke assignment with IK repair ---
+    # --- drawing poses: coverage, then stroke assignment with IK repair ---
     def coverage_of(b, c):
-        cov = np.column_stack([covered_mask(poses.position[:, :2], pose_nxy, bb, cc, reach, facing_deg)
-                               for bb, cc in zip(b, c)]) if len(b) else np.zeros((n, 0), bool)
-        marg = reach.coverage_radius - np.linalg.norm(poses.position[:, None, :2] - c[None], axis=2) \
-            if len(b) else np.zeros((n, 0))
-        return cov, marg
+        return model.coverage_of(poses.position, poses.normal, b, c)
 
     drawable, margin = coverage_of(bases, centres)
     added_bases = 0
@@ -539,14 +592,13 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         if orphans.size:
             if round_ == MAX_REPAIR_ROUNDS:
                 break
-            # add bases: Algorithm 1 again on the orphaned poses only
-            o_xy, o_n, _ = dedupe_xy(poses.position[orphans, :2], pose_nxy[orphans])
-            extra, missing = candidates_covering(o_xy, o_n, wall_tree, reach, max(candidates // 4, 64), rng,
-                                                 facing_deg=facing_deg)
-            ok_pts = np.setdiff1d(np.arange(len(o_xy)), missing)
+            # add bases: the candidates again on the orphaned poses only
+            o_pts, o_n, _ = model.targets(poses.position[orphans], poses.normal[orphans])
+            extra, missing = model.candidates(o_pts, o_n, wall_tree, max(candidates // 4, 64), rng)
+            ok_pts = np.setdiff1d(np.arange(len(o_pts)), missing)
             if ok_pts.size == 0:
                 break
-            rm = -np.ones(len(o_xy), dtype=np.int64)
+            rm = -np.ones(len(o_pts), dtype=np.int64)
             rm[ok_pts] = np.arange(ok_pts.size)
             sub = Candidates(extra.centre, extra.base, [rm[m][rm[m] >= 0] for m in extra.members])
             keep = [k for k, m in enumerate(sub.members) if m.size]
@@ -625,7 +677,7 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     point_base = new_index[point_base]
 
     # --- base moves and time ---
-    base_path = plan_base_moves(final_bases, wall_tree, reach.base_radius, clearance)
+    base_path = plan_base_moves(final_bases[:, :3], wall_tree, reach.base_radius, clearance)
     steps = np.linalg.norm(np.diff(pos, axis=0), axis=1)
     same = np.diff(poses.stroke) == 0
     in_run = np.zeros(n - 1, dtype=bool)
@@ -633,26 +685,29 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         in_run[f:l] = True
     pen_down = float(steps[in_run & same].sum())
     est = estimate_time(sequence, pos, base_path, q_of if solve is not None else None,
-                        base_order, speed_fraction, base_speed, pen_down, up_out, reach.base_radius)
+                        base_order, speed_fraction, base_speed, pen_down, up_out, reach.base_radius,
+                        base_lifts=final_bases[:, 3])
     info.update({
         "base_poses": len(final_bases), "added_bases": added_bases, "seams": seams,
         "ik_first_pass": first_pass, "time": _time.perf_counter() - t0, "status": result.status,
         "optimal": result.optimal, "uncoverable_universe": int(uncovered.size), "timing": est,
     })
     plan = A.Plan(
-        base_pose=final_bases, point_base=point_base, sequence=sequence, poses=poses, reach=reach,
+        base_pose=final_bases[:, :3], point_base=point_base, sequence=sequence, poses=poses, reach=reach,
         solver=solver, universe=universe, seed=int(seed), covered_fraction=float(covered_fraction),
         reachable_fraction=reach_fraction, pen_down_length=pen_down, pen_up_length=float(up_out),
         estimated_time=float(est["total"]), base_path=base_path,
         optimality_gap=float(result.gap),
         lower_bound=int(result.lower_bound), seams=int(seams), pen_up_length_input=float(up_in),
-        cover_size=int(info["cover_size"]), greedy_size=int(info["greedy_size"]), cover_pose=cover_pose,
+        cover_size=int(info["cover_size"]), greedy_size=int(info["greedy_size"]), cover_pose=cover_pose[:, :3],
+        coverage=coverage, base_lift=None if lift is None else final_bases[:, 3],
+        lift_min=0.0 if lift is None else float(lift[0]), lift_max=0.0 if lift is None else float(lift[1]),
     )
     return plan.validate()
 
 
 def estimate_time(sequence, positions, base_path, q_of, base_order, fraction, base_speed,
-                  pen_down_length, pen_up_length, base_radius: float) -> dict:
+                  pen_down_length, pen_up_length, base_radius: float, base_lifts=None) -> dict:
     """Drawing time (s): joint-space pen-down steps and pen-up moves at ``fraction`` of the joint
     speed limits, plus pen lifts and the base's drive (turning no faster than lets its rim,
     ``base_radius`` m out, move at ``base_speed``). Without joint solutions (``q_of`` None)
@@ -682,4 +737,8 @@ def estimate_time(sequence, positions, base_path, q_of, base_order, fraction, ba
             last_q, last_base = q[-1], b
     lifts = 2 * PEN_LIFT * len(sequence) / tip_speed
     drive = timing.base_path_time(base_path, base_speed, yaw_speed)
+    if base_lifts is not None and len(base_lifts) > 1:
+        from ..robot.lift import LIFT_SPEED
+
+        drive += float(np.abs(np.diff(base_lifts)).sum()) / LIFT_SPEED
     return {"pen_down": down, "pen_up": up + lifts, "base": drive, "total": down + up + lifts + drive}

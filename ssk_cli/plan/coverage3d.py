@@ -69,8 +69,10 @@ class Coverage3D:
         coords = RT.relative_coordinates(points, pen_axes, bases[:, :3], bases[:, 3], self.table.mount)
         return RT.lookup(self.table, self.margin, *coords)
 
-    def coverage_of(self, points, pen_axes, bases: np.ndarray, chunk: int = 2_000_000):
-        """(N, J) bool coverage and (N, J) margin of every point from every base (J, 4)."""
+    def coverage_of(self, points, normals, bases: np.ndarray, centres=None, chunk: int = 2_000_000):
+        """(N, J) bool coverage and (N, J) margin of every point (N, 3) with its surface normal
+        (N, 3) (the pen along −normal) from every base (J, 4); ``centres`` is not used."""
+        pen_axes = -np.asarray(normals, dtype=float)
         n, j = len(points), len(bases)
         ok = np.zeros((n, j), dtype=bool)
         marg = np.zeros((n, j))
@@ -82,6 +84,20 @@ class Coverage3D:
             ok[:, s:s + len(bb)] = o.reshape(len(bb), n).T
             marg[:, s:s + len(bb)] = m.reshape(len(bb), n).T
         return ok, marg
+
+
+    def targets(self, points: np.ndarray, normals: np.ndarray):
+        """The universe: points (n, 3) merged on a 3-D grid; returns (points, normals, grid m)."""
+        return dedupe_3d(np.asarray(points, dtype=float), np.asarray(normals, dtype=float))
+
+    def candidates(self, targets, normals, wall_tree, count, rng):
+        return candidates_covering(self, targets, normals, wall_tree, count, rng)
+
+    def nothing_reached(self) -> str:
+        lo, hi = self.band(np.zeros(1))
+        return (f"no collision-free base pose reaches any point of the wall with the pen perpendicular "
+                f"(the arm reaches heights {lo[0]:.2f}..{hi[0]:.2f} m on a vertical wall, from "
+                f"{self.base_radius:.2f} m away at the closest); check the wall and the reach map")
 
 
 def check_reachable(model: Coverage3D, positions: np.ndarray, normals: np.ndarray, lift) -> None:

@@ -21,6 +21,10 @@ import numpy as np
 from ..errors import GeometryError, UsageError
 
 
+#: the ILP's deterministic stop: branch-and-bound nodes (beside the time limit)
+NODE_LIMIT = 2000
+
+
 @dataclass
 class CoverResult:
     """Outcome of :func:`ilp_cover`.
@@ -88,6 +92,18 @@ def greedy_cover(matrix) -> list[int]:
         remaining -= int(uncovered[rows].sum())
         uncovered[rows] = 0.0
     return chosen
+
+
+def members_matrix(members: list, n_points: int):
+    """(n_points, K) sparse bool cover matrix from K arrays of the row indices each column covers."""
+    import scipy.sparse as sp
+
+    if not members:
+        return sp.csr_matrix((n_points, 0), dtype=np.int8)
+    cols = np.concatenate([np.full(len(m), k) for k, m in enumerate(members)])
+    rows = np.concatenate(members).astype(np.int64) if cols.size else np.zeros(0, dtype=np.int64)
+    data = np.ones(len(rows), dtype=np.int8)
+    return sp.csc_matrix((data, (rows, cols)), shape=(n_points, len(members))).tocsr()
 
 
 def is_cover(matrix, chosen) -> bool:
@@ -255,13 +271,15 @@ def lp_lower_bound(matrix, *, time_limit: float = 10.0) -> int:
 
 
 def ilp_cover(matrix, *, warm_start=None, time_limit: float = 60.0, seed: int = 0,
-              reduce: bool = True) -> CoverResult:
+              reduce: bool = True, node_limit: int = NODE_LIMIT) -> CoverResult:
     """Minimum set cover by integer programming with HiGHS.
 
     matrix : (n_points, n_candidates) bool, sparse or dense
     warm_start : a feasible cover (column indices), e.g. from :func:`greedy_cover`; HiGHS starts
         from it, so the result is never worse than it.
     time_limit : seconds; when it runs out the best cover found is returned with its gap.
+    node_limit : branch-and-bound nodes; the deterministic stop (HiGHS runs single-threaded, so
+        a run that ends on it gives the same cover on any machine for the same seed).
     reduce : apply :func:`reduce_instance` first (the optimum value is unchanged).
     """
     import highspy
@@ -297,6 +315,7 @@ def ilp_cover(matrix, *, warm_start=None, time_limit: float = 60.0, seed: int = 
     h.setOptionValue("time_limit", float(time_limit))
     h.setOptionValue("random_seed", int(seed))
     h.setOptionValue("mip_rel_gap", 0.0)
+    h.setOptionValue("mip_max_nodes", int(node_limit))
     sol = highspy.HighsSolution()
     sol.col_value = list(start)
     sol.value_valid = True

@@ -177,7 +177,7 @@ def _chain_from_text(text: str, tip: str, where: str) -> ArmChain:
         if joint.name in model.BASE_JOINTS:
             raise InputError(f"{where}: base joints must come before the arm joints")
         acc = acc @ joint.origin
-        if joint.kind == "fixed":
+        if joint.kind == "fixed" or joint.name == model.LIFT_JOINT:    # the lift: at 0 (robot.lift)
             continue
         pre.append(acc)
         acc = np.eye(4)

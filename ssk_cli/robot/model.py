@@ -38,6 +38,9 @@ ARM_JOINTS = tuple(f"iiwa_joint_{i}" for i in range(1, 8))
 TIP_LINK = "pen_tip"
 FLANGE_LINK = "iiwa_link_ee"
 BASE_LINK = "base_link"
+#: the optional prismatic lift under the arm (robot.lift); absent from the stock URDF
+LIFT_JOINT = "arm_lift"
+LIFT_VELOCITY = 0.05                  # m/s, electric column lifts travel 0.02-0.1 m/s
 
 # --- KUKA LBR iiwa 7 R800 (KUKA "LBR iiwa" brochure / specification, axis data table) -------
 _DEG = math.pi / 180.0
@@ -158,8 +161,10 @@ def arm_link_masses() -> np.ndarray:
 
 
 def urdf_text(pen_length: float | None = None, *, mount_height: float = MOUNT_HEIGHT,
-              mount_xy: tuple[float, float] = MOUNT_XY) -> str:
-    """The URDF of the iiwa 7 R800 on the holonomic base with a pen of ``pen_length`` (m)."""
+              mount_xy: tuple[float, float] = MOUNT_XY, lift: tuple[float, float] | None = None) -> str:
+    """The URDF of the iiwa 7 R800 on the holonomic base with a pen of ``pen_length`` (m);
+    ``lift`` = (ZMIN, ZMAX) m puts the arm on a prismatic joint ``arm_lift`` with that travel
+    above the stock mount (robot.lift)."""
     pen_length = tolerances.PEN_LENGTH if pen_length is None else float(pen_length)
     if not (HOLDER_LENGTH + 2 * TIP_RADIUS < pen_length <= 0.5):
         raise UsageError(f"pen length {pen_length} m is out of range: give a value in "
@@ -199,7 +204,11 @@ def urdf_text(pen_length: float | None = None, *, mount_height: float = MOUNT_HE
     out.append(_link("arm_riser", mass=RISER_MASS, com=riser_centre, inertia=_box_inertia(RISER_MASS, riser_size),
                      geometry=f'<box size="{_vec(riser_size)}"/>', origin=riser_centre, material="riser_grey"))
     out.append(_joint("riser_mount", "fixed", BASE_LINK, "arm_riser", (mount_xy[0], mount_xy[1], BASE_TOP)))
-    out.append(_joint("arm_mount", "fixed", "arm_riser", "iiwa_link_0", (0, 0, riser_h)))
+    if lift is None:
+        out.append(_joint("arm_mount", "fixed", "arm_riser", "iiwa_link_0", (0, 0, riser_h)))
+    else:
+        out.append(_joint(LIFT_JOINT, "prismatic", "arm_riser", "iiwa_link_0", (0, 0, riser_h), (0, 0, 1),
+                          lower=lift[0], upper=lift[1], effort=5000.0, velocity=LIFT_VELOCITY))
     # the arm: link_i spans from joint i's frame to joint i+1's frame along z (at q = 0)
     masses = arm_link_masses()
     for i in range(8):
