@@ -391,6 +391,26 @@ def _ik_options(reach: A.Reach) -> dict:
             "tip": reach.tip_link or "pen_tip"}
 
 
+def _check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed):
+    """:func:`plan.motion_check.check_runs` with a pybullet probe of the wall; warns about touches."""
+    from ..robot.model import JOINT_VELOCITY_LIMITS
+    from . import motion_check
+
+    probe = motion_check.WallProbe(poses.surface, urdf=ik_options.get("urdf"), pen_length=ik_options.get("pen_length"),
+                                   lift=lift)
+    try:
+        pieces, motion = motion_check.check_runs(pieces, poses, bases, q_of, solve, speed=draw_speed,
+                                                 velocity_limits=np.asarray(JOINT_VELOCITY_LIMITS, float),
+                                                 seed=seed, options=ik_options, probe=probe)
+    finally:
+        probe.close()
+    if motion.collisions:
+        first = motion.collisions[0]
+        warnings.warn(f"at {len(motion.collisions)} poses (first pose {first}) a link of the arm other than the pen "
+                      f"touches the wall; check those strokes before running the robot", SskWarning)
+    return pieces, motion
+
+
 # ----------------------------------------------------------------------------------------
 # base moves
 def _segment_clear(a: np.ndarray, b: np.ndarray, wall_tree, radius: float, step: float = 0.02) -> bool:
@@ -433,7 +453,7 @@ class SlabCoverage:
     def __init__(self, reach: A.Reach, facing_deg: float = FACING_DEG):
         self.reach, self.facing_deg = reach, facing_deg
 
-    def targets(self, points: np.ndarray, normals: np.ndarray):
+    def targets(self, points: np.ndarray, normals: np.ndarray, remember: bool = False):
         """Floor-plane targets S′ of 3-D points: merged on a 1 mm grid, doubled until at most
         MAX_UNIVERSE remain. Returns (xy (m, 2), unit normals (m, 2), grid m)."""
         grid = DEDUPE_GRID
@@ -502,7 +522,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
                candidates: int = 2000, seed: int = 0, time_limit: float = 60.0, verify_ik: bool = True,
                speed_fraction: float = 0.2, base_speed: float = 0.3, clearance: float = BASE_CLEARANCE,
                facing_deg: float = FACING_DEG, report: dict | None = None, coverage: str = "slab",
-               lift: tuple[float, float] | None = None) -> A.Plan:
+               lift: tuple[float, float] | None = None, check_motion: bool = True,
+               draw_speed: float = 0.05) -> A.Plan:
     """Plan the base poses that draw ``poses`` and split and order the drawing among them.
 
     poses : the drawing poses D′ (world, m) with their surface; reach : the arm's coverage map
@@ -516,6 +537,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     coverage : "slab" (the paper's circle C on the reach slab) or "3d" (``plan.coverage3d``: the
         reach table, each point at its own height; needs a reach map holding a table)
     lift : (ZMIN, ZMAX) m, the travel of a lift under the arm (3-D coverage only); None = none
+    check_motion : check every pen-down run as a joint-space motion at ``draw_speed`` m/s
+        (``plan.motion_check``; needs ``verify_ik``): runs that jump are split, touches warned
     """
     import time as _time
 
@@ -550,7 +573,7 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         u_n = np.vstack([surf_n[in_band], poses.normal])
     else:
         u_pts, u_n = poses.position, poses.normal
-    s_pts, s_n, grid = model.targets(u_pts, u_n)
+    s_pts, s_n, grid = model.targets(u_pts, u_n, remember=True)
     info["universe_grid"] = grid
     info["universe_points"] = int(len(u_pts))
     info["universe_unique"] = int(len(s_pts))
@@ -655,6 +678,11 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
                          f"--cone or a larger --safety")
     pieces = bridge_seams(pieces, poses, bases, drawable, verified, q_of, solve, seed,
                           ik_options if solve is not None else {})
+    motion = None
+    if solve is not None and check_motion:
+        pieces, motion = _check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed)
+        seams += motion.splits
+        info["motion"] = motion
 
     # --- drop unused bases, order bases along the wall, runs within each base ---
     used = np.unique(pieces[:, 0])
@@ -701,6 +729,7 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         lower_bound=int(result.lower_bound), seams=int(seams), pen_up_length_input=float(up_in),
         cover_size=int(info["cover_size"]), greedy_size=int(info["greedy_size"]), cover_pose=cover_pose[:, :3],
         coverage=coverage, base_lift=None if lift is None else final_bases[:, 3],
+        motion_splits=0 if motion is None else int(motion.splits),
         lift_min=0.0 if lift is None else float(lift[0]), lift_max=0.0 if lift is None else float(lift[1]),
     )
     return plan.validate()

@@ -40,6 +40,7 @@ class Coverage3D:
     margin: np.ndarray
     lift_levels: np.ndarray
     base_radius: float
+    universe: tuple | None = None
 
     @classmethod
     def build(cls, table: RT.ReachTable, base_radius: float, lift: tuple[float, float] | None = None):
@@ -72,7 +73,8 @@ class Coverage3D:
     def coverage_of(self, points, normals, bases: np.ndarray, centres=None, chunk: int = 2_000_000):
         """(N, J) bool coverage and (N, J) margin of every point (N, 3) with its surface normal
         (N, 3) (the pen along −normal) from every base (J, 4); ``centres`` is not used."""
-        pen_axes = -np.asarray(normals, dtype=float)
+        points, normals = self.representatives(np.asarray(points, dtype=float), np.asarray(normals, dtype=float))
+        pen_axes = -normals
         n, j = len(points), len(bases)
         ok = np.zeros((n, j), dtype=bool)
         marg = np.zeros((n, j))
@@ -86,9 +88,32 @@ class Coverage3D:
         return ok, marg
 
 
-    def targets(self, points: np.ndarray, normals: np.ndarray):
-        """The universe: points (n, 3) merged on a 3-D grid; returns (points, normals, grid m)."""
-        return dedupe_3d(np.asarray(points, dtype=float), np.asarray(normals, dtype=float))
+    def targets(self, points: np.ndarray, normals: np.ndarray, remember: bool = False):
+        """The universe: points (n, 3) merged on a 3-D grid; returns (points, normals, grid m).
+        ``remember``: later coverage queries of points in one of its cells answer for the cell's
+        representative, so a pose is covered exactly when its universe point is."""
+        pts, nrm, grid = dedupe_3d(np.asarray(points, dtype=float), np.asarray(normals, dtype=float))
+        if remember:
+            keys = np.round(pts / grid).astype(np.int64)
+            order = np.lexsort(keys.T[::-1])
+            self.universe = (keys[order], pts[order], nrm[order], grid)
+        return pts, nrm, grid
+
+    def representatives(self, points: np.ndarray, normals: np.ndarray):
+        """Each point (N, 3) replaced by its remembered universe point (and normal) when it has one."""
+        if self.universe is None:
+            return points, normals
+        keys, pts, nrm, grid = self.universe
+        q = np.round(points / grid).astype(np.int64)
+        # search the sorted keys row by row (lexicographic) through a structured view
+        view = np.dtype([("a", np.int64), ("b", np.int64), ("c", np.int64)])
+        kv = np.ascontiguousarray(keys).view(view).ravel()
+        qv = np.ascontiguousarray(q).view(view).ravel()
+        pos = np.clip(np.searchsorted(kv, qv), 0, len(kv) - 1)
+        hit = kv[pos] == qv
+        out_p, out_n = points.copy(), normals.copy()
+        out_p[hit], out_n[hit] = pts[pos[hit]], nrm[pos[hit]]
+        return out_p, out_n
 
     def candidates(self, targets, normals, wall_tree, count, rng):
         return candidates_covering(self, targets, normals, wall_tree, count, rng)

@@ -288,6 +288,7 @@ class RobotHandle:
     torque_limits: np.ndarray      # N m
     urdf: Path
     joint_names: tuple[str, ...] = ()
+    lift_joint: int = -1           # pybullet index of the lift joint (robot.lift); -1 = no lift
 
 
 def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_length: float | None = None,
@@ -314,6 +315,8 @@ def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_len
             continue
         if name in BASE_JOINTS:
             base[name] = j
+        elif name == LIFT_JOINT:
+            base[name] = j
         else:
             movable.append(j)
             names.append(name)
@@ -329,7 +332,7 @@ def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_len
     handle = RobotHandle(body=body, arm_joints=tuple(movable),
                          base_joints=tuple(base[n] for n in BASE_JOINTS if n in base), tip_link=tip_index,
                          lower=lower, upper=upper, velocity_limits=lim[:, 2], torque_limits=lim[:, 3],
-                         urdf=path, joint_names=tuple(names))
+                         urdf=path, joint_names=tuple(names), lift_joint=base.get(LIFT_JOINT, -1))
     set_base(handle, client_id, base_pose)
     if urdf is None and len(movable) == 7:
         set_arm(handle, client_id, REST_POSTURE)

@@ -27,7 +27,7 @@ def inputs(tmp_path_factory):
 def plan_file(inputs):
     out = inputs / "plan.h5"
     proc = run_ssk("cover", inputs / "poses.h5", "--reach", inputs / "reach.h5", "-o", out, "--no-ik",
-                   "--seed", "4")
+                   "--seed", "4", "--coverage", "slab")
     assert proc.returncode == 0, proc.stderr.decode()
     return out, proc
 
@@ -53,7 +53,8 @@ def test_ilp_to_stdout_is_a_clean_artifact(inputs):
 
 def test_a_drawing_above_the_reach_fails_with_the_reachable_heights(inputs, tmp_path):
     out = tmp_path / "p.h5"
-    proc = run_ssk("cover", inputs / "high.h5", "--reach", inputs / "reach.h5", "-o", out, "--no-ik")
+    proc = run_ssk("cover", inputs / "high.h5", "--reach", inputs / "reach.h5", "-o", out, "--no-ik",
+                   "--coverage", "slab")
     assert_one_line_error(proc, "1.700..1.900 m", "0.300..1.600 m", "--z-range")
     assert not out.exists()
 

@@ -27,7 +27,7 @@ STEPS = [
     ("place", ["place", "{in:points.h5}", "{in:uv.h5}", "-o", "{out}"], "poses.h5"),
     ("reach", ["reach", "--resolution", "0.1", "--z-range", "0.9,1.1", "--no-cache", "-o", "{out}"], "reach.h5"),
     ("cover", ["cover", "{in:poses.h5}", "--reach", "{in:reach.h5}", "--solver", "ilp", "--universe", "drawing",
-               "--seed", "0", "-o", "{out}"], "plan.h5"),
+               "--coverage", "slab", "--seed", "0", "-o", "{out}"], "plan.h5"),
     ("simulate", ["simulate", "{in:plan.h5}", "--seed", "0", "--speed", "0.08", "-o", "{out}"], "run.h5"),
 ]
 
