@@ -22,7 +22,7 @@ from ..robot import reach_table as RT
 
 #: 3-D points closer than this (m) are merged in the universe; the grid doubles until at most
 #: ``MAX_UNIVERSE`` points remain (every pose is still checked exactly afterwards)
-UNIVERSE_GRID = 0.01
+UNIVERSE_GRID = 0.02
 MAX_UNIVERSE = 20000
 #: lift positions are multiples of this step (m) inside the travel
 LIFT_STEP = 0.05
@@ -33,11 +33,13 @@ HEADING_JITTER_DEG = 30.0
 
 @dataclass
 class Coverage3D:
-    """The 3-D coverage model: the reach table, its node margins, the lift positions (L,) m
-    (``[0]`` without a lift) and the base circle's radius (m)."""
+    """The 3-D coverage model: the reach table, its node margins and their per-cell minimum
+    (``robot.reach_table.block_margin``), the lift positions (L,) m (``[0]`` without a lift),
+    the base circle's radius (m) and the remembered universe (see :meth:`targets`)."""
 
     table: RT.ReachTable
     margin: np.ndarray
+    block: np.ndarray
     lift_levels: np.ndarray
     base_radius: float
     universe: tuple | None = None
@@ -50,7 +52,9 @@ class Coverage3D:
             lo, hi = lift
             count = int(math.floor((hi - lo) / LIFT_STEP + 1e-9)) + 1
             levels = np.unique(np.r_[lo + LIFT_STEP * np.arange(count), hi])
-        return cls(table=table, margin=table.margin(), lift_levels=levels, base_radius=float(base_radius))
+        margin = table.margin()
+        return cls(table=table, margin=margin, block=RT.block_margin(margin), lift_levels=levels,
+                   base_radius=float(base_radius))
 
     def band(self, elevation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) (N,) m: heights reachable with pens of ``elevation`` (N,) rad, lift included."""
@@ -68,7 +72,7 @@ class Coverage3D:
         (x, y, yaw, lift); the margin in table grid steps."""
         bases = np.broadcast_to(np.asarray(bases, dtype=float), (len(points), 4))
         coords = RT.relative_coordinates(points, pen_axes, bases[:, :3], bases[:, 3], self.table.mount)
-        return RT.lookup(self.table, self.margin, *coords)
+        return RT.lookup(self.table, self.block, *coords)
 
     def coverage_of(self, points, normals, bases: np.ndarray, centres=None, chunk: int = 2_000_000):
         """(N, J) bool coverage and (N, J) margin of every point (N, 3) with its surface normal

@@ -176,27 +176,31 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return (a + np.pi) % (2 * np.pi) - np.pi
 
 
-def lookup(table: ReachTable, margin: np.ndarray, z, d, psi, beta, bearing) -> tuple[np.ndarray, np.ndarray]:
-    """Reachability of (N,) table coordinates: ``ok`` (N,) bool — all 16 surrounding nodes
-    reachable and the bearing within :data:`BEARING_LIMIT_DEG` — and ``margin`` (N,) grid steps
-    (the smallest node margin around the point; 0 where not ok)."""
-    coords = (z, d, psi, beta)
-    lo_idx, hi_idx, inside = [], [], np.abs(bearing) <= math.radians(BEARING_LIMIT_DEG)
-    for values, axis in zip(coords, table.axes):
-        step = axis[1] - axis[0] if len(axis) > 1 else 1.0
+def block_margin(margin: np.ndarray) -> np.ndarray:
+    """(Z-1, D-1, P-1, E-1): the smallest node margin of each grid cell's 16 corners (what a
+    point inside that cell is granted by :func:`lookup`)."""
+    out = margin
+    for axis in range(4):
+        n = out.shape[axis]
+        out = np.minimum(out.take(np.arange(n - 1), axis=axis), out.take(np.arange(1, n), axis=axis))
+    return out
+
+
+def lookup(table: ReachTable, block: np.ndarray, z, d, psi, beta, bearing) -> tuple[np.ndarray, np.ndarray]:
+    """Reachability of (N,) table coordinates: ``ok`` (N,) bool — all 16 grid nodes around the
+    point reachable (``block`` = :func:`block_margin` of the node margins) and the bearing within
+    :data:`BEARING_LIMIT_DEG` — and ``margin`` (N,) grid steps (the smallest margin of those
+    nodes; 0 where not ok)."""
+    inside = np.abs(bearing) <= math.radians(BEARING_LIMIT_DEG)
+    idx = []
+    for values, axis in zip((z, d, psi, beta), table.axes):
+        step = axis[1] - axis[0]
         f = (np.asarray(values, dtype=float) - axis[0]) / step
         inside &= (f >= -1e-9) & (f <= len(axis) - 1 + 1e-9)
-        f = np.clip(f, 0, len(axis) - 1)
-        i0 = np.floor(f + 1e-9).astype(np.int64)
-        i1 = np.minimum(np.where(f - i0 > 1e-9, i0 + 1, i0), len(axis) - 1)
-        lo_idx.append(np.minimum(i0, len(axis) - 1))
-        hi_idx.append(i1)
-    worst = np.full(len(inside), np.inf)
-    for corner in range(16):
-        idx = tuple((hi_idx[k] if corner >> k & 1 else lo_idx[k]) for k in range(4))
-        worst = np.minimum(worst, margin[idx])
-    ok = inside & (worst > 0)
-    return ok, np.where(ok, worst, 0.0)
+        idx.append(np.clip(np.floor(f + 1e-9).astype(np.int64), 0, len(axis) - 2))
+    worst = np.where(inside, block[tuple(idx)], 0.0)
+    ok = worst > 0
+    return ok, worst
 
 
 def reach_parameters(*, pen_length, tip, seed, restarts=TABLE_RESTARTS) -> dict:

@@ -165,7 +165,7 @@ def check_plan(plan: A.Plan) -> None:
 def check_reach(world, plan: A.Plan, max_per_base: int = 400) -> None:
     """IK every planned pose (at most ``max_per_base`` evenly spread per base) from its base pose;
     raise ReachError naming the base and how many poses are out of reach."""
-    from .world import reset_state, solve_ik
+    from .world import reset_state, set_lift, solve_ik
 
     pos, quat = plan.poses.position, plan.poses.quaternion
     tol_p, tol_a = 2 * T.IK_POSITION_TOLERANCE, np.radians(2 * T.IK_ANGLE_TOLERANCE_DEG)
@@ -177,6 +177,7 @@ def check_reach(world, plan: A.Plan, max_per_base: int = 400) -> None:
         if len(idx) > max_per_base:
             idx = idx[np.linspace(0, len(idx) - 1, max_per_base).round().astype(int)]
         reset_state(world, base, world.rest)
+        set_lift(world, 0.0 if plan.base_lift is None else float(plan.base_lift[j]), teleport=True)
         q = world.rest
         bad = 0
         for i in idx:
@@ -240,6 +241,10 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     deviation = 0.0 if wall is model else surface_deviation(model, wall.vertices, wall.faces)
     near = wall_near(wall, plan.poses.position, WALL_MARGIN)  # what pybullet needs (and can hold)
 
+    if urdf is None and plan.base_lift is not None:
+        from ..robot.lift import lift_urdf_path
+
+        urdf = str(lift_urdf_path((plan.lift_min, plan.lift_max), plan.reach.pen_length or None))
     world = create_world(near.vertices, near.faces, near.vertex_normals, rate=rate, gui=gui, urdf=urdf)
     started = time.perf_counter()
     try:
@@ -264,7 +269,7 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
     import pybullet as p
 
     from .impedance import CartesianImpedance, JointTorquePD, quat_to_matrix
-    from .world import PEN_CONTACT_DAMPING, PEN_CONTACT_STIFFNESS, TUCK, hold_base, reset_state
+    from .world import PEN_CONTACT_DAMPING, PEN_CONTACT_STIFFNESS, TUCK, hold_base, reset_state, set_lift
 
     c, dt = world.client, world.dt
     if controller == "position":
@@ -369,17 +374,22 @@ def _execute(world, plan, controller, force, speed, offset, standoff, progress, 
         return np.array([st[0] for st in p.getJointStates(world.body, world.arm_joints, physicsClientId=c)])
 
     moves = _base_moves(plan)
+    lift_now = [0.0]
     for j, base in enumerate(plan.base_pose):
         rows = [(r_i, r) for r_i, r in enumerate(plan.sequence) if r[0] == j]
         if not rows:
             continue
+        height = 0.0 if plan.base_lift is None else float(plan.base_lift[j])
         if j == 0 or clock["steps"] == 0:
             reset_state(world, base, TUCK)
+            set_lift(world, height, teleport=True)
             hold_base(world, base)
         else:
             q_now = current_arm()
             joint_move(q_now, TUCK, None)
             _drive_base(world, moves[j], jpd, step)
+            _drive_lift(world, lift_now[0], height, jpd, step)
+        lift_now[0] = height
         hold_base(world, base)
         last = None                                   # (far point, quaternion) after the last lift
         for r_i, row in rows:
@@ -536,6 +546,27 @@ def _drive_base(world, waypoints: np.ndarray, jpd, step):
             step()
     for _ in range(int(0.5 / dt)):
         jpd.step(q_rest, zero, zero)
+        step()
+
+
+def _drive_lift(world, start: float, end: float, jpd, step):
+    """Move the lift from ``start`` to ``end`` m (min-jerk at the lift's speed), arm held tucked."""
+    from .world import TUCK, set_lift
+
+    if world.extra.get("lift") is None or abs(end - start) < 1e-9:
+        return
+    from ..robot.model import LIFT_VELOCITY
+
+    duration = max(0.5, 1.875 * abs(end - start) / LIFT_VELOCITY)
+    n = max(1, int(round(duration / world.dt)))
+    s, _ = _min_jerk(n)
+    zero = np.zeros(7)
+    for k in range(n):
+        set_lift(world, start + s[k] * (end - start))
+        jpd.step(TUCK, zero, zero)
+        step()
+    for _ in range(int(0.5 / world.dt)):
+        jpd.step(TUCK, zero, zero)
         step()
 
 

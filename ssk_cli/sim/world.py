@@ -203,13 +203,14 @@ def create_world(wall_vertices: np.ndarray, wall_faces: np.ndarray, wall_normals
             if j != tip:
                 p.setCollisionFilterPair(body, wall, j, -1, 0, physicsClientId=client)
         index = {j: k for k, j in enumerate(movable)}
+        extra = {"lift": names["arm_lift"]} if "arm_lift" in names else {}
         return World(client=client, body=body, wall=wall, tip=tip, base_joints=base_joints,
                      arm_joints=arm_joints, movable=movable,
                      arm_dofs=np.array([index[j] for j in arm_joints]),
                      base_dofs=np.array([index[j] for j in base_joints]),
                      lower=np.asarray(lower, float), upper=np.asarray(upper, float),
                      velocity_limit=np.asarray(velocity, float), torque_limit=np.asarray(torque, float),
-                     rest=np.asarray(rest, float), dt=dt, pen_length=pen_length, urdf=str(urdf))
+                     rest=np.asarray(rest, float), dt=dt, pen_length=pen_length, urdf=str(urdf), extra=extra)
     except BaseException:
         p.disconnect(client)
         raise
@@ -223,6 +224,20 @@ def reset_state(world: World, base_pose, arm_q) -> None:
         p.resetJointState(world.body, j, float(v), 0.0, physicsClientId=world.client)
     for j, v in zip(world.arm_joints, arm_q):
         p.resetJointState(world.body, j, float(v), 0.0, physicsClientId=world.client)
+
+
+def set_lift(world: World, height: float, teleport: bool = False) -> None:
+    """Position-control (or with ``teleport`` reset) the lift under the arm at ``height`` m above
+    the stock mount; nothing when the robot has no lift (robot.lift)."""
+    import pybullet as p
+
+    lift = world.extra.get("lift")
+    if lift is None:
+        return
+    if teleport:
+        p.resetJointState(world.body, lift, float(height), 0.0, physicsClientId=world.client)
+    p.setJointMotorControl2(world.body, lift, p.POSITION_CONTROL, targetPosition=float(height), force=1.0e5,
+                            positionGain=0.3, velocityGain=1.0, physicsClientId=world.client)
 
 
 def hold_base(world: World, base_pose) -> None:
