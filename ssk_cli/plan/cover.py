@@ -274,6 +274,31 @@ def solve_cover(cands: Candidates, n_points: int, solver: str, *, time_limit: fl
     return res.chosen, res
 
 
+def drawing_bases(matrix, drawing_rows: np.ndarray, chosen, solver: str, *, time_limit: float,
+                  seed: int) -> tuple[list[int], int]:
+    """The fewest candidates that reach the drawing: a set cover, by the same solver, of the
+    universe rows the drawing poses fall in (``drawing_rows`` (N,), −1 = none) over every
+    candidate, warm-started from the universe's cover ``chosen`` (so never more of them). The
+    cover's other bases follow, in reserve for poses IK later refuses.
+
+    matrix : (rows, K) sparse bool. Returns (candidate columns, how many of them draw).
+    """
+    rows = np.unique(drawing_rows[drawing_rows >= 0])
+    chosen = [int(c) for c in chosen]
+    if rows.size == 0:
+        return chosen, len(chosen)
+    sub = setcover.as_csr(matrix)[rows]
+    warm = [c for c in chosen if sub[:, c].nnz]
+    if solver == "ilp":
+        picked = setcover.ilp_cover(sub, warm_start=warm, time_limit=min(time_limit, 10.0), seed=seed).chosen
+    else:
+        picked = setcover.greedy_cover(sub)
+        if len(picked) > len(warm) and setcover.is_cover(sub, warm):
+            picked = warm
+    picked = [int(c) for c in picked]
+    return picked + [c for c in chosen if c not in picked], len(picked)
+
+
 # ----------------------------------------------------------------------------------------
 # stroke assignment
 def _run_lengths(mask: np.ndarray) -> np.ndarray:
@@ -460,8 +485,18 @@ class SlabCoverage:
         while True:
             xy, nxy, _ = dedupe_xy(points[:, :2], _unit_xy(normals), grid)
             if len(xy) <= MAX_UNIVERSE:
-                return xy, nxy, grid
+                break
             grid *= 2
+        if remember:
+            self.universe = (np.round(xy / grid).astype(np.int64), grid)
+        return xy, nxy, grid
+
+    def rows_of(self, points: np.ndarray) -> np.ndarray:
+        """(N,) index of each point's floor-plane cell in the remembered S′, −1 where none."""
+        from .coverage3d import find_rows
+
+        keys, grid = self.universe
+        return find_rows(keys, np.round(np.asarray(points)[:, :2] / grid).astype(np.int64))
 
     def candidates(self, targets, normals, wall_tree, count, rng):
         cands, uncovered = candidates_covering(targets, normals, wall_tree, self.reach, count, rng,
@@ -593,9 +628,11 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     info["cover_size"] = len(chosen)
     info["greedy_size"] = len(setcover.greedy_cover(cands_c.matrix(coverable.size))) if solver == "ilp" else len(chosen)
     info["reduced_rows"] = result.extra.get("rows", 0)
-    bases = cands.base[chosen]
-    cover_pose = bases.copy()
-    centres = cands.centre[chosen]
+    cover_pose = cands.base[chosen]
+    columns, active = drawing_bases(cands_c.matrix(coverable.size), remap[model.rows_of(poses.position)], chosen,
+                                    solver, time_limit=time_limit, seed=seed)
+    bases = cands.base[columns]
+    centres = cands.centre[columns]
     covered_fraction = coverable.size / len(s_pts)
 
     # --- drawing poses: coverage, then stroke assignment with IK repair ---
@@ -603,6 +640,9 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         return model.coverage_of(poses.position, poses.normal, b, c)
 
     drawable, margin = coverage_of(bases, centres)
+    reserve = drawable.copy()
+    drawable[:, active:] = False
+    reserve[:, :active] = False
     added_bases = 0
     ranges = _stroke_ranges(poses.stroke)
     verified = np.zeros_like(drawable)      # IK succeeded for (pose, base)
@@ -612,6 +652,11 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     ik_options = _ik_options(reach)
     for round_ in range(MAX_REPAIR_ROUNDS + 1):
         orphans = np.flatnonzero(~drawable.any(axis=1))
+        if orphans.size and reserve[orphans].any():
+            # the cover's bases set aside for the drawing first, then new ones
+            drawable[orphans] |= reserve[orphans]
+            reserve[orphans] = False
+            orphans = np.flatnonzero(~drawable.any(axis=1))
         if orphans.size:
             if round_ == MAX_REPAIR_ROUNDS:
                 break
@@ -634,6 +679,7 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
             drawable = np.hstack([drawable, new_cov])
             margin = np.hstack([margin, new_marg])
             verified = np.hstack([verified, np.zeros_like(new_cov)])
+            reserve = np.hstack([reserve, np.zeros_like(new_cov)])
             continue
         pieces, seams = assign_strokes(ranges, drawable, margin)
         if solve is None:

@@ -98,25 +98,23 @@ class Coverage3D:
         representative, so a pose is covered exactly when its universe point is."""
         pts, nrm, grid = dedupe_3d(np.asarray(points, dtype=float), np.asarray(normals, dtype=float))
         if remember:
-            keys = np.round(pts / grid).astype(np.int64)
-            order = np.lexsort(keys.T[::-1])
-            self.universe = (keys[order], pts[order], nrm[order], grid)
+            self.universe = (np.round(pts / grid).astype(np.int64), pts, nrm, grid)
         return pts, nrm, grid
+
+    def rows_of(self, points: np.ndarray) -> np.ndarray:
+        """(N,) index of each point's cell in the remembered universe, −1 where none."""
+        keys, _, _, grid = self.universe
+        return find_rows(keys, np.round(np.asarray(points, dtype=float) / grid).astype(np.int64))
 
     def representatives(self, points: np.ndarray, normals: np.ndarray):
         """Each point (N, 3) replaced by its remembered universe point (and normal) when it has one."""
         if self.universe is None:
             return points, normals
-        keys, pts, nrm, grid = self.universe
-        q = np.round(points / grid).astype(np.int64)
-        # search the sorted keys row by row (lexicographic) through a structured view
-        view = np.dtype([("a", np.int64), ("b", np.int64), ("c", np.int64)])
-        kv = np.ascontiguousarray(keys).view(view).ravel()
-        qv = np.ascontiguousarray(q).view(view).ravel()
-        pos = np.clip(np.searchsorted(kv, qv), 0, len(kv) - 1)
-        hit = kv[pos] == qv
+        _, pts, nrm, _ = self.universe
+        rows = self.rows_of(points)
+        hit = rows >= 0
         out_p, out_n = points.copy(), normals.copy()
-        out_p[hit], out_n[hit] = pts[pos[hit]], nrm[pos[hit]]
+        out_p[hit], out_n[hit] = pts[rows[hit]], nrm[rows[hit]]
         return out_p, out_n
 
     def candidates(self, targets, normals, wall_tree, count, rng):
@@ -127,6 +125,19 @@ class Coverage3D:
         return (f"no collision-free base pose reaches any point of the wall with the pen perpendicular "
                 f"(the arm reaches heights {lo[0]:.2f}..{hi[0]:.2f} m on a vertical wall, from "
                 f"{self.base_radius:.2f} m away at the closest); check the wall and the reach map")
+
+
+def find_rows(keys: np.ndarray, queries: np.ndarray) -> np.ndarray:
+    """Row of ``keys`` (n, k) int equal to each row of ``queries`` (m, k) int; −1 where none."""
+    if len(keys) == 0:
+        return np.full(len(queries), -1, dtype=np.int64)
+    view = np.dtype([(f"c{i}", np.int64) for i in range(keys.shape[1])])
+    kv = np.ascontiguousarray(keys, dtype=np.int64).view(view).ravel()
+    qv = np.ascontiguousarray(queries, dtype=np.int64).view(view).ravel()
+    order = np.argsort(kv)
+    pos = np.clip(np.searchsorted(kv[order], qv), 0, len(kv) - 1)
+    found = kv[order][pos] == qv
+    return np.where(found, order[pos], -1)
 
 
 def check_reachable(model: Coverage3D, positions: np.ndarray, normals: np.ndarray, lift) -> None:

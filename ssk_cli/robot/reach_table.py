@@ -11,8 +11,9 @@ tip can touch a point with a given pen axis depends only on four numbers measure
 
 :func:`compute_table` samples that box on a grid and asks the IK (``robot.ik``) for an FK-verified,
 in-limits solution at every node, with the tip on the mount's +x bearing. :func:`lookup` then
-answers for any tip and pen axis in a base frame: reachable when every one of the 16 grid nodes
-around it is, with a margin (the distance, in grid steps, to the nearest unreachable node). A
+answers for any tip and pen axis in a base frame: reachable when the grid nodes around it in
+height and distance are, at its nearest pen angles, with a margin (the distance, in grid steps,
+to the nearest unreachable node). A
 lift under the arm only shifts ``z``. The plan's chosen poses are then verified by exact IK.
 """
 
@@ -177,30 +178,33 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 
 
 def block_margin(margin: np.ndarray) -> np.ndarray:
-    """(Z-1, D-1, P-1, E-1): the smallest node margin of each grid cell's 16 corners (what a
-    point inside that cell is granted by :func:`lookup`)."""
+    """(Z-1, D-1, P, E): the smallest node margin over the 4 (height, distance) corners of each
+    grid cell, per azimuth and elevation node — what :func:`lookup` grants a point in that cell."""
     out = margin
-    for axis in range(4):
+    for axis in range(2):
         n = out.shape[axis]
         out = np.minimum(out.take(np.arange(n - 1), axis=axis), out.take(np.arange(1, n), axis=axis))
     return out
 
 
 def lookup(table: ReachTable, block: np.ndarray, z, d, psi, beta, bearing) -> tuple[np.ndarray, np.ndarray]:
-    """Reachability of (N,) table coordinates: ``ok`` (N,) bool — all 16 grid nodes around the
-    point reachable (``block`` = :func:`block_margin` of the node margins) and the bearing within
-    :data:`BEARING_LIMIT_DEG` — and ``margin`` (N,) grid steps (the smallest margin of those
-    nodes; 0 where not ok)."""
+    """Reachability of (N,) table coordinates: ``ok`` (N,) bool and ``margin`` (N,) grid steps
+    (0 where not ok). A point is reachable when the 4 grid nodes around its height and distance
+    are, at the azimuth and elevation nodes nearest it (``block`` = :func:`block_margin` of the
+    node margins; reach ends sharply in height and distance, changes slowly with the pen's
+    angles), and its bearing is within :data:`BEARING_LIMIT_DEG`."""
     inside = np.abs(bearing) <= math.radians(BEARING_LIMIT_DEG)
     idx = []
-    for values, axis in zip((z, d, psi, beta), table.axes):
-        step = axis[1] - axis[0]
-        f = (np.asarray(values, dtype=float) - axis[0]) / step
-        inside &= (f >= -1e-9) & (f <= len(axis) - 1 + 1e-9)
-        idx.append(np.clip(np.floor(f + 1e-9).astype(np.int64), 0, len(axis) - 2))
+    for k, (values, axis) in enumerate(zip((z, d, psi, beta), table.axes)):
+        f = (np.asarray(values, dtype=float) - axis[0]) / (axis[1] - axis[0])
+        if k < 2:
+            inside &= (f >= -1e-9) & (f <= len(axis) - 1 + 1e-9)
+            idx.append(np.clip(np.floor(f + 1e-9).astype(np.int64), 0, len(axis) - 2))
+        else:
+            inside &= (f >= -0.5) & (f <= len(axis) - 0.5)
+            idx.append(np.clip(np.round(f).astype(np.int64), 0, len(axis) - 1))
     worst = np.where(inside, block[tuple(idx)], 0.0)
-    ok = worst > 0
-    return ok, worst
+    return worst > 0, worst
 
 
 def reach_parameters(*, pen_length, tip, seed, restarts=TABLE_RESTARTS) -> dict:

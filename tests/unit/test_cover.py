@@ -136,7 +136,7 @@ def run_ranges(plan):
 def wave_plan():
     poses = make_poses(make_wall("wave"), grid_drawing())
     report = {}
-    plan = plan_cover(poses, make_reach(), verify_ik=False, seed=3, report=report)
+    plan = plan_cover(poses, make_reach(), verify_ik=False, seed=4, report=report)
     return poses, plan, report
 
 
@@ -327,12 +327,12 @@ def test_every_pose_is_ik_reachable_from_its_base():
 
 
 def test_an_optimistic_reach_map_is_repaired_by_ik():
-    """Coverage circles reaching 1.15 m ahead of the base, past the arm: IK rejects a quarter of
+    """Coverage circles reaching 1.3 m ahead of the base, past the arm: IK rejects a good part of
     the poses on the first pass, and the plan reassigns them or adds bases until every pose is
     verified."""
     ik = _ik()
     poses = make_poses(make_wall("plane", length=2.0), grid_drawing(u0=0.2, u1=1.8, v0=0.6, v1=1.4, cols=3, rows=2))
-    reach = real_reach().replace(coverage_offset=0.7, coverage_radius=0.45)
+    reach = real_reach().replace(coverage_offset=0.7, coverage_radius=0.6)
     report = {}
     plan = plan_cover(poses, reach, seed=0, report=report)
     assert report["ik_first_pass"] < 0.9

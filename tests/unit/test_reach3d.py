@@ -49,13 +49,13 @@ def test_node_targets_and_relative_coordinates_are_inverse():
     assert np.allclose(np.cos(bearing - expect), 1.0)
 
 
-def test_block_margin_is_the_minimum_over_each_cells_corners():
+def test_block_margin_is_the_minimum_over_each_cells_height_distance_corners():
     rng = np.random.default_rng(1)
     m = rng.random((4, 3, 5, 2))
     block = RT.block_margin(m)
-    assert block.shape == (3, 2, 4, 1)
-    for idx in [(0, 0, 0, 0), (2, 1, 3, 0), (1, 0, 2, 0)]:
-        corners = [m[tuple(i + o for i, o in zip(idx, off))] for off in np.ndindex(2, 2, 2, 2)]
+    assert block.shape == (3, 2, 5, 2)
+    for idx in [(0, 0, 0, 0), (2, 1, 3, 1), (1, 0, 4, 0)]:
+        corners = [m[idx[0] + a, idx[1] + b, idx[2], idx[3]] for a in (0, 1) for b in (0, 1)]
         assert block[idx] == pytest.approx(min(corners))
 
 
