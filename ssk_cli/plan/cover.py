@@ -421,14 +421,21 @@ def _check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, dra
     from ..robot.model import JOINT_VELOCITY_LIMITS
     from . import motion_check
 
-    probe = motion_check.WallProbe(poses.surface, urdf=ik_options.get("urdf"), pen_length=ik_options.get("pen_length"),
-                                   lift=lift)
+    from ..errors import SimulationError
+
+    try:
+        probe = motion_check.WallProbe(poses.surface, urdf=ik_options.get("urdf"),
+                                       pen_length=ik_options.get("pen_length"), lift=lift, near=poses.position)
+    except SimulationError as exc:
+        warnings.warn(f"the arm's links were not checked against the wall: {exc}", SskWarning)
+        probe = None
     try:
         pieces, motion = motion_check.check_runs(pieces, poses, bases, q_of, solve, speed=draw_speed,
                                                  velocity_limits=np.asarray(JOINT_VELOCITY_LIMITS, float),
                                                  seed=seed, options=ik_options, probe=probe)
     finally:
-        probe.close()
+        if probe is not None:
+            probe.close()
     if motion.collisions:
         first = motion.collisions[0]
         warnings.warn(f"at {len(motion.collisions)} poses (first pose {first}) a link of the arm other than the pen "

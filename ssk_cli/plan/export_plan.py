@@ -120,7 +120,8 @@ def export_plan(plan, fmt: str) -> dict[str, bytes]:
     for j, pose in enumerate(plan.base_pose):
         name = f"base_{j:0{width}d}"
         table = base_trajectory(plan, j)
-        entry = {"index": j, "x": float(pose[0]), "y": float(pose[1]), "yaw": float(pose[2]),
+        lift = 0.0 if plan.base_lift is None else float(plan.base_lift[j])
+        entry = {"index": j, "x": float(pose[0]), "y": float(pose[1]), "yaw": float(pose[2]), "lift": lift,
                  "runs": int(np.sum(plan.sequence[:, 0] == j)), "points": int(np.sum(plan.point_base == j)),
                  "files": []}
         if fmt in ("csv", "dir"):
@@ -128,7 +129,7 @@ def export_plan(plan, fmt: str) -> dict[str, bytes]:
             entry["files"].append(f"{name}.csv")
         if fmt in ("json", "dir"):
             files[f"{name}.json"] = _json({
-                "base": j, "base_pose": [float(v) for v in pose], "frame": "base",
+                "base": j, "base_pose": [float(v) for v in pose], "lift": lift, "frame": "base",
                 "frame_doc": "origin on the floor under the base centre, x forward, z up; metres; quaternion xyzw",
                 "pen_doc": "1 = pen on the wall (drawing), 0 = approach/retract off the wall",
                 "columns": BASE_COLUMNS, "rows": _rows(table, 3)})
@@ -146,6 +147,10 @@ def export_plan(plan, fmt: str) -> dict[str, bytes]:
         "pen_down_length": float(plan.pen_down_length), "pen_up_length": float(plan.pen_up_length),
         "estimated_time": float(plan.estimated_time), "seams": int(plan.seams),
         "heading_doc": "a base faces yaw (radians, world); its arm draws in front of it",
+        "lift": None if plan.base_lift is None else {
+            "joint": "arm_lift", "min": float(plan.lift_min), "max": float(plan.lift_max),
+            "doc": "each base's 'lift': the arm's height above its stock mount (m), set before its runs; "
+                   "the poses stay in the base frame on the floor"},
     }
     if not all(math.isfinite(v) for v in (summary["estimated_time"],)):
         raise UsageError("the plan's estimated time is not finite; rerun ssk cover")

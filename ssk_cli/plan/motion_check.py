@@ -27,6 +27,12 @@ import numpy as np
 BRANCH_STEP = 0.35
 #: m, links closer than this to the wall count as touching
 TOUCH_DISTANCE = 0.0
+#: m, how far from the wall links are looked for (small: the query's cost grows with it). The
+#: links form a chain from the base to the pen, which is at the wall, so an arm reaching behind
+#: the wall crosses its surface; a link near the crossing is also tested for lying behind it
+PROBE_DISTANCE = 0.01
+#: m, the wall kept around the drawing for the queries (the arm's links reach no farther)
+NEAR_MARGIN = 1.0
 #: the pen's own links may touch the wall
 PEN_LINKS = ("pen_tip", "pen")
 
@@ -57,7 +63,7 @@ def joint_steps(q: np.ndarray, positions: np.ndarray, speed: float, velocity_lim
 class WallProbe:
     """A pybullet client with the robot (lifted when asked) and the wall, for touch queries."""
 
-    def __init__(self, surface, *, urdf=None, pen_length=None, lift=None):
+    def __init__(self, surface, *, urdf=None, pen_length=None, lift=None, near=None):
         from ..robot import model
         from ..sim.world import import_pybullet
 
@@ -68,15 +74,22 @@ class WallProbe:
 
             urdf, pen_length = str(lift_urdf_path(lift, pen_length)), None
         self.robot = model.load_robot(self.client, urdf=urdf, pen_length=pen_length)
+        if near is not None:             # only the wall the arm can reach from these points
+            from ..sim.run import wall_near
+
+            surface = wall_near(surface, np.asarray(near, float), NEAR_MARGIN)
         v = np.asarray(surface.vertices, float)
         shape = p.createCollisionShape(p.GEOM_MESH, vertices=v.tolist(),
                                        indices=np.asarray(surface.faces, int).ravel().tolist(),
                                        flags=p.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=self.client)
         self.wall = p.createMultiBody(0, shape, physicsClientId=self.client)
+        from scipy.spatial import cKDTree
+
+        self.tree, self.normals = cKDTree(v), np.asarray(surface.vertex_normals, float)
         names = {}
         for j in range(p.getNumJoints(self.robot.body, physicsClientId=self.client)):
             names[p.getJointInfo(self.robot.body, j, physicsClientId=self.client)[12].decode()] = j
-        self.links = [j for name, j in names.items() if name not in PEN_LINKS]
+        self.links = {-1} | {j for name, j in names.items() if name not in PEN_LINKS}
 
     def set_base(self, base) -> None:
         from ..robot import model
@@ -93,9 +106,15 @@ class WallProbe:
         for i, row in enumerate(q):
             for j, v in zip(self.robot.arm_joints, row):
                 p.resetJointState(body, j, float(v), physicsClientId=c)
-            p.performCollisionDetection(physicsClientId=c)
-            hits = p.getClosestPoints(body, self.wall, TOUCH_DISTANCE, physicsClientId=c)
-            out[i] = any(h[3] in self.links or (h[3] == -1) for h in hits)
+            hits = [h for h in p.getClosestPoints(body, self.wall, PROBE_DISTANCE, physicsClientId=c)
+                    if h[3] in self.links]
+            if not hits:
+                continue
+            on_link = np.array([h[5] for h in hits])
+            on_wall = np.array([h[6] for h in hits])
+            gap = np.array([h[8] for h in hits])
+            behind = np.einsum("ij,ij->i", on_link - on_wall, self.normals[self.tree.query(on_wall)[1]]) < 0
+            out[i] = bool(np.any((gap <= TOUCH_DISTANCE) | behind))
         return out
 
     def close(self) -> None:
