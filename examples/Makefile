@@ -5,6 +5,7 @@
 #   make -C examples table4     # Table IV: set cover on the circular, wave and curved walls
 #   make -C examples hemisphere # Fig. 13 / §VIII-D: a 7x7 grid on a perturbed hemisphere, and 5 cm model error
 #   make -C examples pipe       # stages chained with Unix pipes
+#   make -C examples mural      # a 6.4 x 2.0 m skyline on a 10 m wall with a 1 m lift: planned, rendered, part simulated
 # Every artifact lands in out/, and a PNG of it beside it.
 
 ROOT   := $(abspath ..)
@@ -15,11 +16,11 @@ ASSETS := $(ROOT)/assets
 DRAWING := $(ASSETS)/drawings/ssk_line_drawing.svg
 export SSK_CACHE ?= $(abspath $(OUT))/cache
 
-.PHONY: all fractals table2 table4 hemisphere pipe clean
+.PHONY: all fractals table2 table4 hemisphere pipe mural clean
 .SECONDARY:
 .DELETE_ON_ERROR:
 
-all: fractals table2 table4 hemisphere pipe
+all: fractals table2 table4 hemisphere pipe mural
 
 $(OUT):
 	mkdir -p $@
@@ -105,6 +106,21 @@ table4: $(foreach w,column wave curved,$(OUT)/t4-$(w).greedy.h5 $(OUT)/t4-$(w).i
 # ---- Fig. 13 and the 5 cm model error (§VIII-D) ---------------------------------------------
 hemisphere: | $(OUT)
 	$(PY) hemisphere.py $(OUT)
+
+# ---- a tall mural with the lift (3-D coverage) ---------------------------------------------
+$(OUT)/mural-wall.ply: | $(OUT)        # a 10 m wave wall, 2.6 m tall
+	$(SSK) canvas wave --width 10 --height 2.6 -o $@
+$(OUT)/skyline.svg: | $(OUT)
+	$(PY) skyline.py 6.4 2.0 $@
+$(OUT)/skyline.mural-wall.poses.h5: $(OUT)/skyline.points.h5 $(OUT)/mural-wall.uv.h5
+	$(SSK) place $^ --center 0,0.2 -o $@
+$(OUT)/mural.plan.h5: $(OUT)/skyline.mural-wall.poses.h5
+	$(SSK) cover $< --lift 0,1 --solver ilp --universe drawing --seed 0 -o $@
+$(OUT)/mural.plan-3d.png: $(OUT)/mural.plan.h5
+	$(SSK) render $< --view 3d -o $@ -q
+$(OUT)/mural.part.run.h5: $(OUT)/mural.plan.h5
+	$(PY) mural.py $< $@ 2
+mural: $(OUT)/mural.plan.png $(OUT)/mural.plan-3d.png $(OUT)/mural.part.run.png
 
 # ---- Unix pipes ---------------------------------------------------------------------------
 pipe: $(OUT)/column.uv.h5

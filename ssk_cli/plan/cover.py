@@ -238,23 +238,13 @@ def candidates_covering(targets_xy, targets_n, wall_tree, reach, count, rng, *,
 
     Returns (candidates, uncovered target indices).
     """
-    cands = sample_candidates(targets_xy, targets_n, wall_tree, reach, count, rng, facing_deg=facing_deg)
-    covered = np.zeros(len(targets_xy), dtype=bool)
-    for m in cands.members:
-        covered[m] = True
-    for _ in range(max_rounds):
-        missing = np.flatnonzero(~covered)
-        if missing.size == 0:
-            break
-        extra = sample_candidates(targets_xy, targets_n, wall_tree, reach,
-                                  max(count // 4, 8 * missing.size, 64), rng, seeds=missing,
-                                  facing_deg=facing_deg)
-        if extra.members:
-            cands = Candidates(np.vstack([cands.centre, extra.centre]), np.vstack([cands.base, extra.base]),
-                               cands.members + extra.members)
-            for m in extra.members:
-                covered[m] = True
-    return cands, np.flatnonzero(~covered)
+    def sample(k, seeds):
+        return sample_candidates(targets_xy, targets_n, wall_tree, reach, k, rng, seeds=seeds, facing_deg=facing_deg)
+
+    def merge(a, b):
+        return Candidates(np.vstack([a.centre, b.centre]), np.vstack([a.base, b.base]), a.members + b.members)
+
+    return setcover.sample_until_covered(sample, merge, len(targets_xy), count, max_rounds=max_rounds)
 
 
 def solve_cover(cands: Candidates, n_points: int, solver: str, *, time_limit: float, seed: int):

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..errors import ReachError
 from ..robot import reach_table as RT
+from . import setcover
 
 #: 3-D points closer than this (m) are merged in the universe; the grid doubles until at most
 #: ``MAX_UNIVERSE`` points remain (every pose is still checked exactly afterwards)
@@ -290,17 +291,8 @@ def candidates_covering(model: Coverage3D, points, normals, wall_tree, count: in
                         max_rounds: int = 12) -> tuple[Candidates3D, np.ndarray]:
     """``count`` candidates, then more around the still-uncovered points until every point is
     covered or ``max_rounds`` rounds pass. Returns (candidates, uncovered point indices)."""
-    cands = sample_candidates(model, points, normals, wall_tree, count, rng)
-    covered = np.zeros(len(points), dtype=bool)
-    for m in cands.members:
-        covered[m] = True
-    for _ in range(max_rounds):
-        missing = np.flatnonzero(~covered)
-        if missing.size == 0:
-            break
-        extra = sample_candidates(model, points, normals, wall_tree, min(max(count // 4, 8 * missing.size, 64), 4 * count), rng,
-                                  seeds=missing)
-        cands = cands.extend(extra)
-        for m in extra.members:
-            covered[m] = True
-    return cands, np.flatnonzero(~covered)
+    def sample(k, seeds):
+        return sample_candidates(model, points, normals, wall_tree, k, rng, seeds=seeds)
+
+    return setcover.sample_until_covered(sample, Candidates3D.extend, len(points), count, max_rounds=max_rounds,
+                                         cap=4 * count)

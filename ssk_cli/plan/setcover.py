@@ -106,6 +106,30 @@ def members_matrix(members: list, n_points: int):
     return sp.csc_matrix((data, (rows, cols)), shape=(n_points, len(members))).tocsr()
 
 
+def sample_until_covered(sample, merge, n_points: int, count: int, *, max_rounds: int = 12,
+                         cap: int | None = None):
+    """Algorithm 1 line 2 for any candidate sampler: ``sample(k, seeds)`` (seeds = indices of the
+    points to sample around, None = all) returns candidates with ``members`` (index arrays);
+    ``merge(a, b)`` joins two such sets. Samples ``count``, then more around the still-uncovered
+    points (max(count // 4, 8 × uncovered, 64), at most ``cap``) until every point is covered or
+    ``max_rounds`` rounds pass. Returns (candidates, uncovered point indices)."""
+    cands = sample(count, None)
+    covered = np.zeros(n_points, dtype=bool)
+    for m in cands.members:
+        covered[m] = True
+    for _ in range(max_rounds):
+        missing = np.flatnonzero(~covered)
+        if missing.size == 0:
+            break
+        k = max(count // 4, 8 * missing.size, 64)
+        extra = sample(k if cap is None else min(k, cap), missing)
+        if extra.members:
+            cands = merge(cands, extra)
+            for m in extra.members:
+                covered[m] = True
+    return cands, np.flatnonzero(~covered)
+
+
 def is_cover(matrix, chosen) -> bool:
     """True when the columns ``chosen`` cover every row of ``matrix``."""
     csr = as_csr(matrix)

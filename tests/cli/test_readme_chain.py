@@ -40,7 +40,7 @@ def test_the_readme_table_runs_in_order(tmp_path):
         assert proc.returncode == 0, f"ssk {' '.join(args)}: {proc.stderr.decode()}"
     plan = A.load(tmp_path / "plan.h5", A.Plan)
     z = plan.poses.position[:, 2]
-    assert z.max() - z.min() > 1.2                       # taller than any single slab the arm reaches
+    assert z.max() > 1.85 and z.max() - z.min() > 0.9    # above the stock arm's reach (0.40..1.80 m)
     assert plan.coverage == "3d" and np.all(plan.point_base >= 0) and plan.reachable_fraction == 1.0
     assert plan.base_lift is not None and np.ptp(plan.base_lift) > 0     # the lift moves between base poses
     assert (tmp_path / "plan.png").is_file()
