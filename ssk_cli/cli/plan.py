@@ -5,8 +5,10 @@ from __future__ import annotations
 import time
 from typing import Optional
 
+import numpy as np
 import typer
 
+from .. import tolerances
 from .common import (DEBUG, QUIET, SEED, app, echo_err, finish, output_option, params, parse_floats,
                      progress_enabled, read_artifact)
 
@@ -62,8 +64,9 @@ def cover(
     universe: str = typer.Option("surface", "--universe", metavar="surface|drawing",
                                  help="points to cover: the whole wall inside the reach slab (paper) or "
                                       "only the drawing poses; default surface"),
-    candidates: int = typer.Option(2000, "--candidates", min=1, metavar="N",
-                                   help="random candidate circles sampled before topping up; default 2000"),
+    candidates: int = typer.Option(2000, "--candidates", min=1, max=tolerances.MAX_CANDIDATES, metavar="N",
+                                   help="random candidate circles sampled before topping up; default 2000, "
+                                        f"at most {tolerances.MAX_CANDIDATES}"),
     seed: int = SEED,
     time_limit: float = typer.Option(60.0, "--time-limit", min=0.1, metavar="S",
                                      help="ILP time limit in seconds; default 60"),
@@ -77,6 +80,10 @@ def cover(
     clearance: float = typer.Option(0.25, "--clearance", min=0.0, max=5.0, metavar="M",
                                     help="how far the base backs off from the wall before driving, m; "
                                          "default 0.25"),
+    pen_change_time: float = typer.Option(60.0, "--pen-change-time", min=0.0, metavar="S",
+                                          help="seconds an operator needs to change the pen, priced against "
+                                               "base moves when choosing one visit per base (all its colours) "
+                                               "or one pass per colour; default 60"),
     coverage: str = typer.Option("3d", "--coverage", metavar="3d|slab",
                                  help="coverage model: 3d (each wall point tested at its own height and distance "
                                       "against the arm's reach table) or slab (the paper's circle C on one height "
@@ -115,25 +122,30 @@ def cover(
     if len(poses_art.position) == 0:
         raise UsageError("the poses artifact holds no poses: nothing to plan; place a drawing first")
     reach_art = _reach_for(poses_art, reach, coverage, inputs, quiet)
-    report: dict = {}
-    plan = plan_cover(poses_art, reach_art, solver=solver, universe=universe, candidates=candidates, seed=seed,
-                      time_limit=time_limit, verify_ik=not no_ik, speed_fraction=speed_fraction,
-                      base_speed=base_speed, clearance=clearance, report=report, coverage=coverage,
-                      lift=lift_range)
+    plan, report = plan_cover(poses_art, reach_art, solver=solver, universe=universe, candidates=candidates,
+                              seed=seed, time_limit=time_limit, verify_ik=not no_ik, speed_fraction=speed_fraction,
+                              base_speed=base_speed, clearance=clearance, pen_change_time=pen_change_time,
+                              coverage=coverage, lift=lift_range)
     if solver == "ilp":
-        proof = "optimal" if report.get("optimal") else f"gap {plan.optimality_gap:.0%}, bound {plan.lower_bound}"
-        cover_text = f"ilp cover {report.get('cover_size')} ({proof}; greedy {report.get('greedy_size')})"
+        proof = "optimal" if report.optimal else f"gap {plan.optimality_gap:.0%}, bound {plan.lower_bound}"
+        cover_text = f"ilp cover {report.cover_size} ({proof}; greedy {report.greedy_size})"
     else:
-        cover_text = f"greedy cover {report.get('cover_size')} (bound {plan.lower_bound})"
+        cover_text = f"greedy cover {report.cover_size} (bound {plan.lower_bound})"
     reach_text = "IK not checked" if no_ik else f"reachable {plan.reachable_fraction:.0%}"
     j = len(plan.base_pose)
+    distinct = len(np.unique(np.round(plan.base_pose, 9), axis=0))
+    visits = f" ({j} visits, {plan.color_mode})" if distinct != j else ""
+    n_colours = len(np.unique(plan.runs_layer()))
+    colours = (f", {n_colours} colours, {plan.pen_changes} pen change{'s' * (plan.pen_changes != 1)}"
+               if n_colours > 1 else "")
     lift_text = "" if plan.base_lift is None else \
         f" (lift {plan.base_lift.min():.2f}..{plan.base_lift.max():.2f} m)"
-    summary = (f"{j} base pose{'s' * (j != 1)}{lift_text}, {coverage}, {cover_text}, covered {plan.covered_fraction:.0%}, "
+    summary = (f"{distinct} base pose{'s' * (distinct != 1)}{visits}{lift_text}, {coverage}, {cover_text}, covered {plan.covered_fraction:.0%}, "
                f"{reach_text}, {plan.seams} seam{'s' * (plan.seams != 1)}, pen-up {plan.pen_up_length_input:.2f} -> "
-               f"{plan.pen_up_length:.2f} m, about {plan.estimated_time / 60:.1f} min")
+               f"{plan.pen_up_length:.2f} m{colours}, about {plan.estimated_time / 60:.1f} min")
     finish(plan, output, summary, inputs=inputs,
            parameters=params(solver=solver, universe=universe, candidates=candidates, time_limit=time_limit,
                              verify_ik=not no_ik, speed_fraction=speed_fraction, base_speed=base_speed,
-                             clearance=clearance, reach=reach, coverage=coverage, lift=lift),
+                             clearance=clearance, reach=reach, pen_change_time=pen_change_time,
+                             coverage=coverage, lift=lift),
            seed=seed, quiet=quiet, started=started)

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -44,6 +44,8 @@ FACING_DEG = 60.0
 BASE_CLEARANCE = 0.25
 #: pen lift (m) along the normal between runs (export and timing)
 PEN_LIFT = 0.02
+#: seconds an operator needs to change the pen (``ssk cover --pen-change-time``)
+PEN_CHANGE_TIME = 60.0
 #: rounds of "reassign, else add bases" after IK failures
 MAX_REPAIR_ROUNDS = 4
 
@@ -388,22 +390,16 @@ def _stroke_ranges(stroke: np.ndarray) -> np.ndarray:
 # ----------------------------------------------------------------------------------------
 # IK
 def _ik_solver():
-    """IK of the pen from a base pose (x, y, yaw[, lift]): ``solve(base, positions, axes, **options)``."""
-    try:
-        from ..robot import lift
-    except ImportError as exc:
-        raise UsageError(
-            f"verifying reachability needs the IK module ssk_cli.robot.ik ({exc}); "
-            f"pass --no-ik to plan without the check") from None
+    """IK of the pen from a base pose (x, y, yaw[, lift]) (``robot.ik`` through ``robot.lift``)."""
+    from ..robot import lift
+
     return lift.solve_lifted
 
 
 def _ik_options(reach: A.Reach) -> dict:
-    """The robot the reach map was made for: URDF path (None = default robot), pen length, tip."""
-    robot = reach.robot or ""
-    return {"urdf": robot if robot.endswith(".urdf") else None,
-            "pen_length": reach.pen_length if reach.pen_length > 0 else None,
-            "tip": reach.tip_link or "pen_tip"}
+    from ..robot import ik
+
+    return ik.robot_of_reach(reach)
 
 
 def _check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed):
@@ -550,33 +546,110 @@ def _coverage_model(poses: A.Poses, reach: A.Reach, coverage: str, lift, facing_
 
 
 # ----------------------------------------------------------------------------------------
-def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", universe: str = "surface",
-               candidates: int = 2000, seed: int = 0, time_limit: float = 60.0, verify_ik: bool = True,
-               speed_fraction: float = 0.2, base_speed: float = 0.3, clearance: float = BASE_CLEARANCE,
-               facing_deg: float = FACING_DEG, report: dict | None = None, coverage: str = "slab",
-               lift: tuple[float, float] | None = None, check_motion: bool = True,
-               draw_speed: float = 0.05) -> A.Plan:
-    """Plan the base poses that draw ``poses`` and split and order the drawing among them.
+# the planner, phase by phase: universe -> cover -> assign and verify -> order -> time
+@dataclass
+class CoverReport:
+    """Diagnostics of one :func:`plan_cover` run (counts, first-pass IK fraction, timings).
 
-    poses : the drawing poses D′ (world, m) with their surface; reach : the arm's coverage map
-    solver : "greedy" (Algorithm 1) or "ilp" (exact set cover, HiGHS, ``time_limit`` s)
-    universe : "surface" (S′ = the whole wall inside the slab, paper) or "drawing" (the poses)
-    candidates : number of random candidate circles before topping up; seed : their RNG seed
-    verify_ik : check every pose by IK from its base (pen along −normal)
-    speed_fraction : share of the joint speed limits for the time estimate; base_speed : m/s
-    clearance : m, how far the base backs off from the wall before driving
-    report : if a dict, filled with diagnostics (counts, first-pass IK fraction, timings)
-    coverage : "slab" (the paper's circle C on the reach slab) or "3d" (``plan.coverage3d``: the
-        reach table, each point at its own height; needs a reach map holding a table)
-    lift : (ZMIN, ZMAX) m, the travel of a lift under the arm (3-D coverage only); None = none
-    check_motion : check every pen-down run as a joint-space motion at ``draw_speed`` m/s
-        (``plan.motion_check``; needs ``verify_ik``): runs that jump are split, touches warned
-    """
-    import time as _time
+    Also readable as a mapping (``report["cover_size"]``, ``report.get("optimal")``)."""
 
-    from scipy.spatial import cKDTree
+    universe_grid: float = DEDUPE_GRID          # m, S′ dedupe grid actually used
+    universe_points: int = 0                    # S′ points before dedupe
+    universe_unique: int = 0                    # ... after
+    uncoverable_universe: int = 0               # S′ points no candidate covers
+    candidates: int = 0
+    cover_size: int = 0
+    greedy_size: int = 0
+    reduced_rows: int = 0
+    cover_time: float = 0.0                     # s, in the set-cover solver
+    status: str = ""
+    optimal: bool = False
+    base_poses: int = 0
+    added_bases: int = 0
+    seams: int = 0
+    ik_first_pass: float | None = None          # share of poses IK accepted in the first round
+    timing: dict = field(default_factory=dict)  # s by part ("pen_down", "pen_up", "base", "total")
+    motion: object = None                       # plan.motion_check.MotionReport (None: not checked)
+    time: float = 0.0                           # s, whole planner
 
-    t0 = _time.perf_counter()
+    def __getitem__(self, key: str):
+        return getattr(self, key)
+
+    def get(self, key: str, default=None):
+        return getattr(self, key, default)
+
+
+@dataclass
+class Universe:
+    """The wall in the floor plane and the universe S′ to cover.
+
+    wall_xy (W, 2) m and its KD-tree (for base collisions); pose_nxy (N, 2) unit floor-plane
+    normals of the poses; points (U, 2) m and normals (U, 2) of S′ after deduplication (the 3-D
+    model: (U, 3) points and normals); the coverage model (:class:`SlabCoverage` or
+    ``coverage3d.Coverage3D``)."""
+
+    wall_xy: np.ndarray
+    wall_tree: object
+    pose_nxy: np.ndarray
+    points: np.ndarray
+    normals: np.ndarray
+    model: object = None
+
+
+@dataclass
+class Cover:
+    """The set cover of S′ and the drawing's bases: bases (J, 4) (x, y, yaw, lift) — the fewest
+    candidates reaching the drawing first (``active`` of them), then the cover's others, in
+    reserve —, their centres (J, 2), the cover's own bases ``cover_pose`` (C, 4), the share of S′
+    covered and the solver's result."""
+
+    bases: np.ndarray
+    centres: np.ndarray
+    covered_fraction: float
+    result: object
+    active: int = 0
+    cover_pose: np.ndarray = None
+
+
+@dataclass
+class Assignment:
+    """Bases (J, 3) and centres (J, 2) after repair, the stroke pieces (P, 3) = (base, first,
+    last), seams, each pose's base (N,), the IK joints q_of[(base, pose)] (7,), and the share of
+    poses IK-verified from their base (0 when IK was not run)."""
+
+    bases: np.ndarray
+    centres: np.ndarray
+    pieces: np.ndarray
+    seams: int
+    point_base: np.ndarray
+    q_of: dict
+    reachable_fraction: float
+    added_bases: int = 0
+    ik_first_pass: float | None = None
+
+
+@dataclass
+class Ordering:
+    """Base visits in execution order (J', 3), their indices into the assignment's bases (J',;
+    a base repeats when visited once per colour), the sequence (R, 4), each pose's visit (N,),
+    pen-up travel before/after ordering (m), each run's layer (R,), the pen changes, the
+    colour mode chosen and the cost (s) of each mode tried."""
+
+    bases: np.ndarray
+    base_order: np.ndarray
+    sequence: np.ndarray
+    point_base: np.ndarray
+    pen_up_input: float
+    pen_up: float
+    run_layer: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    pen_changes: int = 0
+    color_mode: str = "base-major"
+    color_costs: dict = field(default_factory=dict)
+
+
+def check_cover_options(poses: A.Poses, reach: A.Reach, *, solver: str, universe: str, candidates: int,
+                        speed_fraction: float, base_speed: float) -> None:
+    """Raise UsageError / ReachError / EmptyInputError for options or inputs the planner cannot use."""
     if solver not in ("greedy", "ilp"):
         raise UsageError(f"--solver must be 'greedy' or 'ilp', got '{solver}'")
     if universe not in ("surface", "drawing"):
@@ -587,209 +660,322 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
         raise UsageError(f"--speed-fraction must lie in (0, 1], got {speed_fraction}")
     if base_speed <= 0:
         raise UsageError(f"--base-speed must be positive, got {base_speed} m/s")
-    n = len(poses.position)
-    if n == 0:
+    if len(poses.position) == 0:
         raise EmptyInputError("the poses artifact holds no poses: nothing to plan; place a drawing first")
-    model = _coverage_model(poses, reach, coverage, lift, facing_deg)
-    rng = np.random.default_rng(seed)
-    info = report if report is not None else {}
 
-    # --- the wall in the floor plane (for collisions) and the universe S′ ---
+
+def build_universe(poses: A.Poses, reach: A.Reach, universe: str, report: CoverReport, model) -> Universe:
+    """Phase 1: the wall's floor-plane samples and S′ ("surface": the wall inside the reach slab
+    and the poses; "drawing": the poses), merged by the coverage ``model`` (its ``targets``: the
+    slab model's floor-plane grid, or the 3-D model's grid in space)."""
+    from scipy.spatial import cKDTree
+
     surf_pts, surf_n = surface_samples(poses.surface)
     wall_xy, _, _ = dedupe_xy(np.vstack([surf_pts[:, :2], poses.position[:, :2]]))
-    wall_tree = cKDTree(wall_xy)
     if universe == "surface":
         z = surf_pts[:, 2]
         in_band = (z >= reach.z_min) & (z <= reach.z_max)
-        u_pts = np.vstack([surf_pts[in_band], poses.position])
-        u_n = np.vstack([surf_n[in_band], poses.normal])
+        u_pts, u_n = np.vstack([surf_pts[in_band], poses.position]), np.vstack([surf_n[in_band], poses.normal])
     else:
         u_pts, u_n = poses.position, poses.normal
     s_pts, s_n, grid = model.targets(u_pts, u_n, remember=True)
-    info["universe_grid"] = grid
-    info["universe_points"] = int(len(u_pts))
-    info["universe_unique"] = int(len(s_pts))
+    report.universe_grid, report.universe_points, report.universe_unique = grid, int(len(u_pts)), int(len(s_pts))
+    return Universe(wall_xy=wall_xy, wall_tree=cKDTree(wall_xy), pose_nxy=_unit_xy(poses.normal), points=s_pts,
+                    normals=s_n, model=model)
 
-    # --- candidates and the set cover ---
-    cands, uncovered = model.candidates(s_pts, s_n, wall_tree, candidates, rng)
-    coverable = np.setdiff1d(np.arange(len(s_pts)), uncovered)
+
+def choose_cover(universe: Universe, poses: A.Poses, *, solver: str, candidates: int, rng, time_limit: float,
+                 seed: int, report: CoverReport) -> Cover:
+    """Phase 2: the model's candidates over S′, the set cover ("greedy" or "ilp"), then the
+    fewest candidates that reach the drawing (:func:`drawing_bases`)."""
+    import time as _time
+
+    model = universe.model
+    cands, uncovered = model.candidates(universe.points, universe.normals, universe.wall_tree, candidates, rng)
+    n_u = len(universe.points)
+    coverable = np.setdiff1d(np.arange(n_u), uncovered)
     if coverable.size == 0:
         raise ReachError(model.nothing_reached())
-    remap = -np.ones(len(s_pts), dtype=np.int64)
+    remap = -np.ones(n_u, dtype=np.int64)
     remap[coverable] = np.arange(coverable.size)
     cands_c = Candidates(cands.centre, cands.base, [remap[m] for m in cands.members])
     t_cover = _time.perf_counter()
     chosen, result = solve_cover(cands_c, coverable.size, solver, time_limit=time_limit, seed=seed)
-    info["cover_time"] = _time.perf_counter() - t_cover
-    info["candidates"] = len(cands.members)
-    info["cover_size"] = len(chosen)
-    info["greedy_size"] = len(setcover.greedy_cover(cands_c.matrix(coverable.size))) if solver == "ilp" else len(chosen)
-    info["reduced_rows"] = result.extra.get("rows", 0)
-    cover_pose = cands.base[chosen]
+    report.cover_time = _time.perf_counter() - t_cover
+    report.candidates = len(cands.members)
+    report.cover_size = len(chosen)
+    report.greedy_size = len(setcover.greedy_cover(cands_c.matrix(coverable.size))) if solver == "ilp" \
+        else len(chosen)
+    report.reduced_rows = result.extra.get("rows", 0)
+    report.uncoverable_universe = int(uncovered.size)
+    report.status, report.optimal = result.status, result.optimal
     columns, active = drawing_bases(cands_c.matrix(coverable.size), remap[model.rows_of(poses.position)], chosen,
                                     solver, time_limit=time_limit, seed=seed)
-    bases = cands.base[columns]
-    centres = cands.centre[columns]
-    covered_fraction = coverable.size / len(s_pts)
+    return Cover(bases=cands.base[columns], centres=cands.centre[columns], covered_fraction=coverable.size / n_u,
+                 result=result, active=active, cover_pose=cands.base[chosen])
 
-    # --- drawing poses: coverage, then stroke assignment with IK repair ---
-    def coverage_of(b, c):
-        return model.coverage_of(poses.position, poses.normal, b, c)
 
-    drawable, margin = coverage_of(bases, centres)
+def bases_for_orphans(poses: A.Poses, orphans: np.ndarray, universe: Universe, *, candidates: int,
+                      rng) -> tuple[np.ndarray, np.ndarray]:
+    """New bases (K, 4) and centres (K, 2) covering poses no base draws: the model's candidates
+    again on those poses only (K = 0 when no candidate reaches any of them)."""
+    model = universe.model
+    o_pts, o_n, _ = model.targets(poses.position[orphans], poses.normal[orphans])
+    extra, missing = model.candidates(o_pts, o_n, universe.wall_tree, max(candidates // 4, 64), rng)
+    ok_pts = np.setdiff1d(np.arange(len(o_pts)), missing)
+    if ok_pts.size == 0:
+        return np.zeros((0, 4)), np.zeros((0, 2))
+    rm = -np.ones(len(o_pts), dtype=np.int64)
+    rm[ok_pts] = np.arange(ok_pts.size)
+    sub = Candidates(extra.centre, extra.base, [rm[m][rm[m] >= 0] for m in extra.members])
+    keep = [k for k, m in enumerate(sub.members) if m.size]
+    sub = Candidates(sub.centre[keep], sub.base[keep], [sub.members[k] for k in keep])
+    pick = setcover.greedy_cover(sub.matrix(ok_pts.size))
+    return sub.base[pick], sub.centre[pick]
+
+
+def verify_by_ik(poses: A.Poses, bases: np.ndarray, point_base: np.ndarray, todo: np.ndarray, solve,
+                 ik_options: dict, seed: int) -> tuple[np.ndarray, dict]:
+    """IK-check poses ``todo`` (T,) from their bases ``point_base`` (N,), pen along −normal, by
+    ``solve`` (:func:`ssk_cli.robot.ik.solve_pen_poses`, the one reachability judge). Returns
+    (ok (T,) bool, joints {(base, pose): q (7,)} of the poses accepted)."""
+    ok_all = np.zeros(len(todo), dtype=bool)
+    q_of = {}
+    for b in np.unique(point_base[todo]):
+        sel = np.flatnonzero(point_base[todo] == b)
+        idx = todo[sel]
+        res = solve(bases[b], poses.position[idx], -poses.normal[idx], seed=seed, **ik_options)
+        ok = np.asarray(res.ok, dtype=bool)
+        ok_all[sel] = ok
+        for i, qq in zip(idx[ok], np.asarray(res.q)[ok]):
+            q_of[(int(b), int(i))] = qq
+    return ok_all, q_of
+
+
+def _point_base(pieces: np.ndarray, n: int) -> np.ndarray:
+    point_base = np.full(n, -1, dtype=np.int64)
+    for b, f, l in pieces:
+        point_base[f:l + 1] = b
+    return point_base
+
+
+def assign_and_verify(poses: A.Poses, universe: Universe, cover: Cover, *, candidates: int, rng,
+                      seed: int, solve, ik_options: dict) -> Assignment:
+    """Phase 3: split the strokes among the bases; with ``solve`` (an IK, or None) verify every
+    pose from its base, drop the failures from that base and reassign, adding bases (Algorithm
+    1 on the orphans) for poses no base draws, for at most MAX_REPAIR_ROUNDS rounds; then join
+    seams where a neighbouring base can draw one more pose. The cover's bases beyond
+    ``cover.active`` are kept in reserve: poses IK refuses go to them before new bases are added."""
+    n = len(poses.position)
+    bases, centres = cover.bases, cover.centres
+    model = universe.model
+    drawable, margin = model.coverage_of(poses.position, poses.normal, bases, centres)
     reserve = drawable.copy()
-    drawable[:, active:] = False
-    reserve[:, :active] = False
-    added_bases = 0
-    ranges = _stroke_ranges(poses.stroke)
+    drawable[:, cover.active:] = False
+    reserve[:, :cover.active] = False
     verified = np.zeros_like(drawable)      # IK succeeded for (pose, base)
-    q_of = {}                               # (base, pose) -> (7,) joints
-    first_pass = None
-    solve = _ik_solver() if verify_ik else None
-    ik_options = _ik_options(reach)
+    ranges = _stroke_ranges(poses.stroke)
+    q_of, first_pass, added = {}, None, 0
     for round_ in range(MAX_REPAIR_ROUNDS + 1):
         orphans = np.flatnonzero(~drawable.any(axis=1))
         if orphans.size and reserve[orphans].any():
-            # the cover's bases set aside for the drawing first, then new ones
             drawable[orphans] |= reserve[orphans]
             reserve[orphans] = False
             orphans = np.flatnonzero(~drawable.any(axis=1))
         if orphans.size:
             if round_ == MAX_REPAIR_ROUNDS:
                 break
-            # add bases: the candidates again on the orphaned poses only
-            o_pts, o_n, _ = model.targets(poses.position[orphans], poses.normal[orphans])
-            extra, missing = model.candidates(o_pts, o_n, wall_tree, max(candidates // 4, 64), rng)
-            ok_pts = np.setdiff1d(np.arange(len(o_pts)), missing)
-            if ok_pts.size == 0:
+            new_b, new_c = bases_for_orphans(poses, orphans, universe, candidates=candidates, rng=rng)
+            if not len(new_b):
                 break
-            rm = -np.ones(len(o_pts), dtype=np.int64)
-            rm[ok_pts] = np.arange(ok_pts.size)
-            sub = Candidates(extra.centre, extra.base, [rm[m][rm[m] >= 0] for m in extra.members])
-            keep = [k for k, m in enumerate(sub.members) if m.size]
-            sub = Candidates(sub.centre[keep], sub.base[keep], [sub.members[k] for k in keep])
-            pick = setcover.greedy_cover(sub.matrix(ok_pts.size))
-            bases = np.vstack([bases, sub.base[pick]])
-            centres = np.vstack([centres, sub.centre[pick]])
-            added_bases += len(pick)
-            new_cov, new_marg = coverage_of(sub.base[pick], sub.centre[pick])
-            drawable = np.hstack([drawable, new_cov])
-            margin = np.hstack([margin, new_marg])
+            bases, centres, added = np.vstack([bases, new_b]), np.vstack([centres, new_c]), added + len(new_b)
+            new_cov, new_marg = model.coverage_of(poses.position, poses.normal, new_b, new_c)
+            drawable, margin = np.hstack([drawable, new_cov]), np.hstack([margin, new_marg])
             verified = np.hstack([verified, np.zeros_like(new_cov)])
             reserve = np.hstack([reserve, np.zeros_like(new_cov)])
             continue
-        pieces, seams = assign_strokes(ranges, drawable, margin)
         if solve is None:
             break
-        point_base = np.full(n, -1, dtype=np.int64)
-        for b, f, l in pieces:
-            point_base[f:l + 1] = b
+        pieces, _ = assign_strokes(ranges, drawable, margin)
+        point_base = _point_base(pieces, n)
         todo = np.flatnonzero(~verified[np.arange(n), point_base])
         if todo.size == 0:
             break
-        failed = 0
-        for b in np.unique(point_base[todo]):
-            idx = todo[point_base[todo] == b]
-            res = solve(bases[b], poses.position[idx], -poses.normal[idx], seed=seed, **ik_options)
-            ok = np.asarray(res.ok, dtype=bool)
-            verified[idx[ok], b] = True
-            drawable[idx[~ok], b] = False
-            failed += int((~ok).sum())
-            for i, qq in zip(idx[ok], np.asarray(res.q)[ok]):
-                q_of[(int(b), int(i))] = qq
+        ok, found = verify_by_ik(poses, bases, point_base, todo, solve, ik_options, seed)
+        verified[todo[ok], point_base[todo[ok]]] = True
+        drawable[todo[~ok], point_base[todo[~ok]]] = False
+        q_of.update(found)
         if first_pass is None:
-            first_pass = 1.0 - failed / n
-        if failed == 0:
+            first_pass = 1.0 - int((~ok).sum()) / n
+        if ok.all():
             break
-    orphans = np.flatnonzero(~drawable.any(axis=1))
-    if orphans.size:
-        where = poses.position[orphans]
-        raise ReachError(
-            f"{orphans.size} of {n} poses cannot be drawn from any collision-free base pose "
-            f"(first at pose {orphans[0]}, x={where[0, 0]:.3f} y={where[0, 1]:.3f} z={where[0, 2]:.3f} m; "
-            f"heights {where[:, 2].min():.2f}..{where[:, 2].max():.2f} m); the arm cannot reach them with "
-            f"the pen perpendicular to the wall: move the drawing or use a robot with more reach")
+    _refuse_orphans(poses, drawable)
     pieces, seams = assign_strokes(ranges, drawable, margin)
-    point_base = np.full(n, -1, dtype=np.int64)
-    for b, f, l in pieces:
-        point_base[f:l + 1] = b
-    reach_fraction = float(np.mean(verified[np.arange(n), point_base])) if solve is not None else 0.0
-    if solve is not None and not np.all(verified[np.arange(n), point_base]):
-        bad = np.flatnonzero(~verified[np.arange(n), point_base])
+    point_base = _point_base(pieces, n)
+    mine = verified[np.arange(n), point_base]
+    if solve is not None and not np.all(mine):
+        bad = np.flatnonzero(~mine)
         raise ReachError(f"{bad.size} of {n} poses failed IK from every base that covers them (first at pose "
                          f"{bad[0]}); the reach map is optimistic for this wall: recompute it with a smaller "
                          f"--cone or a larger --safety")
     pieces = bridge_seams(pieces, poses, bases, drawable, verified, q_of, solve, seed,
                           ik_options if solve is not None else {})
-    motion = None
-    if solve is not None and check_motion:
-        pieces, motion = _check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed)
-        seams += motion.splits
-        info["motion"] = motion
+    return Assignment(bases=bases, centres=centres, pieces=pieces, seams=seams, point_base=point_base, q_of=q_of,
+                      reachable_fraction=float(np.mean(mine)) if solve is not None else 0.0, added_bases=added,
+                      ik_first_pass=first_pass)
 
-    # --- drop unused bases, order bases along the wall, runs within each base ---
+
+def _refuse_orphans(poses: A.Poses, drawable: np.ndarray) -> None:
+    orphans = np.flatnonzero(~drawable.any(axis=1))
+    if orphans.size:
+        where = poses.position[orphans]
+        raise ReachError(
+            f"{orphans.size} of {len(drawable)} poses cannot be drawn from any collision-free base pose "
+            f"(first at pose {orphans[0]}, x={where[0, 0]:.3f} y={where[0, 1]:.3f} z={where[0, 2]:.3f} m; "
+            f"heights {where[:, 2].min():.2f}..{where[:, 2].max():.2f} m); the arm cannot reach them with "
+            f"the pen perpendicular to the wall: move the drawing or use a robot with more reach")
+
+
+def order_plan(poses: A.Poses, assignment: Assignment, wall_xy: np.ndarray, *, pen_change_time: float = 60.0,
+               travel_time=None, color_mode: str = "auto") -> Ordering:
+    """Phase 4: drop bases that draw nothing, order the rest along the wall, choose the base
+    visits and the colour blocks of each (:func:`colors.plan_colors`, priced by
+    ``travel_time(bases (V, 3)) -> s`` and ``pen_change_time`` s per change), and order each
+    block's runs for short pen-up travel."""
+    from . import colors
+
+    pieces, bases = assignment.pieces, assignment.bases
     used = np.unique(pieces[:, 0])
-    base_order = used[order_mod.order_bases(centres[used], wall_xy)]
-    new_index = -np.ones(len(bases), dtype=np.int64)
-    new_index[base_order] = np.arange(len(base_order))
+    base_order = used[order_mod.order_bases(assignment.centres[used], wall_xy)]
+    layer = colors.run_layers(pieces, poses.stroke, poses.stroke_layer)
+    colours_at = {int(b): set(layer[pieces[:, 0] == b].tolist()) for b in base_order}
+    travel = (lambda visits: travel_time(bases[np.asarray(visits, dtype=np.int64), :3])) if travel_time \
+        else (lambda v: 0.0)
+    plan = colors.plan_colors([int(b) for b in base_order], colours_at, pen_change_time, travel, color_mode)
     pos = poses.position
-    sequence = []
+    sequence, run_layer, visit_base, visit_of = [], [], [], {}
     up_in = up_out = 0.0
-    for b in base_order:
-        mine = pieces[pieces[:, 0] == b]
-        starts, ends = pos[mine[:, 1]], pos[mine[:, 2]]
-        o, r = order_mod.order_runs(starts, ends)
-        up_in += order_mod.pen_up_length(starts, ends)
-        up_out += order_mod.pen_up_length(starts, ends, o, r)
-        for k in o:
-            sequence.append((new_index[b], mine[k, 1], mine[k, 2], int(r[k])))
-    sequence = np.array(sequence, dtype=np.int64).reshape(-1, 4)
-    final_bases = bases[base_order]
-    point_base = new_index[point_base]
+    for v, (b, cs) in enumerate(plan.visits):
+        visit_base.append(b)
+        for c in cs:
+            visit_of[(b, c)] = v
+            mine = pieces[(pieces[:, 0] == b) & (layer == c)]
+            starts, ends = pos[mine[:, 1]], pos[mine[:, 2]]
+            o, r = order_mod.order_runs(starts, ends)
+            up_in += order_mod.pen_up_length(starts, ends)
+            up_out += order_mod.pen_up_length(starts, ends, o, r)
+            for k in o:
+                sequence.append((v, mine[k, 1], mine[k, 2], int(r[k])))
+                run_layer.append(c)
+    visit_base = np.asarray(visit_base, dtype=np.int64)
+    point_base = np.full(len(pos), -1, dtype=np.int64)
+    pose_layer = np.asarray(poses.stroke_layer, dtype=np.int64)[poses.stroke]
+    for (b, c), v in visit_of.items():
+        point_base[(assignment.point_base == b) & (pose_layer == c)] = v
+    return Ordering(bases=bases[visit_base], base_order=visit_base,
+                    sequence=np.array(sequence, dtype=np.int64).reshape(-1, 4),
+                    point_base=point_base, pen_up_input=float(up_in), pen_up=float(up_out),
+                    run_layer=np.asarray(run_layer, dtype=np.int64), pen_changes=plan.pen_changes,
+                    color_mode=plan.mode, color_costs=plan.costs)
 
-    # --- base moves and time ---
-    base_path = plan_base_moves(final_bases[:, :3], wall_tree, reach.base_radius, clearance)
-    steps = np.linalg.norm(np.diff(pos, axis=0), axis=1)
-    same = np.diff(poses.stroke) == 0
-    in_run = np.zeros(n - 1, dtype=bool)
-    for _, f, l, _ in sequence:
-        in_run[f:l] = True
-    pen_down = float(steps[in_run & same].sum())
-    est = estimate_time(sequence, pos, base_path, q_of if solve is not None else None,
-                        base_order, speed_fraction, base_speed, pen_down, up_out, reach.base_radius,
-                        base_lifts=final_bases[:, 3])
-    info.update({
-        "base_poses": len(final_bases), "added_bases": added_bases, "seams": seams,
-        "ik_first_pass": first_pass, "time": _time.perf_counter() - t0, "status": result.status,
-        "optimal": result.optimal, "uncoverable_universe": int(uncovered.size), "timing": est,
-    })
+
+def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", universe: str = "surface",
+               candidates: int = 2000, seed: int = 0, time_limit: float = 60.0, verify_ik: bool = True,
+               speed_fraction: float = 0.2, base_speed: float = 0.3, clearance: float = BASE_CLEARANCE,
+               facing_deg: float = FACING_DEG, pen_change_time: float = PEN_CHANGE_TIME,
+               color_mode: str = "auto", coverage: str = "slab", lift: tuple[float, float] | None = None,
+               check_motion: bool = True, draw_speed: float = 0.05) -> tuple[A.Plan, CoverReport]:
+    """Plan the base poses that draw ``poses`` and split and order the drawing among them.
+
+    poses : the drawing poses D′ (world, m) with their surface; reach : the arm's coverage map
+    solver : "greedy" (Algorithm 1) or "ilp" (exact set cover, HiGHS, ``time_limit`` s)
+    universe : "surface" (S′ = the whole wall inside the slab, paper) or "drawing" (the poses)
+    candidates : number of random candidate circles before topping up; seed : their RNG seed
+    verify_ik : check every pose by IK from its base (pen along −normal)
+    speed_fraction : share of the joint speed limits for the time estimate; base_speed : m/s
+    clearance : m, how far the base backs off from the wall before driving
+    pen_change_time : s an operator needs to change the pen; color_mode : "auto" (the cheaper
+    of base-major and colour-major, see :mod:`.colors`), "base-major" or "colour-major"
+    coverage : "slab" (the paper's circle C on the reach slab) or "3d" (``plan.coverage3d``: the
+    reach table, each point at its own height; the reach map must hold the table)
+    lift : (ZMIN, ZMAX) m, the travel of a lift under the arm (3-D only); None = no lift
+    check_motion : check every pen-down run as a joint-space motion at ``draw_speed`` m/s
+    (``plan.motion_check``; with ``verify_ik``): runs that jump are split, wall touches warned
+    Returns the plan and a :class:`CoverReport`. The phases: :func:`build_universe` →
+    :func:`choose_cover` → :func:`assign_and_verify` → :func:`order_plan` → time
+    (:func:`plan_base_moves`, :func:`estimate_time`).
+    """
+    import time as _time
+
+    t0 = _time.perf_counter()
+    check_cover_options(poses, reach, solver=solver, universe=universe, candidates=candidates,
+                        speed_fraction=speed_fraction, base_speed=base_speed)
+    model = _coverage_model(poses, reach, coverage, lift, facing_deg)
+    rng = np.random.default_rng(seed)
+    report = CoverReport()
+    space = build_universe(poses, reach, universe, report, model)
+    cover = choose_cover(space, poses, solver=solver, candidates=candidates, rng=rng, time_limit=time_limit,
+                         seed=seed, report=report)
+    solve = _ik_solver() if verify_ik else None
+    ik_options = _ik_options(reach) if verify_ik else {}
+    assignment = assign_and_verify(poses, space, cover, candidates=candidates, rng=rng, seed=seed, solve=solve,
+                                   ik_options=ik_options)
+    if solve is not None and check_motion:
+        assignment.pieces, report.motion = _check_motion(assignment.pieces, poses, assignment.bases, assignment.q_of,
+                                                         solve, seed, ik_options, lift, draw_speed)
+        assignment.seams += report.motion.splits
+    ordering = order_plan(poses, assignment, space.wall_xy, pen_change_time=pen_change_time, color_mode=color_mode,
+                          travel_time=lambda b: base_travel_time(b, space.wall_tree, reach.base_radius, clearance,
+                                                                 base_speed))
+    base_path = plan_base_moves(ordering.bases[:, :3], space.wall_tree, reach.base_radius, clearance)
+    pen_down = A.runs_length(ordering.sequence, poses.position, poses.stroke)
+    est = estimate_time(ordering.sequence, poses.position, base_path, assignment.q_of if verify_ik else None,
+                        ordering.base_order, speed_fraction, base_speed, pen_down, ordering.pen_up,
+                        reach.base_radius, pen_changes=ordering.pen_changes, pen_change_time=pen_change_time,
+                        base_lifts=ordering.bases[:, 3])
+    report.base_poses, report.added_bases, report.seams = len(ordering.bases), assignment.added_bases, assignment.seams
+    report.ik_first_pass, report.timing = assignment.ik_first_pass, est
+    result = cover.result
     plan = A.Plan(
-        base_pose=final_bases[:, :3], point_base=point_base, sequence=sequence, poses=poses, reach=reach,
-        solver=solver, universe=universe, seed=int(seed), covered_fraction=float(covered_fraction),
-        reachable_fraction=reach_fraction, pen_down_length=pen_down, pen_up_length=float(up_out),
-        estimated_time=float(est["total"]), base_path=base_path,
-        optimality_gap=float(result.gap),
-        lower_bound=int(result.lower_bound), seams=int(seams), pen_up_length_input=float(up_in),
-        cover_size=int(info["cover_size"]), greedy_size=int(info["greedy_size"]), cover_pose=cover_pose[:, :3],
-        coverage=coverage, base_lift=None if lift is None else final_bases[:, 3],
-        motion_splits=0 if motion is None else int(motion.splits),
+        base_pose=ordering.bases[:, :3], point_base=ordering.point_base, sequence=ordering.sequence, poses=poses,
+        reach=reach, solver=solver, universe=universe, seed=int(seed), covered_fraction=float(cover.covered_fraction),
+        reachable_fraction=assignment.reachable_fraction, pen_down_length=pen_down, pen_up_length=ordering.pen_up,
+        estimated_time=float(est["total"]), base_path=base_path, optimality_gap=float(result.gap),
+        lower_bound=int(result.lower_bound), seams=int(assignment.seams), pen_up_length_input=ordering.pen_up_input,
+        cover_size=int(report.cover_size), greedy_size=int(report.greedy_size), cover_pose=cover.cover_pose[:, :3],
+        run_layer=ordering.run_layer, pen_changes=int(ordering.pen_changes), pen_change_time=float(pen_change_time),
+        color_mode=ordering.color_mode, coverage=coverage,
+        base_lift=None if lift is None else ordering.bases[:, 3],
         lift_min=0.0 if lift is None else float(lift[0]), lift_max=0.0 if lift is None else float(lift[1]),
+        motion_splits=0 if report.motion is None else int(report.motion.splits),
     )
-    return plan.validate()
+    report.time = _time.perf_counter() - t0
+    return plan.validate(), report
+
+
+def base_travel_time(bases: np.ndarray, wall_tree, base_radius: float, clearance: float, base_speed: float) -> float:
+    """Seconds the base needs to drive through ``bases`` (V, 3) in order (:func:`plan_base_moves`,
+    turning no faster than lets its rim move at ``base_speed``); quiet about tight drives."""
+    from ..robot.model import BASE_YAW_VELOCITY
+
+    yaw_speed = min(float(BASE_YAW_VELOCITY), base_speed / max(base_radius, 1e-3))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SskWarning)
+        path = plan_base_moves(np.asarray(bases, dtype=float).reshape(-1, 3), wall_tree, base_radius, clearance)
+    return timing.base_path_time(path, base_speed, yaw_speed)
 
 
 def estimate_time(sequence, positions, base_path, q_of, base_order, fraction, base_speed,
-                  pen_down_length, pen_up_length, base_radius: float, base_lifts=None) -> dict:
+                  pen_down_length, pen_up_length, base_radius: float, *, pen_changes: int = 0,
+                  pen_change_time: float = 0.0, base_lifts=None) -> dict:
     """Drawing time (s): joint-space pen-down steps and pen-up moves at ``fraction`` of the joint
     speed limits, plus pen lifts and the base's drive (turning no faster than lets its rim,
-    ``base_radius`` m out, move at ``base_speed``). Without joint solutions (``q_of`` None)
-    the pen moves at :func:`timing.nominal_tip_speed`. Returns seconds by part and "total"."""
-    try:
-        from ..robot.model import BASE_YAW_VELOCITY, JOINT_VELOCITY_LIMITS
-        limits, yaw_speed = np.asarray(JOINT_VELOCITY_LIMITS, dtype=float), float(BASE_YAW_VELOCITY)
-    except ImportError:  # KUKA iiwa 7 R800 data sheet: 98, 98, 100, 130, 140, 180, 180 deg/s
-        limits = np.radians([98.0, 98.0, 100.0, 130.0, 140.0, 180.0, 180.0])
-        yaw_speed = 1.0
+    ``base_radius`` m out, move at ``base_speed``) and ``pen_change_time`` s per pen change.
+    Without joint solutions (``q_of`` None) the pen moves at :func:`timing.nominal_tip_speed`.
+    Returns seconds by part and "total"."""
+    from ..robot.model import BASE_YAW_VELOCITY, JOINT_VELOCITY_LIMITS
+
+    limits, yaw_speed = np.asarray(JOINT_VELOCITY_LIMITS, dtype=float), float(BASE_YAW_VELOCITY)
     yaw_speed = min(yaw_speed, base_speed / max(base_radius, 1e-3))
     tip_speed = timing.nominal_tip_speed(limits, fraction)
     down = up = 0.0
@@ -809,8 +995,10 @@ def estimate_time(sequence, positions, base_path, q_of, base_order, fraction, ba
             last_q, last_base = q[-1], b
     lifts = 2 * PEN_LIFT * len(sequence) / tip_speed
     drive = timing.base_path_time(base_path, base_speed, yaw_speed)
-    if base_lifts is not None and len(base_lifts) > 1:
-        from ..robot.lift import LIFT_SPEED
+    if base_lifts is not None and len(base_lifts) > 1:       # the lift moves between visits
+        from ..robot.model import LIFT_VELOCITY
 
-        drive += float(np.abs(np.diff(base_lifts)).sum()) / LIFT_SPEED
-    return {"pen_down": down, "pen_up": up + lifts, "base": drive, "total": down + up + lifts + drive}
+        drive += float(np.abs(np.diff(base_lifts)).sum()) / LIFT_VELOCITY
+    changes = float(pen_changes) * float(pen_change_time)
+    return {"pen_down": down, "pen_up": up + lifts, "base": drive, "pen_change": changes,
+            "total": down + up + lifts + drive + changes}
