@@ -180,8 +180,7 @@ def test_a_mural_taller_than_the_stock_reach_plans_with_the_lift_and_every_pose_
     reach = dataclasses.replace(reach, z_min=0.5, z_max=2.5)
     with pytest.raises(ReachError, match="--lift"):
         plan_cover(poses, reach, coverage="3d", universe="drawing")
-    info = {}
-    plan = plan_cover(poses, reach, coverage="3d", lift=(0.0, 1.0), universe="drawing", solver="ilp", report=info)
+    plan, info = plan_cover(poses, reach, coverage="3d", lift=(0.0, 1.0), universe="drawing", solver="ilp")
     assert plan.reachable_fraction == 1.0 and np.all(plan.point_base >= 0)
     assert plan.base_lift is not None and plan.base_lift.max() > 0.3 and plan.lift_max == 1.0
     assert info["cover_size"] <= info["greedy_size"]
