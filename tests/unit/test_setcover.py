@@ -128,3 +128,20 @@ def test_a_time_limited_ilp_still_returns_a_cover_with_an_honest_bound():
 def test_empty_instance():
     assert greedy_cover(sp.csr_matrix((0, 4))) == []
     assert ilp_cover(sp.csr_matrix((0, 4))).chosen == []
+
+
+def test_the_ilp_stops_on_its_node_limit_the_same_way_every_time():
+    """The deterministic stop (issue 13): a node limit beside the time limit; same seed, same cover."""
+    import scipy.sparse as sp
+
+    from ssk_cli.plan import setcover as SC
+
+    rng = np.random.default_rng(11)
+    dense = rng.random((160, 90)) < 0.06
+    dense[np.arange(160), rng.integers(90, size=160)] = True          # every row coverable
+    m = sp.csr_matrix(dense)
+    runs = [SC.ilp_cover(m, time_limit=60.0, seed=3, node_limit=1) for _ in range(2)]
+    assert runs[0].chosen == runs[1].chosen and runs[0].lower_bound == runs[1].lower_bound
+    assert SC.is_cover(m, runs[0].chosen)
+    full = SC.ilp_cover(m, time_limit=60.0, seed=3)
+    assert len(full.chosen) <= len(runs[0].chosen) and full.lower_bound >= runs[0].lower_bound
