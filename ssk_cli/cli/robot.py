@@ -12,8 +12,10 @@ from .common import (DEBUG, QUIET, SEED, app, echo_err, finish, output_option, p
 from ..errors import UsageError
 
 
-def _with_table(art, robot, pen_length, tip, seed, safety, use_cache: bool, quiet: bool):
-    """The reach map with the 3-D reach table attached (cached; what ``cover --coverage 3d`` needs)."""
+def _with_table(art, robot, pen_length, tip, seed, safety, quiet: bool):
+    """The reach map with the 3-D reach table attached (what ``cover --coverage 3d`` needs). The
+    table does not depend on the slab's options, so it always comes from the cache (--no-cache
+    recomputes the slab map)."""
     from ..robot import reach_table
 
     def notice():
@@ -21,7 +23,7 @@ def _with_table(art, robot, pen_length, tip, seed, safety, use_cache: bool, quie
             echo_err("ssk: computing the 3-D reach table (about 30 s; cached afterwards) ...")
 
     table_art, _ = reach_table.cached_table_reach(urdf=robot, pen_length=pen_length, tip=tip, seed=seed,
-                                                  safety=safety, use_cache=use_cache, on_miss=notice)
+                                                  safety=safety, on_miss=notice)
     return reach_table.attach(art, reach_table.from_reach(table_art))
 
 
@@ -83,7 +85,7 @@ def reach_command(
 
     art, hit = cached_reach(use_cache=not no_cache, on_miss=notice, resolution=resolution, cone_deg=cone, z_range=zr,
                             urdf=robot, pen_length=pen_length, tip=tip, safety=safety, seed=seed, workers=workers)
-    art = _with_table(art, robot, pen_length, tip, seed, safety, not no_cache, quiet)
+    art = _with_table(art, robot, pen_length, tip, seed, safety, quiet)
     n_tested = len(art.tested_cells) if art.tested_cells is not None else 0
     summary = (f"reach {len(art.cells)}/{n_tested} cells reachable, C radius {art.coverage_radius:.3f} m at "
                f"{art.coverage_offset:.3f} m, B radius {art.base_radius:.3f} m, "
