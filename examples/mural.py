@@ -24,7 +24,8 @@ from ssk_cli.sim.run import simulate  # noqa: E402
 
 def part_of(plan: A.Plan, visits: list[int], runs_per_visit: int) -> A.Plan:
     """A complete plan of some runs of some base visits: the poses they draw, renumbered."""
-    rows = [r for j in visits for r in plan.sequence[plan.sequence[:, 0] == j][:runs_per_visit]]
+    picked = [k for j in visits for k in np.flatnonzero(plan.sequence[:, 0] == j)[:runs_per_visit]]
+    rows = plan.sequence[picked]
     keep = np.unique(np.concatenate([np.arange(f, l + 1) for _, f, l, _ in rows]))
     new = -np.ones(len(plan.poses.position), dtype=np.int64)
     new[keep] = np.arange(len(keep))
@@ -37,8 +38,9 @@ def part_of(plan: A.Plan, visits: list[int], runs_per_visit: int) -> A.Plan:
     point_base = np.zeros(len(keep), dtype=np.int64)
     for b, f, l, _ in sequence:                       # each pose drawn by the base of its run
         point_base[f:l + 1] = b
+    layers = None if plan.run_layer is None else plan.run_layer[picked]
     return plan.replace(base_pose=plan.base_pose[visits], base_lift=plan.base_lift[visits], poses=poses,
-                        point_base=point_base, sequence=sequence, base_path=None).validate()
+                        point_base=point_base, sequence=sequence, base_path=None, run_layer=layers).validate()
 
 
 def main(plan_path: str, out: str, runs_per_visit: int = 3) -> int:
