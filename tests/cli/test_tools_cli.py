@@ -55,8 +55,9 @@ def test_cover_refuses_a_reach_map_without_cells(tmp_path):
     empty = reach.replace(cells=np.zeros((0, 3)))
     A.save(empty, tmp_path / "empty_reach.h5")
     out = tmp_path / "plan.h5"
-    assert_one_line_error(run_ssk("cover", GOLDEN / "poses.h5", "--reach", tmp_path / "empty_reach.h5", "-o", out),
-                          "no reachable cells", "--z-range")
+    # the slab model needs the map's cells (the 3-D model its reach table)
+    assert_one_line_error(run_ssk("cover", GOLDEN / "poses.h5", "--reach", tmp_path / "empty_reach.h5", "-o", out,
+                                  "--coverage", "slab"), "no reachable cells", "--z-range")
     assert not out.exists()
 
 
