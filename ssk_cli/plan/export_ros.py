@@ -5,10 +5,11 @@ Topics (SPEC):
 * ``/ssk/base_goal`` — ``geometry_msgs/msg/PoseStamped``, one per base visit, frame ``world``,
   stamped when the base should start driving there (the first at the start);
 * ``/ssk/arm_trajectory`` — ``trajectory_msgs/msg/JointTrajectory``, one per base visit, with
-  the URDF's arm joint names; its points (positions, rad) are timed by the motion model
+  the URDF's arm joint names (and ``arm_lift``, m, held at the visit's height, when the plan has
+  a lift); its points (positions, rad) are timed by the motion model
   (:mod:`.motion`) from the header stamp: tucked, each run's travel point, hop point, the
   first pose on the modelled wall, every pose at the drawing speed, back out, and tucked again;
-* ``/ssk/events`` — ``std_msgs/msg/String``, JSON: ``start``, ``base_visit``, ``pen_change``
+* ``/ssk/events`` — ``std_msgs/msg/String``, JSON: ``start``, ``base_visit`` (with its lift), ``pen_change``
   (the layer and colour to put in), ``done`` — the operator's steps.
 
 Bag time 0 is the start of the (resumed) execution. Joint values come from the numpy IK
@@ -24,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ReachError, UsageError
+from ..robot import model
 from . import motion as motion_mod
 
 TOPIC_TRAJECTORY = "/ssk/arm_trajectory"
@@ -105,8 +107,9 @@ def _keys(timeline) -> set:
 
 def visit_joints(plan, j: int, positions: list, axes: list, options: dict) -> np.ndarray:
     """Arm joints (k, n) for the waypoints (None = the tuck), each IK seeded from the previous
-    solution; ReachError naming the point when one is out of reach."""
-    from ..robot import ik
+    solution (the arm raised by the visit's lift, robot.lift); ReachError naming the point when
+    one is out of reach."""
+    from ..robot import ik, lift
 
     chain = ik.arm_chain(options.get("urdf"), options.get("pen_length"), options.get("tip", "pen_tip"))
     tuck = motion_mod.TUCK_POSTURE if chain.dof == len(motion_mod.TUCK_POSTURE) else np.zeros(chain.dof)
@@ -116,12 +119,13 @@ def visit_joints(plan, j: int, positions: list, axes: list, options: dict) -> np
         return q
     P = np.array([positions[k] for k in pts])
     X = np.array([axes[k] for k in pts])
-    res = ik.solve_pen_poses(plan.base_pose[j], P, X, seed=int(plan.seed), **options)
+    base = motion_mod.visit_pose(plan, j)
+    res = lift.solve_lifted(base, P, X, seed=int(plan.seed), **options)
     sol, ok = np.asarray(res.q, dtype=float).copy(), np.asarray(res.ok, dtype=bool).copy()
     for k in range(1, len(pts)):                      # keep the arm on one branch: re-seed jumps
         if np.max(np.abs(sol[k] - sol[k - 1])) > JUMP:
-            again = ik.solve_pen_poses(plan.base_pose[j], P[k:k + 1], X[k:k + 1], q_start=sol[k - 1],
-                                       seed=int(plan.seed), **options)
+            again = lift.solve_lifted(base, P[k:k + 1], X[k:k + 1], q_start=sol[k - 1],
+                                      seed=int(plan.seed), **options)
             if again.ok[0]:
                 sol[k], ok[k] = again.q[0], True
     if not ok.all():
@@ -141,6 +145,9 @@ def bag_messages(plan, first_run: int = 0) -> list:
     motion, timeline = motion_mod.plan_motion(plan, first_run)
     options = ik.robot_of_reach(plan.reach)
     names = list(ik.arm_chain(options["urdf"], options["pen_length"], options["tip"]).names)
+    lifted = getattr(plan, "base_lift", None) is not None
+    if lifted:
+        names.append(model.LIFT_JOINT)
     out = [(0.0, TOPIC_EVENTS, "std_msgs/msg/String", T["std_msgs/msg/String"](data=json.dumps(
         {"event": "start", "first_run": int(first_run), "runs": int(len(plan.sequence) - first_run),
          "execution_time": round(timeline.total, 3)})))]
@@ -156,13 +163,16 @@ def bag_messages(plan, first_run: int = 0) -> list:
         out.append((t_goal, TOPIC_BASE_GOAL, "geometry_msgs/msg/PoseStamped",
                     T["geometry_msgs/msg/PoseStamped"](header=header, pose=pose)))
         out.append((t_goal, TOPIC_EVENTS, "std_msgs/msg/String", T["std_msgs/msg/String"](data=json.dumps(
-            {"event": "base_visit", "visit": int(j), "x": round(x, 6), "y": round(y, 6), "yaw": round(yaw, 6)}))))
+            {"event": "base_visit", "visit": int(j), "x": round(x, 6), "y": round(y, 6), "yaw": round(yaw, 6),
+             "lift": round(float(plan.base_lift[j]), 6) if lifted else 0.0}))))
         out += _pen_events(plan, timeline, j, runs, T)
         nxt = [d for kind, v, d in zip(timeline.kind, timeline.visit, timeline.duration)
                if kind == "tuck" and k + 1 < len(visits) and v == visits[k + 1][0]]
         tuck = nxt[0] if nxt else motion.joint_min_time + motion.settle_time
         times, positions, axes, _, _ = visit_waypoints(plan, motion, timeline, j, runs, tuck)
         q = visit_joints(plan, j, positions, axes, options)
+        if lifted:                                   # the lift held at the visit's height
+            q = np.column_stack([q, np.full(len(q), float(plan.base_lift[j]))])
         t_arm = timeline.segment("move", runs[0])[0]
         points = [T["trajectory_msgs/msg/JointTrajectoryPoint"](
             positions=np.asarray(qq, dtype=np.float64), velocities=np.zeros(0), accelerations=np.zeros(0),

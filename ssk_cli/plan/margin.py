@@ -126,7 +126,7 @@ def _hops_ok(plan, motion, solve, rows, travel=None, *, seed: int = 0, **options
     for j in np.unique(plan.sequence[rows, 0]):
         sel = np.flatnonzero(plan.sequence[rows, 0] == j)
         pts, axes, _ = hop_targets(plan, motion, rows[sel], travel)
-        res = np.asarray(solve(plan.base_pose[j], pts, axes, seed=seed, **options).ok, dtype=bool)
+        res = np.asarray(solve(motion_mod.visit_pose(plan, j), pts, axes, seed=seed, **options).ok, dtype=bool)
         ok[sel] = res.reshape(-1, 2).all(axis=1)
     return ok
 

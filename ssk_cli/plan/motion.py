@@ -77,7 +77,9 @@ class Motion:
     base_accel: float = 0.5              # m/s²
     base_min_time: float = 0.5           # s per leg
     base_settle_time: float = 0.5        # s after the last leg
-    lift_axis_speed: float = 0.1         # m/s of a vertical lift axis
+    lift_axis_speed: float = model.LIFT_VELOCITY  # m/s, peak of the lift under the arm (robot.lift)
+    lift_axis_min_time: float = 0.5      # s per lift move
+    lift_axis_settle_time: float = 0.5   # s after it
     pen_change_time: float = 60.0        # s, operator swaps the pen
 
     def with_plan(self, plan) -> "Motion":
@@ -121,6 +123,12 @@ def min_jerk_time(distance, peak_speed: float, minimum: float = 0.0, peak_accel:
     if peak_accel is not None:
         t = np.maximum(t, np.sqrt(MJ_ACCEL * d / peak_accel))
     return np.maximum(t, minimum)
+
+
+def lift_axis_time(distance: float, m: Motion) -> tuple[float, float]:
+    """(move s, settle s) of the lift under the arm travelling ``distance`` m (either sign):
+    min-jerk at ``lift_axis_speed``, at least ``lift_axis_min_time``, then the settle time."""
+    return float(min_jerk_time(distance, m.lift_axis_speed, m.lift_axis_min_time)), float(m.lift_axis_settle_time)
 
 
 def joint_move_time(q_from, q_to, m: Motion) -> float:
@@ -276,6 +284,13 @@ def _lift_height(plan, j: int) -> float:
     return float(lift[j]) if lift is not None and len(lift) > j else 0.0
 
 
+def visit_pose(plan, j: int) -> np.ndarray:
+    """Base visit ``j``'s pose as ``robot.lift.solve_lifted`` takes it: (x m, y m, yaw rad) (3,),
+    with the lift height (4,) (x, y, yaw, lift m) when the plan has a lift."""
+    base = np.asarray(plan.base_pose[j], dtype=float)[:3]
+    return base if getattr(plan, "base_lift", None) is None else np.r_[base, _lift_height(plan, j)]
+
+
 def plan_timeline(plan, m: Motion, q_travel: dict | None = None, first_run: int = 0) -> Timeline:
     """The timeline of ``plan`` from sequence row ``first_run`` (the arm starts tucked at that
     run's base visit). ``q_travel`` maps (run, 0) / (run, 1) to the arm joints (n,) at the run's
@@ -294,9 +309,9 @@ def plan_timeline(plan, m: Motion, q_travel: dict | None = None, first_run: int 
                 tl.add("pen_change", j, -1, m.pen_change_time)
             legs = base_leg_times(drive_waypoints(plan, prev[0], j), m)
             tl.add("drive", j, -1, float(legs.sum()) + m.base_settle_time)
-            dz = abs(_lift_height(plan, j) - _lift_height(plan, prev[0]))
-            if dz > 0:
-                tl.add("lift_axis", j, -1, float(min_jerk_time(dz, m.lift_axis_speed)))
+            dz = _lift_height(plan, j) - _lift_height(plan, prev[0])
+            if abs(dz) > 1e-9:
+                tl.add("lift_axis", j, -1, sum(lift_axis_time(dz, m)))
         last = None
         for r in runs:
             idx = run_points(plan.sequence[r])
@@ -328,8 +343,9 @@ def travel_configs(plan, m: Motion, first_run: int = 0, *, urdf=None, pen_length
                    seed: int = 0) -> dict:
     """Arm joints at the travel points next to every joint move: {(run, 0): q before the
     first run of a visit (or after a pen change), (run, 1): q after the last one}, solved by the
-    numpy IK (robot.ik) with the pen along −normal; unreachable points are left out."""
-    from ..robot import ik
+    numpy IK (robot.ik, the arm raised by the visit's lift) with the pen along −normal;
+    unreachable points are left out."""
+    from ..robot import lift
 
     pos, nrm = plan.poses.position, plan.poses.normal
     layers = [_layer(plan, r) for r in range(len(plan.sequence))]
@@ -343,7 +359,7 @@ def travel_configs(plan, m: Motion, first_run: int = 0, *, urdf=None, pen_length
             if k == len(runs) - 1 or layers[r] != layers[runs[k + 1]]:
                 want.append(((r, 1), idx[-1]))
         points = np.array([hop_points(pos[i], nrm[i], m, run_travel(plan, m, key[0]))[0] for key, i in want])
-        res = ik.solve_pen_poses(plan.base_pose[j], points, -nrm[[i for _, i in want]], urdf=urdf,
+        res = lift.solve_lifted(visit_pose(plan, j), points, -nrm[[i for _, i in want]], urdf=urdf,
                                  pen_length=pen_length, tip=tip, seed=seed)
         for (key, _), ok, q in zip(want, res.ok, res.q):
             if ok:

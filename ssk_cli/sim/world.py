@@ -13,6 +13,7 @@ import numpy as np
 
 from ..errors import SimulationError
 from ..robot import model as M
+from ..robot.bullet import import_pybullet  # noqa: F401  (sim's pybullet, banner silenced)
 from ..robot.model import ARM_JOINTS, BASE_JOINTS, TIP_LINK  # noqa: F401  (the world's joint names)
 
 #: softened pen-tip contact (N/m, N s/m): rigid default contact gives force spikes > 100 N
@@ -21,33 +22,6 @@ PEN_CONTACT_DAMPING = 200.0
 PEN_FRICTION = 0.15                      # felt tip on paint, Coulomb coefficient
 
 TUCK = M.TUCK_POSTURE                    # arm folded for base moves (robot/model)
-
-
-def import_pybullet():
-    """The pybullet module, imported with its C-level 'build time' banner on stderr silenced
-    (the CLI promises exactly one stderr line on error)."""
-    import sys
-
-    if "pybullet" in sys.modules:
-        return sys.modules["pybullet"]
-    import os
-
-    try:
-        sys.stderr.flush()
-        saved = os.dup(2)
-    except (OSError, ValueError):  # no real stderr (embedded interpreter)
-        import pybullet
-
-        return pybullet
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 2)
-        import pybullet
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-        os.close(devnull)
-    return pybullet
 
 
 @dataclass
@@ -159,7 +133,8 @@ def create_world(wall_vertices: np.ndarray, wall_faces: np.ndarray, wall_normals
                                   "use a URDF with the ssk joint names")
         base_joints = list(handle.base_joints)
         arm_joints = [names[n] for n in ARM_JOINTS]
-        movable = sorted(base_joints + list(handle.arm_joints))
+        lift = [handle.lift_joint] if handle.lift_joint >= 0 else []      # robot.lift, held by set_lift
+        movable = sorted(base_joints + list(handle.arm_joints) + lift)
         # release the default velocity motors of the arm: torque control needs them off
         p.setJointMotorControlArray(body, arm_joints, p.VELOCITY_CONTROL, forces=[0.0] * 7,
                                     physicsClientId=client)
@@ -192,13 +167,14 @@ def create_world(wall_vertices: np.ndarray, wall_faces: np.ndarray, wall_normals
             if j != tip:
                 p.setCollisionFilterPair(body, wall, j, -1, 0, physicsClientId=client)
         index = {j: k for k, j in enumerate(movable)}
+        extra = {"lift": handle.lift_joint} if lift else {}
         return World(client=client, body=body, wall=wall, tip=tip, base_joints=base_joints,
                      arm_joints=arm_joints, movable=movable,
                      arm_dofs=np.array([index[j] for j in arm_joints]),
                      base_dofs=np.array([index[j] for j in base_joints]),
                      lower=M.JOINT_LOWER.copy(), upper=M.JOINT_UPPER.copy(),
                      velocity_limit=M.JOINT_VELOCITY_LIMITS.copy(), torque_limit=M.JOINT_TORQUE_LIMITS.copy(),
-                     rest=M.REST_POSTURE.copy(), dt=dt, pen_length=pen_length, urdf=urdf)
+                     rest=M.REST_POSTURE.copy(), dt=dt, pen_length=pen_length, urdf=urdf, extra=extra)
     except BaseException:
         p.disconnect(client)
         raise
@@ -212,6 +188,20 @@ def reset_state(world: World, base_pose, arm_q) -> None:
         p.resetJointState(world.body, j, float(v), 0.0, physicsClientId=world.client)
     for j, v in zip(world.arm_joints, arm_q):
         p.resetJointState(world.body, j, float(v), 0.0, physicsClientId=world.client)
+
+
+def set_lift(world: World, height: float, teleport: bool = False) -> None:
+    """Position-control (or with ``teleport`` reset) the lift under the arm at ``height`` m above
+    the stock mount; nothing when the robot has no lift (robot.lift)."""
+    import pybullet as p
+
+    lift = world.extra.get("lift")
+    if lift is None:
+        return
+    if teleport:
+        p.resetJointState(world.body, lift, float(height), 0.0, physicsClientId=world.client)
+    p.setJointMotorControl2(world.body, lift, p.POSITION_CONTROL, targetPosition=float(height), force=1.0e5,
+                            positionGain=0.3, velocityGain=1.0, physicsClientId=world.client)
 
 
 def hold_base(world: World, base_pose) -> None:

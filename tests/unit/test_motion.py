@@ -118,6 +118,24 @@ def test_visits_drive_tuck_and_pen_changes():
         M.plan_timeline(two, m, first_run=3)
 
 
+def test_lift_moves_between_visits_are_timed_at_the_lifts_speed():
+    plan = _line_plan([((-0.1, 0.0), (0.1, 0.0)), ((-0.1, 0.05), (0.1, 0.05))])
+    two = A.Plan(base_pose=np.array([[0.0, -0.75, np.pi / 2], [0.6, -0.8, np.pi / 2]]),
+                 point_base=plan.point_base, sequence=plan.sequence.copy(), poses=plan.poses, reach=plan.reach,
+                 pen_down_length=plan.pen_down_length)
+    two.sequence[1, 0] = 1
+    m = M.Motion()
+    flat = M.plan_timeline(two, m)
+    assert flat.by_kind()["lift_axis"] == 0.0
+    two.base_lift, two.lift_max = np.array([0.2, 0.9]), 1.0
+    lifted = M.plan_timeline(two, m)
+    # 0.7 m min-jerk at the lift's rated speed (robot/model.py), then its settle time
+    expect = 1.875 * 0.7 / model.LIFT_VELOCITY + m.lift_axis_settle_time
+    assert lifted.by_kind()["lift_axis"] == pytest.approx(expect)
+    assert lifted.total == pytest.approx(flat.total + expect)
+    assert list(M.visit_pose(two, 1)) == pytest.approx([0.6, -0.8, np.pi / 2, 0.9])
+
+
 def test_with_plan_takes_the_plans_lift_and_speed():
     plan = _line_plan([((-0.1, 0.0), (0.1, 0.0))])
     m = M.Motion()
