@@ -135,3 +135,26 @@ def test_from_run_resumes_at_the_row(tmp_path):
         abs=1e-3)}
     goal = [m[2] for m in msgs if m[1] == "/ssk/base_goal"][0]
     assert goal.pose.position.x == pytest.approx(0.3)
+
+
+def test_a_lifted_visit_carries_the_lift_and_reaches_its_raised_poses(tmp_path):
+    """Visit 1 on a lift 0.3 m up draws its line 0.3 m higher: its trajectory names ``arm_lift``
+    held at 0.3 m, and the stock arm's FK of its arm joints, raised 0.3 m, puts the pen on the
+    raised poses; the lift's move is in the timing."""
+    plan = two_visit_plan()
+    raised = plan.point_base == 1
+    plan.poses.position[raised, 2] += 0.3
+    plan.base_lift, plan.lift_max = np.array([0.0, 0.3]), 0.5
+    _, msgs = read_bag(export(plan, "rosbag"), tmp_path)
+    trajs = [m[2] for m in msgs if m[1] == "/ssk/arm_trajectory"]
+    assert [list(t.joint_names)[-1] for t in trajs] == [model.LIFT_JOINT] * 2
+    q = np.array([p.positions for p in trajs[1].points])
+    assert np.allclose(q[:, -1], 0.3)
+    tip, _ = ik.forward_kinematics(q[:, :-1], plan.base_pose[1])
+    dist = np.linalg.norm(plan.poses.position[raised, None] - (tip + [0.0, 0.0, 0.3])[None], axis=2)
+    assert dist.min(axis=1).max() < 2e-3
+    visits = [json.loads(x.data) for _, topic, x in msgs if topic == "/ssk/events"]
+    assert [v["lift"] for v in visits if v["event"] == "base_visit"] == [0.0, 0.3]
+    m = M.Motion().with_plan(plan)
+    tl = M.plan_timeline(plan, m, M.travel_configs(plan, m))
+    assert "lift_axis" in tl.kind and [t for t, topic, x in msgs if topic == "/ssk/events"][-1] == pytest.approx(tl.total)
