@@ -68,6 +68,16 @@ def _line_plan(lines, base=(0.0, -0.75, np.pi / 2)):
     return E.single_base_plan(E.poses_on(wall, E.line_strokes(lines)), base_pose=base)
 
 
+def _two_visits(lines):
+    """A plan of ``lines`` whose last run is drawn from a second base pose 0.6 m to the right."""
+    plan = _line_plan(lines)
+    two = A.Plan(base_pose=np.array([[0.0, -0.75, np.pi / 2], [0.6, -0.8, np.pi / 2]]),
+                 point_base=plan.point_base, sequence=plan.sequence.copy(), poses=plan.poses, reach=plan.reach,
+                 pen_down_length=plan.pen_down_length)
+    two.sequence[-1, 0] = 1
+    return two
+
+
 def test_timeline_of_a_one_base_plan_is_the_sum_of_its_parts():
     lines = [((-0.1, 0.0), (0.1, 0.0)), ((0.1, 0.05), (-0.1, 0.05)), ((0.0, -0.1), (0.0, 0.1))]
     plan = _line_plan(lines)
@@ -92,11 +102,7 @@ def test_timeline_of_a_one_base_plan_is_the_sum_of_its_parts():
 
 
 def test_visits_drive_tuck_and_pen_changes():
-    plan = _line_plan([((-0.1, 0.0), (0.1, 0.0)), ((-0.1, 0.05), (0.1, 0.05)), ((-0.1, 0.1), (0.1, 0.1))])
-    two = A.Plan(base_pose=np.array([[0.0, -0.75, np.pi / 2], [0.6, -0.8, np.pi / 2]]),
-                 point_base=plan.point_base, sequence=plan.sequence.copy(), poses=plan.poses, reach=plan.reach,
-                 pen_down_length=plan.pen_down_length)
-    two.sequence[2, 0] = 1
+    two = _two_visits([((-0.1, 0.0), (0.1, 0.0)), ((-0.1, 0.05), (0.1, 0.05)), ((-0.1, 0.1), (0.1, 0.1))])
     m = M.Motion()
     tl = M.plan_timeline(two, m)
     parts = tl.by_kind()
@@ -119,11 +125,7 @@ def test_visits_drive_tuck_and_pen_changes():
 
 
 def test_lift_moves_between_visits_are_timed_at_the_lifts_speed():
-    plan = _line_plan([((-0.1, 0.0), (0.1, 0.0)), ((-0.1, 0.05), (0.1, 0.05))])
-    two = A.Plan(base_pose=np.array([[0.0, -0.75, np.pi / 2], [0.6, -0.8, np.pi / 2]]),
-                 point_base=plan.point_base, sequence=plan.sequence.copy(), poses=plan.poses, reach=plan.reach,
-                 pen_down_length=plan.pen_down_length)
-    two.sequence[1, 0] = 1
+    two = _two_visits([((-0.1, 0.0), (0.1, 0.0)), ((-0.1, 0.05), (0.1, 0.05))])
     m = M.Motion()
     flat = M.plan_timeline(two, m)
     assert flat.by_kind()["lift_axis"] == 0.0
