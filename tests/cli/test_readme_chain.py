@@ -2,7 +2,8 @@
 
 The scan comes from the ``ssk canvas`` row, the drawing is the bundled line drawing; every row's
 example runs with the project's ``ssk`` in one folder, except ``simulate`` (minutes of physics
-for a 2.7 m mural; tests/cli/test_sim_cli.py covers it). The plan must be complete, every pose
+for a 2.7 m mural; tests/cli/test_sim_cli.py covers it) and ``localize`` (it takes a real robot's
+scan at a base visit, not the whole wall's; tests/cli/test_localize_cli.py covers it). The plan must be complete, every pose
 IK-verified, and need more than one height: the lift is used.
 """
 
@@ -35,7 +36,7 @@ def test_the_readme_table_runs_in_order(tmp_path):
     assert {"strokes", "place", "reach", "cover", "canvas"} <= set(names)
     shutil.copy(ROOT / "assets" / "drawings" / "ssk_line_drawing.svg", tmp_path / "drawing.svg")
     canvas = [r for r in rows if r[0] == "canvas"]
-    for name, args in canvas + [r for r in rows if r[0] not in ("canvas", "simulate")]:
+    for name, args in canvas + [r for r in rows if r[0] not in ("canvas", "simulate", "localize")]:
         proc = run_ssk(*args, cwd=tmp_path)
         assert proc.returncode == 0, f"ssk {' '.join(args)}: {proc.stderr.decode()}"
     plan = A.load(tmp_path / "plan.h5", A.Plan)
