@@ -2,9 +2,9 @@
 
 The scan comes from the ``ssk canvas`` row, the drawing is the bundled line drawing; every row's
 example runs with the project's ``ssk`` in one folder, except ``simulate`` (minutes of physics
-for a 2.7 m mural; tests/cli/test_sim_cli.py covers it) and ``localize`` (it takes a real robot's
-scan at a base visit, not the whole wall's; tests/cli/test_localize_cli.py covers it). The plan must be complete, every pose
-IK-verified, and need more than one height: the lift is used.
+for a 2.7 m mural; tests/cli/test_sim_cli.py covers it) and ``localize`` (it takes a robot's
+scan at a base visit, not the whole wall's; tests/cli/test_localize_cli.py covers it). The plan
+must be complete, every pose IK-verified, and need more than one height: the lift is used.
 """
 
 from __future__ import annotations
