@@ -278,3 +278,24 @@ def test_cover_and_simulate_agree_on_what_is_reachable():
         check_reach(plan)
     inner = plan.replace(sequence=np.array([[0, i, i, 0] for i in good]), point_base=np.where(ok, 0, -1))
     check_reach(inner)                                    # only accepted poses: no error
+
+
+def test_simulate_drives_the_lift_between_visits():
+    """A second visit on a lift 0.3 m up draws its line 0.3 m higher on the plane: pybullet inks
+    it where planned, and the simulated clock matches the motion model's timeline, whose lift
+    move is 1.875 · 0.3 / 0.05 + 0.5 s (without a lift joint in the world, or without the move,
+    the clock would fall 11.75 s short)."""
+    from ssk_cli.plan import motion as M
+    from tests.unit.test_export_ros import two_visit_plan
+
+    plan = two_visit_plan()
+    raised = plan.point_base == 1
+    plan.poses.position[raised, 2] += 0.3
+    plan.base_lift, plan.lift_max = np.array([0.0, 0.3]), 0.5
+    run = simulate(plan, seed=0)
+    _, timeline = M.plan_motion(plan)
+    assert timeline.by_kind()["lift_axis"] == pytest.approx(1.875 * 0.3 / 0.05 + 0.5)
+    assert run.sim_time == pytest.approx(timeline.total, rel=0.01)
+    on_raised = raised[run.ink_point]
+    assert on_raised.sum() > 100
+    assert np.abs(run.ink[on_raised] - plan.poses.position[run.ink_point[on_raised]]).max() < 2e-3
