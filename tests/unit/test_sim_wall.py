@@ -5,6 +5,7 @@ import pytest
 
 from ssk_cli import artifacts as A
 from ssk_cli.errors import SimulationError
+from ssk_cli.robot import bullet
 from ssk_cli.sim import run as R
 from ssk_cli.surface.canvas import make_canvas
 from ssk_cli.surface.load import mesh_to_surface
@@ -29,6 +30,6 @@ def test_wall_near_keeps_the_faces_around_the_points_only():
 def test_wall_near_refuses_a_neighbourhood_pybullet_cannot_hold(monkeypatch):
     v, f = make_canvas("plane", width=1.0, height=1.0, grid=(30, 30))
     wall = mesh_to_surface(v, f)
-    monkeypatch.setattr(R, "PYBULLET_MAX_VERTICES", 500)
+    monkeypatch.setattr(bullet, "PYBULLET_MAX_VERTICES", 500)     # where wall_near reads it
     with pytest.raises(SimulationError, match="--voxel"):
         R.wall_near(wall, wall.vertices, margin=0.1)
