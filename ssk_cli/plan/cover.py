@@ -69,14 +69,7 @@ class Candidates:
 
     def matrix(self, n_points: int):
         """(n_points, K) sparse bool cover matrix."""
-        import scipy.sparse as sp
-
-        if not self.members:
-            return sp.csr_matrix((n_points, 0), dtype=np.int8)
-        cols = np.concatenate([np.full(len(m), k) for k, m in enumerate(self.members)])
-        rows = np.concatenate(self.members) if cols.size else np.zeros(0, dtype=np.int64)
-        data = np.ones(len(rows), dtype=np.int8)
-        return sp.csc_matrix((data, (rows, cols)), shape=(n_points, len(self.members))).tocsr()
+        return setcover.members_matrix(self.members, n_points)
 
 
 # ----------------------------------------------------------------------------------------
@@ -252,23 +245,13 @@ def candidates_covering(targets_xy, targets_n, wall_tree, reach, count, rng, *,
 
     Returns (candidates, uncovered target indices).
     """
-    cands = sample_candidates(targets_xy, targets_n, wall_tree, reach, count, rng, facing_deg=facing_deg)
-    covered = np.zeros(len(targets_xy), dtype=bool)
-    for m in cands.members:
-        covered[m] = True
-    for _ in range(max_rounds):
-        missing = np.flatnonzero(~covered)
-        if missing.size == 0:
-            break
-        extra = sample_candidates(targets_xy, targets_n, wall_tree, reach,
-                                  max(count // 4, 8 * missing.size, 64), rng, seeds=missing,
-                                  facing_deg=facing_deg)
-        if extra.members:
-            cands = Candidates(np.vstack([cands.centre, extra.centre]), np.vstack([cands.base, extra.base]),
-                               cands.members + extra.members)
-            for m in extra.members:
-                covered[m] = True
-    return cands, np.flatnonzero(~covered)
+    def sample(k, seeds):
+        return sample_candidates(targets_xy, targets_n, wall_tree, reach, k, rng, seeds=seeds, facing_deg=facing_deg)
+
+    def merge(a, b):
+        return Candidates(np.vstack([a.centre, b.centre]), np.vstack([a.base, b.base]), a.members + b.members)
+
+    return setcover.sample_until_covered(sample, merge, len(targets_xy), count, max_rounds=max_rounds)
 
 
 def solve_cover(cands: Candidates, n_points: int, solver: str, *, time_limit: float, seed: int):
@@ -286,6 +269,31 @@ def solve_cover(cands: Candidates, n_points: int, solver: str, *, time_limit: fl
         return greedy, res
     res = setcover.ilp_cover(matrix, warm_start=greedy, time_limit=time_limit, seed=seed)
     return res.chosen, res
+
+
+def drawing_bases(matrix, drawing_rows: np.ndarray, chosen, solver: str, *, time_limit: float,
+                  seed: int) -> tuple[list[int], int]:
+    """The fewest candidates that reach the drawing: a set cover, by the same solver, of the
+    universe rows the drawing poses fall in (``drawing_rows`` (N,), −1 = none) over every
+    candidate, warm-started from the universe's cover ``chosen`` (so never more of them). The
+    cover's other bases follow, in reserve for poses IK later refuses.
+
+    matrix : (rows, K) sparse bool. Returns (candidate columns, how many of them draw).
+    """
+    rows = np.unique(drawing_rows[drawing_rows >= 0])
+    chosen = [int(c) for c in chosen]
+    if rows.size == 0:
+        return chosen, len(chosen)
+    sub = setcover.as_csr(matrix)[rows]
+    warm = [c for c in chosen if sub[:, c].nnz]
+    if solver == "ilp":
+        picked = setcover.ilp_cover(sub, warm_start=warm, time_limit=min(time_limit, 10.0), seed=seed).chosen
+    else:
+        picked = setcover.greedy_cover(sub)
+        if len(picked) > len(warm) and setcover.is_cover(sub, warm):
+            picked = warm
+    picked = [int(c) for c in picked]
+    return picked + [c for c in chosen if c not in picked], len(picked)
 
 
 # ----------------------------------------------------------------------------------------
@@ -387,15 +395,43 @@ def _stroke_ranges(stroke: np.ndarray) -> np.ndarray:
 # ----------------------------------------------------------------------------------------
 # IK
 def _ik_solver():
-    from ..robot import ik
+    """IK of the pen from a base pose (x, y, yaw[, lift]) (``robot.ik`` through ``robot.lift``)."""
+    from ..robot import lift
 
-    return ik.solve_pen_poses
+    return lift.solve_lifted
 
 
 def _ik_options(reach: A.Reach) -> dict:
     from ..robot import ik
 
     return ik.robot_of_reach(reach)
+
+
+def _check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed):
+    """:func:`plan.motion_check.check_runs` with a pybullet probe of the wall; warns about touches."""
+    from ..robot.model import JOINT_VELOCITY_LIMITS
+    from . import motion_check
+
+    from ..errors import SimulationError
+
+    try:
+        probe = motion_check.WallProbe(poses.surface, urdf=ik_options.get("urdf"),
+                                       pen_length=ik_options.get("pen_length"), lift=lift, near=poses.position)
+    except SimulationError as exc:
+        warnings.warn(f"the arm's links were not checked against the wall: {exc}", SskWarning)
+        probe = None
+    try:
+        pieces, motion = motion_check.check_runs(pieces, poses, bases, q_of, solve, speed=draw_speed,
+                                                 velocity_limits=np.asarray(JOINT_VELOCITY_LIMITS, float),
+                                                 seed=seed, options=ik_options, probe=probe)
+    finally:
+        if probe is not None:
+            probe.close()
+    if motion.collisions:
+        first = motion.collisions[0]
+        warnings.warn(f"at {len(motion.collisions)} poses (first pose {first}) a link of the arm other than the pen "
+                      f"touches the wall; check those strokes before running the robot", SskWarning)
+    return pieces, motion
 
 
 # ----------------------------------------------------------------------------------------
@@ -433,6 +469,88 @@ def plan_base_moves(bases: np.ndarray, wall_tree, base_radius: float, clearance:
 
 
 # ----------------------------------------------------------------------------------------
+class SlabCoverage:
+    """The paper's coverage model: the wall projected on the floor, covered by circles C − B
+    that reach every height of the reach map's slab. Base poses are (x, y, yaw, 0)."""
+
+    def __init__(self, reach: A.Reach, facing_deg: float = FACING_DEG):
+        self.reach, self.facing_deg = reach, facing_deg
+
+    def targets(self, points: np.ndarray, normals: np.ndarray, remember: bool = False):
+        """Floor-plane targets S′ of 3-D points: merged on a 1 mm grid, doubled until at most
+        MAX_UNIVERSE remain. Returns (xy (m, 2), unit normals (m, 2), grid m)."""
+        grid = DEDUPE_GRID
+        while True:
+            xy, nxy, _ = dedupe_xy(points[:, :2], _unit_xy(normals), grid)
+            if len(xy) <= MAX_UNIVERSE:
+                break
+            grid *= 2
+        if remember:
+            self.universe = (np.round(xy / grid).astype(np.int64), grid)
+        return xy, nxy, grid
+
+    def rows_of(self, points: np.ndarray) -> np.ndarray:
+        """(N,) index of each point's floor-plane cell in the remembered S′, −1 where none."""
+        from .coverage3d import find_rows
+
+        keys, grid = self.universe
+        return find_rows(keys, np.round(np.asarray(points)[:, :2] / grid).astype(np.int64))
+
+    def candidates(self, targets, normals, wall_tree, count, rng):
+        cands, uncovered = candidates_covering(targets, normals, wall_tree, self.reach, count, rng,
+                                               facing_deg=self.facing_deg)
+        base = np.column_stack([cands.base, np.zeros(len(cands.base))])
+        return Candidates(cands.centre, base, cands.members), uncovered
+
+    def coverage_of(self, positions, normals, bases, centres):
+        n = len(positions)
+        if not len(bases):
+            return np.zeros((n, 0), bool), np.zeros((n, 0))
+        nxy = _unit_xy(normals)
+        cov = np.column_stack([covered_mask(positions[:, :2], nxy, bb[:3], cc, self.reach, self.facing_deg)
+                               for bb, cc in zip(bases, centres)])
+        marg = self.reach.coverage_radius - np.linalg.norm(positions[:, None, :2] - centres[None], axis=2)
+        return cov, marg
+
+    def nothing_reached(self) -> str:
+        r = self.reach
+        return ("no collision-free base pose reaches any point of the wall: the coverage circle "
+                f"(radius {r.coverage_radius:.2f} m, {r.coverage_offset:.2f} m ahead) cannot "
+                f"get past the base circle (radius {r.base_radius:.2f} m); check the reach map")
+
+
+def _coverage_model(poses: A.Poses, reach: A.Reach, coverage: str, lift, facing_deg: float):
+    """The coverage model asked for, after checking the reach map suits it and the drawing is
+    within reach (ReachError saying what can be reached otherwise)."""
+    if coverage not in ("slab", "3d"):
+        raise UsageError(f"--coverage must be '3d' or 'slab', got '{coverage}'")
+    if coverage == "slab":
+        if lift is not None:
+            raise UsageError("--lift needs the 3-D coverage (--coverage 3d): a slab circle has one height band")
+        if len(reach.cells) == 0:
+            raise ReachError(f"the reach map has no reachable cells for the slab {reach.z_min:.2f}..{reach.z_max:.2f} m; "
+                             f"recompute it with ssk reach and a --z-range the arm reaches (about 0.2..1.8 m)")
+        if reach.coverage_radius <= 0 or reach.base_radius <= 0:
+            raise ReachError(f"the reach map has no coverage circle (radius {reach.coverage_radius} m); "
+                             f"recompute it with ssk reach")
+        check_heights(poses, reach)
+        return SlabCoverage(reach, facing_deg)
+    from ..robot import lift as lift_mod
+    from ..robot import reach_table
+    from . import coverage3d
+
+    table = reach_table.from_reach(reach)
+    if table is None:
+        raise ReachError("the reach map holds no 3-D reach table (it predates 3-D coverage); recompute it with "
+                         "ssk reach, or plan with --coverage slab")
+    if lift is not None:
+        lift = lift_mod.check_lift(lift)
+    model = coverage3d.Coverage3D.build(table, reach.base_radius, lift)
+    coverage3d.check_reachable(model, poses.position, poses.normal, lift)
+    return model
+
+
+# ----------------------------------------------------------------------------------------
 # the planner, phase by phase: universe -> cover -> assign and verify -> order -> time
 @dataclass
 class CoverReport:
@@ -456,6 +574,7 @@ class CoverReport:
     seams: int = 0
     ik_first_pass: float | None = None          # share of poses IK accepted in the first round
     timing: dict = field(default_factory=dict)  # s by kind of motion segment (plan/motion.py KINDS) and "total"
+    motion: object = None                       # plan.motion_check.MotionReport (None: not checked)
     time: float = 0.0                           # s, whole planner
 
     def __getitem__(self, key: str):
@@ -470,24 +589,31 @@ class Universe:
     """The wall in the floor plane and the universe S′ to cover.
 
     wall_xy (W, 2) m and its KD-tree (for base collisions); pose_nxy (N, 2) unit floor-plane
-    normals of the poses; points (U, 2) m and normals (U, 2) of S′ after deduplication."""
+    normals of the poses; points (U, 2) m and normals (U, 2) of S′ after deduplication (the 3-D
+    model: (U, 3) points and normals); the coverage model (:class:`SlabCoverage` or
+    ``coverage3d.Coverage3D``)."""
 
     wall_xy: np.ndarray
     wall_tree: object
     pose_nxy: np.ndarray
     points: np.ndarray
     normals: np.ndarray
+    model: object = None
 
 
 @dataclass
 class Cover:
-    """The set cover of S′: chosen bases (J, 3) (x, y, yaw), their circle centres (J, 2),
-    the share of S′ covered and the solver's result."""
+    """The set cover of S′ and the drawing's bases: bases (J, 4) (x, y, yaw, lift) — the fewest
+    candidates reaching the drawing first (``active`` of them), then the cover's others, in
+    reserve —, their centres (J, 2), the cover's own bases ``cover_pose`` (C, 4), the share of S′
+    covered and the solver's result."""
 
     bases: np.ndarray
     centres: np.ndarray
     covered_fraction: float
     result: object
+    active: int = 0
+    cover_pose: np.ndarray = None
 
 
 @dataclass
@@ -539,57 +665,44 @@ def check_cover_options(poses: A.Poses, reach: A.Reach, *, solver: str, universe
         raise UsageError(f"--speed-fraction must lie in (0, 1], got {speed_fraction}")
     if base_speed <= 0:
         raise UsageError(f"--base-speed must be positive, got {base_speed} m/s")
-    if len(reach.cells) == 0:
-        raise ReachError(f"the reach map has no reachable cells for the slab {reach.z_min:.2f}..{reach.z_max:.2f} m; "
-                         f"recompute it with ssk reach and a --z-range the arm reaches (about 0.2..1.8 m)")
-    if reach.coverage_radius <= 0 or reach.base_radius <= 0:
-        raise ReachError(f"the reach map has no coverage circle (radius {reach.coverage_radius} m); "
-                         f"recompute it with ssk reach")
     if len(poses.position) == 0:
         raise EmptyInputError("the poses artifact holds no poses: nothing to plan; place a drawing first")
-    check_heights(poses, reach)
 
 
-def build_universe(poses: A.Poses, reach: A.Reach, universe: str, report: CoverReport) -> Universe:
+def build_universe(poses: A.Poses, reach: A.Reach, universe: str, report: CoverReport, model) -> Universe:
     """Phase 1: the wall's floor-plane samples and S′ ("surface": the wall inside the reach slab
-    and the poses; "drawing": the poses), deduplicated on a grid that doubles until S′ holds at
-    most MAX_UNIVERSE points."""
+    and the poses; "drawing": the poses), merged by the coverage ``model`` (its ``targets``: the
+    slab model's floor-plane grid, or the 3-D model's grid in space)."""
     from scipy.spatial import cKDTree
 
     surf_pts, surf_n = surface_samples(poses.surface)
     wall_xy, _, _ = dedupe_xy(np.vstack([surf_pts[:, :2], poses.position[:, :2]]))
-    pose_nxy = _unit_xy(poses.normal)
     if universe == "surface":
         z = surf_pts[:, 2]
-        in_slab = (z >= reach.z_min) & (z <= reach.z_max)
-        u_xy = np.vstack([surf_pts[in_slab, :2], poses.position[:, :2]])
-        u_n = np.vstack([_unit_xy(surf_n[in_slab]), pose_nxy])
+        in_band = (z >= reach.z_min) & (z <= reach.z_max)
+        u_pts, u_n = np.vstack([surf_pts[in_band], poses.position]), np.vstack([surf_n[in_band], poses.normal])
     else:
-        u_xy, u_n = poses.position[:, :2], pose_nxy
-    grid = DEDUPE_GRID
-    s_xy, s_n, _ = dedupe_xy(u_xy, u_n, grid)
-    while len(s_xy) > MAX_UNIVERSE:
-        grid *= 2
-        s_xy, s_n, _ = dedupe_xy(u_xy, u_n, grid)
-    report.universe_grid, report.universe_points, report.universe_unique = grid, int(len(u_xy)), int(len(s_xy))
-    return Universe(wall_xy=wall_xy, wall_tree=cKDTree(wall_xy), pose_nxy=pose_nxy, points=s_xy, normals=s_n)
+        u_pts, u_n = poses.position, poses.normal
+    s_pts, s_n, grid = model.targets(u_pts, u_n, remember=True)
+    report.universe_grid, report.universe_points, report.universe_unique = grid, int(len(u_pts)), int(len(s_pts))
+    return Universe(wall_xy=wall_xy, wall_tree=cKDTree(wall_xy), pose_nxy=_unit_xy(poses.normal), points=s_pts,
+                    normals=s_n, model=model)
 
 
 @progress.timed("set cover")
-def choose_cover(universe: Universe, reach: A.Reach, *, solver: str, candidates: int, rng, time_limit: float,
-                 seed: int, facing_deg: float, report: CoverReport) -> Cover:
-    """Phase 2: Algorithm 1's candidate circles over S′ and the set cover ("greedy" or "ilp")."""
+def choose_cover(universe: Universe, poses: A.Poses, *, solver: str, candidates: int, rng, time_limit: float,
+                 seed: int, report: CoverReport) -> Cover:
+    """Phase 2: the model's candidates over S′, the set cover ("greedy" or "ilp"), then the
+    fewest candidates that reach the drawing (:func:`drawing_bases`)."""
     import time as _time
 
-    s_xy = universe.points
-    cands, uncovered = candidates_covering(s_xy, universe.normals, universe.wall_tree, reach, candidates, rng,
-                                           facing_deg=facing_deg)
-    coverable = np.setdiff1d(np.arange(len(s_xy)), uncovered)
+    model = universe.model
+    cands, uncovered = model.candidates(universe.points, universe.normals, universe.wall_tree, candidates, rng)
+    n_u = len(universe.points)
+    coverable = np.setdiff1d(np.arange(n_u), uncovered)
     if coverable.size == 0:
-        raise ReachError("no collision-free base pose reaches any point of the wall: the coverage circle "
-                         f"(radius {reach.coverage_radius:.2f} m, {reach.coverage_offset:.2f} m ahead) cannot "
-                         f"get past the base circle (radius {reach.base_radius:.2f} m); check the reach map")
-    remap = -np.ones(len(s_xy), dtype=np.int64)
+        raise ReachError(model.nothing_reached())
+    remap = -np.ones(n_u, dtype=np.int64)
     remap[coverable] = np.arange(coverable.size)
     cands_c = Candidates(cands.centre, cands.base, [remap[m] for m in cands.members])
     t_cover = _time.perf_counter()
@@ -602,34 +715,23 @@ def choose_cover(universe: Universe, reach: A.Reach, *, solver: str, candidates:
     report.reduced_rows = result.extra.get("rows", 0)
     report.uncoverable_universe = int(uncovered.size)
     report.status, report.optimal = result.status, result.optimal
-    return Cover(bases=cands.base[chosen], centres=cands.centre[chosen],
-                 covered_fraction=coverable.size / len(s_xy), result=result)
+    columns, active = drawing_bases(cands_c.matrix(coverable.size), remap[model.rows_of(poses.position)], chosen,
+                                    solver, time_limit=time_limit, seed=seed)
+    return Cover(bases=cands.base[columns], centres=cands.centre[columns], covered_fraction=coverable.size / n_u,
+                 result=result, active=active, cover_pose=cands.base[chosen])
 
 
-def coverage_of(poses: A.Poses, pose_nxy: np.ndarray, bases: np.ndarray, centres: np.ndarray, reach: A.Reach,
-                facing_deg: float) -> tuple[np.ndarray, np.ndarray]:
-    """(drawable (N, J) bool, margin (N, J) m): which poses each base's circle covers, and how
-    far inside the circle each pose lies."""
-    n = len(poses.position)
-    if not len(bases):
-        return np.zeros((n, 0), bool), np.zeros((n, 0))
-    cov = np.column_stack([covered_mask(poses.position[:, :2], pose_nxy, b, c, reach, facing_deg)
-                           for b, c in zip(bases, centres)])
-    marg = reach.coverage_radius - np.linalg.norm(poses.position[:, None, :2] - centres[None], axis=2)
-    return cov, marg
-
-
-def bases_for_orphans(poses: A.Poses, orphans: np.ndarray, universe: Universe, reach: A.Reach, *,
-                      candidates: int, rng, facing_deg: float) -> tuple[np.ndarray, np.ndarray]:
-    """New bases (K, 3) and centres (K, 2) covering poses no base draws: Algorithm 1 again on
-    those poses only (K = 0 when no candidate reaches any of them)."""
-    o_xy, o_n, _ = dedupe_xy(poses.position[orphans, :2], universe.pose_nxy[orphans])
-    extra, missing = candidates_covering(o_xy, o_n, universe.wall_tree, reach, max(candidates // 4, 64), rng,
-                                         facing_deg=facing_deg)
-    ok_pts = np.setdiff1d(np.arange(len(o_xy)), missing)
+def bases_for_orphans(poses: A.Poses, orphans: np.ndarray, universe: Universe, *, candidates: int,
+                      rng) -> tuple[np.ndarray, np.ndarray]:
+    """New bases (K, 4) and centres (K, 2) covering poses no base draws: the model's candidates
+    again on those poses only (K = 0 when no candidate reaches any of them)."""
+    model = universe.model
+    o_pts, o_n, _ = model.targets(poses.position[orphans], poses.normal[orphans])
+    extra, missing = model.candidates(o_pts, o_n, universe.wall_tree, max(candidates // 4, 64), rng)
+    ok_pts = np.setdiff1d(np.arange(len(o_pts)), missing)
     if ok_pts.size == 0:
-        return np.zeros((0, 3)), np.zeros((0, 2))
-    rm = -np.ones(len(o_xy), dtype=np.int64)
+        return np.zeros((0, 4)), np.zeros((0, 2))
+    rm = -np.ones(len(o_pts), dtype=np.int64)
     rm[ok_pts] = np.arange(ok_pts.size)
     sub = Candidates(extra.centre, extra.base, [rm[m][rm[m] >= 0] for m in extra.members])
     keep = [k for k, m in enumerate(sub.members) if m.size]
@@ -664,33 +766,42 @@ def _point_base(pieces: np.ndarray, n: int) -> np.ndarray:
 
 
 @progress.timed("assign and verify")
-def assign_and_verify(poses: A.Poses, reach: A.Reach, universe: Universe, cover: Cover, *, candidates: int, rng,
-                      seed: int, facing_deg: float, solve, ik_options: dict, refuse=None) -> Assignment:
+def assign_and_verify(poses: A.Poses, universe: Universe, cover: Cover, *, candidates: int, rng,
+                      seed: int, solve, ik_options: dict, refuse=None) -> Assignment:
     """Phase 3: split the strokes among the bases; with ``solve`` (an IK, or None) verify every
     pose from its base, drop the failures from that base and reassign, adding bases (Algorithm
     1 on the orphans) for poses no base draws, for at most MAX_REPAIR_ROUNDS rounds; then join
-    seams where a neighbouring base can draw one more pose. ``refuse(bases, point_base, bad)``
-    (plans with a model-error margin, :func:`margin.pose_refusal`) makes the error for poses no
-    base draws."""
+    seams where a neighbouring base can draw one more pose. The cover's bases beyond
+    ``cover.active`` are kept in reserve: poses IK refuses go to them before new bases are added.
+    ``refuse(bases, point_base, bad)`` (plans with a model-error margin, :func:`margin.pose_refusal`)
+    makes the error for poses no base draws."""
     n = len(poses.position)
     bases, centres = cover.bases, cover.centres
-    drawable, margin = coverage_of(poses, universe.pose_nxy, bases, centres, reach, facing_deg)
+    model = universe.model
+    drawable, margin = model.coverage_of(poses.position, poses.normal, bases, centres)
+    reserve = drawable.copy()
+    drawable[:, cover.active:] = False
+    reserve[:, :cover.active] = False
     verified = np.zeros_like(drawable)      # IK succeeded for (pose, base)
     ranges = _stroke_ranges(poses.stroke)
     q_of, first_pass, added = {}, None, 0
     for round_ in range(MAX_REPAIR_ROUNDS + 1):
         orphans = np.flatnonzero(~drawable.any(axis=1))
+        if orphans.size and reserve[orphans].any():
+            drawable[orphans] |= reserve[orphans]
+            reserve[orphans] = False
+            orphans = np.flatnonzero(~drawable.any(axis=1))
         if orphans.size:
             if round_ == MAX_REPAIR_ROUNDS:
                 break
-            new_b, new_c = bases_for_orphans(poses, orphans, universe, reach, candidates=candidates, rng=rng,
-                                             facing_deg=facing_deg)
+            new_b, new_c = bases_for_orphans(poses, orphans, universe, candidates=candidates, rng=rng)
             if not len(new_b):
                 break
             bases, centres, added = np.vstack([bases, new_b]), np.vstack([centres, new_c]), added + len(new_b)
-            new_cov, new_marg = coverage_of(poses, universe.pose_nxy, new_b, new_c, reach, facing_deg)
+            new_cov, new_marg = model.coverage_of(poses.position, poses.normal, new_b, new_c)
             drawable, margin = np.hstack([drawable, new_cov]), np.hstack([margin, new_marg])
             verified = np.hstack([verified, np.zeros_like(new_cov)])
+            reserve = np.hstack([reserve, np.zeros_like(new_cov)])
             continue
         if solve is None:
             break
@@ -752,7 +863,8 @@ def order_plan(poses: A.Poses, assignment: Assignment, wall_xy: np.ndarray, *, p
     base_order = used[order_mod.order_bases(assignment.centres[used], wall_xy)]
     layer = colors.run_layers(pieces, poses.stroke, poses.stroke_layer)
     colours_at = {int(b): set(layer[pieces[:, 0] == b].tolist()) for b in base_order}
-    travel = (lambda visits: travel_time(bases[np.asarray(visits, dtype=np.int64)])) if travel_time else (lambda v: 0.0)
+    travel = (lambda visits: travel_time(bases[np.asarray(visits, dtype=np.int64), :3])) if travel_time \
+        else (lambda v: 0.0)
     plan = colors.plan_colors([int(b) for b in base_order], colours_at, pen_change_time, travel, color_mode)
     pos = poses.position
     sequence, run_layer, visit_base, visit_of = [], [], [], {}
@@ -787,7 +899,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
                speed_fraction: float = 0.2, base_speed: float = 0.3, clearance: float = BASE_CLEARANCE,
                facing_deg: float = FACING_DEG, pen_change_time: float = PEN_CHANGE_TIME,
                color_mode: str = "auto", speed: float = 0.05, pen_lift: float | None = None,
-               model_error: float = 0.05) -> tuple[A.Plan, CoverReport]:
+               model_error: float = 0.05, coverage: str = "slab", lift: tuple[float, float] | None = None,
+               check_motion: bool = True) -> tuple[A.Plan, CoverReport]:
     """Plan the base poses that draw ``poses`` and split and order the drawing among them.
 
     poses : the drawing poses D′ (world, m) with their surface; reach : the arm's coverage map
@@ -802,6 +915,11 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     model along its normals: poses, approaches and retreats are verified for it (plan/margin.py)
     pen_change_time : s an operator needs to change the pen; color_mode : "auto" (the cheaper
     of base-major and colour-major, see :mod:`.colors`), "base-major" or "colour-major"
+    coverage : "slab" (the paper's circle C on the reach slab) or "3d" (``plan.coverage3d``: the
+    reach table, each point at its own height; the reach map must hold the table)
+    lift : (ZMIN, ZMAX) m, the travel of a lift under the arm (3-D only); None = no lift
+    check_motion : check every pen-down run as a joint-space motion at ``speed`` m/s
+    (``plan.motion_check``; with ``verify_ik``): runs that jump are split, wall touches warned
     Returns the plan and a :class:`CoverReport`. The phases: :func:`build_universe` →
     :func:`choose_cover` → :func:`assign_and_verify` → :func:`order_plan` → time
     (:func:`plan_base_moves`, :func:`finish_motion`: the motion model of plan/motion.py).
@@ -811,40 +929,48 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     t0 = _time.perf_counter()
     check_cover_options(poses, reach, solver=solver, universe=universe, candidates=candidates,
                         speed_fraction=speed_fraction, base_speed=base_speed)
-    lift_asked, pen_lift = pen_lift, motion_options(speed, model_error, pen_lift)
+    hop_asked, pen_lift = pen_lift, motion_options(speed, model_error, pen_lift)
+    model = _coverage_model(poses, reach, coverage, lift, facing_deg)
     rng = np.random.default_rng(seed)
     report = CoverReport()
-    space = build_universe(poses, reach, universe, report)
-    cover = choose_cover(space, reach, solver=solver, candidates=candidates, rng=rng, time_limit=time_limit,
-                         seed=seed, facing_deg=facing_deg, report=report)
+    space = build_universe(poses, reach, universe, report, model)
+    cover = choose_cover(space, poses, solver=solver, candidates=candidates, rng=rng, time_limit=time_limit,
+                         seed=seed, report=report)
     raw_solve = _ik_solver() if verify_ik else None
+    ik_options = _ik_options(reach) if verify_ik else {}
     refuse = None
-    if verify_ik and (model_error > 0 or lift_asked is not None):
+    if verify_ik and (model_error > 0 or hop_asked is not None):
         def refuse(bases, assigned, bad):
             return margin_mod.pose_refusal(raw_solve, bases, assigned, poses.position, poses.normal, bad, model_error,
-                                           lift_asked, seed=seed, **_ik_options(reach))
-    assignment = assign_and_verify(poses, reach, space, cover, candidates=candidates, rng=rng, seed=seed,
-                                   facing_deg=facing_deg,
+                                           hop_asked, seed=seed, **ik_options)
+    assignment = assign_and_verify(poses, space, cover, candidates=candidates, rng=rng, seed=seed,
                                    solve=margin_mod.margin_solver(raw_solve, model_error, pen_lift) if verify_ik else None,
-                                   ik_options=_ik_options(reach) if verify_ik else {}, refuse=refuse)
+                                   ik_options=ik_options, refuse=refuse)
+    if verify_ik and check_motion:
+        assignment.pieces, report.motion = _check_motion(assignment.pieces, poses, assignment.bases, assignment.q_of,
+                                                         raw_solve, seed, ik_options, lift, speed)
+        assignment.seams += report.motion.splits
     ordering = order_plan(poses, assignment, space.wall_xy, pen_change_time=pen_change_time, color_mode=color_mode,
                           travel_time=lambda b: base_travel_time(b, space.wall_tree, reach.base_radius, clearance,
                                                                  base_speed))
-    base_path = plan_base_moves(ordering.bases, space.wall_tree, reach.base_radius, clearance)
+    base_path = plan_base_moves(ordering.bases[:, :3], space.wall_tree, reach.base_radius, clearance)
     pen_down = A.runs_length(ordering.sequence, poses.position, poses.stroke)
     report.base_poses, report.added_bases, report.seams = len(ordering.bases), assignment.added_bases, assignment.seams
     report.ik_first_pass = assignment.ik_first_pass
     result = cover.result
     plan = A.Plan(
-        base_pose=ordering.bases, point_base=ordering.point_base, sequence=ordering.sequence, poses=poses,
+        base_pose=ordering.bases[:, :3], point_base=ordering.point_base, sequence=ordering.sequence, poses=poses,
         reach=reach, solver=solver, universe=universe, seed=int(seed), covered_fraction=float(cover.covered_fraction),
         reachable_fraction=assignment.reachable_fraction, pen_down_length=pen_down, pen_up_length=ordering.pen_up,
         estimated_time=0.0, base_path=base_path, optimality_gap=float(result.gap), pen_lift=float(pen_lift),
         draw_speed=float(speed), model_error=float(model_error),
         lower_bound=int(result.lower_bound), seams=int(assignment.seams), pen_up_length_input=ordering.pen_up_input,
-        cover_size=int(report.cover_size), greedy_size=int(report.greedy_size), cover_pose=cover.bases.copy(),
+        cover_size=int(report.cover_size), greedy_size=int(report.greedy_size), cover_pose=cover.cover_pose[:, :3],
         run_layer=ordering.run_layer, pen_changes=int(ordering.pen_changes), pen_change_time=float(pen_change_time),
-        color_mode=ordering.color_mode,
+        color_mode=ordering.color_mode, coverage=coverage,
+        base_lift=None if lift is None else ordering.bases[:, 3],
+        lift_min=0.0 if lift is None else float(lift[0]), lift_max=0.0 if lift is None else float(lift[1]),
+        motion_splits=0 if report.motion is None else int(report.motion.splits),
     )
     report.timing = finish_motion(plan, motion_mod.Motion(joint_fraction=speed_fraction, base_speed=base_speed),
                                   raw_solve, model_error, seed, _ik_options(reach))

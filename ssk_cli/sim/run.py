@@ -17,13 +17,12 @@ from .. import artifacts as A
 from .. import tolerances as T
 from ..errors import ReachError, SimulationError, UsageError
 from ..plan.motion import PEN_LIFT
+from ..robot.bullet import PYBULLET_MAX_INDICES, PYBULLET_MAX_VERTICES, wall_near  # noqa: F401
 
 CONTROLLERS = ("impedance", "position")
 STANDOFF = PEN_LIFT        # pen-up clearance above the surface of a plan without a pen_lift, metres
 DEFAULT_OFFSET = 0.08      # γz, metres: the virtual frame's depth beyond the modelled surface
 WALL_MARGIN = 0.3          # m of wall kept around the drawing in the simulation
-PYBULLET_MAX_VERTICES = 131072
-PYBULLET_MAX_INDICES = 524288
 FORCE_TRACKING_TIME = 0.02 # s, time constant of the force-tracking integral term (tuned: 0.3 s left 0.8 N std on small curves)
 FORCE_TRACKING_REACH = 0.1 # m, how far beyond gamma_z the force tracking may move the target
 INK_SPACING = 5e-4         # metres between recorded ink points
@@ -88,35 +87,6 @@ def stroke_targets(positions: np.ndarray, normals: np.ndarray, quaternions: np.n
     return x, v, R, s, i
 
 
-def wall_near(wall: A.Surface, points: np.ndarray, margin: float) -> A.Surface:
-    """The faces of ``wall`` that meet the box of ``points`` (n, 3) grown by ``margin`` metres.
-
-    Only the pen touches the wall in the simulation, so the rest of a large scanned wall is not
-    needed; pybullet also caps a collision mesh at 131,072 vertices and 524,288 indices. Faces
-    are kept by the triangle itself meeting the box, not by their vertices (a CAD mesh's large
-    triangles can cross the drawing with every vertex far away).
-    """
-    from .wallcut import triangles_box_overlap
-
-    lo, hi = points.min(axis=0) - margin, points.max(axis=0) + margin
-    keep = triangles_box_overlap(wall.vertices[wall.faces], lo, hi)
-    if not keep.any():
-        raise SimulationError(f"no part of the wall lies within {margin:g} m of the drawing; give the wall the "
-                              "drawing was placed on")
-    if keep.all():
-        faces, used = wall.faces, np.arange(len(wall.vertices))
-    else:
-        used, faces = np.unique(wall.faces[keep], return_inverse=True)
-        faces = faces.reshape(-1, 3)
-    if len(used) > PYBULLET_MAX_VERTICES or faces.size > PYBULLET_MAX_INDICES:
-        raise SimulationError(f"the wall near the drawing has {len(used):,} vertices and {len(faces):,} faces, more "
-                              f"than pybullet's collision meshes hold ({PYBULLET_MAX_VERTICES:,} vertices, "
-                              f"{PYBULLET_MAX_INDICES // 3:,} faces); make the surface coarser, e.g. "
-                              f"'ssk surface SCAN --voxel 0.01', or draw a smaller part at a time")
-    if len(used) == len(wall.vertices):
-        return wall
-    return A.Surface(vertices=wall.vertices[used], faces=faces, vertex_normals=wall.vertex_normals[used],
-                     area=float(wall.area), source=wall.source)
 
 
 def check_plan(plan: A.Plan) -> None:
@@ -143,7 +113,7 @@ def unreachable_poses(plan: A.Plan, urdf: str | None = None) -> dict[int, np.nda
     cannot reach from it. The judge is :func:`ssk_cli.robot.ik.solve_pen_poses`, the IK that
     ``cover`` verifies with, called as cover calls it (pen along −normal, the plan's seed, the
     reach map's robot, the tolerances of :mod:`ssk_cli.tolerances`), so both agree."""
-    from ..robot import ik
+    from ..robot import ik, lift
 
     options = ik.robot_of_reach(plan.reach)
     if urdf is not None:
@@ -154,8 +124,9 @@ def unreachable_poses(plan: A.Plan, urdf: str | None = None) -> dict[int, np.nda
         if not len(rows):
             continue
         idx = np.unique(np.concatenate([plan.run_points(r) for r in rows]))
-        res = ik.solve_pen_poses(base, plan.poses.position[idx], -plan.poses.normal[idx], seed=plan.seed,
-                                 **options)
+        raised = (*base, 0.0 if plan.base_lift is None else float(plan.base_lift[j]))
+        res = lift.solve_lifted(raised, plan.poses.position[idx], -plan.poses.normal[idx], seed=plan.seed,
+                                **options)
         out[j] = idx[~np.asarray(res.ok, dtype=bool)]
     return out
 
@@ -220,6 +191,10 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     near = wall_near(wall, plan.poses.position, WALL_MARGIN)  # what pybullet needs (and can hold)
     visits = _visits(plan, wall, base_error, localize, seed, sensor)
 
+    if urdf is None and plan.base_lift is not None:       # the arm on its lift (robot.lift)
+        from ..robot.lift import lift_urdf_path
+
+        urdf = str(lift_urdf_path((plan.lift_min, plan.lift_max), plan.reach.pen_length or None))
     if check:
         check_reach(plan, urdf)
     mot = execution_motion(plan, speed=speed, offset=offset, clearance=clearance, deviation=deviation)
@@ -552,6 +527,27 @@ class Execution:
             self.jpd.step(TUCK, zero, zero)
             self.step()
 
+    def drive_lift(self, start: float, end: float) -> None:
+        """Move the lift from ``start`` to ``end`` m, min-jerk, as long as the motion model says
+        (:func:`plan.motion.lift_axis_time`), arm held tucked."""
+        from ..plan.motion import lift_axis_time
+        from .world import TUCK, set_lift
+
+        if self.world.extra.get("lift") is None or abs(end - start) < 1e-9:
+            return
+        move, settle = lift_axis_time(end - start, self.motion)
+        n = max(1, int(round(move / self.dt)))
+        s, _ = _min_jerk(n)
+        zero = np.zeros(7)
+        self.jpd.start()
+        for k in range(n):
+            set_lift(self.world, start + s[k] * (end - start))
+            self.jpd.step(TUCK, zero, zero)
+            self.step()
+        for _ in range(int(round(settle / self.dt))):
+            self.jpd.step(TUCK, zero, zero)
+            self.step()
+
     # --- the plan ---
     def approach(self, r: int, last) -> None:
         """Pen-up from the previous run's retreat point ``last`` (point, quaternion) or None to
@@ -684,9 +680,13 @@ class Execution:
         :class:`~.parallel.Interrupted` holding the record of the runs finished before it."""
         from ..plan.motion import drive_waypoints
         from .parallel import Interrupted, _signum
-        from .world import TUCK, hold_base, reset_state
+        from .world import TUCK, hold_base, reset_state, set_lift
 
         plan, w = self.plan, self.world
+        lifts = plan.base_lift
+
+        def height(j):
+            return 0.0 if lifts is None or j is None else float(lifts[j])
         layers = plan.runs_layer()
         first = piece.rows[0]
         layer = None if piece.after is None and piece.drive_from is None else layers[first - 1]
@@ -694,6 +694,7 @@ class Execution:
         try:
             if piece.drive_from is not None:          # tucked from the end of the previous visit's last run
                 here = self.visit(piece.drive_from)
+                set_lift(w, height(piece.drive_from), teleport=True)
                 reset_state(w, here, w.rest)
                 reset_state(w, here, _ik_best(w, *self._retreat_of(first - 1), (w.rest,))[0])
                 hold_base(w, here)
@@ -702,8 +703,10 @@ class Execution:
                     self.pen_change()
                 base = self.visit(piece.base)
                 self.drive_base(np.vstack([here, drive_waypoints(plan, piece.drive_from, piece.base)[1:-1], base]))
+                self.drive_lift(height(piece.drive_from), height(piece.base))
             else:
                 base = self.visit(piece.base)
+                set_lift(w, height(piece.base), teleport=True)
                 if piece.after is not None:           # the pen backed off the end of run `after`
                     last = self._retreat_of(piece.after)
                     reset_state(w, base, w.rest)

@@ -68,6 +68,16 @@ def _line_plan(lines, base=(0.0, -0.75, np.pi / 2)):
     return E.single_base_plan(E.poses_on(wall, E.line_strokes(lines)), base_pose=base)
 
 
+def _two_visits(lines):
+    """A plan of ``lines`` whose last run is drawn from a second base pose 0.6 m to the right."""
+    plan = _line_plan(lines)
+    two = A.Plan(base_pose=np.array([[0.0, -0.75, np.pi / 2], [0.6, -0.8, np.pi / 2]]),
+                 point_base=plan.point_base, sequence=plan.sequence.copy(), poses=plan.poses, reach=plan.reach,
+                 pen_down_length=plan.pen_down_length)
+    two.sequence[-1, 0] = 1
+    return two
+
+
 def test_timeline_of_a_one_base_plan_is_the_sum_of_its_parts():
     lines = [((-0.1, 0.0), (0.1, 0.0)), ((0.1, 0.05), (-0.1, 0.05)), ((0.0, -0.1), (0.0, 0.1))]
     plan = _line_plan(lines)
@@ -93,11 +103,7 @@ def test_timeline_of_a_one_base_plan_is_the_sum_of_its_parts():
 
 
 def test_visits_drive_tuck_and_pen_changes():
-    plan = _line_plan([((-0.1, 0.0), (0.1, 0.0)), ((-0.1, 0.05), (0.1, 0.05)), ((-0.1, 0.1), (0.1, 0.1))])
-    two = A.Plan(base_pose=np.array([[0.0, -0.75, np.pi / 2], [0.6, -0.8, np.pi / 2]]),
-                 point_base=plan.point_base, sequence=plan.sequence.copy(), poses=plan.poses, reach=plan.reach,
-                 pen_down_length=plan.pen_down_length)
-    two.sequence[2, 0] = 1
+    two = _two_visits([((-0.1, 0.0), (0.1, 0.0)), ((-0.1, 0.05), (0.1, 0.05)), ((-0.1, 0.1), (0.1, 0.1))])
     m = M.Motion()
     tl = M.plan_timeline(two, m)
     parts = tl.by_kind()
@@ -117,6 +123,20 @@ def test_visits_drive_tuck_and_pen_changes():
     assert tl3.kind[0] == "move" and set(tl3.run) == {2}
     with pytest.raises(UsageError, match="from-run 3"):
         M.plan_timeline(two, m, first_run=3)
+
+
+def test_lift_moves_between_visits_are_timed_at_the_lifts_speed():
+    two = _two_visits([((-0.1, 0.0), (0.1, 0.0)), ((-0.1, 0.05), (0.1, 0.05))])
+    m = M.Motion()
+    flat = M.plan_timeline(two, m)
+    assert flat.by_kind()["lift_axis"] == 0.0
+    two.base_lift, two.lift_max = np.array([0.2, 0.9]), 1.0
+    lifted = M.plan_timeline(two, m)
+    # 0.7 m min-jerk at the lift's rated speed (robot/model.py), then its settle time
+    expect = 1.875 * 0.7 / model.LIFT_VELOCITY + m.lift_axis_settle_time
+    assert lifted.by_kind()["lift_axis"] == pytest.approx(expect)
+    assert lifted.total == pytest.approx(flat.total + expect)
+    assert list(M.visit_pose(two, 1)) == pytest.approx([0.6, -0.8, np.pi / 2, 0.9])
 
 
 def test_with_plan_takes_the_plans_lift_and_speed():

@@ -5,6 +5,7 @@ import pytest
 
 from ssk_cli import artifacts as A
 from ssk_cli.errors import SimulationError
+from ssk_cli.robot import bullet
 from ssk_cli.sim import run as R
 from ssk_cli.surface.canvas import make_canvas
 from ssk_cli.surface.load import mesh_to_surface
@@ -29,7 +30,7 @@ def test_wall_near_keeps_the_faces_around_the_points_only():
 def test_wall_near_refuses_a_neighbourhood_pybullet_cannot_hold(monkeypatch):
     v, f = make_canvas("plane", width=1.0, height=1.0, grid=(30, 30))
     wall = mesh_to_surface(v, f)
-    monkeypatch.setattr(R, "PYBULLET_MAX_VERTICES", 500)
+    monkeypatch.setattr(bullet, "PYBULLET_MAX_VERTICES", 500)     # where wall_near reads it
     with pytest.raises(SimulationError, match="--voxel"):
         R.wall_near(wall, wall.vertices, margin=0.1)
 
@@ -46,7 +47,7 @@ def _overlap_by_linear_program(tri: np.ndarray, lo: np.ndarray, hi: np.ndarray) 
 
 
 def test_triangle_box_overlap_agrees_with_a_linear_program():
-    from ssk_cli.sim.wallcut import triangles_box_overlap
+    from ssk_cli.robot.wallcut import triangles_box_overlap
 
     rng = np.random.default_rng(3)
     lo, hi = np.array([-0.2, -0.1, 0.0]), np.array([0.3, 0.2, 0.4])
@@ -59,7 +60,7 @@ def test_triangle_box_overlap_agrees_with_a_linear_program():
 
 
 def test_triangle_box_overlap_keeps_a_large_triangle_through_the_box_and_drops_one_beside_a_corner():
-    from ssk_cli.sim.wallcut import triangles_box_overlap
+    from ssk_cli.robot.wallcut import triangles_box_overlap
 
     lo, hi = np.zeros(3), np.ones(3)
     through = np.array([[-5.0, 0.5, -5.0], [5.0, 0.5, -5.0], [0.0, 0.5, 10.0]])       # no vertex near the box
