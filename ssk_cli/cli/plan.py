@@ -9,8 +9,7 @@ import numpy as np
 import typer
 
 from .. import tolerances
-from .common import (DEBUG, QUIET, SEED, app, echo_err, finish, output_option, params, parse_floats,
-                     progress_enabled, read_artifact)
+from .common import DEBUG, QUIET, SEED, app, finish, output_option, params, parse_floats, read_artifact
 
 
 def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet: bool):
@@ -23,8 +22,10 @@ def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet:
     from ..robot import reach_table
 
     def notice():
-        if progress_enabled() and not quiet:
-            echo_err("ssk: computing the 3-D reach table (about 30 s; cached afterwards) ...")
+        import sys
+
+        if sys.stderr.isatty() and not quiet:        # a log gets the progress lines instead
+            print("ssk: computing the 3-D reach table (about 30 s; cached afterwards) ...", file=sys.stderr)
 
     if reach is not None:
         reach_art, reach_in = read_artifact(reach, A.Reach)

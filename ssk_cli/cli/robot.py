@@ -18,8 +18,10 @@ def _with_table(art, robot, pen_length, tip, seed, safety, quiet: bool):
     from ..robot import reach_table
 
     def notice():
-        if progress_enabled() and not quiet:
-            echo_err("ssk: computing the 3-D reach table (about 30 s; cached afterwards) ...")
+        import sys
+
+        if sys.stderr.isatty() and not quiet:        # a log gets the progress lines instead
+            print("ssk: computing the 3-D reach table (about 30 s; cached afterwards) ...", file=sys.stderr)
 
     table_art, _ = reach_table.cached_table_reach(urdf=robot, pen_length=pen_length, tip=tip, seed=seed,
                                                   safety=safety, on_miss=notice)

@@ -554,7 +554,7 @@ class Execution:
         the standoff above run ``r``'s first pose, via its travel point (plan/motion.py)."""
         from ..plan.motion import run_phase_times, run_travel, travel_time
 
-        poses, w = self.plan.poses, self.world
+        w = self.world
         i = self.plan.run_points(r)[0]
         P, N, Q = self.P[i], self.N[i], self.Q[i]
         above = P + self.standoff * N
