@@ -136,7 +136,7 @@ def check_heights(poses: A.Poses, reach: A.Reach) -> None:
         raise ReachError(
             f"the drawing spans heights {lo:.3f}..{hi:.3f} m but the arm reaches "
             f"{reach.z_min:.3f}..{reach.z_max:.3f} m at this slab ({outside} of {len(z)} poses outside); "
-            f"recompute the reach map with --z-range {math.floor(lo * 100 + 1e-6) / 100:.2f},"
+            f"recompute the reach map with `z_range` {math.floor(lo * 100 + 1e-6) / 100:.2f},"
             f"{math.ceil(hi * 100 - 1e-6) / 100:.2f}, or place the drawing {move}")
 
 
@@ -523,13 +523,13 @@ def _coverage_model(poses: A.Poses, reach: A.Reach, coverage: str, lift, facing_
     """The coverage model asked for, after checking the reach map suits it and the drawing is
     within reach (ReachError saying what can be reached otherwise)."""
     if coverage not in ("slab", "3d"):
-        raise UsageError(f"--coverage must be '3d' or 'slab', got '{coverage}'")
+        raise UsageError(f"`coverage` must be '3d' or 'slab', got '{coverage}'")
     if coverage == "slab":
         if lift is not None:
-            raise UsageError("--lift needs the 3-D coverage (--coverage 3d): a slab circle has one height band")
+            raise UsageError("`lift` needs the 3-D coverage (`coverage` 3d): a slab circle has one height band")
         if len(reach.cells) == 0:
             raise ReachError(f"the reach map has no reachable cells for the slab {reach.z_min:.2f}..{reach.z_max:.2f} m; "
-                             f"recompute it with ssk reach and a --z-range the arm reaches (about 0.2..1.8 m)")
+                             f"recompute it with ssk reach and a `z_range` the arm reaches (about 0.2..1.8 m)")
         if reach.coverage_radius <= 0 or reach.base_radius <= 0:
             raise ReachError(f"the reach map has no coverage circle (radius {reach.coverage_radius} m); "
                              f"recompute it with ssk reach")
@@ -542,7 +542,7 @@ def _coverage_model(poses: A.Poses, reach: A.Reach, coverage: str, lift, facing_
     table = reach_table.from_reach(reach)
     if table is None:
         raise ReachError("the reach map holds no 3-D reach table (it predates 3-D coverage); recompute it with "
-                         "ssk reach, or plan with --coverage slab")
+                         "ssk reach, or plan with `coverage` slab")
     if lift is not None:
         lift = lift_mod.check_lift(lift)
     model = coverage3d.Coverage3D.build(table, reach.base_radius, lift)
@@ -656,15 +656,15 @@ def check_cover_options(poses: A.Poses, reach: A.Reach, *, solver: str, universe
                         speed_fraction: float, base_speed: float) -> None:
     """Raise UsageError / ReachError / EmptyInputError for options or inputs the planner cannot use."""
     if solver not in ("greedy", "ilp"):
-        raise UsageError(f"--solver must be 'greedy' or 'ilp', got '{solver}'")
+        raise UsageError(f"`solver` must be 'greedy' or 'ilp', got '{solver}'")
     if universe not in ("surface", "drawing"):
-        raise UsageError(f"--universe must be 'surface' or 'drawing', got '{universe}'")
+        raise UsageError(f"`universe` must be 'surface' or 'drawing', got '{universe}'")
     if candidates < 1:
-        raise UsageError(f"--candidates must be at least 1, got {candidates}")
+        raise UsageError(f"`candidates` must be at least 1, got {candidates}")
     if not 0 < speed_fraction <= 1:
-        raise UsageError(f"--speed-fraction must lie in (0, 1], got {speed_fraction}")
+        raise UsageError(f"`speed_fraction` must lie in (0, 1], got {speed_fraction}")
     if base_speed <= 0:
-        raise UsageError(f"--base-speed must be positive, got {base_speed} m/s")
+        raise UsageError(f"`base_speed` must be positive, got {base_speed} m/s")
     if len(poses.position) == 0:
         raise EmptyInputError("the poses artifact holds no poses: nothing to plan; place a drawing first")
 
@@ -831,7 +831,7 @@ def assign_and_verify(poses: A.Poses, universe: Universe, cover: Cover, *, candi
             raise refuse(bases, point_base, bad)
         raise ReachError(f"{bad.size} of {n} poses failed IK from every base that covers them (first at pose "
                          f"{bad[0]}); the reach map is optimistic for this wall: recompute it with a smaller "
-                         f"--cone or a larger --safety")
+                         f"`cone` or a larger `safety`")
     pieces = bridge_seams(pieces, poses, bases, drawable, verified, q_of, solve, seed,
                           ik_options if solve is not None else {})
     return Assignment(bases=bases, centres=centres, pieces=pieces, seams=seams, point_base=point_base, q_of=q_of,
@@ -982,15 +982,15 @@ def motion_options(speed: float, model_error: float, pen_lift: float | None) -> 
     """Check the drawing speed (m/s), model error (m) and pen lift (m, None = model_error +
     MARGIN_CLEARANCE); return the pen lift. UsageError naming the option otherwise."""
     if not (np.isfinite(speed) and 0 < speed <= 0.5):
-        raise UsageError(f"--speed must be a drawing speed in (0, 0.5] m/s, got {speed}")
+        raise UsageError(f"`speed` must be a drawing speed in (0, 0.5] m/s, got {speed}")
     if not (np.isfinite(model_error) and 0 <= model_error <= 0.5):
-        raise UsageError(f"--model-error must be a length in [0, 0.5] m, got {model_error}")
+        raise UsageError(f"`model_error` must be a length in [0, 0.5] m, got {model_error}")
     lift = model_error + MARGIN_CLEARANCE if pen_lift is None else float(pen_lift)
     if not (np.isfinite(lift) and 0 < lift <= 0.5):
-        raise UsageError(f"--pen-lift must be a length in (0, 0.5] m, got {lift}")
+        raise UsageError(f"`pen_lift` must be a length in (0, 0.5] m, got {lift}")
     if lift < model_error:
-        raise UsageError(f"--pen-lift {lift:g} m is below --model-error {model_error:g} m: a wall that much "
-                         f"closer would meet the pen between runs; use --pen-lift {model_error + MARGIN_CLEARANCE:g}")
+        raise UsageError(f"`pen_lift` {lift:g} m is below `model_error` {model_error:g} m: a wall that much "
+                         f"closer would meet the pen between runs; use `pen_lift` {model_error + MARGIN_CLEARANCE:g}")
     return lift
 
 

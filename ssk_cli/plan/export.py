@@ -32,7 +32,7 @@ def export(art, fmt: str, from_run: int | None = None) -> dict[str, bytes]:
     if from_run is None:
         return fn(art, fmt)
     if art.kind != "plan":
-        raise UsageError(f"--from-run applies to plans (a row of their sequence), not to a {art.kind} artifact")
+        raise UsageError(f"`from_run` applies to plans (a row of their sequence), not to a {art.kind} artifact")
     if not 0 <= from_run < len(art.sequence):
-        raise UsageError(f"--from-run {from_run} is not a row of the plan's sequence (0..{len(art.sequence) - 1})")
+        raise UsageError(f"`from_run` {from_run} is not a row of the plan's sequence (0..{len(art.sequence) - 1})")
     return fn(art, fmt, first_run=int(from_run))

@@ -157,7 +157,7 @@ def export_plan(plan, fmt: str, first_run: int = 0) -> dict[str, bytes]:
         return export_rosbag(plan, first_run)
     if fmt not in ("csv", "json", "dir"):
         raise UsageError(f"plan export to '{fmt}' is not supported: give a folder (-o DIR), or "
-                         f"--format csv|json|rosbag")
+                         f"`format` csv|json|rosbag")
     motion, timeline = motion_mod.plan_motion(plan, first_run)
     width = max(2, len(str(max(len(plan.base_pose) - 1, 0))))
     files: dict[str, bytes] = {}

@@ -148,8 +148,8 @@ def check_hops(plan, motion: motion_mod.Motion, solve, margin: float, *, seed: i
     can = (f"a pen lift of {lift:.3f} m can be reached there (a margin of {max(lift - CLEARANCE, 0.0):.3f} m: "
            f"--model-error {max(lift - CLEARANCE, 0.0):.3f})" if lift > 0 else "no pen lift can be reached there")
     raise ReachError(f"the pen-up approach or retreat of {len(bad_runs)} runs (sequence rows {names}) cannot be "
-                     f"reached with the pen {motion.pen_lift:.3f} m off the wall (--model-error {margin:.3f}); "
-                     f"{can}; or pass a smaller --pen-lift, or move the drawing")
+                     f"reached with the pen {motion.pen_lift:.3f} m off the wall (`model_error` {margin:.3f}); "
+                     f"{can}; or pass a smaller `pen_lift`, or move the drawing")
 
 
 def travel_heights(plan, motion: motion_mod.Motion, solve, *, seed: int = 0, **options) -> np.ndarray:

@@ -266,7 +266,7 @@ def visit_runs(plan, first_run: int = 0) -> list:
     ``first_run``, in execution order (visits by index, runs in sequence order)."""
     seq = np.asarray(plan.sequence)
     if not 0 <= first_run < max(len(seq), 1):
-        raise UsageError(f"--from-run {first_run} is not a row of the plan's sequence (0..{len(seq) - 1})")
+        raise UsageError(f"`from_run` {first_run} is not a row of the plan's sequence (0..{len(seq) - 1})")
     rows = np.arange(first_run, len(seq))
     out = []
     for j in range(len(plan.base_pose)):

@@ -54,7 +54,7 @@ def figure(art, **options):
     allowed = VIEWS.get(art.kind, ())
     if view is not None:
         if view.lower() not in allowed:
-            raise UsageError(f"--view {view} does not apply to {art.kind} artifacts; use one of: {', '.join(allowed)}")
+            raise UsageError(f"`view` {view} does not apply to {art.kind} artifacts; use one of: {', '.join(allowed)}")
         options = {**options, "view": view.lower()}  # renderers compare lower-case names
     return _resolve(RENDERERS, art.kind, "render")(art, **options)
 

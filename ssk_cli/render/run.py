@@ -129,7 +129,7 @@ def render_run(art, view: str | None = None, title: str | None = None, raw: bool
 
     view = (view or "3d").lower()
     if view not in ("3d", "uv", "force"):
-        raise UsageError(f"a run renders with --view 3d, uv or force, not '{view}'")
+        raise UsageError(f"a run renders with `view` 3d, uv or force, not '{view}'")
     if view == "force":
         return _render_force(art, title, raw)
     if art.plan is None and view == "uv":

@@ -63,7 +63,7 @@ def wall_near(wall: A.Surface, points: np.ndarray, margin: float) -> A.Surface:
         raise SimulationError(f"the wall near the drawing has {len(used):,} vertices and {len(faces):,} faces, more "
                               f"than pybullet's collision meshes hold ({PYBULLET_MAX_VERTICES:,} vertices, "
                               f"{PYBULLET_MAX_INDICES // 3:,} faces); make the surface coarser, e.g. "
-                              f"'ssk surface SCAN --voxel 0.01', or draw a smaller part at a time")
+                              f"'ssk surface SCAN `voxel` 0.01', or draw a smaller part at a time")
     if len(used) == len(wall.vertices):
         return wall
     return A.Surface(vertices=wall.vertices[used], faces=faces, vertex_normals=wall.vertex_normals[used],

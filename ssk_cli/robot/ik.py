@@ -147,7 +147,7 @@ def _parse_joints(text: str, where: str) -> tuple[dict, set]:
 def _chain_from_text(text: str, tip: str, where: str) -> ArmChain:
     by_child, links = _parse_joints(text, where)
     if tip not in links:
-        raise InputError(f"the robot {where} has no link named '{tip}'; name the pen-tip link with --tip")
+        raise InputError(f"the robot {where} has no link named '{tip}'; name the pen-tip link with `tip`")
     path = []
     link = tip
     while link in by_child:

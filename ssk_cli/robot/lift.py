@@ -27,15 +27,15 @@ def check_lift(lift) -> tuple[float, float]:
     """(ZMIN, ZMAX) m as floats, or UsageError for an empty, negative or absurd travel."""
     lo, hi = (float(v) for v in lift)
     if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise UsageError(f"--lift {lo:g},{hi:g}: give finite metres ZMIN,ZMAX, e.g. --lift 0,1")
+        raise UsageError(f"`lift` {lo:g},{hi:g}: give finite metres ZMIN,ZMAX, e.g. `lift` 0,1")
     if lo < 0:
-        raise UsageError(f"--lift {lo:g},{hi:g}: the lift's travel is measured above the stock mount and cannot "
-                         f"go below it; give 0 <= ZMIN < ZMAX, e.g. --lift 0,{max(hi, 1.0):g}")
+        raise UsageError(f"`lift` {lo:g},{hi:g}: the lift's travel is measured above the stock mount and cannot "
+                         f"go below it; give 0 <= ZMIN < ZMAX, e.g. `lift` 0,{max(hi, 1.0):g}")
     if hi <= lo:
-        raise UsageError(f"--lift {lo:g},{hi:g}: the travel is empty (ZMAX must exceed ZMIN); give ZMIN < ZMAX, "
-                         f"e.g. --lift {lo:g},{lo + 1:g}")
+        raise UsageError(f"`lift` {lo:g},{hi:g}: the travel is empty (ZMAX must exceed ZMIN); give ZMIN < ZMAX, "
+                         f"e.g. `lift` {lo:g},{lo + 1:g}")
     if hi > MAX_TRAVEL:
-        raise UsageError(f"--lift {lo:g},{hi:g}: a lift taller than {MAX_TRAVEL:g} m is not modelled; "
+        raise UsageError(f"`lift` {lo:g},{hi:g}: a lift taller than {MAX_TRAVEL:g} m is not modelled; "
                          f"give ZMAX <= {MAX_TRAVEL:g}")
     return lo, hi
 

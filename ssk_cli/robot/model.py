@@ -266,8 +266,8 @@ def urdf_path(pen_length: float | None = None, urdf: str | os.PathLike | None = 
         if not path.is_file():
             raise InputError(f"robot URDF {path} does not exist; give the path of a .urdf file")
         if pen_length is not None:
-            raise UsageError("--pen-length applies only to the built-in robot; put the pen in your URDF "
-                             "and name its tip link with --tip")
+            raise UsageError("`pen_length` applies only to the built-in robot; put the pen in your URDF "
+                             "and name its tip link with `tip`")
         return path
     if pen_length is None or abs(float(pen_length) - tolerances.PEN_LENGTH) < 1e-12:
         return DEFAULT_URDF
@@ -331,7 +331,7 @@ def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_len
             names.append(name)
             limits.append((info[8], info[9], info[11], info[10]))
     if tip_index is None:
-        raise InputError(f"the robot {path} has no link named '{tip}'; name the pen-tip link with --tip")
+        raise InputError(f"the robot {path} has no link named '{tip}'; name the pen-tip link with `tip`")
     if not movable:
         raise InputError(f"the robot {path} has no movable arm joint")
     lim = np.array(limits, dtype=float)

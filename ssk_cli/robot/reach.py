@@ -207,13 +207,13 @@ def compute_reach(*, resolution: float = tolerances.REACH_RESOLUTION, cone_deg: 
     lo, hi = reachable_height_bounds(chain, urdf, pen_length)
     if tested.size == 0 or z_max < lo or z_min > hi:
         raise ReachError(f"the slab {z_min:.2f}..{z_max:.2f} m is out of the arm's reach: with the pen horizontal "
-                         f"it reaches heights of about {lo:.2f} to {hi:.2f} m; give a --z-range inside that")
+                         f"it reaches heights of about {lo:.2f} to {hi:.2f} m; give a `z_range` inside that")
     flags = reachable_cells(tested, urdf=urdf, pen_length=pen_length, tip=tip, cone_deg=cone_deg,
                             restarts=restarts, seed=seed, workers=workers)
     cells = tested[flags]
     if cells.size == 0:
         raise ReachError(f"no cell between heights {z_min:.2f} and {z_max:.2f} m is reachable with the pen "
-                         f"within {cone_deg:g} deg of horizontal; choose a --z-range inside the arm's reach "
+                         f"within {cone_deg:g} deg of horizontal; choose a `z_range` inside the arm's reach "
                          f"(about {lo:.2f} to {hi:.2f} m)")
     b_radius = base_radius(safety)
     offset, radius = coverage_circle(tested, flags, resolution, b_radius)
@@ -221,7 +221,7 @@ def compute_reach(*, resolution: float = tolerances.REACH_RESOLUTION, cone_deg: 
         per_level = [f"{z:.2f}" for z in levels if np.any(flags[np.isclose(tested[:, 2], z)])]
         raise ReachError(f"no part of the floor plan outside the base circle is reachable at every height from "
                          f"{z_min:.2f} to {z_max:.2f} m (reachable levels: {', '.join(per_level) or 'none'}); "
-                         "narrow --z-range or the --cone")
+                         "narrow `z_range` or the `cone`")
     return A.Reach(cells=cells, tested_cells=tested, resolution=resolution, cone_deg=float(cone_deg), z_min=z_min,
                    z_max=z_max, coverage_radius=radius, coverage_offset=offset, base_radius=b_radius,
                    robot=model.robot_name(urdf), tip_link=tip, pen_length=_pen_length_attribute(urdf, pen_length),

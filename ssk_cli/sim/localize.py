@@ -139,7 +139,7 @@ class Scanner:
         if len(vertices) > PYBULLET_MAX_VERTICES:
             raise SimulationError(f"the wall has {len(vertices):,} vertices, more than the scanner's pybullet mesh "
                                   f"holds ({PYBULLET_MAX_VERTICES:,}); make the surface coarser, e.g. "
-                                  f"'ssk surface SCAN --voxel 0.01'")
+                                  f"'ssk surface SCAN `voxel` 0.01'")
         self.p = p
         self.client = p.connect(p.DIRECT)
         shape = p.createCollisionShape(p.GEOM_MESH, vertices=vertices.tolist(), indices=faces.ravel().tolist(),
@@ -281,7 +281,7 @@ def register(points_sensor: np.ndarray, model: WallModel, prior, sensor_pose=M.S
     if n_points < T.LOCALIZE_MIN_POINTS:
         raise LocalizationError(f"the scan has {n_points} readings above the floor (at least "
                                 f"{T.LOCALIZE_MIN_POINTS} are needed): the sensor does not see the wall; check "
-                                "the sensor pose (--sensor-pose) and that the wall is in its field of view")
+                                "the sensor pose (`sensor_pose`) and that the wall is in its field of view")
     pose, gate, iterations = prior.copy(), FIRST_GATE, 0
     lever = 1.0
     for iterations in range(1, MAX_ITERATIONS + 1):
@@ -291,7 +291,7 @@ def register(points_sensor: np.ndarray, model: WallModel, prior, sensor_pose=M.S
         if use.sum() < T.LOCALIZE_MIN_POINTS:
             raise LocalizationError(f"only {int(use.sum())} of {n_points} scan readings lie on the wall model near "
                                     "the planned base pose: the scan does not show this wall, or the base is "
-                                    "far from its plan; check the scan, the plan and --base")
+                                    "far from its plan; check the scan, the plan and `base`")
         J = _jacobian(p[use], n[use], pose)
         lever = float(np.sqrt(np.mean(np.sum((p[use, :2] - pose[:2]) ** 2, axis=1)))) or 1.0
         rms, vec, ok = _observability(J, lever)
@@ -330,7 +330,7 @@ def _check(loc: Localization) -> None:
     if np.hypot(d[0], d[1]) > max_xy or abs(d[2]) > max_yaw:
         raise LocalizationError(f"the scan matches the wall {np.hypot(d[0], d[1]):.2f} m and "
                                 f"{np.degrees(d[2]):.1f} deg from the planned base pose (more than {max_xy} m / "
-                                f"{np.degrees(max_yaw):.0f} deg): a wrong match or a wrong --base; check the scan")
+                                f"{np.degrees(max_yaw):.0f} deg): a wrong match or a wrong `base`; check the scan")
 
 
 # ----------------------------------------------------------------------------------------
@@ -422,7 +422,7 @@ def plan_visits(plan, wall, *, base_error=(0.0, 0.0), localize: bool = True, see
                     if warn is not None:
                         warn(f"base visit {j} not localised: {exc}")
                     continue
-                raise LocalizationError(f"base visit {j}: {exc}; or simulate with --no-localize") from None
+                raise LocalizationError(f"base visit {j}: {exc}; or simulate with `no_localize`") from None
             if not loc.constrained.all() and warn is not None and not exact:
                 warn(f"base visit {j}: the scan does not constrain {loc.describe_unconstrained()}; the base pose "
                      "keeps odometry's value there (uncorrected)")
@@ -440,7 +440,7 @@ def localize_scan(points_sensor: np.ndarray, plan, base: int, sensor_pose=M.SENS
 
     visits = len(plan.base_pose)
     if not 0 <= int(base) < visits:
-        raise UsageError(f"--base {base} is not a base visit of the plan (it has {visits}: 0..{visits - 1})")
+        raise UsageError(f"`base` {base} is not a base visit of the plan (it has {visits}: 0..{visits - 1})")
     points = np.asarray(points_sensor, float).reshape(-1, 3)
     points = points[np.all(np.isfinite(points), axis=1)]
     surface = plan.poses.surface

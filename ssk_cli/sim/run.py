@@ -176,7 +176,7 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
                            rate=rate, true_surface=true_surface)
     check_plan(plan)
     if not 0 <= int(from_run) < len(plan.sequence):
-        raise UsageError(f"--from-run must be a row of the plan's sequence, 0..{len(plan.sequence) - 1}, got {from_run}")
+        raise UsageError(f"`from_run` must be a row of the plan's sequence, 0..{len(plan.sequence) - 1}, got {from_run}")
     from_run, workers = int(from_run), max(1, int(workers))
     model = plan.poses.surface
     if true_surface is not None:
@@ -301,7 +301,7 @@ def _visits(plan: A.Plan, wall: A.Surface, base_error, localize: bool, seed: int
 
     sxy, syaw = (float(v) for v in base_error)
     if not (np.isfinite(sxy) and np.isfinite(syaw) and sxy >= 0 and syaw >= 0):
-        raise UsageError(f"--base-error wants two standard deviations >= 0 (metres, degrees), got {sxy:g},{syaw:g}")
+        raise UsageError(f"`base_error` wants two standard deviations >= 0 (metres, degrees), got {sxy:g},{syaw:g}")
     return plan_visits(plan, wall, base_error=(sxy, syaw), localize=localize, seed=seed, sensor=sensor,
                        warn=lambda m: warnings.warn(m, SskWarning))
 

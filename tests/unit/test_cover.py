@@ -283,7 +283,7 @@ def test_same_seed_same_plan():
 def test_a_drawing_above_the_reach_slab_is_refused_with_the_height_range():
     strokes = [polyline([(0.5, 1.7), (0.9, 1.9)])]
     poses = make_poses(make_wall("plane", height=2.5), strokes)
-    with pytest.raises(ReachError, match=r"1\.700\.\.1\.900 m .* 0\.300\.\.1\.600 m.*--z-range"):
+    with pytest.raises(ReachError, match=r"1\.700\.\.1\.900 m .* 0\.300\.\.1\.600 m.*`z_range`"):
         plan_cover(poses, make_reach(), verify_ik=False)
 
 

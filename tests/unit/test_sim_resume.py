@@ -87,5 +87,5 @@ def test_resuming_at_a_row_draws_that_row_and_the_rest_only(runs):
     inside = simulate(plan, perturb=0.01, seed=3, from_run=1)          # mid-visit: from where row 0 left the pen
     assert inside.first_run == 1 and inside.next_run == 4 and inside.contact_ratio > 0.99
     assert inside.ink_point.min() >= plan.sequence[1, 1]
-    with pytest.raises(UsageError, match="--from-run"):
+    with pytest.raises(UsageError, match="`from_run`"):
         simulate(plan, from_run=4)

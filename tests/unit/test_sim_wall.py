@@ -31,7 +31,7 @@ def test_wall_near_refuses_a_neighbourhood_pybullet_cannot_hold(monkeypatch):
     v, f = make_canvas("plane", width=1.0, height=1.0, grid=(30, 30))
     wall = mesh_to_surface(v, f)
     monkeypatch.setattr(bullet, "PYBULLET_MAX_VERTICES", 500)     # where wall_near reads it
-    with pytest.raises(SimulationError, match="--voxel"):
+    with pytest.raises(SimulationError, match="`voxel`"):
         R.wall_near(wall, wall.vertices, margin=0.1)
 
 
