@@ -17,7 +17,7 @@ def _run(args, tmp_path, interval="0.5"):
 
 
 def test_simulate_prints_plain_progress_lines_with_eta_when_piped(tmp_path):
-    proc = _run(["simulate", GOLDEN / "plan.h5", "--speed", "0.08", "-o", tmp_path / "run.h5"], tmp_path)
+    proc = _run(["simulate", GOLDEN / "plan.h5", "--speed", "0.08", "--workers", "1", "-o", tmp_path / "run.h5"], tmp_path)
     assert proc.returncode == 0, proc.stderr.decode()
     lines = proc.stderr.decode().splitlines()
     progress = [ln for ln in lines if ln.startswith("ssk: simulate: ")]

@@ -169,7 +169,7 @@ def test_flatness_is_the_exact_distance_to_the_chord():
 @pytest.mark.parametrize("option", ["tolerance", "max_spacing"])
 @pytest.mark.parametrize("value", [0.0, -1e-3, float("nan"), float("inf")])
 def test_bad_options(option, value):
-    with pytest.raises(UsageError, match=option.replace("_", "-")):
+    with pytest.raises(UsageError, match=f"`{option}`"):
         sample_strokes(make_strokes(circle_segments()), **{option: value})
 
 
