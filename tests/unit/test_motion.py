@@ -121,7 +121,7 @@ def test_visits_drive_tuck_and_pen_changes():
     # resuming at row 2 starts tucked at visit 1: no drive, no change, one move
     tl3 = M.plan_timeline(two, m, first_run=2)
     assert tl3.kind[0] == "move" and set(tl3.run) == {2}
-    with pytest.raises(UsageError, match="from-run 3"):
+    with pytest.raises(UsageError, match="`from_run` 3"):
         M.plan_timeline(two, m, first_run=3)
 
 
