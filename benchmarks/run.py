@@ -293,8 +293,10 @@ def bench_coverage(table: Table):
                 res[solver] = timed(plan_cover, poses, reach_map, solver=solver, universe="drawing", seed=0)
             ((g, _), tg), ((i, _), ti) = res["greedy"], res["ilp"]
             rows.append((f"Table II {1000 * width:.0f}×500 mm on the curved wall: base poses",
-                         f"ILP {len(i.base_pose)} ({ti:.1f} s), greedy {len(g.base_pose)} ({tg:.1f} s)",
-                         f"{paper_bases}", f"IK-verified {100 * i.reachable_fraction:.0f} %, seams {i.seams}, "
+                         f"ILP {i.distinct_bases()} ({ti:.1f} s), greedy {g.distinct_bases()} ({tg:.1f} s)",
+                         f"{paper_bases}", f"cover {i.cover_size} at model error {i.model_error:.2f} m; "
+                                           f"{len(i.base_pose)} visits, {i.pen_changes} pen changes "
+                                           f"({i.color_mode}); IK-verified {100 * i.reachable_fraction:.0f} %, seams {i.seams}, "
                                            f"est. {i.estimated_time / 60:.1f} min at 20 % joint speed"))
             rows.append((f"Table II {1000 * width:.0f}×500 mm: pen-up travel before/after ordering",
                          f"{i.pen_up_length_input:.2f} m → {i.pen_up_length:.2f} m", "—",

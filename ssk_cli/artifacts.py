@@ -437,6 +437,11 @@ class Plan(Artifact):
         """Pose indices of every ``sequence`` row in drawing order (one (k,) array per row)."""
         return [sequence_run_points(row) for row in self.sequence]
 
+    def distinct_bases(self) -> int:
+        """Base poses the robot stops at, counted once however many visits (one per colour
+        with ``color_mode`` colour-major) return to them."""
+        return len(np.unique(np.round(self.base_pose, 9), axis=0)) if len(self.base_pose) else 0
+
     def runs_of_base(self, j: int) -> np.ndarray:
         """Row numbers (into ``sequence``) of the runs drawn from base pose ``j``, in order."""
         return np.flatnonzero(self.sequence[:, 0] == j)

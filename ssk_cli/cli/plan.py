@@ -145,7 +145,7 @@ def cover(
         cover_text = f"greedy cover {report.cover_size} (bound {plan.lower_bound})"
     reach_text = "IK not checked" if no_ik else f"reachable {plan.reachable_fraction:.0%}"
     j = len(plan.base_pose)
-    distinct = len(np.unique(np.round(plan.base_pose, 9), axis=0))
+    distinct = plan.distinct_bases()
     visits = f" ({j} visits, {plan.color_mode})" if distinct != j else ""
     n_colours = len(np.unique(plan.runs_layer()))
     colours = (f", {n_colours} colours, {plan.pen_changes} pen change{'s' * (plan.pen_changes != 1)}"
