@@ -41,6 +41,14 @@ LOCALIZE_MIN_POINTS = 200              # scan points on the wall model below whi
 LOCALIZE_OBSERVABLE = 0.05             # RMS normal component of a unit motion a constrained direction must show
 LOCALIZE_MAX_CORRECTION = (0.3, 0.35)  # m, rad: a match farther than this from odometry is refused
 LOCALIZE_FLOOR_BAND = 0.05             # m: scan points below this height are the floor (drop them)
+LOCALIZE_ODOMETRY = (0.03, 2.0)       # m, deg: odometry's std assumed where none is given (the search around the plan)
+LOCALIZE_SEARCH_SIGMAS = 2.0           # other matches are sought this many odometry stds from the plan
+LOCALIZE_AMBIGUOUS = 2.0               # a second match whose robust cost is within this factor of the best: ambiguous
+LOCALIZE_DISTINCT = (0.005, 0.005)     # m, rad: two matches farther apart than this (in fixed directions) are distinct
+LOCALIZE_EDGE_GATE = 0.02              # m: a reading this far beyond the model wall along its ray was not blocked by it
+LOCALIZE_EDGE_WIDTH = 0.002            # m: an edge bracket at most this wide fixes a slide (error <= half of it)
+LOCALIZE_FLOOR_MIN = 200               # floor readings needed to measure the sensor's height and tilt from the floor
+LOCALIZE_FLOOR_SPREAD = 0.2            # m: RMS extent of those readings along each floor direction (else tilt and height mix)
 SEAM_WINDOW = 0.01                     # m of path on each side of a split the seam error averages over
 
 # --- limits on what is read and made (hostile or mistaken input; raise with the named option) ---

@@ -334,6 +334,19 @@ def parse_floats(text: str | None, count: int, option: str) -> tuple[float, ...]
     return values
 
 
+from ..robot.model import SENSOR_POSE as _MOUNT  # noqa: E402  (constants only)
+
+SENSOR_POSE = typer.Option(None, "--sensor-pose", metavar="X,Y,Z,ROLL,PITCH,YAW",
+                           help="the wall scanner's pose in the base frame, metres and radians (R = Rz(yaw) "
+                                "Ry(pitch) Rx(roll), pitch > 0 looks down); default the robot model's mast "
+                                "scanner (" + ",".join(f"{v:g}" for v in _MOUNT) + ")")
+
+
+def parse_sensor_pose(text: str | None) -> tuple[float, ...]:
+    """--sensor-pose 'x,y,z,roll,pitch,yaw' -> six floats; None -> the robot model's mount."""
+    return parse_floats(text, 6, "--sensor-pose") or tuple(_MOUNT)
+
+
 def parse_crop(text: str | None):
     """'xmin,xmax,ymin,ymax,zmin,zmax' -> six floats with min < max on each axis."""
     crop = parse_floats(text, 6, "--crop")

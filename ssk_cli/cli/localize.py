@@ -9,7 +9,8 @@ from typing import Optional
 
 import typer
 
-from .common import DEBUG, QUIET, app, flush_warnings, parse_floats, read_artifact, read_input
+from .common import (DEBUG, QUIET, SENSOR_POSE, app, flush_warnings, parse_floats, parse_sensor_pose, read_artifact,
+                     read_input)
 
 
 @app.command()
@@ -19,10 +20,12 @@ def localize(
                                     "sensor frame (x forward, y left, z up), metres"),
     plan: str = typer.Argument(..., metavar="PLAN", help="the coverage plan (ssk.plan/1) the cell is executing"),
     base: int = typer.Option(..., "--base", metavar="J", help="the base visit (row of base_pose, 0-based) the scan was taken at"),
-    sensor_pose: Optional[str] = typer.Option(None, "--sensor-pose", metavar="X,Y,Z,ROLL,PITCH,YAW",
-                                              help="the sensor's pose in the base frame, metres and radians "
-                                                   "(R = Rz(yaw) Ry(pitch) Rx(roll)); default the robot model's "
-                                                   "mast scanner (-0.30,0,1.60,0,0.35,0)"),
+    sensor_pose: Optional[str] = SENSOR_POSE,
+    base_error: Optional[str] = typer.Option(None, "--base-error", metavar="XY,YAW",
+                                             help="how far odometry may have left the base from its plan: standard "
+                                                  "deviations in x and y (metres) and yaw (degrees); the scan is "
+                                                  "refused if it matches the wall equally well elsewhere within "
+                                                  "twice that; default 0.03,2"),
     output: Optional[str] = typer.Option(None, "-o", "--output", metavar="PATH",
                                          help="output JSON: corrected pose, residual, constrained directions; "
                                               "'-' or omitted = stdout"),
@@ -36,22 +39,23 @@ def localize(
 
     from .. import artifacts as A
     from ..errors import SskWarning
-    from ..robot.model import SENSOR_POSE
     from ..sim.localize import localize_scan
+    from ..tolerances import LOCALIZE_ODOMETRY
     from ..surface.load import read_geometry
 
     started = time.perf_counter()
-    mount = parse_floats(sensor_pose, 6, "--sensor-pose") or SENSOR_POSE
+    mount = parse_sensor_pose(sensor_pose)
+    odometry = parse_floats(base_error, 2, "--base-error") or LOCALIZE_ODOMETRY
     plan_art, _ = read_artifact(plan, A.Plan)
     name, data = read_input(scan)
     points, _faces = read_geometry(name, data)
-    loc = localize_scan(points, plan_art, base, mount)
+    loc = localize_scan(points, plan_art, base, mount, odometry)
     if not loc.constrained.all():
         warnings.warn(f"the scan does not constrain {loc.describe_unconstrained()}: the pose keeps the plan's "
                       "value along it (listed under 'unconstrained' in the output); scan curvature or the "
-                      "wall's edges to fix it", SskWarning)
+                      "wall's end (with the floor past it) to fix it", SskWarning)
     report = {"base": int(base), "planned": [float(v) for v in plan_art.base_pose[base]],
-              "sensor_pose": [float(v) for v in mount], **loc.as_dict()}
+              "sensor_pose": [float(v) for v in mount], "base_error": [float(v) for v in odometry], **loc.as_dict()}
     where = A.write_output((json.dumps(report, indent=2) + "\n").encode(), output if output is not None else "-",
                            binary=False)
     flush_warnings()
@@ -60,5 +64,6 @@ def localize(
         d = loc.pose - loc.prior
         print(f"ssk: base {base} at x={x:.4f} y={y:.4f} yaw={yaw:.4f} (moved {np.hypot(d[0], d[1]) * 1000:.1f} mm, "
               f"{np.degrees(d[2]):.2f} deg from the plan), residual {loc.residual_rms * 1000:.2f} mm over "
-              f"{loc.inliers} points, {int(loc.constrained.sum())}/3 directions constrained -> {where} in "
+              f"{loc.inliers} points, {int(loc.constrained.sum())}/3 directions constrained"
+              f"{' (1 by the wall' + chr(39) + 's edge)' if 'edge' in loc.fixed_by else ''} -> {where} in "
               f"{time.perf_counter() - started:.2f} s", file=sys.stderr)

@@ -11,7 +11,8 @@ import typer
 
 from .. import progress
 from ..errors import SskWarning
-from .common import DEBUG, QUIET, SEED, app, echo_err, finish, output_option, params, parse_floats, read_artifact
+from .common import (DEBUG, QUIET, SEED, SENSOR_POSE, app, echo_err, finish, output_option, params, parse_floats,
+                     parse_sensor_pose, read_artifact)
 
 
 @app.command()
@@ -49,6 +50,7 @@ def simulate(
                                   help="at each base visit re-register the base against the wall model from a "
                                        "simulated scan (sensor on the robot, see docs/real-robot.md) and draw from "
                                        "that pose; --no-localize = trust odometry; default on"),
+    sensor_pose: Optional[str] = SENSOR_POSE,
     seed: int = SEED,
     rate: float = typer.Option(1000.0, "--rate", metavar="HZ",
                                help="physics and control rate, Hz, 400..10000; default 1000 (measured: "
@@ -69,6 +71,7 @@ def simulate(
     """Drive the base and draw every pen-down run under impedance control; record the ink (ssk.run/1)."""
     from .. import artifacts as A
     from ..errors import UsageError
+    from ..sim.localize import Sensor
     from ..sim.run import SimulationInterrupted, check_simulate_options, simulate as run_simulation
 
     started = time.perf_counter()
@@ -78,6 +81,7 @@ def simulate(
     errors = parse_floats(base_error, 2, "--base-error") or (0.0, 0.0)
     if errors[0] < 0 or errors[1] < 0:
         raise UsageError(f"--base-error wants standard deviations >= 0 (metres, degrees), got '{base_error}'")
+    mount = parse_sensor_pose(sensor_pose)
     plan_art, plan_in = read_artifact(plan, A.Plan)
     if speed is None:
         speed = float(plan_art.draw_speed) if plan_art.draw_speed > 0 else 0.05
@@ -92,12 +96,13 @@ def simulate(
             run = run_simulation(plan_art, controller=controller, force=force, speed=speed, perturb=perturb,
                                  true_surface=wall, seed=seed, rate=rate, gui=gui, progress=lambda fraction: task.update(int(100 * fraction)), offset=offset,
                                  check=not no_check, force_feedback=force_feedback, from_run=from_run,
-                                 workers=workers, base_error=errors, localize=localize)
+                                 workers=workers, base_error=errors, localize=localize,
+                                 sensor=Sensor(pose=mount))
         except SimulationInterrupted as exc:
             run, interrupted = exc.run, exc.signum
     parameters = params(controller=controller, force=force, speed=speed, offset=offset, perturb=perturb,
                         true_surface=true_surface, rate=rate, force_feedback=force_feedback, from_run=from_run,
-                        base_error=list(errors), localize=localize)
+                        base_error=list(errors), localize=localize, sensor_pose=list(mount))
     if interrupted is not None:
         if output is None or output == "-":
             echo_err(f"ssk: error: interrupted; no output was written (the runs drawn so far are kept only "

@@ -8,9 +8,13 @@ matched to the closest face of the model mesh through a scipy cKDTree of its ver
 model is the plan's triangulated wall, so the closest face is exact where a fitted plane per
 vertex would bias a curved wall, and three unknowns need no general 6-DoF library (open3d is
 not a dependency). What the scan constrains is read from the normal equations: a direction
-whose motion barely changes the residuals (sliding along a plane) is *unconstrained*; the
-registration moves the pose only in the constrained directions, keeps odometry's value in the
-others and says so. A scan that misses the wall, or fixes only one direction, is refused.
+whose motion barely changes the residuals (sliding along a plane) is free in the *shape*; the
+wall's edges may still fix it (sim/constraints: the rays that hit the wall and those that went
+past its end bracket the slide), and where they do not the registration keeps odometry's value
+there and says so. The floor readings give the sensor's height and tilt (sim/constraints). Quick
+registrations started a couple of odometry stds around the plan look for a second pose the scan
+fits as well (a repeating wall); a scan that misses the wall, fixes only one direction or
+matches two places equally is refused.
 
 Frames: the sensor frame is x forward, y left, z up; its pose in the base frame is (x, y, z,
 roll, pitch, yaw) with R = Rz(yaw) Ry(pitch) Rx(roll), so a positive pitch looks down.
@@ -33,7 +37,9 @@ FIRST_GATE = 0.3                   # m, correspondence distance accepted in the 
 MIN_GATE = 0.004                   # m, the gate never closes below this (a few noise sigmas)
 PYBULLET_MAX_VERTICES = 131072
 MAX_VALENCE = 16                   # faces around a vertex searched for the closest one
-REGISTER_POINTS = 4000                  # readings registered (an even stride through a larger scan)
+REGISTER_POINTS = 4000             # readings registered (an even stride through a larger scan)
+QUICK_POINTS = 1000                # readings of the quick registrations that look for a second match
+QUICK_ITERATIONS = 15
 
 
 @dataclass(frozen=True)
@@ -68,6 +74,10 @@ class Localization:
     time: float = 0.0
     iterations: int = 0
     notes: list = field(default_factory=list)
+    floor: object = None                # constraints.Floor: the sensor's height and tilt seen on the floor, or None
+    mount: tuple = M.SENSOR_POSE        # the mount used (its z, roll, pitch from the floor when seen)
+    fixed_by: list = field(default_factory=list)   # per direction: 'shape', 'edge' or '' (unconstrained)
+    edges: list = field(default_factory=list)      # per free direction: the edge bracket (see constraints)
 
     @property
     def unconstrained(self) -> list[np.ndarray]:
@@ -92,6 +102,11 @@ class Localization:
                 "observability": [float(v) for v in self.observability],
                 "constrained_dof": int(np.count_nonzero(self.constrained)),
                 "unconstrained": [[float(v) for v in d] for d in self.unconstrained],
+                "fixed_by": list(self.fixed_by), "edges": list(self.edges),
+                "mount_used": [float(v) for v in self.mount],
+                "floor": None if self.floor is None else {"height": self.floor.height, "roll": self.floor.roll,
+                                                          "pitch": self.floor.pitch, "points": self.floor.points,
+                                                          "rms": self.floor.rms},
                 "time": float(self.time), "iterations": int(self.iterations)}
 
 
@@ -150,13 +165,15 @@ class Scanner:
             p.createMultiBody(0, plane, physicsClientId=self.client)
 
     def cast(self, origin: np.ndarray, directions: np.ndarray, max_range: float) -> np.ndarray:
-        """Distances (n,) m along unit ``directions`` (n, 3) from ``origin`` (3,) to the first hit, NaN for none."""
-        origin = np.asarray(origin, float)
-        ends = origin + max_range * np.asarray(directions, float)
+        """Distances (n,) m along unit ``directions`` (n, 3) from ``origin`` (3,) or (n, 3) to the
+        first hit, NaN for none."""
+        directions = np.asarray(directions, float)
+        origin = np.broadcast_to(np.asarray(origin, float), directions.shape)
+        ends = origin + max_range * directions
         out = np.full(len(ends), np.nan)
         for a in range(0, len(ends), SCAN_BATCH):
             chunk = ends[a:a + SCAN_BATCH]
-            hits = self.p.rayTestBatch([origin.tolist()] * len(chunk), chunk.tolist(), numThreads=1,
+            hits = self.p.rayTestBatch(origin[a:a + SCAN_BATCH].tolist(), chunk.tolist(), numThreads=1,
                                        physicsClientId=self.client)
             frac = np.array([h[2] if h[0] >= 0 else np.nan for h in hits])
             out[a:a + len(chunk)] = frac * max_range
@@ -210,6 +227,15 @@ class WallModel:
         self.around[flat[slot < width], slot[slot < width]] = owner[slot < width]
         edges = np.linalg.norm(self.vertices[self.faces[:, 1]] - self.vertices[self.faces[:, 0]], axis=1)
         self.edge = float(np.median(edges)) if len(edges) else 0.0
+        self._boundary = None
+
+    def boundary(self) -> np.ndarray:
+        """Samples (m, 3) along the mesh's boundary edges above the floor (computed once)."""
+        if self._boundary is None:
+            from .constraints import boundary_samples
+
+            self._boundary = boundary_samples(self.vertices, self.faces)
+        return self._boundary
 
     def match(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """For points (n, 3): signed distance (n,) m to the plane of the closest face among those
@@ -247,12 +273,15 @@ def _observability(J: np.ndarray, lever: float) -> tuple[np.ndarray, np.ndarray,
     return rms, vec, rms >= T.LOCALIZE_OBSERVABLE
 
 
-def _points_in_base(points_sensor: np.ndarray, sensor_pose) -> np.ndarray:
-    """Scan points (n, 3) from the sensor frame into the base frame, floor readings dropped."""
+def _in_base(points_sensor: np.ndarray, sensor_pose) -> np.ndarray:
+    """Scan points (n, 3) from the sensor frame into the base frame."""
     X = pose_matrix(sensor_pose)
-    q = np.asarray(points_sensor, float).reshape(-1, 3) @ X[:3, :3].T + X[:3, 3]
-    q = q[np.all(np.isfinite(q), axis=1) & (q[:, 2] > T.LOCALIZE_FLOOR_BAND)]
-    return q[::max(1, int(np.ceil(len(q) / REGISTER_POINTS)))]
+    return np.asarray(points_sensor, float).reshape(-1, 3) @ X[:3, :3].T + X[:3, 3]
+
+
+def _thin(q: np.ndarray, count: int) -> np.ndarray:
+    """An even stride through q (n, 3) leaving at most ``count`` rows."""
+    return q[::max(1, int(np.ceil(len(q) / count)))]
 
 
 def _to_world(q: np.ndarray, pose: np.ndarray) -> np.ndarray:
@@ -265,31 +294,33 @@ def _jacobian(p: np.ndarray, n: np.ndarray, pose: np.ndarray) -> np.ndarray:
     return np.column_stack([n[:, 0], n[:, 1], n[:, 1] * (p[:, 0] - pose[0]) - n[:, 0] * (p[:, 1] - pose[1])])
 
 
-def register(points_sensor: np.ndarray, model: WallModel, prior, sensor_pose=M.SENSOR_POSE) -> Localization:
-    """The base pose (x, y, yaw) that lays scan ``points_sensor`` (n, 3) m (sensor frame) onto
-    ``model``, starting from odometry's ``prior`` (3,). Point-to-plane Gauss-Newton, trimmed by a
-    gate that starts at FIRST_GATE and closes to 3.5 robust sigmas; steps only along the
-    constrained eigen-directions (see :class:`Localization`).
+@dataclass
+class _Match:
+    """One ICP solution: pose (3,), the final gate m, lever m, iterations, and the analysis."""
 
-    Raises LocalizationError when fewer than LOCALIZE_MIN_POINTS points lie on the model, when
-    the scan constrains fewer than two directions, or when the match lies farther from the
-    prior than LOCALIZE_MAX_CORRECTION."""
-    started = time.perf_counter()
-    prior = np.asarray(prior, float).copy()
-    q = _points_in_base(points_sensor, sensor_pose)
-    n_points = len(q)            # after the floor is dropped and a large scan thinned to REGISTER_POINTS
-    if n_points < T.LOCALIZE_MIN_POINTS:
-        raise LocalizationError(f"the scan has {n_points} readings above the floor (at least "
-                                f"{T.LOCALIZE_MIN_POINTS} are needed): the sensor does not see the wall; check "
-                                "the sensor pose (`sensor_pose`) and that the wall is in its field of view")
-    pose, gate, iterations = prior.copy(), FIRST_GATE, 0
-    lever = 1.0
-    for iterations in range(1, MAX_ITERATIONS + 1):
+    pose: np.ndarray
+    gate: float
+    lever: float
+    iterations: int
+    rms: np.ndarray
+    vec: np.ndarray
+    ok: np.ndarray
+    residual: float
+    inliers: int
+
+
+def _icp(q: np.ndarray, model: WallModel, start, iterations: int = MAX_ITERATIONS) -> _Match:
+    """Point-to-plane Gauss-Newton from ``start`` (3,) for base-frame wall points q (n, 3),
+    trimmed by a gate that starts at FIRST_GATE and closes to 3.5 robust sigmas; steps only along
+    the constrained eigen-directions. Raises LocalizationError when too few points lie on the model."""
+    pose, gate, lever = np.asarray(start, float).copy(), FIRST_GATE, 1.0
+    done = 0
+    for done in range(1, iterations + 1):
         p = _to_world(q, pose)
         r, n, near = model.match(p)
         use = (np.abs(r) < gate) & (near < gate + 2 * model.edge)
         if use.sum() < T.LOCALIZE_MIN_POINTS:
-            raise LocalizationError(f"only {int(use.sum())} of {n_points} scan readings lie on the wall model near "
+            raise LocalizationError(f"only {int(use.sum())} of {len(q)} scan readings lie on the wall model near "
                                     "the planned base pose: the scan does not show this wall, or the base is "
                                     "far from its plan; check the scan, the plan and `base`")
         J = _jacobian(p[use], n[use], pose)
@@ -298,23 +329,168 @@ def register(points_sensor: np.ndarray, model: WallModel, prior, sensor_pose=M.S
         # Gauss-Newton step in (x, y, yaw·lever), restricted to the constrained directions
         S = np.diag([1.0, 1.0, 1.0 / lever])
         g = vec.T @ (S @ J.T @ r[use]) / len(J)
-        lam = rms ** 2
-        step = S @ vec @ np.where(ok, -g / np.where(ok, lam, 1.0), 0.0)
+        step = S @ vec @ np.where(ok, -g / np.where(ok, rms ** 2, 1.0), 0.0)
         pose += step
         robust = 1.4826 * float(np.median(np.abs(r[use] - np.median(r[use]))))
-        if iterations >= 3:
+        if done >= 3:
             gate = max(MIN_GATE, 3.5 * robust, min(gate, 3.5 * robust + 0.5 * np.hypot(*step[:2])))
-        if np.hypot(step[0], step[1]) < 1e-7 and abs(step[2]) * lever < 1e-7 and iterations >= 4:
+        if np.hypot(step[0], step[1]) < 1e-7 and abs(step[2]) * lever < 1e-7 and done >= 4:
             break
     p = _to_world(q, pose)
     r, n, near = model.match(p)
     use = (np.abs(r) < gate) & (near < gate + 2 * model.edge)
     rms, vec, ok = _observability(_jacobian(p[use], n[use], pose), lever)
-    result = Localization(pose=pose, prior=prior, residual_rms=float(np.sqrt(np.mean(r[use] ** 2))),
-                          points=n_points, inliers=int(use.sum()), observability=rms, directions=vec,
-                          constrained=ok, lever=lever, time=time.perf_counter() - started, iterations=iterations)
+    return _Match(pose=pose, gate=gate, lever=lever, iterations=done, rms=rms, vec=vec, ok=ok,
+                  residual=float(np.sqrt(np.mean(r[use] ** 2))), inliers=int(use.sum()))
+
+
+def _cost(q: np.ndarray, model: WallModel, pose: np.ndarray, gate: float) -> float:
+    """Robust cost (m²) of laying q (n, 3) at ``pose``: mean of min(r², gate²), a point off the model counting gate²."""
+    r, _n, near = model.match(_to_world(q, pose))
+    r = np.where(near < gate + 2 * model.edge, np.minimum(np.abs(r), gate), gate)
+    return float(np.mean(r ** 2))
+
+
+def _fixed_difference(a: _Match, pose: np.ndarray) -> np.ndarray:
+    """pose − a.pose (3,) with yaw wrapped and the components along a's unconstrained directions removed."""
+    d = pose - a.pose
+    d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
+    S = np.diag([1.0, 1.0, a.lever])
+    ds = S @ d
+    for k in np.flatnonzero(~a.ok):
+        ds -= a.vec[:, k] * (a.vec[:, k] @ ds)
+    return np.linalg.solve(S, ds)
+
+
+def _starts(prior: np.ndarray, odometry) -> list[np.ndarray]:
+    """Starting poses around ``prior`` (3,): LOCALIZE_SEARCH_SIGMAS odometry stds (m, deg) along x, y and yaw."""
+    a, b = T.LOCALIZE_SEARCH_SIGMAS * float(odometry[0]), T.LOCALIZE_SEARCH_SIGMAS * np.radians(float(odometry[1]))
+    steps = [(a, 0, 0), (-a, 0, 0), (0, a, 0), (0, -a, 0), (0, 0, b), (0, 0, -b)]
+    return [prior + np.array(v, float) for v in steps if np.any(v)]
+
+
+def _unique_match(q: np.ndarray, model: WallModel, prior: np.ndarray, odometry) -> _Match:
+    """The registration from ``prior`` checked against quick registrations started around it
+    (:func:`_starts`): a start that ends at a distinct pose (in the fixed directions) laying the
+    scan on the wall about as well (robust cost within LOCALIZE_AMBIGUOUS) means the scan matches
+    two places equally — refused; one that lays it clearly better replaces the first. Returns the
+    match."""
+    main = _icp(q, model, prior)
+    quick = _thin(q, QUICK_POINTS)
+    gate = max(3.0 * main.gate, 0.01)
+    best, best_cost = main, _cost(quick, model, main.pose, gate)
+    for start in _starts(prior, odometry):
+        try:
+            other = _icp(quick, model, start, QUICK_ITERATIONS)
+        except LocalizationError:
+            continue
+        d = _fixed_difference(best, other.pose)
+        if np.hypot(d[0], d[1]) <= T.LOCALIZE_DISTINCT[0] and abs(d[2]) <= T.LOCALIZE_DISTINCT[1]:
+            continue
+        cost = _cost(quick, model, other.pose, gate)
+        if cost > T.LOCALIZE_AMBIGUOUS * best_cost:
+            continue                                    # a local minimum the scan fits clearly worse
+        if cost * T.LOCALIZE_AMBIGUOUS < best_cost:     # clearly better: the prior's start fell short
+            best, best_cost = _icp(q, model, other.pose), cost
+            continue
+        raise LocalizationError(_ambiguous(d, best_cost, cost))
+    return best
+
+
+def _ambiguous(d: np.ndarray, cost_a: float, cost_b: float) -> str:
+    """The one-line refusal of a scan that matches two base poses equally (d (3,) their difference)."""
+    move = np.hypot(d[0], d[1])
+    where = (f"{move * 100:.1f} cm apart along ({d[0] / move:+.2f}, {d[1] / move:+.2f})" if move > 1e-9 else "")
+    turn = f"{np.degrees(abs(d[2])):.1f} deg apart in yaw" if abs(d[2]) > T.LOCALIZE_DISTINCT[1] else ""
+    return (f"the scan matches the wall equally well at two base poses {' and '.join(w for w in (where, turn) if w)} "
+            f"(residual {np.sqrt(cost_a) * 1000:.1f} and {np.sqrt(cost_b) * 1000:.1f} mm): the wall repeats within "
+            "the odometry's uncertainty (`base_error`), like a regular corrugation, so the scan cannot tell which; "
+            "scan a part of the wall that does not repeat (its edge or a feature in view) or stop the base closer "
+            "to its plan")
+
+
+def register(points_sensor: np.ndarray, model: WallModel, prior, sensor_pose=M.SENSOR_POSE, *,
+             odometry=T.LOCALIZE_ODOMETRY, edges: bool = True) -> Localization:
+    """The base pose (x, y, yaw) that lays scan ``points_sensor`` (n, 3) m (sensor frame) onto
+    ``model``, starting from odometry's ``prior`` (3,) whose error has stds ``odometry`` (m, deg).
+
+    1. The floor readings give the sensor's height and tilt (:func:`constraints.fit_floor`); the
+       mount's z, roll and pitch are taken from them when the floor is seen.
+    2. Point-to-plane ICP on the wall readings from the prior, checked against starts
+       LOCALIZE_SEARCH_SIGMAS stds around it: two distinct poses fitting equally are refused.
+    3. A direction the wall's shape leaves free is bracketed by the wall's edges
+       (:func:`constraints.bracket_slide`, ``edges``); a bracket at most LOCALIZE_EDGE_WIDTH wide
+       fixes it, else it keeps odometry's value (moved into the bracket if outside) and is
+       reported unconstrained.
+
+    Raises LocalizationError when fewer than LOCALIZE_MIN_POINTS points lie on the model, when
+    the scan constrains fewer than two directions, when it matches two poses equally, or when
+    the match lies farther from the prior than LOCALIZE_MAX_CORRECTION."""
+    from .constraints import fit_floor
+
+    started = time.perf_counter()
+    prior = np.asarray(prior, float).copy()
+    raw = np.asarray(points_sensor, float).reshape(-1, 3)
+    raw = raw[np.all(np.isfinite(raw), axis=1)]
+    floor = fit_floor(raw, sensor_pose, pose_matrix)
+    mount = floor.mount(sensor_pose) if floor is not None else tuple(float(v) for v in sensor_pose)
+    q_all = _in_base(raw, mount)
+    q = _thin(q_all[q_all[:, 2] > T.LOCALIZE_FLOOR_BAND], REGISTER_POINTS)
+    if len(q) < T.LOCALIZE_MIN_POINTS:
+        raise LocalizationError(f"the scan has {len(q)} readings above the floor (at least "
+                                f"{T.LOCALIZE_MIN_POINTS} are needed): the sensor does not see the wall; check "
+                                "the sensor pose (`sensor_pose`) and that the wall is in its field of view")
+    match = _unique_match(q, model, prior, odometry)
+    result = Localization(pose=match.pose.copy(), prior=prior, residual_rms=match.residual, points=len(q),
+                          inliers=match.inliers, observability=match.rms, directions=match.vec,
+                          constrained=match.ok.copy(), lever=match.lever, iterations=match.iterations,
+                          floor=floor, mount=mount, fixed_by=["shape" if k else "" for k in match.ok])
+    if edges and not match.ok.all():
+        _fix_by_edges(result, match, q_all, model, odometry)
+    result.time = time.perf_counter() - started
     _check(result)
     return result
+
+
+def _fix_by_edges(loc: Localization, match: _Match, q_all: np.ndarray, model: WallModel, odometry) -> None:
+    """Bracket each direction the shape left free by the wall's edges (see :func:`register`), in place."""
+    from .constraints import bracket_slide, near_boundary
+
+    origin = np.asarray(loc.mount[:3], float)
+    scale = np.array([1.0, 1.0, 1.0 / match.lever])
+    span = T.LOCALIZE_SEARCH_SIGMAS * max(float(odometry[0]), match.lever * np.radians(float(odometry[1])), 1e-3)
+    samples = model.boundary()
+    far = float(np.linalg.norm(q_all - origin, axis=1).max()) + span
+    for k in np.flatnonzero(~match.ok):
+        u = match.vec[:, k] * scale                     # (x m, y m, yaw rad) per metre of slide
+        X = base_matrix(loc.pose)
+        local = (samples - X[:3, 3]) @ X[:3, :3]        # boundary samples in the base frame
+        local = local[np.linalg.norm(local - origin, axis=1) <= far]
+        reach = span * (np.hypot(u[0], u[1]) + abs(u[2]) * float(np.hypot(local[:, 0], local[:, 1]).max(initial=0.0)))
+        rays = near_boundary(origin, q_all, local, reach + T.LOCALIZE_EDGE_GATE)
+        entry = {"direction": [float(v) for v in u], "lo": None, "hi": None, "fixed": False, "rays": int(rays.sum())}
+        loc.edges.append(entry)
+        if rays.sum() == 0:
+            continue
+        ends = q_all[rays]
+        r, _n, near = model.match(_to_world(ends, loc.pose))
+        wall = (ends[:, 2] > T.LOCALIZE_FLOOR_BAND) & (np.abs(r) < match.gate) & (near < match.gate + 2 * model.edge)
+        base = loc.pose.copy()
+        try:
+            with Scanner(*_wall_in_range(model.vertices, model.faces, base[None, :2], far), floor=False) as caster:
+                lo, hi, lo_ok, hi_ok = bracket_slide(origin, ends, wall, caster.cast, base, u, span,
+                                                     gate_b=max(match.gate, MIN_GATE))
+        except SimulationError:
+            loc.notes.append("the wall model in the sensor's range is too dense for the ray caster: its edges "
+                             "were not used")
+            continue
+        entry.update(lo=float(lo) if lo_ok else None, hi=float(hi) if hi_ok else None)
+        if lo_ok and hi_ok and hi - lo <= T.LOCALIZE_EDGE_WIDTH:
+            loc.pose = base + 0.5 * (lo + hi) * u
+            loc.constrained[k], loc.fixed_by[k], entry["fixed"] = True, "edge", True
+        elif (lo_ok and lo > 0) or (hi_ok and hi < 0):    # odometry's value is excluded: the nearest allowed
+            loc.pose = base + (lo if lo_ok and lo > 0 else hi) * u
+            loc.notes.append("odometry's value along the free direction moved into the slides the wall's edge allows")
 
 
 def _check(loc: Localization) -> None:
@@ -430,7 +606,8 @@ def plan_visits(plan, wall, *, base_error=(0.0, 0.0), localize: bool = True, see
         for j in draws:
             points = scanner.scan(true[j], sensor, rng)
             try:
-                loc = register(points, model, planned[j], sensor.pose)
+                loc = register(points, model, planned[j], sensor.pose,
+                               odometry=T.LOCALIZE_ODOMETRY if exact else tuple(base_error))
             except LocalizationError as exc:
                 if exact:
                     if warn is not None:
@@ -446,10 +623,12 @@ def plan_visits(plan, wall, *, base_error=(0.0, 0.0), localize: bool = True, see
     return Visits(true=true, believed=believed, results=results, registered=registered)
 
 
-def localize_scan(points_sensor: np.ndarray, plan, base: int, sensor_pose=M.SENSOR_POSE) -> Localization:
+def localize_scan(points_sensor: np.ndarray, plan, base: int, sensor_pose=M.SENSOR_POSE,
+                  odometry=T.LOCALIZE_ODOMETRY) -> Localization:
     """Register a real scan (n, 3) m in the sensor frame, captured at base visit ``base`` of
     ``plan`` (an ssk Plan; its model wall and planned pose are the model and the prior), with the
-    sensor mounted at ``sensor_pose`` (x, y, z, roll, pitch, yaw) in the base frame."""
+    sensor mounted at ``sensor_pose`` (x, y, z, roll, pitch, yaw) in the base frame; ``odometry``
+    (σ_xy m, σ_yaw deg) how far from the plan the base may stand (where other matches are sought)."""
     from ..errors import UsageError
 
     visits = len(plan.base_pose)
@@ -458,4 +637,8 @@ def localize_scan(points_sensor: np.ndarray, plan, base: int, sensor_pose=M.SENS
     points = np.asarray(points_sensor, float).reshape(-1, 3)
     points = points[np.all(np.isfinite(points), axis=1)]
     surface = plan.poses.surface
-    return register(points, WallModel(surface.vertices, surface.faces), plan.base_pose[int(base)], sensor_pose)
+    sxy, syaw = (float(v) for v in odometry)
+    if not (np.isfinite(sxy) and np.isfinite(syaw) and sxy > 0 and syaw > 0):
+        raise UsageError(f"`base_error` wants two standard deviations > 0 (metres, degrees), got {sxy:g},{syaw:g}")
+    return register(points, WallModel(surface.vertices, surface.faces), plan.base_pose[int(base)], sensor_pose,
+                    odometry=(sxy, syaw))

@@ -71,17 +71,90 @@ def test_registration_recovers_a_known_pose_on_a_curved_wall(depth):
     assert loc.inliers > 0.9 * loc.points
 
 
-def test_a_plane_seen_face_on_leaves_sliding_along_it_unconstrained():
-    wall = E.grid_surface(3.0, 2.0, centre=(0.0, 0.0, 1.0), cells=30)
+def test_a_plane_whose_ends_are_out_of_view_leaves_sliding_along_it_unconstrained():
+    wall = E.grid_surface(8.0, 2.0, centre=(0.0, 0.0, 1.0), cells=40)      # ends 4 m away: out of view
     true = PLANNED + [0.04, -0.02, np.radians(1.5)]
     loc = L.register(scan(wall, true), L.WallModel(wall.vertices, wall.faces), PLANNED)
-    assert np.count_nonzero(loc.constrained) == 2
+    assert np.count_nonzero(loc.constrained) == 2 and loc.fixed_by.count("shape") == 2
     (free,) = loc.unconstrained
     assert abs(free[0]) == pytest.approx(1.0, abs=1e-6)     # world x: along the wall
     assert loc.pose[0] == pytest.approx(PLANNED[0], abs=1e-9)   # kept from odometry, not made up
     assert loc.pose[1] == pytest.approx(true[1], abs=3e-4)      # distance to the wall: fixed
     assert loc.pose[2] == pytest.approx(true[2], abs=np.radians(0.02))
     assert "sliding along" in loc.describe_unconstrained()
+    (edge,) = loc.edges
+    assert edge["fixed"] is False and edge["lo"] is None and edge["hi"] is None   # no edge bounds it
+
+
+@pytest.mark.parametrize("slide", [0.021, -0.017, 0.035])
+def test_a_plane_with_its_end_in_view_is_fixed_by_the_end(slide):
+    """The base 40 cm from the wall's end at x = 1.5: the rays that hit the wall and those that went
+    past its end onto the floor behind bracket the slide along the wall (analytic truth: the base's
+    true x)."""
+    wall = E.grid_surface(3.0, 2.0, centre=(0.0, 0.0, 1.0), cells=30)
+    planned = np.array([1.1, -0.80, np.pi / 2])
+    true = planned + [slide, -0.02, np.radians(1.5)]
+    loc = L.register(scan(wall, true), L.WallModel(wall.vertices, wall.faces), planned)
+    assert loc.constrained.all() and loc.fixed_by == ["edge", "shape", "shape"]
+    assert abs(loc.pose[0] - true[0]) < 1e-3                  # the slide recovered to < 1 mm
+    assert np.hypot(*(loc.pose[:2] - true[:2])) < 1e-3 and abs(loc.pose[2] - true[2]) < np.radians(0.02)
+    (edge,) = loc.edges
+    # the bracket holds the true slide (within the 0.1 mm the fixed directions are known to)
+    assert edge["lo"] - 1e-4 <= slide <= edge["hi"] + 1e-4 and edge["hi"] - edge["lo"] <= 2e-3
+    # the same scan without its readings past the end (only the wall's own points): the end is
+    # seen from one side only, so it bounds the slide on one side and fixes nothing
+    points = scan(wall, true)
+    world = L._to_world(L._in_base(points, L.Sensor().pose), true)
+    alone = L.register(points[(world[:, 1] < 0.01) & (world[:, 2] > 0.05)], L.WallModel(wall.vertices, wall.faces),
+                       planned)
+    assert not alone.constrained[0] and alone.fixed_by[0] == ""
+    assert (alone.edges[0]["lo"] is None) != (alone.edges[0]["hi"] is None)
+
+
+def corrugated(width=8.0, period=0.05, amplitude=0.01, per_period=10, row=0.1):
+    """A vertical corrugated sheet (V, F): y = amplitude·cos(2πx/period), x ∈ ±width/2, z ∈ [0, 2] m."""
+    x = np.linspace(-width / 2, width / 2, int(round(width / period * per_period)) + 1)
+    z = np.linspace(0.0, 2.0, int(round(2.0 / row)) + 1)
+    X, Z = np.meshgrid(x, z, indexing="xy")
+    V = np.column_stack([X.ravel(), amplitude * np.cos(2 * np.pi * X.ravel() / period), Z.ravel()])
+    k = len(x)
+    i, j = np.meshgrid(np.arange(k - 1), np.arange(len(z) - 1), indexing="xy")
+    a = (j * k + i).ravel()
+    return V, np.vstack([np.column_stack([a, a + 1, a + k + 1]), np.column_stack([a, a + k + 1, a + k])])
+
+
+def test_a_wall_that_repeats_within_the_odometry_error_is_refused():
+    """A 5 cm corrugation, odometry σ 3 cm: the scan lays on the wall equally well one period
+    along, so the registration refuses and names the 5 cm and the direction along the wall."""
+    V, F = corrugated()
+    true = PLANNED + [0.012, -0.02, np.radians(1.5)]
+    with L.Scanner(V, F) as scanner:
+        points = scanner.scan(true, L.Sensor(), np.random.default_rng(0))
+    with pytest.raises(LocalizationError, match=r"equally well at two base poses 5\.0 cm apart along \(\+1\.00, [+-]0\.00\)"):
+        L.register(points, L.WallModel(V, F), PLANNED, odometry=(0.03, 2.0))
+    # the same scan from a prior 2 mm off, odometry trusted to 3 mm: the next period is outside the
+    # search, and the registration finds the true pose (the corrugation fixes the slide)
+    loc = L.register(points, L.WallModel(V, F), true + [-0.002, 0.0, 0.0], odometry=(0.003, 0.1))
+    assert loc.constrained.all() and abs(loc.pose[0] - true[0]) < 5e-4
+
+
+def test_the_floor_gives_the_sensors_height_and_tilt():
+    """The mast sits 1 cm lower and pitched 1° more than declared; the floor the scan sees (the
+    base 1.5 m from the wall) measures both, and the registration is not biased by them."""
+    wall = E.grid_surface(3.0, 2.0, centre=(0.0, 0.0, 1.0), cells=60, depth=wave)
+    planned = np.array([0.0, -1.5, np.pi / 2])
+    true = planned + [0.031, -0.022, np.radians(2.0)]
+    real = L.Sensor(pose=(-0.30, 0.0, 1.59, 0.0, 0.35 + np.radians(1.0), 0.0))
+    loc = L.register(scan(wall, true, real), L.WallModel(wall.vertices, wall.faces), planned)
+    assert loc.floor is not None and loc.floor.points > 1000
+    assert loc.floor.height == pytest.approx(1.59, abs=2e-4)
+    assert loc.floor.pitch == pytest.approx(real.pose[4], abs=np.radians(0.02)) and abs(loc.floor.roll) < 1e-3
+    assert np.hypot(*(loc.pose[:2] - true[:2])) < 5e-4 and loc.residual_rms < 1.3e-3
+    # no floor in the world: the declared mount is all there is, and the same error biases the pose
+    with L.Scanner(wall.vertices, wall.faces, floor=False) as scanner:
+        blind = L.register(scanner.scan(true, real, np.random.default_rng(0)),
+                           L.WallModel(wall.vertices, wall.faces), planned)
+    assert blind.floor is None and np.hypot(*(blind.pose[:2] - true[:2])) > 3e-3
 
 
 def test_a_featureless_plane_seen_edge_on_is_refused():
