@@ -45,7 +45,8 @@ def test_localize_prints_the_corrected_pose(wave_case):
     assert np.hypot(*(np.array(out["pose"][:2]) - true[:2])) < 5e-4
     assert abs(out["pose"][2] - true[2]) < np.radians(0.03)
     assert out["planned"] == pytest.approx(list(BASES[1]))
-    assert out["constrained_dof"] == 3 and out["unconstrained"] == []
+    assert out["constrained_dof"] == 3 and out["unconstrained"] == [] and out["fixed_by"] == ["shape"] * 3
+    assert out["base_error"] == [0.03, 2.0] and out["mount_used"][0] == -0.30   # the defaults
     assert 0.5e-3 < out["residual_rms"] < 1.5e-3
     assert "residual" in proc.stderr.decode() and "3/3 directions" in proc.stderr.decode()
 
@@ -76,7 +77,7 @@ def test_simulate_refuses_a_bad_base_error(wave_case):
 
 
 def test_simulate_with_base_error_on_a_flat_wall_warns_of_the_free_direction(tmp_path):
-    wall = E.grid_surface(3.0, 2.0, centre=(0.0, 0.0, 1.0), cells=20)
+    wall = E.grid_surface(8.0, 2.0, centre=(0.0, 0.0, 1.0), cells=40)     # its ends out of the scanner's view
     plan = E.single_base_plan(E.poses_on(wall, E.line_strokes([((0.0, 0.013), (0.02, 0.013))])))
     A.save(plan, tmp_path / "plan.h5")
     proc = run_ssk("simulate", tmp_path / "plan.h5", "--base-error", "0.01,0.5", "--seed", "4", "-o", tmp_path / "run.h5")
@@ -90,3 +91,20 @@ def test_simulate_with_base_error_on_a_flat_wall_warns_of_the_free_direction(tmp
     assert run.base_believed[0, 1] == pytest.approx(run.base_true[0, 1], abs=5e-4)
     assert run.base_believed[0, 2] == pytest.approx(run.base_true[0, 2], abs=np.radians(0.03))
     assert run.provenance["parameters"]["base_error"] == [0.01, 0.5]
+
+
+def test_simulate_takes_the_sensor_mount(wave_case):
+    tmp, _, _ = wave_case
+    assert_one_line_error(run_ssk("simulate", tmp / "plan.h5", "--sensor-pose", "1,2,3"), "--sensor-pose", "6")
+    # a scanner mounted looking backwards sees no wall: with base error there is nothing to draw from
+    proc = run_ssk("simulate", tmp / "plan.h5", "--base-error", "0.01,0.5", "--sensor-pose", "-0.3,0,1.6,0,0.35,3.1416",
+                   "-o", tmp / "back.h5")
+    assert_one_line_error(proc, "does not see the wall", "--sensor-pose")
+    assert not (tmp / "back.h5").exists()
+    # a lower, flatter mount still sees the wave; the run records the mount it used
+    proc = run_ssk("simulate", tmp / "plan.h5", "--base-error", "0.01,0.5", "--sensor-pose", "-0.3,0,1.2,0,0.2,0",
+                   "-o", tmp / "low.h5")
+    assert proc.returncode == 0, proc.stderr.decode()
+    run = A.load(tmp / "low.h5", A.Run)
+    assert run.provenance["parameters"]["sensor_pose"] == [-0.3, 0.0, 1.2, 0.0, 0.2, 0.0]
+    assert run.localize_unconstrained == 0 and np.abs(run.base_believed - run.base_true)[:, :2].max() < 1e-3

@@ -270,3 +270,18 @@ def test_the_run_artifact_keeps_the_seam_report(split_runs, tmp_path):
     assert back.seam_error_max == pytest.approx(run.seam_error_max)
     assert back.base_error_xy == 0.03 and back.base_error_yaw == 2.0 and back.localized
     assert np.allclose(back.base_true, run.base_true) and len(back.seam_errors) == 2
+
+
+def test_seams_meet_on_a_flat_wall_whose_end_is_in_view():
+    """A flat wall fixes no slide by its shape; 40 cm from its end, the end does (sim/constraints),
+    so a stroke split between two visits meets at σ 3 cm / 2° of base error."""
+    from ssk_cli.sim.run import simulate
+
+    wall = E.grid_surface(3.0, 2.0, centre=(0.0, 0.0, 1.0), cells=30)
+    poses = E.poses_on(wall, E.line_strokes([((1.04, 0.013), (1.16, 0.013)), ((1.07, -0.04), (1.13, 0.03))]))
+    plan = E.split_plan(poses, [(0.98, -0.72, np.pi / 2), (1.22, -0.72, np.pi / 2)], split_x=1.1)
+    blind = simulate(plan, base_error=(0.03, 2.0), localize=False, seed=0)
+    seen = simulate(plan, base_error=(0.03, 2.0), localize=True, seed=0)
+    assert seen.localize_unconstrained == 0 and len(seen.seam_errors) == 2
+    assert np.abs(seen.base_believed - seen.base_true)[:, :2].max() < 1e-3
+    assert seen.seam_error_max < 1e-3 and blind.seam_error_max > 0.01
