@@ -479,6 +479,7 @@ SECTIONS = {"drawing": bench_drawing, "mapping": bench_mapping, "coverage": benc
 SECTIONS = {"drawing": bench_drawing, "mapping": bench_mapping, "coverage": bench_coverage,
             "simulation": bench_simulation, "localize": bench_localize, "seeing": bench_seeing,
             "demo_speed": bench_demo_speed}
+SECTIONS["localize_walls"] = __import__("bench_localize_walls").bench_localize_walls   # issue 16, own module
 
 
 def main() -> int:

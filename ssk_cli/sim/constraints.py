@@ -31,8 +31,8 @@ import numpy as np
 
 from .. import tolerances as T
 
-EDGE_STEP = 0.004          # m, coarse step of the slide search (finer than any feature it must not skip)
-EDGE_BISECTIONS = 14       # halvings of a coarse step at each end of the bracket (0.004 / 2^14 ≈ 0.2 µm)
+EDGE_STEP = 0.01           # m, coarse step of the slide search (finer than any feature it must not skip)
+EDGE_BISECTIONS = 14       # halvings of a coarse step at each change of a ray (0.01 / 2^14 ≈ 0.6 µm)
 EDGE_SAMPLE = 0.01         # m, spacing of the samples along the model's boundary edges
 
 
@@ -54,17 +54,34 @@ class Floor:
         return (x, y, self.height, self.roll, self.pitch, yaw)
 
 
+def _horizontal(points: np.ndarray, up: np.ndarray, neighbours: int = 10) -> np.ndarray:
+    """Which of points (n, 3) lie on a locally level patch: the normal of their ``neighbours``
+    nearest readings within LOCALIZE_FLOOR_LEVEL of ``up`` (3,). The wall's foot and the corner
+    where it meets the floor drop out. Bool (n,)."""
+    from scipy.spatial import cKDTree
+
+    if len(points) <= neighbours:
+        return np.zeros(len(points), bool)
+    _, idx = cKDTree(points).query(points, neighbours)
+    patch = points[idx] - points[idx].mean(axis=1, keepdims=True)          # (n, k, 3)
+    _, vec = np.linalg.eigh(np.einsum("nki,nkj->nij", patch, patch))
+    return np.abs(vec[:, :, 0] @ up) > np.cos(np.radians(T.LOCALIZE_FLOOR_LEVEL))
+
+
 def fit_floor(points_sensor: np.ndarray, declared, rotation_of) -> Floor | None:
     """The floor plane in scan ``points_sensor`` (n, 3) m (sensor frame), or None when fewer
     than LOCALIZE_FLOOR_MIN readings lie on it or they cover a strip narrower than
     LOCALIZE_FLOOR_SPREAD (RMS) in either direction. Candidates are the readings below
-    LOCALIZE_FLOOR_BAND through the ``declared`` mount (``rotation_of(mount)`` its 4×4 matrix);
-    a least-squares plane through them is refitted twice on the readings within three robust
-    sigmas of it (the wall's foot drops out)."""
+    LOCALIZE_FLOOR_BAND through the ``declared`` mount (``rotation_of(mount)`` its 4×4 matrix)
+    on a locally level patch; a least-squares plane through them is refitted on the readings
+    within three robust sigmas of it. The measured height and tilt are blended with the declared
+    ones by their variances (the mount's calibration LOCALIZE_MOUNT_SIGMA against the fit's own
+    error), so a small patch of floor does not undo a good calibration."""
     X = rotation_of(declared)
-    z = points_sensor @ X[2, :3] + X[2, 3]
+    up = X[2, :3]
+    z = points_sensor @ up + X[2, 3]
     cand = points_sensor[np.abs(z) < T.LOCALIZE_FLOOR_BAND]
-    normal, offset = X[2, :3], X[2, 3]                       # floor: normal · p + offset = 0 (sensor frame)
+    cand = cand[_horizontal(cand, up)]
     for _ in range(3):
         if len(cand) < T.LOCALIZE_FLOOR_MIN:
             return None
@@ -72,26 +89,30 @@ def fit_floor(points_sensor: np.ndarray, declared, rotation_of) -> Floor | None:
         _, sv, vt = np.linalg.svd(cand - centre, full_matrices=False)
         if sv[1] / np.sqrt(len(cand)) < T.LOCALIZE_FLOOR_SPREAD:
             return None                                      # a strip of floor: its tilt across the strip is unknown
-        normal = vt[2] * np.sign(vt[2] @ X[2, :3])           # pointing up, as the declared floor normal
+        normal = vt[2] * np.sign(vt[2] @ up)                 # pointing up, as the declared floor normal
         offset = -float(normal @ centre)
-        d = points_sensor @ normal + offset
-        robust = 1.4826 * float(np.median(np.abs(d[np.abs(d) < T.LOCALIZE_FLOOR_BAND])))
-        cand = points_sensor[np.abs(d) < max(3.0 * robust, 1e-3)]
-    if len(cand) < T.LOCALIZE_FLOOR_MIN:
-        return None
+        d = cand @ normal + offset
+        robust = 1.4826 * float(np.median(np.abs(d)))
+        cand = cand[np.abs(d) < max(3.0 * robust, 1e-4)]
     d = cand @ normal + offset
-    return Floor(height=offset, roll=float(np.arctan2(normal[1], normal[2])),
-                 pitch=float(np.arcsin(np.clip(-normal[0], -1.0, 1.0))), points=len(cand),
-                 rms=float(np.sqrt(np.mean(d ** 2))))
+    rms = float(np.sqrt(np.mean(d ** 2)))
+    tilt_sd = rms / sv[1]                                    # rad, the worse-determined tilt of the fit
+    height_sd = rms / np.sqrt(len(cand))
+    fit = np.array([offset, np.arctan2(normal[1], normal[2]), np.arcsin(np.clip(-normal[0], -1.0, 1.0))])
+    prior = np.array([float(declared[2]), float(declared[3]), float(declared[4])])
+    var_prior = np.array([T.LOCALIZE_MOUNT_SIGMA[0] ** 2, T.LOCALIZE_MOUNT_SIGMA[1] ** 2, T.LOCALIZE_MOUNT_SIGMA[1] ** 2])
+    var_fit = np.array([height_sd ** 2, tilt_sd ** 2, tilt_sd ** 2])
+    h, roll, pitch = prior + var_prior / (var_prior + var_fit) * (fit - prior)
+    return Floor(height=float(h), roll=float(roll), pitch=float(pitch), points=len(cand), rms=rms)
 
 
 def boundary_samples(vertices: np.ndarray, faces: np.ndarray, spacing: float = EDGE_SAMPLE) -> np.ndarray:
     """Points (m, 3) every ``spacing`` m along the mesh's boundary edges (edges of one face),
     those on the floor (the wall's foot, below LOCALIZE_FLOOR_BAND) left out: there the wall meets
     the floor and a ray sees no edge."""
-    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    uniq, count = np.unique(e, axis=0, return_counts=True)
-    b = uniq[count == 1]
+    e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1).astype(np.int64)
+    key, count = np.unique(e[:, 0] * len(vertices) + e[:, 1], return_counts=True)   # 1-D keys: fast
+    b = np.column_stack([key // len(vertices), key % len(vertices)])[count == 1]
     a, c = vertices[b[:, 0]], vertices[b[:, 1]]
     b = b[(a[:, 2] > T.LOCALIZE_FLOOR_BAND) | (c[:, 2] > T.LOCALIZE_FLOOR_BAND)]
     a, c = vertices[b[:, 0]], vertices[b[:, 1]]
@@ -103,10 +124,10 @@ def boundary_samples(vertices: np.ndarray, faces: np.ndarray, spacing: float = E
     return a[owner] + t[:, None] * (c - a)[owner]
 
 
-def near_boundary(origin: np.ndarray, ends: np.ndarray, samples: np.ndarray, reach: float) -> np.ndarray:
-    """Which rays (origin (3,) → ends (n, 3), one frame) pass within ``reach`` m of any boundary
-    sample (m, 3) before their end: the rays a slide of at most ``reach`` can turn from wall to
-    past-the-edge or back. Bool (n,)."""
+def near_boundary(origin: np.ndarray, ends: np.ndarray, samples: np.ndarray, reach) -> np.ndarray:
+    """Which rays (origin (3,) → ends (n, 3), one frame) pass within ``reach`` m (a number or one
+    per sample (m,)) of any boundary sample (m, 3) before their end: the rays a slide that moves
+    each sample at most its ``reach`` can turn from wall to past-the-edge or back. Bool (n,)."""
     from scipy.spatial import cKDTree
 
     if not len(samples) or not len(ends):
@@ -115,15 +136,16 @@ def near_boundary(origin: np.ndarray, ends: np.ndarray, samples: np.ndarray, rea
     dirs = (ends - origin) / np.maximum(rng, 1e-12)[:, None]
     rel = samples - origin
     dist = np.linalg.norm(rel, axis=1)
+    reach = np.broadcast_to(np.asarray(reach, float), dist.shape)
     keep = dist > reach
     if not keep.any():
         return np.ones(len(ends), bool)                # the sensor itself is within reach of an edge
-    rel, dist = rel[keep], dist[keep]
+    rel, dist, reach = rel[keep], dist[keep], reach[keep]
     chord = 2.0 * np.sin(np.arcsin(np.minimum(reach / dist, 1.0)) / 2) + 1e-9   # cone of half-angle asin(reach/d)
     out = np.zeros(len(ends), bool)
-    for d, hits in zip(dist, cKDTree(dirs).query_ball_point(rel / dist[:, None], chord)):
+    for d, r, hits in zip(dist, reach, cKDTree(dirs).query_ball_point(rel / dist[:, None], chord)):
         hits = np.asarray(hits, np.int64)
-        out[hits[rng[hits] >= d - reach]] = True
+        out[hits[rng[hits] >= d - r]] = True
     return out
 
 

@@ -288,3 +288,38 @@ def split_plan(poses: A.Poses, bases, split_x: float = 0.0) -> A.Plan:
     return A.Plan(base_pose=np.array(bases, float), point_base=point_base, sequence=np.array(rows, np.int64),
                   poses=poses, reach=plan.reach, covered_fraction=1.0, reachable_fraction=1.0,
                   pen_down_length=plan.pen_down_length)
+
+
+def sheet_mesh(x: np.ndarray, z: np.ndarray, depth) -> tuple[np.ndarray, np.ndarray]:
+    """A wall sheet over the grid of world x (i,) and z (k,) m, at y = depth(X, Z) (a callable of
+    arrays): vertices (i·k, 3) and faces (2(i−1)(k−1), 3), facing −y. Columns and rows may be
+    spaced unevenly (fine across a corrugation, coarse along it)."""
+    X, Z = np.meshgrid(np.asarray(x, float), np.asarray(z, float), indexing="xy")
+    V = np.column_stack([X.ravel(), np.asarray(depth(X, Z), float).ravel() + 0.0 * X.ravel(), Z.ravel()])
+    k = len(x)
+    i, j = np.meshgrid(np.arange(k - 1), np.arange(len(z) - 1), indexing="xy")
+    a = (j * k + i).ravel()
+    return V, np.vstack([np.column_stack([a, a + 1, a + k + 1]), np.column_stack([a, a + k + 1, a + k])])
+
+
+def corrugated_wall(width: float = 8.0, height: float = 2.0, *, period: float = 0.05, amplitude: float = 0.01,
+                    per_period: int = 10, row: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+    """A corrugated sheet (V, F): y = amplitude·cos(2πx/period), x ∈ ±width/2, z ∈ [0, height] m, a
+    wall that repeats every ``period`` along x (re-localisation must refuse it, sim/localize)."""
+    x = np.linspace(-width / 2, width / 2, int(round(width / period * per_period)) + 1)
+    z = np.linspace(0.0, height, int(round(height / row)) + 1)
+    return sheet_mesh(x, z, lambda X, Z: amplitude * np.cos(2 * np.pi * X / period))
+
+
+def round_column(radius: float = 0.4, height: float = 2.5, *, centre=(0.0, 0.4), segments: int = 96,
+                 rows: int = 10) -> tuple[np.ndarray, np.ndarray]:
+    """A free-standing round column (V, F): the side of a cylinder of ``radius`` m about the
+    vertical axis through ``centre`` (x, y), z ∈ [0, height], open at both ends. Turning about its
+    axis maps it onto itself: no scan of it can fix that (sim/localize reports it)."""
+    t = np.linspace(0.0, 2 * np.pi, segments, endpoint=False)
+    z = np.linspace(0.0, height, rows + 1)
+    T, Z = np.meshgrid(t, z, indexing="xy")
+    V = np.column_stack([centre[0] + radius * np.cos(T.ravel()), centre[1] + radius * np.sin(T.ravel()), Z.ravel()])
+    i, j = np.meshgrid(np.arange(segments), np.arange(rows), indexing="xy")
+    a, b = (j * segments + i).ravel(), (j * segments + (i + 1) % segments).ravel()
+    return V, np.vstack([np.column_stack([a, b, b + segments]), np.column_stack([a, b + segments, a + segments])])

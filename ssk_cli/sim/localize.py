@@ -86,13 +86,15 @@ class Localization:
         return [self.directions[:, k] * scale for k in range(3) if not self.constrained[k]]
 
     def describe_unconstrained(self) -> str:
-        """Human words for the unconstrained directions, e.g. 'sliding along (0.00, 1.00) m'."""
+        """Human words for the unconstrained directions: 'sliding along (+1.00, +0.00)' or
+        'turning about a vertical axis at (x, y)' (world m; the axis a column or a dome turns about)."""
         words = []
         for d in self.unconstrained:
-            if np.hypot(d[0], d[1]) >= abs(d[2]) * self.lever:
+            if abs(d[2]) < 1e-9 or np.hypot(d[0], d[1]) / abs(d[2]) > 10.0:
                 words.append(f"sliding along ({d[0]:+.2f}, {d[1]:+.2f})")
-            else:
-                words.append("turning about the base")
+            else:                               # the world point a motion d leaves still
+                words.append(f"turning about a vertical axis at ({self.pose[0] - d[1] / d[2]:+.2f}, "
+                             f"{self.pose[1] + d[0] / d[2]:+.2f})")
         return ", ".join(words)
 
     def as_dict(self) -> dict:
@@ -466,7 +468,7 @@ def _fix_by_edges(loc: Localization, match: _Match, q_all: np.ndarray, model: Wa
         X = base_matrix(loc.pose)
         local = (samples - X[:3, 3]) @ X[:3, :3]        # boundary samples in the base frame
         local = local[np.linalg.norm(local - origin, axis=1) <= far]
-        reach = span * (np.hypot(u[0], u[1]) + abs(u[2]) * float(np.hypot(local[:, 0], local[:, 1]).max(initial=0.0)))
+        reach = span * (np.hypot(u[0], u[1]) + abs(u[2]) * np.hypot(local[:, 0], local[:, 1]))   # (m,) per sample
         rays = near_boundary(origin, q_all, local, reach + T.LOCALIZE_EDGE_GATE)
         entry = {"direction": [float(v) for v in u], "lo": None, "hi": None, "fixed": False, "rays": int(rays.sum())}
         loc.edges.append(entry)

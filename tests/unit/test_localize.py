@@ -111,22 +111,10 @@ def test_a_plane_with_its_end_in_view_is_fixed_by_the_end(slide):
     assert (alone.edges[0]["lo"] is None) != (alone.edges[0]["hi"] is None)
 
 
-def corrugated(width=8.0, period=0.05, amplitude=0.01, per_period=10, row=0.1):
-    """A vertical corrugated sheet (V, F): y = amplitude·cos(2πx/period), x ∈ ±width/2, z ∈ [0, 2] m."""
-    x = np.linspace(-width / 2, width / 2, int(round(width / period * per_period)) + 1)
-    z = np.linspace(0.0, 2.0, int(round(2.0 / row)) + 1)
-    X, Z = np.meshgrid(x, z, indexing="xy")
-    V = np.column_stack([X.ravel(), amplitude * np.cos(2 * np.pi * X.ravel() / period), Z.ravel()])
-    k = len(x)
-    i, j = np.meshgrid(np.arange(k - 1), np.arange(len(z) - 1), indexing="xy")
-    a = (j * k + i).ravel()
-    return V, np.vstack([np.column_stack([a, a + 1, a + k + 1]), np.column_stack([a, a + k + 1, a + k])])
-
-
 def test_a_wall_that_repeats_within_the_odometry_error_is_refused():
     """A 5 cm corrugation, odometry σ 3 cm: the scan lays on the wall equally well one period
     along, so the registration refuses and names the 5 cm and the direction along the wall."""
-    V, F = corrugated()
+    V, F = E.corrugated_wall(period=0.05)
     true = PLANNED + [0.012, -0.02, np.radians(1.5)]
     with L.Scanner(V, F) as scanner:
         points = scanner.scan(true, L.Sensor(), np.random.default_rng(0))
