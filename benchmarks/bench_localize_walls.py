@@ -23,6 +23,7 @@ FACING = np.array([0.0, -0.80, np.pi / 2])      # a base 80 cm before a wall at 
 def _walls():
     """(name, vertices, faces, planned base pose) of each wall kind."""
     from ssk_cli.sim import experiments as E
+    from ssk_cli.surface.canvas import KINDS, make_canvas
 
     def grid(width, depth=None, cells=60):
         w = E.grid_surface(width, 2.0, centre=(0.0, 0.0, 1.0), cells=cells, depth=depth)
@@ -37,7 +38,9 @@ def _walls():
             ("concave dome (r 2.5 m), 3 × 2 m patch", *dome, FACING),
             ("plane, its end 40 cm beside the base", *grid(3.0, cells=30), np.array([1.1, -0.80, np.pi / 2])),
             ("plane 8 m wide, ends out of view", *grid(8.0, cells=40), FACING),
-            ("corrugated sheet, 5 cm period, 1 cm deep", *E.corrugated_wall(period=0.05), FACING)]
+            ("corrugated sheet, 5 cm period, 1 cm deep", *E.corrugated_wall(period=0.05), FACING)] + [
+            (f"`ssk canvas {kind}` (Table IV size), 75 cm before it", *make_canvas(kind), np.array([0.0, -0.75, np.pi / 2]))
+            for kind in KINDS]
 
 
 def _outcome(loc) -> str:
@@ -46,6 +49,12 @@ def _outcome(loc) -> str:
     if not loc.constrained.all():
         words += f"; {loc.describe_unconstrained()} kept from odometry"
     return words
+
+
+def _refusal(message: str) -> str:
+    if "equally well" in message:
+        return "refused: matches two poses equally (" + message.split("poses ")[1].split(" (residual")[0] + ")"
+    return "refused: " + message.split(":")[0]
 
 
 def _scan_rows(rows):
@@ -64,7 +73,7 @@ def _scan_rows(rows):
                 try:
                     loc = L.register(points, model, planned, odometry=(0.03, 2.0))
                 except LocalizationError as exc:
-                    outcomes.append("refused: " + str(exc).split(":")[0])
+                    outcomes.append(_refusal(str(exc)))
                     continue
                 finally:
                     walls.append(time.perf_counter() - t0)
@@ -73,9 +82,10 @@ def _scan_rows(rows):
                 residuals.append(loc.residual_rms)
                 fixed = loc.constrained.all()
                 errors.append(float(np.hypot(*(loc.pose[:2] - true[:2]))) if fixed else np.nan)
-        common = max(set(outcomes), key=outcomes.count)
+        kinds = sorted(set(outcomes), key=lambda k: -outcomes.count(k))
         err = [e for e in errors if np.isfinite(e)]
-        note = (f"{outcomes.count(common)}/{SCANS}: {common}" + (f"; pose error max {1000 * max(err):.2f} mm" if err else "")
+        note = (" / ".join(f"{outcomes.count(k)}×: {k}" for k in kinds)
+                + (f"; pose error max {1000 * max(err):.2f} mm where fixed" if err else "")
                 + (f"; residual max {1000 * max(residuals):.2f} mm" if residuals else ""))
         rows.append((f"registration, {name}", f"p95 {np.percentile(walls, 95):.2f} s, max {max(walls):.2f} s "
                      f"(CPU p95 {np.percentile(cpus, 95):.2f} s)", "goal < 1 s", note))
@@ -126,7 +136,7 @@ def _seam_rows(rows):
                          f"{1000 * worst[True]:.2f} mm with, {1000 * worst[False]:.1f} mm without localisation",
                          "goal < 1 mm with (σ 3 cm / 2°)",
                          f"max over seeds {SEEDS[0]}-{SEEDS[-1]}, 2 visits, 2 seams; registration max "
-                         f"{max(times):.2f} s, residual max {1000 * resid:.2f} mm, {free} visits partly unconstrained"))
+                         f"{max(times):.2f} s (wall clock), residual max {1000 * resid:.2f} mm, {free} visits partly unconstrained"))
 
 
 def bench_localize_walls(table):

@@ -72,6 +72,7 @@ class Localization:
     constrained: np.ndarray
     lever: float
     time: float = 0.0
+    cpu: float = 0.0                    # s of this process's CPU (the machine may be shared)
     iterations: int = 0
     notes: list = field(default_factory=list)
     floor: object = None                # constraints.Floor: the sensor's height and tilt seen on the floor, or None
@@ -88,13 +89,16 @@ class Localization:
     def describe_unconstrained(self) -> str:
         """Human words for the unconstrained directions: 'sliding along (+1.00, +0.00)' or
         'turning about a vertical axis at (x, y)' (world m; the axis a column or a dome turns about)."""
+        def num(v):
+            return f"{0.0 if abs(v) < 0.005 else v:+.2f}"
+
         words = []
         for d in self.unconstrained:
             if abs(d[2]) < 1e-9 or np.hypot(d[0], d[1]) / abs(d[2]) > 10.0:
-                words.append(f"sliding along ({d[0]:+.2f}, {d[1]:+.2f})")
+                words.append(f"sliding along ({num(d[0])}, {num(d[1])})")
             else:                               # the world point a motion d leaves still
-                words.append(f"turning about a vertical axis at ({self.pose[0] - d[1] / d[2]:+.2f}, "
-                             f"{self.pose[1] + d[0] / d[2]:+.2f})")
+                words.append(f"turning about a vertical axis at ({num(self.pose[0] - d[1] / d[2])}, "
+                             f"{num(self.pose[1] + d[0] / d[2])})")
         return ", ".join(words)
 
     def as_dict(self) -> dict:
@@ -109,7 +113,7 @@ class Localization:
                 "floor": None if self.floor is None else {"height": self.floor.height, "roll": self.floor.roll,
                                                           "pitch": self.floor.pitch, "points": self.floor.points,
                                                           "rms": self.floor.rms},
-                "time": float(self.time), "iterations": int(self.iterations)}
+                "time": float(self.time), "cpu": float(self.cpu), "iterations": int(self.iterations)}
 
 
 # ----------------------------------------------------------------------------------------
@@ -402,7 +406,9 @@ def _unique_match(q: np.ndarray, model: WallModel, prior: np.ndarray, odometry) 
 def _ambiguous(d: np.ndarray, cost_a: float, cost_b: float) -> str:
     """The one-line refusal of a scan that matches two base poses equally (d (3,) their difference)."""
     move = np.hypot(d[0], d[1])
-    where = (f"{move * 100:.1f} cm apart along ({d[0] / move:+.2f}, {d[1] / move:+.2f})" if move > 1e-9 else "")
+    unit = d[:2] / max(move, 1e-12)
+    unit = np.where(np.abs(unit) < 0.005, 0.0, unit) * (-1.0 if unit[0] < 0 else 1.0)   # one sign per line
+    where = f"{move * 100:.1f} cm apart along ({unit[0] + 0.0:+.2f}, {unit[1] + 0.0:+.2f})" if move > 1e-9 else ""
     turn = f"{np.degrees(abs(d[2])):.1f} deg apart in yaw" if abs(d[2]) > T.LOCALIZE_DISTINCT[1] else ""
     return (f"the scan matches the wall equally well at two base poses {' and '.join(w for w in (where, turn) if w)} "
             f"(residual {np.sqrt(cost_a) * 1000:.1f} and {np.sqrt(cost_b) * 1000:.1f} mm): the wall repeats within "
@@ -430,7 +436,7 @@ def register(points_sensor: np.ndarray, model: WallModel, prior, sensor_pose=M.S
     the match lies farther from the prior than LOCALIZE_MAX_CORRECTION."""
     from .constraints import fit_floor
 
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     prior = np.asarray(prior, float).copy()
     raw = np.asarray(points_sensor, float).reshape(-1, 3)
     raw = raw[np.all(np.isfinite(raw), axis=1)]
@@ -449,7 +455,7 @@ def register(points_sensor: np.ndarray, model: WallModel, prior, sensor_pose=M.S
                           floor=floor, mount=mount, fixed_by=["shape" if k else "" for k in match.ok])
     if edges and not match.ok.all():
         _fix_by_edges(result, match, q_all, model, odometry)
-    result.time = time.perf_counter() - started
+    result.time, result.cpu = time.perf_counter() - started, time.process_time() - cpu
     _check(result)
     return result
 
