@@ -50,6 +50,7 @@ LOCALIZE_EDGE_WIDTH = 0.002            # m: an edge bracket at most this wide fi
 LOCALIZE_FLOOR_MIN = 200               # floor readings needed to measure the sensor's height and tilt from the floor
 LOCALIZE_FLOOR_LEVEL = 10.0            # deg: a floor reading's local patch is this level (the wall's foot is not)
 LOCALIZE_MOUNT_SIGMA = (0.001, 0.00087)  # m, rad: a calibrated mount's height and tilt (1 mm, 0.05 deg)
+LOCALIZE_FLOOR_TRUST = (0.05, 0.05)    # m, rad: a floor fit farther than this from the declared mount is not the floor's
 LOCALIZE_FLOOR_SPREAD = 0.2            # m: RMS extent of those readings along each floor direction (else tilt and height mix)
 SEAM_WINDOW = 0.01                     # m of path on each side of a split the seam error averages over
 

@@ -50,6 +50,8 @@ def localize(
     name, data = read_input(scan)
     points, _faces = read_geometry(name, data)
     loc = localize_scan(points, plan_art, base, mount, odometry)
+    for note in loc.notes:
+        warnings.warn(note, SskWarning)
     if not loc.constrained.all():
         warnings.warn(f"the scan does not constrain {loc.describe_unconstrained()}: the pose keeps the plan's "
                       "value along it (listed under 'unconstrained' in the output); scan curvature or the "

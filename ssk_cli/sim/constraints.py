@@ -34,6 +34,7 @@ from .. import tolerances as T
 EDGE_STEP = 0.01           # m, coarse step of the slide search (finer than any feature it must not skip)
 EDGE_BISECTIONS = 14       # halvings of a coarse step at each change of a ray (0.01 / 2^14 ≈ 0.6 µm)
 EDGE_SAMPLE = 0.01         # m, spacing of the samples along the model's boundary edges
+FLOOR_POINTS = 20000       # floor candidates fitted at most (an even stride through more)
 
 
 @dataclass(frozen=True)
@@ -81,6 +82,7 @@ def fit_floor(points_sensor: np.ndarray, declared, rotation_of) -> Floor | None:
     up = X[2, :3]
     z = points_sensor @ up + X[2, 3]
     cand = points_sensor[np.abs(z) < T.LOCALIZE_FLOOR_BAND]
+    cand = cand[::max(1, int(np.ceil(len(cand) / FLOOR_POINTS)))]          # bounded memory on a dense scan
     cand = cand[_horizontal(cand, up)]
     for _ in range(3):
         if len(cand) < T.LOCALIZE_FLOOR_MIN:

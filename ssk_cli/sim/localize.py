@@ -40,6 +40,7 @@ MAX_VALENCE = 16                   # faces around a vertex searched for the clos
 REGISTER_POINTS = 4000             # readings registered (an even stride through a larger scan)
 QUICK_POINTS = 1000                # readings of the quick registrations that look for a second match
 QUICK_ITERATIONS = 15
+EDGE_POINTS = 100000               # readings the edge bracket looks at, at most (an even stride through more)
 
 
 @dataclass(frozen=True)
@@ -113,6 +114,7 @@ class Localization:
                 "floor": None if self.floor is None else {"height": self.floor.height, "roll": self.floor.roll,
                                                           "pitch": self.floor.pitch, "points": self.floor.points,
                                                           "rms": self.floor.rms},
+                "notes": list(self.notes),
                 "time": float(self.time), "cpu": float(self.cpu), "iterations": int(self.iterations)}
 
 
@@ -441,6 +443,14 @@ def register(points_sensor: np.ndarray, model: WallModel, prior, sensor_pose=M.S
     raw = np.asarray(points_sensor, float).reshape(-1, 3)
     raw = raw[np.all(np.isfinite(raw), axis=1)]
     floor = fit_floor(raw, sensor_pose, pose_matrix)
+    notes = []
+    if floor is not None and (abs(floor.height - float(sensor_pose[2])) > T.LOCALIZE_FLOOR_TRUST[0]
+                              or max(abs(floor.roll - float(sensor_pose[3])),
+                                     abs(floor.pitch - float(sensor_pose[4]))) > T.LOCALIZE_FLOOR_TRUST[1]):
+        notes.append(f"the level surface seen near the floor puts the sensor {floor.height:.3f} m high, roll "
+                     f"{np.degrees(floor.roll):.1f} deg, pitch {np.degrees(floor.pitch):.1f} deg, far from the "
+                     "declared mount: not used (check `sensor_pose`)")
+        floor = None
     mount = floor.mount(sensor_pose) if floor is not None else tuple(float(v) for v in sensor_pose)
     q_all = _in_base(raw, mount)
     q = _thin(q_all[q_all[:, 2] > T.LOCALIZE_FLOOR_BAND], REGISTER_POINTS)
@@ -452,9 +462,9 @@ def register(points_sensor: np.ndarray, model: WallModel, prior, sensor_pose=M.S
     result = Localization(pose=match.pose.copy(), prior=prior, residual_rms=match.residual, points=len(q),
                           inliers=match.inliers, observability=match.rms, directions=match.vec,
                           constrained=match.ok.copy(), lever=match.lever, iterations=match.iterations,
-                          floor=floor, mount=mount, fixed_by=["shape" if k else "" for k in match.ok])
+                          floor=floor, mount=mount, fixed_by=["shape" if k else "" for k in match.ok], notes=notes)
     if edges and not match.ok.all():
-        _fix_by_edges(result, match, q_all, model, odometry)
+        _fix_by_edges(result, match, _thin(q_all, EDGE_POINTS), model, odometry)
     result.time, result.cpu = time.perf_counter() - started, time.process_time() - cpu
     _check(result)
     return result
@@ -625,6 +635,8 @@ def plan_visits(plan, wall, *, base_error=(0.0, 0.0), localize: bool = True, see
             if not loc.constrained.all() and warn is not None and not exact:
                 warn(f"base visit {j}: the scan does not constrain {loc.describe_unconstrained()}; the base pose "
                      "keeps odometry's value there (uncorrected)")
+            for note in loc.notes if warn is not None and not exact else ():
+                warn(f"base visit {j}: {note}")
             registered[j], results[j] = loc.pose, loc
             if not exact:
                 believed[j] = loc.pose
