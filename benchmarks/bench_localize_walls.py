@@ -9,6 +9,7 @@ misalignment of strokes split between two base visits, with and without localisa
 
 from __future__ import annotations
 
+import re
 import time
 import warnings
 
@@ -46,8 +47,9 @@ def _walls():
 def _outcome(loc) -> str:
     by_edge = loc.fixed_by.count("edge")
     words = f"{int(loc.constrained.sum())}/3 fixed" + (f" ({by_edge} by the wall's end)" if by_edge else "")
-    if not loc.constrained.all():
-        words += f"; {loc.describe_unconstrained()} kept from odometry"
+    if not loc.constrained.all():           # the axis to 0.1 m: one outcome, not one per scan
+        free = re.sub(r"[+-]\d+\.\d+", lambda m: f"{round(float(m.group()), 1) + 0.0:+.1f}", loc.describe_unconstrained())
+        words += f"; {free} kept from odometry"
     return words
 
 
