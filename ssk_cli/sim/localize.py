@@ -155,13 +155,15 @@ class Scanner:
     Use as a context manager or call :meth:`close`."""
 
     def __init__(self, vertices: np.ndarray, faces: np.ndarray, *, floor: bool = True):
+        from ..robot.bullet import PYBULLET_MAX_INDICES
         from .world import import_pybullet
 
         p = import_pybullet()
         vertices, faces = np.asarray(vertices, float), np.asarray(faces, np.int64)
-        if len(vertices) > PYBULLET_MAX_VERTICES:
-            raise SimulationError(f"the wall has {len(vertices):,} vertices, more than the scanner's pybullet mesh "
-                                  f"holds ({PYBULLET_MAX_VERTICES:,}); make the surface coarser, e.g. "
+        if len(vertices) > PYBULLET_MAX_VERTICES or faces.size > PYBULLET_MAX_INDICES:
+            raise SimulationError(f"the wall has {len(vertices):,} vertices and {len(faces):,} faces, more than the "
+                                  f"scanner's pybullet mesh holds ({PYBULLET_MAX_VERTICES:,}, "
+                                  f"{PYBULLET_MAX_INDICES // 3:,}); make the surface coarser, e.g. "
                                   f"'ssk surface SCAN `voxel` 0.01'")
         self.p = p
         self.client = p.connect(p.DIRECT)
@@ -495,7 +497,8 @@ def _fix_by_edges(loc: Localization, match: _Match, q_all: np.ndarray, model: Wa
         wall = (ends[:, 2] > T.LOCALIZE_FLOOR_BAND) & (np.abs(r) < match.gate) & (near < match.gate + 2 * model.edge)
         base = loc.pose.copy()
         try:
-            with Scanner(*_wall_in_range(model.vertices, model.faces, base[None, :2], far), floor=False) as caster:
+            crop = _wall_in_range(model.vertices, model.faces, base[None, :2], far + float(np.hypot(*origin[:2])))
+            with Scanner(*crop, floor=False) as caster:
                 lo, hi, lo_ok, hi_ok = bracket_slide(origin, ends, wall, caster.cast, base, u, span,
                                                      gate_b=max(match.gate, MIN_GATE))
         except SimulationError:
