@@ -95,9 +95,24 @@ def _install_sigterm():
         raise _Terminated()
 
     try:
-        return signal.signal(signal.SIGTERM, on_sigterm)
+        previous = signal.signal(signal.SIGTERM, on_sigterm)
     except ValueError:  # not the main thread
         return None
+    if not STATE.get("fork_hook"):
+        # a forked pool worker gets the default SIGTERM at once: with the inherited Python-level
+        # handler a SIGTERM landing just before the worker blocks on its task queue's lock is
+        # only flagged, the worker never wakes, and Pool.terminate waits for it forever
+        os.register_at_fork(after_in_child=_default_sigterm)
+        STATE["fork_hook"] = True
+    return previous
+
+
+def _default_sigterm():
+    try:
+        if signal.getsignal(signal.SIGTERM) not in (signal.SIG_DFL, signal.SIG_IGN, None):
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    except ValueError:  # forked from a thread that is not the main one: nothing to reset here
+        pass
 
 
 class SskGroup(TyperGroup):

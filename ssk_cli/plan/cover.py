@@ -476,9 +476,10 @@ class SlabCoverage:
     def __init__(self, reach: A.Reach, facing_deg: float = FACING_DEG):
         self.reach, self.facing_deg = reach, facing_deg
 
-    def targets(self, points: np.ndarray, normals: np.ndarray, remember: bool = False):
+    def targets(self, points: np.ndarray, normals: np.ndarray, remember: bool = False, coarse=None):
         """Floor-plane targets S′ of 3-D points: merged on a 1 mm grid, doubled until at most
-        MAX_UNIVERSE remain. Returns (xy (m, 2), unit normals (m, 2), grid m)."""
+        MAX_UNIVERSE remain (``coarse`` is not used: the projection merges the wall already).
+        Returns (xy (m, 2), unit normals (m, 2), grid m)."""
         grid = DEDUPE_GRID
         while True:
             xy, nxy, _ = dedupe_xy(points[:, :2], _unit_xy(normals), grid)
@@ -519,9 +520,10 @@ class SlabCoverage:
                 f"get past the base circle (radius {r.base_radius:.2f} m); check the reach map")
 
 
-def _coverage_model(poses: A.Poses, reach: A.Reach, coverage: str, lift, facing_deg: float):
+def _coverage_model(poses: A.Poses, reach: A.Reach, coverage: str, lift, facing_deg: float, offsets=()):
     """The coverage model asked for, after checking the reach map suits it and the drawing is
-    within reach (ReachError saying what can be reached otherwise)."""
+    within reach (ReachError saying what can be reached otherwise); the 3-D model also tests the
+    tips ``offsets`` m along each normal (the IK check's model-error margin and hop)."""
     if coverage not in ("slab", "3d"):
         raise UsageError(f"`coverage` must be '3d' or 'slab', got '{coverage}'")
     if coverage == "slab":
@@ -545,7 +547,7 @@ def _coverage_model(poses: A.Poses, reach: A.Reach, coverage: str, lift, facing_
                          "ssk reach, or plan with `coverage` slab")
     if lift is not None:
         lift = lift_mod.check_lift(lift)
-    model = coverage3d.Coverage3D.build(table, reach.base_radius, lift)
+    model = coverage3d.Coverage3D.build(table, reach.base_radius, lift, offsets)
     coverage3d.check_reachable(model, poses.position, poses.normal, lift)
     return model
 
@@ -681,9 +683,10 @@ def build_universe(poses: A.Poses, reach: A.Reach, universe: str, report: CoverR
         z = surf_pts[:, 2]
         in_band = (z >= reach.z_min) & (z <= reach.z_max)
         u_pts, u_n = np.vstack([surf_pts[in_band], poses.position]), np.vstack([surf_n[in_band], poses.normal])
+        wall = np.r_[np.ones(int(in_band.sum()), bool), np.zeros(len(poses.position), bool)]
     else:
-        u_pts, u_n = poses.position, poses.normal
-    s_pts, s_n, grid = model.targets(u_pts, u_n, remember=True)
+        u_pts, u_n, wall = poses.position, poses.normal, None
+    s_pts, s_n, grid = model.targets(u_pts, u_n, remember=True, coarse=wall)
     report.universe_grid, report.universe_points, report.universe_unique = grid, int(len(u_pts)), int(len(s_pts))
     return Universe(wall_xy=wall_xy, wall_tree=cKDTree(wall_xy), pose_nxy=_unit_xy(poses.normal), points=s_pts,
                     normals=s_n, model=model)
@@ -930,7 +933,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     check_cover_options(poses, reach, solver=solver, universe=universe, candidates=candidates,
                         speed_fraction=speed_fraction, base_speed=base_speed)
     hop_asked, pen_lift = pen_lift, motion_options(speed, model_error, pen_lift)
-    model = _coverage_model(poses, reach, coverage, lift, facing_deg)
+    model = _coverage_model(poses, reach, coverage, lift, facing_deg,
+                            offsets=(-model_error, model_error, pen_lift) if verify_ik else ())
     rng = np.random.default_rng(seed)
     report = CoverReport()
     space = build_universe(poses, reach, universe, report, model)

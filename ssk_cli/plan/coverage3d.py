@@ -25,6 +25,10 @@ from . import setcover
 #: ``MAX_UNIVERSE`` points remain (every pose is still checked exactly afterwards)
 UNIVERSE_GRID = 0.02
 MAX_UNIVERSE = 20000
+#: the wall around the drawing (universe "surface") is merged on a grid this many times coarser
+#: than the drawing's poses: it only steers the cover to reach the whole wall (the table's own
+#: step is 5 cm), while each pose answers for its own cell
+WALL_GRID_FACTOR = 2
 #: lift positions are multiples of this step (m) inside the travel
 LIFT_STEP = 0.05
 #: a candidate's tip bearing from the wall normal, and its heading jitter (deg)
@@ -36,7 +40,9 @@ HEADING_JITTER_DEG = 30.0
 class Coverage3D:
     """The 3-D coverage model: the reach table, its node margins and their per-cell minimum
     (``robot.reach_table.block_margin``), the lift positions (L,) m (``[0]`` without a lift),
-    the base circle's radius (m) and the remembered universe (see :meth:`targets`)."""
+    the base circle's radius (m), the remembered universe (see :meth:`targets`), the offsets
+    (m) along the normal tested beside each point (:meth:`build`) and the (height, distance)
+    cells reachable at some pen angle (``robot.reach_table.cell_reachable``)."""
 
     table: RT.ReachTable
     margin: np.ndarray
@@ -44,9 +50,19 @@ class Coverage3D:
     lift_levels: np.ndarray
     base_radius: float
     universe: tuple | None = None
+    offsets: tuple = ()
+    cells: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.cells is None:
+            self.cells = RT.cell_reachable(self.block)
 
     @classmethod
-    def build(cls, table: RT.ReachTable, base_radius: float, lift: tuple[float, float] | None = None):
+    def build(cls, table: RT.ReachTable, base_radius: float, lift: tuple[float, float] | None = None,
+              offsets=()):
+        """``offsets`` (m): a point counts as covered only when the tips that far along its
+        normal (toward the robot; negative = into the wall) are reached too — the model-error
+        margin and the pen-up hop that cover's IK check asks for (``plan.margin``)."""
         if lift is None:
             levels = np.zeros(1)
         else:
@@ -55,7 +71,7 @@ class Coverage3D:
             levels = np.unique(np.r_[lo + LIFT_STEP * np.arange(count), hi])
         margin = table.margin()
         return cls(table=table, margin=margin, block=RT.block_margin(margin), lift_levels=levels,
-                   base_radius=float(base_radius))
+                   base_radius=float(base_radius), offsets=tuple(float(s) for s in offsets if s != 0))
 
     def band(self, elevation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) (N,) m: heights reachable with pens of ``elevation`` (N,) rad, lift included."""
@@ -68,12 +84,30 @@ class Coverage3D:
         lo, hi = np.where(outside, np.inf, lo), np.where(outside, -np.inf, hi)
         return lo + self.lift_levels.min(), hi + self.lift_levels.max()
 
-    def covers(self, points: np.ndarray, pen_axes: np.ndarray, bases: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(ok, margin) (N,) for points (N, 3) with pen axes (N, 3) from bases (N, 4) or (4,) =
-        (x, y, yaw, lift); the margin in table grid steps."""
-        bases = np.broadcast_to(np.asarray(bases, dtype=float), (len(points), 4))
-        coords = RT.relative_coordinates(points, pen_axes, bases[:, :3], bases[:, 3], self.table.mount)
-        return RT.lookup(self.table, self.block, *coords)
+    def covers(self, points: np.ndarray, pen_axes: np.ndarray, bases: np.ndarray,
+               owner: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(ok, margin) (N,) for points (N, 3) with pen axes (N, 3) from bases (x, y, yaw, lift):
+        (4,) one for all, (N, 4) one each, or (K, 4) with ``owner`` (N,) the base of each point;
+        the margin in table grid steps. The points' tips ``offsets`` m along the normal must be
+        reached too."""
+        bases = np.asarray(bases, dtype=float).reshape(-1, 4)
+        if owner is None:
+            owner = np.zeros(len(points), np.int64) if len(bases) == 1 else np.arange(len(points))
+        mx, my = RT.mount_position(bases[:, :3], self.table.mount)
+        mount_xy = np.column_stack([mx, my])[owner]
+        heading = np.column_stack([np.cos(bases[:, 2]), np.sin(bases[:, 2])])[owner]
+        lift = bases[owner, 3]
+        d = np.hypot(points[:, 0] - mount_xy[:, 0], points[:, 1] - mount_xy[:, 1])
+        ok = RT.maybe_reachable(self.table, self.cells, points[:, 2] - lift, d)
+        worst = np.full(len(points), np.inf)
+        for s in (0.0, *self.offsets):  # the tip s m out along the normal, only where still ok
+            sel = np.flatnonzero(ok)
+            ax = pen_axes[sel]
+            coords = RT.tip_coordinates(points[sel] - s * ax, ax, mount_xy[sel], heading[sel], lift[sel])
+            o, m = RT.lookup(self.table, self.block, *coords)
+            ok[sel] &= o
+            worst[sel] = np.minimum(worst[sel], m)
+        return ok, np.where(ok, worst, 0.0)
 
     def coverage_of(self, points, normals, bases: np.ndarray, centres=None, chunk: int = 2_000_000):
         """(N, J) bool coverage and (N, J) margin of every point (N, 3) with its surface normal
@@ -87,19 +121,27 @@ class Coverage3D:
         for s in range(0, j, per):
             bb = bases[s:s + per]
             rows = np.repeat(np.arange(n)[None], len(bb), axis=0).ravel()
-            o, m = self.covers(points[rows], pen_axes[rows], np.repeat(bb, n, axis=0))
+            o, m = self.covers(points[rows], pen_axes[rows], bb, np.repeat(np.arange(len(bb)), n))
             ok[:, s:s + len(bb)] = o.reshape(len(bb), n).T
             marg[:, s:s + len(bb)] = m.reshape(len(bb), n).T
         return ok, marg
 
 
-    def targets(self, points: np.ndarray, normals: np.ndarray, remember: bool = False):
+    def targets(self, points: np.ndarray, normals: np.ndarray, remember: bool = False, coarse=None):
         """The universe: points (n, 3) merged on a 3-D grid; returns (points, normals, grid m).
-        ``remember``: later coverage queries of points in one of its cells answer for the cell's
-        representative, so a pose is covered exactly when its universe point is."""
-        pts, nrm, grid = dedupe_3d(np.asarray(points, dtype=float), np.asarray(normals, dtype=float))
+        ``coarse`` (n,) bool marks points (the wall around the drawing, not its poses) merged on
+        a grid :data:`WALL_GRID_FACTOR` times coarser; they follow the others in the result.
+        ``remember``: later coverage queries of points in a cell of the fine grid answer for the
+        cell's representative, so a pose is covered exactly when its universe point is."""
+        points, normals = np.asarray(points, dtype=float), np.asarray(normals, dtype=float)
+        coarse = np.zeros(len(points), bool) if coarse is None else np.asarray(coarse, bool)
+        pts, nrm, grid = dedupe_3d(points[~coarse], normals[~coarse])
         if remember:
             self.universe = (np.round(pts / grid).astype(np.int64), pts, nrm, grid)
+        if coarse.any():
+            wall_pts, wall_n, _ = dedupe_3d(points[coarse], normals[coarse], max(MAX_UNIVERSE - len(pts), 1),
+                                            WALL_GRID_FACTOR * grid)
+            pts, nrm = np.vstack([pts, wall_pts]), np.vstack([nrm, wall_n])
         return pts, nrm, grid
 
     def rows_of(self, points: np.ndarray) -> np.ndarray:
@@ -268,23 +310,32 @@ def sample_candidates(model: Coverage3D, points: np.ndarray, normals: np.ndarray
     if keep.size == 0:
         return Candidates3D(np.zeros((0, 4)), np.zeros((0, 2)), [])
     bases = np.column_stack([base_xy[keep], yaw[keep], lift[keep]])
-    tree = cKDTree(points[:, :2])
-    near = tree.query_ball_point(mount_xy[keep], t.max_distance + 0.05)
-    sizes = np.array([len(x) for x in near])
-    rows = np.concatenate([np.asarray(x, dtype=np.int64) for x in near]) if sizes.sum() else np.zeros(0, np.int64)
-    owner = np.repeat(np.arange(len(keep)), sizes)
-    ok, _ = model.covers(points[rows], -normals[rows], bases[owner])
-    out_b, out_c, out_m = [], [], []
-    starts = np.r_[0, np.cumsum(sizes)]
-    for k in range(len(keep)):
-        mine = np.sort(rows[starts[k]:starts[k + 1]][ok[starts[k]:starts[k + 1]]])
-        if mine.size:
-            out_b.append(bases[k])
-            out_c.append(points[mine, :2].mean(axis=0))
-            out_m.append(mine)
-    if not out_b:
+    rows, owner = _pairs_near(cKDTree(points[:, :2]), mount_xy[keep], t.max_distance + 0.05)
+    ok, _ = model.covers(points[rows], -normals[rows], bases, owner)
+    return _collect(bases, points, rows[ok], owner[ok])
+
+
+def _pairs_near(tree, centres: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Every (point, centre) pair within ``radius`` m in the floor plane: point rows (M,) sorted
+    within each centre, and their centre (M,) non-decreasing."""
+    near = tree.query_ball_point(centres, radius, return_sorted=True)
+    sizes = np.fromiter((len(x) for x in near), dtype=np.int64, count=len(near))
+    if sizes.sum() == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    rows = np.fromiter((i for x in near for i in x), dtype=np.int64, count=int(sizes.sum()))
+    return rows, np.repeat(np.arange(len(centres)), sizes)
+
+
+def _collect(bases: np.ndarray, points: np.ndarray, rows: np.ndarray, owner: np.ndarray) -> Candidates3D:
+    """The candidates ``bases`` (K, 4) that cover something: covered point ``rows`` (M,) of
+    ``owner`` (M,) non-decreasing, sorted within each owner; centre = the covered points' mean (x, y)."""
+    count = np.bincount(owner, minlength=len(bases))
+    live = np.flatnonzero(count)
+    if live.size == 0:
         return Candidates3D(np.zeros((0, 4)), np.zeros((0, 2)), [])
-    return Candidates3D(np.array(out_b), np.array(out_c), out_m)
+    centre = np.column_stack([np.bincount(owner, points[rows, a], minlength=len(bases)) for a in (0, 1)])
+    members = np.split(rows, np.cumsum(count)[:-1])
+    return Candidates3D(bases[live], centre[live] / count[live, None], [members[k] for k in live])
 
 
 def candidates_covering(model: Coverage3D, points, normals, wall_tree, count: int, rng, *,

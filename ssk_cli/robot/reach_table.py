@@ -75,10 +75,25 @@ class ReachTable:
         return float(self.z[hit[0]]), float(self.z[hit[-1]])
 
     def margin(self) -> np.ndarray:
-        from scipy.ndimage import distance_transform_edt
-
+        """(Z, D, P, E) grid steps from each node to the nearest unreachable node or to the
+        grid's outside (0 where unreachable): :func:`edt` of the table padded with unreachable."""
         padded = np.pad(self.ok, 1, constant_values=False)
-        return distance_transform_edt(padded)[1:-1, 1:-1, 1:-1, 1:-1]
+        return edt(padded)[1:-1, 1:-1, 1:-1, 1:-1]
+
+
+def edt(mask: np.ndarray) -> np.ndarray:
+    """Exact Euclidean distance (in grid steps) from each True cell of the bool array ``mask``
+    (any shape, small: each axis at most a few hundred) to the nearest False cell, 0 on False
+    cells; inf when there is no False cell. Separable: the squared distance along one axis,
+    then per further axis the min-plus convolution d²(x) = min_j (d²(…j…) + (x − j)²)."""
+    sq = np.where(np.asarray(mask, dtype=bool), np.inf, 0.0)
+    for axis in range(sq.ndim):
+        n = sq.shape[axis]
+        step = (np.arange(n)[:, None] - np.arange(n)[None]) ** 2.0        # (x, j)
+        moved = np.moveaxis(sq, axis, -1)                                  # (..., j)
+        best = np.min(moved[..., None, :] + step, axis=-1)                 # (..., x)
+        sq = np.moveaxis(best, -1, axis)
+    return np.sqrt(sq)
 
 
 def table_axes(chain: ik.ArmChain, urdf=None, pen_length=None, *, step: float = TABLE_STEP,
@@ -159,22 +174,50 @@ def relative_coordinates(points: np.ndarray, pen_axes: np.ndarray, base: np.ndar
     direction from the mount relative to the base heading).
     """
     base = np.broadcast_to(np.asarray(base, dtype=float), (len(points), 3))
-    c, s = np.cos(base[:, 2]), np.sin(base[:, 2])
-    mx = base[:, 0] + c * mount[0] - s * mount[1]
-    my = base[:, 1] + s * mount[0] + c * mount[1]
-    vx, vy = points[:, 0] - mx, points[:, 1] - my
-    d = np.hypot(vx, vy)
-    theta = np.arctan2(vy, vx)
+    mx, my = mount_position(base, mount)
+    heading = np.column_stack([np.cos(base[:, 2]), np.sin(base[:, 2])])
+    return tip_coordinates(points, pen_axes, np.column_stack([mx, my]), heading, lift)
+
+
+def tip_coordinates(points: np.ndarray, pen_axes: np.ndarray, mount_xy: np.ndarray, heading: np.ndarray,
+                    lift) -> tuple[np.ndarray, ...]:
+    """:func:`relative_coordinates` from the mount axes' world (x, y) ``mount_xy`` (N, 2) m and
+    the bases' unit headings ``heading`` (N, 2): z, d, psi, beta, bearing (N,) each."""
+    v = points[:, :2] - mount_xy
+    d = np.hypot(v[:, 0], v[:, 1])
     horiz = np.hypot(pen_axes[:, 0], pen_axes[:, 1])
-    alpha = np.arctan2(pen_axes[:, 1], pen_axes[:, 0])
-    psi = np.where(horiz > 1e-9, _wrap(alpha - theta), 0.0)
+    # psi = the pen's horizontal direction minus the tip's bearing: the angle from v to the pen
+    psi = np.arctan2(v[:, 0] * pen_axes[:, 1] - v[:, 1] * pen_axes[:, 0],
+                     v[:, 0] * pen_axes[:, 0] + v[:, 1] * pen_axes[:, 1])
+    psi = np.where(horiz > 1e-9, psi, 0.0)
     beta = np.arctan2(pen_axes[:, 2], horiz)
-    bearing = _wrap(theta - base[:, 2])
+    bearing = np.arctan2(heading[:, 0] * v[:, 1] - heading[:, 1] * v[:, 0],
+                         heading[:, 0] * v[:, 0] + heading[:, 1] * v[:, 1])
     return points[:, 2] - lift, d, psi, beta, bearing
 
 
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2 * np.pi) - np.pi
+def mount_position(base: np.ndarray, mount: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World (x, y) (N,), (N,) m of the mount axis of bases (N, 3) = (x, y, yaw)."""
+    c, s = np.cos(base[:, 2]), np.sin(base[:, 2])
+    return base[:, 0] + c * mount[0] - s * mount[1], base[:, 1] + s * mount[0] + c * mount[1]
+
+
+def cell_reachable(block: np.ndarray) -> np.ndarray:
+    """(Z-1, D-1) bool: the (height, distance) cells where :func:`lookup` grants some pen angle."""
+    return (block > 0).any(axis=(2, 3))
+
+
+def maybe_reachable(table: ReachTable, cells: np.ndarray, z: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """(N,) bool: tips at heights ``z`` (N,) m (stock mount) and distances ``d`` (N,) m whose
+    (height, distance) cell is in the table and reachable at some pen angle (``cells`` =
+    :func:`cell_reachable`); a cheap necessary test before :func:`lookup`."""
+    inside = np.ones(len(z), dtype=bool)
+    idx = []
+    for values, axis in ((z, table.z), (d, table.distance)):
+        f = (np.asarray(values, dtype=float) - axis[0]) / (axis[1] - axis[0])
+        inside &= (f >= -1e-9) & (f <= len(axis) - 1 + 1e-9)
+        idx.append(np.clip(np.floor(f + 1e-9).astype(np.int64), 0, len(axis) - 2))
+    return inside & cells[idx[0], idx[1]]
 
 
 def block_margin(margin: np.ndarray) -> np.ndarray:

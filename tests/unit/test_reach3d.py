@@ -191,3 +191,30 @@ def test_a_mural_taller_than_the_stock_reach_plans_with_the_lift_and_every_pose_
         assert res.ok.all()
         tip, _ = ik.forward_kinematics(res.q, b)
         assert np.allclose(tip + [0, 0, h], poses.position[idx], atol=2.5e-3)
+
+
+def test_table_margin_is_scipys_euclidean_distance_transform():
+    from scipy.ndimage import distance_transform_edt
+
+    rng = np.random.default_rng(3)
+    for shape in [(9,), (7, 11), (6, 5, 4, 3)]:
+        mask = np.pad(rng.random(shape) < 0.75, 1)
+        assert np.allclose(RT.edt(mask), distance_transform_edt(mask))
+
+
+def test_a_point_is_covered_with_offsets_only_when_the_offset_tips_are_covered(table):
+    rng = np.random.default_rng(11)
+    n = 3000
+    pts = np.column_stack([rng.uniform(-0.6, 0.6, n), np.zeros(n), rng.uniform(0.3, 1.9, n)])
+    normals = np.tile([0.0, -1.0, 0.0], (n, 1))
+    base = np.column_stack([rng.uniform(-0.2, 0.2, n), rng.uniform(-1.0, -0.5, n),
+                            math.pi / 2 + rng.uniform(-0.4, 0.4, n), np.zeros(n)])
+    plain = C.Coverage3D.build(table, 0.67)
+    offsets = (-0.05, 0.05, 0.07)
+    strict = C.Coverage3D.build(table, 0.67, offsets=offsets)
+    ok_strict, _ = strict.covers(pts, -normals, base)
+    expected = plain.covers(pts, -normals, base)[0]
+    for s in offsets:     # the tip s m along the normal (toward the robot)
+        expected &= plain.covers(pts + s * normals, -normals, base)[0]
+    assert np.array_equal(ok_strict, expected)
+    assert 100 < ok_strict.sum() < plain.covers(pts, -normals, base)[0].sum()
