@@ -150,10 +150,13 @@ def cover(
     n_colours = len(np.unique(plan.runs_layer()))
     colours = (f", {n_colours} colours, {plan.pen_changes} pen change{'s' * (plan.pen_changes != 1)}"
                if n_colours > 1 else "")
+    motion = report.motion
+    motion_text = "" if motion is None else \
+        f" (motion check: {motion.splits} run{'s' * (motion.splits != 1)} split, {len(motion.collisions)} poses kept off the wall)"
     lift_text = "" if plan.base_lift is None else \
         f" (lift {plan.base_lift.min():.2f}..{plan.base_lift.max():.2f} m)"
     summary = (f"{distinct} base pose{'s' * (distinct != 1)}{visits}{lift_text}, {coverage}, {cover_text}, covered {plan.covered_fraction:.0%}, "
-               f"{reach_text}, {plan.seams} seam{'s' * (plan.seams != 1)}, pen-up {plan.pen_up_length_input:.2f} -> "
+               f"{reach_text}, {plan.seams} seam{'s' * (plan.seams != 1)}{motion_text}, pen-up {plan.pen_up_length_input:.2f} -> "
                f"{plan.pen_up_length:.2f} m{colours}, margin ±{plan.model_error:.3f} m, pen lift {plan.pen_lift:.3f} m, "
                f"about {plan.estimated_time / 60:.1f} min")
     finish(plan, output, summary, inputs=inputs,

@@ -407,8 +407,9 @@ def _ik_options(reach: A.Reach) -> dict:
     return ik.robot_of_reach(reach)
 
 
-def _check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed):
-    """:func:`plan.motion_check.check_runs` with a pybullet probe of the wall; warns about touches."""
+def _check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed, verify=None):
+    """:func:`plan.motion_check.check_runs` with a pybullet probe of the wall (``verify``: the IK
+    a pose must pass from a new posture or base); returns (pieces, MotionReport)."""
     from ..robot.model import JOINT_VELOCITY_LIMITS
     from . import motion_check
 
@@ -423,14 +424,10 @@ def _check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, dra
     try:
         pieces, motion = motion_check.check_runs(pieces, poses, bases, q_of, solve, speed=draw_speed,
                                                  velocity_limits=np.asarray(JOINT_VELOCITY_LIMITS, float),
-                                                 seed=seed, options=ik_options, probe=probe)
+                                                 seed=seed, options=ik_options, probe=probe, verify=verify)
     finally:
         if probe is not None:
             probe.close()
-    if motion.collisions:
-        first = motion.collisions[0]
-        warnings.warn(f"at {len(motion.collisions)} poses (first pose {first}) a link of the arm other than the pen "
-                      f"touches the wall; check those strokes before running the robot", SskWarning)
     return pieces, motion
 
 
@@ -922,7 +919,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     reach table, each point at its own height; the reach map must hold the table)
     lift : (ZMIN, ZMAX) m, the travel of a lift under the arm (3-D only); None = no lift
     check_motion : check every pen-down run as a joint-space motion at ``speed`` m/s
-    (``plan.motion_check``; with ``verify_ik``): runs that jump are split, wall touches warned
+    (``plan.motion_check``; with ``verify_ik``): runs that jump, or whose arm would touch the
+    wall, are split (another posture or base for the touching part; refused when neither works)
     Returns the plan and a :class:`CoverReport`. The phases: :func:`build_universe` →
     :func:`choose_cover` → :func:`assign_and_verify` → :func:`order_plan` → time
     (:func:`plan_base_moves`, :func:`finish_motion`: the motion model of plan/motion.py).
@@ -951,9 +949,12 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
                                    solve=margin_mod.margin_solver(raw_solve, model_error, pen_lift) if verify_ik else None,
                                    ik_options=ik_options, refuse=refuse)
     if verify_ik and check_motion:
-        assignment.pieces, report.motion = _check_motion(assignment.pieces, poses, assignment.bases, assignment.q_of,
-                                                         raw_solve, seed, ik_options, lift, speed)
+        assignment.pieces, report.motion = _check_motion(
+            assignment.pieces, poses, assignment.bases, assignment.q_of, raw_solve, seed, ik_options, lift, speed,
+            verify=margin_mod.margin_solver(raw_solve, model_error, pen_lift))
         assignment.seams += report.motion.splits
+        for i, b in report.motion.moved.items():
+            assignment.point_base[i] = b
     ordering = order_plan(poses, assignment, space.wall_xy, pen_change_time=pen_change_time, color_mode=color_mode,
                           travel_time=lambda b: base_travel_time(b, space.wall_tree, reach.base_radius, clearance,
                                                                  base_speed))

@@ -14,7 +14,10 @@ order, at the drawing speed. It passes when
 A run that jumps is first re-solved pose by pose from the previous pose's joints; if it still
 jumps it is split there into two runs of the same base that share the pose before the jump (the
 pen lifts, the arm changes posture, the pen comes down where it left), and the seam reported.
-Poses where a link touches the wall are reported (the caller warns).
+Poses where a link touches the wall are re-solved from other postures of the same base (the
+elbow swung about the shoulder–wrist line), else given to another base pose that draws them
+without touching; the run is split where its posture or base changes. When neither works the
+plan is refused, naming the run and the poses.
 """
 
 from __future__ import annotations
@@ -35,18 +38,27 @@ PROBE_DISTANCE = 0.01
 NEAR_MARGIN = 1.0
 #: the pen's own links may touch the wall
 PEN_LINKS = ("pen_tip", "pen")
+#: rad, how far J3 is turned (J1 half as far against it) for the postures tried where a link
+#: touches the wall: the elbow swung about the shoulder–wrist line
+ALT_ELBOW_TURNS = (0.6, -0.6, 1.2, -1.2, 1.8, -1.8)
+#: ... then this many random postures (from the seed)
+ALT_RANDOM_POSTURES = 16
 
 
 @dataclass
 class MotionReport:
     """What the check found: runs split (count), seams (pose index after which a run was cut),
-    jumps repaired by re-solving, and poses whose arm touches the wall from every posture."""
+    jumps repaired by re-solving, poses whose arm touched the wall in their first posture
+    (``collisions``), how many of them got another posture from their base (``reposed``) and
+    those moved to another base (``moved``: pose -> base)."""
 
     splits: int = 0
     seams: list = field(default_factory=list)
     repaired: int = 0
     collisions: list = field(default_factory=list)
     checked_runs: int = 0
+    reposed: int = 0
+    moved: dict = field(default_factory=dict)
 
 
 def joint_steps(q: np.ndarray, positions: np.ndarray, speed: float, velocity_limits: np.ndarray):
@@ -138,42 +150,132 @@ def _resolve(solve, base, positions, axes, q_prev, seed, options):
 
 def check_runs(pieces: np.ndarray, poses, bases: np.ndarray, q_of: dict, solve, *, speed: float,
                velocity_limits: np.ndarray, seed: int = 0, options: dict | None = None,
-               probe: WallProbe | None = None) -> tuple[np.ndarray, MotionReport]:
+               probe: WallProbe | None = None, verify=None) -> tuple[np.ndarray, MotionReport]:
     """Check every run (base, first, last) of ``pieces`` (R, 3) as a motion; return the runs
     after splitting (R', 3) and the report. ``q_of[(base, pose)]`` holds the IK solutions and
-    is updated with re-solved ones; ``solve`` is the IK (``robot.lift.solve_lifted``)."""
+    is updated with re-solved ones; ``solve`` is the IK (``robot.lift.solve_lifted``);
+    ``verify`` (default ``solve``) the IK a pose must pass from a new posture or base (cover's
+    margin solver). Poses where a link touches the wall get another posture from the same base,
+    else another base of ``bases`` (``report.moved``: pose -> base); the run is split where its
+    base or posture changes. ReachError naming the run and its poses when neither is possible."""
     options = options or {}
+    verify = verify or solve
     report = MotionReport()
     out = []
     pos, axes = poses.position, -poses.normal
-    last_base = None
-    for b, f, l in np.asarray(pieces, dtype=np.int64):
+    for r, (b, f, l) in enumerate(np.asarray(pieces, dtype=np.int64)):
         report.checked_runs += 1
         idx = np.arange(f, l + 1)
         q = np.array([q_of[(int(b), int(i))] for i in idx])
-        ok = joint_steps(q, pos[idx], speed, velocity_limits)
-        if not ok.all():
-            good, q_new = _resolve(solve, bases[b], pos[idx[1:]], axes[idx[1:]], q[0], seed, options)
-            q_try = np.vstack([q[:1], np.where(good[:, None], q_new, q[1:])])
-            ok_try = joint_steps(q_try, pos[idx], speed, velocity_limits) & np.r_[good]
-            if ok_try.sum() > ok.sum():
-                report.repaired += int(ok_try.sum() - ok.sum())
-                q, ok = q_try, ok_try
-                for i, row in zip(idx, q):
-                    q_of[(int(b), int(i))] = row
+        q, ok = _repair_jumps(q, idx, int(b), pos, axes, bases, q_of, solve, speed, velocity_limits, seed,
+                              options, report)
+        base_of = np.full(len(idx), int(b))
         if probe is not None:
-            if last_base != b:
-                probe.set_base(bases[b])
-                last_base = b
+            probe.set_base(bases[b])
             touch = probe.touching(q)
-            report.collisions += [int(i) for i in idx[touch]]
-        # split after every jump: the next run starts again at the pose before the jump (the pen
-        # lifts, the arm changes posture, the pen comes down where it left), so no step is lost
-        jumps = np.flatnonzero(~ok)
-        starts = np.r_[0, jumps]
-        ends = np.r_[jumps, len(idx) - 1]
-        for s_, e in zip(starts, ends):
-            out.append((int(b), int(idx[s_]), int(idx[e])))
-        report.splits += len(jumps)
-        report.seams += [int(idx[k]) for k in jumps]
+            if touch.any():
+                report.collisions += [int(i) for i in idx[touch]]
+                base_of, q = _untouch(r, int(b), idx, touch, q, pos, axes, bases, verify, probe, seed, options)
+                for i, bb, row in zip(idx, base_of, q):
+                    q_of[(int(bb), int(i))] = row
+                    if bb != b:
+                        report.moved[int(i)] = int(bb)
+                ok = (base_of[1:] == base_of[:-1]) & joint_steps(q, pos[idx], speed, velocity_limits)
+                report.reposed += int(np.count_nonzero(touch & (base_of == b)))
+        out += _segments(idx, base_of, ok, report)
     return np.array(out, dtype=np.int64).reshape(-1, 3), report
+
+
+def _repair_jumps(q, idx, b, pos, axes, bases, q_of, solve, speed, velocity_limits, seed, options, report):
+    """A run's joints re-solved pose by pose from the previous pose's when it jumps; returns
+    (q (L, 7), ok (L-1,) per step)."""
+    ok = joint_steps(q, pos[idx], speed, velocity_limits)
+    if ok.all():
+        return q, ok
+    good, q_new = _resolve(solve, bases[b], pos[idx[1:]], axes[idx[1:]], q[0], seed, options)
+    q_try = np.vstack([q[:1], np.where(good[:, None], q_new, q[1:])])
+    ok_try = joint_steps(q_try, pos[idx], speed, velocity_limits) & np.r_[good]
+    if ok_try.sum() <= ok.sum():
+        return q, ok
+    report.repaired += int(ok_try.sum() - ok.sum())
+    for i, row in zip(idx, q_try):
+        q_of[(b, int(i))] = row
+    return q_try, ok_try
+
+
+def _segments(idx: np.ndarray, base_of: np.ndarray, ok: np.ndarray, report: MotionReport) -> list:
+    """A run's poses ``idx`` (L,) cut into runs (base, first, last): after a jump on one base
+    the next run starts again at the pose before it (the pen lifts, the arm changes posture,
+    the pen comes down where it left), and where the base changes the next base's run starts."""
+    out, start = [], 0
+    for k in np.flatnonzero(~ok):            # step k -> k + 1 is not drawn as one motion
+        same = base_of[k] == base_of[k + 1]
+        out.append((int(base_of[start]), int(idx[start]), int(idx[k])))
+        start = k if same else k + 1
+        report.splits += 1
+        report.seams.append(int(idx[k]))
+    out.append((int(base_of[start]), int(idx[start]), int(idx[-1])))
+    return out
+
+
+def _alternative_posture(q: np.ndarray, turn: float) -> np.ndarray:
+    """A starting posture (T, 7) for re-solving poses whose arm touches the wall: the elbow of
+    ``q`` (T, 7) swung about the shoulder–wrist line (J3 turned by ``turn`` rad, J1 half against it)."""
+    start = np.array(q, dtype=float, copy=True)
+    start[:, 2] += turn
+    start[:, 0] -= 0.5 * turn
+    return start
+
+
+def _repose(base, idx: np.ndarray, q: np.ndarray, pos, axes, verify, probe, seed, options):
+    """Postures from ``base`` for poses ``idx`` (T,) (in drawing order) whose joints ``q`` (T, 7)
+    touch the wall: each pose is solved from the previous pose's new joints when it follows
+    it (one smooth motion), else from :func:`_alternative_posture` turns of its own joints,
+    then from :data:`ALT_RANDOM_POSTURES` random postures (``robot.ik.restart_postures``), and
+    kept when ``verify`` accepts it and the probe sees no touch. Returns (ok (T,), joints (T, 7))."""
+    from ..robot import ik, model
+
+    chain = ik.arm_chain(options.get("urdf"), options.get("pen_length"), options.get("tip", model.TIP_LINK))
+    spread = list(ik.restart_postures(chain, ALT_RANDOM_POSTURES, seed))
+    ok, out = np.zeros(len(idx), bool), q.copy()
+    for k, i in enumerate(idx):
+        follows = k > 0 and ok[k - 1] and idx[k - 1] == i - 1
+        starts = ([out[k - 1]] if follows else []) + [_alternative_posture(q[k:k + 1], t)[0]
+                                                      for t in ALT_ELBOW_TURNS] + spread
+        for start in starts:
+            res = verify(base, pos[i:i + 1], axes[i:i + 1], q_start=start, restarts=0, seed=seed, **options)
+            if bool(res.ok[0]) and not probe.touching(np.asarray(res.q)[:1])[0]:
+                ok[k], out[k] = True, np.asarray(res.q)[0]
+                break
+    return ok, out
+
+
+def _untouch(run: int, b: int, idx, touch, q, pos, axes, bases, verify, probe, seed, options):
+    """New joints for a run's poses whose arm touches the wall (``touch`` (L,) bool): another
+    posture from base ``b`` (``verify``-ed IK seeded from :func:`_alternative_posture`, no
+    touch), else the first other base of ``bases`` that draws them without touching. Returns
+    (base of each pose (L,), joints (L, 7)); ReachError when some pose has neither."""
+    from ..errors import ReachError
+
+    base_of, q = np.full(len(idx), b), q.copy()
+    good = _repose(bases[b], idx[touch], q[touch], pos, axes, verify, probe, seed, options)
+    q[np.flatnonzero(touch)[good[0]]] = good[1][good[0]]
+    todo = np.flatnonzero(touch)[~good[0]]
+    for other in range(len(bases)):
+        if other == b or not todo.size:
+            continue
+        res = verify(bases[other], pos[idx[todo]], axes[idx[todo]], seed=seed, **options)
+        good = np.asarray(res.ok, bool)
+        if good.any():
+            probe.set_base(bases[other])
+            good[good] = ~probe.touching(np.asarray(res.q)[good])
+            probe.set_base(bases[b])
+        base_of[todo[good]], q[todo[good]] = other, np.asarray(res.q)[good]
+        todo = todo[~good]
+    if todo.size:
+        where = pos[idx[todo[0]]]
+        raise ReachError(f"run {run} (poses {idx[0]}..{idx[-1]}, base pose {b}): at {todo.size} poses (first pose "
+                         f"{idx[todo[0]]}, x={where[0]:.3f} y={where[1]:.3f} z={where[2]:.3f} m) a link of the arm "
+                         f"touches the wall in every posture tried and no other base pose draws them; move the "
+                         f"drawing away from the corner or obstacle there")
+    return base_of, q

@@ -96,3 +96,98 @@ def test_wall_probe_sees_the_arm_through_a_near_wall_only():
         assert not probe.touching(rest[None]).any()
     finally:
         probe.close()
+
+
+def _shelf_wall(poses, height: float, depth: float = 0.55):
+    """The poses' plane wall (y = 0, facing −y) with a shelf under which the arm draws: a
+    horizontal plate at ``height`` m from the wall out to y = −``depth``, facing down."""
+    from dataclasses import replace
+
+    from ssk_cli import artifacts as A
+
+    wall = poses.surface
+    k = len(wall.vertices)
+    shelf = np.array([[0.3, 0.0, height], [1.7, 0.0, height], [1.7, -depth, height], [0.3, -depth, height]])
+    surface = A.UV(vertices=np.vstack([wall.vertices, shelf]),
+                   faces=np.vstack([wall.faces, k + np.array([[0, 1, 2], [0, 2, 3]])]),
+                   vertex_normals=np.vstack([wall.vertex_normals, np.tile([0.0, 0.0, -1.0], (4, 1))]),
+                   area=wall.area + 1.4 * depth, uv=np.vstack([wall.uv, np.zeros((4, 2))]),
+                   face_conformal=np.r_[wall.face_conformal, 1.0, 1.0],
+                   face_area_ratio=np.r_[wall.face_area_ratio, 1.0, 1.0])
+    return replace(poses, surface=surface), shelf
+
+
+def _solid_contacts(base, q_rows, shelf_height: float, depth: float) -> np.ndarray:
+    """Independent truth: pybullet's closest points between the robot and two SOLID boxes, the
+    wall slab behind y = 0 and the shelf slab above ``shelf_height`` (2 cm thick), every link but
+    the pen's; (L,) bool contact (distance <= 0) per posture."""
+    from ssk_cli.robot.bullet import import_pybullet
+
+    p = import_pybullet()
+    c = p.connect(p.DIRECT)
+    try:
+        robot = model.load_robot(c)
+        model.set_base(robot, c, base)
+        boxes = []
+        for half, centre in (((1.5, 0.01, 1.5), (1.0, 0.01, 1.5)), ((0.7, depth / 2, 0.01), (1.0, -depth / 2, shelf_height + 0.01))):
+            shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=c)
+            boxes.append(p.createMultiBody(0, shape, basePosition=centre, physicsClientId=c))
+        pen = {j for j in range(p.getNumJoints(robot.body, physicsClientId=c))
+               if p.getJointInfo(robot.body, j, physicsClientId=c)[12].decode() in M.PEN_LINKS}
+        out = []
+        for q in q_rows:
+            for j, v in zip(robot.arm_joints, q):
+                p.resetJointState(robot.body, j, float(v), physicsClientId=c)
+            hits = [h for b in boxes for h in p.getClosestPoints(robot.body, b, 0.0, physicsClientId=c)
+                    if h[3] not in pen and h[8] <= 0.0]
+            out.append(bool(hits))
+        return np.array(out)
+    finally:
+        p.disconnect(c)
+
+
+def test_a_run_whose_elbow_meets_a_shelf_is_split_and_drawn_without_contact():
+    poses, base, q = _stroke()
+    height, depth = 1.25, 0.55
+    poses, _ = _shelf_wall(poses, height, depth)
+    n = len(q)
+    assert _solid_contacts(base, q, height, depth).any()          # the first IK posture hits the shelf
+    q_of = {(0, i): q[i] for i in range(n)}
+    probe = M.WallProbe(poses.surface, near=poses.position)
+    try:
+        pieces, report = M.check_runs(np.array([[0, 0, n - 1]]), poses, base[None], q_of, ik.solve_pen_poses,
+                                      speed=0.05, velocity_limits=LIMITS, probe=probe)
+    finally:
+        probe.close()
+    assert report.collisions and report.reposed == len(report.collisions)
+    covered = np.zeros(n, bool)
+    for k, (b, f, l) in enumerate(pieces):
+        rows = np.array([q_of[(int(b), i)] for i in range(f, l + 1)])
+        assert not _solid_contacts(base, rows, height, depth).any()
+        tip, _ = ik.forward_kinematics(rows, base)
+        assert np.allclose(tip, poses.position[f:l + 1], atol=2e-3)
+        # a run starting at a seam shares its first pose with the run before (the pen lifts and
+        # the arm changes posture there): its motion starts at the second pose
+        skip = int(k > 0 and f == pieces[k - 1][2])
+        assert M.joint_steps(rows[skip:], poses.position[f + skip:l + 1], 0.05, LIMITS).all()
+        covered[f:l + 1] = True
+    assert covered.all()
+    assert report.splits == len(pieces) - 1 == len(report.seams)
+
+
+def test_a_run_no_posture_draws_without_touching_is_refused_naming_it():
+    import pytest
+
+    from ssk_cli.errors import ReachError
+
+    poses, base, q = _stroke()
+    poses, _ = _shelf_wall(poses, 1.06, 0.55)                       # just above the pen: the wrist must pass it
+    n = len(q)
+    q_of = {(0, i): q[i] for i in range(n)}
+    probe = M.WallProbe(poses.surface, near=poses.position)
+    try:
+        with pytest.raises(ReachError, match=r"run 0 \(poses 0\.\.\d+, base pose 0\).*touches the wall"):
+            M.check_runs(np.array([[0, 0, n - 1]]), poses, base[None], q_of, ik.solve_pen_poses, speed=0.05,
+                         velocity_limits=LIMITS, probe=probe)
+    finally:
+        probe.close()
