@@ -57,6 +57,26 @@ def _visit_labels(base_pose: np.ndarray) -> dict:
             for p in range(pose.max() + 1 if len(pose) else 0)}
 
 
+def height_bands(plan) -> np.ndarray:
+    """(J, 2) m: the heights the pen reaches on a vertical wall from each visit, pen
+    perpendicular — the reach table's band (``robot.reach_table``) raised by the visit's lift
+    (3-D coverage), or the reach map's slab (the paper's model)."""
+    from ..robot import reach_table
+
+    table = reach_table.from_reach(plan.reach)
+    if plan.coverage != "3d" or table is None:
+        return np.tile([plan.reach.z_min, plan.reach.z_max], (len(plan.base_pose), 1))
+    lo, hi = table.height_band(0.0)
+    lift = np.zeros(len(plan.base_pose)) if plan.base_lift is None else np.asarray(plan.base_lift, float)
+    return np.column_stack([lo + lift, hi + lift])
+
+
+def _reach_text(plan, bands: np.ndarray, k: int) -> str:
+    """'reaches 0.45–1.80 m' (with ', lift 0.35 m' when the plan has a lift) for visit ``k``."""
+    lift = "" if plan.base_lift is None else f", lift {plan.base_lift[k]:.2f} m"
+    return f"reaches {bands[k, 0]:.2f}–{bands[k, 1]:.2f} m{lift}"
+
+
 def spread_labels(points: np.ndarray, sideways: np.ndarray, gap: float) -> np.ndarray:
     """(K, 2) label positions: ``points`` (K, 2) m, each moved along its ``sideways`` (K, 2) unit
     vector in steps of ``gap`` m (alternating sides) until it is ``gap`` away from the earlier ones."""
@@ -132,6 +152,7 @@ def _render_3d(plan, pen_up):
     ax.scatter(pos[:, 0], pos[:, 1], pos[:, 2], s=2, c=point_color, depthshade=False)
     handles = [proxy_line("#c8c8c8", ls="none", marker=".", label="wall (points)")]
     visit_labels = _visit_labels(plan.base_pose)
+    bands = height_bands(plan)
     for k, bp in enumerate(plan.base_pose):
         outline = footprint_corners(bp, _footprint())
         ax.plot(outline[:, 0], outline[:, 1], np.zeros(5), color=colors[k])
@@ -139,7 +160,12 @@ def _render_3d(plan, pen_up):
         if k in visit_labels:
             ax.text(bp[0] - 0.55 * heading[k, 0], bp[1] - 0.55 * heading[k, 1], 0.05, visit_labels[k],
                     color=colors[k], weight="bold")
-            handles.append(proxy_line(colors[k], label=f"base {visit_labels[k]}: footprint, heading; its drawing"))
+            # the heights it reaches: a bar standing on the base's front edge
+            front = bp[:2] + 0.4 * heading[k]
+            ax.plot([front[0]] * 2, [front[1]] * 2, bands[k], color=colors[k], lw=5, alpha=0.55,
+                    solid_capstyle="butt")
+            handles.append(proxy_line(colors[k], label=f"base {visit_labels[k]}: footprint, heading; its drawing; "
+                                                       f"{_reach_text(plan, bands, k)} (bar)"))
     lo, hi = np.vstack([wall, pos]).min(axis=0), np.vstack([wall, pos]).max(axis=0)
     lo[2] = min(lo[2], 0.0)
     ax.set_box_aspect(np.maximum(hi - lo, 0.1))
@@ -204,12 +230,15 @@ def _render_top(plan, pen_up):
     ax.scatter(wall[:, 0], wall[:, 1], s=1, c="#b0b0b0", zorder=1)
     ax.scatter(pos[:, 0], pos[:, 1], s=3, c=point_color, zorder=3)
     handles = [proxy_line("#b0b0b0", ls="none", marker=".", label="wall seen from above")]
-    handles += [proxy_line(colors[k], lw=2.0, label=f"base {label}: footprint and the drawing it reaches")
+    bands = height_bands(plan)
+    handles += [proxy_line(colors[k], lw=2.0, label=f"base {label}: footprint and the drawing it reaches; "
+                                                    f"{_reach_text(plan, bands, k)}")
                 for k, label in _visit_labels(plan.base_pose).items()]
     if np.any(plan.point_base < 0):
         handles.append(proxy_line("black", ls="none", marker=".", label="poses no base draws"))
-    handles += [proxy_line("#555555", lw=1.2, ls="--", label="coverage circle C (where the pen reaches)"),
-                proxy_line("black", lw=0.6, label="base circle B (the base's clearance)"),
+    circles = reach.coverage_radius > 0       # 3-D coverage plans have no circle C
+    handles += [proxy_line("#555555", lw=1.2, ls="--", label="coverage circle C (where the pen reaches)")] * circles
+    handles += [proxy_line("black", lw=0.6, label="base circle B (the base's clearance)"),
                 proxy_line("#c000c0", lw=0, marker=r"$\rightarrow$", label="heading of the base"),
                 proxy_line("black", lw=0, marker="$1$", label="visit order")]
     if plan.base_path is not None and len(plan.base_path) > 1:
@@ -220,15 +249,18 @@ def _render_top(plan, pen_up):
                   if not np.any(np.all(np.isclose(plan.base_pose, c, atol=1e-9), axis=1))]
         for cp in unused:
             centre = cp[:2] + reach.coverage_offset * np.array([np.cos(cp[2]), np.sin(cp[2])])
-            ax.add_patch(Circle(centre, reach.coverage_radius, fill=False, ls=":", color="#888888", lw=1.0))
+            if circles:
+                ax.add_patch(Circle(centre, reach.coverage_radius, fill=False, ls=":", color="#888888", lw=1.0))
             ax.add_patch(Circle(cp[:2], reach.base_radius, fill=False, color="#bbbbbb", lw=0.5))
         if unused:
-            handles.append(proxy_line("#888888", lw=1.0, ls=":", label="cover pose that draws nothing (C, B)"))
+            handles.append(proxy_line("#888888", lw=1.0, ls=":", label="cover pose that draws nothing (C, B)") if circles
+                           else proxy_line("#bbbbbb", lw=0.5, label="cover pose that draws nothing (its B)"))
     sideways = np.column_stack([-heading[:, 1], heading[:, 0]])
     visit_labels = _visit_labels(plan.base_pose)
     labels = spread_labels(plan.base_pose[:, :2] - 0.25 * heading, sideways, 0.16)
     for k, bp in enumerate(plan.base_pose):
-        ax.add_patch(Circle(centres[k], reach.coverage_radius, fill=False, ls="--", color=colors[k], lw=1.2))
+        if circles:
+            ax.add_patch(Circle(centres[k], reach.coverage_radius, fill=False, ls="--", color=colors[k], lw=1.2))
         ax.add_patch(Circle(bp[:2], reach.base_radius, fill=False, color="black", lw=0.6))
         outline = footprint_corners(bp, _footprint())
         ax.plot(outline[:, 0], outline[:, 1], color=colors[k], lw=1.5)
