@@ -479,6 +479,8 @@ SECTIONS = {"drawing": bench_drawing, "mapping": bench_mapping, "coverage": benc
 SECTIONS = {"drawing": bench_drawing, "mapping": bench_mapping, "coverage": bench_coverage,
             "simulation": bench_simulation, "localize": bench_localize, "seeing": bench_seeing,
             "demo_speed": bench_demo_speed}
+from benchmarks.bench_cover3d import bench_cover3d  # noqa: E402
+SECTIONS["cover3d"] = bench_cover3d
 
 
 def main() -> int:

@@ -100,10 +100,13 @@ class Coverage3D:
         d = np.hypot(points[:, 0] - mount_xy[:, 0], points[:, 1] - mount_xy[:, 1])
         ok = RT.maybe_reachable(self.table, self.cells, points[:, 2] - lift, d)
         worst = np.full(len(points), np.inf)
+        beta = np.zeros(len(points))
         for s in (0.0, *self.offsets):  # the tip s m out along the normal, only where still ok
             sel = np.flatnonzero(ok)
             ax = pen_axes[sel]
-            coords = RT.tip_coordinates(points[sel] - s * ax, ax, mount_xy[sel], heading[sel], lift[sel])
+            if s == 0.0:
+                beta[sel] = RT.pen_elevation(ax)
+            coords = RT.tip_coordinates(points[sel] - s * ax, ax, mount_xy[sel], heading[sel], lift[sel], beta[sel])
             o, m = RT.lookup(self.table, self.block, *coords)
             ok[sel] &= o
             worst[sel] = np.minimum(worst[sel], m)
@@ -279,7 +282,6 @@ def sample_candidates(model: Coverage3D, points: np.ndarray, normals: np.ndarray
 
     points : (n, 3) universe, m; normals : (n, 3) unit, toward the robot.
     """
-    from scipy.spatial import cKDTree
 
     pool = np.arange(len(points)) if seeds is None else np.asarray(seeds)
     pick = pool[rng.integers(len(pool), size=count)]
@@ -310,20 +312,26 @@ def sample_candidates(model: Coverage3D, points: np.ndarray, normals: np.ndarray
     if keep.size == 0:
         return Candidates3D(np.zeros((0, 4)), np.zeros((0, 2)), [])
     bases = np.column_stack([base_xy[keep], yaw[keep], lift[keep]])
-    rows, owner = _pairs_near(cKDTree(points[:, :2]), mount_xy[keep], t.max_distance + 0.05)
+    rows, owner = _pairs_near(points[:, :2], mount_xy[keep], t.max_distance + 0.05)
     ok, _ = model.covers(points[rows], -normals[rows], bases, owner)
     return _collect(bases, points, rows[ok], owner[ok])
 
 
-def _pairs_near(tree, centres: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """Every (point, centre) pair within ``radius`` m in the floor plane: point rows (M,) sorted
-    within each centre, and their centre (M,) non-decreasing."""
-    near = tree.query_ball_point(centres, radius, return_sorted=True)
-    sizes = np.fromiter((len(x) for x in near), dtype=np.int64, count=len(near))
-    if sizes.sum() == 0:
+def _pairs_near(xy: np.ndarray, centres: np.ndarray, radius: float, chunk: int = 1_000_000):
+    """Every (point, centre) pair within ``radius`` m in the floor plane, points ``xy`` (n, 2)
+    and centres (K, 2): point rows (M,) ascending within each centre, and their centre (M,)
+    non-decreasing. Dense distances in blocks of at most ``chunk`` pairs (bounded memory)."""
+    rows, owner = [], []
+    per = max(1, chunk // max(len(xy), 1))
+    for s in range(0, len(centres), per):
+        c = centres[s:s + per]
+        d2 = (c[:, None, 0] - xy[None, :, 0]) ** 2 + (c[:, None, 1] - xy[None, :, 1]) ** 2
+        k, i = np.nonzero(d2 <= radius * radius)
+        rows.append(i)
+        owner.append(k + s)
+    if not rows:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    rows = np.fromiter((i for x in near for i in x), dtype=np.int64, count=int(sizes.sum()))
-    return rows, np.repeat(np.arange(len(centres)), sizes)
+    return np.concatenate(rows).astype(np.int64), np.concatenate(owner).astype(np.int64)
 
 
 def _collect(bases: np.ndarray, points: np.ndarray, rows: np.ndarray, owner: np.ndarray) -> Candidates3D:

@@ -180,20 +180,26 @@ def relative_coordinates(points: np.ndarray, pen_axes: np.ndarray, base: np.ndar
 
 
 def tip_coordinates(points: np.ndarray, pen_axes: np.ndarray, mount_xy: np.ndarray, heading: np.ndarray,
-                    lift) -> tuple[np.ndarray, ...]:
+                    lift, beta: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
     """:func:`relative_coordinates` from the mount axes' world (x, y) ``mount_xy`` (N, 2) m and
-    the bases' unit headings ``heading`` (N, 2): z, d, psi, beta, bearing (N,) each."""
+    the bases' unit headings ``heading`` (N, 2): z, d, psi, beta, bearing (N,) each. ``beta``
+    (N,), the pen axes' elevation, when the caller has it already."""
     v = points[:, :2] - mount_xy
     d = np.hypot(v[:, 0], v[:, 1])
-    horiz = np.hypot(pen_axes[:, 0], pen_axes[:, 1])
     # psi = the pen's horizontal direction minus the tip's bearing: the angle from v to the pen
     psi = np.arctan2(v[:, 0] * pen_axes[:, 1] - v[:, 1] * pen_axes[:, 0],
                      v[:, 0] * pen_axes[:, 0] + v[:, 1] * pen_axes[:, 1])
-    psi = np.where(horiz > 1e-9, psi, 0.0)
-    beta = np.arctan2(pen_axes[:, 2], horiz)
+    if beta is None:
+        beta = pen_elevation(pen_axes)
+    psi = np.where(np.abs(beta) < 0.5 * np.pi - 1e-9, psi, 0.0)     # a vertical pen has no azimuth
     bearing = np.arctan2(heading[:, 0] * v[:, 1] - heading[:, 1] * v[:, 0],
                          heading[:, 0] * v[:, 0] + heading[:, 1] * v[:, 1])
     return points[:, 2] - lift, d, psi, beta, bearing
+
+
+def pen_elevation(pen_axes: np.ndarray) -> np.ndarray:
+    """(N,) rad: the elevation above horizontal of unit pen axes (N, 3)."""
+    return np.arctan2(pen_axes[:, 2], np.hypot(pen_axes[:, 0], pen_axes[:, 1]))
 
 
 def mount_position(base: np.ndarray, mount: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
