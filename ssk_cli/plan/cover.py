@@ -254,13 +254,18 @@ def candidates_covering(targets_xy, targets_n, wall_tree, reach, count, rng, *,
     return setcover.sample_until_covered(sample, merge, len(targets_xy), count, max_rounds=max_rounds)
 
 
-def solve_cover(cands: Candidates, n_points: int, solver: str, *, time_limit: float, seed: int):
+def solve_cover(cands: Candidates, n_points: int, solver: str, *, time_limit: float, seed: int,
+                prune: bool = False):
     """Set cover of ``n_points`` by ``cands``. Returns (chosen candidate indices, CoverResult).
 
-    For greedy, the lower bound is that of the LP relaxation (:func:`setcover.lp_lower_bound`).
+    For greedy, the lower bound is that of the LP relaxation (:func:`setcover.lp_lower_bound`);
+    ``prune``: greedy's redundant picks dropped (:func:`setcover.prune_redundant`; the 3-D
+    model — the slab model keeps the paper's Algorithm 1 as it is).
     """
     matrix = cands.matrix(n_points)
     greedy = setcover.greedy_cover(matrix)
+    if prune:
+        greedy = setcover.prune_redundant(matrix, greedy)
     if solver == "greedy":
         lower = setcover.lp_lower_bound(matrix, time_limit=min(time_limit, 10.0)) if greedy else 0
         gap = (len(greedy) - lower) / len(greedy) if greedy else 0.0
@@ -272,7 +277,7 @@ def solve_cover(cands: Candidates, n_points: int, solver: str, *, time_limit: fl
 
 
 def drawing_bases(matrix, drawing_rows: np.ndarray, chosen, solver: str, *, time_limit: float,
-                  seed: int) -> tuple[list[int], int]:
+                  seed: int, prune: bool = False) -> tuple[list[int], int]:
     """The fewest candidates that reach the drawing: a set cover, by the same solver, of the
     universe rows the drawing poses fall in (``drawing_rows`` (N,), −1 = none) over every
     candidate, warm-started from the universe's cover ``chosen`` (so never more of them). The
@@ -290,6 +295,8 @@ def drawing_bases(matrix, drawing_rows: np.ndarray, chosen, solver: str, *, time
         picked = setcover.ilp_cover(sub, warm_start=warm, time_limit=min(time_limit, 10.0), seed=seed).chosen
     else:
         picked = setcover.greedy_cover(sub)
+        if prune:
+            picked = setcover.prune_redundant(sub, picked)
         if len(picked) > len(warm) and setcover.is_cover(sub, warm):
             picked = warm
     picked = [int(c) for c in picked]
@@ -706,17 +713,21 @@ def choose_cover(universe: Universe, poses: A.Poses, *, solver: str, candidates:
     remap[coverable] = np.arange(coverable.size)
     cands_c = Candidates(cands.centre, cands.base, [remap[m] for m in cands.members])
     t_cover = _time.perf_counter()
-    chosen, result = solve_cover(cands_c, coverable.size, solver, time_limit=time_limit, seed=seed)
+    prune = not isinstance(model, SlabCoverage)
+    chosen, result = solve_cover(cands_c, coverable.size, solver, time_limit=time_limit, seed=seed, prune=prune)
     report.cover_time = _time.perf_counter() - t_cover
     report.candidates = len(cands.members)
     report.cover_size = len(chosen)
-    report.greedy_size = len(setcover.greedy_cover(cands_c.matrix(coverable.size))) if solver == "ilp" \
-        else len(chosen)
+    if solver == "ilp":
+        greedy = setcover.greedy_cover(cands_c.matrix(coverable.size))
+        report.greedy_size = len(setcover.prune_redundant(cands_c.matrix(coverable.size), greedy) if prune else greedy)
+    else:
+        report.greedy_size = len(chosen)
     report.reduced_rows = result.extra.get("rows", 0)
     report.uncoverable_universe = int(uncovered.size)
     report.status, report.optimal = result.status, result.optimal
     columns, active = drawing_bases(cands_c.matrix(coverable.size), remap[model.rows_of(poses.position)], chosen,
-                                    solver, time_limit=time_limit, seed=seed)
+                                    solver, time_limit=time_limit, seed=seed, prune=prune)
     return Cover(bases=cands.base[columns], centres=cands.centre[columns], covered_fraction=coverable.size / n_u,
                  result=result, active=active, cover_pose=cands.base[chosen])
 

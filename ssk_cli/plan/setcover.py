@@ -94,6 +94,23 @@ def greedy_cover(matrix) -> list[int]:
     return chosen
 
 
+def prune_redundant(matrix, chosen) -> list[int]:
+    """``chosen`` (a cover of ``matrix`` (n_points, n_candidates)) without the columns whose
+    points all stay covered by the others, dropped smallest first (greedy's early picks often
+    become redundant once later ones cover their points). Order of the rest kept."""
+    csc = as_csr(matrix).tocsc()
+    count = np.zeros(csc.shape[0], dtype=np.int64)
+    for c in chosen:
+        count[csc.indices[csc.indptr[c]:csc.indptr[c + 1]]] += 1
+    dropped = set()
+    for c in sorted(chosen, key=lambda c: (csc.indptr[c + 1] - csc.indptr[c], c)):
+        rows = csc.indices[csc.indptr[c]:csc.indptr[c + 1]]
+        if np.all(count[rows] >= 2):
+            count[rows] -= 1
+            dropped.add(c)
+    return [c for c in chosen if c not in dropped]
+
+
 def members_matrix(members: list, n_points: int):
     """(n_points, K) sparse bool cover matrix from K arrays of the row indices each column covers."""
     import scipy.sparse as sp

@@ -145,3 +145,24 @@ def test_the_ilp_stops_on_its_node_limit_the_same_way_every_time():
     assert SC.is_cover(m, runs[0].chosen)
     full = SC.ilp_cover(m, time_limit=60.0, seed=3)
     assert len(full.chosen) <= len(runs[0].chosen) and full.lower_bound >= runs[0].lower_bound
+
+
+def test_pruning_keeps_a_cover_with_no_redundant_column_and_never_grows_greedy():
+    from ssk_cli.plan import setcover as S
+
+    rng = np.random.default_rng(5)
+    for trial in range(30):
+        m = rng.random((40, 25)) < 0.15
+        m[np.arange(40), rng.integers(25, size=40)] = True        # coverable
+        greedy = S.greedy_cover(m)
+        pruned = S.prune_redundant(m, greedy)
+        assert set(pruned) <= set(greedy) and S.is_cover(m, pruned)
+        for c in pruned:                                             # brute force: none can go
+            assert not S.is_cover(m, [k for k in pruned if k != c])
+    # greedy's classic trap: the big middle column first, then both halves make it redundant
+    m = np.zeros((6, 3), bool)
+    m[:3, 0] = True
+    m[3:, 1] = True
+    m[1:5, 2] = True
+    m[[0, 5], 2] = False
+    assert sorted(S.prune_redundant(m, [2, 0, 1])) == [0, 1]
