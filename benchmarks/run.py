@@ -474,14 +474,11 @@ def bench_demo_speed(table: Table, repeats: int = 3):
 
 
 SECTIONS = {"drawing": bench_drawing, "mapping": bench_mapping, "coverage": bench_coverage,
-            "simulation": bench_simulation, "localize": bench_localize,
-            "demo_speed": bench_demo_speed}
-
-
-SECTIONS = {"drawing": bench_drawing, "mapping": bench_mapping, "coverage": bench_coverage,
             "simulation": bench_simulation, "localize": bench_localize, "seeing": bench_seeing,
             "demo_speed": bench_demo_speed}
 SECTIONS["localize_walls"] = __import__("bench_localize_walls").bench_localize_walls   # issue 16, own module
+from benchmarks.bench_cover3d import bench_cover3d  # noqa: E402
+SECTIONS["cover3d"] = bench_cover3d
 
 
 def main() -> int:

@@ -254,13 +254,18 @@ def candidates_covering(targets_xy, targets_n, wall_tree, reach, count, rng, *,
     return setcover.sample_until_covered(sample, merge, len(targets_xy), count, max_rounds=max_rounds)
 
 
-def solve_cover(cands: Candidates, n_points: int, solver: str, *, time_limit: float, seed: int):
+def solve_cover(cands: Candidates, n_points: int, solver: str, *, time_limit: float, seed: int,
+                prune: bool = False):
     """Set cover of ``n_points`` by ``cands``. Returns (chosen candidate indices, CoverResult).
 
-    For greedy, the lower bound is that of the LP relaxation (:func:`setcover.lp_lower_bound`).
+    For greedy, the lower bound is that of the LP relaxation (:func:`setcover.lp_lower_bound`);
+    ``prune``: greedy's redundant picks dropped (:func:`setcover.prune_redundant`; the 3-D
+    model — the slab model keeps the paper's Algorithm 1 as it is).
     """
     matrix = cands.matrix(n_points)
     greedy = setcover.greedy_cover(matrix)
+    if prune:
+        greedy = setcover.prune_redundant(matrix, greedy)
     if solver == "greedy":
         lower = setcover.lp_lower_bound(matrix, time_limit=min(time_limit, 10.0)) if greedy else 0
         gap = (len(greedy) - lower) / len(greedy) if greedy else 0.0
@@ -272,7 +277,7 @@ def solve_cover(cands: Candidates, n_points: int, solver: str, *, time_limit: fl
 
 
 def drawing_bases(matrix, drawing_rows: np.ndarray, chosen, solver: str, *, time_limit: float,
-                  seed: int) -> tuple[list[int], int]:
+                  seed: int, prune: bool = False) -> tuple[list[int], int]:
     """The fewest candidates that reach the drawing: a set cover, by the same solver, of the
     universe rows the drawing poses fall in (``drawing_rows`` (N,), −1 = none) over every
     candidate, warm-started from the universe's cover ``chosen`` (so never more of them). The
@@ -290,6 +295,8 @@ def drawing_bases(matrix, drawing_rows: np.ndarray, chosen, solver: str, *, time
         picked = setcover.ilp_cover(sub, warm_start=warm, time_limit=min(time_limit, 10.0), seed=seed).chosen
     else:
         picked = setcover.greedy_cover(sub)
+        if prune:
+            picked = setcover.prune_redundant(sub, picked)
         if len(picked) > len(warm) and setcover.is_cover(sub, warm):
             picked = warm
     picked = [int(c) for c in picked]
@@ -407,8 +414,9 @@ def _ik_options(reach: A.Reach) -> dict:
     return ik.robot_of_reach(reach)
 
 
-def _check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed):
-    """:func:`plan.motion_check.check_runs` with a pybullet probe of the wall; warns about touches."""
+def _check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed, verify=None):
+    """:func:`plan.motion_check.check_runs` with a pybullet probe of the wall (``verify``: the IK
+    a pose must pass from a new posture or base); returns (pieces, MotionReport)."""
     from ..robot.model import JOINT_VELOCITY_LIMITS
     from . import motion_check
 
@@ -423,14 +431,10 @@ def _check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, dra
     try:
         pieces, motion = motion_check.check_runs(pieces, poses, bases, q_of, solve, speed=draw_speed,
                                                  velocity_limits=np.asarray(JOINT_VELOCITY_LIMITS, float),
-                                                 seed=seed, options=ik_options, probe=probe)
+                                                 seed=seed, options=ik_options, probe=probe, verify=verify)
     finally:
         if probe is not None:
             probe.close()
-    if motion.collisions:
-        first = motion.collisions[0]
-        warnings.warn(f"at {len(motion.collisions)} poses (first pose {first}) a link of the arm other than the pen "
-                      f"touches the wall; check those strokes before running the robot", SskWarning)
     return pieces, motion
 
 
@@ -476,9 +480,10 @@ class SlabCoverage:
     def __init__(self, reach: A.Reach, facing_deg: float = FACING_DEG):
         self.reach, self.facing_deg = reach, facing_deg
 
-    def targets(self, points: np.ndarray, normals: np.ndarray, remember: bool = False):
+    def targets(self, points: np.ndarray, normals: np.ndarray, remember: bool = False, coarse=None):
         """Floor-plane targets S′ of 3-D points: merged on a 1 mm grid, doubled until at most
-        MAX_UNIVERSE remain. Returns (xy (m, 2), unit normals (m, 2), grid m)."""
+        MAX_UNIVERSE remain (``coarse`` is not used: the projection merges the wall already).
+        Returns (xy (m, 2), unit normals (m, 2), grid m)."""
         grid = DEDUPE_GRID
         while True:
             xy, nxy, _ = dedupe_xy(points[:, :2], _unit_xy(normals), grid)
@@ -519,9 +524,10 @@ class SlabCoverage:
                 f"get past the base circle (radius {r.base_radius:.2f} m); check the reach map")
 
 
-def _coverage_model(poses: A.Poses, reach: A.Reach, coverage: str, lift, facing_deg: float):
+def _coverage_model(poses: A.Poses, reach: A.Reach, coverage: str, lift, facing_deg: float, offsets=()):
     """The coverage model asked for, after checking the reach map suits it and the drawing is
-    within reach (ReachError saying what can be reached otherwise)."""
+    within reach (ReachError saying what can be reached otherwise); the 3-D model also tests the
+    tips ``offsets`` m along each normal (the IK check's model-error margin and hop)."""
     if coverage not in ("slab", "3d"):
         raise UsageError(f"`coverage` must be '3d' or 'slab', got '{coverage}'")
     if coverage == "slab":
@@ -545,7 +551,7 @@ def _coverage_model(poses: A.Poses, reach: A.Reach, coverage: str, lift, facing_
                          "ssk reach, or plan with `coverage` slab")
     if lift is not None:
         lift = lift_mod.check_lift(lift)
-    model = coverage3d.Coverage3D.build(table, reach.base_radius, lift)
+    model = coverage3d.Coverage3D.build(table, reach.base_radius, lift, offsets)
     coverage3d.check_reachable(model, poses.position, poses.normal, lift)
     return model
 
@@ -681,9 +687,10 @@ def build_universe(poses: A.Poses, reach: A.Reach, universe: str, report: CoverR
         z = surf_pts[:, 2]
         in_band = (z >= reach.z_min) & (z <= reach.z_max)
         u_pts, u_n = np.vstack([surf_pts[in_band], poses.position]), np.vstack([surf_n[in_band], poses.normal])
+        wall = np.r_[np.ones(int(in_band.sum()), bool), np.zeros(len(poses.position), bool)]
     else:
-        u_pts, u_n = poses.position, poses.normal
-    s_pts, s_n, grid = model.targets(u_pts, u_n, remember=True)
+        u_pts, u_n, wall = poses.position, poses.normal, None
+    s_pts, s_n, grid = model.targets(u_pts, u_n, remember=True, coarse=wall)
     report.universe_grid, report.universe_points, report.universe_unique = grid, int(len(u_pts)), int(len(s_pts))
     return Universe(wall_xy=wall_xy, wall_tree=cKDTree(wall_xy), pose_nxy=_unit_xy(poses.normal), points=s_pts,
                     normals=s_n, model=model)
@@ -706,17 +713,21 @@ def choose_cover(universe: Universe, poses: A.Poses, *, solver: str, candidates:
     remap[coverable] = np.arange(coverable.size)
     cands_c = Candidates(cands.centre, cands.base, [remap[m] for m in cands.members])
     t_cover = _time.perf_counter()
-    chosen, result = solve_cover(cands_c, coverable.size, solver, time_limit=time_limit, seed=seed)
+    prune = not isinstance(model, SlabCoverage)
+    chosen, result = solve_cover(cands_c, coverable.size, solver, time_limit=time_limit, seed=seed, prune=prune)
     report.cover_time = _time.perf_counter() - t_cover
     report.candidates = len(cands.members)
     report.cover_size = len(chosen)
-    report.greedy_size = len(setcover.greedy_cover(cands_c.matrix(coverable.size))) if solver == "ilp" \
-        else len(chosen)
+    if solver == "ilp":
+        greedy = setcover.greedy_cover(cands_c.matrix(coverable.size))
+        report.greedy_size = len(setcover.prune_redundant(cands_c.matrix(coverable.size), greedy) if prune else greedy)
+    else:
+        report.greedy_size = len(chosen)
     report.reduced_rows = result.extra.get("rows", 0)
     report.uncoverable_universe = int(uncovered.size)
     report.status, report.optimal = result.status, result.optimal
     columns, active = drawing_bases(cands_c.matrix(coverable.size), remap[model.rows_of(poses.position)], chosen,
-                                    solver, time_limit=time_limit, seed=seed)
+                                    solver, time_limit=time_limit, seed=seed, prune=prune)
     return Cover(bases=cands.base[columns], centres=cands.centre[columns], covered_fraction=coverable.size / n_u,
                  result=result, active=active, cover_pose=cands.base[chosen])
 
@@ -919,7 +930,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     reach table, each point at its own height; the reach map must hold the table)
     lift : (ZMIN, ZMAX) m, the travel of a lift under the arm (3-D only); None = no lift
     check_motion : check every pen-down run as a joint-space motion at ``speed`` m/s
-    (``plan.motion_check``; with ``verify_ik``): runs that jump are split, wall touches warned
+    (``plan.motion_check``; with ``verify_ik``): runs that jump, or whose arm would touch the
+    wall, are split (another posture or base for the touching part; refused when neither works)
     Returns the plan and a :class:`CoverReport`. The phases: :func:`build_universe` →
     :func:`choose_cover` → :func:`assign_and_verify` → :func:`order_plan` → time
     (:func:`plan_base_moves`, :func:`finish_motion`: the motion model of plan/motion.py).
@@ -930,7 +942,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     check_cover_options(poses, reach, solver=solver, universe=universe, candidates=candidates,
                         speed_fraction=speed_fraction, base_speed=base_speed)
     hop_asked, pen_lift = pen_lift, motion_options(speed, model_error, pen_lift)
-    model = _coverage_model(poses, reach, coverage, lift, facing_deg)
+    model = _coverage_model(poses, reach, coverage, lift, facing_deg,
+                            offsets=(-model_error, model_error, pen_lift) if verify_ik else ())
     rng = np.random.default_rng(seed)
     report = CoverReport()
     space = build_universe(poses, reach, universe, report, model)
@@ -947,9 +960,12 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
                                    solve=margin_mod.margin_solver(raw_solve, model_error, pen_lift) if verify_ik else None,
                                    ik_options=ik_options, refuse=refuse)
     if verify_ik and check_motion:
-        assignment.pieces, report.motion = _check_motion(assignment.pieces, poses, assignment.bases, assignment.q_of,
-                                                         raw_solve, seed, ik_options, lift, speed)
+        assignment.pieces, report.motion = _check_motion(
+            assignment.pieces, poses, assignment.bases, assignment.q_of, raw_solve, seed, ik_options, lift, speed,
+            verify=margin_mod.margin_solver(raw_solve, model_error, pen_lift))
         assignment.seams += report.motion.splits
+        for i, b in report.motion.moved.items():
+            assignment.point_base[i] = b
     ordering = order_plan(poses, assignment, space.wall_xy, pen_change_time=pen_change_time, color_mode=color_mode,
                           travel_time=lambda b: base_travel_time(b, space.wall_tree, reach.base_radius, clearance,
                                                                  base_speed))
