@@ -13,7 +13,7 @@ verified by exact IK by the caller.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -349,9 +349,22 @@ def _collect(bases: np.ndarray, points: np.ndarray, rows: np.ndarray, owner: np.
 def candidates_covering(model: Coverage3D, points, normals, wall_tree, count: int, rng, *,
                         max_rounds: int = 12) -> tuple[Candidates3D, np.ndarray]:
     """``count`` candidates, then more around the still-uncovered points until every point is
-    covered or ``max_rounds`` rounds pass. Returns (candidates, uncovered point indices)."""
-    def sample(k, seeds):
-        return sample_candidates(model, points, normals, wall_tree, k, rng, seeds=seeds)
+    covered or ``max_rounds`` rounds pass. Returns (candidates, uncovered point indices).
 
-    return setcover.sample_until_covered(sample, Candidates3D.extend, len(points), count, max_rounds=max_rounds,
-                                         cap=4 * count)
+    With a lift whose travel holds the stock mount (level 0), the stock-mount candidates come
+    first, drawn as a plan without a lift draws them (same ``rng`` stream), and the lifted ones
+    are added: the set cover then picks from a superset of the lift-less plan's first round, so
+    a lift never costs base poses that the stock mount would not."""
+    def sampler(m):
+        return lambda k, seeds: sample_candidates(m, points, normals, wall_tree, k, rng, seeds=seeds)
+
+    def until_covered(m):
+        return setcover.sample_until_covered(sampler(m), Candidates3D.extend, len(points), count,
+                                             max_rounds=max_rounds, cap=4 * count)
+
+    levels = model.lift_levels
+    if len(levels) == 1 or not np.any(np.abs(levels) < 1e-9):
+        return until_covered(model)
+    stock, stock_missing = until_covered(replace(model, lift_levels=np.zeros(1)))
+    lifted, lifted_missing = until_covered(model)
+    return stock.extend(lifted), np.intersect1d(stock_missing, lifted_missing)

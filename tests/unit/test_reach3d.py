@@ -218,3 +218,24 @@ def test_a_point_is_covered_with_offsets_only_when_the_offset_tips_are_covered(t
         expected &= plain.covers(pts + s * normals, -normals, base)[0]
     assert np.array_equal(ok_strict, expected)
     assert 100 < ok_strict.sum() < plain.covers(pts, -normals, base)[0].sum()
+
+
+def test_a_lift_never_costs_base_poses_the_stock_mount_would_not(table):
+    """A drawing the stock arm reaches: with a lift (travel holding 0) the cover picks from the
+    stock candidates too, so the exact cover is no larger than without the lift."""
+    import dataclasses
+
+    from ssk_cli.plan.cover import plan_cover
+
+    wall = make_wall("plane", length=4.0, height=2.0)
+    strokes = [polyline([(0.3, 0.7), (3.6, 0.75)]), polyline([(0.4, 1.4), (3.5, 1.35)]),
+               polyline([(1.0, 0.6), (1.1, 1.5)]), polyline([(2.9, 0.6), (2.8, 1.5)])]
+    poses = make_poses(wall, strokes)
+    reach, _ = RT.cached_table_reach()
+    reach = dataclasses.replace(reach, z_min=0.5, z_max=1.6)
+    stock, s_info = plan_cover(poses, reach, coverage="3d", universe="drawing", solver="ilp", seed=3)
+    lifted, l_info = plan_cover(poses, reach, coverage="3d", universe="drawing", solver="ilp", seed=3,
+                                lift=(0.0, 1.0))
+    assert lifted.reachable_fraction == 1.0 and stock.reachable_fraction == 1.0
+    assert l_info["cover_size"] <= s_info["cover_size"]
+    assert lifted.distinct_bases() <= stock.distinct_bases()
