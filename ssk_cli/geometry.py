@@ -71,6 +71,62 @@ def orient_faces(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray) -
     return out
 
 
+def smallest_eigenvectors(matrices: np.ndarray) -> np.ndarray:
+    """Unit eigenvectors (N, 3), sign arbitrary, of the smallest eigenvalue of symmetric 3x3
+    ``matrices`` (N, 3, 3) — a covariance's least-variance direction, a point set's normal.
+
+    Closed form, several times faster than a LAPACK call per matrix: the eigenvalue from the
+    trigonometric solution of the characteristic cubic (with B = (A - q I) / p, q = tr A / 3,
+    p² = tr (A - q I)² / 6: λ = q + 2 p cos(acos(det B / 2) / 3 + 2π/3)), the vector as the
+    longest cross product of two rows of A - λ I (they span the plane it is normal to). Where
+    the smallest eigenvalue is (nearly) double, any unit vector of its eigenspace is as right;
+    a multiple of the identity gives +z.
+    """
+    a = np.asarray(matrices, dtype=float)
+    a00, a01, a02, a11, a12, a22 = a[:, 0, 0], a[:, 0, 1], a[:, 0, 2], a[:, 1, 1], a[:, 1, 2], a[:, 2, 2]
+    q = (a00 + a11 + a22) / 3.0
+    d0, d1, d2 = a00 - q, a11 - q, a22 - q
+    p = np.sqrt((d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12)) / 6.0)
+    det = d0 * (d1 * d2 - a12 * a12) - a01 * (a01 * d2 - a12 * a02) + a02 * (a01 * a12 - d1 * a02)
+    half = np.divide(det, 2.0 * p ** 3, out=np.zeros_like(p), where=p > 0)
+    smallest = q + 2.0 * p * np.cos(np.arccos(np.clip(half, -1.0, 1.0)) / 3.0 + 2.0 * np.pi / 3.0)
+    r = np.stack([a00 - smallest, a01, a02, a01, a11 - smallest, a12, a02, a12, a22 - smallest])
+    rows = r.reshape(3, 3, -1)                                             # row i, column j, matrix
+    crosses = np.stack([np.cross(rows[i], rows[j], axis=0) for i, j in ((0, 1), (0, 2), (1, 2))])
+    lengths = np.einsum("kjn,kjn->kn", crosses, crosses)                   # (3 pairs, N)
+    best = np.argmax(lengths, axis=0)
+    column = np.arange(len(a))
+    vector = crosses[best, :, column]                                      # (N, 3)
+    length = np.sqrt(lengths[best, column])
+    out = np.divide(vector, length[:, None], out=np.zeros_like(vector), where=length[:, None] > 0)
+    out[length <= 0] = (0.0, 0.0, 1.0)
+    return out
+
+
+def morton_order(points: np.ndarray) -> np.ndarray:
+    """A permutation (N,) of ``points`` (N, 3) along the Z-order (Morton) curve of their
+    bounding cube cut into 2^21 steps per axis: points close in space end up close in the
+    array, so neighbour queries and the gathers that follow them stay in the CPU's cache (a
+    k-d tree query of a 156k-point scan in random order took 1.8x as long). Deterministic; ties
+    keep their input order."""
+    points = np.asarray(points, dtype=float)
+    if len(points) == 0:
+        return np.zeros(0, dtype=np.int64)
+    low = points.min(axis=0)
+    span = float(np.max(points.max(axis=0) - low))
+    steps = (1 << 21) - 1
+    grid = np.zeros(points.shape, dtype=np.uint64) if not span > 0 else \
+        np.clip((points - low) * (steps / span), 0, steps).astype(np.uint64)
+    code = np.zeros(len(points), dtype=np.uint64)
+    for axis in range(3):
+        x = grid[:, axis]
+        for shift, mask in ((32, 0x1F00000000FFFF), (16, 0x1F0000FF0000FF), (8, 0x100F00F00F00F00F),
+                            (4, 0x10C30C30C30C30C3), (2, 0x1249249249249249)):
+            x = (x | (x << np.uint64(shift))) & np.uint64(mask)   # spread the bits 3 apart
+        code |= x << np.uint64(axis)
+    return np.argsort(code, kind="stable")
+
+
 # ----------------------------------------------------------------------------------------
 # barycentric coordinates (2-D)
 def barycentric(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -26,7 +26,7 @@ import numpy as np
 
 from .. import progress
 from ..errors import EmptyInputError, GeometryError, InputError
-from ..geometry import face_cross, triangle_areas
+from ..geometry import face_cross, morton_order, triangle_areas
 from . import mesh as M
 from . import smooth as S
 from .smooth import pca_normals  # noqa: F401  (re-exported: C.pca_normals)
@@ -75,16 +75,19 @@ def finite_points(points: np.ndarray) -> np.ndarray:
 
 
 def remove_outliers(points: np.ndarray, neighbors: int = 16, std_ratio: float = 2.0,
-                    tree=None) -> np.ndarray:
+                    tree=None, dist: np.ndarray | None = None) -> np.ndarray:
     """Statistical outlier removal: keep points whose mean distance to their ``neighbors``
-    nearest points is at most mean + ``std_ratio`` x std over the cloud. Returns a (N,) mask."""
+    nearest points is at most mean + ``std_ratio`` x std over the cloud. ``dist`` (N, >=
+    neighbors + 1): each point's sorted neighbour distances (itself first) when already
+    queried. Returns a (N,) mask."""
     from scipy.spatial import cKDTree
 
     if neighbors <= 0 or len(points) <= neighbors:
         return np.ones(len(points), dtype=bool)
-    tree = cKDTree(points) if tree is None else tree
-    dist, _ = tree.query(points, k=neighbors + 1, workers=-1)
-    mean_dist = dist[:, 1:].mean(axis=1)
+    if dist is None:
+        tree = cKDTree(points) if tree is None else tree
+        dist, _ = tree.query(points, k=neighbors + 1, workers=-1)
+    mean_dist = dist[:, 1:neighbors + 1].mean(axis=1)
     return mean_dist <= mean_dist.mean() + std_ratio * mean_dist.std()
 
 
@@ -203,13 +206,32 @@ def triangulate_chart(uv: np.ndarray, points: np.ndarray, max_edge: float,
     return faces[~peel], int(peel.sum())
 
 
-def median_spacing(points: np.ndarray, tree=None) -> float:
-    """Median distance from a point to its nearest neighbour, metres."""
+def _clean_points(points: np.ndarray, report: CloudReport, outlier_neighbors: int, outlier_std: float,
+                  voxel: float | None, lists: int):
+    """Statistical outliers dropped and the optional voxel grid applied to ``points`` (N, 3),
+    metres (counts into ``report``): (points (M, 3), their k-d tree, their neighbour lists
+    (distances, indices (M, ``lists``), each point itself first)). One query serves the outlier
+    test, the spacing and the noise fits; dropping outliers re-queries only the lists that held one."""
     from scipy.spatial import cKDTree
 
-    tree = cKDTree(points) if tree is None else tree
-    dist, _ = tree.query(points, k=2, workers=-1)
-    return float(np.median(dist[:, 1]))
+    tree = cKDTree(points)
+    knn = tree.query(points, k=min(lists, len(points)), workers=-1)
+    keep = remove_outliers(points, outlier_neighbors, outlier_std, dist=knn[0])
+    report.n_outliers = int((~keep).sum())
+    if report.n_outliers:
+        points = points[keep]
+        tree = cKDTree(points)
+        knn = S.drop_from_neighbours(keep, *knn, tree)
+    if voxel is not None:
+        if not voxel > 0:
+            raise InputError(f"`voxel` must be a positive size in metres, got {voxel}")
+        points = voxel_downsample(points, voxel)
+        tree = cKDTree(points)
+        knn = tree.query(points, k=min(lists, len(points)), workers=-1)
+    report.n_after_voxel = len(points)
+    if len(points) < 3:
+        raise EmptyInputError("fewer than 3 points are left after outlier removal; lower `voxel` or check the scan")
+    return points, tree, knn
 
 
 @progress.timed("mesh the point cloud")
@@ -237,21 +259,10 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
     if len(points) < 3:
         raise EmptyInputError(f"the point cloud has {len(points)} points{' inside `crop`' if crop else ''}; "
                               f"a surface needs at least 3 (check the scan or the crop box)")
-    tree = cKDTree(points)
-    keep = remove_outliers(points, outlier_neighbors, outlier_std, tree=tree)
-    report.n_outliers = int((~keep).sum())
-    if report.n_outliers:
-        points = points[keep]
-        tree = cKDTree(points)
-    if voxel is not None:
-        if not voxel > 0:
-            raise InputError(f"`voxel` must be a positive size in metres, got {voxel}")
-        points = voxel_downsample(points, voxel)
-        tree = cKDTree(points)
-    report.n_after_voxel = len(points)
-    if len(points) < 3:
-        raise EmptyInputError("fewer than 3 points are left after outlier removal; lower `voxel` or check the scan")
-    spacing = median_spacing(points, tree=tree)
+    points = points[morton_order(points)]      # neighbours close in memory: every pass below is faster
+    points, tree, knn = _clean_points(points, report, outlier_neighbors, outlier_std, voxel,
+                                      lists=max(outlier_neighbors, S.NOISE_NEIGHBOURS) + 1)
+    spacing = float(np.median(knn[0][:, 1]))
     if not spacing > 0:
         raise GeometryError("the cloud's points all coincide; it holds no surface")
     report.spacing = spacing
@@ -262,7 +273,7 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
         radius = None if smooth is True else float(smooth)
         if radius is not None and not (radius > 0 and np.isfinite(radius)):
             raise InputError(f"the smoothing radius must be a positive length in metres, got {smooth}")
-        keep, smoothed, normals, sheet_normals, smoothing = S.smooth_cloud(points, tree=tree, radius=radius)
+        keep, smoothed, normals, sheet_normals, smoothing = S.smooth_cloud(points, tree=tree, radius=radius, knn=knn)
         points = points[keep]
         report.n_outliers += smoothing.strays
         report.noise, report.smooth_neighbors, report.smooth_radius = (

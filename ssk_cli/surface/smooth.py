@@ -53,6 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import progress
+from ..geometry import smallest_eigenvectors
 
 #: largest leftover random tilt of the smoothed sheet, radians (area excess ≈ tilt² / 2)
 TILT_TARGET = 0.01
@@ -71,8 +72,11 @@ STRAY_SIGMAS = 6.0
 STRAY_SPACINGS = 0.5
 #: cube side of the centroid cloud used by large fits, as a fraction of the fit's radius
 CUBES_PER_RADIUS = 3.0
-#: points per vectorised block (bounds the (block, k, 6) design arrays)
+#: points per neighbour query (the k-d tree's threads share a block)
 BLOCK = 16384
+#: points per vectorised fit: the (chunk, k) work arrays stay in the CPU's cache (a chunk of
+#: 1024 fits twice as fast as one of 16384)
+FIT_CHUNK = 1024
 #: points whose leave-one-out fits estimate a mesh's noise (:func:`estimate_noise`)
 NOISE_SAMPLE = 4096
 #: a mesh is denoised when its noise σ exceeds this many vertex spacings (0.5 mm at 8 mm
@@ -110,6 +114,21 @@ def tangent_frames(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return t1, np.cross(normals, t1)
 
 
+def _weighted_normals(rel: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """Unit normals (n, 3), sign arbitrary: the least-variance direction of the points ``rel``
+    (n, k, 3) with weights ``weight`` (n, k) (their weighted covariance's smallest eigenvector)."""
+    comps = [rel[:, :, j] for j in range(3)]
+    weighted = [weight * c for c in comps]
+    total = np.maximum(weight.sum(axis=1), 1e-300)
+    sums = np.stack([w.sum(axis=1) for w in weighted], axis=1)
+    cov = np.empty((len(rel), 3, 3))
+    for i in range(3):
+        for j in range(i, 3):
+            cov[:, i, j] = cov[:, j, i] = np.einsum("nk,nk->n", weighted[i], comps[j])
+    cov -= sums[:, :, None] * sums[:, None, :] / total[:, None, None]
+    return smallest_eigenvectors(cov)
+
+
 def _quadric_fits(centres, normals, neighbours, counts=None, weighted: bool = True,
                   residuals: bool = False):
     """Fit the quadric height field of every centre's neighbourhood (see the module docstring).
@@ -126,32 +145,24 @@ def _quadric_fits(centres, normals, neighbours, counts=None, weighted: bool = Tr
     if normals is None:
         r2 = np.einsum("nkj,nkj->nk", rel, rel)
         pca_weight = (1.0 - r2 / (1.0201 * np.max(r2, axis=1, keepdims=True) + 1e-300)) ** 2
-        if counts is not None:
-            pca_weight = pca_weight * counts
-        total = np.maximum(pca_weight.sum(axis=1), 1e-300)
-        mean = np.matmul(pca_weight[:, None, :], rel)[:, 0] / total[:, None]
-        spread = rel - mean[:, None, :]
-        cov = np.matmul((spread * pca_weight[:, :, None]).transpose(0, 2, 1), spread)  # (n, 3, 3)
-        normals = np.linalg.eigh(cov)[1][:, :, 0]
+        normals = _weighted_normals(rel, pca_weight if counts is None else pca_weight * counts)
     t1, t2 = tangent_frames(normals)
-    frame = np.stack([t1, t2, normals], axis=2)                          # (n, 3, 3) columns
-    local = np.matmul(rel, frame)                                        # (n, k, 3)
+    local = np.matmul(rel, np.stack([t1, t2, normals], axis=2))           # (n, k, 3)
     x, y, z = local[:, :, 0], local[:, :, 1], local[:, :, 2]
+    xx, yy = x * x, y * y
     # coordinates in units of the neighbourhood's reach: conditioning of the 6x6 systems
-    size = np.sqrt(np.max(x * x + y * y, axis=1, keepdims=True)) * 1.01
-    size = np.where(size > 0, size, 1.0)
-    x, y = x / size, y / size
+    reach2 = np.max(xx + yy, axis=1, keepdims=True) * 1.0201
+    size = np.where(reach2 > 0, np.sqrt(reach2), 1.0)
+    scale = 1.0 / size
+    x, y = x * scale, y * scale
+    scale2 = scale * scale
+    xx, yy = xx * scale2, yy * scale2
+    xy = x * y
     # Wendland-like weights, 1 at the centre, 0 just beyond the farthest neighbour
-    weight = (1.0 - (x * x + y * y)) ** 2 if weighted else np.ones_like(x)
+    weight = (1.0 - (xx + yy)) ** 2 if weighted else np.ones_like(x)
     if counts is not None:
         weight = weight * counts
-    basis = [np.ones_like(x), x, y, x * x, x * y, y * y]
-    wb = [weight * b for b in basis]
-    normal_matrix = np.empty((len(x), 6, 6))
-    for i in range(6):
-        for j in range(i, 6):
-            normal_matrix[:, i, j] = normal_matrix[:, j, i] = np.einsum("nk,nk->n", wb[i], basis[j])
-    rhs = np.stack([np.einsum("nk,nk->n", w, z) for w in wb], axis=1)
+    normal_matrix, rhs = _moment_system(weight, x, y, xx, xy, yy, z)
     # a tiny ridge keeps collinear or too-small neighbourhoods solvable
     ridge = 1e-9 * np.trace(normal_matrix, axis1=1, axis2=2)[:, None, None] * np.eye(6)
     coef = np.linalg.solve(normal_matrix + ridge, rhs[:, :, None])[:, :, 0]
@@ -164,31 +175,75 @@ def _quadric_fits(centres, normals, neighbours, counts=None, weighted: bool = Tr
     fit = (1.0 - blend) * coef[:, :3] + blend * plane
     mean_square = None
     if residuals:
-        residual = z - sum(coef[:, i, None] * basis[i] for i in range(6))
+        residual = z - coef[:, 0, None]
+        for c, b in zip(coef.T[1:], (x, y, xx, xy, yy)):
+            residual -= c[:, None] * b
         k = x.shape[1]
-        mean_square = np.sum(weight * residual * residual, axis=1) / total * k / max(k - 6, 1)
-    return fit[:, 0], fit[:, 1:3] / size, mean_square, t1, t2, normals
+        mean_square = np.einsum("nk,nk->n", weight * residual, residual) / total * k / max(k - 6, 1)
+    return fit[:, 0], fit[:, 1:3] * scale, mean_square, t1, t2, normals
 
 
-def _leave_one_out(points: np.ndarray, tree, rows: np.ndarray, k: int):
+def _moment_system(weight, x, y, xx, xy, yy, z):
+    """The weighted least-squares system of the quadric z = a + b x + c y + d x² + e xy + f y²
+    over (n, k) samples: its normal matrices (n, 6, 6) and right-hand sides (n, 6), from the
+    15 moments Σ w x^p y^q (p + q ≤ 4) instead of 21 products of the basis."""
+    dot = lambda a, b: np.einsum("nk,nk->n", a, b)  # noqa: E731
+    w1 = [weight, weight * x, weight * y, weight * xx, weight * xy, weight * yy]   # w·basis
+    m = {(0, 0): w1[0].sum(axis=1), (1, 0): w1[1].sum(axis=1), (0, 1): w1[2].sum(axis=1),
+         (2, 0): w1[3].sum(axis=1), (1, 1): w1[4].sum(axis=1), (0, 2): w1[5].sum(axis=1),
+         (3, 0): dot(w1[3], x), (2, 1): dot(w1[3], y), (1, 2): dot(w1[5], x), (0, 3): dot(w1[5], y),
+         (4, 0): dot(w1[3], xx), (3, 1): dot(w1[3], xy), (2, 2): dot(w1[3], yy), (1, 3): dot(w1[5], xy),
+         (0, 4): dot(w1[5], yy)}
+    powers = [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2)]
+    normal_matrix = np.empty((len(weight), 6, 6))
+    for i, (pi, qi) in enumerate(powers):
+        for j in range(i, 6):
+            pj, qj = powers[j]
+            normal_matrix[:, i, j] = normal_matrix[:, j, i] = m[pi + pj, qi + qj]
+    rhs = np.stack([dot(w, z) for w in w1], axis=1)
+    return normal_matrix, rhs
+
+
+def _leave_one_out(points: np.ndarray, tree, rows: np.ndarray, k: int, knn=None):
     """Leave-one-out quadric fits of the points ``rows`` (n,) to their ``k`` nearest others:
     (heights (n,), residual mean squares (n,), distance to the k-th (n,), plain PCA normals
-    (n, 3) of the k nearest, the point itself included, sign arbitrary)."""
+    (n, 3) of the k nearest, the point itself included, sign arbitrary). ``knn``: the rows'
+    neighbour lists (distances, indices (n, >= k + 1), the point itself first) when already
+    queried."""
     heights, mean_squares, reach = np.zeros(len(rows)), np.zeros(len(rows)), np.zeros(len(rows))
     normals = np.zeros((len(rows), 3))
     for start in range(0, len(rows), BLOCK):
         part = slice(start, min(start + BLOCK, len(rows)))
-        query = points[rows[part]]
-        dist, idx = tree.query(query, k=k + 1, workers=-1)
-        height, _, mean_square, *_ = _quadric_fits(query, None, points[idx[:, 1:]], weighted=False,
-                                                   residuals=True)
-        heights[part], mean_squares[part], reach[part] = height, mean_square, dist[:, -1]
-        # and the plain PCA normals of the k nearest, the point itself included (as
-        # pca_normals), for the chart and the meshing's edge allowance
-        near = points[idx[:, :k]]
-        centred = near - near.mean(axis=1, keepdims=True)
-        normals[part] = np.linalg.eigh(np.matmul(centred.transpose(0, 2, 1), centred))[1][:, :, 0]
+        if knn is None:
+            dist, idx = tree.query(points[rows[part]], k=k + 1, workers=-1)
+        else:
+            dist, idx = knn[0][part, :k + 1], knn[1][part, :k + 1]
+        reach[part] = dist[:, -1]
+        for chunk in range(part.start, part.stop, FIT_CHUNK):
+            sub = slice(chunk, min(chunk + FIT_CHUNK, part.stop))
+            near = idx[sub.start - start:sub.stop - start]
+            query = points[rows[sub]]
+            height, _, mean_square, *_ = _quadric_fits(query, None, points[near[:, 1:]], weighted=False,
+                                                       residuals=True)
+            heights[sub], mean_squares[sub] = height, mean_square
+            # and the plain PCA normals of the k nearest, the point itself included (as
+            # pca_normals), for the chart and the meshing's edge allowance
+            normals[sub] = _weighted_normals(points[near[:, :k]] - query[:, None, :], np.ones(near[:, :k].shape))
     return heights, mean_squares, reach, normals
+
+
+def drop_from_neighbours(keep: np.ndarray, dist: np.ndarray, idx: np.ndarray, tree) -> tuple[np.ndarray, np.ndarray]:
+    """The neighbour lists (dist, idx (N, k), each point itself first) of a cloud, restricted
+    to the points ``keep`` (N,) bool: (dist, idx (M, k)) over the kept points, indexed as in
+    ``tree`` (the k-d tree of the kept points). A list that held a dropped point is queried
+    again; the others are already right (the k nearest of a subset that contains them)."""
+    new_index = np.cumsum(keep) - 1
+    new_index[~keep] = -1
+    dist, idx = dist[keep], new_index[idx[keep]]
+    redo = np.flatnonzero((idx < 0).any(axis=1))
+    if len(redo):
+        dist[redo], idx[redo] = tree.query(tree.data[redo], k=idx.shape[1], workers=-1)
+    return dist, idx
 
 
 def _noise_density(mean_squares: np.ndarray, reach: np.ndarray, k: int) -> tuple[float, float]:
@@ -200,7 +255,7 @@ def _noise_density(mean_squares: np.ndarray, reach: np.ndarray, k: int) -> tuple
     return float(np.sqrt(np.median(mean_squares) / (1.0 - 2.0 / (9.0 * dof)) ** 3)), density
 
 
-def noise_and_strays(points: np.ndarray, tree) -> tuple[float, float, np.ndarray, np.ndarray]:
+def noise_and_strays(points: np.ndarray, tree, knn=None) -> tuple[float, float, np.ndarray, np.ndarray]:
     """(σ, ρ, stray, normals): leave-one-out quadric fits, each point's ``NOISE_NEIGHBOURS``
     nearest others in the frame of their weighted PCA. σ (metres) is the median residual of
     those fits, χ²-corrected; ρ the points per m² of the sheet from the neighbourhoods' radii;
@@ -208,12 +263,13 @@ def noise_and_strays(points: np.ndarray, tree) -> tuple[float, float, np.ndarray
     ``STRAY_SIGMAS`` σ plus ``STRAY_SPACINGS`` mean spacings (so a clean scan keeps its sharp-ish
     features): flying pixels that statistical outlier removal keeps because they float just in
     front of the wall; ``normals`` (N, 3) are the plain PCA normals of each point's k nearest,
-    itself included (sign arbitrary)."""
+    itself included (sign arbitrary). ``knn``: every point's neighbour lists (distances,
+    indices (N, >= NOISE_NEIGHBOURS + 1), itself first) when already queried."""
     k = int(min(NOISE_NEIGHBOURS, len(points) - 1))
     stray = np.zeros(len(points), dtype=bool)
     if k < 8:
         return 0.0, 0.0, stray, np.tile([0.0, 0.0, 1.0], (len(points), 1))
-    heights, mean_squares, reach, normals = _leave_one_out(points, tree, np.arange(len(points)), k)
+    heights, mean_squares, reach, normals = _leave_one_out(points, tree, np.arange(len(points)), k, knn=knn)
     noise, density = _noise_density(mean_squares, reach, k)
     if density > 0:
         stray = np.abs(heights) > STRAY_SIGMAS * noise + STRAY_SPACINGS / np.sqrt(density)
@@ -327,16 +383,14 @@ def pca_normals(points: np.ndarray, neighbors: int = 16, tree=None,
     centroid = nb.mean(axis=1)
     centred = nb - centroid[:, None, :]
     cov = np.matmul(centred.transpose(0, 2, 1), centred) / k
-    _, vecs = np.linalg.eigh(cov)                      # ascending eigenvalues
-    normals = vecs[:, :, 0]
+    normals = smallest_eigenvectors(cov)
     if project:
         offset = np.einsum("ni,ni->n", points - centroid, normals)
         points = points - offset[:, None] * normals
     return normals, points
 
 
-def smooth_cloud(points: np.ndarray, *, tree=None,
-                 radius: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, SmoothReport]:
+def smooth_cloud(points: np.ndarray, *, tree=None, radius: float | None = None, knn=None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, SmoothReport]:
     """MLS-quadric denoise of a sheet-like cloud.
 
     points : (N, 3) metres.
@@ -345,13 +399,14 @@ def smooth_cloud(points: np.ndarray, *, tree=None,
     :func:`noise_and_strays`) are dropped first; the rest is :func:`mls_project`. Returns
     (keep (N,) bool, the kept points smoothed (M, 3), their unit normals (M, 3) from the fitted
     quadrics (sign arbitrary), the plain PCA normals (M, 3) of their 16 nearest (sign
-    arbitrary), :class:`SmoothReport`).
+    arbitrary), :class:`SmoothReport`). ``knn``: the points' neighbour lists when already
+    queried (as :func:`noise_and_strays` takes them).
     """
     from scipy.spatial import cKDTree
 
     points = np.asarray(points, dtype=float)
-    tree = cKDTree(points) if tree is None else tree
-    noise, density, stray, normals = noise_and_strays(points, tree)
+    tree = cKDTree(points) if tree is None and knn is None else tree
+    noise, density, stray, normals = noise_and_strays(points, tree, knn=knn)
     report = SmoothReport(noise=noise, strays=int(stray.sum()))
     keep = ~stray
     if not density > 0 or keep.sum() < MIN_NEIGHBOURS:
@@ -360,7 +415,7 @@ def smooth_cloud(points: np.ndarray, *, tree=None,
     sheet_normals = normals[keep]
     if report.strays:
         points = points[keep]
-        tree = cKDTree(points)
+        tree = None                     # mls_project builds one if it needs it
     new_points, new_normals, report.neighbours, report.radius = mls_project(points, noise, density, tree=tree,
                                                                             radius=radius)
     return keep, new_points, new_normals, sheet_normals, report
@@ -380,7 +435,6 @@ def mls_project(points: np.ndarray, noise: float, density: float, *, tree=None,
     """
     from scipy.spatial import cKDTree
 
-    tree = cKDTree(points) if tree is None else tree
     spacing = 1.0 / np.sqrt(density)
     if radius is None:
         k = neighbour_count(noise, spacing)
@@ -394,7 +448,8 @@ def mls_project(points: np.ndarray, noise: float, density: float, *, tree=None,
         source_tree = cKDTree(source)
         k_source = int(np.ceil(k * len(source) / len(points)))
     else:
-        source, counts, source_tree, k_source = points, None, tree, k
+        source, counts, k_source = points, None, k
+        source_tree = cKDTree(points) if tree is None else tree
     if len(source) < MIN_NEIGHBOURS:  # one fit would span the whole scan (and flatten it)
         from ..errors import UsageError
 
@@ -405,18 +460,21 @@ def mls_project(points: np.ndarray, noise: float, density: float, *, tree=None,
     new_normals = np.empty_like(points)
     reach = np.empty(len(points))
     for start in progress.iterate(range(0, len(points), BLOCK), "smooth the cloud", unit="blocks"):
-        rows = np.arange(start, min(start + BLOCK, len(points)))
+        stop = min(start + BLOCK, len(points))
         # the point itself stays in (as a point or in its cube's centroid): every query position
         # sees the same data, so close points land on the same smooth surface
-        dist, idx = source_tree.query(points[rows], k=k_source, workers=-1)
-        neighbours, weights = source[idx], None if counts is None else counts[idx]
-        # the frame from the fit's own (large) neighbourhood, not the noisy 16-point normal:
-        # moving points along noisy normals (sideways by height x tilt) measurably spoils
-        # LSCM (a 1 m grid on a 172k-point scan: up to 0.13 m off instead of 2 mm)
-        height, slopes, _, t1, t2, n_dir = _quadric_fits(points[rows], None, neighbours, weights)
-        new_points[rows] = points[rows] + height[:, None] * n_dir
-        tilted = n_dir - slopes[:, :1] * t1 - slopes[:, 1:] * t2
-        new_normals[rows] = tilted / np.linalg.norm(tilted, axis=1, keepdims=True)
-        reach[rows] = dist[:, -1]
+        dist, idx = source_tree.query(points[start:stop], k=k_source, workers=-1)
+        reach[start:stop] = dist[:, -1]
+        for chunk in range(start, stop, FIT_CHUNK):
+            rows = slice(chunk, min(chunk + FIT_CHUNK, stop))
+            near = idx[rows.start - start:rows.stop - start]
+            # the frame from the fit's own (large) neighbourhood, not the noisy 16-point normal:
+            # moving points along noisy normals (sideways by height x tilt) measurably spoils
+            # LSCM (a 1 m grid on a 172k-point scan: up to 0.13 m off instead of 2 mm)
+            height, slopes, _, t1, t2, n_dir = _quadric_fits(points[rows], None, source[near],
+                                                             None if counts is None else counts[near])
+            new_points[rows] = points[rows] + height[:, None] * n_dir
+            tilted = n_dir - slopes[:, :1] * t1 - slopes[:, 1:] * t2
+            new_normals[rows] = tilted / np.linalg.norm(tilted, axis=1, keepdims=True)
     neighbours = int(k_source if counts is None else round(k_source * len(points) / len(source)))
     return new_points, new_normals, neighbours, float(np.median(reach))

@@ -197,3 +197,19 @@ def test_degenerate_clouds(points, error, fragment):
 
     with pytest.raises(getattr(E, error), match=re.escape(fragment)):
         cloud_to_surface(points, viewpoint=(0, -2, 0))
+
+
+def test_neighbour_lists_after_dropping_points_match_a_fresh_query():
+    """Restricting a cloud's k-NN lists to the points kept equals querying the kept points anew."""
+    from scipy.spatial import cKDTree
+
+    from ssk_cli.surface import smooth as S
+
+    rng = np.random.default_rng(5)
+    points = rng.uniform(size=(4000, 3)) * [1.0, 1.0, 0.01]
+    dist, idx = cKDTree(points).query(points, k=9)
+    keep = rng.uniform(size=len(points)) > 0.05
+    tree = cKDTree(points[keep])
+    got_dist, got_idx = S.drop_from_neighbours(keep, dist, idx, tree)
+    want_dist, want_idx = tree.query(points[keep], k=9)
+    assert np.array_equal(got_idx, want_idx) and np.allclose(got_dist, want_dist)

@@ -93,3 +93,37 @@ def test_quat_multiply_and_axis_angle():
     assert np.allclose(G.quat_to_matrix(prod), (a * b).as_matrix(), atol=1e-12)
     q = G.axis_angle_quat(np.array([0.0, 0, 1]), np.pi / 2)
     assert np.allclose(G.quat_to_matrix(q) @ [1.0, 0, 0], [0, 1, 0])
+
+
+def test_smallest_eigenvectors_match_lapack():
+    """The closed-form least-variance direction against numpy's LAPACK eigh, on covariances of
+    every shape: sheets (one tiny eigenvalue), disks (two equal large ones), random spectra."""
+    rng = np.random.default_rng(3)
+    n = 3000
+    rotations = np.linalg.qr(rng.normal(size=(n, 3, 3)))[0]
+    spectra = np.sort(rng.uniform(0.0, 1.0, size=(n, 3)) ** 3, axis=1) * 1e-4
+    spectra[: n // 3, 0] *= 1e-8                      # clean sheets
+    spectra[n // 3: 2 * n // 3, 2] = spectra[n // 3: 2 * n // 3, 1]   # round neighbourhoods
+    cov = np.einsum("nij,nj,nkj->nik", rotations, spectra, rotations)
+    got = G.smallest_eigenvectors(cov)
+    want = np.linalg.eigh(cov)[1][:, :, 0]
+    assert np.allclose(np.linalg.norm(got, axis=1), 1.0)
+    separated = (spectra[:, 1] - spectra[:, 0]) > 1e-3 * spectra[:, 2]
+    assert separated.sum() > 0.9 * n
+    angle = np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", got, want)), 0.0, 1.0))
+    assert angle[separated].max() < 1e-6
+    # a multiple of the identity has every direction; +z is returned, not NaN
+    assert np.allclose(G.smallest_eigenvectors(np.stack([np.eye(3), np.zeros((3, 3))])), [[0, 0, 1], [0, 0, 1]])
+
+
+def test_morton_order_interleaves_the_coordinate_bits():
+    """Against bit-by-bit interleaving of integer coordinates (x in bit 0, y in 1, z in 2, ...)."""
+    rng = np.random.default_rng(4)
+    grid = rng.integers(0, 2 ** 21, size=(500, 3)).astype(float)
+    grid[0], grid[1] = 0.0, 2 ** 21 - 1                 # the bounding cube is exactly 2^21 - 1 steps
+
+    def interleaved(v):
+        return sum(((int(v[d]) >> b) & 1) << (3 * b + d) for b in range(21) for d in range(3))
+    expected = np.argsort([interleaved(v) for v in grid], kind="stable")
+    assert np.array_equal(G.morton_order(grid), expected)
+    assert np.array_equal(G.morton_order(np.zeros((4, 3))), np.arange(4))   # ties keep their order
