@@ -55,9 +55,9 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray, toward: np.ndarray |
     if toward is not None:
         toward = np.asarray(toward)
         cross *= np.where(np.einsum("ij,ij->i", cross, toward[faces].sum(axis=1)) < 0, -1.0, 1.0)[:, None]
-    normals = np.zeros_like(vertices, dtype=float)
-    for k in range(3):
-        np.add.at(normals, faces[:, k], cross)
+    corners = faces.ravel()                        # face f's corners at 3f, 3f + 1, 3f + 2
+    normals = np.column_stack([np.bincount(corners, weights=np.repeat(cross[:, j], 3), minlength=len(vertices))
+                               for j in range(3)]) if len(faces) else np.zeros_like(vertices, dtype=float)
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
 
