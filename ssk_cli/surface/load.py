@@ -24,6 +24,7 @@ from . import cloud as C
 from . import mesh as M
 from . import smooth as S
 from .mesh_check import check_mesh_file
+from .ply import read_simple_ply
 
 MESH_SUFFIXES = ("ply", "obj", "stl", "off", "glb")
 CLOUD_SUFFIXES = ("ply", "xyz", "npy")
@@ -68,13 +69,16 @@ def _plausible(name: str, vertices: np.ndarray) -> np.ndarray:
 
 
 def _read_trimesh(name: str, data: bytes, kind: str):
-    import trimesh
-
     if isinstance(data, str):
         data = data.encode()
     if kind == "ply" and not data.startswith(b"ply"):
         raise InputError(f"{name} is not a PLY file (it does not start with 'ply'); check the file")
     declared = check_mesh_file(name, data, kind)  # before trimesh allocates what a header claims
+    simple = read_simple_ply(data) if kind == "ply" else None
+    if simple is not None:
+        return simple
+    import trimesh
+
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
