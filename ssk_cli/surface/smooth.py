@@ -48,6 +48,8 @@ plane fit's centre value is 2x less noisy, but it sinks on curved walls and rims
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,6 +79,8 @@ BLOCK = 16384
 #: points per vectorised fit: the (chunk, k) work arrays stay in the CPU's cache (a chunk of
 #: 1024 fits twice as fast as one of 16384)
 FIT_CHUNK = 1024
+#: the most threads that share the fits
+MAX_THREADS = 8
 #: points whose leave-one-out fits estimate a mesh's noise (:func:`estimate_noise`)
 NOISE_SAMPLE = 4096
 #: a mesh is denoised when its noise σ exceeds this many vertex spacings (0.5 mm at 8 mm
@@ -219,8 +223,8 @@ def _leave_one_out(points: np.ndarray, tree, rows: np.ndarray, k: int, knn=None)
         else:
             dist, idx = knn[0][part, :k + 1], knn[1][part, :k + 1]
         reach[part] = dist[:, -1]
-        for chunk in range(part.start, part.stop, FIT_CHUNK):
-            sub = slice(chunk, min(chunk + FIT_CHUNK, part.stop))
+
+        def fit(sub, start=start, idx=idx):
             near = idx[sub.start - start:sub.stop - start]
             query = points[rows[sub]]
             height, _, mean_square, *_ = _quadric_fits(query, None, points[near[:, 1:]], weighted=False,
@@ -229,7 +233,24 @@ def _leave_one_out(points: np.ndarray, tree, rows: np.ndarray, k: int, knn=None)
             # and the plain PCA normals of the k nearest, the point itself included (as
             # pca_normals), for the chart and the meshing's edge allowance
             normals[sub] = _weighted_normals(points[near[:, :k]] - query[:, None, :], np.ones(near[:, :k].shape))
+        each_chunk(fit, part.start, part.stop)
     return heights, mean_squares, reach, normals
+
+
+def each_chunk(work, start: int, stop: int, chunk: int = FIT_CHUNK) -> None:
+    """``work(rows)`` for the slices of ``chunk`` rows covering [start, stop), spread over the
+    machine's cores: numpy lets go of the interpreter lock inside the arithmetic on the work
+    arrays, so threads overlap. Each call must write its own rows only (then the result is
+    the same as in one thread)."""
+    pieces = [slice(c, min(c + chunk, stop)) for c in range(start, stop, chunk)]
+    workers = min(os.cpu_count() or 1, len(pieces), MAX_THREADS)
+    if workers <= 1:
+        for piece in pieces:
+            work(piece)
+        return
+    with ThreadPoolExecutor(workers) as pool:
+        for _ in pool.map(work, pieces):            # re-raises the first error
+            pass
 
 
 def drop_from_neighbours(keep: np.ndarray, dist: np.ndarray, idx: np.ndarray, tree) -> tuple[np.ndarray, np.ndarray]:
@@ -465,8 +486,8 @@ def mls_project(points: np.ndarray, noise: float, density: float, *, tree=None,
         # sees the same data, so close points land on the same smooth surface
         dist, idx = source_tree.query(points[start:stop], k=k_source, workers=-1)
         reach[start:stop] = dist[:, -1]
-        for chunk in range(start, stop, FIT_CHUNK):
-            rows = slice(chunk, min(chunk + FIT_CHUNK, stop))
+
+        def fit(rows, start=start, idx=idx):
             near = idx[rows.start - start:rows.stop - start]
             # the frame from the fit's own (large) neighbourhood, not the noisy 16-point normal:
             # moving points along noisy normals (sideways by height x tilt) measurably spoils
@@ -476,5 +497,6 @@ def mls_project(points: np.ndarray, noise: float, density: float, *, tree=None,
             new_points[rows] = points[rows] + height[:, None] * n_dir
             tilted = n_dir - slopes[:, :1] * t1 - slopes[:, 1:] * t2
             new_normals[rows] = tilted / np.linalg.norm(tilted, axis=1, keepdims=True)
+        each_chunk(fit, start, stop)
     neighbours = int(k_source if counts is None else round(k_source * len(points) / len(source)))
     return new_points, new_normals, neighbours, float(np.median(reach))
