@@ -418,6 +418,10 @@ SMOOTH = typer.Option(True, "--smooth/--no-smooth",
 SMOOTH_RADIUS = typer.Option(None, "--smooth-radius", metavar="M",
                              help="fit radius of the denoising, metres; meshes are then always denoised (default: "
                                   "chosen from the estimated noise and spacing)")
+FLIP_NORMALS = typer.Option(False, "--flip-normals",
+                            help="meshes: reverse every face's winding, so the normals point the other way, "
+                                 "for a mesh whose faces are wound away from the side the robot draws on "
+                                 "(default: keep the file's winding)")
 UNITS = typer.Option("m", "--units", metavar="m|cm|mm|in",
                      help="length unit of the mesh's or scan's coordinates (default: m); a wall of implausible "
                           "size warns")

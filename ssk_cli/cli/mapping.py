@@ -13,8 +13,8 @@ from .. import progress, tolerances
 from ..words import plural
 from ..errors import SskWarning
 from .drawing import _D, drawing_parameters
-from .common import (DEBUG, QUIET, SMOOTH, SMOOTH_RADIUS, UNITS, app, finish, max_points_option, output_option,
-                     params, parse_crop, parse_floats, positive_length, read_artifact, read_input, smoothing)
+from .common import (DEBUG, FLIP_NORMALS, QUIET, SMOOTH, SMOOTH_RADIUS, UNITS, app, finish, max_points_option,
+                     output_option, params, parse_crop, parse_floats, positive_length, read_artifact, read_input, smoothing)
 
 METHOD_HELP = ("parameterization: lscm (conformal), projection (orthographic, the paper's baseline) or "
                "arap (keeps areas: curved caps and noisy scans)")
@@ -27,8 +27,9 @@ def _method_option():
 
 def _viewpoint_option():
     return typer.Option(None, "--viewpoint", metavar="X,Y,Z",
-                        help="orient normals toward this point, metres (default: clouds the scan origin, "
-                             "meshes their face winding)")
+                        help="the robot's side, metres: normals are oriented toward it; a mesh wound away "
+                             "from it is refused (see --flip-normals) (default: clouds the scan origin, meshes "
+                             "their face winding)")
 
 
 def _voxel_option():
@@ -69,7 +70,7 @@ def _placement_options():
 _P = _placement_options()
 
 
-def _surface_options(viewpoint, voxel, crop, fill_holes, smooth, smooth_radius, units) -> dict:
+def _surface_options(viewpoint, voxel, crop, fill_holes, smooth, smooth_radius, units, flip_normals) -> dict:
     return {
         "viewpoint": parse_floats(viewpoint, 3, "--viewpoint"),
         "voxel": positive_length(voxel, "--voxel"),
@@ -77,12 +78,13 @@ def _surface_options(viewpoint, voxel, crop, fill_holes, smooth, smooth_radius, 
         "fill_holes": fill_holes,
         "smooth": smoothing(smooth, smooth_radius),
         "units": units,
+        "flip_normals": flip_normals,
     }
 
 
 #: the loading options' defaults: any other value given with an artifact input is ignored (warned)
 _SURFACE_DEFAULTS = {"viewpoint": None, "voxel": None, "crop": None, "fill_holes": False, "smooth": True,
-                     "units": "m"}
+                     "units": "m", "flip_normals": False}
 
 
 def _read_surface(path: str, options: dict):
@@ -147,6 +149,7 @@ def unwrap(
     smooth: bool = SMOOTH,
     smooth_radius: Optional[float] = SMOOTH_RADIUS,
     units: str = UNITS,
+    flip_normals: bool = FLIP_NORMALS,
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -156,11 +159,11 @@ def unwrap(
 
     started = time.perf_counter()
     surf, source = _read_surface(surface, _surface_options(viewpoint, voxel, crop, fill_holes, smooth,
-                                                           smooth_radius, units))
+                                                           smooth_radius, units, flip_normals))
     uv = core_unwrap(surf, method=method)
     finish(uv, output, _uv_summary(uv), inputs=[source],
            parameters=params(method=method, viewpoint=viewpoint, voxel=voxel, crop=crop, fill_holes=fill_holes,
-                             smooth=smooth, smooth_radius=smooth_radius, units=units),
+                             smooth=smooth, smooth_radius=smooth_radius, units=units, flip_normals=flip_normals),
            quiet=quiet, started=started)
 
 
@@ -220,6 +223,7 @@ def map_(
     smooth: bool = SMOOTH,
     smooth_radius: Optional[float] = SMOOTH_RADIUS,
     units: str = UNITS,
+    flip_normals: bool = FLIP_NORMALS,
     method: str = _method_option(),
     center: Optional[str] = _P["center"],
     width: Optional[float] = _P["width"],
@@ -243,7 +247,8 @@ def map_(
         raise UsageError("only one input can come from stdin ('-'): give the other as a file")
     if fit and (width is not None or height is not None):
         raise UsageError("--fit chooses the size itself: give either --fit or --width/--height")
-    surface_options = _surface_options(viewpoint, voxel, crop, fill_holes, smooth, smooth_radius, units)
+    surface_options = _surface_options(viewpoint, voxel, crop, fill_holes, smooth, smooth_radius, units,
+                                       flip_normals)
     drawing_name, drawing_data = read_input(drawing)
     # --width/--height rescale the Béziers before sampling, so --tolerance and --max-spacing hold
     # at the drawn size (place would scale the sampled points instead)
@@ -263,7 +268,8 @@ def map_(
            inputs=[scan_src, (drawing_name, drawing_data)],
            parameters=params(**drawing_options, tolerance=tolerance, max_spacing=max_spacing, viewpoint=viewpoint,
                              voxel=voxel, crop=crop, fill_holes=fill_holes, smooth=smooth,
-                             smooth_radius=smooth_radius, units=units, method=method, center=center,
+                             smooth_radius=smooth_radius, units=units, flip_normals=flip_normals,
+                             method=method, center=center,
                              width=width, height=height, rotate=rotate, fit=fit, margin=margin,
                              chord_tol=chord_tol, outside=outside),
            quiet=quiet, started=started)

@@ -9,8 +9,8 @@ import typer
 
 from .. import tolerances
 
-from .common import (DEBUG, QUIET, SEED, SMOOTH, SMOOTH_RADIUS, UNITS, app, echo_err, finish, output_option,
-                     params, parse_crop, parse_floats, positive_length, read_input, smoothing, smoothing_summary,
+from .common import (DEBUG, FLIP_NORMALS, QUIET, SEED, SMOOTH, SMOOTH_RADIUS, UNITS, app, echo_err, finish,
+                     output_option, params, parse_crop, parse_floats, positive_length, read_input, smoothing, smoothing_summary,
                      write_output)
 from ..errors import UsageError
 
@@ -21,8 +21,10 @@ def surface_command(
                                          ".xyz, .npy), or '-' for stdin (then give --format)"),
     output: Optional[str] = output_option("output ssk.surface/1 artifact (HDF5); '-' or omitted = stdout when piped"),
     viewpoint: Optional[str] = typer.Option(None, "--viewpoint", metavar="X,Y,Z",
-                                            help="orient normals toward this point, metres, world frame "
-                                                 "(default: meshes keep their face winding; clouds use the "
+                                            help="the robot's side: orient normals toward this point, metres, "
+                                                 "world frame; a mesh wound away from it is refused (see "
+                                                 "--flip-normals) (default: meshes keep their face winding; "
+                                                 "clouds use the "
                                                  "PLY's ssk_viewpoint comment, else the scan origin 0,0,0, or far "
                                                  "toward -y when the origin lies on the scan)"),
     voxel: Optional[float] = typer.Option(None, "--voxel", metavar="M",
@@ -44,6 +46,7 @@ def surface_command(
     smooth: bool = SMOOTH,
     smooth_radius: Optional[float] = SMOOTH_RADIUS,
     units: str = UNITS,
+    flip_normals: bool = FLIP_NORMALS,
     fmt: Optional[str] = typer.Option(None, "--format", metavar="EXT",
                                       help="input format when reading stdin: ply obj stl off glb xyz npy "
                                            "(default: from the file's suffix)"),
@@ -63,7 +66,8 @@ def surface_command(
     parse_name = f"{name}.{fmt.lstrip('.')}" if fmt else name
     surface, report = load_surface_report(parse_name, data, viewpoint=vp, voxel=voxel, crop=box,
                                           fill_holes=fill_holes, outlier_neighbors=outlier_neighbors,
-                                          outlier_std=outlier_std, max_edge=max_edge, smooth=smooth, units=units)
+                                          outlier_std=outlier_std, max_edge=max_edge, smooth=smooth, units=units,
+                                          flip_normals=flip_normals)
     summary = f"surface V={len(surface.vertices)} F={len(surface.faces)} area={surface.area:.4g} m^2"
     if report["input"] == "cloud":
         cr = report["cloud"]
@@ -83,7 +87,7 @@ def surface_command(
     finish(surface, output, summary, inputs=[(name, data)],
            parameters=params(viewpoint=vp, voxel=voxel, crop=box, fill_holes=fill_holes, max_edge=max_edge,
                              outlier_neighbors=outlier_neighbors, outlier_std=outlier_std, smooth=smooth,
-                             units=units),
+                             units=units, flip_normals=flip_normals),
            quiet=quiet, started=started)
 
 

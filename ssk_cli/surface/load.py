@@ -158,7 +158,8 @@ def file_viewpoint(name: str, data: bytes) -> tuple[float, float, float] | None:
 # ----------------------------------------------------------------------------------------
 @progress.timed("clean the mesh")
 def mesh_to_surface(vertices: np.ndarray, faces: np.ndarray, *, viewpoint=None, fill_holes: bool = False,
-                    crop=None, what: str = "mesh", smooth: bool | float = True) -> A.Surface:
+                    crop=None, what: str = "mesh", smooth: bool | float = True,
+                    flip_normals: bool = False) -> A.Surface:
     """Clean and check a triangle mesh and return it as a Surface.
 
     vertices : (V, 3) float, faces : (F, 3) int. Merges duplicate vertices, drops degenerate
@@ -166,14 +167,15 @@ def mesh_to_surface(vertices: np.ndarray, faces: np.ndarray, *, viewpoint=None, 
     disk (fills holes with ``fill_holes``), denoises it (``smooth``, see
     :func:`ssk_cli.surface.smooth.denoise_mesh`: True = when its estimated noise calls for
     it, a float = always, over that radius in metres, False = never) and orients it toward
-    ``viewpoint`` (None: keep the face winding).
+    ``viewpoint`` (None: keep the face winding). ``flip_normals`` reverses every face first.
+    A mesh wound consistently away from ``viewpoint`` is refused (:func:`check_mesh_side`).
     """
     return mesh_to_surface_report(vertices, faces, viewpoint=viewpoint, fill_holes=fill_holes, crop=crop,
-                                  what=what, smooth=smooth)[0]
+                                  what=what, smooth=smooth, flip_normals=flip_normals)[0]
 
 
 def mesh_to_surface_report(vertices: np.ndarray, faces: np.ndarray, *, viewpoint=None, fill_holes: bool = False,
-                           crop=None, what: str = "mesh", smooth: bool | float = True):
+                           crop=None, what: str = "mesh", smooth: bool | float = True, flip_normals: bool = False):
     """:func:`mesh_to_surface` plus the :class:`~ssk_cli.surface.smooth.SmoothReport` of its denoising."""
     vertices = np.asarray(vertices, dtype=float)
     faces = np.asarray(faces)
@@ -195,6 +197,10 @@ def mesh_to_surface_report(vertices: np.ndarray, faces: np.ndarray, *, viewpoint
             raise GeometryError(f"no face of the {what} lies inside `crop` {','.join(f'{c:g}' for c in crop)}; "
                                 f"check the box against the mesh's extent")
     vertices, faces, _ = M.compact(vertices, faces)
+    if flip_normals:
+        faces = faces[:, ::-1].copy()
+    if viewpoint is not None:
+        check_mesh_side(vertices, faces, viewpoint, what)
     welded = M.merge_vertices(vertices, faces, M.merge_tolerance(vertices))[1]
     try:
         (vertices, faces, filled), notes = _attempt(vertices, welded, fill_holes, what)
@@ -219,6 +225,31 @@ def mesh_to_surface_report(vertices: np.ndarray, faces: np.ndarray, *, viewpoint
     surface = A.Surface(vertices=vertices, faces=faces, vertex_normals=normals, area=area, source="mesh",
                         noise=smoothing.noise, smooth_radius=smoothing.radius if smoothing.smoothed else 0.0)
     return surface, smoothing
+
+
+#: a mesh wound so that at most this share of its area faces `viewpoint` is refused (a
+#: mixed winding, which the cleaning re-winds one way or the other, is not judged)
+AWAY_SHARE = 0.25
+
+
+def check_mesh_side(vertices: np.ndarray, faces: np.ndarray, viewpoint, what: str = "mesh") -> float:
+    """The share (0..1) of the mesh's area (V, 3), (F, 3) whose face winding faces
+    ``viewpoint`` (3,), metres; raises :class:`GeometryError` when it is at most
+    ``AWAY_SHARE``: the normals of the file point away from the side the robot draws on (SPEC:
+    the robot draws on the side the normals point to), so either the wall's far side was
+    scanned or the file's winding is reversed, and nothing in the file tells which."""
+    cross = M.face_cross(vertices, faces)
+    to_view = np.asarray(viewpoint, dtype=float) - vertices[faces].mean(axis=1)
+    area = 0.5 * np.linalg.norm(cross, axis=1)
+    toward = np.einsum("ij,ij->i", cross, to_view) > 0
+    share = float(area[toward].sum() / max(area.sum(), 1e-300))
+    if share <= AWAY_SHARE:
+        where = ",".join(f"{c:g}" for c in viewpoint)
+        raise GeometryError(f"the {what}'s faces face away from `viewpoint` {where} (only {100 * share:.0f} % of "
+                            f"its area faces it): it is a scan of the wall's far side, or its winding is "
+                            f"reversed; scan the side the robot draws on, or give `flip_normals` if the faces "
+                            f"are right but wound the other way")
+    return share
 
 
 def _attempt(vertices, faces, fill_holes, what):
@@ -356,7 +387,7 @@ def load_surface(name: str, data: bytes, **options) -> A.Surface:
 
 def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, crop=None, fill_holes: bool = False,
                         outlier_neighbors: int = 16, outlier_std: float = 2.0, max_edge=None,
-                        smooth: bool | float = True, units: str = "m"):
+                        smooth: bool | float = True, units: str = "m", flip_normals: bool = False):
     """A Surface from a mesh or cloud file's ``name`` and bytes, and a report dict for the CLI
     summary (``input``: "mesh" or "cloud", the cloud's or the mesh's smoothing report).
 
@@ -365,11 +396,16 @@ def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, c
     PLY's ``ssk_viewpoint`` comment (in ``units``), else the scan origin. ``voxel``,
     ``max_edge`` and ``outlier_*`` apply to clouds only; ``smooth`` to both (True = denoise
     when the estimated noise calls for it — always for clouds —, a float = that fit radius in
-    metres, False = no denoising). A wall of implausible size warns, naming ``--units``.
+    metres, False = no denoising). ``flip_normals`` (meshes) reverses every face's winding
+    first; a mesh wound away from a given ``viewpoint`` is refused. A wall of implausible size
+    warns, naming ``--units``.
     """
     vertices, faces = read_geometry(name, data)
     vertices = scale_units(vertices, units)
     if faces is None:
+        if flip_normals:
+            warnings.warn(f"`flip_normals` applies to meshes only; ignored for the point cloud {name} (its side is "
+                          f"the scanner's; `viewpoint` checks it)", SskWarning, stacklevel=2)
         scanner = file_viewpoint(name, data)
         if scanner is not None:
             scanner = tuple(float(c) * tolerances.LENGTH_UNITS[units] for c in scanner)
@@ -386,7 +422,7 @@ def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, c
             warnings.warn(f"{' and '.join(ignored)} apply to point clouds only; ignored for the mesh {name}",
                           SskWarning, stacklevel=2)
         surface, smoothing = mesh_to_surface_report(vertices, faces, viewpoint=viewpoint, fill_holes=fill_holes,
-                                                    crop=crop, smooth=smooth)
+                                                    crop=crop, smooth=smooth, flip_normals=flip_normals)
         result = {"input": "mesh", "input_vertices": len(vertices), "input_faces": len(faces),
                   "smoothing": smoothing}
     message = size_warning(surface.vertices, units)

@@ -411,7 +411,8 @@ def pca_normals(points: np.ndarray, neighbors: int = 16, tree=None,
     return normals, points
 
 
-def smooth_cloud(points: np.ndarray, *, tree=None, radius: float | None = None, knn=None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, SmoothReport]:
+def smooth_cloud(points: np.ndarray, *, tree=None, radius: float | None = None,
+                 knn=None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, SmoothReport]:
     """MLS-quadric denoise of a sheet-like cloud.
 
     points : (N, 3) metres.

@@ -76,10 +76,45 @@ def test_render_surface(column_files, tmp_path):
 def test_crop_and_viewpoint_options(column_files, tmp_path):
     wall, _, _ = column_files
     out = tmp_path / "c.h5"
-    run_ssk("surface", wall, "--crop", "-0.5,0.5,-1,1,0,1", "--viewpoint", "0,3,1", "-o", out, check=True)
+    run_ssk("surface", wall, "--crop", "-0.5,0.5,-1,1,0,1", "--viewpoint", "0,-3,1", "-o", out, check=True)
     art = A.load(out)
     assert art.vertices[:, 0].max() <= 0.5 and art.vertices[:, 2].max() <= 1.0
-    assert np.all(art.vertex_normals[:, 1] > 0)
+    assert np.all(art.vertex_normals[:, 1] < 0)
+
+
+def test_mesh_wound_away_from_the_robot_is_refused(tmp_path):
+    """The column wall is wound toward -y (its faces face the robot there); the same mesh with
+    every face reversed faces +y: with the robot at -y it is refused in one line naming
+    --flip-normals, which then turns it; without --viewpoint the winding is kept (SPEC)."""
+    from ssk_cli.surface.canvas import make_canvas, to_ply_bytes
+    from ssk_cli.surface.mesh import face_cross
+
+    v, f = make_canvas("column", grid=(60, 40))
+    assert np.all(face_cross(v, f)[:, 1] < 0)
+    right, reversed_ = tmp_path / "right.ply", tmp_path / "reversed.ply"
+    right.write_bytes(to_ply_bytes(v, f))
+    reversed_.write_bytes(to_ply_bytes(v, f[:, ::-1]))
+    robot = ["--viewpoint", "0,-3,1"]
+    run_ssk("surface", right, *robot, "-o", tmp_path / "a.h5", check=True)
+    assert np.all(A.load(tmp_path / "a.h5").vertex_normals[:, 1] < 0)
+    for command in (["surface", reversed_], ["map", reversed_, _square_svg(tmp_path)]):
+        line = assert_one_line_error(run_ssk(*command, *robot, "-o", tmp_path / "b.h5"),
+                                     "face away from --viewpoint 0,-3,1", "--flip-normals")
+        assert "`" not in line
+        assert not (tmp_path / "b.h5").exists()
+    run_ssk("surface", reversed_, *robot, "--flip-normals", "-o", tmp_path / "c.h5", check=True)
+    flipped = A.load(tmp_path / "c.h5")
+    assert np.all(flipped.vertex_normals[:, 1] < 0)
+    np.testing.assert_array_equal(flipped.faces, f)
+    run_ssk("surface", reversed_, "-o", tmp_path / "d.h5", check=True)      # no robot side given: as wound
+    assert np.all(A.load(tmp_path / "d.h5").vertex_normals[:, 1] > 0)
+
+
+def _square_svg(folder):
+    path = folder / "square.svg"
+    path.write_text('<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm" viewBox="0 0 100 100">'
+                    '<path d="M10 10 H90 V90 H10 Z" fill="none" stroke="#000"/></svg>')
+    return path
 
 
 # ----------------------------------------------------------------------------------------

@@ -166,14 +166,33 @@ def test_crop_keeps_the_faces_inside():
         mesh_to_surface(v, f, crop=(5, 6, 5, 6, 5, 6))
 
 
-def test_viewpoint_flips_the_whole_mesh():
+def test_a_mesh_wound_away_from_the_viewpoint_is_refused_and_flip_normals_turns_it():
+    """ssk's walls are wound toward the robot at -y (their winding normals have y < 0): seen
+    from +y every face faces away, which is a scan of the far side or a reversed winding."""
     v, f = make_canvas("wave")
-    s = mesh_to_surface(v, f, viewpoint=(0, 3, 1))            # seen from behind the wall
+    assert np.all(M.face_cross(v, f)[:, 1] < 0)               # the truth: every face faces -y
+    with pytest.raises(GeometryError, match="face away from `viewpoint` 0,3,1.*`flip_normals`"):
+        mesh_to_surface(v, f, viewpoint=(0, 3, 1))            # the robot behind the wall
+    with pytest.raises(GeometryError, match="face away"):
+        mesh_to_surface(v, f[:, ::-1], viewpoint=(0, -3, 1))  # the same wall, faces reversed
+    s = mesh_to_surface(v, f, viewpoint=(0, 3, 1), flip_normals=True)
     assert np.all(s.vertex_normals[:, 1] >= -1e-12)
     np.testing.assert_array_equal(s.faces, f[:, ::-1])
     assert_disk(s)
-    same = mesh_to_surface(v, f, viewpoint=(0, -3, 1))
-    np.testing.assert_array_equal(same.faces, f)
+    np.testing.assert_array_equal(mesh_to_surface(v, f, viewpoint=(0, -3, 1)).faces, f)
+    np.testing.assert_array_equal(mesh_to_surface(v, f[:, ::-1], viewpoint=(0, -3, 1), flip_normals=True).faces, f)
+
+
+def test_a_mixed_winding_is_oriented_toward_the_viewpoint_not_refused():
+    """A file wound both ways says nothing about its side: the cleaning re-winds it and the
+    viewpoint picks the side."""
+    v, f = make_canvas("wave")
+    mixed = f.copy()
+    mixed[::2] = mixed[::2, ::-1]
+    for view, sign in (((0, 3, 1), 1.0), ((0, -3, 1), -1.0)):
+        s = mesh_to_surface(v, mixed, viewpoint=view)
+        assert np.all(sign * s.vertex_normals[:, 1] >= -1e-12)
+        assert_disk(s)
 
 
 def test_inconsistent_winding_is_repaired():
