@@ -26,6 +26,7 @@ SHARED = Path(os.environ.get("SSK_SHARED", ROOT.parent / "shared")) / "data"
 sys.path.insert(0, str(ROOT))
 
 from ssk_cli import artifacts as A  # noqa: E402
+from benchmarks.bench_map_ratio import bench_map_ratio  # noqa: E402
 
 
 class Table:
@@ -165,74 +166,6 @@ def bench_mapping(table: Table):
                          "projection > 20 %" if method == "projection" else "conformal: ≈ 0",
                          f"σ1/σ2 p95 {uv.conformal_p95:.4f}"))
     distortion()
-
-    @guarded(rows, "ssk map / igl.lscm ratio")
-    def ratio():
-        for sigma in (0.0, 0.001):
-            map_ratio(rows, sigma)
-    ratio()
-
-
-RUNS = 3  # timed runs of each command: the fastest is the figure, the slowest is quoted beside it
-
-
-def _best_of(fn, runs: int = RUNS) -> tuple[float, float, float]:
-    """(fastest, slowest wall time, fastest CPU time (this process and its children)), seconds:
-    on a shared machine the CPU time is the steadier figure."""
-    import resource
-
-    def cpu():
-        own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-        return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
-
-    walls, cpus = [], []
-    for _ in range(runs):
-        c0 = cpu()
-        walls.append(timed(fn)[1])
-        cpus.append(cpu() - c0)
-    return min(walls), max(walls), min(cpus)
-
-
-def map_ratio(rows, sigma: float):
-    """The whole ``ssk map`` command with its defaults (a subprocess, as a user runs it) on a
-    174k-vertex column mesh (``sigma`` metres of noise along its normals) with a 131k-point
-    drawing, against a bare igl.lscm of the same mesh."""
-    import subprocess
-    import tempfile
-
-    import igl
-
-    from benchmarks.noisy_mesh import noisy
-    from ssk_cli.drawing.patterns import make_pattern
-    from ssk_cli.surface.canvas import make_canvas, to_ply_bytes
-    from ssk_cli.surface.unwrap import _far_apart_pins
-
-    v, f = make_canvas("column", grid=(435, 400), bumps=0.005, seed=1)  # 2.6 x 2 m, 174k vertices
-    if sigma > 0:
-        v = noisy(v, f, sigma)
-    ssk = str(Path(sys.executable).with_name("ssk"))
-    with tempfile.TemporaryDirectory(prefix="ssk-bench-") as tmp:
-        wall, drawing, out = Path(tmp, "wall.ply"), Path(tmp, "hilbert.svg"), Path(tmp, "poses.h5")
-        wall.write_bytes(to_ply_bytes(v, f))
-        drawing.write_text(make_pattern("hilbert", size=(1.8, 1.8), order=8))   # 131,071 points
-        command = [ssk, "map", str(wall), str(drawing), "-o", str(out)]
-
-        def run_map():
-            subprocess.run(command, check=True, capture_output=True)
-        t_map, t_map_max, cpu_map = _best_of(run_map)
-        poses = A.read_artifact(str(out), (A.Poses,))
-    vertices, faces = np.ascontiguousarray(v), np.ascontiguousarray(f, dtype=np.int64)
-    pins = _far_apart_pins(vertices, np.asarray(igl.boundary_loop(faces)))
-    t_lscm, t_lscm_max, cpu_lscm = _best_of(lambda: igl.lscm(vertices, faces, pins, np.array([[0.0, 0.0], [1.0, 0.0]])))
-    what = "clean" if sigma == 0 else f"{sigma * 1000:g} mm noise"
-    rows.append((f"`ssk map` CLI, defaults: {len(v):,}-vertex column mesh ({what}) + {len(poses.xy):,}-point "
-                 f"Hilbert drawing", f"{t_map:.2f} s (max {t_map_max:.2f})", "Table III 300–635 s",
-                 f"{len(poses.position):,} poses; Ω {np.ptp(poses.surface.uv[:, 0]):.3f} x "
-                 f"{np.ptp(poses.surface.uv[:, 1]):.3f} m; denoised: {poses.surface.smooth_radius > 0}"))
-    goal = "≤ 1.5×" if sigma == 0 else "≤ 2.5×"
-    rows.append((f"`ssk map` / bare igl.lscm of that mesh ({what})", f"{t_map / t_lscm:.2f}×",
-                 f"goal {goal}", f"igl.lscm alone {t_lscm:.2f} s (max {t_lscm_max:.2f}); best of {RUNS}; CPU time "
-                 f"{cpu_map:.2f} s / {cpu_lscm:.2f} s = {cpu_map / cpu_lscm:.2f}×"))
 
 
 def bench_coverage(table: Table):
@@ -479,6 +412,7 @@ SECTIONS = {"drawing": bench_drawing, "mapping": bench_mapping, "coverage": benc
 SECTIONS = {"drawing": bench_drawing, "mapping": bench_mapping, "coverage": bench_coverage,
             "simulation": bench_simulation, "localize": bench_localize, "seeing": bench_seeing,
             "demo_speed": bench_demo_speed}
+SECTIONS["map_ratio"] = bench_map_ratio
 
 
 def main() -> int:
