@@ -109,12 +109,14 @@ def map_ratio_rows(sigma: float, repeats: int = 5) -> list[tuple[str, str, str, 
 
 
 def bench_map_ratio(table, repeats: int = 5) -> None:
-    """The section of benchmarks/run.py: clean and noisy walls."""
-    from benchmarks.run import guarded
+    """The section of benchmarks/run.py: clean and noisy walls (a wall that fails is reported
+    in its row, not fatal)."""
+    import traceback
 
     rows = table.section("`ssk map` against a bare igl.lscm, as a user runs it (issue 10)")
     for sigma in (0.0, 0.001):
-        @guarded(rows, f"ssk map / igl.lscm, noise {sigma:g} m")
-        def one(sigma=sigma):
+        try:
             rows.extend(map_ratio_rows(sigma, repeats))
-        one()
+        except Exception as exc:  # noqa: BLE001 — reported in the table
+            rows.append((f"ssk map / igl.lscm, noise {sigma:g} m", "n/a", "", f"failed: {type(exc).__name__}: {exc}"))
+            traceback.print_exc()
