@@ -34,49 +34,55 @@ def short(message: str) -> str:
     return message.split(":")[0][:70]
 
 
-def main() -> int:
+HEADER = ("| mesh | load | Ω (m) | σ1/σ2 p95 all | area ratio p05–p95 all | flipped | where the drawing lies: "
+          "σ1/σ2 p95, area ratio p05–p95 | guard |\n|---|---|---|---|---|---|---|---|")
+
+
+def _one(path: Path, method: str) -> tuple[str, ...]:
+    """The report's row (8 strings, as HEADER) of one mesh file."""
     from ssk_cli.errors import SskError
     from ssk_cli.surface.load import load_surface
     from ssk_cli.surface.place import place
     from ssk_cli.surface.unwrap import unwrap
 
+    uv, where, verdict = None, "—", "ok"
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            surface = load_surface(path.name, path.read_bytes(), fill_holes=True)
+            uv = unwrap(surface, method=method)
+            side = float(np.min(np.ptp(uv.uv, axis=0))) / 3.0
+            poses = place(square(side), uv, chord_tol=1.0)
+            where = (f"{poses.drawing_conformal_p95:.3f}, {poses.drawing_area_ratio_p05:.3f}–"
+                     f"{poses.drawing_area_ratio_p95:.3f} ({side:.3g} m square)")
+        except SskError as exc:
+            verdict = "exit 2: " + str(exc)[:90]
+    notes = [str(w.message) for w in caught]
+    load = "; ".join(short(n) for n in notes if "distorted" not in n and "flips" not in n) or "—"
+    guard = [n for n in notes if "distorted" in n or "flips" in n]
+    if uv is not None:
+        omega = f"{np.ptp(uv.uv[:, 0]):.3g} x {np.ptp(uv.uv[:, 1]):.3g}"
+        stats = (f"{uv.conformal_p95:.3f}", f"{uv.area_ratio_p05:.3f}–{uv.area_ratio_p95:.3f}", f"{uv.flipped_faces}")
+    else:
+        omega, stats = "—", ("—", "—", "—")
+    if verdict == "ok" and guard:
+        verdict = "warns: " + "; ".join(g.split("(")[0].strip() for g in guard)
+    return (f"{path.parent.name}/{path.name}", load, omega, *stats, where, verdict)
+
+
+def table_rows(method: str = "lscm", folder: Path = SHARED) -> list[tuple[str, ...]]:
+    """One row per mesh file under ``folder`` (its subfolders), sorted by path."""
+    return [_one(path, method) for path in sorted(folder.glob("*/*"))
+            if path.suffix.lower() in (".ply", ".obj", ".off", ".stl", ".glb", ".xyz")]
+
+
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--method", default="lscm")
     args = parser.parse_args()
-    print(f"| mesh | load | Ω (m) | σ1/σ2 p95 all | area ratio p05–p95 all | flipped | where the drawing lies: "
-          f"σ1/σ2 p95, area ratio p05–p95 | guard |")
-    print("|---|---|---|---|---|---|---|---|")
-    for path in sorted(SHARED.glob("*/*")):
-        if path.suffix.lower() not in (".ply", ".obj", ".off", ".stl", ".glb", ".xyz"):
-            continue
-        notes = []
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            try:
-                surface = load_surface(path.name, path.read_bytes(), fill_holes=True)
-                uv = unwrap(surface, method=args.method)
-                side = float(np.min(np.ptp(uv.uv, axis=0))) / 3.0
-                poses = place(square(side), uv, chord_tol=1.0)
-                where = (f"{poses.drawing_conformal_p95:.3f}, {poses.drawing_area_ratio_p05:.3f}–"
-                         f"{poses.drawing_area_ratio_p95:.3f} ({side:.3g} m square)")
-                verdict = "ok"
-            except SskError as exc:
-                where, verdict = "—", "exit 2: " + str(exc)[:90]
-                uv = locals().get("uv") if "uv" in locals() and locals()["uv"] is not None else None
-        for w in caught:
-            text = str(w.message)
-            (notes if "distorted" not in text and "flips" not in text else notes).append(text)
-        load = "; ".join(short(n) for n in notes if "distorted" not in n and "flips" not in n) or "—"
-        guard = [n for n in notes if "distorted" in n or "flips" in n]
-        if uv is not None and verdict != "—":
-            omega = f"{np.ptp(uv.uv[:, 0]):.3g} x {np.ptp(uv.uv[:, 1]):.3g}"
-            stats = (f"{uv.conformal_p95:.3f} | {uv.area_ratio_p05:.3f}–{uv.area_ratio_p95:.3f} | {uv.flipped_faces}")
-        else:
-            omega, stats = "—", "— | — | —"
-        if verdict == "ok" and guard:
-            verdict = "warns: " + "; ".join(g.split("(")[0].strip() for g in guard)
-        print(f"| {path.parent.name}/{path.name} | {load} | {omega} | {stats} | {where} | {verdict} |", flush=True)
-        uv = None
+    print(HEADER)
+    for row in table_rows(args.method):
+        print("| " + " | ".join(row) + " |", flush=True)
     return 0
 
 

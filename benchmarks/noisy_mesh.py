@@ -63,10 +63,41 @@ def run(cmd):
     return proc, time.perf_counter() - t0
 
 
-def main() -> int:
+HEADER = ("| noise σ | Ω | area ratio p05–p95 | 2.1 x 1.05 m map | 1 m grid: worst side error | unwrap time "
+          "| warnings |\n|---|---|---|---|---|---|---|")
+
+
+def table_rows(sigmas=(0.0, 0.0005, 0.001, 0.002), grid=(435, 400), kind: str = "column", extra=()):
+    """One row (7 strings, as HEADER) per noise σ (metres): the column's mesh with that noise
+    along its normals, unwrapped and mapped by the CLI with its defaults (plus ``extra``)."""
     from ssk_cli.surface.canvas import make_canvas, to_ply_bytes
     from ssk_cli.surface.load import mesh_to_surface
 
+    v, f = make_canvas(kind, grid=tuple(grid))
+    truth = mesh_to_surface(v, f)
+    tmp = Path(tempfile.mkdtemp(prefix="ssk-noisy-"))
+    (tmp / "grid.svg").write_bytes(grid_svg())
+    (tmp / "big.svg").write_bytes(rect_svg(2.1, 1.05))
+    out = []
+    for sigma in sigmas:
+        wall = tmp / f"wall_{sigma:g}.ply"
+        wall.write_bytes(to_ply_bytes(noisy(v, f, sigma) if sigma > 0 else v, f))
+        proc, seconds = run([SSK, "unwrap", str(wall), "-o", str(tmp / "uv.h5")] + list(extra))
+        omega = re.search(r"Ω (\S+) x (\S+) m", proc.stderr)
+        ratio = re.search(r"area ratio p05-p95 (\S+)-(\S+?),", proc.stderr)
+        grid_run, _ = run([SSK, "map", str(tmp / "uv.h5"), str(tmp / "grid.svg"), "-o", str(tmp / "g.h5"), "-q"])
+        side = f"{100 * side_errors(str(tmp / 'g.h5'), truth):.2f} %" if grid_run.returncode == 0 else \
+            "refused: " + grid_run.stderr.strip().splitlines()[-1][12:60]
+        big, _ = run([SSK, "map", str(tmp / "uv.h5"), str(tmp / "big.svg"), "-o", str(tmp / "b.h5"), "-q"])
+        big_text = "ok" if big.returncode == 0 else "refused: " + big.stderr.strip().splitlines()[-1][12:60]
+        warned = "; ".join(ln[5:] for ln in proc.stderr.splitlines() if "warning" in ln)[:200]
+        out.append((f"{sigma * 1000:g} mm", f"{omega.group(1)} x {omega.group(2)} m" if omega else "—",
+                    f"{ratio.group(1)}–{ratio.group(2)}" if ratio else "—", big_text, side, f"{seconds:.1f} s",
+                    warned or "—"))
+    return out
+
+
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--sigmas", default="0,0.0005,0.001,0.002")
     parser.add_argument("--grid", default="435x400")
@@ -74,31 +105,11 @@ def main() -> int:
     parser.add_argument("--extra", default="", help="extra options for ssk map")
     args = parser.parse_args()
     cols, rows = (int(v) for v in args.grid.split("x"))
-    v, f = make_canvas(args.kind, grid=(cols, rows))
-    truth = mesh_to_surface(v, f)
-    tmp = Path(tempfile.mkdtemp(prefix="ssk-noisy-"))
-    (tmp / "grid.svg").write_bytes(grid_svg())
-    (tmp / "big.svg").write_bytes(rect_svg(2.1, 1.05))
-    print(f"{args.kind} {cols}x{rows}: {len(v)} vertices, spacing ~{1000 * 2.6 / cols:.1f} x "
+    print(f"{args.kind} {cols}x{rows}: {cols * rows} vertices, spacing ~{1000 * 2.6 / cols:.1f} x "
           f"{1000 * 2.0 / rows:.1f} mm\n")
-    print("| noise σ | Ω | area ratio p05–p95 | 2.1 x 1.05 m map | 1 m grid: worst side error | unwrap time | warnings |")
-    print("|---|---|---|---|---|---|---|")
-    for sigma in (float(s) for s in args.sigmas.split(",")):
-        wall = tmp / f"wall_{sigma:g}.ply"
-        wall.write_bytes(to_ply_bytes(noisy(v, f, sigma) if sigma > 0 else v, f))
-        extra = args.extra.split()
-        proc, seconds = run([SSK, "unwrap", str(wall), "-o", str(tmp / "uv.h5")] + extra)
-        omega = re.search(r"Ω (\S+) x (\S+) m", proc.stderr)
-        ratio = re.search(r"area ratio p05-p95 (\S+)-(\S+?),", proc.stderr)
-        grid, _ = run([SSK, "map", str(tmp / "uv.h5"), str(tmp / "grid.svg"), "-o", str(tmp / "g.h5"), "-q"])
-        side = f"{100 * side_errors(str(tmp / 'g.h5'), truth):.2f} %" if grid.returncode == 0 else \
-            "refused: " + grid.stderr.strip().splitlines()[-1][12:60]
-        big, _ = run([SSK, "map", str(tmp / "uv.h5"), str(tmp / "big.svg"), "-o", str(tmp / "b.h5"), "-q"])
-        big_text = "ok" if big.returncode == 0 else "refused: " + big.stderr.strip().splitlines()[-1][12:60]
-        warned = "; ".join(ln[5:] for ln in proc.stderr.splitlines() if "warning" in ln)[:200]
-        print(f"| {sigma * 1000:g} mm | {omega.group(1) + ' x ' + omega.group(2) + ' m' if omega else '—'} | "
-              f"{ratio.group(1) + '–' + ratio.group(2) if ratio else '—'} | {big_text} | {side} | {seconds:.1f} s "
-              f"| {warned or '—'} |", flush=True)
+    print(HEADER)
+    for row in table_rows([float(s) for s in args.sigmas.split(",")], (cols, rows), args.kind, args.extra.split()):
+        print("| " + " | ".join(row) + " |", flush=True)
     return 0
 
 

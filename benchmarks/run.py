@@ -27,6 +27,7 @@ sys.path.insert(0, str(ROOT))
 
 from ssk_cli import artifacts as A  # noqa: E402
 from benchmarks.bench_map_ratio import bench_map_ratio  # noqa: E402
+from benchmarks.bench_noisy_walls import bench_noisy_walls  # noqa: E402
 
 
 class Table:
@@ -413,6 +414,7 @@ SECTIONS = {"drawing": bench_drawing, "mapping": bench_mapping, "coverage": benc
             "simulation": bench_simulation, "localize": bench_localize, "seeing": bench_seeing,
             "demo_speed": bench_demo_speed}
 SECTIONS["map_ratio"] = bench_map_ratio
+SECTIONS["noisy_walls"] = bench_noisy_walls
 
 
 def main() -> int:

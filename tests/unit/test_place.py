@@ -272,6 +272,39 @@ def test_points_on_flipped_triangles_are_refused(column_uv):
         place(drawing, column_uv.replace(face_area_ratio=ratio))
 
 
+def _wide_arc(degrees=300.0, radius=0.35, height=1.0, columns=151, rows=41):
+    """A column seen over ``degrees`` of arc, wound toward its outside (the robot at -y):
+    projected onto the plane of its mean normal, the part beyond ±90° comes out mirrored."""
+    from ssk_cli.surface.load import mesh_to_surface
+
+    theta = np.radians(np.linspace(-degrees / 2, degrees / 2, columns))
+    z = np.linspace(0.0, height, rows)
+    T, Z = np.meshgrid(theta, z)
+    v = np.c_[radius * np.sin(T).ravel(), -radius * np.cos(T).ravel(), Z.ravel()]
+    k = np.arange(columns * rows).reshape(rows, columns)[:-1, :-1].ravel()
+    f = np.r_[np.c_[k, k + 1, k + columns + 1], np.c_[k, k + columns + 1, k + columns]]
+    return mesh_to_surface(v, f, viewpoint=(0.0, -3.0, 0.5))
+
+
+def test_a_drawing_on_the_mirrored_part_of_a_projection_is_refused_and_lscm_maps_it():
+    """Real flips, not a pretended ratio: the projection of a 300° arc mirrors the 120° beyond
+    ±90° (their winding normals point away from the projection direction); a drawing across
+    Ω's width lands on them and is refused in one message naming the way out; LSCM flips
+    nothing and maps the same drawing."""
+    surface = _wide_arc()
+    flat = unwrap(surface, method="projection")
+    outward = surface.vertex_normals[surface.faces].mean(axis=1)
+    behind = outward[:, 1] > 0.05                         # the faces seen from behind along -y
+    flipped = flat.face_area_ratio <= 0
+    assert flipped[behind].mean() > 0.95 and not flipped[outward[:, 1] < -0.05].any()
+    drawing = points_artifact(grid_lines(0.6, 0.6, step=0.005))
+    with pytest.raises(GeometryError, match="flipped UV triangles.*--method lscm"):
+        place(drawing, flat)
+    conformal = unwrap(surface, method="lscm")
+    assert conformal.flipped_faces == 0
+    assert len(place(drawing, conformal).position) > 0
+
+
 # ---- pen frames -----------------------------------------------------------------------------
 def test_pen_frames_are_right_handed_with_z_into_the_surface():
     rng = np.random.default_rng(0)
