@@ -18,9 +18,14 @@ def bench_noisy_walls(table) -> None:
 
     rows = table.section("Noisy wall meshes: `ssk unwrap` / `ssk map` with defaults (issue 10)")
     try:
+        clean = None
         for sigma, omega, ratio, big, side, seconds, warned in noisy_mesh.table_rows():
-            rows.append((f"noise σ {sigma}: Ω, area ratio p05–p95", f"{omega}, {ratio}", "true wall 2.618 x 2.000 m",
-                         f"unwrap {seconds}; warnings: {warned}"))
+            size = [float(x) for x in omega.split(" m")[0].split(" x ")] if omega != "—" else None
+            clean = clean or size            # the first row is σ = 0: the exact wall's arc x height
+            off = (f"{100 * max(abs(a / b - 1) for a, b in zip(size, clean)):.2f} % off the clean wall's"
+                   if size and clean else "—")
+            rows.append((f"noise σ {sigma}: Ω, area ratio p05–p95", f"{omega}, {ratio}", "goal: Ω within 3 %",
+                         f"{off}; unwrap {seconds}; warnings: {warned}"))
             rows.append((f"noise σ {sigma}: 2.1 x 1.05 m drawing; 1 m grid's worst side error", f"{big}; {side}",
                          "goal ≤ 1 % (0.1 % clean)", "grid sides measured on the exact wall"))
     except Exception as exc:  # noqa: BLE001 — reported in the table
