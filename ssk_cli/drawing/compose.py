@@ -303,9 +303,9 @@ def _layers(drawn: _Drawn, scene: Scene) -> Strokes:
 
 def _empty_reason(report: ComposeReport, fills: str) -> str:
     if report.fills_skipped and report.drawn_length == 0:
-        return (f"nothing to draw: all {report.fills_skipped} shape(s) are fill-only and --fills skip "
-                f"was given; use --fills outline or hatch to draw them")
+        return (f"nothing to draw: all {report.fills_skipped} shape(s) are fill-only and `fills` skip "
+                f"was given; use `fills` outline or hatch to draw them")
     if report.drawn_length > 0:
         return ("nothing is left to draw: every stroke lies outside the page, its clip path, or under "
-                "a filled shape; try --clip none or drop --occlude")
+                "a filled shape; try `clip` none or drop `occlude`")
     return "the SVG holds no drawable shape; give a drawing with paths or basic shapes"

@@ -110,7 +110,7 @@ def subsegment(segments: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray
 def too_many_points(count: int, max_points: int) -> UsageError:
     """The error of a sampling that would make more than ``max_points`` points."""
     return UsageError(f"sampling would make more than {max_points:,} points (at least {count:,}): raise "
-                      f"--max-spacing or --tolerance, shrink the drawing, or raise --max-points")
+                      f"`max_spacing` or `tolerance`, shrink the drawing, or raise `max_points`")
 
 
 def flat_pieces(segments: np.ndarray, tolerance: float, max_spacing: float,

@@ -759,11 +759,11 @@ class _Reader:
     def _empty_message(self) -> str:
         c = self.counts
         if c["fill_skipped"] and not (c["hidden"] or c["shapes"]):
-            return (f"nothing to draw: all {c['fill_skipped']} shape(s) are fill-only and --fills skip "
-                    f"was given; use --fills outline to draw their outlines")
+            return (f"nothing to draw: all {c['fill_skipped']} shape(s) are fill-only and `fills` skip "
+                    f"was given; use `fills` outline to draw their outlines")
         reasons = []
         if c["fill_skipped"]:
-            reasons.append(f"{c['fill_skipped']} fill-only shape(s) skipped (--fills skip)")
+            reasons.append(f"{c['fill_skipped']} fill-only shape(s) skipped (`fills` skip)")
         if c["hidden"]:
             reasons.append(f"{c['hidden']} hidden")
         if c["unpainted"]:

@@ -199,7 +199,7 @@ def check_reachable(model: Coverage3D, positions: np.ndarray, normals: np.ndarra
     where = positions[bad]
     lift_text = "" if lift is None else f" with the lift at {lift[0]:g}..{lift[1]:g} m"
     advice = "place the drawing inside that band" + ("" if lift is not None else
-                                                      ", or give the arm a lift with --lift 0,ZMAX")
+                                                      ", or give the arm a lift with `lift` 0,ZMAX")
     above = int(np.count_nonzero(z[bad] > hi[bad]))
     raise ReachError(
         f"{int(bad.sum())} of {len(z)} poses are out of the arm's reach with the pen perpendicular "

@@ -337,19 +337,19 @@ def size_warning(vertices: np.ndarray, units: str = "m") -> str | None:
     ``WALL_MAX_DEPTH`` in its smallest extent, or under ``WALL_MIN_SPAN`` across); else None."""
     extent = np.sort(np.ptp(vertices, axis=0)) if len(vertices) else np.zeros(3)
     size = " x ".join(f"{e:.4g}" for e in np.ptp(vertices, axis=0)) if len(vertices) else "0"
-    given = f"read as {units} (--units {units})"
+    given = f"read as {units} (`units` {units})"
     if extent[2] > tolerances.WALL_MAX_SPAN or extent[0] > tolerances.WALL_MAX_DEPTH:
         # the smaller units that give a plausible size, the likeliest (nearest a storey's height) first
         spans = {u: extent[2] * k / tolerances.LENGTH_UNITS[units] for u, k in tolerances.LENGTH_UNITS.items()
                  if k < tolerances.LENGTH_UNITS[units]}
         fits = sorted((u for u, span in spans.items() if tolerances.WALL_MIN_SPAN <= span <= tolerances.WALL_MAX_SPAN),
                       key=lambda u: abs(np.log(spans[u] / tolerances.WALL_TYPICAL_SPAN)))
-        hint = f"if its coordinates are in {' or '.join(fits)}, give --units {fits[0]}" if fits else \
-            "check its units (--units m|cm|mm|in)"
+        hint = f"if its coordinates are in {' or '.join(fits)}, give `units` {fits[0]}" if fits else \
+            "check its units (`units` m|cm|mm|in)"
         return (f"the wall is {size} m, {given}: too large for a wall a mobile robot draws on; {hint}")
     if extent[2] < tolerances.WALL_MIN_SPAN:
         return (f"the wall is only {size} m across, {given}: too small to draw on; if its coordinates are "
-                f"not {units}, give --units (m|cm|mm|in)")
+                f"not {units}, give `units` (m|cm|mm|in)")
     return None
 
 

@@ -395,7 +395,7 @@ def _refuse_flipped(uv: UV, face: np.ndarray) -> None:
     """Raise when drawing points land on flipped UV triangles (faces (N,) of the points)."""
     bad = uv.face_area_ratio[face] <= 0
     if bad.any():
-        other = "--method lscm" if uv.method != "lscm" else "--method arap"
+        other = "`method` lscm" if uv.method != "lscm" else "`method` arap"
         raise GeometryError(f"{int(bad.sum())} of {len(face)} drawing points land on flipped UV triangles of the "
                             f"{uv.method} Ω ({uv.flipped_faces} of {len(uv.faces)} faces flipped), where the map "
                             f"is not one-to-one: try {other}, `crop` the surface, or move the drawing with `center`")
@@ -416,8 +416,8 @@ def distortion_warning(conformal_p95: float, ratio_p05: float, ratio_p95: float,
     low, high = tolerances.DRAWING_AREA_RATIO
     if conformal_p95 <= tolerances.DRAWING_CONFORMAL_P95 and low <= ratio_p05 and ratio_p95 <= high:
         return None
-    ways = ["--method arap (keeps areas)" if method != "arap" else "--method lscm (keeps angles)",
-            "--smooth-radius M (a scan's noise)", "--crop to the part drawn on"]
+    ways = ["`method` arap (keeps areas)" if method != "arap" else "`method` lscm (keeps angles)",
+            "`smooth_radius` M (a scan's noise)", "`crop` to the part drawn on"]
     return (f"the drawing lands where Ω is distorted (σ1/σ2 p95 {conformal_p95:.3f}, area ratio p05-p95 "
             f"{ratio_p05:.3f}-{ratio_p95:.3f} there, {method}): it will be visibly stretched; try "
             + ", ".join(ways))

@@ -349,7 +349,7 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
     ok = area > tolerances.DEGENERATE_AREA
     if flipped.any():
         share = float(area[flipped].sum() / area.sum())
-        other = "--method lscm" if method != "lscm" else "--method arap"
+        other = "`method` lscm" if method != "lscm" else "`method` arap"
         warnings.warn(f"{method} flips {int(flipped.sum())} of {len(faces)} faces ({100 * share:.0f} % of the area): "
                       f"Ω folds over itself there and a drawing landing there is refused; try {other}, or "
                       f"`crop` the surface to the part drawn on", SskWarning, stacklevel=2)

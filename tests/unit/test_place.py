@@ -298,7 +298,7 @@ def test_a_drawing_on_the_mirrored_part_of_a_projection_is_refused_and_lscm_maps
     flipped = flat.face_area_ratio <= 0
     assert flipped[behind].mean() > 0.95 and not flipped[outward[:, 1] < -0.05].any()
     drawing = points_artifact(grid_lines(0.6, 0.6, step=0.005))
-    with pytest.raises(GeometryError, match="flipped UV triangles.*--method lscm"):
+    with pytest.raises(GeometryError, match="flipped UV triangles.*`method` lscm"):
         place(drawing, flat)
     conformal = unwrap(surface, method="lscm")
     assert conformal.flipped_faces == 0

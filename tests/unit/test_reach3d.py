@@ -178,7 +178,7 @@ def test_a_mural_taller_than_the_stock_reach_plans_with_the_lift_and_every_pose_
     poses = make_poses(wall, strokes)
     reach, _ = RT.cached_table_reach()
     reach = dataclasses.replace(reach, z_min=0.5, z_max=2.5)
-    with pytest.raises(ReachError, match="--lift"):
+    with pytest.raises(ReachError, match="`lift`"):
         plan_cover(poses, reach, coverage="3d", universe="drawing")
     plan, info = plan_cover(poses, reach, coverage="3d", lift=(0.0, 1.0), universe="drawing", solver="ilp")
     assert plan.reachable_fraction == 1.0 and np.all(plan.point_base >= 0)

@@ -42,9 +42,9 @@ def test_implausible_sizes_warn_naming_units():
     v, f = make_canvas("plane", grid=(27, 21))        # 2.6 x 2 m
     assert size_warning(v) is None
     message = size_warning(v * 100.0)                   # the same wall read as centimetres
-    assert "--units cm" in message and "260 x" in message
-    assert "--units" in size_warning(v * 0.01)          # 2.6 cm across
-    with pytest.warns(SskWarning, match="--units"):
+    assert "`units` cm" in message and "260 x" in message
+    assert "`units`" in size_warning(v * 0.01)          # 2.6 cm across
+    with pytest.warns(SskWarning, match="`units`"):
         load_surface_report("w.ply", to_ply_bytes(v * 1000.0, f))
     with warnings.catch_warnings():
         warnings.simplefilter("error", SskWarning)
@@ -53,7 +53,7 @@ def test_implausible_sizes_warn_naming_units():
 
 def test_face_obj_warns_about_units(shared_data):
     path = shared_data / "mesh" / "libigl" / "face.obj"
-    with pytest.warns(SskWarning, match="--units"):
+    with pytest.warns(SskWarning, match="`units`"):
         surface = load_surface(path.name, path.read_bytes())
     assert np.ptp(surface.vertices, axis=0).max() > 30
 
@@ -84,7 +84,7 @@ def test_distortion_where_the_drawing_lies_is_the_projections_analytic_stretch()
 def test_visible_distortion_warns_naming_the_ways_out():
     v, f = make_canvas("column", depth=0.6, grid=(131, 101))     # radius 1.7 m: projection stretches 1/0.83
     surface = mesh_to_surface(v, f)
-    with pytest.warns(SskWarning, match="--method arap.*--smooth-radius.*--crop"):
+    with pytest.warns(SskWarning, match="`method` arap.*`smooth_radius`.*`crop`"):
         place(square(1.8), U.unwrap(surface, method="projection"), chord_tol=1.0)
     with warnings.catch_warnings():
         warnings.simplefilter("error", SskWarning)

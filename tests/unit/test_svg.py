@@ -430,7 +430,7 @@ def test_fill_only_outline_or_skip():
 
 
 def test_all_fill_only_with_skip_is_an_empty_input_that_says_so():
-    with pytest.raises(EmptyInputError, match="fill-only.*--fills skip"):
+    with pytest.raises(EmptyInputError, match="fill-only.*`fills` skip"):
         svg_to_strokes(svg('<circle r="5" cx="10" cy="10"/><path d="M0 0 L 5 5 Z" fill="red"/>'), fills="skip")
 
 
