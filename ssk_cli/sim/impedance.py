@@ -19,7 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry import quat_to_matrix
 
 
 #: control steps between refreshes of J, M and the bias torques (4 ms at 1 kHz: the arm moves
@@ -54,37 +53,45 @@ class _Model:
     """Arm state and model terms from pybullet, refreshed every ``model_every`` steps.
 
     The 1 kHz loop's cost is mostly Python around pybullet's calls: state and model terms are
-    read with as few calls and conversions as possible (index arrays made once)."""
+    read with as few calls and conversions as possible (index arrays made once; the Jacobian
+    and the tip's pose only for controllers that use them, ``task``)."""
 
-    def __init__(self, world, model_every: int):
+    def __init__(self, world, model_every: int, task: bool = True):
         self.w = world
         self.model_every = max(1, int(model_every))
         self.n = len(world.movable)
         self.zeros = [0.0] * self.n
         self.arm = np.asarray(world.arm_dofs)
         self.arm_block = np.ix_(self.arm, self.arm)
+        self.task = task
         self.count = 0
         self.J = self.M = self.h = None
 
     def state(self):
+        """(q (7,), q̇ (7,), tip position (3,) or None, tip frame (3, 3) or None, refreshed?)"""
         import pybullet as p
 
         w = self.w
         js = p.getJointStates(w.body, w.movable, physicsClientId=w.client)
-        q, qd = list(zip(*js))[:2]
-        ls = p.getLinkState(w.body, w.tip, computeForwardKinematics=1, physicsClientId=w.client)
-        refresh = self.count % self.model_every == 0 or self.J is None
+        both = np.array([s[:2] for s in js])
+        refresh = self.count % self.model_every == 0 or self.M is None
         self.count += 1
         if refresh:
             # python lists only: numpy arrays here crash pybullet
-            q_l, qd_l = list(q), list(qd)
-            jt, jr = p.calculateJacobian(w.body, w.tip, [0.0, 0.0, 0.0], q_l, self.zeros, self.zeros,
-                                         physicsClientId=w.client)
-            self.J = np.array(jt + jr)[:, self.arm]
+            q_l, qd_l = both[:, 0].tolist(), both[:, 1].tolist()
+            if self.task:
+                jt, jr = p.calculateJacobian(w.body, w.tip, [0.0, 0.0, 0.0], q_l, self.zeros, self.zeros,
+                                             physicsClientId=w.client)
+                self.J = np.array(jt + jr)[:, self.arm]
             self.M = np.array(p.calculateMassMatrix(w.body, q_l, physicsClientId=w.client))[self.arm_block]
             self.h = np.array(p.calculateInverseDynamics(w.body, q_l, qd_l, self.zeros,
                                                          physicsClientId=w.client))[self.arm]
-        return np.array(q)[self.arm], np.array(qd)[self.arm], np.array(ls[4]), ls[5], refresh
+        arm = both[self.arm]
+        if not self.task:
+            return arm[:, 0], arm[:, 1], None, None, refresh
+        ls = p.getLinkState(w.body, w.tip, computeForwardKinematics=1, physicsClientId=w.client)
+        R = np.array(p.getMatrixFromQuaternion(ls[5])).reshape(3, 3)
+        return arm[:, 0], arm[:, 1], np.array(ls[4]), R, refresh
 
 
 class CartesianImpedance:
@@ -125,10 +132,11 @@ class CartesianImpedance:
 
     def _refresh_model(self, J: np.ndarray, M: np.ndarray, R_d: np.ndarray) -> None:
         """Null-space projector, per-axis damping and speed brake from J (6, 7) and M (7, 7)."""
-        Minv = np.linalg.inv(M)
-        JM = J @ Minv
-        A = JM @ J.T
-        self.null = self.eye - J.T @ np.linalg.solve(A + self._reg, JM)
+        # M⁻¹ = L⁻ᵀ L⁻¹ (Cholesky): A = J M⁻¹ Jᵀ = B Bᵀ with B = J L⁻ᵀ
+        Li = np.linalg.inv(np.linalg.cholesky(M))
+        B = J @ Li.T
+        A = B @ B.T
+        self.null = self.eye - J.T @ (np.linalg.inv(A + self._reg) @ (B @ Li))
         # critical damping per axis of the target frame, d_i = 2 ζ sqrt(λ_i k_i), with λ_i the
         # inertia felt along that axis alone (1 / (Rᵀ A R)_ii), capped at λ_i / dt so that the
         # explicit step stays stable for the light wrist joints
@@ -137,29 +145,30 @@ class CartesianImpedance:
         zeta = self.g.damping_ratio
         d_t = 2 * zeta * np.sqrt(lam_t * self.k)
         d_t[2] = max(d_t[2], self.g.d_axial)
-        d_t = np.minimum(d_t, lam_t / self.dt)
-        d_r = np.minimum(2 * zeta * np.sqrt(lam_r * self.k_rot_damp), lam_r / self.dt)
+        d_t = np.minimum(d_t, 0.5 * lam_t / self.dt)
+        d_r = np.minimum(2 * zeta * np.sqrt(lam_r * self.k_rot_damp), 0.5 * lam_r / self.dt)
         self._D = (d_t, d_r)
         self._brake = 50.0 * np.diag(M)
 
     def step(self, x_d: np.ndarray, R_d: np.ndarray, v_d: np.ndarray):
         import pybullet as p
 
-        q, qd, x, quat, refresh = self.model.state()
         m = self.model
+        q, qd, x, R, refresh = m.state()
         J = m.J
         if refresh or self._D is None:
             self._refresh_model(J, m.M, R_d)
         d_t, d_r = self._D
-        R = quat_to_matrix(quat, normalize=False)
         twist = J @ qd
         R_t = R_d.T
         # the wrench in the target frame (position, velocity and orientation errors there), back
-        # in the world frame: force (3) and moment (3)
-        e_o = orientation_error(R, R_d)
-        local = np.concatenate([self.k * (R_t @ (x_d - x)) + d_t * (R_t @ (v_d - twist[:3])),
-                                self.k_rot * (R_t @ e_o) - d_r * (R_t @ twist[3:])])
-        wrench = np.concatenate([R_d @ local[:3], R_d @ local[3:]])
+        # in the world frame: force (3) and moment (3); the orientation error is the axial
+        # vector of the skew part of R_d Rᵀ (orientation_error)
+        E = R_d @ R.T
+        e_o = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+        local = R_t @ np.array([x_d - x, v_d - twist[:3], e_o, twist[3:]]).T       # (3, 4)
+        force = R_d @ (self.k * local[:, 0] + d_t * local[:, 1])
+        moment = R_d @ (self.k_rot * local[:, 2] - d_r * local[:, 3])
         # posture and joint-limit avoidance (a spring out of the last limit_margin before each
         # limit), both in the null space of the task
         g = self.g
@@ -167,7 +176,7 @@ class CartesianImpedance:
         posture += g.k_limit * (np.maximum(self.lo_soft - q, 0.0) - np.maximum(q - self.hi_soft, 0.0))
         # joint speed limit: brake joints beyond 90 % of their limit
         over = np.maximum(qd - self.vmax, 0.0) + np.minimum(qd + self.vmax, 0.0)
-        tau = J.T @ wrench + self.null @ posture + m.h - self._brake * over
+        tau = J[:3].T @ force + J[3:].T @ moment + self.null @ posture + m.h - self._brake * over
         tau = np.minimum(np.maximum(tau, -self.limit), self.limit)
         self.torque = tau
         p.setJointMotorControlArray(self.w.body, self.w.arm_joints, p.TORQUE_CONTROL, forces=tau.tolist(),
@@ -180,7 +189,7 @@ class JointTorquePD:
 
     def __init__(self, world, *, omega: float = 20.0, model_every: int = 2):
         self.w = world
-        self.model = _Model(world, model_every)
+        self.model = _Model(world, model_every, task=False)
         self.kp = omega * omega
         self.kd = 2.0 * omega
         self.limit = world.torque_limit
@@ -195,9 +204,9 @@ class JointTorquePD:
     def step(self, q_d: np.ndarray, qd_d: np.ndarray, qdd_d: np.ndarray):
         import pybullet as p
 
-        q, qd, x, quat, _ = self.model.state()
+        q, qd, _, _, _ = self.model.state()
         tau = self.model.M @ (qdd_d + self.kp * (q_d - q) + self.kd * (qd_d - qd)) + self.model.h
-        np.clip(tau, -self.limit, self.limit, out=tau)
+        tau = np.minimum(np.maximum(tau, -self.limit), self.limit)
         p.setJointMotorControlArray(self.w.body, self.w.arm_joints, p.TORQUE_CONTROL, forces=tau.tolist(),
                                     physicsClientId=self.w.client)
-        return q, qd, x
+        return q, qd

@@ -27,8 +27,6 @@ FORCE_TRACKING_TIME = 0.02 # s, time constant of the force-tracking integral ter
 FORCE_TRACKING_REACH = 0.1 # m, how far beyond gamma_z the force tracking may move the target
 INK_SPACING = 5e-4         # metres between recorded ink points
 AXIAL_DAMPING = 60.0       # N s/m along the pen: damps the pen-on-wall contact mode
-CONTACT_GAP = 1e-3          # m: live contacts may sit this far apart (rigid contact margin)
-SHARE_STIFFNESS = True      # split the pen-tip contact stiffness among simultaneous contacts
 JOINT_SPEED_FRACTION = 0.5  # strokes slow down where a joint would turn faster than this fraction of its limit
 FOLLOW_POSTURE = True       # the null-space posture follows the IK branch along each stroke (sim/posture.py)
 CLEARANCE_OUT = 0.3         # m beyond the retreat point where a move from the tucked arm ends
@@ -346,7 +344,7 @@ class Execution:
     """One plan executed in a :class:`~ssk_cli.sim.world.World`: the simulated clock, the pen's
     contact state and the record of ink and force, with one method per kind of motion.
 
-    pybullet is reached only through the world's methods (``step``, ``tip_contacts``,
+    pybullet is reached only through the world's methods (``step``, ``pen_force``,
     ``servo_arm``, ...) and the controllers. ``controller`` "impedance" or "position"; ``force``
     N; ``speed`` m/s along the path; ``offset`` m (γz of Eq. 7; the position servo presses only
     force / contact stiffness); ``motion`` the motion model (plan/motion.py, :func:`execution_motion`)
@@ -381,9 +379,8 @@ class Execution:
         self.feedback = force_feedback and controller == "impedance"
         self.ink_every = max(1, int(round(INK_SPACING / (speed * self.dt))))
         self.ik_every = max(1, int(round(0.005 / self.dt)))   # position baseline: IK every 5 ms
-        self.soft = bool(PEN_CONTACT_STIFFNESS) and SHARE_STIFFNESS
         self.t, self.steps = 0.0, 0
-        self.contacts, self.contact_force, self.contact_point = 1, 0.0, None
+        self.contact_force, self.contact_point = 0.0, None
         self.travelling, self.smear = False, 0
         # where the base really stands at each visit, and the targets as the robot draws them from
         # where it believes it stands (sim/localize); without visits both are the plan's
@@ -405,25 +402,16 @@ class Execution:
 
     # --- one physics step and what the pen touches ---
     def step(self) -> None:
-        from .world import PEN_CONTACT_DAMPING, PEN_CONTACT_STIFFNESS
-
         w = self.world
         w.step()
         self.t += self.dt
         self.steps += 1
-        total, n, where = w.tip_contacts(CONTACT_GAP)
-        self.contact_force, self.contact_point = total, where
+        total = self.contact_force = w.pen_force
+        self.contact_point = w.pen_point
         if total > self.rec.force_peak:
             self.rec.force_peak = total               # touchdown and pen-up contact count too
         if self.travelling and total > CONTACT_FORCE:
             self.smear += 1                       # the pen touched the wall while moving pen-up
-        # one pen, one spring: where the tip touches several triangles at once (near a mesh
-        # edge or vertex) pybullet's soft contact adds a spring per triangle; share the pen's
-        # stiffness among them so the mesh's triangulation does not multiply the force
-        n = max(n, 1)
-        if self.soft and n != self.contacts:
-            w.set_tip_contact(PEN_CONTACT_STIFFNESS / n, PEN_CONTACT_DAMPING / n)
-            self.contacts = n
 
     # --- motions ---
     def joint_move(self, q_from: np.ndarray, q_to: np.ndarray) -> None:
@@ -453,7 +441,8 @@ class Execution:
         """Follow Cartesian targets x (T, 3) m, v (T, 3) m/s, frames R (T, 3, 3); with ``s`` (T,)
         (planned arc length, m) it is pen-down run ``run``: force tracking on and ink recorded;
         ``posture`` (T, 7) rad: the impedance null space's rest posture at each step; ``extra`` (m):
-        the force tracking's starting push along the pen axis beyond the targets."""
+        the force tracking's starting push along the pen axis beyond the targets. Returns the
+        push (m) it ended with."""
         pen_down = s is not None
         if self.controller == "impedance":
             self.imp.start()
@@ -483,6 +472,7 @@ class Execution:
                 if inked and where is not None and (inked_steps % self.ink_every == 0):
                     self.rec.ink.append((*where, f, self.t, run))
                 inked_steps += 1
+        return extra if pen_down and self.feedback else 0.0
 
     def dwell(self, x: np.ndarray, R: np.ndarray) -> None:
         """Hold the pushed start target x (3,) for the motion model's dwell time (a fixed time, so
@@ -574,6 +564,7 @@ class Execution:
             # between runs at one base: a straight Cartesian move at the travel distance (the
             # arm keeps its posture; a joint-space move can swing the pen across a curved wall)
             x, v, R = _travel(last[0], far, last[1], Q, self.dt, travel_time(last[0], far, last[1], Q, self.motion))
+            x, v = self._clear_of_wall(x, v)
             self.travelling = True
             self.track(x, v, R)
             self.travelling = False
@@ -598,6 +589,19 @@ class Execution:
             x, v = _segment(far, above, descend, self.dt)
             self.track(x, v, _frames(Q, len(x)))
 
+    def _clear_of_wall(self, x: np.ndarray, v: np.ndarray):
+        """A pen-up travel x (T, 3) m, v (T, 3) m/s bowed out from the modelled wall where its
+        chord passes nearer than the pen lift (a straight move between travel points across a
+        dome cuts into it: the hemisphere's pen brushed it at 11 N): the same duration, so the
+        motion model's time holds."""
+        surf = self.plan.poses.surface
+        if surf is None or len(x) < 3:
+            return x, v
+        bow = travel_bow(x, surf.vertices, surf.faces, surf.vertex_normals, self.standoff)
+        if bow is None:
+            return x, v
+        return x + bow[0], v + bow[1] / self.dt
+
     def draw_run(self, r: int):
         """Approach the wall, press, draw run ``r`` and lift; returns (retreat point, quaternion)."""
         from ..plan.motion import run_phase_times, run_travel
@@ -614,14 +618,18 @@ class Execution:
         self.track(x, np.zeros_like(x), _frames(Q[0], len(x)))
         self.dwell(P[0] + (c - off) * N[0], _frames(Q[0], 1)[0])
         x, v, R, s, posture = self.stroke(P, N, Q)
-        self.track(x, v, R, run=r, s=s, posture=posture, extra=-c)
-        self.imp.q_rest = self.world.rest.copy()
-        # lift along the normal
-        x, v = _segment(P[-1] - off * N[-1], P[-1] + up * N[-1], phase["lift"], dt)
+        push = self.track(x, v, R, run=r, s=s, posture=posture, extra=-c)
+        # lift along the normal from where the stroke's target ended, pushed by the force
+        # tracking (starting at the unpushed target made the pen press up to 8 N harder for the
+        # first ~50 ms of the lift where the wall lies in front of its model)
+        x, v = _segment(x[-1] + push * R[-1][:, 2], P[-1] + up * N[-1], phase["lift"], dt)
         self.track(x, v, _frames(Q[-1], len(x)))
         if phase["retreat"] > 0:
             x, v = _segment(P[-1] + up * N[-1], P[-1] + travel * N[-1], phase["retreat"], dt)
             self.track(x, v, _frames(Q[-1], len(x)))
+        # the null-space posture stays where the stroke left it until the pen is off the wall
+        # (its jump back to the rest posture at the start of the lift pressed the pen up to 10 N)
+        self.imp.q_rest = self.world.rest.copy()
         self.rec.rows.append(int(r))
         if self.progress is not None:
             self.progress(float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum()))
@@ -756,6 +764,36 @@ def _travel(a: np.ndarray, b: np.ndarray, qa: np.ndarray, qb: np.ndarray, dt: fl
     x, v = _segment(a, b, duration, dt)
     s, _ = _min_jerk(len(x))
     return x, v, quat_to_matrix(qa + s[:, None] * (qb - qa))
+
+
+def travel_bow(x: np.ndarray, vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, clearance: float,
+               samples: int = 41):
+    """Offsets (T, 3) m bowing the path x (T, 3) out from the wall mesh (vertices, faces, outward
+    vertex normals) so that it keeps ``clearance`` m in front of it, and their per-step
+    differences (T, 3) m; None when the path keeps that clearance already. The bow is
+    h · 16 s² (1 − s)² along the mean outward normal under the path (s ∈ [0, 1] the step's share
+    of the path, zero with zero slope at both ends), h the least that clears every sample."""
+    import igl
+
+    k = np.unique(np.linspace(0, len(x) - 1, samples).round().astype(int))
+    V, F = np.asarray(vertices, float), np.asarray(faces, np.int64)
+    _, face, c = igl.point_mesh_squared_distance(np.ascontiguousarray(x[k]), V, F)
+    n = np.asarray(normals, float)[F[face]].sum(axis=1)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    height = np.einsum("ij,ij->i", x[k] - c, n)            # signed, + in front of the wall
+    s = k / max(len(x) - 1, 1)
+    shape = 16 * s ** 2 * (1 - s) ** 2
+    inner = shape > 0.05
+    deficit = clearance - height
+    if not np.any(inner & (deficit > 0)):
+        return None
+    d = n.mean(axis=0)
+    d /= max(np.linalg.norm(d), 1e-12)
+    along = np.maximum(np.einsum("ij,j->i", n, d), 0.3)    # the bow's share along each normal
+    h = float(np.max(np.where(inner, deficit / (shape * along), 0.0)))
+    t = np.arange(len(x)) / max(len(x) - 1, 1)
+    off = (16 * t ** 2 * (1 - t) ** 2 * h)[:, None] * d
+    return off, np.diff(off, axis=0, prepend=off[:1])
 
 
 def _ik_best(world, x, quat, seeds):

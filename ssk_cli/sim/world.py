@@ -16,10 +16,15 @@ from ..robot import model as M
 from ..robot.bullet import import_pybullet  # noqa: F401  (sim's pybullet, banner silenced)
 from ..robot.model import ARM_JOINTS, BASE_JOINTS, TIP_LINK  # noqa: F401  (the world's joint names)
 
-#: softened pen-tip contact (N/m, N s/m): rigid default contact gives force spikes > 100 N
-PEN_CONTACT_STIFFNESS = 1.0e4
-PEN_CONTACT_DAMPING = 200.0
+#: the pen tip's contact spring and damper (N/m, N s/m): one spring for the pen (World.press_pen);
+#: pybullet's rigid contact gives force spikes > 100 N
+PEN_CONTACT_STIFFNESS = 2.0e3
+PEN_CONTACT_DAMPING = 150.0
+#: depth (m) from which the contact damping is whole; it grows from 0 at first touch (Hunt-Crossley),
+#: so a touchdown meets no damper step (c times the creep speed: 4 N at 2 cm/s): the nominal pen's depth
+PEN_DAMPING_DEPTH = 1.25e-3
 PEN_FRICTION = 0.15                      # felt tip on paint, Coulomb coefficient
+PEN_STICK_SPEED = 1e-3                   # m/s: below it the friction is viscous (regularised Coulomb)
 
 TUCK = M.TUCK_POSTURE                    # arm folded for base moves (robot/model)
 
@@ -50,6 +55,8 @@ class World:
     pen_length: float = 0.0
     urdf: str = ""
     extra: dict = field(default_factory=dict)
+    pen_force: float = 0.0                  # N, the pen's contact force in the last step
+    pen_point: tuple | None = None          # where the pen touched the wall in it (3,), or None
 
     def close(self) -> None:
         import pybullet as p
@@ -59,31 +66,47 @@ class World:
 
     # the simulation's calls into pybullet, one method each
     def step(self) -> None:
-        """Advance the physics by one step of ``dt`` seconds."""
+        """Advance the physics by one step of ``dt`` seconds, the pen pressed on the wall by its
+        one spring (:meth:`press_pen`)."""
         import pybullet as p
 
+        self.press_pen()
         p.stepSimulation(physicsClientId=self.client)
 
-    def tip_contacts(self, gap: float) -> tuple[float, int, tuple | None]:
-        """The pen tip's live contacts with the wall (distance <= ``gap`` m, force > 0):
-        (total normal force N, how many, the strongest one's point on the wall (3,) or None)."""
+    def press_pen(self) -> None:
+        """The pen tip's contact with the wall as one spring-damper, applied for the next step:
+        normal force f = max(k d + c min(d / d₀, 1) ḋ, 0) at the deepest point of the wall under
+        the tip (depth d m, k = PEN_CONTACT_STIFFNESS, c = PEN_CONTACT_DAMPING, d₀ =
+        PEN_DAMPING_DEPTH: a Hunt-Crossley damper, nothing at first touch) and regularised Coulomb
+        friction −μ f v_t / max(|v_t|, PEN_STICK_SPEED). Sets ``pen_force`` (N) and
+        ``pen_point`` (the wall point (3,) or None).
+
+        pybullet's own contact (disabled between the tip and the wall) adds a spring per mesh
+        triangle the tip touches, and reports one or two at an edge as its contact manifold
+        decides: the force jumped by 2-3x for a step whenever a triangle came or went (50 times
+        a second on the hemisphere, most of a run's force spread and its spikes)."""
         import pybullet as p
 
-        best, total, n = None, 0.0, 0
-        for cp in p.getContactPoints(self.body, self.wall, self.tip, -1, physicsClientId=self.client):
-            if cp[8] <= gap and cp[9] > 0.0:
-                total += cp[9]
-                n += 1
-                if best is None or cp[9] > best[1]:
-                    best = (cp[6], cp[9])
-        return total, n, (best[0] if best else None)
-
-    def set_tip_contact(self, stiffness: float, damping: float) -> None:
-        """The pen tip's soft-contact spring (N/m) and damper (N s/m)."""
-        import pybullet as p
-
-        p.changeDynamics(self.body, self.tip, contactStiffness=stiffness, contactDamping=damping,
-                         physicsClientId=self.client)
+        c = self.client
+        near = p.getClosestPoints(self.body, self.wall, 0.0, self.tip, -1, physicsClientId=c)
+        deepest = min(near, key=lambda cp: cp[8]) if near else None
+        if deepest is None or deepest[8] >= 0.0:
+            self.pen_force, self.pen_point = 0.0, None
+            return
+        n = deepest[7]                                    # on the wall, toward the tip
+        v = p.getLinkState(self.body, self.tip, computeLinkVelocity=1, physicsClientId=c)[6]
+        vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2]
+        depth = -deepest[8]
+        f = PEN_CONTACT_STIFFNESS * depth - PEN_CONTACT_DAMPING * min(depth / PEN_DAMPING_DEPTH, 1.0) * vn
+        if f <= 0.0:
+            self.pen_force, self.pen_point = 0.0, deepest[6]
+            return
+        vt = [v[i] - vn * n[i] for i in range(3)]
+        slip = max((vt[0] ** 2 + vt[1] ** 2 + vt[2] ** 2) ** 0.5, PEN_STICK_SPEED)
+        mu = PEN_FRICTION * f / slip
+        force = [f * n[i] - mu * vt[i] for i in range(3)]
+        p.applyExternalForce(self.body, self.tip, force, deepest[5], p.WORLD_FRAME, physicsClientId=c)
+        self.pen_force, self.pen_point = f, deepest[6]
 
     def arm_positions(self) -> np.ndarray:
         """The arm's joint angles (7,) rad."""
@@ -141,10 +164,6 @@ def create_world(wall_vertices: np.ndarray, wall_faces: np.ndarray, wall_normals
         for j in movable:
             p.changeDynamics(body, j, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0,
                              physicsClientId=client)
-        if PEN_CONTACT_STIFFNESS:
-            p.changeDynamics(body, tip, contactStiffness=PEN_CONTACT_STIFFNESS, contactDamping=PEN_CONTACT_DAMPING,
-                             physicsClientId=client)
-        p.changeDynamics(body, tip, lateralFriction=PEN_FRICTION, physicsClientId=client)
         pen_length = float(np.linalg.norm(p.getJointInfo(body, tip, physicsClientId=client)[14]))
 
         from ..geometry import orient_faces
@@ -161,6 +180,8 @@ def create_world(wall_vertices: np.ndarray, wall_faces: np.ndarray, wall_normals
                                          indices=faces.ravel().astype(int).tolist(), physicsClientId=client)
         wall = p.createMultiBody(0, shape, visual, physicsClientId=client)
         p.changeDynamics(wall, -1, lateralFriction=PEN_FRICTION, physicsClientId=client)
+        # the pen tip meets the wall through its own spring (World.press_pen), not pybullet's contact
+        p.setCollisionFilterPair(body, wall, tip, -1, 0, physicsClientId=client)
         # the wall may only touch the pen: other robot links pass through (a collision there is a
         # planning error, reported by the run as contact outside the pen tip)
         for j in [-1] + list(range(p.getNumJoints(body, physicsClientId=client))):
@@ -215,15 +236,8 @@ def hold_base(world: World, base_pose) -> None:
 
 
 def pen_contact_force(world: World) -> float:
-    """Total normal force (N) of the pen tip's live contacts with the wall (stale points at
-    positive distance or zero force are dropped)."""
-    import pybullet as p
-
-    total = 0.0
-    for c in p.getContactPoints(world.body, world.wall, world.tip, -1, physicsClientId=world.client):
-        if c[8] <= 0.0 and c[9] > 0.0:
-            total += c[9]
-    return total
+    """The pen's contact force (N) in the last step (:meth:`World.press_pen`)."""
+    return float(world.pen_force)
 
 
 def solve_ik(world: World, position, quaternion, q_seed=None, iterations: int = 100) -> tuple[np.ndarray, float, float]:

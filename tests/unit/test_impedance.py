@@ -62,7 +62,7 @@ def pressed():
             for k in range(2500):
                 ramp = min(1.0, k / 500)
                 ctrl.step(x0 + ramp * (target - x0), R_d, np.zeros(3))
-                p.stepSimulation(physicsClientId=w.client)
+                w.step()
                 forces.append(W.pen_contact_force(w))
                 torques.append(ctrl.torque.copy())
                 tips.append(p.getLinkState(w.body, w.tip, physicsClientId=w.client)[4])
@@ -78,7 +78,9 @@ def test_contact_force_follows_hooke_k_gamma(pressed):
         # the tip rests on the wall (y = 0), the target γz behind it: f = k_z γz
         assert steady.mean() == pytest.approx(k_axial * depth, rel=0.05)
         assert steady.std() < 0.05
-        assert np.all(np.abs(tips[-500:, 1]) < 1e-3)
+        # and the pen's one contact spring is compressed by f / k_pen (its own Hooke's law)
+        sunk = steady / W.PEN_CONTACT_STIFFNESS
+        assert np.all(np.abs(tips[-500:, 1] - sunk) < 5e-5)
 
 
 def test_tip_stays_on_target_across_the_pen_axis(pressed):
