@@ -485,8 +485,9 @@ class Run(Artifact):
     ink_point: np.ndarray = dataset(("M",), "i", doc="nearest planned pose")
     ink_layer: np.ndarray = dataset(("M",), "i", optional=True, doc="layer (colour) of each ink sample's run")
     contact_ratio: float = attribute(float, doc="inked length / planned pen-down length")
-    force_mean: float = attribute(float, unit="N")
-    force_std: float = attribute(float, unit="N")
+    force_mean: float = attribute(float, unit="N", doc="mean pen force over the pen-down strokes' control steps "
+                                                      "in contact (force_trace rows with contact 1)")
+    force_std: float = attribute(float, unit="N", doc="standard deviation over the same steps as force_mean")
     ink_error_mean: float = attribute(float, unit="m")
     ink_error_p95: float = attribute(float, unit="m")
     sim_time: float = attribute(float, unit="s")

@@ -569,9 +569,11 @@ class Execution:
             self.track(x, v, R)
             self.travelling = False
         else:
-            # from the tucked arm: a joint-space move to a point CLEARANCE_OUT further out, then
-            # straight in (the joint-space sweep passes nearer a wall that bulges toward the robot)
-            for out in (CLEARANCE_OUT, CLEARANCE_OUT / 2):
+            # from the tucked arm: a joint-space move to the farthest point of CLEARANCE_OUT, 1/2,
+            # 1/3, 1/6 of it further out that the arm reaches, then straight in (the joint-space
+            # sweep passes nearer a wall that bulges toward the robot: straight to the travel
+            # point it brushed a wave wall 5 cm in front of its model)
+            for out in (CLEARANCE_OUT, CLEARANCE_OUT / 2, CLEARANCE_OUT / 3, CLEARANCE_OUT / 6):
                 clear = far + out * N
                 q_clear, err_clear = _ik_best(w, clear, Q, (q_far, w.rest))
                 if err_clear <= 0.02:
