@@ -148,6 +148,10 @@ class CartesianImpedance:
         d_t = np.minimum(d_t, 0.5 * lam_t / self.dt)
         d_r = np.minimum(2 * zeta * np.sqrt(lam_r * self.k_rot_damp), 0.5 * lam_r / self.dt)
         self._D = (d_t, d_r)
+        # the wrench's gains per axis of the target frame, for the errors (position, orientation,
+        # velocity, angular velocity) as the columns of step's error matrix
+        self._C = np.column_stack([self.k, self.k_rot, d_t, -d_r])
+        self._JT = np.ascontiguousarray(J.T)
         self._brake = 50.0 * np.diag(M)
 
     def step(self, x_d: np.ndarray, R_d: np.ndarray, v_d: np.ndarray):
@@ -158,25 +162,22 @@ class CartesianImpedance:
         J = m.J
         if refresh or self._D is None:
             self._refresh_model(J, m.M, R_d)
-        d_t, d_r = self._D
         twist = J @ qd
-        R_t = R_d.T
-        # the wrench in the target frame (position, velocity and orientation errors there), back
-        # in the world frame: force (3) and moment (3); the orientation error is the axial
-        # vector of the skew part of R_d Rᵀ (orientation_error)
+        # the wrench in the target frame (position, orientation, velocity and angular velocity
+        # errors there), back in the world frame: force (3) and moment (3); the orientation
+        # error is the axial vector of the skew part of R_d Rᵀ (orientation_error)
         E = R_d @ R.T
         e_o = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-        local = R_t @ np.array([x_d - x, v_d - twist[:3], e_o, twist[3:]]).T       # (3, 4)
-        force = R_d @ (self.k * local[:, 0] + d_t * local[:, 1])
-        moment = R_d @ (self.k_rot * local[:, 2] - d_r * local[:, 3])
+        local = self._C * (R_d.T @ np.array([x_d - x, e_o, v_d - twist[:3], twist[3:]]).T)      # (3, 4)
+        wrench = (R_d @ (local[:, :2] + local[:, 2:])).T.ravel()
         # posture and joint-limit avoidance (a spring out of the last limit_margin before each
         # limit), both in the null space of the task
         g = self.g
-        posture = g.k_null * (self.q_rest - q) - g.d_null * qd
-        posture += g.k_limit * (np.maximum(self.lo_soft - q, 0.0) - np.maximum(q - self.hi_soft, 0.0))
+        posture = g.k_null * (self.q_rest - q) - g.d_null * qd \
+            + g.k_limit * (np.minimum(np.maximum(q, self.lo_soft), self.hi_soft) - q)
         # joint speed limit: brake joints beyond 90 % of their limit
-        over = np.maximum(qd - self.vmax, 0.0) + np.minimum(qd + self.vmax, 0.0)
-        tau = J[:3].T @ force + J[3:].T @ moment + self.null @ posture + m.h - self._brake * over
+        over = qd - np.minimum(np.maximum(qd, -self.vmax), self.vmax)
+        tau = self._JT @ wrench + self.null @ posture + m.h - self._brake * over
         tau = np.minimum(np.maximum(tau, -self.limit), self.limit)
         self.torque = tau
         p.setJointMotorControlArray(self.w.body, self.w.arm_joints, p.TORQUE_CONTROL, forces=tau.tolist(),
