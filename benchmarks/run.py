@@ -479,6 +479,7 @@ SECTIONS = {"drawing": bench_drawing, "mapping": bench_mapping, "coverage": benc
 SECTIONS = {"drawing": bench_drawing, "mapping": bench_mapping, "coverage": bench_coverage,
             "simulation": bench_simulation, "localize": bench_localize, "seeing": bench_seeing,
             "demo_speed": bench_demo_speed}
+SECTIONS["execution"] = __import__("bench_execution").bench_execution        # issue 12: benchmarks/bench_execution.py
 
 
 def main() -> int:
