@@ -792,7 +792,7 @@ def travel_bow(x: np.ndarray, vertices: np.ndarray, faces: np.ndarray, normals: 
     d = n.mean(axis=0)
     d /= max(np.linalg.norm(d), 1e-12)
     along = np.maximum(np.einsum("ij,j->i", n, d), 0.3)    # the bow's share along each normal
-    h = float(np.max(np.where(inner, deficit / (shape * along), 0.0)))
+    h = float(np.max(deficit[inner] / (shape[inner] * along[inner])))
     t = np.arange(len(x)) / max(len(x) - 1, 1)
     off = (16 * t ** 2 * (1 - t) ** 2 * h)[:, None] * d
     return off, np.diff(off, axis=0, prepend=off[:1])
