@@ -21,9 +21,10 @@ import numpy as np
 
 
 
-#: control steps between refreshes of J, M and the bias torques (4 ms at 1 kHz: the arm moves
-#: a few milliradians in that time; the refresh is most of the loop's cost)
-MODEL_EVERY = 4
+#: control steps between refreshes of J, M and the bias torques (8 ms at 1 kHz: the arm moves
+#: a few milliradians in that time; the refresh is most of the loop's cost. Measured against 4:
+#: the same force std and maximum on the wave-wall grid, 13 % less CPU per simulated second)
+MODEL_EVERY = 8
 
 
 @dataclass(frozen=True)
