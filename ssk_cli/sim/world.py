@@ -17,7 +17,9 @@ from ..robot.bullet import import_pybullet  # noqa: F401  (sim's pybullet, banne
 from ..robot.model import ARM_JOINTS, BASE_JOINTS, TIP_LINK  # noqa: F401  (the world's joint names)
 
 #: the pen tip's contact spring and damper (N/m, N s/m): one spring for the pen (World.press_pen);
-#: pybullet's rigid contact gives force spikes > 100 N
+#: pybullet's rigid contact gives force spikes > 100 N. 2 kN/m (a felt tip in a sprung holder,
+#: 1.25 mm at 2.5 N): the arm's ~7 kg along the pen meets the wall at the 2 cm/s creep with
+#: v·sqrt(k m) ≈ 2.4 N, no overshoot of the 2.5 N target (10 kN/m: 5.3 N at touchdown, measured)
 PEN_CONTACT_STIFFNESS = 2.0e3
 PEN_CONTACT_DAMPING = 150.0
 #: depth (m) from which the contact damping is whole; it grows from 0 at first touch (Hunt-Crossley),
