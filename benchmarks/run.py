@@ -371,50 +371,14 @@ def bench_seeing(table: Table, repeats: int = 5):
         one()
 
 
-def bench_demo_speed(table: Table, repeats: int = 3):
-    """`ssk simulate` on the demo's plan (the demo's own command line, default --workers): wall
-    time real-time factor over ``repeats`` runs (min and max: the machine may be shared) and the
-    per-core factor, simulated time / CPU seconds of the command and its workers."""
-    import resource
-    import subprocess
-    import tempfile
-
-    rows = table.section("Simulation speed: the demo's `ssk simulate` (issue 12)")
-
-    @guarded(rows, "demo simulate")
-    def demo():
-        out = Path(tempfile.mkdtemp(prefix="ssk-bench-demo-"))
-        subprocess.run([sys.executable, str(ROOT / "examples" / "demo.py"), "--out", str(out)], check=True,
-                       stdout=subprocess.DEVNULL)
-        walls, cores = [], []
-        for k in range(repeats):
-            before = resource.getrusage(resource.RUSAGE_CHILDREN)
-            t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "ssk_cli", "simulate", str(out / "plan.h5"), "--perturb", "0.02",
-                            "--seed", "0", "--speed", "0.06", "-o", str(out / f"bench{k}.run.h5"), "-q"], check=True)
-            wall = time.perf_counter() - t0
-            after = resource.getrusage(resource.RUSAGE_CHILDREN)
-            cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-            run = A.load(out / f"bench{k}.run.h5")
-            walls.append(run.sim_time / wall)
-            cores.append(run.sim_time / cpu)
-        rows.append(("demo plan, 2 workers: real-time factor (wall clock)",
-                     f"{min(walls):.1f}–{max(walls):.1f}×", "—",
-                     f"{repeats} runs of {run.sim_time:.0f} s simulated; goal ≥ 10×"))
-        rows.append(("per core (simulated s / CPU s)", f"{min(cores):.1f}–{max(cores):.1f}×", "—",
-                     f"contact {100 * run.contact_ratio:.1f} %, force {run.force_mean:.2f} ± {run.force_std:.2f} N "
-                     f"(max {run.force_max:.1f}), longest ink gap {1000 * run.ink_gap_max:.1f} mm"))
-    demo()
-
-
 SECTIONS = {"drawing": bench_drawing, "mapping": bench_mapping, "coverage": bench_coverage,
-            "simulation": bench_simulation, "localize": bench_localize, "seeing": bench_seeing,
-            "demo_speed": bench_demo_speed}
+            "simulation": bench_simulation, "localize": bench_localize, "seeing": bench_seeing}
 SECTIONS["localize_walls"] = __import__("bench_localize_walls").bench_localize_walls   # issue 16, own module
 from benchmarks.bench_cover3d import bench_cover3d  # noqa: E402
 SECTIONS["cover3d"] = bench_cover3d
 SECTIONS["map_ratio"] = bench_map_ratio
 SECTIONS["noisy_walls"] = bench_noisy_walls
+SECTIONS["execution"] = __import__("bench_execution").bench_execution        # issue 12: benchmarks/bench_execution.py
 
 
 def main() -> int:
