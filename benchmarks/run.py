@@ -2,11 +2,14 @@
 
 Run with ``make bench``. Each section is independent; a section that cannot run (missing
 ../shared data, a stage failing) prints its reason in the table instead of stopping the rest.
-Sections: drawing (strokes+sample), mapping (Table III, the 172k scan, LSCM ratio, conformal vs
-projection), coverage (Table IV, Table II, reach map, ordering), simulation (real-time factor,
-force/contact/ink for 0/2/5 cm model error, the Fig. 13 hemisphere), localize (registration
-time and seam errors with and without re-localisation), demo_speed (the demo's `ssk simulate`,
-wall-clock and per-core real-time factors).
+Sections: drawing (strokes+sample), mapping (Table III, the 172k scan, conformal vs
+projection), map_ratio (the whole `ssk map` against a bare igl.lscm), noisy_walls (noisy-mesh
+table and the distortion report on ../shared/data/mesh), coverage (Table IV, Table II, reach
+map, ordering), cover3d (slab vs 3-D vs lift, motion-check splits), simulation (force/contact/ink
+for 0/2/5 cm model error, the Fig. 13 hemisphere), execution (estimate vs simulated, the 0-5 cm
+margin table, force per example, the demo's wall-clock and per-core real-time factors),
+localize and localize_walls (registration time, what each wall fixes, seam errors with and
+without re-localisation), seeing (ssk view / ssk render).
 """
 
 from __future__ import annotations
