@@ -111,6 +111,11 @@ def _floor_row(rows):
                  f"{out[True]:.2f} / {out[False]:.2f} mm", "—", "the floor gives the sensor's height and tilt"))
 
 
+def _mm(metres: float, digits: int) -> str:
+    """'0.36 mm', or why there is no figure: a seam whose halves are not both inked near the split."""
+    return f"{1000 * metres:.{digits}f} mm" if np.isfinite(metres) else "not measured (a half not inked near the split)"
+
+
 def _seam_rows(rows):
     from ssk_cli.sim import experiments as E
     from ssk_cli.sim.run import simulate
@@ -129,13 +134,14 @@ def _seam_rows(rows):
             worst, times = {}, []
             for loc in (False, True):
                 runs = [simulate(plan, base_error=(sxy, syaw), localize=loc, seed=s) for s in SEEDS]
-                worst[loc] = max(r.seam_error_max for r in runs)
+                errs = np.array([r.seam_error_max for r in runs])
+                worst[loc] = float(np.nanmax(errs)) if np.isfinite(errs).any() else float("nan")
                 if loc:
                     times = [r.localize_time_max for r in runs]
                     resid = max(r.localize_residual_max for r in runs)
                     free = sum(r.localize_unconstrained for r in runs)
             rows.append((f"seam error, {name} wall, σ {100 * sxy:.0f} cm / {syaw:.0f}°",
-                         f"{1000 * worst[True]:.2f} mm with, {1000 * worst[False]:.1f} mm without localisation",
+                         f"{_mm(worst[True], 2)} with, {_mm(worst[False], 1)} without localisation",
                          "goal < 1 mm with (σ 3 cm / 2°)",
                          f"max over seeds {SEEDS[0]}-{SEEDS[-1]}, 2 visits, 2 seams; registration max "
                          f"{max(times):.2f} s (wall clock), residual max {1000 * resid:.2f} mm, {free} visits partly unconstrained"))

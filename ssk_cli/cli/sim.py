@@ -137,7 +137,13 @@ def _seam_summary(run) -> str:
     """', seam error 0.21 mm (2 seams), localised: residual 0.8 mm, 0.3 s' or '' for a run without seams or localisation."""
     words = ""
     if run.seam_errors is not None and len(run.seam_errors):
-        words += f", seam error {run.seam_error_max * 1000:.2f} mm ({len(run.seam_errors)} seams)"
+        measured = int(np.isfinite(run.seam_errors).sum())
+        total = len(run.seam_errors)
+        if measured == 0:
+            words += f", seam error not measured ({total} seams, no half inked near its split: see the ink gap)"
+        else:
+            unmeasured = f", {total - measured} not inked near the split" if measured < total else ""
+            words += f", seam error {run.seam_error_max * 1000:.2f} mm ({total} seams{unmeasured})"
     if run.localized and run.localize_time_max > 0:
         words += (f", localised: residual {run.localize_residual_max * 1000:.2f} mm, "
                   f"{run.localize_time_max:.2f} s per visit")

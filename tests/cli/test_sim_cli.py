@@ -124,3 +124,23 @@ def test_true_surface_mesh_nearer_than_the_model(plan_file, tmp_path):
     assert run.force_feedback and run.contact_ratio > 0.95
     assert run.force_mean == pytest.approx(2.5, abs=0.15)
     assert np.abs(run.ink[:, 1] + 0.015).max() < 1e-3
+
+
+def test_seam_summary_says_when_a_seam_could_not_be_measured():
+    """A seam whose halves are not both inked near the split has no misalignment (NaN): the
+    summary says so instead of printing 'nan mm'."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from ssk_cli.cli.sim import _seam_summary
+
+    def run(errors):
+        e = np.asarray(errors, float)
+        worst = float(np.nanmax(e)) if np.isfinite(e).any() else float("nan")
+        return SimpleNamespace(seam_errors=e, seam_error_max=worst, localized=False, localize_time_max=0.0)
+
+    assert _seam_summary(run([0.0002, 0.0004])) == ", seam error 0.40 mm (2 seams)"
+    assert _seam_summary(run([np.nan, 0.0003])) == ", seam error 0.30 mm (2 seams, 1 not inked near the split)"
+    text = _seam_summary(run([np.nan, np.nan]))
+    assert "not measured" in text and "nan" not in text
