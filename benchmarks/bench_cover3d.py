@@ -64,7 +64,6 @@ def _cover(poses: Path, universe: str, extra: list, runs: int, out: Path) -> tup
 
 
 def bench_cover3d(table, runs: int = 2):
-    import numpy as np
 
     rows = table.section("Coverage in 3-D: slab vs 3-D, lift, motion check (issue 13; `ssk cover` defaults)")
     with tempfile.TemporaryDirectory(prefix="ssk-bench-cover3d-") as tmp:
@@ -79,7 +78,7 @@ def bench_cover3d(table, runs: int = 2):
                 if plan is None:
                     rows.append((f"{name}: {label}", "refused", "—", last[:160]))
                     continue
-                bases = len(np.unique(np.round(plan.base_pose, 9), axis=0))
+                bases = plan.distinct_bases()
                 lift = "" if plan.base_lift is None else f", lift {plan.base_lift.min():.2f}..{plan.base_lift.max():.2f} m"
                 rows.append((f"{name}: {label}", f"{bases} base poses, {wall_s:.1f} s (max {wall_max:.1f}), CPU {cpu:.1f} s",
                              "—", f"{len(plan.base_pose)} visits, reachable {100 * plan.reachable_fraction:.0f} %, "

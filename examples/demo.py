@@ -104,6 +104,11 @@ def _z_range(poses_path: Path) -> str:
     return f"{max(z.min() - 0.05, 0.0):.2f},{z.max() + 0.05:.2f}"
 
 
+def _visits(plan) -> str:
+    """'3 visits, ' when colour-major passes return to the same base poses, else ''."""
+    return f"{len(plan.base_pose)} visits, " if len(plan.base_pose) != plan.distinct_bases() else ""
+
+
 def summary(d: Demo, total: float) -> None:
     from ssk_cli import artifacts as A
 
@@ -116,7 +121,7 @@ def summary(d: Demo, total: float) -> None:
         ("conformal distortion σ1/σ2", f"median {uv.conformal_median:.5f}, p95 {uv.conformal_p95:.5f}, {uv.flipped_faces} flipped"),
         ("drawing poses", f"{len(poses.position):,} poses in {len(poses.stroke_layer)} strokes, "
                           f"{1000 * poses.width:.0f} × {1000 * poses.height:.0f} mm"),
-        ("base poses", f"{len(plan.base_pose)} ({plan.solver}, gap {plan.optimality_gap:.3f}), "
+        ("base poses", f"{plan.distinct_bases()} ({_visits(plan)}{plan.solver}, gap {plan.optimality_gap:.3f}), "
                        f"reachable {100 * plan.reachable_fraction:.1f} %, seams {plan.seams}"),
         ("pen travel", f"down {plan.pen_down_length:.2f} m, up {plan.pen_up_length:.2f} m "
                        f"(input order {plan.pen_up_length_input:.2f} m), est. {plan.estimated_time / 60:.1f} min at 20 %"),

@@ -54,7 +54,7 @@ def table2(out: Path) -> None:
         ilp = A.load(out / f"{name}.curved.plan.h5")
         greedy = A.load(out / f"{name}.curved.greedy.plan.h5")
         size = f"{1000 * ilp.poses.width:.0f} x {1000 * ilp.poses.height:.0f} mm"
-        print(f"{size:<22} {len(ilp.base_pose):>15} {len(greedy.base_pose):>7} {paper:>6} "
+        print(f"{size:<22} {ilp.distinct_bases():>15} {greedy.distinct_bases():>7} {paper:>6} "
               f"{ilp.pen_down_length:>11.2f} {ilp.estimated_time / 60:>9.1f}")
     reach = ilp.reach
     print(f"(the counts follow this robot model's coverage circle C, radius {reach.coverage_radius:.2f} m at "
