@@ -114,3 +114,19 @@ def test_lscm_solve_matches_igl_lscm(kind):
     span = np.linalg.norm(v[pins[1]] - v[pins[0]])
     reference, _ = igl.lscm(v, f, pins, np.array([[0.0, 0.0], [span, 0.0]]))
     assert np.abs(ours - reference).max() < 1e-7 * span
+
+
+def test_spd_solve_matches_scipy_and_refuses_an_indefinite_matrix():
+    from scipy import sparse
+    from scipy.sparse.linalg import spsolve
+
+    rng = np.random.default_rng(3)
+    n = 400
+    # a grid Laplacian plus a small diagonal: sparse, symmetric positive definite
+    grid = sparse.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(20, 20))
+    laplacian = sparse.kronsum(grid, grid) + 1e-3 * sparse.eye(n)
+    rhs = rng.normal(size=n)
+    ours = U.spd_solve(laplacian.tocsr(), rhs)
+    assert np.allclose(ours, spsolve(laplacian.tocsc(), rhs), rtol=1e-10, atol=1e-12)
+    with pytest.raises(GeometryError, match="not positive definite"):
+        U.spd_solve((laplacian - 5.0 * sparse.eye(n)).tocsr(), rhs)
