@@ -74,6 +74,8 @@ STRAY_SIGMAS = 6.0
 STRAY_SPACINGS = 0.5
 #: cube side of the centroid cloud used by large fits, as a fraction of the fit's radius
 CUBES_PER_RADIUS = 3.0
+#: sites (cube centroids) whose quadrics are blended at each point by large fits
+BLEND_SITES = 8
 #: points per neighbour query (the k-d tree's threads share a block)
 BLOCK = 16384
 #: points per vectorised fit: the (chunk, k) work arrays stay in the CPU's cache (a chunk of
@@ -141,9 +143,10 @@ def _quadric_fits(centres, normals, neighbours, counts=None, weighted: bool = Tr
     neighbours' weighted PCA normals (sign arbitrary); neighbours : (n, k, 3) positions;
     counts : (n, k) points each neighbour stands for (a cube centroid's count) or None.
     Returns (heights a (n,), slopes (n, 2) = (b, c) along (t1, t2), residual mean squares
-    (n,) with k - 6 degrees of freedom (with ``residuals``, else None), t1, t2, n (n, 3)).
-    For lopsided neighbourhoods (a scan's rim, where a quadric extrapolates) height and slopes
-    blend into those of a plane fit.
+    (n,) with k - 6 degrees of freedom (with ``residuals``, else None), t1, t2, n (n, 3),
+    curvature terms (n, 3) = (d, e, f), 1/m). For lopsided neighbourhoods (a scan's rim, where
+    a quadric extrapolates) the fit blends into a plane fit: height and slopes into the plane's,
+    the curvature terms toward zero.
     """
     rel = neighbours - centres[:, None, :]                               # (n, k, 3)
     if normals is None:
@@ -184,7 +187,8 @@ def _quadric_fits(centres, normals, neighbours, counts=None, weighted: bool = Tr
             residual -= c[:, None] * b
         k = x.shape[1]
         mean_square = np.einsum("nk,nk->n", weight * residual, residual) / total * k / max(k - 6, 1)
-    return fit[:, 0], fit[:, 1:3] * scale, mean_square, t1, t2, normals
+    curvature = (1.0 - blend) * coef[:, 3:] * scale2
+    return fit[:, 0], fit[:, 1:3] * scale, mean_square, t1, t2, normals, curvature
 
 
 def _moment_system(weight, x, y, xx, xy, yy, z):
@@ -451,7 +455,8 @@ def mls_project(points: np.ndarray, noise: float, density: float, *, tree=None,
     ``noise`` σ (m) and ``density`` ρ (points per m²) as from :func:`estimate_noise`; ``radius``
     R (m) or None to choose it from them (:func:`neighbour_count`, R = √(k / πρ)). Large fits
     use the centroids of cubes of side R / ``CUBES_PER_RADIUS`` weighted by their counts
-    instead of the points themselves (same weighted sums up to the cube size, far fewer terms).
+    instead of the points themselves (same weighted sums up to the cube size, far fewer terms),
+    and are fitted once per cube rather than once per point (:func:`_blend_site_fits`).
     Returns (points (N, 3), unit normals (N, 3) of the fitted quadrics, sign arbitrary, points
     per fit, median fit radius (m)).
     """
@@ -478,14 +483,26 @@ def mls_project(points: np.ndarray, noise: float, density: float, *, tree=None,
         raise UsageError(f"`smooth_radius` {radius:g} m spans the whole scan ({len(points)} points, spacing "
                          f"{spacing * 1000:.3g} mm): give a radius of a few spacings, or omit it")
     k_source = int(min(max(k_source, MIN_NEIGHBOURS), MAX_NEIGHBOURS, len(source)))
-    new_points = np.empty_like(points)
-    new_normals = np.empty_like(points)
+    if counts is None:
+        new_points, new_normals, reach = _fit_each_point(points, source_tree, k_source)
+        neighbours = k_source
+    else:
+        site_fits, reach = _site_fits(source, counts, source_tree, k_source)
+        new_points, new_normals = _blend_site_fits(points, source, source_tree, site_fits)
+        neighbours = int(round(k_source * len(points) / len(source)))
+    return new_points, new_normals, neighbours, float(np.median(reach))
+
+
+def _fit_each_point(points: np.ndarray, tree, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each point (N, 3) moved along its own fit's normal onto the quadric of its ``k`` nearest
+    points (the point itself included: every query position sees the same data, so close
+    points land on the same smooth surface). Returns (points (N, 3), unit normals (N, 3), sign
+    arbitrary, distance to the k-th neighbour (N,), metres)."""
+    new_points, new_normals = np.empty_like(points), np.empty_like(points)
     reach = np.empty(len(points))
     for start in progress.iterate(range(0, len(points), BLOCK), "smooth the cloud", unit="blocks"):
         stop = min(start + BLOCK, len(points))
-        # the point itself stays in (as a point or in its cube's centroid): every query position
-        # sees the same data, so close points land on the same smooth surface
-        dist, idx = source_tree.query(points[start:stop], k=k_source, workers=-1)
+        dist, idx = tree.query(points[start:stop], k=k, workers=-1)
         reach[start:stop] = dist[:, -1]
 
         def fit(rows, start=start, idx=idx):
@@ -493,11 +510,67 @@ def mls_project(points: np.ndarray, noise: float, density: float, *, tree=None,
             # the frame from the fit's own (large) neighbourhood, not the noisy 16-point normal:
             # moving points along noisy normals (sideways by height x tilt) measurably spoils
             # LSCM (a 1 m grid on a 172k-point scan: up to 0.13 m off instead of 2 mm)
-            height, slopes, _, t1, t2, n_dir = _quadric_fits(points[rows], None, source[near],
-                                                             None if counts is None else counts[near])
+            height, slopes, _, t1, t2, n_dir, _ = _quadric_fits(points[rows], None, points[near])
             new_points[rows] = points[rows] + height[:, None] * n_dir
             tilted = n_dir - slopes[:, :1] * t1 - slopes[:, 1:] * t2
             new_normals[rows] = tilted / np.linalg.norm(tilted, axis=1, keepdims=True)
         each_chunk(fit, start, stop)
-    neighbours = int(k_source if counts is None else round(k_source * len(points) / len(source)))
-    return new_points, new_normals, neighbours, float(np.median(reach))
+    return new_points, new_normals, reach
+
+
+def _site_fits(sites: np.ndarray, counts: np.ndarray, tree, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The quadric of each site's (M, 3) ``k`` nearest sites (``tree`` over them; each weighted
+    by its ``counts`` (M,)), centred on the site: (M, 15) rows packed as
+    [a, b, c, d, e, f, t1 (3), t2 (3), n (3)] with the height
+    field z = a + b x + c y + d x² + e xy + f y² in metres along (t1, t2, n); and the distance
+    to the k-th site (M,), metres."""
+    packed = np.empty((len(sites), 15))
+    reach = np.empty(len(sites))
+    for start in range(0, len(sites), BLOCK):
+        stop = min(start + BLOCK, len(sites))
+        dist, idx = tree.query(sites[start:stop], k=k, workers=-1)
+        reach[start:stop] = dist[:, -1]
+
+        def fit(rows, start=start, idx=idx):
+            near = idx[rows.start - start:rows.stop - start]
+            height, slopes, _, t1, t2, n_dir, curvature = _quadric_fits(sites[rows], None, sites[near], counts[near])
+            packed[rows] = np.column_stack([height, slopes, curvature, t1, t2, n_dir])
+        each_chunk(fit, start, stop)
+    return packed, reach
+
+
+def _blend_site_fits(points: np.ndarray, sites: np.ndarray, tree, fits: np.ndarray,
+                     blend: int = BLEND_SITES) -> tuple[np.ndarray, np.ndarray]:
+    """Points (N, 3) moved onto a partition-of-unity blend of the site quadrics ``fits`` (M, 15)
+    from :func:`_site_fits` at ``sites`` (M, 3) (``tree`` over them): each point is projected
+    along each of its ``blend`` nearest sites' normals onto that site's quadric, and the
+    projections are averaged with weights (1 - (d / d_far)²)², zero at the farthest, so a point
+    moves continuously as sites enter and leave its set. The normal is the blend of the
+    quadrics' normals at the projections. Returns (points (N, 3), unit normals (N, 3), sign
+    arbitrary)."""
+    new_points, new_normals = np.empty_like(points), np.empty_like(points)
+    for start in progress.iterate(range(0, len(points), BLOCK), "smooth the cloud", unit="blocks"):
+        stop = min(start + BLOCK, len(points))
+        dist, idx = tree.query(points[start:stop], k=min(blend, len(sites)), workers=-1)
+        dist, idx = dist.reshape(stop - start, -1), idx.reshape(stop - start, -1)
+
+        def project(rows, start=start, dist=dist, idx=idx):
+            near, d = idx[rows.start - start:rows.stop - start], dist[rows.start - start:rows.stop - start]
+            fit = fits[near]                                                   # (n, b, 15)
+            a, b, c, dd, e, f = (fit[..., i] for i in range(6))
+            t1, t2, normal = fit[..., 6:9], fit[..., 9:12], fit[..., 12:15]
+            rel = points[rows, None, :] - sites[near]
+            x, y = np.einsum("nbj,nbj->nb", rel, t1), np.einsum("nbj,nbj->nb", rel, t2)
+            z = a + b * x + c * y + dd * x * x + e * x * y + f * y * y
+            on_quadric = sites[near] + x[..., None] * t1 + y[..., None] * t2 + z[..., None] * normal
+            tilted = normal - (b + 2 * dd * x + e * y)[..., None] * t1 - (c + e * x + 2 * f * y)[..., None] * t2
+            tilted /= np.linalg.norm(tilted, axis=2, keepdims=True)
+            weight = (1.0 - (d / (1.0201 * d[:, -1:] + 1e-300)) ** 2) ** 2
+            weight /= weight.sum(axis=1, keepdims=True)
+            new_points[rows] = np.einsum("nb,nbj->nj", weight, on_quadric)
+            # the sites' normals have arbitrary signs: turn them to the nearest one's side
+            side = np.where(np.einsum("nbj,nj->nb", tilted, tilted[:, 0]) < 0, -1.0, 1.0)
+            normal_sum = np.einsum("nb,nbj->nj", weight * side, tilted)
+            new_normals[rows] = normal_sum / np.linalg.norm(normal_sum, axis=1, keepdims=True)
+        each_chunk(project, start, stop)
+    return new_points, new_normals
