@@ -203,3 +203,42 @@ def test_smoothing_radius_option():
     for bad in (-0.01, 0.0, float("nan")):
         with pytest.raises(InputError, match="smoothing radius"):
             cloud_to_surface(scan, viewpoint=(0, -2, 1), smooth=bad)
+
+
+def test_blended_site_fits_lie_on_the_sphere_and_agree_with_one_fit_per_point():
+    """Large fits are made once per cube centroid and blended at each point: on a noisy unit
+    sphere cap the points land on the sphere within the fits' noise 2σ/√k, as close as with one
+    fit per point (the second method, within 0.15 σ of it at p95), and the normals
+    are radial within about what one fit per point gives (measured: p95 2.9° against 2.4°; a
+    quadric's slope is least noisy at its own centre)."""
+    rng = np.random.default_rng(11)
+    n = 60000
+    # a cap of the unit sphere (polar angle ≤ 0.5 rad), uniform over its area, 2 mm radial noise
+    z = rng.uniform(np.cos(0.5), 1.0, n)
+    phi = rng.uniform(0, 2 * np.pi, n)
+    r = np.sqrt(1 - z * z)
+    exact = np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+    noisy = exact * (1.0 + SIGMA * rng.standard_normal(n))[:, None]
+    tree = cKDTree(noisy)
+    noise, density = S.estimate_noise(noisy, tree)
+    k = S.neighbour_count(noise, 1 / np.sqrt(density))
+    radius = np.sqrt(k / (np.pi * density))
+    assert radius / S.CUBES_PER_RADIUS > 1.5 / np.sqrt(density)         # the blended path is the one taken
+    moved, normals, _, _ = S.mls_project(noisy, noise, density, tree=tree)
+    per_point, per_point_normals, _ = S._fit_each_point(noisy, tree, k)
+    inner = np.linalg.norm(exact[:, :2], axis=1) < np.sin(0.5) - 2 * radius     # away from the rim
+
+    def off_sphere(p):
+        return np.abs(np.linalg.norm(p, axis=1) - 1.0)[inner]
+
+    def tilt_deg(p, normal):
+        radial = p / np.linalg.norm(p, axis=1, keepdims=True)
+        return np.degrees(np.arccos(np.clip(np.abs(np.sum(normal * radial, axis=1)), 0, 1)))[inner]
+
+    off, off_per_point = off_sphere(moved), off_sphere(per_point)
+    assert np.sqrt(np.mean(off ** 2)) < 1.5 * 2 * SIGMA / np.sqrt(k)
+    assert np.sqrt(np.mean(off ** 2)) <= 1.05 * np.sqrt(np.mean(off_per_point ** 2))
+    assert np.percentile(off, 99) <= 1.05 * np.percentile(off_per_point, 99)
+    assert np.percentile(np.linalg.norm(moved - per_point, axis=1)[inner], 95) < 0.15 * SIGMA
+    tilt, tilt_per_point = tilt_deg(moved, normals), tilt_deg(per_point, per_point_normals)
+    assert np.percentile(tilt, 95) < 1.3 * np.percentile(tilt_per_point, 95) < 4.0
