@@ -8,11 +8,12 @@ worse, since h shrinks while σ does not. The wall's shape of interest (bumps of
 over tens of centimetres) is smooth at a scale far above both, so a local fit over a radius of
 a few spacings removes the noise and keeps the shape.
 
-Pipeline (:func:`smooth_cloud`): (1) a leave-one-out pass fits a quadric to each point's 16
-nearest others; its residuals give the noise σ (median, χ²-corrected), the neighbourhood radii
-give the density ρ, and a point farther from its neighbours' quadric than 6σ plus half a
-spacing is a stray (a flying pixel just in front of the wall, which statistical outlier
-removal keeps) and is dropped. (2) Each point p is replaced by the centre value of a weighted
+Pipeline (:func:`smooth_cloud`): (1) leave-one-out quadric fits to a point's 16 nearest
+others, at ``NOISE_SAMPLE`` points spread through the cloud, give the noise σ (the median
+residual, χ²-corrected) and the neighbourhood radii the density ρ; a point farther from its
+neighbours' quadric than 6σ plus half a spacing is a stray (a flying pixel just in front of
+the wall, which statistical outlier removal keeps) and is dropped (the fit is made for the
+suspects only: points off their neighbours' plane, or with far neighbours). (2) Each point p is replaced by the centre value of a weighted
 least-squares quadric height field z = a + b x + c y + d x² + e xy + f y² fitted to its k
 nearest neighbours (Wendland weights, zero at the farthest) in the frame of their weighted PCA
 (x, y along the tangent plane, z along its normal n): p' = p + a n, and the normal becomes the
@@ -72,6 +73,11 @@ LOPSIDED_START = 0.12
 #: a point this many σ (plus this many mean spacings) off its neighbours' quadric is a stray
 STRAY_SIGMAS = 6.0
 STRAY_SPACINGS = 0.5
+#: a point this far (as a fraction of the stray limit) off the plane of its nearest others is
+#: a suspect, and gets the leave-one-out quadric fit that decides
+SUSPECT_FRACTION = 0.5
+#: ... and so is a point whose k-th neighbour is this many times as far as the median point's
+SUSPECT_REACH = 2.0
 #: cube side of the centroid cloud used by large fits, as a fraction of the fit's radius
 CUBES_PER_RADIUS = 3.0
 #: sites (cube centroids) whose quadrics are blended at each point by large fits
@@ -281,24 +287,67 @@ def _noise_density(mean_squares: np.ndarray, reach: np.ndarray, k: int) -> tuple
 
 
 def noise_and_strays(points: np.ndarray, tree, knn=None) -> tuple[float, float, np.ndarray, np.ndarray]:
-    """(σ, ρ, stray, normals): leave-one-out quadric fits, each point's ``NOISE_NEIGHBOURS``
-    nearest others in the frame of their weighted PCA. σ (metres) is the median residual of
-    those fits, χ²-corrected; ρ the points per m² of the sheet from the neighbourhoods' radii;
-    ``stray`` (N,) bool marks points farther from their neighbours' quadric than
-    ``STRAY_SIGMAS`` σ plus ``STRAY_SPACINGS`` mean spacings (so a clean scan keeps its sharp-ish
-    features): flying pixels that statistical outlier removal keeps because they float just in
-    front of the wall; ``normals`` (N, 3) are the plain PCA normals of each point's k nearest,
-    itself included (sign arbitrary). ``knn``: every point's neighbour lists (distances,
-    indices (N, >= NOISE_NEIGHBOURS + 1), itself first) when already queried."""
+    """(σ, ρ, stray, normals) of a sheet of points (N, 3), metres.
+
+    σ (metres) and ρ (points per m²) come from the leave-one-out quadric fits of
+    :func:`estimate_noise` (each sampled point's ``NOISE_NEIGHBOURS`` nearest others, in the
+    frame of their weighted PCA: the median residual, χ²-corrected, and the neighbourhoods'
+    radii). ``stray`` (N,) bool marks points farther from their neighbours' quadric than
+    ``STRAY_SIGMAS`` σ plus ``STRAY_SPACINGS`` mean spacings (so a clean scan keeps its
+    sharp-ish features): flying pixels that statistical outlier removal keeps because they
+    float just in front of the wall. Only suspects get that quadric fit: the points farther
+    than ``SUSPECT_FRACTION`` of the limit from the least-squares plane of their nearest others
+    (a plane and a quadric over 16 neighbours differ by the wall's sag over them, far below
+    the limit), and the points whose neighbours reach ``SUSPECT_REACH`` times as far as the
+    median point's (an isolated flying pixel, whose others' plane can pass through it: on the
+    bench's 172k-point scan 60 of its 600 strays are suspects by this test alone; the two
+    together hold every stray that fitting every point finds). ``normals`` (N, 3) are the plain PCA normals of each point's k nearest, itself
+    included (sign arbitrary). ``knn``: every point's neighbour lists (distances, indices
+    (N, >= NOISE_NEIGHBOURS + 1), itself first) when already queried."""
     k = int(min(NOISE_NEIGHBOURS, len(points) - 1))
     stray = np.zeros(len(points), dtype=bool)
     if k < 8:
         return 0.0, 0.0, stray, np.tile([0.0, 0.0, 1.0], (len(points), 1))
-    heights, mean_squares, reach, normals = _leave_one_out(points, tree, np.arange(len(points)), k, knn=knn)
+    if knn is None:
+        knn = tree.query(points, k=k + 1, workers=-1)
+
+    def lists(rows):
+        return knn[0][rows, :k + 1], knn[1][rows, :k + 1]
+
+    sample = np.arange(0, len(points), max(1, -(-len(points) // NOISE_SAMPLE)))
+    _, mean_squares, reach, _ = _leave_one_out(points, tree, sample, k, knn=lists(sample))
     noise, density = _noise_density(mean_squares, reach, k)
+    normals, plane_distance = _neighbour_planes(points, knn[1][:, :k + 1])
     if density > 0:
-        stray = np.abs(heights) > STRAY_SIGMAS * noise + STRAY_SPACINGS / np.sqrt(density)
+        limit = STRAY_SIGMAS * noise + STRAY_SPACINGS / np.sqrt(density)
+        wide = knn[0][:, k] > SUSPECT_REACH * np.median(knn[0][:, k])
+        suspects = np.flatnonzero((plane_distance > SUSPECT_FRACTION * limit) | wide)
+        if len(suspects):
+            heights = _leave_one_out(points, tree, suspects, k, knn=lists(suspects))[0]
+            stray[suspects] = np.abs(heights) > limit
     return noise, density, stray, normals
+
+
+def _neighbour_planes(points: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """From each point's neighbour list ``idx`` (N, k + 1), itself first: (the unit PCA normals
+    (N, 3), sign arbitrary, of the point and its k - 1 nearest others; the distance (N,),
+    metres, of the point from the least-squares plane of its k nearest others). One pass of
+    moment sums relative to the point, where the point itself adds nothing."""
+    normals, distance = np.empty((len(points), 3)), np.empty(len(points))
+    k = idx.shape[1] - 1
+    for start in range(0, len(points), BLOCK):
+        rows = slice(start, min(start + BLOCK, len(points)))
+        rel = points[idx[rows, 1:]] - points[rows, None, :]              # (n, k, 3): the others
+        first = rel.sum(axis=1)
+        second = np.matmul(rel.transpose(0, 2, 1), rel)                  # (n, 3, 3)
+        others = second / k - first[:, :, None] * first[:, None, :] / (k * k)
+        plane = smallest_eigenvectors(others)
+        distance[rows] = np.abs(np.einsum("ni,ni->n", first, plane)) / k
+        # the point itself (at the origin) and its k - 1 nearest others: drop the k-th
+        last = rel[:, -1, :]
+        first, second = first - last, second - last[:, :, None] * last[:, None, :]
+        normals[rows] = smallest_eigenvectors(second / k - first[:, :, None] * first[:, None, :] / (k * k))
+    return normals, distance
 
 
 def estimate_noise(points: np.ndarray, tree=None, sample: int = NOISE_SAMPLE,

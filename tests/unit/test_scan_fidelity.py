@@ -242,3 +242,26 @@ def test_blended_site_fits_lie_on_the_sphere_and_agree_with_one_fit_per_point():
     assert np.percentile(np.linalg.norm(moved - per_point, axis=1)[inner], 95) < 0.15 * SIGMA
     tilt, tilt_per_point = tilt_deg(moved, normals), tilt_deg(per_point, per_point_normals)
     assert np.percentile(tilt, 95) < 1.3 * np.percentile(tilt_per_point, 95) < 4.0
+
+
+def test_strays_from_the_suspects_are_those_of_fitting_every_point():
+    """Only suspects (off their neighbours' plane, or with far neighbours) get the leave-one-out
+    quadric test; fitting every point (the second method) finds the same strays: on the bench's
+    dense pillar scan with its flying pixels 5-50 cm out, and with 300 more 1-3 cm in front of
+    the wall that statistical outlier removal keeps."""
+    rng = np.random.default_rng(5)
+    scan = make_canvas("column", bumps=BUMPS, seed=SEED, points=172_000, noise=SIGMA, width=0.7, depth=0.35,
+                       height=2.0)
+    near = scan[rng.choice(len(scan), 300, replace=False)]
+    outward = near * np.array([1.0, 1.0, 0.0])
+    outward /= np.linalg.norm(outward, axis=1, keepdims=True)
+    near = near + rng.uniform(0.01, 0.03, (300, 1)) * outward
+    for points in (np.vstack([scan, near]), np.vstack([scan, near])[C.remove_outliers(np.vstack([scan, near]))]):
+        tree = cKDTree(points)
+        knn = tree.query(points, k=S.NOISE_NEIGHBOURS + 1)
+        noise, density, stray, _ = S.noise_and_strays(points, tree, knn=knn)
+        heights = S._leave_one_out(points, tree, np.arange(len(points)), S.NOISE_NEIGHBOURS, knn=knn)[0]
+        every = np.abs(heights) > S.STRAY_SIGMAS * noise + S.STRAY_SPACINGS / np.sqrt(density)
+        assert every.sum() >= 20
+        assert np.array_equal(stray, every)
+        assert noise == pytest.approx(SIGMA, rel=0.1)
