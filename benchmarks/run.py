@@ -4,7 +4,8 @@ Run with ``make bench``. Each section is independent; a section that cannot run 
 ../shared data, a stage failing) prints its reason in the table instead of stopping the rest.
 Sections: drawing (strokes+sample), mapping (Table III, the 172k scan, conformal vs
 projection), map_ratio (the whole `ssk map` against a bare igl.lscm), noisy_walls (noisy-mesh
-table and the distortion report on ../shared/data/mesh), coverage (Table IV, Table II, reach
+table and the distortion report on ../shared/data/mesh), cloud_cli (the whole `ssk surface` of
+the 172k-point scan), coverage (Table IV, Table II, reach
 map, ordering), cover3d (slab vs 3-D vs lift, motion-check splits), simulation (force/contact/ink
 for 0/2/5 cm model error, the Fig. 13 hemisphere), execution (estimate vs simulated, the 0-5 cm
 margin table, force per example, the demo's wall-clock and per-core real-time factors),
@@ -381,6 +382,7 @@ from benchmarks.bench_cover3d import bench_cover3d  # noqa: E402
 SECTIONS["cover3d"] = bench_cover3d
 SECTIONS["map_ratio"] = bench_map_ratio
 SECTIONS["noisy_walls"] = bench_noisy_walls
+SECTIONS["cloud_cli"] = __import__("bench_cloud_cli").bench_cloud_cli              # issue 10: `ssk surface` of a scan
 SECTIONS["execution"] = __import__("bench_execution").bench_execution        # issue 12: benchmarks/bench_execution.py
 
 
