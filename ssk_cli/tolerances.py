@@ -17,6 +17,7 @@ PEN_PRESSURE_TOLERANCE = 0.05          # a pressure change above this keeps a po
 MERGE_TOLERANCE = 1e-9                 # duplicate vertices, metres
 CHORD_TOLERANCE = 5e-4                 # straight move between poses vs surface, metres
 DEGENERATE_AREA = 1e-14                # triangle area below which a face is degenerate, m^2
+CIRCLE_MARGIN = 1e-9                   # a Delaunay circumdisk is trusted inside a region (or empty) by this relative margin
 LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}   # --units: metres per unit
 WALL_MAX_SPAN = 30.0                   # a wall wider or taller than this warns about --units, m
 WALL_MAX_DEPTH = 5.0                   # ... or deeper than this in its thinnest extent, m

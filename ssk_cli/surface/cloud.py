@@ -27,6 +27,7 @@ import numpy as np
 from .. import progress
 from ..errors import EmptyInputError, GeometryError, InputError
 from ..geometry import face_cross, morton_order, triangle_areas
+from . import delaunay as D
 from . import mesh as M
 from . import smooth as S
 from .smooth import pca_normals  # noqa: F401  (re-exported: C.pca_normals)
@@ -157,6 +158,31 @@ def _long_or_thin(tri: np.ndarray, limit) -> np.ndarray:
     return (lengths.max(axis=1) > limit) | (circumradius > limit)
 
 
+def peel_from_hull(faces: np.ndarray, hull: np.ndarray, bad: np.ndarray) -> np.ndarray:
+    """(F,) True at the ``bad`` (F,) faces of a triangulation ``faces`` (F, 3) reachable from
+    its boundary edges ``hull`` (H, 2) through bad faces sharing edges. Only the bad faces
+    and their edges enter the graph (one node more: the outside, linked to the hull edges)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    which = np.flatnonzero(bad)
+    peel = np.zeros(len(faces), dtype=bool)
+    if len(which) == 0:
+        return peel
+    halves = M.half_edges(faces[which])
+    n = np.int64(max(int(faces.max()), int(hull.max()) if len(hull) else 0) + 1)
+    code = lambda e: np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1])  # noqa: E731
+    edges, edge_of_half = np.unique(code(halves), return_inverse=True)
+    n_bad, outside = len(which), len(which) + len(edges)
+    on_hull = np.flatnonzero(np.isin(edges, code(hull)))
+    rows = np.concatenate([np.tile(np.arange(n_bad), 3), n_bad + on_hull])
+    cols = np.concatenate([n_bad + edge_of_half.ravel(), np.full(len(on_hull), outside)])
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(outside + 1, outside + 1))
+    _, label = connected_components(graph, directed=False)
+    peel[which] = label[:n_bad] == label[outside]
+    return peel
+
+
 def triangulate_chart(uv: np.ndarray, points: np.ndarray, max_edge: float,
                       facing: np.ndarray | None = None) -> tuple[np.ndarray, int]:
     """Delaunay triangulation of ``uv`` with long/thin triangles peeled from the boundary.
@@ -165,44 +191,17 @@ def triangulate_chart(uv: np.ndarray, points: np.ndarray, max_edge: float,
     (divided by the smallest ``facing`` = |cos| between its vertices' normals and the chart's
     projection direction, floored at MIN_FACING);
     the bad triangles reachable from the convex hull through bad triangles (sharing edges)
-    are removed, so the remaining mesh has no new inner holes. Returns (faces (F, 3), peeled).
+    are removed, so the remaining mesh has no new inner holes. Returns (faces (F, 3),
+    counter-clockwise in the chart, peeled). Points that coincide in the chart: one is used.
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import Delaunay, QhullError
-
-    try:
-        faces = np.asarray(Delaunay(uv).simplices, dtype=np.int64)
-    except (QhullError, ValueError):
-        raise GeometryError("cannot triangulate the cloud: its points lie on a line (or are too few "
-                            "to span a surface); check the scan or the crop box") from None
-    a, b, c = uv[faces[:, 0]], uv[faces[:, 1]], uv[faces[:, 2]]
-    signed = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-    faces[signed < 0] = faces[signed < 0][:, ::-1]     # counter-clockwise in the chart
+    faces, hull = D.delaunay(uv)
     limit = np.full(len(faces), float(max_edge))
     if facing is not None:
         # where the chart sees the sheet at a slant (a dome's rim) it compresses it by the
         # cosine, so honest triangles grow by 1 / cosine in 3-D; a depth jump between parts
         # that both face the chart (an ear in front of a body) gets no such allowance
         limit /= np.clip(facing[faces].min(axis=1), MIN_FACING, 1.0)
-    bad = _long_or_thin(points[faces], limit)
-    if not bad.any():
-        return faces, 0
-    table = M.edge_table(faces)
-    n_faces = len(faces)
-    face_of_half = np.tile(np.arange(n_faces), 3)
-    # graph over faces + edges + one "outside" node; only bad faces link to their edges
-    outside = n_faces + len(table.edges)
-    bad_half = bad[face_of_half]
-    rows = [face_of_half[bad_half]]
-    cols = [n_faces + table.half_to_edge[bad_half]]
-    hull_edges = np.flatnonzero(table.counts == 1)
-    rows.append(n_faces + hull_edges)
-    cols.append(np.full(len(hull_edges), outside))
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
-    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(outside + 1, outside + 1))
-    _, label = connected_components(graph, directed=False)
-    peel = bad & (label[:n_faces] == label[outside])
+    peel = peel_from_hull(faces, hull, _long_or_thin(points[faces], limit))
     return faces[~peel], int(peel.sum())
 
 
