@@ -1,0 +1,153 @@
+"""The chart's Delaunay triangulation (GEOS, one piece or two halves on two threads) against
+qhull's (scipy.spatial.Delaunay), the independent truth: for points in general position the
+Delaunay triangulation is unique, so both must give the same set of triangles."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial import Delaunay
+
+from ssk_cli.errors import GeometryError
+from ssk_cli.surface import cloud as C
+from ssk_cli.surface import delaunay as D
+
+
+def triangle_set(faces: np.ndarray) -> set:
+    return set(map(tuple, np.sort(faces, axis=1).tolist()))
+
+
+def qhull(uv: np.ndarray) -> set:
+    return triangle_set(Delaunay(uv).simplices)
+
+
+def jittered_grid(n: int, rng) -> np.ndarray:
+    g = np.stack(np.meshgrid(np.arange(n), np.arange(n)), -1).reshape(-1, 2).astype(float)
+    return g + rng.uniform(-0.3, 0.3, g.shape)
+
+
+def holed(rng) -> np.ndarray:
+    """A jittered grid with a round hole of 12 spacings' radius right on the split line."""
+    uv = jittered_grid(120, rng)
+    return uv[np.hypot(uv[:, 0] - 60, uv[:, 1] - 60) > 12]
+
+
+def ccw(uv, faces):
+    a, b, c = uv[faces[:, 0]], uv[faces[:, 1]], uv[faces[:, 2]]
+    return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]) > 0
+
+
+@pytest.mark.parametrize("make", [
+    lambda rng: rng.random((30_000, 2)),
+    lambda rng: jittered_grid(160, rng),
+    lambda rng: holed(rng),
+    lambda rng: rng.normal(size=(25_000, 2)) * [3.0, 0.2],        # a thin, round-ended cloud
+], ids=["random", "jittered grid", "hole", "thin"])
+@pytest.mark.parametrize("split", [False, True], ids=["one piece", "halves"])
+def test_same_triangles_as_qhull(make, split):
+    uv = make(np.random.default_rng(7))
+    faces, hull = D.delaunay(uv, split=split)
+    assert triangle_set(faces) == qhull(uv)
+    assert ccw(uv, faces).all()
+    # the hull edges are the convex hull of the points, walked counter-clockwise
+    from scipy.spatial import ConvexHull
+
+    assert set(hull[:, 0]) == set(ConvexHull(uv).vertices)
+    a, b = uv[hull[:, 0]], uv[hull[:, 1]]
+    assert 0.5 * np.sum(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]) == pytest.approx(ConvexHull(uv).volume, rel=1e-12)
+
+
+def test_the_halves_are_actually_used_and_fill_their_gaps():
+    """On the holed grid the split path answers (no fallback) although triangles over the
+    hole span the strip both halves share: the gap triangulation recovers them."""
+    uv = holed(np.random.default_rng(3))
+    order, xy, first = D.lexicographic(uv)
+    result = D._split_triangulation(xy, first)
+    assert result is not None
+    assert triangle_set(order[result[0]]) == qhull(uv)
+
+
+def test_duplicate_points_are_merged_and_left_unused():
+    rng = np.random.default_rng(4)
+    base = rng.random((25_000, 2))
+    copies = rng.choice(len(base), 500, replace=False)
+    uv = np.vstack([base, base[copies]])
+    for split in (False, True):
+        faces, _ = D.delaunay(uv, split=split)
+        used = np.zeros(len(uv), bool)
+        used[faces.ravel()] = True
+        assert used[:len(base)].sum() + used[len(base):].sum() == len(base)   # one of each pair
+        # same triangles as qhull on the distinct points, by their coordinates
+        ours = {tuple(sorted(map(tuple, t))) for t in uv[faces].tolist()}
+        theirs = {tuple(sorted(map(tuple, t))) for t in base[Delaunay(base).simplices].tolist()}
+        assert ours == theirs
+
+
+def test_near_collinear_points_still_triangulate_like_qhull():
+    rng = np.random.default_rng(5)
+    x = rng.random(2000)
+    uv = np.column_stack([x, 1e-3 * rng.random(2000)])
+    faces, _ = D.delaunay(uv, split=False)
+    assert triangle_set(faces) == qhull(uv)
+
+
+def test_cocircular_points_at_the_split_fall_back_to_one_piece():
+    """Eight points on a small circle centred on the split line (the cloud is mirrored, so the
+    median x is 0): the tie guard refuses the halves (cocircular triangles could overlap
+    across the split) and the one-piece triangulation answers, still a triangulation of the
+    hull: F = 2 N - 2 - H, every face counter-clockwise, areas adding up to the hull's."""
+    rng = np.random.default_rng(8)
+    outer = rng.uniform(-1, 1, (15_000, 2))
+    outer = outer[np.hypot(*outer.T) > 0.05]
+    r, a = 0.01, 0.01 / np.sqrt(2.0)
+    ring = np.array([[0, r], [0, -r], [r, 0], [-r, 0], [a, a], [a, -a], [-a, a], [-a, -a]])
+    uv = np.vstack([outer, outer * [-1, 1], ring])
+    order, xy, first = D.lexicographic(uv)
+    assert xy[len(xy) // 2, 0] == 0.0
+    assert D._split_triangulation(xy, first) is None
+    faces, hull = D.delaunay(uv, split=True)
+    assert triangle_set(faces) == triangle_set(D.delaunay(uv, split=False)[0])
+    assert len(faces) == 2 * len(uv) - 2 - len(hull) and ccw(uv, faces).all()
+    from scipy.spatial import ConvexHull
+
+    t = uv[faces]
+    area = 0.5 * np.sum((t[:, 1, 0] - t[:, 0, 0]) * (t[:, 2, 1] - t[:, 0, 1])
+                        - (t[:, 1, 1] - t[:, 0, 1]) * (t[:, 2, 0] - t[:, 0, 0]))
+    assert area == pytest.approx(ConvexHull(uv).volume, rel=1e-12)
+
+
+@pytest.mark.parametrize("uv", [
+    np.column_stack([np.arange(50.0), 2.0 * np.arange(50.0)]),     # on a line
+    np.array([[0.0, 0.0], [1.0, 1.0]]),                             # too few
+    np.zeros((40, 2)),                                              # all the same point
+], ids=["collinear", "two points", "one point"])
+def test_degenerate_charts_raise_the_cloud_error(uv):
+    for split in (False, True):
+        with pytest.raises(GeometryError, match="points lie on a line"):
+            D.delaunay(uv, split=split)
+
+
+def test_peel_matches_a_breadth_first_walk():
+    """peel_from_hull against a plain Python flood fill over face adjacency (a second method)."""
+    rng = np.random.default_rng(6)
+    uv = rng.random((3000, 2))
+    faces, hull = D.delaunay(uv)
+    bad = rng.random(len(faces)) < 0.45
+    peel = C.peel_from_hull(faces, hull, bad)
+    edge_faces: dict = {}
+    for f, tri in enumerate(faces.tolist()):
+        for e in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])):
+            edge_faces.setdefault(frozenset(e), []).append(f)
+    hull_edges = {frozenset(e) for e in hull.tolist()}
+    assert hull_edges == {e for e, fs in edge_faces.items() if len(fs) == 1}
+    seen = {f for e in hull_edges for f in edge_faces[e] if bad[f]}
+    todo = list(seen)
+    while todo:
+        tri = faces[todo.pop()].tolist()
+        for e in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])):
+            for g in edge_faces[frozenset(e)]:
+                if bad[g] and g not in seen:
+                    seen.add(g)
+                    todo.append(g)
+    assert set(np.flatnonzero(peel).tolist()) == seen
+    assert 0 < len(seen) < bad.sum()
