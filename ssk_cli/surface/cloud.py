@@ -150,12 +150,20 @@ def choose_chart(points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, s
     return uv, "plane", np.broadcast_to(plane_normal, points.shape)
 
 
-def _long_or_thin(tri: np.ndarray, limit) -> np.ndarray:
-    """(F,) True where a triangle (F, 3, 3) has an edge or circumradius longer than ``limit`` (F,)."""
-    lengths = np.linalg.norm(tri[:, [1, 2, 0]] - tri, axis=2)
-    area = triangle_areas(tri)
-    circumradius = np.prod(lengths, axis=1) / np.maximum(4.0 * area, 1e-300)
-    return (lengths.max(axis=1) > limit) | (circumradius > limit)
+def _long_or_thin(points: np.ndarray, faces: np.ndarray, limit) -> np.ndarray:
+    """(F,) True where a triangle ``faces`` (F, 3) of ``points`` (N, 3) has an edge or
+    circumradius (l0 l1 l2 / 4 area) longer than ``limit`` (F,). Coordinate by coordinate
+    (the same arithmetic as norms of (F, 3, 3) corner arrays, bit for bit, at half the cost)."""
+    xyz = [np.ascontiguousarray(points[:, k]) for k in range(3)]
+    corner = [[c[faces[:, j]] for c in xyz] for j in range(3)]
+    side = [[corner[(j + 1) % 3][k] - corner[j][k] for k in range(3)] for j in range(3)]
+    lengths = [np.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) for s in side]
+    u, v = side[0], [corner[2][k] - corner[0][k] for k in range(3)]
+    cross = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+    area = 0.5 * np.sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2])
+    circumradius = lengths[0] * lengths[1] * lengths[2] / np.maximum(4.0 * area, 1e-300)
+    longest = np.maximum(np.maximum(lengths[0], lengths[1]), lengths[2])
+    return (longest > limit) | (circumradius > limit)
 
 
 def peel_from_hull(faces: np.ndarray, hull: np.ndarray, bad: np.ndarray) -> np.ndarray:
@@ -201,7 +209,7 @@ def triangulate_chart(uv: np.ndarray, points: np.ndarray, max_edge: float,
         # cosine, so honest triangles grow by 1 / cosine in 3-D; a depth jump between parts
         # that both face the chart (an ear in front of a body) gets no such allowance
         limit /= np.clip(facing[faces].min(axis=1), MIN_FACING, 1.0)
-    peel = peel_from_hull(faces, hull, _long_or_thin(points[faces], limit))
+    peel = peel_from_hull(faces, hull, _long_or_thin(points, faces, limit))
     return faces[~peel], int(peel.sum())
 
 
@@ -277,6 +285,7 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
         report.n_outliers += smoothing.strays
         report.noise, report.smooth_neighbors, report.smooth_radius = (
             smoothing.noise, smoothing.neighbours, smoothing.radius)
+    del tree, knn                   # the neighbour lists (N x 33 pairs) are not needed past here
     report.max_edge = float(max_edge) if max_edge is not None else MAX_EDGE_SPACINGS * spacing
     if not report.max_edge > 0:
         raise InputError(f"`max_edge` must be a positive length in metres, got {max_edge}")
@@ -302,9 +311,8 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
     normals = normals * np.where(np.einsum("ij,ij->i", normals, reference) < 0, -1.0, 1.0)[:, None]
     cross = face_cross(vertices, faces)
     if np.sum(np.einsum("ij,ij->i", cross, normals[faces].sum(axis=1))) < 0:
-        faces = faces[:, ::-1].copy()
-    oriented, _ = M.orient_toward(vertices, faces, viewpoint)
-    if not np.array_equal(oriented[:1], faces[:1]):
-        normals = -normals
+        faces, cross = faces[:, ::-1].copy(), -cross
+    if viewpoint is not None and M.faces_away(vertices, faces, viewpoint, cross):
+        faces, normals = faces[:, ::-1].copy(), -normals
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    return vertices, oriented, normals, report
+    return vertices, faces, normals, report

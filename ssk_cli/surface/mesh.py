@@ -29,6 +29,7 @@ class EdgeTable:
     counts: np.ndarray       # (E,) int, faces using each edge
     half_to_edge: np.ndarray  # (3F,) int, edge of each half-edge
     halves: np.ndarray       # (3F, 2) int, the directed half-edges
+    by_edge: np.ndarray | None = None  # (3F,) int, the half-edges ordered by edge (stable), if known
 
     @property
     def boundary(self) -> np.ndarray:
@@ -38,13 +39,30 @@ class EdgeTable:
 
 
 def edge_table(faces: np.ndarray) -> EdgeTable:
+    """The :class:`EdgeTable` of ``faces`` (F, 3): what ``np.unique(keys, return_inverse=True,
+    return_counts=True)`` of the sorted vertex pairs gives, from one integer sort of the keys
+    with each half-edge's index packed in their low bits when they fit (no argsort)."""
     halves = half_edges(np.asarray(faces, dtype=np.int64))
     lo = halves.min(axis=1)
     hi = halves.max(axis=1)
     base = np.int64(hi.max() + 1) if len(hi) else np.int64(1)
-    keys, inverse, counts = np.unique(lo * base + hi, return_inverse=True, return_counts=True)
-    edges = np.column_stack([keys // base, keys % base])
-    return EdgeTable(edges=edges, counts=counts, half_to_edge=inverse.ravel(), halves=halves)
+    key = lo * base + hi
+    shift = max(int(len(key) - 1).bit_length(), 1)
+    if len(key) == 0 or int(base) ** 2 >= 1 << (62 - shift):
+        keys, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+        edges = np.column_stack([keys // base, keys % base])
+        return EdgeTable(edges=edges, counts=counts, half_to_edge=inverse.ravel(), halves=halves)
+    packed = np.sort((key << shift) | np.arange(len(key), dtype=np.int64))
+    by_edge = packed & ((1 << shift) - 1)
+    packed >>= shift
+    start = np.ones(len(key), dtype=bool)
+    start[1:] = packed[1:] != packed[:-1]
+    first = by_edge[start]
+    counts = np.diff(np.append(np.flatnonzero(start), len(key)))
+    inverse = np.empty(len(key), dtype=np.int64)
+    inverse[by_edge] = np.cumsum(start) - 1
+    return EdgeTable(edges=np.column_stack([lo[first], hi[first]]), counts=counts, half_to_edge=inverse,
+                     halves=halves, by_edge=by_edge)
 
 
 def euler_characteristic(n_vertices: int, faces: np.ndarray) -> int:
@@ -115,13 +133,24 @@ def face_components(faces: np.ndarray, *, through_vertices: bool = False) -> np.
         size = n_faces + int(faces.max()) + 1
     else:
         table = edge_table(faces)
-        rows = np.tile(np.arange(n_faces), 3)
-        cols = table.half_to_edge + n_faces
-        size = n_faces + len(table.edges)
+        if table.by_edge is None:
+            rows = np.tile(np.arange(n_faces), 3)
+            cols = table.half_to_edge + n_faces
+            size = n_faces + len(table.edges)
+        else:
+            # face -- face through each edge two faces share (the two halves are adjacent in
+            # by_edge); parts are labelled by their lowest face either way
+            edge = table.half_to_edge[table.by_edge]
+            pair = np.flatnonzero(edge[1:] == edge[:-1])
+            rows, cols = table.by_edge[pair] % n_faces, table.by_edge[pair + 1] % n_faces
+            size = n_faces
     graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(size, size))
-    _, label = connected_components(graph, directed=False)
-    # relabel densely over faces only
-    _, dense = np.unique(label[:n_faces], return_inverse=True)
+    n_labels, label = connected_components(graph, directed=False)
+    label = label[:n_faces]
+    if np.count_nonzero(np.bincount(label, minlength=n_labels)) == n_labels:
+        return label.astype(np.int64, copy=False)      # every part holds a face: already dense
+    # relabel densely over faces only (a vertex no face uses is a part of its own)
+    _, dense = np.unique(label, return_inverse=True)
     return dense.ravel()
 
 
@@ -326,20 +355,25 @@ def keep_largest_component_quiet(faces: np.ndarray) -> np.ndarray:
     return faces[label == int(np.argmax(np.bincount(label)))]
 
 
+def faces_away(vertices: np.ndarray, faces: np.ndarray, viewpoint, cross: np.ndarray | None = None) -> bool:
+    """True when most of the area of ``faces`` (F, 3) (area-weighted winding normals ``cross``
+    (F, 3), computed when not given) faces away from the point ``viewpoint`` (3,)."""
+    cross = face_cross(vertices, faces) if cross is None else cross
+    to_view = np.asarray(viewpoint, dtype=float) - vertices[faces].mean(axis=1)
+    length = np.linalg.norm(to_view, axis=1, keepdims=True)
+    to_view = np.divide(to_view, length, out=np.zeros_like(to_view), where=length > 0)
+    return bool(np.sum(np.einsum("ij,ij->i", cross, to_view)) < 0)
+
+
 def orient_toward(vertices: np.ndarray, faces: np.ndarray, viewpoint) -> tuple[np.ndarray, np.ndarray]:
     """Flip the whole mesh's winding when most of its area faces away from ``viewpoint``.
 
     Returns (faces, unit vertex normals) with face and vertex normals agreeing.
     """
     normals = vertex_normals(vertices, faces)
-    if viewpoint is not None:
-        cross = face_cross(vertices, faces)                     # area-weighted face normals
-        to_view = np.asarray(viewpoint, dtype=float) - vertices[faces].mean(axis=1)
-        length = np.linalg.norm(to_view, axis=1, keepdims=True)
-        to_view = np.divide(to_view, length, out=np.zeros_like(to_view), where=length > 0)
-        if np.sum(np.einsum("ij,ij->i", cross, to_view)) < 0:
-            faces = faces[:, ::-1].copy()
-            normals = -normals
+    if viewpoint is not None and faces_away(vertices, faces, viewpoint):
+        faces = faces[:, ::-1].copy()
+        normals = -normals
     return faces, normals
 
 
