@@ -2,7 +2,8 @@
 
 GEOS triangulates 156k chart points in about 0.8 s against qhull's 1.2 s, and shapely lets go
 of the GIL while it runs, so two halves of a large chart are triangulated in two threads.
-The halves overlap: ``A`` holds the points with x < s + w, ``B`` those with x > s - w. A
+The halves overlap: ``A`` holds the points with x < s + w, ``B`` those with x > s - w (x
+along the chart's longer side, s the median). A
 triangle of DT(A) whose circumdisk lies inside {x < s + w} is a triangle of DT(all points):
 its disk is empty of A's points and every point in that half-plane is one of A's (likewise
 for B). The few triangles neither half certifies this way (circumradius above w: hull
@@ -247,7 +248,10 @@ def delaunay(uv: np.ndarray, *, split: bool | None = None) -> tuple[np.ndarray, 
     from shapely.errors import GEOSException
 
     uv = np.asarray(uv, dtype=np.float64)
-    order, xy, first = lexicographic(uv)
+    # halves across the longer side; swapping the axes mirrors the chart, which turns every
+    # triangle's orientation exactly (the signed areas change sign bit for bit)
+    swap = len(uv) > 0 and np.ptp(uv[:, 1]) > np.ptp(uv[:, 0])
+    order, xy, first = lexicographic(uv[:, ::-1] if swap else uv)
     if split is None:
         split = len(uv) >= SPLIT_MIN_POINTS and _workers() >= 2
     result = _split_triangulation(xy, first) if split and len(uv) >= 8 else None
@@ -260,7 +264,8 @@ def delaunay(uv: np.ndarray, *, split: bool | None = None) -> tuple[np.ndarray, 
             raise GeometryError(_COLLINEAR)
         faces = counter_clockwise(xy, faces)
         result = faces, unmatched_halves(half_edges(faces))[0]
-    return order[result[0]], order[result[1]]
+    faces, hull = order[result[0]], order[result[1]]
+    return (faces[:, ::-1], hull[:, ::-1]) if swap else (faces, hull)
 
 
 def _qhull(xy: np.ndarray) -> np.ndarray:

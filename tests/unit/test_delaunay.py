@@ -32,6 +32,23 @@ def holed(rng) -> np.ndarray:
     return uv[np.hypot(uv[:, 0] - 60, uv[:, 1] - 60) > 12]
 
 
+def assert_delaunay(uv, faces):
+    """Every circumdisk empty (no point nearer its centre than the radius, to 1e-9), every
+    face counter-clockwise, and the faces' areas adding up to the convex hull's."""
+    from scipy.spatial import ConvexHull, cKDTree
+
+    a, b, c = uv[faces[:, 0]], uv[faces[:, 1]], uv[faces[:, 2]]
+    b, c = b - a, c - a
+    d = 2.0 * (b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0])
+    assert (d > 0).all()
+    bb, cc = (b * b).sum(1), (c * c).sum(1)
+    centre = a + np.column_stack([c[:, 1] * bb - b[:, 1] * cc, b[:, 0] * cc - c[:, 0] * bb]) / d[:, None]
+    radius = np.hypot(*(centre - a).T)
+    nearest, _ = cKDTree(uv).query(centre)
+    assert (nearest >= radius * (1 - 1e-9)).all()
+    assert 0.5 * d.sum() / 2.0 == pytest.approx(ConvexHull(uv).volume, rel=1e-12)
+
+
 def ccw(uv, faces):
     a, b, c = uv[faces[:, 0]], uv[faces[:, 1]], uv[faces[:, 2]]
     return (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]) > 0
@@ -42,7 +59,8 @@ def ccw(uv, faces):
     lambda rng: jittered_grid(160, rng),
     lambda rng: holed(rng),
     lambda rng: rng.normal(size=(25_000, 2)) * [3.0, 0.2],        # a thin, round-ended cloud
-], ids=["random", "jittered grid", "hole", "thin"])
+    lambda rng: rng.normal(size=(25_000, 2)) * [0.2, 3.0],        # the same, standing
+], ids=["random", "jittered grid", "hole", "thin", "tall"])
 @pytest.mark.parametrize("split", [False, True], ids=["one piece", "halves"])
 def test_same_triangles_as_qhull(make, split):
     uv = make(np.random.default_rng(7))
@@ -65,6 +83,21 @@ def test_the_halves_are_actually_used_and_fill_their_gaps():
     result = D._split_triangulation(xy, first)
     assert result is not None
     assert triangle_set(order[result[0]]) == qhull(uv)
+
+
+@pytest.mark.parametrize("shape", [(150, 150), (60, 400)], ids=["square", "tall"])
+def test_an_exact_grid_gives_a_delaunay_triangulation_from_the_halves(shape):
+    """An exact grid: every cell's four corners are cocircular, so the triangulation is not
+    unique; the halves' must still be one (empty circumdisks, the hull covered, F = 2 N - 2 - H
+    with the collinear points on the hull counted), here split across the longer side."""
+    x, y = np.meshgrid(np.arange(shape[0]) * 0.01, np.arange(shape[1]) * 0.01)
+    uv = np.column_stack([x.ravel(), y.ravel()])
+    order, xy, first = D.lexicographic(uv[:, ::-1] if shape[1] > shape[0] else uv)
+    assert D._split_triangulation(xy, first) is not None
+    faces, hull = D.delaunay(uv, split=True)
+    assert_delaunay(uv, faces)
+    assert len(hull) == 2 * (shape[0] - 1 + shape[1] - 1)
+    assert len(faces) == 2 * len(uv) - 2 - len(hull)
 
 
 def test_duplicate_points_are_merged_and_left_unused():
@@ -95,7 +128,7 @@ def test_cocircular_points_at_the_split_fall_back_to_one_piece():
     """Eight points on a small circle centred on the split line (the cloud is mirrored, so the
     median x is 0): the tie guard refuses the halves (cocircular triangles could overlap
     across the split) and the one-piece triangulation answers, still a triangulation of the
-    hull: F = 2 N - 2 - H, every face counter-clockwise, areas adding up to the hull's."""
+    hull: F = 2 N - 2 - H, every circumdisk empty, the hull covered."""
     rng = np.random.default_rng(8)
     outer = rng.uniform(-1, 1, (15_000, 2))
     outer = outer[np.hypot(*outer.T) > 0.05]
@@ -107,13 +140,8 @@ def test_cocircular_points_at_the_split_fall_back_to_one_piece():
     assert D._split_triangulation(xy, first) is None
     faces, hull = D.delaunay(uv, split=True)
     assert triangle_set(faces) == triangle_set(D.delaunay(uv, split=False)[0])
-    assert len(faces) == 2 * len(uv) - 2 - len(hull) and ccw(uv, faces).all()
-    from scipy.spatial import ConvexHull
-
-    t = uv[faces]
-    area = 0.5 * np.sum((t[:, 1, 0] - t[:, 0, 0]) * (t[:, 2, 1] - t[:, 0, 1])
-                        - (t[:, 1, 1] - t[:, 0, 1]) * (t[:, 2, 0] - t[:, 0, 0]))
-    assert area == pytest.approx(ConvexHull(uv).volume, rel=1e-12)
+    assert len(faces) == 2 * len(uv) - 2 - len(hull)
+    assert_delaunay(uv, faces)
 
 
 @pytest.mark.parametrize("uv", [
