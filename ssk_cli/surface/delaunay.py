@@ -1,17 +1,20 @@
-"""2-D Delaunay triangulation by GEOS (through shapely), in two halves at once.
+"""2-D Delaunay triangulation by GEOS (through shapely), in overlapping pieces on threads.
 
-GEOS triangulates 156k chart points in about 0.8 s against qhull's 1.2 s, and shapely lets go
-of the GIL while it runs, so two halves of a large chart are triangulated in two threads.
-The halves overlap: ``A`` holds the points with x < s + w, ``B`` those with x > s - w (x
-along the chart's longer side, s the median). A
-triangle of DT(A) whose circumdisk lies inside {x < s + w} is a triangle of DT(all points):
-its disk is empty of A's points and every point in that half-plane is one of A's (likewise
-for B). The few triangles neither half certifies this way (circumradius above w: hull
-slivers, the rim of a hole) are found by triangulating only the points around the gaps they
-leave and keeping the triangles whose disk a nearest-neighbour query shows empty. The union
-is then checked to be a triangulation of the whole convex hull (every distinct point used,
-edges shared by at most two faces in opposite directions, one convex boundary loop, Euler's
-count); when anything is off the points are triangulated in one piece.
+GEOS triangulates 156k chart points in about 0.8 s against qhull's 1.1 s, and shapely lets go
+of the GIL while it runs, so the pieces of a large chart are triangulated on two threads (or
+as many as there are cores), and what GEOS holds at once stays bounded by the piece size.
+The chart is cut across its longer side (x below) at quantiles s_1 < s_2 < ... into slabs of
+about SLAB_POINTS points; piece j holds the points of slab j widened by w on both sides. A
+triangle of DT(piece j) whose circumdisk lies inside that strip is a triangle of DT(all
+points): its disk is empty of the piece's points and every point in the strip is one of them.
+Each such triangle is taken once, from the slab that holds its centre when that piece
+certifies it too. The few triangles no piece certifies (circumradius above w: hull slivers,
+the rim of a hole) leave gaps; they are the triangles of DT(the points around the gaps) that
+tile the gaps, found by a walk from the gaps' edges. The union is then checked to
+triangulate the whole convex hull (every distinct point used, each edge walked at most once
+each way, Euler's count, one boundary loop turning left all the way round); when anything is
+off — or a centre falls within rounding of a cut, where cocircular points could be split two
+ways — the points are triangulated in one piece.
 
 Each point goes to GEOS with its index as its z coordinate, which GEOS carries to the
 triangles' corners (checked: the corners' x, y must be the indexed points' bit for bit).
@@ -30,9 +33,11 @@ from .. import tolerances as T
 from ..errors import GeometryError
 from .mesh import half_edges
 
-#: charts with fewer points are triangulated in one piece (two threads would not pay)
+#: charts with fewer points are triangulated in one piece (threads would not pay)
 SPLIT_MIN_POINTS = 20_000
-#: half-width w of the strip both halves triangulate, in mean chart spacings sqrt(area / N)
+#: points per piece (about): what GEOS holds at once stays bounded (~1.4 kB a point)
+SLAB_POINTS = 40_000
+#: half-width w of the strip two neighbouring pieces share, in mean chart spacings sqrt(area / N)
 SPLIT_OVERLAP_SPACINGS = 8.0
 
 _COLLINEAR = ("cannot triangulate the cloud: its points lie on a line (or are too few "
@@ -93,26 +98,35 @@ def counter_clockwise(xy: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return out
 
 
-def certified_halves(xy: np.ndarray, faces_a: np.ndarray, faces_b: np.ndarray, split: float,
+def strips(cuts: np.ndarray, overlap: float) -> tuple[np.ndarray, np.ndarray]:
+    """The open x-ranges (low (K,), high (K,)) of the K = len(``cuts``) + 1 pieces: slab j
+    between cuts j - 1 and j (unbounded at the ends) widened by ``overlap`` on both sides."""
+    low = np.concatenate([[-np.inf], cuts - overlap])
+    high = np.concatenate([cuts + overlap, [np.inf]])
+    return low, high
+
+
+def certified_pieces(xy: np.ndarray, pieces: list[np.ndarray], cuts: np.ndarray,
                      overlap: float) -> np.ndarray | None:
-    """Triangles (K, 3) of DT(all) among DT(A) ``faces_a`` and DT(B) ``faces_b`` (indices into
-    ``xy`` (N, 2)), A = {x < split + overlap}, B = {x > split - overlap}: those whose disk lies
-    inside their half's half-plane (by a margin ``CIRCLE_MARGIN`` of the chart's size), a
-    triangle both certify taken once (from A when its centre has x < ``split``). None when a
-    centre lies within the margin of ``split`` (cocircular points there could be split into
-    two overlapping pairs of triangles)."""
+    """Triangles (K, 3) of DT(all) among the Delaunay triangles ``pieces`` (each (F_j, 3),
+    indices into ``xy`` (N, 2)) of the points in each strip (:func:`strips`): those whose disk
+    lies inside their strip (by a margin ``CIRCLE_MARGIN`` of the chart's size), each taken
+    once: from the piece whose slab holds its centre when that piece certifies it too. None
+    when a centre lies within the margin of a cut (cocircular points there could be split into
+    two overlapping pairs of triangles). The slabs must be wider than 2 ``overlap``."""
     margin = T.CIRCLE_MARGIN * float(np.ptp(xy, axis=0).max())
+    low, high = strips(cuts, overlap)
     kept = []
-    for faces, side in ((faces_a, 0), (faces_b, 1)):
+    for j, faces in enumerate(pieces):
         centre, radius = circumcircles(xy, faces)
-        in_a = centre[:, 0] + radius + margin < split + overlap
-        in_b = centre[:, 0] - radius - margin > split - overlap
-        if np.any((in_a | in_b) & (np.abs(centre[:, 0] - split) <= margin)):
+        cx = centre[:, 0]
+        owner = np.searchsorted(cuts, cx, side="right")
+        mine = (cx - radius - margin > low[j]) & (cx + radius + margin < high[j])
+        theirs = (cx - radius - margin > low[owner]) & (cx + radius + margin < high[owner])
+        near = np.minimum(np.abs(cx - cuts[np.maximum(owner - 1, 0)]), np.abs(cx - cuts[np.minimum(owner, len(cuts) - 1)]))
+        if np.any(mine & (near <= margin)):
             return None
-        if side == 0:
-            kept.append(faces[in_a & ~(in_b & (centre[:, 0] >= split))])
-        else:
-            kept.append(faces[in_b & ~(in_a & (centre[:, 0] < split))])
+        kept.append(faces[mine & ((owner == j) | ~theirs)])
     return np.concatenate(kept)
 
 
@@ -137,41 +151,41 @@ def unmatched_halves(halves: np.ndarray) -> tuple[np.ndarray, bool]:
 
 
 def fill_gaps(xy: np.ndarray, first: np.ndarray, kept: np.ndarray, boundary: np.ndarray) -> np.ndarray:
-    """Triangles of DT(all points ``xy`` (N, 2)) missing from ``kept`` (K, 3), a subset of it
-    whose boundary edges are ``boundary`` (B, 2): the Delaunay triangles of the points on that
-    boundary and the distinct points (``first`` (N,) bool) ``kept`` leaves unused whose
-    circumcircle has no point of ``xy`` inside or on it but their own three corners. Returns
-    (M, 3) indices into ``xy``; ``xy`` must be sorted lexicographically."""
-    from scipy.spatial import cKDTree
+    """Triangles (M, 3) of DT(all points ``xy`` (N, 2)) missing from ``kept`` (K, 3), a
+    counter-clockwise subset of it whose boundary edges are ``boundary`` (B, 2).
+
+    The gaps are bounded by ``kept``'s boundary and hold no point but those on it and the
+    distinct points (``first`` (N,) bool) ``kept`` leaves unused; every missing triangle has
+    an empty disk, so it is a triangle of DT(those points), and those triangles tile the gaps.
+    They are found by walking DT(those points) from each boundary edge's far side across its
+    edges but ``kept``'s boundary: no circle is computed, so no rounding decides."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
 
     around = np.zeros(len(xy), dtype=bool)
     around[kept.ravel()] = True
     around = first & ~around
     around[boundary.ravel()] = True
-    local = np.flatnonzero(around)
-    candidates = geos_triangles(xy, around)
+    candidates = counter_clockwise(xy, geos_triangles(xy, around))
     if len(candidates) == 0:
         return candidates
-    # drop the candidates ``kept`` already has (those with all three corners around the gaps)
-    rank = np.full(len(xy), -1, dtype=np.int64)
-    rank[local] = np.arange(len(local))
-    m = np.int64(len(local))
-
-    def code(faces):
-        s = np.sort(rank[faces], axis=1)
-        return (s[:, 0] * m + s[:, 1]) * m + s[:, 2]
-
-    candidates = candidates[~np.isin(code(candidates), code(kept[around[kept].all(axis=1)]))]
-    centre, radius = circumcircles(xy, candidates)
-    candidates, centre, radius = candidates[np.isfinite(radius)], centre[np.isfinite(radius)], radius[np.isfinite(radius)]
-    if len(candidates) == 0:
-        return candidates
-    distinct = xy[first]
-    near, _ = cKDTree(distinct).query(centre, k=min(4, len(distinct)))
-    empty = near[:, 0] >= radius * (1.0 - T.CIRCLE_MARGIN)
-    if near.shape[1] == 4:
-        empty &= near[:, 3] > radius * (1.0 + T.CIRCLE_MARGIN)
-    return candidates[empty]
+    n, m = np.int64(len(xy)), len(candidates)
+    halves = half_edges(candidates)                       # half h belongs to face h % m
+    directed = halves[:, 0] * n + halves[:, 1]
+    order = np.argsort(directed)
+    # a seed: the candidate walking a boundary edge backwards lies on the gap's side of it
+    back = boundary[:, 1] * n + boundary[:, 0]
+    pos = np.minimum(np.searchsorted(directed[order], back), len(order) - 1)
+    seeds = order[pos][directed[order][pos] == back] % m
+    # neighbours: candidates sharing an edge that is not on ``kept``'s boundary
+    undirected = np.minimum(halves[:, 0], halves[:, 1]) * n + np.maximum(halves[:, 0], halves[:, 1])
+    wall = np.minimum(boundary[:, 0], boundary[:, 1]) * n + np.maximum(boundary[:, 0], boundary[:, 1])
+    by_edge = np.argsort(undirected, kind="stable")
+    ordered = undirected[by_edge]
+    pair = np.flatnonzero((ordered[1:] == ordered[:-1]) & ~np.isin(ordered[1:], wall))
+    graph = coo_matrix((np.ones(len(pair)), (by_edge[pair] % m, by_edge[pair + 1] % m)), shape=(m, m))
+    _, label = connected_components(graph, directed=False)
+    return candidates[np.isin(label, label[seeds])]
 
 
 def is_hull_triangulation(xy: np.ndarray, first: np.ndarray, faces: np.ndarray,
@@ -200,24 +214,40 @@ def is_hull_triangulation(xy: np.ndarray, first: np.ndarray, faces: np.ndarray,
     return bool(np.all(turn >= 0.0) and abs(turn.sum() - 2.0 * np.pi) < 1e-6)
 
 
-def _split_triangulation(xy: np.ndarray, first: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """(faces (F, 3), boundary (B, 2)) of the lexicographically sorted points ``xy`` (N, 2)
-    (distinct ones: ``first``) triangulated as two overlapping halves in two threads (module
-    docstring), or None when the result is not the whole triangulation."""
-    x = xy[:, 0]
+def plan_pieces(xy: np.ndarray) -> tuple[np.ndarray, list[tuple[int, int]], float] | None:
+    """How to cut the lexicographically sorted points ``xy`` (N, 2): cuts (K - 1,) at quantiles
+    of x into K slabs of about SLAB_POINTS points, each piece's slice [start, stop) of the
+    points inside its strip, and the overlap w (chart units); None when a slab is not wider
+    than 2.5 w or the strips would triangulate half the points again."""
     n = len(xy)
-    split = float(x[n // 2])
+    x = xy[:, 0]
     size = np.ptp(xy, axis=0)
     overlap = SPLIT_OVERLAP_SPACINGS * float(np.sqrt(size[0] * size[1] / n))
-    end_a = int(np.searchsorted(x, split + overlap, side="left"))
-    start_b = int(np.searchsorted(x, split - overlap, side="right"))
-    if not (0 < start_b < end_a < n) or end_a - start_b > n // 2:
+    count = max(2, int(round(n / SLAB_POINTS)))
+    cuts = x[(np.arange(1, count) * n) // count].astype(np.float64)
+    if count > 2 and np.any(np.diff(cuts) <= 2.5 * overlap):
         return None
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        job_a = pool.submit(geos_triangles, xy, first, 0, end_a)
-        job_b = pool.submit(geos_triangles, xy, first, start_b, n)
-        faces_a, faces_b = job_a.result(), job_b.result()
-    kept = certified_halves(xy, faces_a, faces_b, split, overlap)
+    low, high = strips(cuts, overlap)
+    slices = [(int(np.searchsorted(x, lo, side="right")), int(np.searchsorted(x, hi, side="left")))
+              for lo, hi in zip(low, high)]
+    if any(b - a < 3 for a, b in slices) or sum(b - a for a, b in slices) > 1.5 * n:
+        return None
+    return cuts, slices, overlap
+
+
+def _split_triangulation(xy: np.ndarray, first: np.ndarray, workers: int = 2) -> tuple[np.ndarray, np.ndarray] | None:
+    """(faces (F, 3), boundary (B, 2)) of the lexicographically sorted points ``xy`` (N, 2)
+    (distinct ones: ``first``) triangulated as overlapping pieces of about SLAB_POINTS points,
+    ``workers`` at a time (module docstring), or None when the result is not the whole
+    triangulation."""
+    plan = plan_pieces(xy)
+    if plan is None:
+        return None
+    cuts, slices, overlap = plan
+    with ThreadPoolExecutor(max_workers=max(1, min(workers, len(slices)))) as pool:
+        pieces = list(pool.map(lambda ab: geos_triangles(xy, first, *ab), slices))
+    kept = certified_pieces(xy, pieces, cuts, overlap)
+    del pieces
     if kept is None or len(kept) == 0:
         return None
     kept = counter_clockwise(xy, kept)
@@ -242,19 +272,19 @@ def _workers() -> int:
 def delaunay(uv: np.ndarray, *, split: bool | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Delaunay triangulation of chart points ``uv`` (N, 2): (faces (F, 3) int64 indices into
     ``uv``, counter-clockwise; hull (H, 2) its boundary edges, directed counter-clockwise).
-    Coinciding points are merged (all but one unreferenced). ``split``: triangulate two halves
-    in two threads (None: when the chart has at least SPLIT_MIN_POINTS points and two cores are
-    ours). Raises :class:`GeometryError` when the points are collinear or fewer than three."""
+    Coinciding points are merged (all but one unreferenced). ``split``: triangulate overlapping
+    pieces on threads (None: when the chart has at least SPLIT_MIN_POINTS points and two cores
+    are ours). Raises :class:`GeometryError` when the points are collinear or fewer than three."""
     from shapely.errors import GEOSException
 
     uv = np.asarray(uv, dtype=np.float64)
-    # halves across the longer side; swapping the axes mirrors the chart, which turns every
+    # pieces across the longer side; swapping the axes mirrors the chart, which turns every
     # triangle's orientation exactly (the signed areas change sign bit for bit)
     swap = len(uv) > 0 and np.ptp(uv[:, 1]) > np.ptp(uv[:, 0])
     order, xy, first = lexicographic(uv[:, ::-1] if swap else uv)
     if split is None:
         split = len(uv) >= SPLIT_MIN_POINTS and _workers() >= 2
-    result = _split_triangulation(xy, first) if split and len(uv) >= 8 else None
+    result = _split_triangulation(xy, first, max(2, _workers())) if split and len(uv) >= 8 else None
     if result is None:
         try:
             faces = geos_triangles(xy, first)

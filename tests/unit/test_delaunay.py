@@ -1,4 +1,4 @@
-"""The chart's Delaunay triangulation (GEOS, one piece or two halves on two threads) against
+"""The chart's Delaunay triangulation (GEOS, in one piece or in overlapping pieces on threads) against
 qhull's (scipy.spatial.Delaunay), the independent truth: for points in general position the
 Delaunay triangulation is unique, so both must give the same set of triangles."""
 
@@ -61,10 +61,15 @@ def ccw(uv, faces):
     lambda rng: rng.normal(size=(25_000, 2)) * [3.0, 0.2],        # a thin, round-ended cloud
     lambda rng: rng.normal(size=(25_000, 2)) * [0.2, 3.0],        # the same, standing
 ], ids=["random", "jittered grid", "hole", "thin", "tall"])
-@pytest.mark.parametrize("split", [False, True], ids=["one piece", "halves"])
-def test_same_triangles_as_qhull(make, split):
+@pytest.mark.parametrize("slab", [None, 40_000, 7_000], ids=["one piece", "two pieces", "more pieces"])
+def test_same_triangles_as_qhull(make, slab, monkeypatch):
     uv = make(np.random.default_rng(7))
-    faces, hull = D.delaunay(uv, split=split)
+    monkeypatch.setattr(D, "SLAB_POINTS", slab or D.SLAB_POINTS)
+    answers = []
+    pieces = D._split_triangulation
+    monkeypatch.setattr(D, "_split_triangulation", lambda *a: answers.append(pieces(*a)) or answers[-1])
+    faces, hull = D.delaunay(uv, split=slab is not None)
+    assert len(answers) == (slab is not None) and all(a is not None for a in answers)   # no fallback
     assert triangle_set(faces) == qhull(uv)
     assert ccw(uv, faces).all()
     # the hull edges are the convex hull of the points, walked counter-clockwise
@@ -75,20 +80,26 @@ def test_same_triangles_as_qhull(make, split):
     assert 0.5 * np.sum(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]) == pytest.approx(ConvexHull(uv).volume, rel=1e-12)
 
 
-def test_the_halves_are_actually_used_and_fill_their_gaps():
-    """On the holed grid the split path answers (no fallback) although triangles over the
-    hole span the strip both halves share: the gap triangulation recovers them."""
+@pytest.mark.parametrize("slab", [40_000, 5_000], ids=["two pieces", "three pieces"])
+def test_the_pieces_are_actually_used_and_their_gaps_filled(slab, monkeypatch):
+    """On the holed grid the pieces answer (no fallback) although the triangles over the hole
+    span the strip the pieces share: the gaps' triangulation recovers them."""
+    monkeypatch.setattr(D, "SLAB_POINTS", slab)
     uv = holed(np.random.default_rng(3))
     order, xy, first = D.lexicographic(uv)
     result = D._split_triangulation(xy, first)
     assert result is not None
+    cuts, slices, overlap = D.plan_pieces(xy)
+    assert len(slices) == max(2, round(len(xy) / slab))
+    kept = D.certified_pieces(xy, [D.geos_triangles(xy, first, *ab) for ab in slices], cuts, overlap)
+    assert len(kept) < len(result[0])                       # some came from the gaps
     assert triangle_set(order[result[0]]) == qhull(uv)
 
 
 @pytest.mark.parametrize("shape", [(150, 150), (60, 400)], ids=["square", "tall"])
-def test_an_exact_grid_gives_a_delaunay_triangulation_from_the_halves(shape):
+def test_an_exact_grid_gives_a_delaunay_triangulation_from_the_pieces(shape):
     """An exact grid: every cell's four corners are cocircular, so the triangulation is not
-    unique; the halves' must still be one (empty circumdisks, the hull covered, F = 2 N - 2 - H
+    unique; the pieces' must still be one (empty circumdisks, the hull covered, F = 2 N - 2 - H
     with the collinear points on the hull counted), here split across the longer side."""
     x, y = np.meshgrid(np.arange(shape[0]) * 0.01, np.arange(shape[1]) * 0.01)
     uv = np.column_stack([x.ravel(), y.ravel()])
@@ -126,7 +137,7 @@ def test_near_collinear_points_still_triangulate_like_qhull():
 
 def test_cocircular_points_at_the_split_fall_back_to_one_piece():
     """Eight points on a small circle centred on the split line (the cloud is mirrored, so the
-    median x is 0): the tie guard refuses the halves (cocircular triangles could overlap
+    median x is 0): the tie guard refuses the two pieces (cocircular triangles could overlap
     across the split) and the one-piece triangulation answers, still a triangulation of the
     hull: F = 2 N - 2 - H, every circumdisk empty, the hull covered."""
     rng = np.random.default_rng(8)
