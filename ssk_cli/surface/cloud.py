@@ -26,7 +26,7 @@ import numpy as np
 
 from .. import progress
 from ..errors import EmptyInputError, GeometryError, InputError
-from ..geometry import face_cross, morton_order, triangle_areas
+from ..geometry import face_cross, morton_order
 from . import delaunay as D
 from . import mesh as M
 from . import smooth as S
@@ -179,7 +179,10 @@ def peel_from_hull(faces: np.ndarray, hull: np.ndarray, bad: np.ndarray) -> np.n
         return peel
     halves = M.half_edges(faces[which])
     n = np.int64(max(int(faces.max()), int(hull.max()) if len(hull) else 0) + 1)
-    code = lambda e: np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1])  # noqa: E731
+
+    def code(e):                      # an undirected edge's key
+        return np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1])
+
     edges, edge_of_half = np.unique(code(halves), return_inverse=True)
     n_bad, outside = len(which), len(which) + len(edges)
     on_hull = np.flatnonzero(np.isin(edges, code(hull)))
