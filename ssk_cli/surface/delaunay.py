@@ -106,28 +106,32 @@ def strips(cuts: np.ndarray, overlap: float) -> tuple[np.ndarray, np.ndarray]:
     return low, high
 
 
-def certified_pieces(xy: np.ndarray, pieces: list[np.ndarray], cuts: np.ndarray,
-                     overlap: float) -> np.ndarray | None:
-    """Triangles (K, 3) of DT(all) among the Delaunay triangles ``pieces`` (each (F_j, 3),
-    indices into ``xy`` (N, 2)) of the points in each strip (:func:`strips`): those whose disk
-    lies inside their strip (by a margin ``CIRCLE_MARGIN`` of the chart's size), each taken
-    once: from the piece whose slab holds its centre when that piece certifies it too. None
-    when a centre lies within the margin of a cut (cocircular points there could be split into
-    two overlapping pairs of triangles). The slabs must be wider than 2 ``overlap``."""
+def certified(xy: np.ndarray, faces: np.ndarray, piece: int, cuts: np.ndarray, overlap: float) -> np.ndarray | None:
+    """Triangles (K, 3) of DT(all) among the Delaunay triangles ``faces`` (F, 3) (indices into
+    ``xy`` (N, 2)) of the points in strip ``piece`` (:func:`strips`): those whose disk lies
+    inside the strip (by a margin ``CIRCLE_MARGIN`` of the chart's size) and that the piece
+    whose slab holds their centre does not certify too (it takes them: each is taken once).
+    None when a centre lies within the margin of a cut (cocircular points there could be
+    split into two overlapping pairs of triangles). The slabs must be wider than 2 ``overlap``."""
     margin = T.CIRCLE_MARGIN * float(np.ptp(xy, axis=0).max())
     low, high = strips(cuts, overlap)
-    kept = []
-    for j, faces in enumerate(pieces):
-        centre, radius = circumcircles(xy, faces)
-        cx = centre[:, 0]
-        owner = np.searchsorted(cuts, cx, side="right")
-        mine = (cx - radius - margin > low[j]) & (cx + radius + margin < high[j])
-        theirs = (cx - radius - margin > low[owner]) & (cx + radius + margin < high[owner])
-        near = np.minimum(np.abs(cx - cuts[np.maximum(owner - 1, 0)]), np.abs(cx - cuts[np.minimum(owner, len(cuts) - 1)]))
-        if np.any(mine & (near <= margin)):
-            return None
-        kept.append(faces[mine & ((owner == j) | ~theirs)])
-    return np.concatenate(kept)
+    centre, radius = circumcircles(xy, faces)
+    cx = centre[:, 0]
+    owner = np.searchsorted(cuts, cx, side="right")
+    mine = (cx - radius - margin > low[piece]) & (cx + radius + margin < high[piece])
+    theirs = (cx - radius - margin > low[owner]) & (cx + radius + margin < high[owner])
+    near = np.minimum(np.abs(cx - cuts[np.maximum(owner - 1, 0)]), np.abs(cx - cuts[np.minimum(owner, len(cuts) - 1)]))
+    if np.any(mine & (near <= margin)):
+        return None
+    return faces[mine & ((owner == piece) | ~theirs)]
+
+
+def _piece(xy: np.ndarray, first: np.ndarray, piece: int, cuts: np.ndarray, overlap: float,
+           start: int, stop: int) -> np.ndarray | None:
+    """One thread's work: the certified triangles (K, 3) of piece ``piece`` (points
+    ``xy[start:stop]``), counter-clockwise; None on a tie at a cut (:func:`certified`)."""
+    kept = certified(xy, geos_triangles(xy, first, start, stop), piece, cuts, overlap)
+    return None if kept is None else counter_clockwise(xy, kept)
 
 
 def unmatched_halves(halves: np.ndarray) -> tuple[np.ndarray, bool]:
@@ -245,12 +249,12 @@ def _split_triangulation(xy: np.ndarray, first: np.ndarray, workers: int = 2) ->
         return None
     cuts, slices, overlap = plan
     with ThreadPoolExecutor(max_workers=max(1, min(workers, len(slices)))) as pool:
-        pieces = list(pool.map(lambda ab: geos_triangles(xy, first, *ab), slices))
-    kept = certified_pieces(xy, pieces, cuts, overlap)
-    del pieces
-    if kept is None or len(kept) == 0:
+        pieces = list(pool.map(lambda j: _piece(xy, first, j, cuts, overlap, *slices[j]), range(len(slices))))
+    if any(kept is None for kept in pieces):
         return None
-    kept = counter_clockwise(xy, kept)
+    kept = np.concatenate(pieces)
+    if len(kept) == 0:
+        return None
     boundary, manifold = unmatched_halves(half_edges(kept))
     if not manifold:
         return None

@@ -91,7 +91,8 @@ def test_the_pieces_are_actually_used_and_their_gaps_filled(slab, monkeypatch):
     assert result is not None
     cuts, slices, overlap = D.plan_pieces(xy)
     assert len(slices) == max(2, round(len(xy) / slab))
-    kept = D.certified_pieces(xy, [D.geos_triangles(xy, first, *ab) for ab in slices], cuts, overlap)
+    kept = np.concatenate([D.certified(xy, D.geos_triangles(xy, first, *ab), j, cuts, overlap)
+                           for j, ab in enumerate(slices)])
     assert len(kept) < len(result[0])                       # some came from the gaps
     assert triangle_set(order[result[0]]) == qhull(uv)
 
