@@ -44,6 +44,10 @@ _COLLINEAR = ("cannot triangulate the cloud: its points lie on a line (or are to
               "to span a surface); check the scan or the crop box")
 
 
+class LostIndex(RuntimeError):
+    """GEOS returned corners whose z is not the index of a point with their x, y."""
+
+
 def lexicographic(uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Sort chart points ``uv`` (N, 2) by x then y: (order (N,), the sorted points (N, 2),
     first (N,) bool: True at the first of each run of coinciding points)."""
@@ -67,7 +71,7 @@ def geos_triangles(xy: np.ndarray, first: np.ndarray, lo: int = 0, hi: int | Non
     corners = rings.reshape(-1, 4, 3)[:, :3].reshape(-1, 3)      # rings are closed: 4 corners
     faces = corners[:, 2].astype(np.int64)
     if len(faces) and not (faces.min() >= 0 and faces.max() < len(xy) and np.array_equal(xy[faces], corners[:, :2])):
-        raise GeometryError("GEOS's Delaunay triangulation lost the indices of its corners")
+        raise LostIndex("GEOS's Delaunay triangulation did not keep its corners' indices (z)")
     return faces.reshape(-1, 3)
 
 
@@ -288,11 +292,16 @@ def delaunay(uv: np.ndarray, *, split: bool | None = None) -> tuple[np.ndarray, 
     order, xy, first = lexicographic(uv[:, ::-1] if swap else uv)
     if split is None:
         split = len(uv) >= SPLIT_MIN_POINTS and _workers() >= 2
-    result = _split_triangulation(xy, first, max(2, _workers())) if split and len(uv) >= 8 else None
+    result = None
+    if split and len(uv) >= 8:
+        try:
+            result = _split_triangulation(xy, first, max(2, _workers()))
+        except (GEOSException, LostIndex):
+            result = None
     if result is None:
         try:
             faces = geos_triangles(xy, first)
-        except GEOSException:
+        except (GEOSException, LostIndex):          # qhull, as before GEOS, when GEOS gives up
             faces = np.flatnonzero(first)[_qhull(xy[first])]
         if len(faces) == 0:
             raise GeometryError(_COLLINEAR)

@@ -191,3 +191,16 @@ def test_peel_matches_a_breadth_first_walk():
                     todo.append(g)
     assert set(np.flatnonzero(peel).tolist()) == seen
     assert 0 < len(seen) < bad.sum()
+
+
+def test_qhull_answers_when_geos_gives_up(monkeypatch):
+    """Were GEOS to drop the corners' indices (or fail), qhull triangulates, as before GEOS."""
+    def lose(*args, **kwargs):
+        raise D.LostIndex("test")
+
+    monkeypatch.setattr(D, "geos_triangles", lose)
+    uv = np.random.default_rng(9).random((25_000, 2))
+    faces, hull = D.delaunay(uv, split=True)
+    assert triangle_set(faces) == qhull(uv) and ccw(uv, faces).all()
+    with pytest.raises(GeometryError, match="points lie on a line"):
+        D.delaunay(np.column_stack([np.arange(9.0), np.arange(9.0)]))
