@@ -279,7 +279,8 @@ def _workers() -> int:
 
 def delaunay(uv: np.ndarray, *, split: bool | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Delaunay triangulation of chart points ``uv`` (N, 2): (faces (F, 3) int64 indices into
-    ``uv``, counter-clockwise; hull (H, 2) its boundary edges, directed counter-clockwise).
+    ``uv``, counter-clockwise, in :func:`canonical_rows` order; hull (H, 2) its boundary edges,
+    directed counter-clockwise, sorted).
     Coinciding points are merged (all but one unreferenced). ``split``: triangulate overlapping
     pieces on threads (None: when the chart has at least SPLIT_MIN_POINTS points and two cores
     are ours). Raises :class:`GeometryError` when the points are collinear or fewer than three."""
@@ -308,7 +309,20 @@ def delaunay(uv: np.ndarray, *, split: bool | None = None) -> tuple[np.ndarray, 
         faces = counter_clockwise(xy, faces)
         result = faces, unmatched_halves(half_edges(faces))[0]
     faces, hull = order[result[0]], order[result[1]]
-    return (faces[:, ::-1], hull[:, ::-1]) if swap else (faces, hull)
+    if swap:
+        faces, hull = faces[:, ::-1], hull[:, ::-1]
+    return canonical_rows(faces), hull[np.lexsort(hull.T[::-1])]
+
+
+def canonical_rows(faces: np.ndarray) -> np.ndarray:
+    """Triangles (F, 3) in one order whatever produced them (GEOS in pieces or whole, another
+    GEOS version, qhull): each row turned to start at its smallest index (its orientation
+    kept), then the rows sorted."""
+    if len(faces) == 0:
+        return faces
+    turn = np.argmin(faces, axis=1)
+    rows = faces[np.arange(len(faces))[:, None], (turn[:, None] + np.arange(3)) % 3]
+    return rows[np.lexsort(rows.T[::-1])]
 
 
 def _qhull(xy: np.ndarray) -> np.ndarray:

@@ -204,3 +204,16 @@ def test_qhull_answers_when_geos_gives_up(monkeypatch):
     assert triangle_set(faces) == qhull(uv) and ccw(uv, faces).all()
     with pytest.raises(GeometryError, match="points lie on a line"):
         D.delaunay(np.column_stack([np.arange(9.0), np.arange(9.0)]))
+
+
+def test_faces_come_in_one_order_whether_split_or_whole():
+    from ssk_cli.surface.delaunay import delaunay
+
+    rng = np.random.default_rng(21)
+    uv = rng.random((30000, 2)) * np.array([3.0, 1.0])
+    whole, hull_whole = delaunay(uv, split=False)
+    pieces, hull_pieces = delaunay(uv, split=True)
+    assert np.array_equal(whole, pieces) and np.array_equal(hull_whole, hull_pieces)
+    assert np.all(whole[:, 0] < whole[:, 1]) and np.all(whole[:, 0] < whole[:, 2])
+    a, b, c = uv[whole[:, 0]], uv[whole[:, 1]], uv[whole[:, 2]]
+    assert np.all((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]) > 0)
