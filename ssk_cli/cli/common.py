@@ -12,7 +12,7 @@ import sys
 import time
 import traceback
 import warnings
-from typing import Any, Iterable
+from typing import Any, Iterable, Optional
 
 import typer
 
@@ -437,22 +437,92 @@ def params(**kwargs: Any) -> dict:
     return {k: v for k, v in kwargs.items() if k not in ("debug", "quiet", "output")}
 
 
-# ---- the wall options `ssk surface`, `ssk unwrap` and `ssk map` share --------------------
-SMOOTH = typer.Option(True, "--smooth/--no-smooth",
-                      help="denoise: move each point or mesh vertex onto a local quadric (moving least squares) "
-                           "fitted over a radius set from the estimated noise and spacing; clouds always, meshes "
-                           "when their estimated noise is measurement noise above 2 % of the vertex spacing "
-                           "(default: on)")
-SMOOTH_RADIUS = typer.Option(None, "--smooth-radius", metavar="M",
-                             help="fit radius of the denoising, metres; meshes are then always denoised (default: "
-                                  "chosen from the estimated noise and spacing)")
-FLIP_NORMALS = typer.Option(False, "--flip-normals",
-                            help="meshes: reverse every face's winding, so the normals point the other way, "
-                                 "for a mesh whose faces are wound away from the side the robot draws on "
-                                 "(default: keep the file's winding)")
-UNITS = typer.Option("m", "--units", metavar="m|cm|mm|in",
-                     help="length unit of the mesh's or scan's coordinates (default: m); a wall of implausible "
-                          "size warns")
+class OptionGroup:
+    """Options several commands share, declared once — name, type, flag, help — so that every
+    command spells them the same (as GDAL's tools do) and no command lists them again.
+
+    ``OptionGroup(keyword=(type, typer.Option(...)), ...)``; ``@GROUP.into("name")`` under
+    ``@app.command()`` puts the group's options where the command has its parameter ``name``
+    (that is where --help lists them) and calls the command with ``name`` = {keyword: value}
+    (the plumbing in a decorator, as vpype's ``@layer_processor``).
+    """
+
+    def __init__(self, **declared: tuple[Any, Any]):
+        self.declared = declared
+
+    def __iter__(self):
+        return iter(self.declared)
+
+    def into(self, argument: str):
+        import functools
+        import inspect
+
+        def decorate(command):
+            signature = inspect.signature(command)
+            if argument not in signature.parameters:
+                raise TypeError(f"{command.__name__} has no parameter {argument!r} for its options")
+            parameters = []
+            for parameter in signature.parameters.values():
+                if parameter.name != argument:
+                    parameters.append(parameter)
+                    continue
+                parameters += [inspect.Parameter(keyword, parameter.kind, default=option, annotation=kind)
+                               for keyword, (kind, option) in self.declared.items()]
+
+            @functools.wraps(command)
+            def run(*args, **kwargs):
+                kwargs[argument] = {keyword: kwargs.pop(keyword) for keyword in self.declared}
+                return command(*args, **kwargs)
+
+            run.__signature__ = signature.replace(parameters=parameters)
+            hints = {k: v for k, v in command.__annotations__.items() if k != argument}
+            run.__annotations__ = {**hints, **{keyword: kind for keyword, (kind, _) in self.declared.items()}}
+            return run
+        return decorate
+
+
+#: the options of reading a wall mesh or scan (``ssk surface``, passed on by ``ssk unwrap`` and
+#: ``ssk map``)
+LOADING = OptionGroup(
+    viewpoint=(Optional[str], typer.Option(
+        None, "--viewpoint", metavar="X,Y,Z",
+        help="the robot's side: orient normals toward this point, metres, world frame; a mesh wound away from "
+             "it is refused (see --flip-normals) (default: meshes keep their face winding; clouds use the "
+             "PLY's ssk_viewpoint comment, else the scan origin 0,0,0, or far toward -y when the origin lies "
+             "on the scan)")),
+    voxel=(Optional[float], typer.Option(None, "--voxel", metavar="M",
+                                         help="clouds: downsample to one point per cube of this side, metres "
+                                              "(default: keep every point)")),
+    crop=(Optional[str], typer.Option(None, "--crop", metavar="XMIN,XMAX,YMIN,YMAX,ZMIN,ZMAX",
+                                      help="keep only the part inside this box, metres (default: everything)")),
+    fill_holes=(bool, typer.Option(False, "--fill-holes", help="meshes: close inner holes with fans instead of "
+                                                               "refusing (default: refuse)")),
+    smooth=(bool, typer.Option(
+        True, "--smooth/--no-smooth",
+        help="denoise: move each point or mesh vertex onto a local quadric (moving least squares) fitted over a "
+             "radius set from the estimated noise and spacing; clouds always, meshes when their estimated noise "
+             "is measurement noise above 2 % of the vertex spacing (default: on)")),
+    smooth_radius=(Optional[float], typer.Option(
+        None, "--smooth-radius", metavar="M",
+        help="fit radius of the denoising, metres; meshes are then always denoised (default: chosen from the "
+             "estimated noise and spacing)")),
+    units=(str, typer.Option("m", "--units", metavar="m|cm|mm|in",
+                             help="length unit of the mesh's or scan's coordinates (default: m); a wall of "
+                                  "implausible size warns")),
+    flip_normals=(bool, typer.Option(
+        False, "--flip-normals",
+        help="meshes: reverse every face's winding, so the normals point the other way, for a mesh whose faces "
+             "are wound away from the side the robot draws on (default: keep the file's winding)")),
+)
+
+
+def loading_parameters(options: dict) -> dict:
+    """The :data:`LOADING` options' values as keyword arguments of ``load_surface_report``:
+    parsed and checked (one ``ssk: error`` line when they are not)."""
+    return {"viewpoint": parse_floats(options["viewpoint"], 3, "--viewpoint"),
+            "voxel": positive_length(options["voxel"], "--voxel"), "crop": parse_crop(options["crop"]),
+            "fill_holes": options["fill_holes"], "smooth": smoothing(options["smooth"], options["smooth_radius"]),
+            "units": options["units"], "flip_normals": options["flip_normals"]}
 
 
 def smoothing(smooth: bool, smooth_radius: float | None) -> bool | float:

@@ -9,8 +9,8 @@ import typer
 
 from .. import tolerances
 from ..words import plural
-from .common import (DEBUG, QUIET, app, finish, max_points_option, output_option, parse_floats, read_artifact,
-                     read_input, write_output)
+from .common import (DEBUG, QUIET, OptionGroup, app, finish, max_points_option, output_option, parse_floats,
+                     read_artifact, read_input, write_output)
 
 PATTERN_KINDS = "grid, hilbert, arrowhead, snowflake"
 
@@ -19,57 +19,49 @@ def _mm(value: float) -> str:
     return f"{value * 1e3:.1f}"
 
 
-def drawing_options() -> dict:
-    """The options of reading a drawing (``ssk strokes``, passed on by ``ssk map``)."""
-    return {
-        "fills": typer.Option("outline", "--fills", metavar="outline|skip|hatch",
-                              help="filled SVG shapes: the outline of fill-only shapes, nothing, or "
-                                   "hatch lines inside every fill, in the fill's colour [default: outline]",
-                              show_default=False),
-        "clip": typer.Option("page", "--clip", metavar="page|none",
-                             help="page: cut what lies outside the page (the viewport as the viewBox "
-                                  "maps it) and outside nested viewports; clip-path is always honoured "
-                                  "[default: page]", show_default=False),
-        "occlude": typer.Option(False, "--occlude",
+#: the options of reading a drawing (``ssk strokes``, passed on by ``ssk map``)
+DRAWING = OptionGroup(
+    fills=(str, typer.Option("outline", "--fills", metavar="outline|skip|hatch",
+                             help="filled SVG shapes: the outline of fill-only shapes, nothing, or "
+                                  "hatch lines inside every fill, in the fill's colour [default: outline]",
+                             show_default=False)),
+    clip=(str, typer.Option("page", "--clip", metavar="page|none",
+                            help="page: cut what lies outside the page (the viewport as the viewBox "
+                                 "maps it) and outside nested viewports; clip-path is always honoured "
+                                 "[default: page]", show_default=False)),
+    occlude=(bool, typer.Option(False, "--occlude",
                                 help="hidden lines: a filled shape hides what was painted beneath it "
-                                     "(white fills too, drawn or not)"),
-        "hatch_spacing": typer.Option(0.003, "--hatch-spacing", metavar="M",
-                                      help="--fills hatch: distance between hatch lines, metres, on the "
-                                           "drawing as sized by --width/--height [default: 0.003]",
-                                      show_default=False),
-        "hatch_angle": typer.Option(45.0, "--hatch-angle", metavar="DEG",
-                                    help="--fills hatch: line direction, degrees counter-clockwise from "
-                                         "paper +x [default: 45]", show_default=False),
-        "crosshatch": typer.Option(False, "--crosshatch", help="--fills hatch: a second set of lines at "
-                                                               "right angles"),
-        "layer": typer.Option(None, "--layer", metavar="SPEC",
-                              help="keep only this layer: its colour #rrggbb, 0-based index or Inkscape "
-                                   "layer label; repeat for several [default: all]", show_default=False),
-    }
+                                     "(white fills too, drawn or not)")),
+    hatch_spacing=(float, typer.Option(0.003, "--hatch-spacing", metavar="M",
+                                       help="--fills hatch: distance between hatch lines, metres, on the "
+                                            "drawing as sized by --width/--height [default: 0.003]",
+                                       show_default=False)),
+    hatch_angle=(float, typer.Option(45.0, "--hatch-angle", metavar="DEG",
+                                     help="--fills hatch: line direction, degrees counter-clockwise from "
+                                          "paper +x [default: 45]", show_default=False)),
+    crosshatch=(bool, typer.Option(False, "--crosshatch", help="--fills hatch: a second set of lines at "
+                                                               "right angles")),
+    layer=(Optional[List[str]], typer.Option(None, "--layer", metavar="SPEC",
+                                             help="keep only this layer: its colour #rrggbb, 0-based index or "
+                                                  "Inkscape layer label; repeat for several [default: all]",
+                                             show_default=False)),
+)
 
 
-_D = drawing_options()
-
-
-def drawing_parameters(fills, clip, occlude, hatch_spacing, hatch_angle, crosshatch, layer) -> dict:
-    """The drawing options as keyword arguments of ``read_drawing`` (and provenance)."""
-    return {"fills": fills, "clip": clip, "occlude": occlude, "hatch_spacing": hatch_spacing,
-            "hatch_angle": hatch_angle, "crosshatch": crosshatch, "layers": list(layer) if layer else None}
+def drawing_parameters(options: dict) -> dict:
+    """The :data:`DRAWING` options' values as keyword arguments of ``read_drawing`` (and provenance)."""
+    layer = options["layer"]
+    return {**{k: v for k, v in options.items() if k != "layer"}, "layers": list(layer) if layer else None}
 
 
 @app.command()
+@DRAWING.into("reading")
 def strokes(
     drawing: str = typer.Argument(..., metavar="DRAWING", help="an SVG drawing (.svg), a pen recording (.json), or '-' "
                                             "for stdin (format told by its content)"),
     output: Optional[str] = output_option("output strokes artifact (HDF5, ssk.strokes/1); '-' or "
                                           "omitted = stdout when piped"),
-    fills: str = _D["fills"],
-    clip: str = _D["clip"],
-    occlude: bool = _D["occlude"],
-    hatch_spacing: float = _D["hatch_spacing"],
-    hatch_angle: float = _D["hatch_angle"],
-    crosshatch: bool = _D["crosshatch"],
-    layer: Optional[List[str]] = _D["layer"],
+    reading: dict = None,
     width: Optional[float] = typer.Option(None, "--width", metavar="M",
                                           help="rescale to this width, metres, keeping the aspect "
                                                "ratio [default: the drawing's own size]"),
@@ -85,7 +77,7 @@ def strokes(
 
     started = time.perf_counter()
     name, data = read_input(drawing)
-    options = drawing_parameters(fills, clip, occlude, hatch_spacing, hatch_angle, crosshatch, layer)
+    options = drawing_parameters(reading)
     art, report = read_drawing(name, data, width=width, height=height, **options)
     summary = (f"strokes: {plural(art.n_strokes, 'stroke')}, {plural(len(art.segments), 'segment')}, "
                f"{plural(len(art.layer_color), 'layer')}, {_mm(art.width)} x {_mm(art.height)} mm")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from typing import List, Optional
+from typing import Optional
 
 import numpy as np
 import typer
@@ -12,9 +12,9 @@ import typer
 from .. import progress, tolerances
 from ..words import plural
 from ..errors import SskWarning
-from .drawing import _D, drawing_parameters
-from .common import (DEBUG, FLIP_NORMALS, QUIET, SMOOTH, SMOOTH_RADIUS, UNITS, app, finish, max_points_option,
-                     output_option, params, parse_crop, parse_floats, positive_length, read_artifact, read_input, smoothing)
+from .drawing import DRAWING, drawing_parameters
+from .common import (DEBUG, LOADING, QUIET, OptionGroup, app, finish, loading_parameters, max_points_option,
+                     output_option, params, parse_floats, positive_length, read_artifact, read_input)
 
 METHOD_HELP = ("parameterization: lscm (conformal), projection (orthographic, the paper's baseline) or "
                "arap (keeps areas: curved caps and noisy scans)")
@@ -25,61 +25,27 @@ def _method_option():
     return typer.Option("lscm", "--method", help=METHOD_HELP, metavar="lscm|projection|arap")
 
 
-def _viewpoint_option():
-    return typer.Option(None, "--viewpoint", metavar="X,Y,Z",
-                        help="the robot's side, metres: normals are oriented toward it; a mesh wound away "
-                             "from it is refused (see --flip-normals) (default: clouds the scan origin, meshes "
-                             "their face winding)")
-
-
-def _voxel_option():
-    return typer.Option(None, "--voxel", metavar="M", help="clouds: voxel size for downsampling, metres "
-                                                            "(default: none)")
-
-
-def _crop_option():
-    return typer.Option(None, "--crop", metavar="XMIN,XMAX,YMIN,YMAX,ZMIN,ZMAX",
-                        help="keep only this box, metres (default: everything)")
-
-
-def _fill_holes_option():
-    return typer.Option(False, "--fill-holes", help="meshes: fill inner holes instead of refusing them")
-
-
-def _placement_options():
-    return {
-        "center": typer.Option(None, "--center", metavar="U,V",
-                               help="Ω point (metres) where the drawing page's centre goes (default: Ω's "
-                                    "bounding-box centre)"),
-        "width": typer.Option(None, "--width", metavar="M", help="rescale the drawing (its page) to this width, "
-                                                                 "metres, aspect kept (default: 1:1 size)"),
-        "height": typer.Option(None, "--height", metavar="M", help="rescale the drawing (its page) to this height, "
-                                                                   "metres, aspect kept (default: 1:1 size)"),
-        "rotate": typer.Option(0.0, "--rotate", metavar="DEG", help="turn the drawing counter-clockwise, "
-                                                                    "degrees"),
-        "fit": typer.Option(False, "--fit", help="scale the drawing to the largest size that fits in Ω"),
-        "margin": typer.Option(0.0, "--margin", metavar="M", help="with --fit: distance kept from Ω's edge, "
-                                                                  "metres"),
-        "chord_tol": typer.Option(tolerances.CHORD_TOLERANCE, "--chord-tol", metavar="M",
-                                  help="largest gap between a straight move and the surface, metres"),
-        "outside": typer.Option("error", "--outside", metavar="error|clip",
-                                help="points outside Ω: error or clip (drop them, splitting strokes)"),
-    }
-
-
-_P = _placement_options()
-
-
-def _surface_options(viewpoint, voxel, crop, fill_holes, smooth, smooth_radius, units, flip_normals) -> dict:
-    return {
-        "viewpoint": parse_floats(viewpoint, 3, "--viewpoint"),
-        "voxel": positive_length(voxel, "--voxel"),
-        "crop": parse_crop(crop),
-        "fill_holes": fill_holes,
-        "smooth": smoothing(smooth, smooth_radius),
-        "units": units,
-        "flip_normals": flip_normals,
-    }
+#: where a drawing goes in Ω (``ssk place``, passed on by ``ssk map``)
+PLACEMENT = OptionGroup(
+    center=(Optional[str], typer.Option(None, "--center", metavar="U,V",
+                                        help="Ω point (metres) where the drawing page's centre goes (default: Ω's "
+                                             "bounding-box centre)")),
+    width=(Optional[float], typer.Option(None, "--width", metavar="M",
+                                         help="rescale the drawing (its page) to this width, metres, aspect kept "
+                                              "(default: 1:1 size)")),
+    height=(Optional[float], typer.Option(None, "--height", metavar="M",
+                                          help="rescale the drawing (its page) to this height, metres, aspect "
+                                               "kept (default: 1:1 size)")),
+    rotate=(float, typer.Option(0.0, "--rotate", metavar="DEG", help="turn the drawing counter-clockwise, "
+                                                                     "degrees")),
+    fit=(bool, typer.Option(False, "--fit", help="scale the drawing to the largest size that fits in Ω")),
+    margin=(float, typer.Option(0.0, "--margin", metavar="M", help="with --fit: distance kept from Ω's edge, "
+                                                                   "metres")),
+    chord_tol=(float, typer.Option(tolerances.CHORD_TOLERANCE, "--chord-tol", metavar="M",
+                                   help="largest gap between a straight move and the surface, metres")),
+    outside=(str, typer.Option("error", "--outside", metavar="error|clip",
+                               help="points outside Ω: error or clip (drop them, splitting strokes)")),
+)
 
 
 #: the loading options' defaults: any other value given with an artifact input is ignored (warned)
@@ -119,12 +85,16 @@ def _poses_summary(poses, n_points: int) -> str:
             f"area ratio p05-p95 {poses.drawing_area_ratio_p05:.3f}-{poses.drawing_area_ratio_p95:.3f}")
 
 
-def _place(points, uv, center, width, height, rotate, fit, margin, chord_tol, outside, max_points):
+def _place(points, uv, placement: dict, max_points: int, *, sized: bool = False):
+    """The core's place() with the :data:`PLACEMENT` options (``sized``: the drawing was already
+    rescaled to --width/--height, so they are not applied again)."""
     from ..surface.place import place
 
-    return place(points, uv, center=parse_floats(center, 2, "--center"), width=positive_length(width, "--width"),
-                 height=positive_length(height, "--height"), rotate_deg=rotate, fit=fit, margin=margin,
-                 chord_tol=chord_tol, outside=outside, max_points=max_points)
+    width, height = (None, None) if sized else (placement["width"], placement["height"])
+    return place(points, uv, center=parse_floats(placement["center"], 2, "--center"),
+                 width=positive_length(width, "--width"), height=positive_length(height, "--height"),
+                 rotate_deg=placement["rotate"], fit=placement["fit"], margin=placement["margin"],
+                 chord_tol=placement["chord_tol"], outside=placement["outside"], max_points=max_points)
 
 
 def _unwrap(surface, method):
@@ -138,18 +108,12 @@ def _unwrap(surface, method):
 
 # ---- commands ---------------------------------------------------------------------------
 @app.command()
+@LOADING.into("loading")
 def unwrap(
     surface: str = typer.Argument(..., help="surface or uv artifact (.h5), a mesh/scan file, or '-'"),
     output: Optional[str] = output_option(),
     method: str = _method_option(),
-    viewpoint: Optional[str] = _viewpoint_option(),
-    voxel: Optional[float] = _voxel_option(),
-    crop: Optional[str] = _crop_option(),
-    fill_holes: bool = _fill_holes_option(),
-    smooth: bool = SMOOTH,
-    smooth_radius: Optional[float] = SMOOTH_RADIUS,
-    units: str = UNITS,
-    flip_normals: bool = FLIP_NORMALS,
+    loading: dict = None,
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -158,28 +122,19 @@ def unwrap(
     from ..surface.unwrap import unwrap as core_unwrap
 
     started = time.perf_counter()
-    surf, source = _read_surface(surface, _surface_options(viewpoint, voxel, crop, fill_holes, smooth,
-                                                           smooth_radius, units, flip_normals))
+    surf, source = _read_surface(surface, loading_parameters(loading))
     uv = core_unwrap(surf, method=method)
-    finish(uv, output, _uv_summary(uv), inputs=[source],
-           parameters=params(method=method, viewpoint=viewpoint, voxel=voxel, crop=crop, fill_holes=fill_holes,
-                             smooth=smooth, smooth_radius=smooth_radius, units=units, flip_normals=flip_normals),
+    finish(uv, output, _uv_summary(uv), inputs=[source], parameters=params(method=method, **loading),
            quiet=quiet, started=started)
 
 
 @app.command()
+@PLACEMENT.into("placement")
 def place(
     points: str = typer.Argument(..., help="drawing points artifact (ssk.points/1) or '-'"),
     uv: str = typer.Argument(..., help="uv artifact (ssk.uv/1) from 'ssk unwrap'"),
     output: Optional[str] = output_option(),
-    center: Optional[str] = _P["center"],
-    width: Optional[float] = _P["width"],
-    height: Optional[float] = _P["height"],
-    rotate: float = _P["rotate"],
-    fit: bool = _P["fit"],
-    margin: float = _P["margin"],
-    chord_tol: float = _P["chord_tol"],
-    outside: str = _P["outside"],
+    placement: dict = None,
     max_points: int = max_points_option(),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
@@ -193,46 +148,27 @@ def place(
         raise UsageError("only one input can come from stdin ('-'): give the other as a file")
     pts, pts_src = read_artifact(points, A.Points)
     omega, uv_src = read_artifact(uv, A.UV)
-    poses = _place(pts, omega, center, width, height, rotate, fit, margin, chord_tol, outside, max_points)
+    poses = _place(pts, omega, placement, max_points)
     finish(poses, output, _poses_summary(poses, len(pts.xy)), inputs=[pts_src, uv_src],
-           parameters=params(center=center, width=width, height=height, rotate=rotate, fit=fit, margin=margin,
-                             chord_tol=chord_tol, outside=outside),
-           quiet=quiet, started=started)
+           parameters=params(**placement), quiet=quiet, started=started)
 
 
 @app.command("map")
+@DRAWING.into("reading")
+@LOADING.into("loading")
+@PLACEMENT.into("placement")
 def map_(
     scan: str = typer.Argument(..., help="wall: mesh/scan file, or a surface/uv artifact (.h5)"),
     drawing: str = typer.Argument(..., help="drawing: SVG or pen recording (.json), or '-'"),
     output: Optional[str] = output_option(),
-    fills: str = _D["fills"],
-    clip: str = _D["clip"],
-    occlude: bool = _D["occlude"],
-    hatch_spacing: float = _D["hatch_spacing"],
-    hatch_angle: float = _D["hatch_angle"],
-    crosshatch: bool = _D["crosshatch"],
-    layer: Optional[List[str]] = _D["layer"],
+    reading: dict = None,
     tolerance: float = typer.Option(tolerances.SAMPLE_TOLERANCE, "--tolerance", metavar="M",
                                     help="sampling: largest gap to the curves, metres"),
     max_spacing: float = typer.Option(tolerances.SAMPLE_MAX_SPACING, "--max-spacing", metavar="M",
                                       help="sampling: longest step between points, metres"),
-    viewpoint: Optional[str] = _viewpoint_option(),
-    voxel: Optional[float] = _voxel_option(),
-    crop: Optional[str] = _crop_option(),
-    fill_holes: bool = _fill_holes_option(),
-    smooth: bool = SMOOTH,
-    smooth_radius: Optional[float] = SMOOTH_RADIUS,
-    units: str = UNITS,
-    flip_normals: bool = FLIP_NORMALS,
+    loading: dict = None,
     method: str = _method_option(),
-    center: Optional[str] = _P["center"],
-    width: Optional[float] = _P["width"],
-    height: Optional[float] = _P["height"],
-    rotate: float = _P["rotate"],
-    fit: bool = _P["fit"],
-    margin: float = _P["margin"],
-    chord_tol: float = _P["chord_tol"],
-    outside: str = _P["outside"],
+    placement: dict = None,
     max_points: int = max_points_option(),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
@@ -245,14 +181,14 @@ def map_(
     started = time.perf_counter()
     if scan == "-" and drawing == "-":
         raise UsageError("only one input can come from stdin ('-'): give the other as a file")
-    if fit and (width is not None or height is not None):
+    width, height = placement["width"], placement["height"]
+    if placement["fit"] and (width is not None or height is not None):
         raise UsageError("--fit chooses the size itself: give either --fit or --width/--height")
-    surface_options = _surface_options(viewpoint, voxel, crop, fill_holes, smooth, smooth_radius, units,
-                                       flip_normals)
+    surface_options = loading_parameters(loading)
     drawing_name, drawing_data = read_input(drawing)
     # --width/--height rescale the Béziers before sampling, so --tolerance and --max-spacing hold
     # at the drawn size (place would scale the sampled points instead)
-    drawing_options = drawing_parameters(fills, clip, occlude, hatch_spacing, hatch_angle, crosshatch, layer)
+    drawing_options = drawing_parameters(reading)
     with progress.task("map", total=4, unit="stages") as stages:
         strokes = load_drawing(drawing_name, drawing_data, width=positive_length(width, "--width"),
                                height=positive_length(height, "--height"), **drawing_options)
@@ -262,14 +198,10 @@ def map_(
         stages.advance(note="wall read")
         omega = _unwrap(surf, method)
         stages.advance(note="wall unwrapped")
-        poses = _place(points, omega, center, None, None, rotate, fit, margin, chord_tol, outside, max_points)
+        poses = _place(points, omega, placement, max_points, sized=True)
         stages.advance(note="drawing placed")
     finish(poses, output, _poses_summary(poses, len(points.xy)) + "; " + _uv_summary(omega),
            inputs=[scan_src, (drawing_name, drawing_data)],
-           parameters=params(**drawing_options, tolerance=tolerance, max_spacing=max_spacing, viewpoint=viewpoint,
-                             voxel=voxel, crop=crop, fill_holes=fill_holes, smooth=smooth,
-                             smooth_radius=smooth_radius, units=units, flip_normals=flip_normals,
-                             method=method, center=center,
-                             width=width, height=height, rotate=rotate, fit=fit, margin=margin,
-                             chord_tol=chord_tol, outside=outside),
+           parameters=params(**drawing_options, tolerance=tolerance, max_spacing=max_spacing, **loading,
+                             method=method, **placement),
            quiet=quiet, started=started)

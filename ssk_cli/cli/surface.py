@@ -9,31 +9,18 @@ import typer
 
 from .. import tolerances
 
-from .common import (DEBUG, FLIP_NORMALS, QUIET, SEED, SMOOTH, SMOOTH_RADIUS, UNITS, app, echo_err, finish,
-                     output_option, params, parse_crop, parse_floats, positive_length, read_input, smoothing, smoothing_summary,
-                     write_output)
+from .common import (DEBUG, LOADING, QUIET, SEED, app, echo_err, finish, loading_parameters, output_option, params,
+                     positive_length, read_input, smoothing_summary, write_output)
 from ..errors import UsageError
 
 
 @app.command("surface")
+@LOADING.into("loading")
 def surface_command(
     scan: str = typer.Argument(..., help="mesh (.ply .obj .stl .off .glb) or point cloud (.ply without faces, "
                                          ".xyz, .npy), or '-' for stdin (then give --format)"),
     output: Optional[str] = output_option("output ssk.surface/1 artifact (HDF5); '-' or omitted = stdout when piped"),
-    viewpoint: Optional[str] = typer.Option(None, "--viewpoint", metavar="X,Y,Z",
-                                            help="the robot's side: orient normals toward this point, metres, "
-                                                 "world frame; a mesh wound away from it is refused (see "
-                                                 "--flip-normals) (default: meshes keep their face winding; "
-                                                 "clouds use the "
-                                                 "PLY's ssk_viewpoint comment, else the scan origin 0,0,0, or far "
-                                                 "toward -y when the origin lies on the scan)"),
-    voxel: Optional[float] = typer.Option(None, "--voxel", metavar="M",
-                                          help="clouds: downsample to one point per cube of this side, metres "
-                                               "(default: keep every point)"),
-    crop: Optional[str] = typer.Option(None, "--crop", metavar="XMIN,XMAX,YMIN,YMAX,ZMIN,ZMAX",
-                                       help="keep only the part inside this box, metres (default: everything)"),
-    fill_holes: bool = typer.Option(False, "--fill-holes", help="meshes: close inner holes with fans "
-                                                                "instead of refusing (default: refuse)"),
+    loading: dict = None,
     max_edge: Optional[float] = typer.Option(None, "--max-edge", metavar="M",
                                              help="clouds: peel boundary triangles with an edge or circumradius "
                                                   "longer than this, metres (default: 5 x the median point spacing)"),
@@ -43,10 +30,6 @@ def surface_command(
     outlier_std: float = typer.Option(2.0, "--outlier-std", min=0.0, metavar="S",
                                       help="clouds: drop points whose mean neighbour distance exceeds the mean by "
                                            "S standard deviations (default: 2.0)"),
-    smooth: bool = SMOOTH,
-    smooth_radius: Optional[float] = SMOOTH_RADIUS,
-    units: str = UNITS,
-    flip_normals: bool = FLIP_NORMALS,
     fmt: Optional[str] = typer.Option(None, "--format", metavar="EXT",
                                       help="input format when reading stdin: ply obj stl off glb xyz npy "
                                            "(default: from the file's suffix)"),
@@ -57,17 +40,11 @@ def surface_command(
     from ..surface.load import load_surface_report
 
     started = time.perf_counter()
-    vp = parse_floats(viewpoint, 3, "--viewpoint")
-    box = parse_crop(crop)
-    positive_length(voxel, "--voxel")
-    positive_length(max_edge, "--max-edge")
-    smooth = smoothing(smooth, smooth_radius)
+    options = {**loading_parameters(loading), "max_edge": positive_length(max_edge, "--max-edge"),
+               "outlier_neighbors": outlier_neighbors, "outlier_std": outlier_std}
     name, data = read_input(scan)
     parse_name = f"{name}.{fmt.lstrip('.')}" if fmt else name
-    surface, report = load_surface_report(parse_name, data, viewpoint=vp, voxel=voxel, crop=box,
-                                          fill_holes=fill_holes, outlier_neighbors=outlier_neighbors,
-                                          outlier_std=outlier_std, max_edge=max_edge, smooth=smooth, units=units,
-                                          flip_normals=flip_normals)
+    surface, report = load_surface_report(parse_name, data, **options)
     summary = f"surface V={len(surface.vertices)} F={len(surface.faces)} area={surface.area:.4g} m^2"
     if report["input"] == "cloud":
         cr = report["cloud"]
@@ -85,9 +62,7 @@ def surface_command(
             summary += f" ({dropped} dropped)"
         summary += smoothing_summary(report["smoothing"])
     finish(surface, output, summary, inputs=[(name, data)],
-           parameters=params(viewpoint=vp, voxel=voxel, crop=box, fill_holes=fill_holes, max_edge=max_edge,
-                             outlier_neighbors=outlier_neighbors, outlier_std=outlier_std, smooth=smooth,
-                             units=units, flip_normals=flip_normals),
+           parameters=params(**options),
            quiet=quiet, started=started)
 
 
