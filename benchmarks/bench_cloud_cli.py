@@ -12,30 +12,16 @@ resident memory of that process.
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
+from benchmarks.measure import run_measured
+
 GOAL_SECONDS = 4.0
-
-
-def run_measured(command: list[str]) -> tuple[float, float, float]:
-    """(wall s, CPU s, peak resident MiB) of ``command`` run to completion in its own process
-    (raises CalledProcessError when it fails)."""
-    wall = time.perf_counter()
-    child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    _, status, usage = os.wait4(child.pid, 0)
-    wall = time.perf_counter() - wall
-    child.returncode = os.waitstatus_to_exitcode(status)
-    if child.returncode:
-        raise subprocess.CalledProcessError(child.returncode, command, stderr=child.stderr.read())
-    child.stderr.close()
-    return wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024.0
 
 
 def _spread(values: np.ndarray, unit: str) -> str:

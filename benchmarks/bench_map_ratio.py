@@ -15,14 +15,14 @@ Hilbert curve 1.8 m square.
 from __future__ import annotations
 
 import json
-import resource
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+
+from benchmarks.measure import run_measured
 
 ROOT = Path(__file__).resolve().parents[1]
 GOALS = {0.0: 1.5, 0.001: 2.5}            # the issue's goals: clean ≤ 1.5×, noisy ≤ 2.5×
@@ -40,20 +40,10 @@ print(json.dumps({"wall": time.perf_counter() - wall, "cpu": time.process_time()
 """
 
 
-def _children_cpu() -> float:
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
-
-
-def _timed_runs(command: list[str], repeats: int) -> tuple[np.ndarray, np.ndarray]:
-    """(wall seconds (repeats,), CPU seconds (repeats,)) of ``command`` run to completion."""
-    walls, cpus = [], []
-    for _ in range(repeats):
-        cpu, wall = _children_cpu(), time.perf_counter()
-        subprocess.run(command, check=True, capture_output=True)
-        walls.append(time.perf_counter() - wall)
-        cpus.append(_children_cpu() - cpu)
-    return np.array(walls), np.array(cpus)
+def _timed_runs(command: list[str], repeats: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(wall seconds, CPU seconds, peak resident MiB), each (repeats,), of ``command`` run to
+    completion ``repeats`` times in its own process."""
+    return tuple(np.array(column) for column in zip(*(run_measured(command) for _ in range(repeats))))
 
 
 def _bare_lscm(mesh: Path, repeats: int) -> tuple[np.ndarray, np.ndarray]:
@@ -89,7 +79,7 @@ def map_ratio_rows(sigma: float, repeats: int = 5) -> list[tuple[str, str, str, 
         wall.write_bytes(to_ply_bytes(v, f))
         np.savez(arrays, v=v, f=f.astype(np.int64))
         drawing.write_text(make_pattern("hilbert", size=(1.8, 1.8), order=8))   # 131,071 points
-        map_wall, map_cpu = _timed_runs([ssk, "map", str(wall), str(drawing), "-o", str(out)], repeats)
+        map_wall, map_cpu, map_memory = _timed_runs([ssk, "map", str(wall), str(drawing), "-o", str(out)], repeats)
         poses = A.read_artifact(str(out), (A.Poses,))
         lscm_wall, lscm_cpu = _bare_lscm(arrays, repeats)
     omega = f"{np.ptp(poses.surface.uv[:, 0]):.3f} x {np.ptp(poses.surface.uv[:, 1]):.3f} m"
@@ -97,7 +87,8 @@ def map_ratio_rows(sigma: float, repeats: int = 5) -> list[tuple[str, str, str, 
     return [
         (f"`ssk map` CLI, defaults: {len(v):,}-vertex column mesh ({what}) + {len(poses.xy):,}-point Hilbert "
          f"drawing", _spread(map_wall), "Table III 300–635 s",
-         f"CPU {_spread(map_cpu)}; {len(poses.position):,} poses; Ω {omega}; denoised: "
+         f"CPU {_spread(map_cpu)}; peak memory median {np.median(map_memory):.0f} MiB, max "
+         f"{map_memory.max():.0f}; {len(poses.position):,} poses; Ω {omega}; denoised: "
          f"{poses.surface.smooth_radius > 0}; {repeats} runs"),
         (f"bare igl.lscm of that mesh ({what}), in a fresh process", _spread(lscm_wall), "—",
          f"CPU {_spread(lscm_cpu)}; the solve alone"),
