@@ -64,8 +64,8 @@ def localize(
     if not quiet:
         x, y, yaw = loc.pose
         d = loc.pose - loc.prior
+        by_edge = " (1 by the wall's edge)" if "edge" in loc.fixed_by else ""
         print(f"ssk: base {base} at x={x:.4f} y={y:.4f} yaw={yaw:.4f} (moved {np.hypot(d[0], d[1]) * 1000:.1f} mm, "
               f"{np.degrees(d[2]):.2f} deg from the plan), residual {loc.residual_rms * 1000:.2f} mm over "
-              f"{loc.inliers} points, {int(loc.constrained.sum())}/3 directions constrained"
-              f"{' (1 by the wall' + chr(39) + 's edge)' if 'edge' in loc.fixed_by else ''} -> {where} in "
+              f"{loc.inliers} points, {int(loc.constrained.sum())}/3 directions constrained{by_edge} -> {where} in "
               f"{time.perf_counter() - started:.2f} s", file=sys.stderr)

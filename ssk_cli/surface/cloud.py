@@ -178,14 +178,10 @@ def peel_from_hull(faces: np.ndarray, hull: np.ndarray, bad: np.ndarray) -> np.n
     if len(which) == 0:
         return peel
     halves = M.half_edges(faces[which])
-    n = np.int64(max(int(faces.max()), int(hull.max()) if len(hull) else 0) + 1)
-
-    def code(e):                      # an undirected edge's key
-        return np.minimum(e[:, 0], e[:, 1]) * n + np.maximum(e[:, 0], e[:, 1])
-
-    edges, edge_of_half = np.unique(code(halves), return_inverse=True)
+    n = max(int(faces.max()), int(hull.max()) if len(hull) else 0) + 1
+    edges, edge_of_half = np.unique(M.edge_keys(halves, n), return_inverse=True)
     n_bad, outside = len(which), len(which) + len(edges)
-    on_hull = np.flatnonzero(np.isin(edges, code(hull)))
+    on_hull = np.flatnonzero(np.isin(edges, M.edge_keys(hull, n)))
     rows = np.concatenate([np.tile(np.arange(n_bad), 3), n_bad + on_hull])
     cols = np.concatenate([n_bad + edge_of_half.ravel(), np.full(len(on_hull), outside)])
     graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(outside + 1, outside + 1))

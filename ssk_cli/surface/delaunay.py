@@ -31,7 +31,7 @@ import numpy as np
 
 from .. import tolerances as T
 from ..errors import GeometryError
-from .mesh import half_edges
+from .mesh import edge_keys, half_edges
 
 #: charts with fewer points are triangulated in one piece (threads would not pay)
 SPLIT_MIN_POINTS = 20_000
@@ -186,8 +186,7 @@ def fill_gaps(xy: np.ndarray, first: np.ndarray, kept: np.ndarray, boundary: np.
     pos = np.minimum(np.searchsorted(directed[order], back), len(order) - 1)
     seeds = order[pos][directed[order][pos] == back] % m
     # neighbours: candidates sharing an edge that is not on ``kept``'s boundary
-    undirected = np.minimum(halves[:, 0], halves[:, 1]) * n + np.maximum(halves[:, 0], halves[:, 1])
-    wall = np.minimum(boundary[:, 0], boundary[:, 1]) * n + np.maximum(boundary[:, 0], boundary[:, 1])
+    undirected, wall = edge_keys(halves, n), edge_keys(boundary, n)
     by_edge = np.argsort(undirected, kind="stable")
     ordered = undirected[by_edge]
     pair = np.flatnonzero((ordered[1:] == ordered[:-1]) & ~np.isin(ordered[1:], wall))
@@ -262,7 +261,7 @@ def _split_triangulation(xy: np.ndarray, first: np.ndarray, workers: int = 2) ->
     boundary, manifold = unmatched_halves(half_edges(kept))
     if not manifold:
         return None
-    gaps = counter_clockwise(xy, fill_gaps(xy, first, kept, boundary))
+    gaps = fill_gaps(xy, first, kept, boundary)                    # counter-clockwise already
     boundary, manifold = unmatched_halves(np.concatenate([boundary, half_edges(gaps)]))
     faces = np.concatenate([kept, gaps])
     if manifold and is_hull_triangulation(xy, first, faces, boundary):

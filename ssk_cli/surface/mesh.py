@@ -21,6 +21,13 @@ def half_edges(faces: np.ndarray) -> np.ndarray:
     return np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
 
 
+def edge_keys(edges: np.ndarray, n) -> np.ndarray:
+    """One int64 key (E,) per undirected edge ``edges`` (E, 2) of vertex ids below ``n``:
+    min · n + max, the same for both directions."""
+    n = np.int64(n)
+    return np.minimum(edges[:, 0], edges[:, 1]) * n + np.maximum(edges[:, 0], edges[:, 1])
+
+
 @dataclass
 class EdgeTable:
     """Unique undirected edges and how faces use them."""

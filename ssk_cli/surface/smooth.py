@@ -13,15 +13,18 @@ others, at ``NOISE_SAMPLE`` points spread through the cloud, give the noise σ (
 residual, χ²-corrected) and the neighbourhood radii the density ρ; a point farther from its
 neighbours' quadric than 6σ plus half a spacing is a stray (a flying pixel just in front of
 the wall, which statistical outlier removal keeps) and is dropped (the fit is made for the
-suspects only: points off their neighbours' plane, or with far neighbours). (2) Each point p is replaced by the centre value of a weighted
-least-squares quadric height field z = a + b x + c y + d x² + e xy + f y² fitted to its k
-nearest neighbours (Wendland weights, zero at the farthest) in the frame of their weighted PCA
-(x, y along the tangent plane, z along its normal n): p' = p + a n, and the normal becomes the
-quadric's, (n - b t1 - c t2) / |...|. A quadric has no curvature bias (a plane fit over radius
+suspects only: points off their neighbours' plane, or with far neighbours). (2) Each point p
+is replaced by the centre value of a weighted least-squares quadric height field
+z = a + b x + c y + d x² + e xy + f y² fitted to its k nearest neighbours (Wendland weights,
+zero at the farthest) in the frame of their weighted PCA (x, y along the tangent plane, z
+along its normal n): p' = p + a n, and the normal becomes the quadric's,
+(n - b t1 - c t2) / |...|. A quadric has no curvature bias (a plane fit over radius
 R sinks by κR²/4); only the shape's fourth-order variation over R leaks in. Where the
 neighbourhood is lopsided (the scan's rim, where a quadric extrapolates wildly) the fit blends
 into a plane fit. Large fits run on the centroids of cubes of side R/3, weighted by their
-counts: the same weighted sums to within the cube size, several times fewer terms.
+counts: the same weighted sums to within the cube size, several times fewer terms; they are
+fitted once per centroid, and each point takes the partition-of-unity blend of its
+``BLEND_SITES`` nearest centroids' quadrics instead of a fit of its own.
 
 Meshes (:func:`denoise_mesh`): a scanned or photogrammetry mesh is the same crumpled sheet
 with its triangles given. Its vertices get the same noise estimate, from ``NOISE_SAMPLE``
@@ -220,12 +223,10 @@ def _moment_system(weight, x, y, xx, xy, yy, z):
 
 def _leave_one_out(points: np.ndarray, tree, rows: np.ndarray, k: int, knn=None):
     """Leave-one-out quadric fits of the points ``rows`` (n,) to their ``k`` nearest others:
-    (heights (n,), residual mean squares (n,), distance to the k-th (n,), plain PCA normals
-    (n, 3) of the k nearest, the point itself included, sign arbitrary). ``knn``: the rows'
+    (heights (n,), residual mean squares (n,), distance to the k-th (n,)). ``knn``: the rows'
     neighbour lists (distances, indices (n, >= k + 1), the point itself first) when already
     queried."""
     heights, mean_squares, reach = np.zeros(len(rows)), np.zeros(len(rows)), np.zeros(len(rows))
-    normals = np.zeros((len(rows), 3))
     for start in range(0, len(rows), BLOCK):
         part = slice(start, min(start + BLOCK, len(rows)))
         if knn is None:
@@ -240,11 +241,8 @@ def _leave_one_out(points: np.ndarray, tree, rows: np.ndarray, k: int, knn=None)
             height, _, mean_square, *_ = _quadric_fits(query, None, points[near[:, 1:]], weighted=False,
                                                        residuals=True)
             heights[sub], mean_squares[sub] = height, mean_square
-            # and the plain PCA normals of the k nearest, the point itself included (as
-            # pca_normals), for the chart and the meshing's edge allowance
-            normals[sub] = _weighted_normals(points[near[:, :k]] - query[:, None, :], np.ones(near[:, :k].shape))
         each_chunk(fit, part.start, part.stop)
-    return heights, mean_squares, reach, normals
+    return heights, mean_squares, reach
 
 
 def each_chunk(work, start: int, stop: int, chunk: int = FIT_CHUNK) -> None:
@@ -301,9 +299,10 @@ def noise_and_strays(points: np.ndarray, tree, knn=None) -> tuple[float, float, 
     the limit), and the points whose neighbours reach ``SUSPECT_REACH`` times as far as the
     median point's (an isolated flying pixel, whose others' plane can pass through it: on the
     bench's 172k-point scan 60 of its 600 strays are suspects by this test alone; the two
-    together hold every stray that fitting every point finds). ``normals`` (N, 3) are the plain PCA normals of each point's k nearest, itself
-    included (sign arbitrary). ``knn``: every point's neighbour lists (distances, indices
-    (N, >= NOISE_NEIGHBOURS + 1), itself first) when already queried."""
+    together hold every stray that fitting every point finds). ``normals`` (N, 3) are the
+    plain PCA normals of each point's k nearest, itself included (sign arbitrary). ``knn``:
+    every point's neighbour lists (distances, indices (N, >= NOISE_NEIGHBOURS + 1), itself
+    first) when already queried."""
     k = int(min(NOISE_NEIGHBOURS, len(points) - 1))
     stray = np.zeros(len(points), dtype=bool)
     if k < 8:
@@ -311,19 +310,14 @@ def noise_and_strays(points: np.ndarray, tree, knn=None) -> tuple[float, float, 
     if knn is None:
         knn = tree.query(points, k=k + 1, workers=-1)
 
-    def lists(rows):
-        return knn[0][rows, :k + 1], knn[1][rows, :k + 1]
-
-    sample = np.arange(0, len(points), max(1, -(-len(points) // NOISE_SAMPLE)))
-    _, mean_squares, reach, _ = _leave_one_out(points, tree, sample, k, knn=lists(sample))
-    noise, density = _noise_density(mean_squares, reach, k)
+    noise, density = estimate_noise(points, tree, knn=knn)
     normals, plane_distance = _neighbour_planes(points, knn[1][:, :k + 1])
     if density > 0:
         limit = STRAY_SIGMAS * noise + STRAY_SPACINGS / np.sqrt(density)
         wide = knn[0][:, k] > SUSPECT_REACH * np.median(knn[0][:, k])
         suspects = np.flatnonzero((plane_distance > SUSPECT_FRACTION * limit) | wide)
         if len(suspects):
-            heights = _leave_one_out(points, tree, suspects, k, knn=lists(suspects))[0]
+            heights = _leave_one_out(points, tree, suspects, k, knn=(knn[0][suspects], knn[1][suspects]))[0]
             stray[suspects] = np.abs(heights) > limit
     return noise, density, stray, normals
 
@@ -351,20 +345,25 @@ def _neighbour_planes(points: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, 
 
 
 def estimate_noise(points: np.ndarray, tree=None, sample: int = NOISE_SAMPLE,
-                   neighbours: int = NOISE_NEIGHBOURS) -> tuple[float, float]:
-    """(σ metres, ρ points per m²) of a sheet of points (N, 3), from the leave-one-out fits of
-    :func:`noise_and_strays` (to ``neighbours`` nearest others) at ``sample`` points spread
+                   neighbours: int = NOISE_NEIGHBOURS, knn=None) -> tuple[float, float]:
+    """(σ metres, ρ points per m²) of a sheet of points (N, 3): the median residual of
+    leave-one-out quadric fits (to ``neighbours`` nearest others, in the frame of their
+    weighted PCA), χ²-corrected, and the neighbourhoods' radii, at ``sample`` points spread
     evenly through the array (every ⌈N / sample⌉-th: deterministic, and a median over
-    thousands of fits is already stable)."""
+    thousands of fits is already stable). ``knn``: every point's neighbour lists (distances,
+    indices (N, >= neighbours + 1), itself first) when already queried."""
     from scipy.spatial import cKDTree
 
     points = np.asarray(points, dtype=float)
     k = int(min(neighbours, len(points) - 1))
     if k < 8:
         return 0.0, 0.0
-    tree = cKDTree(points) if tree is None else tree
     rows = np.arange(0, len(points), max(1, -(-len(points) // sample)))
-    _, mean_squares, reach, _ = _leave_one_out(points, tree, rows, k)
+    if knn is None:
+        tree = cKDTree(points) if tree is None else tree
+    else:
+        knn = knn[0][rows], knn[1][rows]
+    _, mean_squares, reach = _leave_one_out(points, tree, rows, k, knn=knn)
     return _noise_density(mean_squares, reach, k)
 
 
