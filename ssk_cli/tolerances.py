@@ -68,3 +68,15 @@ MAX_CANDIDATES = 200_000               # cover: candidate base circles (--candid
 MAX_CANVAS_POINTS = 5_000_000          # canvas: simulated scan points (--points)
 MAX_USE_ELEMENTS = 200_000             # SVG: element instances drawn, counting each <use> copy
 MAX_SVG_SEGMENTS = 1_000_000           # SVG: path segments after <use> expansion
+
+# --- plan (ssk cover): the defaults of plan/options.CoverOptions ---------------------------
+COVER_CANDIDATES = 2000                # random candidate base circles sampled before topping up
+COVER_TIME_LIMIT = 60.0                # s, the ILP's time limit
+COVER_SPEED_FRACTION = 0.2             # share of the joint speed limits for the time estimate (paper: 20 %)
+BASE_SPEED = 0.3                       # m/s, the mobile base's driving speed
+BASE_CLEARANCE = 0.25                  # m, the base backs off this far from the wall before driving
+DRAW_SPEED = 0.05                      # m/s, drawing speed along the path
+MODEL_ERROR = 0.05                     # m, the wall lies within ± this of its model (paper: 5 cm)
+PEN_CHANGE_TIME = 60.0                 # s an operator needs to change the pen
+FACING_DEG = 60.0                      # deg, a wall point is covered only with the base heading this near -normal
+MARGIN_CLEARANCE = 0.02               # m, the default pen lift clears the model-error margin by this much

@@ -481,6 +481,42 @@ class OptionGroup:
         return decorate
 
 
+
+def options_into(options_class, argument: str):
+    """``@options_into(CoverOptions, "options")`` under ``@app.command()``: the command's typer options
+    generated from a stage's options dataclass (:mod:`ssk_cli.options`: flag, metavar, help and
+    default declared once there), put where the command has its parameter ``argument``; the
+    command is called with ``argument`` = the checked options object (an ``ssk: error`` line
+    naming the flag when a value is refused). Fields without a flag stay at their defaults."""
+    import functools
+
+    from ..options import _base_type, spec_of
+
+    hints = options_class.types()
+    declared = {}
+    for field in options_class.fields():
+        spec = spec_of(field)
+        if spec.flag is None:
+            continue
+        kind, optional = _base_type(hints[field.name])
+        if spec.parse is not None or kind is tuple:
+            kind, default = Optional[str], (None if field.default is None else
+                                            ",".join(f"{v:g}" for v in field.default))
+        else:
+            default = field.default
+            kind = Optional[kind] if optional else kind
+        declared[field.name] = (kind, typer.Option(default, spec.flag, metavar=spec.metavar, help=spec.help))
+    group = OptionGroup(**declared)
+
+    def decorate(command):
+        @functools.wraps(command)
+        def with_object(*args, **kwargs):
+            kwargs[argument] = options_class(**kwargs[argument]).check()
+            return command(*args, **kwargs)
+
+        return group.into(argument)(with_object)
+    return decorate
+
 #: the options of reading a wall mesh or scan (``ssk surface``, passed on by ``ssk unwrap`` and
 #: ``ssk map``)
 LOADING = OptionGroup(

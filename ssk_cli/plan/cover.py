@@ -27,12 +27,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import artifacts as A
+from .. import tolerances as T
 from .. import progress
 from ..errors import EmptyInputError, ReachError, SskWarning, UsageError
 from . import order as order_mod
 from . import margin as margin_mod
 from . import motion as motion_mod
 from . import setcover
+from .options import CoverOptions
 
 #: S′ points closer than this (m) in the floor plane are merged ...
 DEDUPE_GRID = 1e-3
@@ -42,15 +44,15 @@ MAX_UNIVERSE = 20000
 #: spacing (m) of the samples along surface edges used for the collision test and S′
 EDGE_SPACING = 0.02
 #: a wall point counts as covered only when the base heading is within this angle of −normal
-FACING_DEG = 60.0
+FACING_DEG = T.FACING_DEG
 #: the base backs off this far (m) from its drawing pose before driving to the next one
-BASE_CLEARANCE = 0.25
+BASE_CLEARANCE = T.BASE_CLEARANCE
 #: pen lift (m) along the normal between runs of a plan without a model-error margin
 PEN_LIFT = motion_mod.PEN_LIFT
 #: the default pen lift clears the model-error margin by this much (m)
 MARGIN_CLEARANCE = margin_mod.CLEARANCE
 #: seconds an operator needs to change the pen (``ssk cover --pen-change-time``)
-PEN_CHANGE_TIME = 60.0
+PEN_CHANGE_TIME = T.PEN_CHANGE_TIME
 #: rounds of "reassign, else add bases" after IK failures
 MAX_REPAIR_ROUNDS = 4
 
@@ -658,19 +660,9 @@ class Ordering:
     color_costs: dict = field(default_factory=dict)
 
 
-def check_cover_options(poses: A.Poses, reach: A.Reach, *, solver: str, universe: str, candidates: int,
-                        speed_fraction: float, base_speed: float) -> None:
-    """Raise UsageError / ReachError / EmptyInputError for options or inputs the planner cannot use."""
-    if solver not in ("greedy", "ilp"):
-        raise UsageError(f"`solver` must be 'greedy' or 'ilp', got '{solver}'")
-    if universe not in ("surface", "drawing"):
-        raise UsageError(f"`universe` must be 'surface' or 'drawing', got '{universe}'")
-    if candidates < 1:
-        raise UsageError(f"`candidates` must be at least 1, got {candidates}")
-    if not 0 < speed_fraction <= 1:
-        raise UsageError(f"`speed_fraction` must lie in (0, 1], got {speed_fraction}")
-    if base_speed <= 0:
-        raise UsageError(f"`base_speed` must be positive, got {base_speed} m/s")
+def check_cover_inputs(poses: A.Poses, reach: A.Reach) -> None:
+    """Raise EmptyInputError for inputs the planner cannot use (the options check themselves:
+    :meth:`CoverOptions.check`)."""
     if len(poses.position) == 0:
         raise EmptyInputError("the poses artifact holds no poses: nothing to plan; place a drawing first")
 
@@ -905,33 +897,15 @@ def order_plan(poses: A.Poses, assignment: Assignment, wall_xy: np.ndarray, *, p
 
 
 @progress.timed("cover")
-def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", universe: str = "surface",
-               candidates: int = 2000, seed: int = 0, time_limit: float = 60.0, verify_ik: bool = True,
-               speed_fraction: float = 0.2, base_speed: float = 0.3, clearance: float = BASE_CLEARANCE,
-               facing_deg: float = FACING_DEG, pen_change_time: float = PEN_CHANGE_TIME,
-               color_mode: str = "auto", speed: float = 0.05, pen_lift: float | None = None,
-               model_error: float = 0.05, coverage: str = "slab", lift: tuple[float, float] | None = None,
-               check_motion: bool = True) -> tuple[A.Plan, CoverReport]:
+def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = None, *, seed: int = 0,
+               **overrides) -> tuple[A.Plan, CoverReport]:
     """Plan the base poses that draw ``poses`` and split and order the drawing among them.
 
     poses : the drawing poses D′ (world, m) with their surface; reach : the arm's coverage map
-    solver : "greedy" (Algorithm 1) or "ilp" (exact set cover, HiGHS, ``time_limit`` s)
-    universe : "surface" (S′ = the whole wall inside the slab, paper) or "drawing" (the poses)
-    candidates : number of random candidate circles before topping up; seed : their RNG seed
-    verify_ik : check every pose by IK from its base (pen along −normal)
-    speed_fraction : share of the joint speed limits for the time estimate; base_speed : m/s
-    clearance : m, how far the base backs off from the wall before driving
-    speed : drawing speed, m/s; pen_lift : m, the pen-up hop off the wall (default
-    ``model_error`` + 2 cm); model_error : m, the wall may lie anywhere within ±model_error of its
-    model along its normals: poses, approaches and retreats are verified for it (plan/margin.py)
-    pen_change_time : s an operator needs to change the pen; color_mode : "auto" (the cheaper
-    of base-major and colour-major, see :mod:`.colors`), "base-major" or "colour-major"
-    coverage : "slab" (the paper's circle C on the reach slab) or "3d" (``plan.coverage3d``: the
-    reach table, each point at its own height; the reach map must hold the table)
-    lift : (ZMIN, ZMAX) m, the travel of a lift under the arm (3-D only); None = no lift
-    check_motion : check every pen-down run as a joint-space motion at ``speed`` m/s
-    (``plan.motion_check``; with ``verify_ik``): runs that jump, or whose arm would touch the
-    wall, are split (another posture or base for the touching part; refused when neither works)
+    options : :class:`~ssk_cli.plan.options.CoverOptions` (default: its defaults), every knob's
+    meaning, unit and default declared there; ``overrides`` replace single fields of it
+    (``plan_cover(poses, reach, solver="ilp")``); seed : the RNG seed of the candidate sampling
+    and the IK restarts.
     Returns the plan and a :class:`CoverReport`. The phases: :func:`build_universe` →
     :func:`choose_cover` → :func:`assign_and_verify` → :func:`order_plan` → time
     (:func:`plan_base_moves`, :func:`finish_motion`: the motion model of plan/motion.py).
@@ -939,9 +913,14 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     import time as _time
 
     t0 = _time.perf_counter()
-    check_cover_options(poses, reach, solver=solver, universe=universe, candidates=candidates,
-                        speed_fraction=speed_fraction, base_speed=base_speed)
-    hop_asked, pen_lift = pen_lift, motion_options(speed, model_error, pen_lift)
+    o = CoverOptions.of(options, **overrides)
+    check_cover_inputs(poses, reach)
+    solver, universe, candidates, time_limit, verify_ik = o.solver, o.universe, o.candidates, o.time_limit, o.verify_ik
+    speed_fraction, base_speed, clearance, speed, model_error = (o.speed_fraction, o.base_speed, o.clearance,
+                                                                 o.speed, o.model_error)
+    pen_change_time, coverage, lift, facing_deg, color_mode = (o.pen_change_time, o.coverage, o.lift,
+                                                               o.facing_deg, o.color_mode)
+    hop_asked, pen_lift = o.pen_lift, o.hop
     model = _coverage_model(poses, reach, coverage, lift, facing_deg,
                             offsets=(-model_error, model_error, pen_lift) if verify_ik else ())
     rng = np.random.default_rng(seed)
@@ -959,7 +938,7 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
     assignment = assign_and_verify(poses, space, cover, candidates=candidates, rng=rng, seed=seed,
                                    solve=margin_mod.margin_solver(raw_solve, model_error, pen_lift) if verify_ik else None,
                                    ik_options=ik_options, refuse=refuse)
-    if verify_ik and check_motion:
+    if verify_ik and o.check_motion:
         assignment.pieces, report.motion = _check_motion(
             assignment.pieces, poses, assignment.bases, assignment.q_of, raw_solve, seed, ik_options, lift, speed,
             verify=margin_mod.margin_solver(raw_solve, model_error, pen_lift))
@@ -992,22 +971,6 @@ def plan_cover(poses: A.Poses, reach: A.Reach, *, solver: str = "greedy", univer
                                   raw_solve, model_error, seed, _ik_options(reach))
     report.time = _time.perf_counter() - t0
     return plan.validate(), report
-
-
-def motion_options(speed: float, model_error: float, pen_lift: float | None) -> float:
-    """Check the drawing speed (m/s), model error (m) and pen lift (m, None = model_error +
-    MARGIN_CLEARANCE); return the pen lift. UsageError naming the option otherwise."""
-    if not (np.isfinite(speed) and 0 < speed <= 0.5):
-        raise UsageError(f"`speed` must be a drawing speed in (0, 0.5] m/s, got {speed}")
-    if not (np.isfinite(model_error) and 0 <= model_error <= 0.5):
-        raise UsageError(f"`model_error` must be a length in [0, 0.5] m, got {model_error}")
-    lift = model_error + MARGIN_CLEARANCE if pen_lift is None else float(pen_lift)
-    if not (np.isfinite(lift) and 0 < lift <= 0.5):
-        raise UsageError(f"`pen_lift` must be a length in (0, 0.5] m, got {lift}")
-    if lift < model_error:
-        raise UsageError(f"`pen_lift` {lift:g} m is below `model_error` {model_error:g} m: a wall that much "
-                         f"closer would meet the pen between runs; use `pen_lift` {model_error + MARGIN_CLEARANCE:g}")
-    return lift
 
 
 def finish_motion(plan: A.Plan, motion, solve, model_error: float, seed: int, ik_options: dict) -> dict:

@@ -16,13 +16,14 @@ from dataclasses import replace
 
 import numpy as np
 
+from .. import tolerances as T
 from ..errors import ReachError
 from . import motion as motion_mod
 
 #: resolution (m) of the margin reported when the asked one cannot be met
 MARGIN_STEP = 0.005
 #: the default pen lift clears the margin by this much (m)
-CLEARANCE = 0.02
+CLEARANCE = T.MARGIN_CLEARANCE
 
 
 def offset_targets(positions: np.ndarray, pen_axes: np.ndarray, margin: float) -> np.ndarray:

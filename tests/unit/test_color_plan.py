@@ -45,8 +45,8 @@ def check_blocks(plan):
 
 
 def test_three_colours_base_major_and_colour_major(poses):
-    cheap, _ = plan_cover(poses, make_reach(), verify_ik=False, seed=1, pen_change_time=0.0)
-    dear, _ = plan_cover(poses, make_reach(), verify_ik=False, seed=1, pen_change_time=600.0)
+    cheap, _ = plan_cover(poses, make_reach(), coverage="slab", verify_ik=False, seed=1, pen_change_time=0.0)
+    dear, _ = plan_cover(poses, make_reach(), coverage="slab", verify_ik=False, seed=1, pen_change_time=600.0)
     bases = len(np.unique(np.round(cheap.base_pose, 9), axis=0))
     assert bases >= 3 and len(cheap.base_pose) == bases and cheap.color_mode == "base-major"
     check_blocks(cheap)
@@ -62,7 +62,7 @@ def test_three_colours_base_major_and_colour_major(poses):
 
 
 def test_export_names_each_run_colour_and_the_pen_changes(poses):
-    plan, _ = plan_cover(poses, make_reach(), verify_ik=False, seed=1, pen_change_time=60.0)
+    plan, _ = plan_cover(poses, make_reach(), coverage="slab", verify_ik=False, seed=1, pen_change_time=60.0)
     files = export_plan(plan, "dir")
     summary = json.loads(files["plan.json"])
     events = summary["events"]
@@ -87,7 +87,7 @@ def test_simulated_ink_carries_the_layer_of_its_run(poses):
     run that drew it; here the 'ink' is put exactly on the planned poses of each run."""
     from ssk_cli.sim.metrics import make_run
 
-    plan, _ = plan_cover(poses, make_reach(), verify_ik=False, seed=1, pen_change_time=600.0)
+    plan, _ = plan_cover(poses, make_reach(), coverage="slab", verify_ik=False, seed=1, pen_change_time=600.0)
     rows = []
     for r, idx in enumerate(plan.runs()):
         for t, i in enumerate(idx):
@@ -105,7 +105,7 @@ def test_plan_picture_draws_runs_in_their_colours_with_a_legend(poses):
 
     from ssk_cli.render.plan import render_plan
 
-    plan, _ = plan_cover(poses, make_reach(), verify_ik=False, seed=1, pen_change_time=600.0)
+    plan, _ = plan_cover(poses, make_reach(), coverage="slab", verify_ik=False, seed=1, pen_change_time=600.0)
     fig = render_plan(plan, view="uv", pen_up=True)
     ax = fig.axes[0]
     drawn = [to_hex(line.get_color()) for line in ax.get_lines() if line.get_linestyle() == "-"]

@@ -135,7 +135,7 @@ def run_ranges(plan):
 @pytest.fixture(scope="module")
 def wave_plan():
     poses = make_poses(make_wall("wave"), grid_drawing())
-    plan, report = plan_cover(poses, make_reach(), verify_ik=False, seed=4)
+    plan, report = plan_cover(poses, make_reach(), coverage="slab", verify_ik=False, seed=4)
     return poses, plan, report
 
 
@@ -214,7 +214,7 @@ def test_short_strokes_are_never_split():
     # 4 cm strokes, 0.6 m apart: a base's coverage chord (~0.8 m) always holds a whole stroke
     strokes = [polyline([(u, 1.0), (u + 0.04, 1.0)]) for u in np.arange(0.3, 3.6, 0.6)]
     poses = make_poses(make_wall("wave"), strokes)
-    plan, _ = plan_cover(poses, make_reach(), universe="drawing", verify_ik=False)
+    plan, _ = plan_cover(poses, make_reach(), coverage="slab", universe="drawing", verify_ik=False)
     assert plan.seams == 0
     for s in range(len(strokes)):
         assert len(np.unique(plan.point_base[poses.stroke == s])) == 1
@@ -253,7 +253,7 @@ def test_ilp_uses_no_more_bases_than_greedy_on_random_walls():
         poses = make_poses(wall, grid_drawing(u1=2.3, cols=5, rows=2))
         sizes = {}
         for solver in ("greedy", "ilp"):
-            _, report = plan_cover(poses, make_reach(), solver=solver, verify_ik=False, seed=seed, candidates=600,
+            _, report = plan_cover(poses, make_reach(), coverage="slab", solver=solver, verify_ik=False, seed=seed, candidates=600,
                                    time_limit=10)
             sizes[solver] = report["cover_size"]
         assert sizes["ilp"] <= sizes["greedy"]
@@ -265,7 +265,7 @@ def test_a_straight_wall_needs_the_analytic_number_of_bases():
     length = 3.0
     poses = make_poses(make_wall("plane", length=length), grid_drawing(u0=0.1, u1=2.9, cols=6, rows=2))
     reach = make_reach()
-    plan, report = plan_cover(poses, reach, solver="ilp", verify_ik=False, candidates=3000, time_limit=20)
+    plan, report = plan_cover(poses, reach, coverage="slab", solver="ilp", verify_ik=False, candidates=3000, time_limit=20)
     bound = math.ceil(length / (2 * reach.coverage_radius))
     assert bound <= report["cover_size"] <= bound + 1
     assert plan.lower_bound <= report["cover_size"]
@@ -273,8 +273,8 @@ def test_a_straight_wall_needs_the_analytic_number_of_bases():
 
 def test_same_seed_same_plan():
     poses = make_poses(make_wall("arc", length=3.0), grid_drawing(u1=2.8, cols=5, rows=2))
-    a, _ = plan_cover(poses, make_reach(), verify_ik=False, seed=11, candidates=500)
-    b, _ = plan_cover(poses, make_reach(), verify_ik=False, seed=11, candidates=500)
+    a, _ = plan_cover(poses, make_reach(), coverage="slab", verify_ik=False, seed=11, candidates=500)
+    b, _ = plan_cover(poses, make_reach(), coverage="slab", verify_ik=False, seed=11, candidates=500)
     for name in ("base_pose", "point_base", "sequence", "base_path"):
         assert np.array_equal(getattr(a, name), getattr(b, name))
     assert a.estimated_time == b.estimated_time
@@ -284,12 +284,12 @@ def test_a_drawing_above_the_reach_slab_is_refused_with_the_height_range():
     strokes = [polyline([(0.5, 1.7), (0.9, 1.9)])]
     poses = make_poses(make_wall("plane", height=2.5), strokes)
     with pytest.raises(ReachError, match=r"1\.700\.\.1\.900 m .* 0\.300\.\.1\.600 m.*`z_range`"):
-        plan_cover(poses, make_reach(), verify_ik=False)
+        plan_cover(poses, make_reach(), coverage="slab", verify_ik=False)
 
 
 def test_universe_drawing_covers_only_the_drawing():
     poses = make_poses(make_wall("wave"), [polyline([(0.4, 1.0), (0.8, 1.0)])])
-    plan, report = plan_cover(poses, make_reach(), universe="drawing", verify_ik=False)
+    plan, report = plan_cover(poses, make_reach(), coverage="slab", universe="drawing", verify_ik=False)
     assert len(plan.base_pose) == 1 and report["cover_size"] == 1
     assert plan.universe == "drawing"
 
@@ -315,7 +315,7 @@ def assert_runs_ik_reachable(plan, ik):
 def test_every_pose_is_ik_reachable_from_its_base():
     ik = _ik()
     poses = make_poses(make_wall("wave", length=2.5), grid_drawing(u0=0.3, u1=2.2, v0=0.6, v1=1.4, cols=4, rows=2))
-    plan, report = plan_cover(poses, real_reach(), seed=1)
+    plan, report = plan_cover(poses, real_reach(), coverage="slab", seed=1)
     assert plan.reachable_fraction == 1.0
     assert_runs_ik_reachable(plan, ik)
     assert plan.estimated_time > 0
@@ -329,7 +329,7 @@ def test_an_optimistic_reach_map_is_repaired_by_ik():
     ik = _ik()
     poses = make_poses(make_wall("plane", length=2.0), grid_drawing(u0=0.2, u1=1.8, v0=0.6, v1=1.4, cols=3, rows=2))
     reach = real_reach().replace(coverage_offset=0.7, coverage_radius=0.55)
-    plan, report = plan_cover(poses, reach, seed=0)
+    plan, report = plan_cover(poses, reach, coverage="slab", seed=0)
     assert report["ik_first_pass"] < 0.9
     assert plan.reachable_fraction == 1.0
     assert_runs_ik_reachable(plan, ik)
@@ -369,8 +369,8 @@ def test_time_estimate_is_the_motion_models_timeline():
 
     _ik()
     poses = make_poses(make_wall("plane", length=2.0), grid_drawing(u0=0.2, u1=1.8, v0=0.6, v1=1.4, cols=3, rows=2))
-    a, _ = plan_cover(poses, real_reach(), seed=2, speed_fraction=0.2, base_speed=0.4, speed=0.04)
-    b, _ = plan_cover(poses, real_reach(), seed=2, speed_fraction=0.1, base_speed=0.4, speed=0.04)
+    a, _ = plan_cover(poses, real_reach(), coverage="slab", seed=2, speed_fraction=0.2, base_speed=0.4, speed=0.04)
+    b, _ = plan_cover(poses, real_reach(), coverage="slab", seed=2, speed_fraction=0.1, base_speed=0.4, speed=0.04)
     assert np.array_equal(a.base_path, b.base_path) and np.array_equal(a.sequence, b.sequence)
     m = M.Motion(joint_fraction=0.2, base_speed=0.4).with_plan(a)
     q = M.travel_configs(a, m, seed=2)

@@ -19,7 +19,7 @@ from tests.unit.test_cover import grid_drawing, make_poses, make_reach, make_wal
 @pytest.fixture(scope="module")
 def plan():
     poses = make_poses(make_wall("wave"), grid_drawing(cols=6, rows=2))
-    return plan_cover(poses, make_reach(), verify_ik=False, seed=2)[0]
+    return plan_cover(poses, make_reach(), coverage="slab", verify_ik=False, seed=2)[0]
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:

@@ -233,7 +233,7 @@ def test_multi_base_plan_from_the_coverage_planner():
     lines = [((-0.9, 0.013), (-0.87, 0.013)), ((0.86, -0.01), (0.9, -0.01))]
     poses = E.poses_on(wall, E.line_strokes(lines))
     reach, _ = cached_reach(z_range=(0.95, 1.05))
-    plan, _ = plan_cover(poses, reach, universe="drawing", seed=0)
+    plan, _ = plan_cover(poses, reach, coverage="slab", universe="drawing", seed=0)
     assert len(plan.base_pose) == 2
     run = simulate(plan)
     assert run.contact_ratio > 0.99
