@@ -31,7 +31,7 @@ def estimate(plan, run, speed: float) -> float:
     γz and the deviation that sets a lift-less plan's pen lift), from the run's first row."""
     from ssk_cli.plan import motion as M
     from ssk_cli.robot.ik import robot_of_reach
-    from ssk_cli.sim.run import execution_motion
+    from ssk_cli.sim.execution import execution_motion
 
     m = execution_motion(plan, speed=speed, offset=run.pen_offset, deviation=run.surface_deviation)
     q = M.travel_configs(plan, m, run.first_run, seed=int(plan.seed), **robot_of_reach(plan.reach))

@@ -39,7 +39,7 @@ def localize(
 
     from .. import artifacts as A
     from ..errors import SskWarning
-    from ..sim.localize import localize_scan
+    from ..sim.registration import localize_scan
     from ..tolerances import LOCALIZE_ODOMETRY
     from ..surface.load import read_geometry
 

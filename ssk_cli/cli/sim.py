@@ -71,7 +71,7 @@ def simulate(
     """Drive the base and draw every pen-down run under impedance control; record the ink (ssk.run/1)."""
     from .. import artifacts as A
     from ..errors import UsageError
-    from ..sim.localize import Sensor
+    from ..sim.scan import Sensor
     from ..sim.run import SimulationInterrupted, check_simulate_options, simulate as run_simulation
 
     started = time.perf_counter()

@@ -1,6 +1,6 @@
 """3-D coverage: which wall points a base pose (x, y, yaw, lift) reaches with the pen perpendicular.
 
-The slab model (``plan.cover``, paper §VI) projects the wall onto the floor and covers it with
+The slab model (``plan.slab``, paper §VI) projects the wall onto the floor and covers it with
 one coverage circle that must reach every height of a slab. Here a candidate base pose covers a
 wall point when the arm's reach table (``robot.reach_table``) says the tip reaches it — at the
 point's own height above the (lifted) mount, its own horizontal distance from the mount and with

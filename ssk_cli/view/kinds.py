@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..plan.cover import _stroke_ranges
+from ..plan.assign import stroke_ranges
 from ..words import plural as _plural
 from . import scene as S
 
@@ -31,7 +31,7 @@ def scene_uv(art):
 def _drawing(poses, points=None):
     """Traces of the poses' drawing per layer and its pen-up moves in stroke order."""
     pts = poses.position if points is None else points
-    ranges = _stroke_ranges(poses.stroke)
+    ranges = stroke_ranges(poses.stroke)
     layers = np.asarray(poses.stroke_layer)[poses.stroke[ranges[:, 0]]] if len(ranges) else np.zeros(0, int)
     traces = S.layer_traces(pts, ranges, layers, list(poses.layer_color))
     if len(ranges) > 1:
@@ -48,7 +48,7 @@ def scene_poses(art):
     axes = np.stack([tips, tips + 0.05 * art.normal[::step], np.full_like(tips, np.nan)], axis=1).reshape(-1, 3)
     every = "at every pose" if step == 1 else f"at every {step}th pose"
     traces.append(S.line_trace(axes, f"pen axis (wall normal) {every}", "#2a9d8f", width=2, visible="legendonly"))
-    n_strokes = len(_stroke_ranges(art.stroke))
+    n_strokes = len(stroke_ranges(art.stroke))
     title = (f"Drawing on the wall: {_plural(len(art.position), 'pose')} in {_plural(n_strokes, 'stroke')}, "
              f"{art.width * 1000:.0f} × {art.height * 1000:.0f} mm")
     return title, traces, art.normal.mean(axis=0)

@@ -116,7 +116,9 @@ def make_reach(z_min=0.3, z_max=1.6, radius=0.45, offset=0.75, base_radius=0.67)
 
 
 # ----------------------------------------------------------------------------------------
-from ssk_cli.plan.cover import assign_strokes, covered_mask, plan_cover, surface_samples  # noqa: E402
+from ssk_cli.plan.assign import assign_strokes  # noqa: E402
+from ssk_cli.plan.cover import plan_cover  # noqa: E402
+from ssk_cli.plan.slab import covered_mask, surface_samples  # noqa: E402
 
 REAL_ROBOT_REACH = dict(radius=0.45, offset=0.30, base_radius=0.6716, z_min=0.5, z_max=1.5)
 

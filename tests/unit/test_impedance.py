@@ -9,7 +9,7 @@ from scipy.spatial.transform import Rotation
 from ssk_cli.geometry import quat_to_matrix
 from ssk_cli.sim import experiments as E
 from ssk_cli.sim import impedance as I
-from ssk_cli.sim import run as R
+from ssk_cli.sim import execution as R
 from ssk_cli.sim import world as W
 from ssk_cli.surface.frames import pen_frames
 

@@ -9,6 +9,7 @@ from ssk_cli import artifacts as A
 from ssk_cli.errors import LocalizationError
 from ssk_cli.sim import experiments as E
 from ssk_cli.sim import localize as L
+from ssk_cli.sim import registration as RG
 from ssk_cli.sim import seams as SM
 
 PLANNED = np.array([0.0, -0.80, np.pi / 2])          # facing the wall at y ~ 0 (base +x = world +y)
@@ -104,7 +105,7 @@ def test_a_plane_with_its_end_in_view_is_fixed_by_the_end(slide):
     # the same scan without its readings past the end (only the wall's own points): the end is
     # seen from one side only, so it bounds the slide on one side and fixes nothing
     points = scan(wall, true)
-    world = L._to_world(L._in_base(points, L.Sensor().pose), true)
+    world = RG._to_world(RG._in_base(points, L.Sensor().pose), true)
     alone = L.register(points[(world[:, 1] < 0.01) & (world[:, 2] > 0.05)], L.WallModel(wall.vertices, wall.faces),
                        planned)
     assert not alone.constrained[0] and alone.fixed_by[0] == ""

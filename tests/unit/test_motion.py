@@ -14,7 +14,7 @@ from ssk_cli.errors import UsageError
 from ssk_cli.plan import motion as M
 from ssk_cli.robot import model
 from ssk_cli.sim import experiments as E
-from ssk_cli.sim.run import _min_jerk, _segment
+from ssk_cli.sim.execution import _min_jerk, _segment
 
 
 def _peak_rates(x: np.ndarray, dt: float):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ssk_cli.sim import experiments as E
-from ssk_cli.sim import run as R
+from ssk_cli.sim import execution as R
 from ssk_cli.sim import world as W
 from ssk_cli.surface.frames import pen_frames
 

@@ -253,6 +253,7 @@ def test_cover_and_simulate_agree_on_what_is_reachable():
     simulate's reach check accept exactly the same poses, and a second method (forward
     kinematics of the joints the IK found) confirms the accepted ones."""
     from ssk_cli.errors import ReachError
+    from ssk_cli.plan import assign as AS
     from ssk_cli.plan import cover as C
     from ssk_cli.robot import ik
     from ssk_cli.sim.run import check_reach, unreachable_poses
@@ -261,8 +262,8 @@ def test_cover_and_simulate_agree_on_what_is_reachable():
     lines = E.line_strokes([((-1.15, 0.1), (1.15, 0.1)), ((-1.15, -0.15), (1.15, -0.15))], spacing=0.05)
     plan = E.single_base_plan(E.poses_on(surface, lines))
     poses, n = plan.poses, len(plan.poses.position)
-    ok, q_of = C.verify_by_ik(poses, plan.base_pose, np.zeros(n, np.int64), np.arange(n), C._ik_solver(),
-                              C._ik_options(plan.reach), plan.seed)
+    ok, q_of = AS.verify_by_ik(poses, plan.base_pose, np.zeros(n, np.int64), np.arange(n), C._ik_solver(),
+                               C._ik_options(plan.reach), plan.seed)
     bad_sim = unreachable_poses(plan)[0]
     assert 0 < ok.sum() < n                               # a real mix of reachable and not
     assert (np.flatnonzero(~ok) == bad_sim).all()

@@ -6,7 +6,6 @@ import pytest
 from ssk_cli import artifacts as A
 from ssk_cli.errors import SimulationError
 from ssk_cli.robot import bullet
-from ssk_cli.sim import run as R
 from ssk_cli.surface.canvas import make_canvas
 from ssk_cli.surface.load import mesh_to_surface
 
@@ -15,7 +14,7 @@ def test_wall_near_keeps_the_faces_around_the_points_only():
     v, f = make_canvas("plane", width=2.0, height=2.0, grid=(101, 101))
     wall = mesh_to_surface(v, f)
     points = np.array([[0.0, 0.0, 1.0], [0.2, 0.0, 1.1]])
-    near = R.wall_near(wall, points, margin=0.3)
+    near = bullet.wall_near(wall, points, margin=0.3)
     assert isinstance(near, A.Surface)
     near.validate()
     lo, hi = near.vertices.min(axis=0), near.vertices.max(axis=0)
@@ -32,7 +31,7 @@ def test_wall_near_refuses_a_neighbourhood_pybullet_cannot_hold(monkeypatch):
     wall = mesh_to_surface(v, f)
     monkeypatch.setattr(bullet, "PYBULLET_MAX_VERTICES", 500)     # where wall_near reads it
     with pytest.raises(SimulationError, match="`voxel`"):
-        R.wall_near(wall, wall.vertices, margin=0.1)
+        bullet.wall_near(wall, wall.vertices, margin=0.1)
 
 
 def _overlap_by_linear_program(tri: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
@@ -82,11 +81,11 @@ def test_wall_near_keeps_the_tall_faces_of_the_table4_column(assets):
     assert set(np.round(wall.vertices[:, 2], 6)) <= {0.0, 2.0}
     front = wall.vertices[np.argmax(wall.vertices[:, 1])]
     points = np.array([[front[0] - 0.05, front[1], 1.0], [front[0] + 0.05, front[1], 1.05]])
-    near = R.wall_near(wall, points, margin=0.3)
+    near = bullet.wall_near(wall, points, margin=0.3)
     near.validate()
     # the kept faces are exactly those crossing the 0.7..1.35 m band near x = front x
     tri = near.vertices[near.faces]
     assert len(near.faces) >= 2
     assert np.all(tri[:, :, 0].max(axis=1) >= front[0] - 0.35) and np.all(tri[:, :, 0].min(axis=1) <= front[0] + 0.35)
     with pytest.raises(SimulationError, match="no part of the wall"):
-        R.wall_near(wall, points + [0.0, 0.0, 5.0], margin=0.3)
+        bullet.wall_near(wall, points + [0.0, 0.0, 5.0], margin=0.3)
