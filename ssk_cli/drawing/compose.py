@@ -123,16 +123,31 @@ def compose(scene: Scene, *, fills: str = "outline", clip: str = "page", occlude
                           "to and shapes left of or above its origin are kept (give the root <svg> a "
                           "viewBox)", SskWarning, stacklevel=2)
     n_items = len(scene.item_stroke)
-    areas = _fill_areas(scene, tolerance) if (occlude or fills == "hatch") else [None] * n_items
+    clipped_fill = fills == "outline" and any(
+        f is not None and c is not None for f, c in zip(scene.item_fill, scene.item_clip))
+    raw = ([None] * n_items)
+    if occlude or fills == "hatch" or clipped_fill:
+        raw = _fill_areas(scene, tolerance, clipped=False)
+    areas = [_clipped(a, scene.item_clip[i]) for i, a in enumerate(raw)]
     covers = _covers(areas, page) if occlude else [None] * n_items
     drawn = _Drawn.of_scene(scene, fills, report)
-    drawn = _cut(drawn, scene, page, covers, tolerance, report)
+    if clipped_fill:
+        edges = _clip_edges(scene, raw)
+        drawn = _Drawn.concatenate([_cut(drawn, scene, page, covers, tolerance, report),
+                                    _cut(edges, scene, page, covers, tolerance, report, clip=False)])
+    else:
+        drawn = _cut(drawn, scene, page, covers, tolerance, report)
     if fills == "hatch":
         hatches = [_hatch(item, areas[item], page, covers[item], hatch_spacing, hatch_angle, crosshatch, report)
                    for item in range(n_items) if scene.item_fill[item] is not None and areas[item] is not None]
         if any(f is not None for f in scene.item_fill) and not report.hatch_lines:
-            raise UsageError(f"`hatch_spacing` {hatch_spacing:g} m is larger than every filled shape, so "
-                             f"no hatch line fits; give a smaller spacing")
+            if _any_visible(areas, page, covers):
+                raise UsageError(f"`hatch_spacing` {hatch_spacing:g} m is larger than every filled shape, "
+                                 f"so no hatch line fits; give a smaller spacing")
+            if not len(drawn.segments):
+                raise EmptyInputError("nothing is left to hatch: no part of any filled shape is visible "
+                                      "(its clip-path, the page, or shapes painted over it hide all of "
+                                      "it); check the clip paths, or try `clip` none")
         drawn = _Drawn.concatenate([drawn] + [h for h in hatches if h is not None])
     if not len(drawn.segments):
         raise EmptyInputError(_empty_reason(report, fills))
@@ -192,8 +207,57 @@ class _Drawn:
 
 
 # ----------------------------------------------------------------------------------------
-def _fill_areas(scene: Scene, tolerance: float) -> list:
-    """Filled area (shapely) of every item with a fill, inside its clip; None without fill."""
+def _any_visible(areas: list, page, covers: list) -> bool:
+    """Whether some filled area keeps a part inside the page and not under what covers it."""
+    for area, cover in zip(areas, covers):
+        if area is None or area.is_empty:
+            continue
+        if page is not None:
+            area = area.intersection(page)
+        if cover is not None:
+            area = area.difference(cover)
+        if not area.is_empty and area.area > 0:
+            return True
+    return False
+
+
+def _clipped(area, clip):
+    """``area`` ∩ ``clip`` (either may be None: no fill, no clip)."""
+    if area is None or clip is None:
+        return area
+    return area.intersection(clip)
+
+
+def _clip_edges(scene: Scene, raw: list) -> "_Drawn":
+    """What a clip adds to the outline of a filled shape: the part of the clip's boundary
+    inside the shape's (unclipped) filled area, so that the outline of (shape ∩ clip) is drawn
+    (the shape's own outline inside the clip is the rest of it). One stroke per boundary piece,
+    phase 1, in the fill's colour; polylines within :data:`~ssk_cli.tolerances.CLIP_TOLERANCE`."""
+    lines, items = [], []
+    inset = -4.0 * tolerances.CLIP_MARGIN
+    for item, (area, clip) in enumerate(zip(raw, scene.item_clip)):
+        if area is None or clip is None or area.is_empty or clip.is_empty:
+            continue
+        inner = area.buffer(inset, join_style="mitre")
+        edge = shapely.intersection(clip.boundary, inner)
+        for part in shapely.get_parts(shapely.line_merge(edge) if edge.geom_type == "MultiLineString" else edge):
+            if shapely.get_type_id(part) in (1, 2) and not part.is_empty:
+                xy = shapely.get_coordinates(part)
+                if len(xy) >= 2:
+                    lines.append(xy)
+                    items.append(item)
+    if not lines:
+        z = np.zeros(0, np.int64)
+        return _Drawn(np.zeros((0, 4, 2)), z, z, z, z.astype(bool))
+    segments = np.concatenate([_line_cubics(ln) for ln in lines])
+    stroke = np.repeat(np.arange(len(lines)), [len(ln) - 1 for ln in lines])
+    n = len(lines)
+    return _Drawn(segments, stroke, np.asarray(items, np.int64), np.ones(n, np.int64), np.ones(n, bool))
+
+
+def _fill_areas(scene: Scene, tolerance: float, clipped: bool = True) -> list:
+    """Filled area (shapely) of every item with a fill, inside its clip when ``clipped``;
+    None without fill."""
     rings = stroke_rings(scene.segments, scene.segment_stroke, tolerance)
     by_item: dict[int, list] = {}
     for s, item in enumerate(scene.stroke_item.tolist()):
@@ -204,7 +268,7 @@ def _fill_areas(scene: Scene, tolerance: float) -> list:
             out.append(None)
             continue
         area = fill_region(by_item[item], scene.item_rule[item])
-        if scene.item_clip[item] is not None:
+        if clipped and scene.item_clip[item] is not None:
             area = area.intersection(scene.item_clip[item])
         out.append(area)
     return out
@@ -250,12 +314,13 @@ def _line_cubics(polyline: np.ndarray) -> np.ndarray:
     return np.stack([a, a + (b - a) / 3.0, b - (b - a) / 3.0, b], axis=1)
 
 
-def _cut(drawn: _Drawn, scene: Scene, page, covers, tolerance, report) -> _Drawn:
-    """Clip the strokes to their item's clip, the page, and what covers them, strokes that
-    share a region at once; the lengths cut are added to ``report``."""
-    report.drawn_length = polyline_length(drawn.segments, tolerance)
+def _cut(drawn: _Drawn, scene: Scene, page, covers, tolerance, report, clip: bool = True) -> _Drawn:
+    """Clip the strokes to their item's clip (unless not ``clip``: the clip edges, which lie
+    on it), the page, and what covers them, strokes that share a region at once; the lengths
+    cut are added to ``report``."""
+    report.drawn_length += polyline_length(drawn.segments, tolerance)
     steps = (("cut_clip", scene.item_clip), ("cut_page", [page] * len(scene.item_clip)), ("cut_hidden", covers))
-    for what, region_of_item in steps:
+    for what, region_of_item in steps[0 if clip else 1:]:
         groups: dict[int, tuple] = {}
         for item in np.unique(drawn.item).tolist():
             region = region_of_item[item]

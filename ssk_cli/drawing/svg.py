@@ -76,11 +76,13 @@ _SHAPES = {"path", "rect", "circle", "ellipse", "line", "polyline", "polygon"}
 _CONTAINERS = {"g", "a", "switch"}
 _TEXT = {"text", "textPath", "tspan", "tref", "flowRoot", "textArea"}
 _PROPERTIES = ("stroke", "fill", "color", "visibility", "stroke-width", "stroke-opacity",
-               "fill-opacity", "display", "fill-rule", "clip-rule")
+               "fill-opacity", "display", "fill-rule", "clip-rule", "font-size", "font-family",
+               "text-anchor", "stroke-dasharray", "stroke-dashoffset")
 _INHERITED = ("stroke", "fill", "color", "visibility", "stroke-width", "stroke-opacity",
-              "fill-opacity")
+              "fill-opacity", "font-size", "font-family", "text-anchor", "stroke-dasharray",
+              "stroke-dashoffset")
 _ROOT_PROPS = {"fill": "black", "stroke": "none", "color": "black", "visibility": "visible",
-               "fill-rule": "nonzero", "clip-rule": "nonzero"}
+               "fill-rule": "nonzero", "clip-rule": "nonzero", "font-size": "16"}
 _MAX_DEPTH = 200
 _MAX_SEGMENTS = tolerances.MAX_SVG_SEGMENTS
 _MAX_ELEMENTS = tolerances.MAX_USE_ELEMENTS   # element instances drawn, counting each <use> copy
@@ -225,6 +227,9 @@ class _Reader:
                        "shapes": 0}
         self.problems: list[str] = parent.problems if parent else []
         self.sheet = parent.sheet if parent else self._stylesheet(root)
+        self.em = 16.0                  # px: the font size in force where lengths are read
+        self.root_viewport = parent.root_viewport if parent else (300.0, 150.0)
+        self.parents = parent.parents if parent else None
 
     def spawn(self) -> "_Reader":
         """A reader for a <clipPath>'s children sharing this one's ids, styles and problems."""
@@ -235,7 +240,10 @@ class _Reader:
         placed by ``matrix`` (its user space → metres); chain : the clip paths being read."""
         sub = self.spawn()
         sub.clip_chain = chain
-        props = sub._properties(target, dict(_ROOT_PROPS))
+        props = dict(_ROOT_PROPS)
+        for ancestor in self._ancestors(target):   # clip-rule & co. inherited from where it stands
+            props = sub._properties(ancestor, props) or props
+        props = sub._properties(target, props)
         if props is None:
             return svg_clip.Polygon()
         sub.root_viewport = self.root_viewport
@@ -246,6 +254,16 @@ class _Reader:
         segments, seg_stroke = sub._metre_segments()
         kept, seg_stroke = np.unique(seg_stroke, return_inverse=True)
         return svg_clip.items_region(sub, segments, seg_stroke, kept)
+
+    def _ancestors(self, elem) -> list:
+        """The elements enclosing ``elem``, outermost (the root) first."""
+        if getattr(self, "parents", None) is None:
+            self.parents = {c: p for p in self.root.iter() for c in p}
+        out = []
+        while elem in self.parents:
+            elem = self.parents[elem]
+            out.append(elem)
+        return out[::-1]
 
     # -- driver --
     def read(self):
@@ -259,14 +277,17 @@ class _Reader:
         if props is None:
             raise EmptyInputError("the root <svg> has display:none; nothing is drawn")
         ctx = _Context(matrix, self._add_matrix(matrix), viewport, props, None, (), 0)
+        ctx.clip = svg_clip.element_clip(self, root, ctx, matrix, None)   # clip-path on the root
         try:
             if self._expanded_size(root) > _MAX_ELEMENTS:  # before expanding anything
                 raise self._too_many_elements()
             self._children(root, ctx)
         except RecursionError:
             raise InputError("the SVG nests groups too deeply to read; flatten it in your editor") from None
-        self._report()
-        return self._assemble(width_px, height_px, has_page=vb is not None or None not in (width_px, height_px))
+        try:        # clip paths are resolved in _assemble: their problems are reported too
+            return self._assemble(width_px, height_px, has_page=vb is not None or None not in (width_px, height_px))
+        finally:
+            self._report()
 
     def _root_viewport(self, root):
         """Document size in px, the viewBox map, and the user-space viewport size."""
@@ -276,6 +297,11 @@ class _Reader:
         def absolute(name):
             text = root.get(name)
             if text is None or text.strip() in ("", "auto") or G.length_unit(text.strip()) == "%":
+                return None
+            try:
+                G.parse_length(text, 0.0)
+            except G.ValueSyntaxError as exc:
+                self.problems.append(f"the root <svg> {name}: {exc}, ignored")
                 return None
             value = self._length(root, name, 0.0)
             if not math.isfinite(value):
@@ -315,14 +341,17 @@ class _Reader:
         return f"<{local} id=\"{ident}\">" if ident else f"<{local}>"
 
     def _length(self, elem, name: str, reference: float, default: float = 0.0) -> float:
+        """Attribute ``name`` of ``elem`` in user units (``reference`` = 100 %, em/ex of the
+        font size in force, ``self.em`` px); absent → ``default``; unreadable (an unknown unit
+        such as vw or rem, junk) → ``default`` with a warning, as a browser ignores it."""
         text = elem.get(name)
         if text is None or not text.strip():
             return default
         try:
-            return G.parse_length(text, reference)
+            return G.parse_length(text, reference, self.em)
         except G.ValueSyntaxError as exc:
-            raise InputError(f"{self._where(elem)} attribute {name}: {exc}; write a number with an "
-                             f"optional unit (px, mm, cm, in, pt, pc, em, %)") from None
+            self.problems.append(f"{self._where(elem)} attribute {name}: {exc}, ignored")
+            return default
 
     def _viewbox(self, elem):
         text = elem.get("viewBox")
@@ -331,12 +360,12 @@ class _Reader:
         try:
             vb = G.parse_viewbox(text)
         except G.ValueSyntaxError as exc:
-            raise InputError(f"{self._where(elem)}: {exc}, e.g. viewBox=\"0 0 210 297\"") from None
-        if not all(math.isfinite(v) for v in vb):
-            raise InputError(f"{self._where(elem)} has a viewBox with a non-finite number '{text}'")
-        if vb[2] < 0 or vb[3] < 0:
-            raise InputError(f"{self._where(elem)} has a viewBox with a negative size '{text}'; "
-                             f"width and height must be positive")
+            self.problems.append(f"{self._where(elem)} viewBox: {exc}, ignored")
+            return None
+        if not all(math.isfinite(v) for v in vb) or vb[2] < 0 or vb[3] < 0:
+            self.problems.append(f"{self._where(elem)} viewBox '{text}' (a non-finite number or a "
+                                 f"negative size) ignored")
+            return None
         if vb[2] == 0 or vb[3] == 0:
             if elem is self.root:
                 raise EmptyInputError(f"the root <svg> has an empty viewBox '{text}'; nothing is drawn")
@@ -347,16 +376,39 @@ class _Reader:
         try:
             return G.viewbox_matrix(viewbox, elem.get("preserveAspectRatio"), viewport)
         except G.ValueSyntaxError as exc:
-            raise InputError(f"{self._where(elem)}: {exc}; write e.g. preserveAspectRatio=\"xMidYMid meet\"") from None
+            self.problems.append(f"{self._where(elem)} preserveAspectRatio: {exc}, xMidYMid meet used")
+            return G.viewbox_matrix(viewbox, None, viewport)
 
-    def _transform(self, elem) -> np.ndarray:
+    def _transform(self, elem, viewport=None) -> np.ndarray:
+        """The element's transform (3, 3): the ``transform`` attribute, or a CSS ``transform``
+        in ``style`` (which wins), about ``transform-origin`` (of ``viewport``, user units,
+        for % and keywords; the root viewport when None). An unreadable value is ignored
+        (identity) with a warning, as a browser does."""
         text = elem.get("transform")
-        if text is None or not text.strip():
+        css = None
+        style = elem.get("style")
+        if style and "transform" in style:
+            css = G.parse_style(style).get("transform")
+        if css is None and self.sheet:
+            css = self.sheet.declarations(_split_tag(elem.tag)[1], elem.get("id"), elem.get("class")).get("transform")
+        if (text is None or not text.strip()) and css is None:
             return G.IDENTITY
         try:
-            return G.parse_transform(text)
+            matrix = G.parse_css_transform(css) if css is not None else G.parse_transform(text)
         except G.ValueSyntaxError as exc:
-            raise InputError(f"{self._where(elem)}: {exc}; use matrix/translate/scale/rotate/skewX/skewY") from None
+            self.problems.append(f"{self._where(elem)} transform: {exc}, ignored")
+            return G.IDENTITY
+        origin = elem.get("transform-origin")
+        if style and "transform-origin" in style:
+            origin = G.parse_style(style).get("transform-origin", origin)
+        if origin and origin.strip():
+            try:
+                ox, oy = G.parse_transform_origin(origin, viewport or self.root_viewport, self.em)
+            except G.ValueSyntaxError as exc:
+                self.problems.append(f"{self._where(elem)} transform-origin: {exc}, ignored")
+            else:
+                matrix = G.translate(ox, oy) @ matrix @ G.translate(-ox, -oy)
+        return matrix
 
     def _properties(self, elem, parent: dict) -> dict | None:
         """Inherited CSS properties of ``elem``; None when it has display:none."""
@@ -383,6 +435,12 @@ class _Reader:
                 except G.ValueSyntaxError as exc:
                     self.problems.append(f"{self._where(elem)} {k}: {exc}, ignored")
                     continue
+            if k == "font-size":        # kept in px, resolved against the parent's
+                try:
+                    v = repr(G.parse_font_size(v, float(parent.get("font-size", 16.0))))
+                except (G.ValueSyntaxError, ValueError) as exc:
+                    self.problems.append(f"{self._where(elem)} font-size: {exc}, ignored")
+                    continue
             props[k] = v
         return props
 
@@ -407,7 +465,8 @@ class _Reader:
         props = self._properties(elem, ctx.props)
         if props is None:
             return None
-        transform = self._transform(elem)
+        self.em = float(props.get("font-size", 16.0))
+        transform = self._transform(elem, ctx.viewport)
         clip = svg_clip.element_clip(self, elem, ctx, ctx.matrix @ transform, viewport_rect)
         if extra is not None:
             transform = transform @ extra
@@ -437,6 +496,8 @@ class _Reader:
         ns, tag = _split_tag(elem.tag)
         if ns not in ("", SVG_NS):
             return                                     # Inkscape/Sodipodi/RDF metadata
+        if self.clip_mode and ctx.depth == 0 and tag not in _SHAPES and tag not in _TEXT and tag != "use":
+            return      # a <clipPath> takes shapes, text and <use> of them only (SVG 1.1 §14.3.5)
         if tag in _SHAPES:
             child = self._child_context(ctx, elem)
             if child is not None:
@@ -533,9 +594,12 @@ class _Reader:
         if target is None:
             self.problems.append(f"{self._where(elem)} refers to a missing element '{href}'")
             return
-        if href in ctx.chain:
-            raise InputError(f"{self._where(elem)} refers to '{href}', which contains it; "
-                             f"remove the circular <use>")
+        if href in ctx.chain or self._contains_use_of(target, elem):
+            self.problems.append(f"{self._where(elem)} refers to '{href}', which contains it "
+                                 f"(a circular <use>), not drawn")
+            return
+        if self.clip_mode and ctx.depth == 0 and _split_tag(target.tag)[1] not in _SHAPES | _TEXT:
+            return      # in a <clipPath>, <use> of a shape or text only
         vw, vh = ctx.viewport
         x, y = self._length(elem, "x", vw), self._length(elem, "y", vh)
         child = self._child_context(ctx, elem, G.translate(x, y))
@@ -557,6 +621,28 @@ class _Reader:
             self._nested_svg(target, child, w, h)
         else:
             self._element(target, child)
+
+    def _contains_use_of(self, target, use) -> bool:
+        """Whether ``target`` is, or holds, the <use> element ``use`` or an element whose
+        <use> chain leads back to it (a cycle a browser refuses: the <use> is not drawn)."""
+        memo = self.__dict__.setdefault("_cycle_memo", {})
+        key = (id(target), id(use))
+        if key in memo:
+            return memo[key]
+        memo[key] = False          # in progress: a cycle not through ``use`` is found elsewhere
+        found = False
+        for e in target.iter():
+            if e is use:
+                found = True
+                break
+            if isinstance(e.tag, str) and _split_tag(e.tag)[1] == "use":
+                href = (e.get(XLINK_HREF) or e.get("href") or "").strip()
+                inner = self.ids.get(href[1:]) if href.startswith("#") else None
+                if inner is not None and self._contains_use_of(inner, use):
+                    found = True
+                    break
+        memo[key] = found
+        return found
 
     # -- shapes --
     def _shape(self, elem, tag: str, ctx: _Context) -> None:
@@ -624,10 +710,10 @@ class _Reader:
             return b.result()
         if tag in ("polyline", "polygon"):
             text = elem.get("points") or ""
-            if not G.check_number_list(text):
-                self.problems.append(f"{self._where(elem)} points: not a list of numbers, not drawn")
-                return []
-            v = G.parse_numbers(text)
+            v, whole = G.number_list_prefix(text)
+            if not whole:
+                self.problems.append(f"{self._where(elem)} points: not a list of numbers after "
+                                     f"{len(v)} of them, drawn up to there")
             if len(v) % 2:
                 self.problems.append(f"{self._where(elem)} points: odd count of numbers, the last dropped")
                 v = v[:-1]
@@ -653,6 +739,8 @@ class _Reader:
         if rx is None and ry is None:
             rx = ry = 0.0
         rx, ry = (ry if rx is None else rx), (rx if ry is None else ry)
+        if rx <= 0 or ry <= 0:            # one radius zero: square corners (SVG 1.1 §9.2)
+            rx = ry = 0.0
         return rect_subpaths(x, y, w, h, min(rx, w / 2.0), min(ry, h / 2.0))
 
     def _radius(self, elem, name: str, reference: float) -> float | None:

@@ -63,11 +63,13 @@ def _reference(reader, elem, text: str):
         return None
     target = reader.ids.get(m.group(1))
     if target is None:
-        raise InputError(f"{where} has clip-path '{text}', but no element has the id "
-                         f"'{m.group(1)}'; fix the reference or remove the clip-path")
+        reader.problems.append(f"{where} has clip-path '{text}', but no element has the id "
+                               f"'{m.group(1)}': drawn unclipped")
+        return None
     if _local(target.tag) != "clipPath":
-        raise InputError(f"{where} has clip-path '{text}', which names a <{_local(target.tag)}>, "
-                         f"not a <clipPath>; point it at a clipPath")
+        reader.problems.append(f"{where} has clip-path '{text}', which names a "
+                               f"<{_local(target.tag)}>, not a <clipPath>: drawn unclipped")
+        return None
     return target
 
 
@@ -118,8 +120,9 @@ def _clip_path_region(reader, target, matrix, under_segments, depth: int):
     ``matrix``; under_segments : the cubics it clips (for objectBoundingBox)."""
     ident = target.get("id")
     if ident in reader.clip_chain or depth > _MAX_CLIP_DEPTH:
-        raise InputError(f"<clipPath id=\"{ident}\"> refers back to itself through clip-path; "
-                         f"remove the circular reference")
+        reader.problems.append(f"<clipPath id=\"{ident}\"> is referred to from inside itself "
+                               f"(a circular clip-path): that reference ignored")
+        return None
     if (target.get("clipPathUnits") or "").strip() == "objectBoundingBox":
         box = _bounding_box(matrix, under_segments)
         if box is None or box[2] <= 0 or box[3] <= 0:
@@ -128,7 +131,14 @@ def _clip_path_region(reader, target, matrix, under_segments, depth: int):
     region = grown(reader.clip_geometry(target, matrix @ reader._transform(target), reader.clip_chain + (ident,)))
     outer = _reference(reader, target, own_property(reader, target, "clip-path") or "")
     if outer is not None:
-        region = region.intersection(_clip_path_region(reader, outer, matrix, under_segments, depth + 1))
+        saved = reader.clip_chain
+        reader.clip_chain = saved + (ident,)
+        try:
+            outer_region = _clip_path_region(reader, outer, matrix, under_segments, depth + 1)
+        finally:
+            reader.clip_chain = saved
+        if outer_region is not None:
+            region = region.intersection(outer_region)
     return region
 
 
@@ -143,7 +153,7 @@ def items_region(sub, segments: np.ndarray, seg_stroke: np.ndarray, kept: np.nda
         mine = [rings[i] for i in np.flatnonzero(stroke_item == item)]
         area = fill_region(mine, sub.item_rule[item])
         node = sub.item_clip[item]
-        parts.append(area if node < 0 else area.intersection(clips[node]))
+        parts.append(area if node < 0 or clips[node] is None else area.intersection(clips[node]))
     return shapely.union_all(parts) if parts else Polygon()
 
 
@@ -166,11 +176,12 @@ def resolve(reader, segments: np.ndarray, seg_stroke: np.ndarray, kept: np.ndarr
             under = np.isin(sub_item[seg_stroke], node_items[index]) if node_items else None
             region = _clip_path_region(reader, what, matrix, segments[under] if under is not None else
                                        segments[:0], 0)
-        if parent >= 0:
-            region = region.intersection(out[parent])
-        out.append(region)
+        if parent >= 0 and out[parent] is not None:
+            region = out[parent] if region is None else region.intersection(out[parent])
+        out.append(region)            # None: no clip (a circular reference dropped)
     if height is not None:
-        out = [shapely.transform(g, lambda xy: xy * [1.0, -1.0] + [0.0, height]) for g in out]
+        out = [shapely.transform(g, lambda xy: xy * [1.0, -1.0] + [0.0, height]) if g is not None else None
+               for g in out]
     return out
 
 

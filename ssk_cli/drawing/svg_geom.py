@@ -35,11 +35,11 @@ class ValueSyntaxError(ValueError):
 
 
 # ----------------------------------------------------------------------------------------
-def parse_length(text: str, reference: float) -> float:
-    """A length or coordinate → user units. ``reference`` is what 100 % means (user units).
+def parse_length(text: str, reference: float, font_size: float = 16.0) -> float:
+    """A length or coordinate → user units. ``reference`` is what 100 % means (user units);
+    ``font_size`` (px) what 1 em means (1 ex = ½ em).
 
-    Accepts a number with an optional unit px, in, cm, mm, Q, pt, pc, em (16 px), ex (8 px)
-    or %."""
+    Accepts a number with an optional unit px, in, cm, mm, Q, pt, pc, em, ex or %."""
     try:
         value = float(text)            # the common case: a bare number
         if math.isfinite(value) and "_" not in text:
@@ -52,9 +52,76 @@ def parse_length(text: str, reference: float) -> float:
     value, unit = float(m.group(1)), m.group(2).lower()
     if unit == "%":
         return value / 100.0 * reference
+    if unit in ("em", "ex"):
+        return value * font_size * (1.0 if unit == "em" else 0.5)
     if unit not in UNIT_PX:
         raise ValueSyntaxError(f"'{text}' has the unknown unit '{m.group(2)}'")
     return value * UNIT_PX[unit]
+
+
+_FONT_KEYWORDS = {"xx-small": 9.0, "x-small": 10.0, "small": 13.0, "medium": 16.0, "large": 18.0,
+                  "x-large": 24.0, "xx-large": 32.0, "xxx-large": 48.0}
+
+
+def parse_font_size(text: str, parent: float) -> float:
+    """A ``font-size`` value → px, relative to the parent's ``parent`` px (em, %, larger,
+    smaller); CSS absolute keywords as the CSS 2 table (medium = 16 px)."""
+    t = text.strip().lower()
+    if t in _FONT_KEYWORDS:
+        return _FONT_KEYWORDS[t]
+    if t == "larger":
+        return parent * 1.2
+    if t == "smaller":
+        return parent / 1.2
+    value = parse_length(t, parent, parent)
+    if not math.isfinite(value) or value < 0:
+        raise ValueSyntaxError(f"'{text}' is not a font size")
+    return value
+
+
+_CSS_ANGLE_RE = re.compile(r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)(deg|grad|rad|turn|px)\b")
+_CSS_ANGLE = {"deg": 1.0, "grad": 0.9, "rad": 180.0 / math.pi, "turn": 360.0, "px": 1.0}
+
+
+def parse_css_transform(text: str) -> np.ndarray:
+    """A CSS ``transform`` value (as in ``style="transform: rotate(45deg)"``) → (3, 3):
+    the SVG functions with CSS units (deg, grad, rad, turn on angles; px on lengths)."""
+    t = text.strip()
+    if t == "none":
+        return IDENTITY
+    t = _CSS_ANGLE_RE.sub(lambda m: repr(float(m.group(1)) * _CSS_ANGLE[m.group(2)]), t)
+    t = re.sub(r"\b(translateX)\(([^)]*)\)", r"translate(\2 0)", t)
+    t = re.sub(r"\b(translateY)\(([^)]*)\)", r"translate(0 \2)", t)
+    t = re.sub(r"\b(scaleX)\(([^)]*)\)", r"scale(\2 1)", t)
+    t = re.sub(r"\b(scaleY)\(([^)]*)\)", r"scale(1 \2)", t)
+    t = re.sub(r"\bskew\(([^,)]*)\)", r"skewX(\1)", t)
+    return parse_transform(t)
+
+
+_ORIGIN_X = {"left": 0.0, "center": 0.5, "right": 1.0}
+_ORIGIN_Y = {"top": 0.0, "center": 0.5, "bottom": 1.0}
+
+
+def parse_transform_origin(text: str, viewport: tuple[float, float], font_size: float = 16.0) -> tuple[float, float]:
+    """A ``transform-origin`` value (one or two of: length, %, left/center/right,
+    top/center/bottom; a third z value ignored) → the point (x, y) in user units; % and
+    keywords of the viewport (``transform-box: view-box``, the SVG default)."""
+    words = text.replace(",", " ").split()[:2]
+    if not words:
+        raise ValueSyntaxError(f"'{text}' is not a transform origin")
+    if len(words) == 1:
+        words.append("center")
+    a, b = (w.lower() for w in words)
+    if a in _ORIGIN_Y and a not in _ORIGIN_X or b in _ORIGIN_X and b not in _ORIGIN_Y:
+        a, b = b, a                     # "top left", "bottom right"
+    vw, vh = viewport
+
+    def one(word, keywords, ref):
+        if word in keywords:
+            return keywords[word] * ref
+        return parse_length(word, ref, font_size)
+
+    return one(a, _ORIGIN_X, vw), one(b, _ORIGIN_Y, vh)
 
 
 def length_unit(text: str) -> str:
@@ -66,6 +133,22 @@ def length_unit(text: str) -> str:
 def parse_numbers(text: str) -> list[float]:
     """Every number in a whitespace/comma-separated list (viewBox, points)."""
     return [float(t) for t in NUMBER_RE.findall(text)]
+
+
+_LIST_ITEM_RE = re.compile(rf"[\s,]*({NUMBER})")
+
+
+def number_list_prefix(text: str) -> tuple[list[float], bool]:
+    """The numbers of a whitespace/comma-separated list up to its first error (SVG's error
+    handling for ``points``), and whether the whole list was read."""
+    out, pos = [], 0
+    while True:
+        m = _LIST_ITEM_RE.match(text, pos)
+        if m is None:
+            break
+        out.append(float(m.group(1)))
+        pos = m.end()
+    return out, not text[pos:].replace(",", " ").strip()
 
 
 def check_number_list(text: str) -> bool:

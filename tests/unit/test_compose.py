@@ -17,7 +17,7 @@ from ssk_cli import tolerances
 from ssk_cli.drawing.load import read_drawing
 from ssk_cli.drawing.regions import clip_segments, fill_region, hatch_region
 from ssk_cli.drawing.svg import svg_to_strokes
-from ssk_cli.errors import InputError, UsageError
+from ssk_cli.errors import InputError, SskWarning, UsageError
 from tests.unit.test_svg import bezier_points, polyline_length
 
 MM = 1e-3
@@ -130,14 +130,22 @@ def test_clip_rule_evenodd_of_a_ring():
     assert s.n_strokes == 2
 
 
-def test_clip_path_errors():
-    with pytest.raises(InputError, match="no element has the id 'nowhere'"):
-        read(CIRCLE.format('clip-path="url(#nowhere)"'))
-    with pytest.raises(InputError, match="not a <clipPath>"):
-        read('<rect id="r" width="5" height="5" fill="none"/>' + CIRCLE.format('clip-path="url(#r)"'))
-    with pytest.raises(InputError, match="circular"):
-        read('<clipPath id="a" clip-path="url(#a)"><rect width="5" height="5"/></clipPath>'
-             + CIRCLE.format('clip-path="url(#a)"'))
+def test_clip_path_errors_drop_the_reference_with_a_warning():
+    def warned(body, fragment):
+        with pytest.warns(SskWarning, match=fragment):
+            return length_mm(svg_to_strokes(doc(body)))
+
+    whole = length_mm(read(CIRCLE.format("")))
+    assert warned(CIRCLE.format('clip-path="url(#nowhere)"'), "no element has the id 'nowhere'") \
+        == pytest.approx(whole, rel=1e-12)
+    assert warned('<rect id="r" width="5" height="5" fill="none"/>' + CIRCLE.format('clip-path="url(#r)"'),
+                  "not a <clipPath>") == pytest.approx(whole, rel=1e-12)
+    # a clip path clipped by itself: the inner reference is dropped, the clip path stays
+    plain = length_mm(read('<clipPath id="a"><rect width="50" height="50"/></clipPath>'
+                           + CIRCLE.format('clip-path="url(#a)"')))
+    assert plain < whole
+    assert warned('<clipPath id="a" clip-path="url(#a)"><rect width="50" height="50"/></clipPath>'
+                  + CIRCLE.format('clip-path="url(#a)"'), "circular") == pytest.approx(plain, rel=1e-12)
 
 
 # ----------------------------------------------------------------------------------------

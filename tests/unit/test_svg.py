@@ -303,8 +303,6 @@ def test_use_of_hidden_or_clip_content_and_circular_use():
             '<marker id="mk"><path d="M0 0 L1 1"/></marker><pattern id="p"><path d="M0 0 L1 1"/></pattern>'
             '<line x1="0" y1="0" x2="1" y2="1" stroke="black"/>')
     assert read(svg(body)).n_strokes == 1
-    with pytest.raises(InputError, match="circular"):
-        svg_to_strokes(svg('<g id="g"><use href="#g"/><line x2="1" stroke="black"/></g>'))
 
 
 @pytest.mark.parametrize("align", ["none", "xMinYMin", "xMidYMin", "xMaxYMin", "xMinYMid", "xMidYMid",
@@ -313,7 +311,7 @@ def test_use_of_hidden_or_clip_content_and_circular_use():
 def test_nested_svg_preserve_aspect_ratio(align, mode):
     # viewport 200x100 at (20,10) shows viewBox 0 0 100 100
     body = (f'<svg x="20" y="10" width="200" height="100" viewBox="0 0 100 100" preserveAspectRatio="{align} {mode}">'
-            f'<rect width="100" height="100" stroke="black"/></svg>')
+            f'<rect width="100" height="100" stroke="black" fill="none"/></svg>')
     s = read(svg(body, 'width="400" height="300"'), clip="page")     # the page holds the viewport
     if align == "none":
         sx, sy, ox, oy = 2.0, 1.0, 0.0, 0.0
@@ -456,11 +454,7 @@ def test_text_is_skipped_with_a_warning():
     (b"not xml at all", InputError, "malformed"),
     (b'<html><body/></html>', InputError, "not an SVG"),
     (b'<svg xmlns="http://www.w3.org/2000/svg"/>', EmptyInputError, "no drawable"),
-    (svg('<line x2="10furlongs" stroke="black"/>'), InputError, "unknown unit"),
-    (svg('<line x2="abc" stroke="black"/>'), InputError, "not a length"),
-    (svg('<g transform="rotate(10, 20)"><line x2="5" stroke="black"/></g>'), InputError, "rotate"),
-    (svg('<g transform="spin(10)"><line x2="5" stroke="black"/></g>'), InputError, "transform"),
-    (svg('<line x2="5" stroke="black"/>', 'viewBox="0 0 10"'), InputError, "viewBox"),
+    (svg('<line x2="10furlongs" stroke="black"/>'), EmptyInputError, "zero length"),
     (svg('<line x2="5" stroke="black"/>', 'width="0" height="10"'), EmptyInputError, "nothing is drawn"),
     (svg('<rect width="0" height="10" stroke="black"/>'), EmptyInputError, "no drawable"),
     (svg('<line x2="1e999" stroke="black"/>'), InputError, "too large"),
@@ -470,6 +464,61 @@ def test_text_is_skipped_with_a_warning():
 def test_bad_input_raises_a_clear_error(data, error, fragment):
     with pytest.raises(error, match=fragment):
         svg_to_strokes(data)
+
+
+@pytest.mark.parametrize("body,attrs,fragment,length", [
+    # a browser drops the attribute it cannot read (x2 → 0, transform → none) and draws the rest
+    ('<line x2="10vw" stroke="black"/><line y2="7" stroke="black"/>', "", "unknown unit 'vw'", 7),
+    ('<line x2="2rem" stroke="black"/><line y2="7" stroke="black"/>', "", "unknown unit 'rem'", 7),
+    ('<line x2="abc" stroke="black"/><line y2="7" stroke="black"/>', "", "not a length", 7),
+    ('<g transform="rotate(10, 20)"><line x2="5" stroke="black"/></g>', "", "rotate", 5),
+    ('<g transform="spin(10)"><line x2="5" stroke="black"/></g>', "", "transform", 5),
+    ('<line x2="5" stroke="black"/>', 'viewBox="0 0 10"', "viewBox", 5),
+    ('<g id="g"><use href="#g"/><line x2="5" stroke="black"/></g>', "", "circular", 5),
+    ('<g id="a"><use href="#b"/></g><g id="b"><use href="#a"/></g><line x2="5" stroke="black"/>', "", "circular", 5),
+])
+def test_unreadable_values_are_dropped_with_a_warning_naming_them(body, attrs, fragment, length):
+    with pytest.warns(SskWarning, match=fragment):
+        s = svg_to_strokes(svg(body, attrs))
+    assert stroke_length(s) / U == pytest.approx(length, rel=1e-9)
+
+
+def test_em_and_ex_follow_the_inherited_font_size():
+    s = read(svg('<g font-size="20"><g style="font-size:150%"><line x2="2em" y2="1ex" stroke="black"/></g></g>'))
+    assert stroke_length(s) / U == pytest.approx(math.hypot(60, 15), rel=1e-12)
+    s = read(svg('<line font-size="10pt" x2="1em" stroke="black"/>'))
+    assert stroke_length(s) / U == pytest.approx(10 * 96 / 72, rel=1e-12)
+
+
+@pytest.mark.parametrize("origin,centre", [("center", (50, 50)), ("50% 50%", (50, 50)), ("top left", (0, 0)),
+                                           ("right bottom", (100, 100)), ("20px 30px", (20, 30)),
+                                           ("left", (0, 50)), ("bottom", (50, 100))])
+def test_transform_origin_moves_the_fixed_point(origin, centre):
+    # rotate(90) about the origin O maps p to O + R(p − O): check one end of a line
+    s = read(svg(f'<line x1="60" y1="50" x2="90" y2="50" stroke="black" transform="rotate(90)" '
+                 f'transform-origin="{origin}"/>', 'viewBox="0 0 100 100" width="100" height="100"'))
+    ox, oy = centre
+    start = user(s.segments[0, 0], 100)
+    np.testing.assert_allclose(start, [ox - (50 - oy), oy + (60 - ox)], atol=1e-9)
+
+
+def test_css_transform_in_style_wins_over_the_attribute():
+    s = read(svg('<line x2="10" stroke="black" transform="scale(5)" style="transform: rotate(90deg) scale(2)"/>',
+                 'viewBox="0 0 100 100" width="100" height="100"'))
+    np.testing.assert_allclose(user(s.segments[0, 3], 100), [0, 20], atol=1e-9)
+
+
+def test_rect_with_one_zero_radius_has_square_corners():
+    s = read(svg('<rect width="100" height="50" rx="20" ry="0" stroke="black"/>'))
+    assert stroke_length(s) / U == pytest.approx(300, rel=1e-12)
+    np.testing.assert_allclose(np.unique(np.round(user(s.segments[:, 0], s.height / U), 9), axis=0),
+                               [[0, 0], [0, 50], [100, 0], [100, 50]], atol=1e-9)
+
+
+def test_polygon_points_with_trailing_junk_are_drawn_up_to_the_error():
+    with pytest.warns(SskWarning, match="drawn up to there"):
+        s = svg_to_strokes(svg('<polygon points="0 0 30 0 30 40 junk 5 5" stroke="black"/>'))
+    assert stroke_length(s) / U == pytest.approx(120, rel=1e-12)
 
 
 def test_bad_options():

@@ -17,7 +17,10 @@ from ssk_cli import tolerances
 from tests.unit.test_svg import TOL_PX, U, bezier_points, polyline_length, stroke_length, stroke_segments, user
 
 SVG_DIR = SHARED / "data" / "svg"
-FILES = sorted(p.relative_to(SVG_DIR).as_posix() for p in SVG_DIR.rglob("*.svg")) if SVG_DIR.is_dir() else ["absent"]
+# the resvg suite (conformance/resvg_suite, 586 files) is scored against its reference PNGs by
+# tests/unit/test_svg_oracle.py instead
+FILES = sorted(p.relative_to(SVG_DIR).as_posix() for p in SVG_DIR.rglob("*.svg")
+               if "resvg_suite" not in p.parts) if SVG_DIR.is_dir() else ["absent"]
 
 
 def load(shared_data, name: str, **kw):
@@ -181,8 +184,10 @@ def test_resvg_nested_svg_circle(shared_data):
     circle = [i for i in range(s.n_strokes) if s.layer_color[s.stroke_layer[i]] == "#008000"]
     inside = np.vstack([points_of(s, i, h) for i in circle])
     assert np.abs(inside - 100).max() <= 25 + tolerances.CLIP_TOLERANCE / U     # cut within it
+    # the visible disc's outline: those arcs and the viewport's sides inside the circle
     arcs = 30 * (2 * math.pi - 8 * math.acos(25 / 30))
-    assert sum(stroke_length(s, i) for i in circle) / U == pytest.approx(arcs, rel=1e-3)
+    sides = 4 * 2 * math.sqrt(30 ** 2 - 25 ** 2)
+    assert sum(stroke_length(s, i) for i in circle) / U == pytest.approx(arcs + sides, rel=1e-3)
 
 
 def test_resvg_viewbox_offset_is_clipped_to_the_page(shared_data):
