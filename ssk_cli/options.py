@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import typing
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
@@ -39,7 +40,8 @@ class Spec:
            option of the Python API only
     metavar : the value's placeholder with its unit (``M``, ``M/S``, ``ZMIN,ZMAX``)
     choices : the allowed values of a text option (compared lower-cased)
-    low, high : the closed range of a number (None = unbounded); ``low_open``: ``low`` excluded
+    low, high : the closed range of a number (None = unbounded); ``low_open`` / ``high_open``:
+            that end excluded
     parse : text → value for options given as text on the command line (``"0,1"`` → (0.0, 1.0));
             it raises UsageError naming the option. Applied by :meth:`Options.check` to str values.
     """
@@ -51,15 +53,16 @@ class Spec:
     low: float | None = None
     high: float | None = None
     low_open: bool = False
+    high_open: bool = False
     parse: Callable[[str], Any] | None = None
 
 
 def option(default: Any, help: str, *, flag: str | None = None, metavar: str | None = None,
            choices: Sequence[str] | None = None, low: float | None = None, high: float | None = None,
-           low_open: bool = False, parse: Callable[[str], Any] | None = None) -> Any:
+           low_open: bool = False, high_open: bool = False, parse: Callable[[str], Any] | None = None) -> Any:
     """A dataclass field of a stage's options with its :class:`Spec` (see there for the arguments)."""
     spec = Spec(help=help, flag=flag, metavar=metavar, choices=tuple(choices) if choices else None,
-                low=low, high=high, low_open=low_open, parse=parse)
+                low=low, high=high, low_open=low_open, high_open=high_open, parse=parse)
     return dataclasses.field(default=default, metadata={_KEY: spec})
 
 
@@ -68,7 +71,7 @@ def spec_of(field: dataclasses.Field) -> Spec:
     return field.metadata.get(_KEY) or Spec(help="")
 
 
-def _base_type(annotation: Any) -> tuple[type, bool]:
+def base_type(annotation: Any) -> tuple[type, bool]:
     """(the option's value type, whether None is allowed) from a field annotation such as
     ``float | None`` or ``Optional[tuple[float, float]]``."""
     args = typing.get_args(annotation)
@@ -81,6 +84,12 @@ def _base_type(annotation: Any) -> tuple[type, bool]:
 
 class Options:
     """Base of every stage's options dataclass (``@dataclass(frozen=True) class XOptions(Options)``)."""
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        clash = sorted(name for name in cls.__dict__.get("__annotations__", {}) if hasattr(Options, name))
+        if clash:       # a field named like a method would hide it (``check`` as an option)
+            raise TypeError(f"{cls.__name__}: option names {clash} are names of Options' methods")
 
     @classmethod
     def fields(cls) -> tuple[dataclasses.Field, ...]:
@@ -125,7 +134,7 @@ class Options:
 
 def _checked(name: str, value: Any, spec: Spec, annotation: Any) -> Any:
     """``value`` of option ``name`` parsed and checked against its type and :class:`Spec`."""
-    kind, optional = _base_type(annotation)
+    kind, optional = base_type(annotation)
     if value is None:
         if optional:
             return None
@@ -137,7 +146,7 @@ def _checked(name: str, value: Any, spec: Spec, annotation: Any) -> Any:
             raise UsageError(f"`{name}` must be true or false, got {value!r}")
         return value
     if kind in (int, float):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):     # numpy scalars too
             raise UsageError(f"`{name}` must be a number, got {value!r}")
         if kind is int and float(value) != int(value):
             raise UsageError(f"`{name}` must be a whole number, got {value!r}")
@@ -155,18 +164,31 @@ def _checked(name: str, value: Any, spec: Spec, annotation: Any) -> Any:
                 raise UsageError(f"`{name}` must be {_one_of(spec.choices)}, got '{value}'")
         return value
     if kind is tuple and isinstance(value, (tuple, list)):
-        numbers = tuple(float(v) for v in value)
-        if not all(math.isfinite(v) for v in numbers):
-            raise UsageError(f"`{name}` must hold finite numbers, got {','.join(f'{v:g}' for v in numbers)}")
-        for v in numbers:
+        length = _tuple_length(annotation)
+        if length is not None and len(value) != length:
+            raise UsageError(f"`{name}` wants {length} numbers, got {len(value)}")
+        floats = tuple(float(v) for v in value)
+        if not all(math.isfinite(v) for v in floats):
+            raise UsageError(f"`{name}` must hold finite numbers, got {','.join(f'{v:g}' for v in floats)}")
+        for v in floats:
             _in_range(name, v, spec)
-        return numbers
+        return floats
     return value
+
+
+def _tuple_length(annotation: Any) -> int | None:
+    """The fixed length of a ``tuple[float, float]`` annotation (inside ``| None`` too); None for
+    ``tuple[float, ...]`` or a bare tuple."""
+    args = typing.get_args(annotation)
+    if args and type(None) in args:
+        rest = [a for a in args if a is not type(None)]
+        args = typing.get_args(rest[0]) if len(rest) == 1 else ()
+    return None if not args or Ellipsis in args else len(args)
 
 
 def _in_range(name: str, value: float, spec: Spec) -> None:
     low_bad = spec.low is not None and (value <= spec.low if spec.low_open else value < spec.low)
-    high_bad = spec.high is not None and value > spec.high
+    high_bad = spec.high is not None and (value >= spec.high if spec.high_open else value > spec.high)
     if low_bad or high_bad:
         raise UsageError(f"`{name}` must lie in {_range_text(spec)}, got {value:g}")
 
@@ -174,7 +196,8 @@ def _in_range(name: str, value: float, spec: Spec) -> None:
 def _range_text(spec: Spec) -> str:
     low = "-inf" if spec.low is None else f"{spec.low:g}"
     high = "inf" if spec.high is None else f"{spec.high:g}"
-    return f"{'(' if spec.low_open or spec.low is None else '['}{low}, {high}{']' if spec.high is not None else ')'}"
+    closed_high = spec.high is not None and not spec.high_open
+    return f"{'(' if spec.low_open or spec.low is None else '['}{low}, {high}{']' if closed_high else ')'}"
 
 
 def _one_of(choices: Sequence[str]) -> str:
@@ -202,10 +225,14 @@ def parse_numbers(name: str, count: int, metavar: str) -> Callable[[str], tuple[
 
 
 def describe(cls: type[Options]) -> list[dict]:
-    """One row per option of ``cls`` for the docs: keyword, flag, metavar, default, help."""
+    """One row per option of ``cls`` for the docs: keyword, flag, metavar, default, help and
+    ``allowed`` (the checked range ``[0, 0.5]`` or the choices ``greedy, ilp``; '' when only the
+    type is checked)."""
     rows = []
     for field in cls.fields():
         spec = spec_of(field)
+        allowed = (", ".join(spec.choices) if spec.choices else
+                   _range_text(spec) if spec.low is not None or spec.high is not None else "")
         rows.append({"keyword": field.name, "flag": spec.flag, "metavar": spec.metavar,
-                     "default": field.default, "help": spec.help})
+                     "default": field.default, "help": spec.help, "allowed": allowed})
     return rows

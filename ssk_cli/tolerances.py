@@ -80,3 +80,18 @@ MODEL_ERROR = 0.05                     # m, the wall lies within ± this of its 
 PEN_CHANGE_TIME = 60.0                 # s an operator needs to change the pen
 FACING_DEG = 60.0                      # deg, a wall point is covered only with the base heading this near -normal
 MARGIN_CLEARANCE = 0.02               # m, the default pen lift clears the model-error margin by this much
+
+# --- run (ssk simulate): the defaults and bounds of sim/options.SimOptions ------------------
+SIM_OFFSET = 0.08                      # m, γz: the virtual target's depth beyond the modelled surface (Eq. 7)
+SIM_RATE = 1000.0                      # Hz, physics and control (below 400 Hz the pen bounces off the wall)
+SIM_RATE_RANGE = (400.0, 10000.0)      # Hz, the rates simulate accepts
+SIM_WORKERS = 2                        # processes drawing the plan's pieces (the run does not depend on it)
+SIM_MAX_FORCE = 50.0                   # N, beyond it a felt pen crushes (the paper draws at about 2.5 N)
+SIM_MAX_SPEED = 0.5                    # m/s, the largest drawing speed simulate accepts
+SIM_MAX_OFFSET = 0.5                   # m, the largest γz simulate accepts
+
+# --- reach map (ssk reach): the defaults of robot/options.ReachOptions ----------------------
+REACH_CONE_DEG = 15.0                  # deg, half-angle of the pen-axis cone every cell must reach
+REACH_Z_RANGE = (0.75, 1.25)           # m, the height slab of the canvas (world z)
+REACH_SAFETY = 0.05                    # m, margin added to the base bounding circle B
+REACH_WORKERS = 2                      # worker processes (the map does not depend on it)

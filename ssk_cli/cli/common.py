@@ -490,7 +490,7 @@ def options_into(options_class, argument: str):
     naming the flag when a value is refused). Fields without a flag stay at their defaults."""
     import functools
 
-    from ..options import _base_type, spec_of
+    from ..options import base_type, spec_of
 
     hints = options_class.types()
     declared = {}
@@ -498,7 +498,7 @@ def options_into(options_class, argument: str):
         spec = spec_of(field)
         if spec.flag is None:
             continue
-        kind, optional = _base_type(hints[field.name])
+        kind, optional = base_type(hints[field.name])
         if spec.parse is not None or kind is tuple:
             kind, default = Optional[str], (None if field.default is None else
                                             ",".join(f"{v:g}" for v in field.default))

@@ -7,7 +7,8 @@ from typing import Optional
 
 import typer
 
-from .common import DEBUG, QUIET, SEED, app, finish, output_option, params, parse_floats
+from ..robot.options import ReachOptions
+from .common import DEBUG, QUIET, SEED, app, finish, options_into, output_option
 from ..errors import UsageError
 
 
@@ -29,15 +30,10 @@ def _with_table(art, robot, pen_length, tip, seed, safety, quiet: bool):
 
 
 @app.command("reach")
+@options_into(ReachOptions, "options")
 def reach_command(
     output: Optional[str] = output_option("output reach map (ssk.reach/1); '-' or omitted = stdout when piped"),
-    resolution: float = typer.Option(0.05, "--resolution", metavar="M",
-                                     help="grid step of the workspace cells, metres; default 0.05 (paper VI-B)"),
-    cone: float = typer.Option(15.0, "--cone", metavar="DEG",
-                               help="half-angle of the pen-axis cone about horizontal-forward that every cell "
-                                    "must reach, degrees; default 15"),
-    z_range: str = typer.Option("0.75,1.25", "--z-range", metavar="ZMIN,ZMAX",
-                                help="height slab of the canvas (world z), metres; default 0.75,1.25"),
+    options: ReachOptions = None,
     robot: Optional[str] = typer.Option(None, "--robot", metavar="URDF",
                                         help="robot URDF (default: the built-in iiwa 7 R800 on a Ridgeback-sized "
                                              "base); its arm joints are the movable joints other than "
@@ -46,13 +42,6 @@ def reach_command(
     pen_length: Optional[float] = typer.Option(None, "--pen-length", metavar="M",
                                                help="flange to pen tip, metres, built-in robot only; "
                                                     "default 0.12"),
-    safety: float = typer.Option(0.05, "--safety", metavar="M",
-                                 help="margin added to the base bounding circle B, metres; default 0.05"),
-    no_cache: bool = typer.Option(False, "--no-cache",
-                                  help="recompute and do not store (the cache is $SSK_CACHE, else "
-                                       "~/.cache/ssk; set SSK_CACHE to move it)"),
-    workers: int = typer.Option(2, "--workers", min=1, max=64, metavar="N",
-                                help="worker processes; the result does not depend on it; default 2"),
     seed: int = SEED,
     quiet: bool = QUIET,
     debug: bool = DEBUG,
@@ -61,18 +50,6 @@ def reach_command(
     from ..robot.reach import cached_reach
 
     started = time.perf_counter()
-    zr = parse_floats(z_range, 2, "--z-range")
-    if zr[0] > zr[1]:
-        raise UsageError(f"--z-range wants ZMIN,ZMAX with ZMIN <= ZMAX, got '{z_range}'")
-    if zr[1] - zr[0] > 100.0:  # the grid of cells spans the slab: a robot reaches metres, not more
-        raise UsageError(f"--z-range spans {zr[1] - zr[0]:.3g} m; a reach map covers a height slab of at most "
-                         f"100 m (an arm reaches a few metres): give the wall's height range")
-    if not 0.005 <= resolution <= 0.5:
-        raise UsageError(f"--resolution must be between 0.005 and 0.5 m, got {resolution:g}")
-    if not 0.0 <= cone < 90.0:
-        raise UsageError(f"--cone must be at least 0 and below 90 degrees, got {cone:g}")
-    if safety < 0:
-        raise UsageError(f"--safety must not be negative, got {safety:g} m")
     if pen_length is not None and robot is not None:
         raise UsageError("--pen-length applies only to the built-in robot; put the pen in your URDF and name "
                          "its tip link with --tip")
@@ -83,16 +60,14 @@ def reach_command(
         inputs.append(read_input(robot))
     from ..robot.cache import cache_dir
 
-    art, hit = cached_reach(use_cache=not no_cache, resolution=resolution, cone_deg=cone, z_range=zr,
-                            urdf=robot, pen_length=pen_length, tip=tip, safety=safety, seed=seed, workers=workers)
-    art = _with_table(art, robot, pen_length, tip, seed, safety, quiet)
+    art, hit = cached_reach(options, urdf=robot, pen_length=pen_length, tip=tip, seed=seed)
+    art = _with_table(art, robot, pen_length, tip, seed, options.safety, quiet)
     n_tested = len(art.tested_cells) if art.tested_cells is not None else 0
     summary = (f"reach {len(art.cells)}/{n_tested} cells reachable, C radius {art.coverage_radius:.3f} m at "
                f"{art.coverage_offset:.3f} m, B radius {art.base_radius:.3f} m, "
                f"slab {art.z_min:.2f}..{art.z_max:.2f} m, "
-               + ("cache miss, not stored (--no-cache)" if no_cache else
+               + ("cache miss, not stored (--no-cache)" if not options.use_cache else
                   f"cache {'hit' if hit else 'miss, now stored'} in {cache_dir()} (SSK_CACHE moves it)"))
     finish(art, output, summary, inputs=inputs,
-           parameters=params(resolution=resolution, cone_deg=cone, z_range=list(zr), robot=robot, tip=tip,
-                             pen_length=pen_length, safety=safety, workers=workers),
+           parameters={**options.parameters(), "robot": robot, "tip": tip, "pen_length": pen_length},
            seed=seed, quiet=quiet, started=started)

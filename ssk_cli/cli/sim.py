@@ -11,80 +11,30 @@ import typer
 
 from .. import progress
 from ..errors import SskWarning
-from .common import (DEBUG, QUIET, SEED, SENSOR_POSE, app, echo_err, finish, output_option, params, parse_floats,
-                     parse_sensor_pose, read_artifact)
+from ..sim.options import SimOptions
+from .common import DEBUG, QUIET, SEED, app, echo_err, finish, options_into, output_option, read_artifact
 
 
 @app.command()
+@options_into(SimOptions, "options")
 def simulate(
     plan: str = typer.Argument(..., help="coverage plan (ssk.plan/1, .h5, from 'ssk cover') or '-' for stdin"),
     output: Optional[str] = output_option("output run (ssk.run/1); '-' or omitted = stdout when piped"),
-    controller: str = typer.Option("impedance", "--controller", metavar="impedance|position",
-                                   help="impedance: Cartesian impedance in torque mode (paper §VII); position: "
-                                        "the naive baseline (IK joint targets pressed into the model wall); "
-                                        "default impedance"),
-    force_feedback: bool = typer.Option(True, "--force-feedback/--no-force-feedback",
-                                        help="impedance: also track the target force with an integral term on "
-                                             "the measured contact force, so model error does not change it "
-                                             "(beyond the paper); --no-force-feedback = Eq. 7 alone; default on"),
-    force: float = typer.Option(2.5, "--force", metavar="N",
-                                help="target pen force, newtons (= k_z * gamma_z, Eq. 7); default 2.5"),
-    speed: Optional[float] = typer.Option(None, "--speed", metavar="M/S",
-                                          help="pen speed along the path, m/s; default: the plan's drawing "
-                                               "speed ('ssk cover --speed', 0.05 for older plans)"),
-    offset: float = typer.Option(0.08, "--offset", metavar="M",
-                                 help="gamma_z: depth of the virtual target beyond the modelled surface, metres "
-                                      "(Eq. 7); larger tolerates larger model error; default 0.08"),
-    perturb: float = typer.Option(0.0, "--perturb", metavar="M",
-                                  help="draw on the model moved along its normals by a smooth random field of "
-                                       "this largest amplitude, metres (seeded by --seed); default 0 = the model"),
+    options: SimOptions = None,
     true_surface: Optional[str] = typer.Option(None, "--true-surface", metavar="SCAN",
                                                help="draw on this wall instead of the model: a mesh or scan "
                                                     "(.ply .obj .stl .off .glb, .xyz .npy) or an ssk.surface/1 "
                                                     "artifact; default: the plan's own surface"),
-    base_error: Optional[str] = typer.Option(None, "--base-error", metavar="XY,YAW",
-                                             help="stop each base visit off its plan as odometry would: standard "
-                                                  "deviations of the error in x and y (metres) and yaw (degrees), "
-                                                  "drawn per visit from --seed; default none"),
-    localize: bool = typer.Option(True, "--localize/--no-localize",
-                                  help="at each base visit re-register the base against the wall model from a "
-                                       "simulated scan (sensor on the robot, see docs/real-robot.md) and draw from "
-                                       "that pose; --no-localize = trust odometry; default on"),
-    sensor_pose: Optional[str] = SENSOR_POSE,
     seed: int = SEED,
-    rate: float = typer.Option(1000.0, "--rate", metavar="HZ",
-                               help="physics and control rate, Hz, 400..10000; default 1000 (measured: "
-                                    "below 400 Hz the pen bounces off; 500 Hz is twice as fast and holds a "
-                                    "flat wall but loses contact on a 5 cm-bumpy one)"),
-    gui: bool = typer.Option(False, "--gui", help="show the pybullet GUI when a display exists (else DIRECT)"),
-    from_run: int = typer.Option(0, "--from-run", metavar="N", min=0,
-                                 help="resume at row N of the plan's sequence (0-based; an interrupted run "
-                                      "names its row); default 0"),
-    workers: int = typer.Option(2, "--workers", metavar="N", min=1, max=64,
-                                help="processes drawing base visits in parallel (the run is the same for any "
-                                     "number); default 2"),
-    no_check: bool = typer.Option(False, "--no-check",
-                                  help="skip the IK check of every pose before simulating"),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
     """Drive the base and draw every pen-down run under impedance control; record the ink (ssk.run/1)."""
     from .. import artifacts as A
-    from ..errors import UsageError
-    from ..sim.scan import Sensor
-    from ..sim.run import SimulationInterrupted, check_simulate_options, simulate as run_simulation
+    from ..sim.run import SimulationInterrupted, simulate as run_simulation
 
     started = time.perf_counter()
-    controller = controller.lower()
-    check_simulate_options(controller=controller, force=force, speed=0.05 if speed is None else speed,
-                           offset=offset, perturb=perturb, rate=rate, true_surface=true_surface)
-    errors = parse_floats(base_error, 2, "--base-error") or (0.0, 0.0)
-    if errors[0] < 0 or errors[1] < 0:
-        raise UsageError(f"--base-error wants standard deviations >= 0 (metres, degrees), got '{base_error}'")
-    mount = parse_sensor_pose(sensor_pose)
     plan_art, plan_in = read_artifact(plan, A.Plan)
-    if speed is None:
-        speed = float(plan_art.draw_speed) if plan_art.draw_speed > 0 else 0.05
     inputs = [plan_in]
     wall = None
     if true_surface is not None:
@@ -93,16 +43,12 @@ def simulate(
     interrupted = None
     with progress.task("simulate", total=100, unit="% of the pen-down path") as task:
         try:
-            run = run_simulation(plan_art, controller=controller, force=force, speed=speed, perturb=perturb,
-                                 true_surface=wall, seed=seed, rate=rate, gui=gui, progress=lambda fraction: task.update(int(100 * fraction)), offset=offset,
-                                 check=not no_check, force_feedback=force_feedback, from_run=from_run,
-                                 workers=workers, base_error=errors, localize=localize,
-                                 sensor=Sensor(pose=mount))
+            run = run_simulation(plan_art, options, true_surface=wall, seed=seed,
+                                 progress=lambda fraction: task.update(int(100 * fraction)))
         except SimulationInterrupted as exc:
             run, interrupted = exc.run, exc.signum
-    parameters = params(controller=controller, force=force, speed=speed, offset=offset, perturb=perturb,
-                        true_surface=true_surface, rate=rate, force_feedback=force_feedback, from_run=from_run,
-                        base_error=list(errors), localize=localize, sensor_pose=list(mount))
+    parameters = {**options.parameters(), "speed": options.draw_speed(plan_art), "true_surface": true_surface,
+                  "sensor_pose": list(options.sensor().pose)}
     if interrupted is not None:
         if output is None or output == "-":
             echo_err(f"ssk: error: interrupted; no output was written (the runs drawn so far are kept only "
@@ -114,7 +60,7 @@ def simulate(
         raise typer.Exit(128 + interrupted)
     if not (len(run.ink) and np.isfinite(run.ink_error_mean)):
         hint = (" (the position controller does not press toward a wall that is off its model: try "
-                "--controller impedance)" if controller == "position" else "")
+                "--controller impedance)" if options.controller == "position" else "")
         warnings.warn(f"the pen never touched the wall while drawing: the run left no ink{hint}", SskWarning)
     finish(run, output, run_summary(run), inputs=inputs, parameters=parameters, seed=seed, quiet=quiet,
            started=started)

@@ -22,12 +22,13 @@ import numpy as np
 
 from .. import artifacts as A
 from .. import progress, tolerances
-from ..errors import ReachError, UsageError
+from ..errors import ReachError
 from . import ik, model
+from .options import ReachOptions
 
-DEFAULT_CONE_DEG = 15.0
-DEFAULT_Z_RANGE = (0.75, 1.25)      # m: a 0.5 m tall drawing centred on the shoulder height
-DEFAULT_SAFETY = 0.05
+DEFAULT_CONE_DEG = tolerances.REACH_CONE_DEG
+DEFAULT_Z_RANGE = tolerances.REACH_Z_RANGE      # m: a 0.5 m tall drawing centred on the shoulder height
+DEFAULT_SAFETY = tolerances.REACH_SAFETY
 DEFAULT_RESTARTS = 6
 
 
@@ -181,26 +182,19 @@ def coverage_circle(tested: np.ndarray, reachable: np.ndarray, resolution: float
     return best[1], best[2]
 
 
-def compute_reach(*, resolution: float = tolerances.REACH_RESOLUTION, cone_deg: float = DEFAULT_CONE_DEG,
-                  z_range=DEFAULT_Z_RANGE, urdf=None, pen_length=None, tip: str = model.TIP_LINK,
-                  safety: float = DEFAULT_SAFETY, seed: int = 0, workers: int = 2,
-                  restarts: int = DEFAULT_RESTARTS) -> A.Reach:
+def compute_reach(options: ReachOptions | None = None, *, urdf=None, pen_length=None, tip: str = model.TIP_LINK,
+                  seed: int = 0, restarts: int = DEFAULT_RESTARTS, **overrides) -> A.Reach:
     """The reach map of the robot for the height slab ``z_range`` = (z_min, z_max) m (world = base heights).
 
-    ``resolution`` m grid step, ``cone_deg`` half-angle of the pen-axis cone about base +x,
-    ``safety`` m added to B's radius, ``workers`` processes. Raises ReachError if nothing in the
-    slab is reachable.
+    options : :class:`~ssk_cli.robot.options.ReachOptions` (default: its defaults; ``overrides``
+    replace single fields): ``resolution`` m grid step, ``cone_deg`` half-angle of the pen-axis
+    cone about base +x, ``z_range``, ``safety`` m added to B's radius, ``workers`` processes.
+    The robot: ``urdf`` (default: the built-in one, with ``pen_length`` m), its pen-tip link
+    ``tip``. Raises ReachError if nothing in the slab is reachable.
     """
-    resolution = float(resolution)
-    if not (0.005 <= resolution <= 0.5):
-        raise UsageError(f"resolution {resolution} m is out of range: give 0.005 to 0.5 m")
-    if not (0.0 <= cone_deg < 90.0):
-        raise UsageError(f"cone {cone_deg} deg is out of range: give 0 <= cone < 90 degrees")
-    z_min, z_max = (float(v) for v in z_range)
-    if z_min > z_max:
-        raise UsageError(f"z-range {z_min},{z_max}: the minimum is above the maximum; give ZMIN,ZMAX with ZMIN <= ZMAX")
-    if safety < 0:
-        raise UsageError(f"safety {safety} m must not be negative")
+    o = ReachOptions.of(options, **overrides)
+    resolution, cone_deg, safety, workers = o.resolution, o.cone_deg, o.safety, o.workers
+    z_min, z_max = o.z_range
     chain = ik.arm_chain(urdf, pen_length, tip)
     levels = height_levels((z_min, z_max), resolution)
     tested = workspace_grid(chain, resolution, levels)
@@ -248,23 +242,24 @@ def robot_text(urdf=None, pen_length=None) -> str:
     return path.read_text() if os.path.exists(path) else model.urdf_text(pen_length)
 
 
-def cached_reach(*, use_cache: bool = True, on_miss=None, **kwargs) -> tuple[A.Reach, bool]:
-    """:func:`compute_reach` through the cache (``robot.cache``); returns (reach, cache_hit).
-    ``on_miss()`` is called before a map is computed (e.g. to tell the user it takes a while)."""
+def cached_reach(options: ReachOptions | None = None, *, on_miss=None, urdf=None, pen_length=None,
+                 tip: str = model.TIP_LINK, seed: int = 0, restarts: int = DEFAULT_RESTARTS,
+                 **overrides) -> tuple[A.Reach, bool]:
+    """:func:`compute_reach` (same arguments) through the cache (``robot.cache``; not with
+    ``use_cache`` False); returns (reach, cache_hit). ``on_miss()`` is called before a map is
+    computed (e.g. to tell the user it takes a while)."""
     from . import cache
 
-    params = reach_parameters(resolution=kwargs.get("resolution", tolerances.REACH_RESOLUTION),
-                              cone_deg=kwargs.get("cone_deg", DEFAULT_CONE_DEG),
-                              z_range=kwargs.get("z_range", DEFAULT_Z_RANGE), pen_length=kwargs.get("pen_length"),
-                              tip=kwargs.get("tip", model.TIP_LINK), safety=kwargs.get("safety", DEFAULT_SAFETY),
-                              seed=kwargs.get("seed", 0), restarts=kwargs.get("restarts", DEFAULT_RESTARTS))
-    if kwargs.get("urdf") is not None:
-        params["urdf"] = str(Path(kwargs["urdf"]).resolve())     # the map names its URDF: keep it right
-    text = robot_text(kwargs.get("urdf"), kwargs.get("pen_length"))
+    o = ReachOptions.of(options, **overrides)
+    params = reach_parameters(resolution=o.resolution, cone_deg=o.cone_deg, z_range=o.z_range,
+                              pen_length=pen_length, tip=tip, safety=o.safety, seed=seed, restarts=restarts)
+    if urdf is not None:
+        params["urdf"] = str(Path(urdf).resolve())     # the map names its URDF: keep it right
+    text = robot_text(urdf, pen_length)
 
     def compute():
         if on_miss is not None:
             on_miss()
-        return compute_reach(**kwargs)
+        return compute_reach(o, urdf=urdf, pen_length=pen_length, tip=tip, seed=seed, restarts=restarts)
 
-    return cache.cached_reach(text, params, compute, use_cache=use_cache)
+    return cache.cached_reach(text, params, compute, use_cache=o.use_cache)

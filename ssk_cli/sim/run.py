@@ -14,13 +14,11 @@ import time
 import numpy as np
 
 from .. import artifacts as A
-from .. import tolerances as T
 from ..errors import ReachError, UsageError
 from ..robot.bullet import wall_near
 from .execution import Execution, execution_motion
+from .options import SimOptions
 
-CONTROLLERS = ("impedance", "position")
-DEFAULT_OFFSET = 0.08      # γz, metres: the virtual frame's depth beyond the modelled surface
 WALL_MARGIN = 0.3          # m of wall kept around the drawing in the simulation
 AXIAL_DAMPING = 60.0       # N s/m along the pen: damps the pen-on-wall contact mode
 
@@ -78,88 +76,52 @@ def check_reach(plan: A.Plan, urdf: str | None = None) -> None:
                              "re-plan with 'ssk cover' using this robot's reach map")
 
 
-def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PEN_FORCE, speed: float = 0.05,
-             perturb: float = 0.0, true_surface: A.Surface | None = None, seed: int = 0, rate: float = 1000.0,
-             gui: bool = False, progress=None, offset: float = DEFAULT_OFFSET, urdf: str | None = None,
-             check: bool = True, gains: dict | None = None, clearance: float | None = None,
-             force_feedback: bool = True, base_error=(0.0, 0.0), localize: bool = True,
-             sensor=None, from_run: int = 0, workers: int = 1) -> A.Run:
+def simulate(plan: A.Plan, options: SimOptions | None = None, *, true_surface: A.Surface | None = None, seed: int = 0,
+             progress=None, urdf: str | None = None, gains: dict | None = None, sensor=None, **overrides) -> A.Run:
     """Draw ``plan`` in pybullet and return the ink and its metrics as a Run.
 
-    force : N, target pen force (= k_z γz); speed : m/s along the path; perturb : m, largest
-    amplitude of a smooth random deviation of the wall from its model (seeded by ``seed``);
-    true_surface : the wall to draw on instead of the model; rate : Hz, physics and control;
-    offset : m, γz of Eq. 7; progress : callable(fraction) or None; gains : overrides of
-    :class:`ImpedanceGains` fields; check : IK-check every pose before simulating; clearance :
-    m, pen-up distance above the model (default: the plan's ``pen_lift``; a plan without one gets
-    STANDOFF + the wall's deviation from the model); force_feedback : track the target force with an
-    integral term on the measured contact force (beyond the paper's pure impedance; False = Eq. 7 alone);
-    base_error : (σ_xy m, σ_yaw deg) odometry error of each base visit (seeded by ``seed``);
-    localize : re-register each visit's base pose from a simulated scan of the wall
-    (:mod:`ssk_cli.sim.visits`, ``sensor`` a :class:`~ssk_cli.sim.scan.Sensor` or the default mount).
-    from_run : the sequence row to start at (0-based; the run records it as ``first_run``);
-    workers : processes drawing the pieces of the plan (:mod:`.pieces`) in parallel; the run does
-    not depend on it. Ctrl-C raises :class:`SimulationInterrupted` holding the run of the rows
-    drawn before it.
+    options : :class:`~ssk_cli.sim.options.SimOptions` (default: its defaults), every knob's
+    meaning, unit and default declared there (controller, force N, speed m/s — default the plan's
+    drawing speed —, offset γz m, perturb m, base_error (σ_xy m, σ_yaw deg), localize, sensor_pose,
+    rate Hz, from_run, workers, verify_ik, clearance m); ``overrides`` replace single fields of it
+    (``simulate(plan, perturb=0.01)``). The inputs beside the options: true_surface : the wall to
+    draw on instead of the model (not with ``perturb``); seed : the RNG seed of the perturbation
+    and the base errors; progress : callable(fraction) or None; urdf : the robot to draw with
+    (default: the plan's; its lift URDF for a plan with ``base_lift``); gains : overrides of
+    :class:`ImpedanceGains` fields; sensor : the :class:`~ssk_cli.sim.scan.Sensor` to localise
+    with (``sensor_pose`` replaces its mount). The run does not depend on ``workers``. Ctrl-C
+    raises :class:`SimulationInterrupted` holding the run of the rows drawn before it.
     """
     from . import metrics as MX
     from .impedance import ImpedanceGains
-    from .perturb import orient_like, perturb_surface, surface_deviation
-    from .parallel import Interrupted, run_ordered
-    from .pieces import plan_pieces, stitch
+    from .pieces import plan_pieces
 
-    check_simulate_options(controller=controller, force=force, speed=speed, offset=offset, perturb=perturb,
-                           rate=rate, true_surface=true_surface)
+    o = SimOptions.of(options, **overrides)
+    if o.perturb > 0 and true_surface is not None:
+        raise UsageError("give either `perturb` or `true_surface`, not both")
     check_plan(plan)
-    if not 0 <= int(from_run) < len(plan.sequence):
-        raise UsageError(f"`from_run` must be a row of the plan's sequence, 0..{len(plan.sequence) - 1}, got {from_run}")
-    from_run, workers = int(from_run), max(1, int(workers))
-    model = plan.poses.surface
-    if true_surface is not None:
-        if len(true_surface.faces) == 0:
-            raise UsageError("the true surface has no faces; give a mesh or a scan with enough points")
-        wall = orient_like(model, true_surface)
-    elif perturb > 0:
-        wall = perturb_surface(model, perturb, seed=seed)
-    else:
-        wall = model
-    deviation = 0.0 if wall is model else surface_deviation(model, wall.vertices, wall.faces)
+    if not o.from_run < len(plan.sequence):
+        raise UsageError(f"`from_run` must be a row of the plan's sequence, 0..{len(plan.sequence) - 1}, "
+                         f"got {o.from_run}")
+    speed = o.draw_speed(plan)
+    wall, deviation = _wall_to_draw(plan, true_surface, o.perturb, seed)
     near = wall_near(wall, plan.poses.position, WALL_MARGIN)  # what pybullet needs (and can hold)
-    visits = _visits(plan, wall, base_error, localize, seed, sensor)
-
+    visits = _visits(plan, wall, o.base_error, o.localize, seed, o.sensor(sensor))
     if urdf is None and plan.base_lift is not None:       # the arm on its lift (robot.lift)
         from ..robot.lift import lift_urdf_path
 
         urdf = str(lift_urdf_path((plan.lift_min, plan.lift_max), plan.reach.pen_length or None))
-    if check:
+    if o.verify_ik:
         check_reach(plan, urdf)
-    mot = execution_motion(plan, speed=speed, offset=offset, clearance=clearance, deviation=deviation)
-    impedance = ImpedanceGains(**{"k_axial": force / offset, "d_axial": AXIAL_DAMPING, **(gains or {})})
+    mot = execution_motion(plan, speed=speed, offset=o.offset, clearance=o.clearance, deviation=deviation)
+    impedance = ImpedanceGains(**{"k_axial": o.force / o.offset, "d_axial": AXIAL_DAMPING, **(gains or {})})
     lengths = MX.run_lengths(plan)
-    pieces = plan_pieces(plan.sequence, from_run, lengths)
-    config = dict(wall=(near.vertices, near.faces, near.vertex_normals), rate=rate, gui=gui, urdf=urdf,
-                  options=dict(controller=controller, force=force, speed=speed, offset=offset, motion=mot,
-                               gains=impedance, force_feedback=force_feedback, visits=visits))
-    tick = None
-    if progress is not None:
-        total = max(sum(lengths[r] for r in range(from_run, len(lengths))), 1e-9)
-        done = [0.0]
-
-        def tick(metres):
-            done[0] += metres
-            progress(min(1.0, done[0] / total))
-
-    jobs = [(plan, piece, config, tick if workers == 1 else None) for piece in pieces]
+    pieces = plan_pieces(plan.sequence, o.from_run, lengths)
+    config = dict(wall=(near.vertices, near.faces, near.vertex_normals), rate=o.rate, gui=o.gui, urdf=urdf,
+                  options=dict(controller=o.controller, force=o.force, speed=speed, offset=o.offset, motion=mot,
+                               gains=impedance, force_feedback=o.force_feedback, visits=visits))
     started = time.perf_counter()
-    interrupted = None
-    try:
-        records = run_ordered(_run_piece, jobs, workers,
-                              None if tick is None or workers == 1 else
-                              (lambda k: tick(sum(lengths[r] for r in pieces[k - 1].rows))))
-    except Interrupted as exc:
-        records = list(exc.done) + ([exc.partial] if exc.partial is not None else [])
-        interrupted = exc.signum
-    rec = stitch(records)
+    rec, interrupted = _draw_pieces(plan, pieces, config, lengths, o.from_run, o.workers, progress)
     wall_time = time.perf_counter() - started
     if rec.pen_up_contact > 0:
         import warnings
@@ -170,40 +132,58 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
                       "(no ink recorded there); raise the clearance or re-plan the strokes' order", SskWarning)
     run = MX.make_run(plan, rec.ink, rec.trace, wall_vertices=wall.vertices, wall_faces=wall.faces,
                       sim_time=rec.sim_time, wall_time=wall_time, steps=rec.steps, deviation=deviation,
-                      controller=controller, seed=seed, force_target=force, offset=offset,
+                      controller=o.controller, seed=seed, force_target=o.force, offset=o.offset,
                       pen_up_contact_time=rec.pen_up_contact,
-                      force_feedback=force_feedback and controller == "impedance",
-                      rows=rec.rows, first_run=from_run, complete=interrupted is None, force_peak=rec.force_peak)
-    run = _with_seams(run, plan, visits, base_error, localize)
+                      force_feedback=o.force_feedback and o.controller == "impedance",
+                      rows=rec.rows, first_run=o.from_run, complete=interrupted is None, force_peak=rec.force_peak)
+    run = _with_seams(run, plan, visits, o.base_error, o.localize)
     if interrupted is not None:
         raise SimulationInterrupted(run, interrupted)
     return run
 
 
-#: the largest pen force, N: beyond it a felt pen crushes (the paper draws at about 2.5 N)
-MAX_FORCE = 50.0
-#: the largest drawing speed (m/s) and impedance offset γz (m) simulate accepts
-MAX_SPEED = 0.5
-MAX_OFFSET = 0.5
+def _wall_to_draw(plan: A.Plan, true_surface: A.Surface | None, perturb: float, seed: int):
+    """(the wall the pen meets, its largest deviation from the plan's model, m): ``true_surface``
+    oriented like the model, else the model perturbed by ``perturb`` m (seeded), else the model."""
+    from .perturb import orient_like, perturb_surface, surface_deviation
+
+    model = plan.poses.surface
+    if true_surface is not None:
+        if len(true_surface.faces) == 0:
+            raise UsageError("the true surface has no faces; give a mesh or a scan with enough points")
+        wall = orient_like(model, true_surface)
+    elif perturb > 0:
+        wall = perturb_surface(model, perturb, seed=seed)
+    else:
+        wall = model
+    return wall, (0.0 if wall is model else surface_deviation(model, wall.vertices, wall.faces))
 
 
-def check_simulate_options(*, controller: str, force: float, speed: float, offset: float, perturb: float,
-                           rate: float, true_surface=None) -> None:
-    """Refuse values ``simulate`` cannot honour (UsageError naming the `parameter`): the one
-    check of these options, for the CLI and the Python API alike."""
-    if controller not in CONTROLLERS:
-        raise UsageError(f"`controller` must be one of {', '.join(CONTROLLERS)}, got '{controller}'")
-    if not 400.0 <= rate <= 10000.0:
-        raise UsageError(f"`rate` must be between 400 and 10000 Hz (the pen bounces off the wall at lower "
-                         f"rates), got {rate:g}")
-    for name, value, top, unit in (("force", force, MAX_FORCE, "N"), ("speed", speed, MAX_SPEED, "m/s"),
-                                   ("offset", offset, MAX_OFFSET, "m")):
-        if not (np.isfinite(value) and 0.0 < value <= top):
-            raise UsageError(f"`{name}` must be above 0 and at most {top:g} {unit}, got {value:g}")
-    if not (np.isfinite(perturb) and perturb >= 0):
-        raise UsageError(f"`perturb` must be a length >= 0 in metres, got {perturb:g}")
-    if perturb > 0 and true_surface is not None:
-        raise UsageError("give either `perturb` or `true_surface`, not both")
+def _draw_pieces(plan: A.Plan, pieces, config: dict, lengths, from_run: int, workers: int, progress):
+    """The pieces drawn in ``workers`` processes and their records stitched: (Record, the signal
+    that interrupted them or None). ``progress(fraction)`` of the pen-down path from ``from_run``."""
+    from .parallel import Interrupted, run_ordered
+    from .pieces import stitch
+
+    tick = None
+    if progress is not None:
+        total = max(sum(lengths[r] for r in range(from_run, len(lengths))), 1e-9)
+        done = [0.0]
+
+        def tick(metres):
+            done[0] += metres
+            progress(min(1.0, done[0] / total))
+
+    jobs = [(plan, piece, config, tick if workers == 1 else None) for piece in pieces]
+    interrupted = None
+    try:
+        records = run_ordered(_run_piece, jobs, workers,
+                              None if tick is None or workers == 1 else
+                              (lambda k: tick(sum(lengths[r] for r in pieces[k - 1].rows))))
+    except Interrupted as exc:
+        records = list(exc.done) + ([exc.partial] if exc.partial is not None else [])
+        interrupted = exc.signum
+    return stitch(records), interrupted
 
 
 def _run_piece(job):
@@ -235,10 +215,7 @@ def _visits(plan: A.Plan, wall: A.Surface, base_error, localize: bool, seed: int
     from ..errors import SskWarning
     from .visits import plan_visits
 
-    sxy, syaw = (float(v) for v in base_error)
-    if not (np.isfinite(sxy) and np.isfinite(syaw) and sxy >= 0 and syaw >= 0):
-        raise UsageError(f"`base_error` wants two standard deviations >= 0 (metres, degrees), got {sxy:g},{syaw:g}")
-    return plan_visits(plan, wall, base_error=(sxy, syaw), localize=localize, seed=seed, sensor=sensor,
+    return plan_visits(plan, wall, base_error=tuple(base_error), localize=localize, seed=seed, sensor=sensor,
                        warn=lambda m: warnings.warn(m, SskWarning))
 
 

@@ -22,3 +22,13 @@ def test_every_spec_name_documented():
         assert f"ssk.{cls.kind}/{cls.major}" in text
         for f in cls.fields_by_role("dataset") + cls.fields_by_role("attribute"):
             assert f"`{f.name}`" in text, f.name
+
+
+def test_options_doc_is_current():
+    """docs/options.md is generated from the stages' options classes (docs/make_options.py)."""
+    generated = subprocess.run([sys.executable, str(ROOT / "docs" / "make_options.py")],
+                               capture_output=True, text=True, check=True, cwd=ROOT).stdout
+    current = (ROOT / "docs" / "options.md").read_text()
+    assert generated == current, "docs/options.md is stale: run .venv/bin/python docs/make_options.py > docs/options.md"
+    for flag in ("--model-error", "--offset", "--z-range", "--sensor-pose"):
+        assert f"`{flag}`" in current

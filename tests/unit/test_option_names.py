@@ -29,17 +29,20 @@ def test_the_cli_maps_a_core_keyword_to_its_flag():
 
 def test_simulate_checks_its_options_in_the_core_for_python_callers_too():
     """The CLI and the Python API refuse the same values with the same check (force above 50 N
-    was refused by the CLI only)."""
+    was refused by the CLI only): SimOptions.check, which simulate and the CLI both run."""
     import pytest
 
     from ssk_cli.errors import UsageError
-    from ssk_cli.sim.run import check_simulate_options
+    from ssk_cli.sim.options import SimOptions
+    from ssk_cli.sim.run import simulate
 
     ok = dict(controller="impedance", force=2.5, speed=0.05, offset=0.05, perturb=0.0, rate=1000.0)
-    check_simulate_options(**ok)
+    SimOptions(**ok).check()
     for bad in ({"force": 60.0}, {"speed": 0.6}, {"offset": 0.0}, {"rate": 10.0}, {"perturb": -1.0},
                 {"controller": "foo"}, {"force": float("nan")}):
         with pytest.raises(UsageError, match="`" + next(iter(bad)) + "`"):
-            check_simulate_options(**{**ok, **bad})
+            SimOptions(**{**ok, **bad}).check()
+        with pytest.raises(UsageError, match="`" + next(iter(bad)) + "`"):
+            simulate(None, **{**ok, **bad})          # refused before the plan is looked at
     with pytest.raises(UsageError, match="`perturb` or `true_surface`"):
-        check_simulate_options(**{**ok, "perturb": 0.01}, true_surface=object())
+        simulate(None, **{**ok, "perturb": 0.01}, true_surface=object())

@@ -9,9 +9,11 @@ import typer.main
 from ssk_cli.errors import UsageError
 from ssk_cli.options import describe, spec_of
 from ssk_cli.plan.options import CoverOptions
+from ssk_cli.robot.options import ReachOptions
+from ssk_cli.sim.options import SimOptions
 
 #: (options class, command name) of every command whose options are generated from a class
-GENERATED = [(CoverOptions, "cover")]
+GENERATED = [(CoverOptions, "cover"), (SimOptions, "simulate"), (ReachOptions, "reach")]
 
 
 def _click_command(name):
@@ -41,11 +43,18 @@ def test_every_option_has_help_and_a_unit_where_it_is_a_length_or_time(cls, name
         assert row["help"], row["keyword"]
         if row["flag"] and row["metavar"] in ("M", "S", "M/S"):
             assert any(w in row["help"] for w in ("m,", "metres", "m/s", "seconds", "m (", ", m;")), row["keyword"]
+        if row["flag"] and row["metavar"] in ("N", "HZ", "DEG") and row["keyword"] not in ("candidates", "workers",
+                                                                                        "from_run"):
+            assert any(w in row["help"] for w in ("newtons", "Hz", "degrees")), row["keyword"]
 
 
 def test_checks_name_the_option_and_parse_text():
     assert CoverOptions(lift="0,1").check().lift == (0.0, 1.0)
     assert CoverOptions(solver="ILP").check().solver == "ilp"
+    import numpy as np
+
+    assert CoverOptions(candidates=np.int64(50)).check().candidates == 50     # numpy scalars are numbers
+    assert type(CoverOptions(candidates=np.int64(50)).check().candidates) is int
     cases = [({"solver": "lp"}, "`solver` must be greedy or ilp"),
              ({"candidates": 0}, r"`candidates` must lie in \[1, 200000\]"),
              ({"candidates": 2.5}, "`candidates` must be a whole number"),
@@ -55,6 +64,7 @@ def test_checks_name_the_option_and_parse_text():
              ({"lift": "0,x"}, "`lift` wants 2 finite numbers ZMIN,ZMAX"),
              ({"lift": (0.0, float("inf"))}, "`lift` must hold finite numbers"),
              ({"lift": (1.0, 0.5)}, "travel is empty"),
+             ({"lift": (0.0, 0.5, 1.0)}, "`lift` wants 2 numbers, got 3"),
              ({"lift": (0.0, 1.0), "coverage": "slab"}, "`lift` needs `coverage` 3d"),
              ({"model_error": 0.05, "pen_lift": 0.03}, "`pen_lift` 0.03 m is below `model_error`"),
              ({"model_error": 0.5}, r"`pen_lift` must be a length in \(0, 0.5\] m, got 0.52")]
@@ -78,3 +88,63 @@ def test_plan_cover_declares_no_default_of_its_own():
     assert list(parameters) == ["poses", "reach", "options", "seed", "overrides"]
     assert CoverOptions().parameters()["lift"] is None
     assert CoverOptions(lift=(0.0, 1.0)).parameters()["lift"] == [0.0, 1.0]
+
+
+@pytest.mark.parametrize("function,cls,inputs", [
+    ("ssk_cli.sim.run.simulate", SimOptions, ["plan", "options", "true_surface", "seed", "progress", "urdf", "gains",
+                                              "sensor", "overrides"]),
+    ("ssk_cli.robot.reach.compute_reach", ReachOptions, ["options", "urdf", "pen_length", "tip", "seed", "restarts",
+                                                         "overrides"]),
+])
+def test_the_core_takes_the_options_object_and_declares_no_knob_of_its_own(function, cls, inputs):
+    """The stage's knobs are the class's fields; the function's other parameters are its inputs."""
+    import importlib
+
+    module, _, name = function.rpartition(".")
+    parameters = inspect.signature(getattr(importlib.import_module(module), name)).parameters
+    assert list(parameters) == inputs
+    assert not set(parameters) & {f.name for f in cls.fields()}
+
+
+def test_simulate_and_reach_checks_name_the_option():
+    cases = [(SimOptions, {"controller": "pid"}, "`controller` must be impedance or position"),
+             (SimOptions, {"force": 0.0}, r"`force` must lie in \(0, 50\]"),
+             (SimOptions, {"rate": 300.0}, r"`rate` must lie in \[400, 10000\]"),
+             (SimOptions, {"base_error": "0.03"}, "`base_error` wants 2 finite numbers XY,YAW"),
+             (SimOptions, {"base_error": (-0.01, 0.0)}, r"`base_error` must lie in \[0, inf\)"),
+             (SimOptions, {"sensor_pose": "0,0,1"}, "`sensor_pose` wants 6 finite numbers"),
+             (SimOptions, {"workers": 0}, r"`workers` must lie in \[1, 64\]"),
+             (ReachOptions, {"cone_deg": 90.0}, r"`cone_deg` must lie in \[0, 90\)"),
+             (ReachOptions, {"z_range": (1.2, 1.0)}, "ZMIN <= ZMAX"),
+             (ReachOptions, {"z_range": (0.0, 200.0)}, "at most 100 m"),
+             (ReachOptions, {"resolution": 0.001}, r"`resolution` must lie in \[0.005, 0.5\]")]
+    for cls, values, message in cases:
+        with pytest.raises(UsageError, match=message):
+            cls(**values).check()
+    assert ReachOptions(cone_deg=89.9).check().cone_deg == 89.9          # the open end is open, no more
+    assert SimOptions(sensor_pose="0,0,1,0,0.3,0").check().sensor_pose == (0.0, 0.0, 1.0, 0.0, 0.3, 0.0)
+
+
+def test_the_sensor_and_the_speed_follow_the_options_else_the_robot_and_the_plan():
+    from types import SimpleNamespace
+
+    from ssk_cli.robot.model import SENSOR_POSE
+    from ssk_cli.sim.scan import Sensor
+
+    assert SimOptions().sensor().pose == tuple(SENSOR_POSE)
+    mount = (0.0, 0.0, 1.0, 0.0, 0.3, 0.0)
+    assert SimOptions(sensor_pose=mount).sensor(Sensor(noise=0.01)) == Sensor(pose=mount, noise=0.01)
+    assert SimOptions().draw_speed(SimpleNamespace(draw_speed=0.08)) == 0.08
+    assert SimOptions().draw_speed(SimpleNamespace(draw_speed=0.0)) == 0.05      # a plan of before cover --speed
+    assert SimOptions(speed=0.1).draw_speed(SimpleNamespace(draw_speed=0.08)) == 0.1
+
+
+def test_an_option_may_not_hide_a_method_of_the_options_object():
+    from dataclasses import dataclass
+
+    from ssk_cli.options import Options, option
+
+    with pytest.raises(TypeError, match="check"):
+        @dataclass(frozen=True)
+        class Bad(Options):
+            check: bool = option(True, "would hide Options.check")

@@ -146,9 +146,9 @@ def test_same_seed_same_run():
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        a = simulate(plan, perturb=0.01, seed=7, check=False)
+        a = simulate(plan, perturb=0.01, seed=7, verify_ik=False)
     assert not [w for w in caught if "touched the wall" in str(w.message)]   # pen-up moves stay clear
-    b = simulate(plan, perturb=0.01, seed=7, check=False)
+    b = simulate(plan, perturb=0.01, seed=7, verify_ik=False)
     for name in ("ink", "ink_force", "ink_time", "ink_point", "force_trace", "true_vertices"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
     other = PT.perturb_surface(plan.poses.surface, 0.01, seed=8)
