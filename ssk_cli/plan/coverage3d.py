@@ -113,22 +113,29 @@ class Coverage3D:
         return ok, np.where(ok, worst, 0.0)
 
     def coverage_of(self, points, normals, bases: np.ndarray, centres=None, chunk: int = 2_000_000):
-        """(N, J) bool coverage and (N, J) margin of every point (N, 3) with its surface normal
-        (N, 3) (the pen along −normal) from every base (J, 4); ``centres`` is not used."""
+        """(N, J) bool coverage and (N, J) float32 margin (table grid steps) of every point (N, 3)
+        with its surface normal (N, 3) (the pen along −normal) from every base (J, 4);
+        ``centres`` is not used.
+
+        Only the (point, base) pairs whose floor distance to the base's mount is within the
+        table's farthest distance (and whose height lies in the lifted band) are tested — a
+        KD-tree of the points in the floor plane answers each base —, so the work grows with
+        the pairs that can cover (each point meets the few bases around it), not with N × J;
+        the test of each pair is :meth:`covers` exactly, so the result equals the dense one."""
         points, normals = self.representatives(np.asarray(points, dtype=float), np.asarray(normals, dtype=float))
-        pen_axes = -normals
+        bases = np.asarray(bases, dtype=float).reshape(-1, 4)
         n, j = len(points), len(bases)
         ok = np.zeros((n, j), dtype=bool)
-        marg = np.zeros((n, j))
-        per = max(1, chunk // max(n, 1))
-        for s in range(0, j, per):
-            bb = bases[s:s + per]
-            rows = np.repeat(np.arange(n)[None], len(bb), axis=0).ravel()
-            o, m = self.covers(points[rows], pen_axes[rows], bb, np.repeat(np.arange(len(bb)), n))
-            ok[:, s:s + len(bb)] = o.reshape(len(bb), n).T
-            marg[:, s:s + len(bb)] = m.reshape(len(bb), n).T
+        marg = np.zeros((n, j), dtype=np.float32)
+        if n == 0 or j == 0:
+            return ok, marg
+        rows, owner = pairs_in_reach(self, points, bases)
+        for s in range(0, len(rows), chunk):
+            r, o = rows[s:s + chunk], owner[s:s + chunk]
+            good, m = self.covers(points[r], -normals[r], bases, o)
+            ok[r[good], o[good]] = True
+            marg[r[good], o[good]] = m[good]
         return ok, marg
-
 
     def targets(self, points: np.ndarray, normals: np.ndarray, remember: bool = False, coarse=None):
         """The universe: points (n, 3) merged on a 3-D grid; returns (points, normals, grid m).
@@ -184,6 +191,28 @@ def find_rows(keys: np.ndarray, queries: np.ndarray) -> np.ndarray:
     pos = np.clip(np.searchsorted(kv[order], qv), 0, len(kv) - 1)
     found = kv[order][pos] == qv
     return np.where(found, order[pos], -1)
+
+
+def pairs_in_reach(model: Coverage3D, points: np.ndarray, bases: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The (point, base) pairs worth testing: points (N, 3) within the table's farthest floor
+    distance (+ one distance step) of each base's (J, 4) mount, at heights inside that base's
+    lifted table. Returns (rows (M,), owner (M,)) int64, grouped by base. A KD-tree of the
+    points' (x, y): O(N log N + M). The offsets' tips may lie that much farther: the radius grows by the largest."""
+    from scipy.spatial import cKDTree
+
+    t = model.table
+    mx, my = RT.mount_position(bases[:, :3], t.mount)
+    radius = float(t.max_distance) + float(t.distance[1] - t.distance[0]) + max((abs(o) for o in model.offsets), default=0.0)
+    tree = cKDTree(points[:, :2])
+    found = tree.query_ball_point(np.column_stack([mx, my]), radius)
+    counts = np.array([len(f) for f in found], dtype=np.int64)
+    if counts.sum() == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    rows = np.concatenate([np.asarray(f, dtype=np.int64) for f in found])
+    owner = np.repeat(np.arange(len(bases)), counts)
+    z_rel = points[rows, 2] - bases[owner, 3]
+    keep = (z_rel >= t.z[0] - 1e-9) & (z_rel <= t.z[-1] + 1e-9)
+    return rows[keep], owner[keep]
 
 
 def check_reachable(model: Coverage3D, positions: np.ndarray, normals: np.ndarray, lift) -> None:

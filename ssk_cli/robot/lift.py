@@ -19,8 +19,8 @@ from . import ik, model
 LIFT_JOINT = model.LIFT_JOINT
 #: m/s, the lift's travel speed (plan timing and simulation)
 LIFT_SPEED = model.LIFT_VELOCITY
-#: m, the longest travel accepted
-MAX_TRAVEL = 3.0
+#: m, the longest travel accepted (a facade lift: 6 m of travel draws an 8 m wall)
+MAX_TRAVEL = 8.0
 
 
 def check_lift(lift) -> tuple[float, float]:

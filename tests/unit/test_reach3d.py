@@ -239,3 +239,22 @@ def test_a_lift_never_costs_base_poses_the_stock_mount_would_not(table):
     assert lifted.reachable_fraction == 1.0 and stock.reachable_fraction == 1.0
     assert l_info["cover_size"] <= s_info["cover_size"]
     assert lifted.distinct_bases() <= stock.distinct_bases()
+
+
+def test_coverage_of_tests_only_pairs_in_reach_and_equals_every_pair_tested(table):
+    """The KD-tree pruned coverage matrix against covers() of every (point, base) pair."""
+    wall = make_wall("wave", length=6.0, height=2.6)
+    model_ = C.Coverage3D.build(table, 0.67, (0.0, 1.0), offsets=(-0.05, 0.05, 0.07))
+    from scipy.spatial import cKDTree
+
+    band = (wall.vertices[:, 2] > 0.4) & (wall.vertices[:, 2] < 2.5)
+    pts, nrm = wall.vertices[band], wall.vertex_normals[band]
+    cands = C.sample_candidates(model_, pts, nrm, cKDTree(wall.vertices[:, :2]), 80, np.random.default_rng(1))
+    ok, marg = model_.coverage_of(pts, nrm, cands.base)
+    assert ok.any() and not ok.all()
+    for k in range(len(cands.base)):
+        want, m = model_.covers(pts, -nrm, cands.base[k])
+        assert np.array_equal(ok[:, k], want)
+        assert np.allclose(marg[:, k], m, rtol=1e-6)
+    rows, owner = C.pairs_in_reach(model_, pts, cands.base)
+    assert len(rows) < 0.5 * len(pts) * len(cands.base)       # the pruning prunes
