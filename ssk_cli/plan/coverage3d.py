@@ -180,13 +180,37 @@ class Coverage3D:
                 f"{self.base_radius:.2f} m away at the closest); check the wall and the reach map")
 
 
+def packed_keys(keys: np.ndarray, *others: np.ndarray):
+    """Rows of int grid keys (n, k) (and of ``others`` (m, k)) packed into one int64 each, the
+    same row giving the same number (each column offset by its minimum over all, 63 // k bits
+    per column; None when a column's range needs more)."""
+    keys = np.asarray(keys, dtype=np.int64)
+    allk = [keys, *[np.asarray(o, dtype=np.int64) for o in others]]
+    lo = np.min([a.min(axis=0) for a in allk if len(a)], axis=0) if any(len(a) for a in allk) else 0
+    hi = np.max([a.max(axis=0) for a in allk if len(a)], axis=0) if any(len(a) for a in allk) else 0
+    bits = 63 // keys.shape[1]
+    if np.any(np.asarray(hi) - np.asarray(lo) >= (1 << bits)):
+        return None
+    out = []
+    for a in allk:
+        v = np.zeros(len(a), dtype=np.int64)
+        for c in range(keys.shape[1]):
+            v = (v << bits) | (a[:, c] - lo[c])
+        out.append(v)
+    return out
+
+
 def find_rows(keys: np.ndarray, queries: np.ndarray) -> np.ndarray:
     """Row of ``keys`` (n, k) int equal to each row of ``queries`` (m, k) int; −1 where none."""
     if len(keys) == 0:
         return np.full(len(queries), -1, dtype=np.int64)
-    view = np.dtype([(f"c{i}", np.int64) for i in range(keys.shape[1])])
-    kv = np.ascontiguousarray(keys, dtype=np.int64).view(view).ravel()
-    qv = np.ascontiguousarray(queries, dtype=np.int64).view(view).ravel()
+    packed = packed_keys(keys, queries) if len(queries) else None
+    if packed is not None:
+        kv, qv = packed
+    else:
+        view = np.dtype([(f"c{i}", np.int64) for i in range(keys.shape[1])])
+        kv = np.ascontiguousarray(keys, dtype=np.int64).view(view).ravel()
+        qv = np.ascontiguousarray(queries, dtype=np.int64).view(view).ravel()
     order = np.argsort(kv)
     pos = np.clip(np.searchsorted(kv[order], qv), 0, len(kv) - 1)
     found = kv[order][pos] == qv
@@ -196,20 +220,21 @@ def find_rows(keys: np.ndarray, queries: np.ndarray) -> np.ndarray:
 def pairs_in_reach(model: Coverage3D, points: np.ndarray, bases: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The (point, base) pairs worth testing: points (N, 3) within the table's farthest floor
     distance (+ one distance step) of each base's (J, 4) mount, at heights inside that base's
-    lifted table. Returns (rows (M,), owner (M,)) int64, grouped by base. A KD-tree of the
-    points' (x, y): O(N log N + M). The offsets' tips may lie that much farther: the radius grows by the largest."""
-    from scipy.spatial import cKDTree
-
+    lifted table. Returns (rows (M,), owner (M,)) int64, grouped by base. The points sorted by x,
+    each base tests the band of x within reach: O(N log N + J·band). The offsets' tips may lie that much farther: the radius grows by the largest."""
     t = model.table
     mx, my = RT.mount_position(bases[:, :3], t.mount)
     radius = float(t.max_distance) + float(t.distance[1] - t.distance[0]) + max((abs(o) for o in model.offsets), default=0.0)
-    tree = cKDTree(points[:, :2])
-    found = tree.query_ball_point(np.column_stack([mx, my]), radius)
-    counts = np.array([len(f) for f in found], dtype=np.int64)
-    if counts.sum() == 0:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    rows = np.concatenate([np.asarray(f, dtype=np.int64) for f in found])
-    owner = np.repeat(np.arange(len(bases)), counts)
+    order = np.argsort(points[:, 0], kind="stable")
+    xs, ys = points[order, 0], points[order, 1]
+    lo, hi = np.searchsorted(xs, mx - radius), np.searchsorted(xs, mx + radius, side="right")
+    rows, owner = [], []
+    for k in range(len(bases)):
+        cand = np.arange(lo[k], hi[k])
+        near = cand[(xs[cand] - mx[k]) ** 2 + (ys[cand] - my[k]) ** 2 <= radius * radius]
+        rows.append(np.sort(order[near]))
+        owner.append(np.full(len(near), k, dtype=np.int64))
+    rows, owner = np.concatenate(rows).astype(np.int64), np.concatenate(owner)
     z_rel = points[rows, 2] - bases[owner, 3]
     keep = (z_rel >= t.z[0] - 1e-9) & (z_rel <= t.z[-1] + 1e-9)
     return rows[keep], owner[keep]
@@ -243,7 +268,9 @@ def dedupe_3d(points: np.ndarray, normals: np.ndarray, max_points: int = MAX_UNI
     returns (points (m, 3), unit mean normals (m, 3), grid used)."""
     while True:
         keys = np.round(points / grid).astype(np.int64)
-        _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+        packed = packed_keys(keys) if len(keys) else None
+        _, first, inverse = (np.unique(packed[0], return_index=True, return_inverse=True) if packed is not None
+                             else np.unique(keys, axis=0, return_index=True, return_inverse=True))
         if len(first) <= max_points:
             break
         grid *= 2

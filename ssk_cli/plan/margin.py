@@ -61,6 +61,54 @@ def margin_solver(solve, margin: float, lift: float = 0.0):
     return solve_with_margin
 
 
+#: poses solved from the arm's rest posture in a batch: every SEED_STRIDE-th (in drawing order);
+#: the others start from the solution of the anchor before them (millimetres away)
+SEED_STRIDE = 16
+
+
+def seeded_solver(solve, stride: int = SEED_STRIDE):
+    """Wrap an IK ``solve(base_pose, positions, pen_axes, **options) -> IKResult`` so a large
+    batch costs a few iterations a pose: the anchors (every ``stride``-th target, in the given
+    order — drawing order, where neighbours are millimetres apart) are solved as ``solve``
+    solves them, the others start from their anchor's solution (``q_start`` (N, 7)), each
+    target still judged by ``solve``'s own tolerances (an exact verification, not an
+    interpolation); targets that fail from there are solved again as ``solve`` would alone
+    (rest posture, warm starts, restarts). A batch given its own ``q_start``, or of fewer than
+    2 × ``stride`` targets, goes to ``solve`` as it is."""
+    stride = max(int(stride), 1)
+
+    def solve_seeded(base_pose, positions, pen_axes, q_start=None, **options):
+        p, axes = np.asarray(positions, dtype=float), np.asarray(pen_axes, dtype=float)
+        n = len(p)
+        if q_start is not None or n < 2 * stride or stride == 1:
+            return solve(base_pose, p, axes, q_start=q_start, **options)
+        anchors = np.arange(0, n, stride)
+        first = solve(base_pose, p[anchors], axes[anchors], **options)
+        q = np.zeros((n, np.asarray(first.q).shape[1]))
+        ok = np.zeros(n, dtype=bool)
+        pos_err, ang_err = np.zeros(n), np.zeros(n)
+        q[anchors], ok[anchors] = first.q, first.ok
+        pos_err[anchors], ang_err[anchors] = first.position_error, first.axis_error
+        rest = np.setdiff1d(np.arange(n), anchors)
+        seed_of = anchors[np.minimum(rest // stride, len(anchors) - 1)]
+        for idx, start in ((rest, q[seed_of]), (None, None)):
+            if idx is None:                         # those that failed from their anchor: alone
+                idx = rest[~ok[rest]]
+                if not idx.size:
+                    break
+            res = solve(base_pose, p[idx], axes[idx], q_start=start, **options)
+            good = np.asarray(res.ok, dtype=bool)
+            take = good | (start is None)
+            q[idx[take]], ok[idx[take]] = np.asarray(res.q)[take], good[take]
+            pos_err[idx[take]] = np.asarray(res.position_error)[take]
+            ang_err[idx[take]] = np.asarray(res.axis_error)[take]
+            if start is not None:
+                ok[idx[~good]] = False
+        return type(first)(ok=ok, q=q, position_error=pos_err, axis_error=ang_err)
+
+    return solve_seeded
+
+
 def largest_margin(solve, base_pose, positions: np.ndarray, pen_axes: np.ndarray, margin: float,
                    step: float = MARGIN_STEP, lift: float | None = None, **options) -> float:
     """The largest multiple of ``step`` below ``margin`` (m) at which every target passes

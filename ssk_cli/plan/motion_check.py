@@ -9,7 +9,7 @@ order, at the drawing speed. It passes when
 * every joint keeps within its speed limit at the drawing speed (and within its position
   limits, which the IK guarantees),
 * no link but the pen touches the wall (pybullet closest-point queries, robot against the wall
-  mesh, at every pose of the run).
+  mesh, at poses :data:`PROBE_SPACING` apart along the run and at every pose next to a touch).
 
 A run that jumps is first re-solved pose by pose from the previous pose's joints; if it still
 jumps it is split there into two runs of the same base that share the pose before the jump (the
@@ -38,6 +38,10 @@ PROBE_DISTANCE = 0.01
 NEAR_MARGIN = 1.0
 #: the pen's own links may touch the wall
 PEN_LINKS = ("pen_tip", "pen")
+#: m of tip path between two poses probed for touch along a run (every pose within a probe
+#: spacing of a touching one is then probed too); the arm moves a few millimetres between
+#: probes at most, so a touch shorter than that, between two probes, can be missed
+PROBE_SPACING = 0.01
 #: rad, how far J3 is turned (J1 half as far against it) for the postures tried where a link
 #: touches the wall: the elbow swung about the shoulder–wrist line
 ALT_ELBOW_TURNS = (0.6, -0.6, 1.2, -1.2, 1.8, -1.8)
@@ -172,7 +176,7 @@ def check_runs(pieces: np.ndarray, poses, bases: np.ndarray, q_of: dict, solve, 
         base_of = np.full(len(idx), int(b))
         if probe is not None:
             probe.set_base(bases[b])
-            touch = probe.touching(q)
+            touch = probe_sampled(probe, q, pos[idx])
             if touch.any():
                 report.collisions += [int(i) for i in idx[touch]]
                 base_of, q = _untouch(r, int(b), idx, touch, q, pos, axes, bases, verify, probe, seed, options)
@@ -184,6 +188,28 @@ def check_runs(pieces: np.ndarray, poses, bases: np.ndarray, q_of: dict, solve, 
                 report.reposed += int(np.count_nonzero(touch & (base_of == b)))
         out += _segments(idx, base_of, ok, report)
     return np.array(out, dtype=np.int64).reshape(-1, 3), report
+
+
+def probe_sampled(probe: WallProbe, q: np.ndarray, positions: np.ndarray, spacing: float = PROBE_SPACING) -> np.ndarray:
+    """(L,) bool touch of a run's joints ``q`` (L, 7) at tips ``positions`` (L, 3) m, probed at
+    poses about ``spacing`` m of path apart (the first and last always), then at every pose
+    between a touching probe and its neighbouring probes; poses not probed count as clear."""
+    n = len(q)
+    if n <= 2 or spacing <= 0:
+        return probe.touching(q)
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(positions, axis=0), axis=1))]
+    picked = np.unique(np.r_[np.searchsorted(s, np.arange(0.0, s[-1], spacing)), n - 1])
+    out = np.zeros(n, dtype=bool)
+    out[picked] = probe.touching(q[picked])
+    near = np.zeros(n, dtype=bool)
+    for k in np.flatnonzero(out[picked]):
+        lo = picked[k - 1] if k > 0 else 0
+        hi = picked[k + 1] if k + 1 < len(picked) else n - 1
+        near[lo:hi + 1] = True
+    near[picked] = False
+    if near.any():
+        out[near] = probe.touching(q[near])
+    return out
 
 
 def _repair_jumps(q, idx, b, pos, axes, bases, q_of, solve, speed, velocity_limits, seed, options, report):
