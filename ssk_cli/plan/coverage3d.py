@@ -113,22 +113,29 @@ class Coverage3D:
         return ok, np.where(ok, worst, 0.0)
 
     def coverage_of(self, points, normals, bases: np.ndarray, centres=None, chunk: int = 2_000_000):
-        """(N, J) bool coverage and (N, J) margin of every point (N, 3) with its surface normal
-        (N, 3) (the pen along −normal) from every base (J, 4); ``centres`` is not used."""
+        """(N, J) bool coverage and (N, J) float32 margin (table grid steps) of every point (N, 3)
+        with its surface normal (N, 3) (the pen along −normal) from every base (J, 4);
+        ``centres`` is not used.
+
+        Only the (point, base) pairs whose floor distance to the base's mount is within the
+        table's farthest distance (and whose height lies in the lifted band) are tested — a
+        KD-tree of the points in the floor plane answers each base —, so the work grows with
+        the pairs that can cover (each point meets the few bases around it), not with N × J;
+        the test of each pair is :meth:`covers` exactly, so the result equals the dense one."""
         points, normals = self.representatives(np.asarray(points, dtype=float), np.asarray(normals, dtype=float))
-        pen_axes = -normals
+        bases = np.asarray(bases, dtype=float).reshape(-1, 4)
         n, j = len(points), len(bases)
         ok = np.zeros((n, j), dtype=bool)
-        marg = np.zeros((n, j))
-        per = max(1, chunk // max(n, 1))
-        for s in range(0, j, per):
-            bb = bases[s:s + per]
-            rows = np.repeat(np.arange(n)[None], len(bb), axis=0).ravel()
-            o, m = self.covers(points[rows], pen_axes[rows], bb, np.repeat(np.arange(len(bb)), n))
-            ok[:, s:s + len(bb)] = o.reshape(len(bb), n).T
-            marg[:, s:s + len(bb)] = m.reshape(len(bb), n).T
+        marg = np.zeros((n, j), dtype=np.float32)
+        if n == 0 or j == 0:
+            return ok, marg
+        rows, owner = pairs_in_reach(self, points, bases)
+        for s in range(0, len(rows), chunk):
+            r, o = rows[s:s + chunk], owner[s:s + chunk]
+            good, m = self.covers(points[r], -normals[r], bases, o)
+            ok[r[good], o[good]] = True
+            marg[r[good], o[good]] = m[good]
         return ok, marg
-
 
     def targets(self, points: np.ndarray, normals: np.ndarray, remember: bool = False, coarse=None):
         """The universe: points (n, 3) merged on a 3-D grid; returns (points, normals, grid m).
@@ -173,17 +180,64 @@ class Coverage3D:
                 f"{self.base_radius:.2f} m away at the closest); check the wall and the reach map")
 
 
+def packed_keys(keys: np.ndarray, *others: np.ndarray):
+    """Rows of int grid keys (n, k) (and of ``others`` (m, k)) packed into one int64 each, the
+    same row giving the same number (each column offset by its minimum over all, 63 // k bits
+    per column; None when a column's range needs more)."""
+    keys = np.asarray(keys, dtype=np.int64)
+    allk = [keys, *[np.asarray(o, dtype=np.int64) for o in others]]
+    lo = np.min([a.min(axis=0) for a in allk if len(a)], axis=0) if any(len(a) for a in allk) else 0
+    hi = np.max([a.max(axis=0) for a in allk if len(a)], axis=0) if any(len(a) for a in allk) else 0
+    bits = 63 // keys.shape[1]
+    if np.any(np.asarray(hi) - np.asarray(lo) >= (1 << bits)):
+        return None
+    out = []
+    for a in allk:
+        v = np.zeros(len(a), dtype=np.int64)
+        for c in range(keys.shape[1]):
+            v = (v << bits) | (a[:, c] - lo[c])
+        out.append(v)
+    return out
+
+
 def find_rows(keys: np.ndarray, queries: np.ndarray) -> np.ndarray:
     """Row of ``keys`` (n, k) int equal to each row of ``queries`` (m, k) int; −1 where none."""
     if len(keys) == 0:
         return np.full(len(queries), -1, dtype=np.int64)
-    view = np.dtype([(f"c{i}", np.int64) for i in range(keys.shape[1])])
-    kv = np.ascontiguousarray(keys, dtype=np.int64).view(view).ravel()
-    qv = np.ascontiguousarray(queries, dtype=np.int64).view(view).ravel()
+    packed = packed_keys(keys, queries) if len(queries) else None
+    if packed is not None:
+        kv, qv = packed
+    else:
+        view = np.dtype([(f"c{i}", np.int64) for i in range(keys.shape[1])])
+        kv = np.ascontiguousarray(keys, dtype=np.int64).view(view).ravel()
+        qv = np.ascontiguousarray(queries, dtype=np.int64).view(view).ravel()
     order = np.argsort(kv)
     pos = np.clip(np.searchsorted(kv[order], qv), 0, len(kv) - 1)
     found = kv[order][pos] == qv
     return np.where(found, order[pos], -1)
+
+
+def pairs_in_reach(model: Coverage3D, points: np.ndarray, bases: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The (point, base) pairs worth testing: points (N, 3) within the table's farthest floor
+    distance (+ one distance step) of each base's (J, 4) mount, at heights inside that base's
+    lifted table. Returns (rows (M,), owner (M,)) int64, grouped by base. The points sorted by x,
+    each base tests the band of x within reach: O(N log N + J·band). The offsets' tips may lie that much farther: the radius grows by the largest."""
+    t = model.table
+    mx, my = RT.mount_position(bases[:, :3], t.mount)
+    radius = float(t.max_distance) + float(t.distance[1] - t.distance[0]) + max((abs(o) for o in model.offsets), default=0.0)
+    order = np.argsort(points[:, 0], kind="stable")
+    xs, ys = points[order, 0], points[order, 1]
+    lo, hi = np.searchsorted(xs, mx - radius), np.searchsorted(xs, mx + radius, side="right")
+    rows, owner = [], []
+    for k in range(len(bases)):
+        cand = np.arange(lo[k], hi[k])
+        near = cand[(xs[cand] - mx[k]) ** 2 + (ys[cand] - my[k]) ** 2 <= radius * radius]
+        rows.append(np.sort(order[near]))
+        owner.append(np.full(len(near), k, dtype=np.int64))
+    rows, owner = np.concatenate(rows).astype(np.int64), np.concatenate(owner)
+    z_rel = points[rows, 2] - bases[owner, 3]
+    keep = (z_rel >= t.z[0] - 1e-9) & (z_rel <= t.z[-1] + 1e-9)
+    return rows[keep], owner[keep]
 
 
 def check_reachable(model: Coverage3D, positions: np.ndarray, normals: np.ndarray, lift) -> None:
@@ -214,7 +268,9 @@ def dedupe_3d(points: np.ndarray, normals: np.ndarray, max_points: int = MAX_UNI
     returns (points (m, 3), unit mean normals (m, 3), grid used)."""
     while True:
         keys = np.round(points / grid).astype(np.int64)
-        _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+        packed = packed_keys(keys) if len(keys) else None
+        _, first, inverse = (np.unique(packed[0], return_index=True, return_inverse=True) if packed is not None
+                             else np.unique(keys, axis=0, return_index=True, return_inverse=True))
         if len(first) <= max_points:
             break
         grid *= 2
