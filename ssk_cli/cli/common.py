@@ -132,7 +132,9 @@ class SskGroup(TyperGroup):
         try:
             return super().invoke(ctx)
         except KeyboardInterrupt as exc:
-            raise _Interrupted(isinstance(exc, _Terminated)) from None
+            from ..workers import signal_of       # a worker killed by SIGTERM counts as one
+
+            raise _Interrupted(signal_of(exc) == signal.SIGTERM) from None
 
     def format_commands(self, ctx, formatter):  # noqa: D401 - click API
         """The command list with each command's whole first sentence (click cuts it at ~45 characters)."""

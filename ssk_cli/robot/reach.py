@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import artifacts as A
-from .. import progress, tolerances
+from .. import tolerances
 from ..errors import ReachError, UsageError
 from . import ik, model
 
@@ -118,14 +118,9 @@ def reachable_cells(cells: np.ndarray, *, urdf=None, pen_length=None, tip=model.
             for c in chunks if c.size]
     if not jobs:
         return np.zeros(0, dtype=bool)
-    import multiprocessing as mp
+    from .. import workers as worker_processes      # stop together with the command on a signal
 
-    if workers == 1 or len(jobs) == 1 or mp.current_process().daemon:     # a daemon may not fork workers
-        flags = [_solve_chunk(j) for j in progress.iterate(jobs, "reach", unit="chunks of cells")]
-    else:
-        method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        with mp.get_context(method).Pool(min(workers, len(jobs))) as pool:
-            flags = list(progress.iterate(pool.imap(_solve_chunk, jobs), "reach", len(jobs), "chunks of cells"))
+    flags = worker_processes.process_map(_solve_chunk, jobs, workers, "reach", "chunks of cells")
     return np.concatenate(flags) if flags else np.zeros(0, dtype=bool)
 
 

@@ -150,14 +150,9 @@ def compute_table(*, urdf=None, pen_length=None, tip: str = model.TIP_LINK, seed
     chunks = np.array_split(np.arange(len(pos)), max(1, int(workers)))
     jobs = [(pos[c], axes[c], None if urdf is None else str(urdf), pen_length, tip, restarts, seed)
             for c in chunks if c.size]
-    import multiprocessing as mp
+    from .. import workers as worker_processes      # stop together with the command on a signal
 
-    if len(jobs) == 1 or mp.current_process().daemon:
-        flags = [_solve_nodes(j) for j in jobs]
-    else:
-        method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        with mp.get_context(method).Pool(len(jobs)) as pool:
-            flags = pool.map(_solve_nodes, jobs)
+    flags = worker_processes.process_map(_solve_nodes, jobs, len(jobs))
     ok = np.concatenate(flags).reshape(len(z), len(d), len(azim), len(elev))
     if not ok.any():
         raise ReachError("the arm reaches no point with the pen at any tested angle; check the robot URDF")

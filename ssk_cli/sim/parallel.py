@@ -23,23 +23,21 @@ class Interrupted(Exception):
         self.signum = signum
 
 
-def _ignore_sigint():
-    signal.signal(signal.SIGINT, signal.SIG_IGN)     # the parent alone answers Ctrl-C
-
-
 def run_ordered(task: Callable, jobs: Sequence, workers: int = 1, progress: Callable | None = None) -> list:
-    """``[task(job) for job in jobs]``, in ``workers`` processes when above 1 (fork where
-    available). ``progress(k)`` is called in the parent with the number of finished jobs.
+    """``[task(job) for job in jobs]``, in ``workers`` processes when above 1
+    (:class:`ssk_cli.workers.Workers`: they stop with the command on any signal, to it or to its
+    process group). ``progress(k)`` is called in the parent with the number of finished jobs.
 
-    A KeyboardInterrupt (Ctrl-C; the CLI turns SIGTERM into one too) stops the work and raises
-    :class:`Interrupted` with the finished prefix; in-process, a task may raise Interrupted
-    itself to hand over what it finished (its ``done`` becomes the ``partial`` of the outer one).
+    A KeyboardInterrupt (Ctrl-C; the CLI turns SIGTERM into one too; a worker killed by a stop
+    signal raises one) stops the work and raises :class:`Interrupted` with the finished prefix;
+    in-process, a task may raise Interrupted itself to hand over what it finished (its ``done``
+    becomes the ``partial`` of the outer one).
     """
-    import multiprocessing as mp
+    from .. import workers as worker_processes
 
     workers = max(1, int(workers))
     jobs = list(jobs)
-    if workers == 1 or len(jobs) <= 1 or mp.current_process().daemon:
+    if workers == 1 or len(jobs) <= 1 or worker_processes.in_worker():
         done = []
         for job in jobs:
             try:
@@ -51,31 +49,24 @@ def run_ordered(task: Callable, jobs: Sequence, workers: int = 1, progress: Call
             if progress is not None:
                 progress(len(done))
         return done
-    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-    pool = mp.get_context(method).Pool(min(workers, len(jobs)), initializer=_ignore_sigint)
-    results, pending = [], []
+    results: list = []
+    pool = None
     try:
-        pending = [pool.apply_async(task, (job,)) for job in jobs]
-        for k, res in enumerate(pending):
-            results.append(res.get())
-            if progress is not None:
-                progress(k + 1)
-        pool.close()
+        with worker_processes.Workers(task, min(workers, len(jobs))) as pool:
+            for result in pool.imap(jobs):
+                results.append(result)
+                if progress is not None:
+                    progress(len(results))
     except KeyboardInterrupt as exc:
-        while len(results) < len(pending) and pending[len(results)].ready() and \
-                pending[len(results)].successful():
-            results.append(pending[len(results)].get())
-        pool.terminate()
-        pool.join()
+        if pool is not None:                     # pieces finished just after the prefix count too
+            while len(results) in pool.received:
+                results.append(pool.received.pop(len(results)))
         raise Interrupted(results, None, _signum(exc)) from None
-    except BaseException:
-        pool.terminate()
-        raise
-    finally:
-        pool.join()
     return results
 
 
 def _signum(exc: BaseException) -> int:
-    """SIGTERM for the CLI's SIGTERM-as-KeyboardInterrupt, else SIGINT."""
-    return signal.SIGTERM if type(exc).__name__ == "_Terminated" else signal.SIGINT
+    """SIGTERM for the CLI's SIGTERM-as-KeyboardInterrupt (or a worker killed by it), else SIGINT."""
+    from .. import workers as worker_processes
+
+    return worker_processes.signal_of(exc)

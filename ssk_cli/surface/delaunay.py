@@ -25,7 +25,6 @@ others stay unreferenced.
 from __future__ import annotations
 
 import os
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -251,8 +250,10 @@ def _split_triangulation(xy: np.ndarray, first: np.ndarray, workers: int = 2) ->
     if plan is None:
         return None
     cuts, slices, overlap = plan
-    with ThreadPoolExecutor(max_workers=max(1, min(workers, len(slices)))) as pool:
-        pieces = list(pool.map(lambda j: _piece(xy, first, j, cuts, overlap, *slices[j]), range(len(slices))))
+    from .. import workers as threads               # Ctrl-C: queued pieces cancelled
+
+    pieces = threads.thread_map(lambda j: _piece(xy, first, j, cuts, overlap, *slices[j]), range(len(slices)),
+                                max(1, min(workers, len(slices))))
     if any(kept is None for kept in pieces):
         return None
     kept = np.concatenate(pieces)

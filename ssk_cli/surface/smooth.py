@@ -53,7 +53,6 @@ plane fit's centre value is 2x less noisy, but it sinks on curved walls and rims
 from __future__ import annotations
 
 import os
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -256,9 +255,9 @@ def each_chunk(work, start: int, stop: int, chunk: int = FIT_CHUNK) -> None:
         for piece in pieces:
             work(piece)
         return
-    with ThreadPoolExecutor(workers) as pool:
-        for _ in pool.map(work, pieces):            # re-raises the first error
-            pass
+    from .. import workers as threads               # Ctrl-C: queued pieces cancelled
+
+    threads.thread_map(work, pieces, workers)       # re-raises the first error
 
 
 def drop_from_neighbours(keep: np.ndarray, dist: np.ndarray, idx: np.ndarray, tree) -> tuple[np.ndarray, np.ndarray]:

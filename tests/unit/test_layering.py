@@ -11,7 +11,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2] / "ssk_cli"
 
-FOUNDATION = {"errors", "tolerances", "geometry", "files", "artifacts", "progress", "words", "__version__"}
+FOUNDATION = {"errors", "tolerances", "geometry", "files", "artifacts", "progress", "words", "workers",
+              "__version__"}
 #: package -> the packages it may import (besides itself and the foundation)
 ALLOWED = {
     "drawing": set(),
