@@ -317,6 +317,41 @@ def write_file(path, data: bytes) -> None:
     A.write_atomic(path, data, protect=frozenset(_INPUT_IDS))
 
 
+def partial_output(output: str | None) -> str | None:
+    """Where a command interrupted with ``-o output`` writes what it finished: beside it as
+    ``NAME.partial.SUFFIX`` (``run.h5`` → ``run.partial.h5``), never over ``output``, which may
+    hold an earlier complete result; ``NAME.partial.2.SUFFIX``, ... when that name holds
+    something that is not an earlier partial (an incomplete ssk.run) of ours. None for stdout
+    or an output that is not a regular file's path (a FIFO, a device)."""
+    import stat as _stat
+    from pathlib import Path
+
+    if output is None or str(output) == "-":
+        return None
+    out = Path(output)
+    try:
+        if not _stat.S_ISREG(os.stat(out).st_mode):
+            return None
+    except FileNotFoundError:
+        pass
+    except OSError:
+        return None
+    suffix = out.suffix or ".h5"
+    for k in range(1, 100):
+        candidate = out.with_name(f"{out.stem if out.suffix else out.name}.partial{'' if k == 1 else f'.{k}'}{suffix}")
+        if not os.path.lexists(candidate) or _is_partial_run(candidate):
+            return str(candidate)
+    return None
+
+
+def _is_partial_run(path) -> bool:
+    try:
+        art = A.load(path)
+    except Exception:       # not an artifact of ours: never replaced
+        return False
+    return getattr(art, "kind", None) == "run" and not bool(getattr(art, "complete", True))
+
+
 def read_artifact(path: str, kinds=None) -> tuple[A.Artifact, tuple[str, bytes]]:
     """The artifact at ``path`` (checked against ``kinds``) and its (name, bytes) for provenance."""
     name, data = read_input(path)

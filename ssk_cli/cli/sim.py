@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 import warnings
 from typing import Optional
@@ -104,20 +105,34 @@ def simulate(
                         true_surface=true_surface, rate=rate, force_feedback=force_feedback, from_run=from_run,
                         base_error=list(errors), localize=localize, sensor_pose=list(mount))
     if interrupted is not None:
-        if output is None or output == "-":
-            echo_err(f"ssk: error: interrupted; no output was written (the runs drawn so far are kept only "
-                     f"with -o FILE); resume with --from-run {run.next_run}")
-            raise typer.Exit(128 + interrupted)
-        finish(run, output, f"interrupted: runs {run.first_run}..{run.next_run - 1} drawn (complete = false); "
-               f"resume with --from-run {run.next_run}", inputs=inputs, parameters=parameters, seed=seed,
-               quiet=False, started=started)
-        raise typer.Exit(128 + interrupted)
+        _write_partial(run, output, interrupted, inputs=inputs, parameters=parameters, seed=seed)
     if not (len(run.ink) and np.isfinite(run.ink_error_mean)):
         hint = (" (the position controller does not press toward a wall that is off its model: try "
                 "--controller impedance)" if controller == "position" else "")
         warnings.warn(f"the pen never touched the wall while drawing: the run left no ink{hint}", SskWarning)
     finish(run, output, run_summary(run), inputs=inputs, parameters=parameters, seed=seed, quiet=quiet,
            started=started)
+
+
+def _write_partial(run, output, signum: int, **provenance) -> None:
+    """An interrupted run: the runs finished so far go to ``NAME.partial.h5`` beside ``-o NAME.h5``
+    (:func:`common.partial_output`), never over ``NAME.h5`` (it may hold an earlier complete run);
+    one line says where and the row to resume from; exit 128 + the signal."""
+    from .common import partial_output
+
+    word = "terminated" if signum == 15 else "interrupted"
+    resume = f"resume with --from-run {run.next_run}"
+    where = partial_output(output) if run.next_run > run.first_run else None
+    if where is None:
+        why = ("before any run was finished" if run.next_run <= run.first_run else
+               "(the runs drawn so far are kept only with -o FILE)")
+        echo_err(f"ssk: error: {word} {why}; no output was written; {resume}")
+        raise typer.Exit(128 + signum)
+    finish(run, where, "", quiet=True, **provenance)
+    kept = f"; {output} is untouched" if os.path.lexists(output) else ""
+    echo_err(f"ssk: error: {word}: runs {run.first_run}..{run.next_run - 1} drawn (complete = false) and written "
+             f"to {where}{kept}; {resume}")
+    raise typer.Exit(128 + signum)
 
 
 def run_summary(run) -> str:

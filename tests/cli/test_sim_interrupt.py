@@ -1,4 +1,4 @@
-"""Ctrl-C during `ssk simulate -o FILE`: exit 130 and FILE holds the runs finished before it,
+"""Ctrl-C during `ssk simulate -o FILE`: exit 130 and FILE.partial.h5 (beside FILE, never over it) holds the runs finished before it,
 marked complete = false with the row to resume from; `--from-run` then draws the rest.
 
 Real subprocesses and real signals: in-process, the command sends SIGINT to itself as the
@@ -60,7 +60,8 @@ def test_ctrl_c_keeps_the_finished_runs_and_from_run_draws_the_rest(plan_file):
     assert code == 130, err
     lines = [ln for ln in err.strip().splitlines() if not PROGRESS_LINE.match(ln)]   # progress lines aside
     assert len(lines) == 1 and "resume with --from-run 2" in lines[0] and "complete = false" in lines[0], err
-    part = A.load(plan_file / "run.h5")
+    assert not (plan_file / "run.h5").exists()             # the partial goes beside -o, never over it
+    part = A.load(plan_file / "run.partial.h5")
     assert not part.complete and part.first_run == 0 and part.next_run == 2
     assert rows_of(part) == {0, 1} and part.contact_ratio > 0.99
     proc = start(["simulate", "plan.h5", "--from-run", str(part.next_run), "-o", "rest.h5"], plan_file)
@@ -86,7 +87,11 @@ def test_ctrl_c_with_workers_stops_them_and_writes_an_incomplete_run(plan_file):
     proc.send_signal(signal.SIGINT)
     code, err = finish(proc)                 # fails if a worker outlives the command
     assert code == 130, err
-    part = A.load(plan_file / "run.h5")
-    assert not part.complete and part.next_run in (0, 2)
+    assert not (plan_file / "run.h5").exists()
+    if "before any run was finished" in err:               # nothing finished: nothing written
+        assert not (plan_file / "run.partial.h5").exists()
+        return
+    part = A.load(plan_file / "run.partial.h5")
+    assert not part.complete and part.next_run == 2
     assert rows_of(part) == set(range(part.next_run))
     assert not [n for n in os.listdir(plan_file) if n.endswith(".tmp")]
