@@ -893,12 +893,11 @@ def write_output(data: bytes, output: str | os.PathLike | None, *, binary: bool 
     """
     if output is None or str(output) == "-":
         stream = sys.stdout
-        if binary and stream.isatty():
+        if stream is not None and binary and stream.isatty():
             raise UsageError("refusing to write a binary artifact to the terminal: give -o FILE or pipe it")
-        if output is None and stream.isatty():
+        if stream is not None and output is None and stream.isatty():
             raise UsageError("no output given: use -o FILE")
-        stream.buffer.write(data)
-        stream.buffer.flush()
+        files.write_stdout(data)     # every byte, or one error (full, read-only, closed, /dev/full)
         return "stdout"
     write_atomic(output, data, protect)
     return str(output)

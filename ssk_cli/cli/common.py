@@ -157,6 +157,10 @@ class SskGroup(TyperGroup):
 
     def _main(self, args, prog_name, extra):
         extra["standalone_mode"] = False
+        if sys.stderr is None:      # started with '2>&-': print(file=None) would write to stdout
+            sys.stderr = open(os.devnull, "w")
+        if sys.stdout is None:      # started with '>&-': printing is an error, not silence
+            sys.stdout = files.ClosedStdout()
         STATE["debug"] = bool(os.environ.get("SSK_DEBUG"))
         warnings.showwarning = _show_warning
         warnings.simplefilter("default", SskWarning)
@@ -184,6 +188,8 @@ class SskGroup(TyperGroup):
             if STATE["debug"]:
                 traceback.print_exc()
             _error_line(str(exc))
+            if isinstance(exc, files.ClosedPipeError):
+                _quiet_stdout()
             sys.exit(exc.exit_code)
         except _Interrupted as exc:
             _error_line(f"{exc}; no output was written")
@@ -191,8 +197,14 @@ class SskGroup(TyperGroup):
         except KeyboardInterrupt:
             _error_line("interrupted; no output was written")
             sys.exit(130)
-        except BrokenPipeError:
-            sys.exit(1)
+        except BrokenPipeError:      # text for a reader that stopped reading (`ssk info x | head -1`)
+            _quiet_stdout()
+            sys.exit(files.ClosedPipeError.exit_code)
+        except OSError as exc:
+            if exc.errno not in _WRITE_ERRNOS:
+                raise
+            _error_line(f"cannot write ({exc.strerror}); free some space or choose another output")
+            sys.exit(2)
         except MemoryError:
             _error_line("out of memory; try a coarser resolution or a smaller input")
             sys.exit(2)
@@ -204,7 +216,40 @@ class SskGroup(TyperGroup):
         finally:
             progress.set_reporter(None)
         flush_warnings()
+        _flush_stdout()
         sys.exit(rv if isinstance(rv, int) else 0)
+
+
+#: errno values of a write the file system refused (full, over quota, too large, read-only, I/O)
+_WRITE_ERRNOS = {getattr(__import__("errno"), name) for name in ("ENOSPC", "EDQUOT", "EFBIG", "EROFS", "EIO")}
+
+
+def _quiet_stdout() -> None:
+    """After a closed pipe: point fd 1 at /dev/null, so that Python's flush at exit does not
+    print a second complaint."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def _flush_stdout() -> None:
+    """Flush what the command printed (``info``'s text) now, while a refusal can still be one
+    ``ssk: error:`` line and exit 2 (141 for a closed pipe) rather than Python's exit-time
+    complaint with status 120."""
+    if sys.stdout is None or getattr(sys.stdout, "ssk_closed", False):
+        return
+    try:
+        sys.stdout.flush()
+        files._sync(sys.stdout.fileno())
+    except BrokenPipeError:
+        _quiet_stdout()
+        sys.exit(files.ClosedPipeError.exit_code)
+    except (OSError, ValueError) as exc:
+        _error_line(f"cannot write stdout: {getattr(exc, 'strerror', None) or exc}; the printed text is cut")
+        _quiet_stdout()
+        sys.exit(2)
 
 
 app = typer.Typer(

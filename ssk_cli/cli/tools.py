@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 from typing import Optional
 
@@ -135,20 +134,9 @@ def export(
         if out.exists():  # the user's folder: each file atomically
             for name, data in files.items():
                 write_file(out / name, data)
-        else:  # a new folder appears whole or not at all
-            import shutil
-            import tempfile
+        else:  # a new folder appears whole or not at all, every byte checked
+            from .. import files as file_io
 
-            if not out.parent.exists():
-                raise UsageError(f"cannot write {out}: the folder {out.parent} does not exist; create it first")
-            tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-            try:
-                for name, data in files.items():
-                    (tmp / name).write_bytes(data)
-                tmp.chmod(0o755)
-                os.replace(tmp, out)
-            except BaseException:
-                shutil.rmtree(tmp, ignore_errors=True)
-                raise
+            file_io.write_new_folder(out, files)
     if not quiet:
         echo_err(f"ssk: exported {art.schema} -> {len(written)} file(s) in {output}")

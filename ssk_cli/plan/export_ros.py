@@ -19,7 +19,6 @@ Bag time 0 is the start of the (resumed) execution. Joint values come from the n
 from __future__ import annotations
 
 import json
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -210,14 +209,23 @@ def export_rosbag(plan, first_run: int = 0) -> dict[str, bytes]:
 
     ts = _typestore()
     messages = bag_messages(plan, first_run)
-    with tempfile.TemporaryDirectory(prefix="ssk-bag-") as tmp:
+    import sqlite3
+
+    from .. import files
+
+    # rosbags writes a folder: a private scratch one under $TMPDIR, named with our pid so that
+    # one left by a killed export is removed by the next (files.scratch_folder)
+    with files.scratch_folder("bag") as tmp:
         path = Path(tmp) / BAG_NAME
-        with Writer(path, version=8) as writer:
-            conns = {}
-            for topic, msgtype in ((TOPIC_TRAJECTORY, "trajectory_msgs/msg/JointTrajectory"),
-                                   (TOPIC_BASE_GOAL, "geometry_msgs/msg/PoseStamped"),
-                                   (TOPIC_EVENTS, "std_msgs/msg/String")):
-                conns[topic] = writer.add_connection(topic, msgtype, typestore=ts)
-            for t, topic, msgtype, msg in messages:
-                writer.write(conns[topic], int(round(t * 1e9)), ts.serialize_cdr(msg, msgtype))
-        return {f.name: f.read_bytes() for f in sorted(path.iterdir())}
+        try:
+            with Writer(path, version=8) as writer:
+                conns = {}
+                for topic, msgtype in ((TOPIC_TRAJECTORY, "trajectory_msgs/msg/JointTrajectory"),
+                                       (TOPIC_BASE_GOAL, "geometry_msgs/msg/PoseStamped"),
+                                       (TOPIC_EVENTS, "std_msgs/msg/String")):
+                    conns[topic] = writer.add_connection(topic, msgtype, typestore=ts)
+                for t, topic, msgtype, msg in messages:
+                    writer.write(conns[topic], int(round(t * 1e9)), ts.serialize_cdr(msg, msgtype))
+            return {f.name: f.read_bytes() for f in sorted(path.iterdir())}
+        except (OSError, sqlite3.Error) as exc:     # a full or read-only $TMPDIR
+            raise UsageError(files.scratch_problem(Path(tmp).parent, exc)) from None
