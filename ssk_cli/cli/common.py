@@ -132,7 +132,9 @@ class SskGroup(TyperGroup):
         try:
             return super().invoke(ctx)
         except KeyboardInterrupt as exc:
-            raise _Interrupted(isinstance(exc, _Terminated)) from None
+            from ..workers import signal_of       # a worker killed by SIGTERM counts as one
+
+            raise _Interrupted(signal_of(exc) == signal.SIGTERM) from None
 
     def format_commands(self, ctx, formatter):  # noqa: D401 - click API
         """The command list with each command's whole first sentence (click cuts it at ~45 characters)."""
@@ -155,6 +157,10 @@ class SskGroup(TyperGroup):
 
     def _main(self, args, prog_name, extra):
         extra["standalone_mode"] = False
+        if sys.stderr is None:      # started with '2>&-': print(file=None) would write to stdout
+            sys.stderr = open(os.devnull, "w")
+        if sys.stdout is None:      # started with '>&-': printing is an error, not silence
+            sys.stdout = files.ClosedStdout()
         STATE["debug"] = bool(os.environ.get("SSK_DEBUG"))
         warnings.showwarning = _show_warning
         warnings.simplefilter("default", SskWarning)
@@ -182,6 +188,8 @@ class SskGroup(TyperGroup):
             if STATE["debug"]:
                 traceback.print_exc()
             _error_line(str(exc))
+            if isinstance(exc, files.ClosedPipeError):
+                _quiet_stdout()
             sys.exit(exc.exit_code)
         except _Interrupted as exc:
             _error_line(f"{exc}; no output was written")
@@ -189,8 +197,14 @@ class SskGroup(TyperGroup):
         except KeyboardInterrupt:
             _error_line("interrupted; no output was written")
             sys.exit(130)
-        except BrokenPipeError:
-            sys.exit(1)
+        except BrokenPipeError:      # text for a reader that stopped reading (`ssk info x | head -1`)
+            _quiet_stdout()
+            sys.exit(files.ClosedPipeError.exit_code)
+        except OSError as exc:
+            if exc.errno not in _WRITE_ERRNOS:
+                raise
+            _error_line(f"cannot write ({exc.strerror}); free some space or choose another output")
+            sys.exit(2)
         except MemoryError:
             _error_line("out of memory; try a coarser resolution or a smaller input")
             sys.exit(2)
@@ -202,7 +216,40 @@ class SskGroup(TyperGroup):
         finally:
             progress.set_reporter(None)
         flush_warnings()
+        _flush_stdout()
         sys.exit(rv if isinstance(rv, int) else 0)
+
+
+#: errno values of a write the file system refused (full, over quota, too large, read-only, I/O)
+_WRITE_ERRNOS = {getattr(__import__("errno"), name) for name in ("ENOSPC", "EDQUOT", "EFBIG", "EROFS", "EIO")}
+
+
+def _quiet_stdout() -> None:
+    """After a closed pipe: point fd 1 at /dev/null, so that Python's flush at exit does not
+    print a second complaint."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def _flush_stdout() -> None:
+    """Flush what the command printed (``info``'s text) now, while a refusal can still be one
+    ``ssk: error:`` line and exit 2 (141 for a closed pipe) rather than Python's exit-time
+    complaint with status 120."""
+    if sys.stdout is None or getattr(sys.stdout, "ssk_closed", False):
+        return
+    try:
+        sys.stdout.flush()
+        files._sync(sys.stdout.fileno())
+    except BrokenPipeError:
+        _quiet_stdout()
+        sys.exit(files.ClosedPipeError.exit_code)
+    except (OSError, ValueError) as exc:
+        _error_line(f"cannot write stdout: {getattr(exc, 'strerror', None) or exc}; the printed text is cut")
+        _quiet_stdout()
+        sys.exit(2)
 
 
 app = typer.Typer(
@@ -313,6 +360,41 @@ def write_output(data: bytes, output: str | None, *, binary: bool = True) -> str
 def write_file(path, data: bytes) -> None:
     """Write one file of a folder output, refusing to overwrite any input of the command."""
     A.write_atomic(path, data, protect=frozenset(_INPUT_IDS))
+
+
+def partial_output(output: str | None) -> str | None:
+    """Where a command interrupted with ``-o output`` writes what it finished: beside it as
+    ``NAME.partial.SUFFIX`` (``run.h5`` → ``run.partial.h5``), never over ``output``, which may
+    hold an earlier complete result; ``NAME.partial.2.SUFFIX``, ... when that name holds
+    something that is not an earlier partial (an incomplete ssk.run) of ours. None for stdout
+    or an output that is not a regular file's path (a FIFO, a device)."""
+    import stat as _stat
+    from pathlib import Path
+
+    if output is None or str(output) == "-":
+        return None
+    out = Path(output)
+    try:
+        if not _stat.S_ISREG(os.stat(out).st_mode):
+            return None
+    except FileNotFoundError:
+        pass
+    except OSError:
+        return None
+    suffix = out.suffix or ".h5"
+    for k in range(1, 100):
+        candidate = out.with_name(f"{out.stem if out.suffix else out.name}.partial{'' if k == 1 else f'.{k}'}{suffix}")
+        if not os.path.lexists(candidate) or _is_partial_run(candidate):
+            return str(candidate)
+    return None
+
+
+def _is_partial_run(path) -> bool:
+    try:
+        art = A.load(path)
+    except Exception:       # not an artifact of ours: never replaced
+        return False
+    return getattr(art, "kind", None) == "run" and not bool(getattr(art, "complete", True))
 
 
 def read_artifact(path: str, kinds=None) -> tuple[A.Artifact, tuple[str, bytes]]:
