@@ -38,19 +38,66 @@ STRING_DTYPE_TAG = "str"
 
 # ----------------------------------------------------------------------------------------
 # field declarations
-def dataset(shape: tuple, dtype: str, *, optional: bool = False, unit: str = "", doc: str = ""):
+@dataclass(frozen=True)
+class Values:
+    """What the numbers of one field may be, declared beside its shape and unit and checked
+    by :meth:`Artifact.validate` for every element (columns ``cols`` only when given).
+
+    ``ge``/``gt``/``le``/``lt``: bounds (numbers, or the name of a float attribute of the same
+    artifact, e.g. ``le="lift_max"``); ``index``: the values are row numbers of a dimension,
+    ``0 <= v < n`` — a dimension of this artifact ("L") or of a group ("poses:N",
+    "plan:poses:N"); ``none``: one more value allowed besides (e.g. -1 = none); ``choices``: the
+    only values allowed (integers or strings); ``nan``: NaN allowed ("not measured"),
+    infinities never; ``cols``: a slice of the last axis the spec applies to.
+    """
+
+    ge: Any = None
+    gt: Any = None
+    le: Any = None
+    lt: Any = None
+    index: str | None = None
+    none: int | None = None
+    choices: tuple | None = None
+    nan: bool = False
+    cols: slice | None = None
+
+    def text(self) -> str:
+        """The spec in words, for docs/formats.md and error messages."""
+        parts = []
+        if self.choices is not None:
+            parts.append("one of " + ", ".join(repr(c) if isinstance(c, str) else str(c) for c in self.choices))
+        if self.index is not None:
+            parts.append(f"row of {self.index}")
+        for word, bound in (("≥", self.ge), (">", self.gt), ("≤", self.le), ("<", self.lt)):
+            if bound is not None:
+                parts.append(f"{word} {bound:g}" if isinstance(bound, (int, float)) else f"{word} {bound}")
+        if self.none is not None:
+            parts.append(f"or {self.none}")
+        if self.nan:
+            parts.append("NaN = not measured")
+        return ", ".join(parts)
+
+
+def dataset(shape: tuple, dtype: str, *, optional: bool = False, unit: str = "", doc: str = "",
+            values: Values | tuple[Values, ...] | None = None):
     """Declare an array field. ``shape`` holds ints or dimension names; ``dtype`` is
-    ``"f"`` (float64), ``"i"`` (int64), ``"b"`` (bool) or ``"str"`` (UTF-8 strings)."""
+    ``"f"`` (float64), ``"i"`` (int64), ``"b"`` (bool) or ``"str"`` (UTF-8 strings);
+    ``values``: what its numbers may be (:class:`Values`, or several with ``cols``); floats are
+    always finite unless a spec allows NaN, lengths (unit ``m``) within PLAUSIBLE_COORDINATE."""
+    if isinstance(values, Values):
+        values = (values,)
     meta = {"role": "dataset", "shape": shape, "dtype": dtype, "unit": unit, "doc": doc,
-            "optional": optional}
+            "optional": optional, "values": tuple(values or ())}
     if optional:
         return field(default=None, metadata=meta)
     return field(metadata=meta)
 
 
-def attribute(kind: type, *, default: Any = dataclasses.MISSING, unit: str = "", doc: str = ""):
-    """Declare a scalar root attribute (float, int, str or bool)."""
-    meta = {"role": "attribute", "type": kind, "unit": unit, "doc": doc}
+def attribute(kind: type, *, default: Any = dataclasses.MISSING, unit: str = "", doc: str = "",
+              values: Values | None = None):
+    """Declare a scalar root attribute (float, int, str or bool); ``values`` as for :func:`dataset`."""
+    meta = {"role": "attribute", "type": kind, "unit": unit, "doc": doc,
+            "values": (values,) if values is not None else ()}
     if default is dataclasses.MISSING:
         return field(metadata=meta)
     return field(default=default, metadata=meta)
@@ -62,6 +109,21 @@ def group(doc: str = "", optional: bool = False):
     if optional:
         return field(default=None, metadata=meta)
     return field(metadata=meta)
+
+
+#: the bound every float of a unit gets without a spec of its own: |v| <= bound
+_UNIT_BOUND = {"m": "PLAUSIBLE_COORDINATE", "m^2": "PLAUSIBLE_COORDINATE", "s": "PLAUSIBLE_DURATION",
+               "N": "PLAUSIBLE_FORCE", "m/s": "PLAUSIBLE_SPEED"}
+
+#: shorthands of the common specs
+_GE0 = Values(ge=0)
+_GT0 = Values(gt=0)
+_UNIT_INTERVAL = Values(ge=0, le=1)
+_FLAG = Values(choices=(0, 1))
+_RATIO = Values(ge=0, le=tolerances.PLAUSIBLE_RATIO)
+_SIGMA_RATIO = Values(ge=1 - 1e-9, le=tolerances.PLAUSIBLE_RATIO)
+_DURATION = Values(ge=0, le=tolerances.PLAUSIBLE_DURATION)
+_LIFT = Values(ge=0, le=tolerances.PLAUSIBLE_LIFT)
 
 
 _NUMPY_DTYPES = {"f": np.float64, "i": np.int64, "b": np.bool_}
@@ -139,11 +201,6 @@ class Artifact:
                     raise ArtifactError(
                         f"{self.schema}: dataset '{f.name}' has {got} rows along {dim}, "
                         f"but another dataset has {dims[dim]}")
-            if f.metadata["dtype"] == "f" and value.size and not np.all(np.isfinite(value)):
-                raise ArtifactError(f"{self.schema}: dataset '{f.name}' holds NaN or infinite values")
-            if f.metadata["unit"] == "m" and value.size and np.abs(value).max() > tolerances.PLAUSIBLE_COORDINATE:
-                raise ArtifactError(f"{self.schema}: dataset '{f.name}' holds coordinates beyond "
-                                    f"{tolerances.PLAUSIBLE_COORDINATE:g} m; lengths are metres: rescale the input")
         for f in self.fields_by_role("group"):
             sub = getattr(self, f.name)
             if sub is None:
@@ -151,11 +208,119 @@ class Artifact:
                     raise ArtifactError(f"{self.schema}: group '{f.name}/' is missing")
                 continue
             sub.validate()
+        for f in self.fields_by_role("dataset"):
+            value = getattr(self, f.name)
+            if value is not None:
+                self._check_values(f"dataset '{f.name}'", value, f.metadata)
+        for f in self.fields_by_role("attribute"):
+            value = getattr(self, f.name)
+            if value is not None and f.metadata["type"] in (float, int, str):
+                self._check_values(f"attribute '{f.name}'", value, f.metadata)
         self.check()
         return self
 
     def check(self) -> None:
         """Kind-specific invariants; raise :class:`ArtifactError` when broken."""
+
+    def dims(self) -> dict[str, int]:
+        """Length of every symbolic dimension its present datasets declare ("K" -> 26)."""
+        dims: dict[str, int] = {}
+        for f in self.fields_by_role("dataset"):
+            value = getattr(self, f.name)
+            if value is None:
+                continue
+            shape = (len(value),) if f.metadata["dtype"] == STRING_DTYPE_TAG else value.shape
+            for got, dim in zip(shape, f.metadata["shape"]):
+                if isinstance(dim, str):
+                    dims.setdefault(dim, int(got))
+        return dims
+
+    def _dimension(self, ref: str) -> int | None:
+        """Length of dimension ``ref`` ("L", "poses:N", "plan:poses:N"); None when the group
+        it lives in is absent (an optional group)."""
+        art: Artifact | None = self
+        *path, dim = ref.split(":")
+        for name in path:
+            art = getattr(art, name, None)
+            if art is None:
+                return None
+        return art.dims().get(dim, 0)
+
+    def _bound(self, bound: Any) -> float | None:
+        return float(getattr(self, bound)) if isinstance(bound, str) else bound
+
+    def _check_values(self, label: str, value: Any, meta: dict) -> None:
+        """Every element of one field against its declared :class:`Values` (and finiteness and
+        the plausible magnitude of its unit); ArtifactError naming the field and the rule."""
+        dtype = meta.get("dtype") or {float: "f", int: "i", str: STRING_DTYPE_TAG}[meta["type"]]
+        if dtype == "b":
+            return
+        where = f"{self.schema}: {label}"
+        if dtype == STRING_DTYPE_TAG:
+            texts = [value] if isinstance(value, str) else list(value)
+            for spec in meta["values"]:
+                if spec.choices is not None:
+                    bad = [t for t in texts if t not in spec.choices]
+                    if bad:
+                        raise ArtifactError(f"{where} holds {_quote(bad[0])}, not {spec.text()}; the file is "
+                                            f"damaged or crafted: rerun the stage that wrote it")
+            return
+        arr = np.asarray(value, dtype=np.float64 if dtype == "f" else np.int64)
+        if not arr.size:
+            return
+        unit = meta.get("unit", "")
+        specs = meta["values"]
+        if dtype == "f":
+            finite = np.isfinite(arr)
+            allowed_nan = np.zeros(arr.shape, bool)
+            for spec in specs:
+                if spec.nan and spec.cols is None:
+                    allowed_nan[...] = True
+                elif spec.nan:
+                    allowed_nan[..., spec.cols] = True
+            if not np.all(finite | (allowed_nan & np.isnan(arr))):
+                raise ArtifactError(f"{where} holds NaN or infinite values")
+            if unit in _UNIT_BOUND:
+                limit = getattr(tolerances, _UNIT_BOUND[unit])
+                if np.nanmax(np.abs(arr)) > limit if np.any(finite) else False:
+                    raise ArtifactError(f"{where} holds {'coordinates' if unit == 'm' else 'values'} beyond "
+                                        f"{limit:g} {unit}"
+                                        + ("; lengths are metres: rescale the input" if unit == "m" else
+                                           "; the file is damaged or crafted: rerun the stage that wrote it"))
+        for spec in specs:
+            part = arr[..., spec.cols] if spec.cols is not None else arr
+            if not part.size:
+                continue
+            ok = np.ones(part.shape, bool) if dtype != "f" else ~np.isnan(part)
+            if spec.choices is not None:
+                ok &= np.isin(part, spec.choices)
+            if spec.index is not None:
+                n = self._dimension(spec.index)
+                if n is None:
+                    continue
+                ok &= (part >= 0) & (part < n)
+            for bound, test in ((spec.ge, np.greater_equal), (spec.gt, np.greater), (spec.le, np.less_equal),
+                                (spec.lt, np.less)):
+                b = self._bound(bound)
+                if b is not None:
+                    with np.errstate(invalid="ignore"):
+                        ok &= test(part, b)
+            if spec.none is not None:
+                ok |= part == spec.none
+            if dtype == "f":
+                ok |= np.isnan(part)  # NaN was judged above
+            if not np.all(ok):
+                bad = part[~ok].reshape(-1)[0]
+                shown = f"{bad:g}" if dtype == "f" else str(int(bad))
+                rule = spec.text()
+                if spec.index is not None:
+                    rule = f"a row of {spec.index} (0..{self._dimension(spec.index) - 1})" + \
+                           (f" or {spec.none}" if spec.none is not None else "")
+                cols = f" column {spec.cols.start}" + (f"..{spec.cols.stop - 1}" if spec.cols.stop and
+                                                       spec.cols.stop - spec.cols.start > 1 else "") \
+                    if spec.cols is not None else ""
+                raise ArtifactError(f"{where}{cols} holds {shown}, which is not {rule}; the file is damaged "
+                                    f"or crafted: rerun the stage that wrote it")
 
     def summary(self) -> dict:
         """Attributes and dataset shapes, for ``ssk info``."""
@@ -203,6 +368,36 @@ def _check_unit_rows(schema: str, name: str, rows: np.ndarray) -> None:
         raise ArtifactError(f"{schema}: '{name}' must hold unit vectors (some rows have another length)")
 
 
+def _face_geometry(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Cross products (F, 3) of each face's edges (twice its area along its winding normal)."""
+    t = vertices[faces]
+    return np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+
+
+def _check_surface_area(schema: str, vertices: np.ndarray, faces: np.ndarray) -> None:
+    """A wall is at least one triangle of positive area (a point or a line covers nothing)."""
+    if not len(faces) or not np.linalg.norm(_face_geometry(vertices, faces), axis=1).sum() > 0:
+        raise ArtifactError(f"{schema}: the surface has no triangle of positive area (it is a point, a line "
+                            f"or empty); rerun the stage that wrote it on a real wall")
+
+
+def _check_not_mirrored(schema: str, vertices, faces, normals, uv) -> None:
+    """Ω must not be mirrored: seen from the drawing side (the normals' side) its triangles turn
+    the way their 3-D triangles do, over most of the area. Area-weighted sum of the UV signed
+    areas, each signed by its 3-D face's winding against the vertex normals, must be > 0."""
+    if not len(faces):
+        return
+    cross = _face_geometry(vertices, faces)
+    side = np.sign(np.einsum("ij,ij->i", cross, normals[faces].sum(axis=1)))
+    t = uv[faces]
+    e1, e2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+    signed = (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]) * side
+    if not signed.sum() > 0:
+        raise ArtifactError(f"{schema}: 'uv' is mirrored (its triangles turn against the 3-D faces seen from "
+                            f"the drawing side): a drawing placed on it would come out mirror-written; "
+                            f"rerun ssk unwrap")
+
+
 def _check_layers(schema: str, stroke_layer: np.ndarray, layer_color: list[str]):
     if stroke_layer.size and (stroke_layer.min() < 0 or stroke_layer.max() >= len(layer_color)):
         raise ArtifactError(f"{schema}: 'stroke_layer' refers to a layer not in 'layer_color'")
@@ -220,12 +415,14 @@ class Strokes(Artifact):
 
     kind: ClassVar[str] = "strokes"
     segments: np.ndarray = dataset(("K", 4, 2), "f", unit="m", doc="cubic Bézier control points")
-    segment_stroke: np.ndarray = dataset(("K",), "i", doc="stroke of each segment, non-decreasing")
-    segment_pressure: np.ndarray = dataset(("K", 2), "f", doc="pen pressure at segment start/end, [0, 1]")
-    stroke_layer: np.ndarray = dataset(("S",), "i", doc="layer of each stroke")
+    segment_stroke: np.ndarray = dataset(("K",), "i", doc="stroke of each segment, non-decreasing",
+                                         values=Values(index="S"))
+    segment_pressure: np.ndarray = dataset(("K", 2), "f", doc="pen pressure at segment start/end, [0, 1]",
+                                           values=_UNIT_INTERVAL)
+    stroke_layer: np.ndarray = dataset(("S",), "i", doc="layer of each stroke", values=Values(index="L"))
     layer_color: list = dataset(("L",), STRING_DTYPE_TAG, doc="#rrggbb of each layer")
-    width: float = attribute(float, unit="m", doc="drawing width")
-    height: float = attribute(float, unit="m", doc="drawing height")
+    width: float = attribute(float, unit="m", doc="drawing width", values=_GE0)
+    height: float = attribute(float, unit="m", doc="drawing height", values=_GE0)
     layer_name: list = dataset(("L",), STRING_DTYPE_TAG, optional=True, doc="layer names (SVG ids)")
     source: str = attribute(str, default="", doc="'svg' or 'pen'")
 
@@ -237,8 +434,6 @@ class Strokes(Artifact):
         _check_stroke_index(self.schema, "segment_stroke", self.segment_stroke, self.n_strokes)
         if self.segment_stroke.size and len(np.unique(self.segment_stroke)) != self.n_strokes:
             raise ArtifactError(f"{self.schema}: every stroke must have at least one segment")
-        if self.segment_pressure.size and (self.segment_pressure.min() < 0 or self.segment_pressure.max() > 1):
-            raise ArtifactError(f"{self.schema}: pressure must lie in [0, 1]")
         _check_layers(self.schema, self.stroke_layer, self.layer_color)
 
 
@@ -248,14 +443,14 @@ class Points(Artifact):
 
     kind: ClassVar[str] = "points"
     xy: np.ndarray = dataset(("N", 2), "f", unit="m", doc="drawing points")
-    stroke: np.ndarray = dataset(("N",), "i", doc="stroke of each point, non-decreasing")
-    pressure: np.ndarray = dataset(("N",), "f", doc="pen pressure, [0, 1]")
-    stroke_layer: np.ndarray = dataset(("S",), "i", doc="layer of each stroke")
+    stroke: np.ndarray = dataset(("N",), "i", doc="stroke of each point, non-decreasing", values=Values(index="S"))
+    pressure: np.ndarray = dataset(("N",), "f", doc="pen pressure, [0, 1]", values=_UNIT_INTERVAL)
+    stroke_layer: np.ndarray = dataset(("S",), "i", doc="layer of each stroke", values=Values(index="L"))
     layer_color: list = dataset(("L",), STRING_DTYPE_TAG, doc="#rrggbb of each layer")
-    tolerance: float = attribute(float, unit="m", doc="flatness tolerance of the sampling")
-    max_spacing: float = attribute(float, unit="m", doc="longest step between points")
-    width: float = attribute(float, unit="m")
-    height: float = attribute(float, unit="m")
+    tolerance: float = attribute(float, unit="m", doc="flatness tolerance of the sampling", values=_GE0)
+    max_spacing: float = attribute(float, unit="m", doc="longest step between points", values=_GE0)
+    width: float = attribute(float, unit="m", values=_GE0)
+    height: float = attribute(float, unit="m", values=_GE0)
 
     def check(self):
         _check_stroke_index(self.schema, "stroke", self.stroke, len(self.stroke_layer))
@@ -268,18 +463,20 @@ class Surface(Artifact):
 
     kind: ClassVar[str] = "surface"
     vertices: np.ndarray = dataset(("V", 3), "f", unit="m")
-    faces: np.ndarray = dataset(("F", 3), "i")
-    vertex_normals: np.ndarray = dataset(("V", 3), "f", doc="unit normals toward the drawing side")
-    area: float = attribute(float, unit="m^2")
+    faces: np.ndarray = dataset(("F", 3), "i", values=Values(index="V"))
+    vertex_normals: np.ndarray = dataset(("V", 3), "f", doc="unit normals toward the drawing side",
+                                         values=Values(ge=-1, le=1))
+    area: float = attribute(float, unit="m^2", values=_GT0)
     source: str = attribute(str, default="", doc="'mesh' or 'cloud'")
     noise: float = attribute(float, default=0.0, unit="m",
-                             doc="measurement noise estimated along the normals (0: not estimated)")
+                             doc="measurement noise estimated along the normals (0: not estimated)", values=_GE0)
     smooth_radius: float = attribute(float, default=0.0, unit="m",
-                                     doc="radius of the denoising fits (0: not denoised)")
+                                     doc="radius of the denoising fits (0: not denoised)", values=_GE0)
 
     def check(self):
         if self.faces.size and (self.faces.min() < 0 or self.faces.max() >= len(self.vertices)):
             raise ArtifactError(f"{self.schema}: 'faces' index a vertex that does not exist")
+        _check_surface_area(self.schema, self.vertices, self.faces)
         if len(self.vertex_normals):
             norms = np.linalg.norm(self.vertex_normals, axis=1)
             if np.any(np.abs(norms - 1.0) > tolerances.UNIT_TOLERANCE):
@@ -292,14 +489,24 @@ class UV(Surface):
 
     kind: ClassVar[str] = "uv"
     uv: np.ndarray = dataset(("V", 2), "f", unit="m", doc="parameter coordinates, upright, not mirrored")
-    face_conformal: np.ndarray = dataset(("F",), "f", doc="sigma1/sigma2 per face, 1 = conformal")
-    face_area_ratio: np.ndarray = dataset(("F",), "f", doc="UV area / 3-D area per face")
+    face_conformal: np.ndarray = dataset(("F",), "f", doc="sigma1/sigma2 per face, 1 = conformal",
+                                         values=_SIGMA_RATIO)
+    face_area_ratio: np.ndarray = dataset(("F",), "f", doc="UV area / 3-D area per face (negative: flipped)",
+                                          values=Values(ge=-tolerances.PLAUSIBLE_RATIO, le=tolerances.PLAUSIBLE_RATIO))
     method: str = attribute(str, default="lscm", doc="'lscm', 'projection' or 'arap'")
-    conformal_median: float = attribute(float, default=1.0)
-    conformal_p95: float = attribute(float, default=1.0)
-    area_ratio_p05: float = attribute(float, default=1.0)
-    area_ratio_p95: float = attribute(float, default=1.0)
-    flipped_faces: int = attribute(int, default=0, doc="UV triangles of reversed orientation")
+    conformal_median: float = attribute(float, default=1.0, values=_SIGMA_RATIO)
+    conformal_p95: float = attribute(float, default=1.0, values=_SIGMA_RATIO)
+    area_ratio_p05: float = attribute(float, default=1.0, values=Values(ge=-tolerances.PLAUSIBLE_RATIO,
+                                                                       le="area_ratio_p95"))
+    area_ratio_p95: float = attribute(float, default=1.0, values=Values(le=tolerances.PLAUSIBLE_RATIO))
+    flipped_faces: int = attribute(int, default=0, doc="UV triangles of reversed orientation", values=_GE0)
+
+    def check(self):
+        super().check()
+        if self.flipped_faces > len(self.faces):
+            raise ArtifactError(f"{self.schema}: 'flipped_faces' ({self.flipped_faces}) exceeds the "
+                                f"{len(self.faces)} faces")
+        _check_not_mirrored(self.schema, self.vertices, self.faces, self.vertex_normals, self.uv)
 
 
 @dataclass(kw_only=True)
@@ -310,22 +517,26 @@ class Poses(Artifact):
     position: np.ndarray = dataset(("N", 3), "f", unit="m", doc="pen-tip targets on the surface")
     normal: np.ndarray = dataset(("N", 3), "f", doc="unit surface normal, toward the robot")
     quaternion: np.ndarray = dataset(("N", 4), "f", doc="pen frame (x, y, z, w); z = -normal")
-    stroke: np.ndarray = dataset(("N",), "i")
+    stroke: np.ndarray = dataset(("N",), "i", values=Values(index="S"))
     xy: np.ndarray = dataset(("N", 2), "f", unit="m", doc="paper-space point of each pose")
-    pressure: np.ndarray = dataset(("N",), "f")
-    stroke_layer: np.ndarray = dataset(("S",), "i")
+    pressure: np.ndarray = dataset(("N",), "f", values=_UNIT_INTERVAL)
+    stroke_layer: np.ndarray = dataset(("S",), "i", values=Values(index="L"))
     layer_color: list = dataset(("L",), STRING_DTYPE_TAG)
     uv: np.ndarray = dataset(("N", 2), "f", unit="m")
-    face: np.ndarray = dataset(("N",), "i", doc="surface face holding each pose")
+    face: np.ndarray = dataset(("N",), "i", doc="surface face holding each pose", values=Values(index="surface:F"))
     surface: UV = group(doc="the uv artifact the poses were placed on")
-    width: float = attribute(float, default=0.0, unit="m", doc="placed drawing width")
-    height: float = attribute(float, default=0.0, unit="m", doc="placed drawing height")
+    width: float = attribute(float, default=0.0, unit="m", doc="placed drawing width", values=_GE0)
+    height: float = attribute(float, default=0.0, unit="m", doc="placed drawing height", values=_GE0)
     drawing_conformal_p95: float = attribute(float, default=1.0,
-                                             doc="sigma1/sigma2 p95 over the faces the drawing covers")
+                                             doc="sigma1/sigma2 p95 over the faces the drawing covers",
+                                             values=_SIGMA_RATIO)
     drawing_area_ratio_p05: float = attribute(float, default=1.0,
-                                              doc="UV / 3-D area ratio p05 over the faces the drawing covers")
+                                              doc="UV / 3-D area ratio p05 over the faces the drawing covers",
+                                              values=Values(ge=-tolerances.PLAUSIBLE_RATIO,
+                                                            le="drawing_area_ratio_p95"))
     drawing_area_ratio_p95: float = attribute(float, default=1.0,
-                                              doc="UV / 3-D area ratio p95 over the faces the drawing covers")
+                                              doc="UV / 3-D area ratio p95 over the faces the drawing covers",
+                                              values=Values(le=tolerances.PLAUSIBLE_RATIO))
 
     def check(self):
         _check_stroke_index(self.schema, "stroke", self.stroke, len(self.stroke_layer))
@@ -342,25 +553,39 @@ class Reach(Artifact):
 
     kind: ClassVar[str] = "reach"
     cells: np.ndarray = dataset(("M", 3), "f", unit="m", doc="reachable pen-tip positions, base frame")
-    resolution: float = attribute(float, unit="m")
-    cone_deg: float = attribute(float, doc="pen axis cone about horizontal-forward, degrees")
-    z_min: float = attribute(float, unit="m", doc="slab bottom, world height")
+    resolution: float = attribute(float, unit="m", values=_GT0)
+    cone_deg: float = attribute(float, doc="pen axis cone about horizontal-forward, degrees",
+                                values=Values(ge=0, lt=90))
+    z_min: float = attribute(float, unit="m", doc="slab bottom, world height", values=Values(le="z_max"))
     z_max: float = attribute(float, unit="m", doc="slab top, world height")
-    coverage_radius: float = attribute(float, unit="m", doc="radius of the coverage circle C")
+    coverage_radius: float = attribute(float, unit="m", doc="radius of the coverage circle C", values=_GE0)
     coverage_offset: float = attribute(float, unit="m", doc="C's centre is (coverage_offset, 0) in the base frame")
-    base_radius: float = attribute(float, unit="m", doc="radius of the base bounding circle B (with safety)")
-    robot: str = attribute(str, doc="robot model name or URDF path")
+    base_radius: float = attribute(float, unit="m", doc="radius of the base bounding circle B (with safety)",
+                                   values=_GE0)
+    robot: str = attribute(str, doc="robot model name or URDF path (read only when the user names it: "
+                                    "built-in, or the --robot given)")
     tested_cells: np.ndarray = dataset(("T", 3), "f", optional=True, unit="m", doc="every cell tested")
     tip_link: str = attribute(str, default="pen_tip")
-    pen_length: float = attribute(float, default=0.0, unit="m")
-    safety: float = attribute(float, default=0.0, unit="m")
+    pen_length: float = attribute(float, default=0.0, unit="m", values=_GE0)
+    safety: float = attribute(float, default=0.0, unit="m", values=_GE0)
     table: np.ndarray = dataset(("TZ", "TD", "TP", "TE"), "b", optional=True,
                                 doc="3-D reach: pen perpendicular reachable at (height, distance from the mount axis, "
                                     "azimuth of the pen from the tip's bearing, pen elevation); robot.reach_table")
     table_z: np.ndarray = dataset(("TZ",), "f", optional=True, unit="m", doc="table heights, stock mount")
-    table_distance: np.ndarray = dataset(("TD",), "f", optional=True, unit="m", doc="table horizontal distances")
-    table_azimuth: np.ndarray = dataset(("TP",), "f", optional=True, unit="rad", doc="table pen azimuths")
-    table_elevation: np.ndarray = dataset(("TE",), "f", optional=True, unit="rad", doc="table pen elevations")
+    table_distance: np.ndarray = dataset(("TD",), "f", optional=True, unit="m", doc="table horizontal distances",
+                                         values=_GE0)
+    table_azimuth: np.ndarray = dataset(("TP",), "f", optional=True, unit="rad", doc="table pen azimuths",
+                                        values=Values(ge=-2 * np.pi, le=2 * np.pi))
+    table_elevation: np.ndarray = dataset(("TE",), "f", optional=True, unit="rad", doc="table pen elevations",
+                                          values=Values(ge=-np.pi / 2 - 1e-9, le=np.pi / 2 + 1e-9))
+
+    def check(self):
+        if not self.robot.strip() or not self.robot.isprintable():
+            raise ArtifactError(f"{self.schema}: 'robot' must name the robot model (a built-in name or a URDF path)")
+        for name in ("table_z", "table_distance", "table_azimuth", "table_elevation"):
+            axis = getattr(self, name)
+            if axis is not None and np.any(np.diff(axis) <= 0):
+                raise ArtifactError(f"{self.schema}: '{name}' must increase strictly (it is an axis of 'table')")
     table_mount: np.ndarray = dataset((2,), "f", optional=True, unit="m", doc="the arm's mount axis (x, y), base frame")
 
 
@@ -369,43 +594,58 @@ class Plan(Artifact):
     """Mobile-base poses and the drawing split and ordered among them."""
 
     kind: ClassVar[str] = "plan"
-    base_pose: np.ndarray = dataset(("J", 3), "f", doc="(x, y, yaw) in the world, execution order")
-    point_base: np.ndarray = dataset(("N",), "i", doc="base pose drawing each pose; -1 = none")
-    sequence: np.ndarray = dataset(("R", 4), "i", doc="(base, first point, last point, reversed)")
+    base_pose: np.ndarray = dataset(("J", 3), "f", doc="(x, y, yaw) in the world, execution order",
+                                    values=Values(ge=-1e3, le=1e3, cols=slice(2, 3)))
+    point_base: np.ndarray = dataset(("N",), "i", doc="base pose drawing each pose; -1 = none",
+                                     values=Values(index="J", none=-1))
+    sequence: np.ndarray = dataset(("R", 4), "i", doc="(base, first point, last point, reversed)",
+                                   values=(Values(index="J", cols=slice(0, 1)),
+                                           Values(index="poses:N", cols=slice(1, 3)),
+                                           Values(choices=(0, 1), cols=slice(3, 4))))
     poses: Poses = group()
     reach: Reach = group()
-    solver: str = attribute(str, default="greedy")
-    universe: str = attribute(str, default="surface")
-    seed: int = attribute(int, default=0)
-    covered_fraction: float = attribute(float, default=0.0)
-    reachable_fraction: float = attribute(float, default=0.0)
-    pen_down_length: float = attribute(float, default=0.0, unit="m")
-    pen_up_length: float = attribute(float, default=0.0, unit="m")
-    estimated_time: float = attribute(float, default=0.0, unit="s")
+    solver: str = attribute(str, default="greedy", values=Values(choices=("greedy", "ilp")))
+    universe: str = attribute(str, default="surface", values=Values(choices=("surface", "drawing")))
+    seed: int = attribute(int, default=0, values=_GE0)
+    covered_fraction: float = attribute(float, default=0.0, values=_UNIT_INTERVAL)
+    reachable_fraction: float = attribute(float, default=0.0, values=_UNIT_INTERVAL)
+    pen_down_length: float = attribute(float, default=0.0, unit="m", values=_GE0)
+    pen_up_length: float = attribute(float, default=0.0, unit="m", values=_GE0)
+    estimated_time: float = attribute(float, default=0.0, unit="s", values=_DURATION)
     base_path: np.ndarray = dataset(("P", 4), "f", optional=True,
-                                    doc="base waypoints (x, y, yaw, leg) between poses; leg = index of target pose")
-    optimality_gap: float = attribute(float, default=0.0)
-    lower_bound: int = attribute(int, default=0, doc="proven lower bound on base poses")
-    seams: int = attribute(int, default=0, doc="strokes split between base poses")
-    pen_up_length_input: float = attribute(float, default=0.0, unit="m", doc="pen-up travel before ordering")
-    cover_size: int = attribute(int, default=0, doc="circles in the set cover of the universe (bases drawing nothing are not kept in base_pose)")
-    greedy_size: int = attribute(int, default=0, doc="circles the greedy algorithm needed on the same candidates")
-    cover_pose: np.ndarray = dataset(("C", 3), "f", optional=True, doc="(x, y, yaw) of every base pose of the set cover, drawing or not")
-    pen_lift: float = attribute(float, default=0.0, unit="m", doc="pen-up hop off the wall between runs (0 = a plan from before: 0.02)")
-    draw_speed: float = attribute(float, default=0.0, unit="m/s", doc="pen-down speed the estimated time assumes (0 = 0.05)")
+                                    doc="base waypoints (x, y, yaw, leg) between poses; leg = index of target pose",
+                                    values=(Values(ge=-1e3, le=1e3, cols=slice(2, 3)), Values(index="J", cols=slice(3, 4))))
+    optimality_gap: float = attribute(float, default=0.0, values=_RATIO)
+    lower_bound: int = attribute(int, default=0, doc="proven lower bound on base poses", values=_GE0)
+    seams: int = attribute(int, default=0, doc="strokes split between base poses", values=_GE0)
+    pen_up_length_input: float = attribute(float, default=0.0, unit="m", doc="pen-up travel before ordering",
+                                           values=_GE0)
+    cover_size: int = attribute(int, default=0, doc="circles in the set cover of the universe (bases drawing nothing are not kept in base_pose)", values=_GE0)
+    greedy_size: int = attribute(int, default=0, doc="circles the greedy algorithm needed on the same candidates",
+                                 values=_GE0)
+    cover_pose: np.ndarray = dataset(("C", 3), "f", optional=True, doc="(x, y, yaw) of every base pose of the set cover, drawing or not", values=Values(ge=-1e3, le=1e3, cols=slice(2, 3)))
+    pen_lift: float = attribute(float, default=0.0, unit="m", doc="pen-up hop off the wall between runs (0 = a plan from before: 0.02)", values=_LIFT)
+    draw_speed: float = attribute(float, default=0.0, unit="m/s", doc="pen-down speed the estimated time assumes (0 = 0.05)", values=_GE0)
     run_travel: np.ndarray = dataset(("R",), "f", optional=True, unit="m",
-                                     doc="how far off the wall each run's pen-up travel points lie (>= pen_lift)")
-    model_error: float = attribute(float, default=0.0, unit="m", doc="poses, approaches and retreats were verified with the wall anywhere within this of its model along its normals")
-    coverage: str = attribute(str, default="slab", doc="coverage model: slab (paper, circle C on a height slab) or 3d")
+                                     doc="how far off the wall each run's pen-up travel points lie (>= pen_lift)",
+                                     values=_LIFT)
+    model_error: float = attribute(float, default=0.0, unit="m", doc="poses, approaches and retreats were verified with the wall anywhere within this of its model along its normals", values=_LIFT)
+    coverage: str = attribute(str, default="slab", doc="coverage model: slab (paper, circle C on a height slab) or 3d",
+                              values=Values(choices=("slab", "3d")))
     base_lift: np.ndarray = dataset(("J",), "f", optional=True, unit="m",
-                                    doc="lift height above the stock mount at each base visit (only with --lift)")
-    lift_min: float = attribute(float, default=0.0, unit="m", doc="the lift's travel, bottom (0 = stock mount)")
-    lift_max: float = attribute(float, default=0.0, unit="m", doc="the lift's travel, top; lift_min = lift_max = 0: no lift")
-    motion_splits: int = attribute(int, default=0, doc="pen-down runs split by the continuous-motion check")
-    run_layer: np.ndarray = dataset(("R",), "i", optional=True, doc="layer (colour) each pen-down run of sequence draws")
-    pen_changes: int = attribute(int, default=0, doc="colour switches along sequence (the first pen is not a change)")
-    pen_change_time: float = attribute(float, default=0.0, unit="s", doc="time priced per pen change")
-    color_mode: str = attribute(str, default="base-major", doc="'base-major' (one visit per base) or 'colour-major' (one pass per colour)")
+                                    doc="lift height above the stock mount at each base visit (only with --lift)",
+                                    values=Values(ge="lift_min", le="lift_max"))
+    lift_min: float = attribute(float, default=0.0, unit="m", doc="the lift's travel, bottom (0 = stock mount)",
+                                values=Values(ge=0, le="lift_max"))
+    lift_max: float = attribute(float, default=0.0, unit="m", doc="the lift's travel, top; lift_min = lift_max = 0: no lift", values=_LIFT)
+    motion_splits: int = attribute(int, default=0, doc="pen-down runs split by the continuous-motion check",
+                                   values=_GE0)
+    run_layer: np.ndarray = dataset(("R",), "i", optional=True, doc="layer (colour) each pen-down run of sequence draws", values=Values(index="poses:L"))
+    pen_changes: int = attribute(int, default=0, doc="colour switches along sequence (the first pen is not a change)",
+                                 values=_GE0)
+    pen_change_time: float = attribute(float, default=0.0, unit="s", doc="time priced per pen change",
+                                       values=_DURATION)
+    color_mode: str = attribute(str, default="base-major", doc="'base-major' (one visit per base) or 'colour-major' (one pass per colour)", values=Values(choices=("base-major", "colour-major")))
 
     def check(self):
         n = len(self.poses.position)
@@ -485,57 +725,78 @@ class Run(Artifact):
 
     kind: ClassVar[str] = "run"
     ink: np.ndarray = dataset(("M", 3), "f", unit="m", doc="pen-tip contact positions")
-    ink_force: np.ndarray = dataset(("M",), "f", unit="N", doc="normal contact force")
-    ink_time: np.ndarray = dataset(("M",), "f", unit="s", doc="simulated time")
-    ink_point: np.ndarray = dataset(("M",), "i", doc="nearest planned pose")
-    ink_layer: np.ndarray = dataset(("M",), "i", optional=True, doc="layer (colour) of each ink sample's run")
-    contact_ratio: float = attribute(float, doc="inked length / planned pen-down length")
+    ink_force: np.ndarray = dataset(("M",), "f", unit="N", doc="normal contact force", values=_GE0)
+    ink_time: np.ndarray = dataset(("M",), "f", unit="s", doc="simulated time", values=_DURATION)
+    ink_point: np.ndarray = dataset(("M",), "i", doc="nearest planned pose", values=Values(index="plan:poses:N"))
+    ink_layer: np.ndarray = dataset(("M",), "i", optional=True, doc="layer (colour) of each ink sample's run",
+                                    values=Values(index="plan:poses:L"))
+    contact_ratio: float = attribute(float, doc="inked length / planned pen-down length", values=_RATIO)
     force_mean: float = attribute(float, unit="N", doc="mean pen force over the pen-down strokes' control steps "
-                                                      "in contact (force_trace rows with contact 1)")
-    force_std: float = attribute(float, unit="N", doc="standard deviation over the same steps as force_mean")
-    ink_error_mean: float = attribute(float, unit="m")
-    ink_error_p95: float = attribute(float, unit="m")
-    sim_time: float = attribute(float, unit="s")
-    wall_time: float = attribute(float, unit="s")
-    surface_deviation: float = attribute(float, unit="m")
-    force_max: float = attribute(float, default=0.0, unit="N", doc="largest pen force at any step: strokes, touchdown, lift, pen-up contact")
+                                                      "in contact (force_trace rows with contact 1)",
+                                  values=Values(ge=0, nan=True))
+    force_std: float = attribute(float, unit="N", doc="standard deviation over the same steps as force_mean",
+                                 values=Values(ge=0, nan=True))
+    ink_error_mean: float = attribute(float, unit="m", values=Values(ge=0, nan=True))
+    ink_error_p95: float = attribute(float, unit="m", values=Values(ge=0, nan=True))
+    sim_time: float = attribute(float, unit="s", values=_DURATION)
+    wall_time: float = attribute(float, unit="s", values=_DURATION)
+    surface_deviation: float = attribute(float, unit="m", values=Values(ge=0, nan=True))
+    force_max: float = attribute(float, default=0.0, unit="N", doc="largest pen force at any step: strokes, touchdown, lift, pen-up contact", values=_GE0)
     ink_gap_max: float = attribute(float, default=float("nan"), unit="m",
-                                   doc="longest stretch of planned pen-down path left without ink (NaN: not measured)")
-    first_run: int = attribute(int, default=0, doc="the sequence row the run started at (simulate --from-run)")
+                                   doc="longest stretch of planned pen-down path left without ink (NaN: not measured)",
+                                   values=Values(ge=0, nan=True))
+    first_run: int = attribute(int, default=0, doc="the sequence row the run started at (simulate --from-run)",
+                               values=_GE0)
     complete: bool = attribute(bool, default=True,
                                doc="false: the run was interrupted and holds only the rows first_run..next_run-1")
     next_run: int = attribute(int, default=-1,
-                              doc="the sequence row to resume from (--from-run); the row count when complete")
-    controller: str = attribute(str, default="impedance")
-    force_target: float = attribute(float, default=0.0, unit="N", doc="the pen force asked for (k_z * gamma_z)")
+                              doc="the sequence row to resume from (--from-run); the row count when complete",
+                              values=Values(ge=0, none=-1))
+    controller: str = attribute(str, default="impedance", values=Values(choices=("impedance", "position")))
+    force_target: float = attribute(float, default=0.0, unit="N", doc="the pen force asked for (k_z * gamma_z)",
+                                    values=_GE0)
     force_feedback: bool = attribute(bool, default=False, doc="the impedance target also tracked the measured force")
-    pen_offset: float = attribute(float, default=0.0, unit="m", doc="gamma_z: virtual target depth beyond the model (Eq. 7)")
-    pen_up_contact_time: float = attribute(float, default=0.0, unit="s", doc="time the pen touched the wall while moving pen-up (no ink recorded)")
-    steps_per_second: float = attribute(float, default=0.0)
-    real_time_factor: float = attribute(float, default=0.0)
-    seed: int = attribute(int, default=0)
+    pen_offset: float = attribute(float, default=0.0, unit="m", doc="gamma_z: virtual target depth beyond the model (Eq. 7)", values=_GE0)
+    pen_up_contact_time: float = attribute(float, default=0.0, unit="s", doc="time the pen touched the wall while moving pen-up (no ink recorded)", values=_DURATION)
+    steps_per_second: float = attribute(float, default=0.0, values=Values(ge=0, le=1e12))
+    real_time_factor: float = attribute(float, default=0.0, values=Values(ge=0, le=1e12))
+    seed: int = attribute(int, default=0, values=_GE0)
     seam_error_max: float = attribute(float, default=0.0, unit="m",
                                       doc="worst misalignment of a stroke's two inked halves where it is split "
                                           "between base poses (step across the path and change of the gap along "
-                                          "it, on the true wall); 0 without seams")
-    base_error_xy: float = attribute(float, default=0.0, unit="m", doc="std of the simulated odometry error of each base visit, x and y")
-    base_error_yaw: float = attribute(float, default=0.0, unit="deg", doc="std of the simulated odometry error of each base visit, yaw")
+                                          "it, on the true wall); 0 without seams", values=Values(ge=0, nan=True))
+    base_error_xy: float = attribute(float, default=0.0, unit="m", doc="std of the simulated odometry error of each base visit, x and y", values=_GE0)
+    base_error_yaw: float = attribute(float, default=0.0, unit="deg", doc="std of the simulated odometry error of each base visit, yaw", values=Values(ge=0, le=360))
     localized: bool = attribute(bool, default=False, doc="each visit's base pose was re-registered from a simulated wall scan")
-    localize_residual_max: float = attribute(float, default=0.0, unit="m", doc="worst RMS scan-to-model residual of a visit's registration")
-    localize_time_max: float = attribute(float, default=0.0, unit="s", doc="longest registration of one visit")
-    localize_unconstrained: int = attribute(int, default=0, doc="visits whose scan left a direction of the base pose unconstrained (kept from odometry)")
-    seam_errors: np.ndarray = dataset(("S",), "f", optional=True, unit="m", doc="misalignment of each seam")
-    base_true: np.ndarray = dataset(("J", 3), "f", optional=True, doc="where the base really stood at each visit (x m, y m, yaw rad)")
-    base_believed: np.ndarray = dataset(("J", 3), "f", optional=True, doc="where the robot believed it stood (odometry, or the registration)")
+    localize_residual_max: float = attribute(float, default=0.0, unit="m", doc="worst RMS scan-to-model residual of a visit's registration", values=Values(ge=0, nan=True))
+    localize_time_max: float = attribute(float, default=0.0, unit="s", doc="longest registration of one visit", values=_DURATION)
+    localize_unconstrained: int = attribute(int, default=0, doc="visits whose scan left a direction of the base pose unconstrained (kept from odometry)", values=_GE0)
+    seam_errors: np.ndarray = dataset(("S",), "f", optional=True, unit="m", doc="misalignment of each seam",
+                                      values=Values(ge=0, nan=True))
+    base_true: np.ndarray = dataset(("J", 3), "f", optional=True, doc="where the base really stood at each visit (x m, y m, yaw rad)", values=(Values(ge=-tolerances.PLAUSIBLE_COORDINATE, le=tolerances.PLAUSIBLE_COORDINATE, cols=slice(0, 2)), Values(ge=-1e3, le=1e3, cols=slice(2, 3))))
+    base_believed: np.ndarray = dataset(("J", 3), "f", optional=True, doc="where the robot believed it stood (odometry, or the registration)", values=(Values(ge=-tolerances.PLAUSIBLE_COORDINATE, le=tolerances.PLAUSIBLE_COORDINATE, cols=slice(0, 2)), Values(ge=-1e3, le=1e3, cols=slice(2, 3))))
     base_registered: np.ndarray = dataset(("J", 3), "f", optional=True,
                                           doc="what each visit's scan registered the base to (the plan's pose where a "
-                                              "visit was not localised); without base error it is reported, not used")
+                                              "visit was not localised); without base error it is reported, not used",
+                                          values=(Values(ge=-tolerances.PLAUSIBLE_COORDINATE,
+                                                         le=tolerances.PLAUSIBLE_COORDINATE, cols=slice(0, 2)), Values(ge=-1e3, le=1e3, cols=slice(2, 3))))
     force_trace: np.ndarray = dataset(("T", 3), "f", optional=True,
-                                      doc="(time s, force N, in contact 0/1) at every control step while pen down")
-    ink_error: np.ndarray = dataset(("M",), "f", optional=True, unit="m", doc="distance of each ink point to the path")
+                                      doc="(time s, force N, in contact 0/1) at every control step while pen down",
+                                      values=(Values(ge=0, le=tolerances.PLAUSIBLE_DURATION, cols=slice(0, 1)),
+                                              Values(ge=0, le=tolerances.PLAUSIBLE_FORCE, cols=slice(1, 2)),
+                                              Values(choices=(0, 1), cols=slice(2, 3))))
+    ink_error: np.ndarray = dataset(("M",), "f", optional=True, unit="m", doc="distance of each ink point to the path",
+                                    values=_GE0)
     true_vertices: np.ndarray = dataset(("TV", 3), "f", optional=True, unit="m", doc="the simulated wall")
-    true_faces: np.ndarray = dataset(("TF", 3), "i", optional=True)
+    true_faces: np.ndarray = dataset(("TF", 3), "i", optional=True, values=Values(index="TV"))
     plan: Plan = group(optional=True)
+
+    def check(self):
+        if self.plan is not None:
+            rows = len(self.plan.sequence)
+            if self.first_run > rows or self.next_run > rows:
+                raise ArtifactError(f"{self.schema}: 'first_run'/'next_run' ({self.first_run}, {self.next_run}) "
+                                    f"lie beyond the plan's {rows} runs")
 
 
 KINDS: dict[str, type[Artifact]] = {

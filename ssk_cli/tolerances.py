@@ -68,3 +68,10 @@ MAX_CANDIDATES = 200_000               # cover: candidate base circles (--candid
 MAX_CANVAS_POINTS = 5_000_000          # canvas: simulated scan points (--points)
 MAX_USE_ELEMENTS = 200_000             # SVG: element instances drawn, counting each <use> copy
 MAX_SVG_SEGMENTS = 1_000_000           # SVG: path segments after <use> expansion
+
+# --- plausible values inside artifacts (validate(): beyond these a file is crafted or damaged) ---
+PLAUSIBLE_DURATION = 1e8               # s (3 years): |time| of a plan, a run or a pen change
+PLAUSIBLE_FORCE = 1e6                  # N: pen forces of a run (a physics blow-up stays far below)
+PLAUSIBLE_SPEED = 100.0                # m/s: drawing and base speeds of a plan
+PLAUSIBLE_LIFT = 10.0                  # m: a plan's lift travel and heights, the pen-up hop and travel
+PLAUSIBLE_RATIO = 1e6                  # distortion ratios (sigma1/sigma2, area ratios), rates, factors
