@@ -46,7 +46,7 @@ def _flags_of(command) -> dict[str, str]:
 
 def _error_line(message: str) -> None:
     _HELD.clear()
-    text = " ".join(name_options(message, STATE.get("flags")).split())  # always one line
+    text = " ".join(shown(name_options(message, STATE.get("flags"))).split())  # always one line
     print(f"ssk: error: {text}", file=sys.stderr)
 
 
@@ -58,7 +58,7 @@ _HELD: list[str] = []
 def flush_warnings() -> None:
     """Print the held ``ssk: warning:`` lines."""
     while _HELD:
-        print(f"ssk: warning: {name_options(_HELD.pop(0), STATE.get('flags'))}", file=sys.stderr)
+        print(f"ssk: warning: {shown(name_options(_HELD.pop(0), STATE.get('flags')))}", file=sys.stderr)
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
@@ -330,7 +330,7 @@ def finish(art: A.Artifact, output: str | None, summary: str, *, inputs: Iterabl
     flush_warnings()
     if not quiet:
         took = f" in {time.perf_counter() - started:.2f} s" if started is not None else ""
-        print(f"ssk: {summary} -> {where}{took}", file=sys.stderr)
+        print(shown(f"ssk: {summary} -> {where}{took}"), file=sys.stderr)
 
 
 def parse_floats(text: str | None, count: int, option: str) -> tuple[float, ...] | None:
@@ -430,7 +430,8 @@ class _BarReporter:
 
 
 def echo_err(text: str) -> None:
-    print(text, file=sys.stderr)
+    """Print one line on stderr, control characters escaped (:func:`shown`)."""
+    print(shown(text), file=sys.stderr)
 
 
 def params(**kwargs: Any) -> dict:
@@ -545,3 +546,53 @@ def smoothing_summary(report) -> str:
         return ""
     return (f", residual {report.noise * 1000:.2g} mm at {report.spacing * 1000:.2g} mm spacing left as it is "
             f"(shape, or under the denoising threshold; --smooth-radius forces it)")
+
+
+# ---- files an artifact points at (issue 27): read only when the user names them ----
+ROBOT_FILE = typer.Option(
+    None, "--robot", metavar="URDF",
+    help="the robot URDF the reach map or plan was made for: an artifact that names a URDF file is read only "
+         "when you name the same file here, so a crafted artifact cannot make ssk read a file you did not "
+         "choose (default: the artifact's built-in robot)")
+
+
+def trusted_robot(reach, named: str | None, what: str = "the reach map") -> None:
+    """Refuse ``reach`` (an ``artifacts.Reach``) whose ``robot`` is a URDF path unless ``named``
+    (the command's ``--robot``) is that same file; a ``named`` file is read as an input."""
+    recorded = reach.robot or ""
+    is_file = recorded.endswith(".urdf")
+    if named is None:
+        if is_file:
+            raise UsageError(f"{what} was made for the robot file {shown(recorded)}; ssk reads a robot file only "
+                             f"when you name it: pass --robot {shown(recorded)} if you trust it")
+        return
+    if not is_file:
+        raise UsageError(f"{what} was made for the built-in robot {shown(recorded)}, not for --robot "
+                         f"{shown(named)}: rerun ssk reach --robot {shown(named)}")
+    same = os.path.abspath(recorded) == os.path.abspath(named)
+    if not same:
+        try:
+            same = os.path.samefile(recorded, named)
+        except OSError:
+            same = False
+    if not same:
+        raise UsageError(f"{what} was made for the robot file {shown(recorded)}, not for --robot {shown(named)}: "
+                         f"name the file it was made for, or rerun ssk reach --robot {shown(named)}")
+    read_input(named)
+
+
+_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029\u202a-\u202e\u2066-\u2069]")
+
+
+def shown(text: Any) -> str:
+    """``text`` safe to print on a terminal or in a one-line log: control characters (ESC, CR,
+    newline, C1, bidirectional overrides) as ``\\xNN``/``\\uNNNN`` escapes, undecodable bytes
+    (surrogate escapes of a file name) as ``\\xNN``; everything else as it is. Every summary
+    and echo of a file name or a string from an artifact goes through it."""
+    text = str(text)
+    out = _CONTROL.sub(lambda m: f"\\x{ord(m.group()):02x}" if ord(m.group()) < 0x100 else f"\\u{ord(m.group()):04x}",
+                       text)
+    if any("\udc80" <= ch <= "\udcff" or "\ud800" <= ch <= "\udfff" for ch in out):
+        out = "".join(f"\\x{ord(ch) - 0xdc00:02x}" if "\udc80" <= ch <= "\udcff" else
+                      (f"\\u{ord(ch):04x}" if "\ud800" <= ch <= "\udfff" else ch) for ch in out)
+    return out

@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from .common import (DEBUG, QUIET, SENSOR_POSE, app, flush_warnings, parse_floats, parse_sensor_pose, read_artifact,
+from .common import (DEBUG, QUIET, SENSOR_POSE, app, shown, flush_warnings, parse_floats, parse_sensor_pose, read_artifact,
                      read_input)
 
 
@@ -65,7 +65,7 @@ def localize(
         x, y, yaw = loc.pose
         d = loc.pose - loc.prior
         by_edge = " (1 by the wall's edge)" if "edge" in loc.fixed_by else ""
-        print(f"ssk: base {base} at x={x:.4f} y={y:.4f} yaw={yaw:.4f} (moved {np.hypot(d[0], d[1]) * 1000:.1f} mm, "
+        print(shown(f"ssk: base {base} at x={x:.4f} y={y:.4f} yaw={yaw:.4f} (moved {np.hypot(d[0], d[1]) * 1000:.1f} mm, "
               f"{np.degrees(d[2]):.2f} deg from the plan), residual {loc.residual_rms * 1000:.2f} mm over "
               f"{loc.inliers} points, {int(loc.constrained.sum())}/3 directions constrained{by_edge} -> {where} in "
-              f"{time.perf_counter() - started:.2f} s", file=sys.stderr)
+              f"{time.perf_counter() - started:.2f} s"), file=sys.stderr)

@@ -9,10 +9,11 @@ import numpy as np
 import typer
 
 from .. import tolerances
-from .common import DEBUG, QUIET, SEED, app, finish, output_option, params, parse_floats, read_artifact
+from .common import (DEBUG, QUIET, ROBOT_FILE, SEED, app, finish, output_option, params, parse_floats, read_artifact,
+                     trusted_robot)
 
 
-def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet: bool):
+def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet: bool, robot: str | None = None):
     """The reach map to plan with: the one given (with the 3-D table attached for 3d coverage
     when it lacks one), else for 3d the cached table with the drawing's height band as its slab,
     for slab the cached map of the poses' height range."""
@@ -30,6 +31,7 @@ def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet:
     if reach is not None:
         reach_art, reach_in = read_artifact(reach, A.Reach)
         inputs.append(reach_in)
+        trusted_robot(reach_art, robot)
         if coverage == "3d" and reach_table.from_reach(reach_art) is None:
             if reach_art.robot.endswith(".urdf"):
                 urdf, pen = reach_art.robot, None
@@ -39,6 +41,10 @@ def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet:
                                                           safety=reach_art.safety, on_miss=notice)
             reach_art = reach_table.attach(reach_art, reach_table.from_reach(table_art))
         return reach_art
+    if robot is not None:
+        from ..errors import UsageError
+
+        raise UsageError("--robot needs --reach: the map made for it by 'ssk reach --robot URDF'")
     z = poses_art.position[:, 2]
     z_lo, z_hi = float(z.min()), float(z.max())
     if coverage == "3d":
@@ -103,6 +109,7 @@ def cover(
                                        help="a vertical lift under the arm with this travel, metres above the "
                                             "stock mount (0 = stock height), e.g. 0,1; cover picks its height per "
                                             "base pose (base_lift); 3d coverage only; default none"),
+    robot: Optional[str] = ROBOT_FILE,
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -132,7 +139,7 @@ def cover(
             raise UsageError("--lift needs --coverage 3d: the slab model has a single height band")
     if len(poses_art.position) == 0:
         raise UsageError("the poses artifact holds no poses: nothing to plan; place a drawing first")
-    reach_art = _reach_for(poses_art, reach, coverage, inputs, quiet)
+    reach_art = _reach_for(poses_art, reach, coverage, inputs, quiet, robot)
     plan, report = plan_cover(poses_art, reach_art, solver=solver, universe=universe, candidates=candidates,
                               seed=seed, time_limit=time_limit, verify_ik=not no_ik, speed_fraction=speed_fraction,
                               base_speed=base_speed, clearance=clearance, pen_change_time=pen_change_time,

@@ -11,7 +11,7 @@ import typer
 
 from .. import progress
 from ..errors import SskWarning
-from .common import (DEBUG, QUIET, SEED, SENSOR_POSE, app, echo_err, finish, output_option, params, parse_floats,
+from .common import (DEBUG, QUIET, ROBOT_FILE, SEED, SENSOR_POSE, trusted_robot, app, echo_err, finish, output_option, params, parse_floats,
                      parse_sensor_pose, read_artifact)
 
 
@@ -65,6 +65,7 @@ def simulate(
                                      "number); default 2"),
     no_check: bool = typer.Option(False, "--no-check",
                                   help="skip the IK check of every pose before simulating"),
+    robot: Optional[str] = ROBOT_FILE,
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -83,6 +84,7 @@ def simulate(
         raise UsageError(f"--base-error wants standard deviations >= 0 (metres, degrees), got '{base_error}'")
     mount = parse_sensor_pose(sensor_pose)
     plan_art, plan_in = read_artifact(plan, A.Plan)
+    trusted_robot(plan_art.reach, robot, "the plan")
     if speed is None:
         speed = float(plan_art.draw_speed) if plan_art.draw_speed > 0 else 0.05
     inputs = [plan_in]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import builtins
 import json
 import os
 from pathlib import Path
@@ -9,7 +10,7 @@ from typing import Optional
 
 import typer
 
-from .common import DEBUG, QUIET, app, echo_err, read_artifact, write_file, write_output
+from .common import DEBUG, QUIET, ROBOT_FILE, app, echo_err, read_artifact, shown, trusted_robot, write_file, write_output
 
 
 @app.command()
@@ -22,12 +23,27 @@ def info(
     art, _ = read_artifact(artifact)
     summary = art.summary()
     if as_json:
-        print(json.dumps(summary, indent=2, sort_keys=False, default=str))
+        print(json.dumps(_json_safe(summary), indent=2, sort_keys=False, default=str, allow_nan=False))
         return
     _print_summary(summary, indent="")
 
 
+def _json_safe(value):
+    """``value`` with every NaN or infinite float as None (JSON has no NaN: ``null`` = not measured)."""
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, float) and not abs(value) < float("inf"):
+        return None
+    return value
+
+
 def _print_summary(summary: dict, indent: str) -> None:
+    """Print ``summary`` (of ``Artifact.summary()``); every string from the file through ``shown``."""
+    def print(text: str) -> None:  # noqa: A001 - every line escaped
+        builtins.print(shown(text))
+
     print(f"{indent}{summary['kind']}")
     for key, value in summary["attributes"].items():
         if isinstance(value, float):
@@ -41,18 +57,21 @@ def _print_summary(summary: dict, indent: str) -> None:
     prov = summary.get("provenance")
     if prov and not indent:
         print("  provenance:")
-        print(f"    command: {' '.join(prov.get('command', []))}")
-        for item in prov.get("inputs", []):
-            print(f"    input: {item['name']} sha256={item['sha256'][:16]}…")
+        command = prov.get("command", [])
+        print(f"    command: {' '.join(map(str, command if isinstance(command, list) else [command]))}")
+        inputs = prov.get("inputs", [])
+        for item in inputs if isinstance(inputs, list) else []:
+            item = item if isinstance(item, dict) else {}
+            print(f"    input: {item.get('name', '?')} sha256={str(item.get('sha256', ''))[:16]}…")
         if prov.get("seed") is not None:
             print(f"    seed: {prov['seed']}")
         if prov.get("ssk_version"):
             print(f"    ssk version: {prov['ssk_version']}")
         parameters = prov.get("parameters") or {}
-        if parameters:
+        if isinstance(parameters, dict) and parameters:
             print("    parameters:")
             for key, value in parameters.items():
-                print(f"      {key} = {json.dumps(value, default=str)}")
+                print(f"      {key} = {json.dumps(_json_safe(value), default=str)}")
 
 
 def _view_help() -> str:
@@ -110,6 +129,7 @@ def export(
                                            help="plans: start at row N of the plan's sequence (0-based), as "
                                                 "'ssk simulate --from-run N' does; times count from there; "
                                                 "default: the whole plan"),
+    robot: Optional[str] = ROBOT_FILE,
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -119,6 +139,8 @@ def export(
     from ..errors import UsageError
 
     art, _ = read_artifact(artifact)
+    if isinstance(art, A.Plan):
+        trusted_robot(art.reach, robot, "the plan")
     out = Path(output)
     fmt = (fmt or out.suffix.lstrip(".") or "dir").lower()
     files = do_export(art, fmt, from_run=from_run)
