@@ -596,3 +596,13 @@ def shown(text: Any) -> str:
         out = "".join(f"\\x{ord(ch) - 0xdc00:02x}" if "\udc80" <= ch <= "\udcff" else
                       (f"\\u{ord(ch):04x}" if "\ud800" <= ch <= "\udfff" else ch) for ch in out)
     return out
+
+
+def text_option(text: str) -> str:
+    """A free-text option (``--title``) as valid Unicode: bytes of the command line that are
+    not UTF-8 (surrogate escapes) become U+FFFD, so every writer (PNG, HTML) can encode it."""
+    try:
+        data = text.encode("utf-8", "surrogateescape")
+    except UnicodeEncodeError:  # a surrogate that no byte made
+        data = text.encode("utf-8", "surrogatepass")
+    return data.decode("utf-8", "replace")

@@ -10,7 +10,8 @@ from typing import Optional
 
 import typer
 
-from .common import DEBUG, QUIET, ROBOT_FILE, app, echo_err, read_artifact, shown, trusted_robot, write_file, write_output
+from .common import (DEBUG, QUIET, ROBOT_FILE, app, echo_err, read_artifact, shown, text_option, trusted_robot,
+                     write_file, write_output)
 
 
 @app.command()
@@ -110,7 +111,7 @@ def render(
     art, _ = read_artifact(artifact)
     options = {"view": view, "pen_up": pen_up, "raw": raw}
     if title is not None:  # plain text: a '$' is a dollar sign, not matplotlib math
-        options["title"] = title.replace("$", r"\$")
+        options["title"] = text_option(title).replace("$", r"\$")
     data = R.png_bytes(art, dpi=dpi, **options)
     where = write_output(data, output)
     if not quiet:

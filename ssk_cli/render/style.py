@@ -44,11 +44,21 @@ def colorbar_fixed(fig, mappable, ax, *, quantity: str, unit: str, top: float, l
     return fig.colorbar(mappable, ax=ax, extend="max" if over else "neither", label=label, **kw)
 
 
+def plain(text: str, limit: int = 200) -> str:
+    """``text`` as matplotlib shows it literally: '$' escaped (no mathtext parsing, which
+    fails on an unbalanced or unknown command), cut to ``limit`` characters."""
+    text = str(text)
+    if len(text) > limit:
+        text = text[:limit - 1] + "…"
+    return text.replace("$", r"\$")
+
+
 def proxy_line(color, *, lw: float = 1.5, ls: str = "-", marker: str | None = None, label: str):
-    """A legend handle for a mark that has no artist of its own in the legend."""
+    """A legend handle for a mark that has no artist of its own in the legend; ``label`` is
+    plain text (:func:`plain`: a '$' in a layer name is a dollar sign, not mathtext)."""
     from matplotlib.lines import Line2D
 
-    return Line2D([], [], color=color, lw=lw, ls=ls, marker=marker, label=label,
+    return Line2D([], [], color=color, lw=lw, ls=ls, marker=marker, label=plain(label),
                   markersize=6 if marker else 0)
 
 

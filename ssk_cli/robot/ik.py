@@ -35,11 +35,24 @@ def _rpy_matrix(rpy) -> np.ndarray:
                      [-sp, cp * sr, cp * cr]])
 
 
-def _origin_matrix(elem) -> np.ndarray:
+def _numbers(text: str, count: int, what: str, where: str) -> list[float]:
+    """``count`` finite numbers of a URDF attribute ("0 0 1"); InputError naming it otherwise."""
+    try:
+        values = [float(v) for v in str(text).split()]
+    except ValueError:
+        values = []
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        shown = repr(str(text)[:40])
+        raise InputError(f"{where}: {what} must be {count} finite number{'s' * (count != 1)}, got {shown}; "
+                         f"check the URDF")
+    return values
+
+
+def _origin_matrix(elem, where: str = "the URDF") -> np.ndarray:
     T = np.eye(4)
     if elem is not None:
-        T[:3, 3] = [float(v) for v in elem.get("xyz", "0 0 0").split()]
-        T[:3, :3] = _rpy_matrix([float(v) for v in elem.get("rpy", "0 0 0").split()])
+        T[:3, 3] = _numbers(elem.get("xyz", "0 0 0"), 3, "an <origin> xyz", where)
+        T[:3, :3] = _rpy_matrix(_numbers(elem.get("rpy", "0 0 0"), 3, "an <origin> rpy", where))
     return T
 
 
@@ -128,17 +141,23 @@ def _parse_joints(text: str, where: str) -> tuple[dict, set]:
     by_child = {}
     for j in root.findall("joint"):
         axis_elem = j.find("axis")
-        axis = np.array([float(v) for v in (axis_elem.get("xyz", "1 0 0") if axis_elem is not None else "1 0 0").split()])
+        label = f"joint {str(j.get('name'))[:40]!r}"
+        axis = np.array(_numbers(axis_elem.get("xyz", "1 0 0") if axis_elem is not None else "1 0 0", 3,
+                                 f"the <axis> of {label}", where))
         norm = np.linalg.norm(axis)
         axis = axis / norm if norm > 0 else np.array([1.0, 0.0, 0.0])
         lim = j.find("limit")
         kind = j.get("type")
-        lower = float(lim.get("lower", "0")) if lim is not None else 0.0
-        upper = float(lim.get("upper", "0")) if lim is not None else 0.0
+        lower = _numbers(lim.get("lower", "0"), 1, f"the lower <limit> of {label}", where)[0] if lim is not None else 0.0
+        upper = _numbers(lim.get("upper", "0"), 1, f"the upper <limit> of {label}", where)[0] if lim is not None else 0.0
         if kind == "continuous" or (kind == "revolute" and upper < lower):
             lower, upper = -math.pi, math.pi
-        by_child[j.find("child").get("link")] = (j.find("parent").get("link"), _Joint(
-            name=j.get("name"), kind=kind, origin=_origin_matrix(j.find("origin")), axis=axis,
+        child, parent = j.find("child"), j.find("parent")
+        if child is None or parent is None or not child.get("link") or not parent.get("link"):
+            raise InputError(f"{where}: {label} lacks a <{'child' if child is None or not child.get('link') else 'parent'}"
+                             f" link=...>; every URDF joint names its parent and child links")
+        by_child[child.get("link")] = (parent.get("link"), _Joint(
+            name=j.get("name"), kind=kind, origin=_origin_matrix(j.find("origin"), where), axis=axis,
             lower=lower, upper=upper))
     return by_child, links
 
@@ -207,9 +226,11 @@ def arm_chain(urdf: str | os.PathLike | None = None, pen_length: float | None = 
 
 def _read(path: Path) -> str:
     try:
-        return Path(path).read_text()
+        return Path(path).read_bytes().decode("utf-8")
     except OSError as exc:
         raise InputError(f"cannot read the robot URDF {path} ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"the robot URDF {path} is not UTF-8 text (byte {exc.start}); save it as UTF-8") from None
 
 
 # ----------------------------------------------------------------------------------------

@@ -245,7 +245,14 @@ def reach_parameters(*, resolution, cone_deg, z_range, pen_length, tip, safety, 
 def robot_text(urdf=None, pen_length=None) -> str:
     """The URDF text that defines the robot (for the cache key)."""
     path = model.urdf_path(pen_length, urdf)
-    return path.read_text() if os.path.exists(path) else model.urdf_text(pen_length)
+    if not os.path.exists(path):
+        return model.urdf_text(pen_length)
+    try:
+        return path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        from ..errors import InputError
+
+        raise InputError(f"the robot URDF {path} is not UTF-8 text (byte {exc.start}); save it as UTF-8") from None
 
 
 def cached_reach(*, use_cache: bool = True, on_miss=None, **kwargs) -> tuple[A.Reach, bool]:
