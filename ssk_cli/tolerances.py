@@ -75,3 +75,7 @@ PLAUSIBLE_FORCE = 1e6                  # N: pen forces of a run (a physics blow-
 PLAUSIBLE_SPEED = 100.0                # m/s: drawing and base speeds of a plan
 PLAUSIBLE_LIFT = 10.0                  # m: a plan's lift travel and heights, the pen-up hop and travel
 PLAUSIBLE_RATIO = 1e6                  # distortion ratios (sigma1/sigma2, area ratios), rates, factors
+SENSOR_POSE_MAX_OFFSET = 10.0          # m: |x|, |y|, |z| of --sensor-pose in the base frame (a sensor on the robot)
+SENSOR_POSE_MAX_ANGLE = 100.0          # rad: |roll|, |pitch|, |yaw| of --sensor-pose
+BASE_ERROR_MAX_XY = 1.0                # m: --base-error's x/y standard deviation (odometry, not teleportation)
+BASE_ERROR_MAX_YAW = 90.0              # deg: --base-error's yaw standard deviation

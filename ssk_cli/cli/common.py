@@ -358,8 +358,34 @@ SENSOR_POSE = typer.Option(None, "--sensor-pose", metavar="X,Y,Z,ROLL,PITCH,YAW"
 
 
 def parse_sensor_pose(text: str | None) -> tuple[float, ...]:
-    """--sensor-pose 'x,y,z,roll,pitch,yaw' -> six floats; None -> the robot model's mount."""
-    return parse_floats(text, 6, "--sensor-pose") or tuple(_MOUNT)
+    """--sensor-pose 'x,y,z,roll,pitch,yaw' -> six floats; None -> the robot model's mount.
+    A sensor on the robot: offsets within SENSOR_POSE_MAX_OFFSET m, angles within
+    SENSOR_POSE_MAX_ANGLE rad (else one error line, not a scan of nothing)."""
+    from .. import tolerances
+
+    pose = parse_floats(text, 6, "--sensor-pose") or tuple(_MOUNT)
+    if max(abs(v) for v in pose[:3]) > tolerances.SENSOR_POSE_MAX_OFFSET:
+        raise UsageError(f"--sensor-pose puts the sensor {max(abs(v) for v in pose[:3]):g} m from the base; a sensor "
+                         f"on the robot is within {tolerances.SENSOR_POSE_MAX_OFFSET:g} m (x,y,z in metres)")
+    if max(abs(v) for v in pose[3:]) > tolerances.SENSOR_POSE_MAX_ANGLE:
+        raise UsageError(f"--sensor-pose angles are radians within ±{tolerances.SENSOR_POSE_MAX_ANGLE:g}, got "
+                         f"{max(abs(v) for v in pose[3:]):g}")
+    return pose
+
+
+def parse_base_error(text: str | None, default: tuple[float, float] = (0.0, 0.0)) -> tuple[float, float]:
+    """--base-error 'XY,YAW' -> (metres, degrees): standard deviations >= 0 and at most
+    BASE_ERROR_MAX_XY m, BASE_ERROR_MAX_YAW degrees; None -> ``default``."""
+    from .. import tolerances
+
+    errors = parse_floats(text, 2, "--base-error") or tuple(default)
+    if errors[0] < 0 or errors[1] < 0:
+        raise UsageError(f"--base-error wants standard deviations >= 0 (metres, degrees), got '{text}'")
+    if errors[0] > tolerances.BASE_ERROR_MAX_XY or errors[1] > tolerances.BASE_ERROR_MAX_YAW:
+        raise UsageError(f"--base-error {errors[0]:g},{errors[1]:g}: odometry errors are at most "
+                         f"{tolerances.BASE_ERROR_MAX_XY:g} m and {tolerances.BASE_ERROR_MAX_YAW:g} degrees "
+                         f"(standard deviations); a base that far off its plan needs a new plan")
+    return errors
 
 
 def parse_crop(text: str | None):

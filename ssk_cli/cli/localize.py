@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from .common import (DEBUG, QUIET, SENSOR_POSE, app, shown, flush_warnings, parse_floats, parse_sensor_pose, read_artifact,
+from .common import (DEBUG, QUIET, SENSOR_POSE, app, parse_base_error, shown, flush_warnings, parse_floats, parse_sensor_pose, read_artifact,
                      read_input)
 
 
@@ -45,7 +45,7 @@ def localize(
 
     started = time.perf_counter()
     mount = parse_sensor_pose(sensor_pose)
-    odometry = parse_floats(base_error, 2, "--base-error") or LOCALIZE_ODOMETRY
+    odometry = parse_base_error(base_error, LOCALIZE_ODOMETRY)
     plan_art, _ = read_artifact(plan, A.Plan)
     name, data = read_input(scan)
     points, _faces = read_geometry(name, data)

@@ -11,7 +11,7 @@ import typer
 
 from .. import progress
 from ..errors import SskWarning
-from .common import (DEBUG, QUIET, ROBOT_FILE, SEED, SENSOR_POSE, trusted_robot, app, echo_err, finish, output_option, params, parse_floats,
+from .common import (DEBUG, QUIET, ROBOT_FILE, SEED, SENSOR_POSE, parse_base_error, trusted_robot, app, echo_err, finish, output_option, params, parse_floats,
                      parse_sensor_pose, read_artifact)
 
 
@@ -79,9 +79,7 @@ def simulate(
     controller = controller.lower()
     check_simulate_options(controller=controller, force=force, speed=0.05 if speed is None else speed,
                            offset=offset, perturb=perturb, rate=rate, true_surface=true_surface)
-    errors = parse_floats(base_error, 2, "--base-error") or (0.0, 0.0)
-    if errors[0] < 0 or errors[1] < 0:
-        raise UsageError(f"--base-error wants standard deviations >= 0 (metres, degrees), got '{base_error}'")
+    errors = parse_base_error(base_error)
     mount = parse_sensor_pose(sensor_pose)
     plan_art, plan_in = read_artifact(plan, A.Plan)
     trusted_robot(plan_art.reach, robot, "the plan")

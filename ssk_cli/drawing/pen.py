@@ -61,7 +61,7 @@ def parse_recording(data: bytes | str) -> list[np.ndarray]:
     if not data.strip():
         raise EmptyInputError("pen recording is empty: expected JSON with a 'strokes' list")
     try:
-        doc = json.loads(data, parse_constant=_reject_constant)
+        doc = json.loads(data, parse_constant=_reject_constant, parse_int=_parse_int)
     except json.JSONDecodeError as exc:
         raise InputError(f"pen recording is not valid JSON (line {exc.lineno}, column {exc.colno}: "
                          f"{exc.msg}); fix the file") from None
@@ -132,9 +132,19 @@ def _reject_constant(name: str):
     raise InputError(f"pen recording holds {name}, which is not a number; write finite numbers")
 
 
+def _parse_int(text: str):
+    """A JSON integer: an int, or as a float when it has more digits than any coordinate
+    (Python refuses to make ints of over 4300 digits; a float of them is inf and refused)."""
+    return int(text) if len(text) <= 30 else float(text)
+
+
 def _is_number(value) -> bool:
-    return (isinstance(value, (int, float)) and not isinstance(value, bool)
-            and math.isfinite(value))
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int beyond any float
+        return False
 
 
 def _short(value) -> str:

@@ -44,12 +44,24 @@ def perturb_surface(surface: A.Surface, amplitude: float, *, seed: int = 0) -> A
 
 
 def surface_deviation(model: A.Surface, vertices: np.ndarray, faces: np.ndarray) -> float:
-    """Largest distance (m) between the model surface and the mesh (vertices, faces): the
-    symmetric Hausdorff distance (libigl)."""
+    """Largest distance (m) between the model surface and the mesh (vertices, faces), both
+    ways, as libigl's Hausdorff distance measures it (from each vertex to the other mesh), but
+    from the mesh's side only from its vertices within max(0.5 m, a quarter of the model's
+    diagonal) of the model's bounding box: a true wall larger than the model (a 1 km scan) is
+    not measured where no robot draws."""
     import igl
 
-    return float(igl.hausdorff(np.asarray(model.vertices, float), np.asarray(model.faces, np.int64),
-                               np.asarray(vertices, float), np.asarray(faces, np.int64)))
+    mv, mf = np.asarray(model.vertices, float), np.asarray(model.faces, np.int64)
+    vertices, faces = np.asarray(vertices, float), np.asarray(faces, np.int64)
+    to_wall, _, _ = igl.point_mesh_squared_distance(mv, vertices, faces)
+    worst = float(to_wall.max()) if len(to_wall) else 0.0
+    lo, hi = mv.min(axis=0), mv.max(axis=0)
+    margin = max(0.5, 0.25 * float(np.linalg.norm(hi - lo)))
+    near = vertices[np.all((vertices >= lo - margin) & (vertices <= hi + margin), axis=1)]
+    if len(near):
+        to_model, _, _ = igl.point_mesh_squared_distance(near, mv, mf)
+        worst = max(worst, float(to_model.max()))
+    return float(np.sqrt(worst))
 
 
 def orient_like(model: A.Surface, wall: A.Surface) -> A.Surface:
