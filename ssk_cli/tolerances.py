@@ -79,3 +79,4 @@ SENSOR_POSE_MAX_OFFSET = 10.0          # m: |x|, |y|, |z| of --sensor-pose in th
 SENSOR_POSE_MAX_ANGLE = 100.0          # rad: |roll|, |pitch|, |yaw| of --sensor-pose
 BASE_ERROR_MAX_XY = 1.0                # m: --base-error's x/y standard deviation (odometry, not teleportation)
 BASE_ERROR_MAX_YAW = 90.0              # deg: --base-error's yaw standard deviation
+FIT_MIN_SIZE = 1e-3                    # m: place --fit refuses a drawing it could fit only smaller than this (centre on the edge)

@@ -29,6 +29,7 @@ import math
 
 import numpy as np
 
+from .. import tolerances
 from ..errors import UsageError
 
 #: kind -> (default size (W, H) metres, default order, allowed order range)
@@ -49,6 +50,9 @@ def _check(kind: str, size, order):
     size = default_size if size is None else tuple(float(v) for v in size)
     if len(size) != 2 or not all(math.isfinite(v) and v > 0 for v in size):
         raise UsageError(f"pattern size must be two positive lengths (width, height) in metres, got {size}")
+    if max(size) > tolerances.PLAUSIBLE_COORDINATE:
+        raise UsageError(f"pattern size {size[0]:g},{size[1]:g} m: a drawing is at most "
+                         f"{tolerances.PLAUSIBLE_COORDINATE:g} m wide or high (sizes are metres)")
     order = default_order if order is None else order
     if not isinstance(order, (int, np.integer)) or not lo <= order <= hi:
         raise UsageError(f"`order` for '{kind}' must be an integer in [{lo}, {hi}], got {order}")

@@ -216,6 +216,10 @@ def make_canvas(kind: str, *, width=None, height=None, depth=None, grid=None, bu
         raise UsageError(f"`noise` must be a standard deviation >= 0 in metres, got {noise:g}")
     if points is not None and not int(points) >= 3:
         raise UsageError(f"`points` must be at least 3, got {points}")
+    size = max(w, h, d)
+    for name, value in (("bumps", bumps), ("noise", noise)):  # beyond the wall's size: overflow, nan geometry
+        if value > size:
+            raise UsageError(f"`{name}` {value:g} m exceeds the wall's size ({size:g} m); give at most {size:g}")
     bump_rng = np.random.default_rng([int(seed), 1])
     scan_rng = np.random.default_rng([int(seed), 2])
 

@@ -206,9 +206,10 @@ def _fit_scale(offsets: np.ndarray, centre: np.ndarray, uv: UV, margin: float,
             mid = 0.5 * (good + bad)
             good, bad = (mid, bad) if all_inside(mid) else (good, mid)
         lo = good
-    if lo <= 0:
-        raise GeometryError("the drawing cannot be fitted inside Ω around this centre: "
-                            "move it with `center` or lower `margin`")
+    if lo <= 0 or lo * span < tolerances.FIT_MIN_SIZE:
+        raise GeometryError(f"the drawing fits inside Ω around this centre only {2 * lo * span * 1000:.2g} mm "
+                            f"across (the centre lies on Ω's edge or in a sliver): move it with `center` or "
+                            f"lower `margin`")
     return lo
 
 
@@ -294,6 +295,9 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     for name, value in (("`width`", width), ("`height`", height)):
         if value is not None and not (value > 0 and np.isfinite(value)):
             raise UsageError(f"{name} must be a positive length in metres, got {value}")
+    if len(points.xy) > max_points:
+        raise UsageError(f"the drawing has {len(points.xy):,} points, more than `max_points` {max_points:,} poses: "
+                         f"raise `max_points` or sample the drawing coarser")
     if margin and not fit:
         raise UsageError("`margin` only applies with `fit` (it is the distance `fit` keeps from Ω's edge): "
                          "add `fit` or drop `margin`")
