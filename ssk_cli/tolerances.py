@@ -95,3 +95,15 @@ REACH_CONE_DEG = 15.0                  # deg, half-angle of the pen-axis cone ev
 REACH_Z_RANGE = (0.75, 1.25)           # m, the height slab of the canvas (world z)
 REACH_SAFETY = 0.05                    # m, margin added to the base bounding circle B
 REACH_WORKERS = 2                      # worker processes (the map does not depend on it)
+
+# --- plausible values inside artifacts (validate(): beyond these a file is crafted or damaged) ---
+PLAUSIBLE_DURATION = 1e8               # s (3 years): |time| of a plan, a run or a pen change
+PLAUSIBLE_FORCE = 1e6                  # N: pen forces of a run (a physics blow-up stays far below)
+PLAUSIBLE_SPEED = 100.0                # m/s: drawing and base speeds of a plan
+PLAUSIBLE_LIFT = 10.0                  # m: a plan's lift travel and heights, the pen-up hop and travel
+PLAUSIBLE_RATIO = 1e6                  # distortion ratios (sigma1/sigma2, area ratios), rates, factors
+SENSOR_POSE_MAX_OFFSET = 10.0          # m: |x|, |y|, |z| of --sensor-pose in the base frame (a sensor on the robot)
+SENSOR_POSE_MAX_ANGLE = 100.0          # rad: |roll|, |pitch|, |yaw| of --sensor-pose
+BASE_ERROR_MAX_XY = 1.0                # m: --base-error's x/y standard deviation (odometry, not teleportation)
+BASE_ERROR_MAX_YAW = 90.0              # deg: --base-error's yaw standard deviation
+FIT_MIN_SIZE = 1e-3                    # m: place --fit refuses a drawing it could fit only smaller than this (centre on the edge)

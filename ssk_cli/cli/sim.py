@@ -13,7 +13,8 @@ import typer
 from .. import progress
 from ..errors import SskWarning
 from ..sim.options import SimOptions
-from .common import DEBUG, QUIET, SEED, app, echo_err, finish, options_into, output_option, read_artifact
+from .common import (DEBUG, QUIET, ROBOT_FILE, SEED, app, echo_err, finish, options_into, output_option, read_artifact,
+                     trusted_robot)
 
 
 @app.command()
@@ -26,6 +27,7 @@ def simulate(
                                                help="draw on this wall instead of the model: a mesh or scan "
                                                     "(.ply .obj .stl .off .glb, .xyz .npy) or an ssk.surface/1 "
                                                     "artifact; default: the plan's own surface"),
+    robot: Optional[str] = ROBOT_FILE,
     seed: int = SEED,
     quiet: bool = QUIET,
     debug: bool = DEBUG,
@@ -36,6 +38,7 @@ def simulate(
 
     started = time.perf_counter()
     plan_art, plan_in = read_artifact(plan, A.Plan)
+    trusted_robot(plan_art.reach, robot, "the plan")
     inputs = [plan_in]
     wall = None
     if true_surface is not None:

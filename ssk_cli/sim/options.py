@@ -77,6 +77,23 @@ class SimOptions(Options):
         None, "pen-up distance above the model, m; default: the plan's pen_lift (a plan without one gets the "
         "standoff + the wall's deviation from the model)", low=0.0, low_open=True, high=T.SIM_MAX_OFFSET)
 
+    def check_together(self) -> None:
+        """Odometry errors and a sensor mount a robot can have (beyond them a run is meaningless)."""
+        from ..errors import UsageError
+
+        xy, yaw = self.base_error
+        if xy > T.BASE_ERROR_MAX_XY or yaw > T.BASE_ERROR_MAX_YAW:
+            raise UsageError(f"`base_error` {xy:g},{yaw:g}: odometry errors are at most {T.BASE_ERROR_MAX_XY:g} m and "
+                             f"{T.BASE_ERROR_MAX_YAW:g} degrees (standard deviations); a base that far off its plan "
+                             "needs a new plan")
+        if self.sensor_pose is not None:
+            offset, angle = max(abs(v) for v in self.sensor_pose[:3]), max(abs(v) for v in self.sensor_pose[3:])
+            if offset > T.SENSOR_POSE_MAX_OFFSET:
+                raise UsageError(f"`sensor_pose` puts the sensor {offset:g} m from the base; a sensor on the robot is "
+                                 f"within {T.SENSOR_POSE_MAX_OFFSET:g} m (x,y,z in metres)")
+            if angle > T.SENSOR_POSE_MAX_ANGLE:
+                raise UsageError(f"`sensor_pose` angles are radians within ±{T.SENSOR_POSE_MAX_ANGLE:g}, got {angle:g}")
+
     def sensor(self, sensor=None):
         """The scanner to localise with: ``sensor`` (default: the robot model's) with ``sensor_pose``
         as its mount when given."""
