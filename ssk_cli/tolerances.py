@@ -68,3 +68,18 @@ MAX_CANDIDATES = 200_000               # cover: candidate base circles (--candid
 MAX_CANVAS_POINTS = 5_000_000          # canvas: simulated scan points (--points)
 MAX_USE_ELEMENTS = 200_000             # SVG: element instances drawn, counting each <use> copy
 MAX_SVG_SEGMENTS = 1_000_000           # SVG: path segments after <use> expansion
+
+# --- raster images to strokes (drawing/raster) ---------------------------------------------
+# 2 mm: the line of a bullet-tip paint marker (Posca PC-5M class, 1.8-2.5 mm), the pen a wall
+# robot holds; finer pens make a mural of millions of strokes, broader ones lose a face's detail
+RASTER_PEN_WIDTH = 0.002               # --pen-width default, metres
+RASTER_DPI = 96.0                      # pixels per inch of an image that states none (CSS px, as SVG)
+RASTER_MAX_PIXELS = 40_000_000         # width x height of an image decoded (--max-pixels; ~0.5 GB of float32 RGB)
+RASTER_MAX_GRID = 6_000_000            # cells of a style's working grid (coarser cells beyond, still per pen width)
+RASTER_MAX_STIPPLES = 300_000          # stipple-tsp dots (more: fewer dots, each standing for more tone; warned)
+RASTER_MIN_DARKNESS = 1.0 / 64.0       # tone below this is paper (hatch and flow draw nothing there)
+RASTER_BLANK = 1.0 / 255.0             # an image whose darkness never exceeds this is blank
+RASTER_VIEWING_PEN_WIDTHS = 5000.0     # tone fidelity seen from this many pen widths away (10 m for 2 mm:
+                                       # where 1 arcmin spans 1.45 pen widths and hatches read as tone) ...
+RASTER_ACUITY = 1.0 / 60.0             # ... by an eye resolving 1 arcminute (degrees): 0.87 mm at 3 m
+RASTER_KNN = 10                        # candidate neighbours of 2-opt / Or-opt moves

@@ -45,6 +45,21 @@ DRAWING = OptionGroup(
                                              help="keep only this layer: its colour #rrggbb, 0-based index or "
                                                   "Inkscape layer label; repeat for several [default: all]",
                                              show_default=False)),
+    style=(str, typer.Option("hatch", "--style", metavar="contours|hatch|stipple-tsp|flow",
+                             help="raster images (.png .jpg .jpeg .tif .tiff): tone outlines, crossed hatches "
+                                  "whose ink matches the darkness, weighted-Voronoi dots joined by one tour, or "
+                                  "streamlines along the edges [default: hatch]", show_default=False)),
+    pen_width=(float, typer.Option(tolerances.RASTER_PEN_WIDTH, "--pen-width", metavar="M",
+                                   help="raster images: the line the pen draws on the wall, metres; sets the "
+                                        "density on the drawing as sized by --width/--height [default: 0.002 = "
+                                        "a 2 mm paint marker]", show_default=False)),
+    colors=(Optional[int], typer.Option(None, "--colors", metavar="N",
+                                        help="raster images: quantise to N pens (k-means in CIELAB, seeded), one "
+                                             "layer per pen in its colour [default: one black pen]",
+                                        show_default=False)),
+    max_pixels=(int, typer.Option(tolerances.RASTER_MAX_PIXELS, "--max-pixels", metavar="N",
+                                  help="raster images: refuse images of more pixels than this, before decoding "
+                                       "[default: 40000000]", show_default=False)),
 )
 
 
@@ -57,8 +72,9 @@ def drawing_parameters(options: dict) -> dict:
 @app.command()
 @DRAWING.into("reading")
 def strokes(
-    drawing: str = typer.Argument(..., metavar="DRAWING", help="an SVG drawing (.svg), a pen recording (.json), or '-' "
-                                            "for stdin (format told by its content)"),
+    drawing: str = typer.Argument(..., metavar="DRAWING", help="an SVG drawing (.svg), a pen recording (.json), a raster "
+                                            "image (.png .jpg .tif, see --style), or '-' for stdin (format told "
+                                            "by its content)"),
     output: Optional[str] = output_option("output strokes artifact (HDF5, ssk.strokes/1); '-' or "
                                           "omitted = stdout when piped"),
     reading: dict = None,

@@ -159,7 +159,7 @@ def place(
 @PLACEMENT.into("placement")
 def map_(
     scan: str = typer.Argument(..., help="wall: mesh/scan file, or a surface/uv artifact (.h5)"),
-    drawing: str = typer.Argument(..., help="drawing: SVG or pen recording (.json), or '-'"),
+    drawing: str = typer.Argument(..., help="drawing: SVG, pen recording (.json) or raster image (.png .jpg .tif; see --style), or '-'"),
     output: Optional[str] = output_option(),
     reading: dict = None,
     tolerance: float = typer.Option(tolerances.SAMPLE_TOLERANCE, "--tolerance", metavar="M",

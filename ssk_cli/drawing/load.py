@@ -37,7 +37,8 @@ def load_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
 def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float | None = None,
                  height: float | None = None, clip: str = "page", occlude: bool = False,
                  hatch_spacing: float = 0.003, hatch_angle: float = 45.0, crosshatch: bool = False,
-                 layers: list[str] | None = None):
+                 layers: list[str] | None = None, style: str = "hatch", pen_width: float | None = None,
+                 colors: int | None = None, max_pixels: int | None = None, seed: int = 0):
     """Strokes of the drawing ``data`` (SVG or pen recording) and a
     :class:`~ssk_cli.drawing.compose.ComposeReport` of what was cut.
 
@@ -45,8 +46,16 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
     fills : ``"outline"`` | ``"skip"`` | ``"hatch"`` for filled SVG shapes; clip : ``"page"`` |
     ``"none"``; occlude : hidden-line removal; hatch_spacing : metres on the drawing as placed
     (after width/height); hatch_angle : degrees CCW from +x; layers : ``--layer`` specs,
-    chosen after occlusion; width, height : metres, see :func:`rescale_strokes`.
+    chosen after occlusion; width, height : metres, see :func:`rescale_strokes`. Raster images
+    (PNG, JPEG, TIFF, by suffix or magic bytes) go to :func:`ssk_cli.drawing.raster.read_raster`
+    with style, pen_width (metres), colors, max_pixels and seed (the report is then a
+    ``RasterReport``); the SVG options do not apply to them.
     """
+    from .raster import is_raster
+
+    if is_raster(name, data):
+        return _read_raster(name, data, width=width, height=height, layers=layers, style=style,
+                            pen_width=pen_width, colors=colors, max_pixels=max_pixels, seed=seed)
     from .compose import ComposeReport, check_options
 
     check_options(fills, clip, hatch_spacing, hatch_angle)
@@ -74,6 +83,19 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
 
     strokes = select_layers(strokes, layers)
     return rescale_strokes(strokes, width=width, height=height), report
+
+
+def _read_raster(name, data, *, width, height, layers, style, pen_width, colors, max_pixels, seed):
+    """A raster image → (strokes at the requested size, RasterReport)."""
+    from .. import tolerances
+    from .layers import select_layers
+    from .raster import read_raster
+
+    strokes, report = read_raster(
+        name, data, style=style, width=width, height=height, colors=colors, seed=seed,
+        pen_width=tolerances.RASTER_PEN_WIDTH if pen_width is None else pen_width,
+        max_pixels=tolerances.RASTER_MAX_PIXELS if max_pixels is None else max_pixels)
+    return select_layers(strokes, layers), report
 
 
 def _read_svg(data: bytes, *, fills, width, height, clip, occlude, hatch_spacing, hatch_angle, crosshatch):
