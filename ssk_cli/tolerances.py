@@ -79,7 +79,7 @@ RASTER_MAX_GRID = 6_000_000            # cells of a style's working grid (coarse
 RASTER_MAX_STIPPLES = 300_000          # stipple-tsp dots (more: fewer dots, each standing for more tone; warned)
 RASTER_MIN_DARKNESS = 1.0 / 64.0       # tone below this is paper (hatch and flow draw nothing there)
 RASTER_BLANK = 1.0 / 255.0             # an image whose darkness never exceeds this is blank
-RASTER_VIEWING_PEN_WIDTHS = 5000.0     # tone fidelity seen from this many pen widths away (10 m for 2 mm:
-                                       # where 1 arcmin spans 1.45 pen widths and hatches read as tone) ...
+RASTER_VIEWING_PEN_WIDTHS = 10000.0    # tone fidelity seen from this many pen widths away (20 m for 2 mm:
+                                       # 1 arcmin spans 2.9 pen widths, hatches of coverage >= 1/3 fuse) ...
 RASTER_ACUITY = 1.0 / 60.0             # ... by an eye resolving 1 arcminute (degrees): 0.87 mm at 3 m
 RASTER_KNN = 10                        # candidate neighbours of 2-opt / Or-opt moves

@@ -1,7 +1,8 @@
 """contours: the outlines of the image's tone regions, drawn with the pen.
 
 The tone (linear darkness) is resampled to cells of one pen width (no finer detail can be
-drawn), smoothed by a Gaussian of one cell, and cut at ``levels`` iso-darkness values
+drawn), smoothed by a Gaussian of half a cell (a sharp edge's levels then lie within 0.6
+pen widths of it), and cut at ``levels`` iso-darkness values
 ((k + ½)/levels, k = 0..levels−1) by marching squares (``skimage.measure.find_contours``, which
 interpolates each crossing: on a smooth edge the contour lies within a fraction of a cell of
 the true iso-line). Contours are simplified by Ramer–Douglas–Peucker to half a pen width and
@@ -24,8 +25,8 @@ def contours(tone: ToneMap, pen_width: float, levels: int = LEVELS) -> list[np.n
     from skimage.measure import find_contours
 
     grid = tone.at_cell(pen_width)
-    d = gaussian_filter(grid.darkness.astype(np.float64), 1.0, mode="nearest")
-    d = np.pad(d, 1, mode="constant", constant_values=0.0)  # regions meeting the border close
+    d = gaussian_filter(grid.darkness.astype(np.float64), 0.5, mode="nearest")
+    d = np.pad(d, 1, mode="edge")  # contours reaching the border end there
     ny, nx = grid.darkness.shape
     sx, sy = tone.width / nx, tone.height / ny
     out = []

@@ -1,13 +1,16 @@
 """Tone fidelity of strokes to a picture: what an eye at a distance sees of both.
 
 The strokes are rendered at the pen's width on the drawing's size (PIL ``ImageDraw`` lines of
-round joints, cells of a third of a pen width, or coarser to stay under
+round joints, cells of an eighth of a pen width — PIL's lines are not anti-aliased, and at a
+third of a pen width 45° hatches at coverage ½ rendered 0.59 —, or coarser to stay under
 :data:`RENDER_CELLS`), each layer's ink reflecting its colour's linear luminance, inks
 multiplying (a subtractive model). Both that reflectance and the picture's linear luminance
 (area-averaged to the same cells) are blurred by a Gaussian whose full width at half maximum is
 what the eye resolves at the viewing distance D: FWHM = D · tan(acuity), 1 arcminute by
 default (0.87 mm at 3 m), from :data:`~ssk_cli.tolerances.RASTER_VIEWING_PEN_WIDTHS` pen widths
-away unless told (10 m for a 2 mm pen: nearer, any pen drawing is seen as lines, not tones). Both are then sRGB-encoded (roughly perceptual lightness) and
+away unless told (20 m for a 2 mm pen, 5.8 mm blur: nearer, a pen drawing is seen as lines,
+not tones — at 3 m, 0.87 mm, every style's tone error is ~0.26 and a near-blank contour
+drawing scores the highest SSIM). Both are then sRGB-encoded (roughly perceptual lightness) and
 compared: SSIM (``skimage.metrics.structural_similarity``, 7 x 7 window, data range 1) and
 the mean absolute tone difference (0 = same, 1 = black for white).
 """
@@ -22,7 +25,7 @@ from ... import tolerances
 from ...artifacts import Strokes
 from .decode import linear_to_srgb
 
-RENDER_CELLS = 16_000_000
+RENDER_CELLS = 24_000_000
 
 
 @dataclass
@@ -68,7 +71,7 @@ def render_reflectance(strokes: Strokes, pen_width: float, cell: float | None = 
 
     width, height = strokes.width, strokes.height
     if cell is None:
-        cell = pen_width / 3.0
+        cell = pen_width / 8.0
         cell = max(cell, np.sqrt(width * height / RENDER_CELLS))
     nx, ny = max(1, int(np.ceil(width / cell))), max(1, int(np.ceil(height / cell)))
     line_px = max(1, int(round(pen_width / cell)))

@@ -22,7 +22,7 @@ SCALE = 3.0          # structure-tensor integration sigma, pen widths
 REGULARISE = 0.05    # isotropic-region bias toward the default direction, of the median trace
 MIN_DARKNESS = 1.0 / 16.0
 TEST = 0.6           # a line stops this many local separations from another
-SPACING_GAIN = 1.15  # J-L lines end between TEST and 1 separation apart: measured denser by this
+SPACING_GAIN = 0.97  # separations this much wider than p/d: measured coverage = d on flat tones (0.1-0.9)
 
 
 def tangent_field(tone: ToneMap, pen_width: float, angle_deg: float = 45.0):

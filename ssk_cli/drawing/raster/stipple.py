@@ -1,8 +1,10 @@
 """stipple-tsp: weighted Voronoi stippling joined by one short tour, drawn pen-down.
 
 How many dots where: the tour through dots of local density ρ (per m²) is about
-1.075/√ρ long per dot (a hexagonal arrangement's spacing), so a pen of width p drawing it
-covers p·1.075·√ρ of the area: matching darkness d takes ρ = (d / (1.075 p))², and the dot
+:data:`HEX`/√ρ long per dot (1.075 for a hexagonal arrangement, 0.97 measured on ours), so a
+pen of width p drawing it puts down ink p·HEX·√ρ per area, and covers a little less where
+lines touch (measured: c (1 − 0.1 c)); matching darkness d takes ρ = (c / (HEX p))² with
+c = d / (1 − 0.1 d), and the dot
 count is ∑ ρ·cell area (capped at :data:`~ssk_cli.tolerances.RASTER_MAX_STIPPLES`). Dots
 start at cells drawn with probability ∝ ρ (seeded), then ``iterations`` Lloyd steps move each
 dot to the centroid of its Voronoi cell (cells assigned by a scipy KD-tree) weighted by ρ²:
@@ -22,7 +24,8 @@ from ... import tolerances
 from ...errors import SskWarning
 from .tone import ToneMap
 
-HEX = 1.075                # tour length per dot x sqrt(density) of an even (hexagonal) dot set
+HEX = 0.97                 # tour length per dot x sqrt(density), measured on Lloyd-relaxed dots (hexagonal: 1.075)
+OVERLAP = 0.1              # a tour of ink coverage c covers about c (1 - OVERLAP c): its lines touch in dark tones
 JUMP = 12.0                # hops longer than this many pen widths lift the pen
 ITERATIONS = 8             # Lloyd steps
 LLOYD_CELLS = 2_000_000    # cells of the grid the Voronoi centroids are taken on
@@ -37,7 +40,8 @@ def stipple_points(tone: ToneMap, pen_width: float, seed: int = 0,
     d = np.where(grid.darkness < tolerances.RASTER_MIN_DARKNESS, 0.0, grid.darkness).ravel()
     ny, nx = grid.darkness.shape
     cell_area = (tone.width / nx) * (tone.height / ny)
-    rho = (d / (HEX * pen_width)) ** 2
+    ink = d / (1.0 - OVERLAP * d)             # the ink coverage that covers d after overlaps
+    rho = (ink / (HEX * pen_width)) ** 2
     n = int(round(rho.sum() * cell_area))
     if n > tolerances.RASTER_MAX_STIPPLES:
         warnings.warn(f"stipple-tsp: {n:,} dots would match the tones at this pen width and size; drawing "
