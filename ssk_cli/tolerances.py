@@ -107,3 +107,18 @@ SENSOR_POSE_MAX_ANGLE = 100.0          # rad: |roll|, |pitch|, |yaw| of --sensor
 BASE_ERROR_MAX_XY = 1.0                # m: --base-error's x/y standard deviation (odometry, not teleportation)
 BASE_ERROR_MAX_YAW = 90.0              # deg: --base-error's yaw standard deviation
 FIT_MIN_SIZE = 1e-3                    # m: place --fit refuses a drawing it could fit only smaller than this (centre on the edge)
+
+# --- raster images to strokes (drawing/raster) ---------------------------------------------
+# 2 mm: the line of a bullet-tip paint marker (Posca PC-5M class, 1.8-2.5 mm), the pen a wall
+# robot holds; finer pens make a mural of millions of strokes, broader ones lose a face's detail
+RASTER_PEN_WIDTH = 0.002               # --pen-width default, metres
+RASTER_DPI = 96.0                      # pixels per inch of an image that states none (CSS px, as SVG)
+RASTER_MAX_PIXELS = 40_000_000         # width x height of an image decoded (--max-pixels; ~0.5 GB of float32 RGB)
+RASTER_MAX_GRID = 6_000_000            # cells of a style's working grid (coarser cells beyond, still per pen width)
+RASTER_MAX_STIPPLES = 300_000          # stipple-tsp dots (more: fewer dots, each standing for more tone; warned)
+RASTER_MIN_DARKNESS = 1.0 / 64.0       # tone below this is paper (hatch and flow draw nothing there)
+RASTER_BLANK = 1.0 / 255.0             # an image whose darkness never exceeds this is blank
+RASTER_VIEWING_PEN_WIDTHS = 10000.0    # tone fidelity seen from this many pen widths away (20 m for 2 mm:
+                                       # 1 arcmin spans 2.9 pen widths, hatches of coverage >= 1/3 fuse) ...
+RASTER_ACUITY = 1.0 / 60.0             # ... by an eye resolving 1 arcminute (degrees): 0.87 mm at 3 m
+RASTER_KNN = 10                        # candidate neighbours of 2-opt / Or-opt moves
