@@ -68,3 +68,12 @@ MAX_CANDIDATES = 200_000               # cover: candidate base circles (--candid
 MAX_CANVAS_POINTS = 5_000_000          # canvas: simulated scan points (--points)
 MAX_USE_ELEMENTS = 200_000             # SVG: element instances drawn, counting each <use> copy
 MAX_SVG_SEGMENTS = 1_000_000           # SVG: path segments after <use> expansion
+
+# --- the drawing side of a scan (surface/side.py) ---
+SIDE_PATCHES = 8                       # the convexity guess fits one quadric per cube of side (bbox diagonal / this)
+SIDE_CURVED_SHARE = 0.3                # the shape tells the side when at least this share of the area is in curved patches
+SIDE_GUESS_AGREEMENT = 0.75            # ... and at least this share of that area bulges the same way
+SIDE_STATION_AGREEMENT = 0.9           # under this share of the area facing the station that saw it: warn
+SIDE_REFUSE_SHARE = 0.25               # stations decided, and at most this share of the area faces --viewpoint: refused
+SIDE_GRAZING_COSINE = 0.1              # a station sees a point only under this |cos| of incidence or more (--scanner)
+SITE_SHIFT = 1000.0                    # m: a wall beyond PLAUSIBLE_COORDINATE is moved by its centre rounded to this

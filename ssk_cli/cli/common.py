@@ -12,7 +12,7 @@ import sys
 import time
 import traceback
 import warnings
-from typing import Any, Iterable, Optional
+from typing import Any, Iterable, List, Optional
 
 import typer
 
@@ -486,10 +486,11 @@ class OptionGroup:
 LOADING = OptionGroup(
     viewpoint=(Optional[str], typer.Option(
         None, "--viewpoint", metavar="X,Y,Z",
-        help="the robot's side: orient normals toward this point, metres, world frame; a mesh wound away from "
-             "it is refused (see --flip-normals) (default: meshes keep their face winding; clouds use the "
-             "PLY's ssk_viewpoint comment, else the scan origin 0,0,0, or far toward -y when the origin lies "
-             "on the scan)")),
+        help="the robot's side, metres, the file's frame: meshes are oriented toward it (one wound away from it is "
+             "refused, see --flip-normals); clouds are oriented toward it where no station is known, and a cloud "
+             "its stations saw from the other side is refused (default: meshes keep their face winding; clouds "
+             "face the stations the file records (E57 scan poses, PCD VIEWPOINT, PLY ssk_viewpoint) or "
+             "--scanner, else the shape's convex side, else the origin or -y, with a warning)")),
     voxel=(Optional[float], typer.Option(None, "--voxel", metavar="M",
                                          help="clouds: downsample to one point per cube of this side, metres "
                                               "(default: keep every point)")),
@@ -509,6 +510,11 @@ LOADING = OptionGroup(
     units=(str, typer.Option("m", "--units", metavar="m|cm|mm|in",
                              help="length unit of the mesh's or scan's coordinates (default: m); a wall of "
                                   "implausible size warns")),
+    scanner=(Optional[List[str]], typer.Option(
+        None, "--scanner", metavar="X,Y,Z",
+        help="clouds: a scanner station, metres, the file's frame, for files that record none (repeat it for "
+             "several; each point faces the nearest station that sees it, or the station its LAS "
+             "point_source_id names when there is one id per station) (default: the file's stations)")),
     flip_normals=(bool, typer.Option(
         False, "--flip-normals",
         help="meshes: reverse every face's winding, so the normals point the other way, for a mesh whose faces "
@@ -522,7 +528,8 @@ def loading_parameters(options: dict) -> dict:
     return {"viewpoint": parse_floats(options["viewpoint"], 3, "--viewpoint"),
             "voxel": positive_length(options["voxel"], "--voxel"), "crop": parse_crop(options["crop"]),
             "fill_holes": options["fill_holes"], "smooth": smoothing(options["smooth"], options["smooth_radius"]),
-            "units": options["units"], "flip_normals": options["flip_normals"]}
+            "units": options["units"], "flip_normals": options["flip_normals"],
+            "scanner": [parse_floats(text, 3, "--scanner") for text in options["scanner"] or ()] or None}
 
 
 def smoothing(smooth: bool, smooth_radius: float | None) -> bool | float:

@@ -18,7 +18,8 @@ from ..errors import UsageError
 @LOADING.into("loading")
 def surface_command(
     scan: str = typer.Argument(..., help="mesh (.ply .obj .stl .off .glb) or point cloud (.ply without faces, "
-                                         ".xyz, .npy), or '-' for stdin (then give --format)"),
+                                         ".xyz, .npy, .e57, .las, .laz, .pcd), or '-' for stdin (then give "
+                                         "--format)"),
     output: Optional[str] = output_option("output ssk.surface/1 artifact (HDF5); '-' or omitted = stdout when piped"),
     loading: dict = None,
     max_edge: Optional[float] = typer.Option(None, "--max-edge", metavar="M",
@@ -31,8 +32,8 @@ def surface_command(
                                       help="clouds: drop points whose mean neighbour distance exceeds the mean by "
                                            "S standard deviations (default: 2.0)"),
     fmt: Optional[str] = typer.Option(None, "--format", metavar="EXT",
-                                      help="input format when reading stdin: ply obj stl off glb xyz npy "
-                                           "(default: from the file's suffix)"),
+                                      help="input format when reading stdin: ply obj stl off glb xyz npy e57 las "
+                                           "laz pcd (default: from the file's suffix)"),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -55,12 +56,16 @@ def surface_command(
             summary += (f", noise {cr.noise * 1000:.2g} mm smoothed over {cr.smooth_radius * 1000:.0f} mm"
                         f" ({cr.smooth_neighbors} neighbours)")
         summary += ")"
+        summary += "; " + report["side"].summary()
     else:
         dropped = report["input_faces"] - len(surface.faces)
         summary += f" from a mesh of {report['input_faces']} faces"
         if dropped > 0:
             summary += f" ({dropped} dropped)"
         summary += smoothing_summary(report["smoothing"])
+        summary += "; " + report["side"].summary()
+    if report["site_origin"].any():
+        summary += f"; site coordinates moved by -{','.join(f'{c:.0f}' for c in report['site_origin'])} (site_origin)"
     finish(surface, output, summary, inputs=[(name, data)],
            parameters=params(**options),
            quiet=quiet, started=started)

@@ -60,6 +60,7 @@ class CloudReport:
     noise: float = 0.0
     smooth_neighbors: int = 0
     smooth_radius: float = 0.0
+    side: object = None          # the SideReport of surface/side.py, filled in by load.cloud_to_surface_report
 
 
 def finite_points(points: np.ndarray) -> np.ndarray:

@@ -3,9 +3,15 @@
 normals toward the drawing side.
 
 Meshes: ``.ply .obj .stl .off .glb`` (trimesh). Clouds: ``.ply`` without faces, ``.xyz``
-(``x y z [extra columns]`` per line, spaces or commas, ``#`` comments) and ``.npy`` ((N, 3)).
+(``x y z [extra columns]`` per line, spaces or commas, ``#`` comments) and ``.npy`` ((N, 3)),
+and the scanner formats ``.e57 .las .laz .pcd`` (:mod:`ssk_cli.surface.scanners`).
 A PLY written by ``ssk canvas --points`` carries the camera position in a header line
-``comment ssk_viewpoint X Y Z``; it is the default viewpoint for that cloud.
+``comment ssk_viewpoint X Y Z``: a station, as E57's scan poses and PCD's VIEWPOINT are.
+How the side of a cloud is decided from stations, ``viewpoint`` and the shape:
+:mod:`ssk_cli.surface.side`. A wall in site coordinates (beyond
+:data:`~ssk_cli.tolerances.PLAUSIBLE_COORDINATE`, e.g. UTM) is moved to a local frame by its
+centre rounded to :data:`~ssk_cli.tolerances.SITE_SHIFT` metres, recorded as the Surface's
+``site_origin``; ``viewpoint``, ``scanner`` and ``crop`` are given in the file's coordinates.
 """
 
 from __future__ import annotations
@@ -22,6 +28,8 @@ from .. import progress, tolerances
 from ..errors import EmptyInputError, GeometryError, InputError, SskWarning, UsageError
 from . import cloud as C
 from . import mesh as M
+from . import scanners as SC
+from . import side as SD
 from . import smooth as S
 from .mesh_check import check_mesh_file
 from .ply import read_simple_ply
@@ -48,11 +56,44 @@ def read_geometry(name: str, data: bytes) -> tuple[np.ndarray, np.ndarray | None
         return _plausible(name, _read_xyz(name, data)), None
     if kind == "npy":
         return _plausible(name, _read_npy(name, data)), None
+    if kind in SC.SCAN_SUFFIXES:
+        return _plausible(name, SC.read_scan(name, data, kind).points), None
     if kind not in MESH_SUFFIXES:
         raise InputError(f"{name}: unknown file type '.{kind}'; give a mesh (.ply .obj .stl .off .glb) "
-                         f"or a point cloud (.ply .xyz .npy)")
+                         f"or a point cloud (.ply .xyz .npy .e57 .las .laz .pcd)")
     vertices, faces = _read_trimesh(name, data, kind)
     return _plausible(name, vertices), faces
+
+
+def read_scan_file(name: str, data: bytes) -> tuple[np.ndarray, np.ndarray | None, SC.Scan | None]:
+    """:func:`read_geometry` plus, for a cloud, its :class:`~ssk_cli.surface.scanners.Scan`
+    (stations from E57 poses, a PCD VIEWPOINT or a PLY ``ssk_viewpoint`` comment; a LAS scan
+    index): (vertices (V, 3), faces (F, 3) or None, Scan or None for a mesh)."""
+    kind = suffix_of(name)
+    if kind in SC.SCAN_SUFFIXES:
+        scan = SC.read_scan(name, data, kind)
+        _plausible(name, scan.points)
+        return scan.points, None, scan
+    vertices, faces = read_geometry(name, data)
+    if faces is not None:
+        return vertices, faces, None
+    scan = SC.Scan(points=vertices, format=kind)
+    viewpoint = file_viewpoint(name, data)
+    if viewpoint is not None:
+        scan.stations, scan.recorded = np.array([viewpoint], dtype=float), "header"
+        scan.station_of = np.zeros(len(vertices), dtype=np.int64)
+    return vertices, None, scan
+
+
+def site_shift(vertices: np.ndarray) -> np.ndarray:
+    """(3,) metres to subtract from a wall's coordinates (V, 3), metres: zero when they are
+    within :data:`~ssk_cli.tolerances.PLAUSIBLE_COORDINATE`, else the bounding box's centre
+    rounded to :data:`~ssk_cli.tolerances.SITE_SHIFT` (site coordinates such as UTM, whose
+    float64 arithmetic about a local origin keeps sub-micrometre precision)."""
+    if not len(vertices) or np.abs(vertices).max() <= tolerances.PLAUSIBLE_COORDINATE:
+        return np.zeros(3)
+    centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
+    return np.round(centre / tolerances.SITE_SHIFT) * tolerances.SITE_SHIFT
 
 
 def _plausible(name: str, vertices: np.ndarray) -> np.ndarray:
@@ -282,43 +323,54 @@ def _clean_disk(vertices, faces, fill_holes, what):
 
 def cloud_to_surface(points: np.ndarray, *, viewpoint=None, voxel: float | None = None, crop=None,
                      outlier_neighbors: int = 16, outlier_std: float = 2.0, max_edge: float | None = None,
-                     smooth: bool | float = True) -> A.Surface:
-    """Mesh a point cloud (N, 3), metres, into a disk Surface with PCA normals toward
-    ``viewpoint`` (None: the scan origin (0, 0, 0), see :func:`default_cloud_viewpoint`).
-    See :mod:`ssk_cli.surface.cloud`."""
+                     smooth: bool | float = True, stations=None, station_of=None) -> A.Surface:
+    """Mesh a point cloud (N, 3), metres, into a disk Surface with PCA normals on the side
+    :func:`ssk_cli.surface.side.decide_side` decides (stations (S, 3), each point's station
+    ``station_of`` (N,), ``viewpoint`` (3,), else the shape). See :mod:`ssk_cli.surface.cloud`."""
     surface, _ = cloud_to_surface_report(points, viewpoint=viewpoint, voxel=voxel, crop=crop,
                                          outlier_neighbors=outlier_neighbors, outlier_std=outlier_std,
-                                         max_edge=max_edge, smooth=smooth)
+                                         max_edge=max_edge, smooth=smooth, stations=stations, station_of=station_of)
     return surface
 
 
 def default_cloud_viewpoint(points) -> tuple[float, float, float]:
-    """The scan origin (0, 0, 0), unless it lies on the scanned surface itself (a scan in world
-    coordinates, e.g. an ``ssk canvas`` wall whose front touches the origin): then a point far
-    toward -y, the robot side of ssk's test walls, with a warning."""
+    """The point a cloud (N, 3) without stations, ``viewpoint`` or a curved shape turns toward
+    (:func:`ssk_cli.surface.side.fallback_point`): the origin when it lies off the cloud, else
+    far toward -y."""
     points = np.asarray(points, dtype=float)
-    finite = points[np.all(np.isfinite(points), axis=1)] if points.ndim == 2 and points.shape[1:] == (3,) else None
-    if finite is None or len(finite) == 0:
+    if points.ndim != 2 or points.shape[1:] != (3,) or not len(points):
         return SCAN_ORIGIN
-    diagonal = M.bbox_diagonal(finite)
-    if np.min(np.linalg.norm(finite, axis=1)) > 0.01 * diagonal:
-        return SCAN_ORIGIN
-    centre = finite.mean(axis=0)
-    warnings.warn("the scan origin (0,0,0) lies on the scanned surface, so it cannot tell the drawing side; "
-                  "normals were turned toward -y (give `viewpoint` X,Y,Z to choose)", SskWarning, stacklevel=3)
-    return (float(centre[0]), float(centre[1] - 10.0 * diagonal), float(centre[2]))
+    return SD.fallback_point(points[np.all(np.isfinite(points), axis=1)])[0]
 
 
 def cloud_to_surface_report(points, *, viewpoint=None, voxel=None, crop=None, outlier_neighbors=16,
-                            outlier_std=2.0, max_edge=None, smooth=True):
-    """:func:`cloud_to_surface` plus the :class:`~ssk_cli.surface.cloud.CloudReport`."""
-    vp = default_cloud_viewpoint(points) if viewpoint is None else tuple(float(v) for v in viewpoint)
+                            outlier_std=2.0, max_edge=None, smooth=True, stations=None, station_of=None,
+                            recorded: str = "station"):
+    """:func:`cloud_to_surface` plus the :class:`~ssk_cli.surface.cloud.CloudReport` (its
+    ``side``: the :class:`~ssk_cli.surface.side.SideReport`). ``recorded``: the side method
+    the stations stand for ("station" or "header"). With stations and ``viewpoint`` both, the
+    stations decide and a sheet they turn clearly away from ``viewpoint`` is refused."""
     vertices, faces, normals, report = C.mesh_cloud(
-        points, viewpoint=vp, voxel=voxel, crop=crop, outlier_neighbors=outlier_neighbors,
+        points, viewpoint=None, voxel=voxel, crop=crop, outlier_neighbors=outlier_neighbors,
         outlier_std=outlier_std, max_edge=max_edge, smooth=smooth)
+    labels = None
+    if stations is not None and len(stations) and station_of is not None:
+        station_of = np.asarray(station_of)
+        if len(stations) == 1 and station_of.min() >= 0:
+            labels = np.zeros(len(vertices), dtype=np.int64)          # one station saw everything
+        else:
+            labels = SD.labels_of_vertices(vertices, C.finite_points(points), station_of)
+    flip, side = SD.decide_side(vertices, faces, normals, stations=stations, station_of=labels,
+                                recorded=recorded, viewpoint=viewpoint)
+    if flip:
+        faces, normals = faces[:, ::-1].copy(), -normals
+    report.side = side
     area = float(M.face_areas(vertices, faces).sum())
     surface = A.Surface(vertices=vertices, faces=faces, vertex_normals=normals, area=area, source="cloud",
-                        noise=report.noise, smooth_radius=report.smooth_radius)
+                        noise=report.noise, smooth_radius=report.smooth_radius, side=side.method,
+                        side_agreement=side.agreement)
+    if viewpoint is not None and side.method in ("station", "header"):
+        _check_scanned_side(surface, viewpoint)
     return surface, report
 
 
@@ -363,20 +415,16 @@ def facing_fraction(surface: A.Surface, point) -> float:
     return float(area[toward].sum() / max(area.sum(), 1e-300))
 
 
-def _check_scanned_side(surface: A.Surface, scanner, viewpoint) -> None:
-    """Refuse a cloud whose scanner (its file's ``ssk_viewpoint``, else the scan origin when it
-    is off the surface) saw the other side from the one facing the given ``viewpoint``: the
-    wall's far side was scanned, and the side to draw on is unknown."""
-    if scanner is None:
-        if np.min(np.linalg.norm(surface.vertices, axis=1)) <= 0.1 * M.bbox_diagonal(surface.vertices):
-            return                                  # world coordinates: no scanner position known
-        scanner = SCAN_ORIGIN
-    # clear-cut only: most of the sheet faces away from the scanner and toward the viewpoint
-    if facing_fraction(surface, scanner) < 0.25 and facing_fraction(surface, viewpoint) >= 0.75:
-        where = ",".join(f"{c:g}" for c in scanner)
-        raise GeometryError(f"the scan saw the wall from {where}, the other side from `viewpoint` "
-                            f"{','.join(f'{c:g}' for c in viewpoint)}: it is a scan of the wrong side; scan "
-                            f"the side the robot draws on, or give `viewpoint` on the scanner's side")
+def _check_scanned_side(surface: A.Surface, viewpoint) -> None:
+    """Refuse a cloud its stations oriented clearly away from the given ``viewpoint`` (at most
+    :data:`~ssk_cli.tolerances.SIDE_REFUSE_SHARE` of the area faces it): the scanners saw the
+    wall's far side, and the side to draw on was not scanned."""
+    share = facing_fraction(surface, viewpoint)
+    if share <= tolerances.SIDE_REFUSE_SHARE:
+        raise GeometryError(f"the scanners saw the side of the wall facing away from `viewpoint` "
+                            f"{','.join(f'{c:g}' for c in viewpoint)} (only {100 * share:.0f} % of the area faces it): "
+                            f"it is a scan of the wrong side; scan the side the robot draws on, or check `viewpoint` "
+                            f"(the robot's side) and the stations")
 
 
 def load_surface(name: str, data: bytes, **options) -> A.Surface:
@@ -387,45 +435,86 @@ def load_surface(name: str, data: bytes, **options) -> A.Surface:
 
 def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, crop=None, fill_holes: bool = False,
                         outlier_neighbors: int = 16, outlier_std: float = 2.0, max_edge=None,
-                        smooth: bool | float = True, units: str = "m", flip_normals: bool = False):
+                        smooth: bool | float = True, units: str = "m", flip_normals: bool = False, scanner=None):
     """A Surface from a mesh or cloud file's ``name`` and bytes, and a report dict for the CLI
-    summary (``input``: "mesh" or "cloud", the cloud's or the mesh's smoothing report).
+    summary (``input``: "mesh" or "cloud", the cloud's or the mesh's smoothing report,
+    ``side``: the :class:`~ssk_cli.surface.side.SideReport`, ``site_origin`` (3,) m).
 
-    ``units``: the file's length unit (``m cm mm in``); everything else is in metres.
-    viewpoint : (3,) or None — meshes: None keeps the face winding; clouds: None uses the
-    PLY's ``ssk_viewpoint`` comment (in ``units``), else the scan origin. ``voxel``,
-    ``max_edge`` and ``outlier_*`` apply to clouds only; ``smooth`` to both (True = denoise
-    when the estimated noise calls for it — always for clouds —, a float = that fit radius in
-    metres, False = no denoising). ``flip_normals`` (meshes) reverses every face's winding
-    first; a mesh wound away from a given ``viewpoint`` is refused. A wall of implausible size
-    warns, naming ``--units``.
+    ``units``: the file's length unit (``m cm mm in``); everything else is in metres, in the
+    file's frame. viewpoint : (3,) or None — the robot's side. Meshes: None keeps the face
+    winding. Clouds: the stations the file records (E57 scan poses, PCD VIEWPOINT, PLY
+    ``ssk_viewpoint``; in ``units``) or ``scanner`` (a sequence of (3,), metres, for files that
+    record none; it replaces the file's) orient each point toward the station that saw it and
+    ``viewpoint`` checks them; without stations ``viewpoint`` decides; with neither the shape
+    guesses (:mod:`ssk_cli.surface.side`). ``voxel``, ``max_edge`` and ``outlier_*`` apply to
+    clouds only; ``smooth`` to both (True = denoise when the estimated noise calls for it —
+    always for clouds —, a float = that fit radius in metres, False = no denoising).
+    ``flip_normals`` (meshes) reverses every face's winding first; a mesh wound away from a
+    given ``viewpoint`` is refused. A wall of implausible size warns, naming ``--units``.
     """
-    vertices, faces = read_geometry(name, data)
+    vertices, faces, scan = read_scan_file(name, data)
     vertices = scale_units(vertices, units)
+    shift = site_shift(vertices)
+    if shift.any():
+        vertices = vertices - shift
+    moved = (lambda p: None if p is None else tuple(float(c) for c in np.asarray(p, float) - shift))
+    viewpoint = moved(viewpoint)
+    if crop is not None and shift.any():
+        crop = tuple(float(c - shift[k // 2]) for k, c in enumerate(crop))
     if faces is None:
         if flip_normals:
             warnings.warn(f"`flip_normals` applies to meshes only; ignored for the point cloud {name} (its side is "
                           f"the scanner's; `viewpoint` checks it)", SskWarning, stacklevel=2)
-        scanner = file_viewpoint(name, data)
-        if scanner is not None:
-            scanner = tuple(float(c) * tolerances.LENGTH_UNITS[units] for c in scanner)
+        stations = scan.stations * tolerances.LENGTH_UNITS[units] - shift if len(scan.stations) else None
+        station_of, recorded = scan.station_of, scan.recorded
+        if scanner:
+            if stations is not None:
+                warnings.warn(f"`scanner` replaces the {len(stations)} station position(s) {name} records",
+                              SskWarning, stacklevel=2)
+            stations = np.array([moved(p) for p in scanner], dtype=float)
+            station_of, recorded = _scan_index_stations(name, scan, len(stations)), "station"
         surface, report = cloud_to_surface_report(
-            vertices, viewpoint=scanner if viewpoint is None else viewpoint, voxel=voxel, crop=crop,
-            outlier_neighbors=outlier_neighbors, outlier_std=outlier_std, max_edge=max_edge, smooth=smooth)
-        if viewpoint is not None:
-            _check_scanned_side(surface, scanner, viewpoint)
-        result = {"input": "cloud", "points": len(vertices), "cloud": report,
-                  "viewpoint": scanner if viewpoint is None else viewpoint}
+            vertices, viewpoint=viewpoint, voxel=voxel, crop=crop, outlier_neighbors=outlier_neighbors,
+            outlier_std=outlier_std, max_edge=max_edge, smooth=smooth, stations=stations, station_of=station_of,
+            recorded=recorded or "station")
+        result = {"input": "cloud", "points": len(vertices), "cloud": report, "side": report.side,
+                  "format": scan.format, "stations": 0 if stations is None else len(stations)}
     else:
-        ignored = [f"`{k}`" for k, v in (("voxel", voxel), ("max_edge", max_edge)) if v is not None]
+        ignored = [f"`{k}`" for k, v in (("voxel", voxel), ("max_edge", max_edge), ("scanner", scanner or None))
+                   if v is not None]
         if ignored:
             warnings.warn(f"{' and '.join(ignored)} apply to point clouds only; ignored for the mesh {name}",
                           SskWarning, stacklevel=2)
         surface, smoothing = mesh_to_surface_report(vertices, faces, viewpoint=viewpoint, fill_holes=fill_holes,
                                                     crop=crop, smooth=smooth, flip_normals=flip_normals)
+        share = 1.0 if viewpoint is None else facing_fraction(surface, viewpoint)
+        side = SD.SideReport(method="winding" if viewpoint is None else "viewpoint", agreement=share,
+                             detail="the file's face winding" if viewpoint is None else
+                             f"{100 * share:.0f} % of the area faces it")
+        surface.side, surface.side_agreement = side.method, side.agreement
         result = {"input": "mesh", "input_vertices": len(vertices), "input_faces": len(faces),
-                  "smoothing": smoothing}
+                  "smoothing": smoothing, "side": side}
+    if shift.any():
+        surface.site_origin = shift.astype(float)
+    result["site_origin"] = shift
     message = size_warning(surface.vertices, units)
     if message:
         warnings.warn(message, SskWarning, stacklevel=2)
     return surface, result
+
+
+def _scan_index_stations(name: str, scan: SC.Scan, n_stations: int):
+    """(N,) each point's index into the ``n_stations`` given with ``scanner`` from the scan's
+    own per-point scan id (LAS ``point_source_id``: the i-th smallest id is the i-th station)
+    when it holds exactly that many ids; else None (each point gets the nearest station that
+    sees it)."""
+    ids = scan.scan_index
+    if ids is None or n_stations < 2:
+        return None
+    distinct = np.unique(ids)
+    if len(distinct) != n_stations:
+        warnings.warn(f"{name} holds {len(distinct)} scan ids (point_source_id) but {n_stations} `scanner` positions "
+                      f"were given: each point is given the nearest station that sees it instead", SskWarning,
+                      stacklevel=3)
+        return None
+    return np.searchsorted(distinct, ids).astype(np.int64)
