@@ -169,13 +169,17 @@ def facing_share(vertices: np.ndarray, normals: np.ndarray, weights: np.ndarray,
     return float(weights[toward].sum() / max(weights.sum(), 1e-300))
 
 
-def fallback_point(vertices: np.ndarray) -> tuple[tuple[float, float, float], str]:
+def fallback_point(vertices: np.ndarray, normals: np.ndarray | None = None,
+                   weights: np.ndarray | None = None) -> tuple[tuple[float, float, float], str]:
     """The point a sheet (V, 3) without stations, viewpoint or shape cue turns toward: the
-    origin when no vertex lies within 1 % of the bounding-box diagonal of it, else a point 10
-    diagonals toward -y of the centre; and a phrase naming it."""
+    origin when no vertex lies within 1 % of the bounding-box diagonal of it and (given the
+    sheet's normals (V, 3) and vertex weights (V,)) at least 90 % of the sheet faces one way
+    from it, else a point 10 diagonals toward -y of the centre; and a phrase naming it."""
     diagonal = float(np.linalg.norm(np.ptp(vertices, axis=0)))
     if np.min(np.linalg.norm(vertices, axis=1)) > 0.01 * diagonal:
-        return (0.0, 0.0, 0.0), "toward the file's origin 0,0,0"
+        share = 1.0 if normals is None else facing_share(vertices, normals, weights, np.zeros(3))
+        if max(share, 1.0 - share) >= 0.9:
+            return (0.0, 0.0, 0.0), "toward the file's origin 0,0,0"
     centre = vertices.mean(axis=0)
     return (float(centre[0]), float(centre[1] - 10.0 * diagonal), float(centre[2])), "toward -y"
 
@@ -224,7 +228,7 @@ def decide_side(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, *,
         report.detail = (f"normals on the convex side; {100 * report.agreement:.0f} % of the curved area agrees "
                          f"(a concave wall needs `viewpoint` or a station)")
         return flip, report
-    point, where = fallback_point(vertices)
+    point, where = fallback_point(vertices, normals, weights)
     share = facing_share(vertices, normals, weights, np.asarray(point))
     flip = share < 0.5
     report.method, report.agreement, report.guess = "guess", max(share, 1.0 - share), "flat"

@@ -153,16 +153,28 @@ def test_dome_scan_keeps_its_slanted_rim():
     assert np.median(outward) > 0.99 and outward.min() > 0
 
 
-def test_origin_on_the_wall_falls_back_to_the_robot_side():
+def test_a_column_without_station_or_viewpoint_faces_its_convex_side_wherever_the_origin_is():
+    """The origin of the coordinates is no scanner: the column canvas (bulging toward the robot
+    at -y) gets outward normals, silently, with the origin on the wall, in front or behind it."""
     p = make_canvas("column", points=8000, seed=3)          # world frame: the origin is on the wall
-    with pytest.warns(SskWarning, match="origin"):
+    for shift in (0.0, 5.0, -5.0):                            # origin on the wall, 5 m in front, 5 m behind
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", SskWarning)
+            s, report = cloud_to_surface_report(p + [0.0, shift, 0.0])
+        assert np.all(s.vertex_normals[:, 1] < 0)
+        assert (s.side, report.side.guess) == ("guess", "convex") and s.side_agreement > 0.95
+
+
+def test_a_flat_cloud_without_station_or_viewpoint_warns_that_its_side_is_a_convention():
+    rng = np.random.default_rng(3)
+    p = np.column_stack([rng.uniform(-1.3, 1.3, 6000), rng.normal(0, 0.001, 6000), rng.uniform(0, 2, 6000)])
+    p[0] = 0.0                                              # the origin lies on the wall: toward -y
+    with pytest.warns(SskWarning, match="convention"):
         s = cloud_to_surface(p)
-    assert np.all(s.vertex_normals[:, 1] < 0)
-    far = p + [0.0, 5.0, 0.0]                                 # origin now 5 m in front: used as is
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", SskWarning)
-        s = cloud_to_surface(far)
-    assert np.all(s.vertex_normals[:, 1] < 0)
+    assert np.all(s.vertex_normals[:, 1] < 0) and s.side == "guess"
+    with pytest.warns(SskWarning, match="origin 0,0,0"):
+        s = cloud_to_surface(p + [0.0, -4.0, 0.0])          # the origin 4 m behind the wall
+    assert np.all(s.vertex_normals[:, 1] > 0)
 
 
 def test_bumpy_column_scan_matches_the_bumpy_wall():
