@@ -491,7 +491,8 @@ def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, c
         side = SD.SideReport(method="winding" if viewpoint is None else "viewpoint", agreement=share,
                              detail="the file's face winding" if viewpoint is None else
                              f"{100 * share:.0f} % of the area faces it")
-        surface.side, surface.side_agreement = side.method, side.agreement
+        if viewpoint is not None:            # a mesh's own winding is recorded as no decision (None)
+            surface.side, surface.side_agreement = side.method, side.agreement
         result = {"input": "mesh", "input_vertices": len(vertices), "input_faces": len(faces),
                   "smoothing": smoothing, "side": side}
     if shift.any():
