@@ -122,3 +122,12 @@ RASTER_VIEWING_PEN_WIDTHS = 10000.0    # tone fidelity seen from this many pen w
                                        # 1 arcmin spans 2.9 pen widths, hatches of coverage >= 1/3 fuse) ...
 RASTER_ACUITY = 1.0 / 60.0             # ... by an eye resolving 1 arcminute (degrees): 0.87 mm at 3 m
 RASTER_KNN = 10                        # candidate neighbours of 2-opt / Or-opt moves
+
+# --- the drawing side of a scan (surface/side.py) ---
+SIDE_PATCHES = 8                       # the convexity guess fits one quadric per cube of side (bbox diagonal / this)
+SIDE_CURVED_SHARE = 0.3                # the shape tells the side when at least this share of the area is in curved patches
+SIDE_GUESS_AGREEMENT = 0.75            # ... and at least this share of that area bulges the same way
+SIDE_STATION_AGREEMENT = 0.9           # under this share of the area facing the station that saw it: warn
+SIDE_REFUSE_SHARE = 0.25               # stations decided, and at most this share of the area faces --viewpoint: refused
+SIDE_GRAZING_COSINE = 0.1              # a station sees a point only under this |cos| of incidence or more (--scanner)
+SITE_SHIFT = 1000.0                    # m: a wall beyond PLAUSIBLE_COORDINATE is moved by its centre rounded to this
