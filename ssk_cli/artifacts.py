@@ -471,21 +471,18 @@ class Surface(Artifact):
     noise: float = attribute(float, default=0.0, unit="m",
                              doc="measurement noise estimated along the normals (0: not estimated)", values=_GE0)
     smooth_radius: float = attribute(float, default=0.0, unit="m",
-<<<<<<< HEAD
                                      doc="radius of the denoising fits (0: not denoised)", values=_GE0)
-=======
-                                     doc="radius of the denoising fits (0: not denoised)")
     side: str = attribute(str, default=None, doc="how the drawing side was decided: 'station' (scanner positions per "
                                                "point: E57 scan poses, --scanner), 'header' (a PCD VIEWPOINT, a PLY "
                                                "ssk_viewpoint comment), 'viewpoint' (--viewpoint), 'guess' (the "
                                                "shape's convex side, else a convention); absent: a "
-                                               "mesh's own face winding, or not recorded")
+                                               "mesh's own face winding, or not recorded",
+                         values=Values(choices=("station", "header", "viewpoint", "guess")))
     side_agreement: float = attribute(float, default=None, doc="share (0..1) of the area whose normals agree with "
-                                                               "the evidence that decided the side")
+                                                               "the evidence that decided the side", values=_UNIT_INTERVAL)
     site_origin: np.ndarray = dataset((3,), "f", optional=True, unit="m (site)",
                                       doc="the file's (site) coordinates of this frame's origin, for a wall read "
                                           "from coordinates beyond 1e4 m (e.g. UTM): file = vertices + site_origin")
->>>>>>> scans
 
     def check(self):
         if self.faces.size and (self.faces.min() < 0 or self.faces.max() >= len(self.vertices)):
