@@ -91,7 +91,7 @@ def reach_command(
                f"{art.coverage_offset:.3f} m, B radius {art.base_radius:.3f} m, "
                f"slab {art.z_min:.2f}..{art.z_max:.2f} m, "
                + ("cache miss, not stored (--no-cache)" if no_cache else
-                  f"cache {'hit' if hit else 'miss, now stored'} in {cache_dir()} (SSK_CACHE moves it)"))
+                  f"cache {hit.summary()} in {cache_dir()} (SSK_CACHE moves it)"))
     finish(art, output, summary, inputs=inputs,
            parameters=params(resolution=resolution, cone_deg=cone, z_range=list(zr), robot=robot, tip=tip,
                              pen_length=pen_length, safety=safety, workers=workers),

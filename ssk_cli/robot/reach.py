@@ -237,14 +237,15 @@ def reach_parameters(*, resolution, cone_deg, z_range, pen_length, tip, safety, 
             "seed": int(seed), "restarts": int(restarts), "algorithm": "dls-1"}
 
 
-def robot_text(urdf=None, pen_length=None) -> str:
-    """The URDF text that defines the robot (for the cache key)."""
+def robot_text(urdf=None, pen_length=None) -> bytes:
+    """The URDF's bytes that define the robot (for the cache key)."""
     path = model.urdf_path(pen_length, urdf)
-    return path.read_text() if os.path.exists(path) else model.urdf_text(pen_length)
+    return path.read_bytes() if os.path.exists(path) else model.urdf_text(pen_length).encode()
 
 
 def cached_reach(*, use_cache: bool = True, on_miss=None, **kwargs) -> tuple[A.Reach, bool]:
-    """:func:`compute_reach` through the cache (``robot.cache``); returns (reach, cache_hit).
+    """:func:`compute_reach` through the cache (``robot.cache``); returns (reach, lookup):
+    ``lookup`` (a ``cache.Lookup``) is false unless the cache was hit and says whether the map was stored.
     ``on_miss()`` is called before a map is computed (e.g. to tell the user it takes a while)."""
     from . import cache
 

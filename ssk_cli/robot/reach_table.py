@@ -295,7 +295,8 @@ def table_reach(table: ReachTable, *, urdf=None, pen_length=None, tip: str = mod
 
 def cached_table_reach(*, urdf=None, pen_length=None, tip: str = model.TIP_LINK, seed: int = 0,
                        safety: float = 0.05, use_cache: bool = True, on_miss=None) -> tuple[A.Reach, bool]:
-    """:func:`table_reach` through the reach-map cache; returns (reach, cache_hit)."""
+    """:func:`table_reach` through the reach-map cache; returns (reach, lookup) as
+    ``reach.cached_reach`` does."""
     from pathlib import Path
 
     from . import cache
