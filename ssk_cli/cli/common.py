@@ -82,6 +82,11 @@ class _Interrupted(Exception):
         self.exit_code = 128 + (signal.SIGTERM if terminated else signal.SIGINT)
 
 
+class _ClosedPipe(Exception):
+    """A BrokenPipeError of a command's printing, carried past click (which exits 1 on it) to
+    :meth:`SskGroup.main` (exit 141 = 128 + SIGPIPE, as for an artifact's cut pipe)."""
+
+
 def _install_sigterm():
     """Turn SIGTERM into :class:`_Terminated` in this process (not in forked workers, which die
     as before); returns the previous handler, or None when handlers cannot be set here."""
@@ -135,6 +140,8 @@ class SskGroup(TyperGroup):
             from ..workers import signal_of       # a worker killed by SIGTERM counts as one
 
             raise _Interrupted(signal_of(exc) == signal.SIGTERM) from None
+        except BrokenPipeError:     # past click, whose own handler exits 1 on EPIPE
+            raise _ClosedPipe() from None
 
     def format_commands(self, ctx, formatter):  # noqa: D401 - click API
         """The command list with each command's whole first sentence (click cuts it at ~45 characters)."""
@@ -197,7 +204,7 @@ class SskGroup(TyperGroup):
         except KeyboardInterrupt:
             _error_line("interrupted; no output was written")
             sys.exit(130)
-        except BrokenPipeError:      # text for a reader that stopped reading (`ssk info x | head -1`)
+        except (BrokenPipeError, _ClosedPipe):    # text for a reader that stopped (`ssk info x | head -1`)
             _quiet_stdout()
             sys.exit(files.ClosedPipeError.exit_code)
         except OSError as exc:
