@@ -35,6 +35,8 @@ from .errors import InputError, UsageError
 #: a temporary file of ours older than this is stale even when its writer's pid is alive again
 STALE_TMP_AGE = 24 * 3600.0
 _TMP_RE = re.compile(r"^\.(?P<name>.+)\.ssk(?P<pid>\d+)-[A-Za-z0-9_]+\.tmp$")
+#: a new folder of :func:`write_new_folder` being written (renamed to NAME when complete)
+_TMP_DIR_RE = re.compile(r"^\.(?P<name>.+)\.ssk(?P<pid>\d+)-[A-Za-z0-9_]+\.tmpdir$")
 #: the naming of ssk before the pid was part of it (tempfile's 8 characters): stale after an hour
 _LEGACY_TMP_RE = re.compile(r"^\.(?P<name>.+)\.[a-z0-9_]{8}\.tmp$")
 LEGACY_TMP_AGE = 3600.0
@@ -176,9 +178,16 @@ def write_stdout(data: bytes) -> None:
         raise UsageError("cannot write stdout: it is closed (started with '>&-'); give -o FILE or redirect it")
     try:
         stream.flush()                                  # text printed before goes first
+    except OSError as exc:
+        raise _stdout_problem(exc, len(data)) from None
+    try:
         fd = stream.fileno()
-    except (OSError, ValueError, AttributeError) as exc:
-        raise UsageError(f"cannot write stdout: {getattr(exc, 'strerror', None) or exc}; give -o FILE") from None
+    except (OSError, ValueError, AttributeError):      # an in-memory stream (tests' CliRunner)
+        n = stream.buffer.write(data)
+        stream.buffer.flush()
+        if n is not None and n != len(data):
+            raise UsageError(f"cannot write stdout: {n:,} of {len(data):,} bytes written") from None
+        return
     try:
         write_all(fd, data)
         _sync(fd)
@@ -269,10 +278,10 @@ def _new_file_mode() -> int:
 
 
 def clean_stale_tmp(folder: Path, name: str, now: float | None = None) -> list[Path]:
-    """Remove ``.NAME.ssk<pid>-XXXX.tmp`` files in ``folder`` whose writer is gone (its pid is
-    not running) or that are older than a day, and ``.NAME.XXXXXXXX.tmp`` ones (the naming of
-    earlier ssk versions) older than an hour; return what was removed. Other files are never
-    touched."""
+    """Remove ``.NAME.ssk<pid>-XXXX.tmp`` files (and ``.tmpdir`` folders of the user's, of
+    :func:`write_new_folder`) in ``folder`` whose writer is gone (its pid is not running) or
+    that are older than a day, and ``.NAME.XXXXXXXX.tmp`` ones (the naming of earlier ssk
+    versions) older than an hour; return what was removed. Other files are never touched."""
     now = time.time() if now is None else now
     removed = []
     try:
@@ -280,14 +289,14 @@ def clean_stale_tmp(folder: Path, name: str, now: float | None = None) -> list[P
     except OSError:
         return removed
     for entry in entries:
-        m = _TMP_RE.match(entry.name)
+        m = _TMP_RE.match(entry.name) or _TMP_DIR_RE.match(entry.name)
         legacy = None if m else _LEGACY_TMP_RE.match(entry.name)
         if not (m or legacy) or (m or legacy)["name"] != name or (m and int(m["pid"]) == os.getpid()):
             continue
         try:
             st = entry.stat(follow_symlinks=False)
-            folder = m is not None and stat.S_ISDIR(st.st_mode) and st.st_uid == os.getuid()
-            if not (stat.S_ISREG(st.st_mode) or folder):
+            folder = m is not None and m.re is _TMP_DIR_RE
+            if not (stat.S_ISDIR(st.st_mode) and st.st_uid == os.getuid() if folder else stat.S_ISREG(st.st_mode)):
                 continue
             age = now - st.st_mtime
             if (m and _pid_alive(int(m["pid"])) and age < STALE_TMP_AGE) or (legacy and age < LEGACY_TMP_AGE):
@@ -317,7 +326,7 @@ def _pid_alive(pid: int) -> bool:
 # ---- folders -------------------------------------------------------------------------------
 def write_new_folder(out: str | os.PathLike, contents: dict[str, bytes]) -> None:
     """Write a new folder ``out`` holding ``contents`` (file name → bytes) so that it appears
-    whole or not at all: the files go into ``.NAME.ssk<pid>-XXXX.tmp`` beside it (every byte
+    whole or not at all: the files go into ``.NAME.ssk<pid>-XXXX.tmpdir`` beside it (every byte
     written and synced, or a :class:`UsageError`), which is then renamed to ``out``; a killed
     writer's folder is removed by the next write there (:func:`clean_stale_tmp`)."""
     out = Path(out)
@@ -326,7 +335,7 @@ def write_new_folder(out: str | os.PathLike, contents: dict[str, bytes]) -> None
         raise UsageError(f"cannot write {shown(out)}: the folder {shown(parent)} does not exist; create it first")
     clean_stale_tmp(parent, out.name)
     try:
-        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.ssk{os.getpid()}-", suffix=".tmp", dir=parent))
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.ssk{os.getpid()}-", suffix=".tmpdir", dir=parent))
     except OSError as exc:
         raise UsageError(_write_problem(out, parent, exc)) from None
     current = out

@@ -249,7 +249,11 @@ def _flush_stdout() -> None:
         return
     try:
         sys.stdout.flush()
-        files._sync(sys.stdout.fileno())
+        try:
+            fd = sys.stdout.fileno()
+        except (OSError, ValueError, AttributeError):  # an in-memory stream (tests' CliRunner)
+            return
+        files._sync(fd)
     except BrokenPipeError:
         _quiet_stdout()
         sys.exit(files.ClosedPipeError.exit_code)

@@ -317,3 +317,17 @@ def test_the_partial_name_never_replaces_something_else(tmp_path):
     assert partial_output(str(out)) == str(tmp_path / "run.partial.2.h5")
     assert partial_output("-") is None and partial_output(None) is None
     assert partial_output("/dev/null") is None                              # a device: nothing beside it
+
+
+def test_a_new_folder_of_a_killed_export_is_removed_by_the_next(tmp_path):
+    """A SIGKILLed folder export leaves ``.NAME.ssk<pid>-XXXX.tmpdir``; the next write there
+    removes it (its pid no longer runs) and leaves other folders alone."""
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True)
+    pid = int(dead.stdout)
+    stale = tmp_path / f".bag.ssk{pid}-abcd.tmpdir"
+    stale.mkdir()
+    (stale / "half.db3").write_bytes(b"half")
+    mine = tmp_path / f".bag.ssk{os.getpid()}-abcd.tmpdir"     # a live writer's: kept
+    mine.mkdir()
+    files.write_new_folder(tmp_path / "bag", {"a.json": b"{}"})
+    assert contents(tmp_path) == sorted([mine.name, "bag"]) and contents(tmp_path / "bag") == ["a.json"]
