@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import time
 import warnings
 from typing import Optional
@@ -120,7 +121,7 @@ def _write_partial(run, output, signum: int, **provenance) -> None:
     one line says where and the row to resume from; exit 128 + the signal."""
     from .common import partial_output
 
-    word = "terminated" if signum == 15 else "interrupted"
+    word = "terminated" if signum == signal.SIGTERM else "interrupted"
     resume = f"resume with --from-run {run.next_run}"
     where = partial_output(output) if run.next_run > run.first_run else None
     if where is None:
