@@ -67,7 +67,7 @@ def reach_command(
                f"{art.coverage_offset:.3f} m, B radius {art.base_radius:.3f} m, "
                f"slab {art.z_min:.2f}..{art.z_max:.2f} m, "
                + ("cache miss, not stored (--no-cache)" if not options.use_cache else
-                  f"cache {'hit' if hit else 'miss, now stored'} in {cache_dir()} (SSK_CACHE moves it)"))
+                  f"cache {hit.summary()} in {cache_dir()} (SSK_CACHE moves it)"))
     finish(art, output, summary, inputs=inputs,
            parameters={**options.parameters(), "robot": robot, "tip": tip, "pen_length": pen_length},
            seed=seed, quiet=quiet, started=started)

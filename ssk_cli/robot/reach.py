@@ -231,25 +231,19 @@ def reach_parameters(*, resolution, cone_deg, z_range, pen_length, tip, safety, 
             "seed": int(seed), "restarts": int(restarts), "algorithm": "dls-1"}
 
 
-def robot_text(urdf=None, pen_length=None) -> str:
-    """The URDF text that defines the robot (for the cache key)."""
+def robot_text(urdf=None, pen_length=None) -> bytes:
+    """The URDF's bytes that define the robot (for the cache key)."""
     path = model.urdf_path(pen_length, urdf)
-    if not os.path.exists(path):
-        return model.urdf_text(pen_length)
-    try:
-        return path.read_bytes().decode("utf-8")
-    except UnicodeDecodeError as exc:
-        from ..errors import InputError
-
-        raise InputError(f"the robot URDF {path} is not UTF-8 text (byte {exc.start}); save it as UTF-8") from None
+    return path.read_bytes() if os.path.exists(path) else model.urdf_text(pen_length).encode()
 
 
 def cached_reach(options: ReachOptions | None = None, *, on_miss=None, urdf=None, pen_length=None,
                  tip: str = model.TIP_LINK, seed: int = 0, restarts: int = DEFAULT_RESTARTS,
                  **overrides) -> tuple[A.Reach, bool]:
     """:func:`compute_reach` (same arguments) through the cache (``robot.cache``; not with
-    ``use_cache`` False); returns (reach, cache_hit). ``on_miss()`` is called before a map is
-    computed (e.g. to tell the user it takes a while)."""
+    ``use_cache`` False); returns (reach, lookup): ``lookup`` (a ``cache.Lookup``) is false unless
+    the cache was hit and says whether the map was stored. ``on_miss()`` is called before a map
+    is computed (e.g. to tell the user it takes a while)."""
     from . import cache
 
     o = ReachOptions.of(options, **overrides)
