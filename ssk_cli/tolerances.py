@@ -80,3 +80,4 @@ SENSOR_POSE_MAX_ANGLE = 100.0          # rad: |roll|, |pitch|, |yaw| of --sensor
 BASE_ERROR_MAX_XY = 1.0                # m: --base-error's x/y standard deviation (odometry, not teleportation)
 BASE_ERROR_MAX_YAW = 90.0              # deg: --base-error's yaw standard deviation
 FIT_MIN_SIZE = 1e-3                    # m: place --fit refuses a drawing it could fit only smaller than this (centre on the edge)
+VIEW_MAX_LAYERS = 64                   # ssk view: layers drawn as traces of their own; the rest merged into one (a page of 30,000 traces never loads)

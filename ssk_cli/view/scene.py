@@ -113,15 +113,35 @@ def line_trace(xyz: np.ndarray, name: str, color: str, *, width: float = 4, dash
 
 def layer_traces(points: np.ndarray, ranges, layers, layer_color, layer_name=None) -> list[dict]:
     """One line trace per layer: the runs ``ranges`` (R, 2) of ``points`` (N, 3), run r in layer
-    ``layers[r]`` drawn in ``layer_color[layer]``."""
+    ``layers[r]`` drawn in ``layer_color[layer]``. At most ``tolerances.VIEW_MAX_LAYERS``
+    traces: past that the layers with the most runs keep theirs and the others are merged into
+    one grey trace named for how many layers it holds (a browser does not load a page of tens of
+    thousands of traces). O(R log R)."""
+    from .. import tolerances
+
     ranges, layers = np.asarray(ranges, int).reshape(-1, 2), np.asarray(layers, int)
+    if not len(layers):
+        return []
+    order = np.argsort(layers, kind="stable")
+    ids, first, counts = np.unique(layers[order], return_index=True, return_counts=True)
+    groups = np.split(order, first[1:])
+    cap = tolerances.VIEW_MAX_LAYERS
+    own = set(range(len(ids))) if len(ids) <= cap else \
+        set(np.argsort(-counts, kind="stable")[:cap - 1].tolist())
     traces = []
-    for layer in np.unique(layers):
+    for g, layer in enumerate(ids):
+        if g not in own:
+            continue
         color = layer_color[layer] if 0 <= layer < len(layer_color) else "#000000"
-        label = layer_name[layer] if layer_name is not None and layer < len(layer_name) else None
-        name = f"layer {layer} {color}" + (f" ({label})" if label else "") + \
-            f": {_count(int(np.sum(layers == layer)), 'run')}"
-        traces.append(line_trace(polylines(points, ranges[layers == layer]), name, color, width=4))
+        label = layer_name[layer] if layer_name is not None and 0 <= layer < len(layer_name) else None
+        name = f"layer {layer} {color}" + (f" ({label})" if label else "") + f": {_count(int(counts[g]), 'run')}"
+        traces.append(line_trace(polylines(points, ranges[groups[g]]), name, color, width=4))
+    rest = [g for g in range(len(ids)) if g not in own]
+    if rest:
+        runs = np.sort(np.concatenate([groups[g] for g in rest]))
+        traces.append(line_trace(polylines(points, ranges[runs]),
+                                 f"+ {len(rest):,} more layers ({_count(len(runs), 'run')}), merged in grey: "
+                                 f"a page shows at most {cap} layers apart", "#808080", width=4))
     return traces
 
 
