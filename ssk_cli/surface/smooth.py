@@ -516,7 +516,7 @@ def mls_project(points: np.ndarray, noise: float, density: float, *, tree=None,
         radius = float(np.sqrt(k / (np.pi * density)))
     else:
         radius = float(radius)
-        k = int(np.ceil(np.pi * radius * radius * density))
+        k = int(min(np.ceil(np.pi * radius * radius * density), len(points) + 1))  # inf for radius 1e308
     cube = radius / CUBES_PER_RADIUS
     if cube > 1.5 * spacing:
         source, counts, _ = voxel_centroids(points, cube)

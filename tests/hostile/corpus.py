@@ -190,6 +190,11 @@ ORDINARY = [
     ("simulate --base-error 1e308", ["simulate", "{g}/plan.h5", "--base-error", "1e308,1e308", "-o", "{d}/o.h5"],
      "--base-error"),
     ("render mathtext layer names", ["render", "{d}/math.strokes.h5", "-o", "{d}/o.png"], None),
+    # found by test_option_props
+    ("sample --max-spacing 5e-324", ["sample", "{g}/strokes.h5", "--max-spacing", "5e-324", "-o", "{d}/o.h5"],
+     "--max-spacing"),
+    ("surface --smooth-radius 1e308", ["surface", "{g}/wall.ply", "--smooth-radius", "1e308", "-o", "{d}/o.h5"],
+     "--smooth-radius"),
 ] + [(f"reach URDF {name}", ["reach", "--robot", f"{{d}}/{name}.urdf", "--no-cache", "--resolution", "0.2",
                              "-o", "{d}/o.h5"], "urdf") for name in ("axis", "limit", "child", "latin1", "origin")]
 
