@@ -28,7 +28,13 @@ A reader takes nothing from outside the file: external links, soft links, extern
 dataset storage are refused; so are declared sizes beyond what the file stores or more than
 `tolerances.ARTIFACT_MAX_VALUES` numbers, checked before anything is read. `validate()` also checks
 that unit vectors (normals, quaternions) are unit within `tolerances.UNIT_TOLERANCE` and that
-coordinates in metres stay within `tolerances.PLAUSIBLE_COORDINATE`.
+coordinates in metres stay within `tolerances.PLAUSIBLE_COORDINATE`, and every value against the
+"values" column below (declared beside the shape and unit of each field: bounds, an index into a
+dimension — `poses:N` is a dimension of the `poses/` group —, the allowed choices, NaN where it
+means "not measured"; floats are finite unless NaN is allowed, times within
+`tolerances.PLAUSIBLE_DURATION`, forces within `tolerances.PLAUSIBLE_FORCE`). A file breaking one
+is refused with one line naming the field. A reach map's `robot` naming a URDF file is read only when
+the command's `--robot` names the same file.
 
 Conventions (see also `../shared/SPEC.md`, the contract between stages):
 
@@ -54,21 +60,37 @@ versions it can read.
 DTYPES = {"f": "float64", "i": "int64", "b": "bool", "str": "UTF-8 string"}
 
 
+def values(m: dict, is_float: bool) -> str:
+    """The field's declared values (artifacts.Values), as validate() checks them."""
+    parts = []
+    for spec in m.get("values", ()):
+        text = spec.text()
+        if spec.cols is not None:
+            stop = spec.cols.stop - 1 if spec.cols.stop is not None else "…"
+            cols = str(spec.cols.start) if stop == spec.cols.start else f"{spec.cols.start}..{stop}"
+            text = f"column {cols}: {text}"
+        parts.append(text)
+    if is_float and not any(s.nan for s in m.get("values", ())):
+        parts.insert(0, "finite")
+    return "; ".join(parts) or "—"
+
+
 def table(cls) -> str:
     lines = [f"## `ssk.{cls.kind}/{cls.major}` — {cls.__doc__.strip().splitlines()[0]}", ""]
-    lines += ["| dataset | shape | type | unit | required | meaning |", "|---|---|---|---|---|---|"]
+    lines += ["| dataset | shape | type | unit | values | required | meaning |", "|---|---|---|---|---|---|---|"]
     for f in cls.fields_by_role("dataset"):
         m = f.metadata
         shape = "(" + ", ".join(str(d) for d in m["shape"]) + ")"
         lines.append(f"| `{f.name}` | {shape} | {DTYPES[m['dtype']]} | {m['unit'] or '—'} | "
-                     f"{'no' if m['optional'] else 'yes'} | {m['doc']} |")
+                     f"{values(m, m['dtype'] == 'f')} | {'no' if m['optional'] else 'yes'} | {m['doc']} |")
     attrs = cls.fields_by_role("attribute")
     if attrs:
-        lines += ["", "| attribute | type | unit | default | meaning |", "|---|---|---|---|---|"]
+        lines += ["", "| attribute | type | unit | values | default | meaning |", "|---|---|---|---|---|---|"]
         for f in attrs:
             m = f.metadata
             default = "required" if f.default is dataclasses.MISSING else repr(f.default)
-            lines.append(f"| `{f.name}` | {m['type'].__name__} | {m['unit'] or '—'} | {default} | {m['doc']} |")
+            lines.append(f"| `{f.name}` | {m['type'].__name__} | {m['unit'] or '—'} | {values(m, m['type'] is float)} | "
+                         f"{default} | {m['doc']} |")
     groups = cls.fields_by_role("group")
     if groups:
         lines += ["", "| group | holds | required |", "|---|---|---|"]
