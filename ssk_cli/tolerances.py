@@ -131,3 +131,4 @@ SIDE_STATION_AGREEMENT = 0.9           # under this share of the area facing the
 SIDE_REFUSE_SHARE = 0.25               # stations decided, and at most this share of the area faces --viewpoint: refused
 SIDE_GRAZING_COSINE = 0.1              # a station sees a point only under this |cos| of incidence or more (--scanner)
 SITE_SHIFT = 1000.0                    # m: a wall beyond PLAUSIBLE_COORDINATE is moved by its centre rounded to this
+VIEW_MAX_LAYERS = 64                   # ssk view: layers drawn as traces of their own; the rest merged into one (a page of 30,000 traces never loads)
