@@ -1,7 +1,8 @@
 """Raster images (PNG, JPEG, TIFF) decoded by Pillow into one array of colours, safely.
 
 The size is checked from the header before a pixel is decoded (a 20k x 20k image is refused
-without allocating it, and Pillow's decompression-bomb guard is raised to the same cap), the
+without allocating it: Pillow's open() reads the header only, and our cap replaces its
+decompression-bomb guard, which would refuse a raised --max-pixels), the
 EXIF orientation is applied, palettes, 16-bit and alpha images are brought to RGB on white.
 """
 
@@ -65,7 +66,7 @@ def decode(name: str, data: bytes, max_pixels: int = tolerances.RASTER_MAX_PIXEL
         raise UsageError(f"--max-pixels must be a positive number of pixels, got {max_pixels}")
     saved = Image.MAX_IMAGE_PIXELS
     try:
-        Image.MAX_IMAGE_PIXELS = max_pixels  # Pillow refuses above twice this in open()
+        Image.MAX_IMAGE_PIXELS = None  # open() reads the header only; the cap is checked below
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
             try:

@@ -64,13 +64,13 @@ def hatch(tone: ToneMap, pen_width: float, angle_deg: float = 45.0) -> list[np.n
             value = family.sample(pts.reshape(-1, 2)).reshape(inside.shape)
             on = inside & (value > tau[chunk, None])
             on = binary_closing(on, structure=np.ones((1, 3), bool)) & inside
-            out += _runs(on, pts, h)
+            out += _runs(on, pts, h, tone.width, tone.height)
     return out
 
 
-def _runs(on: np.ndarray, pts: np.ndarray, h: float) -> list[np.ndarray]:
+def _runs(on: np.ndarray, pts: np.ndarray, h: float, width: float, height: float) -> list[np.ndarray]:
     """Segments (2, 2) of the runs of True along each row of ``on`` (c, T), extended by half a
-    sample at each end, from the sample points ``pts`` (c, T, 2)."""
+    sample at each end, from the sample points ``pts`` (c, T, 2), cut to the page."""
     padded = np.pad(on, ((0, 0), (1, 1)))
     change = np.diff(padded.astype(np.int8), axis=1)
     rows, starts = np.nonzero(change == 1)
@@ -81,4 +81,16 @@ def _runs(on: np.ndarray, pts: np.ndarray, h: float) -> list[np.ndarray]:
     step = pts[:, 1] - pts[:, 0]                         # (c, 2), h along u
     p0 = pts[rows, starts] - 0.5 * step[rows]
     p1 = pts[rows, stops] + 0.5 * step[rows]
-    return list(np.stack([p0, p1], axis=1))
+    # Liang-Barsky: the part of p0 + t (p1 - p0), t in [0, 1], on the page
+    delta = p1 - p0
+    lo, hi = np.zeros(len(p0)), np.ones(len(p0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for axis, size in ((0, width), (1, height)):
+            t0, t1 = (0.0 - p0[:, axis]) / delta[:, axis], (size - p0[:, axis]) / delta[:, axis]
+            moving = delta[:, axis] != 0
+            lo = np.where(moving, np.maximum(lo, np.minimum(t0, t1)), lo)
+            hi = np.where(moving, np.minimum(hi, np.maximum(t0, t1)), hi)
+    keep = hi > lo
+    a = p0 + lo[:, None] * delta
+    b = p0 + hi[:, None] * delta
+    return list(np.stack([a[keep], b[keep]], axis=1))
