@@ -77,3 +77,4 @@ SIDE_STATION_AGREEMENT = 0.9           # under this share of the area facing the
 SIDE_REFUSE_SHARE = 0.25               # stations decided, and at most this share of the area faces --viewpoint: refused
 SIDE_GRAZING_COSINE = 0.1              # a station sees a point only under this |cos| of incidence or more (--scanner)
 SITE_SHIFT = 1000.0                    # m: a wall beyond PLAUSIBLE_COORDINATE is moved by its centre rounded to this
+CLOUD_MESH_POINTS = 600_000            # a cloud of more points is thinned to cubes leaving about this many before meshing

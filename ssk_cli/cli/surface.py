@@ -49,7 +49,8 @@ def surface_command(
     summary = f"surface V={len(surface.vertices)} F={len(surface.faces)} area={surface.area:.4g} m^2"
     if report["input"] == "cloud":
         cr = report["cloud"]
-        summary += (f" from {cr.n_input} points ({cr.n_outliers} outliers, {cr.n_cropped} cropped, "
+        thinned = f"thinned to {cr.thinned_voxel * 1000:.3g} mm cubes, " if cr.thinned_voxel else ""
+        summary += (f" from {cr.n_input} points ({thinned}{cr.n_outliers} outliers, {cr.n_cropped} cropped, "
                     f"chart {cr.chart}, spacing {cr.spacing * 1000:.3g} mm, {cr.peeled_faces} boundary "
                     f"triangles peeled")
         if getattr(cr, "smooth_radius", None):
@@ -65,7 +66,8 @@ def surface_command(
         summary += smoothing_summary(report["smoothing"])
         summary += "; " + report["side"].summary()
     if report["site_origin"].any():
-        summary += f"; site coordinates moved by -{','.join(f'{c:.0f}' for c in report['site_origin'])} (site_origin)"
+        summary += (f"; site coordinates less {','.join(f'{c:.0f}' for c in report['site_origin'])} "
+                    f"(the artifact's site_origin)")
     finish(surface, output, summary, inputs=[(name, data)],
            parameters=params(**options),
            quiet=quiet, started=started)

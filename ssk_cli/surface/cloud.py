@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import progress
+from .. import progress, tolerances
 from ..errors import EmptyInputError, GeometryError, InputError
 from ..geometry import face_cross, morton_order
 from . import delaunay as D
@@ -53,6 +53,7 @@ class CloudReport:
     n_outliers: int = 0
     n_cropped: int = 0
     n_after_voxel: int = 0
+    thinned_voxel: float = 0.0   # the cube side a big cloud was thinned to before meshing (0: not thinned)
     chart: str = ""
     spacing: float = 0.0
     max_edge: float = 0.0
@@ -93,14 +94,63 @@ def remove_outliers(points: np.ndarray, neighbors: int = 16, std_ratio: float = 
     return mean_dist <= mean_dist.mean() + std_ratio * mean_dist.std()
 
 
-def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
-    """Centroid of the points in each cube of side ``voxel`` metres, (M, 3)."""
-    cell = np.floor((points - points.min(axis=0)) / voxel).astype(np.int64)
-    _, label = np.unique(cell, axis=0, return_inverse=True)
-    label = label.ravel()
-    counts = np.bincount(label)
-    sums = np.column_stack([np.bincount(label, weights=points[:, k]) for k in range(3)])
-    return sums / counts[:, None]
+def voxel_downsample(points: np.ndarray, voxel: float, chunk: int = 2_000_000) -> np.ndarray:
+    """Centroid of the points (N, 3) in each cube of side ``voxel`` metres, (M, 3), cubes in
+    lexicographic order of their (i, j, k) index from the points' minimum corner.
+
+    Streamed: ``chunk`` points at a time are reduced to their cubes' (key, sum, count), then
+    the partial sums are reduced once more, so the work memory is about one chunk's plus the
+    occupied cubes' (a scan is stored in scan-line order: each chunk holds few cubes)."""
+    lo = points.min(axis=0)
+    shape = np.floor(np.ptp(points, axis=0) / voxel).astype(np.int64) + 1
+    if np.prod(shape.astype(float)) >= 2.0 ** 62:
+        raise InputError(f"`voxel` {voxel:g} m is too small for a cloud {np.ptp(points, axis=0).max():.4g} m "
+                         f"across; give a larger `voxel`")
+    keys, sums, counts = [], [], []
+    for start in range(0, len(points), chunk):
+        part = points[start:start + chunk]
+        cell = np.minimum(np.floor((part - lo) / voxel).astype(np.int64), shape - 1)
+        key = (cell[:, 0] * shape[1] + cell[:, 1]) * shape[2] + cell[:, 2]
+        unique, label = np.unique(key, return_inverse=True)
+        keys.append(unique)
+        counts.append(np.bincount(label, minlength=len(unique)))
+        sums.append(np.column_stack([np.bincount(label, weights=part[:, k], minlength=len(unique))
+                                     for k in range(3)]))
+    if len(keys) == 1:
+        return sums[0] / counts[0][:, None]
+    unique, label = np.unique(np.concatenate(keys), return_inverse=True)
+    total = np.bincount(label, weights=np.concatenate(counts), minlength=len(unique))
+    summed = np.concatenate(sums)
+    return np.column_stack([np.bincount(label, weights=summed[:, k], minlength=len(unique))
+                            for k in range(3)]) / total[:, None]
+
+
+def occupied_cubes(points: np.ndarray, voxel: float, chunk: int = 2_000_000) -> int:
+    """How many cubes of side ``voxel`` metres the points (N, 3) occupy (streamed as
+    :func:`voxel_downsample`)."""
+    lo = points.min(axis=0)
+    shape = np.floor(np.ptp(points, axis=0) / voxel).astype(np.int64) + 1
+    keys = []
+    for start in range(0, len(points), chunk):
+        cell = np.minimum(np.floor((points[start:start + chunk] - lo) / voxel).astype(np.int64), shape - 1)
+        keys.append(np.unique((cell[:, 0] * shape[1] + cell[:, 1]) * shape[2] + cell[:, 2]))
+    return len(np.unique(np.concatenate(keys)))
+
+
+def thinning_voxel(points: np.ndarray, target: int, *, sample: int = 200_000, seed: int = 0) -> float:
+    """The cube side (metres) whose centroids leave about ``target`` of the points (N, 3) of
+    a sheet: its area is measured as the cubes a random ``sample`` of the points occupies
+    times their area, at a side holding about 16 sample points per cube (boundary cubes count
+    whole: the area is over-estimated by about a cube's width along the outline, so fewer than
+    ``target`` points are left), then side = sqrt(area / target)."""
+    pick = points if len(points) <= sample else \
+        points[np.random.default_rng(seed).choice(len(points), sample, replace=False)]
+    extent = np.sort(np.ptp(pick, axis=0))[::-1]
+    side = float(np.sqrt(max(extent[0] * extent[1], 1e-12) * 16.0 / len(pick)))
+    for _ in range(2):             # the bounding box over-estimates a curved or ragged sheet's area
+        side = float(np.sqrt(occupied_cubes(pick, side) * side * side * 16.0 / len(pick)))
+    area = occupied_cubes(pick, side) * side * side
+    return float(np.sqrt(area / target))
 
 
 def _plane_chart(points: np.ndarray):
@@ -266,6 +316,12 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
     if len(points) < 3:
         raise EmptyInputError(f"the point cloud has {len(points)} points{' inside `crop`' if crop else ''}; "
                               f"a surface needs at least 3 (check the scan or the crop box)")
+    if len(points) > tolerances.CLOUD_MESH_POINTS:
+        # a big cloud is thinned first (its k-NN lists alone would take ~0.5 kB a point)
+        report.thinned_voxel = float(voxel) if voxel is not None else \
+            thinning_voxel(points, tolerances.CLOUD_MESH_POINTS)
+        progress.note(f"thinning {len(points):,} points to {report.thinned_voxel * 1000:.3g} mm cubes")
+        points, voxel = voxel_downsample(points, report.thinned_voxel), None
     points = points[morton_order(points)]      # neighbours close in memory: every pass below is faster
     points, tree, knn = _clean_points(points, report, outlier_neighbors, outlier_std, voxel,
                                       lists=max(outlier_neighbors, S.NOISE_NEIGHBOURS) + 1)
