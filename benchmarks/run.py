@@ -384,6 +384,8 @@ SECTIONS["map_ratio"] = bench_map_ratio
 SECTIONS["noisy_walls"] = bench_noisy_walls
 SECTIONS["cloud_cli"] = __import__("bench_cloud_cli").bench_cloud_cli              # issue 10: `ssk surface` of a scan
 SECTIONS["execution"] = __import__("bench_execution").bench_execution        # issue 12: benchmarks/bench_execution.py
+SECTIONS["cloud_big"] = __import__("bench_cloud_big").bench_cloud_big              # issue 23: 10 M-point scans
+SECTIONS["scan_formats"] = __import__("bench_cloud_big").bench_scan_formats        # issue 23: E57/LAS/LAZ/PCD readers
 
 
 def main() -> int:

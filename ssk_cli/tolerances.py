@@ -78,3 +78,4 @@ SIDE_REFUSE_SHARE = 0.25               # stations decided, and at most this shar
 SIDE_GRAZING_COSINE = 0.1              # a station sees a point only under this |cos| of incidence or more (--scanner)
 SITE_SHIFT = 1000.0                    # m: a wall beyond PLAUSIBLE_COORDINATE is moved by its centre rounded to this
 CLOUD_MESH_POINTS = 600_000            # a cloud of more points is thinned to cubes leaving about this many before meshing
+GHOST_MARGIN = 0.05                    # m: a point another station's nearest return lies this far beyond was seen through

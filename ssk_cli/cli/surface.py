@@ -50,7 +50,8 @@ def surface_command(
     if report["input"] == "cloud":
         cr = report["cloud"]
         thinned = f"thinned to {cr.thinned_voxel * 1000:.3g} mm cubes, " if cr.thinned_voxel else ""
-        summary += (f" from {cr.n_input} points ({thinned}{cr.n_outliers} outliers, {cr.n_cropped} cropped, "
+        ghosts = f"{cr.n_seen_through} seen through by another station, " if cr.n_seen_through else ""
+        summary += (f" from {cr.n_input} points ({thinned}{ghosts}{cr.n_outliers} outliers, {cr.n_cropped} cropped, "
                     f"chart {cr.chart}, spacing {cr.spacing * 1000:.3g} mm, {cr.peeled_faces} boundary "
                     f"triangles peeled")
         if getattr(cr, "smooth_radius", None):

@@ -53,6 +53,7 @@ class CloudReport:
     n_outliers: int = 0
     n_cropped: int = 0
     n_after_voxel: int = 0
+    n_seen_through: int = 0      # points of one station another station saw through (surface/merge.py)
     thinned_voxel: float = 0.0   # the cube side a big cloud was thinned to before meshing (0: not thinned)
     chart: str = ""
     spacing: float = 0.0

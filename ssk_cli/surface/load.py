@@ -27,6 +27,7 @@ from .. import artifacts as A
 from .. import progress, tolerances
 from ..errors import EmptyInputError, GeometryError, InputError, SskWarning, UsageError
 from . import cloud as C
+from . import merge as MG
 from . import mesh as M
 from . import scanners as SC
 from . import side as SD
@@ -349,10 +350,22 @@ def cloud_to_surface_report(points, *, viewpoint=None, voxel=None, crop=None, ou
     """:func:`cloud_to_surface` plus the :class:`~ssk_cli.surface.cloud.CloudReport` (its
     ``side``: the :class:`~ssk_cli.surface.side.SideReport`). ``recorded``: the side method
     the stations stand for ("station" or "header"). With stations and ``viewpoint`` both, the
-    stations decide and a sheet they turn clearly away from ``viewpoint`` is refused."""
+    stations decide and a sheet they turn clearly away from ``viewpoint`` is refused. With
+    several stations and each point's station known, the points another station saw through
+    are dropped first (:func:`ssk_cli.surface.merge.seen_through`; ``report.n_seen_through``)."""
+    ghosts = 0
+    if stations is not None and len(stations) > 1 and station_of is not None:
+        points = C.finite_points(points)
+        station_of = np.asarray(station_of)
+        seen = MG.seen_through(points, station_of, stations)
+        ghosts = int(seen.sum())
+        if ghosts:
+            points, station_of = points[~seen], station_of[~seen]
     vertices, faces, normals, report = C.mesh_cloud(
         points, viewpoint=None, voxel=voxel, crop=crop, outlier_neighbors=outlier_neighbors,
         outlier_std=outlier_std, max_edge=max_edge, smooth=smooth)
+    report.n_input += ghosts
+    report.n_seen_through = ghosts
     labels = None
     if stations is not None and len(stations) and station_of is not None:
         station_of = np.asarray(station_of)

@@ -282,3 +282,31 @@ def test_bad_scanner_files_give_one_clear_line(tmp_path, name, make, fragment):
     with pytest.raises(InputError, match=fragment) as caught:
         load_surface_report(name, data)
     assert "\n" not in str(caught.value)
+
+
+# ----------------------------------------------------------------------------------------
+# several scans merged
+def test_what_another_station_saw_through_is_dropped(tmp_path):
+    """Two stations on the column; station 0 also saw a passer-by 0.5 m in front of the wall,
+    where station 1 looked through to the wall: those points go, the wall's stay."""
+    from scipy.spatial import cKDTree
+
+    from ssk_cli.surface.merge import seen_through
+
+    points, owner, stations, outward = column_case(2)
+    points, owner = points[owner < 2], owner[owner < 2]
+    wall = SITE + [np.cos(np.deg2rad(-70)), np.sin(np.deg2rad(-70)), 1.0]     # seen by both stations
+    towards = (stations[1] - wall) / np.linalg.norm(stations[1] - wall)
+    person = wall + 0.5 * towards + np.random.default_rng(9).uniform(-0.15, 0.15, (2000, 3))
+    merged = np.vstack([points, person])
+    labels = np.concatenate([owner, np.zeros(len(person), int)])
+    ghost = seen_through(merged, labels, stations)
+    assert ghost[len(points):].mean() > 0.95                    # the passer-by
+    assert ghost[:len(points)].mean() < 0.002                   # the wall (1 mm noise, 5 cm margin)
+    assert not seen_through(merged, labels, stations[:1]).any()  # one station sees through nothing
+    data = write_e57(tmp_path / "two.e57", merged, labels, stations)
+    s, report = quiet_load("two.e57", data)
+    assert report["cloud"].n_seen_through == int(ghost.sum())
+    distance, _ = cKDTree(s.vertices + s.site_origin).query(person)
+    assert distance.min() > 0.2                                 # nothing of it in the mesh
+    assert np.median(side_of(s, report, points, outward[: len(points)])) > 0.99
