@@ -496,6 +496,10 @@ LOADING = OptionGroup(
                                               "(default: keep every point)")),
     crop=(Optional[str], typer.Option(None, "--crop", metavar="XMIN,XMAX,YMIN,YMAX,ZMIN,ZMAX",
                                       help="keep only the part inside this box, metres (default: everything)")),
+    crop_plane=(Optional[str], typer.Option(
+        None, "--crop-plane", metavar="X,Y,Z,NX,NY,NZ,D",
+        help="keep only the part within D metres of the plane through X,Y,Z (metres, the file's frame) with "
+             "normal NX,NY,NZ: a facade's wall without what stands before or behind it (default: everything)")),
     fill_holes=(bool, typer.Option(False, "--fill-holes", help="meshes: close inner holes with fans instead of "
                                                                "refusing (default: refuse)")),
     smooth=(bool, typer.Option(
@@ -529,7 +533,17 @@ def loading_parameters(options: dict) -> dict:
             "voxel": positive_length(options["voxel"], "--voxel"), "crop": parse_crop(options["crop"]),
             "fill_holes": options["fill_holes"], "smooth": smoothing(options["smooth"], options["smooth_radius"]),
             "units": options["units"], "flip_normals": options["flip_normals"],
-            "scanner": [parse_floats(text, 3, "--scanner") for text in options["scanner"] or ()] or None}
+            "scanner": [parse_floats(text, 3, "--scanner") for text in options["scanner"] or ()] or None,
+            "crop_plane": parse_crop_plane(options["crop_plane"])}
+
+
+def parse_crop_plane(text: str | None):
+    """'x,y,z,nx,ny,nz,d' -> seven floats: a point, a non-zero normal and a distance > 0."""
+    plane = parse_floats(text, 7, "--crop-plane")
+    if plane is not None and (not any(plane[3:6]) or not plane[6] > 0):
+        raise UsageError(f"--crop-plane wants X,Y,Z,NX,NY,NZ,D with a non-zero normal and a distance D > 0 metres, "
+                         f"got '{text}'")
+    return plane
 
 
 def smoothing(smooth: bool, smooth_radius: float | None) -> bool | float:

@@ -50,7 +50,8 @@ PLACEMENT = OptionGroup(
 
 #: the loading options' defaults: any other value given with an artifact input is ignored (warned)
 _SURFACE_DEFAULTS = {"viewpoint": None, "voxel": None, "crop": None, "fill_holes": False, "smooth": True,
-                     "units": "m", "flip_normals": False, "scanner": None}
+                     "units": "m", "flip_normals": False, "scanner": None,
+                     "crop_plane": None}
 
 
 def _read_surface(path: str, options: dict):

@@ -448,7 +448,8 @@ def load_surface(name: str, data: bytes, **options) -> A.Surface:
 
 def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, crop=None, fill_holes: bool = False,
                         outlier_neighbors: int = 16, outlier_std: float = 2.0, max_edge=None,
-                        smooth: bool | float = True, units: str = "m", flip_normals: bool = False, scanner=None):
+                        smooth: bool | float = True, units: str = "m", flip_normals: bool = False, scanner=None,
+                        crop_plane=None):
     """A Surface from a mesh or cloud file's ``name`` and bytes, and a report dict for the CLI
     summary (``input``: "mesh" or "cloud", the cloud's or the mesh's smoothing report,
     ``side``: the :class:`~ssk_cli.surface.side.SideReport`, ``site_origin`` (3,) m).
@@ -464,6 +465,9 @@ def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, c
     always for clouds —, a float = that fit radius in metres, False = no denoising).
     ``flip_normals`` (meshes) reverses every face's winding first; a mesh wound away from a
     given ``viewpoint`` is refused. A wall of implausible size warns, naming ``--units``.
+    ``crop_plane`` (x, y, z, nx, ny, nz, d), metres, the file's frame: only the points (the
+    faces with every vertex) within d of the plane through (x, y, z) with normal (nx, ny, nz)
+    are kept, after ``crop``'s box.
     """
     vertices, faces, scan = read_scan_file(name, data)
     vertices = scale_units(vertices, units)
@@ -474,7 +478,18 @@ def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, c
     viewpoint = moved(viewpoint)
     if crop is not None and shift.any():
         crop = tuple(float(c - shift[k // 2]) for k, c in enumerate(crop))
+    near = None
+    if crop_plane is not None:
+        normal = np.asarray(crop_plane[3:6], dtype=float)
+        near = np.abs((vertices - moved(crop_plane[:3])) @ (normal / np.linalg.norm(normal))) <= crop_plane[6]
+        if not near.any():
+            raise GeometryError(f"nothing of {name} lies within {crop_plane[6]:g} m of `crop_plane`'s plane; check "
+                                f"its point and normal against the wall's coordinates")
     if faces is None:
+        if near is not None and not near.all():
+            vertices = vertices[near]
+            scan.station_of = None if scan.station_of is None else scan.station_of[near]
+            scan.scan_index = None if scan.scan_index is None else scan.scan_index[near]
         if flip_normals:
             warnings.warn(f"`flip_normals` applies to meshes only; ignored for the point cloud {name} (its side is "
                           f"the scanner's; `viewpoint` checks it)", SskWarning, stacklevel=2)
@@ -490,6 +505,9 @@ def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, c
             vertices, viewpoint=viewpoint, voxel=voxel, crop=crop, outlier_neighbors=outlier_neighbors,
             outlier_std=outlier_std, max_edge=max_edge, smooth=smooth, stations=stations, station_of=station_of,
             recorded=recorded or "station")
+        if near is not None:
+            report.n_input, report.n_cropped = report.n_input + int((~near).sum()), \
+                report.n_cropped + int((~near).sum())
         result = {"input": "cloud", "points": len(vertices), "cloud": report, "side": report.side,
                   "format": scan.format, "stations": 0 if stations is None else len(stations)}
     else:
@@ -498,6 +516,10 @@ def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, c
         if ignored:
             warnings.warn(f"{' and '.join(ignored)} apply to point clouds only; ignored for the mesh {name}",
                           SskWarning, stacklevel=2)
+        if near is not None:
+            faces = faces[near[faces].all(axis=1)]
+            if len(faces) == 0:
+                raise GeometryError(f"no face of {name} lies within {crop_plane[6]:g} m of `crop_plane`'s plane")
         surface, smoothing = mesh_to_surface_report(vertices, faces, viewpoint=viewpoint, fill_holes=fill_holes,
                                                     crop=crop, smooth=smooth, flip_normals=flip_normals)
         share = 1.0 if viewpoint is None else facing_fraction(surface, viewpoint)

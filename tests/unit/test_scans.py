@@ -310,3 +310,20 @@ def test_what_another_station_saw_through_is_dropped(tmp_path):
     distance, _ = cKDTree(s.vertices + s.site_origin).query(person)
     assert distance.min() > 0.2                                 # nothing of it in the mesh
     assert np.median(side_of(s, report, points, outward[: len(points)])) > 0.99
+
+
+def test_crop_plane_keeps_the_wall_and_drops_what_stands_before_it():
+    """A flat wall at y = 5000000 (site) with a ladder 0.6 m in front: --crop-plane through the
+    wall, 0.2 m either side, keeps the wall only; a plane missing the wall is refused."""
+    rng = np.random.default_rng(5)
+    wall = np.column_stack([rng.uniform(0, 4, 20000), rng.normal(0, 0.001, 20000), rng.uniform(0, 3, 20000)])
+    ladder = np.column_stack([rng.uniform(1.8, 2.2, 3000), rng.uniform(-0.65, -0.55, 3000), rng.uniform(0, 2, 3000)])
+    points = np.vstack([wall, ladder]) + SITE
+    data = write_ply(points)
+    plane = (*SITE, 0.0, 1.0, 0.0, 0.2)
+    s, report = quiet_load("w.ply", data, viewpoint=tuple(SITE + [2, -3, 1.5]), crop_plane=plane)
+    assert report["cloud"].n_cropped == len(ladder) and report["cloud"].n_input == len(points)
+    y = s.vertices[:, 1] + s.site_origin[1] - SITE[1]
+    assert np.abs(y).max() < 0.01 and np.median(s.vertex_normals[:, 1]) < -0.999 and s.vertex_normals[:, 1].max() < -0.9
+    with pytest.raises(GeometryError, match="crop_plane"):
+        load_surface_report("w.ply", data, crop_plane=(*(SITE + [0, 5, 0]), 0.0, 1.0, 0.0, 0.2))
