@@ -110,7 +110,8 @@ def labels_of_vertices(vertices: np.ndarray, points: np.ndarray, labels: np.ndar
     return np.asarray(labels)[nearest]
 
 
-def convexity(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray):
+def convexity(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, *, sample: int = 200_000,
+              seed: int = 0):
     """What the shape says about the side of the oriented sheet (V, 3), (F, 3), normals (V, 3).
 
     Returns (vote, curved_share): ``vote`` the share (0..1) of the curved patches' area whose
@@ -118,8 +119,12 @@ def convexity(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray):
     share of the whole area in curved patches. Patches: cubes of side (bounding-box diagonal /
     ``SIDE_PATCHES``) holding at least 20 vertices; fit h = a u² + b uv + c v² + d u + e v + f
     over the patch's PCA plane, h along its normal turned like the sheet's; mean curvature
-    a + c < 0 means the patch bulges toward the normals (convex on their side)."""
+    a + c < 0 means the patch bulges toward the normals (convex on their side). Over
+    ``sample`` vertices, a random subset of them (with their areas) is fitted."""
     area = vertex_areas(vertices, faces)
+    if len(vertices) > sample:
+        pick = np.sort(np.random.default_rng(seed).choice(len(vertices), sample, replace=False))
+        vertices, normals, area = vertices[pick], normals[pick], area[pick]
     lo = vertices.min(axis=0)
     diagonal = float(np.linalg.norm(vertices.max(axis=0) - lo))
     if not diagonal > 0:

@@ -26,7 +26,7 @@ UNIT = {
 #: the quantity an option's metavar announces
 QUANTITY_BY_METAVAR = {
     "M": "length", "X,Y,Z": "length", "U,V": "length", "W,H": "length", "ZMIN,ZMAX": "length",
-    "XMIN,XMAX,YMIN,YMAX,ZMIN,ZMAX": "length", "XY,YAW": "length", "X,Y,Z,ROLL,PITCH,YAW": "length", "M/S": "speed", "DEG": "angle", "HZ": "rate",
+    "XMIN,XMAX,YMIN,YMAX,ZMIN,ZMAX": "length", "XY,YAW": "length", "X,Y,Z,NX,NY,NZ,D": "length", "X,Y,Z,ROLL,PITCH,YAW": "length", "M/S": "speed", "DEG": "angle", "HZ": "rate",
 }
 #: options whose metavar alone does not tell (N is also a count, S also a number of deviations)
 QUANTITY_BY_OPTION = {("simulate", "--force"): "force", ("cover", "--time-limit"): "time",
