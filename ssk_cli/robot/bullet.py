@@ -43,7 +43,8 @@ def wall_near(wall: A.Surface, points: np.ndarray, margin: float) -> A.Surface:
     """The faces of ``wall`` that meet the box of ``points`` (n, 3) grown by ``margin`` metres.
 
     Only the pen touches the wall in the simulation, so the rest of a large scanned wall is not
-    needed; pybullet also caps a collision mesh at 131,072 vertices and 524,288 indices. Faces
+    needed; pybullet also caps a collision mesh at 131,072 vertices and 524,288 indices, and a
+    part still over them is decimated to fit (:func:`fit_to_pybullet`). Faces
     are kept by the triangle itself meeting the box, not by their vertices (a CAD mesh's large
     triangles can cross the drawing with every vertex far away).
     """
@@ -59,12 +60,48 @@ def wall_near(wall: A.Surface, points: np.ndarray, margin: float) -> A.Surface:
     else:
         used, faces = np.unique(wall.faces[keep], return_inverse=True)
         faces = faces.reshape(-1, 3)
+    vertices = wall.vertices[used]
     if len(used) > PYBULLET_MAX_VERTICES or faces.size > PYBULLET_MAX_INDICES:
-        raise SimulationError(f"the wall near the drawing has {len(used):,} vertices and {len(faces):,} faces, more "
-                              f"than pybullet's collision meshes hold ({PYBULLET_MAX_VERTICES:,} vertices, "
-                              f"{PYBULLET_MAX_INDICES // 3:,} faces); make the surface coarser, e.g. "
-                              f"'ssk surface SCAN `voxel` 0.01', or draw a smaller part at a time")
+        vertices, faces = fit_to_pybullet(vertices, faces)
+        from ..geometry import vertex_normals
+
+        normals = vertex_normals(vertices, faces)
+        if np.sum(normals @ wall.vertex_normals.sum(axis=0)) < 0:    # keep the drawing side
+            faces, normals = faces[:, ::-1].copy(), -normals
+        return A.Surface(vertices=vertices, faces=faces, vertex_normals=normals, area=float(wall.area),
+                         source=wall.source)
     if len(used) == len(wall.vertices):
         return wall
-    return A.Surface(vertices=wall.vertices[used], faces=faces, vertex_normals=wall.vertex_normals[used],
+    return A.Surface(vertices=vertices, faces=faces, vertex_normals=wall.vertex_normals[used],
                      area=float(wall.area), source=wall.source)
+
+
+def fit_to_pybullet(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (V', 3), faces (F', 3)) within pybullet's mesh caps (:data:`PYBULLET_MAX_VERTICES`,
+    :data:`PYBULLET_MAX_INDICES`): unchanged when they fit, else decimated by libigl's ``qslim``
+    (Garland-Heckbert quadric-error edge collapses, cheapest first, the boundary kept) to 90 %
+    of the caps. A collapse moves the surface by about its quadric error, so flat and ruled
+    parts decimate exactly and smooth curvature costs micrometres (tests/unit/test_sim_wall.py
+    measures it with libigl's point-to-mesh distance); the collision checks of the arm's links
+    and the ray-cast scans see that wall. About 10 s for a 200k-vertex part on this machine's
+    two cores. Raises :class:`SimulationError` only when decimation fails."""
+    if len(vertices) <= PYBULLET_MAX_VERTICES and faces.size <= PYBULLET_MAX_INDICES:
+        return vertices, faces
+    import igl
+
+    target = int(0.9 * min(PYBULLET_MAX_INDICES // 3, 2 * PYBULLET_MAX_VERTICES))
+    try:
+        result = igl.qslim(np.ascontiguousarray(vertices, dtype=np.float64),
+                              np.ascontiguousarray(faces, dtype=np.int64), target)
+    except Exception as exc:  # libigl raises on non-manifold input
+        raise SimulationError(f"the wall near the drawing has {len(vertices):,} vertices and {len(faces):,} faces, "
+                              f"more than pybullet's collision meshes hold, and decimating it failed "
+                              f"({type(exc).__name__}); make the surface coarser, e.g. 'ssk surface SCAN `voxel` "
+                              f"0.01'") from None
+    arrays = [r for r in (result if isinstance(result, tuple) else (result,)) if isinstance(r, np.ndarray)]
+    reduced, kept = np.asarray(arrays[0], float), np.asarray(arrays[1], np.int64)
+    if len(reduced) > PYBULLET_MAX_VERTICES or kept.size > PYBULLET_MAX_INDICES or not len(kept):
+        raise SimulationError(f"the wall near the drawing has {len(vertices):,} vertices; decimating it for "
+                              f"pybullet left {len(reduced):,}; make the surface coarser, e.g. 'ssk surface SCAN "
+                              f"`voxel` 0.01'")
+    return reduced, kept

@@ -607,20 +607,9 @@ def plan_visits(plan, wall, *, base_error=(0.0, 0.0), localize: bool = True, see
     reach = float(sensor.range[1]) + float(np.linalg.norm(sensor.pose[:2]))
     V, F = _wall_in_range(np.asarray(wall.vertices, float), np.asarray(wall.faces, np.int64),
                           true[draws, :2], reach)
-    from ..robot.bullet import PYBULLET_MAX_INDICES, PYBULLET_MAX_VERTICES
+    from ..robot.bullet import fit_to_pybullet
 
-    if len(V) > PYBULLET_MAX_VERTICES or F.size > PYBULLET_MAX_INDICES:
-        if exact:        # nothing to correct: the report is skipped, the run is the same
-            if warn is not None:
-                warn(f"the wall in the sensor's range has {len(V):,} vertices, more than pybullet's ray caster "
-                     "holds: the base visits were not re-registered (there is no base error to correct)")
-            return Visits(true=true, believed=believed, results=results)
-        from ..errors import SimulationError
-
-        raise SimulationError(f"the wall in the sensor's range has {len(V):,} vertices and {len(F):,} faces, more "
-                              f"than pybullet's ray caster holds ({PYBULLET_MAX_VERTICES:,} vertices): make the "
-                              "surface coarser (e.g. 'ssk surface SCAN --voxel 0.01') or simulate with "
-                              "`no_localize`")
+    V, F = fit_to_pybullet(V, F)      # a wall over pybullet's caps is decimated for the ray caster
     model = WallModel(plan.poses.surface.vertices, plan.poses.surface.faces)
     rng = np.random.default_rng([int(seed), 17])
     with Scanner(V, F) as scanner:

@@ -27,12 +27,20 @@ def test_wall_near_keeps_the_faces_around_the_points_only():
     assert len(near.vertices) < len(wall.vertices) / 4
 
 
-def test_wall_near_refuses_a_neighbourhood_pybullet_cannot_hold(monkeypatch):
-    v, f = make_canvas("plane", width=1.0, height=1.0, grid=(30, 30))
+def test_wall_near_decimates_a_neighbourhood_pybullet_cannot_hold(monkeypatch):
+    """Over pybullet's caps the wall is decimated to fit, not refused: the collapsed column stays
+    within 1 mm of every original vertex (libigl's point-to-mesh distance), on the drawing side."""
+    import igl
+
+    v, f = make_canvas("column", grid=(60, 40))
     wall = mesh_to_surface(v, f)
-    monkeypatch.setattr(bullet, "PYBULLET_MAX_VERTICES", 500)     # where wall_near reads it
-    with pytest.raises(SimulationError, match="`voxel`"):
-        R.wall_near(wall, wall.vertices, margin=0.1)
+    monkeypatch.setattr(bullet, "PYBULLET_MAX_VERTICES", 1000)    # where wall_near reads it
+    near = R.wall_near(wall, wall.vertices, margin=0.1)
+    near.validate()
+    assert len(near.vertices) <= 1000 < len(wall.vertices)
+    distance, _, _ = igl.point_mesh_squared_distance(wall.vertices, near.vertices, near.faces)
+    assert np.sqrt(distance.max()) < 1e-3
+    assert np.all(near.vertex_normals[:, 1] < 0)                   # the column faces the robot at -y
 
 
 def _overlap_by_linear_program(tri: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
