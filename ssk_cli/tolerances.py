@@ -132,3 +132,5 @@ SIDE_REFUSE_SHARE = 0.25               # stations decided, and at most this shar
 SIDE_GRAZING_COSINE = 0.1              # a station sees a point only under this |cos| of incidence or more (--scanner)
 SITE_SHIFT = 1000.0                    # m: a wall beyond PLAUSIBLE_COORDINATE is moved by its centre rounded to this
 VIEW_MAX_LAYERS = 64                   # ssk view: layers drawn as traces of their own; the rest merged into one (a page of 30,000 traces never loads)
+CLOUD_MESH_POINTS = 600_000            # a cloud of more points is thinned to cubes leaving about this many before meshing
+GHOST_MARGIN = 0.05                    # m: a point another station's nearest return lies this far beyond was seen through

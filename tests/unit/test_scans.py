@@ -282,3 +282,48 @@ def test_bad_scanner_files_give_one_clear_line(tmp_path, name, make, fragment):
     with pytest.raises(InputError, match=fragment) as caught:
         load_surface_report(name, data)
     assert "\n" not in str(caught.value)
+
+
+# ----------------------------------------------------------------------------------------
+# several scans merged
+def test_what_another_station_saw_through_is_dropped(tmp_path):
+    """Two stations on the column; station 0 also saw a passer-by 0.5 m in front of the wall,
+    where station 1 looked through to the wall: those points go, the wall's stay."""
+    from scipy.spatial import cKDTree
+
+    from ssk_cli.surface.merge import seen_through
+
+    points, owner, stations, outward = column_case(2)
+    points, owner = points[owner < 2], owner[owner < 2]
+    wall = SITE + [np.cos(np.deg2rad(-70)), np.sin(np.deg2rad(-70)), 1.0]     # seen by both stations
+    towards = (stations[1] - wall) / np.linalg.norm(stations[1] - wall)
+    person = wall + 0.5 * towards + np.random.default_rng(9).uniform(-0.15, 0.15, (2000, 3))
+    merged = np.vstack([points, person])
+    labels = np.concatenate([owner, np.zeros(len(person), int)])
+    ghost = seen_through(merged, labels, stations)
+    assert ghost[len(points):].mean() > 0.95                    # the passer-by
+    assert ghost[:len(points)].mean() < 0.002                   # the wall (1 mm noise, 5 cm margin)
+    assert not seen_through(merged, labels, stations[:1]).any()  # one station sees through nothing
+    data = write_e57(tmp_path / "two.e57", merged, labels, stations)
+    s, report = quiet_load("two.e57", data)
+    assert report["cloud"].n_seen_through == int(ghost.sum())
+    distance, _ = cKDTree(s.vertices + s.site_origin).query(person)
+    assert distance.min() > 0.2                                 # nothing of it in the mesh
+    assert np.median(side_of(s, report, points, outward[: len(points)])) > 0.99
+
+
+def test_crop_plane_keeps_the_wall_and_drops_what_stands_before_it():
+    """A flat wall at y = 5000000 (site) with a ladder 0.6 m in front: --crop-plane through the
+    wall, 0.2 m either side, keeps the wall only; a plane missing the wall is refused."""
+    rng = np.random.default_rng(5)
+    wall = np.column_stack([rng.uniform(0, 4, 20000), rng.normal(0, 0.001, 20000), rng.uniform(0, 3, 20000)])
+    ladder = np.column_stack([rng.uniform(1.8, 2.2, 3000), rng.uniform(-0.65, -0.55, 3000), rng.uniform(0, 2, 3000)])
+    points = np.vstack([wall, ladder]) + SITE
+    data = write_ply(points)
+    plane = (*SITE, 0.0, 1.0, 0.0, 0.2)
+    s, report = quiet_load("w.ply", data, viewpoint=tuple(SITE + [2, -3, 1.5]), crop_plane=plane)
+    assert report["cloud"].n_cropped == len(ladder) and report["cloud"].n_input == len(points)
+    y = s.vertices[:, 1] + s.site_origin[1] - SITE[1]
+    assert np.abs(y).max() < 0.01 and np.median(s.vertex_normals[:, 1]) < -0.999 and s.vertex_normals[:, 1].max() < -0.9
+    with pytest.raises(GeometryError, match="crop_plane"):
+        load_surface_report("w.ply", data, crop_plane=(*(SITE + [0, 5, 0]), 0.0, 1.0, 0.0, 0.2))
