@@ -44,8 +44,8 @@ def bench_cloud_cli(table, repeats: int = 5) -> None:
         surface = A.read_artifact(str(out), (A.Surface,))
     wall, cpu, memory = runs.T
     verdict = "met" if np.median(wall) <= GOAL_SECONDS else "NOT met"
-    rows.append((f"`ssk surface scan.ply -o surface.h5`, defaults: column scan, 172k points asked "
-                 f"(2 mm noise, flying pixels)", _spread(wall, " s"), f"goal ≤ {GOAL_SECONDS:g} s ({verdict})",
+    rows.append(("`ssk surface scan.ply -o surface.h5`, defaults: column scan, 172k points asked "
+                 "(2 mm noise, flying pixels)", _spread(wall, " s"), f"goal ≤ {GOAL_SECONDS:g} s ({verdict})",
                  f"CPU {_spread(cpu, ' s')}; peak memory {_spread(memory, ' MiB')}; {len(surface.vertices):,} "
                  f"vertices, {len(surface.faces):,} faces; noise {surface.noise * 1000:.2f} mm, smoothed over "
                  f"{surface.smooth_radius * 1000:.0f} mm; {repeats} runs"))

@@ -98,7 +98,7 @@ def bench_drawing(table: Table):
             continue
 
         @guarded(rows, name)
-        def one():
+        def one(path=path):                 # the loop variable bound here, not looked up late
             data = path.read_bytes()
             strokes, t_strokes = timed(load_drawing, path.name, data)
             points, t_sample = timed(sample_strokes, strokes)
@@ -331,7 +331,7 @@ def bench_localize(table: Table):
                 errors.append(1000 * float(np.hypot(*(np.array(out["pose"][:2]) - true[:2]))))
         rows.append(("registration of one scan (ICP inside `ssk localize`)",
                      f"p95 {np.percentile(inner, 95):.2f} s, max {max(inner):.2f} s", "—",
-                     f"10 scans of 21,600 readings (thinned to 4,000), σ 3 cm / 2° start error"))
+                     "10 scans of 21,600 readings (thinned to 4,000), σ 3 cm / 2° start error"))
         rows.append(("`ssk localize SCAN PLAN --base J` (whole command)",
                      f"p95 {np.percentile(outer, 95):.2f} s, max {max(outer):.2f} s", "—", "with Python start-up"))
         rows.append(("registered base position error", f"p95 {np.percentile(errors, 95):.3f} mm, max {max(errors):.3f} mm",

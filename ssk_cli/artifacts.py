@@ -30,7 +30,7 @@ from typing import Any, ClassVar, Iterable
 import numpy as np
 
 from . import __version__, files, tolerances
-from .errors import ArtifactError, InputError, UsageError
+from .errors import ArtifactError, UsageError
 
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 STRING_DTYPE_TAG = "str"

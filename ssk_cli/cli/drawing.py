@@ -133,7 +133,6 @@ def pattern(
     debug: bool = DEBUG,
 ):
     """Write one of the paper's Table III test drawings (fractal curves) as SVG."""
-    from .. import artifacts as A
     from ..drawing.patterns import pattern_polylines, polylines_to_svg
 
     size_m = parse_floats(size, 2, "--size")

@@ -112,7 +112,6 @@ def canvas_command(
     standing on the floor and facing a robot at -y."""
     import numpy as np
 
-    from .. import artifacts as A
     from ..surface.canvas import KINDS, make_canvas, scan_viewpoint, to_ply_bytes
     from ..surface.mesh import face_areas
 

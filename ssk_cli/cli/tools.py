@@ -81,7 +81,6 @@ def render(
     debug: bool = DEBUG,
 ):
     """Draw a PNG picture of any artifact (strokes, points, surface, uv, poses, reach, plan, run)."""
-    from .. import artifacts as A
     from .. import render as R
 
     from ..errors import UsageError
@@ -114,8 +113,7 @@ def export(
     debug: bool = DEBUG,
 ):
     """Export poses, a plan (per-base trajectories) or a run (ink) for other tools and real robots."""
-    from .. import artifacts as A
-    from ..plan.export import export as do_export
+    from .exporters import export as do_export
     from ..errors import UsageError
 
     art, _ = read_artifact(artifact)

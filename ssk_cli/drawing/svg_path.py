@@ -192,73 +192,83 @@ def parse_path_data(d: str) -> tuple[list[Subpath], str | None]:
             return b.result(), error or f"'{cmd}' without coordinates"
         if usable != len(nums) and error is None:
             error = f"'{cmd}' needs its numbers in groups of {arity}, got {len(nums)}"
-        x, y = b.x, b.y
-        if low == "m":
-            for i in range(0, usable, 2):
-                px, py = nums[i], nums[i + 1]
-                if rel:
-                    px, py = px + x, py + y
-                if i == 0:
-                    b.move(px, py)
-                else:                   # implicit lineto after a moveto
-                    b.line(px, py)
-                x, y = px, py
-            prev_cubic = prev_quad = None
-        elif low == "l":
-            for i in range(0, usable, 2):
-                px, py = nums[i], nums[i + 1]
-                if rel:
-                    px, py = px + x, py + y
-                b.line(px, py)
-                x, y = px, py
-            prev_cubic = prev_quad = None
-        elif low == "h":
-            for px in nums[:usable]:
-                x = px + x if rel else px
-                b.line(x, y)
-            prev_cubic = prev_quad = None
-        elif low == "v":
-            for py in nums[:usable]:
-                y = py + y if rel else py
-                b.line(x, y)
-            prev_cubic = prev_quad = None
-        elif low == "c":
-            for i in range(0, usable, 6):
-                x1, y1, x2, y2, px, py = nums[i:i + 6]
-                if rel:
-                    x1, y1, x2, y2, px, py = x1 + x, y1 + y, x2 + x, y2 + y, px + x, py + y
-                b.cubic(x1, y1, x2, y2, px, py)
-                prev_cubic, x, y = (x2, y2), px, py
-            prev_quad = None
-        elif low == "s":
-            for i in range(0, usable, 4):
-                x2, y2, px, py = nums[i:i + 4]
-                if rel:
-                    x2, y2, px, py = x2 + x, y2 + y, px + x, py + y
-                x1, y1 = (2 * x - prev_cubic[0], 2 * y - prev_cubic[1]) if prev_cubic else (x, y)
-                b.cubic(x1, y1, x2, y2, px, py)
-                prev_cubic, x, y = (x2, y2), px, py
-            prev_quad = None
-        elif low == "q":
-            for i in range(0, usable, 4):
-                x1, y1, px, py = nums[i:i + 4]
-                if rel:
-                    x1, y1, px, py = x1 + x, y1 + y, px + x, py + y
-                b.quadratic(x1, y1, px, py)
-                prev_quad, x, y = (x1, y1), px, py
-            prev_cubic = None
-        elif low == "t":
-            for i in range(0, usable, 2):
-                px, py = nums[i], nums[i + 1]
-                if rel:
-                    px, py = px + x, py + y
-                x1, y1 = (2 * x - prev_quad[0], 2 * y - prev_quad[1]) if prev_quad else (x, y)
-                b.quadratic(x1, y1, px, py)
-                prev_quad, x, y = (x1, y1), px, py
-            prev_cubic = None
+        prev_cubic, prev_quad = _draw(b, low, rel, nums[:usable], prev_cubic, prev_quad)
         if error:
             return b.result(), error
     return b.result(), None
+
+
+def _draw(b: PathBuilder, low: str, rel: bool, nums: list[float], prev_cubic, prev_quad):
+    """Draw one command's complete groups of numbers (``low`` its lower-case letter, ``rel``
+    relative) from the builder's current point; returns the reflection state for S/T after it:
+    (the last cubic's 2nd control point, the last quadratic's control point), None where the
+    command breaks the chain."""
+    if low in "mlhv":
+        _lines(b, low, rel, nums)
+        return None, None
+    if low in "cs":
+        return _cubics(b, low == "s", rel, nums, prev_cubic), None
+    return None, _quadratics(b, low == "t", rel, nums, prev_quad)
+
+
+def _lines(b: PathBuilder, low: str, rel: bool, nums: list[float]) -> None:
+    """M (a moveto, then implicit linetos), L, H and V."""
+    x, y = b.x, b.y
+    if low in "hv":
+        for p in nums:
+            if low == "h":
+                x = p + x if rel else p
+            else:
+                y = p + y if rel else p
+            b.line(x, y)
+        return
+    for i in range(0, len(nums), 2):
+        px, py = nums[i], nums[i + 1]
+        if rel:
+            px, py = px + x, py + y
+        if low == "m" and i == 0:
+            b.move(px, py)
+        else:                   # implicit lineto after a moveto
+            b.line(px, py)
+        x, y = px, py
+
+
+def _cubics(b: PathBuilder, smooth: bool, rel: bool, nums: list[float], prev):
+    """C, or S (``smooth``: the first control point the reflection of ``prev``, the previous
+    cubic's second one, about the current point). Returns the last second control point."""
+    x, y = b.x, b.y
+    for i in range(0, len(nums), 4 if smooth else 6):
+        if smooth:
+            x2, y2, px, py = nums[i:i + 4]
+            if rel:
+                x2, y2, px, py = x2 + x, y2 + y, px + x, py + y
+            x1, y1 = (2 * x - prev[0], 2 * y - prev[1]) if prev else (x, y)
+        else:
+            x1, y1, x2, y2, px, py = nums[i:i + 6]
+            if rel:
+                x1, y1, x2, y2, px, py = x1 + x, y1 + y, x2 + x, y2 + y, px + x, py + y
+        b.cubic(x1, y1, x2, y2, px, py)
+        prev, x, y = (x2, y2), px, py
+    return prev
+
+
+def _quadratics(b: PathBuilder, smooth: bool, rel: bool, nums: list[float], prev):
+    """Q, or T (``smooth``: the control point the reflection of ``prev`` about the current
+    point). Returns the last control point."""
+    x, y = b.x, b.y
+    for i in range(0, len(nums), 2 if smooth else 4):
+        if smooth:
+            px, py = nums[i], nums[i + 1]
+            if rel:
+                px, py = px + x, py + y
+            x1, y1 = (2 * x - prev[0], 2 * y - prev[1]) if prev else (x, y)
+        else:
+            x1, y1, px, py = nums[i:i + 4]
+            if rel:
+                x1, y1, px, py = x1 + x, y1 + y, px + x, py + y
+        b.quadratic(x1, y1, px, py)
+        prev, x, y = (x1, y1), px, py
+    return prev
 
 
 def _parse_arcs(b: PathBuilder, args: str, rel: bool) -> str | None:

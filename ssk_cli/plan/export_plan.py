@@ -101,7 +101,7 @@ def base_trajectory(plan, base: int, motion=None, timeline=None, first_run: int 
     poses = plan.poses
     run_layer = plan.runs_layer()
     parts = []
-    for r, (b, first, last, rev) in enumerate(plan.sequence):
+    for r, (b, _first, _last, _rev) in enumerate(plan.sequence):
         if b != base or r < first_run:
             continue
         idx = motion_mod.run_points(plan.sequence[r])

@@ -125,7 +125,7 @@ def render_run(art, view: str | None = None, title: str | None = None, raw: bool
     import matplotlib.pyplot as plt
 
     from ..errors import UsageError
-    from .style import colorbar_fixed, fixed_cmap, label_3d_axes, layer_handles, proxy_line
+    from .style import colorbar_fixed, fixed_cmap, layer_handles, proxy_line
 
     view = (view or "3d").lower()
     if view not in ("3d", "uv", "force"):
@@ -134,7 +134,6 @@ def render_run(art, view: str | None = None, title: str | None = None, raw: bool
         return _render_force(art, title, raw)
     if art.plan is None and view == "uv":
         raise UsageError("this run holds no plan: the uv view needs it; rerun 'ssk simulate'")
-    from matplotlib.collections import LineCollection
 
     fig = plt.figure(figsize=(8.5, 6.5))
     top = _force_scale(art)
@@ -142,58 +141,9 @@ def render_run(art, view: str | None = None, title: str | None = None, raw: bool
     cmap = fixed_cmap("viridis")
     handles = []
     if view == "uv":
-        ax = fig.add_subplot(111)
-        uv_poses = art.plan.poses.uv
-        ax.add_collection(LineCollection(_path_segments(art, uv_poses), colors=PATH_COLOR, linewidths=0.6))
-        gaps = gap_segments(art, uv_poses)
-        if len(gaps):
-            ax.add_collection(LineCollection(gaps, colors=GAP_COLOR, linewidths=2.0))
-        pts = ink_uv(art)
-        if ink_colors is None:
-            sc = ax.scatter(pts[:, 0], pts[:, 1], c=art.ink_force, s=2, cmap=cmap, vmin=0, vmax=top)
-        else:
-            sc = ax.scatter(pts[:, 0], pts[:, 1], c=ink_colors, s=2, edgecolors=_edges(ink_colors), linewidths=0.2)
-        allp = np.vstack([uv_poses, pts]) if len(pts) else uv_poses
-        pad = 0.02 * max(np.ptp(allp, axis=0).max(), 1e-3)
-        ax.set_xlim(allp[:, 0].min() - pad, allp[:, 0].max() + pad)
-        ax.set_ylim(allp[:, 1].min() - pad, allp[:, 1].max() + pad)
-        ax.set_aspect("equal")
-        ax.set_xlabel("u (m)")
-        ax.set_ylabel("v (m)")
+        ax, sc = _draw_uv(fig, art, ink_colors, cmap, top)
     else:
-        ax = fig.add_subplot(111, projection="3d")
-        V = art.true_vertices if art.true_vertices is not None else (
-            art.plan.poses.surface.vertices if art.plan is not None else np.zeros((0, 3)))
-        ref = art.plan.poses.position if art.plan is not None else (art.ink if len(art.ink) else V)
-        if len(ref):
-            lo, hi = ref.min(axis=0), ref.max(axis=0)
-            mid, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 0.01) * 1.1
-            V = V[np.all(np.abs(V - mid) <= half, axis=1)]     # 3-D axes do not clip: keep the wall in the box
-        if len(V):
-            step = max(1, len(V) // WALL_POINTS)
-            ax.scatter(V[::step, 0], V[::step, 1], V[::step, 2], s=0.5, c="#d8d8d8", depthshade=False)
-            handles.append(proxy_line("#c8c8c8", ls="none", marker=".", label="wall as simulated (points)"))
-        gaps = np.zeros((0, 2, 3))
-        if art.plan is not None:
-            from mpl_toolkits.mplot3d.art3d import Line3DCollection
-
-            pos = art.plan.poses.position
-            ax.add_collection3d(Line3DCollection(_path_segments(art, pos), colors=PATH_COLOR, linewidths=0.6))
-            gaps = gap_segments(art, pos)
-            if len(gaps):
-                ax.add_collection3d(Line3DCollection(gaps, colors=GAP_COLOR, linewidths=2.0))
-        ink = art.ink
-        if ink_colors is None:
-            sc = ax.scatter(ink[:, 0], ink[:, 1], ink[:, 2], c=art.ink_force, s=2, cmap=cmap, vmin=0, vmax=top,
-                            depthshade=False)
-        else:
-            sc = ax.scatter(ink[:, 0], ink[:, 1], ink[:, 2], c=ink_colors, s=2, edgecolors=_edges(ink_colors),
-                            linewidths=0.2, depthshade=False)
-        if len(ref):
-            ax.set_xlim(mid[0] - half, mid[0] + half)
-            ax.set_ylim(mid[1] - half, mid[1] + half)
-            ax.set_zlim(mid[2] - half, mid[2] + half)
-            label_3d_axes(ax, mid - half, mid + half)
+        ax, sc = _draw_3d(fig, art, ink_colors, cmap, top, handles)
     if art.plan is not None:
         handles.append(proxy_line(PATH_COLOR, lw=0.8, label="planned pen-down path"))
         n_gaps = len(gap_segments(art))
@@ -208,6 +158,72 @@ def render_run(art, view: str | None = None, title: str | None = None, raw: bool
     ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.85)
     ax.set_title(title or _title(art), fontsize=9)
     return fig
+
+
+def _draw_uv(fig, art, ink_colors, cmap, top: float):
+    """The uv view's axes: the planned path, its gaps and the ink in Ω; returns (axes, ink scatter)."""
+    from matplotlib.collections import LineCollection
+
+    ax = fig.add_subplot(111)
+    uv_poses = art.plan.poses.uv
+    ax.add_collection(LineCollection(_path_segments(art, uv_poses), colors=PATH_COLOR, linewidths=0.6))
+    gaps = gap_segments(art, uv_poses)
+    if len(gaps):
+        ax.add_collection(LineCollection(gaps, colors=GAP_COLOR, linewidths=2.0))
+    pts = ink_uv(art)
+    if ink_colors is None:
+        sc = ax.scatter(pts[:, 0], pts[:, 1], c=art.ink_force, s=2, cmap=cmap, vmin=0, vmax=top)
+    else:
+        sc = ax.scatter(pts[:, 0], pts[:, 1], c=ink_colors, s=2, edgecolors=_edges(ink_colors), linewidths=0.2)
+    allp = np.vstack([uv_poses, pts]) if len(pts) else uv_poses
+    pad = 0.02 * max(np.ptp(allp, axis=0).max(), 1e-3)
+    ax.set_xlim(allp[:, 0].min() - pad, allp[:, 0].max() + pad)
+    ax.set_ylim(allp[:, 1].min() - pad, allp[:, 1].max() + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("u (m)")
+    ax.set_ylabel("v (m)")
+    return ax, sc
+
+
+def _draw_3d(fig, art, ink_colors, cmap, top: float, handles: list):
+    """The 3-D view's axes: the wall as simulated, the planned path, its gaps and the ink (legend
+    entries appended to ``handles``); returns (axes, ink scatter)."""
+    from .style import label_3d_axes, proxy_line
+
+    ax = fig.add_subplot(111, projection="3d")
+    V = art.true_vertices if art.true_vertices is not None else (
+        art.plan.poses.surface.vertices if art.plan is not None else np.zeros((0, 3)))
+    ref = art.plan.poses.position if art.plan is not None else (art.ink if len(art.ink) else V)
+    if len(ref):
+        lo, hi = ref.min(axis=0), ref.max(axis=0)
+        mid, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 0.01) * 1.1
+        V = V[np.all(np.abs(V - mid) <= half, axis=1)]     # 3-D axes do not clip: keep the wall in the box
+    if len(V):
+        step = max(1, len(V) // WALL_POINTS)
+        ax.scatter(V[::step, 0], V[::step, 1], V[::step, 2], s=0.5, c="#d8d8d8", depthshade=False)
+        handles.append(proxy_line("#c8c8c8", ls="none", marker=".", label="wall as simulated (points)"))
+    gaps = np.zeros((0, 2, 3))
+    if art.plan is not None:
+        from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+        pos = art.plan.poses.position
+        ax.add_collection3d(Line3DCollection(_path_segments(art, pos), colors=PATH_COLOR, linewidths=0.6))
+        gaps = gap_segments(art, pos)
+        if len(gaps):
+            ax.add_collection3d(Line3DCollection(gaps, colors=GAP_COLOR, linewidths=2.0))
+    ink = art.ink
+    if ink_colors is None:
+        sc = ax.scatter(ink[:, 0], ink[:, 1], ink[:, 2], c=art.ink_force, s=2, cmap=cmap, vmin=0, vmax=top,
+                        depthshade=False)
+    else:
+        sc = ax.scatter(ink[:, 0], ink[:, 1], ink[:, 2], c=ink_colors, s=2, edgecolors=_edges(ink_colors),
+                        linewidths=0.2, depthshade=False)
+    if len(ref):
+        ax.set_xlim(mid[0] - half, mid[0] + half)
+        ax.set_ylim(mid[1] - half, mid[1] + half)
+        ax.set_zlim(mid[2] - half, mid[2] + half)
+        label_3d_axes(ax, mid - half, mid + half)
+    return ax, sc
 
 
 def _render_force(art, title, raw: bool):

@@ -17,7 +17,7 @@ def label_3d_axes(ax, lo, hi, unit: str = "m") -> None:
     from matplotlib.ticker import MaxNLocator
 
     span = np.maximum(np.asarray(hi, float) - np.asarray(lo, float), 1e-12)
-    for axis, name, extent in zip((ax.xaxis, ax.yaxis, ax.zaxis), "xyz", span):
+    for axis, extent in zip((ax.xaxis, ax.yaxis, ax.zaxis), span):
         bins = int(np.clip(round(5 * extent / span.max()), 2, 5))    # a 10 cm side of a 2 m wall: 2 ticks
         axis.set_major_locator(MaxNLocator(bins))
     ax.set_xlabel(f"x ({unit})")

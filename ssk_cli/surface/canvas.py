@@ -220,40 +220,49 @@ def make_canvas(kind: str, *, width=None, height=None, depth=None, grid=None, bu
     scan_rng = np.random.default_rng([int(seed), 2])
 
     if kind == "hemisphere":
-        reach = 0.5 * np.pi        # disk radius in the dome's parameter plane
-        radius = max(w / 2.0, d, h / 2.0)
-        field = _bump_field(bump_rng, (-reach * radius, reach * radius), (-reach * radius, reach * radius),
-                            bumps) if bumps > 0 else None
+        return _dome_canvas(w, d, h, grid, bumps, points, noise, bump_rng, scan_rng)
+    return _sheet_canvas(kind, w, d, h, grid, bumps, points, noise, bump_rng, scan_rng)
 
-        def place(disk_xy):
-            pos, nrm = _dome_frame(w, d, h, disk_xy)
-            if field is not None:
-                # bumps vanish toward the rim so the dome keeps its footprint
-                fade = np.cos(np.hypot(disk_xy[:, 0], disk_xy[:, 1]))
-                pos = pos + (field(radius * disk_xy[:, 0], radius * disk_xy[:, 1]) * fade)[:, None] * nrm
-            return pos, nrm
 
-        if points is None:
-            from scipy.spatial import Delaunay
+def _dome_canvas(w, d, h, grid, bumps: float, points, noise: float, bump_rng, scan_rng):
+    """:func:`make_canvas` of the hemisphere (a half-ellipsoid of width w, depth d, height h m)."""
+    reach = 0.5 * np.pi        # disk radius in the dome's parameter plane
+    radius = max(w / 2.0, d, h / 2.0)
+    field = _bump_field(bump_rng, (-reach * radius, reach * radius), (-reach * radius, reach * radius),
+                        bumps) if bumps > 0 else None
 
-            if grid is None:
-                grid = (max(12, int(round(np.pi * (w + h) / 2 / DEFAULT_SPACING))),
-                        max(2, int(round(np.pi / 2 * radius / DEFAULT_SPACING))))
-            disk = _dome_disk(*grid)
-            faces = np.asarray(Delaunay(disk).simplices, dtype=np.int64)
-            a, b, c = disk[faces[:, 0]], disk[faces[:, 1]], disk[faces[:, 2]]
-            cw = ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])) < 0
-            faces[cw] = faces[cw][:, ::-1]
-            # disk (x, z)-like coordinates counter-clockwise -> normals toward -y at the apex
-            return place(disk)[0], faces
-        n = int(points)
-        # uniform on the sphere's cap: cos(theta) uniform in [0, 1] (exact for a sphere,
-        # approximate for a half-ellipsoid)
-        theta = np.arccos(scan_rng.uniform(0.0, 1.0, n))
-        phi = scan_rng.uniform(-np.pi, np.pi, n)
-        pos, nrm = place(np.column_stack([theta * np.cos(phi), theta * np.sin(phi)]))
-        return _simulate_scan(pos, nrm, scan_rng, noise, (0.0, -CAMERA_DISTANCE, 0.5 * h), w, d, h)
+    def place(disk_xy):
+        pos, nrm = _dome_frame(w, d, h, disk_xy)
+        if field is not None:
+            # bumps vanish toward the rim so the dome keeps its footprint
+            fade = np.cos(np.hypot(disk_xy[:, 0], disk_xy[:, 1]))
+            pos = pos + (field(radius * disk_xy[:, 0], radius * disk_xy[:, 1]) * fade)[:, None] * nrm
+        return pos, nrm
 
+    if points is None:
+        from scipy.spatial import Delaunay
+
+        if grid is None:
+            grid = (max(12, int(round(np.pi * (w + h) / 2 / DEFAULT_SPACING))),
+                    max(2, int(round(np.pi / 2 * radius / DEFAULT_SPACING))))
+        disk = _dome_disk(*grid)
+        faces = np.asarray(Delaunay(disk).simplices, dtype=np.int64)
+        a, b, c = disk[faces[:, 0]], disk[faces[:, 1]], disk[faces[:, 2]]
+        cw = ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])) < 0
+        faces[cw] = faces[cw][:, ::-1]
+        # disk (x, z)-like coordinates counter-clockwise -> normals toward -y at the apex
+        return place(disk)[0], faces
+    n = int(points)
+    # uniform on the sphere's cap: cos(theta) uniform in [0, 1] (exact for a sphere,
+    # approximate for a half-ellipsoid)
+    theta = np.arccos(scan_rng.uniform(0.0, 1.0, n))
+    phi = scan_rng.uniform(-np.pi, np.pi, n)
+    pos, nrm = place(np.column_stack([theta * np.cos(phi), theta * np.sin(phi)]))
+    return _simulate_scan(pos, nrm, scan_rng, noise, (0.0, -CAMERA_DISTANCE, 0.5 * h), w, d, h)
+
+
+def _sheet_canvas(kind: str, w, d, h, grid, bumps: float, points, noise: float, bump_rng, scan_rng):
+    """:func:`make_canvas` of a wall swept along the floor (plane, curved, wave, column, ...)."""
     table_t, table_s = _arc_length_table(kind, w, d)
     length = float(table_s[-1])
     field = _bump_field(bump_rng, (0.0, length), (0.0, h), bumps) if bumps > 0 else None

@@ -252,7 +252,6 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
     (vertices (V, 3), faces (F, 3), unit normals (V, 3) toward ``viewpoint``,
     :class:`CloudReport`).
     """
-    from scipy.spatial import cKDTree
 
     report = CloudReport()
     points = finite_points(points)

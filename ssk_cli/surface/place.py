@@ -285,6 +285,69 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     ``"clip"`` (drop points outside Ω, splitting strokes at its edge). Refuses to make more
     than ``max_points`` poses.
     """
+    center = _check_place_options(points, center=center, width=width, height=height, rotate_deg=rotate_deg, fit=fit,
+                                  margin=margin, chord_tol=chord_tol, outside=outside)
+    xy = points.xy
+    if points.width > 0 and points.height > 0:  # the page
+        lo_xy, hi_xy = np.zeros(2), np.array([points.width, points.height])
+    else:  # no page size: the ink's bounding box
+        lo_xy, hi_xy = xy.min(axis=0), xy.max(axis=0)
+    page_centre = 0.5 * (lo_xy + hi_xy)
+    page_w, page_h = hi_xy - lo_xy
+    omega_centre = 0.5 * (uv.uv.min(axis=0) + uv.uv.max(axis=0))
+    centre = omega_centre if center is None else center
+    rotation = _rotation(rotate_deg)
+    offsets = (xy - page_centre) @ rotation.T
+    locator = UVLocator(uv.uv, uv.faces)
+    if fit:
+        scale = _fit_scale(offsets, centre, uv, margin, locator)
+    else:
+        scale = _size_scale(width, height, page_w, page_h)
+    placed = centre + scale * offsets
+    if not np.all(np.abs(placed) <= tolerances.PLAUSIBLE_COORDINATE):
+        raise UsageError(f"the placed drawing reaches {np.abs(placed).max():.3g} m from Ω's origin, beyond "
+                         f"{tolerances.PLAUSIBLE_COORDINATE:g} m: check `width`/`height` (metres)")
+
+    vertices = uv.vertices
+    _, _, face_normal, face_area, _ = face_geometry(vertices, uv.faces)
+    side = drawing_side(face_normal, face_area, uv.faces, uv.vertex_normals)
+    position, normal, face, dist = _map_points(uv, locator, placed, side, face_normal)
+    inside = dist <= INSIDE_TOLERANCE
+    stroke, pressure = points.stroke, points.pressure
+    stroke_layer = points.stroke_layer
+    if not inside.all():
+        _refuse_outside(outside, inside, dist, uv, scale * page_w, scale * page_h)
+        kept = _clip(stroke, xy, placed, pressure, inside, locator)
+        _, stroke = np.unique(kept["run"], return_inverse=True)
+        first_of_run = np.r_[0, np.flatnonzero(np.diff(stroke)) + 1]
+        stroke_layer = points.stroke_layer[kept["stroke"][first_of_run]]
+        xy, placed, pressure = kept["xy"], kept["uv"], kept["pressure"]
+        position, normal, face, _ = _map_points(uv, locator, placed, side, face_normal)
+
+    _refuse_flipped(uv, face)  # before densifying: chords across a fold never converge
+    xy, placed, pressure, stroke, position, normal, face = _densify(
+        uv, locator, side, face_normal, chord_tol, xy, placed, pressure, stroke, position, normal, face,
+        max_points=max_points)
+    _refuse_flipped(uv, face)
+    _refuse_overlap(uv, placed)
+    used, where = np.unique(face, return_inverse=True)
+    du, _ = face_uv_tangents(vertices, uv.faces[used], uv.uv)  # +u on the wall: x where n is vertical
+    quaternion = pen_frames(normal, du[where])
+    conformal_p95, ratio_p05, ratio_p95 = drawing_distortion(uv, used, face_area[used])
+    message = distortion_warning(conformal_p95, ratio_p05, ratio_p95, uv.method)
+    if message:
+        warnings.warn(message, SskWarning, stacklevel=2)
+    return Poses(position=position, normal=normal, quaternion=quaternion, stroke=stroke, xy=xy,
+                 pressure=pressure, stroke_layer=stroke_layer, layer_color=list(points.layer_color),
+                 uv=placed, face=face, surface=uv, width=float(scale * page_w), height=float(scale * page_h),
+                 drawing_conformal_p95=conformal_p95, drawing_area_ratio_p05=ratio_p05,
+                 drawing_area_ratio_p95=ratio_p95)
+
+
+def _check_place_options(points: Points, *, center, width, height, rotate_deg, fit, margin, chord_tol,
+                         outside) -> np.ndarray | None:
+    """Refuse options :func:`place` cannot honour (UsageError naming them) and a drawing without
+    points; returns ``center`` as a (2,) array (None: not given)."""
     if outside not in OUTSIDE_MODES:
         raise UsageError(f"`outside` must be one of {', '.join(OUTSIDE_MODES)}, got '{outside}'")
     if not (chord_tol > 0 and np.isfinite(chord_tol)):
@@ -303,92 +366,52 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
         raise UsageError("`rotate` must be a finite angle in degrees")
     if len(points.xy) == 0:
         raise EmptyInputError("the drawing has no points: sample a drawing with strokes first")
+    if center is None:
+        return None
+    center = np.asarray(center, dtype=float).ravel()
+    if center.shape != (2,) or not np.all(np.abs(center) <= tolerances.PLAUSIBLE_COORDINATE):
+        raise UsageError(f"`center` must be two numbers U,V in metres within "
+                         f"{tolerances.PLAUSIBLE_COORDINATE:g} m of Ω's origin, got {center.tolist()}")
+    return center
 
-    xy = points.xy
-    if points.width > 0 and points.height > 0:  # the page
-        lo_xy, hi_xy = np.zeros(2), np.array([points.width, points.height])
-    else:  # no page size: the ink's bounding box
-        lo_xy, hi_xy = xy.min(axis=0), xy.max(axis=0)
-    page_centre = 0.5 * (lo_xy + hi_xy)
-    page_w, page_h = hi_xy - lo_xy
-    omega_centre = 0.5 * (uv.uv.min(axis=0) + uv.uv.max(axis=0))
-    if center is not None:
-        center = np.asarray(center, dtype=float).ravel()
-        if center.shape != (2,) or not np.all(np.abs(center) <= tolerances.PLAUSIBLE_COORDINATE):
-            raise UsageError(f"`center` must be two numbers U,V in metres within "
-                             f"{tolerances.PLAUSIBLE_COORDINATE:g} m of Ω's origin, got {center.tolist()}")
-    centre = omega_centre if center is None else center
-    rotation = _rotation(rotate_deg)
-    offsets = (xy - page_centre) @ rotation.T
-    locator = UVLocator(uv.uv, uv.faces)
 
-    scale = 1.0
-    if width is not None or height is not None:
-        scales = []
-        if width is not None:
-            if page_w <= 0:
-                raise UsageError("the drawing has no width (all points on a vertical line): use `height`")
-            scales.append(width / page_w)
-        if height is not None:
-            if page_h <= 0:
-                raise UsageError("the drawing has no height (all points on a horizontal line): use `width`")
-            scales.append(height / page_h)
-        scale = min(scales)
-    elif fit:
-        scale = _fit_scale(offsets, centre, uv, margin, locator)
-    placed = centre + scale * offsets
-    if not np.all(np.abs(placed) <= tolerances.PLAUSIBLE_COORDINATE):
-        raise UsageError(f"the placed drawing reaches {np.abs(placed).max():.3g} m from Ω's origin, beyond "
-                         f"{tolerances.PLAUSIBLE_COORDINATE:g} m: check `width`/`height` (metres)")
+def _size_scale(width, height, page_w: float, page_h: float) -> float:
+    """The scale that gives the page ``width`` and/or ``height`` m (the smaller of the two when
+    both are given: the largest size inside that box); 1 when neither is."""
+    scales = []
+    if width is not None:
+        if page_w <= 0:
+            raise UsageError("the drawing has no width (all points on a vertical line): use `height`")
+        scales.append(width / page_w)
+    if height is not None:
+        if page_h <= 0:
+            raise UsageError("the drawing has no height (all points on a horizontal line): use `width`")
+        scales.append(height / page_h)
+    return min(scales) if scales else 1.0
 
-    vertices = uv.vertices
-    _, _, face_normal, face_area, _ = face_geometry(vertices, uv.faces)
-    side = drawing_side(face_normal, face_area, uv.faces, uv.vertex_normals)
-    position, normal, face, dist = _map_points(uv, locator, placed, side, face_normal)
-    inside = dist <= INSIDE_TOLERANCE
-    stroke, pressure = points.stroke, points.pressure
-    stroke_layer = points.stroke_layer
-    if not inside.all():
-        n_out = int((~inside).sum())
-        if outside == "error":
-            raise GeometryError(
-                f"{n_out} of {len(xy)} drawing points fall outside the surface's Ω, up to "
-                f"{dist.max() * 1000:.1f} mm outside (Ω is {np.ptp(uv.uv[:, 0]):.3f} x "
-                f"{np.ptp(uv.uv[:, 1]):.3f} m, the drawing {scale * page_w:.3f} x {scale * page_h:.3f} m): "
-                "shrink it with `fit` or `width`, move it with `center`, or drop them with `outside` clip")
-        if not inside.any():
-            raise GeometryError("no drawing point lands on the surface: move the drawing with `center` "
-                                "or shrink it with `fit`")
-        kept = _clip(stroke, xy, placed, pressure, inside, locator)
-        _, stroke = np.unique(kept["run"], return_inverse=True)
-        first_of_run = np.r_[0, np.flatnonzero(np.diff(stroke)) + 1]
-        stroke_layer = points.stroke_layer[kept["stroke"][first_of_run]]
-        xy, placed, pressure = kept["xy"], kept["uv"], kept["pressure"]
-        position, normal, face, _ = _map_points(uv, locator, placed, side, face_normal)
 
-    _refuse_flipped(uv, face)  # before densifying: chords across a fold never converge
-    xy, placed, pressure, stroke, position, normal, face = _densify(
-        uv, locator, side, face_normal, chord_tol, xy, placed, pressure, stroke, position, normal, face,
-        max_points=max_points)
-    _refuse_flipped(uv, face)
+def _refuse_outside(outside: str, inside: np.ndarray, dist: np.ndarray, uv: UV, width: float, height: float):
+    """GeometryError for drawing points outside Ω (``inside`` (N,) false) unless ``outside`` is
+    "clip" and some point lands inside; ``width``/``height`` m the placed drawing's size."""
+    if outside == "error":
+        raise GeometryError(
+            f"{int((~inside).sum())} of {len(inside)} drawing points fall outside the surface's Ω, up to "
+            f"{dist.max() * 1000:.1f} mm outside (Ω is {np.ptp(uv.uv[:, 0]):.3f} x "
+            f"{np.ptp(uv.uv[:, 1]):.3f} m, the drawing {width:.3f} x {height:.3f} m): "
+            "shrink it with `fit` or `width`, move it with `center`, or drop them with `outside` clip")
+    if not inside.any():
+        raise GeometryError("no drawing point lands on the surface: move the drawing with `center` "
+                            "or shrink it with `fit`")
+
+
+def _refuse_overlap(uv: UV, placed: np.ndarray) -> None:
+    """GeometryError when drawing points (UV (N, 2) m) land where Ω folds over itself."""
     if boundary_crosses_itself(uv):  # Ω folds over itself somewhere: does the drawing land there?
         twice = covered_twice(uv, placed)
         if twice.any():
             raise GeometryError(f"{int(twice.sum())} drawing points land where Ω overlaps itself (two parts "
                                 "of the surface share those UV coordinates): try `method` arap, or move "
                                 "the drawing with `center`")
-    used, where = np.unique(face, return_inverse=True)
-    du, _ = face_uv_tangents(vertices, uv.faces[used], uv.uv)  # +u on the wall: x where n is vertical
-    quaternion = pen_frames(normal, du[where])
-    conformal_p95, ratio_p05, ratio_p95 = drawing_distortion(uv, used, face_area[used])
-    message = distortion_warning(conformal_p95, ratio_p05, ratio_p95, uv.method)
-    if message:
-        warnings.warn(message, SskWarning, stacklevel=2)
-    return Poses(position=position, normal=normal, quaternion=quaternion, stroke=stroke, xy=xy,
-                 pressure=pressure, stroke_layer=stroke_layer, layer_color=list(points.layer_color),
-                 uv=placed, face=face, surface=uv, width=float(scale * page_w), height=float(scale * page_h),
-                 drawing_conformal_p95=conformal_p95, drawing_area_ratio_p05=ratio_p05,
-                 drawing_area_ratio_p95=ratio_p95)
 
 
 def _refuse_flipped(uv: UV, face: np.ndarray) -> None:

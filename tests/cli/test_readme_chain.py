@@ -36,7 +36,7 @@ def test_the_readme_table_runs_in_order(tmp_path):
     assert {"strokes", "place", "reach", "cover", "canvas"} <= set(names)
     shutil.copy(ROOT / "assets" / "drawings" / "ssk_line_drawing.svg", tmp_path / "drawing.svg")
     canvas = [r for r in rows if r[0] == "canvas"]
-    for name, args in canvas + [r for r in rows if r[0] not in ("canvas", "simulate", "localize")]:
+    for _name, args in canvas + [r for r in rows if r[0] not in ("canvas", "simulate", "localize")]:
         proc = run_ssk(*args, cwd=tmp_path)
         assert proc.returncode == 0, f"ssk {' '.join(args)}: {proc.stderr.decode()}"
     plan = A.load(tmp_path / "plan.h5", A.Plan)

@@ -386,7 +386,7 @@ def test_degenerate_options(ssk):
     assert len(surface.faces) == 2
     assert ssk("pattern", "grid", "--order", "1", "-o", d / "grid1.svg").returncode == 0
     ssk.make("grid1.h5", A.Strokes, "strokes", d / "grid1.svg")
-    for name, kind in (("poses0.h5", "poses"), ("plan0.h5", "plan")):  # empty but valid artifacts
+    for name, _kind in (("poses0.h5", "poses"), ("plan0.h5", "plan")):  # empty but valid artifacts
         proc = ssk("render", d / name, "-o", d / f"{name}.png")
         assert proc.returncode in (0, 2) and "Traceback" not in proc.stderr.decode()
         if proc.returncode == 2:

@@ -15,7 +15,7 @@ from tests.golden.pipeline import STEPS, argv  # noqa: E402
 
 def main() -> int:
     pictures_only = "--pictures" in sys.argv[1:]     # redraw the pictures of the stored artifacts
-    for name, args, output in STEPS:
+    for _name, args, output in STEPS:
         out = HERE / output
         cmd = [sys.executable, "-m", "ssk_cli", *argv(args, out)]
         if not pictures_only:

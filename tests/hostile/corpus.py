@@ -11,8 +11,8 @@ NS = 'xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xli
 
 def huge_width_svg() -> bytes:
     """142 bytes: a two-point path on a page declared 100 km wide."""
-    return (f'<svg xmlns="http://www.w3.org/2000/svg" width="1e8mm" height="1e8mm" viewBox="0 0 10 10">'
-            f'<path d="M1 1 L9 9" stroke="#000"/></svg>').encode()
+    return ('<svg xmlns="http://www.w3.org/2000/svg" width="1e8mm" height="1e8mm" viewBox="0 0 10 10">'
+            '<path d="M1 1 L9 9" stroke="#000"/></svg>').encode()
 
 
 def use_fanout_svg(levels: int = 6, fan: int = 10) -> bytes:

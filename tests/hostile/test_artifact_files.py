@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from ssk_cli import artifacts as A
-from ssk_cli.errors import ArtifactError
 
 from .conftest import PEAK_RSS_CODE, one_line
 

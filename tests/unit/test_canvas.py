@@ -65,7 +65,7 @@ def test_column_lies_on_its_cylinder_and_has_its_area():
 
 
 def test_curved_is_concave_and_wave_follows_its_sine():
-    w, d, h = 2.6, 0.15, 1.8
+    w, d, _h = 2.6, 0.15, 1.8
     r = arc_radius(w, d)
     v, _ = make_canvas("curved")
     assert np.abs(np.hypot(v[:, 0], v[:, 1] - (d - r)) - r).max() < 1e-9
@@ -106,7 +106,7 @@ def test_bumps_are_seeded_smooth_and_of_the_asked_height():
 
 
 def test_simulated_scan_noise_outliers_and_viewpoint():
-    w, d, h = 2.6, 0.3, 2.0
+    w, d, _h = 2.6, 0.3, 2.0
     r = arc_radius(w, d)
     n, sigma = 40000, 0.002
     p = make_canvas("column", points=n, noise=sigma, seed=1)

@@ -44,7 +44,7 @@ def test_base_major_one_block_per_colour_and_near_the_fewest_changes(seed):
     # the chaining loses at most one change per base against the best base-major order
     assert changes <= brute_force_changes(bases, colours_at) + n_bases - 1
     # ... and never changes at a base boundary when the next base has the colour it ended with
-    for (b0, c0), (b1, c1) in zip(visits[:-1], visits[1:]):
+    for (_b0, c0), (b1, c1) in zip(visits[:-1], visits[1:]):
         if c0[-1] in colours_at[b1]:
             assert c1[0] == c0[-1]
 

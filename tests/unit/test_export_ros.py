@@ -11,9 +11,8 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from ssk_cli import artifacts as A
 from ssk_cli.plan import motion as M
-from ssk_cli.plan.export import export
+from ssk_cli.cli.exporters import export
 from ssk_cli.robot import ik, model
 from ssk_cli.sim import experiments as E
 

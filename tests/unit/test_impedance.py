@@ -90,5 +90,5 @@ def test_tip_stays_on_target_across_the_pen_axis(pressed):
 
 
 def test_torques_within_the_joint_torque_limits(pressed):
-    for forces, torques, _, limit, _ in pressed.values():
+    for _forces, torques, _, limit, _ in pressed.values():
         assert np.all(np.abs(torques) <= limit + 1e-9)

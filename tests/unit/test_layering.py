@@ -7,9 +7,15 @@ drift from the code: a new import across layers fails here with the edge that br
 from __future__ import annotations
 
 import ast
+import functools
+import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2] / "ssk_cli"
+
+#: a module named by a string: ``importlib.import_module("ssk_cli.sim.export_run")`` or a registry's
+#: ``"ssk_cli.render.plan:render_plan"`` (the whole string constant, nothing around it)
+DYNAMIC = re.compile(r"^ssk_cli(\.\w+)+(:\w+)?$")
 
 FOUNDATION = {"errors", "tolerances", "geometry", "files", "artifacts", "progress", "words", "options", "__version__"}
 #: package -> the packages it may import (besides itself and the foundation)
@@ -31,9 +37,9 @@ def _package(path: Path) -> str:
     return rel.parts[0] if len(rel.parts) > 1 else rel.stem
 
 
-def _targets(path: Path) -> set[str]:
-    """First-level ssk_cli names that ``path`` imports."""
-    rel = path.relative_to(ROOT)
+def _targets(path: Path, root: Path = ROOT) -> set[str]:
+    """First-level ssk_cli names that ``path`` (a file under ``root``, the package) imports."""
+    rel = path.relative_to(root)
     out = set()
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.ImportFrom):
@@ -48,9 +54,12 @@ def _targets(path: Path) -> set[str]:
             out |= {parts[0]} if parts else {a.name for a in node.names}
         elif isinstance(node, ast.Import):
             out |= {a.name.split(".")[1] for a in node.names if a.name.startswith("ssk_cli.")}
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str) and DYNAMIC.match(node.value):
+            out.add(node.value.split(".")[1].split(":")[0])     # importlib.import_module("ssk_cli.x.y"), a registry
     return out
 
 
+@functools.lru_cache(maxsize=1)
 def edges() -> dict[str, set[str]]:
     graph: dict[str, set[str]] = {}
     for path in ROOT.rglob("*.py"):
@@ -76,3 +85,15 @@ def test_nothing_but_the_entry_point_imports_the_cli():
 def test_the_reader_sees_relative_and_nested_imports(tmp_path):
     """Self-check of :func:`_targets` on the real tree: sim imports plan inside a function."""
     assert "plan" in edges()["sim"] and "robot" in edges()["plan"]
+
+
+def test_the_reader_sees_modules_named_by_strings(tmp_path):
+    """An import by importlib or a registry's "module:function" string counts like an import
+    statement (plan/export.py once loaded ssk_cli.sim.export_run so, unseen, against plan → sim)."""
+    package = tmp_path / "ssk_cli"
+    (package / "plan").mkdir(parents=True)
+    source = package / "plan" / "export.py"
+    source.write_text('import importlib\nTABLE = {"run": "ssk_cli.sim.export_run:export_run"}\n'
+                      'importlib.import_module("ssk_cli.view.kinds")\nDOC = "see ssk_cli.render for pictures"\n')
+    assert _targets(source, package) == {"sim", "view"}
+    assert "sim" in edges()["cli"]                       # cli/exporters.py's registry names sim.export_run

@@ -11,7 +11,6 @@ on the analytic walls it must also lie on the analytic surface.
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation

@@ -151,7 +151,7 @@ def test_pruning_keeps_a_cover_with_no_redundant_column_and_never_grows_greedy()
     from ssk_cli.plan import setcover as S
 
     rng = np.random.default_rng(5)
-    for trial in range(30):
+    for _trial in range(30):
         m = rng.random((40, 25)) < 0.15
         m[np.arange(40), rng.integers(25, size=40)] = True        # coverable
         greedy = S.greedy_cover(m)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ssk_cli import artifacts as A
 from ssk_cli.sim import experiments as E
 from ssk_cli.sim import metrics as MX
 from ssk_cli.sim import perturb as PT

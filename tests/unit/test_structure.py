@@ -1,15 +1,25 @@
-"""The code's shape, read from its syntax trees: no two modules import each other (at module
-level or inside functions) and no function is longer than the project's limit."""
+"""The code's shape, read from its syntax trees: no import cycle of any length (imports at module
+level, inside functions, or by a string naming the module), no function longer than the
+project's limit, and no function of high cyclomatic complexity."""
 
 from __future__ import annotations
 
 import ast
+import functools
+import re
 from pathlib import Path
+
+import pytest
 
 import ssk_cli
 
 ROOT = Path(ssk_cli.__file__).parent
-MAX_FUNCTION_LINES = 120
+#: lines of the longest function allowed (a function that does not fit a screen is split)
+MAX_FUNCTION_LINES = 80
+#: the highest cyclomatic complexity allowed: radon's rank D ends at 30 (E: 31-40, F: above)
+MAX_COMPLEXITY = 30
+#: a module named by a string: importlib.import_module("ssk_cli.x.y") or a registry's "ssk_cli.x.y:function"
+DYNAMIC = re.compile(r"^ssk_cli(\.\w+)+(:\w+)?$")
 
 
 def _module_name(path: Path) -> str:
@@ -19,13 +29,19 @@ def _module_name(path: Path) -> str:
     return ".".join(parts)
 
 
+@functools.lru_cache(maxsize=1)
+def _parsed():
+    return [(path, _module_name(path), ast.parse(path.read_text(), filename=str(path)))
+            for path in sorted(ROOT.rglob("*.py"))]
+
+
 def _sources():
-    for path in sorted(ROOT.rglob("*.py")):
-        yield path, _module_name(path), ast.parse(path.read_text(), filename=str(path))
+    yield from _parsed()
 
 
 def _imports(name: str, is_package: bool, tree: ast.AST, modules: set[str]) -> set[str]:
-    """ssk_cli modules imported anywhere in ``tree`` (``from pkg import module`` counts the module)."""
+    """ssk_cli modules imported anywhere in ``tree`` (``from pkg import module`` counts the module;
+    a string constant naming a module counts too)."""
     package = name if is_package else name.rpartition(".")[0]
     out = set()
     for node in ast.walk(tree):
@@ -44,6 +60,10 @@ def _imports(name: str, is_package: bool, tree: ast.AST, modules: set[str]) -> s
                     out.add(child)
                 elif target in modules:
                     out.add(target)
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str) and DYNAMIC.match(node.value):
+            target = node.value.split(":")[0]
+            if target in modules:
+                out.add(target)
     out.discard(name)
     return out
 
@@ -54,23 +74,89 @@ def import_graph() -> dict[str, set[str]]:
     return {name: _imports(name, path.name == "__init__.py", tree, modules) for path, name, tree in sources}
 
 
+def _related(a: str, b: str) -> bool:
+    """a package and a module inside it (importing a submodule runs its package: no cycle to report)."""
+    return a.startswith(b + ".") or b.startswith(a + ".")
+
+
+def import_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan's algorithm, iterative),
+    each sorted; edges between a package and its own modules are left out."""
+    index, low, on_stack, stack, out = {}, {}, set(), [], []
+    counter = [0]
+
+    def visit(root: str) -> None:
+        work = [(root, iter(sorted(graph.get(root, ()))))]
+        index[root] = low[root] = counter[0]
+        counter[0] += 1
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, children = work[-1]
+            advanced = False
+            for child in children:
+                if _related(node, child):
+                    continue
+                if child not in index:
+                    index[child] = low[child] = counter[0]
+                    counter[0] += 1
+                    stack.append(child)
+                    on_stack.add(child)
+                    work.append((child, iter(sorted(graph.get(child, ())))))
+                    advanced = True
+                    break
+                if child in on_stack:
+                    low[node] = min(low[node], index[child])
+            if advanced:
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[node])
+            if low[node] == index[node]:
+                component = []
+                while True:
+                    member = stack.pop()
+                    on_stack.discard(member)
+                    component.append(member)
+                    if member == node:
+                        break
+                if len(component) > 1:
+                    out.append(sorted(component))
+
+    for name in sorted(graph):
+        if name not in index:
+            visit(name)
+    return sorted(out)
+
+
 def test_the_import_reader_sees_relative_and_function_level_imports():
     graph = import_graph()
     assert "ssk_cli.artifacts" in graph["ssk_cli.sim.run"]          # from .. import artifacts as A
     assert "ssk_cli.sim.world" in graph["ssk_cli.sim.run"]          # inside a function
     assert "ssk_cli.surface.smooth" in graph["ssk_cli.surface.cloud"]  # from . import smooth as S
+    assert "ssk_cli.sim.export_run" in graph["ssk_cli.cli.exporters"]  # a registry's "module:function"
 
 
-def test_no_two_modules_import_each_other():
-    graph = import_graph()
-    mutual = sorted({tuple(sorted((a, b))) for a, deps in graph.items() for b in deps
-                     if a in graph.get(b, ()) and not (a.startswith(b + ".") or b.startswith(a + "."))})
-    assert not mutual, f"modules importing each other: {mutual}"
+def test_the_cycle_finder_finds_loops_of_any_length():
+    """An independent truth: hand-made graphs whose loops are known."""
+    three = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
+    assert import_cycles(three) == [["a", "b", "c"]]
+    two_loops = {"a": {"b"}, "b": {"a"}, "c": {"d"}, "d": {"e"}, "e": {"c", "a"}}
+    assert import_cycles(two_loops) == [["a", "b"], ["c", "d", "e"]]
+    assert import_cycles({"a": {"b"}, "b": {"c"}, "c": set()}) == []
+    assert import_cycles({"p": {"p.m"}, "p.m": {"p"}}) == []      # a package and its own module
+    long = {f"m{k}": {f"m{(k + 1) % 12}"} for k in range(12)}
+    assert import_cycles(long) == [sorted(long)]
+
+
+def test_no_import_cycles():
+    cycles = import_cycles(import_graph())
+    assert not cycles, f"modules importing each other in a loop: {cycles}"
 
 
 def long_functions(limit: int = MAX_FUNCTION_LINES) -> list[str]:
     out = []
-    for path, name, tree in _sources():
+    for _path, name, tree in _sources():
         for node in ast.walk(tree):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 length = node.end_lineno - node.lineno + 1
@@ -87,3 +173,28 @@ def test_the_length_check_measures_lines():
     tree = ast.parse("def f():\n" + "    x = 1\n" * 5)
     node = tree.body[0]
     assert node.end_lineno - node.lineno + 1 == 6
+
+
+def complex_functions(limit: int = MAX_COMPLEXITY) -> list[str]:
+    """Functions whose cyclomatic complexity (radon's measure) exceeds ``limit``."""
+    from radon.complexity import cc_visit
+
+    out = []
+    for path, name, _ in _sources():
+        for block in cc_visit(path.read_text()):
+            if block.complexity > limit:
+                out.append(f"{name}.{block.name} (complexity {block.complexity})")
+    return out
+
+
+def test_no_function_is_rated_e_or_f_for_complexity():
+    pytest.importorskip("radon", reason="radon (a test extra) measures cyclomatic complexity")
+    assert not complex_functions(), complex_functions()
+
+
+def test_the_complexity_measure_counts_branches():
+    pytest.importorskip("radon", reason="radon (a test extra) measures cyclomatic complexity")
+    from radon.complexity import cc_visit
+
+    branches = "def f(x):\n" + "".join(f"    if x == {k}:\n        return {k}\n" for k in range(40)) + "    return -1\n"
+    assert cc_visit(branches)[0].complexity == 41

@@ -1,7 +1,10 @@
-"""Export artifacts to formats other tools read (CSV, JSON, PLY, ROS 2 bags).
+"""The exporters of ``ssk export``, by artifact kind (CSV, JSON, PLY, ROS 2 bags).
 
 An exporter is ``export_<kind>(artifact, fmt) -> dict[str, bytes]``: file names relative
-to the output (``""`` = the output path itself) mapped to their bytes. The CLI writes them.
+to the output (``""`` = the output path itself) mapped to their bytes; the CLI writes them.
+The exporters live with their stage (``plan/export_plan.py``, ``sim/export_run.py``); the
+registry that dispatches over every kind lives here, in the one layer that may import both
+``plan`` and ``sim`` (tests/unit/test_layering.py reads the "module:function" strings too).
 """
 
 from __future__ import annotations
