@@ -10,6 +10,7 @@ ssk's own naming that a killed process left behind are removed on the next write
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
 import re
@@ -198,3 +199,29 @@ def _pid_alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
+
+
+@contextlib.contextmanager
+def silenced(fd: int):
+    """File descriptor ``fd`` (1 = stdout, 2 = stderr) sent to /dev/null inside the block, so
+    that C code printing there (pybullet's and HiGHS's banners) cannot corrupt an artifact piped
+    to stdout or the CLI's one stderr line. Python's buffer of that stream is flushed first;
+    without a real descriptor (an embedded interpreter) the block runs as it is."""
+    stream = {1: sys.stdout, 2: sys.stderr}.get(fd)
+    try:
+        if stream is not None:
+            stream.flush()
+        saved = os.dup(fd)
+    except (OSError, ValueError):
+        saved = None
+    if saved is None:
+        yield
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, fd)
+        yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+        os.close(devnull)

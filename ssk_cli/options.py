@@ -219,7 +219,7 @@ def parse_numbers(name: str, count: int, metavar: str) -> Callable[[str], tuple[
         except ValueError:
             values = ()
         if len(values) != count or not all(math.isfinite(v) for v in values):
-            raise UsageError(f"`{name}` wants {count} finite numbers {metavar}, got '{text}'")
+            raise UsageError(f"`{name}` wants {count} comma-separated finite numbers {metavar}, got '{text}'")
         return values
     return parse
 

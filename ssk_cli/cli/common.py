@@ -12,14 +12,18 @@ import sys
 import time
 import traceback
 import warnings
+import dataclasses
 from typing import Any, Iterable, Optional
 
 import typer
 
 try:  # typer >= 0.20 vendors click
     from typer._click import exceptions as click_exceptions
+    from typer._click import globals as click_globals
 except ImportError:  # pragma: no cover - older typer
     from click import exceptions as click_exceptions
+    from click import globals as click_globals
+import typer.main
 from typer.core import TyperGroup
 
 from .. import artifacts as A
@@ -28,7 +32,51 @@ from .. import progress
 from ..errors import SskError, SskWarning, UsageError, name_options
 
 _NO_ARGS_HELP = getattr(click_exceptions, "NoArgsIsHelpError", ())
-STATE = {"debug": bool(os.environ.get("SSK_DEBUG"))}
+
+
+@dataclasses.dataclass
+class Invocation:
+    """The state of one ``ssk`` command line, made by :meth:`SskGroup.main` and carried by click's
+    context (``ctx.obj``): whether to show tracebacks and to be quiet, the flags core messages'
+    `` `keywords` `` are printed as, the SskWarnings held until the command succeeds, and the
+    (device, inode) of every input read (its outputs may not replace them)."""
+
+    debug: bool = False
+    quiet: bool = False
+    flags: dict = dataclasses.field(default_factory=dict)
+    held: list = dataclasses.field(default_factory=list)
+    input_ids: set = dataclasses.field(default_factory=set)
+
+    def show_warning(self, message, category, filename, lineno, file=None, line=None):
+        """``warnings.showwarning`` while the command runs: SskWarnings held, others only with --debug."""
+        if issubclass(category, SskWarning):
+            self.held.append(str(message))
+        elif self.debug:
+            print(f"ssk: warning: {category.__name__}: {message} ({filename}:{lineno})", file=sys.stderr)
+
+    def flush_warnings(self) -> None:
+        """Print the held ``ssk: warning:`` lines."""
+        while self.held:
+            print(f"ssk: warning: {name_options(self.held.pop(0), self.flags)}", file=sys.stderr)
+
+    def error_line(self, message: str) -> None:
+        """The one ``ssk: error:`` line of a failed command (its held warnings dropped)."""
+        self.held.clear()
+        text = " ".join(name_options(message, self.flags).split())  # always one line
+        print(f"ssk: error: {text}", file=sys.stderr)
+
+
+def current() -> Invocation:
+    """The running command's :class:`Invocation` (a fresh one outside a command line, e.g. when a
+    test calls a helper of this module directly)."""
+    ctx = click_globals.get_current_context(silent=True)
+    obj = ctx.find_root().obj if ctx is not None else None
+    return obj if isinstance(obj, Invocation) else Invocation(debug=bool(os.environ.get("SSK_DEBUG")))
+
+
+def quiet() -> bool:
+    """Whether the running command was given ``-q``/``--quiet``."""
+    return current().quiet
 
 
 def _flags_of(command) -> dict[str, str]:
@@ -44,28 +92,11 @@ def _flags_of(command) -> dict[str, str]:
     return flags
 
 
-def _error_line(message: str) -> None:
-    _HELD.clear()
-    text = " ".join(name_options(message, STATE.get("flags")).split())  # always one line
-    print(f"ssk: error: {text}", file=sys.stderr)
-
-
-#: SskWarnings of the running command: printed once it succeeds (before its summary line),
-#: dropped when it fails, so that a failing command prints its one error line only
-_HELD: list[str] = []
-
-
 def flush_warnings() -> None:
-    """Print the held ``ssk: warning:`` lines."""
-    while _HELD:
-        print(f"ssk: warning: {name_options(_HELD.pop(0), STATE.get('flags'))}", file=sys.stderr)
-
-
-def _show_warning(message, category, filename, lineno, file=None, line=None):
-    if issubclass(category, SskWarning):
-        _HELD.append(str(message))
-    elif STATE["debug"]:
-        print(f"ssk: warning: {category.__name__}: {message} ({filename}:{lineno})", file=sys.stderr)
+    """Print the running command's held ``ssk: warning:`` lines (SskWarnings are held until the
+    command succeeds, before its summary line, and dropped when it fails: a failing command
+    prints its one error line only)."""
+    current().flush_warnings()
 
 
 class _Terminated(KeyboardInterrupt):
@@ -98,13 +129,18 @@ def _install_sigterm():
         previous = signal.signal(signal.SIGTERM, on_sigterm)
     except ValueError:  # not the main thread
         return None
-    if not STATE.get("fork_hook"):
+    global _FORK_HOOK
+    if not _FORK_HOOK:
         # a forked pool worker gets the default SIGTERM at once: with the inherited Python-level
         # handler a SIGTERM landing just before the worker blocks on its task queue's lock is
         # only flagged, the worker never wakes, and Pool.terminate waits for it forever
         os.register_at_fork(after_in_child=_default_sigterm)
-        STATE["fork_hook"] = True
+        _FORK_HOOK = True
     return previous
+
+
+#: whether this process has registered :func:`_default_sigterm` for its forks (once per process)
+_FORK_HOOK = False
 
 
 def _default_sigterm():
@@ -115,8 +151,54 @@ def _default_sigterm():
         pass
 
 
+def _set_debug(ctx: typer.Context, value: bool):
+    if value:
+        ctx.find_root().obj.debug = True
+    return value
+
+
+def _set_quiet(ctx: typer.Context, value: bool):
+    if value:
+        ctx.find_root().obj.quiet = True
+        progress.set_reporter(None)
+    return value
+
+
+def common_options() -> list:
+    """``--debug`` and ``-q``/``--quiet``, declared once: the group has them (``ssk --debug CMD``)
+    and adds them to every command (``ssk CMD ... --debug``); they set the :class:`Invocation`
+    and reach no command as a parameter (new objects at each call: click keeps state on them)."""
+    probe = typer.Typer()
+
+    @probe.command()
+    def _common(debug: bool = typer.Option(False, "--debug", help="show the full traceback on error",
+                                           callback=_set_debug, is_eager=True, expose_value=False),
+                quiet: bool = typer.Option(False, "-q", "--quiet", help="no progress and no summary line on stderr",
+                                           callback=_set_quiet, is_eager=True, expose_value=False)):
+        """(never called: its options are the product)"""
+
+    return [p for p in typer.main.get_command(probe).params if p.name in ("debug", "quiet")]
+
+
 class SskGroup(TyperGroup):
-    """Click group that turns every failure into one ``ssk: error:`` line and exit 2."""
+    """Click group that turns every failure into one ``ssk: error:`` line and exit 2, and gives
+    every command the options of :func:`common_options`."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.params += common_options()
+        for command in self.commands.values():
+            self._add_common_options(command)
+
+    def add_command(self, cmd, name=None):  # noqa: D401 - click API
+        super().add_command(cmd, name)
+        self._add_common_options(cmd)
+
+    @staticmethod
+    def _add_common_options(command) -> None:
+        have = {name for p in command.params for name in p.opts}
+        # before a command's --help (the last option click lists), as each command declared them
+        command.params += [o for o in common_options() if not set(o.opts) & have]
 
     def resolve_command(self, ctx, args):  # noqa: D401 - click API
         name, command, rest = super().resolve_command(ctx, args)
@@ -125,7 +207,7 @@ class SskGroup(TyperGroup):
         for other in reversed(list(self.commands.values())):
             flags.update(_flags_of(other))
         flags.update(_flags_of(command))
-        STATE["flags"] = flags
+        ctx.find_root().obj.flags = flags
         return name, command, rest
 
     def invoke(self, ctx):  # noqa: D401 - click API
@@ -155,54 +237,63 @@ class SskGroup(TyperGroup):
 
     def _main(self, args, prog_name, extra):
         extra["standalone_mode"] = False
-        STATE["debug"] = bool(os.environ.get("SSK_DEBUG"))
-        warnings.showwarning = _show_warning
-        warnings.simplefilter("default", SskWarning)
-        _HELD.clear()
-        _INPUT_IDS.clear()
+        run = extra.setdefault("obj", Invocation(debug=bool(os.environ.get("SSK_DEBUG"))))
         progress.set_reporter(progress_reporter())
+        with warnings.catch_warnings():          # the command's warnings go to it, and only while it runs
+            warnings.showwarning = run.show_warning
+            warnings.simplefilter("default", SskWarning)
+            try:
+                polish_help(self)
+                rv = super().main(args=args, prog_name=prog_name or "ssk", **extra)
+            except BaseException as exc:
+                self._fail(run, exc)
+            finally:
+                progress.set_reporter(None)
+            run.flush_warnings()
+        sys.exit(rv if isinstance(rv, int) else 0)
+
+    @staticmethod
+    def _fail(run: Invocation, exc: BaseException) -> None:
+        """Exit for ``exc``: the one ``ssk: error:`` line and the exit code it calls for."""
         try:
-            polish_help(self)
-            rv = super().main(args=args, prog_name=prog_name or "ssk", **extra)
+            raise exc
         except typer.Exit as exc:
             sys.exit(exc.exit_code)
         except typer.Abort:
-            _error_line("aborted")
+            run.error_line("aborted")
             sys.exit(130)
         except _NO_ARGS_HELP as exc:
             print(exc.format_message() if hasattr(exc, "format_message") else exc, file=sys.stderr)
             sys.exit(2)
         except click_exceptions.ClickException as exc:
-            if STATE["debug"]:
+            if run.debug:
                 traceback.print_exc()
             cmd = getattr(getattr(exc, "ctx", None), "command_path", "ssk")
-            _error_line(f"{exc.format_message()} (see '{cmd} --help')")
+            run.error_line(f"{exc.format_message()} (see '{cmd} --help')")
             sys.exit(2)
         except SskError as exc:
-            if STATE["debug"]:
+            if run.debug:
                 traceback.print_exc()
-            _error_line(str(exc))
+            run.error_line(str(exc))
             sys.exit(exc.exit_code)
         except _Interrupted as exc:
-            _error_line(f"{exc}; no output was written")
+            run.error_line(f"{exc}; no output was written")
             sys.exit(exc.exit_code)
         except KeyboardInterrupt:
-            _error_line("interrupted; no output was written")
+            run.error_line("interrupted; no output was written")
             sys.exit(130)
         except BrokenPipeError:
             sys.exit(1)
         except MemoryError:
-            _error_line("out of memory; try a coarser resolution or a smaller input")
+            run.error_line("out of memory; try a coarser resolution or a smaller input")
             sys.exit(2)
+        except SystemExit:
+            raise
         except Exception as exc:  # an ssk bug: still one line unless --debug
-            if STATE["debug"]:
+            if run.debug:
                 traceback.print_exc()
-            _error_line(f"internal error ({type(exc).__name__}: {exc}); rerun with --debug and report it")
+            run.error_line(f"internal error ({type(exc).__name__}: {exc}); rerun with --debug and report it")
             sys.exit(2)
-        finally:
-            progress.set_reporter(None)
-        flush_warnings()
-        sys.exit(rv if isinstance(rv, int) else 0)
 
 
 app = typer.Typer(
@@ -255,31 +346,13 @@ def _root(version: bool = typer.Option(False, "--version", callback=_print_versi
     """Robotic pen art on large, non-planar walls."""
 
 
-def _set_debug(value: bool):
-    if value:
-        STATE["debug"] = True
-    return value
-
-
 # ---- common options (the same spelling on every command, GDAL-style) ----
 def output_option(help_text: str = "output artifact (HDF5); '-' or omitted = stdout when piped"):
     return typer.Option(None, "-o", "--output", help=help_text, metavar="PATH")
 
 
-DEBUG = typer.Option(False, "--debug", help="show the full traceback on error", callback=_set_debug,
-                     is_eager=True)
 SEED = typer.Option(0, "--seed", metavar="S", help="random seed (integer 0 .. 2^63-1): same seed, same result",
                     min=0, max=2 ** 63 - 1)
-
-
-def _set_quiet(value: bool):
-    if value:
-        progress.set_reporter(None)
-    return value
-
-
-QUIET = typer.Option(False, "-q", "--quiet", help="no progress and no summary line on stderr", callback=_set_quiet,
-                     is_eager=True)
 
 
 def max_points_option():
@@ -290,10 +363,6 @@ def max_points_option():
                              f"runaway densities) [default: {tolerances.MAX_POINTS}]", show_default=False)
 
 
-#: (device, inode) of every file the running command read: its outputs may not replace them
-_INPUT_IDS: set[tuple[int, int]] = set()
-
-
 def read_input(path: str) -> tuple[str, bytes]:
     """(display name, bytes) of an input path or '-'; the file is remembered as an input."""
     name = "stdin" if path == "-" else str(path)
@@ -301,18 +370,18 @@ def read_input(path: str) -> tuple[str, bytes]:
     if path != "-":
         ident = files.file_id(path)
         if ident is not None:
-            _INPUT_IDS.add(ident)
+            current().input_ids.add(ident)
     return name, data
 
 
 def write_output(data: bytes, output: str | None, *, binary: bool = True) -> str:
     """:func:`ssk_cli.artifacts.write_output`, refusing to overwrite any input of the command."""
-    return A.write_output(data, output, binary=binary, protect=frozenset(_INPUT_IDS))
+    return A.write_output(data, output, binary=binary, protect=frozenset(current().input_ids))
 
 
 def write_file(path, data: bytes) -> None:
     """Write one file of a folder output, refusing to overwrite any input of the command."""
-    A.write_atomic(path, data, protect=frozenset(_INPUT_IDS))
+    A.write_atomic(path, data, protect=frozenset(current().input_ids))
 
 
 def read_artifact(path: str, kinds=None) -> tuple[A.Artifact, tuple[str, bytes]]:
@@ -322,13 +391,14 @@ def read_artifact(path: str, kinds=None) -> tuple[A.Artifact, tuple[str, bytes]]
 
 
 def finish(art: A.Artifact, output: str | None, summary: str, *, inputs: Iterable[tuple[str, bytes]] = (),
-           parameters: dict | None = None, seed: int | None = None, quiet: bool = False,
+           parameters: dict | None = None, seed: int | None = None, quiet: bool | None = None,
            started: float | None = None) -> None:
-    """Attach provenance, write the artifact atomically, print the one-line summary."""
+    """Attach provenance, write the artifact atomically, print the one-line summary (not with
+    ``quiet``; default: the command's ``-q``)."""
     art.provenance = A.make_provenance(inputs, parameters, seed)
-    where = A.write_artifact(art, output, protect=frozenset(_INPUT_IDS))
+    where = A.write_artifact(art, output, protect=frozenset(current().input_ids))
     flush_warnings()
-    if not quiet:
+    if not (current().quiet if quiet is None else quiet):
         took = f" in {time.perf_counter() - started:.2f} s" if started is not None else ""
         print(f"ssk: {summary} -> {where}{took}", file=sys.stderr)
 

@@ -9,8 +9,8 @@ import typer
 
 from .. import tolerances
 from ..words import plural
-from .common import (DEBUG, QUIET, OptionGroup, app, finish, max_points_option, output_option, parse_floats,
-                     read_artifact, read_input, write_output)
+from .common import (OptionGroup, app, finish, max_points_option, output_option, parse_floats, quiet, read_artifact,
+                     read_input, write_output)
 
 PATTERN_KINDS = "grid, hilbert, arrowhead, snowflake"
 
@@ -69,8 +69,6 @@ def strokes(
                                            help="rescale to this height, metres, keeping the aspect "
                                                 "ratio; with --width: the largest size that fits "
                                                 "inside both [default: the drawing's own size]"),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Turn a drawing into cubic Bézier strokes in paper space (metres, y up)."""
     from ..drawing.load import read_drawing
@@ -84,7 +82,7 @@ def strokes(
     if report.summary():
         summary += "; " + report.summary()
     finish(art, output, summary, inputs=[(name, data)],
-           parameters={**options, "width": width, "height": height}, quiet=quiet,
+           parameters={**options, "width": width, "height": height},
            started=started)
 
 
@@ -101,8 +99,6 @@ def sample(
                                       help="longest step between consecutive points, metres "
                                            "[default: 0.005 = 5 mm]", show_default=False),
     max_points: int = max_points_option(),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Sample strokes into drawing points (de Casteljau subdivision)."""
     from ..artifacts import Strokes
@@ -114,7 +110,7 @@ def sample(
     summary = (f"sample: {plural(len(points.xy), 'point')}, {plural(len(points.stroke_layer), 'stroke')}, "
                f"{plural(len(points.layer_color), 'layer')}, {_mm(points.width)} x {_mm(points.height)} mm")
     finish(points, output, summary, inputs=[source],
-           parameters={"tolerance": tolerance, "max_spacing": max_spacing}, quiet=quiet,
+           parameters={"tolerance": tolerance, "max_spacing": max_spacing},
            started=started)
 
 
@@ -129,8 +125,6 @@ def pattern(
     order: Optional[int] = typer.Option(None, "--order", metavar="N",
                                         help="recursion depth [default: grid 5, hilbert 5, "
                                              "arrowhead 7, snowflake 5]"),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Write one of the paper's Table III test drawings (fractal curves) as SVG."""
     from ..drawing.patterns import pattern_polylines, polylines_to_svg
@@ -139,7 +133,7 @@ def pattern(
     polylines, (width, height) = pattern_polylines(kind, size=size_m, order=order)
     text = polylines_to_svg(polylines, width, height)
     where = write_output(text.encode(), output, binary=False)
-    if not quiet:
+    if not quiet():
         n_points = sum(len(p) for p in polylines)
         typer.echo(f"ssk: pattern {kind}: {plural(len(polylines), 'stroke')}, {plural(n_points, 'vertex', 'vertices')}, "
                    f"{_mm(width)} x {_mm(height)} mm -> {where}", err=True)

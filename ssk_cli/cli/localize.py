@@ -9,8 +9,7 @@ from typing import Optional
 
 import typer
 
-from .common import (DEBUG, QUIET, SENSOR_POSE, app, flush_warnings, parse_floats, parse_sensor_pose, read_artifact,
-                     read_input)
+from .common import SENSOR_POSE, app, flush_warnings, parse_floats, parse_sensor_pose, quiet, read_artifact, read_input
 
 
 @app.command()
@@ -29,8 +28,6 @@ def localize(
     output: Optional[str] = typer.Option(None, "-o", "--output", metavar="PATH",
                                          help="output JSON: corrected pose, residual, constrained directions; "
                                               "'-' or omitted = stdout"),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Register a wall scan to the plan's wall model: the base's corrected pose (x, y, yaw) and the residual."""
     import warnings
@@ -61,7 +58,7 @@ def localize(
     where = A.write_output((json.dumps(report, indent=2) + "\n").encode(), output if output is not None else "-",
                            binary=False)
     flush_warnings()
-    if not quiet:
+    if not quiet():
         x, y, yaw = loc.pose
         d = loc.pose - loc.prior
         by_edge = " (1 by the wall's edge)" if "edge" in loc.fixed_by else ""

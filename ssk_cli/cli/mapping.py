@@ -13,7 +13,7 @@ from .. import progress, tolerances
 from ..words import plural
 from ..errors import SskWarning
 from .drawing import DRAWING, drawing_parameters
-from .common import (DEBUG, LOADING, QUIET, OptionGroup, app, finish, loading_parameters, max_points_option,
+from .common import (LOADING, OptionGroup, app, finish, loading_parameters, max_points_option,
                      output_option, params, parse_floats, positive_length, read_artifact, read_input)
 
 METHOD_HELP = ("parameterization: lscm (conformal), projection (orthographic, the paper's baseline) or "
@@ -114,8 +114,6 @@ def unwrap(
     output: Optional[str] = output_option(),
     method: str = _method_option(),
     loading: dict = None,
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Flatten a surface into the drawing domain Ω (ssk.uv/1): upright, not mirrored, at the
     surface's area, with the per-face distortion measured."""
@@ -125,7 +123,7 @@ def unwrap(
     surf, source = _read_surface(surface, loading_parameters(loading))
     uv = core_unwrap(surf, method=method)
     finish(uv, output, _uv_summary(uv), inputs=[source], parameters=params(method=method, **loading),
-           quiet=quiet, started=started)
+           started=started)
 
 
 @app.command()
@@ -136,8 +134,6 @@ def place(
     output: Optional[str] = output_option(),
     placement: dict = None,
     max_points: int = max_points_option(),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Place drawing points in Ω and map them onto the surface as pen poses (ssk.poses/1)."""
     from .. import artifacts as A
@@ -150,7 +146,7 @@ def place(
     omega, uv_src = read_artifact(uv, A.UV)
     poses = _place(pts, omega, placement, max_points)
     finish(poses, output, _poses_summary(poses, len(pts.xy)), inputs=[pts_src, uv_src],
-           parameters=params(**placement), quiet=quiet, started=started)
+           parameters=params(**placement), started=started)
 
 
 @app.command("map")
@@ -170,8 +166,6 @@ def map_(
     method: str = _method_option(),
     placement: dict = None,
     max_points: int = max_points_option(),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Drawing + wall → poses in one go: strokes → sample → surface → unwrap → place."""
     from ..drawing.load import load_drawing
@@ -204,4 +198,4 @@ def map_(
            inputs=[scan_src, (drawing_name, drawing_data)],
            parameters=params(**drawing_options, tolerance=tolerance, max_spacing=max_spacing, **loading,
                              method=method, **placement),
-           quiet=quiet, started=started)
+           started=started)

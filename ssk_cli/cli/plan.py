@@ -9,7 +9,7 @@ import numpy as np
 import typer
 
 from ..plan.options import CoverOptions
-from .common import DEBUG, QUIET, SEED, app, finish, options_into, output_option, read_artifact
+from .common import SEED, app, finish, options_into, output_option, quiet, read_artifact
 
 
 def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet: bool):
@@ -62,8 +62,6 @@ def cover(
     output: Optional[str] = output_option("output plan (ssk.plan/1); '-' or omitted = stdout when piped"),
     options: CoverOptions = None,
     seed: int = SEED,
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Choose base poses covering the wall (set cover), verify every pose by IK, split and order the drawing."""
     from .. import artifacts as A
@@ -75,11 +73,11 @@ def cover(
     inputs = [poses_in]
     if len(poses_art.position) == 0:
         raise UsageError("the poses artifact holds no poses: nothing to plan; place a drawing first")
-    reach_art = _reach_for(poses_art, reach, options.coverage, inputs, quiet)
+    reach_art = _reach_for(poses_art, reach, options.coverage, inputs, quiet())
     plan, report = plan_cover(poses_art, reach_art, options, seed=seed)
     finish(plan, output, cover_summary(plan, report, options), inputs=inputs,
            parameters={**options.parameters(), "reach": reach, "pen_lift": plan.pen_lift},
-           seed=seed, quiet=quiet, started=started)
+           seed=seed, started=started)
 
 
 def cover_summary(plan, report, options: CoverOptions) -> str:
@@ -93,9 +91,9 @@ def cover_summary(plan, report, options: CoverOptions) -> str:
     j = len(plan.base_pose)
     distinct = plan.distinct_bases()
     visits = f" ({j} visits, {plan.color_mode})" if distinct != j else ""
-    n_colours = len(np.unique(plan.runs_layer()))
-    colours = (f", {n_colours} colours, {plan.pen_changes} pen change{'s' * (plan.pen_changes != 1)}"
-               if n_colours > 1 else "")
+    n_colors = len(np.unique(plan.runs_layer()))
+    colors = (f", {n_colors} colours, {plan.pen_changes} pen change{'s' * (plan.pen_changes != 1)}"
+               if n_colors > 1 else "")
     motion = report.motion
     motion_text = "" if motion is None else \
         f" (motion check: {motion.splits} run{'s' * (motion.splits != 1)} split, {len(motion.collisions)} poses kept off the wall)"
@@ -103,6 +101,6 @@ def cover_summary(plan, report, options: CoverOptions) -> str:
         f" (lift {plan.base_lift.min():.2f}..{plan.base_lift.max():.2f} m)"
     return (f"{distinct} base pose{'s' * (distinct != 1)}{visits}{lift_text}, {options.coverage}, {cover_text}, "
             f"covered {plan.covered_fraction:.0%}, {reach_text}, {plan.seams} seam{'s' * (plan.seams != 1)}"
-            f"{motion_text}, pen-up {plan.pen_up_length_input:.2f} -> {plan.pen_up_length:.2f} m{colours}, "
+            f"{motion_text}, pen-up {plan.pen_up_length_input:.2f} -> {plan.pen_up_length:.2f} m{colors}, "
             f"margin ±{plan.model_error:.3f} m, pen lift {plan.pen_lift:.3f} m, "
             f"about {plan.estimated_time / 60:.1f} min")

@@ -8,7 +8,7 @@ from typing import Optional
 import typer
 
 from ..robot.options import ReachOptions
-from .common import DEBUG, QUIET, SEED, app, finish, options_into, output_option
+from .common import SEED, app, finish, options_into, output_option, quiet
 from ..errors import UsageError
 
 
@@ -43,8 +43,6 @@ def reach_command(
                                                help="flange to pen tip, metres, built-in robot only; "
                                                     "default 0.12"),
     seed: int = SEED,
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Compute the reachability map of the arm in its base frame for a height slab (ssk.reach/1)."""
     from ..robot.reach import cached_reach
@@ -61,7 +59,7 @@ def reach_command(
     from ..robot.cache import cache_dir
 
     art, hit = cached_reach(options, urdf=robot, pen_length=pen_length, tip=tip, seed=seed)
-    art = _with_table(art, robot, pen_length, tip, seed, options.safety, quiet)
+    art = _with_table(art, robot, pen_length, tip, seed, options.safety, quiet())
     n_tested = len(art.tested_cells) if art.tested_cells is not None else 0
     summary = (f"reach {len(art.cells)}/{n_tested} cells reachable, C radius {art.coverage_radius:.3f} m at "
                f"{art.coverage_offset:.3f} m, B radius {art.base_radius:.3f} m, "
@@ -70,4 +68,4 @@ def reach_command(
                   f"cache {'hit' if hit else 'miss, now stored'} in {cache_dir()} (SSK_CACHE moves it)"))
     finish(art, output, summary, inputs=inputs,
            parameters={**options.parameters(), "robot": robot, "tip": tip, "pen_length": pen_length},
-           seed=seed, quiet=quiet, started=started)
+           seed=seed, started=started)

@@ -12,7 +12,7 @@ import typer
 from .. import progress
 from ..errors import SskWarning
 from ..sim.options import SimOptions
-from .common import DEBUG, QUIET, SEED, app, echo_err, finish, options_into, output_option, read_artifact
+from .common import SEED, app, echo_err, finish, options_into, output_option, read_artifact
 
 
 @app.command()
@@ -26,8 +26,6 @@ def simulate(
                                                     "(.ply .obj .stl .off .glb, .xyz .npy) or an ssk.surface/1 "
                                                     "artifact; default: the plan's own surface"),
     seed: int = SEED,
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Drive the base and draw every pen-down run under impedance control; record the ink (ssk.run/1)."""
     from .. import artifacts as A
@@ -62,7 +60,7 @@ def simulate(
         hint = (" (the position controller does not press toward a wall that is off its model: try "
                 "--controller impedance)" if options.controller == "position" else "")
         warnings.warn(f"the pen never touched the wall while drawing: the run left no ink{hint}", SskWarning)
-    finish(run, output, run_summary(run), inputs=inputs, parameters=parameters, seed=seed, quiet=quiet,
+    finish(run, output, run_summary(run), inputs=inputs, parameters=parameters, seed=seed,
            started=started)
 
 

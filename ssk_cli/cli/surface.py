@@ -9,8 +9,8 @@ import typer
 
 from .. import tolerances
 
-from .common import (DEBUG, LOADING, QUIET, SEED, app, echo_err, finish, loading_parameters, output_option, params,
-                     positive_length, read_input, smoothing_summary, write_output)
+from .common import (LOADING, SEED, app, echo_err, finish, loading_parameters, output_option, params,
+                     positive_length, quiet, read_input, smoothing_summary, write_output)
 from ..errors import UsageError
 
 
@@ -33,8 +33,6 @@ def surface_command(
     fmt: Optional[str] = typer.Option(None, "--format", metavar="EXT",
                                       help="input format when reading stdin: ply obj stl off glb xyz npy "
                                            "(default: from the file's suffix)"),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Turn a wall mesh or a point-cloud scan into an oriented disk-topology surface (ssk.surface/1)."""
     from ..surface.load import load_surface_report
@@ -63,7 +61,7 @@ def surface_command(
         summary += smoothing_summary(report["smoothing"])
     finish(surface, output, summary, inputs=[(name, data)],
            parameters=params(**options),
-           quiet=quiet, started=started)
+           started=started)
 
 
 def parse_grid(text: str | None):
@@ -105,8 +103,6 @@ def canvas_command(
     noise: float = typer.Option(0.0, "--noise", metavar="M", min=0.0,
                                 help="scan noise: standard deviation along the normal, metres (default: 0)"),
     seed: int = SEED,
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Write one of the paper's test walls (Table IV, Figs. 10-13) as a PLY mesh or simulated scan,
     standing on the floor and facing a robot at -y."""
@@ -133,5 +129,5 @@ def canvas_command(
     extent = np.ptp(result[0] if points is None else result, axis=0)
     summary += f", size {extent[0]:.3g} x {extent[1]:.3g} x {extent[2]:.3g} m"
     where = write_output(data, output)
-    if not quiet:
+    if not quiet():
         echo_err(f"ssk: {summary} -> {where} in {time.perf_counter() - started:.2f} s")

@@ -9,14 +9,13 @@ from typing import Optional
 
 import typer
 
-from .common import DEBUG, QUIET, app, echo_err, read_artifact, write_file, write_output
+from .common import app, echo_err, quiet, read_artifact, write_file, write_output
 
 
 @app.command()
 def info(
     artifact: str = typer.Argument(..., help="artifact file (.h5) or '-' for stdin"),
     as_json: bool = typer.Option(False, "--json", help="print attributes and dataset shapes as JSON"),
-    debug: bool = DEBUG,
 ):
     """Print an artifact's kind, attributes, dataset shapes and provenance."""
     art, _ = read_artifact(artifact)
@@ -77,8 +76,6 @@ def render(
                             help="picture resolution, dots per inch, 20..1200"),
     title: Optional[str] = typer.Option(None, "--title", metavar="TEXT",
                                         help="picture title (default: the artifact's kind and a summary of it)"),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Draw a PNG picture of any artifact (strokes, points, surface, uv, poses, reach, plan, run)."""
     from .. import render as R
@@ -93,7 +90,7 @@ def render(
         options["title"] = title.replace("$", r"\$")
     data = R.png_bytes(art, dpi=dpi, **options)
     where = write_output(data, output)
-    if not quiet:
+    if not quiet():
         echo_err(f"ssk: rendered {art.schema} -> {where}")
 
 
@@ -109,8 +106,6 @@ def export(
                                            help="plans: start at row N of the plan's sequence (0-based), as "
                                                 "'ssk simulate --from-run N' does; times count from there; "
                                                 "default: the whole plan"),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Export poses, a plan (per-base trajectories) or a run (ink) for other tools and real robots."""
     from .exporters import export as do_export
@@ -148,5 +143,5 @@ def export(
             except BaseException:
                 shutil.rmtree(tmp, ignore_errors=True)
                 raise
-    if not quiet:
+    if not quiet():
         echo_err(f"ssk: exported {art.schema} -> {len(written)} file(s) in {output}")

@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from .common import DEBUG, QUIET, app, echo_err, read_artifact
+from .common import app, echo_err, quiet, read_artifact
 
 
 @app.command()
@@ -16,8 +16,6 @@ def view(
     output: str = typer.Option(..., "-o", "--output", metavar="PATH", help="HTML file to write"),
     title: Optional[str] = typer.Option(None, "--title", metavar="TEXT",
                                         help="page title (default: a summary of the artifact)"),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Write one self-contained HTML page (no network) with an interactive 3-D view: the wall, the
     drawing by layer, pen-up moves, base visits and the ink coloured by force. Open it in a browser:
@@ -31,5 +29,5 @@ def view(
     art, _ = read_artifact(artifact, tuple(A.KINDS[k] for k in V.VIEWABLE))
     text = V.page(art, title=title)
     where = A.write_output(text.encode("utf-8"), output)
-    if not quiet:
+    if not quiet():
         echo_err(f"ssk: view of {art.schema} ({len(text) / 1e6:.1f} MB) -> {where}")

@@ -43,18 +43,18 @@ def run_layers(pieces: np.ndarray, stroke: np.ndarray, stroke_layer: np.ndarray)
     return np.asarray(stroke_layer, dtype=np.int64)[np.asarray(stroke)[pieces[:, 1]]]
 
 
-def count_changes(colours: list[int]) -> int:
+def count_changes(colors: list[int]) -> int:
     """Pen changes along a list of colours drawn in order (the first pen is not a change)."""
-    return int(sum(1 for a, b in zip(colours[:-1], colours[1:]) if a != b))
+    return int(sum(1 for a, b in zip(colors[:-1], colors[1:]) if a != b))
 
 
-def base_major(bases: list[int], colours_at: dict) -> list:
-    """One visit per base in ``bases`` order; each base's colours (set ``colours_at[b]``)
+def base_major(bases: list[int], colors_at: dict) -> list:
+    """One visit per base in ``bases`` order; each base's colours (set ``colors_at[b]``)
     chained to its neighbours'. Returns [(base, [colours])]."""
     visits, last = [], None
     for k, b in enumerate(bases):
-        here = sorted(colours_at[b])
-        nxt = set(colours_at[bases[k + 1]]) if k + 1 < len(bases) else set()
+        here = sorted(colors_at[b])
+        nxt = set(colors_at[bases[k + 1]]) if k + 1 < len(bases) else set()
         first = last if last in here else None
         rest = [c for c in here if c != first]
         # end on a colour the next base also draws (not the first, unless it is alone)
@@ -68,12 +68,12 @@ def base_major(bases: list[int], colours_at: dict) -> list:
     return visits
 
 
-def colour_major(bases: list[int], colours_at: dict, colours: list[int]) -> list:
+def color_major(bases: list[int], colors_at: dict, colors: list[int]) -> list:
     """One pass per colour (in ``colours`` order) over the bases that draw it, serpentine;
     [(base, [colour])] per visit."""
     visits, forward = [], True
-    for c in colours:
-        mine = [b for b in bases if c in colours_at[b]]
+    for c in colors:
+        mine = [b for b in bases if c in colors_at[b]]
         if not mine:
             continue
         for b in (mine if forward else mine[::-1]):
@@ -82,28 +82,28 @@ def colour_major(bases: list[int], colours_at: dict, colours: list[int]) -> list
     return visits
 
 
-def _colour_order(bases: list[int], colours_at: dict) -> list[int]:
+def _color_order(bases: list[int], colors_at: dict) -> list[int]:
     """Colours by their first base along the wall, then by number: passes start near each other."""
     first = {}
     for k, b in enumerate(bases):
-        for c in colours_at[b]:
+        for c in colors_at[b]:
             first.setdefault(c, k)
     return sorted(first, key=lambda c: (first[c], c))
 
 
-def plan_colors(bases: list[int], colours_at: dict, pen_change_time: float,
+def plan_colors(bases: list[int], colors_at: dict, pen_change_time: float,
                 travel_time: Callable[[list[int]], float], mode: str = "auto") -> ColorPlan:
     """The visits that draw every base's colours (see the module doc).
 
-    bases : base indices in execution order; colours_at : base → set of layers drawn there;
+    bases : base indices in execution order; colors_at : base → set of layers drawn there;
     pen_change_time : s per pen change; travel_time : seconds the base needs to drive through
     a list of base indices (visits) in order; mode : "base-major", "colour-major" or "auto"
     (the cheaper of the two; base-major on a tie)."""
     tried = {}
-    options = {"base-major": base_major(bases, colours_at)}
-    n_colours = len(set().union(*[set(colours_at[b]) for b in bases])) if bases else 0
-    if n_colours > 1 and len(bases) > 1:
-        options["colour-major"] = colour_major(bases, colours_at, _colour_order(bases, colours_at))
+    options = {"base-major": base_major(bases, colors_at)}
+    n_colors = len(set().union(*[set(colors_at[b]) for b in bases])) if bases else 0
+    if n_colors > 1 and len(bases) > 1:
+        options["colour-major"] = color_major(bases, colors_at, _color_order(bases, colors_at))
     best = None
     for name, visits in options.items():
         if mode != "auto" and name != mode:

@@ -276,10 +276,10 @@ def order_plan(poses: A.Poses, assignment: Assignment, wall_xy: np.ndarray, *, p
     used = np.unique(pieces[:, 0])
     base_order = used[order_mod.order_bases(assignment.centres[used], wall_xy)]
     layer = colors.run_layers(pieces, poses.stroke, poses.stroke_layer)
-    colours_at = {int(b): set(layer[pieces[:, 0] == b].tolist()) for b in base_order}
+    colors_at = {int(b): set(layer[pieces[:, 0] == b].tolist()) for b in base_order}
     travel = (lambda visits: travel_time(bases[np.asarray(visits, dtype=np.int64), :3])) if travel_time \
         else (lambda v: 0.0)
-    plan = colors.plan_colors([int(b) for b in base_order], colours_at, pen_change_time, travel, color_mode)
+    plan = colors.plan_colors([int(b) for b in base_order], colors_at, pen_change_time, travel, color_mode)
     pos = poses.position
     sequence, run_layer, visit_base, visit_of = [], [], [], {}
     up_in = up_out = 0.0

@@ -73,13 +73,6 @@ def world_to_base(base_pose, positions: np.ndarray, quaternions: np.ndarray):
     return _turn(-yaw, np.asarray(positions, dtype=float) - np.array([x, y, 0.0]), quaternions)
 
 
-def base_to_world(base_pose, positions: np.ndarray, quaternions: np.ndarray):
-    """Inverse of :func:`world_to_base`."""
-    x, y, yaw = (float(v) for v in base_pose)
-    p, q = _turn(yaw, np.asarray(positions, dtype=float), quaternions)
-    return p + np.array([x, y, 0.0]), q
-
-
 def _turn(yaw: float, positions: np.ndarray, quaternions: np.ndarray):
     """Positions (n, 3) and unit quaternions (n, 4, xyzw) turned by ``yaw`` rad about world z."""
     from ..geometry import axis_angle_quat, quat_multiply, quat_to_matrix

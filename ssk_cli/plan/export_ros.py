@@ -189,8 +189,8 @@ def bag_messages(plan, first_run: int = 0) -> list:
 
 def _pen_events(plan, timeline, j: int, runs: list, T) -> list:
     """pen_change events of visit ``j``: at each pen_change segment, the layer and colour of the run after it."""
-    colours = getattr(plan.poses, "layer_color", None)
-    colours = [] if colours is None else [str(c) for c in colours]
+    colors = getattr(plan.poses, "layer_color", None)
+    colors = [] if colors is None else [str(c) for c in colors]
     layers = getattr(plan, "run_layer", None)
     out = []
     for kind, v, r, s in zip(timeline.kind, timeline.visit, timeline.run, timeline.start):
@@ -198,9 +198,9 @@ def _pen_events(plan, timeline, j: int, runs: list, T) -> list:
             continue
         run = r if r >= 0 else runs[0]
         layer = int(layers[run]) if layers is not None else 0
-        colour = colours[layer] if layer < len(colours) else ""
+        color = colors[layer] if layer < len(colors) else ""
         out.append((s, TOPIC_EVENTS, "std_msgs/msg/String", T["std_msgs/msg/String"](data=json.dumps(
-            {"event": "pen_change", "visit": int(j), "run": int(run), "layer": layer, "color": str(colour)}))))
+            {"event": "pen_change", "visit": int(j), "run": int(run), "layer": layer, "color": str(color)}))))
     return out
 
 

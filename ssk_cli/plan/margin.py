@@ -26,14 +26,6 @@ MARGIN_STEP = 0.005
 CLEARANCE = T.MARGIN_CLEARANCE
 
 
-def offset_targets(positions: np.ndarray, pen_axes: np.ndarray, margin: float) -> np.ndarray:
-    """(3, N, 3) pen-tip targets at −margin, 0, +margin along the wall normal (= −pen axis):
-    positions (N, 3) m, pen_axes (N, 3) unit, into the wall."""
-    p = np.asarray(positions, dtype=float)
-    n = -np.asarray(pen_axes, dtype=float)
-    return np.stack([p - margin * n, p, p + margin * n])
-
-
 def margin_solver(solve, margin: float, lift: float = 0.0):
     """Wrap an IK ``solve(base_pose, positions, pen_axes, **options) -> IKResult`` (robot.ik)
     so that a target counts as reached only when the targets ``margin`` m in front of and behind

@@ -32,7 +32,7 @@ def pen_up_length(starts: np.ndarray, ends: np.ndarray, order=None, reversed_=No
     return float(np.linalg.norm(entry[1:] - exit_[:-1], axis=1).sum())
 
 
-def nearest_neighbour(starts: np.ndarray, ends: np.ndarray, first: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def nearest_neighbor(starts: np.ndarray, ends: np.ndarray, first: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Greedy tour: from the exit of the last run, the nearest unvisited run end (either end).
 
     Returns (order (R,) int, reversed (R,) bool, indexed by run).
@@ -126,7 +126,7 @@ def order_runs(starts: np.ndarray, ends: np.ndarray, *, time_budget: float = 5.0
     identity = (np.arange(n), np.zeros(n, dtype=bool))
     if n < 2:
         return identity
-    order, rev = nearest_neighbour(starts, ends, first=0)
+    order, rev = nearest_neighbor(starts, ends, first=0)
     order, rev = two_opt(starts, ends, order, rev, time_budget=time_budget)
     if pen_up_length(starts, ends, order, rev) > pen_up_length(starts, ends):
         return identity

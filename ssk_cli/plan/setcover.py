@@ -252,20 +252,11 @@ def reduce_instance(matrix, *, row_dominance: bool = True, max_rows_for_dominanc
 def _quiet_highs(highspy):
     """A silent ``Highs`` instance. Its C++ constructor prints a banner on file descriptor 1,
     which would corrupt an artifact piped to stdout; send that descriptor to /dev/null meanwhile."""
-    import os
-    import sys
+    from ..files import silenced
 
-    sys.stdout.flush()
-    saved = os.dup(1)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
+    with silenced(1):
         h = highspy.Highs()
         h.setOptionValue("output_flag", False)
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(devnull)
     return h
 
 

@@ -107,10 +107,10 @@ def plan_title(plan) -> str:
     text = (f"Plan: {plural(distinct, 'base pose')}{visits} "
             f"({plan.solver.upper() if plan.solver == 'ilp' else plan.solver}) "
             f"to reach {what}; {plural(int(plan.seams), 'stroke')} split between bases")
-    n_colours = len(np.unique(plan.runs_layer()))
-    if n_colours > 1:
+    n_colors = len(np.unique(plan.runs_layer()))
+    if n_colors > 1:
         words = COLOR_MODE_WORDS.get(plan.color_mode, plan.color_mode)
-        text += (f";\n{plural(n_colours, 'colour')}, {plural(int(plan.pen_changes), 'pen change')} "
+        text += (f";\n{plural(n_colors, 'colour')}, {plural(int(plan.pen_changes), 'pen change')} "
                  f"({plan.color_mode}): {words}")
     if plan.cover_size > distinct:
         text += (f";\nthe cover of {what} has {plural(int(plan.cover_size), 'base pose')}, "

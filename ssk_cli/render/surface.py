@@ -35,8 +35,8 @@ def render_surface(art, *, title: str | None = None, max_faces: int = MAX_DRAWN_
         light /= np.linalg.norm(light)
         shade = np.clip(face_normal @ light, 0.0, 1.0)
         base = np.array([0.80, 0.68, 0.52])     # a plaster-like wall colour
-        colours = np.column_stack([np.outer(0.25 + 0.75 * shade, base), np.ones(len(shade))])
-        ax.add_collection3d(Poly3DCollection(tri, facecolors=colours, edgecolors="none",
+        colors = np.column_stack([np.outer(0.25 + 0.75 * shade, base), np.ones(len(shade))])
+        ax.add_collection3d(Poly3DCollection(tri, facecolors=colors, edgecolors="none",
                                              linewidths=0.0, alpha=1.0))
     lo, hi = vertices.min(axis=0), vertices.max(axis=0)
     size = float(np.max(hi - lo)) if len(vertices) else 1.0

@@ -19,23 +19,10 @@ def import_pybullet():
 
     if "pybullet" in sys.modules:
         return sys.modules["pybullet"]
-    import os
+    from ..files import silenced
 
-    try:
-        sys.stderr.flush()
-        saved = os.dup(2)
-    except (OSError, ValueError):  # no real stderr (embedded interpreter)
+    with silenced(2):
         import pybullet
-
-        return pybullet
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 2)
-        import pybullet
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-        os.close(devnull)
     return pybullet
 
 

@@ -55,15 +55,15 @@ class Floor:
         return (x, y, self.height, self.roll, self.pitch, yaw)
 
 
-def _horizontal(points: np.ndarray, up: np.ndarray, neighbours: int = 10) -> np.ndarray:
+def _horizontal(points: np.ndarray, up: np.ndarray, neighbors: int = 10) -> np.ndarray:
     """Which of points (n, 3) lie on a locally level patch: the normal of their ``neighbours``
     nearest readings within LOCALIZE_FLOOR_LEVEL of ``up`` (3,). The wall's foot and the corner
     where it meets the floor drop out. Bool (n,)."""
     from scipy.spatial import cKDTree
 
-    if len(points) <= neighbours:
+    if len(points) <= neighbors:
         return np.zeros(len(points), bool)
-    _, idx = cKDTree(points).query(points, neighbours)
+    _, idx = cKDTree(points).query(points, neighbors)
     patch = points[idx] - points[idx].mean(axis=1, keepdims=True)          # (n, k, 3)
     _, vec = np.linalg.eigh(np.einsum("nki,nkj->nij", patch, patch))
     return np.abs(vec[:, :, 0] @ up) > np.cos(np.radians(T.LOCALIZE_FLOOR_LEVEL))

@@ -61,7 +61,7 @@ def stroke_targets(positions: np.ndarray, normals: np.ndarray, quaternions: np.n
     step_speed = np.diff(s, prepend=0.0) / dt
     i = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, max(len(positions) - 2, 0))
     if len(positions) == 1:
-        frac = np.zeros(steps)
+        frac = np.zeros(len(s))
         j = i
     else:
         frac = np.where(seg[i] > 0, (s - cum[i]) / np.where(seg[i] > 0, seg[i], 1.0), 0.0)

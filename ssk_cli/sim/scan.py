@@ -17,7 +17,6 @@ from ..errors import SimulationError
 from ..robot import model as M
 
 SCAN_BATCH = 8192                  # rays per pybullet rayTestBatch call
-PYBULLET_MAX_VERTICES = 131072
 
 
 @dataclass(frozen=True)
@@ -69,7 +68,7 @@ class Scanner:
     Use as a context manager or call :meth:`close`."""
 
     def __init__(self, vertices: np.ndarray, faces: np.ndarray, *, floor: bool = True):
-        from ..robot.bullet import PYBULLET_MAX_INDICES
+        from ..robot.bullet import PYBULLET_MAX_INDICES, PYBULLET_MAX_VERTICES
         from .world import import_pybullet
 
         p = import_pybullet()

@@ -28,7 +28,7 @@ from .. import progress
 from ..errors import EmptyInputError, GeometryError, InputError
 from ..geometry import face_cross, morton_order
 from . import delaunay as D
-from . import mesh as M
+from . import mesh as mesh_mod
 from . import smooth as S
 from .smooth import pca_normals  # noqa: F401  (re-exported: C.pca_normals)
 
@@ -177,11 +177,11 @@ def peel_from_hull(faces: np.ndarray, hull: np.ndarray, bad: np.ndarray) -> np.n
     peel = np.zeros(len(faces), dtype=bool)
     if len(which) == 0:
         return peel
-    halves = M.half_edges(faces[which])
+    halves = mesh_mod.half_edges(faces[which])
     n = max(int(faces.max()), int(hull.max()) if len(hull) else 0) + 1
-    edges, edge_of_half = np.unique(M.edge_keys(halves, n), return_inverse=True)
+    edges, edge_of_half = np.unique(mesh_mod.edge_keys(halves, n), return_inverse=True)
     n_bad, outside = len(which), len(which) + len(edges)
-    on_hull = np.flatnonzero(np.isin(edges, M.edge_keys(hull, n)))
+    on_hull = np.flatnonzero(np.isin(edges, mesh_mod.edge_keys(hull, n)))
     rows = np.concatenate([np.tile(np.arange(n_bad), 3), n_bad + on_hull])
     cols = np.concatenate([n_bad + edge_of_half.ravel(), np.full(len(on_hull), outside)])
     graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(outside + 1, outside + 1))
@@ -227,7 +227,7 @@ def _clean_points(points: np.ndarray, report: CloudReport, outlier_neighbors: in
     if report.n_outliers:
         points = points[keep]
         tree = cKDTree(points)
-        knn = S.drop_from_neighbours(keep, *knn, tree)
+        knn = S.drop_from_neighbors(keep, *knn, tree)
     if voxel is not None:
         if not voxel > 0:
             raise InputError(f"`voxel` must be a positive size in metres, got {voxel}")
@@ -266,7 +266,7 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
                               f"a surface needs at least 3 (check the scan or the crop box)")
     points = points[morton_order(points)]      # neighbours close in memory: every pass below is faster
     points, tree, knn = _clean_points(points, report, outlier_neighbors, outlier_std, voxel,
-                                      lists=max(outlier_neighbors, S.NOISE_NEIGHBOURS) + 1)
+                                      lists=max(outlier_neighbors, S.NOISE_NEIGHBORS) + 1)
     spacing = float(np.median(knn[0][:, 1]))
     if not spacing > 0:
         raise GeometryError("the cloud's points all coincide; it holds no surface")
@@ -282,7 +282,7 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
         points = points[keep]
         report.n_outliers += smoothing.strays
         report.noise, report.smooth_neighbors, report.smooth_radius = (
-            smoothing.noise, smoothing.neighbours, smoothing.radius)
+            smoothing.noise, smoothing.neighbors, smoothing.radius)
     del tree, knn                   # the neighbour lists (N x 33 pairs) are not needed past here
     report.max_edge = float(max_edge) if max_edge is not None else MAX_EDGE_SPACINGS * spacing
     if not report.max_edge > 0:
@@ -298,19 +298,19 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
     if len(faces) == 0:
         raise GeometryError(f"no triangle of the cloud is shorter than `max_edge` {report.max_edge:.4g} m; "
                             f"raise it (the median point spacing is {spacing:.4g} m)")
-    faces = M.keep_largest_component(faces, what="meshed cloud")
-    faces = M.remove_boundary_pinches(faces, len(smoothed))
-    vertices, faces, used = M.compact(smoothed, faces)
+    faces = mesh_mod.keep_largest_component(faces, what="meshed cloud")
+    faces = mesh_mod.remove_boundary_pinches(faces, len(smoothed))
+    vertices, faces, used = mesh_mod.compact(smoothed, faces)
     normals = normals[used]
     reference = reference[used]
-    vertices, faces, _ = M.check_disk(vertices, faces, what="meshed cloud")
+    vertices, faces, _ = mesh_mod.check_disk(vertices, faces, what="meshed cloud")
     # one side for everything: PCA normals and the winding both follow the chart's reference
     # direction, then the whole mesh turns toward the viewpoint (never per vertex)
     normals = normals * np.where(np.einsum("ij,ij->i", normals, reference) < 0, -1.0, 1.0)[:, None]
     cross = face_cross(vertices, faces)
     if np.sum(np.einsum("ij,ij->i", cross, normals[faces].sum(axis=1))) < 0:
         faces, cross = faces[:, ::-1].copy(), -cross
-    if viewpoint is not None and M.faces_away(vertices, faces, viewpoint, cross):
+    if viewpoint is not None and mesh_mod.faces_away(vertices, faces, viewpoint, cross):
         faces, normals = faces[:, ::-1].copy(), -normals
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     return vertices, faces, normals, report

@@ -21,7 +21,7 @@ from .. import artifacts as A
 from .. import progress, tolerances
 from ..errors import EmptyInputError, GeometryError, InputError, SskWarning, UsageError
 from . import cloud as C
-from . import mesh as M
+from . import mesh as mesh_mod
 from . import smooth as S
 from .mesh_check import check_mesh_file
 from .ply import read_simple_ply
@@ -192,16 +192,16 @@ def mesh_to_surface_report(vertices: np.ndarray, faces: np.ndarray, *, viewpoint
         bad = int(np.count_nonzero(~finite[np.unique(faces[~finite[faces].all(axis=1)])]))
         raise InputError(f"the {what} has {bad} vertices with NaN or infinite coordinates; repair the file")
     if crop is not None:
-        faces = M.crop_faces(vertices, faces, crop)
+        faces = mesh_mod.crop_faces(vertices, faces, crop)
         if len(faces) == 0:
             raise GeometryError(f"no face of the {what} lies inside `crop` {','.join(f'{c:g}' for c in crop)}; "
                                 f"check the box against the mesh's extent")
-    vertices, faces, _ = M.compact(vertices, faces)
+    vertices, faces, _ = mesh_mod.compact(vertices, faces)
     if flip_normals:
         faces = faces[:, ::-1].copy()
     if viewpoint is not None:
         check_mesh_side(vertices, faces, viewpoint, what)
-    welded = M.merge_vertices(vertices, faces, M.merge_tolerance(vertices))[1]
+    welded = mesh_mod.merge_vertices(vertices, faces, mesh_mod.merge_tolerance(vertices))[1]
     try:
         (vertices, faces, filled), notes = _attempt(vertices, welded, fill_holes, what)
     except GeometryError as first_error:
@@ -220,8 +220,8 @@ def mesh_to_surface_report(vertices: np.ndarray, faces: np.ndarray, *, viewpoint
     if filled:
         warnings.warn(f"filled {filled} hole(s) of the {what}", SskWarning, stacklevel=2)
     vertices, smoothing = S.denoise_mesh(vertices, smooth)
-    faces, normals = M.orient_toward(vertices, faces, viewpoint)
-    area = float(M.face_areas(vertices, faces).sum())
+    faces, normals = mesh_mod.orient_toward(vertices, faces, viewpoint)
+    area = float(mesh_mod.face_areas(vertices, faces).sum())
     surface = A.Surface(vertices=vertices, faces=faces, vertex_normals=normals, area=area, source="mesh",
                         noise=smoothing.noise, smooth_radius=smoothing.radius if smoothing.smoothed else 0.0)
     return surface, smoothing
@@ -238,7 +238,7 @@ def check_mesh_side(vertices: np.ndarray, faces: np.ndarray, viewpoint, what: st
     ``AWAY_SHARE``: the normals of the file point away from the side the robot draws on (SPEC:
     the robot draws on the side the normals point to), so either the wall's far side was
     scanned or the file's winding is reversed, and nothing in the file tells which."""
-    cross = M.face_cross(vertices, faces)
+    cross = mesh_mod.face_cross(vertices, faces)
     to_view = np.asarray(viewpoint, dtype=float) - vertices[faces].mean(axis=1)
     area = 0.5 * np.linalg.norm(cross, axis=1)
     toward = np.einsum("ij,ij->i", cross, to_view) > 0
@@ -261,23 +261,23 @@ def _attempt(vertices, faces, fill_holes, what):
 
 
 def _clean_disk(vertices, faces, fill_holes, what):
-    faces = M.drop_degenerate(vertices, faces, M.degenerate_area(vertices))
+    faces = mesh_mod.drop_degenerate(vertices, faces, mesh_mod.degenerate_area(vertices))
     if len(faces) == 0:
         raise GeometryError(f"every face of the {what} is degenerate (zero area)")
-    faces = M.keep_largest_component(faces, what=what)
-    non_manifold = int(np.count_nonzero(M.edge_table(faces).counts > 2))
+    faces = mesh_mod.keep_largest_component(faces, what=what)
+    non_manifold = int(np.count_nonzero(mesh_mod.edge_table(faces).counts > 2))
     if non_manifold:
         raise GeometryError(f"the {what} has {non_manifold} non-manifold edges (shared by more than two "
                             f"faces); repair it (e.g. in MeshLab) or `crop` away the bad part")
     n_before = len(faces)
-    faces = M.remove_boundary_pinches(faces, len(vertices))
+    faces = mesh_mod.remove_boundary_pinches(faces, len(vertices))
     if len(faces) < n_before:
         warnings.warn(f"removed {n_before - len(faces)} boundary faces of the {what} where its boundary "
                       f"touched itself", SskWarning, stacklevel=3)
     if len(faces) == 0:
         raise GeometryError(f"the {what}'s boundary touches itself everywhere; it is not a disk")
-    vertices, faces, _ = M.compact(vertices, faces)
-    return M.check_disk(vertices, faces, fill=fill_holes, what=what)
+    vertices, faces, _ = mesh_mod.compact(vertices, faces)
+    return mesh_mod.check_disk(vertices, faces, fill=fill_holes, what=what)
 
 
 def cloud_to_surface(points: np.ndarray, *, viewpoint=None, voxel: float | None = None, crop=None,
@@ -300,7 +300,7 @@ def default_cloud_viewpoint(points) -> tuple[float, float, float]:
     finite = points[np.all(np.isfinite(points), axis=1)] if points.ndim == 2 and points.shape[1:] == (3,) else None
     if finite is None or len(finite) == 0:
         return SCAN_ORIGIN
-    diagonal = M.bbox_diagonal(finite)
+    diagonal = mesh_mod.bbox_diagonal(finite)
     if np.min(np.linalg.norm(finite, axis=1)) > 0.01 * diagonal:
         return SCAN_ORIGIN
     centre = finite.mean(axis=0)
@@ -316,7 +316,7 @@ def cloud_to_surface_report(points, *, viewpoint=None, voxel=None, crop=None, ou
     vertices, faces, normals, report = C.mesh_cloud(
         points, viewpoint=vp, voxel=voxel, crop=crop, outlier_neighbors=outlier_neighbors,
         outlier_std=outlier_std, max_edge=max_edge, smooth=smooth)
-    area = float(M.face_areas(vertices, faces).sum())
+    area = float(mesh_mod.face_areas(vertices, faces).sum())
     surface = A.Surface(vertices=vertices, faces=faces, vertex_normals=normals, area=area, source="cloud",
                         noise=report.noise, smooth_radius=report.smooth_radius)
     return surface, report
@@ -357,7 +357,7 @@ def facing_fraction(surface: A.Surface, point) -> float:
     """The share (0..1) of ``surface``'s area whose drawing side (its vertex normals) faces
     ``point`` (3,), metres."""
     tri = surface.vertices[surface.faces]
-    area = M.face_areas(surface.vertices, surface.faces)
+    area = mesh_mod.face_areas(surface.vertices, surface.faces)
     normal = surface.vertex_normals[surface.faces].sum(axis=1)
     toward = np.einsum("ij,ij->i", normal, np.asarray(point, dtype=float) - tri.mean(axis=1)) > 0
     return float(area[toward].sum() / max(area.sum(), 1e-300))
@@ -368,7 +368,7 @@ def _check_scanned_side(surface: A.Surface, scanner, viewpoint) -> None:
     is off the surface) saw the other side from the one facing the given ``viewpoint``: the
     wall's far side was scanned, and the side to draw on is unknown."""
     if scanner is None:
-        if np.min(np.linalg.norm(surface.vertices, axis=1)) <= 0.1 * M.bbox_diagonal(surface.vertices):
+        if np.min(np.linalg.norm(surface.vertices, axis=1)) <= 0.1 * mesh_mod.bbox_diagonal(surface.vertices):
             return                                  # world coordinates: no scanner position known
         scanner = SCAN_ORIGIN
     # clear-cut only: most of the sheet faces away from the scanner and toward the viewpoint

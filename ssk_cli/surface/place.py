@@ -102,14 +102,14 @@ def boundary_crosses_itself(uv: UV) -> bool:
     return bool(np.any(crosses))
 
 
-def covered_twice(uv: UV, points: np.ndarray, neighbours: int = 16) -> np.ndarray:
+def covered_twice(uv: UV, points: np.ndarray, neighbors: int = 16) -> np.ndarray:
     """(N,) bool: points (N,2) strictly inside two or more UV triangles (Ω overlaps itself).
 
     Tests the ``neighbours`` triangles with the nearest centroids of each point."""
     from scipy.spatial import cKDTree
 
     corners = uv.uv[uv.faces]  # (F,3,2)
-    k = min(neighbours, len(uv.faces))
+    k = min(neighbors, len(uv.faces))
     _, candidates = cKDTree(corners.mean(axis=1)).query(points, k=k)
     candidates = np.asarray(candidates).reshape(len(points), k)
     tri = corners[candidates]  # (N,k,3,2)

@@ -38,12 +38,12 @@ stays under ``NOISE_GROWTH``; a clean mesh is left as it is, byte for byte. Its 
 move onto their MLS quadrics (:func:`mls_project`, the step 2 above); the triangles are kept.
 A mesh whose noise is as large as ``ALL_NOISE_SPACINGS`` spacings has no surface to speak of.
 
-Choice of k (documented rule, :func:`neighbour_count`): over a uniform disk of k points a
+Choice of k (documented rule, :func:`neighbor_count`): over a uniform disk of k points a
 quadric fit's centre value has variance 4σ²/k (the intercept's Schur complement against the
 r² term), so the residual height noise is σ_r = 2σ/√k, correlated over the fit's radius
 R = h √(k/π) with h = 1/√ρ the mean spacing; the leftover tilt is therefore about
 σ_r / R = 2√π σ / (h k). Asking that tilt to be at most ``TILT_TARGET`` (area excess ≈ tilt²/2)
-gives ``k = 2√π σ / (h · TILT_TARGET)``, clamped to [``MIN_NEIGHBOURS``, ``MAX_POINTS_PER_FIT``]:
+gives ``k = 2√π σ / (h · TILT_TARGET)``, clamped to [``MIN_NEIGHBORS``, ``MAX_POINTS_PER_FIT``]:
 for 2 mm noise, 44 points (R ≈ 6 cm) on a 20k-point scan of a 2.6 x 2 m wall, 126 (R ≈ 3.5 cm)
 on a 172k-point one. A clean scan (σ ≈ 0) gets the smallest fits, which reproduce any smooth
 shape (error ~ R⁴ · 4th derivative). The price of the quadric is height noise: at the same k a
@@ -64,12 +64,12 @@ from ..geometry import smallest_eigenvectors
 #: largest leftover random tilt of the smoothed sheet, radians (area excess ≈ tilt² / 2)
 TILT_TARGET = 0.01
 #: the fewest points of a fit (6 unknowns) and the most (a fit's radius stays local)
-MIN_NEIGHBOURS = 16
+MIN_NEIGHBORS = 16
 MAX_POINTS_PER_FIT = 2000
 #: the most neighbours (points or cube centroids) queried per fit: memory and time
-MAX_NEIGHBOURS = 96
+MAX_NEIGHBORS = 96
 #: neighbours of the small fits that estimate the noise
-NOISE_NEIGHBOURS = 16
+NOISE_NEIGHBORS = 16
 #: a neighbourhood whose weighted centroid is this many reaches off its centre starts to
 #: blend from the quadric into a plane fit (fully a plane at twice this)
 LOPSIDED_START = 0.12
@@ -100,7 +100,7 @@ NOISE_SPACINGS = 0.02
 #: ... and its estimate over 48 neighbours is at most this times the one over 16 (white noise: 1)
 NOISE_GROWTH = 1.5
 #: the larger fits of that test
-NOISE_NEIGHBOURS_WIDE = 48
+NOISE_NEIGHBORS_WIDE = 48
 #: noise this many spacings or more: the triangles tilt by ~45 degrees, there is no sheet
 ALL_NOISE_SPACINGS = 0.5
 
@@ -112,7 +112,7 @@ class SmoothReport:
 
     noise: float = 0.0
     strays: int = 0
-    neighbours: int = 0
+    neighbors: int = 0
     radius: float = 0.0
     #: meshes: mean vertex spacing (m), the noise estimate's growth from 16 to 48 neighbours,
     #: and whether the vertices were moved
@@ -144,7 +144,7 @@ def _weighted_normals(rel: np.ndarray, weight: np.ndarray) -> np.ndarray:
     return smallest_eigenvectors(cov)
 
 
-def _quadric_fits(centres, normals, neighbours, counts=None, weighted: bool = True,
+def _quadric_fits(centres, normals, neighbors, counts=None, weighted: bool = True,
                   residuals: bool = False):
     """Fit the quadric height field of every centre's neighbourhood (see the module docstring).
 
@@ -157,7 +157,7 @@ def _quadric_fits(centres, normals, neighbours, counts=None, weighted: bool = Tr
     a quadric extrapolates) the fit blends into a plane fit: height and slopes into the plane's,
     the curvature terms toward zero.
     """
-    rel = neighbours - centres[:, None, :]                               # (n, k, 3)
+    rel = neighbors - centres[:, None, :]                               # (n, k, 3)
     if normals is None:
         r2 = np.einsum("nkj,nkj->nk", rel, rel)
         pca_weight = (1.0 - r2 / (1.0201 * np.max(r2, axis=1, keepdims=True) + 1e-300)) ** 2
@@ -261,7 +261,7 @@ def each_chunk(work, start: int, stop: int, chunk: int = FIT_CHUNK) -> None:
             pass
 
 
-def drop_from_neighbours(keep: np.ndarray, dist: np.ndarray, idx: np.ndarray, tree) -> tuple[np.ndarray, np.ndarray]:
+def drop_from_neighbors(keep: np.ndarray, dist: np.ndarray, idx: np.ndarray, tree) -> tuple[np.ndarray, np.ndarray]:
     """The neighbour lists (dist, idx (N, k), each point itself first) of a cloud, restricted
     to the points ``keep`` (N,) bool: (dist, idx (M, k)) over the kept points, indexed as in
     ``tree`` (the k-d tree of the kept points). A list that held a dropped point is queried
@@ -288,7 +288,7 @@ def noise_and_strays(points: np.ndarray, tree, knn=None) -> tuple[float, float, 
     """(σ, ρ, stray, normals) of a sheet of points (N, 3), metres.
 
     σ (metres) and ρ (points per m²) come from the leave-one-out quadric fits of
-    :func:`estimate_noise` (each sampled point's ``NOISE_NEIGHBOURS`` nearest others, in the
+    :func:`estimate_noise` (each sampled point's ``NOISE_NEIGHBORS`` nearest others, in the
     frame of their weighted PCA: the median residual, χ²-corrected, and the neighbourhoods'
     radii). ``stray`` (N,) bool marks points farther from their neighbours' quadric than
     ``STRAY_SIGMAS`` σ plus ``STRAY_SPACINGS`` mean spacings (so a clean scan keeps its
@@ -301,9 +301,9 @@ def noise_and_strays(points: np.ndarray, tree, knn=None) -> tuple[float, float, 
     bench's 172k-point scan 60 of its 600 strays are suspects by this test alone; the two
     together hold every stray that fitting every point finds). ``normals`` (N, 3) are the
     plain PCA normals of each point's k nearest, itself included (sign arbitrary). ``knn``:
-    every point's neighbour lists (distances, indices (N, >= NOISE_NEIGHBOURS + 1), itself
+    every point's neighbour lists (distances, indices (N, >= NOISE_NEIGHBORS + 1), itself
     first) when already queried."""
-    k = int(min(NOISE_NEIGHBOURS, len(points) - 1))
+    k = int(min(NOISE_NEIGHBORS, len(points) - 1))
     stray = np.zeros(len(points), dtype=bool)
     if k < 8:
         return 0.0, 0.0, stray, np.tile([0.0, 0.0, 1.0], (len(points), 1))
@@ -345,7 +345,7 @@ def _neighbour_planes(points: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, 
 
 
 def estimate_noise(points: np.ndarray, tree=None, sample: int = NOISE_SAMPLE,
-                   neighbours: int = NOISE_NEIGHBOURS, knn=None) -> tuple[float, float]:
+                   neighbors: int = NOISE_NEIGHBORS, knn=None) -> tuple[float, float]:
     """(σ metres, ρ points per m²) of a sheet of points (N, 3): the median residual of
     leave-one-out quadric fits (to ``neighbours`` nearest others, in the frame of their
     weighted PCA), χ²-corrected, and the neighbourhoods' radii, at ``sample`` points spread
@@ -355,7 +355,7 @@ def estimate_noise(points: np.ndarray, tree=None, sample: int = NOISE_SAMPLE,
     from scipy.spatial import cKDTree
 
     points = np.asarray(points, dtype=float)
-    k = int(min(neighbours, len(points) - 1))
+    k = int(min(neighbors, len(points) - 1))
     if k < 8:
         return 0.0, 0.0
     rows = np.arange(0, len(points), max(1, -(-len(points) // sample)))
@@ -377,7 +377,7 @@ def mesh_noise(vertices: np.ndarray, tree=None) -> SmoothReport:
     report = SmoothReport(noise=noise)
     if density > 0:
         report.spacing = float(1.0 / np.sqrt(density))
-        wide = estimate_noise(vertices, tree, neighbours=NOISE_NEIGHBOURS_WIDE)[0] if noise > 0 else 0.0
+        wide = estimate_noise(vertices, tree, neighbors=NOISE_NEIGHBORS_WIDE)[0] if noise > 0 else 0.0
         report.growth = float(wide / noise) if noise > 0 else 0.0
     return report
 
@@ -396,7 +396,7 @@ def denoise_mesh(vertices: np.ndarray, smooth: bool | float = True) -> tuple[np.
 
     from ..errors import GeometryError
 
-    if smooth is False or smooth is None or len(vertices) <= NOISE_NEIGHBOURS:
+    if smooth is False or smooth is None or len(vertices) <= NOISE_NEIGHBORS:
         return vertices, SmoothReport()
     tree = cKDTree(vertices)
     report = mesh_noise(vertices, tree)
@@ -410,20 +410,20 @@ def denoise_mesh(vertices: np.ndarray, smooth: bool | float = True) -> tuple[np.
         return vertices, report
     radius = None if smooth is True else float(smooth)
     density = 1.0 / report.spacing ** 2
-    moved, _, report.neighbours, report.radius = mls_project(vertices, report.noise, density, tree=tree,
+    moved, _, report.neighbors, report.radius = mls_project(vertices, report.noise, density, tree=tree,
                                                              radius=radius)
     report.smoothed = True
     return moved, report
 
 
-def neighbour_count(noise: float, spacing: float) -> int:
+def neighbor_count(noise: float, spacing: float) -> int:
     """Points per fit for noise σ and mean point spacing h = 1/√ρ (metres):
-    k = 2√π σ / (h · TILT_TARGET), clamped to [MIN_NEIGHBOURS, MAX_POINTS_PER_FIT] (the module
+    k = 2√π σ / (h · TILT_TARGET), clamped to [MIN_NEIGHBORS, MAX_POINTS_PER_FIT] (the module
     docstring derives it)."""
     if not (spacing > 0 and np.isfinite(noise)):
-        return MIN_NEIGHBOURS
+        return MIN_NEIGHBORS
     k = 2.0 * np.sqrt(np.pi) * noise / (spacing * TILT_TARGET)
-    return int(np.clip(np.ceil(k), MIN_NEIGHBOURS, MAX_POINTS_PER_FIT))
+    return int(np.clip(np.ceil(k), MIN_NEIGHBORS, MAX_POINTS_PER_FIT))
 
 
 def voxel_centroids(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -469,7 +469,7 @@ def smooth_cloud(points: np.ndarray, *, tree=None, radius: float | None = None,
 
     points : (N, 3) metres.
     ``radius`` R (metres): fit over the points within about R; None chooses it from the
-    estimated noise (:func:`neighbour_count`, R = √(k / πρ)). Strays (see
+    estimated noise (:func:`neighbor_count`, R = √(k / πρ)). Strays (see
     :func:`noise_and_strays`) are dropped first; the rest is :func:`mls_project`. Returns
     (keep (N,) bool, the kept points smoothed (M, 3), their unit normals (M, 3) from the fitted
     quadrics (sign arbitrary), the plain PCA normals (M, 3) of their 16 nearest (sign
@@ -483,14 +483,14 @@ def smooth_cloud(points: np.ndarray, *, tree=None, radius: float | None = None,
     noise, density, stray, normals = noise_and_strays(points, tree, knn=knn)
     report = SmoothReport(noise=noise, strays=int(stray.sum()))
     keep = ~stray
-    if not density > 0 or keep.sum() < MIN_NEIGHBOURS:
+    if not density > 0 or keep.sum() < MIN_NEIGHBORS:
         pca = pca_normals(points, tree=tree)[0]
         return np.ones(len(points), dtype=bool), points, pca, pca, report
     sheet_normals = normals[keep]
     if report.strays:
         points = points[keep]
         tree = None                     # mls_project builds one if it needs it
-    new_points, new_normals, report.neighbours, report.radius = mls_project(points, noise, density, tree=tree,
+    new_points, new_normals, report.neighbors, report.radius = mls_project(points, noise, density, tree=tree,
                                                                             radius=radius)
     return keep, new_points, new_normals, sheet_normals, report
 
@@ -501,7 +501,7 @@ def mls_project(points: np.ndarray, noise: float, density: float, *, tree=None,
     module docstring's step 2); none is dropped.
 
     ``noise`` σ (m) and ``density`` ρ (points per m²) as from :func:`estimate_noise`; ``radius``
-    R (m) or None to choose it from them (:func:`neighbour_count`, R = √(k / πρ)). Large fits
+    R (m) or None to choose it from them (:func:`neighbor_count`, R = √(k / πρ)). Large fits
     use the centroids of cubes of side R / ``CUBES_PER_RADIUS`` weighted by their counts
     instead of the points themselves (same weighted sums up to the cube size, far fewer terms),
     and are fitted once per cube rather than once per point (:func:`_blend_site_fits`).
@@ -512,7 +512,7 @@ def mls_project(points: np.ndarray, noise: float, density: float, *, tree=None,
 
     spacing = 1.0 / np.sqrt(density)
     if radius is None:
-        k = neighbour_count(noise, spacing)
+        k = neighbor_count(noise, spacing)
         radius = float(np.sqrt(k / (np.pi * density)))
     else:
         radius = float(radius)
@@ -525,20 +525,20 @@ def mls_project(points: np.ndarray, noise: float, density: float, *, tree=None,
     else:
         source, counts, k_source = points, None, k
         source_tree = cKDTree(points) if tree is None else tree
-    if len(source) < MIN_NEIGHBOURS:  # one fit would span the whole scan (and flatten it)
+    if len(source) < MIN_NEIGHBORS:  # one fit would span the whole scan (and flatten it)
         from ..errors import UsageError
 
         raise UsageError(f"`smooth_radius` {radius:g} m spans the whole scan ({len(points)} points, spacing "
                          f"{spacing * 1000:.3g} mm): give a radius of a few spacings, or omit it")
-    k_source = int(min(max(k_source, MIN_NEIGHBOURS), MAX_NEIGHBOURS, len(source)))
+    k_source = int(min(max(k_source, MIN_NEIGHBORS), MAX_NEIGHBORS, len(source)))
     if counts is None:
         new_points, new_normals, reach = _fit_each_point(points, source_tree, k_source)
-        neighbours = k_source
+        neighbors = k_source
     else:
         site_fits, reach = _site_fits(source, counts, source_tree, k_source)
         new_points, new_normals = _blend_site_fits(points, source, source_tree, site_fits)
-        neighbours = int(round(k_source * len(points) / len(source)))
-    return new_points, new_normals, neighbours, float(np.median(reach))
+        neighbors = int(round(k_source * len(points) / len(source)))
+    return new_points, new_normals, neighbors, float(np.median(reach))
 
 
 def _fit_each_point(points: np.ndarray, tree, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..plan.assign import stroke_ranges
 from ..words import plural as _plural
-from . import scene as S
+from . import scene as scene_mod
 
 #: σ1/σ2 colour range of a uv view (1 = conformal; worse is shown in the top colour)
 CONFORMAL_RANGE = (1.0, 1.1)
@@ -20,9 +20,9 @@ def scene_uv(art):
     """The wall coloured by the conformal distortion σ1/σ2 of each face."""
     lo, hi = CONFORMAL_RANGE
     worse = int(np.sum(art.face_conformal > hi))
-    trace = S.wall_trace(art.vertices, art.faces, f"wall, {len(art.faces):,} faces", face_values=art.face_conformal,
-                         value_range=CONFORMAL_RANGE,
-                         value_title=f"angle distortion σ1/σ2<br>fixed {lo:g}–{hi:g}<br>{worse} faces above")
+    trace = scene_mod.wall_trace(art.vertices, art.faces, f"wall, {len(art.faces):,} faces",
+                                 face_values=art.face_conformal, value_range=CONFORMAL_RANGE,
+                                 value_title=f"angle distortion σ1/σ2<br>fixed {lo:g}–{hi:g}<br>{worse} faces above")
     title = (f"Wall unwrapped by {art.method}: angle distortion per face, median {art.conformal_median:.4f}, "
              f"{_plural(int(art.flipped_faces), 'flipped face')}")
     return title, [trace], art.vertex_normals.mean(axis=0)
@@ -33,21 +33,21 @@ def _drawing(poses, points=None):
     pts = poses.position if points is None else points
     ranges = stroke_ranges(poses.stroke)
     layers = np.asarray(poses.stroke_layer)[poses.stroke[ranges[:, 0]]] if len(ranges) else np.zeros(0, int)
-    traces = S.layer_traces(pts, ranges, layers, list(poses.layer_color))
+    traces = scene_mod.layer_traces(pts, ranges, layers, list(poses.layer_color))
     if len(ranges) > 1:
-        traces.append(S.pen_up_trace(pts, ranges, "pen-up moves (stroke order)"))
+        traces.append(scene_mod.pen_up_trace(pts, ranges, "pen-up moves (stroke order)"))
     return traces
 
 
 def scene_poses(art):
     """The wall, the drawing on it by layer, pen-up moves, and the pen axes (hidden at first)."""
-    traces = [S.wall_trace(art.surface.vertices, art.surface.faces)]
+    traces = [scene_mod.wall_trace(art.surface.vertices, art.surface.faces)]
     traces += _drawing(art)
     step = max(1, len(art.position) // 400)
     tips = art.position[::step]
     axes = np.stack([tips, tips + 0.05 * art.normal[::step], np.full_like(tips, np.nan)], axis=1).reshape(-1, 3)
     every = "at every pose" if step == 1 else f"at every {step}th pose"
-    traces.append(S.line_trace(axes, f"pen axis (wall normal) {every}", "#2a9d8f", width=2, visible="legendonly"))
+    traces.append(scene_mod.line_trace(axes, f"pen axis (wall normal) {every}", "#2a9d8f", width=2, visible="legendonly"))
     n_strokes = len(stroke_ranges(art.stroke))
     title = (f"Drawing on the wall: {_plural(len(art.position), 'pose')} in {_plural(n_strokes, 'stroke')}, "
              f"{art.width * 1000:.0f} × {art.height * 1000:.0f} mm")
@@ -74,26 +74,27 @@ def _plan_traces(plan, *, drawing: bool = True):
     pos = plan.poses.position
     traces = []
     if drawing:
-        traces += S.layer_traces(pos, seq[:, 1:3], layers, list(plan.poses.layer_color))
+        traces += scene_mod.layer_traces(pos, seq[:, 1:3], layers, list(plan.poses.layer_color))
         if len(order) > 1:
-            traces.append(S.pen_up_trace(pos, order, "pen-up moves (execution order)"))
+            traces.append(scene_mod.pen_up_trace(pos, order, "pen-up moves (execution order)"))
     lift = getattr(plan, "base_lift", None)
     reach = plan.reach
     slab = 0.5 * (reach.z_min + reach.z_max)
     for j, bp in enumerate(plan.base_pose):
-        traces += S.base_traces(j, bp, footprint=BASE_FOOTPRINT, color=S.BASE_PALETTE[j % len(S.BASE_PALETTE)],
-                                lift=None if lift is None else float(lift[j]), mount=MOUNT_HEIGHT,
-                                coverage=(reach.coverage_offset, reach.coverage_radius, slab),
-                                runs=int(np.sum(seq[:, 0] == j)))
+        palette = scene_mod.BASE_PALETTE
+        traces += scene_mod.base_traces(j, bp, footprint=BASE_FOOTPRINT, color=palette[j % len(palette)],
+                                        lift=None if lift is None else float(lift[j]), mount=MOUNT_HEIGHT,
+                                        coverage=(reach.coverage_offset, reach.coverage_radius, slab),
+                                        runs=int(np.sum(seq[:, 0] == j)))
     if plan.base_path is not None and len(plan.base_path) > 1:
         path = np.column_stack([plan.base_path[:, :2], np.full(len(plan.base_path), 0.01)])
-        traces.append(S.line_trace(path, "base moves", "#333333", width=3, dash="dot"))
+        traces.append(scene_mod.line_trace(path, "base moves", "#333333", width=3, dash="dot"))
     return traces
 
 
 def scene_plan(art):
     """The wall, the drawing by layer, pen-up moves, base visits with footprints, order and lift."""
-    traces = [S.wall_trace(art.poses.surface.vertices, art.poses.surface.faces)] + _plan_traces(art)
+    traces = [scene_mod.wall_trace(art.poses.surface.vertices, art.poses.surface.faces)] + _plan_traces(art)
     j = len(art.base_pose)
     title = (f"Plan: {_plural(j, 'base visit')} ({art.solver}), {_plural(len(art.sequence), 'pen-down run')}, "
              f"{_plural(int(art.seams), 'stroke')} split between bases; "
@@ -106,13 +107,13 @@ def scene_run(art):
     bases and drawing (drawing hidden at first)."""
     plan = art.plan
     if art.true_vertices is not None and art.true_faces is not None:
-        traces = [S.wall_trace(art.true_vertices, art.true_faces, "wall as simulated")]
+        traces = [scene_mod.wall_trace(art.true_vertices, art.true_faces, "wall as simulated")]
     elif plan is not None:
-        traces = [S.wall_trace(plan.poses.surface.vertices, plan.poses.surface.faces)]
+        traces = [scene_mod.wall_trace(plan.poses.surface.vertices, plan.poses.surface.faces)]
     else:
         traces = []
-    value_range = S.force_range(art.ink_force, art.force_target)
-    traces += S.ink_traces(art.ink, art.ink_force, value_range)
+    value_range = scene_mod.force_range(art.ink_force, art.force_target)
+    traces += scene_mod.ink_traces(art.ink, art.ink_force, value_range)
     if plan is not None:
         planned = _plan_traces(plan)
         for t in planned:

@@ -210,6 +210,6 @@ def test_neighbour_lists_after_dropping_points_match_a_fresh_query():
     dist, idx = cKDTree(points).query(points, k=9)
     keep = rng.uniform(size=len(points)) > 0.05
     tree = cKDTree(points[keep])
-    got_dist, got_idx = S.drop_from_neighbours(keep, dist, idx, tree)
+    got_dist, got_idx = S.drop_from_neighbors(keep, dist, idx, tree)
     want_dist, want_idx = tree.query(points[keep], k=9)
     assert np.array_equal(got_idx, want_idx) and np.allclose(got_dist, want_dist)

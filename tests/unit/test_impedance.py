@@ -37,6 +37,15 @@ def test_stroke_targets_pushed_along_minus_normal_at_constant_speed():
     assert s[-1] == pytest.approx(0.05)
 
 
+def test_stroke_targets_of_a_one_pose_stroke_along_given_arc_lengths():
+    """A dot (one pose) with the arc lengths given (``s=``, the posture-following schedule) once
+    raised UnboundLocalError; every step is the pose pushed γz along −normal, at rest."""
+    pos, nrm = np.array([[0.1, 0.0, 1.0]]), np.array([[0.0, -1.0, 0.0]])
+    x, v, Rm, s, i = R.stroke_targets(pos, nrm, pen_frames(nrm), 0.08, 0.05, 0.001, s=np.zeros(7))
+    assert x.shape == (7, 3) and np.allclose(x, [0.1, 0.08, 1.0])
+    assert np.allclose(v, 0.0) and np.all(i == 0) and np.allclose(Rm[:, :, 2], [0.0, 1.0, 0.0])
+
+
 @pytest.fixture(scope="module")
 def pressed():
     """Press the pen on a flat wall with two axial stiffnesses; record force and torques."""

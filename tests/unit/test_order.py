@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ssk_cli.plan.order import nearest_neighbour, order_bases, order_runs, pen_up_length, two_opt, wall_direction
+from ssk_cli.plan.order import nearest_neighbor, order_bases, order_runs, pen_up_length, two_opt, wall_direction
 
 
 def test_pen_up_length_by_hand():
@@ -52,7 +52,7 @@ def test_two_opt_improves_nearest_neighbour_on_random_runs():
     rng = np.random.default_rng(4)
     starts = rng.uniform(0, 1, (120, 3))
     ends = starts + rng.normal(0, 0.03, (120, 3))
-    nn_order, nn_rev = nearest_neighbour(starts, ends)
+    nn_order, nn_rev = nearest_neighbor(starts, ends)
     nn = pen_up_length(starts, ends, nn_order, nn_rev)
     order, rev = two_opt(starts, ends, nn_order, nn_rev)
     opt = pen_up_length(starts, ends, order, rev)

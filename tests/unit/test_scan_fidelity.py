@@ -140,7 +140,7 @@ def test_the_unsmoothed_scan_is_crumpled(truth):
 def test_clean_scan_is_not_harmed(truth):
     scan = make_canvas("column", bumps=BUMPS, seed=SEED, points=20000, noise=0.0)
     surface, report = cloud_to_surface_report(scan, viewpoint=VIEW)
-    assert report.noise < 1e-4 and report.smooth_neighbors == S.MIN_NEIGHBOURS
+    assert report.noise < 1e-4 and report.smooth_neighbors == S.MIN_NEIGHBORS
     assert np.abs(normal_offsets(surface.vertices, truth[0])).max() < 0.0005
 
 
@@ -185,10 +185,10 @@ def test_noise_estimate_and_fit_size_follow_the_rule():
             assert np.abs(normals[:, 1]).min() > 1 - 1e-9     # the neighbourhoods' PCA normals
     # k = 2 sqrt(pi) sigma / (h tilt): twice the noise, twice the points; clamped at both ends
     h = 0.005
-    assert S.neighbour_count(0.004, h) == pytest.approx(2 * S.neighbour_count(0.002, h), abs=1)
-    assert S.neighbour_count(0.002, h) == int(np.ceil(2 * np.sqrt(np.pi) * 0.002 / (h * S.TILT_TARGET)))
-    assert S.neighbour_count(0.0, h) == S.MIN_NEIGHBOURS
-    assert S.neighbour_count(1.0, h) == S.MAX_POINTS_PER_FIT
+    assert S.neighbor_count(0.004, h) == pytest.approx(2 * S.neighbor_count(0.002, h), abs=1)
+    assert S.neighbor_count(0.002, h) == int(np.ceil(2 * np.sqrt(np.pi) * 0.002 / (h * S.TILT_TARGET)))
+    assert S.neighbor_count(0.0, h) == S.MIN_NEIGHBORS
+    assert S.neighbor_count(1.0, h) == S.MAX_POINTS_PER_FIT
 
 
 def test_smoothing_radius_option():
@@ -221,7 +221,7 @@ def test_blended_site_fits_lie_on_the_sphere_and_agree_with_one_fit_per_point():
     noisy = exact * (1.0 + SIGMA * rng.standard_normal(n))[:, None]
     tree = cKDTree(noisy)
     noise, density = S.estimate_noise(noisy, tree)
-    k = S.neighbour_count(noise, 1 / np.sqrt(density))
+    k = S.neighbor_count(noise, 1 / np.sqrt(density))
     radius = np.sqrt(k / (np.pi * density))
     assert radius / S.CUBES_PER_RADIUS > 1.5 / np.sqrt(density)         # the blended path is the one taken
     moved, normals, _, _ = S.mls_project(noisy, noise, density, tree=tree)
@@ -258,9 +258,9 @@ def test_strays_from_the_suspects_are_those_of_fitting_every_point():
     near = near + rng.uniform(0.01, 0.03, (300, 1)) * outward
     for points in (np.vstack([scan, near]), np.vstack([scan, near])[C.remove_outliers(np.vstack([scan, near]))]):
         tree = cKDTree(points)
-        knn = tree.query(points, k=S.NOISE_NEIGHBOURS + 1)
+        knn = tree.query(points, k=S.NOISE_NEIGHBORS + 1)
         noise, density, stray, _ = S.noise_and_strays(points, tree, knn=knn)
-        heights = S._leave_one_out(points, tree, np.arange(len(points)), S.NOISE_NEIGHBOURS, knn=knn)[0]
+        heights = S._leave_one_out(points, tree, np.arange(len(points)), S.NOISE_NEIGHBORS, knn=knn)[0]
         every = np.abs(heights) > S.STRAY_SIGMAS * noise + S.STRAY_SPACINGS / np.sqrt(density)
         assert every.sum() >= 20
         assert np.array_equal(stray, every)
