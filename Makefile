@@ -6,7 +6,7 @@ SSK    := $(BIN)/ssk
 OUT    ?= out
 STAMP  := $(VENV)/.ssk-installed
 
-.PHONY: install test demo bench golden clean examples
+.PHONY: install test check demo bench golden clean examples
 
 install: $(STAMP)
 
@@ -17,9 +17,16 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install -q -e '.[test]'
 	touch $(STAMP)
 
+# the whole suite on every core (pytest-xdist; a test file stays on one worker, so its module
+# fixtures are built once), the 25 slowest tests named at the end; the lint first
 test: install
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q tests
+	$(BIN)/python -m pytest -q -n auto --dist loadfile --durations=25 tests
+
+# the inner loop, a few minutes: the lint and the unit tests not marked slow
+check: install
+	$(BIN)/ruff check .
+	$(BIN)/python -m pytest -q -n auto --dist loadfile -m "not slow" tests/unit
 
 demo: install
 	$(BIN)/python examples/demo.py --out $(OUT)

@@ -19,7 +19,8 @@ def shared_data() -> Path:
     """``../shared/data`` (third-party SVGs and meshes); tests using it skip when it is absent."""
     data = SHARED / "data"
     if not data.is_dir():
-        pytest.skip("../shared/data is not present")
+        pytest.skip(f"third-party SVGs and meshes not found at {data} (../shared/data beside the checkout; "
+                    "set SSK_SHARED to the folder holding data/ to run this test)")
     return data
 
 

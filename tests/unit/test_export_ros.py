@@ -16,7 +16,7 @@ from ssk_cli.cli.exporters import export
 from ssk_cli.robot import ik, model
 from ssk_cli.sim import experiments as E
 
-pytest.importorskip("rosbags")
+pytest.importorskip("rosbags", reason="rosbags (a dependency) reads the ROS 2 bags these tests check")
 
 
 def two_visit_plan():

@@ -129,7 +129,7 @@ def test_svg_text_is_millimetres_black_no_fill():
 
 
 def test_svg_round_trip_through_the_parser():
-    svg = pytest.importorskip("ssk_cli.drawing.svg")
+    svg = pytest.importorskip("ssk_cli.drawing.svg", reason="the SVG reader is not in this build")
     lines, (w, h) = P.pattern_polylines("arrowhead", size=(0.2, 0.1), order=3)
     strokes = svg.svg_to_strokes(P.make_pattern("arrowhead", size=(0.2, 0.1), order=3).encode())
     assert strokes.n_strokes == len(lines)

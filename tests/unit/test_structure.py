@@ -198,3 +198,39 @@ def test_the_complexity_measure_counts_branches():
 
     branches = "def f(x):\n" + "".join(f"    if x == {k}:\n        return {k}\n" for k in range(40)) + "    return -1\n"
     assert cc_visit(branches)[0].complexity == 41
+
+
+def skips_without_a_reason(root: Path = ROOT.parent / "tests") -> list[str]:
+    """``pytest.skip()``, ``pytest.importorskip()``, ``pytest.mark.skip``/``skipif`` under ``root``
+    that do not say why (a skip the summary cannot explain)."""
+    out = []
+    for path in sorted(root.rglob("*.py")):
+        tree = ast.parse(path.read_text(), filename=str(path))
+        called = {id(n.func) for n in ast.walk(tree) if isinstance(n, ast.Call)}
+        for node in ast.walk(tree):
+            if id(node) in called:
+                continue                     # the Call itself is looked at
+            target = node.func if isinstance(node, ast.Call) else node
+            if not isinstance(target, ast.Attribute) or target.attr not in ("skip", "importorskip", "skipif"):
+                continue
+            base = ast.unparse(target.value)
+            if base not in ("pytest", "pytest.mark"):
+                continue
+            keywords = {k.arg for k in node.keywords} if isinstance(node, ast.Call) else set()
+            given = "reason" in keywords or "msg" in keywords or (
+                target.attr == "skip" and isinstance(node, ast.Call) and node.args)
+            if not given:
+                out.append(f"{path.relative_to(root.parent)}:{node.lineno} {base}.{target.attr}")
+    return out
+
+
+def test_every_skip_says_why():
+    assert not skips_without_a_reason(), skips_without_a_reason()
+
+
+def test_the_skip_reader_sees_a_bare_skip(tmp_path):
+    (tmp_path / "test_x.py").write_text("import pytest\npytest.importorskip('rosbags')\n"
+                                        "@pytest.mark.skip\ndef test_a(): pass\n"
+                                        "@pytest.mark.skipif(True, reason='why')\ndef test_b(): pytest.skip('why')\n")
+    assert [line.split(" ")[1] for line in skips_without_a_reason(tmp_path)] == ["pytest.importorskip",
+                                                                                "pytest.mark.skip"]

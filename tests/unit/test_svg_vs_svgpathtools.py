@@ -14,7 +14,7 @@ import pytest
 
 from ssk_cli.drawing.svg_path import arcs_to_cubics, parse_path_data
 
-svgpathtools = pytest.importorskip("svgpathtools")
+svgpathtools = pytest.importorskip("svgpathtools", reason="svgpathtools (a test extra: pip install -e .[test]) is the independent reader")
 
 ARC_TOLERANCE = 1e-7          # user units: arcs as cubics, far below the length tolerance
 REL_LENGTH = 1e-4
