@@ -234,3 +234,41 @@ def test_the_skip_reader_sees_a_bare_skip(tmp_path):
                                         "@pytest.mark.skipif(True, reason='why')\ndef test_b(): pytest.skip('why')\n")
     assert [line.split(" ")[1] for line in skips_without_a_reason(tmp_path)] == ["pytest.importorskip",
                                                                                 "pytest.mark.skip"]
+
+
+#: the core modules that may open files, each for the reason docs/architecture.md gives
+#: ("Where file I/O happens"); the CLI (ssk_cli/cli) reads and writes as it needs
+FILE_IO = {"ssk_cli.artifacts", "ssk_cli.files", "ssk_cli.robot.ik", "ssk_cli.robot.reach", "ssk_cli.robot.cache",
+           "ssk_cli.plan.export_ros", "ssk_cli.view.document"}
+_FILE_CALLS = {"read_text", "write_text", "read_bytes", "write_bytes", "TemporaryDirectory", "NamedTemporaryFile",
+               "mkstemp", "mkdtemp", "replace", "rename", "unlink", "rmtree"}
+
+
+def modules_opening_files() -> set[str]:
+    """Core modules calling ``open()``, pathlib's read/write, tempfile or os/shutil's file moves."""
+    out = set()
+    for _, name, tree in _sources():
+        if name.startswith("ssk_cli.cli"):
+            continue
+        for node in ast.walk(tree):
+            if not isinstance(node, ast.Call):
+                continue
+            func = node.func
+            if isinstance(func, ast.Name) and func.id == "open":
+                out.add(name)
+            elif isinstance(func, ast.Attribute) and func.attr in _FILE_CALLS:
+                owner = ast.unparse(func.value)
+                if func.attr in ("replace", "rename", "unlink", "rmtree") and owner not in ("os", "shutil"):
+                    continue                     # str.replace, array.replace ...
+                out.add(name)
+    return out
+
+
+def test_only_the_documented_core_modules_open_files():
+    found = modules_opening_files()
+    assert {"ssk_cli.plan.export_ros", "ssk_cli.view.document", "ssk_cli.files"} <= found   # the reader reads
+    extra = sorted(found - FILE_IO)
+    assert not extra, f"core modules opening files that docs/architecture.md does not name: {extra}"
+    text = (ROOT.parent / "docs" / "architecture.md").read_text()
+    for name in FILE_IO:
+        assert f"`{name.removeprefix('ssk_cli.').replace('.', '/')}.py`" in text, name
