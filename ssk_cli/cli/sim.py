@@ -14,7 +14,7 @@ import typer
 from .. import progress
 from ..errors import SskWarning
 from ..sim.options import SimOptions
-from .common import (DEBUG, QUIET, ROBOT_FILE, SEED, app, echo_err, finish, options_into, output_option, read_artifact,
+from .common import (ROBOT_FILE, SEED, app, echo_err, finish, options_into, output_option, read_artifact,
                      trusted_robot)
 
 
@@ -30,8 +30,6 @@ def simulate(
                                                     "artifact; default: the plan's own surface"),
     robot: Optional[str] = ROBOT_FILE,
     seed: int = SEED,
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Drive the base and draw every pen-down run under impedance control; record the ink (ssk.run/1)."""
     from .. import artifacts as A
@@ -60,7 +58,7 @@ def simulate(
         hint = (" (the position controller does not press toward a wall that is off its model: try "
                 "--controller impedance)" if options.controller == "position" else "")
         warnings.warn(f"the pen never touched the wall while drawing: the run left no ink{hint}", SskWarning)
-    finish(run, output, run_summary(run), inputs=inputs, parameters=parameters, seed=seed, quiet=quiet,
+    finish(run, output, run_summary(run), inputs=inputs, parameters=parameters, seed=seed,
            started=started)
 
 

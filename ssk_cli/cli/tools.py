@@ -9,15 +9,14 @@ from typing import Optional
 
 import typer
 
-from .common import (DEBUG, QUIET, ROBOT_FILE, app, echo_err, read_artifact, shown, text_option, trusted_robot,
-                     write_file, write_output)
+from .common import (ROBOT_FILE, app, echo_err, quiet, read_artifact, shown, text_option, trusted_robot, write_file,
+                     write_output)
 
 
 @app.command()
 def info(
     artifact: str = typer.Argument(..., help="artifact file (.h5) or '-' for stdin"),
     as_json: bool = typer.Option(False, "--json", help="print attributes and dataset shapes as JSON"),
-    debug: bool = DEBUG,
 ):
     """Print an artifact's kind, attributes, dataset shapes and provenance."""
     art, _ = read_artifact(artifact)
@@ -96,11 +95,8 @@ def render(
                             help="picture resolution, dots per inch, 20..1200"),
     title: Optional[str] = typer.Option(None, "--title", metavar="TEXT",
                                         help="picture title (default: the artifact's kind and a summary of it)"),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Draw a PNG picture of any artifact (strokes, points, surface, uv, poses, reach, plan, run)."""
-    from .. import artifacts as A
     from .. import render as R
 
     from ..errors import UsageError
@@ -113,7 +109,7 @@ def render(
         options["title"] = text_option(title).replace("$", r"\$")
     data = R.png_bytes(art, dpi=dpi, **options)
     where = write_output(data, output)
-    if not quiet:
+    if not quiet():
         echo_err(f"ssk: rendered {art.schema} -> {where}")
 
 
@@ -130,12 +126,9 @@ def export(
                                                 "'ssk simulate --from-run N' does; times count from there; "
                                                 "default: the whole plan"),
     robot: Optional[str] = ROBOT_FILE,
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Export poses, a plan (per-base trajectories) or a run (ink) for other tools and real robots."""
-    from .. import artifacts as A
-    from ..plan.export import export as do_export
+    from .exporters import export as do_export
     from ..errors import UsageError
 
     art, _ = read_artifact(artifact)
@@ -161,5 +154,5 @@ def export(
             from .. import files as file_io
 
             file_io.write_new_folder(out, files)
-    if not quiet:
+    if not quiet():
         echo_err(f"ssk: exported {art.schema} -> {len(written)} file(s) in {output}")
