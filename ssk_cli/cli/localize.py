@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from .common import (SENSOR_POSE, app, flush_warnings, parse_base_error, parse_floats, parse_sensor_pose, quiet,
+from .common import (SENSOR_POSE, app, flush_warnings, parse_base_error, parse_sensor_pose, quiet,
                      read_artifact, read_input, shown)
 
 

@@ -128,8 +128,9 @@ def export(
     robot: Optional[str] = ROBOT_FILE,
 ):
     """Export poses, a plan (per-base trajectories) or a run (ink) for other tools and real robots."""
-    from .exporters import export as do_export
+    from .. import artifacts as A
     from ..errors import UsageError
+    from .exporters import export as do_export
 
     art, _ = read_artifact(artifact)
     if isinstance(art, A.Plan):

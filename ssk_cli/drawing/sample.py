@@ -247,7 +247,6 @@ def sample_strokes(strokes: Strokes, *, tolerance: float = tolerances.SAMPLE_TOL
     need = float(np.ceil(chords / max_spacing).sum())  # an arc is never shorter than its chord
     if not need <= max_points:   # also inf: a subnormal max_spacing
         raise too_many_points(int(min(need, 1e18)), max_points)
-    at_least = int(need)
     owner, t0, t1 = flat_pieces(segments, tolerance, max_spacing, max_points)
     point_owner, point_t = spaced_parameters(segments, owner, t0, t1, max_spacing, tolerance, max_points)
     # add each segment's end point (t = 1) after its last point

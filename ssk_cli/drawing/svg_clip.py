@@ -24,7 +24,6 @@ import shapely
 from shapely.geometry import Polygon
 
 from .. import tolerances
-from ..errors import InputError
 from . import svg_geom as G
 from .regions import fill_region, stroke_rings
 from .sample import bernstein_range

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import artifacts as A
-from .. import progress, tolerances
-from ..errors import ReachError, UsageError
+from .. import tolerances
+from ..errors import ReachError
 from . import ik, model
 from .options import ReachOptions
 

@@ -287,7 +287,8 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     than ``max_points`` poses.
     """
     center = _check_place_options(points, center=center, width=width, height=height, rotate_deg=rotate_deg, fit=fit,
-                                  margin=margin, chord_tol=chord_tol, outside=outside)
+                                  margin=margin, chord_tol=chord_tol, outside=outside,
+                                  max_points=max_points)
     xy = points.xy
     if points.width > 0 and points.height > 0:  # the page
         lo_xy, hi_xy = np.zeros(2), np.array([points.width, points.height])
@@ -346,7 +347,7 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
 
 
 def _check_place_options(points: Points, *, center, width, height, rotate_deg, fit, margin, chord_tol,
-                         outside) -> np.ndarray | None:
+                         outside, max_points) -> np.ndarray | None:
     """Refuse options :func:`place` cannot honour (UsageError naming them) and a drawing without
     points; returns ``center`` as a (2,) array (None: not given)."""
     if outside not in OUTSIDE_MODES:

@@ -87,7 +87,7 @@ def test_the_golden_plan_exports_strict_json(ssk):
     proc = ssk("export", GOLDEN / "plan.h5", "-o", "{d}/out", "--format", "json")
     assert proc.returncode == 0, proc.stderr.decode()
     for f in (ssk.root / "out").iterdir():
-        json.loads(f.read_text(), parse_constant=lambda c: pytest.fail(f"{c} in {f.name}"))
+        json.loads(f.read_text(), parse_constant=lambda c, f=f: pytest.fail(f"{c} in {f.name}"))
 
 
 def test_info_json_prints_null_for_a_value_not_measured(tmp_path, monkeypatch, ssk):

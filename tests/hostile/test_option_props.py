@@ -104,7 +104,7 @@ def _finite_output(out: Path) -> None:
             text = f.read_text().lower()
             assert not re.search(r"\b(nan|-?inf|infinity)\b", text), f"non-finite number in {f.name}"
             if f.suffix == ".json":
-                json.loads(f.read_text(), parse_constant=lambda c: pytest.fail(f"{c} in {f.name}"))
+                json.loads(f.read_text(), parse_constant=lambda c, f=f: pytest.fail(f"{c} in {f.name}"))
 
 
 def _check(name: str, ssk, chosen: list[tuple[str, str]]) -> None:

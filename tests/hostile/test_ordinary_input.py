@@ -4,7 +4,6 @@ are checked against an independent truth."""
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys

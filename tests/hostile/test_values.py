@@ -99,7 +99,7 @@ def _cases():
                     for label, bad in _bad_values(art, f.metadata, value):
                         v, cols = bad if isinstance(bad, tuple) else (bad, None)
                         where = "/".join(path + (f.name,))
-                        cases.append((f"{kind}:{where}:{label}", kind, path, f.name, v, cols))
+                        cases.append((f"{kind}:{where}:{label}", kind, path, f.name, v, cols))  # noqa: B023 - walk runs inside this iteration
         walk(root, ())
     return cases
 

@@ -10,7 +10,7 @@ from ssk_cli import artifacts as A
 from ssk_cli.drawing.raster import draw_tone, read_raster
 from ssk_cli.drawing.raster.decode import decode, luminance
 from ssk_cli.drawing.raster.fidelity import render_reflectance, tone_fidelity
-from ssk_cli.drawing.raster.paths import ink_length, pen_up_travel, to_strokes
+from ssk_cli.drawing.raster.paths import ink_length, to_strokes
 from ssk_cli.drawing.raster.tone import ToneMap
 from ssk_cli.drawing.raster.tour import mst_length, order_items, path_length
 from tests import raster_images as R
