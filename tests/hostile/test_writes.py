@@ -291,6 +291,7 @@ def test_write_all_takes_every_byte_of_short_writes(tmp_path, monkeypatch):
 
 
 # ---- an interrupted run never destroys a complete output -------------------------------------
+@pytest.mark.slow      # ~25 s: two runs are simulated before the SIGINT at the third
 def test_an_interrupted_simulate_writes_beside_a_complete_output(tmp_path):
     from tests.cli.test_interrupt import finish, start
     from tests.cli.test_sim_interrupt import SIGINT_AT_THIRD_RUN
