@@ -299,3 +299,47 @@ def test_workers_leave_when_their_parent_is_killed():
     if alive:
         kill_group(proc.pid)
     assert not alive, "workers outlived their SIGKILLed parent"
+
+
+#: the scenario that hangs ``multiprocessing.Pool`` every time (2 of 2 runs of the same script
+#: with ``Pool(2)`` and ``map_async`` instead of Workers hung past 20 s, after its ``with`` block
+#: had left): a Python SIGTERM handler in the parent, workers dying of SIGTERM while one of them
+#: waits for work, by a group signal or one by one
+POOL_SCENARIO = """
+import os, signal, sys, threading, time
+from ssk_cli import workers
+class Terminated(KeyboardInterrupt):
+    pass
+def on_sigterm(signum, frame):
+    raise Terminated()
+def job(k):
+    if k == 0:
+        time.sleep(60)
+    return k
+signal.signal(signal.SIGTERM, on_sigterm)
+try:
+    with workers.Workers(job, 2) as pool:
+        if sys.argv[1] == "group":
+            threading.Timer(1.0, os.killpg, (0, signal.SIGTERM)).start()
+        else:
+            threading.Timer(1.0, lambda: [os.kill(p.pid, signal.SIGTERM) for p in pool._procs]).start()
+        list(pool.imap([0, 1]))
+except KeyboardInterrupt as exc:
+    print(type(exc).__name__, getattr(exc, "signum", signal.SIGTERM), flush=True)
+"""
+
+
+@pytest.mark.parametrize("how", ["group", "workers"])
+def test_the_scenario_that_hangs_a_pool_ends_at_once(how):
+    proc = subprocess.Popen([sys.executable, "-c", POOL_SCENARIO, how], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env=dict(os.environ, PYTHONPATH=str(ROOT)), start_new_session=True)
+    try:
+        out, err = proc.communicate(timeout=PROMPT + 1.0)
+    except subprocess.TimeoutExpired:
+        kill_group(proc.pid)
+        proc.communicate()
+        pytest.fail("workers hung as multiprocessing.Pool does")
+    assert proc.returncode == 0, err.decode()
+    name = "Terminated" if how == "group" else "WorkersInterrupted"
+    assert out.decode().split() == [name, str(int(signal.SIGTERM))]
+    assert group_members(proc.pid) == []
