@@ -215,17 +215,23 @@ def _secret(create: bool) -> bytes | None:
         if data is None:
             if not create:
                 return None
+            # written whole under a temporary name, then linked to its name (which fails if
+            # another ssk made it meanwhile: then that one is used) — never seen half-written
+            tmp = f".{SECRET_NAME}.ssk{os.getpid()}-{secrets.token_hex(4)}.tmp"
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600, dir_fd=dfd)
             try:
-                fd = os.open(SECRET_NAME, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600, dir_fd=dfd)
-            except FileExistsError:              # another ssk made it just now
-                data = _read(dfd, SECRET_NAME, limit=4096)
-            else:
-                data = secrets.token_bytes(SECRET_BYTES)
                 try:
-                    files.write_all(fd, data)
+                    files.write_all(fd, secrets.token_bytes(SECRET_BYTES))
                     os.fsync(fd)
                 finally:
                     os.close(fd)
+                try:
+                    os.link(tmp, SECRET_NAME, src_dir_fd=dfd, dst_dir_fd=dfd, follow_symlinks=False)
+                except FileExistsError:
+                    pass
+            finally:
+                os.unlink(tmp, dir_fd=dfd)
+            data = _read(dfd, SECRET_NAME, limit=4096)
         st = os.stat(SECRET_NAME, dir_fd=dfd, follow_symlinks=False)
         if stat.S_IMODE(st.st_mode) & 0o077:
             raise UnsafeCache(f"the cache secret {files.shown(cache_dir() / SECRET_NAME)} is readable by others "

@@ -263,3 +263,16 @@ def test_ssk_reach_on_a_read_only_cache_says_not_stored(tmp_path):
     summary = err.strip().splitlines()[-1]
     assert "cache miss, not stored (" in summary and "now stored" not in summary, err
     assert "not writable" in summary
+
+
+def test_processes_starting_together_share_one_secret(tmp_path):
+    """Eight ssk processes making a new cache at once: one secret, each sees it whole."""
+    code = "from ssk_cli.robot import cache; print(cache._secret(create=True).hex())"
+    env = dict(os.environ, PYTHONPATH=str(ROOT), SSK_CACHE=str(tmp_path / "cache"))
+    procs = [subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+             for _ in range(8)]
+    outs = [p.communicate(timeout=120) for p in procs]
+    assert all(p.returncode == 0 for p in procs), [e.decode() for _, e in outs]
+    seen = {o.decode().strip() for o, _ in outs}
+    assert len(seen) == 1 and len(seen.pop()) == 2 * cache.SECRET_BYTES
+    assert sorted(os.listdir(tmp_path / "cache")) == [cache.SECRET_NAME]       # no temporary left
