@@ -15,13 +15,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .paths import simplify_polyline
 from .tone import ToneMap
 
 SCALE = 3.0          # structure-tensor integration sigma, pen widths
 REGULARISE = 0.05    # isotropic-region bias toward the default direction, of the median trace
 MIN_DARKNESS = 1.0 / 16.0
 TEST = 0.6           # a line stops this many local separations from another
+KEEP = 4             # samples (p/2 apart) per vertex kept: 2 mm chords deviate < 0.1 mm at 5 mm radius
 SPACING_GAIN = 0.97  # separations this much wider than p/d: measured coverage = d on flat tones (0.1-0.9)
 
 
@@ -73,6 +73,6 @@ def flow(tone: ToneMap, pen_width: float, seed: int = 0) -> list[np.ndarray]:
     cuts = np.flatnonzero(np.diff(line[order])) + 1
     out = []
     for piece in np.split(xy, cuts):
-        if len(piece) >= 3:
-            out.append(simplify_polyline(piece, pen_width / 4.0))
+        if len(piece) >= 3:  # every KEEP-th sample: chords of 2 pen widths on a field smoothed over 3
+            out.append(np.vstack([piece[:-1:KEEP], piece[-1:]]))
     return out

@@ -27,8 +27,9 @@ from .tone import ToneMap
 HEX = 0.97                 # tour length per dot x sqrt(density), measured on Lloyd-relaxed dots (hexagonal: 1.075)
 OVERLAP = 0.1              # a tour of ink coverage c covers about c (1 - OVERLAP c): its lines touch in dark tones
 JUMP = 12.0                # hops longer than this many pen widths lift the pen
-ITERATIONS = 8             # Lloyd steps
-LLOYD_CELLS = 2_000_000    # cells of the grid the Voronoi centroids are taken on
+ITERATIONS = 5             # Lloyd steps (the start is already drawn ∝ ρ: few are needed)
+LLOYD_CELLS = 2_000_000    # cells of the grid the Voronoi centroids are taken on (at most)
+LLOYD_CELL = 0.7          # their side, pen widths (the darkest dots are ~1 pen width apart)
 
 
 def stipple_points(tone: ToneMap, pen_width: float, seed: int = 0,
@@ -36,7 +37,7 @@ def stipple_points(tone: ToneMap, pen_width: float, seed: int = 0,
     """Dot positions (n, 2) metres for ``tone``; see the module docstring."""
     from scipy.spatial import cKDTree
 
-    grid = tone.at_cell(pen_width / 2.0, max_cells=LLOYD_CELLS)
+    grid = tone.at_cell(LLOYD_CELL * pen_width, max_cells=LLOYD_CELLS)
     d = np.where(grid.darkness < tolerances.RASTER_MIN_DARKNESS, 0.0, grid.darkness).ravel()
     ny, nx = grid.darkness.shape
     cell_area = (tone.width / nx) * (tone.height / ny)

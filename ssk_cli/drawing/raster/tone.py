@@ -82,8 +82,6 @@ def working_picture(picture: Picture, width: float, height: float, pen_width: fl
     """The picture's RGB (h, w, 3) shrunk (area-averaged) to cells of half a pen width on the
     drawing as sized, at most :data:`~ssk_cli.tolerances.RASTER_MAX_GRID` cells; a picture
     already coarser than that is kept (styles interpolate it)."""
-    from skimage.transform import resize
-
     h, w = picture.shape
     cell = pen_width / 2.0
     nx, ny = max(1, int(round(width / cell))), max(1, int(round(height / cell)))
@@ -92,9 +90,14 @@ def working_picture(picture: Picture, width: float, height: float, pen_width: fl
         nx, ny = max(1, int(nx * shrink)), max(1, int(ny * shrink))
     if nx >= w or ny >= h:
         return picture.rgb
-    # averaging in linear light keeps a fine pattern's tone (encoded averaging darkens it)
-    lin = resize(srgb_to_linear(picture.rgb), (ny, nx, 3), order=1, anti_aliasing=True)
-    return linear_to_srgb(lin)
+    # averaging in linear light keeps a fine pattern's tone (encoded averaging darkens it);
+    # PIL's box filter on float channels is the exact area average, and fast
+    from PIL import Image
+
+    lin = srgb_to_linear(picture.rgb)
+    out = np.stack([np.asarray(Image.fromarray(np.ascontiguousarray(lin[..., c]), mode="F")
+                               .resize((nx, ny), Image.Resampling.BOX)) for c in range(3)], axis=-1)
+    return linear_to_srgb(out)
 
 
 def pens(rgb: np.ndarray, width: float, height: float, colors: int | None, seed: int = 0) -> list[Pen]:
