@@ -227,7 +227,7 @@ class Strokes(Artifact):
     width: float = attribute(float, unit="m", doc="drawing width")
     height: float = attribute(float, unit="m", doc="drawing height")
     layer_name: list = dataset(("L",), STRING_DTYPE_TAG, optional=True, doc="layer names (SVG ids)")
-    source: str = attribute(str, default="", doc="'svg' or 'pen'")
+    source: str = attribute(str, default="", doc="'svg', 'pen' or 'raster' (an image)")
 
     @property
     def n_strokes(self) -> int:

@@ -73,6 +73,18 @@ def draw_tone(style: str, tone, pen_width: float, seed: int = 0) -> list[np.ndar
     return flow(tone, pen_width, seed)
 
 
+def _fit(w0: float, h0: float, width: float | None, height: float | None) -> float:
+    """The uniform scale of ``drawing.load.rescale_strokes``'s rule (width and/or height, the
+    largest that fits both; neither: 1), for an image of w0 x h0 metres (both > 0)."""
+    factors = []
+    for value, own, option in ((width, w0, "--width"), (height, h0, "--height")):
+        if value is not None:
+            if not (math.isfinite(value) and value > 0):
+                raise UsageError(f"{option} must be a positive length in metres, got {value}")
+            factors.append(value / own)
+    return min(factors) if factors else 1.0
+
+
 def read_raster(name: str, data: bytes, *, style: str = "hatch",
                 pen_width: float = tolerances.RASTER_PEN_WIDTH, width: float | None = None,
                 height: float | None = None, colors: int | None = None,
@@ -80,7 +92,6 @@ def read_raster(name: str, data: bytes, *, style: str = "hatch",
     """(Strokes, RasterReport) of the image ``data``; width/height metres as for SVG drawings
     (default: the image's size at its DPI, else 96 DPI). Same input and seed → same strokes."""
     from ... import progress
-    from ..load import scale_factor
     from .decode import decode
     from .paths import ink_length, order_polylines, pen_up_travel, to_strokes
     from .tone import pens, working_picture
@@ -88,7 +99,7 @@ def read_raster(name: str, data: bytes, *, style: str = "hatch",
     check_raster_options(style, pen_width, colors, max_pixels)
     picture = decode(name, data, max_pixels)
     w0, h0 = picture.size_m()
-    scale = scale_factor(w0, h0, width, height)
+    scale = _fit(w0, h0, width, height)
     W, H = w0 * scale, h0 * scale
     if min(W, H) < 4 * pen_width:
         raise UsageError(f"{name}: the drawing ({W * 1e3:.1f} x {H * 1e3:.1f} mm) is under four pen widths "
