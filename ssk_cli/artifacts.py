@@ -253,74 +253,54 @@ class Artifact:
         """Every element of one field against its declared :class:`Values` (and finiteness and
         the plausible magnitude of its unit); ArtifactError naming the field and the rule."""
         dtype = meta.get("dtype") or {float: "f", int: "i", str: STRING_DTYPE_TAG}[meta["type"]]
+        where = f"{self.schema}: {label}"
         if dtype == "b":
             return
-        where = f"{self.schema}: {label}"
         if dtype == STRING_DTYPE_TAG:
-            texts = [value] if isinstance(value, str) else list(value)
-            for spec in meta["values"]:
-                if spec.choices is not None:
-                    bad = [t for t in texts if t not in spec.choices]
-                    if bad:
-                        raise ArtifactError(f"{where} holds {_quote(bad[0])}, not {spec.text()}; the file is "
-                                            f"damaged or crafted: rerun the stage that wrote it")
+            _check_choices(where, [value] if isinstance(value, str) else list(value), meta["values"])
             return
         arr = np.asarray(value, dtype=np.float64 if dtype == "f" else np.int64)
         if not arr.size:
             return
-        unit = meta.get("unit", "")
-        specs = meta["values"]
         if dtype == "f":
-            finite = np.isfinite(arr)
-            allowed_nan = np.zeros(arr.shape, bool)
-            for spec in specs:
-                if spec.nan and spec.cols is None:
-                    allowed_nan[...] = True
-                elif spec.nan:
-                    allowed_nan[..., spec.cols] = True
-            if not np.all(finite | (allowed_nan & np.isnan(arr))):
-                raise ArtifactError(f"{where} holds NaN or infinite values")
-            if unit in _UNIT_BOUND:
-                limit = getattr(tolerances, _UNIT_BOUND[unit])
-                if np.nanmax(np.abs(arr)) > limit if np.any(finite) else False:
-                    raise ArtifactError(f"{where} holds {'coordinates' if unit == 'm' else 'values'} beyond "
-                                        f"{limit:g} {unit}"
-                                        + ("; lengths are metres: rescale the input" if unit == "m" else
-                                           "; the file is damaged or crafted: rerun the stage that wrote it"))
-        for spec in specs:
+            _check_finite(where, arr, meta)
+        for spec in meta["values"]:
             part = arr[..., spec.cols] if spec.cols is not None else arr
-            if not part.size:
-                continue
-            ok = np.ones(part.shape, bool) if dtype != "f" else ~np.isnan(part)
-            if spec.choices is not None:
-                ok &= np.isin(part, spec.choices)
-            if spec.index is not None:
-                n = self._dimension(spec.index)
-                if n is None:
-                    continue
-                ok &= (part >= 0) & (part < n)
+            if part.size:
+                self._check_spec(where, part, spec, dtype)
+
+    def _check_spec(self, where: str, part: np.ndarray, spec: Values, dtype: str) -> None:
+        """``part`` (the field, or its columns ``spec.cols``) against one :class:`Values`."""
+        ok = np.ones(part.shape, bool) if dtype != "f" else ~np.isnan(part)
+        if spec.choices is not None:
+            ok &= np.isin(part, spec.choices)
+        rule = spec.text()
+        if spec.index is not None:
+            n = self._dimension(spec.index)
+            if n is None:  # the group it points into is absent
+                return
+            ok &= (part >= 0) & (part < n)
+            rule = f"a row of {spec.index} (0..{n - 1})" + (f" or {spec.none}" if spec.none is not None else "")
+        with np.errstate(invalid="ignore"):
             for bound, test in ((spec.ge, np.greater_equal), (spec.gt, np.greater), (spec.le, np.less_equal),
                                 (spec.lt, np.less)):
                 b = self._bound(bound)
                 if b is not None:
-                    with np.errstate(invalid="ignore"):
-                        ok &= test(part, b)
-            if spec.none is not None:
-                ok |= part == spec.none
-            if dtype == "f":
-                ok |= np.isnan(part)  # NaN was judged above
-            if not np.all(ok):
-                bad = part[~ok].reshape(-1)[0]
-                shown = f"{bad:g}" if dtype == "f" else str(int(bad))
-                rule = spec.text()
-                if spec.index is not None:
-                    rule = f"a row of {spec.index} (0..{self._dimension(spec.index) - 1})" + \
-                           (f" or {spec.none}" if spec.none is not None else "")
-                cols = f" column {spec.cols.start}" + (f"..{spec.cols.stop - 1}" if spec.cols.stop and
-                                                       spec.cols.stop - spec.cols.start > 1 else "") \
-                    if spec.cols is not None else ""
-                raise ArtifactError(f"{where}{cols} holds {shown}, which is not {rule}; the file is damaged "
-                                    f"or crafted: rerun the stage that wrote it")
+                    ok &= test(part, b)
+        if spec.none is not None:
+            ok |= part == spec.none
+        if dtype == "f":
+            ok |= np.isnan(part)  # NaN was judged by _check_finite
+        if np.all(ok):
+            return
+        bad = part[~ok].reshape(-1)[0]
+        shown = f"{bad:g}" if dtype == "f" else str(int(bad))
+        cols = ""
+        if spec.cols is not None:
+            last = (spec.cols.stop or 0) - 1
+            cols = f" column {spec.cols.start}" + (f"..{last}" if last > spec.cols.start else "")
+        raise ArtifactError(f"{where}{cols} holds {shown}, which is not {rule}; the file is damaged "
+                            f"or crafted: rerun the stage that wrote it")
 
     def summary(self) -> dict:
         """Attributes and dataset shapes, for ``ssk info``."""
@@ -347,6 +327,36 @@ class Artifact:
 
     def replace(self, **changes) -> "Artifact":
         return dataclasses.replace(self, **changes)
+
+
+def _check_choices(where: str, texts: list[str], specs: tuple) -> None:
+    """Strings of a field against the ``choices`` of its :class:`Values`."""
+    for spec in specs:
+        bad = [t for t in texts if t not in spec.choices] if spec.choices is not None else []
+        if bad:
+            raise ArtifactError(f"{where} holds {_quote(bad[0])}, not {spec.text()}; the file is damaged or "
+                                f"crafted: rerun the stage that wrote it")
+
+
+def _check_finite(where: str, arr: np.ndarray, meta: dict) -> None:
+    """Floats are finite (NaN only where a spec allows it) and within their unit's plausible
+    magnitude (:data:`_UNIT_BOUND`)."""
+    finite = np.isfinite(arr)
+    allowed_nan = np.zeros(arr.shape, bool)
+    for spec in (s for s in meta["values"] if s.nan):
+        if spec.cols is None:
+            allowed_nan[...] = True
+        else:
+            allowed_nan[..., spec.cols] = True
+    if not np.all(finite | (allowed_nan & np.isnan(arr))):
+        raise ArtifactError(f"{where} holds NaN or infinite values")
+    unit = meta.get("unit", "")
+    if unit in _UNIT_BOUND and np.any(finite):
+        limit = getattr(tolerances, _UNIT_BOUND[unit])
+        if np.abs(arr[finite]).max() > limit:
+            raise ArtifactError(f"{where} holds {'coordinates' if unit == 'm' else 'values'} beyond {limit:g} {unit}"
+                                + ("; lengths are metres: rescale the input" if unit == "m" else
+                                   "; the file is damaged or crafted: rerun the stage that wrote it"))
 
 
 def _shape_text(shape: tuple) -> str:

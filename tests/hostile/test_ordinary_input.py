@@ -43,7 +43,7 @@ def test_corpus_size():
 
 # ---- a pen tap (a one-point pen-down run) ------------------------------------------------
 def test_stroke_targets_of_a_tap_hold_the_point_pressed_along_its_normal():
-    from ssk_cli.sim.run import stroke_targets
+    from ssk_cli.sim.execution import stroke_targets
 
     p, n, q = np.array([[0.1, -0.2, 1.0]]), np.array([[0.0, -1.0, 0.0]]), np.array([[0.0, 0.0, 0.0, 1.0]])
     x_d, v_d, R_d, s, idx = stroke_targets(p, n, q, offset=0.08, speed=0.05, dt=1e-3)
