@@ -134,3 +134,6 @@ SITE_SHIFT = 1000.0                    # m: a wall beyond PLAUSIBLE_COORDINATE i
 VIEW_MAX_LAYERS = 64                   # ssk view: layers drawn as traces of their own; the rest merged into one (a page of 30,000 traces never loads)
 CLOUD_MESH_POINTS = 600_000            # a cloud of more points is thinned to cubes leaving about this many before meshing
 GHOST_MARGIN = 0.05                    # m: a point another station's nearest return lies this far beyond was seen through
+SIM_MIN_FORCE = 0.01                   # N: simulate --force floor (k_z = force / offset: a subnormal force divides by 0)
+SIM_MIN_OFFSET = 1e-3                  # m: simulate --offset floor (k_z = force / offset: a subnormal offset makes it inf)
+SIM_MIN_SPEED = 1e-3                   # m/s: simulate --speed floor (control steps = path length / (speed dt))

@@ -33,15 +33,15 @@ class SimOptions(Options):
         flag="--force-feedback/--no-force-feedback")
     force: float = option(
         T.PEN_FORCE, f"target pen force, newtons (= k_z * gamma_z, Eq. 7), at most {T.SIM_MAX_FORCE:g}; default "
-        f"{T.PEN_FORCE:g}", flag="--force", metavar="N", low=0.0, low_open=True, high=T.SIM_MAX_FORCE)
+        f"{T.PEN_FORCE:g}", flag="--force", metavar="N", low=T.SIM_MIN_FORCE, high=T.SIM_MAX_FORCE)
     speed: float | None = option(
         None, f"pen speed along the path, m/s, at most {T.SIM_MAX_SPEED:g}; default: the plan's drawing speed "
         f"('ssk cover --speed', {T.DRAW_SPEED:g} for older plans)", flag="--speed", metavar="M/S",
-        low=0.0, low_open=True, high=T.SIM_MAX_SPEED)
+        low=T.SIM_MIN_SPEED, high=T.SIM_MAX_SPEED)
     offset: float = option(
         T.SIM_OFFSET, "gamma_z: depth of the virtual target beyond the modelled surface, metres (Eq. 7); larger "
         f"tolerates larger model error; default {T.SIM_OFFSET:g}", flag="--offset", metavar="M",
-        low=0.0, low_open=True, high=T.SIM_MAX_OFFSET)
+        low=T.SIM_MIN_OFFSET, high=T.SIM_MAX_OFFSET)
     perturb: float = option(
         0.0, "draw on the model moved along its normals by a smooth random field of this largest amplitude, "
         "metres (seeded by --seed); default 0 = the model", flag="--perturb", metavar="M", low=0.0)

@@ -195,7 +195,8 @@ ORDINARY = [
      "--max-spacing"),
     ("surface --smooth-radius 1e308", ["surface", "{g}/wall.ply", "--smooth-radius", "1e308", "-o", "{d}/o.h5"],
      "--smooth-radius"),
-] + [(f"reach URDF {name}", ["reach", "--robot", f"{{d}}/{name}.urdf", "--no-cache", "--resolution", "0.2",
+] + [(f"simulate {flag} 5e-324", ["simulate", "{g}/plan.h5", flag, "5e-324", "-o", "{d}/o.h5"], flag)
+     for flag in ("--force", "--offset", "--speed")] + [(f"reach URDF {name}", ["reach", "--robot", f"{{d}}/{name}.urdf", "--no-cache", "--resolution", "0.2",
                              "-o", "{d}/o.h5"], "urdf") for name in ("axis", "limit", "child", "latin1", "origin")]
 
 

@@ -108,7 +108,7 @@ def test_the_core_takes_the_options_object_and_declares_no_knob_of_its_own(funct
 
 def test_simulate_and_reach_checks_name_the_option():
     cases = [(SimOptions, {"controller": "pid"}, "`controller` must be impedance or position"),
-             (SimOptions, {"force": 0.0}, r"`force` must lie in \(0, 50\]"),
+             (SimOptions, {"force": 0.0}, r"`force` must lie in \[0.01, 50\]"),
              (SimOptions, {"rate": 300.0}, r"`rate` must lie in \[400, 10000\]"),
              (SimOptions, {"base_error": "0.03"}, "`base_error` wants 2 comma-separated finite numbers XY,YAW"),
              (SimOptions, {"base_error": (-0.01, 0.0)}, r"`base_error` must lie in \[0, inf\)"),
