@@ -129,7 +129,7 @@ def compose(scene: Scene, *, fills: str = "outline", clip: str = "page", occlude
     if occlude or fills == "hatch" or clipped_fill:
         raw = _fill_areas(scene, tolerance, clipped=False)
     areas = [_clipped(a, scene.item_clip[i]) for i, a in enumerate(raw)]
-    covers = _covers(areas, page) if occlude else [None] * n_items
+    covers = _covers(areas, page, scene) if occlude else [None] * n_items
     drawn = _Drawn.of_scene(scene, fills, report)
     if clipped_fill:
         edges = _clip_edges(scene, raw)
@@ -274,18 +274,49 @@ def _fill_areas(scene: Scene, tolerance: float, clipped: bool = True) -> list:
     return out
 
 
-def _covers(areas: list, page) -> list:
-    """For each item, the union of the filled areas painted after it (None when nothing is)."""
-    out = [None] * len(areas)
-    above = []
-    for item in range(len(areas) - 1, -1, -1):
-        out[item] = shapely.union_all(above) if above else None
-        area = areas[item]
-        if area is not None and not area.is_empty:
-            above = [out[item], area] if out[item] is not None else [area]
-            above = [shapely.union_all(above)]
-    if page is not None:
-        out = [c.intersection(page) if c is not None else None for c in out]
+def _covers(areas: list, page, scene: Scene | None = None) -> list:
+    """For each item, the union of the filled areas painted after it that can reach it (None
+    when none does), inside the page.
+
+    Only the later areas whose box meets the item's box (its geometry's control points: its
+    strokes, outline, hatch and clip edges lie inside) are united, found with an STRtree, so a
+    drawing of many small shapes costs about (shapes × overlapping shapes), not shapes² — and
+    no running union of everything above is kept per item."""
+    n = len(areas)
+    out = [None] * n
+    live = [i for i, a in enumerate(areas) if a is not None and not a.is_empty]
+    if not live:
+        return out
+    tree = shapely.STRtree([areas[i] for i in live])
+    live_arr = np.asarray(live, np.int64)
+    boxes = _item_boxes(scene, n) if scene is not None else None
+    for item in range(n):
+        if boxes is not None:
+            if not np.isfinite(boxes[item]).all():
+                continue
+            hits = live_arr[tree.query(box(*boxes[item]))]
+        else:
+            hits = live_arr
+        above = hits[hits > item]
+        if not len(above):
+            continue
+        cover = shapely.union_all([areas[j] for j in np.sort(above).tolist()])
+        out[item] = cover.intersection(page) if page is not None else cover
+    return out
+
+
+def _item_boxes(scene: Scene, n: int) -> np.ndarray:
+    """(n, 4) xmin, ymin, xmax, ymax of each item's control points (inf for an item without
+    geometry)."""
+    out = np.full((n, 4), np.inf)
+    out[:, 2:] = -np.inf
+    if not len(scene.segments):
+        return out
+    item_of_seg = scene.stroke_item[scene.segment_stroke]
+    lo, hi = scene.segments.min(axis=1), scene.segments.max(axis=1)
+    for k in range(2):
+        np.minimum.at(out[:, k], item_of_seg, lo[:, k])
+        np.maximum.at(out[:, 2 + k], item_of_seg, hi[:, k])
     return out
 
 

@@ -69,18 +69,36 @@ def polyline_length(segments: np.ndarray, tolerance: float) -> float:
 # ----------------------------------------------------------------------------------------
 def winding_numbers(points: np.ndarray, rings: list[np.ndarray]) -> np.ndarray:
     """Winding number (m,) int of each point (m, 2) about the closed rings (each (n, 2),
-    closed implicitly): signed crossings of the rightward ray from the point."""
+    closed implicitly): signed crossings of the rightward ray from the point.
+
+    The points are taken in y order, in groups; a group is tested only against the edges
+    whose y-span meets the group's, so a ring of many short edges costs about
+    points × (edges in a band) rather than points × edges (exact: an edge outside the band
+    cannot cross a ray of the group)."""
     a = np.concatenate([r for r in rings])
     b = np.concatenate([np.roll(r, -1, axis=0) for r in rings])
     out = np.zeros(len(points), dtype=np.int64)
-    step = max(1, _CHUNK // max(len(a), 1))
-    for lo in range(0, len(points), step):
-        p = points[lo:lo + step, None, :]
-        up = (a[None, :, 1] <= p[..., 1]) & (b[None, :, 1] > p[..., 1])
-        down = (b[None, :, 1] <= p[..., 1]) & (a[None, :, 1] > p[..., 1])
-        cross = ((b[None, :, 0] - a[None, :, 0]) * (p[..., 1] - a[None, :, 1])
-                 - (p[..., 0] - a[None, :, 0]) * (b[None, :, 1] - a[None, :, 1]))
-        out[lo:lo + step] = (up & (cross > 0)).sum(axis=1) - (down & (cross < 0)).sum(axis=1)
+    if not len(points) or not len(a):
+        return out
+    e_lo, e_hi = np.minimum(a[:, 1], b[:, 1]), np.maximum(a[:, 1], b[:, 1])
+    by_y = np.argsort(points[:, 1], kind="stable")
+    group = max(64, min(len(points), int(math.sqrt(len(points) * 4) + 1)))
+    for g0 in range(0, len(points), group):
+        idx = by_y[g0:g0 + group]
+        ylo, yhi = points[idx[0], 1], points[idx[-1], 1]
+        near = np.flatnonzero((e_hi >= ylo) & (e_lo <= yhi))
+        if not len(near):
+            continue
+        ga, gb = a[near], b[near]
+        step = max(1, _CHUNK // len(near))
+        for lo in range(0, len(idx), step):
+            sel = idx[lo:lo + step]
+            p = points[sel, None, :]
+            up = (ga[None, :, 1] <= p[..., 1]) & (gb[None, :, 1] > p[..., 1])
+            down = (gb[None, :, 1] <= p[..., 1]) & (ga[None, :, 1] > p[..., 1])
+            cross = ((gb[None, :, 0] - ga[None, :, 0]) * (p[..., 1] - ga[None, :, 1])
+                     - (p[..., 0] - ga[None, :, 0]) * (gb[None, :, 1] - ga[None, :, 1]))
+            out[sel] = (up & (cross > 0)).sum(axis=1) - (down & (cross < 0)).sum(axis=1)
     return out
 
 
@@ -242,36 +260,163 @@ def hatch_region(region, spacing: float, angle: float) -> list[np.ndarray]:
     row = np.rint(a[:, 1] / spacing - 0.5).astype(np.int64)
     order = np.lexsort((lo, row))
     chains = _boustrophedon(row[order], lo[order], hi[order], (row[order] + 0.5) * spacing,
-                            shapely.buffer(turned, spacing * 1e-6), spacing)
+                            _Inside(shapely.buffer(turned, spacing * 1e-6)), spacing)
     back = np.array([[c, s], [-s, c]])
     return [chain @ back for chain in chains]
 
 
+#: candidate chains tried per hatch piece when joining (nearest first)
+_JOIN_CANDIDATES = 64
+
+
+class _Inside:
+    """Which straight connectors lie inside a region, for many at once, near-linearly.
+
+    A connector between two hatch pieces starts and ends on the region's boundary, where
+    GEOS's ``covers`` falls back to a full relate of the whole region per connector (seconds on
+    a 50k-vertex region). Instead: a connector lies in the region when no boundary edge crosses
+    it strictly between its ends (edges found with an STRtree, crossing parameters computed
+    exactly with numpy; a crossing within ``_END_T`` of an end is its own end touching) and its
+    midpoint is inside (prepared point-in-polygon). A boundary that only touches the
+    connector's interior from inside is counted as a crossing: conservative, the pieces stay
+    apart."""
+
+    _END_T = 1e-3
+
+    def __init__(self, area):
+        self.area = area
+        shapely.prepare(area)
+        rings = [shapely.get_coordinates(r) for r in shapely.get_parts(shapely.get_rings(area))] \
+            if not area.is_empty else []
+        a = [r[:-1] for r in rings if len(r) >= 2]
+        b = [r[1:] for r in rings if len(r) >= 2]
+        self.a = np.concatenate(a) if a else np.zeros((0, 2))
+        self.b = np.concatenate(b) if b else np.zeros((0, 2))
+        self.tree = shapely.STRtree(shapely.linestrings(np.stack([self.a, self.b], axis=1))) if len(self.a) else None
+
+    def __call__(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """(m,) bool: the connectors p[i] → q[i] (each (m, 2)) inside the region. A connector
+        whose box meets more than :data:`_CROWDED` boundary edges (a boundary far finer than
+        the hatch, e.g. a scribbled fill) is refused untested: it stays a pen lift."""
+        m = len(p)
+        ok = np.ones(m, bool)
+        if self.tree is not None and m:
+            which, edge = self.tree.query(shapely.linestrings(np.stack([p, q], axis=1)))   # boxes only
+            if len(which):
+                crowded = np.bincount(which, minlength=m) > _CROWDED
+                ok &= ~crowded
+                keep = ~crowded[which]
+                which, edge = which[keep], edge[keep]
+                d = q[which] - p[which]
+                e = self.b[edge] - self.a[edge]
+                w = self.a[edge] - p[which]
+                den = d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0]
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    t = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / den      # along the connector
+                    u = (w[:, 0] * d[:, 1] - w[:, 1] * d[:, 0]) / den      # along the edge
+                scale = (np.abs(d).sum(axis=1)) * (np.abs(e).sum(axis=1))
+                crossing = ((np.abs(den) > 1e-12 * scale) & (t > self._END_T) & (t < 1.0 - self._END_T)
+                            & (u >= 0.0) & (u <= 1.0))
+                ok[which[crossing]] = False
+        live = np.flatnonzero(ok)
+        if len(live):
+            mid = 0.5 * (p[live] + q[live])
+            ok[live] = shapely.contains_xy(self.area, mid[:, 0], mid[:, 1])
+        return ok
+
+
+#: boundary edges near one connector above which it is not tested (see _Inside)
+_CROWDED = 256
+
+
 def _boustrophedon(row, lo, hi, y, area, spacing) -> list[np.ndarray]:
     """Chain scan-line pieces (sorted by row then x) into few polylines: a piece continues the
-    chain that ended on the previous row nearest to it, if the connector lies in ``area``."""
-    shapely.prepare(area)
-    open_chains: dict[int, list] = {}       # chain id -> points, for chains ending on row-1
+    chain that ended on the previous row nearest to it (within 3 spacings, among its
+    :data:`_JOIN_CANDIDATES` nearest), if the connector lies in ``area``.
+
+    Row by row: the candidates come from a sorted search of the previous row's chain ends, and
+    their connectors are tested together by ``area`` (an :class:`_Inside`), so the cost is
+    near-linear in the pieces and the region's vertices, not their product."""
     chains: list[list] = []
-    current_row, ending_here = None, {}
-    for r, x0, x1, yy in zip(row.tolist(), lo.tolist(), hi.tolist(), y.tolist()):
-        if r != current_row:
-            open_chains = ending_here if current_row is not None and r == current_row + 1 else {}
-            ending_here, current_row = {}, r
-        best, best_d, flip = None, 3.0 * spacing, False
-        for cid, pts in open_chains.items():
-            ex, ey = pts[-1]
-            for reverse, (sx, sy) in ((False, (x0, yy)), (True, (x1, yy))):
-                d = math.hypot(sx - ex, sy - ey)
-                if d < best_d and area.covers(LineString([(ex, ey), (sx, sy)])):
-                    best, best_d, flip = cid, d, reverse
-        seg = [(x1, yy), (x0, yy)] if flip else [(x0, yy), (x1, yy)]
-        if best is None:
-            chains.append(seg)
-            cid = len(chains) - 1
-        else:
-            cid = best
-            chains[cid].extend(seg)
-            del open_chains[cid]
-        ending_here[cid] = chains[cid]
+    n = len(row)
+    if not n:
+        return []
+    starts = np.flatnonzero(np.r_[True, row[1:] != row[:-1]])
+    stops = np.append(starts[1:], n)
+    reach = 3.0 * spacing
+    prev_row, prev_ids = None, np.zeros(0, np.int64)
+    for a, b in zip(starts.tolist(), stops.tolist()):
+        r, yy = int(row[a]), float(y[a])
+        x0, x1 = lo[a:b], hi[a:b]
+        taken_by = np.full(b - a, -1, np.int64)
+        if prev_row is not None and r == prev_row + 1 and len(prev_ids):
+            ends = np.array([chains[c][-1] for c in prev_ids.tolist()])
+            taken_by = _join_row(x0, x1, yy, ends, prev_ids, area, reach)
+        ids = np.empty(b - a, np.int64)
+        for i in range(b - a):
+            cid, flip = int(taken_by[i] // 2), bool(taken_by[i] % 2)
+            seg = [(float(x1[i]), yy), (float(x0[i]), yy)] if flip else [(float(x0[i]), yy), (float(x1[i]), yy)]
+            if taken_by[i] < 0:
+                chains.append(seg)
+                ids[i] = len(chains) - 1
+            else:
+                chains[cid].extend(seg)
+                ids[i] = cid
+        prev_row, prev_ids = r, ids
     return [np.asarray(ch, dtype=float) for ch in chains]
+
+
+def _join_row(x0, x1, yy, ends, end_ids, inside, reach) -> np.ndarray:
+    """For each piece [x0, x1] at height yy: 2·chain + flip of the chain it continues (flip:
+    entered from its right end), or −1. ends (k, 2) the chains' last points (on the row
+    below), end_ids (k) their chain ids. Greedy in x order, nearest covered candidate first."""
+    order = np.argsort(ends[:, 0], kind="stable")
+    ex, ey, eid = ends[order, 0], ends[order, 1], end_ids[order]
+    dy = abs(yy - float(ey[0]))
+    w = math.sqrt(max(reach * reach - dy * dy, 0.0))
+    first = np.searchsorted(ex, x0 - w, side="left")
+    last = np.searchsorted(ex, x1 + w, side="right")
+    count = np.maximum(last - first, 0)
+    out = np.full(len(x0), -1, np.int64)
+    if not count.sum():
+        return out
+    piece = np.repeat(np.arange(len(x0)), count)
+    k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count) + np.repeat(first, count)
+    piece = np.concatenate([piece, piece])
+    k = np.concatenate([k, k])
+    flip = np.repeat([False, True], len(k) // 2)
+    sx = np.where(flip, x1[piece], x0[piece])
+    d = np.hypot(sx - ex[k], yy - ey[k])
+    keep = d < reach
+    piece, k, flip, sx, d = piece[keep], k[keep], flip[keep], sx[keep], d[keep]
+    if not len(piece):
+        return out
+    rank = np.lexsort((d, piece))
+    piece, k, flip, sx, d = piece[rank], k[rank], flip[rank], sx[rank], d[rank]
+    nth = np.arange(len(piece)) - np.searchsorted(piece, piece, side="left")
+    keep = nth < _JOIN_CANDIDATES
+    piece, k, flip, sx, nth = piece[keep], k[keep], flip[keep], sx[keep], nth[keep]
+    # nearest candidates first, in rounds of ranks 0, 1-2, 3-6, ...: a piece's further
+    # candidates are tested only while it has found no chain (most join their nearest)
+    used: set[int] = set()
+    tested = np.zeros(len(piece), bool)
+    ok = np.zeros(len(piece), bool)
+    lo_rank, width = 0, 1
+    while lo_rank < _JOIN_CANDIDATES:
+        todo = (nth >= lo_rank) & (nth < lo_rank + width) & (out[piece] < 0)
+        if not todo.any():
+            if not (nth >= lo_rank).any():
+                break
+        else:
+            sel = np.flatnonzero(todo)
+            ok[sel] = inside(np.column_stack([ex[k[sel]], ey[k[sel]]]),
+                             np.column_stack([sx[sel], np.full(len(sel), yy)]))
+            tested[sel] = True
+            for j in np.flatnonzero(tested & ok).tolist():     # greedy in x order, nearest first
+                p = int(piece[j])
+                if out[p] >= 0 or int(k[j]) in used:
+                    continue
+                used.add(int(k[j]))
+                out[p] = 2 * int(eid[k[j]]) + int(flip[j])
+        lo_rank, width = lo_rank + width, 2 * width
+    return out
