@@ -129,7 +129,7 @@ def compose(scene: Scene, *, fills: str = "outline", clip: str = "page", occlude
     if occlude or fills == "hatch" or clipped_fill:
         raw = _fill_areas(scene, tolerance, clipped=False)
     areas = [_clipped(a, scene.item_clip[i]) for i, a in enumerate(raw)]
-    covers = _covers(areas, page, scene) if occlude else [None] * n_items
+    covers = _Covers(areas, page, scene) if occlude else [None] * n_items
     drawn = _Drawn.of_scene(scene, fills, report)
     if clipped_fill:
         edges = _clip_edges(scene, raw)
@@ -274,35 +274,47 @@ def _fill_areas(scene: Scene, tolerance: float, clipped: bool = True) -> list:
     return out
 
 
-def _covers(areas: list, page, scene: Scene | None = None) -> list:
-    """For each item, the union of the filled areas painted after it that can reach it (None
-    when none does), inside the page.
+class _Covers:
+    """``covers[item]``: the union of the filled areas painted after ``item`` that can reach it
+    (None when none does), inside the page — computed when asked.
 
     Only the later areas whose box meets the item's box (its geometry's control points: its
     strokes, outline, hatch and clip edges lie inside) are united, found with an STRtree, so a
-    drawing of many small shapes costs about (shapes × overlapping shapes), not shapes² — and
-    no running union of everything above is kept per item."""
-    n = len(areas)
-    out = [None] * n
-    live = [i for i, a in enumerate(areas) if a is not None and not a.is_empty]
-    if not live:
-        return out
-    tree = shapely.STRtree([areas[i] for i in live])
-    live_arr = np.asarray(live, np.int64)
-    boxes = _item_boxes(scene, n) if scene is not None else None
-    for item in range(n):
-        if boxes is not None:
-            if not np.isfinite(boxes[item]).all():
-                continue
-            hits = live_arr[tree.query(box(*boxes[item]))]
-        else:
-            hits = live_arr
-        above = hits[hits > item]
-        if not len(above):
-            continue
-        cover = shapely.union_all([areas[j] for j in np.sort(above).tolist()])
-        out[item] = cover.intersection(page) if page is not None else cover
-    return out
+    drawing of many small shapes costs about (shapes × overlapping shapes), not shapes², and
+    memory holds the covers asked for only up to :data:`_COVER_CACHE` coordinates (the rest are
+    recomputed when asked again)."""
+
+    def __init__(self, areas: list, page, scene: Scene):
+        self.areas, self.page, self.n = areas, page, len(areas)
+        self.live = np.asarray([i for i, a in enumerate(areas) if a is not None and not a.is_empty], np.int64)
+        self.tree = shapely.STRtree([areas[i] for i in self.live.tolist()]) if len(self.live) else None
+        self.boxes = _item_boxes(scene, self.n)
+        self.cache: dict[int, object] = {}
+        self.cached = 0
+
+    def __len__(self) -> int:
+        return self.n
+
+    def __getitem__(self, item: int):
+        if item in self.cache:
+            return self.cache[item]
+        cover = None
+        if self.tree is not None and np.isfinite(self.boxes[item]).all():
+            hits = self.live[self.tree.query(box(*self.boxes[item]))]
+            above = np.sort(hits[hits > item])
+            if len(above):
+                cover = shapely.union_all([self.areas[j] for j in above.tolist()])
+                if self.page is not None:
+                    cover = cover.intersection(self.page)
+        size = shapely.get_num_coordinates(cover) if cover is not None else 0
+        if self.cached + size <= _COVER_CACHE:
+            self.cache[item] = cover
+            self.cached += size
+        return cover
+
+
+#: coordinates of --occlude covers kept between uses (about 16 bytes each)
+_COVER_CACHE = 4_000_000
 
 
 def _item_boxes(scene: Scene, n: int) -> np.ndarray:
@@ -352,6 +364,9 @@ def _cut(drawn: _Drawn, scene: Scene, page, covers, tolerance, report, clip: boo
     report.drawn_length += polyline_length(drawn.segments, tolerance)
     steps = (("cut_clip", scene.item_clip), ("cut_page", [page] * len(scene.item_clip)), ("cut_hidden", covers))
     for what, region_of_item in steps[0 if clip else 1:]:
+        if isinstance(region_of_item, _Covers):
+            drawn = _cut_hidden(drawn, region_of_item, tolerance, report)
+            continue
         groups: dict[int, tuple] = {}
         for item in np.unique(drawn.item).tolist():
             region = region_of_item[item]
@@ -371,6 +386,29 @@ def _cut(drawn: _Drawn, scene: Scene, page, covers, tolerance, report, clip: boo
         if groups:
             drawn = _Drawn.concatenate([drawn.take(untouched)] + parts)
     return drawn
+
+
+def _cut_hidden(drawn: _Drawn, covers: "_Covers", tolerance, report) -> _Drawn:
+    """``drawn`` without what each item's cover hides, one item at a time (one cover in
+    memory at a time)."""
+    order = np.argsort(drawn.item, kind="stable")
+    items, first = np.unique(drawn.item[order], return_index=True)
+    bounds = np.append(first, len(order))
+    parts, untouched = [], np.ones(len(drawn.item), dtype=bool)
+    for j, item in enumerate(items.tolist()):
+        cover = covers[item]
+        if cover is None or cover.is_empty:
+            continue
+        mine = np.zeros(len(drawn.item), dtype=bool)
+        mine[order[bounds[j]:bounds[j + 1]]] = True
+        untouched &= ~mine
+        sub = drawn.take(mine)
+        segments, seg_stroke, parent = clip_segments(sub.segments, sub.seg_stroke,
+                                                     _complement(cover, sub.segments), tolerance)
+        cut = polyline_length(sub.segments, tolerance) - polyline_length(segments, tolerance)
+        report.cut_hidden += max(cut, 0.0)
+        parts.append(_Drawn(segments, seg_stroke, sub.item[parent], sub.phase[parent], sub.of_fill[parent]))
+    return _Drawn.concatenate([drawn.take(untouched)] + parts) if parts else drawn
 
 
 def _complement(cover, segments):
