@@ -45,6 +45,13 @@ DRAWING = OptionGroup(
                                              help="keep only this layer: its colour #rrggbb, 0-based index or "
                                                   "Inkscape layer label; repeat for several [default: all]",
                                              show_default=False)),
+    text=(str, typer.Option("hershey", "--text", metavar="hershey|skip",
+                            help="SVG <text>: drawn in a single-stroke Hershey font (see --font), or "
+                                 "skipped with a warning [default: hershey]", show_default=False)),
+    font=(str, typer.Option("futural", "--font", metavar="NAME",
+                            help="--text hershey: the Hershey font (futural, futuram, timesr, timesi, "
+                                 "scripts, scriptc, gothiceng, rowmans, ...) [default: futural]",
+                            show_default=False)),
 )
 
 

@@ -58,6 +58,7 @@ class Scene:
     width: float
     height: float
     has_page: bool = True
+    item_dash: list | None = None      # per item: (pattern, offset) metres of its stroke, or None
 
 
 @dataclass
@@ -130,7 +131,7 @@ def compose(scene: Scene, *, fills: str = "outline", clip: str = "page", occlude
         raw = _fill_areas(scene, tolerance, clipped=False)
     areas = [_clipped(a, scene.item_clip[i]) for i, a in enumerate(raw)]
     covers = _Covers(areas, page, scene) if occlude else [None] * n_items
-    drawn = _Drawn.of_scene(scene, fills, report)
+    drawn = _dashed(_Drawn.of_scene(scene, fills, report), scene)
     if clipped_fill:
         edges = _clip_edges(scene, raw)
         drawn = _Drawn.concatenate([_cut(drawn, scene, page, covers, tolerance, report),
@@ -207,6 +208,35 @@ class _Drawn:
 
 
 # ----------------------------------------------------------------------------------------
+def _dashed(drawn: _Drawn, scene: Scene) -> _Drawn:
+    """The strokes of items with a dash pattern cut into their dashes (:mod:`.dashes`); the
+    outlines of fills (``of_fill``) are not dashed: a pattern belongs to the stroke."""
+    from .dashes import MAX_DASHES, dash_strokes
+
+    dash = scene.item_dash
+    if not dash or all(d is None for d in dash):
+        return drawn
+    has = np.array([dash[i] is not None for i in drawn.item.tolist()], dtype=bool) & ~drawn.of_fill
+    if not has.any():
+        return drawn
+    parts = [drawn.take(~has)]
+    by_pattern: dict[int, list] = {}
+    for s, item in zip(np.flatnonzero(has).tolist(), drawn.item[has].tolist()):
+        by_pattern.setdefault(id(dash[item]), []).append(s)
+    for strokes in by_pattern.values():
+        mask = np.zeros(len(drawn.item), dtype=bool)
+        mask[strokes] = True
+        sub = drawn.take(mask)
+        pattern, offset = dash[int(sub.item[0])]
+        try:
+            segments, seg_stroke, parent = dash_strokes(sub.segments, sub.seg_stroke, pattern, offset)
+        except ValueError as exc:
+            raise UsageError(f"stroke-dasharray: {exc} (more than {MAX_DASHES:,}); the pattern is too "
+                             f"fine for a pen, simplify it") from None
+        parts.append(_Drawn(segments, seg_stroke, sub.item[parent], sub.phase[parent], sub.of_fill[parent]))
+    return _Drawn.concatenate(parts)
+
+
 def _any_visible(areas: list, page, covers: list) -> bool:
     """Whether some filled area keeps a part inside the page and not under what covers it."""
     for area, cover in zip(areas, covers):

@@ -37,7 +37,7 @@ def load_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
 def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float | None = None,
                  height: float | None = None, clip: str = "page", occlude: bool = False,
                  hatch_spacing: float = 0.003, hatch_angle: float = 45.0, crosshatch: bool = False,
-                 layers: list[str] | None = None):
+                 layers: list[str] | None = None, text: str = "hershey", font: str = "futural"):
     """Strokes of the drawing ``data`` (SVG or pen recording) and a
     :class:`~ssk_cli.drawing.compose.ComposeReport` of what was cut.
 
@@ -45,7 +45,8 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
     fills : ``"outline"`` | ``"skip"`` | ``"hatch"`` for filled SVG shapes; clip : ``"page"`` |
     ``"none"``; occlude : hidden-line removal; hatch_spacing : metres on the drawing as placed
     (after width/height); hatch_angle : degrees CCW from +x; layers : ``--layer`` specs,
-    chosen after occlusion; width, height : metres, see :func:`rescale_strokes`.
+    chosen after occlusion; width, height : metres, see :func:`rescale_strokes`; text :
+    ``"hershey"`` (SVG ``<text>`` in the single-stroke font ``font``) | ``"skip"``.
     """
     from .compose import ComposeReport, check_options
 
@@ -64,7 +65,7 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
         else:
             strokes, report = _read_svg(data, fills=fills, width=width, height=height, clip=clip,
                                         occlude=occlude, hatch_spacing=hatch_spacing,
-                                        hatch_angle=hatch_angle, crosshatch=crosshatch)
+                                        hatch_angle=hatch_angle, crosshatch=crosshatch, text=text, font=font)
     except InputError as exc:  # the parsers see bytes only: say which file
         message = str(exc)
         if not message.startswith(f"{name}:"):
@@ -76,14 +77,15 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
     return rescale_strokes(strokes, width=width, height=height), report
 
 
-def _read_svg(data: bytes, *, fills, width, height, clip, occlude, hatch_spacing, hatch_angle, crosshatch):
+def _read_svg(data: bytes, *, fills, width, height, clip, occlude, hatch_spacing, hatch_angle, crosshatch,
+              text="hershey", font="futural"):
     """SVG → (strokes at the document's size, report); hatch spacing and the cutting
     tolerance are taken on the drawing as it will be scaled."""
     from .. import tolerances
     from .compose import compose
     from .svg import svg_scene
 
-    scene = svg_scene(data, viewports=clip != "none")
+    scene = svg_scene(data, viewports=clip != "none", text=text, font=font)
     scale = scale_factor(scene.width, scene.height, width, height)
     return compose(scene, fills=fills, clip=clip, occlude=occlude, hatch_spacing=hatch_spacing / scale,
                    hatch_angle=hatch_angle, crosshatch=crosshatch,

@@ -88,6 +88,7 @@ _MAX_SEGMENTS = tolerances.MAX_SVG_SEGMENTS
 _MAX_ELEMENTS = tolerances.MAX_USE_ELEMENTS   # element instances drawn, counting each <use> copy
 _MAX_SVGZ_BYTES = 512 << 20
 _CSS_DEFAULT_VIEWPORT = (300.0, 150.0)
+TEXT_MODES = ("hershey", "skip")
 
 
 def svg_to_strokes(data: bytes, *, fills: str = "outline",
@@ -107,11 +108,14 @@ def svg_to_strokes(data: bytes, *, fills: str = "outline",
 
     check_options(fills, compose_options.get("clip", "page"), compose_options.get("hatch_spacing", 0.003),
                   compose_options.get("hatch_angle", 45.0))
-    scene = svg_scene(data, arc_tolerance=arc_tolerance, viewports=compose_options.get("clip", "page") != "none")
+    text, font = compose_options.pop("text", "hershey"), compose_options.pop("font", "futural")
+    scene = svg_scene(data, arc_tolerance=arc_tolerance, viewports=compose_options.get("clip", "page") != "none",
+                      text=text, font=font)
     return compose(scene, fills=fills, **compose_options)[0]
 
 
-def svg_scene(data: bytes, *, arc_tolerance: float = tolerances.ARC_TOLERANCE, viewports: bool = True):
+def svg_scene(data: bytes, *, arc_tolerance: float = tolerances.ARC_TOLERANCE, viewports: bool = True,
+              text: str = "hershey", font: str = "futural"):
     """Read an SVG document into a :class:`~ssk_cli.drawing.compose.Scene`: every painted
     shape's geometry in paper space (metres, y up), its paints, fill rule and clip region
     (``clip-path`` and, when ``viewports``, nested viewports, as shapely geometry), and the page.
@@ -119,8 +123,18 @@ def svg_scene(data: bytes, *, arc_tolerance: float = tolerances.ARC_TOLERANCE, v
     if not (isinstance(arc_tolerance, (int, float)) and math.isfinite(arc_tolerance) and arc_tolerance > 0):
         raise UsageError(f"arc tolerance must be a positive number of metres, got {arc_tolerance}")
     root = _parse_xml(data)
+    if text not in TEXT_MODES:
+        raise UsageError(f"`text` must be one of {', '.join(TEXT_MODES)}, got '{text}'")
     reader = _Reader(root, "outline", float(arc_tolerance))
     reader.viewport_clip = bool(viewports)
+    reader.text_mode, reader.font = text, font
+    if text == "hershey":
+        from .text import load_font
+
+        try:
+            load_font(font)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
     return reader.read()
 
 
@@ -219,6 +233,7 @@ class _Reader:
         self.item_clip: list[int] = []
         self.item_name: list[str] = []
         self.item_fill_name: list[str] = []
+        self.item_dash: list = []                  # (pattern, offset) in metres, or None
         self.clip_nodes: list[tuple] = []          # see svg_clip.add_node
         self.clip_chain: tuple = parent.clip_chain if parent else ()
         self.n_segments = 0
@@ -228,6 +243,8 @@ class _Reader:
         self.problems: list[str] = parent.problems if parent else []
         self.sheet = parent.sheet if parent else self._stylesheet(root)
         self.em = 16.0                  # px: the font size in force where lengths are read
+        self.text_mode = parent.text_mode if parent else "hershey"
+        self.font = parent.font if parent else "futural"
         self.root_viewport = parent.root_viewport if parent else (300.0, 150.0)
         self.parents = parent.parents if parent else None
 
@@ -518,6 +535,10 @@ class _Reader:
             self._nested_svg(elem, ctx, None, None)
         elif tag == "use":
             self._use(elem, ctx)
+        elif tag == "text" and self.text_mode == "hershey" and not self.clip_mode:
+            child = self._child_context(ctx, elem)
+            if child is not None:
+                self._text(elem, child)
         elif tag in _TEXT:
             self.counts["text"] += 1
         elif tag == "image":
@@ -667,6 +688,11 @@ class _Reader:
         subpaths = self._geometry(elem, tag, ctx)
         if not subpaths:
             return
+        self._record(elem, subpaths, stroke, fill, ctx)
+
+    def _record(self, elem, subpaths: list[Subpath], stroke, fill, ctx: _Context) -> None:
+        """One painted item of ``subpaths`` (local user units of ``ctx``)."""
+        props = ctx.props
         self.counts["shapes"] += 1
         item = len(self.item_stroke)
         rule = props.get("clip-rule" if self.clip_mode else "fill-rule", "nonzero").strip()
@@ -676,6 +702,7 @@ class _Reader:
         self.item_clip.append(ctx.clip)
         self.item_name.append((ctx.layer or props.get("stroke") or str(stroke)).strip())
         self.item_fill_name.append((ctx.layer or props.get("fill") or str(fill)).strip())
+        self.item_dash.append(self._dash(elem, ctx) if stroke is not None else None)
         for sp in subpaths:
             if stroke is None and not sp.closed and sp.start != sp.end:   # the fill's boundary
                 (x0, y0), (x1, y1) = sp.end, sp.start
@@ -694,6 +721,127 @@ class _Reader:
         if self.n_segments > _MAX_SEGMENTS:
             raise InputError(f"the SVG expands to more than {_MAX_SEGMENTS:,} segments "
                              f"(nested <use>?); simplify the drawing")
+
+    # -- text --
+    def _text(self, elem, ctx: _Context) -> None:
+        """A ``<text>`` and its ``<tspan>``s drawn in the Hershey font ``self.font``
+        (:mod:`.text`): each colour's glyph lines one stroked item in that colour (the text's
+        fill, else its stroke)."""
+        from . import text as T
+
+        raw: list = []
+        lists: dict[int, dict] = {}
+        self._text_chars(elem, ctx, (), raw, lists)
+        chars = T.collapse_spaces(raw)
+        counters: dict[int, int] = {}
+        laid = []
+        for ch, info in chars:
+            pos = {"x": None, "y": None, "dx": 0.0, "dy": 0.0}
+            for key in info["chain"]:                    # outermost first: inner lists win
+                k = counters.get(key, 0)
+                counters[key] = k + 1
+                values = lists[key]
+                for name in ("x", "y", "dx", "dy"):
+                    if k < len(values[name]):
+                        pos[name] = values[name][k]
+            laid.append((ch, {**info, **pos}))
+        try:
+            runs, missing = T.layout(laid, self.font)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+        if missing:
+            self.problems.append(f"{self._where(elem)}: {missing} character(s) the font '{self.font}' "
+                                 f"has no glyph for, left blank")
+        by_key: dict = {}
+        for key, polylines in runs:
+            by_key.setdefault(key, []).extend(polylines)
+        for (color, sub_ctx), polylines in by_key.items():
+            subpaths = []
+            for line in polylines:
+                b = PathBuilder()
+                b.move(float(line[0, 0]), float(line[0, 1]))
+                for x, y in line[1:].tolist():
+                    b.line(x, y)
+                subpaths.extend(b.result())
+            if subpaths:
+                self.counts["text_drawn"] = self.counts.get("text_drawn", 0) + 1
+                self._record(elem, subpaths, color, None, sub_ctx)
+
+    def _text_chars(self, elem, ctx: _Context, chain: tuple, out: list, lists: dict) -> None:
+        """Characters of ``elem`` (a <text> or <tspan>) and its tspans in order, each with the
+        size, anchor, colour and the chain of elements whose x/y/dx/dy lists place it."""
+        vw, vh = ctx.viewport
+        key = id(elem)
+        values = {}
+        for name, ref in (("x", vw), ("y", vh), ("dx", vw), ("dy", vh)):
+            text = elem.get(name)
+            parsed = []
+            if text and text.strip():
+                for v in text.replace(",", " ").split():
+                    try:
+                        parsed.append(G.parse_length(v, ref, self.em))
+                    except G.ValueSyntaxError as exc:
+                        self.problems.append(f"{self._where(elem)} attribute {name}: {exc}, ignored")
+                        parsed = []
+                        break
+            values[name] = parsed
+        lists[key] = values
+        chain = chain + (key,)
+        props = ctx.props
+        color = props.get("color", "black")
+        current = _paint(color, "#000000") if color.lower() != "currentcolor" else "#000000"
+        fill = _paint(props.get("fill", "black"), current)
+        stroke = _paint(props.get("stroke", "none"), current)
+        paint = fill if fill is not None and not _zero(props.get("fill-opacity")) else stroke
+        hidden = props.get("visibility", "visible").strip() in ("hidden", "collapse")
+        info = {"size": float(props.get("font-size", 16.0)), "anchor": (props.get("text-anchor") or "start").strip(),
+                "chain": chain, "key": (paint, ctx) if paint is not None and not hidden else None}
+
+        def add(text):
+            for ch in text or "":
+                out.append((ch, info))
+
+        add(elem.text)
+        for child in elem:
+            if isinstance(child.tag, str) and _split_tag(child.tag)[1] in ("tspan", "a", "textPath"):
+                sub = self._child_context(ctx, child) if _split_tag(child.tag)[1] != "textPath" else ctx
+                if sub is not None:
+                    self._text_chars(child, sub, chain, out, lists)
+            add(child.tail)
+
+    def _dash(self, elem, ctx: _Context):
+        """The stroke's dash pattern and offset in metres ((list, float)), or None for a solid
+        stroke (``none``, an error, a zero sum: SVG's rules, :mod:`.dashes`). Lengths are in
+        the element's user units, scaled to metres by the square root of its transform's
+        area scale (exact for similarity transforms; under a non-uniform scale the pattern is
+        that average size)."""
+        from .dashes import normalise_pattern
+
+        text = (ctx.props.get("stroke-dasharray") or "none").strip()
+        if text in ("none", ""):
+            return None
+        vw, vh = ctx.viewport
+        diag = math.sqrt((vw * vw + vh * vh) / 2.0)
+        try:
+            values = [G.parse_length(v, diag, self.em) for v in text.replace(",", " ").split()]
+        except G.ValueSyntaxError as exc:
+            self.problems.append(f"{self._where(elem)} stroke-dasharray: {exc}, drawn solid")
+            return None
+        pattern = normalise_pattern(values)
+        if pattern is None:
+            if any(v < 0 for v in values):
+                self.problems.append(f"{self._where(elem)} stroke-dasharray '{text}' has a negative "
+                                     f"length, drawn solid")
+            return None
+        try:
+            offset = G.parse_length((ctx.props.get("stroke-dashoffset") or "0").strip(), diag, self.em)
+        except G.ValueSyntaxError as exc:
+            self.problems.append(f"{self._where(elem)} stroke-dashoffset: {exc}, 0 used")
+            offset = 0.0
+        scale = math.sqrt(abs(float(np.linalg.det(ctx.matrix[:2, :2]))))
+        if not scale > 0:
+            return None
+        return [v * scale for v in pattern], offset * scale
 
     def _geometry(self, elem, tag: str, ctx: _Context) -> list[Subpath]:
         vw, vh = ctx.viewport
@@ -756,7 +904,8 @@ class _Reader:
         c = self.counts
         if c["text"]:
             warnings.warn(f"skipped {c['text']} <text> element(s): text is not drawn; "
-                          f"convert text to paths in your editor to draw it", SskWarning, stacklevel=3)
+                          f"draw it with `text` hershey, or convert it to paths in your editor",
+                          SskWarning, stacklevel=3)
         if c["image"]:
             warnings.warn(f"skipped {c['image']} <image> element(s): only vector shapes are drawn",
                           SskWarning, stacklevel=3)
@@ -842,7 +991,7 @@ class _Reader:
                      item_stroke=self.item_stroke, item_fill=self.item_fill, item_rule=self.item_rule,
                      item_clip=[clips[c] if c >= 0 else None for c in self.item_clip],
                      item_name=self.item_name, item_fill_name=self.item_fill_name,
-                     width=width, height=height, has_page=has_page)
+                     width=width, height=height, has_page=has_page, item_dash=self.item_dash)
 
     def _empty_message(self) -> str:
         c = self.counts
@@ -862,7 +1011,7 @@ class _Reader:
             reasons.append(self.problems[0])
         detail = f" ({', '.join(reasons)})" if reasons else ""
         return (f"the SVG holds no drawable shape{detail}; give a drawing with paths or basic "
-                f"shapes (text must be converted to paths)")
+                f"shapes (text is drawn with `text` hershey)")
 
 
 def _zero(text: str | None) -> bool:
