@@ -384,6 +384,9 @@ SECTIONS["map_ratio"] = bench_map_ratio
 SECTIONS["noisy_walls"] = bench_noisy_walls
 SECTIONS["cloud_cli"] = __import__("bench_cloud_cli").bench_cloud_cli              # issue 10: `ssk surface` of a scan
 SECTIONS["execution"] = __import__("bench_execution").bench_execution        # issue 12: benchmarks/bench_execution.py
+SECTIONS["drawing_hostile"] = __import__("bench_drawing").bench_drawing_hostile  # issue 27: hatch/occlude worst cases
+SECTIONS["vpype_speed"] = __import__("bench_drawing").bench_vpype_speed          # issue 24: ssk vs vpype through CLIs
+SECTIONS["svg_oracle"] = __import__("bench_svg_oracle").bench_svg_oracle        # issue 24: resvg suite reference PNGs
 
 
 def main() -> int:

@@ -24,6 +24,9 @@ FILES = sorted(p.relative_to(SVG_DIR).as_posix() for p in SVG_DIR.rglob("*.svg")
 
 
 def load(shared_data, name: str, **kw):
+    """The shared file read by ssk; ``<text>`` skipped unless asked (the expected values here
+    are of the shapes, and vpype ignores text)."""
+    kw.setdefault("text", "skip")
     data = (shared_data / "svg" / name).read_bytes()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -50,7 +53,7 @@ def corners(s, index: int, height: float) -> np.ndarray:
 def test_every_shared_svg_is_read_or_refused_clearly(shared_data, name):
     for fills in ("outline", "skip"):
         try:
-            s = load(shared_data, name, fills=fills)
+            s = load(shared_data, name, fills=fills, text="hershey")
         except SskError as exc:
             assert str(exc) and "\n" not in str(exc)
             assert fills == "skip" and isinstance(exc, EmptyInputError), f"{name}: {exc}"
