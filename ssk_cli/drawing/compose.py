@@ -4,10 +4,13 @@ The SVG reader gives a :class:`Scene`: every painted shape ("item", in paint ord
 its subpaths as cubics in paper space, its stroke and fill colours, fill rule and clip region.
 :func:`compose` turns it into :class:`~ssk_cli.artifacts.Strokes`:
 
-1. ``fills``: a stroked shape draws its subpaths in the stroke colour; a fill is drawn as
-   its outline when the shape has no stroke (``outline``), as hatch lines inside its area in
-   the fill colour (``hatch``, also under a stroke, which is painted after the fill), or not
-   at all (``skip``).
+1. ``fills``: a stroked shape draws its subpaths in the stroke colour (cut into dashes when it
+   has a ``stroke-dasharray``, :mod:`.dashes`); a fill is drawn as its outline when the shape
+   has no stroke (``outline``), as hatch lines inside its area in the fill colour (``hatch``,
+   also under a stroke, which is painted after the fill), or not at all (``skip``). A filled
+   shape cut by a clip draws, with ``outline``, the outline of (shape ∩ clip): its own
+   outline inside the clip and the clip's boundary inside its fill, so clipped outlines,
+   hatches and hidden lines agree on what is visible.
 2. clipping: each item's strokes and hatch lines are cut to its clip region (``clip-path``,
    nested viewports) and, with ``clip="page"``, to the page ``[0, width] × [0, height]``.
 3. ``occlude``: every filled area (drawn or not, white too) hides, inside its clip and the

@@ -15,12 +15,15 @@ What is read, and how:
   ``<mask>``, ``<marker>``, ``<pattern>``, gradients and metadata are drawn only through a
   ``<use>``. Clipping: ``clip-path`` and nested viewports (``overflow`` other than
   ``visible``/``auto``) give each shape a clip region (:mod:`.svg_clip`); the page clip,
-  fills, hatching and hidden lines are applied by :mod:`.compose`. Masks are ignored.
-  Markers, dashes and stroke widths are not drawn (a pen draws one line).
+  fills, hatching and hidden lines are applied by :mod:`.compose`. A ``<clipPath>`` takes
+  shapes, text and ``<use>`` of them only (``<g>``, ``<switch>``, ``<use>`` of a ``<g>`` or
+  ``<symbol>`` are ignored, as browsers do); its ``clip-rule`` is inherited from where it stands;
+  ``clip-path`` on the root ``<svg>`` applies. Masks are ignored. Markers and stroke widths are
+  not drawn (a pen draws one line).
 * Transforms: matrix, translate, scale, rotate(a [cx cy]), skewX, skewY and lists of them,
   on elements, groups, nested ``<svg>`` and ``<use>``.
-* Units: px (1/96 in), in, cm, mm, Q, pt, pc, em (16 px: font sizes are not followed),
-  ex (8 px) and % (of the nearest viewport's width, height or normalised diagonal).
+* Units: px (1/96 in), in, cm, mm, Q, pt, pc, em and ex (of the inherited ``font-size``,
+  16 px at the root) and % (of the nearest viewport's width, height or normalised diagonal).
 * Document size (the ``width``/``height`` of the result): the root's width/height when they
   carry an absolute length. A missing or percentage width/height with a viewBox: derived
   from the other one and the viewBox aspect ratio when that one is absolute, otherwise
@@ -43,11 +46,22 @@ What is read, and how:
   Segments whose four control points coincide are dropped. A fill-only shape's open
   subpaths are closed as the fill's boundary (``<line>`` has no fill). What is drawn of them
   (outline, hatch, nothing) and the layers are decided by :func:`~.compose.compose`.
-* Skipped with an :class:`~ssk_cli.errors.SskWarning`: ``<text>`` (convert it to paths),
-  ``<image>``, ``<use>`` of external files, path data after a syntax error (drawn up to it,
-  SVG F.2), an odd last number of ``points``. Refused with an InputError: malformed XML,
-  a root that is not ``<svg>``, unreadable lengths, transforms, viewBox or
-  preserveAspectRatio, circular ``<use>``, non-finite numbers. A broken leading declaration such as ``<?xm version='1.0'?>`` is an ordinary
+* Text: ``<text>``/``<tspan>`` drawn in a single-stroke Hershey font (:mod:`.text`,
+  ``text="hershey"``, the default) or skipped with a warning (``text="skip"``).
+  Dashes: ``stroke-dasharray``/``stroke-dashoffset`` are recorded per item in metres and cut
+  by :mod:`.compose` (:mod:`.dashes`).
+* A value a browser ignores is ignored with an :class:`~ssk_cli.errors.SskWarning` naming the
+  element and attribute, and the rest is drawn: unknown units (vw, vmin, rem, ch, ...) and
+  unreadable lengths (the attribute's default is used), unreadable ``transform``, ``viewBox``
+  or ``preserveAspectRatio``, a ``<use>`` in a cycle (that ``<use>`` is not drawn), a
+  ``clip-path`` naming nothing or something that is not a ``<clipPath>``, or leading back into
+  the clip path being read (that reference is dropped), path data after a syntax error (drawn
+  up to it, SVG F.2), ``points`` after their first error (drawn up to it), ``<image>``,
+  ``<use>`` of external files. ``transform-origin`` (lengths, %, keywords of the viewport) and
+  a CSS ``transform`` in ``style`` apply; ``em``/``ex`` follow the inherited ``font-size``.
+  Refused with an InputError only what cannot be drawn at all: malformed XML, a root that is
+  not ``<svg>``, a negative or non-finite root size, non-finite numbers. A broken leading
+  declaration such as ``<?xm version='1.0'?>`` is an ordinary
   processing instruction to the XML parser and is ignored; internal DTD entities are
   expanded; gzip-compressed data (.svgz) is inflated first.
 """

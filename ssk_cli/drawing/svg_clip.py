@@ -11,8 +11,9 @@ visibility and ``clip-rule``) are read by a sub-reader and their filled areas un
 user space of the referencing element (``clipPathUnits="userSpaceOnUse"``, the default) or of
 its bounding box (``objectBoundingBox``: the exact box of the geometry under the node, in
 that user space); the ``<clipPath>``'s own ``transform`` and ``clip-path`` apply. A reference
-to no element, or to one that is not a ``<clipPath>``, or a clip path that clips itself,
-is an InputError.
+to no element, or to one that is not a ``<clipPath>``, is dropped with a warning (the element
+is drawn unclipped, as resvg and browsers do); a reference back into a clip path being read
+(a cycle) is dropped with a warning and the rest of the clip stays.
 """
 
 from __future__ import annotations
@@ -24,7 +25,6 @@ import shapely
 from shapely.geometry import Polygon
 
 from .. import tolerances
-from ..errors import InputError
 from . import svg_geom as G
 from .regions import fill_region, stroke_rings
 from .sample import bernstein_range
