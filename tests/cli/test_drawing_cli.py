@@ -225,9 +225,13 @@ def test_bad_drawing_options_are_one_line_errors(tmp_path, args, message):
 
 
 @needs_svg
-def test_clip_path_pointing_nowhere_is_a_one_line_error(tmp_path):
+def test_clip_path_pointing_nowhere_is_a_warning_and_drawn_unclipped(tmp_path):
+    # issue 24: as a browser does, the reference is dropped and the rest drawn
     src = tmp_path / "d.svg"
     src.write_bytes(CLIPPED.replace(b'url(#left)', b'url(#gone)'))
     proc = run_ssk("strokes", src, "-o", tmp_path / "s.h5")
-    assert_one_line_error(proc, "no element has the id 'gone'")
-    assert not (tmp_path / "s.h5").exists()
+    assert proc.returncode == 0, proc.stderr
+    stderr = proc.stderr.decode() if isinstance(proc.stderr, bytes) else proc.stderr
+    warned = [line for line in stderr.splitlines() if "warning" in line]
+    assert len(warned) == 1 and "no element has the id 'gone'" in warned[0]
+    assert (tmp_path / "s.h5").exists()
