@@ -437,12 +437,14 @@ def test_zero_stroke_width_or_opacity_falls_back_to_fill():
     assert s.layer_color == ["#0000ff"]
 
 
-def test_text_is_skipped_with_a_warning():
+def test_text_is_skipped_with_a_warning_when_asked():
     with pytest.warns(SskWarning, match="<text>"):
-        s = svg_to_strokes(svg('<text x="5" y="5">hello</text><line x2="5" stroke="black"/>'))
+        s = svg_to_strokes(svg('<text x="5" y="5">hello</text><line x2="5" stroke="black"/>'), text="skip")
     assert s.n_strokes == 1
     with pytest.warns(SskWarning), pytest.raises(EmptyInputError, match="text"):
-        svg_to_strokes(svg('<text x="5" y="5">only text</text>'))
+        svg_to_strokes(svg('<text x="5" y="5">only text</text>'), text="skip")
+    # by default it is drawn (tests/unit/test_svg_dashes_text.py checks how)
+    assert read(svg('<text x="5" y="5">hello</text><line x2="5" stroke="black"/>')).n_strokes > 1
 
 
 # ----------------------------------------------------------------------------------------
