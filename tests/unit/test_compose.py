@@ -17,7 +17,7 @@ from ssk_cli import tolerances
 from ssk_cli.drawing.load import read_drawing
 from ssk_cli.drawing.regions import clip_segments, fill_region, hatch_region
 from ssk_cli.drawing.svg import svg_to_strokes
-from ssk_cli.errors import InputError, SskWarning, UsageError
+from ssk_cli.errors import EmptyInputError, InputError, SskWarning, UsageError
 from tests.unit.test_svg import bezier_points, polyline_length
 
 MM = 1e-3
@@ -325,3 +325,24 @@ def test_hatch_region_is_inside_and_evenly_spaced():
     assert region.buffer(1e-9).covers(shapely.multipoints(pts))
     for ln in lines:
         assert region.buffer(1e-9).covers(shapely.linestrings(ln))    # connectors too
+
+
+def test_hatching_a_fill_clipped_to_nothing_says_so_not_the_spacing():
+    body = ('<clipPath id="far"><rect x="80" y="80" width="5" height="5"/></clipPath>'
+            '<rect width="20" height="20" fill="black" clip-path="url(#far)"/>')
+    with pytest.raises(EmptyInputError, match="nothing is left to hatch") as exc:
+        read(body, fills="hatch", hatch_spacing=0.001)
+    assert "spacing" not in str(exc.value)
+    with pytest.raises(UsageError, match="larger than every filled shape"):      # a real too-large spacing
+        read('<rect width="2" height="2" fill="black"/>', fills="hatch", hatch_spacing=0.05)
+
+
+def test_clipped_fill_draws_the_outline_of_shape_and_clip():
+    # a 60 x 60 square clipped to a disc of r 20 inside it: the disc's circumference is drawn
+    body = ('<clipPath id="d"><circle cx="50" cy="50" r="20"/></clipPath>'
+            '<rect x="20" y="20" width="60" height="60" fill="green" clip-path="url(#d)"/>')
+    assert length_mm(read(body)) == pytest.approx(2 * math.pi * 20, rel=1e-3)
+    # half inside: the disc cut by the square's edge x = 50 → a half circle and its diameter
+    body = ('<clipPath id="d"><circle cx="50" cy="50" r="20"/></clipPath>'
+            '<rect x="0" y="0" width="50" height="100" fill="green" clip-path="url(#d)"/>')
+    assert length_mm(read(body)) == pytest.approx(math.pi * 20 + 40, rel=1e-3)
