@@ -1,7 +1,7 @@
 """Oracle for the SVG reader: ssk's centrelines against a browser-grade reference rendering.
 
 The resvg test suite (RazrFalcon/resvg-test-suite, MIT; copied to
-``../shared/data/svg/conformance/resvg_suite``, see its README) gives for every test an SVG and
+``../shared/data/resvg_suite``, see its README) gives for every test an SVG and
 resvg's reference PNG. For each test this script reads the SVG with ssk's own reader (defaults:
 ``--fills outline --clip page --text hershey``), samples the strokes densely (< ½ px apart) and
 marks the pixels the centrelines cross on the reference's pixel grid (the page's px scaled to the
@@ -36,7 +36,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("SSK_SHARED", ROOT.parent / "shared")) / "data"
-SUITE = SHARED / "svg" / "conformance" / "resvg_suite"
+SUITE = SHARED / "resvg_suite"     # outside data/svg: the every-file SVG tests do not walk it
 sys.path.insert(0, str(ROOT))
 
 TOL_PX = 3.0

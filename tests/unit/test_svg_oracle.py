@@ -1,5 +1,5 @@
 """The SVG reader against resvg's reference renderings (RazrFalcon/resvg-test-suite, MIT, in
-../shared/data/svg/conformance/resvg_suite; skipped when absent): ssk's centrelines rasterised
+../shared/data/resvg_suite; skipped when absent): ssk's centrelines rasterised
 on the reference's pixel grid (benchmarks/bench_svg_oracle.py) must put no ink where the
 reference shows nothing and miss few of its edges, on the cases issue 24 found broken."""
 
@@ -9,7 +9,7 @@ import pytest
 
 from benchmarks.bench_svg_oracle import SUITE, score
 
-pytestmark = pytest.mark.skipif(not SUITE.exists(), reason="../shared/data/svg/conformance/resvg_suite absent")
+pytestmark = pytest.mark.skipif(not SUITE.exists(), reason="../shared/data/resvg_suite absent")
 
 # (test, largest stray share, largest missed share): each was wrong before issue 24
 CASES = [

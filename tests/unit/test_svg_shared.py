@@ -17,7 +17,7 @@ from ssk_cli import tolerances
 from tests.unit.test_svg import TOL_PX, U, bezier_points, polyline_length, stroke_length, stroke_segments, user
 
 SVG_DIR = SHARED / "data" / "svg"
-# the resvg suite (conformance/resvg_suite, 586 files) is scored against its reference PNGs by
+# the resvg suite (../shared/data/resvg_suite, 586 files, if ever put under svg/) is scored by
 # tests/unit/test_svg_oracle.py instead
 FILES = sorted(p.relative_to(SVG_DIR).as_posix() for p in SVG_DIR.rglob("*.svg")
                if "resvg_suite" not in p.parts) if SVG_DIR.is_dir() else ["absent"]
