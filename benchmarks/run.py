@@ -387,6 +387,9 @@ SECTIONS["execution"] = __import__("bench_execution").bench_execution        # i
 SECTIONS["raster"] = __import__("bench_raster").bench_raster                 # issue 26: raster images to strokes
 SECTIONS["cloud_big"] = __import__("bench_cloud_big").bench_cloud_big              # issue 23: 10 M-point scans
 SECTIONS["scan_formats"] = __import__("bench_cloud_big").bench_scan_formats        # issue 23: E57/LAS/LAZ/PCD readers
+SECTIONS["drawing_hostile"] = __import__("bench_drawing").bench_drawing_hostile  # issue 27: hatch/occlude worst cases
+SECTIONS["vpype_speed"] = __import__("bench_drawing").bench_vpype_speed          # issue 24: ssk vs vpype through CLIs
+SECTIONS["svg_oracle"] = __import__("bench_svg_oracle").bench_svg_oracle        # issue 24: resvg suite reference PNGs
 
 
 def main() -> int:

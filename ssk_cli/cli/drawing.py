@@ -60,6 +60,13 @@ DRAWING = OptionGroup(
     max_pixels=(int, typer.Option(tolerances.RASTER_MAX_PIXELS, "--max-pixels", metavar="N",
                                   help="raster images: refuse images of more pixels than this, before decoding "
                                        "[default: 40000000]", show_default=False)),
+    text=(str, typer.Option("hershey", "--text", metavar="hershey|skip",
+                            help="SVG <text>: drawn in a single-stroke Hershey font (see --font), or "
+                                 "skipped with a warning [default: hershey]", show_default=False)),
+    font=(str, typer.Option("futural", "--font", metavar="NAME",
+                            help="--text hershey: the Hershey font (futural, futuram, timesr, timesi, "
+                                 "scripts, scriptc, gothiceng, rowmans, ...) [default: futural]",
+                            show_default=False)),
 )
 
 

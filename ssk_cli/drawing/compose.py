@@ -4,10 +4,13 @@ The SVG reader gives a :class:`Scene`: every painted shape ("item", in paint ord
 its subpaths as cubics in paper space, its stroke and fill colours, fill rule and clip region.
 :func:`compose` turns it into :class:`~ssk_cli.artifacts.Strokes`:
 
-1. ``fills``: a stroked shape draws its subpaths in the stroke colour; a fill is drawn as
-   its outline when the shape has no stroke (``outline``), as hatch lines inside its area in
-   the fill colour (``hatch``, also under a stroke, which is painted after the fill), or not
-   at all (``skip``).
+1. ``fills``: a stroked shape draws its subpaths in the stroke colour (cut into dashes when it
+   has a ``stroke-dasharray``, :mod:`.dashes`); a fill is drawn as its outline when the shape
+   has no stroke (``outline``), as hatch lines inside its area in the fill colour (``hatch``,
+   also under a stroke, which is painted after the fill), or not at all (``skip``). A filled
+   shape cut by a clip draws, with ``outline``, the outline of (shape ∩ clip): its own
+   outline inside the clip and the clip's boundary inside its fill, so clipped outlines,
+   hatches and hidden lines agree on what is visible.
 2. clipping: each item's strokes and hatch lines are cut to its clip region (``clip-path``,
    nested viewports) and, with ``clip="page"``, to the page ``[0, width] × [0, height]``.
 3. ``occlude``: every filled area (drawn or not, white too) hides, inside its clip and the
@@ -58,6 +61,7 @@ class Scene:
     width: float
     height: float
     has_page: bool = True
+    item_dash: list | None = None      # per item: (pattern, offset) metres of its stroke, or None
 
 
 @dataclass
@@ -129,8 +133,8 @@ def compose(scene: Scene, *, fills: str = "outline", clip: str = "page", occlude
     if occlude or fills == "hatch" or clipped_fill:
         raw = _fill_areas(scene, tolerance, clipped=False)
     areas = [_clipped(a, scene.item_clip[i]) for i, a in enumerate(raw)]
-    covers = _covers(areas, page) if occlude else [None] * n_items
-    drawn = _Drawn.of_scene(scene, fills, report)
+    covers = _Covers(areas, page, scene) if occlude else [None] * n_items
+    drawn = _dashed(_Drawn.of_scene(scene, fills, report), scene)
     if clipped_fill:
         edges = _clip_edges(scene, raw)
         drawn = _Drawn.concatenate([_cut(drawn, scene, page, covers, tolerance, report),
@@ -207,6 +211,35 @@ class _Drawn:
 
 
 # ----------------------------------------------------------------------------------------
+def _dashed(drawn: _Drawn, scene: Scene) -> _Drawn:
+    """The strokes of items with a dash pattern cut into their dashes (:mod:`.dashes`); the
+    outlines of fills (``of_fill``) are not dashed: a pattern belongs to the stroke."""
+    from .dashes import MAX_DASHES, dash_strokes
+
+    dash = scene.item_dash
+    if not dash or all(d is None for d in dash):
+        return drawn
+    has = np.array([dash[i] is not None for i in drawn.item.tolist()], dtype=bool) & ~drawn.of_fill
+    if not has.any():
+        return drawn
+    parts = [drawn.take(~has)]
+    by_pattern: dict[int, list] = {}
+    for s, item in zip(np.flatnonzero(has).tolist(), drawn.item[has].tolist()):
+        by_pattern.setdefault(id(dash[item]), []).append(s)
+    for strokes in by_pattern.values():
+        mask = np.zeros(len(drawn.item), dtype=bool)
+        mask[strokes] = True
+        sub = drawn.take(mask)
+        pattern, offset = dash[int(sub.item[0])]
+        try:
+            segments, seg_stroke, parent = dash_strokes(sub.segments, sub.seg_stroke, pattern, offset)
+        except ValueError as exc:
+            raise UsageError(f"stroke-dasharray: {exc} (more than {MAX_DASHES:,}); the pattern is too "
+                             f"fine for a pen, simplify it") from None
+        parts.append(_Drawn(segments, seg_stroke, sub.item[parent], sub.phase[parent], sub.of_fill[parent]))
+    return _Drawn.concatenate(parts)
+
+
 def _any_visible(areas: list, page, covers: list) -> bool:
     """Whether some filled area keeps a part inside the page and not under what covers it."""
     for area, cover in zip(areas, covers):
@@ -274,18 +307,61 @@ def _fill_areas(scene: Scene, tolerance: float, clipped: bool = True) -> list:
     return out
 
 
-def _covers(areas: list, page) -> list:
-    """For each item, the union of the filled areas painted after it (None when nothing is)."""
-    out = [None] * len(areas)
-    above = []
-    for item in range(len(areas) - 1, -1, -1):
-        out[item] = shapely.union_all(above) if above else None
-        area = areas[item]
-        if area is not None and not area.is_empty:
-            above = [out[item], area] if out[item] is not None else [area]
-            above = [shapely.union_all(above)]
-    if page is not None:
-        out = [c.intersection(page) if c is not None else None for c in out]
+class _Covers:
+    """``covers[item]``: the union of the filled areas painted after ``item`` that can reach it
+    (None when none does), inside the page — computed when asked.
+
+    Only the later areas whose box meets the item's box (its geometry's control points: its
+    strokes, outline, hatch and clip edges lie inside) are united, found with an STRtree, so a
+    drawing of many small shapes costs about (shapes × overlapping shapes), not shapes², and
+    memory holds the covers asked for only up to :data:`_COVER_CACHE` coordinates (the rest are
+    recomputed when asked again)."""
+
+    def __init__(self, areas: list, page, scene: Scene):
+        self.areas, self.page, self.n = areas, page, len(areas)
+        self.live = np.asarray([i for i, a in enumerate(areas) if a is not None and not a.is_empty], np.int64)
+        self.tree = shapely.STRtree([areas[i] for i in self.live.tolist()]) if len(self.live) else None
+        self.boxes = _item_boxes(scene, self.n)
+        self.cache: dict[int, object] = {}
+        self.cached = 0
+
+    def __len__(self) -> int:
+        return self.n
+
+    def __getitem__(self, item: int):
+        if item in self.cache:
+            return self.cache[item]
+        cover = None
+        if self.tree is not None and np.isfinite(self.boxes[item]).all():
+            hits = self.live[self.tree.query(box(*self.boxes[item]))]
+            above = np.sort(hits[hits > item])
+            if len(above):
+                cover = shapely.union_all([self.areas[j] for j in above.tolist()])
+                if self.page is not None:
+                    cover = cover.intersection(self.page)
+        size = shapely.get_num_coordinates(cover) if cover is not None else 0
+        if self.cached + size <= _COVER_CACHE:
+            self.cache[item] = cover
+            self.cached += size
+        return cover
+
+
+#: coordinates of --occlude covers kept between uses (about 16 bytes each)
+_COVER_CACHE = 4_000_000
+
+
+def _item_boxes(scene: Scene, n: int) -> np.ndarray:
+    """(n, 4) xmin, ymin, xmax, ymax of each item's control points (inf for an item without
+    geometry)."""
+    out = np.full((n, 4), np.inf)
+    out[:, 2:] = -np.inf
+    if not len(scene.segments):
+        return out
+    item_of_seg = scene.stroke_item[scene.segment_stroke]
+    lo, hi = scene.segments.min(axis=1), scene.segments.max(axis=1)
+    for k in range(2):
+        np.minimum.at(out[:, k], item_of_seg, lo[:, k])
+        np.maximum.at(out[:, 2 + k], item_of_seg, hi[:, k])
     return out
 
 
@@ -321,6 +397,9 @@ def _cut(drawn: _Drawn, scene: Scene, page, covers, tolerance, report, clip: boo
     report.drawn_length += polyline_length(drawn.segments, tolerance)
     steps = (("cut_clip", scene.item_clip), ("cut_page", [page] * len(scene.item_clip)), ("cut_hidden", covers))
     for what, region_of_item in steps[0 if clip else 1:]:
+        if isinstance(region_of_item, _Covers):
+            drawn = _cut_hidden(drawn, region_of_item, tolerance, report)
+            continue
         groups: dict[int, tuple] = {}
         for item in np.unique(drawn.item).tolist():
             region = region_of_item[item]
@@ -340,6 +419,29 @@ def _cut(drawn: _Drawn, scene: Scene, page, covers, tolerance, report, clip: boo
         if groups:
             drawn = _Drawn.concatenate([drawn.take(untouched)] + parts)
     return drawn
+
+
+def _cut_hidden(drawn: _Drawn, covers: "_Covers", tolerance, report) -> _Drawn:
+    """``drawn`` without what each item's cover hides, one item at a time (one cover in
+    memory at a time)."""
+    order = np.argsort(drawn.item, kind="stable")
+    items, first = np.unique(drawn.item[order], return_index=True)
+    bounds = np.append(first, len(order))
+    parts, untouched = [], np.ones(len(drawn.item), dtype=bool)
+    for j, item in enumerate(items.tolist()):
+        cover = covers[item]
+        if cover is None or cover.is_empty:
+            continue
+        mine = np.zeros(len(drawn.item), dtype=bool)
+        mine[order[bounds[j]:bounds[j + 1]]] = True
+        untouched &= ~mine
+        sub = drawn.take(mine)
+        segments, seg_stroke, parent = clip_segments(sub.segments, sub.seg_stroke,
+                                                     _complement(cover, sub.segments), tolerance)
+        cut = polyline_length(sub.segments, tolerance) - polyline_length(segments, tolerance)
+        report.cut_hidden += max(cut, 0.0)
+        parts.append(_Drawn(segments, seg_stroke, sub.item[parent], sub.phase[parent], sub.of_fill[parent]))
+    return _Drawn.concatenate([drawn.take(untouched)] + parts) if parts else drawn
 
 
 def _complement(cover, segments):

@@ -38,7 +38,8 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
                  height: float | None = None, clip: str = "page", occlude: bool = False,
                  hatch_spacing: float = 0.003, hatch_angle: float = 45.0, crosshatch: bool = False,
                  layers: list[str] | None = None, style: str = "hatch", pen_width: float | None = None,
-                 colors: int | None = None, max_pixels: int | None = None, seed: int = 0):
+                 colors: int | None = None, max_pixels: int | None = None, seed: int = 0, text: str = "hershey",
+                 font: str = "futural"):
     """Strokes of the drawing ``data`` (SVG or pen recording) and a
     :class:`~ssk_cli.drawing.compose.ComposeReport` of what was cut.
 
@@ -49,7 +50,8 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
     chosen after occlusion; width, height : metres, see :func:`rescale_strokes`. Raster images
     (PNG, JPEG, TIFF, by suffix or magic bytes) go to :func:`ssk_cli.drawing.raster.read_raster`
     with style, pen_width (metres), colors, max_pixels and seed (the report is then a
-    ``RasterReport``); the SVG options do not apply to them.
+    ``RasterReport``); the SVG options do not apply to them. text : ``"hershey"`` (SVG
+    ``<text>`` in the single-stroke font ``font``) | ``"skip"``.
     """
     from .raster import is_raster
 
@@ -73,7 +75,7 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
         else:
             strokes, report = _read_svg(data, fills=fills, width=width, height=height, clip=clip,
                                         occlude=occlude, hatch_spacing=hatch_spacing,
-                                        hatch_angle=hatch_angle, crosshatch=crosshatch)
+                                        hatch_angle=hatch_angle, crosshatch=crosshatch, text=text, font=font)
     except InputError as exc:  # the parsers see bytes only: say which file
         message = str(exc)
         if not message.startswith(f"{name}:"):
@@ -98,14 +100,15 @@ def _read_raster(name, data, *, width, height, layers, style, pen_width, colors,
     return select_layers(strokes, layers), report
 
 
-def _read_svg(data: bytes, *, fills, width, height, clip, occlude, hatch_spacing, hatch_angle, crosshatch):
+def _read_svg(data: bytes, *, fills, width, height, clip, occlude, hatch_spacing, hatch_angle, crosshatch,
+              text="hershey", font="futural"):
     """SVG → (strokes at the document's size, report); hatch spacing and the cutting
     tolerance are taken on the drawing as it will be scaled."""
     from .. import tolerances
     from .compose import compose
     from .svg import svg_scene
 
-    scene = svg_scene(data, viewports=clip != "none")
+    scene = svg_scene(data, viewports=clip != "none", text=text, font=font)
     scale = scale_factor(scene.width, scene.height, width, height)
     return compose(scene, fills=fills, clip=clip, occlude=occlude, hatch_spacing=hatch_spacing / scale,
                    hatch_angle=hatch_angle, crosshatch=crosshatch,

@@ -15,12 +15,15 @@ What is read, and how:
   ``<mask>``, ``<marker>``, ``<pattern>``, gradients and metadata are drawn only through a
   ``<use>``. Clipping: ``clip-path`` and nested viewports (``overflow`` other than
   ``visible``/``auto``) give each shape a clip region (:mod:`.svg_clip`); the page clip,
-  fills, hatching and hidden lines are applied by :mod:`.compose`. Masks are ignored.
-  Markers, dashes and stroke widths are not drawn (a pen draws one line).
+  fills, hatching and hidden lines are applied by :mod:`.compose`. A ``<clipPath>`` takes
+  shapes, text and ``<use>`` of them only (``<g>``, ``<switch>``, ``<use>`` of a ``<g>`` or
+  ``<symbol>`` are ignored, as browsers do); its ``clip-rule`` is inherited from where it stands;
+  ``clip-path`` on the root ``<svg>`` applies. Masks are ignored. Markers and stroke widths are
+  not drawn (a pen draws one line).
 * Transforms: matrix, translate, scale, rotate(a [cx cy]), skewX, skewY and lists of them,
   on elements, groups, nested ``<svg>`` and ``<use>``.
-* Units: px (1/96 in), in, cm, mm, Q, pt, pc, em (16 px: font sizes are not followed),
-  ex (8 px) and % (of the nearest viewport's width, height or normalised diagonal).
+* Units: px (1/96 in), in, cm, mm, Q, pt, pc, em and ex (of the inherited ``font-size``,
+  16 px at the root) and % (of the nearest viewport's width, height or normalised diagonal).
 * Document size (the ``width``/``height`` of the result): the root's width/height when they
   carry an absolute length. A missing or percentage width/height with a viewBox: derived
   from the other one and the viewBox aspect ratio when that one is absolute, otherwise
@@ -43,11 +46,22 @@ What is read, and how:
   Segments whose four control points coincide are dropped. A fill-only shape's open
   subpaths are closed as the fill's boundary (``<line>`` has no fill). What is drawn of them
   (outline, hatch, nothing) and the layers are decided by :func:`~.compose.compose`.
-* Skipped with an :class:`~ssk_cli.errors.SskWarning`: ``<text>`` (convert it to paths),
-  ``<image>``, ``<use>`` of external files, path data after a syntax error (drawn up to it,
-  SVG F.2), an odd last number of ``points``. Refused with an InputError: malformed XML,
-  a root that is not ``<svg>``, unreadable lengths, transforms, viewBox or
-  preserveAspectRatio, circular ``<use>``, non-finite numbers. A broken leading declaration such as ``<?xm version='1.0'?>`` is an ordinary
+* Text: ``<text>``/``<tspan>`` drawn in a single-stroke Hershey font (:mod:`.text`,
+  ``text="hershey"``, the default) or skipped with a warning (``text="skip"``).
+  Dashes: ``stroke-dasharray``/``stroke-dashoffset`` are recorded per item in metres and cut
+  by :mod:`.compose` (:mod:`.dashes`).
+* A value a browser ignores is ignored with an :class:`~ssk_cli.errors.SskWarning` naming the
+  element and attribute, and the rest is drawn: unknown units (vw, vmin, rem, ch, ...) and
+  unreadable lengths (the attribute's default is used), unreadable ``transform``, ``viewBox``
+  or ``preserveAspectRatio``, a ``<use>`` in a cycle (that ``<use>`` is not drawn), a
+  ``clip-path`` naming nothing or something that is not a ``<clipPath>``, or leading back into
+  the clip path being read (that reference is dropped), path data after a syntax error (drawn
+  up to it, SVG F.2), ``points`` after their first error (drawn up to it), ``<image>``,
+  ``<use>`` of external files. ``transform-origin`` (lengths, %, keywords of the viewport) and
+  a CSS ``transform`` in ``style`` apply; ``em``/``ex`` follow the inherited ``font-size``.
+  Refused with an InputError only what cannot be drawn at all: malformed XML, a root that is
+  not ``<svg>``, a negative or non-finite root size, non-finite numbers. A broken leading
+  declaration such as ``<?xm version='1.0'?>`` is an ordinary
   processing instruction to the XML parser and is ignored; internal DTD entities are
   expanded; gzip-compressed data (.svgz) is inflated first.
 """
@@ -88,6 +102,7 @@ _MAX_SEGMENTS = tolerances.MAX_SVG_SEGMENTS
 _MAX_ELEMENTS = tolerances.MAX_USE_ELEMENTS   # element instances drawn, counting each <use> copy
 _MAX_SVGZ_BYTES = 512 << 20
 _CSS_DEFAULT_VIEWPORT = (300.0, 150.0)
+TEXT_MODES = ("hershey", "skip")
 
 
 def svg_to_strokes(data: bytes, *, fills: str = "outline",
@@ -107,11 +122,14 @@ def svg_to_strokes(data: bytes, *, fills: str = "outline",
 
     check_options(fills, compose_options.get("clip", "page"), compose_options.get("hatch_spacing", 0.003),
                   compose_options.get("hatch_angle", 45.0))
-    scene = svg_scene(data, arc_tolerance=arc_tolerance, viewports=compose_options.get("clip", "page") != "none")
+    text, font = compose_options.pop("text", "hershey"), compose_options.pop("font", "futural")
+    scene = svg_scene(data, arc_tolerance=arc_tolerance, viewports=compose_options.get("clip", "page") != "none",
+                      text=text, font=font)
     return compose(scene, fills=fills, **compose_options)[0]
 
 
-def svg_scene(data: bytes, *, arc_tolerance: float = tolerances.ARC_TOLERANCE, viewports: bool = True):
+def svg_scene(data: bytes, *, arc_tolerance: float = tolerances.ARC_TOLERANCE, viewports: bool = True,
+              text: str = "hershey", font: str = "futural"):
     """Read an SVG document into a :class:`~ssk_cli.drawing.compose.Scene`: every painted
     shape's geometry in paper space (metres, y up), its paints, fill rule and clip region
     (``clip-path`` and, when ``viewports``, nested viewports, as shapely geometry), and the page.
@@ -119,8 +137,18 @@ def svg_scene(data: bytes, *, arc_tolerance: float = tolerances.ARC_TOLERANCE, v
     if not (isinstance(arc_tolerance, (int, float)) and math.isfinite(arc_tolerance) and arc_tolerance > 0):
         raise UsageError(f"arc tolerance must be a positive number of metres, got {arc_tolerance}")
     root = _parse_xml(data)
+    if text not in TEXT_MODES:
+        raise UsageError(f"`text` must be one of {', '.join(TEXT_MODES)}, got '{text}'")
     reader = _Reader(root, "outline", float(arc_tolerance))
     reader.viewport_clip = bool(viewports)
+    reader.text_mode, reader.font = text, font
+    if text == "hershey":
+        from .text import load_font
+
+        try:
+            load_font(font)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
     return reader.read()
 
 
@@ -219,6 +247,7 @@ class _Reader:
         self.item_clip: list[int] = []
         self.item_name: list[str] = []
         self.item_fill_name: list[str] = []
+        self.item_dash: list = []                  # (pattern, offset) in metres, or None
         self.clip_nodes: list[tuple] = []          # see svg_clip.add_node
         self.clip_chain: tuple = parent.clip_chain if parent else ()
         self.n_segments = 0
@@ -228,6 +257,8 @@ class _Reader:
         self.problems: list[str] = parent.problems if parent else []
         self.sheet = parent.sheet if parent else self._stylesheet(root)
         self.em = 16.0                  # px: the font size in force where lengths are read
+        self.text_mode = parent.text_mode if parent else "hershey"
+        self.font = parent.font if parent else "futural"
         self.root_viewport = parent.root_viewport if parent else (300.0, 150.0)
         self.parents = parent.parents if parent else None
 
@@ -518,6 +549,10 @@ class _Reader:
             self._nested_svg(elem, ctx, None, None)
         elif tag == "use":
             self._use(elem, ctx)
+        elif tag == "text" and self.text_mode == "hershey" and not self.clip_mode:
+            child = self._child_context(ctx, elem)
+            if child is not None:
+                self._text(elem, child)
         elif tag in _TEXT:
             self.counts["text"] += 1
         elif tag == "image":
@@ -667,6 +702,11 @@ class _Reader:
         subpaths = self._geometry(elem, tag, ctx)
         if not subpaths:
             return
+        self._record(elem, subpaths, stroke, fill, ctx)
+
+    def _record(self, elem, subpaths: list[Subpath], stroke, fill, ctx: _Context) -> None:
+        """One painted item of ``subpaths`` (local user units of ``ctx``)."""
+        props = ctx.props
         self.counts["shapes"] += 1
         item = len(self.item_stroke)
         rule = props.get("clip-rule" if self.clip_mode else "fill-rule", "nonzero").strip()
@@ -676,6 +716,7 @@ class _Reader:
         self.item_clip.append(ctx.clip)
         self.item_name.append((ctx.layer or props.get("stroke") or str(stroke)).strip())
         self.item_fill_name.append((ctx.layer or props.get("fill") or str(fill)).strip())
+        self.item_dash.append(self._dash(elem, ctx) if stroke is not None else None)
         for sp in subpaths:
             if stroke is None and not sp.closed and sp.start != sp.end:   # the fill's boundary
                 (x0, y0), (x1, y1) = sp.end, sp.start
@@ -694,6 +735,127 @@ class _Reader:
         if self.n_segments > _MAX_SEGMENTS:
             raise InputError(f"the SVG expands to more than {_MAX_SEGMENTS:,} segments "
                              f"(nested <use>?); simplify the drawing")
+
+    # -- text --
+    def _text(self, elem, ctx: _Context) -> None:
+        """A ``<text>`` and its ``<tspan>``s drawn in the Hershey font ``self.font``
+        (:mod:`.text`): each colour's glyph lines one stroked item in that colour (the text's
+        fill, else its stroke)."""
+        from . import text as T
+
+        raw: list = []
+        lists: dict[int, dict] = {}
+        self._text_chars(elem, ctx, (), raw, lists)
+        chars = T.collapse_spaces(raw)
+        counters: dict[int, int] = {}
+        laid = []
+        for ch, info in chars:
+            pos = {"x": None, "y": None, "dx": 0.0, "dy": 0.0}
+            for key in info["chain"]:                    # outermost first: inner lists win
+                k = counters.get(key, 0)
+                counters[key] = k + 1
+                values = lists[key]
+                for name in ("x", "y", "dx", "dy"):
+                    if k < len(values[name]):
+                        pos[name] = values[name][k]
+            laid.append((ch, {**info, **pos}))
+        try:
+            runs, missing = T.layout(laid, self.font)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+        if missing:
+            self.problems.append(f"{self._where(elem)}: {missing} character(s) the font '{self.font}' "
+                                 f"has no glyph for, left blank")
+        by_key: dict = {}
+        for key, polylines in runs:
+            by_key.setdefault(key, []).extend(polylines)
+        for (color, sub_ctx), polylines in by_key.items():
+            subpaths = []
+            for line in polylines:
+                b = PathBuilder()
+                b.move(float(line[0, 0]), float(line[0, 1]))
+                for x, y in line[1:].tolist():
+                    b.line(x, y)
+                subpaths.extend(b.result())
+            if subpaths:
+                self.counts["text_drawn"] = self.counts.get("text_drawn", 0) + 1
+                self._record(elem, subpaths, color, None, sub_ctx)
+
+    def _text_chars(self, elem, ctx: _Context, chain: tuple, out: list, lists: dict) -> None:
+        """Characters of ``elem`` (a <text> or <tspan>) and its tspans in order, each with the
+        size, anchor, colour and the chain of elements whose x/y/dx/dy lists place it."""
+        vw, vh = ctx.viewport
+        key = id(elem)
+        values = {}
+        for name, ref in (("x", vw), ("y", vh), ("dx", vw), ("dy", vh)):
+            text = elem.get(name)
+            parsed = []
+            if text and text.strip():
+                for v in text.replace(",", " ").split():
+                    try:
+                        parsed.append(G.parse_length(v, ref, self.em))
+                    except G.ValueSyntaxError as exc:
+                        self.problems.append(f"{self._where(elem)} attribute {name}: {exc}, ignored")
+                        parsed = []
+                        break
+            values[name] = parsed
+        lists[key] = values
+        chain = chain + (key,)
+        props = ctx.props
+        color = props.get("color", "black")
+        current = _paint(color, "#000000") if color.lower() != "currentcolor" else "#000000"
+        fill = _paint(props.get("fill", "black"), current)
+        stroke = _paint(props.get("stroke", "none"), current)
+        paint = fill if fill is not None and not _zero(props.get("fill-opacity")) else stroke
+        hidden = props.get("visibility", "visible").strip() in ("hidden", "collapse")
+        info = {"size": float(props.get("font-size", 16.0)), "anchor": (props.get("text-anchor") or "start").strip(),
+                "chain": chain, "key": (paint, ctx) if paint is not None and not hidden else None}
+
+        def add(text):
+            for ch in text or "":
+                out.append((ch, info))
+
+        add(elem.text)
+        for child in elem:
+            if isinstance(child.tag, str) and _split_tag(child.tag)[1] in ("tspan", "a", "textPath"):
+                sub = self._child_context(ctx, child) if _split_tag(child.tag)[1] != "textPath" else ctx
+                if sub is not None:
+                    self._text_chars(child, sub, chain, out, lists)
+            add(child.tail)
+
+    def _dash(self, elem, ctx: _Context):
+        """The stroke's dash pattern and offset in metres ((list, float)), or None for a solid
+        stroke (``none``, an error, a zero sum: SVG's rules, :mod:`.dashes`). Lengths are in
+        the element's user units, scaled to metres by the square root of its transform's
+        area scale (exact for similarity transforms; under a non-uniform scale the pattern is
+        that average size)."""
+        from .dashes import normalise_pattern
+
+        text = (ctx.props.get("stroke-dasharray") or "none").strip()
+        if text in ("none", ""):
+            return None
+        vw, vh = ctx.viewport
+        diag = math.sqrt((vw * vw + vh * vh) / 2.0)
+        try:
+            values = [G.parse_length(v, diag, self.em) for v in text.replace(",", " ").split()]
+        except G.ValueSyntaxError as exc:
+            self.problems.append(f"{self._where(elem)} stroke-dasharray: {exc}, drawn solid")
+            return None
+        pattern = normalise_pattern(values)
+        if pattern is None:
+            if any(v < 0 for v in values):
+                self.problems.append(f"{self._where(elem)} stroke-dasharray '{text}' has a negative "
+                                     f"length, drawn solid")
+            return None
+        try:
+            offset = G.parse_length((ctx.props.get("stroke-dashoffset") or "0").strip(), diag, self.em)
+        except G.ValueSyntaxError as exc:
+            self.problems.append(f"{self._where(elem)} stroke-dashoffset: {exc}, 0 used")
+            offset = 0.0
+        scale = math.sqrt(abs(float(np.linalg.det(ctx.matrix[:2, :2]))))
+        if not scale > 0:
+            return None
+        return [v * scale for v in pattern], offset * scale
 
     def _geometry(self, elem, tag: str, ctx: _Context) -> list[Subpath]:
         vw, vh = ctx.viewport
@@ -756,7 +918,8 @@ class _Reader:
         c = self.counts
         if c["text"]:
             warnings.warn(f"skipped {c['text']} <text> element(s): text is not drawn; "
-                          f"convert text to paths in your editor to draw it", SskWarning, stacklevel=3)
+                          f"draw it with `text` hershey, or convert it to paths in your editor",
+                          SskWarning, stacklevel=3)
         if c["image"]:
             warnings.warn(f"skipped {c['image']} <image> element(s): only vector shapes are drawn",
                           SskWarning, stacklevel=3)
@@ -842,7 +1005,7 @@ class _Reader:
                      item_stroke=self.item_stroke, item_fill=self.item_fill, item_rule=self.item_rule,
                      item_clip=[clips[c] if c >= 0 else None for c in self.item_clip],
                      item_name=self.item_name, item_fill_name=self.item_fill_name,
-                     width=width, height=height, has_page=has_page)
+                     width=width, height=height, has_page=has_page, item_dash=self.item_dash)
 
     def _empty_message(self) -> str:
         c = self.counts
@@ -862,7 +1025,7 @@ class _Reader:
             reasons.append(self.problems[0])
         detail = f" ({', '.join(reasons)})" if reasons else ""
         return (f"the SVG holds no drawable shape{detail}; give a drawing with paths or basic "
-                f"shapes (text must be converted to paths)")
+                f"shapes (text is drawn with `text` hershey)")
 
 
 def _zero(text: str | None) -> bool:

@@ -17,13 +17,16 @@ from ssk_cli import tolerances
 from tests.unit.test_svg import TOL_PX, U, bezier_points, polyline_length, stroke_length, stroke_segments, user
 
 SVG_DIR = SHARED / "data" / "svg"
-# the resvg suite (conformance/resvg_suite, 586 files) is scored against its reference PNGs by
+# the resvg suite (../shared/data/resvg_suite, 586 files, if ever put under svg/) is scored by
 # tests/unit/test_svg_oracle.py instead
 FILES = sorted(p.relative_to(SVG_DIR).as_posix() for p in SVG_DIR.rglob("*.svg")
                if "resvg_suite" not in p.parts) if SVG_DIR.is_dir() else ["absent"]
 
 
 def load(shared_data, name: str, **kw):
+    """The shared file read by ssk; ``<text>`` skipped unless asked (the expected values here
+    are of the shapes, and vpype ignores text)."""
+    kw.setdefault("text", "skip")
     data = (shared_data / "svg" / name).read_bytes()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -50,7 +53,7 @@ def corners(s, index: int, height: float) -> np.ndarray:
 def test_every_shared_svg_is_read_or_refused_clearly(shared_data, name):
     for fills in ("outline", "skip"):
         try:
-            s = load(shared_data, name, fills=fills)
+            s = load(shared_data, name, fills=fills, text="hershey")
         except SskError as exc:
             assert str(exc) and "\n" not in str(exc)
             assert fills == "skip" and isinstance(exc, EmptyInputError), f"{name}: {exc}"
