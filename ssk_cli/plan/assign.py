@@ -17,7 +17,7 @@ import numpy as np
 from .. import artifacts as A
 from .. import progress
 from ..errors import ReachError, SskWarning
-from . import setcover
+from . import ik_runs, setcover
 from .slab import Candidates
 #: rounds of "reassign, else add bases" after IK failures
 MAX_REPAIR_ROUNDS = 4
@@ -137,12 +137,21 @@ def stroke_ranges(stroke: np.ndarray) -> np.ndarray:
 
 
 def verify_by_ik(poses: A.Poses, bases: np.ndarray, point_base: np.ndarray, todo: np.ndarray, solve,
-                 ik_options: dict, seed: int) -> tuple[np.ndarray, dict]:
+                 ik_options: dict, seed: int, batch=None) -> tuple[np.ndarray, dict]:
     """IK-check poses ``todo`` (T,) from their bases ``point_base`` (N,), pen along −normal, by
-    ``solve`` (:func:`ssk_cli.robot.ik.solve_pen_poses`, the one reachability judge). Returns
+    ``solve`` (:func:`ssk_cli.robot.ik.solve_pen_poses`, the one reachability judge); with
+    ``batch`` (the tips' offsets along the normal that ``solve`` checks too, m) and at least
+    :data:`ik_runs.MIN_POSES` poses, by :func:`ik_runs.verify_runs` (the same judge, run by run
+    in lock-step batches, each pose seeded from its run: consistent branches). Returns
     (ok (T,) bool, joints {(base, pose): q (7,)} of the poses accepted)."""
     ok_all = np.zeros(len(todo), dtype=bool)
     q_of = {}
+    if batch is not None and len(todo) >= ik_runs.MIN_POSES:
+        ok_all, q = ik_runs.verify_runs(poses.position, -poses.normal, poses.stroke, bases, point_base, todo,
+                                        offsets=batch, seed=seed, **ik_options)
+        b_of = point_base[todo]
+        q_of = {(int(b_of[k]), int(todo[k])): q[k] for k in np.flatnonzero(ok_all)}
+        return ok_all, q_of
     for b in progress.iterate(np.unique(point_base[todo]), "IK check", unit="bases"):
         sel = np.flatnonzero(point_base[todo] == b)
         idx = todo[sel]
@@ -163,7 +172,8 @@ def _point_base(pieces: np.ndarray, n: int) -> np.ndarray:
 
 @progress.timed("assign and verify")
 def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centres: np.ndarray, active: int, *,
-                      candidates: int, rng, seed: int, solve, ik_options: dict, refuse=None) -> Assignment:
+                      candidates: int, rng, seed: int, solve, ik_options: dict, refuse=None,
+                      batch=None) -> Assignment:
     """Phase 3: split the strokes among the cover's ``bases`` (J, 4) with ``centres`` (J, 2), as the
     coverage ``model`` (:class:`~ssk_cli.plan.slab.SlabCoverage` or ``coverage3d.Coverage3D``) sees
     them, ``wall_tree`` the wall's floor-plane KD-tree; with ``solve`` (an IK, or None) verify every
@@ -172,7 +182,7 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
     seams where a neighbouring base can draw one more pose. The bases beyond the first
     ``active`` are kept in reserve: poses IK refuses go to them before new bases are added.
     ``refuse(bases, point_base, bad)`` (plans with a model-error margin, :func:`margin.pose_refusal`)
-    makes the error for poses no base draws."""
+    makes the error for poses no base draws. ``batch``: see :func:`verify_by_ik`."""
     n = len(poses.position)
     drawable, margin = model.coverage_of(poses.position, poses.normal, bases, centres)
     reserve = drawable.copy()
@@ -206,7 +216,7 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
         todo = np.flatnonzero(~verified[np.arange(n), point_base])
         if todo.size == 0:
             break
-        ok, found = verify_by_ik(poses, bases, point_base, todo, solve, ik_options, seed)
+        ok, found = verify_by_ik(poses, bases, point_base, todo, solve, ik_options, seed, batch)
         verified[todo[ok], point_base[todo[ok]]] = True
         drawable[todo[~ok], point_base[todo[~ok]]] = False
         q_of.update(found)

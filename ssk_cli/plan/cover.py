@@ -349,7 +349,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = No
     assignment = assign_and_verify(poses, space.model, space.wall_tree, cover.bases, cover.centres, cover.active,
                                    candidates=candidates, rng=rng, seed=seed,
                                    solve=margin_mod.margin_solver(raw_solve, model_error, pen_lift) if verify_ik else None,
-                                   ik_options=ik_options, refuse=refuse)
+                                   ik_options=ik_options, refuse=refuse,
+                                   batch=tuple(s for s in (-model_error, model_error, pen_lift) if s) if verify_ik else None)
     if verify_ik and o.check_motion:
         assignment.pieces, report.motion = check_motion(
             assignment.pieces, poses, assignment.bases, assignment.q_of, raw_solve, seed, ik_options, lift, speed,

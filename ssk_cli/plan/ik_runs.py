@@ -19,6 +19,8 @@ import numpy as np
 
 #: every this many poses of a run is an anchor, solved from the previous anchor's joints
 ANCHOR_STRIDE = 8
+#: batches of fewer poses are verified base by base as before (plans of that size stay as they were)
+MIN_POSES = 20000
 
 
 def _runs(todo: np.ndarray, point_base: np.ndarray, stroke: np.ndarray) -> list[np.ndarray]:

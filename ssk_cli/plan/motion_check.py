@@ -42,6 +42,8 @@ PEN_LINKS = ("pen_tip", "pen")
 #: spacing of a touching one is then probed too); the arm moves a few millimetres between
 #: probes at most, so a touch shorter than that, between two probes, can be missed
 PROBE_SPACING = 0.01
+#: re-solving a run pose by pose stops after this many poses in a row fail from their predecessor
+RESOLVE_GIVE_UP = 5
 #: rad, how far J3 is turned (J1 half as far against it) for the postures tried where a link
 #: touches the wall: the elbow swung about the shoulder–wrist line
 ALT_ELBOW_TURNS = (0.6, -0.6, 1.2, -1.2, 1.8, -1.8)
@@ -139,16 +141,41 @@ class WallProbe:
 
 
 def _resolve(solve, base, positions, axes, q_prev, seed, options):
-    """Re-solve a run's poses one after another, each from the previous pose's joints."""
+    """Re-solve a run's poses one after another, each from the previous pose's joints (the
+    robot's IK, :func:`ssk_cli.robot.ik.solve_in_base`, on the targets in the frame of ``base``
+    (x, y, yaw[, lift]) — what ``robot.lift.solve_lifted`` solves —, the chain read once) when
+    ``solve`` is that judge; any other ``solve`` is called pose by pose."""
+    from ..robot import ik, lift as lift_mod, model
+
+    if solve not in (lift_mod.solve_lifted, ik.solve_pen_poses):
+        out = np.empty((len(positions), len(q_prev)))
+        ok = np.zeros(len(positions), dtype=bool)
+        q = q_prev
+        for i in range(len(positions)):
+            res = solve(base, positions[i:i + 1], axes[i:i + 1], q_start=q, restarts=0, seed=seed, **options)
+            ok[i], out[i] = bool(res.ok[0]), res.q[0]
+            q = res.q[0] if ok[i] else q
+        return ok, out
+    chain = ik.arm_chain(options.get("urdf"), options.get("pen_length"), options.get("tip", model.TIP_LINK))
+    base = np.asarray(base, dtype=float).reshape(-1)
+    W = chain.base_transform(base[:3])
+    lift = np.array([0.0, 0.0, base[3] if len(base) > 3 else 0.0])
+    pos_b = (np.asarray(positions, float) - lift - W[:3, 3]) @ W[:3, :3]
+    axes_b = np.asarray(axes, float) @ W[:3, :3]
+    axes_b /= np.linalg.norm(axes_b, axis=1, keepdims=True)
     out = np.empty((len(positions), len(q_prev)))
     ok = np.zeros(len(positions), dtype=bool)
-    q = q_prev
+    q, missed = q_prev, 0
     for i in range(len(positions)):
-        res = solve(base, positions[i:i + 1], axes[i:i + 1], q_start=q, restarts=0, seed=seed, **options)
+        res = ik.solve_in_base(chain, pos_b[i:i + 1], axes_b[i:i + 1], q_start=q, restarts=0, seed=seed,
+                               warm_start=False)
         ok[i] = bool(res.ok[0])
         out[i] = res.q[0]
+        missed = 0 if ok[i] else missed + 1
         if ok[i]:
             q = res.q[0]
+        elif missed >= RESOLVE_GIVE_UP:      # the branch ends here: the rest keep their own solutions
+            break
     return ok, out
 
 
