@@ -406,6 +406,16 @@ class Plan(Artifact):
     pen_changes: int = attribute(int, default=0, doc="colour switches along sequence (the first pen is not a change)")
     pen_change_time: float = attribute(float, default=0.0, unit="s", doc="time priced per pen change")
     color_mode: str = attribute(str, default="base-major", doc="'base-major' (one visit per base) or 'colour-major' (one pass per colour)")
+    visit_session: np.ndarray = dataset(("J",), "i", optional=True,
+                                        doc="work session (shift) of each base visit, 0-based, non-decreasing (cover --shift)")
+    session_time: np.ndarray = dataset(("K",), "f", optional=True, unit="s",
+                                       doc="estimated time of each session: its visits, the closing lift-down and pen "
+                                           "cap, and (after the first) the re-localisation that opens it")
+    shift: float = attribute(float, default=0.0, unit="s", doc="the longest session asked for (0 = one session)")
+    run_pen_swap: np.ndarray = dataset(("R",), "i", optional=True,
+                                       doc="1 where a fresh pen of the same colour is fitted before the run (cover --pen-capacity)")
+    pen_swaps: int = attribute(int, default=0, doc="pens swapped because they ran dry (beside pen_changes, the colour switches)")
+    pen_capacity: float = attribute(float, default=0.0, unit="m", doc="metres of line a pen draws (0 = not limited)")
 
     def check(self):
         n = len(self.poses.position)
@@ -427,6 +437,11 @@ class Plan(Artifact):
                 raise ArtifactError(f"{self.schema}: 'sequence' point ranges are invalid")
         if self.run_layer is not None and len(self.run_layer) != len(s):
             raise ArtifactError(f"{self.schema}: 'run_layer' has {len(self.run_layer)} rows for {len(s)} runs")
+        vs = self.visit_session
+        if vs is not None and vs.size and (vs[0] != 0 or np.any(np.diff(vs) < 0) or np.any(np.diff(vs) > 1)
+                                           or self.session_time is None or len(self.session_time) != vs[-1] + 1):
+            raise ArtifactError(f"{self.schema}: 'visit_session' must count sessions 0, 1, ... in visit order, one "
+                                f"'session_time' each")
 
     # derived views (computed, never stored)
     def run_points(self, r: int) -> np.ndarray:

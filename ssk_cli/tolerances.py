@@ -80,3 +80,5 @@ MODEL_ERROR = 0.05                     # m, the wall lies within ± this of its 
 PEN_CHANGE_TIME = 60.0                 # s an operator needs to change the pen
 FACING_DEG = 60.0                      # deg, a wall point is covered only with the base heading this near -normal
 MARGIN_CLEARANCE = 0.02               # m, the default pen lift clears the model-error margin by this much
+SESSION_CLOSE_TIME = 120.0             # s to end a work session: arm tucked, pen capped, base parked (plus the lift down)
+SESSION_OPEN_TIME = 120.0              # s to open the next one: the base back at the wall, scanned and re-localised

@@ -84,11 +84,8 @@ def cover(
 
 def cover_summary(plan, report, options: CoverOptions) -> str:
     """The one-line report of a plan: base poses, cover, reach, seams, pen-up, colours, margin, time."""
-    if options.solver == "ilp":
-        proof = "optimal" if report.optimal else f"gap {plan.optimality_gap:.0%}, bound {plan.lower_bound}"
-        cover_text = f"ilp cover {report.cover_size} ({proof}; greedy {report.greedy_size})"
-    else:
-        cover_text = f"greedy cover {report.cover_size} (bound {plan.lower_bound})"
+    cover_text = cover_wording(options.solver, report.cover_size, plan.lower_bound, report.optimal,
+                               report.greedy_size, options.universe)
     reach_text = f"reachable {plan.reachable_fraction:.0%}" if options.verify_ik else "IK not checked"
     j = len(plan.base_pose)
     distinct = plan.distinct_bases()
@@ -101,8 +98,33 @@ def cover_summary(plan, report, options: CoverOptions) -> str:
         f" (motion check: {motion.splits} run{'s' * (motion.splits != 1)} split, {len(motion.collisions)} poses kept off the wall)"
     lift_text = "" if plan.base_lift is None else \
         f" (lift {plan.base_lift.min():.2f}..{plan.base_lift.max():.2f} m)"
-    return (f"{distinct} base pose{'s' * (distinct != 1)}{visits}{lift_text}, {options.coverage}, {cover_text}, "
+    swaps_text = "" if not plan.pen_swaps else f"{plan.pen_swaps} pen swap{'s' * (plan.pen_swaps != 1)} " \
+        f"(a pen draws {plan.pen_capacity:g} m), "
+    sessions_text = ""
+    if plan.session_time is not None:
+        k = len(plan.session_time)
+        sessions_text = (f" in {k} session{'s' * (k != 1)} of at most {_duration(plan.shift)} "
+                         f"(longest {_duration(float(plan.session_time.max()))})")
+    return (f"{distinct} base pose{'s' * (distinct != 1)} draw the drawing{visits}{lift_text}, {options.coverage}, {cover_text}, "
             f"covered {plan.covered_fraction:.0%}, {reach_text}, {plan.seams} seam{'s' * (plan.seams != 1)}"
             f"{motion_text}, pen-up {plan.pen_up_length_input:.2f} -> {plan.pen_up_length:.2f} m{colours}, "
-            f"margin ±{plan.model_error:.3f} m, pen lift {plan.pen_lift:.3f} m, "
-            f"about {plan.estimated_time / 60:.1f} min")
+            f"{swaps_text}margin ±{plan.model_error:.3f} m, pen lift {plan.pen_lift:.3f} m, "
+            f"about {_duration(plan.estimated_time)}{sessions_text}")
+
+
+def cover_wording(solver: str, size: int, bound: int, optimal: bool, greedy: int, universe: str) -> str:
+    """What the set cover found, each number saying what it counts: the base poses of the
+    cover of the universe (the whole wall or the drawing), the lower bound any such cover
+    needs (LP relaxation or the ILP's dual bound), and the gap between them."""
+    what = "wall" if universe == "surface" else "drawing"
+    if solver == "ilp" and optimal:
+        return f"the {what}'s cover needs {size} base poses (ilp, optimal; greedy found {greedy})"
+    source = "LP bound" if solver == "greedy" else "ilp bound"
+    extra = f"; greedy found {greedy}" if solver == "ilp" else ""
+    return (f"the {what}'s cover has {size} base poses ({solver}{extra}; any cover from the same candidates needs "
+            f">= {bound}, {source}: at most {size - bound} too many)")
+
+
+def _duration(seconds: float) -> str:
+    """``12.5 min`` below two hours, else ``36.2 h``."""
+    return f"{seconds / 60:.1f} min" if seconds < 7200 else f"{seconds / 3600:.1f} h"

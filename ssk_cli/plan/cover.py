@@ -380,10 +380,36 @@ def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = No
         lift_min=0.0 if lift is None else float(lift[0]), lift_max=0.0 if lift is None else float(lift[1]),
         motion_splits=0 if report.motion is None else int(report.motion.splits),
     )
+    if o.pen_capacity is not None:
+        schedule_pen_swaps(plan, o.pen_capacity)
     report.timing = finish_motion(plan, motion_mod.Motion(joint_fraction=speed_fraction, base_speed=base_speed),
-                                  raw_solve, model_error, seed, _ik_options(reach))
+                                  raw_solve, model_error, seed, _ik_options(reach),
+                                  after=None if o.shift is None else lambda p, m, tl: cut_sessions(p, m, tl, o.shift))
     report.time = _time.perf_counter() - t0
     return plan.validate(), report
+
+
+def schedule_pen_swaps(plan: A.Plan, capacity: float) -> None:
+    """The plan's pen swaps for pens drawing ``capacity`` m of line each (:func:`sessions.pen_swaps`)."""
+    from . import sessions
+
+    lengths = np.array([np.linalg.norm(np.diff(plan.poses.position[plan.run_points(r)], axis=0), axis=1).sum()
+                        for r in range(len(plan.sequence))])
+    swaps = sessions.pen_swaps(lengths, plan.runs_layer(), capacity)
+    plan.run_pen_swap, plan.pen_swaps, plan.pen_capacity = swaps.astype(np.int64), int(swaps.sum()), float(capacity)
+
+
+def cut_sessions(plan: A.Plan, motion, timeline, shift: float) -> None:
+    """The plan's work sessions of at most ``shift`` s (:func:`sessions.split_sessions` on the
+    timeline's visit times, each session closed with the lift down and the pen capped)."""
+    from ..robot.lift import LIFT_SPEED
+    from . import sessions
+
+    j = len(plan.base_pose)
+    lift = np.zeros(j) if plan.base_lift is None else np.asarray(plan.base_lift, float)
+    closing = np.array([sessions.close_time(h, LIFT_SPEED) for h in lift])
+    plan.visit_session, plan.session_time = sessions.split_sessions(sessions.visit_times(timeline, j), shift, closing)
+    plan.shift = float(shift)
 
 
 # ----------------------------------------------------------------------------------------

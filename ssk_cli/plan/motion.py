@@ -4,7 +4,8 @@ One timeline serves ``cover``'s ``estimated_time``, the exports' time stamps and
 execution. Per base visit (a row of ``base_pose`` with runs in ``sequence``), in order:
 
 * ``tuck``   — joint move of the arm to :data:`TUCK_POSTURE` (not before the first visit);
-* ``pen_change`` — the operator swaps the pen (``pen_change_time``) when the layer changes;
+* ``pen_change`` — the operator swaps the pen (``pen_change_time``) when the layer changes, or
+  fits a fresh pen of the same colour where the plan schedules a swap (``run_pen_swap``);
 * ``drive``  — the base along its waypoints (``base_path``), leg by leg, then settles;
 * ``lift_axis`` — the lift travels to the visit's height (plans with ``base_lift``).
 
@@ -295,6 +296,12 @@ def _layer(plan, r: int):
     return None if layers is None or len(layers) <= r else int(layers[r])
 
 
+def _swap(plan, r: int) -> bool:
+    """Whether a fresh pen (the last one ran dry: ``run_pen_swap``) is fitted before run ``r``."""
+    swaps = getattr(plan, "run_pen_swap", None)
+    return swaps is not None and len(swaps) > r and bool(swaps[r])
+
+
 def _lift_height(plan, j: int) -> float:
     lift = getattr(plan, "base_lift", None)
     return float(lift[j]) if lift is not None and len(lift) > j else 0.0
@@ -321,7 +328,7 @@ def plan_timeline(plan, m: Motion, q_travel: dict | None = None, first_run: int 
     for j, runs in visit_runs(plan, first_run):
         if prev is not None:
             tl.add("tuck", j, -1, joint_move_time(q_travel.get((prev[1], 1), rest), TUCK_POSTURE, m) + m.settle_time)
-            if _layer(plan, runs[0]) != _layer(plan, prev[1]):
+            if _layer(plan, runs[0]) != _layer(plan, prev[1]) or _swap(plan, runs[0]):
                 tl.add("pen_change", j, -1, m.pen_change_time)
             legs = base_leg_times(drive_waypoints(plan, prev[0], j), m)
             tl.add("drive", j, -1, float(legs.sum()) + m.base_settle_time)
@@ -331,7 +338,7 @@ def plan_timeline(plan, m: Motion, q_travel: dict | None = None, first_run: int 
         last = None
         for r in runs:
             idx = run_points(plan.sequence[r])
-            if last is not None and _layer(plan, r) != _layer(plan, last):
+            if last is not None and (_layer(plan, r) != _layer(plan, last) or _swap(plan, r)):
                 tl.add("tuck", j, r, joint_move_time(q_travel.get((last, 1), rest), TUCK_POSTURE, m) + m.settle_time)
                 tl.add("pen_change", j, r, m.pen_change_time)
                 last = None

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from .. import tolerances as T
 from ..errors import UsageError
 from ..options import Options, option, parse_pair
+from .sessions import parse_duration
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,15 @@ class CoverOptions(Options):
         None, "a vertical lift under the arm with this travel, metres above the stock mount (0 = stock "
         "height), e.g. 0,1; cover picks its height per base pose (base_lift); 3d coverage only; default none",
         flag="--lift", metavar="ZMIN,ZMAX", parse=parse_pair("lift", "ZMIN,ZMAX"))
+    shift: float | None = option(
+        None, "split the plan into work sessions of at most this long, each ending at a base visit with the "
+        "lift down and the pen capped (plan datasets visit_session, session_time), e.g. 8h, 90m, 1h30m or "
+        "seconds; default one session", flag="--shift", metavar="DURATION", parse=parse_duration, low=60.0,
+        high=1e7)
+    pen_capacity: float | None = option(
+        None, "metres of line one pen draws before it runs dry: pen swaps are scheduled between runs and timed "
+        "like colour changes (--pen-change-time; plan attribute pen_swaps); default unlimited",
+        flag="--pen-capacity", metavar="M", low=0.0, low_open=True, high=1e6)
     # the Python API's own knobs (no flag)
     facing_deg: float = option(
         T.FACING_DEG, "a wall point counts as covered only with the base heading within this angle of "

@@ -58,9 +58,11 @@ def base_travel_time(bases: np.ndarray, wall_tree, base_radius: float, clearance
     return float(motion_mod.base_leg_times(path[:, :3], motion_mod.Motion(base_speed=base_speed)).sum())
 
 
-def finish_motion(plan: A.Plan, motion, solve, model_error: float, seed: int, ik_options: dict) -> dict:
+def finish_motion(plan: A.Plan, motion, solve, model_error: float, seed: int, ik_options: dict,
+                  after=None) -> dict:
     """Phase 5: verify the plan's pen-up hops (when ``solve`` is given), set its per-run travel
-    heights and its ``estimated_time`` from the motion model; return the time by kind of segment (s)."""
+    heights and its ``estimated_time`` from the motion model; ``after(plan, motion, timeline)``
+    then sees the timeline (the sessions, :mod:`.sessions`); return the time by kind of segment (s)."""
     motion = motion.with_plan(plan)
     if solve is not None:
         margin_mod.check_hops(plan, motion, solve, model_error, seed=seed, **ik_options)
@@ -68,4 +70,6 @@ def finish_motion(plan: A.Plan, motion, solve, model_error: float, seed: int, ik
     timeline = motion_mod.plan_timeline(plan, motion, motion_mod.travel_configs(plan, motion, seed=seed,
                                                                                 **ik_options))
     plan.estimated_time = timeline.total
+    if after is not None:
+        after(plan, motion, timeline)
     return timeline.by_kind()
