@@ -63,6 +63,14 @@ def simulate(
     workers: int = typer.Option(2, "--workers", metavar="N", min=1, max=64,
                                 help="processes drawing base visits in parallel (the run is the same for any "
                                      "number); default 2"),
+    session: Optional[int] = typer.Option(None, "--session", metavar="K", min=0,
+                                          help="draw only work session K of a plan made with 'ssk cover --shift' "
+                                               "(0-based); its first visit starts from a base driven back to the "
+                                               "wall and is re-localised like every visit; default the whole plan"),
+    cluster: Optional[str] = typer.Option(None, "--cluster", metavar="ADDRESS",
+                                          help="draw the base visits on the Dask distributed cluster whose "
+                                               "scheduler is at ADDRESS (tcp://host:8786); the run is the same as "
+                                               "on the local cores; default: local cores (--workers)"),
     no_check: bool = typer.Option(False, "--no-check",
                                   help="skip the IK check of every pose before simulating"),
     quiet: bool = QUIET,
@@ -83,6 +91,10 @@ def simulate(
         raise UsageError(f"--base-error wants standard deviations >= 0 (metres, degrees), got '{base_error}'")
     mount = parse_sensor_pose(sensor_pose)
     plan_art, plan_in = read_artifact(plan, A.Plan)
+    if session is not None:
+        from ..plan.sessions import session_plan
+
+        plan_art = session_plan(plan_art, session).validate()
     if speed is None:
         speed = float(plan_art.draw_speed) if plan_art.draw_speed > 0 else 0.05
     inputs = [plan_in]
@@ -97,12 +109,12 @@ def simulate(
                                  true_surface=wall, seed=seed, rate=rate, gui=gui, progress=lambda fraction: task.update(int(100 * fraction)), offset=offset,
                                  check=not no_check, force_feedback=force_feedback, from_run=from_run,
                                  workers=workers, base_error=errors, localize=localize,
-                                 sensor=Sensor(pose=mount))
+                                 sensor=Sensor(pose=mount), cluster=cluster)
         except SimulationInterrupted as exc:
             run, interrupted = exc.run, exc.signum
     parameters = params(controller=controller, force=force, speed=speed, offset=offset, perturb=perturb,
                         true_surface=true_surface, rate=rate, force_feedback=force_feedback, from_run=from_run,
-                        base_error=list(errors), localize=localize, sensor_pose=list(mount))
+                        base_error=list(errors), localize=localize, sensor_pose=list(mount), session=session)
     if interrupted is not None:
         if output is None or output == "-":
             echo_err(f"ssk: error: interrupted; no output was written (the runs drawn so far are kept only "

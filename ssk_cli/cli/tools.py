@@ -20,6 +20,12 @@ def info(
 ):
     """Print an artifact's kind, attributes, dataset shapes and provenance."""
     art, _ = read_artifact(artifact)
+    if session is not None:
+        from ..plan.sessions import session_plan
+
+        if art.kind != "plan":
+            raise UsageError(f"`--session` takes a plan (made with 'ssk cover --shift'), not a {art.kind}")
+        art = session_plan(art, session).validate()
     summary = art.summary()
     if as_json:
         print(json.dumps(summary, indent=2, sort_keys=False, default=str))
@@ -89,6 +95,12 @@ def render(
     if output != "-" and Path(output).suffix.lower() != ".png":
         raise UsageError(f"render writes PNG pictures: give an output ending in .png, not '{output}'")
     art, _ = read_artifact(artifact)
+    if session is not None:
+        from ..plan.sessions import session_plan
+
+        if art.kind != "plan":
+            raise UsageError(f"`--session` takes a plan (made with 'ssk cover --shift'), not a {art.kind}")
+        art = session_plan(art, session).validate()
     options = {"view": view, "pen_up": pen_up, "raw": raw}
     if title is not None:  # plain text: a '$' is a dollar sign, not matplotlib math
         options["title"] = title.replace("$", r"\$")
@@ -110,6 +122,9 @@ def export(
                                            help="plans: start at row N of the plan's sequence (0-based), as "
                                                 "'ssk simulate --from-run N' does; times count from there; "
                                                 "default: the whole plan"),
+    session: Optional[int] = typer.Option(None, "--session", metavar="K", min=0,
+                                          help="plans made with 'ssk cover --shift': export only work session K "
+                                               "(0-based), its times from the session's start; default the whole plan"),
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -119,6 +134,12 @@ def export(
     from ..errors import UsageError
 
     art, _ = read_artifact(artifact)
+    if session is not None:
+        from ..plan.sessions import session_plan
+
+        if art.kind != "plan":
+            raise UsageError(f"`--session` takes a plan (made with 'ssk cover --shift'), not a {art.kind}")
+        art = session_plan(art, session).validate()
     out = Path(output)
     fmt = (fmt or out.suffix.lstrip(".") or "dir").lower()
     files = do_export(art, fmt, from_run=from_run)

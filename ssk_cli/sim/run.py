@@ -83,7 +83,7 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
              gui: bool = False, progress=None, offset: float = DEFAULT_OFFSET, urdf: str | None = None,
              check: bool = True, gains: dict | None = None, clearance: float | None = None,
              force_feedback: bool = True, base_error=(0.0, 0.0), localize: bool = True,
-             sensor=None, from_run: int = 0, workers: int = 1) -> A.Run:
+             sensor=None, from_run: int = 0, workers: int = 1, cluster=None) -> A.Run:
     """Draw ``plan`` in pybullet and return the ink and its metrics as a Run.
 
     force : N, target pen force (= k_z γz); speed : m/s along the path; perturb : m, largest
@@ -99,7 +99,8 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     (:mod:`ssk_cli.sim.visits`, ``sensor`` a :class:`~ssk_cli.sim.scan.Sensor` or the default mount).
     from_run : the sequence row to start at (0-based; the run records it as ``first_run``);
     workers : processes drawing the pieces of the plan (:mod:`.pieces`) in parallel; the run does
-    not depend on it. Ctrl-C raises :class:`SimulationInterrupted` holding the run of the rows
+    not depend on it; cluster : a Dask scheduler address (or ``distributed.Client``) to draw the
+    pieces on instead (:mod:`.cluster`; the same run). Ctrl-C raises :class:`SimulationInterrupted` holding the run of the rows
     drawn before it.
     """
     from . import metrics as MX
@@ -153,9 +154,15 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     started = time.perf_counter()
     interrupted = None
     try:
-        records = run_ordered(_run_piece, jobs, workers,
-                              None if tick is None or workers == 1 else
-                              (lambda k: tick(sum(lengths[r] for r in pieces[k - 1].rows))))
+        if cluster is not None:
+            from .cluster import run_on_cluster
+
+            records = run_on_cluster(_run_shared, (plan, config), pieces, cluster,
+                                     None if progress is None else (lambda k: progress(k / len(pieces))))
+        else:
+            records = run_ordered(_run_piece, jobs, workers,
+                                  None if tick is None or workers == 1 else
+                                  (lambda k: tick(sum(lengths[r] for r in pieces[k - 1].rows))))
     except Interrupted as exc:
         records = list(exc.done) + ([exc.partial] if exc.partial is not None else [])
         interrupted = exc.signum
@@ -216,6 +223,12 @@ def _run_piece(job):
         return Execution(world, plan, progress=tick, **config["options"]).run_piece(piece)
     finally:
         world.close()
+
+
+def _run_shared(shared, piece):
+    """:func:`_run_piece` of ``piece`` with the ``(plan, config)`` every piece shares (a cluster task)."""
+    plan, config = shared
+    return _run_piece((plan, piece, config, None))
 
 
 class SimulationInterrupted(Exception):
