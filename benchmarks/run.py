@@ -384,6 +384,7 @@ SECTIONS["map_ratio"] = bench_map_ratio
 SECTIONS["noisy_walls"] = bench_noisy_walls
 SECTIONS["cloud_cli"] = __import__("bench_cloud_cli").bench_cloud_cli              # issue 10: `ssk surface` of a scan
 SECTIONS["execution"] = __import__("bench_execution").bench_execution        # issue 12: benchmarks/bench_execution.py
+SECTIONS["facade"] = __import__("bench_facade").bench_facade                 # issue 25: benchmarks/bench_facade.py
 
 
 def main() -> int:

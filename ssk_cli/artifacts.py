@@ -606,10 +606,12 @@ def _jsonable(value: Any) -> Any:
 DIGEST_ATTR = "ssk_digest"
 
 
-def content_digest(art: Artifact, provenance_text: str, sub_digests: dict[str, str]) -> str:
+def content_digest(art: Artifact, provenance_text: str, sub_digests: dict[str, str], stored=None) -> str:
     """SHA-256 over everything a group stores: schema, provenance text, each attribute and
     dataset (dtype, shape and bytes, in declaration order) and the digests of its groups.
-    fletcher32 would cover chunked data only; this covers the whole content."""
+    fletcher32 would cover chunked data only; this covers the whole content. ``stored``: the
+    names of the attributes the file holds (a reader's; None = all, the writer's), so that a
+    file written before an attribute was declared still matches its digest."""
     h = hashlib.sha256()
 
     def put(b: bytes) -> None:
@@ -620,7 +622,7 @@ def content_digest(art: Artifact, provenance_text: str, sub_digests: dict[str, s
     put(provenance_text.encode("utf-8", "surrogatepass"))
     for f in art.fields_by_role("attribute"):
         value = getattr(art, f.name)
-        if value is None:
+        if value is None or (stored is not None and f.name not in stored):
             continue
         put(f.name.encode())
         if isinstance(value, bool) or isinstance(value, np.bool_):
@@ -812,7 +814,7 @@ def _read_group(h5group, where: str, budget: _Budget) -> tuple[Artifact, str]:
         art = cls(provenance=prov if isinstance(prov, dict) else {}, **values)
     except (TypeError, ValueError) as exc:
         raise ArtifactError(f"{where} ({schema}) is malformed: {type(exc).__name__}") from None
-    digest = content_digest(art, provenance_text, subs)
+    digest = content_digest(art, provenance_text, subs, set(h5group.attrs.keys()))
     stored = h5group.attrs.get(DIGEST_ATTR)
     if stored is not None and _attr_str(stored) != digest:  # files from before the digest have none
         raise ArtifactError(f"{where} ({schema}) is corrupted: its content does not match the digest stored "

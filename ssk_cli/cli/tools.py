@@ -20,12 +20,6 @@ def info(
 ):
     """Print an artifact's kind, attributes, dataset shapes and provenance."""
     art, _ = read_artifact(artifact)
-    if session is not None:
-        from ..plan.sessions import session_plan
-
-        if art.kind != "plan":
-            raise UsageError(f"`--session` takes a plan (made with 'ssk cover --shift'), not a {art.kind}")
-        art = session_plan(art, session).validate()
     summary = art.summary()
     if as_json:
         print(json.dumps(summary, indent=2, sort_keys=False, default=str))
@@ -95,12 +89,6 @@ def render(
     if output != "-" and Path(output).suffix.lower() != ".png":
         raise UsageError(f"render writes PNG pictures: give an output ending in .png, not '{output}'")
     art, _ = read_artifact(artifact)
-    if session is not None:
-        from ..plan.sessions import session_plan
-
-        if art.kind != "plan":
-            raise UsageError(f"`--session` takes a plan (made with 'ssk cover --shift'), not a {art.kind}")
-        art = session_plan(art, session).validate()
     options = {"view": view, "pen_up": pen_up, "raw": raw}
     if title is not None:  # plain text: a '$' is a dollar sign, not matplotlib math
         options["title"] = title.replace("$", r"\$")

@@ -11,6 +11,14 @@ import numpy as np
 
 #: at most this many wall points are drawn
 WALL_POINTS = 6000
+#: poses closer than this share of the picture's width are drawn as one dot (the dots are
+#: 2-3 px wide on a ~700 px plot: what the eye cannot tell apart is not drawn); the lines of the
+#: uv view are cut to the same step
+DOT_FRACTION = 1 / 1500
+#: beyond this many base poses the legend lists the first ones and says how many more, and
+#: only every k-th visit is numbered (at most MAX_VISIT_LABELS numbers)
+MAX_LEGEND_BASES = 12
+MAX_VISIT_LABELS = 40
 PEN_UP_COLOR = "#9a9a9a"
 
 
@@ -41,6 +49,29 @@ def _wall_subset(plan) -> np.ndarray:
     if len(v) > WALL_POINTS:
         v = v[np.random.default_rng(0).choice(len(v), WALL_POINTS, replace=False)]
     return v
+
+
+def decimate(xy: np.ndarray, cell: float) -> np.ndarray:
+    """Indices (sorted) of one point per ``cell`` m square of ``xy`` (n, 2): the first in each,
+    so a picture draws what its pixels can show (n points → at most one per cell)."""
+    if len(xy) == 0 or cell <= 0:
+        return np.arange(len(xy))
+    keys = np.floor((xy - xy.min(axis=0)) / cell).astype(np.int64)
+    packed = keys[:, 0] * (int(keys[:, 1].max()) + 1) + keys[:, 1]
+    _, first = np.unique(packed, return_index=True)
+    return np.sort(first)
+
+
+def _legend_bases(items: list) -> list:
+    """At most MAX_LEGEND_BASES of the (colour, label) base entries, then one for the rest."""
+    return items[:MAX_LEGEND_BASES]
+
+
+def _numbered(visit_labels: dict) -> dict:
+    """The visit labels to print: all, or every k-th when there are more than MAX_VISIT_LABELS."""
+    keys = sorted(visit_labels)
+    step = max(1, math.ceil(len(keys) / MAX_VISIT_LABELS))
+    return {k: visit_labels[k] for k in keys[::step]}
 
 
 def _visit_pose(base_pose: np.ndarray) -> np.ndarray:
@@ -104,17 +135,24 @@ def plan_title(plan) -> str:
     distinct = len(set(_visit_labels(plan.base_pose).values()))
     what = "every pose of the drawing" if plan.universe == "drawing" else "the whole wall"
     visits = f" in {plural(j, 'visit')}" if distinct != j else ""
-    text = (f"Plan: {plural(distinct, 'base pose')}{visits} "
-            f"({plan.solver.upper() if plan.solver == 'ilp' else plan.solver}) "
-            f"to reach {what}; {plural(int(plan.seams), 'stroke')} split between bases")
+    solver = plan.solver.upper() if plan.solver == "ilp" else plan.solver
+    verb = "draws" if distinct == 1 else "draw"
+    text = (f"Plan: {plural(distinct, 'base pose')}{visits} {verb} the drawing; "
+            f"{plural(int(plan.seams), 'stroke')} split between bases")
     n_colours = len(np.unique(plan.runs_layer()))
     if n_colours > 1:
         words = COLOR_MODE_WORDS.get(plan.color_mode, plan.color_mode)
         text += (f";\n{plural(n_colours, 'colour')}, {plural(int(plan.pen_changes), 'pen change')} "
                  f"({plan.color_mode}): {words}")
     if plan.cover_size > distinct:
-        text += (f";\nthe cover of {what} has {plural(int(plan.cover_size), 'base pose')}, "
+        text += (f";\nreaching {what} takes {plural(int(plan.cover_size), 'base pose')} ({solver} cover), "
                  f"{plan.cover_size - distinct} of which draw nothing")
+    elif plan.cover_size:
+        text += f" ({solver} cover of {what})"
+    if getattr(plan, "session_time", None) is not None:
+        text += f";\n{plural(len(plan.session_time), 'work session')} of at most {plan.shift / 3600:.1f} h"
+    if getattr(plan, "pen_swaps", 0):
+        text += f", {plural(int(plan.pen_swaps), 'pen swap')} ({plan.pen_capacity:g} m of line a pen)"
     return text
 
 
@@ -228,12 +266,19 @@ def _render_top(plan, pen_up):
     fig, ax = plt.subplots(figsize=(9, 7))
     wall = _wall_subset(plan)
     ax.scatter(wall[:, 0], wall[:, 1], s=1, c="#b0b0b0", zorder=1)
-    ax.scatter(pos[:, 0], pos[:, 1], s=3, c=point_color, zorder=3)
+    width = float(np.ptp(np.r_[pos[:, 0], wall[:, 0]])) if len(pos) else 1.0
+    keep = decimate(pos[:, :2], width * DOT_FRACTION)
+    ax.scatter(pos[keep, 0], pos[keep, 1], s=3, c=point_color[keep], zorder=3)
     handles = [proxy_line("#b0b0b0", ls="none", marker=".", label="wall seen from above")]
     bands = height_bands(plan)
+    entries = list(_visit_labels(plan.base_pose).items())
     handles += [proxy_line(colors[k], lw=2.0, label=f"base {label}: footprint and the drawing it reaches; "
                                                     f"{_reach_text(plan, bands, k)}")
-                for k, label in _visit_labels(plan.base_pose).items()]
+                for k, label in _legend_bases(entries)]
+    if len(entries) > MAX_LEGEND_BASES:
+        handles.append(proxy_line("#555555", lw=2.0, label=f"... {len(entries) - MAX_LEGEND_BASES} more base poses "
+                                                           f"(colours repeat; poses drawn 1 dot per "
+                                                           f"{width * DOT_FRACTION * 100:.1f} cm)"))
     if np.any(plan.point_base < 0):
         handles.append(proxy_line("black", ls="none", marker=".", label="poses no base draws"))
     circles = reach.coverage_radius > 0       # 3-D coverage plans have no circle C
@@ -256,7 +301,7 @@ def _render_top(plan, pen_up):
             handles.append(proxy_line("#888888", lw=1.0, ls=":", label="cover pose that draws nothing (C, B)") if circles
                            else proxy_line("#bbbbbb", lw=0.5, label="cover pose that draws nothing (its B)"))
     sideways = np.column_stack([-heading[:, 1], heading[:, 0]])
-    visit_labels = _visit_labels(plan.base_pose)
+    visit_labels = _numbered(_visit_labels(plan.base_pose))
     labels = spread_labels(plan.base_pose[:, :2] - 0.25 * heading, sideways, 0.16)
     for k, bp in enumerate(plan.base_pose):
         if circles:

@@ -1,0 +1,88 @@
+"""Benchmark section `facade` (issue 25): `ssk cover` of a building-sized mural, timed as the CLI
+runs (its own process: wall clock, CPU, peak resident memory through benchmarks/measure.py).
+
+The job, made with the CLI: a 30 x 8 m wave wall (`ssk canvas wave --width 30 --height 8 --grid
+301x81`), the skyline of examples/skyline.py scaled to the pose count asked (28 x 7 m for the
+full facade, smaller drawings of the same density below it; 1 M poses = the full facade sampled
+denser) placed with `ssk map --max-spacing 0.0024`, planned with `ssk cover --lift 0,6`. Rows:
+the growth of the cover from 10k to 1M poses, without IK (`--no-ik`: universe, candidates, set
+cover, assignment, ordering, timing) and with the default exact IK and motion check of every
+pose where it finishes within ``IK_LIMIT`` poses; then the full facade with `--shift 8h
+--pen-capacity 150`: its sessions and pen swaps.
+
+Run alone: ``python benchmarks/run.py --only facade`` (minutes; the 1 M-pose row needs ~3 GB).
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from benchmarks.measure import run_measured  # noqa: E402
+
+#: pose counts of the growth table (approximate: the drawing is scaled to them)
+SIZES = (10_000, 30_000, 100_000, 300_000, 600_000, 1_000_000)
+#: the largest job also covered with exact IK and the motion check (the rest: --no-ik only)
+IK_LIMIT = 30_000
+#: poses of the full 28 x 7 m skyline at --max-spacing 0.0024 (measured)
+FULL = 600_000
+
+
+def _ssk(*args) -> list[str]:
+    return [sys.executable, "-m", "ssk_cli", *args]
+
+
+def make_job(tmp: Path, poses: int) -> Path:
+    """The poses file of a skyline of about ``poses`` poses on the 30 x 8 m wall (CLI-made)."""
+    wall = tmp / "facade.ply"
+    if not wall.exists():
+        subprocess.run(_ssk("canvas", "wave", "--width", "30", "--height", "8", "--grid", "301x81", "-o", str(wall),
+                            "-q"), check=True)
+    scale = min(1.0, math.sqrt(poses / FULL))
+    spacing = 0.0024 * min(1.0, FULL / poses)
+    svg, out = tmp / f"sky{poses}.svg", tmp / f"poses{poses}.h5"
+    subprocess.run([sys.executable, str(ROOT / "examples" / "skyline.py"), f"{28 * scale:.3f}", f"{7 * scale:.3f}",
+                    str(svg)], check=True)
+    subprocess.run(_ssk("map", str(wall), str(svg), "--max-spacing", f"{spacing:.5f}", "-o", str(out), "-q"),
+                   check=True)
+    return out
+
+
+def _plan_row(label: str, poses: Path, extra: list, tmp: Path):
+    from ssk_cli import artifacts as A
+
+    out = tmp / "plan.h5"
+    try:
+        wall, cpu, peak = run_measured(_ssk("cover", str(poses), "--lift", "0,6", *extra, "-o", str(out)))
+    except subprocess.CalledProcessError as exc:
+        return (label, "failed", "—", (exc.stderr or "").strip().splitlines()[-1][:200] if exc.stderr else "failed"), None
+    plan = A.load(out)
+    n = len(plan.poses.position)
+    return (label, f"{wall:.1f} s wall, {cpu:.1f} s CPU, {peak:.0f} MiB peak",
+            "—", f"{n:,} poses, {plan.distinct_bases()} base poses draw, the wall's cover {plan.cover_size} "
+                 f"(LP bound {plan.lower_bound}), drawing about {plan.estimated_time / 3600:.1f} h"), plan
+
+
+def bench_facade(table, sizes=SIZES):
+    rows = table.section("Facade scale: `ssk cover` of a 30 x 8 m mural, lift 0..6 m (issue 25)")
+    with tempfile.TemporaryDirectory(prefix="ssk-bench-facade-") as tmp:
+        tmp = Path(tmp)
+        for size in sizes:
+            poses = make_job(tmp, size)
+            rows.append(_plan_row(f"{size // 1000}k poses, --no-ik", poses, ["--no-ik"], tmp)[0])
+            if size <= IK_LIMIT:
+                rows.append(_plan_row(f"{size // 1000}k poses, exact IK + motion check", poses, [], tmp)[0])
+        poses = make_job(tmp, FULL)
+        row, plan = _plan_row("full facade, --shift 8h --pen-capacity 150 (--no-ik)", poses,
+                              ["--no-ik", "--shift", "8h", "--pen-capacity", "150"], tmp)
+        rows.append(row)
+        if plan is not None and plan.session_time is not None:
+            hours = ", ".join(f"{t / 3600:.1f}" for t in plan.session_time)
+            rows.append(("sessions of the full facade (8 h shifts)", f"{len(plan.session_time)} sessions", "—",
+                         f"hours each: {hours}; {plan.pen_swaps} pen swaps (150 m a pen)"))
