@@ -30,7 +30,7 @@ RENDERERS = {
 #: artifact kind -> the views its renderer draws (the first is the default)
 VIEWS = {
     "strokes": ("paper",), "points": ("paper",), "surface": ("3d",), "uv": ("conformal", "area"),
-    "poses": ("3d", "uv"), "reach": ("top", "3d"), "plan": ("top", "3d", "uv"), "run": ("3d", "uv", "force"),
+    "poses": ("3d", "uv"), "reach": ("top", "3d"), "plan": ("top", "3d", "uv", "front"), "run": ("3d", "uv", "force"),
 }
 
 

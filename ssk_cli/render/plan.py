@@ -158,11 +158,66 @@ def plan_title(plan) -> str:
 
 def render_plan(art, *, view: str | None = None, title: str | None = None, pen_up: bool = False, **_):
     """Figure of a plan (top view by default; ``view`` "3d" or "uv")."""
-    view = (view or "top").lower()
-    draw = {"3d": _render_3d, "uv": _render_uv}.get(view, _render_top)
+    view = (view or ("front" if is_facade(art) else "top")).lower()
+    draw = {"3d": _render_3d, "uv": _render_uv, "front": _render_front}.get(view, _render_top)
     fig, ax = draw(art, pen_up)
     ax.set_title(title or plan_title(art), fontsize=9)
     return fig
+
+
+def is_facade(plan) -> bool:
+    """A plan too wide and with too many bases for the top view to read: more than
+    MAX_LEGEND_BASES base visits along a wall over 5 times wider than it is deep (from above)."""
+    xy = plan.poses.surface.vertices[:, :2]
+    span = np.ptp(xy, axis=0) if len(xy) else np.zeros(2)
+    return len(plan.base_pose) > MAX_LEGEND_BASES and span.max() > 5 * max(span.min(), 0.2)
+
+
+def _render_front(plan, pen_up):
+    """The wall seen from the robot's side (along its mean normal): the drawing (one dot per
+    DOT_FRACTION of the width) coloured by the base visit drawing it, and under each visit a
+    bar of the heights its arm reaches (lift included) at the base's position along the wall,
+    every k-th numbered — the picture of a facade, where the top view is a thin strip."""
+    import matplotlib.pyplot as plt
+
+    from .style import proxy_line
+
+    colors, point_color = _colors(plan)
+    pos = plan.poses.position
+    nrm = np.asarray(plan.poses.normal, float).mean(axis=0) if len(pos) else np.array([0.0, -1.0, 0.0])
+    side = np.array([-nrm[1], nrm[0]])
+    side = side / max(np.linalg.norm(side), 1e-9)
+    if side[0] < 0:
+        side = -side
+    along = pos[:, :2] @ side
+    width = float(np.ptp(along)) if len(pos) else 1.0
+    keep = decimate(np.column_stack([along, pos[:, 2]]), width * DOT_FRACTION)
+    fig, ax = plt.subplots(figsize=(14, 5.5))
+    wall = plan.poses.surface.vertices
+    ax.fill_between([float((wall[:, :2] @ side).min()), float((wall[:, :2] @ side).max())], wall[:, 2].min(),
+                    wall[:, 2].max(), color="#eeeeee", zorder=0)
+    ax.scatter(along[keep], pos[keep, 2], s=1.5, c=point_color[keep], zorder=2, linewidths=0)
+    bands = height_bands(plan)
+    bx = plan.base_pose[:, :2] @ side
+    for k in range(len(plan.base_pose)):
+        ax.plot([bx[k], bx[k]], bands[k], color=colors[k], lw=2.5, alpha=0.6, solid_capstyle="butt", zorder=3)
+    for k, label in _numbered(_visit_labels(plan.base_pose)).items():
+        ax.text(bx[k], bands[k, 0] - 0.12, label, ha="center", va="top", fontsize=7, zorder=4)
+    handles = [proxy_line("#eeeeee", lw=6, label="the wall"),
+               proxy_line("#555555", ls="none", marker=".", label=f"drawing, coloured by the base visit drawing it "
+                                                                f"(1 dot per {width * DOT_FRACTION * 100:.1f} cm)"),
+               proxy_line("#555555", lw=2.5, label="a visit: the heights its arm reaches, at its place along the wall"),
+               proxy_line("black", lw=0, marker="$1$", label=f"visit order (every "
+                                                            f"{max(1, math.ceil(len(plan.base_pose) / MAX_VISIT_LABELS))}"
+                                                            f" numbered)")]
+    if np.any(plan.point_base < 0):
+        handles.append(proxy_line("black", ls="none", marker=".", label="poses no base draws"))
+    ax.set_aspect("equal")
+    ax.set_xlabel("along the wall (m)")
+    ax.set_ylabel("height z (m)")
+    ax.set_ylim(min(0.0, float(bands[:, 0].min()) - 0.4), max(float(wall[:, 2].max()), float(bands[:, 1].max())) + 0.2)
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, fontsize=8, framealpha=0.9)
+    return fig, ax
 
 
 def _colors(plan):

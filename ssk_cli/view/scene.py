@@ -16,6 +16,11 @@ from ..words import plural as _count
 MAX_WALL_FACES = 60_000
 #: at most this many ink samples are drawn
 MAX_INK = 60_000
+#: drawings of more points than this are sent as lines with one point per LINE_STEP_FRACTION of
+#: the scene's extent (2 cm on a 30 m facade, about a pixel of the page at its first zoom; zooming
+#: in shows the same points), so a facade's page stays a few MB and loads in seconds
+MAX_LINE_POINTS = 100_000
+LINE_STEP_FRACTION = 1 / 1500
 #: digits kept for coordinates (0.1 mm) and values
 DIGITS = 4
 WALL_COLOR = "#c9c4ba"
@@ -87,11 +92,19 @@ def wall_trace(vertices: np.ndarray, faces: np.ndarray, name: str = "wall", *, f
     return trace
 
 
-def polylines(points: np.ndarray, ranges) -> np.ndarray:
-    """(n, 3) points of the lines ``points[a:b + 1]`` for (a, b) in ``ranges``, NaN rows between."""
+def polylines(points: np.ndarray, ranges, step: float = 0.0) -> np.ndarray:
+    """(n, 3) points of the lines ``points[a:b + 1]`` for (a, b) in ``ranges``, NaN rows between;
+    with ``step`` (m) > 0 each line keeps its ends and one point per ``step`` of its length."""
     pieces = []
     for a, b in ranges:
-        pieces.append(points[a:b + 1])
+        line = points[a:b + 1]
+        if step > 0 and len(line) > 2:
+            s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(line, axis=0), axis=1))]
+            cell = np.floor(s / step)
+            keep = np.r_[True, cell[1:] != cell[:-1]]
+            keep[-1] = True
+            line = line[keep]
+        pieces.append(line)
         pieces.append(np.full((1, points.shape[1]), np.nan))
     return np.vstack(pieces) if pieces else np.zeros((0, points.shape[1]))
 
@@ -115,13 +128,15 @@ def layer_traces(points: np.ndarray, ranges, layers, layer_color, layer_name=Non
     """One line trace per layer: the runs ``ranges`` (R, 2) of ``points`` (N, 3), run r in layer
     ``layers[r]`` drawn in ``layer_color[layer]``."""
     ranges, layers = np.asarray(ranges, int).reshape(-1, 2), np.asarray(layers, int)
+    drawn = int(np.sum(ranges[:, 1] - ranges[:, 0] + 1)) if len(ranges) else 0
+    step = float(np.ptp(points, axis=0).max()) * LINE_STEP_FRACTION if drawn > MAX_LINE_POINTS else 0.0
     traces = []
     for layer in np.unique(layers):
         color = layer_color[layer] if 0 <= layer < len(layer_color) else "#000000"
         label = layer_name[layer] if layer_name is not None and layer < len(layer_name) else None
         name = f"layer {layer} {color}" + (f" ({label})" if label else "") + \
             f": {_count(int(np.sum(layers == layer)), 'run')}"
-        traces.append(line_trace(polylines(points, ranges[layers == layer]), name, color, width=4))
+        traces.append(line_trace(polylines(points, ranges[layers == layer], step), name, color, width=4))
     return traces
 
 
@@ -164,6 +179,36 @@ def base_traces(index: int, pose, *, footprint, color: str, lift: float | None =
                    "marker": {"size": 5, "color": color}, "legendgroup": group, "showlegend": False,
                    "name": f"base {index + 1}", "hoverinfo": "name"})
     return traces
+
+
+#: beyond this many base visits they are drawn as one trace of footprints and masts and one of
+#: numbers (every k-th of at most MAX_BASE_LABELS), not a legend group each: a thousand WebGL
+#: traces make a facade's page slow to open
+MAX_BASE_GROUPS = 40
+MAX_BASE_LABELS = 60
+
+
+def many_bases_trace(poses, *, footprint, mount: float, lift=None) -> list[dict]:
+    """Two traces for base visits ``poses`` (J, 3): every footprint, heading and mast (up to
+    ``mount`` + ``lift`` (J,) m) as one line trace, and the visit numbers (every k-th) as one text trace."""
+    from ..render.plan import footprint_corners
+
+    poses = np.asarray(poses, float)
+    top = mount + (np.zeros(len(poses)) if lift is None else np.asarray(lift, float))
+    gap = [[np.nan] * 3]
+    parts = []
+    for (x, y, yaw), h in zip(poses[:, :3], top):
+        parts += [np.column_stack([footprint_corners((x, y, yaw), footprint), np.zeros(5)]), gap,
+                  [[x, y, 0.0], [x + 0.45 * math.cos(yaw), y + 0.45 * math.sin(yaw), 0.0]], gap,
+                  [[x, y, 0.0], [x, y, h]], gap]
+    step = max(1, math.ceil(len(poses) / MAX_BASE_LABELS))
+    pick = np.arange(0, len(poses), step)
+    labels = {"type": "scatter3d", "mode": "text+markers", "x": poses[pick, 0].tolist(), "y": poses[pick, 1].tolist(),
+              "z": (top[pick] + 0.08).tolist(), "text": [str(k + 1) for k in pick],
+              "textfont": {"size": 12, "color": "#333333"}, "marker": {"size": 3, "color": "#333333"},
+              "name": f"visit order (every {step} numbered)", "hoverinfo": "text"}
+    return [line_trace(np.vstack(parts), f"{_count(len(poses), 'base visit')}: footprint, heading, mast to the "
+                                         f"lifted arm", "#555555", width=4), labels]
 
 
 def force_range(force: np.ndarray, target: float) -> tuple[float, float]:
