@@ -416,6 +416,8 @@ class Plan(Artifact):
                                        doc="1 where a fresh pen of the same colour is fitted before the run (cover --pen-capacity)")
     pen_swaps: int = attribute(int, default=0, doc="pens swapped because they ran dry (beside pen_changes, the colour switches)")
     pen_capacity: float = attribute(float, default=0.0, unit="m", doc="metres of line a pen draws (0 = not limited)")
+    session: int = attribute(int, default=-1, doc="the one work session this plan holds (simulate/export --session; "
+                                                  "the other sessions' poses have point_base -1), -1 = the whole plan")
 
     def check(self):
         n = len(self.poses.position)

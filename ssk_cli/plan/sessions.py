@@ -144,7 +144,7 @@ def session_plan(plan, k: int):
         run_layer=per_run(plan.run_layer), run_travel=per_run(plan.run_travel),
         run_pen_swap=per_run(swaps), pen_swaps=int(np.count_nonzero(per_run(swaps))) if swaps is not None else 0,
         visit_session=np.zeros(len(visits), dtype=np.int64), session_time=plan.session_time[[int(k)]],
-        estimated_time=float(plan.session_time[int(k)]),
+        estimated_time=float(plan.session_time[int(k)]), session=int(k),
         pen_down_length=float(sum(_run_length(plan, int(r)) for r in rows)))
 
 

@@ -33,6 +33,8 @@ def check_plan(plan: A.Plan) -> None:
         raise EmptyInputError("the plan has no pen-down runs (no base poses or an empty sequence); "
                               "make it with 'ssk cover' from non-empty poses")
     unassigned = int(np.count_nonzero(plan.point_base < 0))
+    if unassigned and getattr(plan, "session", -1) >= 0:      # one session of a plan: its own runs only
+        return
     if unassigned:
         raise UsageError(f"the plan is incomplete: {unassigned} of {len(plan.point_base)} poses have no base pose "
                          f"(point_base = -1); re-plan with 'ssk cover'")
