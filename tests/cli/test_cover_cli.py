@@ -52,7 +52,7 @@ def test_ilp_to_stdout_is_a_clean_artifact(inputs):
     assert proc.returncode == 0, proc.stderr.decode()
     plan = A.from_bytes(proc.stdout)  # nothing but the HDF5 file on stdout (no solver banner)
     assert plan.kind == "plan" and plan.solver == "ilp"
-    assert "ilp cover" in proc.stderr.decode()
+    assert "cover" in proc.stderr.decode() and "(ilp" in proc.stderr.decode()
 
 
 def test_a_drawing_above_the_reach_fails_with_the_reachable_heights(inputs, tmp_path):
