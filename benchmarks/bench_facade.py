@@ -62,7 +62,10 @@ def _plan_row(label: str, poses: Path, extra: list, tmp: Path):
         wall, cpu, peak = run_measured(_ssk("cover", str(poses), "--lift", "0,6", *extra, "-o", str(out)))
     except subprocess.CalledProcessError as exc:
         return (label, "failed", "—", (exc.stderr or "").strip().splitlines()[-1][:200] if exc.stderr else "failed"), None
-    plan = A.load(out)
+    try:
+        plan = A.load(out)
+    except A.ArtifactError as exc:
+        return (label, f"{wall:.1f} s wall, {cpu:.1f} s CPU, {peak:.0f} MiB peak", "—", f"plan unreadable: {exc}"), None
     n = len(plan.poses.position)
     return (label, f"{wall:.1f} s wall, {cpu:.1f} s CPU, {peak:.0f} MiB peak",
             "—", f"{n:,} poses, {plan.distinct_bases()} base poses draw, the wall's cover {plan.cover_size} "
@@ -76,13 +79,17 @@ def bench_facade(table, sizes=SIZES):
         for size in sizes:
             poses = make_job(tmp, size)
             rows.append(_plan_row(f"{size // 1000}k poses, --no-ik", poses, ["--no-ik"], tmp)[0])
+            print("[facade]", rows[-1], file=sys.stderr, flush=True)
             if size <= IK_LIMIT:
                 rows.append(_plan_row(f"{size // 1000}k poses, exact IK + motion check", poses, [], tmp)[0])
+                print("[facade]", rows[-1], file=sys.stderr, flush=True)
         poses = make_job(tmp, FULL)
         row, plan = _plan_row("full facade, --shift 8h --pen-capacity 150 (--no-ik)", poses,
                               ["--no-ik", "--shift", "8h", "--pen-capacity", "150"], tmp)
         rows.append(row)
+        print("[facade]", row, file=sys.stderr, flush=True)
         if plan is not None and plan.session_time is not None:
             hours = ", ".join(f"{t / 3600:.1f}" for t in plan.session_time)
             rows.append(("sessions of the full facade (8 h shifts)", f"{len(plan.session_time)} sessions", "—",
                          f"hours each: {hours}; {plan.pen_swaps} pen swaps (150 m a pen)"))
+            print("[facade]", rows[-1], file=sys.stderr, flush=True)
