@@ -44,6 +44,8 @@ PEN_LINKS = ("pen_tip", "pen")
 PROBE_SPACING = 0.01
 #: re-solving a run pose by pose stops after this many poses in a row fail from their predecessor
 RESOLVE_GIVE_UP = 5
+#: rad: a re-solved pose this close to its first solution in every joint has rejoined it
+REJOIN = 1e-3
 #: rad, how far J3 is turned (J1 half as far against it) for the postures tried where a link
 #: touches the wall: the elbow swung about the shoulder–wrist line
 ALT_ELBOW_TURNS = (0.6, -0.6, 1.2, -1.2, 1.8, -1.8)
@@ -140,11 +142,13 @@ class WallProbe:
             self.p.disconnect(self.client)
 
 
-def _resolve(solve, base, positions, axes, q_prev, seed, options):
+def _resolve(solve, base, positions, axes, q_prev, seed, options, q_first=None):
     """Re-solve a run's poses one after another, each from the previous pose's joints (the
     robot's IK, :func:`ssk_cli.robot.ik.solve_in_base`, on the targets in the frame of ``base``
     (x, y, yaw[, lift]) — what ``robot.lift.solve_lifted`` solves —, the chain read once) when
-    ``solve`` is that judge; any other ``solve`` is called pose by pose."""
+    ``solve`` is that judge; any other ``solve`` is called pose by pose. With ``q_first`` (L, n),
+    the poses' first solutions, it stops once 3 re-solved poses in a row lie within REJOIN rad of
+    them. Returns (ok (L,), q (L, n), tried (L,) the poses re-solved)."""
     from ..robot import ik, lift as lift_mod, model
 
     if solve not in (lift_mod.solve_lifted, ik.solve_pen_poses):
@@ -155,7 +159,7 @@ def _resolve(solve, base, positions, axes, q_prev, seed, options):
             res = solve(base, positions[i:i + 1], axes[i:i + 1], q_start=q, restarts=0, seed=seed, **options)
             ok[i], out[i] = bool(res.ok[0]), res.q[0]
             q = res.q[0] if ok[i] else q
-        return ok, out
+        return ok, out, np.ones(len(positions), bool)
     chain = ik.arm_chain(options.get("urdf"), options.get("pen_length"), options.get("tip", model.TIP_LINK))
     base = np.asarray(base, dtype=float).reshape(-1)
     W = chain.base_transform(base[:3])
@@ -165,8 +169,10 @@ def _resolve(solve, base, positions, axes, q_prev, seed, options):
     axes_b /= np.linalg.norm(axes_b, axis=1, keepdims=True)
     out = np.empty((len(positions), len(q_prev)))
     ok = np.zeros(len(positions), dtype=bool)
-    q, missed = q_prev, 0
+    q, missed, met = q_prev, 0, 0
+    tried = np.zeros(len(positions), dtype=bool)
     for i in range(len(positions)):
+        tried[i] = True
         res = ik.solve_in_base(chain, pos_b[i:i + 1], axes_b[i:i + 1], q_start=q, restarts=0, seed=seed,
                                warm_start=False)
         ok[i] = bool(res.ok[0])
@@ -176,7 +182,10 @@ def _resolve(solve, base, positions, axes, q_prev, seed, options):
             q = res.q[0]
         elif missed >= RESOLVE_GIVE_UP:      # the branch ends here: the rest keep their own solutions
             break
-    return ok, out
+        met = met + 1 if ok[i] and q_first is not None and np.abs(out[i] - q_first[i]).max() < REJOIN else 0
+        if met >= 3:                         # back on the first solutions: they follow on from here
+            break
+    return ok, out, tried
 
 
 def check_runs(pieces: np.ndarray, poses, bases: np.ndarray, q_of: dict, solve, *, speed: float,
@@ -240,14 +249,21 @@ def probe_sampled(probe: WallProbe, q: np.ndarray, positions: np.ndarray, spacin
 
 
 def _repair_jumps(q, idx, b, pos, axes, bases, q_of, solve, speed, velocity_limits, seed, options, report):
-    """A run's joints re-solved pose by pose from the previous pose's when it jumps; returns
-    (q (L, 7), ok (L-1,) per step)."""
+    """A run's joints re-solved pose by pose from the previous pose's when it jumps, from the
+    pose before its first jump on (the steps before it are kept) until the re-solved joints meet
+    the first solutions again (:data:`REJOIN` rad for 3 poses: the rest already follow them);
+    returns (q (L, 7), ok (L-1,) per step)."""
     ok = joint_steps(q, pos[idx], speed, velocity_limits)
     if ok.all():
         return q, ok
-    good, q_new = _resolve(solve, bases[b], pos[idx[1:]], axes[idx[1:]], q[0], seed, options)
-    q_try = np.vstack([q[:1], np.where(good[:, None], q_new, q[1:])])
-    ok_try = joint_steps(q_try, pos[idx], speed, velocity_limits) & np.r_[good]
+    k0 = int(np.argmin(ok))                       # the first step that jumps: poses k0 + 1 .. re-solved
+    good, q_new, tried = _resolve(solve, bases[b], pos[idx[k0 + 1:]], axes[idx[k0 + 1:]], q[k0], seed, options,
+                                  q_first=q[k0 + 1:])
+    q_try = q.copy()
+    q_try[k0 + 1:][good] = q_new[good]
+    failed = np.zeros(len(ok), bool)
+    failed[k0:] = tried & ~good
+    ok_try = joint_steps(q_try, pos[idx], speed, velocity_limits) & ~failed
     if ok_try.sum() <= ok.sum():
         return q, ok
     report.repaired += int(ok_try.sum() - ok.sum())

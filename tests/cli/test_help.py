@@ -27,13 +27,14 @@ UNIT = {
 QUANTITY_BY_METAVAR = {
     "M": "length", "X,Y,Z": "length", "U,V": "length", "W,H": "length", "ZMIN,ZMAX": "length",
     "XMIN,XMAX,YMIN,YMAX,ZMIN,ZMAX": "length", "XY,YAW": "length", "X,Y,Z,ROLL,PITCH,YAW": "length", "M/S": "speed", "DEG": "angle", "HZ": "rate",
+    "DURATION": "time",
 }
 #: options whose metavar alone does not tell (N is also a count, S also a number of deviations)
 QUANTITY_BY_OPTION = {("simulate", "--force"): "force", ("cover", "--time-limit"): "time",
                      ("cover", "--pen-change-time"): "time"}
 #: metavars of values without a physical unit (names, counts, ratios, choices)
 UNITLESS_METAVARS = {"PATH", "EXT", "K", "N", "S", "F", "LINK", "URDF", "SCAN", "REACH", "COLSxROWS", "VIEW", "J",
-                     "TEXT", "DPI", "SPEC", "<int range>"}
+                     "TEXT", "DPI", "SPEC", "<int range>", "ADDRESS"}
 
 
 def help_text(command: str) -> str:
