@@ -150,7 +150,8 @@ def plan_title(plan) -> str:
     elif plan.cover_size:
         text += f" ({solver} cover of {what})"
     if getattr(plan, "session_time", None) is not None:
-        text += f";\n{plural(len(plan.session_time), 'work session')} of at most {plan.shift / 3600:.1f} h"
+        shift = f"{plan.shift / 60:.0f} min" if plan.shift < 7200 else f"{plan.shift / 3600:.1f} h"
+        text += f";\n{plural(len(plan.session_time), 'work session')} of at most {shift}"
     if getattr(plan, "pen_swaps", 0):
         text += f", {plural(int(plan.pen_swaps), 'pen swap')} ({plan.pen_capacity:g} m of line a pen)"
     return text
