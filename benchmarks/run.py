@@ -98,7 +98,7 @@ def bench_drawing(table: Table):
             continue
 
         @guarded(rows, name)
-        def one():
+        def one(path=path):                 # the loop variable bound here, not looked up late
             data = path.read_bytes()
             strokes, t_strokes = timed(load_drawing, path.name, data)
             points, t_sample = timed(sample_strokes, strokes)
@@ -331,7 +331,7 @@ def bench_localize(table: Table):
                 errors.append(1000 * float(np.hypot(*(np.array(out["pose"][:2]) - true[:2]))))
         rows.append(("registration of one scan (ICP inside `ssk localize`)",
                      f"p95 {np.percentile(inner, 95):.2f} s, max {max(inner):.2f} s", "—",
-                     f"10 scans of 21,600 readings (thinned to 4,000), σ 3 cm / 2° start error"))
+                     "10 scans of 21,600 readings (thinned to 4,000), σ 3 cm / 2° start error"))
         rows.append(("`ssk localize SCAN PLAN --base J` (whole command)",
                      f"p95 {np.percentile(outer, 95):.2f} s, max {max(outer):.2f} s", "—", "with Python start-up"))
         rows.append(("registered base position error", f"p95 {np.percentile(errors, 95):.3f} mm, max {max(errors):.3f} mm",
@@ -384,6 +384,9 @@ SECTIONS["map_ratio"] = bench_map_ratio
 SECTIONS["noisy_walls"] = bench_noisy_walls
 SECTIONS["cloud_cli"] = __import__("bench_cloud_cli").bench_cloud_cli              # issue 10: `ssk surface` of a scan
 SECTIONS["execution"] = __import__("bench_execution").bench_execution        # issue 12: benchmarks/bench_execution.py
+SECTIONS["raster"] = __import__("bench_raster").bench_raster                 # issue 26: raster images to strokes
+SECTIONS["cloud_big"] = __import__("bench_cloud_big").bench_cloud_big              # issue 23: 10 M-point scans
+SECTIONS["scan_formats"] = __import__("bench_cloud_big").bench_scan_formats        # issue 23: E57/LAS/LAZ/PCD readers
 SECTIONS["facade"] = __import__("bench_facade").bench_facade                 # issue 25: benchmarks/bench_facade.py
 
 

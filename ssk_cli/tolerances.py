@@ -82,3 +82,57 @@ FACING_DEG = 60.0                      # deg, a wall point is covered only with 
 MARGIN_CLEARANCE = 0.02               # m, the default pen lift clears the model-error margin by this much
 SESSION_CLOSE_TIME = 120.0             # s to end a work session: arm tucked, pen capped, base parked (plus the lift down)
 SESSION_OPEN_TIME = 120.0              # s to open the next one: the base back at the wall, scanned and re-localised
+
+# --- run (ssk simulate): the defaults and bounds of sim/options.SimOptions ------------------
+SIM_OFFSET = 0.08                      # m, γz: the virtual target's depth beyond the modelled surface (Eq. 7)
+SIM_RATE = 1000.0                      # Hz, physics and control (below 400 Hz the pen bounces off the wall)
+SIM_RATE_RANGE = (400.0, 10000.0)      # Hz, the rates simulate accepts
+SIM_WORKERS = 2                        # processes drawing the plan's pieces (the run does not depend on it)
+SIM_MAX_FORCE = 50.0                   # N, beyond it a felt pen crushes (the paper draws at about 2.5 N)
+SIM_MAX_SPEED = 0.5                    # m/s, the largest drawing speed simulate accepts
+SIM_MAX_OFFSET = 0.5                   # m, the largest γz simulate accepts
+
+# --- reach map (ssk reach): the defaults of robot/options.ReachOptions ----------------------
+REACH_CONE_DEG = 15.0                  # deg, half-angle of the pen-axis cone every cell must reach
+REACH_Z_RANGE = (0.75, 1.25)           # m, the height slab of the canvas (world z)
+REACH_SAFETY = 0.05                    # m, margin added to the base bounding circle B
+REACH_WORKERS = 2                      # worker processes (the map does not depend on it)
+
+# --- plausible values inside artifacts (validate(): beyond these a file is crafted or damaged) ---
+PLAUSIBLE_DURATION = 1e8               # s (3 years): |time| of a plan, a run or a pen change
+PLAUSIBLE_FORCE = 1e6                  # N: pen forces of a run (a physics blow-up stays far below)
+PLAUSIBLE_SPEED = 100.0                # m/s: drawing and base speeds of a plan
+PLAUSIBLE_LIFT = 10.0                  # m: a plan's lift travel and heights, the pen-up hop and travel
+PLAUSIBLE_RATIO = 1e6                  # distortion ratios (sigma1/sigma2, area ratios), rates, factors
+SENSOR_POSE_MAX_OFFSET = 10.0          # m: |x|, |y|, |z| of --sensor-pose in the base frame (a sensor on the robot)
+SENSOR_POSE_MAX_ANGLE = 100.0          # rad: |roll|, |pitch|, |yaw| of --sensor-pose
+BASE_ERROR_MAX_XY = 1.0                # m: --base-error's x/y standard deviation (odometry, not teleportation)
+BASE_ERROR_MAX_YAW = 90.0              # deg: --base-error's yaw standard deviation
+FIT_MIN_SIZE = 1e-3                    # m: place --fit refuses a drawing it could fit only smaller than this (centre on the edge)
+
+# --- raster images to strokes (drawing/raster) ---------------------------------------------
+# 2 mm: the line of a bullet-tip paint marker (Posca PC-5M class, 1.8-2.5 mm), the pen a wall
+# robot holds; finer pens make a mural of millions of strokes, broader ones lose a face's detail
+RASTER_PEN_WIDTH = 0.002               # --pen-width default, metres
+RASTER_DPI = 96.0                      # pixels per inch of an image that states none (CSS px, as SVG)
+RASTER_MAX_PIXELS = 40_000_000         # width x height of an image decoded (--max-pixels; ~0.5 GB of float32 RGB)
+RASTER_MAX_GRID = 6_000_000            # cells of a style's working grid (coarser cells beyond, still per pen width)
+RASTER_MAX_STIPPLES = 300_000          # stipple-tsp dots (more: fewer dots, each standing for more tone; warned)
+RASTER_MIN_DARKNESS = 1.0 / 64.0       # tone below this is paper (hatch and flow draw nothing there)
+RASTER_BLANK = 1.0 / 255.0             # an image whose darkness never exceeds this is blank
+RASTER_VIEWING_PEN_WIDTHS = 10000.0    # tone fidelity seen from this many pen widths away (20 m for 2 mm:
+                                       # 1 arcmin spans 2.9 pen widths, hatches of coverage >= 1/3 fuse) ...
+RASTER_ACUITY = 1.0 / 60.0             # ... by an eye resolving 1 arcminute (degrees): 0.87 mm at 3 m
+RASTER_KNN = 10                        # candidate neighbours of 2-opt / Or-opt moves
+
+# --- the drawing side of a scan (surface/side.py) ---
+SIDE_PATCHES = 8                       # the convexity guess fits one quadric per cube of side (bbox diagonal / this)
+SIDE_CURVED_SHARE = 0.3                # the shape tells the side when at least this share of the area is in curved patches
+SIDE_GUESS_AGREEMENT = 0.75            # ... and at least this share of that area bulges the same way
+SIDE_STATION_AGREEMENT = 0.9           # under this share of the area facing the station that saw it: warn
+SIDE_REFUSE_SHARE = 0.25               # stations decided, and at most this share of the area faces --viewpoint: refused
+SIDE_GRAZING_COSINE = 0.1              # a station sees a point only under this |cos| of incidence or more (--scanner)
+SITE_SHIFT = 1000.0                    # m: a wall beyond PLAUSIBLE_COORDINATE is moved by its centre rounded to this
+VIEW_MAX_LAYERS = 64                   # ssk view: layers drawn as traces of their own; the rest merged into one (a page of 30,000 traces never loads)
+CLOUD_MESH_POINTS = 600_000            # a cloud of more points is thinned to cubes leaving about this many before meshing
+GHOST_MARGIN = 0.05                    # m: a point another station's nearest return lies this far beyond was seen through

@@ -9,8 +9,8 @@ import typer
 
 from .. import tolerances
 from ..words import plural
-from .common import (DEBUG, QUIET, OptionGroup, app, finish, max_points_option, output_option, parse_floats,
-                     read_artifact, read_input, write_output)
+from .common import (OptionGroup, app, finish, max_points_option, output_option, parse_floats, quiet, read_artifact,
+                     read_input, write_output)
 
 PATTERN_KINDS = "grid, hilbert, arrowhead, snowflake"
 
@@ -45,6 +45,21 @@ DRAWING = OptionGroup(
                                              help="keep only this layer: its colour #rrggbb, 0-based index or "
                                                   "Inkscape layer label; repeat for several [default: all]",
                                              show_default=False)),
+    style=(str, typer.Option("hatch", "--style", metavar="contours|hatch|stipple-tsp|flow",
+                             help="raster images (.png .jpg .jpeg .tif .tiff): tone outlines, crossed hatches "
+                                  "whose ink matches the darkness, weighted-Voronoi dots joined by one tour, or "
+                                  "streamlines along the edges [default: hatch]", show_default=False)),
+    pen_width=(float, typer.Option(tolerances.RASTER_PEN_WIDTH, "--pen-width", metavar="M",
+                                   help="raster images: the line the pen draws on the wall, metres; sets the "
+                                        "density on the drawing as sized by --width/--height [default: 0.002 = "
+                                        "a 2 mm paint marker]", show_default=False)),
+    colors=(Optional[int], typer.Option(None, "--colors", metavar="N",
+                                        help="raster images: quantise to N pens (k-means in CIELAB, seeded), one "
+                                             "layer per pen in its colour [default: one black pen]",
+                                        show_default=False)),
+    max_pixels=(int, typer.Option(tolerances.RASTER_MAX_PIXELS, "--max-pixels", metavar="N",
+                                  help="raster images: refuse images of more pixels than this, before decoding "
+                                       "[default: 40000000]", show_default=False)),
 )
 
 
@@ -57,8 +72,9 @@ def drawing_parameters(options: dict) -> dict:
 @app.command()
 @DRAWING.into("reading")
 def strokes(
-    drawing: str = typer.Argument(..., metavar="DRAWING", help="an SVG drawing (.svg), a pen recording (.json), or '-' "
-                                            "for stdin (format told by its content)"),
+    drawing: str = typer.Argument(..., metavar="DRAWING", help="an SVG drawing (.svg), a pen recording (.json), a raster "
+                                            "image (.png .jpg .tif, see --style), or '-' for stdin (format told "
+                                            "by its content)"),
     output: Optional[str] = output_option("output strokes artifact (HDF5, ssk.strokes/1); '-' or "
                                           "omitted = stdout when piped"),
     reading: dict = None,
@@ -69,8 +85,6 @@ def strokes(
                                            help="rescale to this height, metres, keeping the aspect "
                                                 "ratio; with --width: the largest size that fits "
                                                 "inside both [default: the drawing's own size]"),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Turn a drawing into cubic Bézier strokes in paper space (metres, y up)."""
     from ..drawing.load import read_drawing
@@ -84,7 +98,7 @@ def strokes(
     if report.summary():
         summary += "; " + report.summary()
     finish(art, output, summary, inputs=[(name, data)],
-           parameters={**options, "width": width, "height": height}, quiet=quiet,
+           parameters={**options, "width": width, "height": height},
            started=started)
 
 
@@ -101,8 +115,6 @@ def sample(
                                       help="longest step between consecutive points, metres "
                                            "[default: 0.005 = 5 mm]", show_default=False),
     max_points: int = max_points_option(),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Sample strokes into drawing points (de Casteljau subdivision)."""
     from ..artifacts import Strokes
@@ -114,7 +126,7 @@ def sample(
     summary = (f"sample: {plural(len(points.xy), 'point')}, {plural(len(points.stroke_layer), 'stroke')}, "
                f"{plural(len(points.layer_color), 'layer')}, {_mm(points.width)} x {_mm(points.height)} mm")
     finish(points, output, summary, inputs=[source],
-           parameters={"tolerance": tolerance, "max_spacing": max_spacing}, quiet=quiet,
+           parameters={"tolerance": tolerance, "max_spacing": max_spacing},
            started=started)
 
 
@@ -129,18 +141,15 @@ def pattern(
     order: Optional[int] = typer.Option(None, "--order", metavar="N",
                                         help="recursion depth [default: grid 5, hilbert 5, "
                                              "arrowhead 7, snowflake 5]"),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Write one of the paper's Table III test drawings (fractal curves) as SVG."""
-    from .. import artifacts as A
     from ..drawing.patterns import pattern_polylines, polylines_to_svg
 
     size_m = parse_floats(size, 2, "--size")
     polylines, (width, height) = pattern_polylines(kind, size=size_m, order=order)
     text = polylines_to_svg(polylines, width, height)
     where = write_output(text.encode(), output, binary=False)
-    if not quiet:
+    if not quiet():
         n_points = sum(len(p) for p in polylines)
         typer.echo(f"ssk: pattern {kind}: {plural(len(polylines), 'stroke')}, {plural(n_points, 'vertex', 'vertices')}, "
                    f"{_mm(width)} x {_mm(height)} mm -> {where}", err=True)

@@ -9,10 +9,10 @@ import numpy as np
 import typer
 
 from ..plan.options import CoverOptions
-from .common import DEBUG, QUIET, SEED, app, finish, options_into, output_option, read_artifact
+from .common import SEED, ROBOT_FILE, app, finish, options_into, output_option, quiet, read_artifact, trusted_robot
 
 
-def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet: bool):
+def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet: bool, robot: str | None = None):
     """The reach map to plan with: the one given (with the 3-D table attached for 3d coverage
     when it lacks one), else for 3d the cached table with the drawing's height band as its slab,
     for slab the cached map of the poses' height range."""
@@ -30,6 +30,7 @@ def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet:
     if reach is not None:
         reach_art, reach_in = read_artifact(reach, A.Reach)
         inputs.append(reach_in)
+        trusted_robot(reach_art, robot)
         if coverage == "3d" and reach_table.from_reach(reach_art) is None:
             if reach_art.robot.endswith(".urdf"):
                 urdf, pen = reach_art.robot, None
@@ -39,6 +40,10 @@ def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet:
                                                           safety=reach_art.safety, on_miss=notice)
             reach_art = reach_table.attach(reach_art, reach_table.from_reach(table_art))
         return reach_art
+    if robot is not None:
+        from ..errors import UsageError
+
+        raise UsageError("--robot needs --reach: the map made for it by 'ssk reach --robot URDF'")
     z = poses_art.position[:, 2]
     z_lo, z_hi = float(z.min()), float(z.max())
     if coverage == "3d":
@@ -61,9 +66,8 @@ def cover(
              "range with the default robot, cached in $SSK_CACHE or ~/.cache/ssk"),
     output: Optional[str] = output_option("output plan (ssk.plan/1); '-' or omitted = stdout when piped"),
     options: CoverOptions = None,
+    robot: Optional[str] = ROBOT_FILE,
     seed: int = SEED,
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Choose base poses covering the wall (set cover), verify every pose by IK, split and order the drawing."""
     from .. import artifacts as A
@@ -75,11 +79,11 @@ def cover(
     inputs = [poses_in]
     if len(poses_art.position) == 0:
         raise UsageError("the poses artifact holds no poses: nothing to plan; place a drawing first")
-    reach_art = _reach_for(poses_art, reach, options.coverage, inputs, quiet)
+    reach_art = _reach_for(poses_art, reach, options.coverage, inputs, quiet(), robot)
     plan, report = plan_cover(poses_art, reach_art, options, seed=seed)
     finish(plan, output, cover_summary(plan, report, options), inputs=inputs,
            parameters={**options.parameters(), "reach": reach, "pen_lift": plan.pen_lift},
-           seed=seed, quiet=quiet, started=started)
+           seed=seed, started=started)
 
 
 def cover_summary(plan, report, options: CoverOptions) -> str:
@@ -90,9 +94,9 @@ def cover_summary(plan, report, options: CoverOptions) -> str:
     j = len(plan.base_pose)
     distinct = plan.distinct_bases()
     visits = f" ({j} visits, {plan.color_mode})" if distinct != j else ""
-    n_colours = len(np.unique(plan.runs_layer()))
-    colours = (f", {n_colours} colours, {plan.pen_changes} pen change{'s' * (plan.pen_changes != 1)}"
-               if n_colours > 1 else "")
+    n_colors = len(np.unique(plan.runs_layer()))
+    colors = (f", {n_colors} colours, {plan.pen_changes} pen change{'s' * (plan.pen_changes != 1)}"
+               if n_colors > 1 else "")
     motion = report.motion
     motion_text = "" if motion is None else \
         f" (motion check: {motion.splits} run{'s' * (motion.splits != 1)} split, {len(motion.collisions)} poses kept off the wall)"
@@ -105,9 +109,9 @@ def cover_summary(plan, report, options: CoverOptions) -> str:
         k = len(plan.session_time)
         sessions_text = (f" in {k} session{'s' * (k != 1)} of at most {_duration(plan.shift)} "
                          f"(longest {_duration(float(plan.session_time.max()))})")
-    return (f"{distinct} base pose{'s' * (distinct != 1)} draw the drawing{visits}{lift_text}, {options.coverage}, {cover_text}, "
+    return (f"{distinct} base pose{'s' * (distinct != 1)} draw{'s' * (distinct == 1)} the drawing{visits}{lift_text}, {options.coverage}, {cover_text}, "
             f"covered {plan.covered_fraction:.0%}, {reach_text}, {plan.seams} seam{'s' * (plan.seams != 1)}"
-            f"{motion_text}, pen-up {plan.pen_up_length_input:.2f} -> {plan.pen_up_length:.2f} m{colours}, "
+            f"{motion_text}, pen-up {plan.pen_up_length_input:.2f} -> {plan.pen_up_length:.2f} m{colors}, "
             f"{swaps_text}margin ±{plan.model_error:.3f} m, pen lift {plan.pen_lift:.3f} m, "
             f"about {_duration(plan.estimated_time)}{sessions_text}")
 

@@ -9,8 +9,8 @@ import typer
 
 from .. import tolerances
 
-from .common import (DEBUG, LOADING, QUIET, SEED, app, echo_err, finish, loading_parameters, output_option, params,
-                     positive_length, read_input, smoothing_summary, write_output)
+from .common import (LOADING, SEED, app, echo_err, finish, loading_parameters, output_option, params,
+                     positive_length, quiet, read_input, smoothing_summary, write_output)
 from ..errors import UsageError
 
 
@@ -18,7 +18,8 @@ from ..errors import UsageError
 @LOADING.into("loading")
 def surface_command(
     scan: str = typer.Argument(..., help="mesh (.ply .obj .stl .off .glb) or point cloud (.ply without faces, "
-                                         ".xyz, .npy), or '-' for stdin (then give --format)"),
+                                         ".xyz, .npy, .e57, .las, .laz, .pcd), or '-' for stdin (then give "
+                                         "--format)"),
     output: Optional[str] = output_option("output ssk.surface/1 artifact (HDF5); '-' or omitted = stdout when piped"),
     loading: dict = None,
     max_edge: Optional[float] = typer.Option(None, "--max-edge", metavar="M",
@@ -31,10 +32,8 @@ def surface_command(
                                       help="clouds: drop points whose mean neighbour distance exceeds the mean by "
                                            "S standard deviations (default: 2.0)"),
     fmt: Optional[str] = typer.Option(None, "--format", metavar="EXT",
-                                      help="input format when reading stdin: ply obj stl off glb xyz npy "
-                                           "(default: from the file's suffix)"),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
+                                      help="input format when reading stdin: ply obj stl off glb xyz npy e57 las "
+                                           "laz pcd (default: from the file's suffix)"),
 ):
     """Turn a wall mesh or a point-cloud scan into an oriented disk-topology surface (ssk.surface/1)."""
     from ..surface.load import load_surface_report
@@ -48,22 +47,29 @@ def surface_command(
     summary = f"surface V={len(surface.vertices)} F={len(surface.faces)} area={surface.area:.4g} m^2"
     if report["input"] == "cloud":
         cr = report["cloud"]
-        summary += (f" from {cr.n_input} points ({cr.n_outliers} outliers, {cr.n_cropped} cropped, "
+        thinned = f"thinned to {cr.thinned_voxel * 1000:.3g} mm cubes, " if cr.thinned_voxel else ""
+        ghosts = f"{cr.n_seen_through} seen through by another station, " if cr.n_seen_through else ""
+        summary += (f" from {cr.n_input} points ({thinned}{ghosts}{cr.n_outliers} outliers, {cr.n_cropped} cropped, "
                     f"chart {cr.chart}, spacing {cr.spacing * 1000:.3g} mm, {cr.peeled_faces} boundary "
                     f"triangles peeled")
         if getattr(cr, "smooth_radius", None):
             summary += (f", noise {cr.noise * 1000:.2g} mm smoothed over {cr.smooth_radius * 1000:.0f} mm"
                         f" ({cr.smooth_neighbors} neighbours)")
         summary += ")"
+        summary += "; " + report["side"].summary()
     else:
         dropped = report["input_faces"] - len(surface.faces)
         summary += f" from a mesh of {report['input_faces']} faces"
         if dropped > 0:
             summary += f" ({dropped} dropped)"
         summary += smoothing_summary(report["smoothing"])
+        summary += "; " + report["side"].summary()
+    if report["site_origin"].any():
+        summary += (f"; site coordinates less {','.join(f'{c:.0f}' for c in report['site_origin'])} "
+                    f"(the artifact's site_origin)")
     finish(surface, output, summary, inputs=[(name, data)],
            parameters=params(**options),
-           quiet=quiet, started=started)
+           started=started)
 
 
 def parse_grid(text: str | None):
@@ -105,14 +111,11 @@ def canvas_command(
     noise: float = typer.Option(0.0, "--noise", metavar="M", min=0.0,
                                 help="scan noise: standard deviation along the normal, metres (default: 0)"),
     seed: int = SEED,
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Write one of the paper's test walls (Table IV, Figs. 10-13) as a PLY mesh or simulated scan,
     standing on the floor and facing a robot at -y."""
     import numpy as np
 
-    from .. import artifacts as A
     from ..surface.canvas import KINDS, make_canvas, scan_viewpoint, to_ply_bytes
     from ..surface.mesh import face_areas
 
@@ -134,5 +137,5 @@ def canvas_command(
     extent = np.ptp(result[0] if points is None else result, axis=0)
     summary += f", size {extent[0]:.3g} x {extent[1]:.3g} x {extent[2]:.3g} m"
     where = write_output(data, output)
-    if not quiet:
+    if not quiet():
         echo_err(f"ssk: {summary} -> {where} in {time.perf_counter() - started:.2f} s")

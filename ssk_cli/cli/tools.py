@@ -2,32 +2,47 @@
 
 from __future__ import annotations
 
+import builtins
 import json
-import os
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-from .common import DEBUG, QUIET, app, echo_err, read_artifact, write_file, write_output
+from .common import (ROBOT_FILE, app, echo_err, quiet, read_artifact, shown, text_option, trusted_robot, write_file,
+                     write_output)
 
 
 @app.command()
 def info(
     artifact: str = typer.Argument(..., help="artifact file (.h5) or '-' for stdin"),
     as_json: bool = typer.Option(False, "--json", help="print attributes and dataset shapes as JSON"),
-    debug: bool = DEBUG,
 ):
     """Print an artifact's kind, attributes, dataset shapes and provenance."""
     art, _ = read_artifact(artifact)
     summary = art.summary()
     if as_json:
-        print(json.dumps(summary, indent=2, sort_keys=False, default=str))
+        print(json.dumps(_json_safe(summary), indent=2, sort_keys=False, default=str, allow_nan=False))
         return
     _print_summary(summary, indent="")
 
 
+def _json_safe(value):
+    """``value`` with every NaN or infinite float as None (JSON has no NaN: ``null`` = not measured)."""
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, float) and not abs(value) < float("inf"):
+        return None
+    return value
+
+
 def _print_summary(summary: dict, indent: str) -> None:
+    """Print ``summary`` (of ``Artifact.summary()``); every string from the file through ``shown``."""
+    def print(text: str) -> None:  # noqa: A001 - every line escaped
+        builtins.print(shown(text))
+
     print(f"{indent}{summary['kind']}")
     for key, value in summary["attributes"].items():
         if isinstance(value, float):
@@ -41,18 +56,21 @@ def _print_summary(summary: dict, indent: str) -> None:
     prov = summary.get("provenance")
     if prov and not indent:
         print("  provenance:")
-        print(f"    command: {' '.join(prov.get('command', []))}")
-        for item in prov.get("inputs", []):
-            print(f"    input: {item['name']} sha256={item['sha256'][:16]}…")
+        command = prov.get("command", [])
+        print(f"    command: {' '.join(map(str, command if isinstance(command, list) else [command]))}")
+        inputs = prov.get("inputs", [])
+        for item in inputs if isinstance(inputs, list) else []:
+            item = item if isinstance(item, dict) else {}
+            print(f"    input: {item.get('name', '?')} sha256={str(item.get('sha256', ''))[:16]}…")
         if prov.get("seed") is not None:
             print(f"    seed: {prov['seed']}")
         if prov.get("ssk_version"):
             print(f"    ssk version: {prov['ssk_version']}")
         parameters = prov.get("parameters") or {}
-        if parameters:
+        if isinstance(parameters, dict) and parameters:
             print("    parameters:")
             for key, value in parameters.items():
-                print(f"      {key} = {json.dumps(value, default=str)}")
+                print(f"      {key} = {json.dumps(_json_safe(value), default=str)}")
 
 
 def _view_help() -> str:
@@ -77,11 +95,8 @@ def render(
                             help="picture resolution, dots per inch, 20..1200"),
     title: Optional[str] = typer.Option(None, "--title", metavar="TEXT",
                                         help="picture title (default: the artifact's kind and a summary of it)"),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
 ):
     """Draw a PNG picture of any artifact (strokes, points, surface, uv, poses, reach, plan, run)."""
-    from .. import artifacts as A
     from .. import render as R
 
     from ..errors import UsageError
@@ -91,10 +106,10 @@ def render(
     art, _ = read_artifact(artifact)
     options = {"view": view, "pen_up": pen_up, "raw": raw}
     if title is not None:  # plain text: a '$' is a dollar sign, not matplotlib math
-        options["title"] = title.replace("$", r"\$")
+        options["title"] = text_option(title).replace("$", r"\$")
     data = R.png_bytes(art, dpi=dpi, **options)
     where = write_output(data, output)
-    if not quiet:
+    if not quiet():
         echo_err(f"ssk: rendered {art.schema} -> {where}")
 
 
@@ -113,15 +128,16 @@ def export(
     session: Optional[int] = typer.Option(None, "--session", metavar="K", min=0,
                                           help="plans made with 'ssk cover --shift': export only work session K "
                                                "(0-based), its times from the session's start; default the whole plan"),
-    quiet: bool = QUIET,
-    debug: bool = DEBUG,
+    robot: Optional[str] = ROBOT_FILE,
 ):
     """Export poses, a plan (per-base trajectories) or a run (ink) for other tools and real robots."""
     from .. import artifacts as A
-    from ..plan.export import export as do_export
     from ..errors import UsageError
+    from .exporters import export as do_export
 
     art, _ = read_artifact(artifact)
+    if isinstance(art, A.Plan):
+        trusted_robot(art.reach, robot, "the plan")
     if session is not None:
         from ..plan.sessions import session_plan
 
@@ -144,20 +160,9 @@ def export(
         if out.exists():  # the user's folder: each file atomically
             for name, data in files.items():
                 write_file(out / name, data)
-        else:  # a new folder appears whole or not at all
-            import shutil
-            import tempfile
+        else:  # a new folder appears whole or not at all, every byte checked
+            from .. import files as file_io
 
-            if not out.parent.exists():
-                raise UsageError(f"cannot write {out}: the folder {out.parent} does not exist; create it first")
-            tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-            try:
-                for name, data in files.items():
-                    (tmp / name).write_bytes(data)
-                tmp.chmod(0o755)
-                os.replace(tmp, out)
-            except BaseException:
-                shutil.rmtree(tmp, ignore_errors=True)
-                raise
-    if not quiet:
+            file_io.write_new_folder(out, files)
+    if not quiet():
         echo_err(f"ssk: exported {art.schema} -> {len(written)} file(s) in {output}")

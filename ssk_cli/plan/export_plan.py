@@ -73,13 +73,6 @@ def world_to_base(base_pose, positions: np.ndarray, quaternions: np.ndarray):
     return _turn(-yaw, np.asarray(positions, dtype=float) - np.array([x, y, 0.0]), quaternions)
 
 
-def base_to_world(base_pose, positions: np.ndarray, quaternions: np.ndarray):
-    """Inverse of :func:`world_to_base`."""
-    x, y, yaw = (float(v) for v in base_pose)
-    p, q = _turn(yaw, np.asarray(positions, dtype=float), quaternions)
-    return p + np.array([x, y, 0.0]), q
-
-
 def _turn(yaw: float, positions: np.ndarray, quaternions: np.ndarray):
     """Positions (n, 3) and unit quaternions (n, 4, xyzw) turned by ``yaw`` rad about world z."""
     from ..geometry import axis_angle_quat, quat_multiply, quat_to_matrix
@@ -101,7 +94,7 @@ def base_trajectory(plan, base: int, motion=None, timeline=None, first_run: int 
     poses = plan.poses
     run_layer = plan.runs_layer()
     parts = []
-    for r, (b, first, last, rev) in enumerate(plan.sequence):
+    for r, (b, _first, _last, _rev) in enumerate(plan.sequence):
         if b != base or r < first_run:
             continue
         idx = motion_mod.run_points(plan.sequence[r])

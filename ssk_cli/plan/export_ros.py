@@ -19,7 +19,6 @@ Bag time 0 is the start of the (resumed) execution. Joint values come from the n
 from __future__ import annotations
 
 import json
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -189,8 +188,8 @@ def bag_messages(plan, first_run: int = 0) -> list:
 
 def _pen_events(plan, timeline, j: int, runs: list, T) -> list:
     """pen_change events of visit ``j``: at each pen_change segment, the layer and colour of the run after it."""
-    colours = getattr(plan.poses, "layer_color", None)
-    colours = [] if colours is None else [str(c) for c in colours]
+    colors = getattr(plan.poses, "layer_color", None)
+    colors = [] if colors is None else [str(c) for c in colors]
     layers = getattr(plan, "run_layer", None)
     out = []
     for kind, v, r, s in zip(timeline.kind, timeline.visit, timeline.run, timeline.start):
@@ -198,9 +197,9 @@ def _pen_events(plan, timeline, j: int, runs: list, T) -> list:
             continue
         run = r if r >= 0 else runs[0]
         layer = int(layers[run]) if layers is not None else 0
-        colour = colours[layer] if layer < len(colours) else ""
+        color = colors[layer] if layer < len(colors) else ""
         out.append((s, TOPIC_EVENTS, "std_msgs/msg/String", T["std_msgs/msg/String"](data=json.dumps(
-            {"event": "pen_change", "visit": int(j), "run": int(run), "layer": layer, "color": str(colour)}))))
+            {"event": "pen_change", "visit": int(j), "run": int(run), "layer": layer, "color": str(color)}))))
     return out
 
 
@@ -210,14 +209,23 @@ def export_rosbag(plan, first_run: int = 0) -> dict[str, bytes]:
 
     ts = _typestore()
     messages = bag_messages(plan, first_run)
-    with tempfile.TemporaryDirectory(prefix="ssk-bag-") as tmp:
+    import sqlite3
+
+    from .. import files
+
+    # rosbags writes a folder: a private scratch one under $TMPDIR, named with our pid so that
+    # one left by a killed export is removed by the next (files.scratch_folder)
+    with files.scratch_folder("bag") as tmp:
         path = Path(tmp) / BAG_NAME
-        with Writer(path, version=8) as writer:
-            conns = {}
-            for topic, msgtype in ((TOPIC_TRAJECTORY, "trajectory_msgs/msg/JointTrajectory"),
-                                   (TOPIC_BASE_GOAL, "geometry_msgs/msg/PoseStamped"),
-                                   (TOPIC_EVENTS, "std_msgs/msg/String")):
-                conns[topic] = writer.add_connection(topic, msgtype, typestore=ts)
-            for t, topic, msgtype, msg in messages:
-                writer.write(conns[topic], int(round(t * 1e9)), ts.serialize_cdr(msg, msgtype))
-        return {f.name: f.read_bytes() for f in sorted(path.iterdir())}
+        try:
+            with Writer(path, version=8) as writer:
+                conns = {}
+                for topic, msgtype in ((TOPIC_TRAJECTORY, "trajectory_msgs/msg/JointTrajectory"),
+                                       (TOPIC_BASE_GOAL, "geometry_msgs/msg/PoseStamped"),
+                                       (TOPIC_EVENTS, "std_msgs/msg/String")):
+                    conns[topic] = writer.add_connection(topic, msgtype, typestore=ts)
+                for t, topic, msgtype, msg in messages:
+                    writer.write(conns[topic], int(round(t * 1e9)), ts.serialize_cdr(msg, msgtype))
+            return {f.name: f.read_bytes() for f in sorted(path.iterdir())}
+        except (OSError, sqlite3.Error) as exc:     # a full or read-only $TMPDIR
+            raise UsageError(files.scratch_problem(Path(tmp).parent, exc)) from None

@@ -32,7 +32,7 @@ def test_the_run_on_a_local_cluster_equals_the_run_on_one_core(client):
     plan = two_base_plan()
     one = simulate(plan, perturb=0.01, seed=3, workers=1)
     seen = []
-    far = simulate(plan, perturb=0.01, seed=3, cluster=client, progress=seen.append)
+    far = simulate(plan, perturb=0.01, seed=3, cluster=client.scheduler.address, progress=seen.append)
     assert len(one.ink) > 50
     np.testing.assert_array_equal(one.ink, far.ink)
     np.testing.assert_array_equal(one.force_trace, far.force_trace)
