@@ -11,11 +11,11 @@ import time
 import numpy as np
 import pytest
 
-distributed = pytest.importorskip("distributed")
+import distributed  # a dependency (pyproject.toml): simulate --cluster
 
-from ssk_cli.sim.cluster import run_on_cluster  # noqa: E402
-from ssk_cli.sim.run import simulate  # noqa: E402
-from tests.unit.test_sim_resume import two_base_plan  # noqa: E402
+from ssk_cli.sim.cluster import run_on_cluster
+from ssk_cli.sim.run import simulate
+from tests.unit.test_sim_resume import two_base_plan
 
 
 @pytest.fixture(scope="module")
