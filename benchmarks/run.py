@@ -390,6 +390,7 @@ SECTIONS["scan_formats"] = __import__("bench_cloud_big").bench_scan_formats     
 SECTIONS["drawing_hostile"] = __import__("bench_drawing").bench_drawing_hostile  # issue 27: hatch/occlude worst cases
 SECTIONS["vpype_speed"] = __import__("bench_drawing").bench_vpype_speed          # issue 24: ssk vs vpype through CLIs
 SECTIONS["svg_oracle"] = __import__("bench_svg_oracle").bench_svg_oracle        # issue 24: resvg suite reference PNGs
+SECTIONS["facade"] = __import__("bench_facade").bench_facade                 # issue 25: benchmarks/bench_facade.py
 
 
 def main() -> int:

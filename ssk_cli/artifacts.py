@@ -667,6 +667,24 @@ class Plan(Artifact):
     pen_change_time: float = attribute(float, default=0.0, unit="s", doc="time priced per pen change",
                                        values=_DURATION)
     color_mode: str = attribute(str, default="base-major", doc="'base-major' (one visit per base) or 'colour-major' (one pass per colour)", values=Values(choices=("base-major", "colour-major")))
+    visit_session: np.ndarray = dataset(("J",), "i", optional=True,
+                                        doc="work session (shift) of each base visit, 0-based, non-decreasing (cover --shift)",
+                                        values=_GE0)
+    session_time: np.ndarray = dataset(("K",), "f", optional=True, unit="s",
+                                       doc="estimated time of each session: its visits, the closing lift-down and pen "
+                                           "cap, and (after the first) the re-localisation that opens it", values=_DURATION)
+    shift: float = attribute(float, default=0.0, unit="s", doc="the longest session asked for (0 = one session)",
+                             values=_DURATION)
+    run_pen_swap: np.ndarray = dataset(("R",), "i", optional=True,
+                                       doc="1 where a fresh pen of the same colour is fitted before the run (cover --pen-capacity)",
+                                       values=_FLAG)
+    pen_swaps: int = attribute(int, default=0, doc="pens swapped because they ran dry (beside pen_changes, the colour switches)",
+                               values=_GE0)
+    pen_capacity: float = attribute(float, default=0.0, unit="m", doc="metres of line a pen draws (0 = not limited)",
+                                    values=_GE0)
+    session: int = attribute(int, default=-1, doc="the one work session this plan holds (simulate/export --session; "
+                                                  "the other sessions' poses have point_base -1), -1 = the whole plan",
+                             values=Values(ge=-1))
 
     def check(self):
         n = len(self.poses.position)
@@ -688,6 +706,11 @@ class Plan(Artifact):
                 raise ArtifactError(f"{self.schema}: 'sequence' point ranges are invalid")
         if self.run_layer is not None and len(self.run_layer) != len(s):
             raise ArtifactError(f"{self.schema}: 'run_layer' has {len(self.run_layer)} rows for {len(s)} runs")
+        vs = self.visit_session
+        if vs is not None and vs.size and (vs[0] != 0 or np.any(np.diff(vs) < 0) or np.any(np.diff(vs) > 1)
+                                           or self.session_time is None or len(self.session_time) != vs[-1] + 1):
+            raise ArtifactError(f"{self.schema}: 'visit_session' must count sessions 0, 1, ... in visit order, one "
+                                f"'session_time' each")
 
     # derived views (computed, never stored)
     def run_points(self, r: int) -> np.ndarray:
@@ -873,10 +896,12 @@ def _jsonable(value: Any) -> Any:
 DIGEST_ATTR = "ssk_digest"
 
 
-def content_digest(art: Artifact, provenance_text: str, sub_digests: dict[str, str]) -> str:
+def content_digest(art: Artifact, provenance_text: str, sub_digests: dict[str, str], stored=None) -> str:
     """SHA-256 over everything a group stores: schema, provenance text, each attribute and
     dataset (dtype, shape and bytes, in declaration order) and the digests of its groups.
-    fletcher32 would cover chunked data only; this covers the whole content."""
+    fletcher32 would cover chunked data only; this covers the whole content. ``stored``: the
+    names of the attributes the file holds (a reader's; None = all, the writer's), so that a
+    file written before an attribute was declared still matches its digest."""
     h = hashlib.sha256()
 
     def put(b: bytes) -> None:
@@ -887,7 +912,7 @@ def content_digest(art: Artifact, provenance_text: str, sub_digests: dict[str, s
     put(provenance_text.encode("utf-8", "surrogatepass"))
     for f in art.fields_by_role("attribute"):
         value = getattr(art, f.name)
-        if value is None:
+        if value is None or (stored is not None and f.name not in stored):
             continue
         put(f.name.encode())
         if isinstance(value, bool) or isinstance(value, np.bool_):
@@ -1079,7 +1104,7 @@ def _read_group(h5group, where: str, budget: _Budget) -> tuple[Artifact, str]:
         art = cls(provenance=prov if isinstance(prov, dict) else {}, **values)
     except (TypeError, ValueError) as exc:
         raise ArtifactError(f"{where} ({schema}) is malformed: {type(exc).__name__}") from None
-    digest = content_digest(art, provenance_text, subs)
+    digest = content_digest(art, provenance_text, subs, set(h5group.attrs.keys()))
     stored = h5group.attrs.get(DIGEST_ATTR)
     if stored is not None and _attr_str(stored) != digest:  # files from before the digest have none
         raise ArtifactError(f"{where} ({schema}) is corrupted: its content does not match the digest stored "

@@ -125,6 +125,9 @@ def export(
                                            help="plans: start at row N of the plan's sequence (0-based), as "
                                                 "'ssk simulate --from-run N' does; times count from there; "
                                                 "default: the whole plan"),
+    session: Optional[int] = typer.Option(None, "--session", metavar="K", min=0,
+                                          help="plans made with 'ssk cover --shift': export only work session K "
+                                               "(0-based), its times from the session's start; default the whole plan"),
     robot: Optional[str] = ROBOT_FILE,
 ):
     """Export poses, a plan (per-base trajectories) or a run (ink) for other tools and real robots."""
@@ -135,6 +138,12 @@ def export(
     art, _ = read_artifact(artifact)
     if isinstance(art, A.Plan):
         trusted_robot(art.reach, robot, "the plan")
+    if session is not None:
+        from ..plan.sessions import session_plan
+
+        if art.kind != "plan":
+            raise UsageError(f"`--session` takes a plan (made with 'ssk cover --shift'), not a {art.kind}")
+        art = session_plan(art, session).validate()
     out = Path(output)
     fmt = (fmt or out.suffix.lstrip(".") or "dir").lower()
     files = do_export(art, fmt, from_run=from_run)

@@ -70,6 +70,14 @@ class SimOptions(Options):
     workers: int = option(
         T.SIM_WORKERS, "processes drawing base visits in parallel (the run is the same for any number); default "
         f"{T.SIM_WORKERS}", flag="--workers", metavar="N", low=1, high=64)
+    cluster: str | None = option(
+        None, "draw the base visits on the Dask distributed cluster whose scheduler is at ADDRESS "
+        "(tcp://host:8786); the run is the same as on the local cores; default: local cores (--workers)",
+        flag="--cluster", metavar="ADDRESS")
+    session: int | None = option(
+        None, "draw only work session K of a plan made with 'ssk cover --shift' (0-based); its first visit starts "
+        "from a base driven back to the wall and, with --base-error, is re-localised like every visit; default the "
+        "whole plan", flag="--session", metavar="K", low=0, high=1e6)
     verify_ik: bool = option(
         True, "IK-check every pose before simulating (--no-check skips it); default on", flag="--check/--no-check")
     # the Python API's own knob (no flag)

@@ -31,6 +31,8 @@ def check_plan(plan: A.Plan) -> None:
         raise EmptyInputError("the plan has no pen-down runs (no base poses or an empty sequence); "
                               "make it with 'ssk cover' from non-empty poses")
     unassigned = int(np.count_nonzero(plan.point_base < 0))
+    if unassigned and getattr(plan, "session", -1) >= 0:      # one session of a plan: its own runs only
+        return
     if unassigned:
         raise UsageError(f"the plan is incomplete: {unassigned} of {len(plan.point_base)} poses have no base pose "
                          f"(point_base = -1); re-plan with 'ssk cover'")
@@ -97,6 +99,10 @@ def simulate(plan: A.Plan, options: SimOptions | None = None, *, true_surface: A
     from .pieces import plan_pieces
 
     o = SimOptions.of(options, **overrides)
+    if o.session is not None:                  # one work session of the plan (plan.sessions)
+        from ..plan.sessions import session_plan
+
+        plan = session_plan(plan, o.session).validate()
     if o.perturb > 0 and true_surface is not None:
         raise UsageError("give either `perturb` or `true_surface`, not both")
     check_plan(plan)
@@ -121,7 +127,7 @@ def simulate(plan: A.Plan, options: SimOptions | None = None, *, true_surface: A
                   options=dict(controller=o.controller, force=o.force, speed=speed, offset=o.offset, motion=mot,
                                gains=impedance, force_feedback=o.force_feedback, visits=visits))
     started = time.perf_counter()
-    rec, interrupted = _draw_pieces(plan, pieces, config, lengths, o.from_run, o.workers, progress)
+    rec, interrupted = _draw_pieces(plan, pieces, config, lengths, o.from_run, o.workers, progress, o.cluster)
     wall_time = time.perf_counter() - started
     if rec.pen_up_contact > 0:
         import warnings
@@ -159,9 +165,11 @@ def _wall_to_draw(plan: A.Plan, true_surface: A.Surface | None, perturb: float, 
     return wall, (0.0 if wall is model else surface_deviation(model, wall.vertices, wall.faces))
 
 
-def _draw_pieces(plan: A.Plan, pieces, config: dict, lengths, from_run: int, workers: int, progress):
-    """The pieces drawn in ``workers`` processes and their records stitched: (Record, the signal
-    that interrupted them or None). ``progress(fraction)`` of the pen-down path from ``from_run``."""
+def _draw_pieces(plan: A.Plan, pieces, config: dict, lengths, from_run: int, workers: int, progress, cluster=None):
+    """The pieces drawn in ``workers`` processes, or on the Dask cluster ``cluster`` (an address
+    or a ``distributed.Client``, :mod:`.cluster`: the same records), and their records stitched:
+    (Record, the signal that interrupted them or None). ``progress(fraction)`` of the pen-down
+    path from ``from_run`` (on a cluster: of the pieces finished)."""
     from .parallel import Interrupted, run_ordered
     from .pieces import stitch
 
@@ -177,9 +185,15 @@ def _draw_pieces(plan: A.Plan, pieces, config: dict, lengths, from_run: int, wor
     jobs = [(plan, piece, config, tick if workers == 1 else None) for piece in pieces]
     interrupted = None
     try:
-        records = run_ordered(_run_piece, jobs, workers,
-                              None if tick is None or workers == 1 else
-                              (lambda k: tick(sum(lengths[r] for r in pieces[k - 1].rows))))
+        if cluster is not None:
+            from .cluster import run_on_cluster
+
+            records = run_on_cluster(_run_shared, (plan, config), pieces, cluster,
+                                     None if progress is None else (lambda k: progress(k / len(pieces))))
+        else:
+            records = run_ordered(_run_piece, jobs, workers,
+                                  None if tick is None or workers == 1 else
+                                  (lambda k: tick(sum(lengths[r] for r in pieces[k - 1].rows))))
     except Interrupted as exc:
         records = list(exc.done) + ([exc.partial] if exc.partial is not None else [])
         interrupted = exc.signum
@@ -196,6 +210,12 @@ def _run_piece(job):
         return Execution(world, plan, progress=tick, **config["options"]).run_piece(piece)
     finally:
         world.close()
+
+
+def _run_shared(shared, piece):
+    """:func:`_run_piece` of ``piece`` with the ``(plan, config)`` every piece shares (a cluster task)."""
+    plan, config = shared
+    return _run_piece((plan, piece, config, None))
 
 
 class SimulationInterrupted(Exception):
