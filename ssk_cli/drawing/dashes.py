@@ -109,7 +109,7 @@ def dash_strokes(segments: np.ndarray, seg_stroke: np.ndarray, pattern: list[flo
     bounds = np.append(first, len(seg_stroke))
     cum_all = np.concatenate([[0.0], np.cumsum(seg_len)])     # global running length
     dash_a, dash_b, dash_parent = [], [], []
-    for j, stroke in enumerate(strokes.tolist()):
+    for j in range(len(strokes)):
         a, b = int(bounds[j]), int(bounds[j + 1])
         start, total = float(cum_all[a]), float(cum_all[b] - cum_all[a])
         if total <= 0:

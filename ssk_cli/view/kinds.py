@@ -80,12 +80,12 @@ def _plan_traces(plan, *, drawing: bool = True):
     lift = getattr(plan, "base_lift", None)
     reach = plan.reach
     slab = 0.5 * (reach.z_min + reach.z_max)
-    if len(plan.base_pose) > S.MAX_BASE_GROUPS:           # a facade: all visits in a few traces
-        traces += S.many_bases_trace(plan.base_pose, footprint=BASE_FOOTPRINT, mount=MOUNT_HEIGHT,
+    if len(plan.base_pose) > scene_mod.MAX_BASE_GROUPS:           # a facade: all visits in a few traces
+        traces += scene_mod.many_bases_trace(plan.base_pose, footprint=BASE_FOOTPRINT, mount=MOUNT_HEIGHT,
                                      lift=None if lift is None else np.asarray(lift, float))
         if plan.base_path is not None and len(plan.base_path) > 1:
             path = np.column_stack([plan.base_path[:, :2], np.full(len(plan.base_path), 0.01)])
-            traces.append(S.line_trace(path, "base moves", "#333333", width=3, dash="dot"))
+            traces.append(scene_mod.line_trace(path, "base moves", "#333333", width=3, dash="dot"))
         return traces
     for j, bp in enumerate(plan.base_pose):
         palette = scene_mod.BASE_PALETTE

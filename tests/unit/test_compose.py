@@ -17,7 +17,7 @@ from ssk_cli import tolerances
 from ssk_cli.drawing.load import read_drawing
 from ssk_cli.drawing.regions import clip_segments, fill_region, hatch_region
 from ssk_cli.drawing.svg import svg_to_strokes
-from ssk_cli.errors import EmptyInputError, InputError, SskWarning, UsageError
+from ssk_cli.errors import EmptyInputError, SskWarning, UsageError
 from tests.unit.test_svg import bezier_points, polyline_length
 
 MM = 1e-3

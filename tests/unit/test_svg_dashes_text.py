@@ -4,7 +4,6 @@ advances from the HersheyFonts library's own data."""
 
 from __future__ import annotations
 
-import math
 import time
 import warnings
 
@@ -123,7 +122,7 @@ def _points(s, size: int = 200) -> np.ndarray:
 @pytest.mark.parametrize("font", ["futural", "timesr"])
 def test_glyphs_and_advance_come_from_the_font_library(font):
     # font-size 32 = one user unit per font unit (32 units per em)
-    s = read(f'<text x="10" y="100" font-size="32">AB</text>', font=font)
+    s = read('<text x="10" y="100" font-size="32">AB</text>', font=font)
     lib = _library(font)
     base = lib.render_options.base_line
     x = 10.0
