@@ -10,8 +10,8 @@ A PLY written by ``ssk canvas --points`` carries the camera position in a header
 How the side of a cloud is decided from stations, ``viewpoint`` and the shape:
 :mod:`ssk_cli.surface.side`. A wall in site coordinates (beyond
 :data:`~ssk_cli.tolerances.PLAUSIBLE_COORDINATE`, e.g. UTM) is moved to a local frame by its
-centre rounded to :data:`~ssk_cli.tolerances.SITE_SHIFT` metres, recorded as the Surface's
-``site_origin``; ``viewpoint``, ``scanner`` and ``crop`` are given in the file's coordinates.
+centre rounded to :data:`~ssk_cli.tolerances.SITE_SHIFT` metres across and its lowest point in
+height (:func:`site_shift`), recorded as the Surface's ``site_origin``; ``viewpoint``, ``scanner`` and ``crop`` are given in the file's coordinates.
 """
 
 from __future__ import annotations
@@ -88,13 +88,18 @@ def read_scan_file(name: str, data: bytes) -> tuple[np.ndarray, np.ndarray | Non
 
 def site_shift(vertices: np.ndarray) -> np.ndarray:
     """(3,) metres to subtract from a wall's coordinates (V, 3), metres: zero when they are
-    within :data:`~ssk_cli.tolerances.PLAUSIBLE_COORDINATE`, else the bounding box's centre
-    rounded to :data:`~ssk_cli.tolerances.SITE_SHIFT` (site coordinates such as UTM, whose
-    float64 arithmetic about a local origin keeps sub-micrometre precision)."""
+    within :data:`~ssk_cli.tolerances.PLAUSIBLE_COORDINATE`, else (site coordinates such as
+    UTM with an elevation) the bounding box's centre rounded to
+    :data:`~ssk_cli.tolerances.SITE_SHIFT` across, and the lowest point rounded down to the
+    centimetre in height, so the wall's foot stands on ssk's floor z = 0 (a scan reaches the
+    ground at the wall's foot; crop it afterwards). About a local origin float64 keeps
+    sub-micrometre precision."""
     if not len(vertices) or np.abs(vertices).max() <= tolerances.PLAUSIBLE_COORDINATE:
         return np.zeros(3)
     centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
-    return np.round(centre / tolerances.SITE_SHIFT) * tolerances.SITE_SHIFT
+    shift = np.round(centre / tolerances.SITE_SHIFT) * tolerances.SITE_SHIFT
+    shift[2] = np.floor(vertices[:, 2].min() * 100.0) / 100.0
+    return shift
 
 
 def _plausible(name: str, vertices: np.ndarray) -> np.ndarray:

@@ -53,12 +53,12 @@ def test_a_scanner_option_per_station_and_site_coordinates(tmp_path):
     args = [a for st in stations for a in ("--scanner", ",".join(f"{c:.3f}" for c in st))]
     proc = run_ssk("surface", scan, *args, "-o", out, check=True)
     s = A.load(out, A.Surface)
-    np.testing.assert_allclose(s.site_origin, [500_000, 5_000_000, 0])
+    np.testing.assert_allclose(s.site_origin, [500_000, 5_000_000, 200])
     radial = (s.vertices + s.site_origin - SITE)[:, :2]
     radial /= np.linalg.norm(radial, axis=1, keepdims=True)
     assert np.median(np.einsum("ij,ij->i", s.vertex_normals[:, :2], radial)) > 0.99
     err = proc.stderr.decode()
-    assert "side: station (2 stations" in err and "site coordinates less 500000,5000000,0" in err
+    assert "side: station (2 stations" in err and "site coordinates less 500000,5000000,200" in err
     proc = run_ssk("surface", scan, "--scanner", "1,2", "-o", out)
     assert_one_line_error(proc, "--scanner expects 3")
 

@@ -211,8 +211,8 @@ def test_column_from_several_stations_faces_outward_in_every_format(tmp_path, fm
         method = "header"
     s, report = quiet_load(f"c.{fmt}", data, **options)
     assert s.side == method and s.side_agreement > 0.99
-    np.testing.assert_allclose(s.site_origin, [500_000, 5_000_000, 0])
-    assert np.all(np.abs(s.vertices[:, :2]) < 100)                  # a local frame (heights kept)
+    np.testing.assert_allclose(s.site_origin, [500_000, 5_000_000, 200])
+    assert np.all(np.abs(s.vertices[:, :2]) < 100) and -1e-3 < s.vertices[:, 2].min() < 0.05  # foot at z = 0
     cosine = side_of(s, report, points, outward)
     assert np.median(cosine) > 0.99 and cosine.min() > 0.5
     # the robot's side on the stations' side checks out; on the other side it is refused
