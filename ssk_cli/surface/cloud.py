@@ -298,11 +298,15 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
                normal_neighbors: int = 16, smooth: bool | float = True):
     """Clean a cloud and mesh it as a disk.
 
-    points : (N, 3) float, metres. ``smooth``: True denoises with a fit radius chosen from the
+    points : (N, 3) float, metres. A cloud of more than
+    :data:`~ssk_cli.tolerances.CLOUD_MESH_POINTS` points is first thinned, streamed, to the
+    centroids of cubes of side ``voxel`` or, without it, of the side :func:`thinning_voxel`
+    chooses to leave about that many (``report.thinned_voxel``). ``smooth``: True denoises with a fit radius chosen from the
     estimated noise and spacing, a number R (metres) fits over about R, False keeps the raw
     points (:func:`ssk_cli.surface.smooth.smooth_cloud`; it also drops strays). Returns
     (vertices (V, 3), faces (F, 3), unit normals (V, 3) toward ``viewpoint``,
-    :class:`CloudReport`).
+    :class:`CloudReport`). ``viewpoint`` None keeps the chart's orientation (the caller
+    decides the side: :mod:`ssk_cli.surface.side`).
     """
     from scipy.spatial import cKDTree
 
