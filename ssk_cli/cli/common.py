@@ -481,6 +481,8 @@ class OptionGroup:
         return decorate
 
 
+from .. import tolerances as _tolerances  # noqa: E402  (constants only)
+
 #: the options of reading a wall mesh or scan (``ssk surface``, passed on by ``ssk unwrap`` and
 #: ``ssk map``)
 LOADING = OptionGroup(
@@ -493,7 +495,9 @@ LOADING = OptionGroup(
              "--scanner, else the shape's convex side, else the origin or -y, with a warning)")),
     voxel=(Optional[float], typer.Option(None, "--voxel", metavar="M",
                                          help="clouds: downsample to one point per cube of this side, metres "
-                                              "(default: keep every point)")),
+                                              f"(default: keep every point of a cloud of up to "
+                                              f"{_tolerances.CLOUD_MESH_POINTS:,}; a bigger one is thinned to cubes "
+                                              f"leaving about that many)")),
     crop=(Optional[str], typer.Option(None, "--crop", metavar="XMIN,XMAX,YMIN,YMAX,ZMIN,ZMAX",
                                       help="keep only the part inside this box, metres (default: everything)")),
     crop_plane=(Optional[str], typer.Option(
