@@ -125,3 +125,43 @@ def bench_scan_formats(table, repeats: int = 3) -> None:
         assert len(vertices) == len(points)
         rows.append((f".{kind}, 1 M points ({len(data) / 1e6:.0f} MB)", _spread(times, " s"), "",
                      f"{len(points) / np.median(times) / 1e6:.1f} M points/s; {repeats} reads"))
+
+
+def facade_drawing(width: float = 20.0, height: float = 6.0, lines: int = 50) -> bytes:
+    """An SVG of ``lines`` horizontal lines across a ``width`` x ``height`` m drawing (about
+    200k poses at the default 5 mm sampling), in millimetres."""
+    w, h = width * 1000, height * 1000
+    rows = "".join(f'<line x1="0" y1="{h * (k + 0.5) / lines:.1f}" x2="{w:.0f}" y2="{h * (k + 0.5) / lines:.1f}" '
+                   f'stroke="black" stroke-width="1"/>' for k in range(lines))
+    return (f'<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0f}mm" height="{h:.0f}mm" '
+            f'viewBox="0 0 {w:.0f} {h:.0f}">{rows}</svg>').encode()
+
+
+def bench_map_facade(table, sizes=(100_000, 300_000, 1_000_000, 2_400_000)) -> None:
+    """`ssk map` of a 30 x 8 m facade mesh (``ssk canvas plane`` with 5 cm bumps) at growing
+    resolution with a 20 x 6 m line drawing: the growth table (one run each)."""
+    from ssk_cli import artifacts as A
+
+    rows = table.section("`ssk map` of a 30 x 8 m facade mesh with a 20 x 6 m line drawing (issue 23: 2.4 M "
+                         "vertices under 60 s and 4 GB)")
+    ssk = str(Path(sys.executable).with_name("ssk"))
+    with tempfile.TemporaryDirectory(prefix="ssk-bench-facade-") as tmp:
+        drawing, out = Path(tmp, "lines.svg"), Path(tmp, "poses.h5")
+        drawing.write_bytes(facade_drawing())
+        for n in sizes:
+            columns = int(round(np.sqrt(n * 30 / 8)))
+            rows_ = int(round(n / columns))
+            wall = Path(tmp, "facade.ply")
+            import subprocess
+
+            subprocess.run([ssk, "canvas", "plane", "--width", "30", "--height", "8", "--grid", f"{columns}x{rows_}",
+                            "--bumps", "0.05", "-o", str(wall), "-q"], check=True, capture_output=True)
+            wall_clock, cpu, memory = run_measured([ssk, "map", str(wall), str(drawing), "--width", "20", "-o",
+                                                    str(out)])
+            poses = A.read_artifact(str(out), (A.Poses,))
+            goal = ""
+            if n == 2_400_000:
+                met = wall_clock <= 60.0 and memory <= GOAL_MIB
+                goal = f"goal ≤ 60 s, ≤ 4 GB ({'met' if met else 'NOT met'})"
+            rows.append((f"{columns * rows_ / 1e6:.2g} M vertices ({columns} x {rows_})", f"{wall_clock:.1f} s", goal,
+                         f"CPU {cpu:.1f} s; peak memory {memory:.0f} MiB; {len(poses.position):,} poses; 1 run"))

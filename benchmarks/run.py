@@ -386,6 +386,7 @@ SECTIONS["cloud_cli"] = __import__("bench_cloud_cli").bench_cloud_cli           
 SECTIONS["execution"] = __import__("bench_execution").bench_execution        # issue 12: benchmarks/bench_execution.py
 SECTIONS["cloud_big"] = __import__("bench_cloud_big").bench_cloud_big              # issue 23: 10 M-point scans
 SECTIONS["scan_formats"] = __import__("bench_cloud_big").bench_scan_formats        # issue 23: E57/LAS/LAZ/PCD readers
+SECTIONS["map_facade"] = __import__("bench_cloud_big").bench_map_facade            # issue 23: facade-sized ssk map
 
 
 def main() -> int:
