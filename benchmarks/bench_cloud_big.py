@@ -137,8 +137,26 @@ def facade_drawing(width: float = 20.0, height: float = 6.0, lines: int = 50) ->
             f'viewBox="0 0 {w:.0f} {h:.0f}">{rows}</svg>').encode()
 
 
+def facade_mesh_ply(columns: int, rows: int) -> bytes:
+    """A binary PLY of the 30 x 8 m facade as a ``columns`` x ``rows`` grid mesh (the bow and
+    relief of :func:`facade_points`, smooth: the pilasters and recesses as 2 cm ramps), facing -y."""
+    x, z = np.meshgrid(np.linspace(0, 30, columns), np.linspace(0, 8, rows), indexing="ij")
+    bay = np.mod(x, 5.0)
+    y = 0.05 * np.clip((0.6 - bay) / 0.02, 0, 1) - 0.3 * np.sin(x / 30 * np.pi)
+    vertices = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    i = np.arange(columns - 1)[:, None] * rows + np.arange(rows - 1)[None, :]
+    i = i.ravel()
+    faces = np.vstack([np.column_stack([i, i + rows, i + 1]), np.column_stack([i + 1, i + rows, i + rows + 1])])
+    head = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(vertices)}\nproperty double x\n"
+            f"property double y\nproperty double z\nelement face {len(faces)}\n"
+            f"property list uchar int vertex_indices\nend_header\n").encode()
+    body = np.empty(len(faces), dtype=[("n", "u1"), ("v", "<i4", (3,))])
+    body["n"], body["v"] = 3, faces
+    return head + vertices.astype("<f8").tobytes() + body.tobytes()
+
+
 def bench_map_facade(table, sizes=(100_000, 300_000, 1_000_000, 2_400_000)) -> None:
-    """`ssk map` of a 30 x 8 m facade mesh (``ssk canvas plane`` with 5 cm bumps) at growing
+    """`ssk map` of a 30 x 8 m facade mesh (:func:`facade_mesh_ply`) at growing
     resolution with a 20 x 6 m line drawing: the growth table (one run each)."""
     from ssk_cli import artifacts as A
 
@@ -152,10 +170,7 @@ def bench_map_facade(table, sizes=(100_000, 300_000, 1_000_000, 2_400_000)) -> N
             columns = int(round(np.sqrt(n * 30 / 8)))
             rows_ = int(round(n / columns))
             wall = Path(tmp, "facade.ply")
-            import subprocess
-
-            subprocess.run([ssk, "canvas", "plane", "--width", "30", "--height", "8", "--grid", f"{columns}x{rows_}",
-                            "--bumps", "0.05", "-o", str(wall), "-q"], check=True, capture_output=True)
+            wall.write_bytes(facade_mesh_ply(columns, rows_))
             wall_clock, cpu, memory = run_measured([ssk, "map", str(wall), str(drawing), "--width", "20", "-o",
                                                     str(out)])
             poses = A.read_artifact(str(out), (A.Poses,))
