@@ -125,3 +125,58 @@ def bench_scan_formats(table, repeats: int = 3) -> None:
         assert len(vertices) == len(points)
         rows.append((f".{kind}, 1 M points ({len(data) / 1e6:.0f} MB)", _spread(times, " s"), "",
                      f"{len(points) / np.median(times) / 1e6:.1f} M points/s; {repeats} reads"))
+
+
+def facade_drawing(width: float = 20.0, height: float = 6.0, lines: int = 50) -> bytes:
+    """An SVG of ``lines`` horizontal lines across a ``width`` x ``height`` m drawing (about
+    200k poses at the default 5 mm sampling), in millimetres."""
+    w, h = width * 1000, height * 1000
+    rows = "".join(f'<line x1="0" y1="{h * (k + 0.5) / lines:.1f}" x2="{w:.0f}" y2="{h * (k + 0.5) / lines:.1f}" '
+                   f'stroke="black" stroke-width="1"/>' for k in range(lines))
+    return (f'<svg xmlns="http://www.w3.org/2000/svg" width="{w:.0f}mm" height="{h:.0f}mm" '
+            f'viewBox="0 0 {w:.0f} {h:.0f}">{rows}</svg>').encode()
+
+
+def facade_mesh_ply(columns: int, rows: int) -> bytes:
+    """A binary PLY of the 30 x 8 m facade as a ``columns`` x ``rows`` grid mesh (the bow and
+    relief of :func:`facade_points`, smooth: the pilasters and recesses as 2 cm ramps), facing -y."""
+    x, z = np.meshgrid(np.linspace(0, 30, columns), np.linspace(0, 8, rows), indexing="ij")
+    bay = np.mod(x, 5.0)
+    y = 0.05 * np.clip((0.6 - bay) / 0.02, 0, 1) - 0.3 * np.sin(x / 30 * np.pi)
+    vertices = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    i = np.arange(columns - 1)[:, None] * rows + np.arange(rows - 1)[None, :]
+    i = i.ravel()
+    faces = np.vstack([np.column_stack([i, i + rows, i + 1]), np.column_stack([i + 1, i + rows, i + rows + 1])])
+    head = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(vertices)}\nproperty double x\n"
+            f"property double y\nproperty double z\nelement face {len(faces)}\n"
+            f"property list uchar int vertex_indices\nend_header\n").encode()
+    body = np.empty(len(faces), dtype=[("n", "u1"), ("v", "<i4", (3,))])
+    body["n"], body["v"] = 3, faces
+    return head + vertices.astype("<f8").tobytes() + body.tobytes()
+
+
+def bench_map_facade(table, sizes=(100_000, 300_000, 1_000_000, 2_400_000)) -> None:
+    """`ssk map` of a 30 x 8 m facade mesh (:func:`facade_mesh_ply`) at growing
+    resolution with a 20 x 6 m line drawing: the growth table (one run each)."""
+    from ssk_cli import artifacts as A
+
+    rows = table.section("`ssk map` of a 30 x 8 m facade mesh with a 20 x 6 m line drawing (issue 23: 2.4 M "
+                         "vertices under 60 s and 4 GB)")
+    ssk = str(Path(sys.executable).with_name("ssk"))
+    with tempfile.TemporaryDirectory(prefix="ssk-bench-facade-") as tmp:
+        drawing, out = Path(tmp, "lines.svg"), Path(tmp, "poses.h5")
+        drawing.write_bytes(facade_drawing())
+        for n in sizes:
+            columns = int(round(np.sqrt(n * 30 / 8)))
+            rows_ = int(round(n / columns))
+            wall = Path(tmp, "facade.ply")
+            wall.write_bytes(facade_mesh_ply(columns, rows_))
+            wall_clock, cpu, memory = run_measured([ssk, "map", str(wall), str(drawing), "--width", "20", "-o",
+                                                    str(out)])
+            poses = A.read_artifact(str(out), (A.Poses,))
+            goal = ""
+            if n == 2_400_000:
+                met = wall_clock <= 60.0 and memory <= GOAL_MIB
+                goal = f"goal ≤ 60 s, ≤ 4 GB ({'met' if met else 'NOT met'})"
+            rows.append((f"{columns * rows_ / 1e6:.2g} M vertices ({columns} x {rows_})", f"{wall_clock:.1f} s", goal,
+                         f"CPU {cpu:.1f} s; peak memory {memory:.0f} MiB; {len(poses.position):,} poses; 1 run"))

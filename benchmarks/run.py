@@ -391,6 +391,7 @@ SECTIONS["drawing_hostile"] = __import__("bench_drawing").bench_drawing_hostile 
 SECTIONS["vpype_speed"] = __import__("bench_drawing").bench_vpype_speed          # issue 24: ssk vs vpype through CLIs
 SECTIONS["svg_oracle"] = __import__("bench_svg_oracle").bench_svg_oracle        # issue 24: resvg suite reference PNGs
 SECTIONS["facade"] = __import__("bench_facade").bench_facade                 # issue 25: benchmarks/bench_facade.py
+SECTIONS["map_facade"] = __import__("bench_cloud_big").bench_map_facade            # issue 23: facade-sized ssk map
 
 
 def main() -> int:
