@@ -646,7 +646,7 @@ def smoothing_summary(report) -> str:
         return ""
     if report.smoothed:
         return (f", noise {report.noise * 1000:.2g} mm smoothed over {report.radius * 1000:.0f} mm "
-                f"({report.neighbours} neighbours)")
+                f"({report.neighbors} neighbours)")
     if report.noise < 1e-6:
         return ""
     return (f", residual {report.noise * 1000:.2g} mm at {report.spacing * 1000:.2g} mm spacing left as it is "
