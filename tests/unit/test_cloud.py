@@ -87,6 +87,7 @@ def test_wide_arc_takes_the_cylinder_chart_and_stays_a_disk():
     assert C.choose_chart(plane, np.tile([0, -1.0, 0], (3000, 1)))[1] == "plane"
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_noisy_column_scan_gives_the_column_within_the_noise():
     w, d, h = 2.6, 0.3, 2.0
     r = (w ** 2 / 4 + d ** 2) / (2 * d)
@@ -130,6 +131,7 @@ def test_voxel_option_reduces_the_cloud():
     assert is_disk(s) and s.area == pytest.approx(1.0, rel=0.06)
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_stanford_range_scan_meshes_as_a_disk(shared_data):
     path = shared_data / "mesh" / "scans" / "bun000.ply"
     with warnings.catch_warnings():
@@ -165,6 +167,7 @@ def test_origin_on_the_wall_falls_back_to_the_robot_side():
     assert np.all(s.vertex_normals[:, 1] < 0)
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_bumpy_column_scan_matches_the_bumpy_wall():
     """Figs. 10-11's bumpy column: the meshed noisy scan against the noise-free wall mesh."""
     from scipy.spatial import cKDTree

@@ -323,6 +323,7 @@ def test_every_pose_is_ik_reachable_from_its_base():
     assert plan.estimated_time > 0
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_an_optimistic_reach_map_is_repaired_by_ik():
     """Coverage circles reaching 1.25 m ahead of the base, past the arm: IK (with the default
     5 cm model-error margin) rejects a good part of the poses on the first pass, and the plan

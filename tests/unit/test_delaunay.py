@@ -61,6 +61,7 @@ def ccw(uv, faces):
     lambda rng: rng.normal(size=(25_000, 2)) * [3.0, 0.2],        # a thin, round-ended cloud
     lambda rng: rng.normal(size=(25_000, 2)) * [0.2, 3.0],        # the same, standing
 ], ids=["random", "jittered grid", "hole", "thin", "tall"])
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 @pytest.mark.parametrize("slab", [None, 40_000, 7_000], ids=["one piece", "two pieces", "more pieces"])
 def test_same_triangles_as_qhull(make, slab, monkeypatch):
     uv = make(np.random.default_rng(7))
@@ -112,6 +113,7 @@ def test_an_exact_grid_gives_a_delaunay_triangulation_from_the_pieces(shape):
     assert len(faces) == 2 * len(uv) - 2 - len(hull)
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_duplicate_points_are_merged_and_left_unused():
     rng = np.random.default_rng(4)
     base = rng.random((25_000, 2))
@@ -136,6 +138,7 @@ def test_near_collinear_points_still_triangulate_like_qhull():
     assert triangle_set(faces) == qhull(uv)
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_cocircular_points_at_the_split_fall_back_to_one_piece():
     """Eight points on a small circle centred on the split line (the cloud is mirrored, so the
     median x is 0): the tie guard refuses the two pieces (cocircular triangles could overlap

@@ -12,6 +12,9 @@ from ssk_cli.sim import localize as L
 from ssk_cli.sim import registration as RG
 from ssk_cli.sim import seams as SM
 
+#: pybullet runs of whole plans: tens of seconds each; make check leaves this module out
+pytestmark = pytest.mark.slow
+
 PLANNED = np.array([0.0, -0.80, np.pi / 2])          # facing the wall at y ~ 0 (base +x = world +y)
 
 

@@ -338,6 +338,7 @@ def test_rotating_and_tilting_the_pen():
     assert np.degrees(np.arccos(cos)) == pytest.approx(20.0)
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_a_noisy_scan_gives_the_same_drawing_as_the_mesh():
     """A simulated RGB-D scan (0.5 mm noise) of the column maps a grid within a few mm of
     where the exact mesh puts it (needs the canvas and cloud stages)."""

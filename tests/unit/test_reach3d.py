@@ -74,6 +74,7 @@ def test_table_height_band_matches_exact_ik(table):
     assert res.ok.tolist() == [True, True, False, False]
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_what_the_table_covers_exact_ik_reaches(table):
     """Random wall points and base poses (lifted too): of the pairs the table covers, exact IK
     solves at least 97 %; of those it refuses with a zero margin deep inside, IK mostly fails."""

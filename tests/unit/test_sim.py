@@ -10,6 +10,9 @@ from ssk_cli.sim import metrics as MX
 from ssk_cli.sim import perturb as PT
 from ssk_cli.sim.run import simulate
 
+#: pybullet runs of whole plans: tens of seconds each; make check leaves this module out
+pytestmark = pytest.mark.slow
+
 # two 5 cm strokes (horizontal, vertical) 6 cm apart, off the mesh edges
 LINES = [((-0.03, 0.013), (0.02, 0.013)), ((0.037, -0.03), (0.037, 0.02))]
 

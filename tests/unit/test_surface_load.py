@@ -70,6 +70,7 @@ def test_closed_mesh_is_refused(shared_data):
         load_surface(path.name, path.read_bytes())
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 @pytest.mark.parametrize("name, holes", [("halftunnel.off", 2), ("beetle.off", 10)])
 def test_meshes_with_holes_are_refused_then_filled(shared_data, name, holes):
     path = shared_data / "mesh" / "libigl" / name
