@@ -4,6 +4,9 @@ import pytest
 
 from ssk_cli.sim.experiments import surface_deviation_experiment
 
+#: pybullet runs of whole plans: tens of seconds each; make check leaves this module out
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def runs():

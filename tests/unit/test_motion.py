@@ -151,6 +151,7 @@ def test_with_plan_takes_the_plans_lift_and_speed():
         M.check_motion(replace(m, draw_speed=0.0))
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_estimate_matches_the_pybullet_run():
     """The estimate and simulate's executed time agree within 10 % (the dwell is the only
     phase simulate lets the contact decide)."""
@@ -164,6 +165,7 @@ def test_estimate_matches_the_pybullet_run():
     assert run.sim_time == pytest.approx(tl.total, rel=0.1)
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_a_pen_change_in_the_pybullet_run_takes_the_estimates_time():
     """Two runs of different layers at one base: simulate tucks, waits the pen-change time and
     moves out again, and its executed time still agrees with the estimate within 10 %; the

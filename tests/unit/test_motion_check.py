@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from ssk_cli.plan import motion_check as M
 from ssk_cli.robot import ik, model
@@ -175,6 +176,7 @@ def test_a_run_whose_elbow_meets_a_shelf_is_split_and_drawn_without_contact():
     assert report.splits == len(pieces) - 1 == len(report.seams)
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_a_run_no_posture_draws_without_touching_is_refused_naming_it():
     import pytest
 

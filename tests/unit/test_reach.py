@@ -48,6 +48,7 @@ def test_cells_respect_the_arm_shell(coarse):
     assert 0.9 <= row[:, 0].max() <= 1.046
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_unreachable_cells_really_fail(coarse):
     tested = {tuple(np.round(c, 6)) for c in coarse.tested_cells}
     reached = {tuple(np.round(c, 6)) for c in coarse.cells}
@@ -104,6 +105,7 @@ def test_lens_area():
     assert R._lens_area(1.0, 1.0, 1.0) == pytest.approx(2 * math.pi / 3 - math.sqrt(3) / 2)
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_deterministic_and_independent_of_workers(coarse):
     again = R.compute_reach(workers=1, **COARSE)
     np.testing.assert_array_equal(again.cells, coarse.cells)
@@ -155,6 +157,7 @@ def test_height_levels_include_both_ends():
     np.testing.assert_allclose(R.height_levels((1.0, 1.0), 0.05), [1.0])
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_own_urdf_without_base_joints_gives_the_same_map(tmp_path, coarse):
     # the built-in robot with its base joints frozen, loaded as "another arm" (no prefilter,
     # generic start posture): the maps must agree up to a few cells found from other starts

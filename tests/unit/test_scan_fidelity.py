@@ -244,6 +244,7 @@ def test_blended_site_fits_lie_on_the_sphere_and_agree_with_one_fit_per_point():
     assert np.percentile(tilt, 95) < 1.3 * np.percentile(tilt_per_point, 95) < 4.0
 
 
+@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_strays_from_the_suspects_are_those_of_fitting_every_point():
     """Only suspects (off their neighbours' plane, or with far neighbours) get the leave-one-out
     quadric test; fitting every point (the second method) finds the same strays: on the bench's

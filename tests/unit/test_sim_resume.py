@@ -12,6 +12,9 @@ from ssk_cli.sim import experiments as E
 from ssk_cli.sim.pieces import plan_pieces
 from ssk_cli.sim.run import simulate
 
+#: pybullet runs of whole plans: tens of seconds each; make check leaves this module out
+pytestmark = pytest.mark.slow
+
 # four 2 cm strokes; the first two drawn from one base pose, the last two from another
 LINES = [((-0.04, 0.01), (-0.02, 0.01)), ((-0.04, -0.02), (-0.02, -0.02)),
          ((0.02, 0.01), (0.04, 0.01)), ((0.02, -0.02), (0.04, -0.02))]
