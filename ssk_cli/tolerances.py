@@ -80,3 +80,15 @@ MODEL_ERROR = 0.05                     # m, the wall lies within ± this of its 
 PEN_CHANGE_TIME = 60.0                 # s an operator needs to change the pen
 FACING_DEG = 60.0                      # deg, a wall point is covered only with the base heading this near -normal
 MARGIN_CLEARANCE = 0.02               # m, the default pen lift clears the model-error margin by this much
+
+# --- robot cells (robot/cell.py), defaults for what a cell file leaves out ----------------------
+CELL_BASE_SPEED = 1.0                  # m/s, a holonomic base's top speed when its URDF joint gives none
+CELL_YAW_SPEED = 1.5                   # rad/s, its turning speed likewise
+CELL_LIFT_SPEED = 0.05                 # m/s, a lift column's travel (electric columns: 0.02-0.1 m/s)
+#: the wall scanner's mount when a cell names none: a mast over the base centre's rear, 1.6 m up,
+#: looking forward 20 deg down (x, y, z m, roll, pitch, yaw rad, base frame)
+CELL_SCANNER_POSE = (-0.30, 0.0, 1.60, 0.0, 0.35, 0.0)
+CELL_PEN_AXIS_DEG = 30.0               # deg, the tip frame's z may lean this far from the last-joint-to-tip line
+CELL_MIN_PEN_OFFSET = 0.01             # m, a tip closer than this to the last joint has no pen
+CELL_SHELL_MARGIN = 0.03               # m, the reach prefilter's inner radius is the sampled minimum less this
+MIN_MODEL_ERROR = 0.02                 # m, cover refuses a pose that holds less model-error margin than this

@@ -7,8 +7,9 @@ from typing import Optional
 
 import typer
 
-from .common import DEBUG, QUIET, SEED, app, finish, output_option, params, parse_floats
+from .common import DEBUG, QUIET, SEED, app, finish, options_into, output_option, params, parse_floats
 from ..errors import UsageError
+from ..robot.options import RobotOptions
 
 
 def _with_table(art, robot, pen_length, tip, seed, safety, quiet: bool):
@@ -29,6 +30,7 @@ def _with_table(art, robot, pen_length, tip, seed, safety, quiet: bool):
 
 
 @app.command("reach")
+@options_into(RobotOptions, "robot_options")
 def reach_command(
     output: Optional[str] = output_option("output reach map (ssk.reach/1); '-' or omitted = stdout when piped"),
     resolution: float = typer.Option(0.05, "--resolution", metavar="M",
@@ -38,11 +40,7 @@ def reach_command(
                                     "must reach, degrees; default 15"),
     z_range: str = typer.Option("0.75,1.25", "--z-range", metavar="ZMIN,ZMAX",
                                 help="height slab of the canvas (world z), metres; default 0.75,1.25"),
-    robot: Optional[str] = typer.Option(None, "--robot", metavar="URDF",
-                                        help="robot URDF (default: the built-in iiwa 7 R800 on a Ridgeback-sized "
-                                             "base); its arm joints are the movable joints other than "
-                                             "base_x/base_y/base_yaw"),
-    tip: str = typer.Option("pen_tip", "--tip", metavar="LINK", help="pen-tip link name; default pen_tip"),
+    robot_options: RobotOptions = None,
     pen_length: Optional[float] = typer.Option(None, "--pen-length", metavar="M",
                                                help="flange to pen tip, metres, built-in robot only; "
                                                     "default 0.12"),
@@ -73,6 +71,9 @@ def reach_command(
         raise UsageError(f"--cone must be at least 0 and below 90 degrees, got {cone:g}")
     if safety < 0:
         raise UsageError(f"--safety must not be negative, got {safety:g} m")
+    cell = robot_options.cell()
+    robot = None if cell.builtin else cell.source
+    tip = cell.tip
     if pen_length is not None and robot is not None:
         raise UsageError("--pen-length applies only to the built-in robot; put the pen in your URDF and name "
                          "its tip link with --tip")
@@ -81,6 +82,8 @@ def reach_command(
         from .common import read_input
 
         inputs.append(read_input(robot))
+        if str(cell.urdf) != robot:
+            inputs.append(read_input(str(cell.urdf)))
     from ..robot.cache import cache_dir
 
     art, hit = cached_reach(use_cache=not no_cache, resolution=resolution, cone_deg=cone, z_range=zr,
@@ -93,6 +96,6 @@ def reach_command(
                + ("cache miss, not stored (--no-cache)" if no_cache else
                   f"cache {'hit' if hit else 'miss, now stored'} in {cache_dir()} (SSK_CACHE moves it)"))
     finish(art, output, summary, inputs=inputs,
-           parameters=params(resolution=resolution, cone_deg=cone, z_range=list(zr), robot=robot, tip=tip,
+           parameters=params(resolution=resolution, cone_deg=cone, z_range=list(zr), robot=cell.record(), tip=tip,
                              pen_length=pen_length, safety=safety, workers=workers),
            seed=seed, quiet=quiet, started=started)

@@ -24,6 +24,10 @@ from .. import tolerances
 from ..errors import InputError, UsageError
 from . import model
 
+#: the default pen-tip link name (a cell file names its own)
+TIP = "pen_tip"
+HOLONOMIC_JOINTS = ("base_x", "base_y", "base_yaw")
+
 
 # ----------------------------------------------------------------------------------------
 # kinematic chain from the URDF
@@ -35,7 +39,7 @@ def _rpy_matrix(rpy) -> np.ndarray:
                      [-sp, cp * sr, cp * cr]])
 
 
-def _origin_matrix(elem) -> np.ndarray:
+def origin_matrix(elem) -> np.ndarray:
     T = np.eye(4)
     if elem is not None:
         T[:3, 3] = [float(v) for v in elem.get("xyz", "0 0 0").split()]
@@ -72,6 +76,7 @@ class ArmChain:
     root_to_base: np.ndarray   # (4, 4) fixed part before the base joints (identity for the default)
     base_post: np.ndarray      # (4, 4) from the last base joint's frame to the arm chain's start
     tip: str
+    home: np.ndarray | None = None   # (n,) rad: the cell's drawing posture (None: mid-range, 0 where allowed)
 
     @property
     def dof(self) -> int:
@@ -138,13 +143,18 @@ def _parse_joints(text: str, where: str) -> tuple[dict, set]:
         if kind == "continuous" or (kind == "revolute" and upper < lower):
             lower, upper = -math.pi, math.pi
         by_child[j.find("child").get("link")] = (j.find("parent").get("link"), _Joint(
-            name=j.get("name"), kind=kind, origin=_origin_matrix(j.find("origin")), axis=axis,
+            name=j.get("name"), kind=kind, origin=origin_matrix(j.find("origin")), axis=axis,
             lower=lower, upper=upper))
     return by_child, links
 
 
+def chain_from_text(text: str, tip: str, where: str, lift_joint: str = "arm_lift") -> ArmChain:
+    """The chain base frame → ``tip`` of a URDF text (cached); ``lift_joint`` is read as fixed at 0."""
+    return _chain_from_text(text, tip, where, lift_joint)
+
+
 @functools.lru_cache(maxsize=16)
-def _chain_from_text(text: str, tip: str, where: str) -> ArmChain:
+def _chain_from_text(text: str, tip: str, where: str, lift_joint: str = "arm_lift") -> ArmChain:
     by_child, links = _parse_joints(text, where)
     if tip not in links:
         raise InputError(f"the robot {where} has no link named '{tip}'; name the pen-tip link with `tip`")
@@ -161,7 +171,7 @@ def _chain_from_text(text: str, tip: str, where: str) -> ArmChain:
         if joint.kind not in ("fixed", "revolute", "continuous", "prismatic"):
             raise InputError(f"{where}: joint '{joint.name}' is of type '{joint.kind}', which ssk's IK "
                              "does not handle (use revolute, continuous, prismatic or fixed)")
-    base_idx = [i for i, j in enumerate(path) if j.name in model.BASE_JOINTS and j.kind != "fixed"]
+    base_idx = [i for i, j in enumerate(path) if j.name in HOLONOMIC_JOINTS and j.kind != "fixed"]
     root_to_base = np.eye(4)
     start = 0
     base_joints = ()
@@ -174,10 +184,10 @@ def _chain_from_text(text: str, tip: str, where: str) -> ArmChain:
     pre, axes, names, kinds, lower, upper = [], [], [], [], [], []
     acc = np.eye(4)
     for joint in path[start:]:
-        if joint.name in model.BASE_JOINTS:
+        if joint.name in HOLONOMIC_JOINTS:
             raise InputError(f"{where}: base joints must come before the arm joints")
         acc = acc @ joint.origin
-        if joint.kind == "fixed" or joint.name == model.LIFT_JOINT:    # the lift: at 0 (robot.lift)
+        if joint.kind == "fixed" or joint.name == lift_joint:    # the lift: at 0 (robot.lift)
             continue
         pre.append(acc)
         acc = np.eye(4)
@@ -194,15 +204,66 @@ def _chain_from_text(text: str, tip: str, where: str) -> ArmChain:
 
 
 def arm_chain(urdf: str | os.PathLike | None = None, pen_length: float | None = None,
-              tip: str = model.TIP_LINK) -> ArmChain:
-    """The arm's kinematic chain (base frame → ``tip``) read from the robot's URDF."""
-    if urdf is None:
-        text = model.urdf_text(pen_length) if pen_length is not None else _read(model.DEFAULT_URDF)
-        where = model.ROBOT_NAME
+              tip: str | None = TIP) -> ArmChain:
+    """The arm's kinematic chain (base frame → tip) of a robot: ``urdf`` None = the built-in cell,
+    a cell file (``.toml``, whose tip wins unless ``tip`` names another link) or a URDF; the
+    chain's ``home`` is the cell's rest posture."""
+    from . import cell as C
+
+    cell = robot_cell(urdf, tip)
+    if pen_length is not None:
+        if not cell.builtin:
+            raise UsageError("`pen_length` applies only to the built-in robot; put the pen in your URDF and name "
+                             "its tip link with `tip`")
+        text, where = model.urdf_text(pen_length), C.BUILTIN_NAME
     else:
-        path = model.urdf_path(pen_length, urdf)
-        text, where = _read(path), str(path)
-    return _chain_from_text(text, tip, where)
+        text, where = _read(cell.urdf), (C.BUILTIN_NAME if cell.builtin else str(cell.urdf))
+    chain = chain_from_text(text, cell.tip, where, cell.lift_joint)
+    if cell.rest is not None and chain.home is None:
+        chain = _with_home(chain, cell.rest)
+    return chain
+
+
+_BY_CHAIN: dict = {}     # (id(chain), what) -> (chain, value): chains are cached, so their ids are stable
+
+
+def _memo(chain: ArmChain, what, make):
+    key = (id(chain), what)
+    hit = _BY_CHAIN.get(key)
+    if hit is None or hit[0] is not chain:
+        hit = _BY_CHAIN[key] = (chain, make())
+    return hit[1]
+
+
+def _with_home(chain: ArmChain, home: np.ndarray) -> ArmChain:
+    import dataclasses
+
+    home = np.asarray(home, dtype=float)
+    return _memo(chain, ("home", home.tobytes()), lambda: dataclasses.replace(chain, home=home.copy()))
+
+
+def robot_cell(urdf=None, tip: str | None = TIP):
+    """The :class:`robot.cell.Cell` of ``urdf`` (None = built-in, a ``.toml`` cell, a URDF) and ``tip``
+    (the default ``pen_tip`` yields to a cell file's own tip)."""
+    from . import cell as C
+
+    key = None if urdf is None else str(Path(urdf).resolve()) if Path(str(urdf)).exists() else str(urdf)
+    is_cell = key is None or key == C.BUILTIN_NAME or key.lower().endswith(".toml")
+    return _cell_cached(key, None if (is_cell and tip in (None, TIP)) else tip, _mtime(key))
+
+
+def _mtime(key):
+    try:
+        return os.stat(key).st_mtime_ns if key else 0
+    except OSError:
+        return 0
+
+
+@functools.lru_cache(maxsize=32)
+def _cell_cached(key, tip, mtime):
+    from . import cell as C
+
+    return C.resolve(key, tip)
 
 
 def _read(path: Path) -> str:
@@ -210,6 +271,88 @@ def _read(path: Path) -> str:
         return Path(path).read_text()
     except OSError as exc:
         raise InputError(f"cannot read the robot URDF {path} ({exc.strerror})") from None
+
+
+# ----------------------------------------------------------------------------------------
+# the chain's own prefilter: the reach shell of a point on the pen line
+@dataclass(frozen=True)
+class Shell:
+    """Necessary condition for a pen target: the point ``W = tip − offset · axis`` on the pen
+    line (fixed in the last link) lies at a distance in [``inner``, ``outer``] m from
+    ``shoulder`` (3,), the first arm joint's origin in the base frame (fixed by the chain).
+
+    ``outer`` is the smaller of the triangle inequality over the chain's joint origins (a bound)
+    and the largest distance over ``samples`` random postures within the limits plus
+    ``tolerances.CELL_SHELL_MARGIN``; ``inner`` the smallest sampled distance less that margin
+    (sampled bounds: the tests check that FK-made targets always pass). ``shoulder`` (a fixed
+    point on the first joint's axis) and ``offset`` (a last joint's origin projected on the pen
+    line) are the candidates with the narrowest shell."""
+
+    shoulder: np.ndarray
+    offset: float
+    inner: float
+    outer: float
+
+    def ok(self, positions: np.ndarray, axes: np.ndarray) -> np.ndarray:
+        """(N,) bool for targets ``positions`` (N, 3) m, unit ``axes`` (N, 3), base frame."""
+        w = positions - self.offset * axes
+        d = np.linalg.norm(w - self.shoulder, axis=1)
+        return (d <= self.outer + 1e-3) & (d >= self.inner - 1e-3)
+
+
+def chain_shell(chain: ArmChain, samples: int = 20000) -> Shell:
+    """The :class:`Shell` of ``chain`` (deterministic: fixed sampling seed), computed once per chain."""
+    return _memo(chain, ("shell", samples), lambda: _shell(chain, samples))
+
+
+def _shell(chain: ArmChain, samples: int) -> Shell:
+    rng = np.random.default_rng(12345)
+    q = chain.lower + (chain.upper - chain.lower) * rng.uniform(size=(samples, chain.dof))
+    q = np.vstack([q, _home(chain)[None, :]])
+    T, origins, axes = chain.fk(q)
+    tip, z = T[:, :3, 3], T[:, :3, 2]
+    T0, o0, a0 = chain.fk(_home(chain)[None, :])
+    # shoulder candidates: fixed points on the first joint's axis (its origin, the second joint's
+    # origin projected on it); wrist candidates: the last joints' origins projected on the pen line
+    first, axis1 = o0[0, 0], a0[0, 0]
+    shoulders = [first]
+    if chain.dof > 1 and chain.kinds[0] != "prismatic":
+        shoulders.append(first + axis1 * float(axis1 @ (o0[0, 1] - first)))
+    offsets = sorted({round(float(T0[0, :3, 2] @ (T0[0, :3, 3] - o0[0, k])), 9)
+                      for k in range(max(0, chain.dof - 3), chain.dof)} | {0.0})
+    lengths = [float(np.linalg.norm(chain.pre[k][:3, 3])) for k in range(chain.dof)]
+    best = None
+    for sh in shoulders:
+        for off in offsets:
+            if off < 0:
+                continue
+            d = np.linalg.norm(tip - off * z - sh, axis=1)
+            # triangle inequality: shoulder -> joint 2's origin -> ... -> last joint -> W
+            w_last = chain.post @ np.array([0.0, 0.0, -off, 1.0])
+            tri = (float(np.linalg.norm(o0[0, 1] - sh)) if chain.dof > 1 else 0.0) + sum(lengths[2:]) \
+                + float(np.linalg.norm(w_last[:3]))
+            outer = min(tri, float(d.max()) + tolerances.CELL_SHELL_MARGIN)
+            inner = max(0.0, float(d.min()) - tolerances.CELL_SHELL_MARGIN)
+            if best is None or outer - inner < best[0]:
+                best = (outer - inner, Shell(shoulder=np.array(sh), offset=off, inner=inner, outer=outer))
+    return best[1]
+
+
+def facing_start(chain: ArmChain, targets: np.ndarray) -> np.ndarray:
+    """(N, n) start postures: the home posture with the first joint turned so that the tip's
+    bearing about it faces each target (when the first joint's axis is vertical; else home)."""
+    home = _home(chain)
+    q = np.broadcast_to(home, (len(targets), chain.dof)).copy()
+    T, origins, axes = chain.fk(home[None, :])
+    a = axes[0, 0]
+    if chain.kinds[0] == "prismatic" or abs(a[2]) < 0.99:
+        return q
+    s = origins[0, 0]
+    rest = math.atan2(T[0, 1, 3] - s[1], T[0, 0, 3] - s[0])
+    bearing = np.arctan2(targets[:, 1] - s[1], targets[:, 0] - s[0])
+    turn = np.angle(np.exp(1j * (bearing - rest)))
+    q[:, 0] = np.clip(home[0] + np.sign(a[2]) * turn, chain.lower[0], chain.upper[0])
+    return q
 
 
 # ----------------------------------------------------------------------------------------
@@ -283,18 +426,10 @@ def _dls(chain: ArmChain, target_pos, target_axis, q0, q_home, *, iterations: in
     return q
 
 
-def wrist_shell_ok(positions_base: np.ndarray, axes_base: np.ndarray, pen_length: float | None = None) -> np.ndarray:
-    """Cheap necessary test for the default iiwa: the wrist centre (J6) must lie in the shoulder's
-    reach shell 0.8·cos(60°) ≤ |wrist − shoulder| ≤ 0.8 m (|q4| ≤ 120°). (N,) bool."""
-    pen = tolerances.PEN_LENGTH if pen_length is None else float(pen_length)
-    shoulder = np.array([model.MOUNT_XY[0], model.MOUNT_XY[1], model.MOUNT_HEIGHT + model.ARM_OFFSETS[0]
-                         + model.ARM_OFFSETS[1]])
-    wrist = positions_base - (model.WRIST_TO_FLANGE + pen) * axes_base
-    d = np.linalg.norm(wrist - shoulder, axis=1)
-    reach = model.SHOULDER_TO_ELBOW + model.ELBOW_TO_WRIST
-    inner = math.sqrt(model.SHOULDER_TO_ELBOW**2 + model.ELBOW_TO_WRIST**2
-                      + 2 * model.SHOULDER_TO_ELBOW * model.ELBOW_TO_WRIST * math.cos(model.JOINT_UPPER[3]))
-    return (d <= reach + 1e-3) & (d >= inner - 1e-3)
+def wrist_shell_ok(positions_base: np.ndarray, axes_base: np.ndarray, chain: ArmChain) -> np.ndarray:
+    """Cheap necessary test for targets (N, 3) m with unit pen axes (N, 3), base frame: the
+    chain's :class:`Shell`. (N,) bool."""
+    return chain_shell(chain).ok(positions_base, axes_base)
 
 
 def restart_postures(chain: ArmChain, restarts: int, seed: int) -> np.ndarray:
@@ -374,18 +509,24 @@ def _accept(chain: ArmChain, q, pos_err, ang_err) -> np.ndarray:
 
 
 def _home(chain: ArmChain) -> np.ndarray:
-    if chain.names == model.ARM_JOINTS:
-        return model.REST_POSTURE.copy()
+    """The cell's rest posture, else 0 clipped into the limits (n,) rad."""
+    if chain.home is not None:
+        return np.array(chain.home, dtype=float)
     return np.clip(np.zeros(chain.dof), chain.lower, chain.upper)
 
 
-def solve_pen_poses(base_pose, positions, pen_axes, *, urdf=None, pen_length=None, tip: str = model.TIP_LINK,
+def home_posture(chain: ArmChain) -> np.ndarray:
+    """The chain's drawing posture (n,) rad (the cell's ``rest``, else 0 within the limits)."""
+    return _home(chain)
+
+
+def solve_pen_poses(base_pose, positions, pen_axes, *, urdf=None, pen_length=None, tip: str | None = TIP,
                     q_start=None, restarts: int = 8, seed: int = 0, client=None) -> IKResult:
     """IK for pen-tip ``positions`` (N, 3) m with pen ``pen_axes`` (N, 3) (z of the pen frame,
     into the wall), both in the world, from the base at ``base_pose`` = (x, y, yaw).
 
     Roll about the pen axis is free. Consecutive targets warm-start from the previous solution.
-    ``q_start`` (7,) seeds the first attempt (default ``model.REST_POSTURE``). ``client`` is
+    ``q_start`` (n,) seeds the first attempt (default: the cell's rest posture). ``client`` is
     accepted for API symmetry with the pybullet helpers and not needed: the solver is numpy on
     the URDF's own kinematics.
     """
@@ -404,9 +545,7 @@ def solve_pen_poses(base_pose, positions, pen_axes, *, urdf=None, pen_length=Non
     R, t = W[:3, :3], W[:3, 3]
     pos_b = (positions - t) @ R
     axes_b = pen_axes @ R
-    prefilter = None
-    if urdf is None:
-        prefilter = wrist_shell_ok(pos_b, axes_b / norms[:, None], pen_length)
+    prefilter = wrist_shell_ok(pos_b, axes_b / norms[:, None], chain)
     return solve_in_base(chain, pos_b, axes_b, q_start=q_start, restarts=restarts, seed=seed,
                          warm_start=True, prefilter=prefilter)
 
@@ -414,13 +553,16 @@ def solve_pen_poses(base_pose, positions, pen_axes, *, urdf=None, pen_length=Non
 def robot_of_reach(reach) -> dict:
     """Keyword options (urdf, pen_length, tip) of :func:`solve_pen_poses` for the robot a reach
     map (an ``artifacts.Reach``) was made for: URDF path (None = default robot), pen length, tip."""
+    from . import cell as C
+
     robot = reach.robot or ""
-    return {"urdf": robot if robot.endswith(".urdf") else None,
-            "pen_length": reach.pen_length if reach.pen_length > 0 else None,
-            "tip": reach.tip_link or model.TIP_LINK}
+    custom = robot not in ("", C.BUILTIN_NAME)
+    return {"urdf": robot if custom else None,
+            "pen_length": reach.pen_length if (reach.pen_length > 0 and not custom) else None,
+            "tip": reach.tip_link or TIP}
 
 
-def forward_kinematics(q, base_pose=(0.0, 0.0, 0.0), *, urdf=None, pen_length=None, tip: str = model.TIP_LINK):
+def forward_kinematics(q, base_pose=(0.0, 0.0, 0.0), *, urdf=None, pen_length=None, tip: str | None = TIP):
     """World pen-tip positions (N, 3) m and pen axes (N, 3) for arm joints ``q`` (N, n) rad."""
     chain = arm_chain(urdf, pen_length, tip)
     T, _, _ = chain.fk(q)

@@ -261,10 +261,14 @@ def urdf_text(pen_length: float | None = None, *, mount_height: float = MOUNT_HE
 
 def urdf_path(pen_length: float | None = None, urdf: str | os.PathLike | None = None) -> Path:
     """The URDF file to load: ``urdf`` if given, the shipped default, or a cached pen-length variant."""
-    if urdf is not None:
+    if urdf is not None and str(urdf) != ROBOT_NAME:
         path = Path(urdf)
         if not path.is_file():
-            raise InputError(f"robot URDF {path} does not exist; give the path of a .urdf file")
+            raise InputError(f"robot {path} does not exist; give a cell file (.toml) or a URDF (.urdf)")
+        if path.suffix.lower() == ".toml":          # a cell file: the URDF it names (robot.cell)
+            from .cell import resolve
+
+            path = resolve(path).urdf
         if pen_length is not None:
             raise UsageError("`pen_length` applies only to the built-in robot; put the pen in your URDF "
                              "and name its tip link with `tip`")
@@ -278,7 +282,8 @@ def urdf_path(pen_length: float | None = None, urdf: str | os.PathLike | None = 
 
 
 def robot_name(urdf: str | os.PathLike | None = None) -> str:
-    return ROBOT_NAME if urdf is None else str(urdf)
+    """What artifacts record as ``robot``: the built-in name, else the cell file's or URDF's path."""
+    return ROBOT_NAME if urdf is None or str(urdf) == ROBOT_NAME else str(Path(urdf).resolve())
 
 
 # ----------------------------------------------------------------------------------------
@@ -301,11 +306,17 @@ class RobotHandle:
 
 
 def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_length: float | None = None,
-               tip: str = TIP_LINK, base_pose=(0.0, 0.0, 0.0), flags: int | None = None) -> RobotHandle:
+               tip: str | None = TIP_LINK, base_pose=(0.0, 0.0, 0.0), flags: int | None = None) -> RobotHandle:
     """Load the robot (fixed ``world`` root) into pybullet client ``client_id``; set its base pose."""
     import pybullet as p
 
+    from . import ik
+
     path = urdf_path(pen_length, urdf)
+    cell = ik.robot_cell(urdf, tip)
+    tip = cell.tip
+    chain_order = ik.arm_chain(urdf, pen_length, tip).names
+    chain_names = set(chain_order)
     kwargs = {"useFixedBase": True, "physicsClientId": client_id}
     if flags is not None:
         kwargs["flags"] = flags
@@ -324,9 +335,9 @@ def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_len
             continue
         if name in BASE_JOINTS:
             base[name] = j
-        elif name == LIFT_JOINT:
-            base[name] = j
-        else:
+        elif name == cell.lift_joint:
+            base[LIFT_JOINT] = j
+        elif name in chain_names:         # off-chain joints (fingers, ...) stay where they are
             movable.append(j)
             names.append(name)
             limits.append((info[8], info[9], info[11], info[10]))
@@ -334,6 +345,8 @@ def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_len
         raise InputError(f"the robot {path} has no link named '{tip}'; name the pen-tip link with `tip`")
     if not movable:
         raise InputError(f"the robot {path} has no movable arm joint")
+    order = sorted(range(len(names)), key=lambda i: chain_order.index(names[i]))   # chain order
+    movable, names, limits = [movable[i] for i in order], [names[i] for i in order], [limits[i] for i in order]
     lim = np.array(limits, dtype=float)
     lower, upper = lim[:, 0], lim[:, 1]
     unlimited = upper < lower                 # pybullet reports continuous joints as (0, -1)
@@ -343,8 +356,7 @@ def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_len
                          lower=lower, upper=upper, velocity_limits=lim[:, 2], torque_limits=lim[:, 3],
                          urdf=path, joint_names=tuple(names), lift_joint=base.get(LIFT_JOINT, -1))
     set_base(handle, client_id, base_pose)
-    if urdf is None and len(movable) == 7:
-        set_arm(handle, client_id, REST_POSTURE)
+    set_arm(handle, client_id, ik.home_posture(ik.arm_chain(urdf, pen_length, tip)))
     return handle
 
 

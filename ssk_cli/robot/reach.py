@@ -72,37 +72,28 @@ def _solve_chunk(args) -> np.ndarray:
     cells, urdf, pen_length, tip, axes, restarts, seed = args
     chain = ik.arm_chain(urdf, pen_length, tip)
     alive = np.ones(len(cells), dtype=bool)
-    default = urdf is None
-    q_start = None
-    if default:
-        # face the target: J1 toward the cell, the rest of the drawing posture
-        q_start = np.broadcast_to(model.REST_POSTURE, (len(cells), 7)).copy()
-        q_start[:, 0] = np.clip(np.arctan2(cells[:, 1] - model.MOUNT_XY[1], cells[:, 0] - model.MOUNT_XY[0]),
-                                model.JOINT_LOWER[0], model.JOINT_UPPER[0])
+    q_start = ik.facing_start(chain, cells)      # the first joint turned toward the cell
     for axis in axes:
         idx = np.flatnonzero(alive)
         if idx.size == 0:
             break
         axis_rows = np.broadcast_to(axis, (idx.size, 3))
-        pre = ik.wrist_shell_ok(cells[idx], axis_rows, pen_length) if default else None
-        res = ik.solve_in_base(chain, cells[idx], axis_rows, q_start=None if q_start is None else q_start[idx],
+        pre = ik.wrist_shell_ok(cells[idx], axis_rows, chain)
+        res = ik.solve_in_base(chain, cells[idx], axis_rows, q_start=q_start[idx],
                                restarts=restarts, seed=seed, warm_start=False, prefilter=pre)
         alive[idx[~res.ok]] = False
     return alive
 
 
 def reachable_height_bounds(chain: ik.ArmChain, urdf=None, pen_length=None) -> tuple[float, float]:
-    """(low, high) m: heights the tip can possibly reach with a horizontal pen (a necessary bound).
-    Default robot: shoulder height ± (shoulder→elbow + elbow→wrist); others: the chain's extent."""
-    if urdf is None:
-        shoulder = model.MOUNT_HEIGHT + model.ARM_OFFSETS[0] + model.ARM_OFFSETS[1]
-        arm = model.SHOULDER_TO_ELBOW + model.ELBOW_TO_WRIST
-        return shoulder - arm, shoulder + arm
-    first, extent = _chain_extent(chain)
-    return float(first[2] - extent), float(first[2] + extent)
+    """(low, high) m: heights the tip can possibly reach with a horizontal pen (a necessary bound):
+    the shoulder's height ± the outer radius of the chain's reach shell (``ik.chain_shell``; with
+    the pen horizontal the shell's wrist point is at the tip's height)."""
+    shell = ik.chain_shell(chain)
+    return float(shell.shoulder[2] - shell.outer), float(shell.shoulder[2] + shell.outer)
 
 
-def reachable_cells(cells: np.ndarray, *, urdf=None, pen_length=None, tip=model.TIP_LINK, cone_deg=DEFAULT_CONE_DEG,
+def reachable_cells(cells: np.ndarray, *, urdf=None, pen_length=None, tip=ik.TIP, cone_deg=DEFAULT_CONE_DEG,
                     restarts: int = DEFAULT_RESTARTS, seed: int = 0, workers: int = 2,
                     min_chunk: int = 4000) -> np.ndarray:
     """(T,) bool: which base-frame ``cells`` (T, 3) are reachable for every tested pen axis.
@@ -129,10 +120,10 @@ def reachable_cells(cells: np.ndarray, *, urdf=None, pen_length=None, tip=model.
     return np.concatenate(flags) if flags else np.zeros(0, dtype=bool)
 
 
-def base_radius(safety: float = DEFAULT_SAFETY) -> float:
-    """Radius (m) of the base bounding circle B: half the footprint diagonal + ``safety``."""
-    length, width = model.BASE_FOOTPRINT
-    return 0.5 * math.hypot(length, width) + float(safety)
+def base_radius(safety: float = DEFAULT_SAFETY, *, urdf=None, tip=ik.TIP) -> float:
+    """Radius (m) of the base bounding circle B: the cell's footprint radius (from the base
+    link's collision geometry, robot.cell) + ``safety``."""
+    return ik.robot_cell(urdf, tip).footprint_radius + float(safety)
 
 
 def _lens_area(r1: float, r2: float, d: float) -> float:
@@ -182,7 +173,7 @@ def coverage_circle(tested: np.ndarray, reachable: np.ndarray, resolution: float
 
 
 def compute_reach(*, resolution: float = tolerances.REACH_RESOLUTION, cone_deg: float = DEFAULT_CONE_DEG,
-                  z_range=DEFAULT_Z_RANGE, urdf=None, pen_length=None, tip: str = model.TIP_LINK,
+                  z_range=DEFAULT_Z_RANGE, urdf=None, pen_length=None, tip: str | None = ik.TIP,
                   safety: float = DEFAULT_SAFETY, seed: int = 0, workers: int = 2,
                   restarts: int = DEFAULT_RESTARTS) -> A.Reach:
     """The reach map of the robot for the height slab ``z_range`` = (z_min, z_max) m (world = base heights).
@@ -215,7 +206,7 @@ def compute_reach(*, resolution: float = tolerances.REACH_RESOLUTION, cone_deg: 
         raise ReachError(f"no cell between heights {z_min:.2f} and {z_max:.2f} m is reachable with the pen "
                          f"within {cone_deg:g} deg of horizontal; choose a `z_range` inside the arm's reach "
                          f"(about {lo:.2f} to {hi:.2f} m)")
-    b_radius = base_radius(safety)
+    b_radius = base_radius(safety, urdf=urdf, tip=tip)
     offset, radius = coverage_circle(tested, flags, resolution, b_radius)
     if radius <= 0.0:
         per_level = [f"{z:.2f}" for z in levels if np.any(flags[np.isclose(tested[:, 2], z)])]
@@ -224,7 +215,7 @@ def compute_reach(*, resolution: float = tolerances.REACH_RESOLUTION, cone_deg: 
                          "narrow `z_range` or the `cone`")
     return A.Reach(cells=cells, tested_cells=tested, resolution=resolution, cone_deg=float(cone_deg), z_min=z_min,
                    z_max=z_max, coverage_radius=radius, coverage_offset=offset, base_radius=b_radius,
-                   robot=model.robot_name(urdf), tip_link=tip, pen_length=_pen_length_attribute(urdf, pen_length),
+                   robot=ik.robot_cell(urdf, tip).record(), tip_link=ik.robot_cell(urdf, tip).tip, pen_length=_pen_length_attribute(urdf, pen_length),
                    safety=float(safety))
 
 
@@ -239,13 +230,18 @@ def reach_parameters(*, resolution, cone_deg, z_range, pen_length, tip, safety, 
     """The parameters that determine a reach map (the cache key, with the URDF text)."""
     return {"resolution": float(resolution), "cone_deg": float(cone_deg), "z_range": [float(v) for v in z_range],
             "pen_length": None if pen_length is None else float(pen_length), "tip": tip, "safety": float(safety),
-            "seed": int(seed), "restarts": int(restarts), "algorithm": "dls-1"}
+            "seed": int(seed), "restarts": int(restarts), "algorithm": "dls-2"}
 
 
-def robot_text(urdf=None, pen_length=None) -> str:
-    """The URDF text that defines the robot (for the cache key)."""
-    path = model.urdf_path(pen_length, urdf)
-    return path.read_text() if os.path.exists(path) else model.urdf_text(pen_length)
+def robot_text(urdf=None, pen_length=None, tip=ik.TIP) -> str:
+    """The text that defines the robot (for the cache key): its URDF, and its cell file if any."""
+    cell = ik.robot_cell(urdf, tip)
+    if pen_length is not None and cell.builtin:
+        return model.urdf_text(pen_length)
+    text = Path(cell.urdf).read_text()
+    if str(cell.source).lower().endswith(".toml"):
+        text = Path(cell.source).read_text() + "\0" + text
+    return text
 
 
 def cached_reach(*, use_cache: bool = True, on_miss=None, **kwargs) -> tuple[A.Reach, bool]:
@@ -256,11 +252,11 @@ def cached_reach(*, use_cache: bool = True, on_miss=None, **kwargs) -> tuple[A.R
     params = reach_parameters(resolution=kwargs.get("resolution", tolerances.REACH_RESOLUTION),
                               cone_deg=kwargs.get("cone_deg", DEFAULT_CONE_DEG),
                               z_range=kwargs.get("z_range", DEFAULT_Z_RANGE), pen_length=kwargs.get("pen_length"),
-                              tip=kwargs.get("tip", model.TIP_LINK), safety=kwargs.get("safety", DEFAULT_SAFETY),
+                              tip=kwargs.get("tip", ik.TIP), safety=kwargs.get("safety", DEFAULT_SAFETY),
                               seed=kwargs.get("seed", 0), restarts=kwargs.get("restarts", DEFAULT_RESTARTS))
     if kwargs.get("urdf") is not None:
         params["urdf"] = str(Path(kwargs["urdf"]).resolve())     # the map names its URDF: keep it right
-    text = robot_text(kwargs.get("urdf"), kwargs.get("pen_length"))
+    text = robot_text(kwargs.get("urdf"), kwargs.get("pen_length"), kwargs.get("tip", ik.TIP))
 
     def compute():
         if on_miss is not None:

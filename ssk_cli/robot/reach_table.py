@@ -28,7 +28,7 @@ import numpy as np
 from .. import artifacts as A
 from .. import tolerances
 from ..errors import ReachError
-from . import ik, model
+from . import ik
 
 #: grid steps: height and distance (m), azimuth and elevation (deg)
 TABLE_STEP = 0.05
@@ -103,7 +103,7 @@ def table_axes(chain: ik.ArmChain, urdf=None, pen_length=None, *, step: float = 
     from .reach import _chain_extent, reachable_height_bounds
 
     lo, hi = reachable_height_bounds(chain, urdf, pen_length)
-    pen = float(tolerances.PEN_LENGTH if pen_length is None else pen_length)
+    pen = float(np.linalg.norm(chain.post[:3, 3]))        # last joint to tip: the pen's reach
     first, extent = _chain_extent(chain)
     z_lo = max(0.0, math.floor((lo - pen) / step) * step)
     z_hi = math.ceil((hi + pen) / step) * step
@@ -130,17 +130,14 @@ def node_targets(z, d, azim, elev, mount) -> tuple[np.ndarray, np.ndarray]:
 def _solve_nodes(args) -> np.ndarray:
     pos, axes, urdf, pen_length, tip, restarts, seed = args
     chain = ik.arm_chain(urdf, pen_length, tip)
-    pre = None
-    q_start = None
-    if urdf is None:
-        pre = ik.wrist_shell_ok(pos, axes, pen_length)
-        q_start = np.broadcast_to(model.REST_POSTURE, (len(pos), 7))
+    pre = ik.wrist_shell_ok(pos, axes, chain)
+    q_start = ik.facing_start(chain, pos)
     res = ik.solve_in_base(chain, pos, axes, q_start=q_start, restarts=restarts, seed=seed,
                            warm_start=False, prefilter=pre)
     return np.asarray(res.ok, dtype=bool)
 
 
-def compute_table(*, urdf=None, pen_length=None, tip: str = model.TIP_LINK, seed: int = 0,
+def compute_table(*, urdf=None, pen_length=None, tip: str | None = ik.TIP, seed: int = 0,
                   workers: int = 2, restarts: int = TABLE_RESTARTS) -> ReachTable:
     """The reach table of the robot (see the module doc); ``workers`` processes."""
     chain = ik.arm_chain(urdf, pen_length, tip)
@@ -279,7 +276,7 @@ def from_reach(reach: A.Reach) -> ReachTable | None:
                       azimuth=reach.table_azimuth, elevation=reach.table_elevation, mount=reach.table_mount)
 
 
-def table_reach(table: ReachTable, *, urdf=None, pen_length=None, tip: str = model.TIP_LINK,
+def table_reach(table: ReachTable, *, urdf=None, pen_length=None, tip: str | None = ik.TIP,
                 safety: float = 0.05) -> A.Reach:
     """A reach map made of the table alone: ``cells`` = the nodes reachable with the pen
     horizontal and straight out (base frame), the slab = the table's height band there, and
@@ -292,13 +289,13 @@ def table_reach(table: ReachTable, *, urdf=None, pen_length=None, tip: str = mod
     cells = np.column_stack([table.mount[0] + table.distance[di], np.full(zi.size, table.mount[1]), table.z[zi]])
     lo, hi = table.height_band(0.0)
     reach = A.Reach(cells=cells, resolution=float(table.z[1] - table.z[0]), cone_deg=0.0, z_min=lo, z_max=hi,
-                    coverage_radius=0.0, coverage_offset=0.0, base_radius=base_radius(safety),
-                    robot=model.robot_name(urdf), tip_link=tip, pen_length=_pen_length_attribute(urdf, pen_length),
+                    coverage_radius=0.0, coverage_offset=0.0, base_radius=base_radius(safety, urdf=urdf, tip=tip),
+                    robot=ik.robot_cell(urdf, tip).record(), tip_link=ik.robot_cell(urdf, tip).tip, pen_length=_pen_length_attribute(urdf, pen_length),
                     safety=float(safety))
     return attach(reach, table)
 
 
-def cached_table_reach(*, urdf=None, pen_length=None, tip: str = model.TIP_LINK, seed: int = 0,
+def cached_table_reach(*, urdf=None, pen_length=None, tip: str | None = ik.TIP, seed: int = 0,
                        safety: float = 0.05, use_cache: bool = True, on_miss=None) -> tuple[A.Reach, bool]:
     """:func:`table_reach` through the reach-map cache; returns (reach, cache_hit)."""
     from pathlib import Path
@@ -317,4 +314,4 @@ def cached_table_reach(*, urdf=None, pen_length=None, tip: str = model.TIP_LINK,
         return table_reach(compute_table(urdf=urdf, pen_length=pen_length, tip=tip, seed=seed), urdf=urdf,
                            pen_length=pen_length, tip=tip, safety=safety)
 
-    return cache.cached_reach(robot_text(urdf, pen_length), params, compute, use_cache=use_cache)
+    return cache.cached_reach(robot_text(urdf, pen_length, tip), params, compute, use_cache=use_cache)
