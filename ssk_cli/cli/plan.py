@@ -9,10 +9,11 @@ import numpy as np
 import typer
 
 from ..plan.options import CoverOptions
+from ..robot.options import RobotOptions
 from .common import DEBUG, QUIET, SEED, app, finish, options_into, output_option, read_artifact
 
 
-def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet: bool):
+def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet: bool, robot_options=None):
     """The reach map to plan with: the one given (with the 3-D table attached for 3d coverage
     when it lacks one), else for 3d the cached table with the drawing's height band as its slab,
     for slab the cached map of the poses' height range."""
@@ -27,32 +28,42 @@ def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet:
         if sys.stderr.isatty() and not quiet:        # a log gets the progress lines instead
             print("ssk: computing the 3-D reach table (about 30 s; cached afterwards) ...", file=sys.stderr)
 
+    from ..errors import UsageError
+    from ..robot.ik import robot_of_reach
+    from ..robot.options import RobotOptions
+
+    robot_options = robot_options or RobotOptions()
     if reach is not None:
         reach_art, reach_in = read_artifact(reach, A.Reach)
         inputs.append(reach_in)
+        recorded = robot_options.cell(reach_art.robot, reach_art.tip_link)
+        if robot_options.given() and recorded.record() != robot_options.cell().record():
+            raise UsageError(f"--robot {robot_options.robot} differs from the robot the reach map {reach} was made "
+                             f"for ({reach_art.robot}); drop --robot or make the map with 'ssk reach --robot'")
         if coverage == "3d" and reach_table.from_reach(reach_art) is None:
-            if reach_art.robot.endswith(".urdf"):
-                urdf, pen = reach_art.robot, None
-            else:
-                urdf, pen = None, (reach_art.pen_length or None)
-            table_art, _ = reach_table.cached_table_reach(urdf=urdf, pen_length=pen, tip=reach_art.tip_link,
-                                                          safety=reach_art.safety, on_miss=notice)
+            options = robot_of_reach(reach_art)
+            table_art, _ = reach_table.cached_table_reach(urdf=options["urdf"], pen_length=options["pen_length"],
+                                                          tip=options["tip"], safety=reach_art.safety,
+                                                          on_miss=notice)
             reach_art = reach_table.attach(reach_art, reach_table.from_reach(table_art))
         return reach_art
     z = poses_art.position[:, 2]
     z_lo, z_hi = float(z.min()), float(z.max())
+    cell = robot_options.cell()
+    urdf = None if cell.builtin else cell.source
     if coverage == "3d":
-        table_art, _ = reach_table.cached_table_reach(on_miss=notice)
+        table_art, _ = reach_table.cached_table_reach(urdf=urdf, tip=cell.tip, on_miss=notice)
         return dataclasses.replace(table_art, z_min=z_lo, z_max=z_hi).validate()
     from ..robot.reach import cached_reach
 
     if z_hi - z_lo < 0.05:
         z_lo, z_hi = z_lo - 0.025, z_hi + 0.025
-    return cached_reach(z_range=(z_lo, z_hi))[0]
+    return cached_reach(z_range=(z_lo, z_hi), urdf=urdf, tip=cell.tip)[0]
 
 
 @app.command()
 @options_into(CoverOptions, "options")
+@options_into(RobotOptions, "robot_options")
 def cover(
     poses: str = typer.Argument(..., help="drawing poses (ssk.poses/1, .h5) or '-' for stdin"),
     reach: Optional[str] = typer.Option(
@@ -61,6 +72,7 @@ def cover(
              "range with the default robot, cached in $SSK_CACHE or ~/.cache/ssk"),
     output: Optional[str] = output_option("output plan (ssk.plan/1); '-' or omitted = stdout when piped"),
     options: CoverOptions = None,
+    robot_options: RobotOptions = None,
     seed: int = SEED,
     quiet: bool = QUIET,
     debug: bool = DEBUG,
@@ -75,10 +87,11 @@ def cover(
     inputs = [poses_in]
     if len(poses_art.position) == 0:
         raise UsageError("the poses artifact holds no poses: nothing to plan; place a drawing first")
-    reach_art = _reach_for(poses_art, reach, options.coverage, inputs, quiet)
+    reach_art = _reach_for(poses_art, reach, options.coverage, inputs, quiet, robot_options)
     plan, report = plan_cover(poses_art, reach_art, options, seed=seed)
     finish(plan, output, cover_summary(plan, report, options), inputs=inputs,
-           parameters={**options.parameters(), "reach": reach, "pen_lift": plan.pen_lift},
+           parameters={**options.parameters(), "reach": reach, "pen_lift": plan.pen_lift, "robot": reach_art.robot,
+                       "tip": reach_art.tip_link},
            seed=seed, quiet=quiet, started=started)
 
 

@@ -267,20 +267,21 @@ def bases_for_orphans(poses: A.Poses, orphans: np.ndarray, model, wall_tree, *, 
 def check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed, verify=None):
     """:func:`plan.motion_check.check_runs` with a pybullet probe of the wall (``verify``: the IK
     a pose must pass from a new posture or base); returns (pieces, MotionReport)."""
-    from ..robot.model import JOINT_VELOCITY_LIMITS
+    from ..robot import ik
     from . import motion_check
 
     from ..errors import SimulationError
 
     try:
         probe = motion_check.WallProbe(poses.surface, urdf=ik_options.get("urdf"),
-                                       pen_length=ik_options.get("pen_length"), lift=lift, near=poses.position)
+                                       pen_length=ik_options.get("pen_length"), lift=lift, near=poses.position,
+                                       tip=ik_options.get("tip"))
     except SimulationError as exc:
         warnings.warn(f"the arm's links were not checked against the wall: {exc}", SskWarning)
         probe = None
     try:
         pieces, motion = motion_check.check_runs(pieces, poses, bases, q_of, solve, speed=draw_speed,
-                                                 velocity_limits=np.asarray(JOINT_VELOCITY_LIMITS, float),
+                                                 velocity_limits=np.asarray(ik.robot_cell(ik_options.get("urdf"), ik_options.get("tip", ik.TIP)).velocity, float),
                                                  seed=seed, options=ik_options, probe=probe, verify=verify)
     finally:
         if probe is not None:

@@ -112,7 +112,9 @@ def visit_joints(plan, j: int, positions: list, axes: list, options: dict) -> np
     from ..robot import ik, lift
 
     chain = ik.arm_chain(options.get("urdf"), options.get("pen_length"), options.get("tip", "pen_tip"))
-    tuck = motion_mod.TUCK_POSTURE if chain.dof == len(motion_mod.TUCK_POSTURE) else np.zeros(chain.dof)
+    tuck = np.asarray(motion_mod.Motion().for_robot(options.get("urdf"), options.get("tip", "pen_tip")).tuck, float)
+    if len(tuck) != chain.dof:
+        tuck = ik.home_posture(chain)
     pts = [k for k, p in enumerate(positions) if p is not None]
     q = np.tile(tuck, (len(positions), 1))
     if not pts:
@@ -147,7 +149,7 @@ def bag_messages(plan, first_run: int = 0) -> list:
     names = list(ik.arm_chain(options["urdf"], options["pen_length"], options["tip"]).names)
     lifted = getattr(plan, "base_lift", None) is not None
     if lifted:
-        names.append(model.LIFT_JOINT)
+        names.append(ik.robot_cell(options["urdf"], options["tip"]).lift_joint)
     out = [(0.0, TOPIC_EVENTS, "std_msgs/msg/String", T["std_msgs/msg/String"](data=json.dumps(
         {"event": "start", "first_run": int(first_run), "runs": int(len(plan.sequence) - first_run),
          "execution_time": round(timeline.total, 3)})))]

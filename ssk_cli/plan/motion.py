@@ -3,7 +3,7 @@
 One timeline serves ``cover``'s ``estimated_time``, the exports' time stamps and ``simulate``'s
 execution. Per base visit (a row of ``base_pose`` with runs in ``sequence``), in order:
 
-* ``tuck``   — joint move of the arm to :data:`TUCK_POSTURE` (not before the first visit);
+* ``tuck``   — joint move of the arm to the cell's tuck posture (not before the first visit);
 * ``pen_change`` — the operator swaps the pen (``pen_change_time``) when the layer changes;
 * ``drive``  — the base along its waypoints (``base_path``), leg by leg, then settles;
 * ``lift_axis`` — the lift travels to the visit's height (plans with ``base_lift``).
@@ -33,13 +33,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..errors import UsageError
-from ..robot import model
+from ..robot import ik as _ik
 
 #: minimum-jerk profile: peak speed = MJ_SPEED * d / T, peak acceleration = MJ_ACCEL * d / T²
 MJ_SPEED = 1.875
 MJ_ACCEL = 5.7735
-#: the arm folded back for base moves
-TUCK_POSTURE = model.TUCK_POSTURE
 #: pen-up clearance (m) off the wall of a plan made without a model-error margin
 PEN_LIFT = 0.02
 #: pen-up travel between runs happens at least this far (m) off the wall: a move close to a
@@ -54,7 +52,9 @@ KINDS = ("tuck", "pen_change", "drive", "lift_axis", "move", "travel", "descend"
 class Motion:
     """Speeds (m/s, rad/s), accelerations (m/s²) and fixed times (s) of the robot cell."""
 
-    joint_velocity: tuple = tuple(float(v) for v in model.JOINT_VELOCITY_LIMITS)
+    joint_velocity: tuple = ()           # rad/s per arm joint: the cell's (robot.cell) when empty
+    rest: tuple = ()                     # rad, the cell's drawing posture (the travel points' fallback)
+    tuck: tuple = ()                     # rad, the cell's posture for base moves
     joint_fraction: float = 0.2          # share of the joint speed limits at the peak of a move
     joint_min_time: float = 0.4          # s, shortest joint move
     move_in_time: float = 0.5            # s, straight in to the travel point after a joint move from the tuck
@@ -83,13 +83,33 @@ class Motion:
     base_accel: float = 0.5              # m/s²
     base_min_time: float = 0.5           # s per leg
     base_settle_time: float = 0.5        # s after the last leg
-    lift_axis_speed: float = model.LIFT_VELOCITY  # m/s, peak of the lift under the arm (robot.lift)
+    lift_axis_speed: float = 0.0         # m/s, peak of the lift under the arm (robot.lift); 0 = the cell's
     lift_axis_min_time: float = 0.5      # s per lift move
     lift_axis_settle_time: float = 0.5   # s after it
     pen_change_time: float = 60.0        # s, operator swaps the pen
 
+    def for_robot(self, urdf=None, tip=_ik.TIP, **_ignored) -> "Motion":
+        """This motion with the robot cell's facts where it has none: joint speed limits, rest and
+        tuck postures, lift speed (``urdf``/``tip`` as ``robot.ik.robot_of_reach`` gives them)."""
+        cell = _ik.robot_cell(urdf, tip)
+        chain = _ik.arm_chain(urdf, None, tip)
+        rest = tuple(float(v) for v in _ik.home_posture(chain))
+        changes = {}
+        if len(self.joint_velocity) != cell.dof:
+            changes["joint_velocity"] = tuple(float(v) for v in cell.velocity)
+        if len(self.rest) != cell.dof:
+            changes["rest"] = rest
+        if len(self.tuck) != cell.dof:
+            changes["tuck"] = rest if cell.tuck is None else tuple(float(v) for v in cell.tuck)
+        if not self.lift_axis_speed > 0:
+            changes["lift_axis_speed"] = float(cell.lift_speed)
+        return replace(self, **changes) if changes else self
+
     def with_plan(self, plan) -> "Motion":
-        """This motion with the plan's own pen lift, drawing speed and pen-change time (when set)."""
+        """This motion with the plan's robot (:meth:`for_robot`, the robot its reach map records)
+        and its own pen lift, drawing speed and pen-change time (when set)."""
+        self = self.for_robot(**_ik.robot_of_reach(plan.reach)) if getattr(plan, "reach", None) is not None \
+            else self.for_robot()
         changes = {}
         for name, attr in (("pen_lift", "pen_lift"), ("draw_speed", "draw_speed"),
                            ("pen_change_time", "pen_change_time")):
@@ -141,7 +161,11 @@ def joint_move_time(q_from, q_to, m: Motion) -> float:
     """Duration (s) of a joint move q_from → q_to (n,) rad, without the settle time: the joint
     that needs longest at ``joint_fraction`` of its limit sets it."""
     dq = np.abs(np.asarray(q_to, dtype=float) - np.asarray(q_from, dtype=float))
-    limits = np.asarray(m.joint_velocity, dtype=float)[-len(dq):] * m.joint_fraction
+    if len(m.joint_velocity) != len(dq):
+        m = replace(m, joint_velocity=()).for_robot() if len(dq) == _ik.robot_cell().dof else m
+    if len(m.joint_velocity) != len(dq):
+        raise ValueError(f"a joint move of {len(dq)} joints timed with {len(m.joint_velocity)} speed limits")
+    limits = np.asarray(m.joint_velocity, dtype=float) * m.joint_fraction
     return float(max(m.joint_min_time, MJ_SPEED * float(np.max(dq / limits)) if len(dq) else 0.0))
 
 
@@ -315,7 +339,10 @@ def plan_timeline(plan, m: Motion, q_travel: dict | None = None, first_run: int 
     check_motion(m)
     pos, nrm, quat = plan.poses.position, plan.poses.normal, plan.poses.quaternion
     q_travel = q_travel or {}
-    rest = np.asarray(model.REST_POSTURE, dtype=float)
+    if not m.rest or not m.tuck:
+        m = m.with_plan(plan)
+    rest = np.asarray(m.rest, dtype=float)
+    TUCK_POSTURE = np.asarray(m.tuck, dtype=float)
     tl = Timeline()
     prev = None                                  # (visit, last run) executed
     for j, runs in visit_runs(plan, first_run):
@@ -356,7 +383,7 @@ def plan_timeline(plan, m: Motion, q_travel: dict | None = None, first_run: int 
     return tl
 
 
-def travel_configs(plan, m: Motion, first_run: int = 0, *, urdf=None, pen_length=None, tip: str = model.TIP_LINK,
+def travel_configs(plan, m: Motion, first_run: int = 0, *, urdf=None, pen_length=None, tip: str | None = _ik.TIP,
                    seed: int = 0) -> dict:
     """Arm joints at the travel points next to every joint move: {(run, 0): q before the
     first run of a visit (or after a pen change), (run, 1): q after the last one}, solved by the

@@ -75,17 +75,20 @@ def joint_steps(q: np.ndarray, positions: np.ndarray, speed: float, velocity_lim
 class WallProbe:
     """A pybullet client with the robot (lifted when asked) and the wall, for touch queries."""
 
-    def __init__(self, surface, *, urdf=None, pen_length=None, lift=None, near=None):
+    def __init__(self, surface, *, urdf=None, pen_length=None, lift=None, near=None, tip=None):
         from ..robot import model
         from ..robot.bullet import import_pybullet
 
         p = self.p = import_pybullet()
         self.client = p.connect(p.DIRECT)
-        if lift is not None:
-            from ..robot.lift import lift_urdf_path
+        from ..robot import ik
 
-            urdf, pen_length = str(lift_urdf_path(lift, pen_length)), None
-        self.robot = model.load_robot(self.client, urdf=urdf, pen_length=pen_length)
+        tip = ik.robot_cell(urdf, tip).tip
+        if lift is not None:
+            from ..robot.lift import lifted_robot
+
+            urdf, pen_length = lifted_robot(lift, urdf, pen_length, tip), None
+        self.robot = model.load_robot(self.client, urdf=urdf, pen_length=pen_length, tip=tip)
         if near is not None:             # only the wall the arm can reach from these points
             from ..robot.bullet import wall_near
 
@@ -101,7 +104,15 @@ class WallProbe:
         names = {}
         for j in range(p.getNumJoints(self.robot.body, physicsClientId=self.client)):
             names[p.getJointInfo(self.robot.body, j, physicsClientId=self.client)[12].decode()] = j
-        self.links = {-1} | {j for name, j in names.items() if name not in PEN_LINKS}
+        # the pen: the tip link and the links fixed to it whose names say pen (ssk's own, a cell's)
+        pen = set(PEN_LINKS) | {tip}
+        for j in range(p.getNumJoints(self.robot.body, physicsClientId=self.client)):
+            info = p.getJointInfo(self.robot.body, j, physicsClientId=self.client)
+            if info[12].decode() == tip and info[16] >= 0:
+                parent = p.getJointInfo(self.robot.body, info[16], physicsClientId=self.client)[12].decode()
+                if "pen" in parent.lower():
+                    pen.add(parent)
+        self.links = {-1} | {j for name, j in names.items() if name not in pen}
 
     def set_base(self, base) -> None:
         from ..robot import model
@@ -112,7 +123,7 @@ class WallProbe:
                                    physicsClientId=self.client)
 
     def touching(self, q: np.ndarray) -> np.ndarray:
-        """(L,) bool: the arm at each row of q (L, 7) has a link other than the pen on the wall."""
+        """(L,) bool: the arm at each row of q (L, n) has a link other than the pen on the wall."""
         p, c, body = self.p, self.client, self.robot.body
         out = np.zeros(len(q), dtype=bool)
         for i, row in enumerate(q):
@@ -222,8 +233,12 @@ def _alternative_posture(q: np.ndarray, turn: float) -> np.ndarray:
     """A starting posture (T, 7) for re-solving poses whose arm touches the wall: the elbow of
     ``q`` (T, 7) swung about the shoulder–wrist line (J3 turned by ``turn`` rad, J1 half against it)."""
     start = np.array(q, dtype=float, copy=True)
-    start[:, 2] += turn
-    start[:, 0] -= 0.5 * turn
+    if start.shape[1] >= 7:               # a redundant arm: swing the elbow (third joint)
+        start[:, 2] += turn
+        start[:, 0] -= 0.5 * turn
+    else:                                 # no redundancy: another IK branch of the wrist and base joint
+        start[:, -2] = -start[:, -2]
+        start[:, 0] += turn
     return start
 
 
@@ -233,9 +248,9 @@ def _repose(base, idx: np.ndarray, q: np.ndarray, pos, axes, verify, probe, seed
     it (one smooth motion), else from :func:`_alternative_posture` turns of its own joints,
     then from :data:`ALT_RANDOM_POSTURES` random postures (``robot.ik.restart_postures``), and
     kept when ``verify`` accepts it and the probe sees no touch. Returns (ok (T,), joints (T, 7))."""
-    from ..robot import ik, model
+    from ..robot import ik
 
-    chain = ik.arm_chain(options.get("urdf"), options.get("pen_length"), options.get("tip", model.TIP_LINK))
+    chain = ik.arm_chain(options.get("urdf"), options.get("pen_length"), options.get("tip", ik.TIP))
     spread = list(ik.restart_postures(chain, ALT_RANDOM_POSTURES, seed))
     ok, out = np.zeros(len(idx), bool), q.copy()
     for k, i in enumerate(idx):

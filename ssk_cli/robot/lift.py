@@ -17,8 +17,6 @@ from ..errors import UsageError
 from . import ik, model
 
 LIFT_JOINT = model.LIFT_JOINT
-#: m/s, the lift's travel speed (plan timing and simulation)
-LIFT_SPEED = model.LIFT_VELOCITY
 #: m, the longest travel accepted
 MAX_TRAVEL = 3.0
 
@@ -63,3 +61,18 @@ def lift_urdf_path(lift: tuple[float, float], pen_length: float | None = None):
     pen = "" if pen_length is None else f"_pen{float(pen_length) * 1000:.3f}mm"
     name = f"robots/iiwa7_ridgeback_lift{lo * 1000:.0f}-{hi * 1000:.0f}mm{pen}.urdf"
     return cache.store_text(name, lift_urdf_text((lo, hi), pen_length))
+
+
+def lifted_robot(lift: tuple[float, float], urdf=None, pen_length: float | None = None, tip=None) -> str:
+    """The URDF (path) of the robot with its lift: the built-in robot's generated lift variant,
+    or a cell's own URDF, which must then have the cell's lift joint (UsageError otherwise)."""
+    cell = ik.robot_cell(urdf, tip)
+    if cell.builtin:
+        return str(lift_urdf_path(lift, pen_length))
+    import xml.etree.ElementTree as ET
+
+    names = {j.get("name") for j in ET.parse(str(cell.urdf)).getroot().findall("joint")}
+    if cell.lift_joint not in names:
+        raise UsageError(f"`lift`: the robot {cell.source} has no lift joint '{cell.lift_joint}'; add a prismatic "
+                         "joint under the arm and name it in the cell's [lift] joint")
+    return str(cell.urdf)

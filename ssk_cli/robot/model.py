@@ -303,6 +303,8 @@ class RobotHandle:
     urdf: Path
     joint_names: tuple[str, ...] = ()
     lift_joint: int = -1           # pybullet index of the lift joint (robot.lift); -1 = no lift
+    rest: np.ndarray | None = None  # (n,) rad, the cell's drawing posture
+    tuck: np.ndarray | None = None  # (n,) rad, the cell's posture for base moves (its rest if none)
 
 
 def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_length: float | None = None,
@@ -356,7 +358,9 @@ def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_len
                          lower=lower, upper=upper, velocity_limits=lim[:, 2], torque_limits=lim[:, 3],
                          urdf=path, joint_names=tuple(names), lift_joint=base.get(LIFT_JOINT, -1))
     set_base(handle, client_id, base_pose)
-    set_arm(handle, client_id, ik.home_posture(ik.arm_chain(urdf, pen_length, tip)))
+    handle.rest = ik.home_posture(ik.arm_chain(urdf, pen_length, tip))
+    handle.tuck = handle.rest.copy() if cell.tuck is None else np.array(cell.tuck, dtype=float)
+    set_arm(handle, client_id, handle.rest)
     return handle
 
 

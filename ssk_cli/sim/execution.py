@@ -186,7 +186,7 @@ class Execution:
             self.jpd.step(q_from + s[k] * d, ds[k] / duration * d, dds[k] / duration ** 2 * d)
             self.step()
         for _ in range(int(round(self.motion.settle_time / dt))):
-            self.jpd.step(q_to, np.zeros(7), np.zeros(7))
+            self.jpd.step(q_to, np.zeros(len(q_to)), np.zeros(len(q_to)))
             self.step()
         self.travelling = False
 
@@ -251,13 +251,13 @@ class Execution:
         """Position-control the base along waypoints (k, 3), each leg as long as the motion model
         says, arm held tucked."""
         from ..plan.motion import base_leg_times
-        from .world import TUCK, hold_base
+        from .world import hold_base
 
         if len(waypoints) < 2:
             return
         dt = self.dt
         self.jpd.start()
-        zero = np.zeros(7)
+        zero = np.zeros(len(self.world.arm_joints))
         for a, b, duration in zip(waypoints[:-1], waypoints[1:], base_leg_times(waypoints, self.motion)):
             d = b - a
             d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
@@ -265,31 +265,31 @@ class Execution:
             s, _ = _min_jerk(n)
             for k in range(n):
                 hold_base(self.world, a + s[k] * d)
-                self.jpd.step(TUCK, zero, zero)
+                self.jpd.step(self.world.tuck, zero, zero)
                 self.step()
         for _ in range(int(round(self.motion.base_settle_time / dt))):
-            self.jpd.step(TUCK, zero, zero)
+            self.jpd.step(self.world.tuck, zero, zero)
             self.step()
 
     def drive_lift(self, start: float, end: float) -> None:
         """Move the lift from ``start`` to ``end`` m, min-jerk, as long as the motion model says
         (:func:`plan.motion.lift_axis_time`), arm held tucked."""
         from ..plan.motion import lift_axis_time
-        from .world import TUCK, set_lift
+        from .world import set_lift
 
         if self.world.extra.get("lift") is None or abs(end - start) < 1e-9:
             return
         move, settle = lift_axis_time(end - start, self.motion)
         n = max(1, int(round(move / self.dt)))
         s, _ = _min_jerk(n)
-        zero = np.zeros(7)
+        zero = np.zeros(len(self.world.arm_joints))
         self.jpd.start()
         for k in range(n):
             set_lift(self.world, start + s[k] * (end - start))
-            self.jpd.step(TUCK, zero, zero)
+            self.jpd.step(self.world.tuck, zero, zero)
             self.step()
         for _ in range(int(round(settle / self.dt))):
-            self.jpd.step(TUCK, zero, zero)
+            self.jpd.step(self.world.tuck, zero, zero)
             self.step()
 
     # --- the plan ---
@@ -444,7 +444,7 @@ class Execution:
         :class:`~.parallel.Interrupted` holding the record of the runs finished before it."""
         from ..plan.motion import drive_waypoints
         from .parallel import Interrupted, _signum
-        from .world import TUCK, hold_base, reset_state, set_lift
+        from .world import hold_base, reset_state, set_lift
 
         plan, w = self.plan, self.world
         lifts = plan.base_lift
@@ -462,7 +462,7 @@ class Execution:
                 reset_state(w, here, w.rest)
                 reset_state(w, here, _ik_best(w, *self._retreat_of(first - 1), (w.rest,))[0])
                 hold_base(w, here)
-                self.joint_move(w.arm_positions(), TUCK)
+                self.joint_move(w.arm_positions(), w.tuck)
                 if layers[first] != layer:
                     self.pen_change()
                 base = self.visit(piece.base)
@@ -476,11 +476,11 @@ class Execution:
                     reset_state(w, base, w.rest)
                     reset_state(w, base, _ik_best(w, last[0], last[1], (w.rest,))[0])
                 else:
-                    reset_state(w, base, TUCK)
+                    reset_state(w, base, w.tuck)
             hold_base(w, base)
             for r in piece.rows:
                 if last is not None and layers[r] != layer:
-                    self.joint_move(w.arm_positions(), TUCK)
+                    self.joint_move(w.arm_positions(), w.tuck)
                     self.pen_change()
                     last = None                       # the next run starts from the tuck
                 self.approach(r, last)

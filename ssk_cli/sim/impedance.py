@@ -111,7 +111,7 @@ class CartesianImpedance:
         # joint is not forced toward its limits by the planned frame's arbitrary roll
         self.k_rot = np.array([gains.k_rotation, gains.k_rotation, gains.k_roll])
         self.k_rot_damp = np.array([gains.k_rotation, gains.k_rotation, max(gains.k_roll, 1.0)])
-        self.eye = np.eye(7)
+        self.eye = np.eye(len(world.arm_joints))
         self._reg = 1e-6 * np.eye(6)
         self.limit = world.torque_limit
         self.vmax = 0.9 * world.velocity_limit
@@ -120,14 +120,14 @@ class CartesianImpedance:
         self.hi_soft = world.upper - gains.limit_margin
         self.dt = world.dt
         self._D = None
-        self.torque = np.zeros(7)
+        self.torque = np.zeros(len(world.arm_joints))
 
     def start(self):
         """Release the arm's velocity motors (torque control needs them off)."""
         import pybullet as p
 
         w = self.w
-        p.setJointMotorControlArray(w.body, w.arm_joints, p.VELOCITY_CONTROL, forces=[0.0] * 7,
+        p.setJointMotorControlArray(w.body, w.arm_joints, p.VELOCITY_CONTROL, forces=[0.0] * len(w.arm_joints),
                                     physicsClientId=w.client)
         self.model.count = 0
 
@@ -199,7 +199,7 @@ class JointTorquePD:
     def start(self):
         import pybullet as p
 
-        p.setJointMotorControlArray(self.w.body, self.w.arm_joints, p.VELOCITY_CONTROL, forces=[0.0] * 7,
+        p.setJointMotorControlArray(self.w.body, self.w.arm_joints, p.VELOCITY_CONTROL, forces=[0.0] * len(w.arm_joints),
                                     physicsClientId=self.w.client)
         self.model.count = 0
 

@@ -127,17 +127,24 @@ def simulate(plan: A.Plan, *, controller: str = "impedance", force: float = T.PE
     near = wall_near(wall, plan.poses.position, WALL_MARGIN)  # what pybullet needs (and can hold)
     visits = _visits(plan, wall, base_error, localize, seed, sensor)
 
-    if urdf is None and plan.base_lift is not None:       # the arm on its lift (robot.lift)
-        from ..robot.lift import lift_urdf_path
+    from ..robot import ik as _ik
 
-        urdf = str(lift_urdf_path((plan.lift_min, plan.lift_max), plan.reach.pen_length or None))
+    recorded = _ik.robot_of_reach(plan.reach)              # the robot the plan was made for
+    tip = recorded["tip"] if urdf is None else None
+    if plan.base_lift is not None:                         # the arm on its lift (robot.lift)
+        from ..robot.lift import lifted_robot
+
+        urdf = lifted_robot((plan.lift_min, plan.lift_max), urdf if urdf is not None else recorded["urdf"],
+                            recorded["pen_length"] if urdf is None else None, tip)
+    elif urdf is None:
+        urdf = recorded["urdf"]
     if check:
         check_reach(plan, urdf)
     mot = execution_motion(plan, speed=speed, offset=offset, clearance=clearance, deviation=deviation)
     impedance = ImpedanceGains(**{"k_axial": force / offset, "d_axial": AXIAL_DAMPING, **(gains or {})})
     lengths = MX.run_lengths(plan)
     pieces = plan_pieces(plan.sequence, from_run, lengths)
-    config = dict(wall=(near.vertices, near.faces, near.vertex_normals), rate=rate, gui=gui, urdf=urdf,
+    config = dict(wall=(near.vertices, near.faces, near.vertex_normals), rate=rate, gui=gui, urdf=urdf, tip=tip,
                   options=dict(controller=controller, force=force, speed=speed, offset=offset, motion=mot,
                                gains=impedance, force_feedback=force_feedback, visits=visits))
     tick = None
@@ -211,7 +218,8 @@ def _run_piece(job):
     from .world import create_world
 
     plan, piece, config, tick = job
-    world = create_world(*config["wall"], rate=config["rate"], gui=config["gui"], urdf=config["urdf"])
+    world = create_world(*config["wall"], rate=config["rate"], gui=config["gui"], urdf=config["urdf"],
+                         tip=config.get("tip"))
     try:
         return Execution(world, plan, progress=tick, **config["options"]).run_piece(piece)
     finally:

@@ -1,8 +1,9 @@
 """The pybullet world of a simulated drawing: the mobile robot and the wall as a static mesh.
 
-The robot comes from :mod:`ssk_cli.robot.model` (its URDF, limits and rest posture, loaded by
-:func:`ssk_cli.robot.model.load_robot`, the one pybullet robot loader); joints are looked up by name (``base_x``, ``base_y``, ``base_yaw``, ``iiwa_joint_1..7``, link
-``pen_tip``), so any URDF that keeps those names works.
+The robot is a cell (:mod:`ssk_cli.robot.cell`: its URDF, tip, limits, speeds and postures),
+loaded by :func:`ssk_cli.robot.model.load_robot`, the one pybullet robot loader: base joints
+``base_x``, ``base_y``, ``base_yaw``, the arm joints of the chain to the tip (6, 7 or any count),
+limits from the URDF.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..robot import model as M
 from ..robot.bullet import import_pybullet  # noqa: F401  (sim's pybullet, banner silenced)
-from ..robot.model import ARM_JOINTS, BASE_JOINTS, TIP_LINK  # noqa: F401  (the world's joint names)
+from ..robot.model import BASE_JOINTS, TIP_LINK  # noqa: F401  (the world's joint names)
 
 #: the pen tip's contact spring and damper (N/m, N s/m): one spring for the pen (World.press_pen);
 #: pybullet's rigid contact gives force spikes > 100 N. 2 kN/m (a felt tip in a sprung holder,
@@ -28,7 +29,6 @@ PEN_DAMPING_DEPTH = 1.25e-3
 PEN_FRICTION = 0.15                      # felt tip on paint, Coulomb coefficient
 PEN_STICK_SPEED = 1e-3                   # m/s: below it the friction is viscous (regularised Coulomb)
 
-TUCK = M.TUCK_POSTURE                    # arm folded for base moves (robot/model)
 
 
 @dataclass
@@ -48,12 +48,13 @@ class World:
     movable: list
     arm_dofs: np.ndarray
     base_dofs: np.ndarray
-    lower: np.ndarray                       # (7,) rad
-    upper: np.ndarray                       # (7,) rad
-    velocity_limit: np.ndarray              # (7,) rad/s
-    torque_limit: np.ndarray                # (7,) N m
-    rest: np.ndarray                        # (7,) rad, tucked posture
+    lower: np.ndarray                       # (n,) rad
+    upper: np.ndarray                       # (n,) rad
+    velocity_limit: np.ndarray              # (n,) rad/s
+    torque_limit: np.ndarray                # (n,) N m
+    rest: np.ndarray                        # (n,) rad, the cell's drawing posture
     dt: float
+    tuck: np.ndarray = None                 # (n,) rad, the cell's posture for base moves
     pen_length: float = 0.0
     urdf: str = ""
     extra: dict = field(default_factory=dict)
@@ -125,7 +126,7 @@ class World:
 
 
 def create_world(wall_vertices: np.ndarray, wall_faces: np.ndarray, wall_normals: np.ndarray, *,
-                 rate: float = 1000.0, gui: bool = False, urdf: str | None = None) -> World:
+                 rate: float = 1000.0, gui: bool = False, urdf: str | None = None, tip: str | None = None) -> World:
     """Connect pybullet and load the robot and the wall.
 
     wall_vertices : (V, 3) float, metres; wall_faces : (F, 3) int; wall_normals : (V, 3) unit,
@@ -147,21 +148,20 @@ def create_world(wall_vertices: np.ndarray, wall_faces: np.ndarray, wall_normals
         dt = 1.0 / float(rate)
         p.setPhysicsEngineParameter(fixedTimeStep=dt, numSolverIterations=50, numSubSteps=0,
                                     physicsClientId=client)
-        handle = M.load_robot(client, urdf=urdf, flags=p.URDF_USE_INERTIA_FROM_FILE)
+        handle = M.load_robot(client, urdf=urdf, tip=tip, flags=p.URDF_USE_INERTIA_FROM_FILE)
         body, tip, urdf = handle.body, handle.tip_link, str(handle.urdf)
-        names = dict(zip(handle.joint_names, handle.arm_joints))
-        missing = [n for n in ARM_JOINTS if n not in names]
         if len(handle.base_joints) != len(BASE_JOINTS):
-            missing += list(BASE_JOINTS)
-        if missing:
-            raise SimulationError(f"the robot URDF {urdf} lacks {', '.join(missing)}; "
-                                  "use a URDF with the ssk joint names")
+            raise SimulationError(f"the robot {urdf} lacks the holonomic base joints {', '.join(BASE_JOINTS)}; "
+                                  "simulate needs a mobile base (a cell's [compose] table makes one)")
         base_joints = list(handle.base_joints)
-        arm_joints = [names[n] for n in ARM_JOINTS]
+        arm_joints = list(handle.arm_joints)
         lift = [handle.lift_joint] if handle.lift_joint >= 0 else []      # robot.lift, held by set_lift
-        movable = sorted(base_joints + list(handle.arm_joints) + lift)
+        # every non-fixed joint (pybullet's dynamics calls want them all; off-chain ones such as
+        # gripper fingers keep their default motors)
+        movable = [j for j in range(p.getNumJoints(body, physicsClientId=client))
+                   if p.getJointInfo(body, j, physicsClientId=client)[2] != p.JOINT_FIXED]
         # release the default velocity motors of the arm: torque control needs them off
-        p.setJointMotorControlArray(body, arm_joints, p.VELOCITY_CONTROL, forces=[0.0] * 7,
+        p.setJointMotorControlArray(body, arm_joints, p.VELOCITY_CONTROL, forces=[0.0] * len(arm_joints),
                                     physicsClientId=client)
         for j in movable:
             p.changeDynamics(body, j, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0,
@@ -195,16 +195,16 @@ def create_world(wall_vertices: np.ndarray, wall_faces: np.ndarray, wall_normals
                      arm_joints=arm_joints, movable=movable,
                      arm_dofs=np.array([index[j] for j in arm_joints]),
                      base_dofs=np.array([index[j] for j in base_joints]),
-                     lower=M.JOINT_LOWER.copy(), upper=M.JOINT_UPPER.copy(),
-                     velocity_limit=M.JOINT_VELOCITY_LIMITS.copy(), torque_limit=M.JOINT_TORQUE_LIMITS.copy(),
-                     rest=M.REST_POSTURE.copy(), dt=dt, pen_length=pen_length, urdf=urdf, extra=extra)
+                     lower=handle.lower.copy(), upper=handle.upper.copy(),
+                     velocity_limit=handle.velocity_limits.copy(), torque_limit=handle.torque_limits.copy(),
+                     rest=handle.rest.copy(), tuck=handle.tuck.copy(), dt=dt, pen_length=pen_length, urdf=urdf, extra=extra)
     except BaseException:
         p.disconnect(client)
         raise
 
 
 def reset_state(world: World, base_pose, arm_q) -> None:
-    """Teleport the base to (x, y, yaw) and the arm to ``arm_q`` (7,), velocities zero."""
+    """Teleport the base to (x, y, yaw) and the arm to ``arm_q`` (n,), velocities zero."""
     import pybullet as p
 
     for j, v in zip(world.base_joints, base_pose):
@@ -243,7 +243,7 @@ def pen_contact_force(world: World) -> float:
 
 
 def solve_ik(world: World, position, quaternion, q_seed=None, iterations: int = 100) -> tuple[np.ndarray, float, float]:
-    """Arm joints (7,) placing the pen tip at ``position`` (m) with its axis along the z axis of
+    """Arm joints (n,) placing the pen tip at ``position`` (m) with its axis along the z axis of
     ``quaternion`` (x, y, z, w; the roll about the pen is free) from the current base pose (the
     base stays put), by damped least squares on the arm's Jacobian within the joint limits. Returns (q, position error m, pen-axis error rad); the
     arm's state is restored afterwards."""
@@ -280,7 +280,7 @@ def solve_ik(world: World, position, quaternion, q_seed=None, iterations: int = 
         J_r = np.asarray(jr)[:, world.arm_dofs]
         J = np.vstack([np.asarray(jt)[:, world.arm_dofs], 0.3 * (J_r - np.outer(z_d, z_d @ J_r))])
         dq = J.T @ np.linalg.solve(J @ J.T + lam2 * np.eye(6), e)
-        dq += 0.05 * (np.eye(7) - np.linalg.pinv(J) @ J) @ (world.rest - q)
+        dq += 0.05 * (np.eye(len(q)) - np.linalg.pinv(J) @ J) @ (world.rest - q)
         step = np.max(np.abs(dq))
         if step > 0.3:
             dq *= 0.3 / step
