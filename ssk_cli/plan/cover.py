@@ -332,28 +332,47 @@ def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = No
     pen_change_time, coverage, lift, facing_deg, color_mode = (o.pen_change_time, o.coverage, o.lift,
                                                                o.facing_deg, o.color_mode)
     hop_asked, pen_lift = o.pen_lift, o.hop
-    model = _coverage_model(poses, reach, coverage, lift, facing_deg,
-                            offsets=(-model_error, model_error, pen_lift) if verify_ik else ())
-    rng = np.random.default_rng(seed)
-    report = CoverReport()
-    space = build_universe(poses, reach, universe, report, model)
-    cover = choose_cover(space, poses, solver=solver, candidates=candidates, rng=rng, time_limit=time_limit,
-                         seed=seed, report=report)
+    floor = min(float(o.min_model_error), float(model_error))
+    margins = margin_mod.PoseMargins(model_error)
     raw_solve = _ik_solver() if verify_ik else None
     ik_options = _ik_options(reach) if verify_ik else {}
-    refuse = None
-    if verify_ik and (model_error > 0 or hop_asked is not None):
-        def refuse(bases, assigned, bad):
-            return margin_mod.pose_refusal(raw_solve, bases, assigned, poses.position, poses.normal, bad, model_error,
-                                           hop_asked, seed=seed, **ik_options)
-    assignment = assign_and_verify(poses, space.model, space.wall_tree, cover.bases, cover.centres, cover.active,
-                                   candidates=candidates, rng=rng, seed=seed,
-                                   solve=margin_mod.margin_solver(raw_solve, model_error, pen_lift) if verify_ik else None,
-                                   ik_options=ik_options, refuse=refuse)
+    for attempt in range(MARGIN_ROUNDS + 1):
+        low = min([model_error, *margins.margin.values()])
+        model = _coverage_model(poses, reach, coverage, lift, facing_deg,
+                                offsets=(-low, low, pen_lift) if verify_ik else ())
+        rng = np.random.default_rng(seed)
+        report = CoverReport()
+        space = build_universe(poses, reach, universe, report, model)
+        cover = choose_cover(space, poses, solver=solver, candidates=candidates, rng=rng, time_limit=time_limit,
+                             seed=seed, report=report)
+        refuse = None
+        if verify_ik and (model_error > 0 or hop_asked is not None):
+            def refuse(bases, assigned, bad, margins=margins):
+                if floor < model_error and attempt < MARGIN_ROUNDS:
+                    return _MarginShort(bases, assigned, bad)
+                return _refusal(raw_solve, bases, assigned, poses, bad, margins, floor, hop_asked, seed, ik_options)
+        try:
+            assignment = assign_and_verify(poses, space.model, space.wall_tree, cover.bases, cover.centres,
+                                           cover.active, candidates=candidates, rng=rng, seed=seed,
+                                           solve=margin_mod.margin_solver(raw_solve, margins, pen_lift)
+                                           if verify_ik else None, ik_options=ik_options, refuse=refuse)
+        except _MarginShort as short:
+            held = margin_mod.degrade_margins(raw_solve, short.bases, poses.position, poses.normal, short.bad,
+                                              float(margins(poses.position[short.bad]).min()), floor, pen_lift,
+                                              seed=seed, **ik_options)
+            if np.any(held < floor):
+                raise _refusal(raw_solve, short.bases, short.assigned, poses, short.bad, margins, floor, hop_asked,
+                               seed, ik_options) from None
+            current = margins(poses.position)
+            current[short.bad] = np.minimum(current[short.bad], held)
+            changed = np.flatnonzero(current < model_error)
+            margins = margin_mod.PoseMargins(model_error, poses.position[changed], current[changed])
+            continue
+        break
     if verify_ik and o.check_motion:
         assignment.pieces, report.motion = check_motion(
             assignment.pieces, poses, assignment.bases, assignment.q_of, raw_solve, seed, ik_options, lift, speed,
-            verify=margin_mod.margin_solver(raw_solve, model_error, pen_lift))
+            verify=margin_mod.margin_solver(raw_solve, margins, pen_lift))
         assignment.seams += report.motion.splits
         for i, b in report.motion.moved.items():
             assignment.point_base[i] = b
@@ -371,6 +390,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = No
         reachable_fraction=assignment.reachable_fraction, pen_down_length=pen_down, pen_up_length=ordering.pen_up,
         estimated_time=0.0, base_path=base_path, optimality_gap=float(result.gap), pen_lift=float(pen_lift),
         draw_speed=float(speed), model_error=float(model_error),
+        pose_margin=margins.of_poses(poses.position).astype(float) if verify_ik else None,
+        min_model_error=float(floor),
         lower_bound=int(result.lower_bound), seams=int(assignment.seams), pen_up_length_input=ordering.pen_up_input,
         cover_size=int(report.cover_size), greedy_size=int(report.greedy_size), cover_pose=cover.cover_pose[:, :3],
         run_layer=ordering.run_layer, pen_changes=int(ordering.pen_changes), pen_change_time=float(pen_change_time),
@@ -383,6 +404,29 @@ def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = No
                                   raw_solve, model_error, seed, _ik_options(reach))
     report.time = _time.perf_counter() - t0
     return plan.validate(), report
+
+
+#: how many times cover re-plans with lowered margins for the poses that hold less than asked
+MARGIN_ROUNDS = 3
+
+
+class _MarginShort(Exception):
+    """Raised by the refusal hook: poses ``bad`` hold less margin than asked; cover lowers theirs."""
+
+    def __init__(self, bases, assigned, bad):
+        super().__init__("margin short")
+        self.bases, self.assigned, self.bad = bases, assigned, np.asarray(bad)
+
+
+def _refusal(solve, bases, assigned, poses, bad, margins, floor, hop_asked, seed, ik_options):
+    """The ReachError for poses no base draws even at their lowered margins (>= ``floor``)."""
+    asked = float(margins(poses.position[bad]).min())
+    err = margin_mod.pose_refusal(solve, bases, assigned, poses.position, poses.normal, bad, asked, hop_asked,
+                                  seed=seed, **ik_options)
+    if floor < margins.default:
+        return ReachError(f"{err} (margins were lowered down to `min_model_error` {floor:.3f} m; "
+                          "a smaller `min_model_error` lets cover go lower)")
+    return err
 
 
 # ----------------------------------------------------------------------------------------

@@ -34,14 +34,37 @@ def offset_targets(positions: np.ndarray, pen_axes: np.ndarray, margin: float) -
     return np.stack([p - margin * n, p, p + margin * n])
 
 
-def margin_solver(solve, margin: float, lift: float = 0.0):
+class PoseMargins:
+    """The model-error margin (m) each pose is verified against: ``default`` for every pose but
+    those of ``margin`` {position bytes: m} (poses that hold less, ``degrade_margins``). Called
+    with positions (N, 3) m (rows of the poses' ``position``), returns (N,) m."""
+
+    def __init__(self, default: float, positions: np.ndarray | None = None, margins: np.ndarray | None = None):
+        self.default = float(default)
+        self.margin = {}
+        if positions is not None:
+            for p, m in zip(np.asarray(positions, dtype=float), np.asarray(margins, dtype=float)):
+                self.margin[p.tobytes()] = float(m)
+
+    def __call__(self, positions: np.ndarray) -> np.ndarray:
+        rows = np.ascontiguousarray(positions, dtype=float).reshape(-1, 3)
+        return np.array([self.margin.get(r.tobytes(), self.default) for r in rows])
+
+    def of_poses(self, positions: np.ndarray) -> np.ndarray:
+        """(N,) m, the ``pose_margin`` dataset of a plan of these poses."""
+        return self(positions)
+
+
+def margin_solver(solve, margin, lift: float = 0.0):
     """Wrap an IK ``solve(base_pose, positions, pen_axes, **options) -> IKResult`` (robot.ik)
     so that a target counts as reached only when the targets ``margin`` m in front of and behind
     it along the normal, and the hop point ``lift`` m in front (where a run starting or ending
     there is approached and left), are reached too (each seeded from the target's own solution).
-    The returned result's ``q`` is the solution at the target itself. Both 0: ``solve`` itself."""
-    offsets = [s for s in (-margin, margin, lift) if s != 0]
-    if not offsets:
+    ``margin`` is a number or a :class:`PoseMargins` (each target its own margin). The returned
+    result's ``q`` is the solution at the target itself. Both 0: ``solve`` itself."""
+    if not isinstance(margin, PoseMargins):
+        margin = PoseMargins(float(margin))
+    if not margin.margin and margin.default == 0 and lift == 0:
         return solve
 
     def solve_with_margin(base_pose, positions, pen_axes, **options):
@@ -50,15 +73,44 @@ def margin_solver(solve, margin: float, lift: float = 0.0):
         if not ok.any():
             return res
         p, axes = np.asarray(positions, dtype=float), np.asarray(pen_axes, dtype=float)
-        for s in offsets:
-            sel = np.flatnonzero(ok)
+        m = margin(p)
+        for sign in (-1.0, 1.0, None):
+            step = np.full(len(p), float(lift)) if sign is None else sign * m
+            sel = np.flatnonzero(ok & (step != 0))
             if not sel.size:
-                break
+                continue
             seeded = {**options, "q_start": np.asarray(res.q)[sel]}
-            ok[sel] &= np.asarray(solve(base_pose, p[sel] - s * axes[sel], axes[sel], **seeded).ok, dtype=bool)
+            ok[sel] &= np.asarray(solve(base_pose, p[sel] - step[sel, None] * axes[sel], axes[sel], **seeded).ok,
+                                  dtype=bool)
         return type(res)(ok=ok, q=res.q, position_error=res.position_error, axis_error=res.axis_error)
 
     return solve_with_margin
+
+
+def degrade_margins(solve, bases: np.ndarray, positions: np.ndarray, normals: np.ndarray, bad: np.ndarray,
+                    margin: float, floor: float, lift: float, *, step: float = MARGIN_STEP, nearest: int = 3,
+                    **options) -> np.ndarray:
+    """(len(bad),) m: for each pose ``bad`` the largest margin in ``floor`` .. ``margin`` (a
+    multiple of ``step`` below ``margin``, or ``floor`` itself) at which some base of ``bases``
+    (J, 3|4) — its ``nearest`` in the floor plane — reaches it by :func:`margin_solver` with the
+    hop ``lift`` m in front; -1 where none reaches it even at ``floor``."""
+    bad = np.asarray(bad, dtype=np.int64)
+    best = np.full(len(bad), -1.0)
+    levels = [float(v) for v in np.arange(np.floor((margin - 1e-9) / step) * step, floor - 1e-9, -step)]
+    if not levels or levels[-1] > floor + 1e-12:
+        levels.append(float(floor))
+    P, X = positions[bad], -normals[bad]
+    d = np.linalg.norm(P[:, None, :2] - np.asarray(bases)[None, :, :2], axis=2)        # (B, J)
+    near = np.argsort(d, axis=1)[:, :max(1, int(nearest))]
+    for b in np.unique(near):
+        mine = np.flatnonzero((near == b).any(axis=1))
+        for m in levels:
+            todo = mine[best[mine] < m - 1e-12]
+            if not todo.size:
+                break
+            ok = np.asarray(margin_solver(solve, m, lift)(bases[b], P[todo], X[todo], **options).ok, dtype=bool)
+            best[todo[ok]] = np.maximum(best[todo[ok]], m)
+    return best
 
 
 def largest_margin(solve, base_pose, positions: np.ndarray, pen_axes: np.ndarray, margin: float,

@@ -50,6 +50,11 @@ class CoverOptions(Options):
         T.MODEL_ERROR, "the wall may lie anywhere within ±M metres of its model along its normals: every pose, "
         f"approach and retreat is verified for it; default {T.MODEL_ERROR:g} (the paper's 5 cm); 0 = trust "
         "the model", flag="--model-error", metavar="M", low=0.0, high=0.5)
+    min_model_error: float = option(
+        T.MIN_MODEL_ERROR, "the floor of the margins: a pose that no base reaches with the wall ±--model-error off "
+        "gets the largest margin some base allows, down to this; below it cover refuses; default "
+        f"{T.MIN_MODEL_ERROR:g} (a 2 cm error is what a single scan or a tape-measured model routinely has); "
+        "capped at --model-error", flag="--min-model-error", metavar="M", low=0.0, high=0.5)
     pen_lift: float | None = option(
         None, "pen-up hop off the wall between runs, m (export and simulate use it); default --model-error + "
         "0.02", flag="--pen-lift", metavar="M", low=0.0, low_open=True, high=0.5)

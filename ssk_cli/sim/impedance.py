@@ -199,7 +199,7 @@ class JointTorquePD:
     def start(self):
         import pybullet as p
 
-        p.setJointMotorControlArray(self.w.body, self.w.arm_joints, p.VELOCITY_CONTROL, forces=[0.0] * len(w.arm_joints),
+        p.setJointMotorControlArray(self.w.body, self.w.arm_joints, p.VELOCITY_CONTROL, forces=[0.0] * len(self.w.arm_joints),
                                     physicsClientId=self.w.client)
         self.model.count = 0
 
