@@ -349,17 +349,20 @@ def parse_floats(text: str | None, count: int, option: str) -> tuple[float, ...]
     return values
 
 
-from ..robot.model import SENSOR_POSE as _MOUNT  # noqa: E402  (constants only)
-
 SENSOR_POSE = typer.Option(None, "--sensor-pose", metavar="X,Y,Z,ROLL,PITCH,YAW",
                            help="the wall scanner's pose in the base frame, metres and radians (R = Rz(yaw) "
-                                "Ry(pitch) Rx(roll), pitch > 0 looks down); default the robot model's mast "
-                                "scanner (" + ",".join(f"{v:g}" for v in _MOUNT) + ")")
+                                "Ry(pitch) Rx(roll), pitch > 0 looks down); default the robot cell's [scanner] "
+                                "pose (docs/robot.md)")
 
 
-def parse_sensor_pose(text: str | None) -> tuple[float, ...]:
-    """--sensor-pose 'x,y,z,roll,pitch,yaw' -> six floats; None -> the robot model's mount."""
-    return parse_floats(text, 6, "--sensor-pose") or tuple(_MOUNT)
+def parse_sensor_pose(text: str | None, default=None) -> tuple[float, ...]:
+    """--sensor-pose 'x,y,z,roll,pitch,yaw' -> six floats; None -> ``default`` (the robot cell's
+    scanner mount), else the built-in cell's."""
+    if default is None:
+        from ..robot.ik import robot_cell
+
+        default = robot_cell().scanner_pose
+    return parse_floats(text, 6, "--sensor-pose") or tuple(default)
 
 
 def parse_crop(text: str | None):

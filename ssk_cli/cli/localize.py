@@ -9,11 +9,13 @@ from typing import Optional
 
 import typer
 
-from .common import (DEBUG, QUIET, SENSOR_POSE, app, flush_warnings, parse_floats, parse_sensor_pose, read_artifact,
+from ..robot.options import RobotOptions
+from .common import (DEBUG, QUIET, SENSOR_POSE, app, flush_warnings, options_into, parse_floats, parse_sensor_pose, read_artifact,
                      read_input)
 
 
 @app.command()
+@options_into(RobotOptions, "robot_options")
 def localize(
     scan: str = typer.Argument(..., metavar="SCAN",
                                help="the scan taken at the base visit: a point cloud (.ply .xyz .npy) in the "
@@ -29,6 +31,7 @@ def localize(
     output: Optional[str] = typer.Option(None, "-o", "--output", metavar="PATH",
                                          help="output JSON: corrected pose, residual, constrained directions; "
                                               "'-' or omitted = stdout"),
+    robot_options: RobotOptions = None,
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -44,9 +47,10 @@ def localize(
     from ..surface.load import read_geometry
 
     started = time.perf_counter()
-    mount = parse_sensor_pose(sensor_pose)
     odometry = parse_floats(base_error, 2, "--base-error") or LOCALIZE_ODOMETRY
     plan_art, _ = read_artifact(plan, A.Plan)
+    cell = robot_options.cell(plan_art.reach.robot, plan_art.reach.tip_link)     # the scanner's mount
+    mount = parse_sensor_pose(sensor_pose, cell.scanner_pose)
     name, data = read_input(scan)
     points, _faces = read_geometry(name, data)
     loc = localize_scan(points, plan_art, base, mount, odometry)
@@ -56,7 +60,7 @@ def localize(
         warnings.warn(f"the scan does not constrain {loc.describe_unconstrained()}: the pose keeps the plan's "
                       "value along it (listed under 'unconstrained' in the output); scan curvature or the "
                       "wall's end (with the floor past it) to fix it", SskWarning)
-    report = {"base": int(base), "planned": [float(v) for v in plan_art.base_pose[base]],
+    report = {"robot": cell.record(), "base": int(base), "planned": [float(v) for v in plan_art.base_pose[base]],
               "sensor_pose": [float(v) for v in mount], "base_error": [float(v) for v in odometry], **loc.as_dict()}
     where = A.write_output((json.dumps(report, indent=2) + "\n").encode(), output if output is not None else "-",
                            binary=False)

@@ -117,11 +117,11 @@ def cover_summary(plan, report, options: CoverOptions) -> str:
     return (f"{distinct} base pose{'s' * (distinct != 1)}{visits}{lift_text}, {options.coverage}, {cover_text}, "
             f"covered {plan.covered_fraction:.0%}, {reach_text}, {plan.seams} seam{'s' * (plan.seams != 1)}"
             f"{motion_text}, pen-up {plan.pen_up_length_input:.2f} -> {plan.pen_up_length:.2f} m{colours}, "
-            f"{margin_text(plan)}, pen lift {plan.pen_lift:.3f} m, "
+            f"{margin_text(plan, min(options.min_model_error, options.model_error))}, pen lift {plan.pen_lift:.3f} m, "
             f"about {plan.estimated_time / 60:.1f} min")
 
 
-def margin_text(plan) -> str:
+def margin_text(plan, floor: float) -> str:
     """'margin ±0.050 m', or with the poses that hold less: how many, their range, where."""
     text = f"margin ±{plan.model_error:.3f} m"
     pm = plan.pose_margin
@@ -134,4 +134,4 @@ def margin_text(plan) -> str:
     values, counts = np.unique(np.round(pm[low], 4), return_counts=True)
     spread = ", ".join(f"{c} at ±{v:.3f}" for v, c in zip(values[:3], counts[:3])) + (" ..." if len(values) > 3 else "")
     return (f"{text} for {int((~low).sum())} poses, less for {int(low.sum())} ({spread} m; heights "
-            f"{z.min():.2f}..{z.max():.2f} m; floor --min-model-error {plan.min_model_error:.3f})")
+            f"{z.min():.2f}..{z.max():.2f} m; floor --min-model-error {floor:.3f})")

@@ -11,11 +11,14 @@ import typer
 
 from .. import progress
 from ..errors import SskWarning
-from .common import (DEBUG, QUIET, SEED, SENSOR_POSE, app, echo_err, finish, output_option, params, parse_floats,
+from ..robot.options import RobotOptions
+from .common import (DEBUG, QUIET, SEED, SENSOR_POSE, app, echo_err, finish, options_into, output_option, params,
+                     parse_floats,
                      parse_sensor_pose, read_artifact)
 
 
 @app.command()
+@options_into(RobotOptions, "robot_options")
 def simulate(
     plan: str = typer.Argument(..., help="coverage plan (ssk.plan/1, .h5, from 'ssk cover') or '-' for stdin"),
     output: Optional[str] = output_option("output run (ssk.run/1); '-' or omitted = stdout when piped"),
@@ -51,6 +54,7 @@ def simulate(
                                        "simulated scan (sensor on the robot, see docs/real-robot.md) and draw from "
                                        "that pose; --no-localize = trust odometry; default on"),
     sensor_pose: Optional[str] = SENSOR_POSE,
+    robot_options: RobotOptions = None,
     seed: int = SEED,
     rate: float = typer.Option(1000.0, "--rate", metavar="HZ",
                                help="physics and control rate, Hz, 400..10000; default 1000 (measured: "
@@ -81,8 +85,10 @@ def simulate(
     errors = parse_floats(base_error, 2, "--base-error") or (0.0, 0.0)
     if errors[0] < 0 or errors[1] < 0:
         raise UsageError(f"--base-error wants standard deviations >= 0 (metres, degrees), got '{base_error}'")
-    mount = parse_sensor_pose(sensor_pose)
     plan_art, plan_in = read_artifact(plan, A.Plan)
+    cell = robot_options.cell(plan_art.reach.robot, plan_art.reach.tip_link)
+    urdf = None if not robot_options.given() or cell.builtin else cell.source
+    mount = parse_sensor_pose(sensor_pose, cell.scanner_pose)
     if speed is None:
         speed = float(plan_art.draw_speed) if plan_art.draw_speed > 0 else 0.05
     inputs = [plan_in]
@@ -97,12 +103,13 @@ def simulate(
                                  true_surface=wall, seed=seed, rate=rate, gui=gui, progress=lambda fraction: task.update(int(100 * fraction)), offset=offset,
                                  check=not no_check, force_feedback=force_feedback, from_run=from_run,
                                  workers=workers, base_error=errors, localize=localize,
-                                 sensor=Sensor(pose=mount))
+                                 sensor=Sensor(pose=mount), urdf=urdf)
         except SimulationInterrupted as exc:
             run, interrupted = exc.run, exc.signum
     parameters = params(controller=controller, force=force, speed=speed, offset=offset, perturb=perturb,
                         true_surface=true_surface, rate=rate, force_feedback=force_feedback, from_run=from_run,
-                        base_error=list(errors), localize=localize, sensor_pose=list(mount))
+                        base_error=list(errors), localize=localize, sensor_pose=list(mount), robot=cell.record(),
+                        tip=cell.tip)
     if interrupted is not None:
         if output is None or output == "-":
             echo_err(f"ssk: error: interrupted; no output was written (the runs drawn so far are kept only "

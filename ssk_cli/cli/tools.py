@@ -9,7 +9,8 @@ from typing import Optional
 
 import typer
 
-from .common import DEBUG, QUIET, app, echo_err, read_artifact, write_file, write_output
+from ..robot.options import RobotOptions
+from .common import DEBUG, QUIET, app, echo_err, options_into, read_artifact, write_file, write_output
 
 
 @app.command()
@@ -99,6 +100,7 @@ def render(
 
 
 @app.command()
+@options_into(RobotOptions, "robot_options")
 def export(
     artifact: str = typer.Argument(..., help="poses, plan or run artifact (.h5) or '-'"),
     output: str = typer.Option(..., "-o", "--output", metavar="PATH",
@@ -110,6 +112,7 @@ def export(
                                            help="plans: start at row N of the plan's sequence (0-based), as "
                                                 "'ssk simulate --from-run N' does; times count from there; "
                                                 "default: the whole plan"),
+    robot_options: RobotOptions = None,
     quiet: bool = QUIET,
     debug: bool = DEBUG,
 ):
@@ -119,6 +122,14 @@ def export(
     from ..errors import UsageError
 
     art, _ = read_artifact(artifact)
+    if robot_options.given() and getattr(art, "reach", None) is not None:
+        # a plan's joints for another robot than the one it records (the IK decides if it can)
+        import dataclasses
+
+        cell = robot_options.cell(art.reach.robot, art.reach.tip_link)
+        art = dataclasses.replace(art, reach=dataclasses.replace(art.reach, robot=cell.record(), tip_link=cell.tip,
+                                                                 pen_length=art.reach.pen_length if cell.builtin
+                                                                 else 0.0))
     out = Path(output)
     fmt = (fmt or out.suffix.lstrip(".") or "dir").lower()
     files = do_export(art, fmt, from_run=from_run)

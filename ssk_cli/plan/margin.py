@@ -90,13 +90,14 @@ def margin_solver(solve, margin, lift: float = 0.0):
 def degrade_margins(solve, bases: np.ndarray, positions: np.ndarray, normals: np.ndarray, bad: np.ndarray,
                     margin: float, floor: float, lift: float, *, step: float = MARGIN_STEP, nearest: int = 3,
                     **options) -> np.ndarray:
-    """(len(bad),) m: for each pose ``bad`` the largest margin in ``floor`` .. ``margin`` (a
-    multiple of ``step`` below ``margin``, or ``floor`` itself) at which some base of ``bases``
+    """(len(bad),) m: for each pose ``bad`` the largest margin in ``floor`` .. ``margin`` (``margin``
+    itself, a multiple of ``step`` below it, or ``floor``) at which some base of ``bases``
     (J, 3|4) — its ``nearest`` in the floor plane — reaches it by :func:`margin_solver` with the
     hop ``lift`` m in front; -1 where none reaches it even at ``floor``."""
     bad = np.asarray(bad, dtype=np.int64)
     best = np.full(len(bad), -1.0)
-    levels = [float(v) for v in np.arange(np.floor((margin - 1e-9) / step) * step, floor - 1e-9, -step)]
+    levels = [float(margin)] + [float(v) for v in np.arange(np.floor((margin - 1e-9) / step) * step, floor - 1e-9,
+                                                             -step)]
     if not levels or levels[-1] > floor + 1e-12:
         levels.append(float(floor))
     P, X = positions[bad], -normals[bad]

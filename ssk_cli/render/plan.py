@@ -14,10 +14,11 @@ WALL_POINTS = 6000
 PEN_UP_COLOR = "#9a9a9a"
 
 
-def _footprint():
-    from ..robot.model import BASE_FOOTPRINT
+def _footprint(plan):
+    """(length, width) m of the plan's robot's base body (robot.cell)."""
+    from ..robot.cell import of_reach
 
-    return tuple(BASE_FOOTPRINT)
+    return tuple(of_reach(plan.reach).footprint_size)
 
 
 def _palette(count: int):
@@ -154,7 +155,7 @@ def _render_3d(plan, pen_up):
     visit_labels = _visit_labels(plan.base_pose)
     bands = height_bands(plan)
     for k, bp in enumerate(plan.base_pose):
-        outline = footprint_corners(bp, _footprint())
+        outline = footprint_corners(bp, _footprint(plan))
         ax.plot(outline[:, 0], outline[:, 1], np.zeros(5), color=colors[k])
         ax.quiver(bp[0], bp[1], 0, heading[k, 0] * 0.4, heading[k, 1] * 0.4, 0, color=colors[k])
         if k in visit_labels:
@@ -262,7 +263,7 @@ def _render_top(plan, pen_up):
         if circles:
             ax.add_patch(Circle(centres[k], reach.coverage_radius, fill=False, ls="--", color=colors[k], lw=1.2))
         ax.add_patch(Circle(bp[:2], reach.base_radius, fill=False, color="black", lw=0.6))
-        outline = footprint_corners(bp, _footprint())
+        outline = footprint_corners(bp, _footprint(plan))
         ax.plot(outline[:, 0], outline[:, 1], color=colors[k], lw=1.5)
         ax.arrow(bp[0], bp[1], heading[k, 0] * 0.35, heading[k, 1] * 0.35, width=0.015, color="#c000c0",
                  length_includes_head=True, zorder=4)

@@ -12,7 +12,7 @@ def render_reach(art, view: str = "top", title: str | None = None, **options):
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle, FancyArrow, Rectangle
 
-    from ..robot.model import BASE_FOOTPRINT
+    from ..robot.cell import of_reach
 
     cells = np.asarray(art.cells, dtype=float)
     heading = f"reach map: slab {art.z_min:.2f}..{art.z_max:.2f} m, cone {art.cone_deg:g} deg"
@@ -32,7 +32,7 @@ def render_reach(art, view: str = "top", title: str | None = None, **options):
         ax.set_title(title or heading)
         return fig
     fig, ax = plt.subplots(figsize=(7.5, 6.5))
-    length, width = BASE_FOOTPRINT
+    length, width = of_reach(art).footprint_size
     res = art.resolution
     xs = [-art.base_radius, art.base_radius, art.coverage_offset - art.coverage_radius,
           art.coverage_offset + art.coverage_radius]

@@ -102,6 +102,7 @@ class Cell:
     lift_speed: float = tolerances.CELL_LIFT_SPEED
     scanner_pose: tuple[float, ...] = tolerances.CELL_SCANNER_POSE
     builtin: bool = False
+    footprint_size: tuple[float, float] = (0.0, 0.0)   # m, the base body's length (x) and width (y) for pictures
 
     @property
     def dof(self) -> int:
@@ -297,6 +298,7 @@ def _cell_from_urdf(urdf: Path, tip: str, data: dict, *, source: str, name: str,
         radius = _positive(base["footprint_radius"], "footprint_radius", source)
     else:
         radius = footprint_radius(links[base_link], urdf.parent, where)
+    size = _box_size(links[base_link]) or (2.0 * radius, 2.0 * radius)
     velocity = np.array([joints[n].get("velocity", 0.0) for n in movable], dtype=float)
     effort = np.array([joints[n].get("effort", 0.0) for n in movable], dtype=float)
     for jn, v in (arm.get("velocity", {}) or {}).items():
@@ -321,7 +323,7 @@ def _cell_from_urdf(urdf: Path, tip: str, data: dict, *, source: str, name: str,
     return Cell(name=name, source=source, urdf=urdf, tip=tip, base_joints=base_joints, base_link=base_link,
                 footprint_radius=radius, base_speed=base_speed, yaw_speed=yaw_speed, arm_joints=movable,
                 velocity=velocity, effort=effort, rest=rest, tuck=tuck, lift_joint=lift_joint,
-                lift_speed=lift_speed, scanner_pose=pose, builtin=builtin)
+                lift_speed=lift_speed, scanner_pose=pose, builtin=builtin, footprint_size=size)
 
 
 def _posture(values, chain, what: str, where: str) -> np.ndarray:
@@ -383,6 +385,26 @@ def footprint_radius(link, folder: Path, where: str) -> float:
         raise InputError(f"{where}: the base link '{link.get('name')}' has no collision geometry to take the footprint "
                          "from; give [base] footprint_radius = R (metres) in a cell file")
     return best
+
+
+def _box_size(link) -> tuple[float, float] | None:
+    """(length, width) m of a link's first collision box, or None."""
+    box = link.find("collision/geometry/box")
+    if box is None:
+        return None
+    sx, sy, _ = (float(v) for v in box.get("size").split())
+    return float(sx), float(sy)
+
+
+def of_reach(reach) -> Cell:
+    """The cell a reach map (``artifacts.Reach``) records (the built-in for older maps)."""
+    from . import ik
+
+    options = ik.robot_of_reach(reach)
+    try:
+        return ik.robot_cell(options["urdf"], options["tip"])
+    except InputError:          # the recorded cell file moved: pictures fall back on the built-in
+        return ik.robot_cell(None)
 
 
 def _mesh_points(shape, folder: Path, where: str) -> np.ndarray:

@@ -556,7 +556,7 @@ def robot_of_reach(reach) -> dict:
     from . import cell as C
 
     robot = reach.robot or ""
-    custom = robot not in ("", C.BUILTIN_NAME)
+    custom = robot.lower().endswith((".urdf", ".toml"))     # else a name: the built-in robot
     return {"urdf": robot if custom else None,
             "pen_length": reach.pen_length if (reach.pen_length > 0 and not custom) else None,
             "tip": reach.tip_link or TIP}

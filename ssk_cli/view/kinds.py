@@ -68,7 +68,16 @@ def _plan_runs(plan):
 
 def _plan_traces(plan, *, drawing: bool = True):
     """Layers, pen-up moves and one legend group per base visit of ``plan``."""
-    from ..robot.model import BASE_FOOTPRINT, MOUNT_HEIGHT
+    from ..errors import SskError
+    from ..robot import ik
+    from ..robot.cell import of_reach
+
+    cell = of_reach(plan.reach)
+    BASE_FOOTPRINT = cell.footprint_size
+    try:                                   # the arm's mount height: its first joint's origin
+        MOUNT_HEIGHT = float(ik.arm_chain(None if cell.builtin else cell.source, None, cell.tip).pre[0][2, 3])
+    except SskError:                       # a cell that no longer loads: draw no mount mark
+        MOUNT_HEIGHT = 0.0
 
     seq, order, layers = _plan_runs(plan)
     pos = plan.poses.position

@@ -82,3 +82,28 @@ def test_travel_heights_back_off_as_far_as_the_arm_reaches():
     # inner limit 0.4 m: the wrists of the line's ends lie sqrt(0.47² + 0.05²) from the shoulder
     room = math.sqrt(0.47 ** 2 + 0.05 ** 2) - 0.4
     assert h[0] <= max(room, m.pen_lift) + 1e-9 and h[0] >= min(m.hop_out, room) - 0.011
+
+
+def test_degrade_margins_finds_what_each_pose_holds():
+    """Each pose gets the largest margin some base allows (the analytic stretch: 27.5 mm and
+    12.5 mm short of it hold 25 and 10 mm), -1 below the floor; a second base that holds more wins."""
+    p = np.vstack([tip_at(0.7725), tip_at(0.7875), tip_at(0.7975)])
+    normals = -np.tile(FORWARD, (3, 1))
+    bases = np.zeros((1, 3))
+    held = MG.degrade_margins(ik.solve_pen_poses, bases, p, normals, np.arange(3), 0.05, 0.01, 0.0)
+    assert held == pytest.approx([0.025, 0.01, -1.0])
+    # a base 3 cm closer holds 3 cm more for every pose (capped at the asked margin)
+    closer = np.array([[0.0, 0.0, 0.0], [0.03, 0.0, 0.0]])
+    held = MG.degrade_margins(ik.solve_pen_poses, closer, p, normals, np.arange(3), 0.05, 0.01, 0.0)
+    assert held == pytest.approx([0.05, 0.04, 0.03])
+
+
+def test_pose_margins_look_up_by_position():
+    p = np.vstack([tip_at(0.5), tip_at(0.6), tip_at(0.7)])
+    m = MG.PoseMargins(0.05, p[1:2], np.array([0.03]))
+    assert list(m(p)) == [0.05, 0.03, 0.05]
+    # the wrapped solver checks each target at its own margin: 0.7725 holds 0.025 only
+    q = tip_at(0.7725)
+    solve = MG.margin_solver(ik.solve_pen_poses, MG.PoseMargins(0.05, q, np.array([0.025])))
+    assert solve((0, 0, 0), q, FORWARD).ok.all()
+    assert not MG.margin_solver(ik.solve_pen_poses, MG.PoseMargins(0.05))((0, 0, 0), q, FORWARD).ok.any()
