@@ -398,7 +398,8 @@ class Plan(Artifact):
     model_error: float = attribute(float, default=0.0, unit="m", doc="poses, approaches and retreats were verified with the wall anywhere within this of its model along its normals")
     pose_margin: np.ndarray = dataset(("N",), "f", optional=True, unit="m",
                                       doc="the model error each pose is verified against (<= model_error; "
-                                          "less where no base holds more, never below cover's --min-model-error)")
+                                          "less where no base holds more, never below cover's --min-model-error); "
+                                          "absent: every pose holds model_error")
     coverage: str = attribute(str, default="slab", doc="coverage model: slab (paper, circle C on a height slab) or 3d")
     base_lift: np.ndarray = dataset(("J",), "f", optional=True, unit="m",
                                     doc="lift height above the stock mount at each base visit (only with --lift)")

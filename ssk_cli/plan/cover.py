@@ -390,7 +390,7 @@ def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = No
         reachable_fraction=assignment.reachable_fraction, pen_down_length=pen_down, pen_up_length=ordering.pen_up,
         estimated_time=0.0, base_path=base_path, optimality_gap=float(result.gap), pen_lift=float(pen_lift),
         draw_speed=float(speed), model_error=float(model_error),
-        pose_margin=margins.of_poses(poses.position).astype(float) if verify_ik else None,
+        pose_margin=margins.of_poses(poses.position).astype(float) if verify_ik and margins.margin else None,
         lower_bound=int(result.lower_bound), seams=int(assignment.seams), pen_up_length_input=ordering.pen_up_input,
         cover_size=int(report.cover_size), greedy_size=int(report.greedy_size), cover_pose=cover.cover_pose[:, :3],
         run_layer=ordering.run_layer, pen_changes=int(ordering.pen_changes), pen_change_time=float(pen_change_time),

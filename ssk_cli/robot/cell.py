@@ -103,6 +103,7 @@ class Cell:
     scanner_pose: tuple[float, ...] = tolerances.CELL_SCANNER_POSE
     builtin: bool = False
     footprint_size: tuple[float, float] = (0.0, 0.0)   # m, the base body's length (x) and width (y) for pictures
+    home: np.ndarray | None = field(default=None, repr=False)   # (n,) rad: rest, else 0 within the limits
 
     @property
     def dof(self) -> int:
@@ -125,6 +126,23 @@ def resolve(robot: str | os.PathLike | None = None, tip: str | None = None) -> C
         return load_cell(path, tip)
     return _cell_from_urdf(path.resolve(), tip or "pen_tip", {}, source=str(path.resolve()),
                            name=path.stem, here=path.resolve().parent)
+
+
+def cached(robot=None, tip: str | None = "pen_tip") -> Cell:
+    """:func:`resolve`, remembered per (path, tip, file time); the default tip ``pen_tip`` yields to
+    a cell file's own tip."""
+    key = None if robot is None else (str(Path(robot).resolve()) if Path(str(robot)).exists() else str(robot))
+    is_cell = key is None or key == BUILTIN_NAME or key.lower().endswith(".toml")
+    try:
+        mtime = os.stat(key).st_mtime_ns if key and key != BUILTIN_NAME else 0
+    except OSError:
+        mtime = 0
+    return _cached(key, None if (is_cell and tip in (None, "pen_tip")) else tip, mtime)
+
+
+@functools.lru_cache(maxsize=32)
+def _cached(key, tip, mtime) -> Cell:
+    return resolve(key, tip)
 
 
 def load_cell(path: str | os.PathLike, tip: str | None = None, *, builtin: bool = False) -> Cell:
@@ -248,7 +266,7 @@ def _check_limits(name: str, j: dict, where: str) -> None:
 
 def _cell_from_urdf(urdf: Path, tip: str, data: dict, *, source: str, name: str, here: Path,
                     builtin: bool = False) -> Cell:
-    from . import ik
+    from . import chain as CH
 
     where = str(urdf)
     text = _read_text(urdf)
@@ -283,7 +301,7 @@ def _cell_from_urdf(urdf: Path, tip: str, data: dict, *, source: str, name: str,
             raise InputError(f"cell {source}: the URDF lacks the movable base joints {', '.join(HOLONOMIC_JOINTS)} "
                              "on the way to the tip; add them or say joints = \"fixed\"")
         base_joints = HOLONOMIC_JOINTS
-    chain = ik.chain_from_text(text, tip, where, lift_joint)
+    chain = CH.chain_from_text(text, tip, where, lift_joint)
     movable = chain.names
     # the base link: the link the last base joint moves (or the URDF root for a fixed mount)
     if "link" in base:
@@ -323,7 +341,8 @@ def _cell_from_urdf(urdf: Path, tip: str, data: dict, *, source: str, name: str,
     return Cell(name=name, source=source, urdf=urdf, tip=tip, base_joints=base_joints, base_link=base_link,
                 footprint_radius=radius, base_speed=base_speed, yaw_speed=yaw_speed, arm_joints=movable,
                 velocity=velocity, effort=effort, rest=rest, tuck=tuck, lift_joint=lift_joint,
-                lift_speed=lift_speed, scanner_pose=pose, builtin=builtin, footprint_size=size)
+                lift_speed=lift_speed, scanner_pose=pose, builtin=builtin, footprint_size=size,
+                home=rest if rest is not None else chain.default_home())
 
 
 def _posture(values, chain, what: str, where: str) -> np.ndarray:
@@ -360,11 +379,11 @@ def footprint_radius(link, folder: Path, where: str) -> float:
     """Radius (m) of the smallest circle about the link frame's vertical axis holding the link's
     collision geometry seen from above (box corners, cylinder/sphere rims, mesh vertices; an
     ``origin`` rpy is applied). A link without collision geometry: InputError."""
-    from . import ik
+    from .chain import origin_matrix
 
     best = -1.0
     for coll in link.findall("collision"):
-        T = ik.origin_matrix(coll.find("origin"))
+        T = origin_matrix(coll.find("origin"))
         geom = coll.find("geometry")
         if geom is None or len(geom) == 0:
             continue
@@ -397,14 +416,14 @@ def _box_size(link) -> tuple[float, float] | None:
 
 
 def of_reach(reach) -> Cell:
-    """The cell a reach map (``artifacts.Reach``) records (the built-in for older maps)."""
-    from . import ik
-
-    options = ik.robot_of_reach(reach)
+    """The cell a reach map (``artifacts.Reach``) records (the built-in for older maps and names)."""
+    robot = reach.robot or ""
+    if not robot.lower().endswith((".urdf", ".toml")):
+        return cached(None)
     try:
-        return ik.robot_cell(options["urdf"], options["tip"])
+        return cached(robot, reach.tip_link or None)
     except InputError:          # the recorded cell file moved: pictures fall back on the built-in
-        return ik.robot_cell(None)
+        return cached(None)
 
 
 def _mesh_points(shape, folder: Path, where: str) -> np.ndarray:
@@ -447,6 +466,53 @@ def pybullet_data_path() -> Path:
 
 
 # ----------------------------------------------------------------------------------------
+def _f(v) -> str:
+    return " ".join(f"{float(x):.9g}" for x in np.atleast_1d(v))
+
+
+def _box_inertia(m, a, b, c) -> str:
+    return f'<inertia ixx="{m * (b * b + c * c) / 12:.6g}" ixy="0" ixz="0" iyy="{m * (a * a + c * c) / 12:.6g}" ' \
+           f'iyz="0" izz="{m * (a * a + b * b) / 12:.6g}"/>'
+
+
+_TINY = '<inertial><mass value="0.01"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial>'
+
+
+def _base_urdf(name, where, arm_path, size, mass, mount, mount_rpy, speed, yaw_speed, arm_root) -> list[str]:
+    """The URDF lines of a composed cell up to the arm: the robot element, the holonomic base
+    joints, the body box, the column to ``mount`` and the fixed joint onto ``arm_root``."""
+    f, box_inertia, tiny = _f, _box_inertia, _TINY
+    col_h = float(mount[2] - size[2])
+    col = 0.12
+    out = ['<?xml version="1.0"?>\n',
+           f'<!-- generated by ssk from the cell {where}: arm {arm_path} on a holonomic base -->\n',
+           f'<robot name="{name}_on_base">\n', '  <link name="world"/>\n']
+    out += [f'  <link name="base_x_link">{tiny}</link>\n', f'  <link name="base_y_link">{tiny}</link>\n']
+    for name, parent, child, axis, kind, v in (("base_x", "world", "base_x_link", "1 0 0", "prismatic", speed),
+                                               ("base_y", "base_x_link", "base_y_link", "0 1 0", "prismatic", speed),
+                                               ("base_yaw", "base_y_link", "base_link", "0 0 1", "continuous",
+                                                yaw_speed)):
+        lim = 'lower="-100" upper="100" ' if kind == "prismatic" else ""
+        out.append(f'  <joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+                   f'<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="{axis}"/>'
+                   f'<limit {lim}effort="2000" velocity="{v:.9g}"/></joint>\n')
+    body = f'<origin xyz="0 0 {size[2] / 2:.9g}" rpy="0 0 0"/><geometry><box size="{f(size)}"/></geometry>'
+    out.append(f'  <link name="base_link"><inertial><origin xyz="0 0 {size[2] / 2:.9g}"/><mass value="{mass:.9g}"/>'
+               f'{box_inertia(mass, *size)}</inertial><visual>{body}</visual><collision>{body}</collision></link>\n')
+    if col_h > 1e-3:
+        cbox = f'<origin xyz="0 0 {col_h / 2:.9g}"/><geometry><box size="{col} {col} {col_h:.9g}"/></geometry>'
+        out.append(f'  <link name="ssk_column"><inertial><origin xyz="0 0 {col_h / 2:.9g}"/><mass value="5"/>'
+                   f'{box_inertia(5.0, col, col, col_h)}</inertial><visual>{cbox}</visual><collision>{cbox}</collision>'
+                   '</link>\n')
+    else:
+        out.append(f'  <link name="ssk_column">{tiny}</link>\n')
+    out.append(f'  <joint name="ssk_column_mount" type="fixed"><parent link="base_link"/><child link="ssk_column"/>'
+               f'<origin xyz="{f(mount[0])} {f(mount[1])} {size[2]:.9g}" rpy="0 0 0"/></joint>\n')
+    out.append(f'  <joint name="ssk_arm_mount" type="fixed"><parent link="ssk_column"/><child link="{arm_root}"/>'
+               f'<origin xyz="0 0 {col_h:.9g}" rpy="{f(mount_rpy)}"/></joint>\n')
+    return out
+
+
 def compose_urdf(spec: dict, here: Path, tip: str, *, where: str) -> Path:
     """A whole-robot URDF from a cell's [compose] table: a holonomic base (``base_x``, ``base_y``,
     ``base_yaw``, a box body), a column to ``mount``, the arm URDF's links and joints from
@@ -515,42 +581,8 @@ def compose_urdf(spec: dict, here: Path, tip: str, *, where: str) -> Path:
     for mesh in root.iter("mesh"):
         mesh.set("filename", str(resolve_mesh(mesh.get("filename", ""), arm_path.parent)))
 
-    def f(v) -> str:
-        return " ".join(f"{float(x):.9g}" for x in np.atleast_1d(v))
-
-    def box_inertia(m, a, b, c):
-        return f'<inertia ixx="{m * (b * b + c * c) / 12:.6g}" ixy="0" ixz="0" iyy="{m * (a * a + c * c) / 12:.6g}" ' \
-               f'iyz="0" izz="{m * (a * a + b * b) / 12:.6g}"/>'
-
-    col_h = float(mount[2] - size[2])
-    col = 0.12
-    out = ['<?xml version="1.0"?>\n',
-           f'<!-- generated by ssk from the cell {where}: arm {arm_path} on a holonomic base -->\n',
-           f'<robot name="{root.get("name", "arm")}_on_base">\n', '  <link name="world"/>\n']
-    tiny = '<inertial><mass value="0.01"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial>'
-    out += [f'  <link name="base_x_link">{tiny}</link>\n', f'  <link name="base_y_link">{tiny}</link>\n']
-    for name, parent, child, axis, kind, v in (("base_x", "world", "base_x_link", "1 0 0", "prismatic", speed),
-                                               ("base_y", "base_x_link", "base_y_link", "0 1 0", "prismatic", speed),
-                                               ("base_yaw", "base_y_link", "base_link", "0 0 1", "continuous",
-                                                yaw_speed)):
-        lim = 'lower="-100" upper="100" ' if kind == "prismatic" else ""
-        out.append(f'  <joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
-                   f'<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="{axis}"/>'
-                   f'<limit {lim}effort="2000" velocity="{v:.9g}"/></joint>\n')
-    body = f'<origin xyz="0 0 {size[2] / 2:.9g}" rpy="0 0 0"/><geometry><box size="{f(size)}"/></geometry>'
-    out.append(f'  <link name="base_link"><inertial><origin xyz="0 0 {size[2] / 2:.9g}"/><mass value="{mass:.9g}"/>'
-               f'{box_inertia(mass, *size)}</inertial><visual>{body}</visual><collision>{body}</collision></link>\n')
-    if col_h > 1e-3:
-        cbox = f'<origin xyz="0 0 {col_h / 2:.9g}"/><geometry><box size="{col} {col} {col_h:.9g}"/></geometry>'
-        out.append(f'  <link name="ssk_column"><inertial><origin xyz="0 0 {col_h / 2:.9g}"/><mass value="5"/>'
-                   f'{box_inertia(5.0, col, col, col_h)}</inertial><visual>{cbox}</visual><collision>{cbox}</collision>'
-                   '</link>\n')
-    else:
-        out.append(f'  <link name="ssk_column">{tiny}</link>\n')
-    out.append(f'  <joint name="ssk_column_mount" type="fixed"><parent link="base_link"/><child link="ssk_column"/>'
-               f'<origin xyz="{f(mount[0])} {f(mount[1])} {size[2]:.9g}" rpy="0 0 0"/></joint>\n')
-    out.append(f'  <joint name="ssk_arm_mount" type="fixed"><parent link="ssk_column"/><child link="{arm_root}"/>'
-               f'<origin xyz="0 0 {col_h:.9g}" rpy="{f(mount_rpy)}"/></joint>\n')
+    out = _base_urdf(root.get("name", "arm"), where, arm_path, size, mass, mount, mount_rpy, speed, yaw_speed,
+                     arm_root)
     for link in root.findall("link"):
         if link.get("name") in keep:
             out.append("  " + ET.tostring(link, encoding="unicode").strip() + "\n")
@@ -562,7 +594,7 @@ def compose_urdf(spec: dict, here: Path, tip: str, *, where: str) -> Path:
                f'<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-6"/></inertial>'
                f'<visual>{shaft}</visual><collision>{shaft}</collision></link>\n')
     out.append(f'  <joint name="ssk_pen_mount" type="fixed"><parent link="{flange}"/><child link="ssk_pen"/>'
-               f'<origin xyz="0 0 0" rpy="{f(pen_rpy)}"/></joint>\n')
+               f'<origin xyz="0 0 0" rpy="{_f(pen_rpy)}"/></joint>\n')
     out.append(f'  <link name="{tip}"><inertial><origin xyz="0 0 -0.003"/><mass value="0.001"/>'
                '<inertia ixx="1e-8" ixy="0" ixz="0" iyy="1e-8" iyz="0" izz="1e-8"/></inertial>'
                '<visual><origin xyz="0 0 -0.003"/><geometry><sphere radius="0.003"/></geometry></visual>'

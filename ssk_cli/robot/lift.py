@@ -68,7 +68,7 @@ def lifted_robot(lift: tuple[float, float], urdf=None, pen_length: float | None 
     or a cell's own URDF, which must then have the cell's lift joint (UsageError otherwise)."""
     cell = ik.robot_cell(urdf, tip)
     if cell.builtin:
-        return str(lift_urdf_path(lift, pen_length))
+        return str(lift_cell_path(lift, pen_length))
     import xml.etree.ElementTree as ET
 
     names = {j.get("name") for j in ET.parse(str(cell.urdf)).getroot().findall("joint")}
@@ -76,3 +76,16 @@ def lifted_robot(lift: tuple[float, float], urdf=None, pen_length: float | None 
         raise UsageError(f"`lift`: the robot {cell.source} has no lift joint '{cell.lift_joint}'; add a prismatic "
                          "joint under the arm and name it in the cell's [lift] joint")
     return str(cell.urdf)
+
+
+def lift_cell_path(lift: tuple[float, float], pen_length: float | None = None):
+    """A cell file for the built-in robot on its lift: the built-in cell (postures, scanner, lift
+    speed) naming the lift URDF (:func:`lift_urdf_path`), both in the cache; returns its path."""
+    import re
+
+    from . import cache
+    from .cell import BUILTIN_CELL
+
+    urdf = lift_urdf_path(lift, pen_length)
+    text = re.sub(r'(?m)^urdf = ".*"$', f'urdf = "{urdf.name}"', BUILTIN_CELL.read_text())
+    return cache.store_text(f"robots/{urdf.stem}.toml", text)

@@ -312,12 +312,12 @@ def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_len
     """Load the robot (fixed ``world`` root) into pybullet client ``client_id``; set its base pose."""
     import pybullet as p
 
-    from . import ik
+    from .cell import cached
 
     path = urdf_path(pen_length, urdf)
-    cell = ik.robot_cell(urdf, tip)
+    cell = cached(urdf, tip)
     tip = cell.tip
-    chain_order = ik.arm_chain(urdf, pen_length, tip).names
+    chain_order = cell.arm_joints
     chain_names = set(chain_order)
     kwargs = {"useFixedBase": True, "physicsClientId": client_id}
     if flags is not None:
@@ -358,7 +358,7 @@ def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_len
                          lower=lower, upper=upper, velocity_limits=lim[:, 2], torque_limits=lim[:, 3],
                          urdf=path, joint_names=tuple(names), lift_joint=base.get(LIFT_JOINT, -1))
     set_base(handle, client_id, base_pose)
-    handle.rest = ik.home_posture(ik.arm_chain(urdf, pen_length, tip))
+    handle.rest = np.array(cell.home, dtype=float)
     handle.tuck = handle.rest.copy() if cell.tuck is None else np.array(cell.tuck, dtype=float)
     set_arm(handle, client_id, handle.rest)
     return handle
