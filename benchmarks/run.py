@@ -384,6 +384,7 @@ SECTIONS["map_ratio"] = bench_map_ratio
 SECTIONS["noisy_walls"] = bench_noisy_walls
 SECTIONS["cloud_cli"] = __import__("bench_cloud_cli").bench_cloud_cli              # issue 10: `ssk surface` of a scan
 SECTIONS["execution"] = __import__("bench_execution").bench_execution        # issue 12: benchmarks/bench_execution.py
+SECTIONS["robot"] = __import__("bench_robot").bench_robot                    # issue 22: benchmarks/bench_robot.py
 
 
 def main() -> int:

@@ -90,5 +90,5 @@ CELL_LIFT_SPEED = 0.05                 # m/s, a lift column's travel (electric c
 CELL_SCANNER_POSE = (-0.30, 0.0, 1.60, 0.0, 0.35, 0.0)
 CELL_PEN_AXIS_DEG = 30.0               # deg, the tip frame's z may lean this far from the last-joint-to-tip line
 CELL_MIN_PEN_OFFSET = 0.01             # m, a tip closer than this to the last joint has no pen
-CELL_SHELL_MARGIN = 0.03               # m, the reach prefilter's inner radius is the sampled minimum less this
+CELL_SHELL_MARGIN = 0.005              # m, the reach prefilter's shell: the refined sampled extremes widened by this
 MIN_MODEL_ERROR = 0.02                 # m, cover refuses a pose that holds less model-error margin than this

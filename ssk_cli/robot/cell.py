@@ -316,6 +316,13 @@ def _cell_from_urdf(urdf: Path, tip: str, data: dict, *, source: str, name: str,
         radius = _positive(base["footprint_radius"], "footprint_radius", source)
     else:
         radius = footprint_radius(links[base_link], urdf.parent, where)
+        if radius <= 0 and base_joints:
+            import warnings
+
+            from ..errors import SskWarning
+
+            warnings.warn(f"{where}: the base link '{base_link}' has no collision geometry, so circle B is only "
+                          "--safety; give [base] footprint_radius = R (metres) in a cell file", SskWarning)
     size = _box_size(links[base_link]) or (2.0 * radius, 2.0 * radius)
     velocity = np.array([joints[n].get("velocity", 0.0) for n in movable], dtype=float)
     effort = np.array([joints[n].get("effort", 0.0) for n in movable], dtype=float)
@@ -378,7 +385,7 @@ def _read_text(path: Path) -> str:
 def footprint_radius(link, folder: Path, where: str) -> float:
     """Radius (m) of the smallest circle about the link frame's vertical axis holding the link's
     collision geometry seen from above (box corners, cylinder/sphere rims, mesh vertices; an
-    ``origin`` rpy is applied). A link without collision geometry: InputError."""
+    ``origin`` rpy is applied). A link without collision geometry: 0."""
     from .chain import origin_matrix
 
     best = -1.0
@@ -400,10 +407,7 @@ def footprint_radius(link, folder: Path, where: str) -> float:
             pts = _mesh_points(shape, folder, where)
             pts = pts @ T[:3, :3].T + T[:3, 3]
             best = max(best, float(np.max(np.hypot(pts[:, 0], pts[:, 1]))))
-    if best <= 0:
-        raise InputError(f"{where}: the base link '{link.get('name')}' has no collision geometry to take the footprint "
-                         "from; give [base] footprint_radius = R (metres) in a cell file")
-    return best
+    return max(best, 0.0)
 
 
 def _box_size(link) -> tuple[float, float] | None:

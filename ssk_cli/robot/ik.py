@@ -110,7 +110,7 @@ class Shell:
         return (d <= self.outer + 1e-3) & (d >= self.inner - 1e-3)
 
 
-def chain_shell(chain: ArmChain, samples: int = 20000) -> Shell:
+def chain_shell(chain: ArmChain, samples: int = 8000) -> Shell:
     """The :class:`Shell` of ``chain`` (deterministic: fixed sampling seed), computed once per chain."""
     return _memo(chain, ("shell", samples), lambda: _shell(chain, samples))
 
@@ -144,8 +144,43 @@ def _shell(chain: ArmChain, samples: int) -> Shell:
             outer = min(tri, float(d.max()) + tolerances.CELL_SHELL_MARGIN)
             inner = max(0.0, float(d.min()) - tolerances.CELL_SHELL_MARGIN)
             if best is None or outer - inner < best[0]:
-                best = (outer - inner, Shell(shoulder=np.array(sh), offset=off, inner=inner, outer=outer))
-    return best[1]
+                best = (outer - inner, sh, off, tri, d)
+    _, sh, off, tri, d = best
+    # the sampled extremes of the narrowest candidate pushed to the true ones by local search
+    lo = _refine_extreme(chain, q[np.argsort(d)[:8]], sh, off, -1.0)
+    hi = _refine_extreme(chain, q[np.argsort(d)[-8:]], sh, off, 1.0)
+    outer = min(tri, max(hi, float(d.max())) + tolerances.CELL_SHELL_MARGIN)
+    inner = max(0.0, min(lo, float(d.min())) - tolerances.CELL_SHELL_MARGIN)
+    return Shell(shoulder=np.array(sh), offset=off, inner=inner, outer=outer)
+
+
+def _refine_extreme(chain: ArmChain, q: np.ndarray, shoulder: np.ndarray, offset: float, sign: float,
+                    iterations: int = 40) -> float:
+    """The sampled extreme of |W − shoulder| pushed further by projected gradient steps within
+    the joint limits from the postures ``q`` (k, n): ``sign`` +1 the largest distance, −1 the
+    smallest (m). Finite-difference gradients, step halved whenever no posture improves."""
+    q = np.array(q, dtype=float)
+
+    def dist(qq):
+        T, _, _ = chain.fk(qq)
+        return np.linalg.norm(T[:, :3, 3] - offset * T[:, :3, 2] - shoulder, axis=1)
+
+    value = dist(q)
+    step, h = 0.2, 1e-5
+    n, k = chain.dof, len(q)
+    for _ in range(iterations):
+        probe = (q[:, None, :] + h * np.eye(n)[None]).reshape(-1, n)        # all finite differences at once
+        grad = (dist(probe).reshape(k, n) - value[:, None]) / h
+        norm = np.linalg.norm(grad, axis=1, keepdims=True)
+        trial = np.clip(q + sign * step * grad / np.maximum(norm, 1e-12), chain.lower, chain.upper)
+        new = dist(trial)
+        better = sign * (new - value) > 0
+        q[better], value[better] = trial[better], new[better]
+        if not better.any():
+            step *= 0.5
+            if step < 1e-4:
+                break
+    return float(value.max() if sign > 0 else value.min())
 
 
 def facing_start(chain: ArmChain, targets: np.ndarray) -> np.ndarray:
@@ -236,9 +271,12 @@ def _dls(chain: ArmChain, target_pos, target_axis, q0, q_home, *, iterations: in
     return q
 
 
-def wrist_shell_ok(positions_base: np.ndarray, axes_base: np.ndarray, chain: ArmChain) -> np.ndarray:
+def wrist_shell_ok(positions_base: np.ndarray, axes_base: np.ndarray, chain: "ArmChain | float | None" = None) -> np.ndarray:
     """Cheap necessary test for targets (N, 3) m with unit pen axes (N, 3), base frame: the
-    chain's :class:`Shell`. (N,) bool."""
+    chain's :class:`Shell`. ``chain``: an :class:`ArmChain`, or None / a pen length (m) for the
+    built-in robot. (N,) bool."""
+    if not isinstance(chain, ArmChain):
+        chain = arm_chain(None, chain)
     return chain_shell(chain).ok(positions_base, axes_base)
 
 

@@ -86,8 +86,8 @@ def test_timeline_of_a_one_base_plan_is_the_sum_of_its_parts():
     tl = M.plan_timeline(plan, m, q)
     parts = tl.by_kind()
     assert parts["draw"] == pytest.approx((0.2 + 0.2 + 0.2) / 0.04, rel=1e-6)   # lines drawn on a plane
-    assert parts["move"] == pytest.approx(M.joint_move_time(M.TUCK_POSTURE, q[(0, 0)], m) + m.settle_time
-                                        + m.move_in_time)
+    tuck = np.asarray(m.with_plan(plan).tuck)                                     # the cell's tuck posture
+    assert parts["move"] == pytest.approx(M.joint_move_time(tuck, q[(0, 0)], m) + m.settle_time + m.move_in_time)
     assert parts["tuck"] == parts["drive"] == parts["pen_change"] == 0.0          # one visit
     # travel between runs at hop_out off the plane: from the end of one line to the start of the next
     hop = np.array([0.0, -m.hop_out, 0.0])
