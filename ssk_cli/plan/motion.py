@@ -33,6 +33,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..errors import UsageError
+from .. import tolerances as _T
 from ..robot import ik as _ik
 
 #: minimum-jerk profile: peak speed = MJ_SPEED * d / T, peak acceleration = MJ_ACCEL * d / T²
@@ -83,7 +84,8 @@ class Motion:
     base_accel: float = 0.5              # m/s²
     base_min_time: float = 0.5           # s per leg
     base_settle_time: float = 0.5        # s after the last leg
-    lift_axis_speed: float = 0.0         # m/s, peak of the lift under the arm (robot.lift); 0 = the cell's
+    lift_axis_speed: float = _T.CELL_LIFT_SPEED  # m/s, peak of the lift under the arm (robot.lift); the cell's
+                                         # [lift] speed replaces this default (for_robot)
     lift_axis_min_time: float = 0.5      # s per lift move
     lift_axis_settle_time: float = 0.5   # s after it
     pen_change_time: float = 60.0        # s, operator swaps the pen
@@ -101,7 +103,7 @@ class Motion:
             changes["rest"] = rest
         if len(self.tuck) != cell.dof:
             changes["tuck"] = rest if cell.tuck is None else tuple(float(v) for v in cell.tuck)
-        if not self.lift_axis_speed > 0:
+        if self.lift_axis_speed == _T.CELL_LIFT_SPEED and cell.lift_speed != _T.CELL_LIFT_SPEED:
             changes["lift_axis_speed"] = float(cell.lift_speed)
         return replace(self, **changes) if changes else self
 

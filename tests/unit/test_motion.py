@@ -141,7 +141,7 @@ def test_lift_moves_between_visits_are_timed_at_the_lifts_speed():
 
 def test_with_plan_takes_the_plans_lift_and_speed():
     plan = _line_plan([((-0.1, 0.0), (0.1, 0.0))])
-    m = M.Motion()
+    m = M.Motion().for_robot()                     # the built-in cell's speeds and postures
     assert m.with_plan(plan) == m                  # a plan from before: nothing set
     plan.pen_lift, plan.draw_speed = 0.07, 0.03
     assert m.with_plan(plan).pen_lift == 0.07 and m.with_plan(plan).draw_speed == 0.03
