@@ -51,7 +51,7 @@ class CoverOptions(Options):
         f"approach and retreat is verified for it; default {T.MODEL_ERROR:g} (the paper's 5 cm); 0 = trust "
         "the model", flag="--model-error", metavar="M", low=0.0, high=0.5)
     min_model_error: float = option(
-        T.MIN_MODEL_ERROR, "the floor of the margins: a pose that no base reaches with the wall ±--model-error off "
+        T.MIN_MODEL_ERROR, "the floor of the margins, metres: a pose that no base reaches with the wall ±--model-error off "
         "gets the largest margin some base allows, down to this; below it cover refuses; default "
         f"{T.MIN_MODEL_ERROR:g} (a 2 cm error is what a single scan or a tape-measured model routinely has); "
         "capped at --model-error", flag="--min-model-error", metavar="M", low=0.0, high=0.5)
