@@ -90,7 +90,8 @@ def test_joint_values_put_the_pen_on_every_planned_pose(bag):
     assert all(list(t.joint_names) == urdf_arm_joints() for t in trajs)
     for j, traj in enumerate(trajs):
         q = np.array([p.positions for p in traj.points])
-        assert np.allclose(q[0], M.TUCK_POSTURE) and np.allclose(q[-1], M.TUCK_POSTURE)
+        tuck = np.asarray(M.Motion().with_plan(plan).tuck)      # the robot cell's tuck posture
+        assert np.allclose(q[0], tuck) and np.allclose(q[-1], tuck)
         tip, axis = ik.forward_kinematics(q, plan.base_pose[j])
         mine = np.flatnonzero(plan.point_base == j)
         dist = np.linalg.norm(plan.poses.position[mine, None] - tip[None], axis=2)
