@@ -392,6 +392,7 @@ SECTIONS["vpype_speed"] = __import__("bench_drawing").bench_vpype_speed         
 SECTIONS["svg_oracle"] = __import__("bench_svg_oracle").bench_svg_oracle        # issue 24: resvg suite reference PNGs
 SECTIONS["facade"] = __import__("bench_facade").bench_facade                 # issue 25: benchmarks/bench_facade.py
 SECTIONS["map_facade"] = __import__("bench_cloud_big").bench_map_facade            # issue 23: facade-sized ssk map
+SECTIONS["robot"] = __import__("bench_robot").bench_robot                    # issue 22: benchmarks/bench_robot.py
 
 
 def main() -> int:

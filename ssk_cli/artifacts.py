@@ -651,6 +651,10 @@ class Plan(Artifact):
                                      doc="how far off the wall each run's pen-up travel points lie (>= pen_lift)",
                                      values=_LIFT)
     model_error: float = attribute(float, default=0.0, unit="m", doc="poses, approaches and retreats were verified with the wall anywhere within this of its model along its normals", values=_LIFT)
+    pose_margin: np.ndarray = dataset(("N",), "f", optional=True, unit="m",
+                                      doc="the model error each pose is verified against (<= model_error; "
+                                          "less where no base holds more, never below cover's --min-model-error); "
+                                          "absent: every pose holds model_error", values=_LIFT)
     coverage: str = attribute(str, default="slab", doc="coverage model: slab (paper, circle C on a height slab) or 3d",
                               values=Values(choices=("slab", "3d")))
     base_lift: np.ndarray = dataset(("J",), "f", optional=True, unit="m",

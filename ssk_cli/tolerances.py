@@ -139,3 +139,15 @@ GHOST_MARGIN = 0.05                    # m: a point another station's nearest re
 SIM_MIN_FORCE = 0.01                   # N: simulate --force floor (k_z = force / offset: a subnormal force divides by 0)
 SIM_MIN_OFFSET = 1e-3                  # m: simulate --offset floor (k_z = force / offset: a subnormal offset makes it inf)
 SIM_MIN_SPEED = 1e-3                   # m/s: simulate --speed floor (control steps = path length / (speed dt))
+
+# --- robot cells (robot/cell.py), defaults for what a cell file leaves out ----------------------
+CELL_BASE_SPEED = 1.0                  # m/s, a holonomic base's top speed when its URDF joint gives none
+CELL_YAW_SPEED = 1.5                   # rad/s, its turning speed likewise
+CELL_LIFT_SPEED = 0.05                 # m/s, a lift column's travel (electric columns: 0.02-0.1 m/s)
+#: the wall scanner's mount when a cell names none: a mast over the base centre's rear, 1.6 m up,
+#: looking forward 20 deg down (x, y, z m, roll, pitch, yaw rad, base frame)
+CELL_SCANNER_POSE = (-0.30, 0.0, 1.60, 0.0, 0.35, 0.0)
+CELL_PEN_AXIS_DEG = 30.0               # deg, the tip frame's z may lean this far from the last-joint-to-tip line
+CELL_MIN_PEN_OFFSET = 0.01             # m, a tip closer than this to the last joint has no pen
+CELL_SHELL_MARGIN = 0.005              # m, the reach prefilter's shell: the refined sampled extremes widened by this
+MIN_MODEL_ERROR = 0.02                 # m, cover refuses a pose that holds less model-error margin than this

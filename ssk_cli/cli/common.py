@@ -512,21 +512,24 @@ def parse_floats(text: str | None, count: int, option: str) -> tuple[float, ...]
     return values
 
 
-from ..robot.model import SENSOR_POSE as _MOUNT  # noqa: E402  (constants only)
-
 SENSOR_POSE = typer.Option(None, "--sensor-pose", metavar="X,Y,Z,ROLL,PITCH,YAW",
                            help="the wall scanner's pose in the base frame, metres and radians (R = Rz(yaw) "
-                                "Ry(pitch) Rx(roll), pitch > 0 looks down); default the robot model's mast "
-                                "scanner (" + ",".join(f"{v:g}" for v in _MOUNT) + ")")
+                                "Ry(pitch) Rx(roll), pitch > 0 looks down); default the robot cell's [scanner] "
+                                "pose (docs/robot.md)")
 
 
-def parse_sensor_pose(text: str | None) -> tuple[float, ...]:
-    """--sensor-pose 'x,y,z,roll,pitch,yaw' -> six floats; None -> the robot model's mount.
+def parse_sensor_pose(text: str | None, default=None) -> tuple[float, ...]:
+    """--sensor-pose 'x,y,z,roll,pitch,yaw' -> six floats; None -> ``default`` (the robot cell's
+    scanner mount), else the built-in cell's.
     A sensor on the robot: offsets within SENSOR_POSE_MAX_OFFSET m, angles within
     SENSOR_POSE_MAX_ANGLE rad (else one error line, not a scan of nothing)."""
     from .. import tolerances
 
-    pose = parse_floats(text, 6, "--sensor-pose") or tuple(_MOUNT)
+    if default is None:
+        from ..robot.ik import robot_cell
+
+        default = robot_cell().scanner_pose
+    pose = parse_floats(text, 6, "--sensor-pose") or tuple(default)
     if max(abs(v) for v in pose[:3]) > tolerances.SENSOR_POSE_MAX_OFFSET:
         raise UsageError(f"--sensor-pose puts the sensor {max(abs(v) for v in pose[:3]):g} m from the base; a sensor "
                          f"on the robot is within {tolerances.SENSOR_POSE_MAX_OFFSET:g} m (x,y,z in metres)")
@@ -806,10 +809,14 @@ ROBOT_FILE = typer.Option(
 
 
 def trusted_robot(reach, named: str | None, what: str = "the reach map") -> None:
-    """Refuse ``reach`` (an ``artifacts.Reach``) whose ``robot`` is a URDF path unless ``named``
-    (the command's ``--robot``) is that same file; a ``named`` file is read as an input."""
+    """Refuse ``reach`` (an ``artifacts.Reach``) whose ``robot`` is a file (a cell file or a URDF)
+    unless ``named`` (the command's ``--robot``) is that same file; a ``named`` file is read as
+    an input. The built-in robot is recorded by name and needs nothing."""
+    from ..robot.cell import BUILTIN_NAME
+
     recorded = reach.robot or ""
-    is_file = recorded.endswith(".urdf")
+    is_file = recorded.lower().endswith((".urdf", ".toml")) or (recorded not in ("", BUILTIN_NAME)
+                                                                 and os.sep in recorded)
     if named is None:
         if is_file:
             raise UsageError(f"{what} was made for the robot file {shown(recorded)}; ssk reads a robot file only "

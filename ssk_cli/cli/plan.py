@@ -9,10 +9,11 @@ import numpy as np
 import typer
 
 from ..plan.options import CoverOptions
-from .common import SEED, ROBOT_FILE, app, finish, options_into, output_option, quiet, read_artifact, trusted_robot
+from ..robot.options import RobotOptions
+from .common import SEED, app, finish, options_into, output_option, quiet, read_artifact, trusted_robot
 
 
-def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet: bool, robot: str | None = None):
+def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet: bool, robot_options=None):
     """The reach map to plan with: the one given (with the 3-D table attached for 3d coverage
     when it lacks one), else for 3d the cached table with the drawing's height band as its slab,
     for slab the cached map of the poses' height range."""
@@ -27,37 +28,38 @@ def _reach_for(poses_art, reach: str | None, coverage: str, inputs: list, quiet:
         if sys.stderr.isatty() and not quiet:        # a log gets the progress lines instead
             print("ssk: computing the 3-D reach table (about 30 s; cached afterwards) ...", file=sys.stderr)
 
+    from ..robot.ik import robot_of_reach
+    from ..robot.options import RobotOptions
+
+    robot_options = robot_options or RobotOptions()
     if reach is not None:
         reach_art, reach_in = read_artifact(reach, A.Reach)
         inputs.append(reach_in)
-        trusted_robot(reach_art, robot)
+        trusted_robot(reach_art, robot_options.robot)
         if coverage == "3d" and reach_table.from_reach(reach_art) is None:
-            if reach_art.robot.endswith(".urdf"):
-                urdf, pen = reach_art.robot, None
-            else:
-                urdf, pen = None, (reach_art.pen_length or None)
-            table_art, _ = reach_table.cached_table_reach(urdf=urdf, pen_length=pen, tip=reach_art.tip_link,
-                                                          safety=reach_art.safety, on_miss=notice)
+            options = robot_of_reach(reach_art)
+            table_art, _ = reach_table.cached_table_reach(urdf=options["urdf"], pen_length=options["pen_length"],
+                                                          tip=options["tip"], safety=reach_art.safety,
+                                                          on_miss=notice)
             reach_art = reach_table.attach(reach_art, reach_table.from_reach(table_art))
         return reach_art
-    if robot is not None:
-        from ..errors import UsageError
-
-        raise UsageError("--robot needs --reach: the map made for it by 'ssk reach --robot URDF'")
     z = poses_art.position[:, 2]
     z_lo, z_hi = float(z.min()), float(z.max())
+    cell = robot_options.cell()
+    urdf = None if cell.builtin else cell.source
     if coverage == "3d":
-        table_art, _ = reach_table.cached_table_reach(on_miss=notice)
+        table_art, _ = reach_table.cached_table_reach(urdf=urdf, tip=cell.tip, on_miss=notice)
         return dataclasses.replace(table_art, z_min=z_lo, z_max=z_hi).validate()
     from ..robot.reach import cached_reach
 
     if z_hi - z_lo < 0.05:
         z_lo, z_hi = z_lo - 0.025, z_hi + 0.025
-    return cached_reach(z_range=(z_lo, z_hi))[0]
+    return cached_reach(z_range=(z_lo, z_hi), urdf=urdf, tip=cell.tip)[0]
 
 
 @app.command()
 @options_into(CoverOptions, "options")
+@options_into(RobotOptions, "robot_options")
 def cover(
     poses: str = typer.Argument(..., help="drawing poses (ssk.poses/1, .h5) or '-' for stdin"),
     reach: Optional[str] = typer.Option(
@@ -66,7 +68,7 @@ def cover(
              "range with the default robot, cached in $SSK_CACHE or ~/.cache/ssk"),
     output: Optional[str] = output_option("output plan (ssk.plan/1); '-' or omitted = stdout when piped"),
     options: CoverOptions = None,
-    robot: Optional[str] = ROBOT_FILE,
+    robot_options: RobotOptions = None,
     seed: int = SEED,
 ):
     """Choose base poses covering the wall (set cover), verify every pose by IK, split and order the drawing."""
@@ -79,10 +81,11 @@ def cover(
     inputs = [poses_in]
     if len(poses_art.position) == 0:
         raise UsageError("the poses artifact holds no poses: nothing to plan; place a drawing first")
-    reach_art = _reach_for(poses_art, reach, options.coverage, inputs, quiet(), robot)
+    reach_art = _reach_for(poses_art, reach, options.coverage, inputs, quiet(), robot_options)
     plan, report = plan_cover(poses_art, reach_art, options, seed=seed)
     finish(plan, output, cover_summary(plan, report, options), inputs=inputs,
-           parameters={**options.parameters(), "reach": reach, "pen_lift": plan.pen_lift},
+           parameters={**options.parameters(), "reach": reach, "pen_lift": plan.pen_lift, "robot": reach_art.robot,
+                       "tip": reach_art.tip_link},
            seed=seed, started=started)
 
 
@@ -112,7 +115,8 @@ def cover_summary(plan, report, options: CoverOptions) -> str:
     return (f"{distinct} base pose{'s' * (distinct != 1)} draw{'s' * (distinct == 1)} the drawing{visits}{lift_text}, {options.coverage}, {cover_text}, "
             f"covered {plan.covered_fraction:.0%}, {reach_text}, {plan.seams} seam{'s' * (plan.seams != 1)}"
             f"{motion_text}, pen-up {plan.pen_up_length_input:.2f} -> {plan.pen_up_length:.2f} m{colors}, "
-            f"{swaps_text}margin ±{plan.model_error:.3f} m, pen lift {plan.pen_lift:.3f} m, "
+            f"{swaps_text}{margin_text(plan, min(options.min_model_error, options.model_error))}, "
+            f"pen lift {plan.pen_lift:.3f} m, "
             f"about {_duration(plan.estimated_time)}{sessions_text}")
 
 
@@ -132,3 +136,19 @@ def cover_wording(solver: str, size: int, bound: int, optimal: bool, greedy: int
 def _duration(seconds: float) -> str:
     """``12.5 min`` below two hours, else ``36.2 h``."""
     return f"{seconds / 60:.1f} min" if seconds < 7200 else f"{seconds / 3600:.1f} h"
+
+
+def margin_text(plan, floor: float) -> str:
+    """'margin ±0.050 m', or with the poses that hold less: how many, their range, where."""
+    text = f"margin ±{plan.model_error:.3f} m"
+    pm = plan.pose_margin
+    if pm is None or not len(pm):
+        return text
+    low = pm < plan.model_error - 1e-9
+    if not low.any():
+        return text
+    z = plan.poses.position[low, 2]
+    values, counts = np.unique(np.round(pm[low], 4), return_counts=True)
+    spread = ", ".join(f"{c} at ±{v:.3f}" for v, c in zip(values[:3], counts[:3])) + (" ..." if len(values) > 3 else "")
+    return (f"{text} for {int((~low).sum())} poses, less for {int(low.sum())} ({spread} m; heights "
+            f"{z.min():.2f}..{z.max():.2f} m; floor --min-model-error {floor:.3f})")

@@ -10,6 +10,7 @@ import typer
 from ..robot.options import ReachOptions
 from .common import SEED, app, finish, options_into, output_option, quiet
 from ..errors import UsageError
+from ..robot.options import RobotOptions
 
 
 def _with_table(art, robot, pen_length, tip, seed, safety, quiet: bool):
@@ -31,14 +32,11 @@ def _with_table(art, robot, pen_length, tip, seed, safety, quiet: bool):
 
 @app.command("reach")
 @options_into(ReachOptions, "options")
+@options_into(RobotOptions, "robot_options")
 def reach_command(
     output: Optional[str] = output_option("output reach map (ssk.reach/1); '-' or omitted = stdout when piped"),
     options: ReachOptions = None,
-    robot: Optional[str] = typer.Option(None, "--robot", metavar="URDF",
-                                        help="robot URDF (default: the built-in iiwa 7 R800 on a Ridgeback-sized "
-                                             "base); its arm joints are the movable joints other than "
-                                             "base_x/base_y/base_yaw"),
-    tip: str = typer.Option("pen_tip", "--tip", metavar="LINK", help="pen-tip link name; default pen_tip"),
+    robot_options: RobotOptions = None,
     pen_length: Optional[float] = typer.Option(None, "--pen-length", metavar="M",
                                                help="flange to pen tip, metres, built-in robot only; "
                                                     "default 0.12"),
@@ -48,6 +46,9 @@ def reach_command(
     from ..robot.reach import cached_reach
 
     started = time.perf_counter()
+    cell = robot_options.cell()
+    robot = None if cell.builtin else cell.source
+    tip = cell.tip
     if pen_length is not None and robot is not None:
         raise UsageError("--pen-length applies only to the built-in robot; put the pen in your URDF and name "
                          "its tip link with --tip")
@@ -56,6 +57,8 @@ def reach_command(
         from .common import read_input
 
         inputs.append(read_input(robot))
+        if str(cell.urdf) != robot:
+            inputs.append(read_input(str(cell.urdf)))
     from ..robot.cache import cache_dir
 
     art, hit = cached_reach(options, urdf=robot, pen_length=pen_length, tip=tip, seed=seed)
@@ -67,5 +70,5 @@ def reach_command(
                + ("cache miss, not stored (--no-cache)" if not options.use_cache else
                   f"cache {hit.summary()} in {cache_dir()} (SSK_CACHE moves it)"))
     finish(art, output, summary, inputs=inputs,
-           parameters={**options.parameters(), "robot": robot, "tip": tip, "pen_length": pen_length},
+           parameters={**options.parameters(), "robot": cell.record(), "tip": tip, "pen_length": pen_length},
            seed=seed, started=started)

@@ -13,13 +13,14 @@ import typer
 
 from .. import progress
 from ..errors import SskWarning
+from ..robot.options import RobotOptions
 from ..sim.options import SimOptions
-from .common import (ROBOT_FILE, SEED, app, echo_err, finish, options_into, output_option, read_artifact,
-                     trusted_robot)
+from .common import SEED, app, echo_err, finish, options_into, output_option, read_artifact, trusted_robot
 
 
 @app.command()
 @options_into(SimOptions, "options")
+@options_into(RobotOptions, "robot_options")
 def simulate(
     plan: str = typer.Argument(..., help="coverage plan (ssk.plan/1, .h5, from 'ssk cover') or '-' for stdin"),
     output: Optional[str] = output_option("output run (ssk.run/1); '-' or omitted = stdout when piped"),
@@ -28,16 +29,19 @@ def simulate(
                                                help="draw on this wall instead of the model: a mesh or scan "
                                                     "(.ply .obj .stl .off .glb, .xyz .npy) or an ssk.surface/1 "
                                                     "artifact; default: the plan's own surface"),
-    robot: Optional[str] = ROBOT_FILE,
+    robot_options: RobotOptions = None,
     seed: int = SEED,
 ):
     """Drive the base and draw every pen-down run under impedance control; record the ink (ssk.run/1)."""
     from .. import artifacts as A
     from ..sim.run import SimulationInterrupted, simulate as run_simulation
+    from ..sim.scan import Sensor
 
     started = time.perf_counter()
     plan_art, plan_in = read_artifact(plan, A.Plan)
-    trusted_robot(plan_art.reach, robot, "the plan")
+    trusted_robot(plan_art.reach, robot_options.robot, "the plan")
+    cell = robot_options.cell(plan_art.reach.robot, plan_art.reach.tip_link)
+    urdf = None if cell.builtin else cell.source
     inputs = [plan_in]
     wall = None
     if true_surface is not None:
@@ -46,12 +50,14 @@ def simulate(
     interrupted = None
     with progress.task("simulate", total=100, unit="% of the pen-down path") as task:
         try:
-            run = run_simulation(plan_art, options, true_surface=wall, seed=seed,
+            run = run_simulation(plan_art, options, true_surface=wall, seed=seed, urdf=urdf,
+                                 sensor=options.sensor(Sensor(pose=tuple(cell.scanner_pose))),
                                  progress=lambda fraction: task.update(int(100 * fraction)))
         except SimulationInterrupted as exc:
             run, interrupted = exc.run, exc.signum
     parameters = {**options.parameters(), "speed": options.draw_speed(plan_art), "true_surface": true_surface,
-                  "sensor_pose": list(options.sensor().pose)}
+                  "sensor_pose": list(options.sensor(Sensor(pose=tuple(cell.scanner_pose))).pose),
+                  "robot": cell.record(), "tip": cell.tip}
     if interrupted is not None:
         _write_partial(run, output, interrupted, inputs=inputs, parameters=parameters, seed=seed)
     if not (len(run.ink) and np.isfinite(run.ink_error_mean)):

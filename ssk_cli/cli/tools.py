@@ -9,7 +9,8 @@ from typing import Optional
 
 import typer
 
-from .common import (ROBOT_FILE, app, echo_err, quiet, read_artifact, shown, text_option, trusted_robot, write_file,
+from ..robot.options import RobotOptions
+from .common import (app, echo_err, options_into, quiet, read_artifact, shown, text_option, trusted_robot, write_file,
                      write_output)
 
 
@@ -114,6 +115,7 @@ def render(
 
 
 @app.command()
+@options_into(RobotOptions, "robot_options")
 def export(
     artifact: str = typer.Argument(..., help="poses, plan or run artifact (.h5) or '-'"),
     output: str = typer.Option(..., "-o", "--output", metavar="PATH",
@@ -128,7 +130,7 @@ def export(
     session: Optional[int] = typer.Option(None, "--session", metavar="K", min=0,
                                           help="plans made with 'ssk cover --shift': export only work session K "
                                                "(0-based), its times from the session's start; default the whole plan"),
-    robot: Optional[str] = ROBOT_FILE,
+    robot_options: RobotOptions = None,
 ):
     """Export poses, a plan (per-base trajectories) or a run (ink) for other tools and real robots."""
     from .. import artifacts as A
@@ -137,13 +139,21 @@ def export(
 
     art, _ = read_artifact(artifact)
     if isinstance(art, A.Plan):
-        trusted_robot(art.reach, robot, "the plan")
+        trusted_robot(art.reach, robot_options.robot, "the plan")
     if session is not None:
         from ..plan.sessions import session_plan
 
         if art.kind != "plan":
             raise UsageError(f"`--session` takes a plan (made with 'ssk cover --shift'), not a {art.kind}")
         art = session_plan(art, session).validate()
+    if robot_options.given() and getattr(art, "reach", None) is not None:
+        # a plan's joints for another robot than the one it records (the IK decides if it can)
+        import dataclasses
+
+        cell = robot_options.cell(art.reach.robot, art.reach.tip_link)
+        art = dataclasses.replace(art, reach=dataclasses.replace(art.reach, robot=cell.record(), tip_link=cell.tip,
+                                                                 pen_length=art.reach.pen_length if cell.builtin
+                                                                 else 0.0))
     out = Path(output)
     fmt = (fmt or out.suffix.lstrip(".") or "dir").lower()
     files = do_export(art, fmt, from_run=from_run)

@@ -11,10 +11,8 @@ pen axis within ``tolerances.IK_ANGLE_TOLERANCE_DEG`` with every joint inside it
 
 from __future__ import annotations
 
-import functools
 import math
 import os
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,205 +21,57 @@ import numpy as np
 from .. import tolerances
 from ..errors import InputError, UsageError
 from . import model
+from .chain import HOLONOMIC_JOINTS, ArmChain, chain_from_text, origin_matrix  # noqa: F401  (re-exported)
 
-
-# ----------------------------------------------------------------------------------------
-# kinematic chain from the URDF
-def _rpy_matrix(rpy) -> np.ndarray:
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
-def _numbers(text: str, count: int, what: str, where: str) -> list[float]:
-    """``count`` finite numbers of a URDF attribute ("0 0 1"); InputError naming it otherwise."""
-    try:
-        values = [float(v) for v in str(text).split()]
-    except ValueError:
-        values = []
-    if len(values) != count or not all(math.isfinite(v) for v in values):
-        shown = repr(str(text)[:40])
-        raise InputError(f"{where}: {what} must be {count} finite number{'s' * (count != 1)}, got {shown}; "
-                         f"check the URDF")
-    return values
-
-
-def _origin_matrix(elem, where: str = "the URDF") -> np.ndarray:
-    T = np.eye(4)
-    if elem is not None:
-        T[:3, 3] = _numbers(elem.get("xyz", "0 0 0"), 3, "an <origin> xyz", where)
-        T[:3, :3] = _rpy_matrix(_numbers(elem.get("rpy", "0 0 0"), 3, "an <origin> rpy", where))
-    return T
-
-
-@dataclass(frozen=True)
-class _Joint:
-    name: str
-    kind: str              # 'revolute', 'continuous', 'prismatic', 'fixed'
-    origin: np.ndarray     # (4, 4) parent link frame -> joint frame
-    axis: np.ndarray       # (3,) unit, in the joint frame
-    lower: float
-    upper: float
-
-
-@dataclass(frozen=True)
-class ArmChain:
-    """Serial chain from the base frame to the tip link, as read from a URDF.
-
-    ``pre[k]`` (4, 4) is the constant transform from the previous movable joint's frame (or the
-    base frame) to arm joint k's frame; ``post`` from the last arm joint's frame to the tip.
-    """
-
-    names: tuple[str, ...]
-    kinds: tuple[str, ...]
-    pre: np.ndarray            # (n, 4, 4)
-    axes: np.ndarray           # (n, 3)
-    post: np.ndarray           # (4, 4)
-    lower: np.ndarray          # (n,) rad or m
-    upper: np.ndarray          # (n,)
-    base_joints: tuple[_Joint, ...]
-    root_to_base: np.ndarray   # (4, 4) fixed part before the base joints (identity for the default)
-    base_post: np.ndarray      # (4, 4) from the last base joint's frame to the arm chain's start
-    tip: str
-
-    @property
-    def dof(self) -> int:
-        return len(self.names)
-
-    def fk(self, q: np.ndarray):
-        """Batched FK in the base frame. ``q`` (N, n) → tip transforms (N, 4, 4), joint origins
-        (N, n, 3) and joint axes (N, n, 3) (both in the base frame)."""
-        q = np.atleast_2d(np.asarray(q, dtype=float))
-        n_targets = len(q)
-        T = np.broadcast_to(np.eye(4), (n_targets, 4, 4)).copy()
-        origins = np.empty((n_targets, self.dof, 3))
-        axes = np.empty((n_targets, self.dof, 3))
-        for k in range(self.dof):
-            T = T @ self.pre[k]
-            origins[:, k] = T[:, :3, 3]
-            axes[:, k] = T[:, :3, :3] @ self.axes[k]
-            T = T @ _joint_motion(self.kinds[k], self.axes[k], q[:, k])
-        return T @ self.post, origins, axes
-
-    def base_transform(self, base_pose) -> np.ndarray:
-        """(4, 4) world ← base frame for a base pose (x, y, yaw)."""
-        x, y, yaw = (float(v) for v in base_pose)
-        if len(self.base_joints) != 3:
-            T = np.eye(4)
-            T[:3, :3] = _rpy_matrix((0.0, 0.0, yaw))
-            T[:3, 3] = (x, y, 0.0)
-            return T @ self.root_to_base
-        T = self.root_to_base.copy()
-        for joint, value in zip(self.base_joints, (x, y, yaw)):
-            T = T @ joint.origin @ _joint_motion(joint.kind, joint.axis, np.array([value]))[0]
-        return T @ self.base_post
-
-
-def _joint_motion(kind: str, axis: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """(N, 4, 4) motion of a joint about/along its unit ``axis`` by ``values`` (N,)."""
-    n = len(values)
-    M = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
-    if kind == "prismatic":
-        M[:, :3, 3] = values[:, None] * axis
-        return M
-    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
-    s, c = np.sin(values)[:, None, None], np.cos(values)[:, None, None]
-    M[:, :3, :3] = np.eye(3) + s * K + (1.0 - c) * (K @ K)     # Rodrigues
-    return M
-
-
-def _parse_joints(text: str, where: str) -> tuple[dict, set]:
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise InputError(f"{where} is not valid URDF XML ({exc}); check the file") from None
-    links = {link.get("name") for link in root.findall("link")}
-    by_child = {}
-    for j in root.findall("joint"):
-        axis_elem = j.find("axis")
-        label = f"joint {str(j.get('name'))[:40]!r}"
-        axis = np.array(_numbers(axis_elem.get("xyz", "1 0 0") if axis_elem is not None else "1 0 0", 3,
-                                 f"the <axis> of {label}", where))
-        norm = np.linalg.norm(axis)
-        axis = axis / norm if norm > 0 else np.array([1.0, 0.0, 0.0])
-        lim = j.find("limit")
-        kind = j.get("type")
-        lower = _numbers(lim.get("lower", "0"), 1, f"the lower <limit> of {label}", where)[0] if lim is not None else 0.0
-        upper = _numbers(lim.get("upper", "0"), 1, f"the upper <limit> of {label}", where)[0] if lim is not None else 0.0
-        if kind == "continuous" or (kind == "revolute" and upper < lower):
-            lower, upper = -math.pi, math.pi
-        child, parent = j.find("child"), j.find("parent")
-        if child is None or parent is None or not child.get("link") or not parent.get("link"):
-            raise InputError(f"{where}: {label} lacks a <{'child' if child is None or not child.get('link') else 'parent'}"
-                             f" link=...>; every URDF joint names its parent and child links")
-        by_child[child.get("link")] = (parent.get("link"), _Joint(
-            name=j.get("name"), kind=kind, origin=_origin_matrix(j.find("origin"), where), axis=axis,
-            lower=lower, upper=upper))
-    return by_child, links
-
-
-@functools.lru_cache(maxsize=16)
-def _chain_from_text(text: str, tip: str, where: str) -> ArmChain:
-    by_child, links = _parse_joints(text, where)
-    if tip not in links:
-        raise InputError(f"the robot {where} has no link named '{tip}'; name the pen-tip link with `tip`")
-    path = []
-    link = tip
-    while link in by_child:
-        parent, joint = by_child[link]
-        path.append(joint)
-        link = parent
-        if len(path) > 1000:
-            raise InputError(f"{where}: the joints form a loop; a URDF must be a tree")
-    path.reverse()                      # root -> tip
-    for joint in path:
-        if joint.kind not in ("fixed", "revolute", "continuous", "prismatic"):
-            raise InputError(f"{where}: joint '{joint.name}' is of type '{joint.kind}', which ssk's IK "
-                             "does not handle (use revolute, continuous, prismatic or fixed)")
-    base_idx = [i for i, j in enumerate(path) if j.name in model.BASE_JOINTS and j.kind != "fixed"]
-    root_to_base = np.eye(4)
-    start = 0
-    base_joints = ()
-    if len(base_idx) == 3:
-        for joint in path[:base_idx[0]]:
-            root_to_base = root_to_base @ joint.origin
-        base_joints = tuple(path[i] for i in base_idx)
-        start = base_idx[-1] + 1
-    base_post = np.eye(4)
-    pre, axes, names, kinds, lower, upper = [], [], [], [], [], []
-    acc = np.eye(4)
-    for joint in path[start:]:
-        if joint.name in model.BASE_JOINTS:
-            raise InputError(f"{where}: base joints must come before the arm joints")
-        acc = acc @ joint.origin
-        if joint.kind == "fixed" or joint.name == model.LIFT_JOINT:    # the lift: at 0 (robot.lift)
-            continue
-        pre.append(acc)
-        acc = np.eye(4)
-        axes.append(joint.axis)
-        names.append(joint.name)
-        kinds.append(joint.kind)
-        lower.append(joint.lower)
-        upper.append(joint.upper)
-    if not names:
-        raise InputError(f"the robot {where} has no movable joint between its base and '{tip}'")
-    return ArmChain(names=tuple(names), kinds=tuple(kinds), pre=np.array(pre), axes=np.array(axes), post=acc,
-                    lower=np.array(lower), upper=np.array(upper), base_joints=base_joints,
-                    root_to_base=root_to_base, base_post=base_post, tip=tip)
+#: the default pen-tip link name (a cell file names its own)
+TIP = "pen_tip"
 
 
 def arm_chain(urdf: str | os.PathLike | None = None, pen_length: float | None = None,
-              tip: str = model.TIP_LINK) -> ArmChain:
-    """The arm's kinematic chain (base frame → ``tip``) read from the robot's URDF."""
-    if urdf is None:
-        text = model.urdf_text(pen_length) if pen_length is not None else _read(model.DEFAULT_URDF)
-        where = model.ROBOT_NAME
+              tip: str | None = TIP) -> ArmChain:
+    """The arm's kinematic chain (base frame → tip) of a robot: ``urdf`` None = the built-in cell,
+    a cell file (``.toml``, whose tip wins unless ``tip`` names another link) or a URDF; the
+    chain's ``home`` is the cell's rest posture."""
+    from . import cell as C
+
+    cell = robot_cell(urdf, tip)
+    if pen_length is not None:
+        if not cell.builtin:
+            raise UsageError("`pen_length` applies only to the built-in robot; put the pen in your URDF and name "
+                             "its tip link with `tip`")
+        text, where = model.urdf_text(pen_length), C.BUILTIN_NAME
     else:
-        path = model.urdf_path(pen_length, urdf)
-        text, where = _read(path), str(path)
-    return _chain_from_text(text, tip, where)
+        text, where = _read(cell.urdf), (C.BUILTIN_NAME if cell.builtin else str(cell.urdf))
+    chain = chain_from_text(text, cell.tip, where, cell.lift_joint)
+    if cell.rest is not None and chain.home is None:
+        chain = _with_home(chain, cell.rest)
+    return chain
+
+
+_BY_CHAIN: dict = {}     # (id(chain), what) -> (chain, value): chains are cached, so their ids are stable
+
+
+def _memo(chain: ArmChain, what, make):
+    key = (id(chain), what)
+    hit = _BY_CHAIN.get(key)
+    if hit is None or hit[0] is not chain:
+        hit = _BY_CHAIN[key] = (chain, make())
+    return hit[1]
+
+
+def _with_home(chain: ArmChain, home: np.ndarray) -> ArmChain:
+    import dataclasses
+
+    home = np.asarray(home, dtype=float)
+    return _memo(chain, ("home", home.tobytes()), lambda: dataclasses.replace(chain, home=home.copy()))
+
+
+def robot_cell(urdf=None, tip: str | None = TIP):
+    """The :class:`robot.cell.Cell` of ``urdf`` (None = built-in, a ``.toml`` cell, a URDF) and ``tip``
+    (the default ``pen_tip`` yields to a cell file's own tip); :func:`robot.cell.cached`."""
+    from . import cell as C
+
+    return C.cached(urdf, tip)
 
 
 def _read(path: Path) -> str:
@@ -231,6 +81,123 @@ def _read(path: Path) -> str:
         raise InputError(f"cannot read the robot URDF {path} ({exc.strerror})") from None
     except UnicodeDecodeError as exc:
         raise InputError(f"the robot URDF {path} is not UTF-8 text (byte {exc.start}); save it as UTF-8") from None
+
+
+# ----------------------------------------------------------------------------------------
+# the chain's own prefilter: the reach shell of a point on the pen line
+@dataclass(frozen=True)
+class Shell:
+    """Necessary condition for a pen target: the point ``W = tip − offset · axis`` on the pen
+    line (fixed in the last link) lies at a distance in [``inner``, ``outer``] m from
+    ``shoulder`` (3,), the first arm joint's origin in the base frame (fixed by the chain).
+
+    ``outer`` is the smaller of the triangle inequality over the chain's joint origins (a bound)
+    and the largest distance over ``samples`` random postures within the limits plus
+    ``tolerances.CELL_SHELL_MARGIN``; ``inner`` the smallest sampled distance less that margin
+    (sampled bounds: the tests check that FK-made targets always pass). ``shoulder`` (a fixed
+    point on the first joint's axis) and ``offset`` (a last joint's origin projected on the pen
+    line) are the candidates with the narrowest shell."""
+
+    shoulder: np.ndarray
+    offset: float
+    inner: float
+    outer: float
+
+    def ok(self, positions: np.ndarray, axes: np.ndarray) -> np.ndarray:
+        """(N,) bool for targets ``positions`` (N, 3) m, unit ``axes`` (N, 3), base frame."""
+        w = positions - self.offset * axes
+        d = np.linalg.norm(w - self.shoulder, axis=1)
+        return (d <= self.outer + 1e-3) & (d >= self.inner - 1e-3)
+
+
+def chain_shell(chain: ArmChain, samples: int = 8000) -> Shell:
+    """The :class:`Shell` of ``chain`` (deterministic: fixed sampling seed), computed once per chain."""
+    return _memo(chain, ("shell", samples), lambda: _shell(chain, samples))
+
+
+def _shell(chain: ArmChain, samples: int) -> Shell:
+    rng = np.random.default_rng(12345)
+    q = chain.lower + (chain.upper - chain.lower) * rng.uniform(size=(samples, chain.dof))
+    q = np.vstack([q, _home(chain)[None, :]])
+    T, origins, axes = chain.fk(q)
+    tip, z = T[:, :3, 3], T[:, :3, 2]
+    T0, o0, a0 = chain.fk(_home(chain)[None, :])
+    # shoulder candidates: fixed points on the first joint's axis (its origin, the second joint's
+    # origin projected on it); wrist candidates: the last joints' origins projected on the pen line
+    first, axis1 = o0[0, 0], a0[0, 0]
+    shoulders = [first]
+    if chain.dof > 1 and chain.kinds[0] != "prismatic":
+        shoulders.append(first + axis1 * float(axis1 @ (o0[0, 1] - first)))
+    offsets = sorted({round(float(T0[0, :3, 2] @ (T0[0, :3, 3] - o0[0, k])), 9)
+                      for k in range(max(0, chain.dof - 3), chain.dof)} | {0.0})
+    lengths = [float(np.linalg.norm(chain.pre[k][:3, 3])) for k in range(chain.dof)]
+    best = None
+    for sh in shoulders:
+        for off in offsets:
+            if off < 0:
+                continue
+            d = np.linalg.norm(tip - off * z - sh, axis=1)
+            # triangle inequality: shoulder -> joint 2's origin -> ... -> last joint -> W
+            w_last = chain.post @ np.array([0.0, 0.0, -off, 1.0])
+            tri = (float(np.linalg.norm(o0[0, 1] - sh)) if chain.dof > 1 else 0.0) + sum(lengths[2:]) \
+                + float(np.linalg.norm(w_last[:3]))
+            outer = min(tri, float(d.max()) + tolerances.CELL_SHELL_MARGIN)
+            inner = max(0.0, float(d.min()) - tolerances.CELL_SHELL_MARGIN)
+            if best is None or outer - inner < best[0]:
+                best = (outer - inner, sh, off, tri, d)
+    _, sh, off, tri, d = best
+    # the sampled extremes of the narrowest candidate pushed to the true ones by local search
+    lo = _refine_extreme(chain, q[np.argsort(d)[:8]], sh, off, -1.0)
+    hi = _refine_extreme(chain, q[np.argsort(d)[-8:]], sh, off, 1.0)
+    outer = min(tri, max(hi, float(d.max())) + tolerances.CELL_SHELL_MARGIN)
+    inner = max(0.0, min(lo, float(d.min())) - tolerances.CELL_SHELL_MARGIN)
+    return Shell(shoulder=np.array(sh), offset=off, inner=inner, outer=outer)
+
+
+def _refine_extreme(chain: ArmChain, q: np.ndarray, shoulder: np.ndarray, offset: float, sign: float,
+                    iterations: int = 40) -> float:
+    """The sampled extreme of |W − shoulder| pushed further by projected gradient steps within
+    the joint limits from the postures ``q`` (k, n): ``sign`` +1 the largest distance, −1 the
+    smallest (m). Finite-difference gradients, step halved whenever no posture improves."""
+    q = np.array(q, dtype=float)
+
+    def dist(qq):
+        T, _, _ = chain.fk(qq)
+        return np.linalg.norm(T[:, :3, 3] - offset * T[:, :3, 2] - shoulder, axis=1)
+
+    value = dist(q)
+    step, h = 0.2, 1e-5
+    n, k = chain.dof, len(q)
+    for _ in range(iterations):
+        probe = (q[:, None, :] + h * np.eye(n)[None]).reshape(-1, n)        # all finite differences at once
+        grad = (dist(probe).reshape(k, n) - value[:, None]) / h
+        norm = np.linalg.norm(grad, axis=1, keepdims=True)
+        trial = np.clip(q + sign * step * grad / np.maximum(norm, 1e-12), chain.lower, chain.upper)
+        new = dist(trial)
+        better = sign * (new - value) > 0
+        q[better], value[better] = trial[better], new[better]
+        if not better.any():
+            step *= 0.5
+            if step < 1e-4:
+                break
+    return float(value.max() if sign > 0 else value.min())
+
+
+def facing_start(chain: ArmChain, targets: np.ndarray) -> np.ndarray:
+    """(N, n) start postures: the home posture with the first joint turned so that the tip's
+    bearing about it faces each target (when the first joint's axis is vertical; else home)."""
+    home = _home(chain)
+    q = np.broadcast_to(home, (len(targets), chain.dof)).copy()
+    T, origins, axes = chain.fk(home[None, :])
+    a = axes[0, 0]
+    if chain.kinds[0] == "prismatic" or abs(a[2]) < 0.99:
+        return q
+    s = origins[0, 0]
+    rest = math.atan2(T[0, 1, 3] - s[1], T[0, 0, 3] - s[0])
+    bearing = np.arctan2(targets[:, 1] - s[1], targets[:, 0] - s[0])
+    turn = np.angle(np.exp(1j * (bearing - rest)))
+    q[:, 0] = np.clip(home[0] + np.sign(a[2]) * turn, chain.lower[0], chain.upper[0])
+    return q
 
 
 # ----------------------------------------------------------------------------------------
@@ -304,18 +271,13 @@ def _dls(chain: ArmChain, target_pos, target_axis, q0, q_home, *, iterations: in
     return q
 
 
-def wrist_shell_ok(positions_base: np.ndarray, axes_base: np.ndarray, pen_length: float | None = None) -> np.ndarray:
-    """Cheap necessary test for the default iiwa: the wrist centre (J6) must lie in the shoulder's
-    reach shell 0.8·cos(60°) ≤ |wrist − shoulder| ≤ 0.8 m (|q4| ≤ 120°). (N,) bool."""
-    pen = tolerances.PEN_LENGTH if pen_length is None else float(pen_length)
-    shoulder = np.array([model.MOUNT_XY[0], model.MOUNT_XY[1], model.MOUNT_HEIGHT + model.ARM_OFFSETS[0]
-                         + model.ARM_OFFSETS[1]])
-    wrist = positions_base - (model.WRIST_TO_FLANGE + pen) * axes_base
-    d = np.linalg.norm(wrist - shoulder, axis=1)
-    reach = model.SHOULDER_TO_ELBOW + model.ELBOW_TO_WRIST
-    inner = math.sqrt(model.SHOULDER_TO_ELBOW**2 + model.ELBOW_TO_WRIST**2
-                      + 2 * model.SHOULDER_TO_ELBOW * model.ELBOW_TO_WRIST * math.cos(model.JOINT_UPPER[3]))
-    return (d <= reach + 1e-3) & (d >= inner - 1e-3)
+def wrist_shell_ok(positions_base: np.ndarray, axes_base: np.ndarray, chain: "ArmChain | float | None" = None) -> np.ndarray:
+    """Cheap necessary test for targets (N, 3) m with unit pen axes (N, 3), base frame: the
+    chain's :class:`Shell`. ``chain``: an :class:`ArmChain`, or None / a pen length (m) for the
+    built-in robot. (N,) bool."""
+    if not isinstance(chain, ArmChain):
+        chain = arm_chain(None, chain)
+    return chain_shell(chain).ok(positions_base, axes_base)
 
 
 def restart_postures(chain: ArmChain, restarts: int, seed: int) -> np.ndarray:
@@ -395,18 +357,24 @@ def _accept(chain: ArmChain, q, pos_err, ang_err) -> np.ndarray:
 
 
 def _home(chain: ArmChain) -> np.ndarray:
-    if chain.names == model.ARM_JOINTS:
-        return model.REST_POSTURE.copy()
-    return np.clip(np.zeros(chain.dof), chain.lower, chain.upper)
+    """The cell's rest posture, else 0 clipped into the limits (n,) rad."""
+    if chain.home is not None:
+        return np.array(chain.home, dtype=float)
+    return chain.default_home()
 
 
-def solve_pen_poses(base_pose, positions, pen_axes, *, urdf=None, pen_length=None, tip: str = model.TIP_LINK,
+def home_posture(chain: ArmChain) -> np.ndarray:
+    """The chain's drawing posture (n,) rad (the cell's ``rest``, else 0 within the limits)."""
+    return _home(chain)
+
+
+def solve_pen_poses(base_pose, positions, pen_axes, *, urdf=None, pen_length=None, tip: str | None = TIP,
                     q_start=None, restarts: int = 8, seed: int = 0, client=None) -> IKResult:
     """IK for pen-tip ``positions`` (N, 3) m with pen ``pen_axes`` (N, 3) (z of the pen frame,
     into the wall), both in the world, from the base at ``base_pose`` = (x, y, yaw).
 
     Roll about the pen axis is free. Consecutive targets warm-start from the previous solution.
-    ``q_start`` (7,) seeds the first attempt (default ``model.REST_POSTURE``). ``client`` is
+    ``q_start`` (n,) seeds the first attempt (default: the cell's rest posture). ``client`` is
     accepted for API symmetry with the pybullet helpers and not needed: the solver is numpy on
     the URDF's own kinematics.
     """
@@ -425,9 +393,7 @@ def solve_pen_poses(base_pose, positions, pen_axes, *, urdf=None, pen_length=Non
     R, t = W[:3, :3], W[:3, 3]
     pos_b = (positions - t) @ R
     axes_b = pen_axes @ R
-    prefilter = None
-    if urdf is None:
-        prefilter = wrist_shell_ok(pos_b, axes_b / norms[:, None], pen_length)
+    prefilter = wrist_shell_ok(pos_b, axes_b / norms[:, None], chain)
     return solve_in_base(chain, pos_b, axes_b, q_start=q_start, restarts=restarts, seed=seed,
                          warm_start=True, prefilter=prefilter)
 
@@ -435,13 +401,15 @@ def solve_pen_poses(base_pose, positions, pen_axes, *, urdf=None, pen_length=Non
 def robot_of_reach(reach) -> dict:
     """Keyword options (urdf, pen_length, tip) of :func:`solve_pen_poses` for the robot a reach
     map (an ``artifacts.Reach``) was made for: URDF path (None = default robot), pen length, tip."""
+
     robot = reach.robot or ""
-    return {"urdf": robot if robot.endswith(".urdf") else None,
-            "pen_length": reach.pen_length if reach.pen_length > 0 else None,
-            "tip": reach.tip_link or model.TIP_LINK}
+    custom = robot.lower().endswith((".urdf", ".toml"))     # else a name: the built-in robot
+    return {"urdf": robot if custom else None,
+            "pen_length": reach.pen_length if (reach.pen_length > 0 and not custom) else None,
+            "tip": reach.tip_link or TIP}
 
 
-def forward_kinematics(q, base_pose=(0.0, 0.0, 0.0), *, urdf=None, pen_length=None, tip: str = model.TIP_LINK):
+def forward_kinematics(q, base_pose=(0.0, 0.0, 0.0), *, urdf=None, pen_length=None, tip: str | None = TIP):
     """World pen-tip positions (N, 3) m and pen axes (N, 3) for arm joints ``q`` (N, n) rad."""
     chain = arm_chain(urdf, pen_length, tip)
     T, _, _ = chain.fk(q)

@@ -17,7 +17,7 @@ from ..errors import UsageError
 from . import ik, model
 
 LIFT_JOINT = model.LIFT_JOINT
-#: m/s, the lift's travel speed (plan timing and simulation)
+#: m/s, the built-in lift's travel speed (a cell names its own: Cell.lift_speed)
 LIFT_SPEED = model.LIFT_VELOCITY
 #: m, the longest travel accepted (a facade lift: 6 m of travel draws an 8 m wall)
 MAX_TRAVEL = 8.0
@@ -63,3 +63,31 @@ def lift_urdf_path(lift: tuple[float, float], pen_length: float | None = None):
     pen = "" if pen_length is None else f"_pen{float(pen_length) * 1000:.3f}mm"
     name = f"robots/iiwa7_ridgeback_lift{lo * 1000:.0f}-{hi * 1000:.0f}mm{pen}.urdf"
     return cache.store_text(name, lift_urdf_text((lo, hi), pen_length))
+
+
+def lifted_robot(lift: tuple[float, float], urdf=None, pen_length: float | None = None, tip=None) -> str:
+    """The URDF (path) of the robot with its lift: the built-in robot's generated lift variant,
+    or a cell's own URDF, which must then have the cell's lift joint (UsageError otherwise)."""
+    cell = ik.robot_cell(urdf, tip)
+    if cell.builtin:
+        return str(lift_cell_path(lift, pen_length))
+    import xml.etree.ElementTree as ET
+
+    names = {j.get("name") for j in ET.parse(str(cell.urdf)).getroot().findall("joint")}
+    if cell.lift_joint not in names:
+        raise UsageError(f"`lift`: the robot {cell.source} has no lift joint '{cell.lift_joint}'; add a prismatic "
+                         "joint under the arm and name it in the cell's [lift] joint")
+    return str(cell.urdf)
+
+
+def lift_cell_path(lift: tuple[float, float], pen_length: float | None = None):
+    """A cell file for the built-in robot on its lift: the built-in cell (postures, scanner, lift
+    speed) naming the lift URDF (:func:`lift_urdf_path`), both in the cache; returns its path."""
+    import re
+
+    from . import cache
+    from .cell import BUILTIN_CELL
+
+    urdf = lift_urdf_path(lift, pen_length)
+    text = re.sub(r'(?m)^urdf = ".*"$', f'urdf = "{urdf.name}"', BUILTIN_CELL.read_text())
+    return cache.store_text(f"robots/{urdf.stem}.toml", text)

@@ -282,10 +282,14 @@ def _pen_links(pen_length: float) -> list[str]:
 
 def urdf_path(pen_length: float | None = None, urdf: str | os.PathLike | None = None) -> Path:
     """The URDF file to load: ``urdf`` if given, the shipped default, or a cached pen-length variant."""
-    if urdf is not None:
+    if urdf is not None and str(urdf) != ROBOT_NAME:
         path = Path(urdf)
         if not path.is_file():
-            raise InputError(f"robot URDF {path} does not exist; give the path of a .urdf file")
+            raise InputError(f"robot {path} does not exist; give a cell file (.toml) or a URDF (.urdf)")
+        if path.suffix.lower() == ".toml":          # a cell file: the URDF it names (robot.cell)
+            from .cell import resolve
+
+            path = resolve(path).urdf
         if pen_length is not None:
             raise UsageError("`pen_length` applies only to the built-in robot; put the pen in your URDF "
                              "and name its tip link with `tip`")
@@ -299,7 +303,8 @@ def urdf_path(pen_length: float | None = None, urdf: str | os.PathLike | None = 
 
 
 def robot_name(urdf: str | os.PathLike | None = None) -> str:
-    return ROBOT_NAME if urdf is None else str(urdf)
+    """What artifacts record as ``robot``: the built-in name, else the cell file's or URDF's path."""
+    return ROBOT_NAME if urdf is None or str(urdf) == ROBOT_NAME else str(Path(urdf).resolve())
 
 
 # ----------------------------------------------------------------------------------------
@@ -319,14 +324,22 @@ class RobotHandle:
     urdf: Path
     joint_names: tuple[str, ...] = ()
     lift_joint: int = -1           # pybullet index of the lift joint (robot.lift); -1 = no lift
+    rest: np.ndarray | None = None  # (n,) rad, the cell's drawing posture
+    tuck: np.ndarray | None = None  # (n,) rad, the cell's posture for base moves (its rest if none)
 
 
 def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_length: float | None = None,
-               tip: str = TIP_LINK, base_pose=(0.0, 0.0, 0.0), flags: int | None = None) -> RobotHandle:
+               tip: str | None = TIP_LINK, base_pose=(0.0, 0.0, 0.0), flags: int | None = None) -> RobotHandle:
     """Load the robot (fixed ``world`` root) into pybullet client ``client_id``; set its base pose."""
     import pybullet as p
 
+    from .cell import cached
+
     path = urdf_path(pen_length, urdf)
+    cell = cached(urdf, tip)
+    tip = cell.tip
+    chain_order = cell.arm_joints
+    chain_names = set(chain_order)
     kwargs = {"useFixedBase": True, "physicsClientId": client_id}
     if flags is not None:
         kwargs["flags"] = flags
@@ -345,9 +358,9 @@ def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_len
             continue
         if name in BASE_JOINTS:
             base[name] = j
-        elif name == LIFT_JOINT:
-            base[name] = j
-        else:
+        elif name == cell.lift_joint:
+            base[LIFT_JOINT] = j
+        elif name in chain_names:         # off-chain joints (fingers, ...) stay where they are
             movable.append(j)
             names.append(name)
             limits.append((info[8], info[9], info[11], info[10]))
@@ -355,6 +368,8 @@ def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_len
         raise InputError(f"the robot {path} has no link named '{tip}'; name the pen-tip link with `tip`")
     if not movable:
         raise InputError(f"the robot {path} has no movable arm joint")
+    order = sorted(range(len(names)), key=lambda i: chain_order.index(names[i]))   # chain order
+    movable, names, limits = [movable[i] for i in order], [names[i] for i in order], [limits[i] for i in order]
     lim = np.array(limits, dtype=float)
     lower, upper = lim[:, 0], lim[:, 1]
     unlimited = upper < lower                 # pybullet reports continuous joints as (0, -1)
@@ -364,8 +379,9 @@ def load_robot(client_id: int, *, urdf: str | os.PathLike | None = None, pen_len
                          lower=lower, upper=upper, velocity_limits=lim[:, 2], torque_limits=lim[:, 3],
                          urdf=path, joint_names=tuple(names), lift_joint=base.get(LIFT_JOINT, -1))
     set_base(handle, client_id, base_pose)
-    if urdf is None and len(movable) == 7:
-        set_arm(handle, client_id, REST_POSTURE)
+    handle.rest = np.array(cell.home, dtype=float)
+    handle.tuck = handle.rest.copy() if cell.tuck is None else np.array(cell.tuck, dtype=float)
+    set_arm(handle, client_id, handle.rest)
     return handle
 
 

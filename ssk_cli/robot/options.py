@@ -1,9 +1,7 @@
-"""The options of ``ssk reach`` (:func:`ssk_cli.robot.reach.compute_reach`), declared once.
-
-Each field is one knob of the reach map: its default (from :mod:`ssk_cli.tolerances`), unit,
-help text and check; the CLI's ``reach`` command is generated from it and the map's provenance
-records it (see :mod:`ssk_cli.options`). The robot itself (``--robot``, ``--tip``,
-``--pen-length``) is the map's input, not a knob: it stays a keyword of ``compute_reach``.
+"""The options of ``ssk reach`` (:class:`ReachOptions`: the knobs of the reach map) and the robot
+options every robot-using command shares (:class:`RobotOptions`: ``--robot PATH``, a cell file
+or a URDF, and ``--tip LINK``; ``reach``, ``cover``, ``simulate``, ``localize``, ``export``),
+each declared once (see :mod:`ssk_cli.options`).
 """
 
 from __future__ import annotations
@@ -50,3 +48,32 @@ class ReachOptions(Options):
         if z_max - z_min > MAX_SLAB:     # the grid of cells spans the slab: a robot reaches metres, not more
             raise UsageError(f"`z_range` spans {z_max - z_min:.3g} m; a reach map covers a height slab of at most "
                              f"{MAX_SLAB:g} m (an arm reaches a few metres): give the wall's height range")
+
+
+@dataclass(frozen=True)
+class RobotOptions(Options):
+    """Which robot: ``robot`` None = the one the input artifact records (else the built-in)."""
+
+    robot: str | None = option(
+        None, "the robot: a cell file (.toml: URDF, tip, base, lift, speeds, scanner; docs/robot.md) or a URDF "
+        "(with --tip; base joints base_x, base_y, base_yaw); default: the robot the input reach map or plan "
+        "records, else the built-in iiwa 7 R800 on a Ridgeback-sized base", flag="--robot", metavar="PATH")
+    tip: str | None = option(
+        None, "the pen-tip link of a URDF (its z axis the pen, pointing out of the tip); default: the cell's "
+        "tip, else pen_tip", flag="--tip", metavar="LINK")
+
+    def check_together(self) -> None:
+        if self.tip is not None and not self.tip.strip():
+            raise UsageError("`tip` must name a link")
+
+    def given(self) -> bool:
+        return self.robot is not None or self.tip is not None
+
+    def cell(self, recorded: str | None = None, recorded_tip: str | None = None):
+        """The :class:`robot.cell.Cell` these options name, else the recorded robot (an artifact's
+        ``robot`` attribute), else the built-in."""
+        from .ik import robot_cell
+
+        robot = self.robot if self.robot is not None else (recorded or None)
+        tip = self.tip if self.tip is not None else (recorded_tip if self.robot is None else None)
+        return robot_cell(robot, tip)
