@@ -34,7 +34,7 @@ QUANTITY_BY_OPTION = {("simulate", "--force"): "force", ("cover", "--time-limit"
                      ("cover", "--pen-change-time"): "time"}
 #: metavars of values without a physical unit (names, counts, ratios, choices)
 UNITLESS_METAVARS = {"PATH", "EXT", "K", "N", "S", "F", "LINK", "URDF", "SCAN", "REACH", "COLSxROWS", "VIEW", "J",
-                     "TEXT", "DPI", "SPEC", "<int range>", "ADDRESS"}
+                     "TEXT", "DPI", "SPEC", "<int range>", "ADDRESS", "NAME"}
 
 
 def help_text(command: str) -> str:

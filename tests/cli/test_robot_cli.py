@@ -23,7 +23,7 @@ CELLS = ROOT / "assets" / "robots" / "cells"
 @pytest.mark.parametrize("cell,joints", [("xarm6_cart.toml", [f"joint{i}" for i in range(1, 7)]),
                                          ("panda_cart.toml", [f"panda_joint{i}" for i in range(1, 8)])])
 def test_public_arm_reach_cover_simulate_export(tmp_path, monkeypatch, cell, joints):
-    pytest.importorskip("pybullet_data")
+    pytest.importorskip("pybullet_data", reason="the public arm URDFs ship with pybullet (pybullet_data)")
     monkeypatch.setenv("SSK_CACHE", str(tmp_path / "cache"))
     for args in (("canvas", "plane", "--width", "1.2", "--height", "1.6", "-o", "wall.ply"),
                  ("pattern", "grid", "--size", "0.12,0.08", "--order", "1", "-o", "grid.svg"),

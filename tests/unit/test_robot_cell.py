@@ -42,7 +42,7 @@ def test_builtin_cell_footprint_is_the_base_box_half_diagonal():
 
 @pytest.mark.parametrize("path,dof", [(ARMS[0], 7), (ARMS[1], 6)])
 def test_composed_cells_match_pybullet_fk(path, dof):
-    pytest.importorskip("pybullet_data")
+    pytest.importorskip("pybullet_data", reason="the public arm URDFs ship with pybullet (pybullet_data)")
     import pybullet as p
 
     from ssk_cli.robot import model
@@ -71,7 +71,7 @@ def test_composed_cells_match_pybullet_fk(path, dof):
 def test_shell_prefilter_passes_every_reachable_target(path):
     """The chain's own prefilter may only drop what no posture reaches: FK-made targets pass."""
     if path is not None:
-        pytest.importorskip("pybullet_data")
+        pytest.importorskip("pybullet_data", reason="the public arm URDFs ship with pybullet (pybullet_data)")
     chain = ik.arm_chain(None if path is None else str(path))
     rng = np.random.default_rng(7)
     q = chain.lower + (chain.upper - chain.lower) * rng.uniform(size=(5000, chain.dof))
@@ -84,7 +84,7 @@ def test_shell_prefilter_passes_every_reachable_target(path):
 
 
 def test_ik_solves_fk_targets_of_a_six_axis_arm():
-    pytest.importorskip("pybullet_data")
+    pytest.importorskip("pybullet_data", reason="the public arm URDFs ship with pybullet (pybullet_data)")
     chain = ik.arm_chain(str(ARMS[1]))
     rng = np.random.default_rng(3)
     home = ik.home_posture(chain)
@@ -138,7 +138,7 @@ def test_toy_arm_is_a_valid_cell(tmp_path):
 def test_footprint_of_cylinder_and_mesh(tmp_path):
     cell = C.resolve(_toy(tmp_path, base='<cylinder radius="0.35" length="0.3"/>'), "pen_tip")
     assert cell.footprint_radius == pytest.approx(0.35)
-    trimesh = pytest.importorskip("trimesh")
+    trimesh = pytest.importorskip("trimesh", reason="trimesh (a dependency) writes the mesh collision geometry")
     trimesh.creation.box(extents=(1.0, 0.4, 0.3)).export(str(tmp_path / "body.stl"))
     cell = C.resolve(_toy(tmp_path, base='<mesh filename="body.stl"/>'), "pen_tip")
     assert cell.footprint_radius == pytest.approx(math.hypot(0.5, 0.2), abs=1e-6)
