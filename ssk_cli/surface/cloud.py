@@ -292,6 +292,87 @@ def _clean_points(points: np.ndarray, report: CloudReport, outlier_neighbors: in
     return points, tree, knn
 
 
+def _crop_and_thin(points: np.ndarray, report: CloudReport, crop, voxel: float | None):
+    """``points`` (N, 3), metres, inside the ``crop`` box (x0 x1 y0 y1 z0 z1, metres) and, past
+    :data:`~ssk_cli.tolerances.CLOUD_MESH_POINTS`, thinned to cube centroids (counts into
+    ``report``): (points (M, 3), the ``voxel`` still to apply (None once thinned))."""
+    if crop is not None:
+        lo, hi = np.array(crop[0::2], float), np.array(crop[1::2], float)
+        inside = np.all((points >= lo) & (points <= hi), axis=1)
+        report.n_cropped = int((~inside).sum())
+        points = points[inside]
+    if len(points) < 3:
+        raise EmptyInputError(f"the point cloud has {len(points)} points{' inside `crop`' if crop else ''}; "
+                              f"a surface needs at least 3 (check the scan or the crop box)")
+    if len(points) > tolerances.CLOUD_MESH_POINTS:
+        # a big cloud is thinned first (its k-NN lists alone would take ~0.5 kB a point)
+        report.thinned_voxel = float(voxel) if voxel is not None else \
+            thinning_voxel(points, tolerances.CLOUD_MESH_POINTS)
+        progress.note(f"thinning {len(points):,} points to {report.thinned_voxel * 1000:.3g} mm cubes")
+        points, voxel = voxel_downsample(points, report.thinned_voxel), None
+    return points, voxel
+
+
+def _denoise(points: np.ndarray, tree, knn, report: CloudReport, smooth: bool | float, normal_neighbors: int):
+    """The cleaned ``points`` (N, 3), metres, denoised as ``smooth`` asks (see
+    :func:`mesh_cloud`; strays and the fit into ``report``), with their k-d ``tree`` and
+    neighbour lists ``knn``: (points kept (M, 3), their denoised positions (M, 3), normals
+    (M, 3), the sheet's PCA normals (M, 3))."""
+    if smooth is False or smooth is None:
+        normals, _ = pca_normals(points, normal_neighbors, tree=tree)
+        return points, points, normals, normals
+    radius = None if smooth is True else float(smooth)
+    if radius is not None and not (radius > 0 and np.isfinite(radius)):
+        raise InputError(f"the smoothing radius must be a positive length in metres, got {smooth}")
+    keep, smoothed, normals, sheet_normals, smoothing = S.smooth_cloud(points, tree=tree, radius=radius, knn=knn)
+    report.n_outliers += smoothing.strays
+    report.noise, report.smooth_neighbors, report.smooth_radius = (
+        smoothing.noise, smoothing.neighbors, smoothing.radius)
+    return points[keep], smoothed, normals, sheet_normals
+
+
+def _mesh_in_chart(smoothed: np.ndarray, normals: np.ndarray, sheet_normals: np.ndarray, report: CloudReport,
+                   spacing: float):
+    """The disk mesh of the denoised points ``smoothed`` (N, 3), metres, in the chart their
+    ``sheet_normals`` (N, 3) choose (``report.max_edge`` metres peels the slivers; chart and
+    peeled count into ``report``; ``spacing``: the median point spacing, metres, for the
+    message): (vertices (V, 3), faces (F, 3), their ``normals`` (V, 3), the chart's reference
+    directions (V, 3))."""
+    # the chart of the denoised points: on slanted parts the noise would reorder them in the chart
+    # chart and edge allowance from the plain 16-point PCA normals, as without smoothing: the
+    # peeling of slivers is sensitive to them (with the fitted normals, better for the pen, it
+    # cut a neck of the Stanford bunny scan and lost 8 % of the faces)
+    progress.note("triangulating")
+    uv, report.chart, reference = choose_chart(smoothed, sheet_normals)
+    facing = np.abs(np.einsum("ij,ij->i", sheet_normals, reference))
+    faces, report.peeled_faces = triangulate_chart(uv, smoothed, report.max_edge, facing)
+    if len(faces) == 0:
+        raise GeometryError(f"no triangle of the cloud is shorter than `max_edge` {report.max_edge:.4g} m; "
+                            f"raise it (the median point spacing is {spacing:.4g} m)")
+    faces = mesh_mod.keep_largest_component(faces, what="meshed cloud")
+    faces = mesh_mod.remove_boundary_pinches(faces, len(smoothed))
+    vertices, faces, used = mesh_mod.compact(smoothed, faces)
+    normals = normals[used]
+    reference = reference[used]
+    vertices, faces, _ = mesh_mod.check_disk(vertices, faces, what="meshed cloud")
+    return vertices, faces, normals, reference
+
+
+def _orient(vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, reference: np.ndarray, viewpoint):
+    """One side for the mesh ``vertices`` (V, 3), ``faces`` (F, 3) and its ``normals`` (V, 3):
+    normals and winding follow the chart's ``reference`` directions (V, 3), then the whole mesh
+    turns toward ``viewpoint`` (3,), metres, or None (never per vertex). Returns (faces (F, 3),
+    unit normals (V, 3))."""
+    normals = normals * np.where(np.einsum("ij,ij->i", normals, reference) < 0, -1.0, 1.0)[:, None]
+    cross = face_cross(vertices, faces)
+    if np.sum(np.einsum("ij,ij->i", cross, normals[faces].sum(axis=1))) < 0:
+        faces, cross = faces[:, ::-1].copy(), -cross
+    if viewpoint is not None and mesh_mod.faces_away(vertices, faces, viewpoint, cross):
+        faces, normals = faces[:, ::-1].copy(), -normals
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    return faces, normals
+
+
 @progress.timed("mesh the point cloud")
 def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | None = None, crop=None,
                outlier_neighbors: int = 16, outlier_std: float = 2.0, max_edge: float | None = None,
@@ -312,20 +393,7 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
     report = CloudReport()
     points = finite_points(points)
     report.n_input = len(points)
-    if crop is not None:
-        lo, hi = np.array(crop[0::2], float), np.array(crop[1::2], float)
-        inside = np.all((points >= lo) & (points <= hi), axis=1)
-        report.n_cropped = int((~inside).sum())
-        points = points[inside]
-    if len(points) < 3:
-        raise EmptyInputError(f"the point cloud has {len(points)} points{' inside `crop`' if crop else ''}; "
-                              f"a surface needs at least 3 (check the scan or the crop box)")
-    if len(points) > tolerances.CLOUD_MESH_POINTS:
-        # a big cloud is thinned first (its k-NN lists alone would take ~0.5 kB a point)
-        report.thinned_voxel = float(voxel) if voxel is not None else \
-            thinning_voxel(points, tolerances.CLOUD_MESH_POINTS)
-        progress.note(f"thinning {len(points):,} points to {report.thinned_voxel * 1000:.3g} mm cubes")
-        points, voxel = voxel_downsample(points, report.thinned_voxel), None
+    points, voxel = _crop_and_thin(points, report, crop, voxel)
     points = points[morton_order(points)]      # neighbours close in memory: every pass below is faster
     points, tree, knn = _clean_points(points, report, outlier_neighbors, outlier_std, voxel,
                                       lists=max(outlier_neighbors, S.NOISE_NEIGHBORS) + 1)
@@ -333,46 +401,11 @@ def mesh_cloud(points: np.ndarray, *, viewpoint=(0.0, 0.0, 0.0), voxel: float | 
     if not spacing > 0:
         raise GeometryError("the cloud's points all coincide; it holds no surface")
     report.spacing = spacing
-    if smooth is False or smooth is None:
-        normals, _ = pca_normals(points, normal_neighbors, tree=tree)
-        smoothed, sheet_normals = points, normals
-    else:
-        radius = None if smooth is True else float(smooth)
-        if radius is not None and not (radius > 0 and np.isfinite(radius)):
-            raise InputError(f"the smoothing radius must be a positive length in metres, got {smooth}")
-        keep, smoothed, normals, sheet_normals, smoothing = S.smooth_cloud(points, tree=tree, radius=radius, knn=knn)
-        points = points[keep]
-        report.n_outliers += smoothing.strays
-        report.noise, report.smooth_neighbors, report.smooth_radius = (
-            smoothing.noise, smoothing.neighbors, smoothing.radius)
+    points, smoothed, normals, sheet_normals = _denoise(points, tree, knn, report, smooth, normal_neighbors)
     del tree, knn                   # the neighbour lists (N x 33 pairs) are not needed past here
     report.max_edge = float(max_edge) if max_edge is not None else MAX_EDGE_SPACINGS * spacing
     if not report.max_edge > 0:
         raise InputError(f"`max_edge` must be a positive length in metres, got {max_edge}")
-    # the chart of the denoised points: on slanted parts the noise would reorder them in the chart
-    # chart and edge allowance from the plain 16-point PCA normals, as without smoothing: the
-    # peeling of slivers is sensitive to them (with the fitted normals, better for the pen, it
-    # cut a neck of the Stanford bunny scan and lost 8 % of the faces)
-    progress.note("triangulating")
-    uv, report.chart, reference = choose_chart(smoothed, sheet_normals)
-    facing = np.abs(np.einsum("ij,ij->i", sheet_normals, reference))
-    faces, report.peeled_faces = triangulate_chart(uv, smoothed, report.max_edge, facing)
-    if len(faces) == 0:
-        raise GeometryError(f"no triangle of the cloud is shorter than `max_edge` {report.max_edge:.4g} m; "
-                            f"raise it (the median point spacing is {spacing:.4g} m)")
-    faces = mesh_mod.keep_largest_component(faces, what="meshed cloud")
-    faces = mesh_mod.remove_boundary_pinches(faces, len(smoothed))
-    vertices, faces, used = mesh_mod.compact(smoothed, faces)
-    normals = normals[used]
-    reference = reference[used]
-    vertices, faces, _ = mesh_mod.check_disk(vertices, faces, what="meshed cloud")
-    # one side for everything: PCA normals and the winding both follow the chart's reference
-    # direction, then the whole mesh turns toward the viewpoint (never per vertex)
-    normals = normals * np.where(np.einsum("ij,ij->i", normals, reference) < 0, -1.0, 1.0)[:, None]
-    cross = face_cross(vertices, faces)
-    if np.sum(np.einsum("ij,ij->i", cross, normals[faces].sum(axis=1))) < 0:
-        faces, cross = faces[:, ::-1].copy(), -cross
-    if viewpoint is not None and mesh_mod.faces_away(vertices, faces, viewpoint, cross):
-        faces, normals = faces[:, ::-1].copy(), -normals
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    vertices, faces, normals, reference = _mesh_in_chart(smoothed, normals, sheet_normals, report, spacing)
+    faces, normals = _orient(vertices, faces, normals, reference, viewpoint)
     return vertices, faces, normals, report

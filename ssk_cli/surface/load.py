@@ -479,62 +479,19 @@ def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, c
     shift = site_shift(vertices)
     if shift.any():
         vertices = vertices - shift
-    moved = (lambda p: None if p is None else tuple(float(c) for c in np.asarray(p, float) - shift))
-    viewpoint = moved(viewpoint)
+    viewpoint = _shifted(viewpoint, shift)
     if crop is not None and shift.any():
         crop = tuple(float(c - shift[k // 2]) for k, c in enumerate(crop))
-    near = None
-    if crop_plane is not None:
-        normal = np.asarray(crop_plane[3:6], dtype=float)
-        near = np.abs((vertices - moved(crop_plane[:3])) @ (normal / np.linalg.norm(normal))) <= crop_plane[6]
-        if not near.any():
-            raise GeometryError(f"nothing of {name} lies within {crop_plane[6]:g} m of `crop_plane`'s plane; check "
-                                f"its point and normal against the wall's coordinates")
+    near = None if crop_plane is None else _near_plane(name, vertices, crop_plane, shift)
     if faces is None:
-        if near is not None and not near.all():
-            vertices = vertices[near]
-            scan.station_of = None if scan.station_of is None else scan.station_of[near]
-            scan.scan_index = None if scan.scan_index is None else scan.scan_index[near]
-        if flip_normals:
-            warnings.warn(f"`flip_normals` applies to meshes only; ignored for the point cloud {name} (its side is "
-                          f"the scanner's; `viewpoint` checks it)", SskWarning, stacklevel=2)
-        stations = scan.stations * tolerances.LENGTH_UNITS[units] - shift if len(scan.stations) else None
-        station_of, recorded = scan.station_of, scan.recorded
-        if scanner:
-            if stations is not None:
-                warnings.warn(f"`scanner` replaces the {len(stations)} station position(s) {name} records",
-                              SskWarning, stacklevel=2)
-            stations = np.array([moved(p) for p in scanner], dtype=float)
-            station_of, recorded = _scan_index_stations(name, scan, len(stations)), "station"
-        surface, report = cloud_to_surface_report(
-            vertices, viewpoint=viewpoint, voxel=voxel, crop=crop, outlier_neighbors=outlier_neighbors,
-            outlier_std=outlier_std, max_edge=max_edge, smooth=smooth, stations=stations, station_of=station_of,
-            recorded=recorded or "station")
-        if near is not None:
-            report.n_input, report.n_cropped = report.n_input + int((~near).sum()), \
-                report.n_cropped + int((~near).sum())
-        result = {"input": "cloud", "points": len(vertices), "cloud": report, "side": report.side,
-                  "format": scan.format, "stations": 0 if stations is None else len(stations)}
+        surface, result = _cloud_surface(name, vertices, scan, near, shift, units, viewpoint=viewpoint, voxel=voxel,
+                                         crop=crop, outlier_neighbors=outlier_neighbors, outlier_std=outlier_std,
+                                         max_edge=max_edge, smooth=smooth, flip_normals=flip_normals,
+                                         scanner=scanner)
     else:
-        ignored = [f"`{k}`" for k, v in (("voxel", voxel), ("max_edge", max_edge), ("scanner", scanner or None))
-                   if v is not None]
-        if ignored:
-            warnings.warn(f"{' and '.join(ignored)} apply to point clouds only; ignored for the mesh {name}",
-                          SskWarning, stacklevel=2)
-        if near is not None:
-            faces = faces[near[faces].all(axis=1)]
-            if len(faces) == 0:
-                raise GeometryError(f"no face of {name} lies within {crop_plane[6]:g} m of `crop_plane`'s plane")
-        surface, smoothing = mesh_to_surface_report(vertices, faces, viewpoint=viewpoint, fill_holes=fill_holes,
-                                                    crop=crop, smooth=smooth, flip_normals=flip_normals)
-        share = 1.0 if viewpoint is None else facing_fraction(surface, viewpoint)
-        side = SD.SideReport(method="winding" if viewpoint is None else "viewpoint", agreement=share,
-                             detail="the file's face winding" if viewpoint is None else
-                             f"{100 * share:.0f} % of the area faces it")
-        if viewpoint is not None:            # a mesh's own winding is recorded as no decision (None)
-            surface.side, surface.side_agreement = side.method, side.agreement
-        result = {"input": "mesh", "input_vertices": len(vertices), "input_faces": len(faces),
-                  "smoothing": smoothing, "side": side}
+        surface, result = _mesh_surface(name, vertices, faces, near, crop_plane, viewpoint=viewpoint, voxel=voxel,
+                                        crop=crop, fill_holes=fill_holes, max_edge=max_edge, smooth=smooth,
+                                        flip_normals=flip_normals, scanner=scanner)
     if shift.any():
         surface.site_origin = shift.astype(float)
     result["site_origin"] = shift
@@ -544,11 +501,89 @@ def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, c
     return surface, result
 
 
+def _shifted(point, shift: np.ndarray):
+    """A ``point`` (3,) of the file's frame, metres, moved by the site ``shift`` (3,), metres,
+    as a tuple of floats (None stays None)."""
+    return None if point is None else tuple(float(c) for c in np.asarray(point, float) - shift)
+
+
+def _near_plane(name: str, vertices: np.ndarray, crop_plane, shift: np.ndarray) -> np.ndarray:
+    """(V,) True at the ``vertices`` (V, 3), metres, local frame, within d of the plane of
+    ``crop_plane`` (x, y, z, nx, ny, nz, d), metres, the file's frame (``shift`` (3,) apart);
+    refused when none is."""
+    normal = np.asarray(crop_plane[3:6], dtype=float)
+    near = np.abs((vertices - _shifted(crop_plane[:3], shift)) @ (normal / np.linalg.norm(normal))) <= crop_plane[6]
+    if not near.any():
+        raise GeometryError(f"nothing of {name} lies within {crop_plane[6]:g} m of `crop_plane`'s plane; check "
+                            f"its point and normal against the wall's coordinates")
+    return near
+
+
+def _cloud_surface(name: str, vertices: np.ndarray, scan: SC.Scan, near: np.ndarray | None, shift: np.ndarray,
+                   units: str, *, viewpoint, voxel, crop, outlier_neighbors, outlier_std, max_edge, smooth,
+                   flip_normals, scanner):
+    """The Surface of a cloud's points ``vertices`` (N, 3), metres, local frame, those of
+    ``near`` (N,) only when given, oriented by the ``scan``'s stations (in ``units``, the file's
+    frame; ``shift`` (3,) metres apart) or ``scanner``'s (metres, the file's frame), and the
+    report dict of :func:`load_surface_report` (its warnings name that function's caller)."""
+    if near is not None and not near.all():
+        vertices = vertices[near]
+        scan.station_of = None if scan.station_of is None else scan.station_of[near]
+        scan.scan_index = None if scan.scan_index is None else scan.scan_index[near]
+    if flip_normals:
+        warnings.warn(f"`flip_normals` applies to meshes only; ignored for the point cloud {name} (its side is "
+                      f"the scanner's; `viewpoint` checks it)", SskWarning, stacklevel=3)
+    stations = scan.stations * tolerances.LENGTH_UNITS[units] - shift if len(scan.stations) else None
+    station_of, recorded = scan.station_of, scan.recorded
+    if scanner:
+        if stations is not None:
+            warnings.warn(f"`scanner` replaces the {len(stations)} station position(s) {name} records",
+                          SskWarning, stacklevel=3)
+        stations = np.array([_shifted(p, shift) for p in scanner], dtype=float)
+        station_of, recorded = _scan_index_stations(name, scan, len(stations)), "station"
+    surface, report = cloud_to_surface_report(
+        vertices, viewpoint=viewpoint, voxel=voxel, crop=crop, outlier_neighbors=outlier_neighbors,
+        outlier_std=outlier_std, max_edge=max_edge, smooth=smooth, stations=stations, station_of=station_of,
+        recorded=recorded or "station")
+    if near is not None:
+        report.n_input, report.n_cropped = report.n_input + int((~near).sum()), \
+            report.n_cropped + int((~near).sum())
+    return surface, {"input": "cloud", "points": len(vertices), "cloud": report, "side": report.side,
+                     "format": scan.format, "stations": 0 if stations is None else len(stations)}
+
+
+def _mesh_surface(name: str, vertices: np.ndarray, faces: np.ndarray, near: np.ndarray | None, crop_plane, *,
+                  viewpoint, voxel, crop, fill_holes, max_edge, smooth, flip_normals, scanner):
+    """The Surface of a mesh's ``vertices`` (V, 3), metres, local frame, and ``faces`` (F, 3),
+    those with every vertex ``near`` (V,) only when given (``crop_plane``: for the message),
+    and the report dict of :func:`load_surface_report` (its warnings name that function's
+    caller)."""
+    ignored = [f"`{k}`" for k, v in (("voxel", voxel), ("max_edge", max_edge), ("scanner", scanner or None))
+               if v is not None]
+    if ignored:
+        warnings.warn(f"{' and '.join(ignored)} apply to point clouds only; ignored for the mesh {name}",
+                      SskWarning, stacklevel=3)
+    if near is not None:
+        faces = faces[near[faces].all(axis=1)]
+        if len(faces) == 0:
+            raise GeometryError(f"no face of {name} lies within {crop_plane[6]:g} m of `crop_plane`'s plane")
+    surface, smoothing = mesh_to_surface_report(vertices, faces, viewpoint=viewpoint, fill_holes=fill_holes,
+                                                crop=crop, smooth=smooth, flip_normals=flip_normals)
+    share = 1.0 if viewpoint is None else facing_fraction(surface, viewpoint)
+    side = SD.SideReport(method="winding" if viewpoint is None else "viewpoint", agreement=share,
+                         detail="the file's face winding" if viewpoint is None else
+                         f"{100 * share:.0f} % of the area faces it")
+    if viewpoint is not None:            # a mesh's own winding is recorded as no decision (None)
+        surface.side, surface.side_agreement = side.method, side.agreement
+    return surface, {"input": "mesh", "input_vertices": len(vertices), "input_faces": len(faces),
+                     "smoothing": smoothing, "side": side}
+
+
 def _scan_index_stations(name: str, scan: SC.Scan, n_stations: int):
     """(N,) each point's index into the ``n_stations`` given with ``scanner`` from the scan's
     own per-point scan id (LAS ``point_source_id``: the i-th smallest id is the i-th station)
     when it holds exactly that many ids; else None (each point gets the nearest station that
-    sees it)."""
+    sees it). Its warning names the caller of :func:`load_surface_report` (two calls up)."""
     ids = scan.scan_index
     if ids is None or n_stations < 2:
         return None
@@ -556,6 +591,6 @@ def _scan_index_stations(name: str, scan: SC.Scan, n_stations: int):
     if len(distinct) != n_stations:
         warnings.warn(f"{name} holds {len(distinct)} scan ids (point_source_id) but {n_stations} `scanner` positions "
                       f"were given: each point is given the nearest station that sees it instead", SskWarning,
-                      stacklevel=3)
+                      stacklevel=4)
         return None
     return np.searchsorted(distinct, ids).astype(np.int64)

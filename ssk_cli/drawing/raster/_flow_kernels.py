@@ -43,6 +43,105 @@ def _direction(tx, ty, x, y, W, H, px, py):
 
 
 @njit(cache=True)
+def _insert(k, x, y, line, arc, xs, ys, lid, sarc, head, nxt, bucket, nbx):
+    """Store sample ``k`` at (x, y), metres, of ``line`` at signed arc length ``arc``, metres,
+    into xs, ys, lid, sarc (max_samples,) and link it at the head of its bucket's list:
+    head (nbx * nby,) the first sample of each ``bucket``-metre square, nxt (max_samples,) the
+    next sample of the same square (-1: none)."""
+    xs[k], ys[k], lid[k], sarc[k] = x, y, line, arc
+    b = int(y / bucket) * nbx + int(x / bucket)
+    nxt[k] = head[b]
+    head[b] = k
+
+
+@njit(cache=True)
+def _seed_beside_line(k0, k1, tx, ty, dsep, W, H, xs, ys, lid, sarc, head, nxt, bucket, nbx, nby):
+    """A seed one dsep either side of the samples k0, k0 + 2, ... <= k1 of a line: (k, sx, sy)
+    with k the sample beside which the clear seed (sx, sy), metres, lies, or (-1, 0, 0) when
+    none is. tx, ty, dsep (ny, nx): the tangent field and the separation, metres."""
+    ny, nx = dsep.shape
+    for k in range(k0, k1 + 1, 2):
+        r, c = _cell(xs[k], ys[k], W, H, ny, nx)
+        d = dsep[r, c]
+        if d <= 0:
+            continue
+        ux, uy = tx[r, c], ty[r, c]
+        for side in (-1.0, 1.0):
+            qx, qy = xs[k] - side * uy * d, ys[k] + side * ux * d
+            if not (0 <= qx <= W and 0 <= qy <= H):
+                continue
+            rq, cq = _cell(qx, qy, W, H, ny, nx)
+            dq = dsep[rq, cq]
+            if dq > 0 and _clear(qx, qy, 0.99 * min(d, dq), -1, 0.0, xs, ys, lid, sarc, head, nxt,
+                                 bucket, nbx, nby):
+                return k, qx, qy
+    return -1, 0.0, 0.0
+
+
+@njit(cache=True)
+def _next_seed(parent, lines, next_seed, seeds, line_first, line_last, tx, ty, dsep, W, H,
+               xs, ys, lid, sarc, head, nxt, bucket, nbx, nby):
+    """The next seed: beside the samples of line ``parent`` or a later one of the ``lines``
+    traced (line_first, line_last (max_samples,): each line's first and last sample; a line's
+    first is moved to where its seeds resume), else the next clear one of ``seeds`` (m, 2),
+    metres, from index ``next_seed``. Returns (found, sx, sy, parent, next_seed)."""
+    ny, nx = dsep.shape
+    while parent < lines:
+        k, sx, sy = _seed_beside_line(line_first[parent], line_last[parent], tx, ty, dsep, W, H,
+                                      xs, ys, lid, sarc, head, nxt, bucket, nbx, nby)
+        if k >= 0:
+            line_first[parent] = k  # resume this line's seeds from here next time
+            return True, sx, sy, parent, next_seed
+        parent += 1
+    while next_seed < seeds.shape[0]:
+        qx, qy = seeds[next_seed, 0], seeds[next_seed, 1]
+        next_seed += 1
+        rq, cq = _cell(qx, qy, W, H, ny, nx)
+        dq = dsep[rq, cq]
+        if dq > 0 and _clear(qx, qy, dq, -1, 0.0, xs, ys, lid, sarc, head, nxt, bucket, nbx, nby):
+            return True, qx, qy, parent, next_seed
+    return False, 0.0, 0.0, parent, next_seed
+
+
+@njit(cache=True)
+def _grow(way, sx, sy, first, m, line, tx, ty, dsep, W, H, step, test, max_samples, max_turn,
+          xs, ys, lid, sarc, head, nxt, bucket, nbx, nby):
+    """Grow ``line`` from its seed (sx, sy), metres, along ``way`` (1.0 or -1.0) times the
+    tangent field tx, ty (ny, nx) by midpoint (RK2) steps of ``step`` metres, storing samples
+    from index ``m`` (the seed itself first when way > 0 and m == ``first``); stops at the
+    drawing's edge, where dsep (ny, nx) is 0, nearer than ``test``·dsep to another sample,
+    at a turn sharper than ``max_turn`` (cosine) or at max_samples - 1. Returns the new m."""
+    ny, nx = dsep.shape
+    rs, cs = _cell(sx, sy, W, H, ny, nx)
+    x, y = sx, sy
+    px, py = way * tx[rs, cs], way * ty[rs, cs]
+    arc = 0.0
+    while m < max_samples - 1:
+        if way > 0 and arc == 0.0 and m == first:
+            # the seed itself
+            _insert(m, x, y, line, 0.0, xs, ys, lid, sarc, head, nxt, bucket, nbx)
+            m += 1
+        d1x, d1y = _direction(tx, ty, x, y, W, H, px, py)
+        mx, my = x + 0.5 * step * d1x, y + 0.5 * step * d1y
+        d2x, d2y = _direction(tx, ty, mx, my, W, H, d1x, d1y)
+        if d2x * px + d2y * py < max_turn:
+            break
+        qx, qy = x + step * d2x, y + step * d2y
+        if not (0 <= qx <= W and 0 <= qy <= H):
+            break
+        rq, cq = _cell(qx, qy, W, H, ny, nx)
+        dq = dsep[rq, cq]
+        a2 = arc + way * step
+        if dq <= 0 or not _clear(qx, qy, test * dq, line, a2, xs, ys, lid, sarc, head, nxt,
+                                 bucket, nbx, nby):
+            break
+        _insert(m, qx, qy, line, a2, xs, ys, lid, sarc, head, nxt, bucket, nbx)
+        m += 1
+        x, y, px, py, arc = qx, qy, d2x, d2y, a2
+    return m
+
+
+@njit(cache=True)
 def streamlines(tx, ty, dsep, W, H, step, test, bucket, seeds, max_samples, max_turn):
     """Evenly spaced streamlines (Jobard & Lefer 1997) with a separation that varies over the
     drawing. tx, ty (ny, nx): unit tangent field (sign free); dsep (ny, nx): separation,
@@ -50,7 +149,6 @@ def streamlines(tx, ty, dsep, W, H, step, test, bucket, seeds, max_samples, max_
     other sample lies within ``test``·dsep and it turns less than ``max_turn`` (cosine) a step;
     new seeds lie one dsep either side of each line's samples, then ``seeds`` (m, 2) in turn.
     Returns (xs, ys, line, arc) of the samples, arc = signed arc length from the line's seed."""
-    ny, nx = dsep.shape
     nbx, nby = int(W / bucket) + 1, int(H / bucket) + 1
     head = np.full(nbx * nby, -1, np.int64)
     nxt = np.full(max_samples, -1, np.int64)
@@ -65,78 +163,15 @@ def streamlines(tx, ty, dsep, W, H, step, test, bucket, seeds, max_samples, max_
     parent = 0
     next_seed = 0
     while m < max_samples - 2:
-        # the next seed: beside an earlier line's samples, else the next of ``seeds``
-        found = False
-        sx, sy = 0.0, 0.0
-        while not found and parent < lines:
-            k0, k1 = line_first[parent], line_last[parent]
-            for k in range(k0, k1 + 1, 2):
-                r, c = _cell(xs[k], ys[k], W, H, ny, nx)
-                d = dsep[r, c]
-                if d <= 0:
-                    continue
-                ux, uy = tx[r, c], ty[r, c]
-                for side in (-1.0, 1.0):
-                    qx, qy = xs[k] - side * uy * d, ys[k] + side * ux * d
-                    if not (0 <= qx <= W and 0 <= qy <= H):
-                        continue
-                    rq, cq = _cell(qx, qy, W, H, ny, nx)
-                    dq = dsep[rq, cq]
-                    if dq > 0 and _clear(qx, qy, 0.99 * min(d, dq), -1, 0.0, xs, ys, lid, sarc, head, nxt,
-                                         bucket, nbx, nby):
-                        sx, sy = qx, qy
-                        found = True
-                        break
-                if found:
-                    break
-            if not found:
-                parent += 1
-            else:
-                line_first[parent] = k  # resume this line's seeds from here next time
-        while not found and next_seed < seeds.shape[0]:
-            qx, qy = seeds[next_seed, 0], seeds[next_seed, 1]
-            next_seed += 1
-            rq, cq = _cell(qx, qy, W, H, ny, nx)
-            dq = dsep[rq, cq]
-            if dq > 0 and _clear(qx, qy, dq, -1, 0.0, xs, ys, lid, sarc, head, nxt, bucket, nbx, nby):
-                sx, sy = qx, qy
-                found = True
+        found, sx, sy, parent, next_seed = _next_seed(parent, lines, next_seed, seeds, line_first, line_last,
+                                                      tx, ty, dsep, W, H, xs, ys, lid, sarc, head, nxt,
+                                                      bucket, nbx, nby)
         if not found:
             break
         first = m
-        rs, cs = _cell(sx, sy, W, H, ny, nx)
         for way in (1.0, -1.0):
-            x, y = sx, sy
-            px, py = way * tx[rs, cs], way * ty[rs, cs]
-            arc = 0.0
-            while m < max_samples - 1:
-                if way > 0 and arc == 0.0 and m == first:
-                    # the seed itself
-                    xs[m], ys[m], lid[m], sarc[m] = x, y, lines, 0.0
-                    b = int(y / bucket) * nbx + int(x / bucket)
-                    nxt[m] = head[b]
-                    head[b] = m
-                    m += 1
-                d1x, d1y = _direction(tx, ty, x, y, W, H, px, py)
-                mx, my = x + 0.5 * step * d1x, y + 0.5 * step * d1y
-                d2x, d2y = _direction(tx, ty, mx, my, W, H, d1x, d1y)
-                if d2x * px + d2y * py < max_turn:
-                    break
-                qx, qy = x + step * d2x, y + step * d2y
-                if not (0 <= qx <= W and 0 <= qy <= H):
-                    break
-                rq, cq = _cell(qx, qy, W, H, ny, nx)
-                dq = dsep[rq, cq]
-                a2 = arc + way * step
-                if dq <= 0 or not _clear(qx, qy, test * dq, lines, a2, xs, ys, lid, sarc, head, nxt,
-                                         bucket, nbx, nby):
-                    break
-                xs[m], ys[m], lid[m], sarc[m] = qx, qy, lines, a2
-                b = int(qy / bucket) * nbx + int(qx / bucket)
-                nxt[m] = head[b]
-                head[b] = m
-                m += 1
-                x, y, px, py, arc = qx, qy, d2x, d2y, a2
+            m = _grow(way, sx, sy, first, m, lines, tx, ty, dsep, W, H, step, test, max_samples, max_turn,
+                      xs, ys, lid, sarc, head, nxt, bucket, nbx, nby)
         line_first[lines] = first
         line_last[lines] = m - 1
         lines += 1
