@@ -318,7 +318,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = No
     (``plan_cover(poses, reach, solver="ilp")``); seed : the RNG seed of the candidate sampling
     and the IK restarts.
     Returns the plan and a :class:`CoverReport`. The phases: :func:`build_universe` →
-    :func:`choose_cover` → :func:`assign_and_verify` → :func:`order_plan` → time
+    :func:`choose_cover` → :func:`assign_and_verify` (the three re-run with lowered per-pose
+    margins by :func:`_assign_with_margins`) → :func:`order_plan` → time
     (:func:`plan_base_moves`, :func:`finish_motion`: the motion model of plan/motion.py).
     """
     import time as _time
@@ -326,87 +327,130 @@ def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = No
     t0 = _time.perf_counter()
     o = CoverOptions.of(options, **overrides)
     check_cover_inputs(poses, reach)
-    solver, universe, candidates, time_limit, verify_ik = o.solver, o.universe, o.candidates, o.time_limit, o.verify_ik
-    speed_fraction, base_speed, clearance, speed, model_error = (o.speed_fraction, o.base_speed, o.clearance,
-                                                                 o.speed, o.model_error)
-    pen_change_time, coverage, lift, facing_deg, color_mode = (o.pen_change_time, o.coverage, o.lift,
-                                                               o.facing_deg, o.color_mode)
-    hop_asked, pen_lift = o.pen_lift, o.hop
+    raw_solve = _ik_solver() if o.verify_ik else None
+    ik_options = _ik_options(reach) if o.verify_ik else {}
+    assignment, margins, space, cover, report = _assign_with_margins(poses, reach, o, seed, raw_solve, ik_options)
+    if o.verify_ik and o.check_motion:
+        _check_run_motion(poses, assignment, report, o, raw_solve, margins, seed, ik_options)
+    ordering = order_plan(poses, assignment, space.wall_xy, pen_change_time=o.pen_change_time,
+                          color_mode=o.color_mode,
+                          travel_time=lambda b: base_travel_time(b, space.wall_tree, reach.base_radius, o.clearance,
+                                                                 o.base_speed))
+    plan = _assemble_plan(poses, reach, o, seed, space, cover, assignment, ordering, margins, report)
+    if o.pen_capacity is not None:
+        schedule_pen_swaps(plan, o.pen_capacity)
+    report.timing = finish_motion(plan, motion_mod.Motion(joint_fraction=o.speed_fraction, base_speed=o.base_speed),
+                                  raw_solve, o.model_error, seed, _ik_options(reach),
+                                  after=None if o.shift is None else lambda p, m, tl: cut_sessions(p, m, tl, o.shift))
+    report.time = _time.perf_counter() - t0
+    return plan.validate(), report
+
+
+def _assign_with_margins(poses: A.Poses, reach: A.Reach, o: CoverOptions, seed: int, raw_solve, ik_options: dict):
+    """Phases 1–3 (universe, set cover, assignment verified by IK), re-run up to
+    :data:`MARGIN_ROUNDS` times: each round lowers the IK margin (m, toward ``min_model_error``)
+    of the poses that held less than asked (:func:`_lowered_margins`) and plans again with the
+    lowest margin in the coverage model's offsets and the IK batches.
+
+    raw_solve : the IK solver (None without ``verify_ik``); ik_options : its robot keywords.
+    Returns (Assignment, margin_mod.PoseMargins, Universe, Cover, CoverReport) of the last round.
+    """
+    model_error, pen_lift, hop_asked, verify_ik = o.model_error, o.hop, o.pen_lift, o.verify_ik
     floor = min(float(o.min_model_error), float(model_error))
     margins = margin_mod.PoseMargins(model_error)
-    raw_solve = _ik_solver() if verify_ik else None
-    ik_options = _ik_options(reach) if verify_ik else {}
     for attempt in range(MARGIN_ROUNDS + 1):
         low = min([model_error, *margins.margin.values()])
-        model = _coverage_model(poses, reach, coverage, lift, facing_deg,
+        model = _coverage_model(poses, reach, o.coverage, o.lift, o.facing_deg,
                                 offsets=(-low, low, pen_lift) if verify_ik else ())
         rng = np.random.default_rng(seed)
         report = CoverReport()
-        space = build_universe(poses, reach, universe, report, model)
-        cover = choose_cover(space, poses, solver=solver, candidates=candidates, rng=rng, time_limit=time_limit,
+        space = build_universe(poses, reach, o.universe, report, model)
+        cover = choose_cover(space, poses, solver=o.solver, candidates=o.candidates, rng=rng, time_limit=o.time_limit,
                              seed=seed, report=report)
         refuse = None
         if verify_ik and (model_error > 0 or hop_asked is not None):
-            def refuse(bases, assigned, bad, margins=margins, attempt=attempt):
-                if floor < model_error and attempt < MARGIN_ROUNDS:
-                    return _MarginShort(bases, assigned, bad)
-                return _refusal(raw_solve, bases, assigned, poses, bad, margins, floor, hop_asked, seed, ik_options)
+            refuse = _refusal_hook(raw_solve, poses, margins, floor, model_error, hop_asked, attempt, seed, ik_options)
         try:
             assignment = assign_and_verify(poses, space.model, space.wall_tree, cover.bases, cover.centres,
-                                           cover.active, candidates=candidates, rng=rng, seed=seed,
+                                           cover.active, candidates=o.candidates, rng=rng, seed=seed,
                                            solve=margin_mod.margin_solver(raw_solve, margins, pen_lift)
                                            if verify_ik else None, ik_options=ik_options, refuse=refuse,
                                            batch=tuple(s for s in (-low, low, pen_lift) if s) if verify_ik else None)
         except _MarginShort as short:
-            held = margin_mod.degrade_margins(raw_solve, short.bases, poses.position, poses.normal, short.bad,
-                                              float(margins(poses.position[short.bad]).min()), floor, pen_lift,
-                                              seed=seed, **ik_options)
-            if np.any(held < floor):
-                raise _refusal(raw_solve, short.bases, short.assigned, poses, short.bad, margins, floor, hop_asked,
-                               seed, ik_options) from None
-            current = margins(poses.position)
-            current[short.bad] = np.minimum(current[short.bad], held)
-            changed = np.flatnonzero(current < model_error)
-            margins = margin_mod.PoseMargins(model_error, poses.position[changed], current[changed])
+            margins = _lowered_margins(short, margins, poses, raw_solve, floor, model_error, pen_lift, hop_asked,
+                                       seed, ik_options)
             continue
         break
-    if verify_ik and o.check_motion:
-        assignment.pieces, report.motion = check_motion(
-            assignment.pieces, poses, assignment.bases, assignment.q_of, raw_solve, seed, ik_options, lift, speed,
-            verify=margin_mod.margin_solver(raw_solve, margins, pen_lift))
-        assignment.seams += report.motion.splits
-        for i, b in report.motion.moved.items():
-            assignment.point_base[i] = b
-    ordering = order_plan(poses, assignment, space.wall_xy, pen_change_time=pen_change_time, color_mode=color_mode,
-                          travel_time=lambda b: base_travel_time(b, space.wall_tree, reach.base_radius, clearance,
-                                                                 base_speed))
-    base_path = plan_base_moves(ordering.bases[:, :3], space.wall_tree, reach.base_radius, clearance)
+    return assignment, margins, space, cover, report
+
+
+def _refusal_hook(raw_solve, poses: A.Poses, margins, floor: float, model_error: float, hop_asked, attempt: int,
+                  seed: int, ik_options: dict):
+    """The ``refuse`` hook of :func:`assign_and_verify` for round ``attempt``: while margins can
+    still be lowered (``floor`` < ``model_error``, rounds left) a :class:`_MarginShort` for the
+    poses ``bad``, else the ReachError of :func:`_refusal`."""
+    def refuse(bases, assigned, bad):
+        if floor < model_error and attempt < MARGIN_ROUNDS:
+            return _MarginShort(bases, assigned, bad)
+        return _refusal(raw_solve, bases, assigned, poses, bad, margins, floor, hop_asked, seed, ik_options)
+    return refuse
+
+
+def _lowered_margins(short: _MarginShort, margins, poses: A.Poses, raw_solve, floor: float, model_error: float,
+                     pen_lift: float, hop_asked, seed: int, ik_options: dict):
+    """The next round's margins: the short poses' margins lowered to what they hold from their
+    bases (:func:`margin_mod.degrade_margins`); the ReachError of :func:`_refusal` if some hold
+    less than ``floor`` m. Returns margin_mod.PoseMargins of the poses below ``model_error``."""
+    held = margin_mod.degrade_margins(raw_solve, short.bases, poses.position, poses.normal, short.bad,
+                                      float(margins(poses.position[short.bad]).min()), floor, pen_lift,
+                                      seed=seed, **ik_options)
+    if np.any(held < floor):
+        raise _refusal(raw_solve, short.bases, short.assigned, poses, short.bad, margins, floor, hop_asked,
+                       seed, ik_options) from None
+    current = margins(poses.position)
+    current[short.bad] = np.minimum(current[short.bad], held)
+    changed = np.flatnonzero(current < model_error)
+    return margin_mod.PoseMargins(model_error, poses.position[changed], current[changed])
+
+
+def _check_run_motion(poses: A.Poses, assignment: Assignment, report: CoverReport, o: CoverOptions, raw_solve,
+                      margins, seed: int, ik_options: dict) -> None:
+    """The runs checked as motions (:func:`check_motion`), in place: ``assignment``'s pieces split
+    and poses moved to other bases as it says, ``report.motion`` its MotionReport."""
+    assignment.pieces, report.motion = check_motion(
+        assignment.pieces, poses, assignment.bases, assignment.q_of, raw_solve, seed, ik_options, o.lift, o.speed,
+        verify=margin_mod.margin_solver(raw_solve, margins, o.hop))
+    assignment.seams += report.motion.splits
+    for i, b in report.motion.moved.items():
+        assignment.point_base[i] = b
+
+
+def _assemble_plan(poses: A.Poses, reach: A.Reach, o: CoverOptions, seed: int, space: Universe, cover: Cover,
+                   assignment: Assignment, ordering: Ordering, margins, report: CoverReport) -> A.Plan:
+    """The plan artifact (before pen swaps, timing and validation) from the phases' results; the
+    base moves planned clear of the wall; ``report``'s base, added-base, seam and IK counts filled."""
+    lift = o.lift
+    base_path = plan_base_moves(ordering.bases[:, :3], space.wall_tree, reach.base_radius, o.clearance)
     pen_down = A.runs_length(ordering.sequence, poses.position, poses.stroke)
     report.base_poses, report.added_bases, report.seams = len(ordering.bases), assignment.added_bases, assignment.seams
     report.ik_first_pass = assignment.ik_first_pass
     result = cover.result
-    plan = A.Plan(
+    return A.Plan(
         base_pose=ordering.bases[:, :3], point_base=ordering.point_base, sequence=ordering.sequence, poses=poses,
-        reach=reach, solver=solver, universe=universe, seed=int(seed), covered_fraction=float(cover.covered_fraction),
+        reach=reach, solver=o.solver, universe=o.universe, seed=int(seed),
+        covered_fraction=float(cover.covered_fraction),
         reachable_fraction=assignment.reachable_fraction, pen_down_length=pen_down, pen_up_length=ordering.pen_up,
-        estimated_time=0.0, base_path=base_path, optimality_gap=float(result.gap), pen_lift=float(pen_lift),
-        draw_speed=float(speed), model_error=float(model_error),
-        pose_margin=margins.of_poses(poses.position).astype(float) if verify_ik and margins.margin else None,
+        estimated_time=0.0, base_path=base_path, optimality_gap=float(result.gap), pen_lift=float(o.hop),
+        draw_speed=float(o.speed), model_error=float(o.model_error),
+        pose_margin=margins.of_poses(poses.position).astype(float) if o.verify_ik and margins.margin else None,
         lower_bound=int(result.lower_bound), seams=int(assignment.seams), pen_up_length_input=ordering.pen_up_input,
         cover_size=int(report.cover_size), greedy_size=int(report.greedy_size), cover_pose=cover.cover_pose[:, :3],
-        run_layer=ordering.run_layer, pen_changes=int(ordering.pen_changes), pen_change_time=float(pen_change_time),
-        color_mode=ordering.color_mode, coverage=coverage,
+        run_layer=ordering.run_layer, pen_changes=int(ordering.pen_changes), pen_change_time=float(o.pen_change_time),
+        color_mode=ordering.color_mode, coverage=o.coverage,
         base_lift=None if lift is None else ordering.bases[:, 3],
         lift_min=0.0 if lift is None else float(lift[0]), lift_max=0.0 if lift is None else float(lift[1]),
         motion_splits=0 if report.motion is None else int(report.motion.splits),
     )
-    if o.pen_capacity is not None:
-        schedule_pen_swaps(plan, o.pen_capacity)
-    report.timing = finish_motion(plan, motion_mod.Motion(joint_fraction=speed_fraction, base_speed=base_speed),
-                                  raw_solve, model_error, seed, _ik_options(reach),
-                                  after=None if o.shift is None else lambda p, m, tl: cut_sessions(p, m, tl, o.shift))
-    report.time = _time.perf_counter() - t0
-    return plan.validate(), report
 
 
 def schedule_pen_swaps(plan: A.Plan, capacity: float) -> None:

@@ -266,82 +266,29 @@ def _check_limits(name: str, j: dict, where: str) -> None:
 
 def _cell_from_urdf(urdf: Path, tip: str, data: dict, *, source: str, name: str, here: Path,
                     builtin: bool = False) -> Cell:
+    """The :class:`Cell` of a URDF file and a cell file's tables ``data`` ({} for a bare URDF):
+    the chain from the root to ``tip`` checked, then each fact read from ``data`` or the URDF."""
     from . import chain as CH
 
     where = str(urdf)
     text = _read_text(urdf)
     joints, parent_of, links = _urdf_facts(text, where)
-    if tip not in links:
-        raise InputError(f"the robot {where} has no link named '{tip}'; name the pen-tip link with --tip "
-                         f"(links: {', '.join(sorted(links)[:8])}{' ...' if len(links) > 8 else ''})")
-    base = data.get("base", {}) or {}
-    arm = data.get("arm", {}) or {}
-    lift = data.get("lift", {}) or {}
-    scanner = data.get("scanner", {}) or {}
+    _check_tip(tip, links, where)
+    base, arm, lift, scanner = (data.get(key, {}) or {} for key in ("base", "arm", "lift", "scanner"))
     lift_joint = str(lift.get("joint", DEFAULT_LIFT_JOINT))
-    chain_names = []
-    link = tip
-    while link in parent_of:
-        parent, jname = parent_of[link]
-        chain_names.append(jname)
-        link = parent
-    chain_names.reverse()
+    chain_names, root = _joints_to_tip(tip, parent_of)
     for jn in chain_names:
         _check_limits(jn, joints[jn], where)
-    spec = base.get("joints", "auto")
-    present = [n for n in HOLONOMIC_JOINTS if n in chain_names and joints[n]["kind"] != "fixed"]
-    if spec == "fixed":
-        base_joints: tuple[str, ...] = ()
-    elif spec == "auto":
-        base_joints = HOLONOMIC_JOINTS if len(present) == 3 else ()
-    else:
-        if list(spec) != list(HOLONOMIC_JOINTS):
-            raise InputError(f"cell {source}: [base] joints must be {list(HOLONOMIC_JOINTS)} or \"fixed\"")
-        if len(present) != 3:
-            raise InputError(f"cell {source}: the URDF lacks the movable base joints {', '.join(HOLONOMIC_JOINTS)} "
-                             "on the way to the tip; add them or say joints = \"fixed\"")
-        base_joints = HOLONOMIC_JOINTS
+    base_joints = _base_joints(base.get("joints", "auto"), chain_names, joints, source)
     chain = CH.chain_from_text(text, tip, where, lift_joint)
     movable = chain.names
-    # the base link: the link the last base joint moves (or the URDF root for a fixed mount)
-    if "link" in base:
-        base_link = str(base["link"])
-        if base_link not in links:
-            raise InputError(f"cell {source}: [base] link '{base_link}' is not a link of {where}")
-    elif base_joints:
-        base_link = joints[base_joints[-1]]["child"]
-    else:
-        base_link = link                              # the root the chain walk ended at
-    if "footprint_radius" in base:
-        radius = _positive(base["footprint_radius"], "footprint_radius", source)
-    else:
-        radius = footprint_radius(links[base_link], urdf.parent, where)
-        if radius <= 0 and base_joints:
-            import warnings
-
-            from ..errors import SskWarning
-
-            warnings.warn(f"{where}: the base link '{base_link}' has no collision geometry, so circle B is only "
-                          "--safety; give [base] footprint_radius = R (metres) in a cell file", SskWarning)
+    base_link = _base_link(base, base_joints, joints, links, root, source, where)
+    radius = _footprint(base, links[base_link], base_link, bool(base_joints), urdf.parent, source, where)
     size = _box_size(links[base_link]) or (2.0 * radius, 2.0 * radius)
-    velocity = np.array([joints[n].get("velocity", 0.0) for n in movable], dtype=float)
-    effort = np.array([joints[n].get("effort", 0.0) for n in movable], dtype=float)
-    for jn, v in (arm.get("velocity", {}) or {}).items():
-        if jn not in movable:
-            raise InputError(f"cell {source}: [arm] velocity names '{jn}', which is not an arm joint "
-                             f"({', '.join(movable)})")
-        velocity[movable.index(jn)] = _positive(v, f"velocity.{jn}", source)
-    rest = tuck = None
-    if "rest" in arm:
-        rest = _posture(arm["rest"], chain, "rest", source)
-    if "tuck" in arm:
-        tuck = _posture(arm["tuck"], chain, "tuck", source)
-    base_speed = _positive(base["speed"], "speed", source) if "speed" in base else \
-        float(joints.get("base_x", {}).get("velocity", tolerances.CELL_BASE_SPEED))
-    yaw_speed = _positive(base["yaw_speed"], "yaw_speed", source) if "yaw_speed" in base else \
-        float(joints.get("base_yaw", {}).get("velocity", tolerances.CELL_YAW_SPEED))
-    lift_speed = _positive(lift["speed"], "lift speed", source) if "speed" in lift else \
-        float(joints.get(lift_joint, {}).get("velocity", tolerances.CELL_LIFT_SPEED))
+    velocity, effort = _arm_limits(joints, movable, arm, source)
+    rest = _posture(arm["rest"], chain, "rest", source) if "rest" in arm else None
+    tuck = _posture(arm["tuck"], chain, "tuck", source) if "tuck" in arm else None
+    base_speed, yaw_speed, lift_speed = _speeds(base, lift, joints, lift_joint, source)
     pose = tuple(float(v) for v in _numbers(scanner["pose"], 6, "scanner pose", source)) if "pose" in scanner \
         else tolerances.CELL_SCANNER_POSE
     _check_pen_axis(chain, tip, where)
@@ -350,6 +297,98 @@ def _cell_from_urdf(urdf: Path, tip: str, data: dict, *, source: str, name: str,
                 velocity=velocity, effort=effort, rest=rest, tuck=tuck, lift_joint=lift_joint,
                 lift_speed=lift_speed, scanner_pose=pose, builtin=builtin, footprint_size=size,
                 home=rest if rest is not None else chain.default_home())
+
+
+def _check_tip(tip: str, links: dict, where: str) -> None:
+    """InputError unless ``tip`` is one of the URDF's ``links`` (a few of them named)."""
+    if tip not in links:
+        raise InputError(f"the robot {where} has no link named '{tip}'; name the pen-tip link with --tip "
+                         f"(links: {', '.join(sorted(links)[:8])}{' ...' if len(links) > 8 else ''})")
+
+
+def _joints_to_tip(tip: str, parent_of: dict) -> tuple[list[str], str]:
+    """(the joint names from the URDF's root down to ``tip``, in chain order; the root link).
+
+    ``parent_of`` maps a child link to (its parent link, the joint between them)."""
+    names = []
+    link = tip
+    while link in parent_of:
+        parent, jname = parent_of[link]
+        names.append(jname)
+        link = parent
+    names.reverse()
+    return names, link
+
+
+def _base_joints(spec, chain_names: list[str], joints: dict, source: str) -> tuple[str, ...]:
+    """The base joints for [base] ``joints`` (``spec``): "fixed" -> (); "auto" -> the holonomic
+    joints if all three move on the way to the tip, else (); a list -> they must be present."""
+    present = [n for n in HOLONOMIC_JOINTS if n in chain_names and joints[n]["kind"] != "fixed"]
+    if spec == "fixed":
+        return ()
+    if spec == "auto":
+        return HOLONOMIC_JOINTS if len(present) == 3 else ()
+    if list(spec) != list(HOLONOMIC_JOINTS):
+        raise InputError(f"cell {source}: [base] joints must be {list(HOLONOMIC_JOINTS)} or \"fixed\"")
+    if len(present) != 3:
+        raise InputError(f"cell {source}: the URDF lacks the movable base joints {', '.join(HOLONOMIC_JOINTS)} "
+                         "on the way to the tip; add them or say joints = \"fixed\"")
+    return HOLONOMIC_JOINTS
+
+
+def _base_link(base: dict, base_joints: tuple[str, ...], joints: dict, links: dict, root: str, source: str,
+               where: str) -> str:
+    """The base link: [base] ``link``, else the link the last base joint moves, else (a fixed
+    mount) the URDF's ``root``, where the chain walk from the tip ended."""
+    if "link" in base:
+        base_link = str(base["link"])
+        if base_link not in links:
+            raise InputError(f"cell {source}: [base] link '{base_link}' is not a link of {where}")
+        return base_link
+    if base_joints:
+        return joints[base_joints[-1]]["child"]
+    return root
+
+
+def _footprint(base: dict, link, base_link: str, mobile: bool, folder: Path, source: str, where: str) -> float:
+    """Circle B's radius (m) before the safety margin: [base] ``footprint_radius``, else from the
+    base ``link``'s collision geometry (a mobile base without any: 0, with a warning)."""
+    if "footprint_radius" in base:
+        return _positive(base["footprint_radius"], "footprint_radius", source)
+    radius = footprint_radius(link, folder, where)
+    if radius <= 0 and mobile:
+        import warnings
+
+        from ..errors import SskWarning
+
+        warnings.warn(f"{where}: the base link '{base_link}' has no collision geometry, so circle B is only "
+                      "--safety; give [base] footprint_radius = R (metres) in a cell file", SskWarning)
+    return radius
+
+
+def _arm_limits(joints: dict, movable: tuple[str, ...], arm: dict, source: str) -> tuple[np.ndarray, np.ndarray]:
+    """(velocity (n,) rad/s or m/s, effort (n,)) of the ``movable`` joints: the URDF's limits,
+    velocities replaced by [arm] ``velocity`` where it names a joint."""
+    velocity = np.array([joints[n].get("velocity", 0.0) for n in movable], dtype=float)
+    effort = np.array([joints[n].get("effort", 0.0) for n in movable], dtype=float)
+    for jn, v in (arm.get("velocity", {}) or {}).items():
+        if jn not in movable:
+            raise InputError(f"cell {source}: [arm] velocity names '{jn}', which is not an arm joint "
+                             f"({', '.join(movable)})")
+        velocity[movable.index(jn)] = _positive(v, f"velocity.{jn}", source)
+    return velocity, effort
+
+
+def _speeds(base: dict, lift: dict, joints: dict, lift_joint: str, source: str) -> tuple[float, float, float]:
+    """(base speed m/s, yaw speed rad/s, lift speed m/s): the cell file's, else the velocity
+    limits of ``base_x``, ``base_yaw`` and the lift joint, else the defaults in tolerances."""
+    base_speed = _positive(base["speed"], "speed", source) if "speed" in base else \
+        float(joints.get("base_x", {}).get("velocity", tolerances.CELL_BASE_SPEED))
+    yaw_speed = _positive(base["yaw_speed"], "yaw_speed", source) if "yaw_speed" in base else \
+        float(joints.get("base_yaw", {}).get("velocity", tolerances.CELL_YAW_SPEED))
+    lift_speed = _positive(lift["speed"], "lift speed", source) if "speed" in lift else \
+        float(joints.get(lift_joint, {}).get("velocity", tolerances.CELL_LIFT_SPEED))
+    return base_speed, yaw_speed, lift_speed
 
 
 def _posture(values, chain, what: str, where: str) -> np.ndarray:
@@ -517,6 +556,22 @@ def _base_urdf(name, where, arm_path, size, mass, mount, mount_rpy, speed, yaw_s
     return out
 
 
+@dataclass(frozen=True)
+class _Mounting:
+    """A [compose] table's numbers: the base box ``size`` (3,) m (x, y, height of its top), the
+    arm ``mount`` (3,) m and ``mount_rpy`` (3,) rad in the base frame, the pen's length m and
+    ``pen_rpy`` (3,) rad on the flange, the base mass kg, its speed m/s and yaw speed rad/s."""
+
+    size: np.ndarray
+    mount: np.ndarray
+    mount_rpy: np.ndarray
+    pen: float
+    pen_rpy: np.ndarray
+    mass: float
+    speed: float
+    yaw_speed: float
+
+
 def compose_urdf(spec: dict, here: Path, tip: str, *, where: str) -> Path:
     """A whole-robot URDF from a cell's [compose] table: a holonomic base (``base_x``, ``base_y``,
     ``base_yaw``, a box body), a column to ``mount``, the arm URDF's links and joints from
@@ -524,6 +579,35 @@ def compose_urdf(spec: dict, here: Path, tip: str, *, where: str) -> Path:
     tip link is ``tip``. Written to the cache (``robots/cell-HASH.urdf``); returns its path."""
     from . import cache
 
+    arm_path = _compose_arm_path(spec, here, where)
+    root, links, children, has_parent = _arm_tree(arm_path)
+    arm_root = _compose_arm_root(spec, links, children, has_parent, arm_path, where)
+    flange = str(spec.get("flange", ""))
+    if flange not in links:
+        raise InputError(f"cell {where}: [compose] flange '{flange}' is not a link of {arm_path}; name the link the "
+                         "pen mounts on")
+    m = _mounting(spec, where)
+    keep, arm_joints = _arm_subtree(arm_root, children)
+    _check_name_clashes(keep, arm_joints, tip, where)
+    for mesh in root.iter("mesh"):
+        mesh.set("filename", str(resolve_mesh(mesh.get("filename", ""), arm_path.parent)))
+
+    out = _base_urdf(root.get("name", "arm"), where, arm_path, m.size, m.mass, m.mount, m.mount_rpy, m.speed,
+                     m.yaw_speed, arm_root)
+    for link in root.findall("link"):
+        if link.get("name") in keep:
+            out.append("  " + ET.tostring(link, encoding="unicode").strip() + "\n")
+    for j in arm_joints:
+        out.append("  " + ET.tostring(j, encoding="unicode").strip() + "\n")
+    out += _pen_urdf(flange, tip, m.pen, m.pen_rpy)
+    out.append("</robot>\n")
+    text = "".join(out)
+    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    return cache.store_text(f"robots/cell-{digest}.urdf", text)
+
+
+def _compose_arm_path(spec: dict, here: Path, where: str) -> Path:
+    """The arm URDF [compose] ``arm`` names (``pybullet_data:REL`` or relative to ``here``); it must exist."""
     arm = str(spec.get("arm", ""))
     if arm.startswith("pybullet_data:"):
         arm_path = pybullet_data_path() / arm[len("pybullet_data:"):]
@@ -532,6 +616,12 @@ def compose_urdf(spec: dict, here: Path, tip: str, *, where: str) -> Path:
     if not arm or not arm_path.is_file():
         raise InputError(f"cell {where}: [compose] arm {arm_path} does not exist; give `arm = \"FILE.urdf\"` "
                          "relative to the cell file or `pybullet_data:DIR/FILE.urdf`")
+    return arm_path
+
+
+def _arm_tree(arm_path: Path):
+    """The arm URDF parsed and tree-checked: (its root element, links element by name, the
+    joint elements under each parent link name, the names of the links that have a parent)."""
     arm_text = _read_text(arm_path)
     try:
         root = ET.fromstring(arm_text)
@@ -544,6 +634,12 @@ def compose_urdf(spec: dict, here: Path, tip: str, *, where: str) -> Path:
     for j in root.findall("joint"):
         children.setdefault(j.find("parent").get("link"), []).append(j)
         has_parent.add(j.find("child").get("link"))
+    return root, links, children, has_parent
+
+
+def _compose_arm_root(spec: dict, links: dict, children: dict, has_parent: set, arm_path: Path, where: str) -> str:
+    """[compose] ``arm_root``, else the arm URDF's first root link (past a fixed 'world' link
+    with a single child); it must be a link of the arm."""
     roots = [n for n in links if n not in has_parent]
     arm_root = spec.get("arm_root")
     if arm_root is None:
@@ -552,10 +648,12 @@ def compose_urdf(spec: dict, here: Path, tip: str, *, where: str) -> Path:
             arm_root = children["world"][0].find("child").get("link")
     if arm_root not in links:
         raise InputError(f"cell {where}: [compose] arm_root '{arm_root}' is not a link of {arm_path}")
-    flange = str(spec.get("flange", ""))
-    if flange not in links:
-        raise InputError(f"cell {where}: [compose] flange '{flange}' is not a link of {arm_path}; name the link the "
-                         "pen mounts on")
+    return arm_root
+
+
+def _mounting(spec: dict, where: str) -> _Mounting:
+    """A [compose] table's numbers with their defaults, checked (positive sizes, mass and speeds;
+    the mount no lower than the base top)."""
     size = _numbers(spec.get("base_size", [0.7, 0.6, 0.3]), 3, "base_size", where)
     if np.any(size <= 0):
         raise InputError(f"cell {where}: `base_size` must be positive lengths")
@@ -568,7 +666,12 @@ def compose_urdf(spec: dict, here: Path, tip: str, *, where: str) -> Path:
     yaw_speed = _positive(spec.get("yaw_speed", tolerances.CELL_YAW_SPEED), "yaw_speed", where)
     if mount[2] < size[2]:
         raise InputError(f"cell {where}: the arm mount height {mount[2]:g} m is below the base top {size[2]:g} m")
-    # the arm's subtree from arm_root, meshes made absolute
+    return _Mounting(size=size, mount=mount, mount_rpy=mount_rpy, pen=pen, pen_rpy=pen_rpy, mass=mass, speed=speed,
+                     yaw_speed=yaw_speed)
+
+
+def _arm_subtree(arm_root: str, children: dict) -> tuple[set, list]:
+    """(the link names from ``arm_root`` down, the joint elements among them, in walk order)."""
     keep, stack, arm_joints = set(), [arm_root], []
     while stack:
         name = stack.pop()
@@ -576,36 +679,32 @@ def compose_urdf(spec: dict, here: Path, tip: str, *, where: str) -> Path:
         for j in children.get(name, []):
             arm_joints.append(j)
             stack.append(j.find("child").get("link"))
+    return keep, arm_joints
+
+
+def _check_name_clashes(keep: set, arm_joints: list, tip: str, where: str) -> None:
+    """InputError if the arm's kept links or joints use a name the composed cell adds."""
     names = {n for n in keep} | {j.get("name") for j in arm_joints}
     for clash in ("world", "base_x_link", "base_y_link", "base_link", "ssk_column", tip, "ssk_pen",
                   "base_x", "base_y", "base_yaw", "ssk_column_mount", "ssk_arm_mount", "ssk_pen_mount",
                   "ssk_tip_joint"):
         if clash in names:
             raise InputError(f"cell {where}: the arm already has a link or joint named '{clash}'; rename the tip")
-    for mesh in root.iter("mesh"):
-        mesh.set("filename", str(resolve_mesh(mesh.get("filename", ""), arm_path.parent)))
 
-    out = _base_urdf(root.get("name", "arm"), where, arm_path, size, mass, mount, mount_rpy, speed, yaw_speed,
-                     arm_root)
-    for link in root.findall("link"):
-        if link.get("name") in keep:
-            out.append("  " + ET.tostring(link, encoding="unicode").strip() + "\n")
-    for j in arm_joints:
-        out.append("  " + ET.tostring(j, encoding="unicode").strip() + "\n")
+
+def _pen_urdf(flange: str, tip: str, pen: float, pen_rpy) -> list[str]:
+    """The URDF lines of the pen: a shaft of ``pen`` m fixed on ``flange`` at ``pen_rpy`` rad, and
+    the ``tip`` link at its end (z along the pen)."""
     r = 0.006
     shaft = f'<origin xyz="0 0 {pen / 2:.9g}"/><geometry><cylinder radius="{r}" length="{pen - 0.01:.9g}"/></geometry>'
-    out.append(f'  <link name="ssk_pen"><inertial><origin xyz="0 0 {pen / 2:.9g}"/><mass value="0.05"/>'
-               f'<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-6"/></inertial>'
-               f'<visual>{shaft}</visual><collision>{shaft}</collision></link>\n')
-    out.append(f'  <joint name="ssk_pen_mount" type="fixed"><parent link="{flange}"/><child link="ssk_pen"/>'
-               f'<origin xyz="0 0 0" rpy="{_f(pen_rpy)}"/></joint>\n')
-    out.append(f'  <link name="{tip}"><inertial><origin xyz="0 0 -0.003"/><mass value="0.001"/>'
-               '<inertia ixx="1e-8" ixy="0" ixz="0" iyy="1e-8" iyz="0" izz="1e-8"/></inertial>'
-               '<visual><origin xyz="0 0 -0.003"/><geometry><sphere radius="0.003"/></geometry></visual>'
-               '<collision><origin xyz="0 0 -0.003"/><geometry><sphere radius="0.003"/></geometry></collision></link>\n')
-    out.append(f'  <joint name="ssk_tip_joint" type="fixed"><parent link="ssk_pen"/><child link="{tip}"/>'
-               f'<origin xyz="0 0 {pen:.9g}" rpy="0 0 0"/></joint>\n')
-    out.append("</robot>\n")
-    text = "".join(out)
-    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
-    return cache.store_text(f"robots/cell-{digest}.urdf", text)
+    return [f'  <link name="ssk_pen"><inertial><origin xyz="0 0 {pen / 2:.9g}"/><mass value="0.05"/>'
+            f'<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-6"/></inertial>'
+            f'<visual>{shaft}</visual><collision>{shaft}</collision></link>\n',
+            f'  <joint name="ssk_pen_mount" type="fixed"><parent link="{flange}"/><child link="ssk_pen"/>'
+            f'<origin xyz="0 0 0" rpy="{_f(pen_rpy)}"/></joint>\n',
+            f'  <link name="{tip}"><inertial><origin xyz="0 0 -0.003"/><mass value="0.001"/>'
+            '<inertia ixx="1e-8" ixy="0" ixz="0" iyy="1e-8" iyz="0" izz="1e-8"/></inertial>'
+            '<visual><origin xyz="0 0 -0.003"/><geometry><sphere radius="0.003"/></geometry></visual>'
+            '<collision><origin xyz="0 0 -0.003"/><geometry><sphere radius="0.003"/></geometry></collision></link>\n',
+            f'  <joint name="ssk_tip_joint" type="fixed"><parent link="ssk_pen"/><child link="{tip}"/>'
+            f'<origin xyz="0 0 {pen:.9g}" rpy="0 0 0"/></joint>\n']
