@@ -112,7 +112,7 @@ def group(doc: str = "", optional: bool = False):
 
 
 #: the bound every float of a unit gets without a spec of its own: |v| <= bound
-_UNIT_BOUND = {"m": "PLAUSIBLE_COORDINATE", "m^2": "PLAUSIBLE_COORDINATE", "s": "PLAUSIBLE_DURATION",
+_UNIT_BOUND = {"m": "PLAUSIBLE_COORDINATE", "m^2": "PLAUSIBLE_AREA", "s": "PLAUSIBLE_DURATION",
                "N": "PLAUSIBLE_FORCE", "m/s": "PLAUSIBLE_SPEED"}
 
 #: shorthands of the common specs

@@ -61,6 +61,7 @@ ARTIFACT_MAX_VALUES = 60_000_000       # numbers one artifact file may declare (
 ARTIFACT_MAX_CHUNK_BYTES = 64_000_000   # one HDF5 chunk, decompressed whole whatever is read of it
 ARTIFACT_MAX_COMPRESSION = 2000.0      # declared bytes per stored byte a dataset may claim (gzip tops out near 1000)
 PLAUSIBLE_COORDINATE = 1e4             # |coordinate| above this many metres is not a wall or a drawing
+PLAUSIBLE_AREA = PLAUSIBLE_COORDINATE ** 2  # m^2: an area above this is not a wall's
 RAW_COORDINATE_LIMIT = 1e9             # |coordinate| of a mesh/scan file, in whatever unit it uses
 UNIT_TOLERANCE = 1e-6                  # |norm - 1| allowed of stored unit normals and quaternions
 MAX_POINTS = 2_000_000                 # drawing points / poses a stage may make (--max-points)

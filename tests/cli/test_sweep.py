@@ -179,7 +179,7 @@ def test_info_render_export_on_normal_input(ssk):
 # ---- failing input: exit 2, one line, no output, an existing output untouched ----------------
 EMPTY = [
     ("strokes", ["{d}/empty.svg"], ["empty"]),
-    ("strokes", ["{d}/nodraw.svg"], ["no drawable"]),
+    ("strokes", ["{d}/nodraw.svg", "--text", "skip"], ["no drawable"]),
     ("strokes", ["{d}/empty.json"], ["no strokes"]),
     ("strokes", ["{d}/junk.json"], ["json"]),
     ("sample", ["{d}/empty.h5"], ["empty"]),
@@ -402,7 +402,7 @@ def test_empty_stdin_and_a_failing_pipe(ssk):
         out = d / f"stdin_{command}.h5"
         assert_one_line_error(run_ssk(command, "-", "-o", out, input=b""), "stdin is empty")
         assert not out.exists()
-    first = run_ssk("strokes", d / "nodraw.svg")  # stdout is a pipe: the artifact would go there
+    first = run_ssk("strokes", d / "nodraw.svg", "--text", "skip")  # stdout is a pipe: the artifact would go there
     assert_one_line_error(first, "no drawable")
     assert first.stdout == b""
     out = d / "piped.h5"

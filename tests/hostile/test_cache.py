@@ -198,8 +198,8 @@ import sys
 from ssk_cli import artifacts as A
 from ssk_cli.robot import reach, reach_table
 golden = A.load(sys.argv[1])
-reach.compute_reach = lambda **kw: golden
-reach_table.compute_table = lambda **kw: reach_table.from_reach(golden)
+reach.compute_reach = lambda *a, **kw: golden
+reach_table.compute_table = lambda *a, **kw: reach_table.from_reach(golden)
 sys.argv = ["ssk", *sys.argv[2:]]
 from ssk_cli.cli import main
 main()

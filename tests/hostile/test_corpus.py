@@ -80,7 +80,6 @@ CASES = [
     ("strokes", ["{d}/circle_1e308.svg"], ["too large to draw in double precision"]),
     ("strokes", ["{d}/arc_far_way.svg"], ["long way round"]),
     ("strokes", ["{d}/coords_1e304.svg", "--clip", "none"], ["coordinates beyond"]),
-    ("strokes", ["{d}/wide.svg"], ["'wide' is not a length"]),
     ("surface", ["{d}/far.ply"], ["up to 1e+304", "not a wall"]),
     ("surface", ["{d}/far.xyz"], ["up to 1e+304", "not a wall"]),
     ("map", ["{d}/far.ply", "{d}/ok.svg"], ["up to 1e+304"]),
@@ -183,3 +182,14 @@ def test_render_title_with_dollar_signs_is_plain_text(ssk):
     proc = ssk("render", GOLDEN / "strokes.h5", "--title", "x $a^$ costs $5", "-o", out)
     assert proc.returncode == 0, proc.stderr.decode()
     assert out.read_bytes().startswith(b"\x89PNG")
+
+
+def test_a_root_width_that_is_no_length_is_dropped_with_a_warning_as_a_browser_does(inputs):
+    """An unreadable root ``width`` is ignored (the viewBox sizes the page) with one warning naming
+    it, and the drawing is drawn (it was refused whole before #24)."""
+    out = inputs.root / "wide.h5"
+    proc = inputs("strokes", *_argv(["{d}/wide.svg"], inputs.root), "-o", out)
+    assert proc.returncode == 0, proc.stderr.decode()
+    err = proc.stderr.decode()
+    assert "'wide' is not a length" in err and "ssk: warning:" in err
+    assert out.exists()
