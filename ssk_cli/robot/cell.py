@@ -121,7 +121,7 @@ def resolve(robot: str | os.PathLike | None = None, tip: str | None = None) -> C
         return load_cell(BUILTIN_CELL, tip, builtin=True)
     path = Path(robot)
     if not path.is_file():
-        raise InputError(f"robot {path} does not exist; give a cell file (.toml) or a URDF (.urdf with --tip)")
+        raise InputError(f"robot {path}: no such file; give a cell file (.toml) or a URDF (.urdf with --tip)")
     if path.suffix.lower() == ".toml":
         return load_cell(path, tip)
     return _cell_from_urdf(path.resolve(), tip or "pen_tip", {}, source=str(path.resolve()),

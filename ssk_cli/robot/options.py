@@ -74,6 +74,9 @@ class RobotOptions(Options):
         ``robot`` attribute), else the built-in."""
         from .ik import robot_cell
 
-        robot = self.robot if self.robot is not None else (recorded or None)
+        # a recorded name that is no file (the built-in robot's, or an older map's) is the built-in robot,
+        # as robot_of_reach reads it
+        named_file = bool(recorded) and str(recorded).lower().endswith((".urdf", ".toml"))
+        robot = self.robot if self.robot is not None else (recorded if named_file else None)
         tip = self.tip if self.tip is not None else (recorded_tip if self.robot is None else None)
         return robot_cell(robot, tip)

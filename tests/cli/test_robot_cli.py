@@ -29,11 +29,15 @@ def test_public_arm_reach_cover_simulate_export(tmp_path, monkeypatch, cell, joi
                  ("pattern", "grid", "--size", "0.12,0.08", "--order", "1", "-o", "grid.svg"),
                  ("map", "wall.ply", "grid.svg", "--width", "0.12", "-o", "poses.h5"),
                  ("reach", "--robot", str(CELLS / cell), "--z-range", "0.75,1.05", "-o", "reach.h5"),
-                 ("cover", "poses.h5", "--reach", "reach.h5", "-o", "plan.h5"),
-                 ("simulate", "plan.h5", "-o", "run.h5"),
-                 ("export", "plan.h5", "--format", "rosbag", "-o", "bag")):
+                 # a map or plan naming a robot file is read only with --robot naming that file (#27)
+                 ("cover", "poses.h5", "--reach", "reach.h5", "--robot", str(CELLS / cell), "-o", "plan.h5"),
+                 ("simulate", "plan.h5", "--robot", str(CELLS / cell), "-o", "run.h5"),
+                 ("export", "plan.h5", "--robot", str(CELLS / cell), "--format", "rosbag", "-o", "bag")):
         proc = run_ssk(*args, "-q", cwd=tmp_path)
         assert proc.returncode == 0, f"{args[0]}: {proc.stderr.decode()}"
+    refused = run_ssk("simulate", "plan.h5", "-o", "run2.h5", cwd=tmp_path)
+    assert refused.returncode == 2 and f"pass --robot {(CELLS / cell).resolve()}" in refused.stderr.decode()
+    assert not (tmp_path / "run2.h5").exists()
     reach = A.load(tmp_path / "reach.h5", A.Reach)
     assert reach.robot == str((CELLS / cell).resolve())
     plan = A.load(tmp_path / "plan.h5", A.Plan)
