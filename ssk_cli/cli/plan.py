@@ -126,10 +126,10 @@ def cover_wording(solver: str, size: int, bound: int, optimal: bool, greedy: int
     needs (LP relaxation or the ILP's dual bound), and the gap between them."""
     what = "wall" if universe == "surface" else "drawing"
     if solver == "ilp" and optimal:
-        return f"the {what}'s cover needs {size} base poses (ilp, optimal; greedy found {greedy})"
+        return f"the {what}'s cover needs {size} base pose{'s' * (size != 1)} (ilp, optimal; greedy found {greedy})"
     source = "LP bound" if solver == "greedy" else "ilp bound"
     extra = f"; greedy found {greedy}" if solver == "ilp" else ""
-    return (f"the {what}'s cover has {size} base poses ({solver}{extra}; any cover from the same candidates needs "
+    return (f"the {what}'s cover has {size} base pose{'s' * (size != 1)} ({solver}{extra}; any cover from the same candidates needs "
             f">= {bound}, {source}: at most {size - bound} too many)")
 
 
