@@ -13,13 +13,20 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from ssk_cli.options import describe  # noqa: E402
 from ssk_cli.plan.options import CoverOptions  # noqa: E402
 from ssk_cli.robot.options import ReachOptions  # noqa: E402
-from ssk_cli.sim.options import SimOptions  # noqa: E402
+from ssk_cli.sim.options import LocalizeOptions, SimOptions  # noqa: E402
+from ssk_cli.drawing.options import DrawingOptions  # noqa: E402
+from ssk_cli.surface.options import LoadingOptions, PlaceOptions, SurfaceOptions  # noqa: E402
 
 #: (command, its options class, the core function that takes it)
 STAGES = [
     ("reach", ReachOptions, "ssk_cli.robot.reach.compute_reach"),
     ("cover", CoverOptions, "ssk_cli.plan.cover.plan_cover"),
     ("simulate", SimOptions, "ssk_cli.sim.run.simulate"),
+    ("strokes, map", DrawingOptions, "ssk_cli.drawing.load.read_drawing"),
+    ("surface, unwrap, map", LoadingOptions, "ssk_cli.surface.load.load_surface_report"),
+    ("surface", SurfaceOptions, "ssk_cli.surface.load.load_surface_report"),
+    ("place, map", PlaceOptions, "ssk_cli.surface.place.place"),
+    ("localize", LocalizeOptions, "ssk_cli.sim.registration.localize_scan"),
 ]
 
 INTRO = """# ssk stage options

@@ -44,6 +44,8 @@ class Spec:
             that end excluded
     parse : text → value for options given as text on the command line (``"0,1"`` → (0.0, 1.0));
             it raises UsageError naming the option. Applied by :meth:`Options.check` to str values.
+    multiple : the flag may be repeated (``--layer A --layer B``); the value is a tuple of the
+            items (each text item parsed by ``parse``), None or empty = not given
     """
 
     help: str
@@ -55,14 +57,16 @@ class Spec:
     low_open: bool = False
     high_open: bool = False
     parse: Callable[[str], Any] | None = None
+    multiple: bool = False
 
 
 def option(default: Any, help: str, *, flag: str | None = None, metavar: str | None = None,
            choices: Sequence[str] | None = None, low: float | None = None, high: float | None = None,
-           low_open: bool = False, high_open: bool = False, parse: Callable[[str], Any] | None = None) -> Any:
+           low_open: bool = False, high_open: bool = False, parse: Callable[[str], Any] | None = None,
+           multiple: bool = False) -> Any:
     """A dataclass field of a stage's options with its :class:`Spec` (see there for the arguments)."""
     spec = Spec(help=help, flag=flag, metavar=metavar, choices=tuple(choices) if choices else None,
-                low=low, high=high, low_open=low_open, high_open=high_open, parse=parse)
+                low=low, high=high, low_open=low_open, high_open=high_open, parse=parse, multiple=multiple)
     return dataclasses.field(default=default, metadata={_KEY: spec})
 
 
@@ -139,6 +143,8 @@ def _checked(name: str, value: Any, spec: Spec, annotation: Any) -> Any:
         if optional:
             return None
         raise UsageError(f"`{name}` needs a value")
+    if spec.multiple:
+        return _items(name, value, spec)
     if isinstance(value, str) and spec.parse is not None:
         value = spec.parse(value)
     if kind is bool:
@@ -174,6 +180,24 @@ def _checked(name: str, value: Any, spec: Spec, annotation: Any) -> Any:
             _in_range(name, v, spec)
         return floats
     return value
+
+
+def _items(name: str, value: Any, spec: Spec) -> tuple | None:
+    """The items of a repeated option ``name`` as a tuple (text items parsed, number sequences as
+    float tuples); None when there are none."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, (tuple, list)):
+        value = (value,)
+    items = []
+    for item in value:
+        if isinstance(item, str) and spec.parse is not None:
+            item = spec.parse(item)
+        elif not isinstance(item, str):
+            try:
+                item = tuple(float(v) for v in item)
+            except (TypeError, ValueError):
+                raise UsageError(f"`{name}` items must be text or numbers, got {item!r}") from None
+        items.append(item)
+    return tuple(items) or None
 
 
 def _tuple_length(annotation: Any) -> int | None:

@@ -152,3 +152,9 @@ CELL_PEN_AXIS_DEG = 30.0               # deg, the tip frame's z may lean this fa
 CELL_MIN_PEN_OFFSET = 0.01             # m, a tip closer than this to the last joint has no pen
 CELL_SHELL_MARGIN = 0.005              # m, the reach prefilter's shell: the refined sampled extremes widened by this
 MIN_MODEL_ERROR = 0.02                 # m, cover refuses a pose that holds less model-error margin than this
+
+# ---- defaults of the drawing, loading and placing options (drawing/options.py, surface/options.py) ----
+HATCH_SPACING = 0.003                  # --hatch-spacing default, metres between hatch lines on the drawing as sized
+HATCH_ANGLE = 45.0                     # --hatch-angle default, degrees counter-clockwise from paper +x
+OUTLIER_NEIGHBORS = 16                 # --outlier-neighbors default: neighbours of the statistical outlier removal
+OUTLIER_STD = 2.0                      # --outlier-std default: standard deviations past the mean neighbour distance

@@ -512,56 +512,6 @@ def parse_floats(text: str | None, count: int, option: str) -> tuple[float, ...]
     return values
 
 
-SENSOR_POSE = typer.Option(None, "--sensor-pose", metavar="X,Y,Z,ROLL,PITCH,YAW",
-                           help="the wall scanner's pose in the base frame, metres and radians (R = Rz(yaw) "
-                                "Ry(pitch) Rx(roll), pitch > 0 looks down); default the robot cell's [scanner] "
-                                "pose (docs/robot.md)")
-
-
-def parse_sensor_pose(text: str | None, default=None) -> tuple[float, ...]:
-    """--sensor-pose 'x,y,z,roll,pitch,yaw' -> six floats; None -> ``default`` (the robot cell's
-    scanner mount), else the built-in cell's.
-    A sensor on the robot: offsets within SENSOR_POSE_MAX_OFFSET m, angles within
-    SENSOR_POSE_MAX_ANGLE rad (else one error line, not a scan of nothing)."""
-    from .. import tolerances
-
-    if default is None:
-        from ..robot.ik import robot_cell
-
-        default = robot_cell().scanner_pose
-    pose = parse_floats(text, 6, "--sensor-pose") or tuple(default)
-    if max(abs(v) for v in pose[:3]) > tolerances.SENSOR_POSE_MAX_OFFSET:
-        raise UsageError(f"--sensor-pose puts the sensor {max(abs(v) for v in pose[:3]):g} m from the base; a sensor "
-                         f"on the robot is within {tolerances.SENSOR_POSE_MAX_OFFSET:g} m (x,y,z in metres)")
-    if max(abs(v) for v in pose[3:]) > tolerances.SENSOR_POSE_MAX_ANGLE:
-        raise UsageError(f"--sensor-pose angles are radians within ±{tolerances.SENSOR_POSE_MAX_ANGLE:g}, got "
-                         f"{max(abs(v) for v in pose[3:]):g}")
-    return pose
-
-
-def parse_base_error(text: str | None, default: tuple[float, float] = (0.0, 0.0)) -> tuple[float, float]:
-    """--base-error 'XY,YAW' -> (metres, degrees): standard deviations >= 0 and at most
-    BASE_ERROR_MAX_XY m, BASE_ERROR_MAX_YAW degrees; None -> ``default``."""
-    from .. import tolerances
-
-    errors = parse_floats(text, 2, "--base-error") or tuple(default)
-    if errors[0] < 0 or errors[1] < 0:
-        raise UsageError(f"--base-error wants standard deviations >= 0 (metres, degrees), got '{text}'")
-    if errors[0] > tolerances.BASE_ERROR_MAX_XY or errors[1] > tolerances.BASE_ERROR_MAX_YAW:
-        raise UsageError(f"--base-error {errors[0]:g},{errors[1]:g}: odometry errors are at most "
-                         f"{tolerances.BASE_ERROR_MAX_XY:g} m and {tolerances.BASE_ERROR_MAX_YAW:g} degrees "
-                         f"(standard deviations); a base that far off its plan needs a new plan")
-    return errors
-
-
-def parse_crop(text: str | None):
-    """'xmin,xmax,ymin,ymax,zmin,zmax' -> six floats with min < max on each axis."""
-    crop = parse_floats(text, 6, "--crop")
-    if crop is not None and any(crop[2 * k] >= crop[2 * k + 1] for k in range(3)):
-        raise UsageError(f"--crop wants xmin,xmax,ymin,ymax,zmin,zmax with each min below its max, got '{text}'")
-    return crop
-
-
 def positive_length(value: float | None, option: str) -> float | None:
     """``value`` unchanged (None passes); a clear error unless it is a finite length > 0."""
     if value is not None and not (value > 0 and _finite(value)):
@@ -692,7 +642,9 @@ def options_into(options_class, argument: str):
         if spec.flag is None:
             continue
         kind, optional = base_type(hints[field.name])
-        if spec.parse is not None or kind is tuple:
+        if spec.multiple:       # a repeated flag: typer hands its texts as a list
+            kind, default = Optional[List[str]], None
+        elif spec.parse is not None or kind is tuple:
             kind, default = Optional[str], (None if field.default is None else
                                             ",".join(f"{v:g}" for v in field.default))
         else:
@@ -709,84 +661,6 @@ def options_into(options_class, argument: str):
 
         return group.into(argument)(with_object)
     return decorate
-from .. import tolerances as _tolerances  # noqa: E402  (constants only)
-
-#: the options of reading a wall mesh or scan (``ssk surface``, passed on by ``ssk unwrap`` and
-#: ``ssk map``)
-LOADING = OptionGroup(
-    viewpoint=(Optional[str], typer.Option(
-        None, "--viewpoint", metavar="X,Y,Z",
-        help="the robot's side, metres, the file's frame: meshes are oriented toward it (one wound away from it is "
-             "refused, see --flip-normals); clouds are oriented toward it where no station is known, and a cloud "
-             "its stations saw from the other side is refused (default: meshes keep their face winding; clouds "
-             "face the stations the file records (E57 scan poses, PCD VIEWPOINT, PLY ssk_viewpoint) or "
-             "--scanner, else the shape's convex side, else the origin or -y, with a warning)")),
-    voxel=(Optional[float], typer.Option(None, "--voxel", metavar="M",
-                                         help="clouds: downsample to one point per cube of this side, metres "
-                                              f"(default: keep every point of a cloud of up to "
-                                              f"{_tolerances.CLOUD_MESH_POINTS:,}; a bigger one is thinned to cubes "
-                                              f"leaving about that many)")),
-    crop=(Optional[str], typer.Option(None, "--crop", metavar="XMIN,XMAX,YMIN,YMAX,ZMIN,ZMAX",
-                                      help="keep only the part inside this box, metres (default: everything)")),
-    crop_plane=(Optional[str], typer.Option(
-        None, "--crop-plane", metavar="X,Y,Z,NX,NY,NZ,D",
-        help="keep only the part within D metres of the plane through X,Y,Z (metres, the file's frame) with "
-             "normal NX,NY,NZ: a facade's wall without what stands before or behind it (default: everything)")),
-    fill_holes=(bool, typer.Option(False, "--fill-holes", help="meshes: close inner holes with fans instead of "
-                                                               "refusing (default: refuse)")),
-    smooth=(bool, typer.Option(
-        True, "--smooth/--no-smooth",
-        help="denoise: move each point or mesh vertex onto a local quadric (moving least squares) fitted over a "
-             "radius set from the estimated noise and spacing; clouds always, meshes when their estimated noise "
-             "is measurement noise above 2 % of the vertex spacing (default: on)")),
-    smooth_radius=(Optional[float], typer.Option(
-        None, "--smooth-radius", metavar="M",
-        help="fit radius of the denoising, metres; meshes are then always denoised (default: chosen from the "
-             "estimated noise and spacing)")),
-    units=(str, typer.Option("m", "--units", metavar="m|cm|mm|in",
-                             help="length unit of the mesh's or scan's coordinates (default: m); a wall of "
-                                  "implausible size warns")),
-    scanner=(Optional[List[str]], typer.Option(
-        None, "--scanner", metavar="X,Y,Z",
-        help="clouds: a scanner station, metres, the file's frame, for files that record none (repeat it for "
-             "several; each point faces the nearest station that sees it, or the station its LAS "
-             "point_source_id names when there is one id per station) (default: the file's stations)")),
-    flip_normals=(bool, typer.Option(
-        False, "--flip-normals",
-        help="meshes: reverse every face's winding, so the normals point the other way, for a mesh whose faces "
-             "are wound away from the side the robot draws on (default: keep the file's winding)")),
-)
-
-
-def loading_parameters(options: dict) -> dict:
-    """The :data:`LOADING` options' values as keyword arguments of ``load_surface_report``:
-    parsed and checked (one ``ssk: error`` line when they are not)."""
-    return {"viewpoint": parse_floats(options["viewpoint"], 3, "--viewpoint"),
-            "voxel": positive_length(options["voxel"], "--voxel"), "crop": parse_crop(options["crop"]),
-            "fill_holes": options["fill_holes"], "smooth": smoothing(options["smooth"], options["smooth_radius"]),
-            "units": options["units"], "flip_normals": options["flip_normals"],
-            "scanner": [parse_floats(text, 3, "--scanner") for text in options["scanner"] or ()] or None,
-            "crop_plane": parse_crop_plane(options["crop_plane"])}
-
-
-def parse_crop_plane(text: str | None):
-    """'x,y,z,nx,ny,nz,d' -> seven floats: a point, a non-zero normal and a distance > 0."""
-    plane = parse_floats(text, 7, "--crop-plane")
-    if plane is not None and (not any(plane[3:6]) or not plane[6] > 0):
-        raise UsageError(f"--crop-plane wants X,Y,Z,NX,NY,NZ,D with a non-zero normal and a distance D > 0 metres, "
-                         f"got '{text}'")
-    return plane
-
-
-def smoothing(smooth: bool, smooth_radius: float | None) -> bool | float:
-    """The core's ``smooth`` argument from ``--smooth/--no-smooth`` and ``--smooth-radius``."""
-    if positive_length(smooth_radius, "--smooth-radius") is None:
-        return smooth
-    if not smooth:
-        raise UsageError("--smooth-radius and --no-smooth contradict each other: give one")
-    return float(smooth_radius)
-
-
 def smoothing_summary(report) -> str:
     """', noise 0.5 mm smoothed over 20 mm' for a mesh's smoothing report (or '' if none)."""
     if report is None or not report.noise and not report.smoothed:

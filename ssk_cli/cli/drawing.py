@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import time
-from typing import List, Optional
+from typing import Optional
 
 import typer
 
 from .. import tolerances
 from ..words import plural
-from .common import (OptionGroup, app, finish, max_points_option, output_option, parse_floats, quiet, read_artifact,
+from ..drawing.options import DrawingOptions
+from .common import (app, finish, max_points_option, options_into, output_option, parse_floats, quiet, read_artifact,
                      read_input, write_output)
 
 PATTERN_KINDS = "grid, hilbert, arrowhead, snowflake"
@@ -19,72 +20,15 @@ def _mm(value: float) -> str:
     return f"{value * 1e3:.1f}"
 
 
-#: the options of reading a drawing (``ssk strokes``, passed on by ``ssk map``)
-DRAWING = OptionGroup(
-    fills=(str, typer.Option("outline", "--fills", metavar="outline|skip|hatch",
-                             help="filled SVG shapes: the outline of fill-only shapes, nothing, or "
-                                  "hatch lines inside every fill, in the fill's colour [default: outline]",
-                             show_default=False)),
-    clip=(str, typer.Option("page", "--clip", metavar="page|none",
-                            help="page: cut what lies outside the page (the viewport as the viewBox "
-                                 "maps it) and outside nested viewports; clip-path is always honoured "
-                                 "[default: page]", show_default=False)),
-    occlude=(bool, typer.Option(False, "--occlude",
-                                help="hidden lines: a filled shape hides what was painted beneath it "
-                                     "(white fills too, drawn or not)")),
-    hatch_spacing=(float, typer.Option(0.003, "--hatch-spacing", metavar="M",
-                                       help="--fills hatch: distance between hatch lines, metres, on the "
-                                            "drawing as sized by --width/--height [default: 0.003]",
-                                       show_default=False)),
-    hatch_angle=(float, typer.Option(45.0, "--hatch-angle", metavar="DEG",
-                                     help="--fills hatch: line direction, degrees counter-clockwise from "
-                                          "paper +x [default: 45]", show_default=False)),
-    crosshatch=(bool, typer.Option(False, "--crosshatch", help="--fills hatch: a second set of lines at "
-                                                               "right angles")),
-    layer=(Optional[List[str]], typer.Option(None, "--layer", metavar="SPEC",
-                                             help="keep only this layer: its colour #rrggbb, 0-based index or "
-                                                  "Inkscape layer label; repeat for several [default: all]",
-                                             show_default=False)),
-    style=(str, typer.Option("hatch", "--style", metavar="contours|hatch|stipple-tsp|flow",
-                             help="raster images (.png .jpg .jpeg .tif .tiff): tone outlines, crossed hatches "
-                                  "whose ink matches the darkness, weighted-Voronoi dots joined by one tour, or "
-                                  "streamlines along the edges [default: hatch]", show_default=False)),
-    pen_width=(float, typer.Option(tolerances.RASTER_PEN_WIDTH, "--pen-width", metavar="M",
-                                   help="raster images: the line the pen draws on the wall, metres; sets the "
-                                        "density on the drawing as sized by --width/--height [default: 0.002 = "
-                                        "a 2 mm paint marker]", show_default=False)),
-    colors=(Optional[int], typer.Option(None, "--colors", metavar="N",
-                                        help="raster images: quantise to N pens (k-means in CIELAB, seeded), one "
-                                             "layer per pen in its colour [default: one black pen]",
-                                        show_default=False)),
-    max_pixels=(int, typer.Option(tolerances.RASTER_MAX_PIXELS, "--max-pixels", metavar="N",
-                                  help="raster images: refuse images of more pixels than this, before decoding "
-                                       "[default: 40000000]", show_default=False)),
-    text=(str, typer.Option("hershey", "--text", metavar="hershey|skip",
-                            help="SVG <text>: drawn in a single-stroke Hershey font (see --font), or "
-                                 "skipped with a warning [default: hershey]", show_default=False)),
-    font=(str, typer.Option("futural", "--font", metavar="NAME",
-                            help="--text hershey: the Hershey font (futural, futuram, timesr, timesi, "
-                                 "scripts, scriptc, gothiceng, rowmans, ...) [default: futural]",
-                            show_default=False)),
-)
-
-
-def drawing_parameters(options: dict) -> dict:
-    """The :data:`DRAWING` options' values as keyword arguments of ``read_drawing`` (and provenance)."""
-    layer = options["layer"]
-    return {**{k: v for k, v in options.items() if k != "layer"}, "layers": list(layer) if layer else None}
-
-
 @app.command()
-@DRAWING.into("reading")
+@options_into(DrawingOptions, "reading")
 def strokes(
     drawing: str = typer.Argument(..., metavar="DRAWING", help="an SVG drawing (.svg), a pen recording (.json), a raster "
                                             "image (.png .jpg .tif, see --style), or '-' for stdin (format told "
                                             "by its content)"),
     output: Optional[str] = output_option("output strokes artifact (HDF5, ssk.strokes/1); '-' or "
                                           "omitted = stdout when piped"),
-    reading: dict = None,
+    reading: DrawingOptions = None,
     width: Optional[float] = typer.Option(None, "--width", metavar="M",
                                           help="rescale to this width, metres, keeping the aspect "
                                                "ratio [default: the drawing's own size]"),
@@ -98,14 +42,13 @@ def strokes(
 
     started = time.perf_counter()
     name, data = read_input(drawing)
-    options = drawing_parameters(reading)
-    art, report = read_drawing(name, data, width=width, height=height, **options)
+    art, report = read_drawing(name, data, reading, width=width, height=height)
     summary = (f"strokes: {plural(art.n_strokes, 'stroke')}, {plural(len(art.segments), 'segment')}, "
                f"{plural(len(art.layer_color), 'layer')}, {_mm(art.width)} x {_mm(art.height)} mm")
     if report.summary():
         summary += "; " + report.summary()
     finish(art, output, summary, inputs=[(name, data)],
-           parameters={**options, "width": width, "height": height},
+           parameters={**reading.parameters(), "width": width, "height": height},
            started=started)
 
 

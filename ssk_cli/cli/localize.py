@@ -10,24 +10,20 @@ from typing import Optional
 import typer
 
 from ..robot.options import RobotOptions
-from .common import (SENSOR_POSE, app, flush_warnings, options_into, parse_base_error, parse_sensor_pose, quiet,
-                     read_artifact, read_input, shown)
+from ..sim.options import LocalizeOptions
+from .common import app, flush_warnings, options_into, quiet, read_artifact, read_input, shown
 
 
 @app.command()
 @options_into(RobotOptions, "robot_options")
+@options_into(LocalizeOptions, "registration")
 def localize(
     scan: str = typer.Argument(..., metavar="SCAN",
                                help="the scan taken at the base visit: a point cloud (.ply .xyz .npy) in the "
                                     "sensor frame (x forward, y left, z up), metres"),
     plan: str = typer.Argument(..., metavar="PLAN", help="the coverage plan (ssk.plan/1) the cell is executing"),
     base: int = typer.Option(..., "--base", metavar="J", help="the base visit (row of base_pose, 0-based) the scan was taken at"),
-    sensor_pose: Optional[str] = SENSOR_POSE,
-    base_error: Optional[str] = typer.Option(None, "--base-error", metavar="XY,YAW",
-                                             help="how far odometry may have left the base from its plan: standard "
-                                                  "deviations in x and y (metres) and yaw (degrees); the scan is "
-                                                  "refused if it matches the wall equally well elsewhere within "
-                                                  "twice that; default 0.03,2"),
+    registration: LocalizeOptions = None,
     output: Optional[str] = typer.Option(None, "-o", "--output", metavar="PATH",
                                          help="output JSON: corrected pose, residual, constrained directions; "
                                               "'-' or omitted = stdout"),
@@ -41,17 +37,15 @@ def localize(
     from .. import artifacts as A
     from ..errors import SskWarning
     from ..sim.registration import localize_scan
-    from ..tolerances import LOCALIZE_ODOMETRY
     from ..surface.load import read_geometry
 
     started = time.perf_counter()
-    odometry = parse_base_error(base_error, LOCALIZE_ODOMETRY)
     plan_art, _ = read_artifact(plan, A.Plan)
     cell = robot_options.cell(plan_art.reach.robot, plan_art.reach.tip_link)     # the scanner's mount
-    mount = parse_sensor_pose(sensor_pose, cell.scanner_pose)
+    mount = registration.mount(cell.scanner_pose)
     name, data = read_input(scan)
     points, _faces = read_geometry(name, data)
-    loc = localize_scan(points, plan_art, base, mount, odometry)
+    loc = localize_scan(points, plan_art, base, registration, scanner_pose=mount)
     for note in loc.notes:
         warnings.warn(note, SskWarning)
     if not loc.constrained.all():
@@ -59,7 +53,7 @@ def localize(
                       "value along it (listed under 'unconstrained' in the output); scan curvature or the "
                       "wall's end (with the floor past it) to fix it", SskWarning)
     report = {"robot": cell.record(), "base": int(base), "planned": [float(v) for v in plan_art.base_pose[base]],
-              "sensor_pose": [float(v) for v in mount], "base_error": [float(v) for v in odometry], **loc.as_dict()}
+              "sensor_pose": [float(v) for v in mount], "base_error": [float(v) for v in registration.base_error], **loc.as_dict()}
     where = A.write_output((json.dumps(report, indent=2) + "\n").encode(), output if output is not None else "-",
                            binary=False)
     flush_warnings()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import warnings
 from typing import Optional
@@ -12,9 +13,9 @@ import typer
 from .. import progress, tolerances
 from ..words import plural
 from ..errors import SskWarning
-from .drawing import DRAWING, drawing_parameters
-from .common import (LOADING, OptionGroup, app, finish, loading_parameters, max_points_option,
-                     output_option, params, parse_floats, positive_length, read_artifact, read_input)
+from ..drawing.options import DrawingOptions
+from ..surface.options import LoadingOptions, PlaceOptions
+from .common import app, finish, max_points_option, options_into, output_option, params, read_artifact, read_input
 
 METHOD_HELP = ("parameterization: lscm (conformal), projection (orthographic, the paper's baseline) or "
                "arap (keeps areas: curved caps and noisy scans)")
@@ -25,49 +26,20 @@ def _method_option():
     return typer.Option("lscm", "--method", help=METHOD_HELP, metavar="lscm|projection|arap")
 
 
-#: where a drawing goes in Ω (``ssk place``, passed on by ``ssk map``)
-PLACEMENT = OptionGroup(
-    center=(Optional[str], typer.Option(None, "--center", metavar="U,V",
-                                        help="Ω point (metres) where the drawing page's centre goes (default: Ω's "
-                                             "bounding-box centre)")),
-    width=(Optional[float], typer.Option(None, "--width", metavar="M",
-                                         help="rescale the drawing (its page) to this width, metres, aspect kept "
-                                              "(default: 1:1 size)")),
-    height=(Optional[float], typer.Option(None, "--height", metavar="M",
-                                          help="rescale the drawing (its page) to this height, metres, aspect "
-                                               "kept (default: 1:1 size)")),
-    rotate=(float, typer.Option(0.0, "--rotate", metavar="DEG", help="turn the drawing counter-clockwise, "
-                                                                     "degrees")),
-    fit=(bool, typer.Option(False, "--fit", help="scale the drawing to the largest size that fits in Ω")),
-    margin=(float, typer.Option(0.0, "--margin", metavar="M", help="with --fit: distance kept from Ω's edge, "
-                                                                   "metres")),
-    chord_tol=(float, typer.Option(tolerances.CHORD_TOLERANCE, "--chord-tol", metavar="M",
-                                   help="largest gap between a straight move and the surface, metres")),
-    outside=(str, typer.Option("error", "--outside", metavar="error|clip",
-                               help="points outside Ω: error or clip (drop them, splitting strokes)")),
-)
-
-
-#: the loading options' defaults: any other value given with an artifact input is ignored (warned)
-_SURFACE_DEFAULTS = {"viewpoint": None, "voxel": None, "crop": None, "fill_holes": False, "smooth": True,
-                     "units": "m", "flip_normals": False, "scanner": None,
-                     "crop_plane": None}
-
-
-def _read_surface(path: str, options: dict):
+def _read_surface(path: str, options: LoadingOptions):
     """A Surface/UV artifact, or a mesh/scan file loaded with ``options``; and its (name, bytes)."""
     from .. import artifacts as A
 
     name, data = read_input(path)
     if data.startswith(A.HDF5_SIGNATURE):
-        given = [f"--{k.replace('_', '-')}" for k, v in options.items() if v != _SURFACE_DEFAULTS[k]]
+        given = [f"--{k.replace('_', '-')}" for k in options.given()]
         if given:
             warnings.warn(f"{', '.join(given)} only apply to mesh/scan files; ignored for the artifact {name}",
                           SskWarning)
         return A.read_artifact(path, (A.Surface,), data=data), (name, data)
     from ..surface.load import load_surface_report  # warns about options that do not apply to meshes
 
-    return load_surface_report(name, data, **options)[0], (name, data)
+    return load_surface_report(name, data, options)[0], (name, data)
 
 
 def _uv_summary(uv) -> str:
@@ -86,16 +58,14 @@ def _poses_summary(poses, n_points: int) -> str:
             f"area ratio p05-p95 {poses.drawing_area_ratio_p05:.3f}-{poses.drawing_area_ratio_p95:.3f}")
 
 
-def _place(points, uv, placement: dict, max_points: int, *, sized: bool = False):
-    """The core's place() with the :data:`PLACEMENT` options (``sized``: the drawing was already
+def _place(points, uv, placement: PlaceOptions, max_points: int, *, sized: bool = False):
+    """The core's place() with the placement options (``sized``: the drawing was already
     rescaled to --width/--height, so they are not applied again)."""
     from ..surface.place import place
 
-    width, height = (None, None) if sized else (placement["width"], placement["height"])
-    return place(points, uv, center=parse_floats(placement["center"], 2, "--center"),
-                 width=positive_length(width, "--width"), height=positive_length(height, "--height"),
-                 rotate_deg=placement["rotate"], fit=placement["fit"], margin=placement["margin"],
-                 chord_tol=placement["chord_tol"], outside=placement["outside"], max_points=max_points)
+    if sized:
+        placement = dataclasses.replace(placement, width=None, height=None)
+    return place(points, uv, placement, max_points=max_points)
 
 
 def _unwrap(surface, method):
@@ -109,31 +79,31 @@ def _unwrap(surface, method):
 
 # ---- commands ---------------------------------------------------------------------------
 @app.command()
-@LOADING.into("loading")
+@options_into(LoadingOptions, "loading")
 def unwrap(
     surface: str = typer.Argument(..., help="surface or uv artifact (.h5), a mesh/scan file, or '-'"),
     output: Optional[str] = output_option(),
     method: str = _method_option(),
-    loading: dict = None,
+    loading: LoadingOptions = None,
 ):
     """Flatten a surface into the drawing domain Ω (ssk.uv/1): upright, not mirrored, at the
     surface's area, with the per-face distortion measured."""
     from ..surface.unwrap import unwrap as core_unwrap
 
     started = time.perf_counter()
-    surf, source = _read_surface(surface, loading_parameters(loading))
+    surf, source = _read_surface(surface, loading)
     uv = core_unwrap(surf, method=method)
-    finish(uv, output, _uv_summary(uv), inputs=[source], parameters=params(method=method, **loading),
+    finish(uv, output, _uv_summary(uv), inputs=[source], parameters=params(method=method, **loading.parameters()),
            started=started)
 
 
 @app.command()
-@PLACEMENT.into("placement")
+@options_into(PlaceOptions, "placement")
 def place(
     points: str = typer.Argument(..., help="drawing points artifact (ssk.points/1) or '-'"),
     uv: str = typer.Argument(..., help="uv artifact (ssk.uv/1) from 'ssk unwrap'"),
     output: Optional[str] = output_option(),
-    placement: dict = None,
+    placement: PlaceOptions = None,
     max_points: int = max_points_option(),
 ):
     """Place drawing points in Ω and map them onto the surface as pen poses (ssk.poses/1)."""
@@ -147,25 +117,25 @@ def place(
     omega, uv_src = read_artifact(uv, A.UV)
     poses = _place(pts, omega, placement, max_points)
     finish(poses, output, _poses_summary(poses, len(pts.xy)), inputs=[pts_src, uv_src],
-           parameters=params(**placement), started=started)
+           parameters=placement.parameters(), started=started)
 
 
 @app.command("map")
-@DRAWING.into("reading")
-@LOADING.into("loading")
-@PLACEMENT.into("placement")
+@options_into(DrawingOptions, "reading")
+@options_into(LoadingOptions, "loading")
+@options_into(PlaceOptions, "placement")
 def map_(
     scan: str = typer.Argument(..., help="wall: mesh/scan file, or a surface/uv artifact (.h5)"),
     drawing: str = typer.Argument(..., help="drawing: SVG, pen recording (.json) or raster image (.png .jpg .tif; see --style), or '-'"),
     output: Optional[str] = output_option(),
-    reading: dict = None,
+    reading: DrawingOptions = None,
     tolerance: float = typer.Option(tolerances.SAMPLE_TOLERANCE, "--tolerance", metavar="M",
                                     help="sampling: largest gap to the curves, metres"),
     max_spacing: float = typer.Option(tolerances.SAMPLE_MAX_SPACING, "--max-spacing", metavar="M",
                                       help="sampling: longest step between points, metres"),
-    loading: dict = None,
+    loading: LoadingOptions = None,
     method: str = _method_option(),
-    placement: dict = None,
+    placement: PlaceOptions = None,
     max_points: int = max_points_option(),
 ):
     """Drawing + wall → poses in one go: strokes → sample → surface → unwrap → place."""
@@ -176,20 +146,17 @@ def map_(
     started = time.perf_counter()
     if scan == "-" and drawing == "-":
         raise UsageError("only one input can come from stdin ('-'): give the other as a file")
-    width, height = placement["width"], placement["height"]
-    if placement["fit"] and (width is not None or height is not None):
+    width, height = placement.width, placement.height
+    if placement.fit and (width is not None or height is not None):
         raise UsageError("--fit chooses the size itself: give either --fit or --width/--height")
-    surface_options = loading_parameters(loading)
     drawing_name, drawing_data = read_input(drawing)
     # --width/--height rescale the Béziers before sampling, so --tolerance and --max-spacing hold
     # at the drawn size (place would scale the sampled points instead)
-    drawing_options = drawing_parameters(reading)
     with progress.task("map", total=4, unit="stages") as stages:
-        strokes = load_drawing(drawing_name, drawing_data, width=positive_length(width, "--width"),
-                               height=positive_length(height, "--height"), **drawing_options)
+        strokes = load_drawing(drawing_name, drawing_data, reading, width=width, height=height)
         points = sample_strokes(strokes, tolerance=tolerance, max_spacing=max_spacing, max_points=max_points)
         stages.advance(note="drawing sampled")
-        surf, scan_src = _read_surface(scan, surface_options)
+        surf, scan_src = _read_surface(scan, loading)
         stages.advance(note="wall read")
         omega = _unwrap(surf, method)
         stages.advance(note="wall unwrapped")
@@ -197,6 +164,6 @@ def map_(
         stages.advance(note="drawing placed")
     finish(poses, output, _poses_summary(poses, len(points.xy)) + "; " + _uv_summary(omega),
            inputs=[scan_src, (drawing_name, drawing_data)],
-           parameters=params(**drawing_options, tolerance=tolerance, max_spacing=max_spacing, **loading,
-                             method=method, **placement),
+           parameters=params(**reading.parameters(), tolerance=tolerance, max_spacing=max_spacing,
+                             **loading.parameters(), method=method, **placement.parameters()),
            started=started)

@@ -9,28 +9,20 @@ import typer
 
 from .. import tolerances
 
-from .common import (LOADING, SEED, app, echo_err, finish, loading_parameters, output_option, params,
-                     positive_length, quiet, read_input, smoothing_summary, write_output)
+from ..surface.options import SurfaceOptions
+from .common import (SEED, app, echo_err, finish, options_into, output_option, quiet, read_input, smoothing_summary,
+                     write_output)
 from ..errors import UsageError
 
 
 @app.command("surface")
-@LOADING.into("loading")
+@options_into(SurfaceOptions, "loading")
 def surface_command(
     scan: str = typer.Argument(..., help="mesh (.ply .obj .stl .off .glb) or point cloud (.ply without faces, "
                                          ".xyz, .npy, .e57, .las, .laz, .pcd), or '-' for stdin (then give "
                                          "--format)"),
     output: Optional[str] = output_option("output ssk.surface/1 artifact (HDF5); '-' or omitted = stdout when piped"),
-    loading: dict = None,
-    max_edge: Optional[float] = typer.Option(None, "--max-edge", metavar="M",
-                                             help="clouds: peel boundary triangles with an edge or circumradius "
-                                                  "longer than this, metres (default: 5 x the median point spacing)"),
-    outlier_neighbors: int = typer.Option(16, "--outlier-neighbors", min=0, metavar="K",
-                                          help="clouds: neighbours for statistical outlier removal; 0 = keep "
-                                               "every point (default: 16)"),
-    outlier_std: float = typer.Option(2.0, "--outlier-std", min=0.0, metavar="S",
-                                      help="clouds: drop points whose mean neighbour distance exceeds the mean by "
-                                           "S standard deviations (default: 2.0)"),
+    loading: SurfaceOptions = None,
     fmt: Optional[str] = typer.Option(None, "--format", metavar="EXT",
                                       help="input format when reading stdin: ply obj stl off glb xyz npy e57 las "
                                            "laz pcd (default: from the file's suffix)"),
@@ -39,11 +31,9 @@ def surface_command(
     from ..surface.load import load_surface_report
 
     started = time.perf_counter()
-    options = {**loading_parameters(loading), "max_edge": positive_length(max_edge, "--max-edge"),
-               "outlier_neighbors": outlier_neighbors, "outlier_std": outlier_std}
     name, data = read_input(scan)
     parse_name = f"{name}.{fmt.lstrip('.')}" if fmt else name
-    surface, report = load_surface_report(parse_name, data, **options)
+    surface, report = load_surface_report(parse_name, data, loading)
     summary = f"surface V={len(surface.vertices)} F={len(surface.faces)} area={surface.area:.4g} m^2"
     if report["input"] == "cloud":
         cr = report["cloud"]
@@ -68,7 +58,7 @@ def surface_command(
         summary += (f"; site coordinates less {','.join(f'{c:.0f}' for c in report['site_origin'])} "
                     f"(the artifact's site_origin)")
     finish(surface, output, summary, inputs=[(name, data)],
-           parameters=params(**options),
+           parameters=loading.parameters(),
            started=started)
 
 

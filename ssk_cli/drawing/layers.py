@@ -38,7 +38,7 @@ def select_layers(strokes: Strokes, specs: list[str] | None) -> Strokes:
     for spec in specs:
         hit = [i for i, (c, n) in enumerate(zip(strokes.layer_color, names)) if _matches(spec, i, c, n)]
         if not hit:
-            raise UsageError(f"`layer` '{spec}' names no layer of the drawing; its layers are "
+            raise UsageError(f"`layers` '{spec}' names no layer of the drawing; its layers are "
                              f"{layer_table(strokes)}")
         keep[hit] = True
     if keep.all():

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..artifacts import Strokes
 from ..errors import EmptyInputError, InputError, UsageError
+from .options import DrawingOptions
 
 
 
@@ -27,37 +28,38 @@ def drawing_format(name: str, data: bytes) -> str:
                      "recording (.json)")
 
 
-def load_drawing(name: str, data: bytes, *, fills: str = "outline", width: float | None = None,
-                 height: float | None = None, **options) -> Strokes:
+def load_drawing(name: str, data: bytes, options: DrawingOptions | None = None, *, width: float | None = None,
+                 height: float | None = None, seed: int = 0, **overrides) -> Strokes:
     """Strokes of the drawing ``data`` (SVG or pen-recording JSON), optionally rescaled; see
-    :func:`read_drawing` for the options."""
-    return read_drawing(name, data, fills=fills, width=width, height=height, **options)[0]
+    :func:`read_drawing` for the arguments."""
+    return read_drawing(name, data, options, width=width, height=height, seed=seed, **overrides)[0]
 
 
-def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float | None = None,
-                 height: float | None = None, clip: str = "page", occlude: bool = False,
-                 hatch_spacing: float = 0.003, hatch_angle: float = 45.0, crosshatch: bool = False,
-                 layers: list[str] | None = None, style: str = "hatch", pen_width: float | None = None,
-                 colors: int | None = None, max_pixels: int | None = None, seed: int = 0, text: str = "hershey",
-                 font: str = "futural"):
+def read_drawing(name: str, data: bytes, options: DrawingOptions | None = None, *, width: float | None = None,
+                 height: float | None = None, seed: int = 0, **overrides):
     """Strokes of the drawing ``data`` (SVG or pen recording) and a
     :class:`~ssk_cli.drawing.compose.ComposeReport` of what was cut.
 
     name : file name or ``"stdin"`` (its suffix picks the format, else the content does);
-    fills : ``"outline"`` | ``"skip"`` | ``"hatch"`` for filled SVG shapes; clip : ``"page"`` |
-    ``"none"``; occlude : hidden-line removal; hatch_spacing : metres on the drawing as placed
-    (after width/height); hatch_angle : degrees CCW from +x; layers : ``--layer`` specs,
-    chosen after occlusion; width, height : metres, see :func:`rescale_strokes`. Raster images
-    (PNG, JPEG, TIFF, by suffix or magic bytes) go to :func:`ssk_cli.drawing.raster.read_raster`
-    with style, pen_width (metres), colors, max_pixels and seed (the report is then a
-    ``RasterReport``); the SVG options do not apply to them. text : ``"hershey"`` (SVG
-    ``<text>`` in the single-stroke font ``font``) | ``"skip"``.
+    options : :class:`~ssk_cli.drawing.options.DrawingOptions` (default: its defaults; every
+    option's meaning, unit and default declared there), ``overrides`` replace single fields
+    (``read_drawing(name, data, fills="hatch")``): fills ``"outline"`` | ``"skip"`` | ``"hatch"``
+    for filled SVG shapes; clip ``"page"`` | ``"none"``; occlude: hidden-line removal;
+    hatch_spacing: metres on the drawing as placed (after width/height); hatch_angle: degrees CCW
+    from +x; layers: ``--layer`` specs, chosen after occlusion; text ``"hershey"`` (SVG
+    ``<text>`` in the single-stroke font ``font``) | ``"skip"``. width, height : metres, see
+    :func:`rescale_strokes`. Raster images (PNG, JPEG, TIFF, by suffix or magic bytes) go to
+    :func:`ssk_cli.drawing.raster.read_raster` with style, pen_width (metres), colors,
+    max_pixels and ``seed`` (the report is then a ``RasterReport``); the SVG options do not
+    apply to them.
     """
+    o = DrawingOptions.of(options, **overrides)
+    fills, clip, hatch_spacing, hatch_angle, layers = o.fills, o.clip, o.hatch_spacing, o.hatch_angle, o.layers
     from .raster import is_raster
 
     if is_raster(name, data):
-        return _read_raster(name, data, width=width, height=height, layers=layers, style=style,
-                            pen_width=pen_width, colors=colors, max_pixels=max_pixels, seed=seed)
+        return _read_raster(name, data, width=width, height=height, layers=layers, style=o.style,
+                            pen_width=o.pen_width, colors=o.colors, max_pixels=o.max_pixels, seed=seed)
     from .compose import ComposeReport, check_options
 
     check_options(fills, clip, hatch_spacing, hatch_angle)
@@ -74,8 +76,8 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
             strokes = recording_to_strokes(data)
         else:
             strokes, report = _read_svg(data, fills=fills, width=width, height=height, clip=clip,
-                                        occlude=occlude, hatch_spacing=hatch_spacing,
-                                        hatch_angle=hatch_angle, crosshatch=crosshatch, text=text, font=font)
+                                        occlude=o.occlude, hatch_spacing=hatch_spacing,
+                                        hatch_angle=hatch_angle, crosshatch=o.crosshatch, text=o.text, font=o.font)
     except InputError as exc:  # the parsers see bytes only: say which file
         message = str(exc)
         if not message.startswith(f"{name}:"):
@@ -83,7 +85,7 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
         raise
     from .layers import select_layers
 
-    strokes = select_layers(strokes, layers)
+    strokes = select_layers(strokes, list(layers) if layers else None)
     return rescale_strokes(strokes, width=width, height=height), report
 
 

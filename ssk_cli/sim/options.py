@@ -15,6 +15,34 @@ from .. import tolerances as T
 from ..options import Options, option, parse_numbers, parse_pair
 from ..robot.model import SENSOR_POSE
 
+def check_odometry(base_error) -> None:
+    """UsageError unless ``base_error`` (σ_xy m, σ_yaw deg) is odometry's: at most
+    BASE_ERROR_MAX_XY m and BASE_ERROR_MAX_YAW degrees (``simulate`` and ``localize`` share it)."""
+    from ..errors import UsageError
+
+    xy, yaw = base_error
+    if xy > T.BASE_ERROR_MAX_XY or yaw > T.BASE_ERROR_MAX_YAW:
+        raise UsageError(f"`base_error` {xy:g},{yaw:g}: odometry errors are at most {T.BASE_ERROR_MAX_XY:g} m and "
+                         f"{T.BASE_ERROR_MAX_YAW:g} degrees (standard deviations); a base that far off its plan "
+                         "needs a new plan")
+
+
+def check_sensor_pose(sensor_pose) -> None:
+    """UsageError unless ``sensor_pose`` (x, y, z m, roll, pitch, yaw rad; None passes) is a sensor
+    on the robot: offsets within SENSOR_POSE_MAX_OFFSET m, angles within SENSOR_POSE_MAX_ANGLE rad
+    (``simulate`` and ``localize`` share it)."""
+    from ..errors import UsageError
+
+    if sensor_pose is None:
+        return
+    offset, angle = max(abs(v) for v in sensor_pose[:3]), max(abs(v) for v in sensor_pose[3:])
+    if offset > T.SENSOR_POSE_MAX_OFFSET:
+        raise UsageError(f"`sensor_pose` puts the sensor {offset:g} m from the base; a sensor on the robot is "
+                         f"within {T.SENSOR_POSE_MAX_OFFSET:g} m (x,y,z in metres)")
+    if angle > T.SENSOR_POSE_MAX_ANGLE:
+        raise UsageError(f"`sensor_pose` angles are radians within ±{T.SENSOR_POSE_MAX_ANGLE:g}, got {angle:g}")
+
+
 #: the controllers ``simulate`` runs
 CONTROLLERS = ("impedance", "position")
 
@@ -87,20 +115,8 @@ class SimOptions(Options):
 
     def check_together(self) -> None:
         """Odometry errors and a sensor mount a robot can have (beyond them a run is meaningless)."""
-        from ..errors import UsageError
-
-        xy, yaw = self.base_error
-        if xy > T.BASE_ERROR_MAX_XY or yaw > T.BASE_ERROR_MAX_YAW:
-            raise UsageError(f"`base_error` {xy:g},{yaw:g}: odometry errors are at most {T.BASE_ERROR_MAX_XY:g} m and "
-                             f"{T.BASE_ERROR_MAX_YAW:g} degrees (standard deviations); a base that far off its plan "
-                             "needs a new plan")
-        if self.sensor_pose is not None:
-            offset, angle = max(abs(v) for v in self.sensor_pose[:3]), max(abs(v) for v in self.sensor_pose[3:])
-            if offset > T.SENSOR_POSE_MAX_OFFSET:
-                raise UsageError(f"`sensor_pose` puts the sensor {offset:g} m from the base; a sensor on the robot is "
-                                 f"within {T.SENSOR_POSE_MAX_OFFSET:g} m (x,y,z in metres)")
-            if angle > T.SENSOR_POSE_MAX_ANGLE:
-                raise UsageError(f"`sensor_pose` angles are radians within ±{T.SENSOR_POSE_MAX_ANGLE:g}, got {angle:g}")
+        check_odometry(self.base_error)
+        check_sensor_pose(self.sensor_pose)
 
     def sensor(self, sensor=None):
         """The scanner to localise with: ``sensor`` (default: the robot model's) with ``sensor_pose``
@@ -117,3 +133,27 @@ class SimOptions(Options):
         if self.speed is not None:
             return float(self.speed)
         return float(plan.draw_speed) if plan.draw_speed > 0 else T.DRAW_SPEED
+
+
+@dataclass(frozen=True)
+class LocalizeOptions(Options):
+    """How ``ssk localize`` registers a scan: the scanner's mount and how far odometry may have left the base."""
+
+    sensor_pose: tuple[float, float, float, float, float, float] | None = option(
+        None, "the wall scanner's pose in the base frame, metres and radians (R = Rz(yaw) Ry(pitch) Rx(roll), "
+        "pitch > 0 looks down); default the robot cell's [scanner] pose (docs/robot.md)", flag="--sensor-pose",
+        metavar="X,Y,Z,ROLL,PITCH,YAW", parse=parse_numbers("sensor_pose", 6, "X,Y,Z,ROLL,PITCH,YAW"))
+    base_error: tuple[float, float] = option(
+        T.LOCALIZE_ODOMETRY, "how far odometry may have left the base from its plan: standard deviations in x and "
+        "y (metres) and yaw (degrees); the scan is refused if it matches the wall equally well elsewhere within "
+        "twice that; default " + ",".join(f"{v:g}" for v in T.LOCALIZE_ODOMETRY), flag="--base-error",
+        metavar="XY,YAW", low=0.0, low_open=True, parse=parse_pair("base_error", "XY,YAW"))
+
+    def check_together(self) -> None:
+        """The same bounds as ``simulate``'s (:func:`check_odometry`, :func:`check_sensor_pose`)."""
+        check_odometry(self.base_error)
+        check_sensor_pose(self.sensor_pose)
+
+    def mount(self, scanner_pose) -> tuple[float, ...]:
+        """The sensor's mount: ``sensor_pose``, else ``scanner_pose`` (the robot cell's)."""
+        return tuple(float(v) for v in (self.sensor_pose if self.sensor_pose is not None else scanner_pose))

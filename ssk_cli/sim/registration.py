@@ -420,22 +420,25 @@ def _check(loc: Localization) -> None:
                                 f"{np.degrees(max_yaw):.0f} deg): a wrong match or a wrong `base`; check the scan")
 
 
-def localize_scan(points_sensor: np.ndarray, plan, base: int, sensor_pose=M.SENSOR_POSE,
-                  odometry=T.LOCALIZE_ODOMETRY) -> Localization:
+def localize_scan(points_sensor: np.ndarray, plan, base: int, options=None, *, scanner_pose=M.SENSOR_POSE,
+                  **overrides) -> Localization:
     """Register a real scan (n, 3) m in the sensor frame, captured at base visit ``base`` of
-    ``plan`` (an ssk Plan; its model wall and planned pose are the model and the prior), with the
-    sensor mounted at ``sensor_pose`` (x, y, z, roll, pitch, yaw) in the base frame; ``odometry``
-    (σ_xy m, σ_yaw deg) how far from the plan the base may stand (where other matches are sought)."""
+    ``plan`` (an ssk Plan; its model wall and planned pose are the model and the prior).
+    options : :class:`~ssk_cli.sim.options.LocalizeOptions` (default: its defaults), ``overrides``
+    replace single fields: the sensor is mounted at ``sensor_pose`` (x, y, z, roll, pitch, yaw)
+    in the base frame, else at ``scanner_pose`` (the robot cell's); ``base_error`` (σ_xy m,
+    σ_yaw deg) how far from the plan the base may stand (where other matches are sought)."""
     from ..errors import UsageError
+    from .options import LocalizeOptions
 
+    o = LocalizeOptions.of(options, **overrides)
     visits = len(plan.base_pose)
     if not 0 <= int(base) < visits:
         raise UsageError(f"`base` {base} is not a base visit of the plan (it has {visits}: 0..{visits - 1})")
     points = np.asarray(points_sensor, float).reshape(-1, 3)
     points = points[np.all(np.isfinite(points), axis=1)]
     surface = plan.poses.surface
-    sxy, syaw = (float(v) for v in odometry)
-    if not (np.isfinite(sxy) and np.isfinite(syaw) and sxy > 0 and syaw > 0):
-        raise UsageError(f"`base_error` wants two standard deviations > 0 (metres, degrees), got {sxy:g},{syaw:g}")
+    sxy, syaw = o.base_error
+    sensor_pose = o.mount(scanner_pose)
     return register(points, WallModel(surface.vertices, surface.faces), plan.base_pose[int(base)], sensor_pose,
                     odometry=(sxy, syaw))

@@ -33,6 +33,7 @@ from . import scanners as SC
 from . import side as SD
 from . import smooth as S
 from .mesh_check import check_mesh_file
+from .options import LoadingOptions, SurfaceOptions
 from .ply import read_simple_ply
 
 MESH_SUFFIXES = ("ply", "obj", "stl", "off", "glb")
@@ -445,20 +446,21 @@ def _check_scanned_side(surface: A.Surface, viewpoint) -> None:
                             f"(the robot's side) and the stations")
 
 
-def load_surface(name: str, data: bytes, **options) -> A.Surface:
+def load_surface(name: str, data: bytes, options: LoadingOptions | None = None, **overrides) -> A.Surface:
     """A Surface from a mesh or cloud file's ``name`` (its suffix picks the format) and bytes;
     the options of :func:`load_surface_report`."""
-    return load_surface_report(name, data, **options)[0]
+    return load_surface_report(name, data, options, **overrides)[0]
 
 
-def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, crop=None, fill_holes: bool = False,
-                        outlier_neighbors: int = 16, outlier_std: float = 2.0, max_edge=None,
-                        smooth: bool | float = True, units: str = "m", flip_normals: bool = False, scanner=None,
-                        crop_plane=None):
+def load_surface_report(name: str, data: bytes, options: LoadingOptions | None = None, **overrides):
     """A Surface from a mesh or cloud file's ``name`` and bytes, and a report dict for the CLI
     summary (``input``: "mesh" or "cloud", the cloud's or the mesh's smoothing report,
     ``side``: the :class:`~ssk_cli.surface.side.SideReport`, ``site_origin`` (3,) m).
 
+    options : :class:`~ssk_cli.surface.options.SurfaceOptions` or its
+    :class:`~ssk_cli.surface.options.LoadingOptions` part (default: the defaults; each option's
+    meaning, unit and default declared there); ``overrides`` replace single fields
+    (``load_surface_report(name, data, units="mm")``).
     ``units``: the file's length unit (``m cm mm in``); everything else is in metres, in the
     file's frame. viewpoint : (3,) or None — the robot's side. Meshes: None keeps the face
     winding. Clouds: the stations the file records (E57 scan poses, PCD VIEWPOINT, PLY
@@ -466,32 +468,34 @@ def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, c
     record none; it replaces the file's) orient each point toward the station that saw it and
     ``viewpoint`` checks them; without stations ``viewpoint`` decides; with neither the shape
     guesses (:mod:`ssk_cli.surface.side`). ``voxel``, ``max_edge`` and ``outlier_*`` apply to
-    clouds only; ``smooth`` to both (True = denoise when the estimated noise calls for it —
-    always for clouds —, a float = that fit radius in metres, False = no denoising).
-    ``flip_normals`` (meshes) reverses every face's winding first; a mesh wound away from a
-    given ``viewpoint`` is refused. A wall of implausible size warns, naming ``--units``.
-    ``crop_plane`` (x, y, z, nx, ny, nz, d), metres, the file's frame: only the points (the
-    faces with every vertex) within d of the plane through (x, y, z) with normal (nx, ny, nz)
-    are kept, after ``crop``'s box.
+    clouds only; ``smooth``/``smooth_radius`` to both (on = denoise when the estimated noise
+    calls for it — always for clouds —, a radius = that fit radius in metres, off = no
+    denoising). ``flip_normals`` (meshes) reverses every face's winding first; a mesh wound
+    away from a given ``viewpoint`` is refused. A wall of implausible size warns, naming
+    ``--units``. ``crop_plane`` (x, y, z, nx, ny, nz, d), metres, the file's frame: only the
+    points (the faces with every vertex) within d of the plane through (x, y, z) with normal
+    (nx, ny, nz) are kept, after ``crop``'s box.
     """
+    o = SurfaceOptions.of_loading(options, **overrides)
+    units, crop, crop_plane, smooth = o.units, o.crop, o.crop_plane, o.smoothing()
     vertices, faces, scan = read_scan_file(name, data)
     vertices = scale_units(vertices, units)
     shift = site_shift(vertices)
     if shift.any():
         vertices = vertices - shift
-    viewpoint = _shifted(viewpoint, shift)
+    viewpoint = _shifted(o.viewpoint, shift)
     if crop is not None and shift.any():
         crop = tuple(float(c - shift[k // 2]) for k, c in enumerate(crop))
     near = None if crop_plane is None else _near_plane(name, vertices, crop_plane, shift)
     if faces is None:
-        surface, result = _cloud_surface(name, vertices, scan, near, shift, units, viewpoint=viewpoint, voxel=voxel,
-                                         crop=crop, outlier_neighbors=outlier_neighbors, outlier_std=outlier_std,
-                                         max_edge=max_edge, smooth=smooth, flip_normals=flip_normals,
-                                         scanner=scanner)
+        surface, result = _cloud_surface(name, vertices, scan, near, shift, units, viewpoint=viewpoint, voxel=o.voxel,
+                                         crop=crop, outlier_neighbors=o.outlier_neighbors, outlier_std=o.outlier_std,
+                                         max_edge=o.max_edge, smooth=smooth, flip_normals=o.flip_normals,
+                                         scanner=o.scanner)
     else:
-        surface, result = _mesh_surface(name, vertices, faces, near, crop_plane, viewpoint=viewpoint, voxel=voxel,
-                                        crop=crop, fill_holes=fill_holes, max_edge=max_edge, smooth=smooth,
-                                        flip_normals=flip_normals, scanner=scanner)
+        surface, result = _mesh_surface(name, vertices, faces, near, crop_plane, viewpoint=viewpoint, voxel=o.voxel,
+                                        crop=crop, fill_holes=o.fill_holes, max_edge=o.max_edge, smooth=smooth,
+                                        flip_normals=o.flip_normals, scanner=o.scanner)
     if shift.any():
         surface.site_origin = shift.astype(float)
     result["site_origin"] = shift

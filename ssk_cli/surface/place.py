@@ -23,6 +23,7 @@ from ..artifacts import UV, Points, Poses
 from ..errors import EmptyInputError, GeometryError, SskWarning, UsageError
 from ..geometry import barycentric, interpolate
 from .frames import pen_frames
+from .options import PlaceOptions
 from .unwrap import drawing_side, face_geometry, face_uv_tangents, weighted_quantile
 
 OUTSIDE_MODES = ("error", "clip")
@@ -271,12 +272,14 @@ def _map_points(uv: UV, locator: UVLocator, query_uv: np.ndarray, side: float, f
 
 
 @progress.timed("place")
-def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotate_deg: float = 0.0,
-          fit: bool = False, margin: float = 0.0, chord_tol: float = tolerances.CHORD_TOLERANCE,
-          outside: str = "error", max_points: int = tolerances.MAX_POINTS) -> Poses:
+def place(points: Points, uv: UV, options: PlaceOptions | None = None, *, max_points: int = tolerances.MAX_POINTS,
+          **overrides) -> Poses:
     """Place drawing ``points`` (N paper-space points, metres) in Ω of ``uv`` and map them onto
     the surface; return the ``Poses`` artifact.
 
+    options : :class:`~ssk_cli.surface.options.PlaceOptions` (default: its defaults; each
+    option's meaning, unit and default declared there); ``overrides`` replace single fields
+    (``place(points, uv, fit=True)``).
     ``center`` (u, v) metres: where the page centre goes (default Ω's bounding-box centre).
     ``width``/``height`` metres: rescale the page to that width/height (aspect kept; both
     given → the largest size inside that box). ``fit``: scale to the largest size whose ink
@@ -286,8 +289,11 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     ``"clip"`` (drop points outside Ω, splitting strokes at its edge). Refuses to make more
     than ``max_points`` poses.
     """
-    center = _check_place_options(points, center=center, width=width, height=height, rotate_deg=rotate_deg, fit=fit,
-                                  margin=margin, chord_tol=chord_tol, outside=outside,
+    o = PlaceOptions.of(options, **overrides)
+    width, height, rotate_deg, fit, margin, chord_tol, outside = (o.width, o.height, o.rotate_deg, o.fit, o.margin,
+                                                                   o.chord_tol, o.outside)
+    center = _check_place_options(points, center=o.center, width=width, height=height, rotate_deg=rotate_deg,
+                                  fit=fit, margin=margin, chord_tol=chord_tol, outside=outside,
                                   max_points=max_points)
     xy = points.xy
     if points.width > 0 and points.height > 0:  # the page
@@ -368,7 +374,7 @@ def _check_place_options(points: Points, *, center, width, height, rotate_deg, f
     if fit and (width is not None or height is not None):
         raise UsageError("`fit` chooses the size itself: give either `fit` or `width`/`height`")
     if not np.isfinite(rotate_deg):
-        raise UsageError("`rotate` must be a finite angle in degrees")
+        raise UsageError("`rotate_deg` must be a finite angle in degrees")
     if len(points.xy) == 0:
         raise EmptyInputError("the drawing has no points: sample a drawing with strokes first")
     if center is None:

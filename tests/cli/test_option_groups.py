@@ -8,9 +8,9 @@ import typer
 from typer.testing import CliRunner
 
 from ssk_cli.cli import app as ssk_app
-from ssk_cli.cli.common import LOADING, OptionGroup
-from ssk_cli.cli.drawing import DRAWING
-from ssk_cli.cli.mapping import PLACEMENT
+from ssk_cli.cli.common import OptionGroup
+from ssk_cli.drawing.options import DrawingOptions
+from ssk_cli.surface.options import LoadingOptions, PlaceOptions
 
 GROUP = OptionGroup(size=(float, typer.Option(1.0, "--size", metavar="M", help="how big")),
                     flat=(bool, typer.Option(False, "--flat", help="no depth")))
@@ -45,9 +45,9 @@ def _option_help(command_name: str) -> dict[str, tuple]:
 
 
 def test_commands_sharing_a_group_list_the_same_flags_with_the_same_help():
-    for group, commands in ((DRAWING, ("strokes", "map")), (LOADING, ("surface", "unwrap", "map")),
-                            (PLACEMENT, ("place", "map"))):
+    for group, commands in ((DrawingOptions, ("strokes", "map")), (LoadingOptions, ("surface", "unwrap", "map")),
+                            (PlaceOptions, ("place", "map"))):
         helps = [_option_help(name) for name in commands]
-        for keyword in group:
+        for keyword in (field.name for field in group.fields()):
             assert all(keyword in h for h in helps), (keyword, commands)
             assert len({h[keyword] for h in helps}) == 1, (keyword, commands)

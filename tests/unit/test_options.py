@@ -10,10 +10,15 @@ from ssk_cli.errors import UsageError
 from ssk_cli.options import describe, spec_of
 from ssk_cli.plan.options import CoverOptions
 from ssk_cli.robot.options import ReachOptions
-from ssk_cli.sim.options import SimOptions
+from ssk_cli.drawing.options import DrawingOptions
+from ssk_cli.sim.options import LocalizeOptions, SimOptions
+from ssk_cli.surface.options import LoadingOptions, PlaceOptions, SurfaceOptions
 
 #: (options class, command name) of every command whose options are generated from a class
-GENERATED = [(CoverOptions, "cover"), (SimOptions, "simulate"), (ReachOptions, "reach")]
+GENERATED = [(CoverOptions, "cover"), (SimOptions, "simulate"), (ReachOptions, "reach"),
+             (DrawingOptions, "strokes"), (DrawingOptions, "map"), (SurfaceOptions, "surface"),
+             (LoadingOptions, "unwrap"), (LoadingOptions, "map"), (PlaceOptions, "place"), (PlaceOptions, "map"),
+             (LocalizeOptions, "localize")]
 
 
 def _click_command(name):
@@ -41,10 +46,10 @@ def test_the_cli_defaults_are_the_cores(cls, name):
 def test_every_option_has_help_and_a_unit_where_it_is_a_length_or_time(cls, name):
     for row in describe(cls):
         assert row["help"], row["keyword"]
-        if row["flag"] and row["metavar"] in ("M", "S", "M/S"):
+        if row["flag"] and row["metavar"] in ("M", "S", "M/S") and row["keyword"] != "outlier_std":  # S deviations
             assert any(w in row["help"] for w in ("m,", "metres", "m/s", "seconds", "m (", ", m;")), row["keyword"]
-        if row["flag"] and row["metavar"] in ("N", "HZ", "DEG") and row["keyword"] not in ("candidates", "workers",
-                                                                                        "from_run"):
+        if row["flag"] and row["metavar"] in ("N", "HZ", "DEG") and row["keyword"] not in (
+                "candidates", "workers", "from_run", "colors", "max_pixels"):                     # counts
             assert any(w in row["help"] for w in ("newtons", "Hz", "degrees")), row["keyword"]
 
 
@@ -95,6 +100,12 @@ def test_plan_cover_declares_no_default_of_its_own():
                                               "sensor", "overrides"]),
     ("ssk_cli.robot.reach.compute_reach", ReachOptions, ["options", "urdf", "pen_length", "tip", "seed", "restarts",
                                                          "overrides"]),
+    ("ssk_cli.drawing.load.read_drawing", DrawingOptions, ["name", "data", "options", "width", "height", "seed",
+                                                           "overrides"]),
+    ("ssk_cli.surface.load.load_surface_report", SurfaceOptions, ["name", "data", "options", "overrides"]),
+    ("ssk_cli.surface.place.place", PlaceOptions, ["points", "uv", "options", "max_points", "overrides"]),
+    ("ssk_cli.sim.registration.localize_scan", LocalizeOptions, ["points_sensor", "plan", "base", "options",
+                                                                 "scanner_pose", "overrides"]),
 ])
 def test_the_core_takes_the_options_object_and_declares_no_knob_of_its_own(function, cls, inputs):
     """The stage's knobs are the class's fields; the function's other parameters are its inputs."""
@@ -148,3 +159,45 @@ def test_an_option_may_not_hide_a_method_of_the_options_object():
         @dataclass(frozen=True)
         class Bad(Options):
             check: bool = option(True, "would hide Options.check")
+
+
+def test_drawing_loading_placing_and_localizing_checks_name_the_option():
+    cases = [(SurfaceOptions, {"crop": "1,0,0,1,0,1"}, "`crop` wants xmin,xmax"),
+             (SurfaceOptions, {"crop": "1,2,3"}, "`crop` expects 6 comma-separated numbers, got 3"),
+             (SurfaceOptions, {"viewpoint": "a,b,c"}, "`viewpoint` expects 3 comma-separated numbers"),
+             (SurfaceOptions, {"crop_plane": "0,0,0,0,0,0,1"}, "`crop_plane` wants X,Y,Z,NX,NY,NZ,D with a non-zero"),
+             (SurfaceOptions, {"voxel": -0.01}, "`voxel` must be a positive length"),
+             (SurfaceOptions, {"smooth": False, "smooth_radius": 0.02}, "contradict"),
+             (SurfaceOptions, {"scanner": ["1,2,3", "1,2"]}, "`scanner` expects 3"),
+             (SurfaceOptions, {"outlier_std": -1.0}, r"`outlier_std` must lie in \[0, inf\)"),
+             (SurfaceOptions, {"max_edge": 0.0}, "`max_edge` must be a positive length"),
+             (PlaceOptions, {"center": "1"}, "`center` expects 2"),
+             (PlaceOptions, {"rotate_deg": float("nan")}, "`rotate_deg` must be a finite number"),
+             (LocalizeOptions, {"base_error": (0.0, 2.0)}, r"`base_error` must lie in \(0, inf\)"),
+             (LocalizeOptions, {"base_error": (2.0, 2.0)}, "odometry errors are at most 1 m"),
+             (LocalizeOptions, {"sensor_pose": "0,0,20,0,0,0"}, "puts the sensor 20 m from the base"),
+             (SimOptions, {"sensor_pose": "0,0,20,0,0,0"}, "puts the sensor 20 m from the base")]
+    for cls, values, message in cases:
+        with pytest.raises(UsageError, match=message):
+            cls(**values).check()
+    o = SurfaceOptions(scanner=["1,2,3", (4, 5, 6)], smooth_radius=0.02).check()
+    assert o.scanner == ((1.0, 2.0, 3.0), (4.0, 5.0, 6.0)) and o.smoothing() == 0.02
+    assert SurfaceOptions(scanner=[]).check().scanner is None
+    assert SurfaceOptions.of_loading(LoadingOptions(units="mm")).units == "mm"
+    assert LoadingOptions(voxel=0.01, smooth=False).given() == ["voxel", "smooth"]
+    assert DrawingOptions(layers=["#ff0000"]).check().layers == ("#ff0000",)
+    assert LocalizeOptions().check().mount((1, 2, 3, 0, 0, 0)) == (1.0, 2.0, 3.0, 0.0, 0.0, 0.0)
+    assert LocalizeOptions(sensor_pose="0,0,1,0,0.3,0").check().mount(None) == (0.0, 0.0, 1.0, 0.0, 0.3, 0.0)
+
+
+def test_simulate_and_localize_share_one_declaration_of_each_bound():
+    """The odometry and sensor-mount bounds are written once (sim/options.py), not in the CLI."""
+    import pathlib
+
+    import ssk_cli
+
+    root = pathlib.Path(ssk_cli.__file__).parent
+    for constant in ("BASE_ERROR_MAX_XY", "SENSOR_POSE_MAX_OFFSET"):
+        users = sorted(str(p.relative_to(root)) for p in root.rglob("*.py")
+                       if constant in p.read_text() and p.name != "tolerances.py")
+        assert users == ["sim/options.py"], (constant, users)
