@@ -207,10 +207,9 @@ def _positive(value, what: str, where: str) -> float:
 def _urdf_facts(text: str, where: str):
     """(joints by name, joint list in file order, links element by name) of a URDF text, with
     the tree checks (one parent per link, no cycle, sane limits)."""
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise InputError(f"{where} is not valid URDF XML ({exc}); check the file") from None
+    from .chain import urdf_tree
+
+    root = urdf_tree(text, where)       # the one parse of the text, shared with robot.chain
     links = {link.get("name"): link for link in root.findall("link")}
     parent_of = {}
     joints = {}
@@ -276,7 +275,7 @@ def _cell_from_urdf(urdf: Path, tip: str, data: dict, *, source: str, name: str,
     _check_tip(tip, links, where)
     base, arm, lift, scanner = (data.get(key, {}) or {} for key in ("base", "arm", "lift", "scanner"))
     lift_joint = str(lift.get("joint", DEFAULT_LIFT_JOINT))
-    chain_names, root = _joints_to_tip(tip, parent_of)
+    chain_names, root = CH.walk_to_tip(parent_of, tip, where)     # the chain's own walk, root -> tip
     for jn in chain_names:
         _check_limits(jn, joints[jn], where)
     base_joints = _base_joints(base.get("joints", "auto"), chain_names, joints, source)
@@ -304,20 +303,6 @@ def _check_tip(tip: str, links: dict, where: str) -> None:
     if tip not in links:
         raise InputError(f"the robot {where} has no link named '{tip}'; name the pen-tip link with --tip "
                          f"(links: {', '.join(sorted(links)[:8])}{' ...' if len(links) > 8 else ''})")
-
-
-def _joints_to_tip(tip: str, parent_of: dict) -> tuple[list[str], str]:
-    """(the joint names from the URDF's root down to ``tip``, in chain order; the root link).
-
-    ``parent_of`` maps a child link to (its parent link, the joint between them)."""
-    names = []
-    link = tip
-    while link in parent_of:
-        parent, jname = parent_of[link]
-        names.append(jname)
-        link = parent
-    names.reverse()
-    return names, link
 
 
 def _base_joints(spec, chain_names: list[str], joints: dict, source: str) -> tuple[str, ...]:

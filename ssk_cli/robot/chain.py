@@ -131,11 +131,33 @@ def _joint_motion(kind: str, axis: np.ndarray, values: np.ndarray) -> np.ndarray
     return M
 
 
-def _parse_joints(text: str, where: str) -> tuple[dict, set]:
+@functools.lru_cache(maxsize=32)
+def urdf_tree(text: str, where: str) -> ET.Element:
+    """The root element of a URDF text, parsed once per text (``robot.cell``'s checks and the
+    chain read the same tree; nobody modifies it); InputError for text that is no XML."""
     try:
-        root = ET.fromstring(text)
+        return ET.fromstring(text)
     except ET.ParseError as exc:
         raise InputError(f"{where} is not valid URDF XML ({exc}); check the file") from None
+
+
+def walk_to_tip(by_child: dict, tip: str, where: str) -> tuple[list, str]:
+    """The one walk of a URDF tree from ``tip`` up to its root: (the joints' entries root → tip,
+    the root link). ``by_child`` maps a child link to (its parent link, its joint's entry: the
+    joint's name for ``robot.cell``, a parsed joint here); InputError on a loop."""
+    path, link = [], tip
+    while link in by_child:
+        parent, joint = by_child[link]
+        path.append(joint)
+        link = parent
+        if len(path) > len(by_child):
+            raise InputError(f"{where}: the joints form a loop; a URDF must be a tree")
+    path.reverse()                      # root -> tip
+    return path, link
+
+
+def _parse_joints(text: str, where: str) -> tuple[dict, set]:
+    root = urdf_tree(text, where)
     links = {link.get("name") for link in root.findall("link")}
     by_child = {}
     for j in root.findall("joint"):
@@ -171,15 +193,7 @@ def _chain_from_text(text: str, tip: str, where: str, lift_joint: str = "arm_lif
     by_child, links = _parse_joints(text, where)
     if tip not in links:
         raise InputError(f"the robot {where} has no link named '{tip}'; name the pen-tip link with `tip`")
-    path = []
-    link = tip
-    while link in by_child:
-        parent, joint = by_child[link]
-        path.append(joint)
-        link = parent
-        if len(path) > 1000:
-            raise InputError(f"{where}: the joints form a loop; a URDF must be a tree")
-    path.reverse()                      # root -> tip
+    path, _root = walk_to_tip(by_child, tip, where)
     for joint in path:
         if joint.kind not in ("fixed", "revolute", "continuous", "prismatic"):
             raise InputError(f"{where}: joint '{joint.name}' is of type '{joint.kind}', which ssk's IK "
