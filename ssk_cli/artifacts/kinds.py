@@ -29,8 +29,8 @@ from typing import Any, ClassVar, Iterable
 
 import numpy as np
 
-from . import __version__, files, tolerances
-from .errors import ArtifactError, UsageError
+from .. import __version__, files, tolerances
+from ..errors import ArtifactError, UsageError
 
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 STRING_DTYPE_TAG = "str"
