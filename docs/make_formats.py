@@ -1,4 +1,4 @@
-"""Regenerate the dataset/attribute tables of docs/formats.md from ssk_cli/artifacts.py.
+"""Regenerate the dataset/attribute tables of docs/formats.md from ssk_cli/artifacts/kinds.py.
 
 Run: .venv/bin/python docs/make_formats.py > docs/formats.md
 """
@@ -12,7 +12,7 @@ from ssk_cli import artifacts as A
 INTRO = """# ssk artifact formats
 
 Every stage of ssk reads and writes one **HDF5 file** per artifact. This page lists what each
-kind holds. The tables are generated from `ssk_cli/artifacts.py` (`docs/make_formats.py`), so
+kind holds. The tables are generated from `ssk_cli/artifacts/kinds.py` (`docs/make_formats.py`), so
 they always match the code; `ssk info FILE --json` prints the same for any file.
 
 ## Common to every artifact

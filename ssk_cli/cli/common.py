@@ -433,8 +433,21 @@ def read_input(path: str) -> tuple[str, bytes]:
 
 
 def write_output(data: bytes, output: str | None, *, binary: bool = True) -> str:
-    """:func:`ssk_cli.artifacts.write_output`, refusing to overwrite any input of the command."""
-    return A.write_output(data, output, binary=binary, protect=frozenset(current().input_ids))
+    """Write ``data`` to ``output`` (a path, ``-`` or None = stdout when it is not a terminal),
+    never over an input of the command; returns a short name of where it went. The CLI's rule of
+    terminals: binary data is not written to one, and without ``-o`` a terminal gets nothing."""
+    if output is None or str(output) == "-":
+        from .. import files
+
+        stream = sys.stdout
+        if stream is not None and binary and stream.isatty():
+            raise UsageError("refusing to write a binary artifact to the terminal: give -o FILE or pipe it")
+        if stream is not None and output is None and stream.isatty():
+            raise UsageError("no output given: use -o FILE")
+        files.write_stdout(data)     # every byte, or one error (full, read-only, closed, /dev/full)
+        return "stdout"
+    A.write_atomic(output, data, protect=frozenset(current().input_ids))
+    return str(output)
 
 
 def write_file(path, data: bytes) -> None:
@@ -489,7 +502,7 @@ def finish(art: A.Artifact, output: str | None, summary: str, *, inputs: Iterabl
     """Attach provenance, write the artifact atomically, print the one-line summary (not with
     ``quiet``; default: the command's ``-q``)."""
     art.provenance = A.make_provenance(inputs, parameters, seed)
-    where = A.write_artifact(art, output, protect=frozenset(current().input_ids))
+    where = write_output(A.to_bytes(art), output)      # validated and encoded, then written
     flush_warnings()
     if not (current().quiet if quiet is None else quiet):
         took = f" in {time.perf_counter() - started:.2f} s" if started is not None else ""

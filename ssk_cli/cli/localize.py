@@ -11,7 +11,7 @@ import typer
 
 from ..robot.options import RobotOptions
 from ..sim.options import LocalizeOptions
-from .common import app, flush_warnings, options_into, quiet, read_artifact, read_input, shown
+from .common import app, flush_warnings, options_into, quiet, read_artifact, read_input, shown, write_output
 
 
 @app.command()
@@ -54,8 +54,8 @@ def localize(
                       "wall's end (with the floor past it) to fix it", SskWarning)
     report = {"robot": cell.record(), "base": int(base), "planned": [float(v) for v in plan_art.base_pose[base]],
               "sensor_pose": [float(v) for v in mount], "base_error": [float(v) for v in registration.base_error], **loc.as_dict()}
-    where = A.write_output((json.dumps(report, indent=2) + "\n").encode(), output if output is not None else "-",
-                           binary=False)
+    where = write_output((json.dumps(report, indent=2) + "\n").encode(), output if output is not None else "-",
+                         binary=False)
     flush_warnings()
     if not quiet():
         x, y, yaw = loc.pose

@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from .common import app, echo_err, quiet, read_artifact, text_option
+from .common import app, echo_err, quiet, read_artifact, text_option, write_output
 
 
 @app.command()
@@ -28,6 +28,6 @@ def view(
         raise UsageError(f"view writes an HTML page: give an output ending in .html, not '{output}'")
     art, _ = read_artifact(artifact, tuple(A.KINDS[k] for k in V.VIEWABLE))
     text = V.page(art, title=None if title is None else text_option(title))
-    where = A.write_output(text.encode("utf-8"), output)
+    where = write_output(text.encode("utf-8"), output)
     if not quiet():
         echo_err(f"ssk: view of {art.schema} ({len(text) / 1e6:.1f} MB) -> {where}")

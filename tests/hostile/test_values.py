@@ -1,5 +1,5 @@
 """Crafted artifacts with a non-finite or out-of-range value in each declared attribute and
-index (issue 27, class 1). The cases are generated from the declarations in ssk_cli/artifacts.py
+index (issue 27, class 1). The cases are generated from the declarations in ssk_cli/artifacts/kinds.py
 (each field's Values spec), not listed by hand: every kind's golden artifact, every numeric
 field it holds (nested groups too), each bound and index broken once, written with a valid
 digest, must be refused by the reader and by every command reading that kind with one line."""

@@ -238,7 +238,7 @@ def test_the_skip_reader_sees_a_bare_skip(tmp_path):
 
 #: the core modules that may open files, each for the reason docs/architecture.md gives
 #: ("Where file I/O happens"); the CLI (ssk_cli/cli) reads and writes as it needs
-FILE_IO = {"ssk_cli.artifacts", "ssk_cli.files", "ssk_cli.robot.ik", "ssk_cli.robot.reach", "ssk_cli.robot.cache",
+FILE_IO = {"ssk_cli.artifacts.store", "ssk_cli.files", "ssk_cli.robot.ik", "ssk_cli.robot.reach", "ssk_cli.robot.cache",
            "ssk_cli.robot.cell", "ssk_cli.robot.lift", "ssk_cli.surface.scanners", "ssk_cli.plan.export_ros",
            "ssk_cli.view.document"}
 _FILE_CALLS = {"read_text", "write_text", "read_bytes", "write_bytes", "TemporaryDirectory", "NamedTemporaryFile",
