@@ -1,4 +1,8 @@
-"""Shared plumbing of the typer layer: the app, common options, error reporting, I/O.
+"""Shared plumbing of the typer layer: the app and its group (one ``ssk: error`` line and the exit
+code of every failure, signals, stdout), and — re-exported from the modules that hold them —
+the invocation state (:mod:`.invocation`), input and output (:mod:`.output`), option plumbing
+(:mod:`.plumbing`) and progress display (:mod:`.progress_bar`), so a command imports all it
+needs from ``cli.common``.
 
 Commands only parse options, read inputs, call the core, write the output and report.
 """
@@ -9,94 +13,28 @@ import os
 import re
 import signal
 import sys
-import time
 import traceback
 import warnings
-import dataclasses
-from typing import Any, Iterable, List, Optional
 
 import typer
 
 try:  # typer >= 0.20 vendors click
     from typer._click import exceptions as click_exceptions
-    from typer._click import globals as click_globals
 except ImportError:  # pragma: no cover - older typer
     from click import exceptions as click_exceptions
-    from click import globals as click_globals
 import typer.main
 from typer.core import TyperGroup
 
-from .. import artifacts as A
 from .. import files
 from .. import progress
-from ..errors import SskError, SskWarning, UsageError, name_options
+from ..errors import SskError, SskWarning
+from .invocation import Invocation, _flags_of, current, echo_err, flush_warnings, quiet, shown  # noqa: F401
+from .output import finish, partial_output, read_artifact, read_input, write_file, write_output  # noqa: F401
+from .plumbing import (SEED, OptionGroup, max_points_option, options_into, output_option, params,  # noqa: F401
+                       ROBOT_FILE, parse_floats, positive_length, text_option, trusted_robot)
+from .progress_bar import progress_reporter
 
 _NO_ARGS_HELP = getattr(click_exceptions, "NoArgsIsHelpError", ())
-
-
-@dataclasses.dataclass
-class Invocation:
-    """The state of one ``ssk`` command line, made by :meth:`SskGroup.main` and carried by click's
-    context (``ctx.obj``): whether to show tracebacks and to be quiet, the flags core messages'
-    `` `keywords` `` are printed as, the SskWarnings held until the command succeeds, and the
-    (device, inode) of every input read (its outputs may not replace them)."""
-
-    debug: bool = False
-    quiet: bool = False
-    flags: dict = dataclasses.field(default_factory=dict)
-    held: list = dataclasses.field(default_factory=list)
-    input_ids: set = dataclasses.field(default_factory=set)
-
-    def show_warning(self, message, category, filename, lineno, file=None, line=None):
-        """``warnings.showwarning`` while the command runs: SskWarnings held, others only with --debug."""
-        if issubclass(category, SskWarning):
-            self.held.append(str(message))
-        elif self.debug:
-            print(f"ssk: warning: {category.__name__}: {message} ({filename}:{lineno})", file=sys.stderr)
-
-    def flush_warnings(self) -> None:
-        """Print the held ``ssk: warning:`` lines."""
-        while self.held:
-            print(f"ssk: warning: {shown(name_options(self.held.pop(0), self.flags))}", file=sys.stderr)
-
-    def error_line(self, message: str) -> None:
-        """The one ``ssk: error:`` line of a failed command (its held warnings dropped)."""
-        self.held.clear()
-        text = " ".join(shown(name_options(message, self.flags)).split())  # always one line
-        print(f"ssk: error: {text}", file=sys.stderr)
-
-
-def current() -> Invocation:
-    """The running command's :class:`Invocation` (a fresh one outside a command line, e.g. when a
-    test calls a helper of this module directly)."""
-    ctx = click_globals.get_current_context(silent=True)
-    obj = ctx.find_root().obj if ctx is not None else None
-    return obj if isinstance(obj, Invocation) else Invocation(debug=bool(os.environ.get("SSK_DEBUG")))
-
-
-def quiet() -> bool:
-    """Whether the running command was given ``-q``/``--quiet``."""
-    return current().quiet
-
-
-def _flags_of(command) -> dict[str, str]:
-    """keyword → flag of a click command's options (``no_<name>`` → a boolean's ``--no-…``)."""
-    flags = {}
-    for param in getattr(command, "params", []):
-        long = [o for o in param.opts if o.startswith("--")] or list(param.opts)
-        if param.name and long:
-            flags[param.name] = long[0]
-        secondary = [o for o in getattr(param, "secondary_opts", []) if o.startswith("--")]
-        if param.name and secondary:
-            flags["no_" + param.name] = secondary[0]
-    return flags
-
-
-def flush_warnings() -> None:
-    """Print the running command's held ``ssk: warning:`` lines (SskWarnings are held until the
-    command succeeds, before its summary line, and dropped when it fails: a failing command
-    prints its one error line only)."""
-    current().flush_warnings()
 
 
 class _Terminated(KeyboardInterrupt):
@@ -178,7 +116,7 @@ def common_options() -> list:
     @probe.command()
     def _common(debug: bool = typer.Option(False, "--debug", help="show the full traceback on error",
                                            callback=_set_debug, is_eager=True, expose_value=False),
-                quiet: bool = typer.Option(False, "-q", "--quiet", help="no progress and no summary line on stderr",
+                quiet: bool = typer.Option(False, "-q", "--quiet", help="no progress and no summary line on stderr",  # noqa: F811 (the flag, not cli.quiet())
                                            callback=_set_quiet, is_eager=True, expose_value=False)):
         """(never called: its options are the product)"""
 
@@ -404,276 +342,6 @@ def _root(version: bool = typer.Option(False, "--version", callback=_print_versi
     """Robotic pen art on large, non-planar walls."""
 
 
-# ---- common options (the same spelling on every command, GDAL-style) ----
-def output_option(help_text: str = "output artifact (HDF5); '-' or omitted = stdout when piped"):
-    return typer.Option(None, "-o", "--output", help=help_text, metavar="PATH")
-
-
-SEED = typer.Option(0, "--seed", metavar="S", help="random seed (integer 0 .. 2^63-1): same seed, same result",
-                    min=0, max=2 ** 63 - 1)
-
-
-def max_points_option():
-    from .. import tolerances
-
-    return typer.Option(tolerances.MAX_POINTS, "--max-points", min=1, metavar="N",
-                        help=f"refuse to make more than N drawing points or poses (a guard against "
-                             f"runaway densities) [default: {tolerances.MAX_POINTS}]", show_default=False)
-
-
-def read_input(path: str) -> tuple[str, bytes]:
-    """(display name, bytes) of an input path or '-'; the file is remembered as an input."""
-    name = "stdin" if path == "-" else str(path)
-    data = A.read_bytes(path)
-    if path != "-":
-        ident = files.file_id(path)
-        if ident is not None:
-            current().input_ids.add(ident)
-    return name, data
-
-
-def write_output(data: bytes, output: str | None, *, binary: bool = True) -> str:
-    """Write ``data`` to ``output`` (a path, ``-`` or None = stdout when it is not a terminal),
-    never over an input of the command; returns a short name of where it went. The CLI's rule of
-    terminals: binary data is not written to one, and without ``-o`` a terminal gets nothing."""
-    if output is None or str(output) == "-":
-        from .. import files
-
-        stream = sys.stdout
-        if stream is not None and binary and stream.isatty():
-            raise UsageError("refusing to write a binary artifact to the terminal: give -o FILE or pipe it")
-        if stream is not None and output is None and stream.isatty():
-            raise UsageError("no output given: use -o FILE")
-        files.write_stdout(data)     # every byte, or one error (full, read-only, closed, /dev/full)
-        return "stdout"
-    A.write_atomic(output, data, protect=frozenset(current().input_ids))
-    return str(output)
-
-
-def write_file(path, data: bytes) -> None:
-    """Write one file of a folder output, refusing to overwrite any input of the command."""
-    A.write_atomic(path, data, protect=frozenset(current().input_ids))
-
-
-def partial_output(output: str | None) -> str | None:
-    """Where a command interrupted with ``-o output`` writes what it finished: beside it as
-    ``NAME.partial.SUFFIX`` (``run.h5`` → ``run.partial.h5``), never over ``output``, which may
-    hold an earlier complete result; ``NAME.partial.2.SUFFIX``, ... when that name holds
-    something that is not an earlier partial (an incomplete ssk.run) of ours. None for stdout
-    or an output that is not a regular file's path (a FIFO, a device)."""
-    import stat as _stat
-    from pathlib import Path
-
-    if output is None or str(output) == "-":
-        return None
-    out = Path(output)
-    try:
-        if not _stat.S_ISREG(os.stat(out).st_mode):
-            return None
-    except FileNotFoundError:
-        pass
-    except OSError:
-        return None
-    suffix = out.suffix or ".h5"
-    for k in range(1, 100):
-        candidate = out.with_name(f"{out.stem if out.suffix else out.name}.partial{'' if k == 1 else f'.{k}'}{suffix}")
-        if not os.path.lexists(candidate) or _is_partial_run(candidate):
-            return str(candidate)
-    return None
-
-
-def _is_partial_run(path) -> bool:
-    try:
-        art = A.load(path)
-    except Exception:       # not an artifact of ours: never replaced
-        return False
-    return getattr(art, "kind", None) == "run" and not bool(getattr(art, "complete", True))
-
-
-def read_artifact(path: str, kinds=None) -> tuple[A.Artifact, tuple[str, bytes]]:
-    """The artifact at ``path`` (checked against ``kinds``) and its (name, bytes) for provenance."""
-    name, data = read_input(path)
-    return A.read_artifact(path, kinds, data=data), (name, data)
-
-
-def finish(art: A.Artifact, output: str | None, summary: str, *, inputs: Iterable[tuple[str, bytes]] = (),
-           parameters: dict | None = None, seed: int | None = None, quiet: bool | None = None,
-           started: float | None = None) -> None:
-    """Attach provenance, write the artifact atomically, print the one-line summary (not with
-    ``quiet``; default: the command's ``-q``)."""
-    art.provenance = A.make_provenance(inputs, parameters, seed)
-    where = write_output(A.to_bytes(art), output)      # validated and encoded, then written
-    flush_warnings()
-    if not (current().quiet if quiet is None else quiet):
-        took = f" in {time.perf_counter() - started:.2f} s" if started is not None else ""
-        print(shown(f"ssk: {summary} -> {where}{took}"), file=sys.stderr)
-
-
-def parse_floats(text: str | None, count: int, option: str) -> tuple[float, ...] | None:
-    """Parse 'a,b,c' into ``count`` floats; a clear error otherwise."""
-    if text is None:
-        return None
-    parts = [p for p in text.replace(" ", "").split(",") if p != ""]
-    try:
-        values = tuple(float(p) for p in parts)
-    except ValueError:
-        raise UsageError(f"{option} expects {count} comma-separated numbers, got '{text}'") from None
-    if len(values) != count:
-        raise UsageError(f"{option} expects {count} comma-separated numbers, got {len(values)} in '{text}'")
-    if not all(map(_finite, values)):
-        raise UsageError(f"{option} values must be finite, got '{text}'")
-    return values
-
-
-def positive_length(value: float | None, option: str) -> float | None:
-    """``value`` unchanged (None passes); a clear error unless it is a finite length > 0."""
-    if value is not None and not (value > 0 and _finite(value)):
-        raise UsageError(f"{option} must be a positive length in metres, got {value}")
-    return value
-
-
-def _finite(x: float) -> bool:
-    return x == x and abs(x) != float("inf")
-
-
-def progress_reporter():
-    """The reporter of long work: a bar on a terminal (rich), else plain lines at most every
-    ``$SSK_PROGRESS_INTERVAL`` seconds (default 5) for work past that long."""
-    if sys.stderr.isatty():
-        return _BarReporter()
-    try:
-        every = float(os.environ.get("SSK_PROGRESS_INTERVAL", "5"))
-    except ValueError:
-        every = 5.0
-    return progress.LineReporter(sys.stderr, delay=every, interval=every)
-
-
-class _BarReporter:
-    """rich progress bars on stderr, one per open task (nested tasks indented)."""
-
-    def __init__(self):
-        self._bar = None
-        self._ids: dict[int, Any] = {}
-
-    def started(self, tasks):
-        from rich.console import Console
-        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
-                                   TimeRemainingColumn)
-
-        if self._bar is None:
-            self._bar = Progress(TextColumn("ssk: {task.description}"), BarColumn(), MofNCompleteColumn(),
-                                 TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
-                                 console=Console(stderr=True), transient=True)
-            self._bar.start()
-        inner = tasks[-1]
-        label = "  " * (len(tasks) - 1) + inner.label
-        self._ids[id(inner)] = self._bar.add_task(label, total=inner.total, completed=inner.done)
-
-    def updated(self, tasks):
-        inner = tasks[-1]
-        if self._bar is not None and id(inner) in self._ids:
-            label = "  " * (len(tasks) - 1) + inner.label + (f" [{inner.note}]" if inner.note else "")
-            self._bar.update(self._ids[id(inner)], completed=inner.done, total=inner.total, description=label)
-
-    def finished(self, tasks):
-        inner = tasks[-1]
-        if self._bar is not None and id(inner) in self._ids:
-            self._bar.remove_task(self._ids.pop(id(inner)))
-        if len(tasks) == 1 and self._bar is not None:
-            self._bar.stop()
-            self._bar = None
-
-
-def echo_err(text: str) -> None:
-    """Print one line on stderr, control characters escaped (:func:`shown`)."""
-    print(shown(text), file=sys.stderr)
-
-
-def params(**kwargs: Any) -> dict:
-    return {k: v for k, v in kwargs.items() if k not in ("debug", "quiet", "output")}
-
-
-class OptionGroup:
-    """Options several commands share, declared once — name, type, flag, help — so that every
-    command spells them the same (as GDAL's tools do) and no command lists them again.
-
-    ``OptionGroup(keyword=(type, typer.Option(...)), ...)``; ``@GROUP.into("name")`` under
-    ``@app.command()`` puts the group's options where the command has its parameter ``name``
-    (that is where --help lists them) and calls the command with ``name`` = {keyword: value}
-    (the plumbing in a decorator, as vpype's ``@layer_processor``).
-    """
-
-    def __init__(self, **declared: tuple[Any, Any]):
-        self.declared = declared
-
-    def __iter__(self):
-        return iter(self.declared)
-
-    def into(self, argument: str):
-        import functools
-        import inspect
-
-        def decorate(command):
-            signature = inspect.signature(command)
-            if argument not in signature.parameters:
-                raise TypeError(f"{command.__name__} has no parameter {argument!r} for its options")
-            parameters = []
-            for parameter in signature.parameters.values():
-                if parameter.name != argument:
-                    parameters.append(parameter)
-                    continue
-                parameters += [inspect.Parameter(keyword, parameter.kind, default=option, annotation=kind)
-                               for keyword, (kind, option) in self.declared.items()]
-
-            @functools.wraps(command)
-            def run(*args, **kwargs):
-                kwargs[argument] = {keyword: kwargs.pop(keyword) for keyword in self.declared}
-                return command(*args, **kwargs)
-
-            run.__signature__ = signature.replace(parameters=parameters)
-            hints = {k: v for k, v in command.__annotations__.items() if k != argument}
-            run.__annotations__ = {**hints, **{keyword: kind for keyword, (kind, _) in self.declared.items()}}
-            return run
-        return decorate
-
-
-
-def options_into(options_class, argument: str):
-    """``@options_into(CoverOptions, "options")`` under ``@app.command()``: the command's typer options
-    generated from a stage's options dataclass (:mod:`ssk_cli.options`: flag, metavar, help and
-    default declared once there), put where the command has its parameter ``argument``; the
-    command is called with ``argument`` = the checked options object (an ``ssk: error`` line
-    naming the flag when a value is refused). Fields without a flag stay at their defaults."""
-    import functools
-
-    from ..options import base_type, spec_of
-
-    hints = options_class.types()
-    declared = {}
-    for field in options_class.fields():
-        spec = spec_of(field)
-        if spec.flag is None:
-            continue
-        kind, optional = base_type(hints[field.name])
-        if spec.multiple:       # a repeated flag: typer hands its texts as a list
-            kind, default = Optional[List[str]], None
-        elif spec.parse is not None or kind is tuple:
-            kind, default = Optional[str], (None if field.default is None else
-                                            ",".join(f"{v:g}" for v in field.default))
-        else:
-            default = field.default
-            kind = Optional[kind] if optional else kind
-        declared[field.name] = (kind, typer.Option(default, spec.flag, metavar=spec.metavar, help=spec.help))
-    group = OptionGroup(**declared)
-
-    def decorate(command):
-        @functools.wraps(command)
-        def with_object(*args, **kwargs):
-            kwargs[argument] = options_class(**kwargs[argument]).check()
-            return command(*args, **kwargs)
-
-        return group.into(argument)(with_object)
-    return decorate
 def smoothing_summary(report) -> str:
     """', noise 0.5 mm smoothed over 20 mm' for a mesh's smoothing report (or '' if none)."""
     if report is None or not report.noise and not report.smoothed:
@@ -686,66 +354,3 @@ def smoothing_summary(report) -> str:
     return (f", residual {report.noise * 1000:.2g} mm at {report.spacing * 1000:.2g} mm spacing left as it is "
             f"(shape, or under the denoising threshold; --smooth-radius forces it)")
 
-
-# ---- files an artifact points at (issue 27): read only when the user names them ----
-ROBOT_FILE = typer.Option(
-    None, "--robot", metavar="URDF",
-    help="the robot URDF the reach map or plan was made for: an artifact that names a URDF file is read only "
-         "when you name the same file here, so a crafted artifact cannot make ssk read a file you did not "
-         "choose (default: the artifact's built-in robot)")
-
-
-def trusted_robot(reach, named: str | None, what: str = "the reach map") -> None:
-    """Refuse ``reach`` (an ``artifacts.Reach``) whose ``robot`` is a file (a cell file or a URDF)
-    unless ``named`` (the command's ``--robot``) is that same file; a ``named`` file is read as
-    an input. The built-in robot is recorded by name and needs nothing."""
-    from ..robot.cell import BUILTIN_NAME
-
-    recorded = reach.robot or ""
-    is_file = recorded.lower().endswith((".urdf", ".toml")) or (recorded not in ("", BUILTIN_NAME)
-                                                                 and os.sep in recorded)
-    if named is None:
-        if is_file:
-            raise UsageError(f"{what} was made for the robot file {shown(recorded)}; ssk reads a robot file only "
-                             f"when you name it: pass --robot {shown(recorded)} if you trust it")
-        return
-    if not is_file:
-        raise UsageError(f"{what} was made for the built-in robot {shown(recorded)}, not for --robot "
-                         f"{shown(named)}: rerun ssk reach --robot {shown(named)}")
-    same = os.path.abspath(recorded) == os.path.abspath(named)
-    if not same:
-        try:
-            same = os.path.samefile(recorded, named)
-        except OSError:
-            same = False
-    if not same:
-        raise UsageError(f"{what} was made for the robot file {shown(recorded)}, not for --robot {shown(named)}: "
-                         f"name the file it was made for, or rerun ssk reach --robot {shown(named)}")
-    read_input(named)
-
-
-_CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029\u202a-\u202e\u2066-\u2069]")
-
-
-def shown(text: Any) -> str:
-    """``text`` safe to print on a terminal or in a one-line log: control characters (ESC, CR,
-    newline, C1, bidirectional overrides) as ``\\xNN``/``\\uNNNN`` escapes, undecodable bytes
-    (surrogate escapes of a file name) as ``\\xNN``; everything else as it is. Every summary
-    and echo of a file name or a string from an artifact goes through it."""
-    text = str(text)
-    out = _CONTROL.sub(lambda m: f"\\x{ord(m.group()):02x}" if ord(m.group()) < 0x100 else f"\\u{ord(m.group()):04x}",
-                       text)
-    if any("\udc80" <= ch <= "\udcff" or "\ud800" <= ch <= "\udfff" for ch in out):
-        out = "".join(f"\\x{ord(ch) - 0xdc00:02x}" if "\udc80" <= ch <= "\udcff" else
-                      (f"\\u{ord(ch):04x}" if "\ud800" <= ch <= "\udfff" else ch) for ch in out)
-    return out
-
-
-def text_option(text: str) -> str:
-    """A free-text option (``--title``) as valid Unicode: bytes of the command line that are
-    not UTF-8 (surrogate escapes) become U+FFFD, so every writer (PNG, HTML) can encode it."""
-    try:
-        data = text.encode("utf-8", "surrogateescape")
-    except UnicodeEncodeError:  # a surrogate that no byte made
-        data = text.encode("utf-8", "surrogatepass")
-    return data.decode("utf-8", "replace")
