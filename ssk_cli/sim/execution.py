@@ -397,8 +397,11 @@ class Execution:
         return c (m): where it touched along N0 from the model (0 for the position baseline,
         which goes to the model). Impedance: a min-jerk move to ``touch_margin`` in front of where
         the wall can first be (the pen lift's allowance for model error), then a creep at
-        ``creep_speed`` until the pen touches, so it never meets the wall at speed."""
+        ``creep_speed`` until the pen touches, so it never meets the wall at speed; slower when
+        the arm is heavy along the pen (:func:`creep_speed_bound`: measured 3.1 kg for the built-in
+        robot, 4.7 kg for the Panda cell, 1.6 kg for the xArm 6 cell, none of them slowed)."""
         from ..plan.motion import creep_distance
+        from .world import PEN_CONTACT_STIFFNESS
 
         dt, up, m = self.dt, self.standoff, self.motion
         if self.controller != "impedance":
@@ -412,14 +415,24 @@ class Execution:
         R0 = _frames(Q0, 1)[0]
         v_creep = -m.creep_speed * N0
         self.imp.start()
-        x_k = start
+        x_k = base = start
         beyond = max(up - STANDOFF, 0.0) + m.touch_margin     # as far behind the model as it can be
-        for k in range(1, int(np.ceil((creep + beyond) / (m.creep_speed * dt))) + 1):
-            x_k = start + k * dt * v_creep
+        k, k0, n = 0, 0, int(np.ceil((creep + beyond) / (m.creep_speed * dt)))
+        while k < n:
+            k += 1
+            x_k = base + (k - k0) * dt * v_creep
             self.imp.step(x_k, R0, v_creep)
             self.step()
             if self.contact_force > CONTACT_FORCE:
                 break
+            if k == 1:
+                # the creep no faster than the arm's inertia along the pen lets it meet the pen's
+                # contact spring under the target force (creep_speed_bound)
+                bound = creep_speed_bound(self.force, PEN_CONTACT_STIFFNESS, self.imp.lam_axial)
+                if bound < m.creep_speed:
+                    left = creep + beyond - dt * m.creep_speed
+                    base, k0, v_creep = x_k, k, -bound * N0
+                    n = k + int(np.ceil(left / (bound * dt)))
         return float((x_k - P0) @ N0)
 
     def stroke(self, P: np.ndarray, N: np.ndarray, Q: np.ndarray):
@@ -502,6 +515,44 @@ class Execution:
 
     def _close_record(self) -> None:
         self.rec.pen_up_contact, self.rec.sim_time, self.rec.steps = self.smear * self.dt, self.t, self.steps
+
+
+def creep_speed_bound(force: float, stiffness: float, inertia: float) -> float:
+    """The fastest touchdown (m/s) whose impact stays under ``force`` N: a mass ``inertia`` kg (the
+    arm's operational-space inertia along the pen, 1 / (zᵀ J M⁻¹ Jᵀ z)) meeting the pen's contact
+    spring ``stiffness`` N/m at speed v peaks at v·sqrt(k m) above the static force (undamped,
+    the Hunt-Crossley damper adds nothing at first touch), so v <= force / sqrt(k m). inf when
+    the inertia is unknown (<= 0)."""
+    if inertia <= 0:
+        return float("inf")
+    return float(force / np.sqrt(stiffness * inertia))
+
+
+def tuck_clearance(plan: A.Plan, vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray, *,
+                   urdf=None, tip: str | None = None) -> tuple[float, int]:
+    """(d, j): the least signed distance d (m, + in front of the wall, toward the robot) of the pen
+    tip with the arm tucked (the cell's ``tuck``, else its rest posture) at the plan's base visits,
+    and the visit j where it is least, on the wall mesh (vertices (V, 3), faces (F, 3), outward
+    vertex normals (V, 3)); the lift's height is ignored. A tuck whose pen reaches the wall makes
+    every move out of it drag the pen through the wall (simulate warns, sim/run.py)."""
+    import igl
+
+    from ..robot import ik
+
+    cell = ik.robot_cell(urdf, tip or ik.TIP)
+    q = cell.tuck if cell.tuck is not None else cell.rest
+    if q is None:
+        q = ik.arm_chain(urdf, None, tip or ik.TIP).home
+    best = (float("inf"), -1)
+    V, F = np.asarray(vertices, float), np.asarray(faces, np.int64)
+    for j, base in enumerate(np.asarray(plan.base_pose, float)):
+        x, _ = ik.forward_kinematics(np.asarray(q, float)[None], base, urdf=urdf, tip=tip or ik.TIP)
+        _, face, c = igl.point_mesh_squared_distance(np.ascontiguousarray(x), V, F)
+        n = np.asarray(normals, float)[F[face]].sum(axis=1)[0]
+        d = float((x[0] - c[0]) @ n) / max(float(np.linalg.norm(n)), 1e-12)
+        if d < best[0]:
+            best = (d, j)
+    return best
 
 
 def _frames(q: np.ndarray, n: int) -> np.ndarray:

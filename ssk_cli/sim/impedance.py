@@ -120,6 +120,7 @@ class CartesianImpedance:
         self.hi_soft = world.upper - gains.limit_margin
         self.dt = world.dt
         self._D = None
+        self.lam_axial = 0.0
         self.torque = np.zeros(len(world.arm_joints))
 
     def start(self):
@@ -149,6 +150,7 @@ class CartesianImpedance:
         d_t = np.minimum(d_t, 0.5 * lam_t / self.dt)
         d_r = np.minimum(2 * zeta * np.sqrt(lam_r * self.k_rot_damp), 0.5 * lam_r / self.dt)
         self._D = (d_t, d_r)
+        self.lam_axial = float(lam_t[2])             # kg, the inertia felt along the pen (touchdown speed)
         # the wrench's gains per axis of the target frame, for the errors (position, orientation,
         # velocity, angular velocity) as the columns of step's error matrix
         self._C = np.column_stack([self.k, self.k_rot, d_t, -d_r])

@@ -78,6 +78,24 @@ def check_reach(plan: A.Plan, urdf: str | None = None) -> None:
                              "re-plan with 'ssk cover' using this robot's reach map")
 
 
+def _warn_tuck(plan: A.Plan, wall: A.Surface, urdf, tip) -> None:
+    """Warn when the robot's tuck posture puts the pen less than the pen lift in front of the wall
+    at some base visit (:func:`~.execution.tuck_clearance`): the moves out of it drag the pen
+    through the wall (a public arm's cell without a tuck, whose rest posture reaches forward)."""
+    from .execution import STANDOFF, tuck_clearance
+
+    clear, j = tuck_clearance(plan, wall.vertices, wall.faces, wall.vertex_normals, urdf=urdf, tip=tip)
+    if clear < STANDOFF:
+        import warnings
+
+        from ..errors import SskWarning
+
+        where = f"{-1000 * clear:.0f} mm behind" if clear < 0 else f"only {1000 * clear:.0f} mm in front of"
+        warnings.warn(f"with the arm tucked the pen tip is {where} the wall at base visit {j}: moves out of the "
+                      "tuck drag the pen across it; give the robot cell an [arm] tuck posture that folds the arm "
+                      "over its base", SskWarning)
+
+
 def simulate(plan: A.Plan, options: SimOptions | None = None, *, true_surface: A.Surface | None = None, seed: int = 0,
              progress=None, urdf: str | None = None, gains: dict | None = None, sensor=None, **overrides) -> A.Run:
     """Draw ``plan`` in pybullet and return the ink and its metrics as a Run.
@@ -118,6 +136,7 @@ def simulate(plan: A.Plan, options: SimOptions | None = None, *, true_surface: A
 
     recorded = _ik.robot_of_reach(plan.reach)              # the robot the plan was made for
     tip = recorded["tip"] if urdf is None else None
+    _warn_tuck(plan, wall, recorded["urdf"] if urdf is None else urdf, tip)
     if plan.base_lift is not None:                         # the arm on its lift (robot.lift)
         from ..robot.lift import lifted_robot
 
