@@ -100,7 +100,7 @@ def _z_range(paths) -> str:
 def _cover_row(rows, name, label, poses, reach, robot, tmp, cache, universe):
     from ssk_cli import artifacts as A
 
-    stem = f"{label.replace(' ', '-')}-{abs(hash(name)) % 10_000}"
+    stem = f"{label.replace(' ', '-')}-{cache.name}"
     try:
         wall, cpu, _ = _ssk(["cover", poses, "--reach", reach, "--universe", universe, "--solver", "ilp",
                              "--seed", "0", *robot, "-o", f"{stem}.plan.h5"], tmp, cache)
@@ -116,7 +116,7 @@ def _cover_row(rows, name, label, poses, reach, robot, tmp, cache, universe):
 def _simulate_row(rows, name, robot, tmp, cache):
     from ssk_cli import artifacts as A
 
-    stem = f"sim-{abs(hash(name)) % 10_000}"
+    stem = f"sim-{cache.name}"
     _ssk(["reach", "--z-range", "0.75,1.05", *robot, "-o", f"{stem}.reach.h5"], tmp, cache)
     _ssk(["cover", "grid.poses.h5", "--reach", f"{stem}.reach.h5", "--seed", "0", *robot, "-o", f"{stem}.plan.h5"],
          tmp, cache)
@@ -138,9 +138,9 @@ def bench_robots(table) -> None:
         shared = tmp / "cache-inputs"
         inputs = _walls(tmp, shared)
         z2 = _z_range([p for label, p in inputs.items() if label.startswith("Table II")])
-        for cell_name, cell in CELLS.items():
+        for k, (cell_name, cell) in enumerate(CELLS.items()):
             robot = [] if cell is None else ["--robot", cell]
-            cache = tmp / f"cache-{abs(hash(cell_name)) % 10_000}"          # a fresh cache per robot
+            cache = tmp / f"cache-{k}"                          # a fresh cache per robot
             reach4 = tmp / f"reach4-{cache.name}.h5"
             try:
                 wall, cpu, _ = _ssk(["reach", "--z-range", "0.75,1.25", *robot, "-o", reach4], tmp, cache)

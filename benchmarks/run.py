@@ -393,6 +393,7 @@ SECTIONS["svg_oracle"] = __import__("bench_svg_oracle").bench_svg_oracle        
 SECTIONS["facade"] = __import__("bench_facade").bench_facade                 # issue 25: benchmarks/bench_facade.py
 SECTIONS["map_facade"] = __import__("bench_cloud_big").bench_map_facade            # issue 23: facade-sized ssk map
 SECTIONS["robot"] = __import__("bench_robot").bench_robot                    # issue 22: benchmarks/bench_robot.py
+SECTIONS["robots"] = __import__("bench_robots").bench_robots                 # issue 22: benchmarks/bench_robots.py (the note figures)
 
 
 def main() -> int:
