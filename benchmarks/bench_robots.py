@@ -38,6 +38,9 @@ TABLE4 = {"column": "49x2", "wave": "97x2", "curved": "376x2"}
 TABLE2 = ("panorama_2000x500.svg", "panorama_1187x500.svg")
 TICK = ('<svg xmlns="http://www.w3.org/2000/svg" width="50mm" height="10mm" viewBox="0 0 50 10">'
         '<path d="M0 5 H50" stroke="#000"/></svg>')
+#: the paper's figures for the iiwa (Table IV: greedy circles over the whole wall; Table II: base poses)
+PAPER = {"Table IV column": "98 V (greedy time 2.674 s)", "Table IV wave": "194 V (8.677 s)",
+         "Table IV curved": "752 V (378.241 s)", "Table II 2000x500 mm": "5", "Table II 1187x500 mm": "3"}
 FORCE_BOUND = 2.0          # x the target force: the peak the simulation should stay under
 
 
@@ -108,8 +111,12 @@ def _cover_row(rows, name, label, poses, reach, robot, tmp, cache, universe):
         rows.append((f"{label}, {name}: cover", "refused", "", str(exc)))
         return
     plan = A.load(tmp / f"{stem}.plan.h5", A.Plan)
-    rows.append((f"{label}, {name}: cover ({universe})",
-                 f"{plan.distinct_bases()} base poses, {len(plan.base_pose)} visits; {cpu:.1f} s CPU", "—",
+    if universe == "surface":          # Table IV: the cover of the whole wall inside the slab; the tick's bases draw
+        what = f"{plan.cover_size} base poses cover the wall ({plan.distinct_bases()} draw the tick)"
+    else:
+        what = f"{plan.distinct_bases()} base poses draw, {len(plan.base_pose)} visits"
+    rows.append((f"{label}, {name}: cover ({universe}, {plan.coverage})", f"{what}; {cpu:.1f} s CPU",
+                 PAPER.get(label, "—"),
                  f"{_margins(plan)}; IK-verified {100 * plan.reachable_fraction:.0f} %, seams {plan.seams}"))
 
 
