@@ -8,11 +8,14 @@ Sections (``benchmarks/run.py --only SECTION``):
   runs; each run its own process, measured by :mod:`benchmarks.measure`).
 * ``vpype_speed`` — ``ssk strokes`` + ``ssk sample`` against ``vpype read`` on the line art of
   ``../shared/data/svg/lineart``, both through their command lines, side by side (skipped when
-  vpype is not installed: it is not an ssk dependency; ``pip install vpype`` to run it).
+  vpype is not installed: it is not an ssk dependency; ``pip install vpype`` to run it, or name its
+  executable in ``$SSK_VPYPE``). Wall and CPU (user+sys), median and max; the runs interleave ssk and
+  vpype so both see the same load of a shared machine.
 """
 
 from __future__ import annotations
 
+import os
 import shutil
 import sys
 import tempfile
@@ -76,7 +79,7 @@ def bench_drawing_hostile(table, repeats: int = 2) -> None:
 
 def bench_vpype_speed(table, repeats: int = 3) -> None:
     rows = table.section("Drawing: ssk strokes + sample vs vpype read, through their CLIs (issue 24)")
-    vpype = shutil.which("vpype") or str(Path(sys.executable).with_name("vpype"))
+    vpype = (os.environ.get("SSK_VPYPE") or shutil.which("vpype") or str(Path(sys.executable).with_name("vpype")))
     if not Path(vpype).exists():
         rows.append(("vpype", "skipped", "", "vpype not installed (pip install vpype)"))
         return
@@ -89,12 +92,17 @@ def bench_vpype_speed(table, repeats: int = 3) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for path in files:
             s_h5, p_h5 = Path(tmp, "s.h5"), Path(tmp, "p.h5")
-            ssk_wall = []
+            ssk_wall, ssk_cpu, vp_wall, vp_cpu = [], [], [], []
             for _ in range(repeats):
-                a = run_measured([_ssk(), "strokes", str(path), "-o", str(s_h5), "-q"])[0]
-                b = run_measured([_ssk(), "sample", str(s_h5), "-o", str(p_h5), "-q"])[0]
-                ssk_wall.append(a + b)
-            vp_wall = [run_measured([vpype, "read", str(path)])[0] for _ in range(repeats)]
+                a = run_measured([_ssk(), "strokes", str(path), "-o", str(s_h5), "-q"])
+                b = run_measured([_ssk(), "sample", str(s_h5), "-o", str(p_h5), "-q"])
+                ssk_wall.append(a[0] + b[0])
+                ssk_cpu.append(a[1] + b[1])
+                v = run_measured([vpype, "read", str(path)])
+                vp_wall.append(v[0])
+                vp_cpu.append(v[1])
             ratio = np.median(ssk_wall) / np.median(vp_wall)
-            rows.append((path.name, f"{_spread(ssk_wall)} s", f"vpype {_spread(vp_wall)} s",
-                         f"ssk/vpype {ratio:.2f}x"))
+            cpu_ratio = np.median(ssk_cpu) / np.median(vp_cpu)
+            rows.append((path.name, f"{_spread(ssk_wall)} s wall, {_spread(ssk_cpu)} s CPU",
+                         f"vpype {_spread(vp_wall)} s wall, {_spread(vp_cpu)} s CPU",
+                         f"ssk/vpype {ratio:.2f}x wall, {cpu_ratio:.2f}x CPU"))
