@@ -27,13 +27,13 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-import shapely
-from shapely.geometry import box
 
 from .. import tolerances
 from ..artifacts import Strokes
 from ..errors import EmptyInputError, SskWarning, UsageError
-from .regions import clip_segments, fill_region, hatch_region, polyline_length, stroke_rings
+
+# shapely and .regions are imported where a region is needed: a drawing inside its page,
+# without clips, fills to hatch or --occlude, is composed without them (a faster start)
 
 FILLS = ("outline", "skip", "hatch")
 CLIPS = ("page", "none")
@@ -68,7 +68,7 @@ class Scene:
 class ComposeReport:
     """Lengths in metres of what was drawn and cut."""
 
-    drawn_length: float = 0.0        # before clipping and hiding
+    drawn_length: float = 0.0        # before clipping and hiding (measured when a cut applies, else 0)
     cut_page: float = 0.0
     cut_clip: float = 0.0
     cut_hidden: float = 0.0
@@ -117,18 +117,10 @@ def compose(scene: Scene, *, fills: str = "outline", clip: str = "page", occlude
     from +x; tolerance : metres, flattening at cut points and of fill areas."""
     check_options(fills, clip, hatch_spacing, hatch_angle)
     report = ComposeReport()
-    page = None
-    if clip == "page":
-        if scene.has_page:
-            page = box(0.0, 0.0, scene.width, scene.height).buffer(tolerances.CLIP_MARGIN, join_style="mitre")
-            report.page_clip = True
-        elif len(scene.segments) and (scene.segments[..., 0].min() < 0 or scene.segments[..., 1].max() > scene.height):
-            warnings.warn("the SVG has neither width/height nor a viewBox, so it has no page to clip "
-                          "to and shapes left of or above its origin are kept (give the root <svg> a "
-                          "viewBox)", SskWarning, stacklevel=2)
     n_items = len(scene.item_stroke)
     clipped_fill = fills == "outline" and any(
         f is not None and c is not None for f, c in zip(scene.item_fill, scene.item_clip))
+    page = _page(scene, report, needed=occlude or fills == "hatch" or clipped_fill) if clip == "page" else None
     raw = ([None] * n_items)
     if occlude or fills == "hatch" or clipped_fill:
         raw = _fill_areas(scene, tolerance, clipped=False)
@@ -214,11 +206,11 @@ class _Drawn:
 def _dashed(drawn: _Drawn, scene: Scene) -> _Drawn:
     """The strokes of items with a dash pattern cut into their dashes (:mod:`.dashes`); the
     outlines of fills (``of_fill``) are not dashed: a pattern belongs to the stroke."""
-    from .dashes import MAX_DASHES, dash_strokes
-
     dash = scene.item_dash
     if not dash or all(d is None for d in dash):
         return drawn
+    from .dashes import MAX_DASHES, dash_strokes
+
     has = np.array([dash[i] is not None for i in drawn.item.tolist()], dtype=bool) & ~drawn.of_fill
     if not has.any():
         return drawn
@@ -238,6 +230,35 @@ def _dashed(drawn: _Drawn, scene: Scene) -> _Drawn:
                              f"fine for a pen, simplify it") from None
         parts.append(_Drawn(segments, seg_stroke, sub.item[parent], sub.phase[parent], sub.of_fill[parent]))
     return _Drawn.concatenate(parts)
+
+
+def _page(scene: Scene, report: ComposeReport, needed: bool):
+    """The page region (shapely, grown by CLIP_MARGIN) for ``clip="page"``, or None when the
+    scene has no page, or when nothing needs it (``needed`` False: no fill areas) and every
+    control point lies on the page (:func:`_inside_page`: the cut would keep all exactly)."""
+    if not scene.has_page:
+        if len(scene.segments) and (scene.segments[..., 0].min() < 0 or scene.segments[..., 1].max() > scene.height):
+            warnings.warn("the SVG has neither width/height nor a viewBox, so it has no page to clip "
+                          "to and shapes left of or above its origin are kept (give the root <svg> a "
+                          "viewBox)", SskWarning, stacklevel=3)
+        return None
+    report.page_clip = True
+    if not needed and _inside_page(scene):
+        return None
+    from shapely.geometry import box
+
+    return box(0.0, 0.0, scene.width, scene.height).buffer(tolerances.CLIP_MARGIN, join_style="mitre")
+
+
+def _inside_page(scene: Scene) -> bool:
+    """Whether every control point lies in the page [0, width] × [0, height]: then every
+    cubic's hull is inside the (grown) page and the page cut keeps all of it exactly, so it
+    is not made."""
+    seg = scene.segments
+    if not len(seg):
+        return True
+    x, y = seg[..., 0], seg[..., 1]
+    return bool(x.min() >= 0.0 and y.min() >= 0.0 and x.max() <= scene.width and y.max() <= scene.height)
 
 
 def _any_visible(areas: list, page, covers: list) -> bool:
@@ -266,6 +287,8 @@ def _clip_edges(scene: Scene, raw: list) -> "_Drawn":
     inside the shape's (unclipped) filled area, so that the outline of (shape ∩ clip) is drawn
     (the shape's own outline inside the clip is the rest of it). One stroke per boundary piece,
     phase 1, in the fill's colour; polylines within :data:`~ssk_cli.tolerances.CLIP_TOLERANCE`."""
+    import shapely
+
     lines, items = [], []
     inset = -4.0 * tolerances.CLIP_MARGIN
     for item, (area, clip) in enumerate(zip(raw, scene.item_clip)):
@@ -291,6 +314,8 @@ def _clip_edges(scene: Scene, raw: list) -> "_Drawn":
 def _fill_areas(scene: Scene, tolerance: float, clipped: bool = True) -> list:
     """Filled area (shapely) of every item with a fill, inside its clip when ``clipped``;
     None without fill."""
+    from .regions import fill_region, stroke_rings
+
     rings = stroke_rings(scene.segments, scene.segment_stroke, tolerance)
     by_item: dict[int, list] = {}
     for s, item in enumerate(scene.stroke_item.tolist()):
@@ -318,6 +343,8 @@ class _Covers:
     recomputed when asked again)."""
 
     def __init__(self, areas: list, page, scene: Scene):
+        import shapely
+
         self.areas, self.page, self.n = areas, page, len(areas)
         self.live = np.asarray([i for i, a in enumerate(areas) if a is not None and not a.is_empty], np.int64)
         self.tree = shapely.STRtree([areas[i] for i in self.live.tolist()]) if len(self.live) else None
@@ -331,6 +358,9 @@ class _Covers:
     def __getitem__(self, item: int):
         if item in self.cache:
             return self.cache[item]
+        import shapely
+        from shapely.geometry import box
+
         cover = None
         if self.tree is not None and np.isfinite(self.boxes[item]).all():
             hits = self.live[self.tree.query(box(*self.boxes[item]))]
@@ -367,6 +397,8 @@ def _item_boxes(scene: Scene, n: int) -> np.ndarray:
 
 def _hatch(item, area, page, cover, spacing, angle_deg, crosshatch, report) -> _Drawn | None:
     """Hatch lines of one item's filled area (inside its clip, the page, not under ``cover``)."""
+    from .regions import hatch_region
+
     region = area.intersection(page) if page is not None else area
     if cover is not None:
         region = region.difference(cover)
@@ -394,14 +426,19 @@ def _cut(drawn: _Drawn, scene: Scene, page, covers, tolerance, report, clip: boo
     """Clip the strokes to their item's clip (unless not ``clip``: the clip edges, which lie
     on it), the page, and what covers them, strokes that share a region at once; the lengths
     cut are added to ``report``."""
-    report.drawn_length += polyline_length(drawn.segments, tolerance)
     steps = (("cut_clip", scene.item_clip), ("cut_page", [page] * len(scene.item_clip)), ("cut_hidden", covers))
-    for what, region_of_item in steps[0 if clip else 1:]:
+    steps = steps[0 if clip else 1:]
+    if page is None and all(c is None for c in scene.item_clip) and not isinstance(covers, _Covers):
+        return drawn        # nothing to cut: shapely not needed
+    from .regions import clip_segments, polyline_length
+
+    report.drawn_length += polyline_length(drawn.segments, tolerance)
+    for what, region_of_item in steps:
         if isinstance(region_of_item, _Covers):
             drawn = _cut_hidden(drawn, region_of_item, tolerance, report)
             continue
         groups: dict[int, tuple] = {}
-        for item in np.unique(drawn.item).tolist():
+        for item in np.flatnonzero(np.bincount(drawn.item)).tolist():      # the items present, sorted
             region = region_of_item[item]
             if region is not None:
                 groups.setdefault(id(region), (region, []))[1].append(item)
@@ -424,6 +461,8 @@ def _cut(drawn: _Drawn, scene: Scene, page, covers, tolerance, report, clip: boo
 def _cut_hidden(drawn: _Drawn, covers: "_Covers", tolerance, report) -> _Drawn:
     """``drawn`` without what each item's cover hides, one item at a time (one cover in
     memory at a time)."""
+    from .regions import clip_segments, polyline_length
+
     order = np.argsort(drawn.item, kind="stable")
     items, first = np.unique(drawn.item[order], return_index=True)
     bounds = np.append(first, len(order))
@@ -446,6 +485,8 @@ def _cut_hidden(drawn: _Drawn, covers: "_Covers", tolerance, report) -> _Drawn:
 
 def _complement(cover, segments):
     """The part of the strokes' bounding box (padded) that ``cover`` leaves visible."""
+    from shapely.geometry import box
+
     lo, hi = segments.reshape(-1, 2).min(axis=0) - 1.0, segments.reshape(-1, 2).max(axis=0) + 1.0
     return box(lo[0], lo[1], hi[0], hi[1]).difference(cover)
 

@@ -19,6 +19,7 @@ the cubic's length. The dashes are cut out of the original cubics by blossoming
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -26,9 +27,15 @@ from .sample import subsegment
 
 PIECES = 16
 GAUSS = 8
-_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(GAUSS)
 #: dashes at most this many per subpath (a 1e-9 dash on a 100 m path is refused by the caller)
 MAX_DASHES = 1_000_000
+
+
+@lru_cache(maxsize=1)
+def _gauss() -> tuple[np.ndarray, np.ndarray]:
+    """The :data:`GAUSS`-point Gauss–Legendre nodes and weights on [-1, 1] (computed when first
+    needed: ``numpy.polynomial`` is not imported by a drawing without dashes)."""
+    return np.polynomial.legendre.leggauss(GAUSS)
 
 
 def normalise_pattern(values: list[float]) -> list[float] | None:
@@ -50,8 +57,9 @@ def _speed(segments: np.ndarray, t: np.ndarray) -> np.ndarray:
 def _integral(segments: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Arc length of each cubic (m, 4, 2) from parameter a (m,) to b (m,), Gauss–Legendre."""
     half = 0.5 * (b - a)
-    t = (0.5 * (a + b))[:, None] + half[:, None] * _NODES[None, :]
-    return half * (_speed(segments, t) * _WEIGHTS[None, :]).sum(axis=1)
+    nodes, weights = _gauss()
+    t = (0.5 * (a + b))[:, None] + half[:, None] * nodes[None, :]
+    return half * (_speed(segments, t) * weights[None, :]).sum(axis=1)
 
 
 def length_table(segments: np.ndarray) -> np.ndarray:

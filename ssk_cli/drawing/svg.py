@@ -141,14 +141,7 @@ def svg_scene(data: bytes, *, arc_tolerance: float = tolerances.ARC_TOLERANCE, v
         raise UsageError(f"`text` must be one of {', '.join(TEXT_MODES)}, got '{text}'")
     reader = _Reader(root, "outline", float(arc_tolerance))
     reader.viewport_clip = bool(viewports)
-    reader.text_mode, reader.font = text, font
-    if text == "hershey":
-        from .text import load_font
-
-        try:
-            load_font(font)
-        except ValueError as exc:
-            raise UsageError(str(exc)) from None
+    reader.text_mode, reader.font = text, font      # the font is loaded (and checked) at the first <text>
     return reader.read()
 
 
@@ -276,12 +269,12 @@ class _Reader:
             props = sub._properties(ancestor, props) or props
         props = sub._properties(target, props)
         if props is None:
-            return svg_clip.Polygon()
+            return svg_clip.empty_region()
         sub.root_viewport = self.root_viewport
         sub._children(target, _Context(matrix, sub._add_matrix(matrix), self.root_viewport, props,
                                        None, (), 0))
         if not sub.stroke_matrix:
-            return svg_clip.Polygon()
+            return svg_clip.empty_region()
         segments, seg_stroke = sub._metre_segments()
         kept, seg_stroke = np.unique(seg_stroke, return_inverse=True)
         return svg_clip.items_region(sub, segments, seg_stroke, kept)

@@ -21,13 +21,13 @@ from __future__ import annotations
 import re
 
 import numpy as np
-import shapely
-from shapely.geometry import Polygon
 
 from .. import tolerances
 from . import svg_geom as G
-from .regions import fill_region, stroke_rings
 from .sample import bernstein_range
+
+# shapely (and .regions) are imported when a clip is resolved: a drawing without clips
+# starts without them
 
 _URL_RE = re.compile(r"url\(\s*['\"]?#([^'\")\s]+)['\"]?\s*\)")
 _MAX_CLIP_DEPTH = 32
@@ -93,7 +93,16 @@ def _transform_points(matrix: np.ndarray, xy: np.ndarray) -> np.ndarray:
     return xy @ matrix[:2, :2].T + matrix[:2, 2]
 
 
-def _rect_region(rect, matrix) -> Polygon:
+def empty_region():
+    """The empty region (a shapely Polygon)."""
+    from shapely.geometry import Polygon
+
+    return Polygon()
+
+
+def _rect_region(rect, matrix):
+    from shapely.geometry import Polygon
+
     x, y, w, h = rect
     corners = _transform_points(matrix, np.array([[x, y], [x + w, y], [x + w, y + h], [x, y + h]]))
     return grown(Polygon(corners))
@@ -126,7 +135,7 @@ def _clip_path_region(reader, target, matrix, under_segments, depth: int):
     if (target.get("clipPathUnits") or "").strip() == "objectBoundingBox":
         box = _bounding_box(matrix, under_segments)
         if box is None or box[2] <= 0 or box[3] <= 0:
-            return Polygon()
+            return empty_region()
         matrix = matrix @ G.translate(box[0], box[1]) @ G.scale(box[2], box[3])
     region = grown(reader.clip_geometry(target, matrix @ reader._transform(target), reader.clip_chain + (ident,)))
     outer = _reference(reader, target, own_property(reader, target, "clip-path") or "")
@@ -145,6 +154,10 @@ def _clip_path_region(reader, target, matrix, under_segments, depth: int):
 def items_region(sub, segments: np.ndarray, seg_stroke: np.ndarray, kept: np.ndarray):
     """Union of the filled areas of a clip sub-reader's shapes (metres, y down), each under
     its ``clip-rule`` and its own clip."""
+    import shapely
+
+    from .regions import fill_region, stroke_rings
+
     clips = resolve(sub, segments, seg_stroke, kept, None)
     stroke_item = np.asarray(sub.stroke_item)[kept]
     rings = stroke_rings(segments, seg_stroke, tolerances.CLIP_TOLERANCE)
@@ -154,7 +167,7 @@ def items_region(sub, segments: np.ndarray, seg_stroke: np.ndarray, kept: np.nda
         area = fill_region(mine, sub.item_rule[item])
         node = sub.item_clip[item]
         parts.append(area if node < 0 or clips[node] is None else area.intersection(clips[node]))
-    return shapely.union_all(parts) if parts else Polygon()
+    return shapely.union_all(parts) if parts else empty_region()
 
 
 def resolve(reader, segments: np.ndarray, seg_stroke: np.ndarray, kept: np.ndarray,
@@ -180,6 +193,8 @@ def resolve(reader, segments: np.ndarray, seg_stroke: np.ndarray, kept: np.ndarr
             region = out[parent] if region is None else region.intersection(out[parent])
         out.append(region)            # None: no clip (a circular reference dropped)
     if height is not None:
+        import shapely
+
         out = [shapely.transform(g, lambda xy: xy * [1.0, -1.0] + [0.0, height]) if g is not None else None
                for g in out]
     return out
