@@ -10,13 +10,15 @@ Sections (``benchmarks/run.py --only SECTION``):
   ``../shared/data/svg/lineart``, both through their command lines, side by side (skipped when
   vpype is not installed: it is not an ssk dependency; ``pip install vpype`` to run it, or name its
   executable in ``$SSK_VPYPE``). Wall and CPU (user+sys), median and max; the runs interleave ssk and
-  vpype so both see the same load of a shared machine.
+  vpype so both see the same load of a shared machine. ssk's bytecode is compiled first (as an
+  installed package has it).
 """
 
 from __future__ import annotations
 
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -89,6 +91,11 @@ def bench_vpype_speed(table, repeats: int = 3) -> None:
     if not files:
         rows.append(("line art", "skipped", "", "../shared/data absent"))
         return
+    # ssk's bytecode compiled first, as `pip install` leaves an installed package (vpype's is): an
+    # editable checkout run with PYTHONDONTWRITEBYTECODE=1 would otherwise compile ~0.15 s CPU of
+    # ssk's own sources in every process
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(ROOT / "ssk_cli")], check=True,
+                   capture_output=True)
     with tempfile.TemporaryDirectory() as tmp:
         for path in files:
             s_h5, p_h5 = Path(tmp, "s.h5"), Path(tmp, "p.h5")
