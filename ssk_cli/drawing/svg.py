@@ -8,8 +8,10 @@ What is read, and how:
   ``<polyline>``, ``<polygon>``. Lines become cubics with control points at 1/3 and 2/3,
   quadratics are elevated exactly, arcs become cubics within ``arc_tolerance`` metres
   *after* all transforms (SVG F.6.5 centre conversion, F.6.6 radius scaling).
-* Structure: ``<g>``, ``<a>``, ``<switch>`` (its first child without
-  ``requiredExtensions``), nested ``<svg>`` (x/y/width/height/viewBox/preserveAspectRatio,
+* Structure: ``<g>``, ``<a>``, ``<switch>`` (its first child whose conditions hold:
+  ``systemLanguage`` matching the reader's language, ``language`` of :func:`svg_scene`,
+  default "en", and no ``requiredExtensions``; an element elsewhere whose conditions fail is not
+  drawn), nested ``<svg>`` (x/y/width/height/viewBox/preserveAspectRatio,
   every align value, meet/slice), ``<use>`` (href or xlink:href to ``#id``, x/y, ``<symbol>``
   and ``<svg>`` targets with their viewBox). ``<defs>``, ``<symbol>``, ``<clipPath>``,
   ``<mask>``, ``<marker>``, ``<pattern>``, gradients and metadata are drawn only through a
@@ -18,8 +20,13 @@ What is read, and how:
   fills, hatching and hidden lines are applied by :mod:`.compose`. A ``<clipPath>`` takes
   shapes, text and ``<use>`` of them only (``<g>``, ``<switch>``, ``<use>`` of a ``<g>`` or
   ``<symbol>`` are ignored, as browsers do); its ``clip-rule`` is inherited from where it stands;
-  ``clip-path`` on the root ``<svg>`` applies. Masks are ignored. Markers and stroke widths are
-  not drawn (a pen draws one line).
+  ``clip-path`` on the root ``<svg>`` applies. ``mask``: a pen cannot draw alpha, so a mask is
+  a clip by what it paints (:func:`~.svg_clip.mask_items_region`): its children's fill and
+  stroke areas, in paint order, let the shape through where their colour's luminance is above
+  0 and hide it where it is 0 (black; ``mask-type: alpha``: wherever anything is painted),
+  inside the mask's rectangle (x/y/width/height, maskUnits, maskContentUnits); a partial
+  opacity or a gradient paint counts as visible, with one warning. Markers and stroke widths
+  are not drawn (a pen draws one line).
 * Transforms: matrix, translate, scale, rotate(a [cx cy]), skewX, skewY and lists of them,
   on elements, groups, nested ``<svg>`` and ``<use>``.
 * Units: px (1/96 in), in, cm, mm, Q, pt, pc, em and ex (of the inherited ``font-size``,
@@ -103,6 +110,8 @@ _MAX_ELEMENTS = tolerances.MAX_USE_ELEMENTS   # element instances drawn, countin
 _MAX_SVGZ_BYTES = 512 << 20
 _CSS_DEFAULT_VIEWPORT = (300.0, 150.0)
 TEXT_MODES = ("hershey", "skip")
+#: the reader's language for ``systemLanguage`` (``<switch>``, conditional processing)
+DEFAULT_LANGUAGE = "en"
 
 
 def svg_to_strokes(data: bytes, *, fills: str = "outline",
@@ -129,10 +138,11 @@ def svg_to_strokes(data: bytes, *, fills: str = "outline",
 
 
 def svg_scene(data: bytes, *, arc_tolerance: float = tolerances.ARC_TOLERANCE, viewports: bool = True,
-              text: str = "hershey", font: str = "futural"):
+              text: str = "hershey", font: str = "futural", language: str = DEFAULT_LANGUAGE):
     """Read an SVG document into a :class:`~ssk_cli.drawing.compose.Scene`: every painted
     shape's geometry in paper space (metres, y up), its paints, fill rule and clip region
-    (``clip-path`` and, when ``viewports``, nested viewports, as shapely geometry), and the page.
+    (``clip-path``, ``mask`` and, when ``viewports``, nested viewports, as shapely geometry),
+    and the page. language : the language tag ``systemLanguage`` is matched against.
     Raises like :func:`svg_to_strokes`."""
     if not (isinstance(arc_tolerance, (int, float)) and math.isfinite(arc_tolerance) and arc_tolerance > 0):
         raise UsageError(f"arc tolerance must be a positive number of metres, got {arc_tolerance}")
@@ -142,6 +152,7 @@ def svg_scene(data: bytes, *, arc_tolerance: float = tolerances.ARC_TOLERANCE, v
     reader = _Reader(root, "outline", float(arc_tolerance))
     reader.viewport_clip = bool(viewports)
     reader.text_mode, reader.font = text, font      # the font is loaded (and checked) at the first <text>
+    reader.language = str(language)
     return reader.read()
 
 
@@ -220,6 +231,9 @@ class _Reader:
         self.fills = fills
         self.tolerance = tolerance
         self.clip_mode = parent is not None       # reading a <clipPath>'s children
+        self.mask_mode = False                    # reading a <mask>'s children (spawn(mask=True))
+        self.item_width: list[float] = []         # mask mode: each item's stroke width, metres
+        self.item_partial: list[bool] = []        # mask mode: painted with partial opacity or a gradient
         self.viewport_clip = parent.viewport_clip if parent else True
         self.ids = parent.ids if parent else {e.get("id"): e for e in root.iter()
                                                 if isinstance(e.tag, str) and e.get("id")}
@@ -251,13 +265,38 @@ class _Reader:
         self.sheet = parent.sheet if parent else self._stylesheet(root)
         self.em = 16.0                  # px: the font size in force where lengths are read
         self.text_mode = parent.text_mode if parent else "hershey"
+        self.language = parent.language if parent else DEFAULT_LANGUAGE
         self.font = parent.font if parent else "futural"
         self.root_viewport = parent.root_viewport if parent else (300.0, 150.0)
         self.parents = parent.parents if parent else None
 
-    def spawn(self) -> "_Reader":
-        """A reader for a <clipPath>'s children sharing this one's ids, styles and problems."""
-        return _Reader(self.root, self.fills, self.tolerance, parent=self)
+    def spawn(self, mask: bool = False) -> "_Reader":
+        """A reader for a <clipPath>'s (or, with ``mask``, a <mask>'s) children sharing this
+        one's ids, styles and problems."""
+        sub = _Reader(self.root, self.fills, self.tolerance, parent=self)
+        sub.clip_mode, sub.mask_mode = not mask, mask
+        return sub
+
+    def mask_geometry(self, target, matrix: np.ndarray, chain: tuple):
+        """Painted area (shapely, metres, y down) of the children of the <mask> ``target``
+        placed by ``matrix`` (its content space → metres): what the mask lets through, by
+        :func:`~.svg_clip.mask_items_region`; chain : the clip paths and masks being read."""
+        sub = self.spawn(mask=True)
+        sub.clip_chain, sub.mask_target = chain, target
+        props = dict(_ROOT_PROPS)
+        for ancestor in self._ancestors(target):
+            props = sub._properties(ancestor, props) or props
+        props = sub._properties(target, props)
+        if props is None:
+            return svg_clip.empty_region()
+        sub.root_viewport = self.root_viewport
+        sub._children(target, _Context(matrix, sub._add_matrix(matrix), self.root_viewport, props,
+                                       None, (), 0))
+        if not sub.stroke_matrix:
+            return svg_clip.empty_region()
+        segments, seg_stroke = sub._metre_segments()
+        kept, seg_stroke = np.unique(seg_stroke, return_inverse=True)
+        return svg_clip.mask_items_region(sub, segments, seg_stroke, kept)
 
     def clip_geometry(self, target, matrix: np.ndarray, chain: tuple):
         """Filled area (shapely, metres, y down) of the children of the <clipPath> ``target``
@@ -300,6 +339,10 @@ class _Reader:
         props = self._properties(root, dict(_ROOT_PROPS))
         if props is None:
             raise EmptyInputError("the root <svg> has display:none; nothing is drawn")
+        if not self._conditions_hold(root):
+            raise EmptyInputError(f"the root <svg> has systemLanguage '{root.get('systemLanguage')}' (or "
+                                  f"requiredExtensions), which does not hold for the language "
+                                  f"'{self.language}'; nothing is drawn")
         ctx = _Context(matrix, self._add_matrix(matrix), viewport, props, None, (), 0)
         ctx.clip = svg_clip.element_clip(self, root, ctx, matrix, None)   # clip-path on the root
         try:
@@ -520,6 +563,8 @@ class _Reader:
         ns, tag = _split_tag(elem.tag)
         if ns not in ("", SVG_NS):
             return                                     # Inkscape/Sodipodi/RDF metadata
+        if not self._conditions_hold(elem):
+            return                                     # systemLanguage / requiredExtensions false
         if self.clip_mode and ctx.depth == 0 and tag not in _SHAPES and tag not in _TEXT and tag != "use":
             return      # a <clipPath> takes shapes, text and <use> of them only (SVG 1.1 §14.3.5)
         if tag in _SHAPES:
@@ -533,7 +578,7 @@ class _Reader:
             if tag == "switch":
                 for sub in elem:
                     if isinstance(sub.tag, str) and _split_tag(sub.tag)[0] in ("", SVG_NS) \
-                            and not sub.get("requiredExtensions"):
+                            and self._conditions_hold(sub):
                         self._element(sub, child)
                         break
             else:
@@ -542,7 +587,7 @@ class _Reader:
             self._nested_svg(elem, ctx, None, None)
         elif tag == "use":
             self._use(elem, ctx)
-        elif tag == "text" and self.text_mode == "hershey" and not self.clip_mode:
+        elif tag == "text" and self.text_mode == "hershey" and not (self.clip_mode or self.mask_mode):
             child = self._child_context(ctx, elem)
             if child is not None:
                 self._text(elem, child)
@@ -552,6 +597,24 @@ class _Reader:
             self.counts["image"] += 1
         # everything else (defs, symbol, clipPath, mask, marker, pattern, gradients,
         # style, metadata, animation, ...) is not drawn by itself
+
+    def _conditions_hold(self, elem) -> bool:
+        """SVG's conditional processing (§5.8): ``requiredExtensions`` present is false (ssk
+        supports none); ``systemLanguage`` (a comma-separated list of language tags) is true
+        when one tag is the reader's language (``self.language``, :data:`DEFAULT_LANGUAGE`) or
+        one starts with it and "-" ("en" matches "en-GB"), or the language starts with the tag and
+        "-"; an empty list is false. An element whose conditions are false is not drawn, and a
+        ``<switch>`` draws its first child whose conditions hold."""
+        if elem.get("requiredExtensions") is not None:
+            return False
+        text = elem.get("systemLanguage")
+        if text is None:
+            return True
+        user = self.language.strip().lower()
+        for tag in (t.strip().lower() for t in text.split(",")):
+            if tag and (tag == user or tag.startswith(user + "-") or user.startswith(tag + "-")):
+                return True
+        return False
 
     @staticmethod
     def _too_many_elements() -> InputError:
@@ -684,6 +747,8 @@ class _Reader:
         if fill is not None and (_zero(props.get("fill-opacity")) or tag == "line"):
             fill = None
         hidden = props.get("visibility", "visible").strip() in ("hidden", "collapse")
+        if self.mask_mode and not hidden:
+            self._mask_paint(elem, props, stroke, fill)
         if self.clip_mode:          # a clip path's child: its geometry, whatever its paint
             stroke, fill = None, (None if hidden else "#000000")
         if stroke is None and fill is None:
@@ -696,6 +761,22 @@ class _Reader:
         if not subpaths:
             return
         self._record(elem, subpaths, stroke, fill, ctx)
+
+    def _mask_paint(self, elem, props: dict, stroke, fill) -> None:
+        """Mask mode: note for the next recorded item whether its paint is partial (a gradient
+        or pattern ``url(…)``, or an opacity strictly between 0 and 1: drawn as visible)."""
+        raw = [props.get("fill", "black")] if fill is not None else []
+        raw += [props.get("stroke", "none")] if stroke is not None else []
+        partial = any(v.strip().startswith("url(") for v in raw)
+        for name in ("opacity", "fill-opacity", "stroke-opacity"):
+            text = svg_clip.own_property(self, elem, name) if name == "opacity" else props.get(name)
+            try:
+                value = float(text.strip().rstrip("%")) / (100.0 if text.strip().endswith("%") else 1.0) \
+                    if text else 1.0
+            except ValueError:
+                value = 1.0
+            partial |= 0.0 < value < 1.0
+        self.pending_partial = partial
 
     def _record(self, elem, subpaths: list[Subpath], stroke, fill, ctx: _Context) -> None:
         """One painted item of ``subpaths`` (local user units of ``ctx``)."""
@@ -710,6 +791,10 @@ class _Reader:
         self.item_name.append((ctx.layer or props.get("stroke") or str(stroke)).strip())
         self.item_fill_name.append((ctx.layer or props.get("fill") or str(fill)).strip())
         self.item_dash.append(self._dash(elem, ctx) if stroke is not None else None)
+        if self.mask_mode:
+            width = _width(props.get("stroke-width"))
+            self.item_width.append(width * math.sqrt(abs(float(np.linalg.det(ctx.matrix[:2, :2])))))
+            self.item_partial.append(getattr(self, "pending_partial", False))
         for sp in subpaths:
             if stroke is None and not sp.closed and sp.start != sp.end:   # the fill's boundary
                 (x0, y0), (x1, y1) = sp.end, sp.start
@@ -774,9 +859,10 @@ class _Reader:
                 self.counts["text_drawn"] = self.counts.get("text_drawn", 0) + 1
                 self._record(elem, subpaths, color, None, sub_ctx)
 
-    def _text_chars(self, elem, ctx: _Context, chain: tuple, out: list, lists: dict) -> None:
-        """Characters of ``elem`` (a <text> or <tspan>) and its tspans in order, each with the
-        size, anchor, colour and the chain of elements whose x/y/dx/dy lists place it."""
+    def _text_chars(self, elem, ctx: _Context, chain: tuple, out: list, lists: dict, path=None) -> None:
+        """Characters of ``elem`` (a <text>, <tspan> or <textPath>) and its children in order,
+        each with the size, anchor, colour, the chain of elements whose x/y/dx/dy lists place
+        it and, inside a <textPath>, the path (:meth:`_text_path`) it is laid along."""
         vw, vh = ctx.viewport
         key = id(elem)
         values = {}
@@ -802,7 +888,8 @@ class _Reader:
         paint = fill if fill is not None and not _zero(props.get("fill-opacity")) else stroke
         hidden = props.get("visibility", "visible").strip() in ("hidden", "collapse")
         info = {"size": float(props.get("font-size", 16.0)), "anchor": (props.get("text-anchor") or "start").strip(),
-                "chain": chain, "key": (paint, ctx) if paint is not None and not hidden else None}
+                "chain": chain, "key": (paint, ctx) if paint is not None and not hidden else None,
+                "path": path}
 
         def add(text):
             for ch in text or "":
@@ -810,11 +897,63 @@ class _Reader:
 
         add(elem.text)
         for child in elem:
-            if isinstance(child.tag, str) and _split_tag(child.tag)[1] in ("tspan", "a", "textPath"):
-                sub = self._child_context(ctx, child) if _split_tag(child.tag)[1] != "textPath" else ctx
+            tag = _split_tag(child.tag)[1] if isinstance(child.tag, str) else ""
+            if tag in ("tspan", "a") and self._conditions_hold(child):
+                sub = self._child_context(ctx, child)
                 if sub is not None:
-                    self._text_chars(child, sub, chain, out, lists)
+                    self._text_chars(child, sub, chain, out, lists, path)
+            elif tag == "textPath" and path is None:      # a textPath inside a textPath is not drawn
+                sub = self._child_context(ctx, child)
+                along = self._text_path(child, ctx)
+                if sub is not None and along is not None:
+                    self._text_chars(child, sub, chain, out, lists, along)
             add(child.tail)
+
+    def _text_path(self, elem, ctx: _Context):
+        """The path a ``<textPath>`` lays its characters along: (chords (p, 2, 2) in the text's
+        user units, arc length at each chord's start and the end (p + 1,), start offset in user
+        units) — the referenced
+        ``<path>`` (its own ``transform`` applied) flattened within a hundredth of a user unit,
+        its subpaths one after another; ``startOffset`` a length or % of the path's length.
+        None (its text not drawn, with a warning) when it refers to no <path>."""
+        from .sample import evaluate, flat_pieces
+
+        href = (elem.get(XLINK_HREF) or elem.get("href") or "").strip()
+        target = self.ids.get(href[1:]) if href.startswith("#") else None
+        own = elem.get("path")                            # SVG 2: the path data itself
+        if own is None and (target is None or _split_tag(target.tag)[1] != "path"):
+            self.problems.append(f"{self._where(elem)} refers to '{href}', which is no <path>: its text not drawn")
+            return None
+        subpaths, _ = parse_path_data(own if own is not None else target.get("d") or "")
+        sub = self.spawn()
+        sub.clip_mode = False
+        index = sub._add_matrix(G.IDENTITY if own is not None else self._transform(target, ctx.viewport))
+        for sp in subpaths:
+            sub.flat.extend(sp.flat)
+            sub.stroke_cubics.append(len(sp.flat) // 8)
+            for pos, params in sp.arcs:
+                sub.arc_params.append(params)
+                sub.arc_position.append(pos)
+                sub.arc_stroke.append(len(sub.stroke_cubics) - 1)
+            sub.stroke_matrix.append(index)
+        if not sub.stroke_matrix:
+            return None
+        local, seg_stroke = sub._local_segments()
+        m = sub.matrices[index]
+        cubics = local @ m[:2, :2].T + m[:2, 2]
+        if not len(cubics):
+            return None
+        owner, t0, t1 = flat_pieces(cubics, 0.01, math.inf)
+        ends = evaluate(cubics[owner], np.stack([t0, t1], axis=1))             # (p, 2, 2)
+        cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1))])
+        text = (elem.get("startOffset") or "").strip()
+        start = 0.0
+        if text:
+            try:
+                start = G.parse_length(text, float(cum[-1]), self.em)
+            except G.ValueSyntaxError as exc:
+                self.problems.append(f"{self._where(elem)} startOffset: {exc}, 0 used")
+        return ends, cum, start
 
     def _dash(self, elem, ctx: _Context):
         """The stroke's dash pattern and offset in metres ((list, float)), or None for a solid
@@ -1019,6 +1158,16 @@ class _Reader:
         detail = f" ({', '.join(reasons)})" if reasons else ""
         return (f"the SVG holds no drawable shape{detail}; give a drawing with paths or basic "
                 f"shapes (text is drawn with `text` hershey)")
+
+
+def _width(text: str | None) -> float:
+    """A ``stroke-width`` in user units (1 when absent or unreadable; % of 1 px)."""
+    if not text:
+        return 1.0
+    try:
+        return max(G.parse_length(text.strip(), 1.0), 0.0)
+    except G.ValueSyntaxError:
+        return 1.0
 
 
 def _zero(text: str | None) -> bool:

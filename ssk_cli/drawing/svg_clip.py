@@ -52,23 +52,26 @@ def own_property(reader, elem, name: str) -> str | None:
     return value.strip() if value is not None else None
 
 
-def _reference(reader, elem, text: str):
-    """The <clipPath> element that ``clip-path`` value ``text`` names, or None for ``none``."""
+def _reference(reader, elem, text: str, kind: str = "clipPath"):
+    """The <clipPath> (or ``kind`` "mask": <mask>) element that a ``clip-path`` (``mask``)
+    value ``text`` names, or None for ``none``."""
     if text in ("", "none"):
         return None
+    attr = "clip-path" if kind == "clipPath" else "mask"
     m = _URL_RE.fullmatch(text)
     where = reader._where(elem)
     if m is None:
-        reader.problems.append(f"{where} clip-path '{text}' is not url(#id), ignored")
+        reader.problems.append(f"{where} {attr} '{text}' is not url(#id), ignored")
         return None
     target = reader.ids.get(m.group(1))
     if target is None:
-        reader.problems.append(f"{where} has clip-path '{text}', but no element has the id "
-                               f"'{m.group(1)}': drawn unclipped")
+        reader.problems.append(f"{where} has {attr} '{text}', but no element has the id "
+                               f"'{m.group(1)}': drawn un{'clipped' if kind == 'clipPath' else 'masked'}")
         return None
-    if _local(target.tag) != "clipPath":
-        reader.problems.append(f"{where} has clip-path '{text}', which names a "
-                               f"<{_local(target.tag)}>, not a <clipPath>: drawn unclipped")
+    if _local(target.tag) != kind:
+        reader.problems.append(f"{where} has {attr} '{text}', which names a "
+                               f"<{_local(target.tag)}>, not a <{kind}>: drawn "
+                               f"un{'clipped' if kind == 'clipPath' else 'masked'}")
         return None
     return target
 
@@ -84,6 +87,11 @@ def element_clip(reader, elem, ctx, matrix: np.ndarray, viewport_rect) -> int:
     target = _reference(reader, elem, own_property(reader, elem, "clip-path") or "")
     if target is not None:
         reader.clip_nodes.append(("path", target, matrix, node))
+        node = len(reader.clip_nodes) - 1
+    mask = own_property(reader, elem, "mask") if not reader.clip_mode else None
+    target = _reference(reader, elem, mask or "", "mask")
+    if target is not None:
+        reader.clip_nodes.append(("mask", target, matrix, node))
         node = len(reader.clip_nodes) - 1
     return node
 
@@ -185,6 +193,9 @@ def resolve(reader, segments: np.ndarray, seg_stroke: np.ndarray, kept: np.ndarr
     for index, (kind, what, matrix, parent) in enumerate(nodes):
         if kind == "rect":
             region = _rect_region(what, matrix)
+        elif kind == "mask":
+            under = np.isin(sub_item[seg_stroke], node_items[index])
+            region = _mask_region(reader, what, matrix, segments[under], 0)
         else:
             under = np.isin(sub_item[seg_stroke], node_items[index]) if node_items else None
             region = _clip_path_region(reader, what, matrix, segments[under] if under is not None else
@@ -202,7 +213,7 @@ def resolve(reader, segments: np.ndarray, seg_stroke: np.ndarray, kept: np.ndarr
 
 def _items_under(reader, nodes) -> list[np.ndarray] | None:
     """Items whose clip chain holds each node (only when some clip uses objectBoundingBox)."""
-    if not any(k == "path" and (w.get("clipPathUnits") or "").strip() == "objectBoundingBox"
+    if not any(k == "mask" or (k == "path" and (w.get("clipPathUnits") or "").strip() == "objectBoundingBox")
                for k, w, _, _ in nodes):
         return None
     under: list[list[int]] = [[] for _ in nodes]
@@ -211,3 +222,132 @@ def _items_under(reader, nodes) -> list[np.ndarray] | None:
             under[node].append(item)
             node = nodes[node][3]
     return [np.asarray(u, dtype=np.int64) for u in under]
+
+
+# ----------------------------------------------------------------------------------------
+# masks: a plotter cannot draw alpha, so a mask is a clip by what it paints
+_MASK_DEFAULTS = (("x", -0.1), ("y", -0.1), ("width", 1.2), ("height", 1.2))
+PARTIAL_NOTE = ("a <mask> paints with partial opacity or a gradient: a pen cannot draw alpha, so "
+                "whatever it paints is drawn as visible")
+
+
+def _fraction(reader, elem, name: str, default: float) -> float:
+    """A maskUnits="objectBoundingBox" value: a number or a percentage of the box."""
+    text = (elem.get(name) or "").strip()
+    if not text:
+        return default
+    try:
+        return float(text[:-1]) / 100.0 if text.endswith("%") else float(text)
+    except ValueError:
+        reader.problems.append(f"{reader._where(elem)} {name} '{text}' is not a number, {default:g} used")
+        return default
+
+
+def _mask_rect(reader, target, bbox) -> tuple | None:
+    """The mask's region (x, y, w, h) in the referencing user space: ``x``/``y``/``width``/
+    ``height`` (default −10 %, −10 %, 120 %, 120 %) of the bounding box ``bbox`` (maskUnits
+    objectBoundingBox, the default) or in user space (userSpaceOnUse); None without a box."""
+    if (target.get("maskUnits") or "").strip() == "userSpaceOnUse":
+        vw, vh = reader.root_viewport
+        refs = {"x": vw, "y": vh, "width": vw, "height": vh}
+        return tuple(reader._length(target, name, refs[name], d * refs[name]) for name, d in _MASK_DEFAULTS)
+    if bbox is None or bbox[2] <= 0 or bbox[3] <= 0:
+        return None
+    fx, fy, fw, fh = (_fraction(reader, target, name, d) for name, d in _MASK_DEFAULTS)
+    return bbox[0] + fx * bbox[2], bbox[1] + fy * bbox[3], fw * bbox[2], fh * bbox[3]
+
+
+def _mask_region(reader, target, matrix, under_segments, depth: int):
+    """Region (metres, y down) a <mask> ``target`` lets through when referenced from user
+    space ``matrix``: its painted area (:func:`mask_items_region`) inside its rectangle;
+    the mask's own ``transform`` has no effect (SVG 1.1 §14.4); a ``mask`` on the <mask>
+    intersects. None for a reference back into a mask being read (dropped with a warning)."""
+    ident = target.get("id")
+    if ident in reader.clip_chain or depth > _MAX_CLIP_DEPTH:
+        reader.problems.append(f"<mask id=\"{ident}\"> is referred to from inside itself "
+                               f"(a circular mask): that reference ignored")
+        return None
+    bbox = _bounding_box(matrix, under_segments)
+    rect = _mask_rect(reader, target, bbox)
+    if rect is None or rect[2] <= 0 or rect[3] <= 0:
+        return empty_region()
+    content = matrix
+    if (target.get("maskContentUnits") or "").strip() == "objectBoundingBox":
+        if bbox is None or bbox[2] <= 0 or bbox[3] <= 0:
+            return empty_region()
+        content = matrix @ G.translate(bbox[0], bbox[1]) @ G.scale(bbox[2], bbox[3])
+    painted = reader.mask_geometry(target, content, reader.clip_chain + (ident,))
+    region = grown(painted).intersection(_rect_region(rect, matrix))
+    outer = _reference(reader, target, own_property(reader, target, "mask") or "", "mask")
+    if outer is not None:
+        saved = reader.clip_chain
+        reader.clip_chain = saved + (ident,)
+        try:
+            outer_region = _mask_region(reader, outer, matrix, under_segments, depth + 1)
+        finally:
+            reader.clip_chain = saved
+        if outer_region is not None:
+            region = region.intersection(outer_region)
+    return region
+
+
+def luminance(color: str | None) -> float:
+    """Relative luminance in [0, 1] of a ``#rrggbb`` colour (sRGB coefficients of SVG's
+    luminance mask, on the gamma-encoded values as ``color-interpolation: sRGB`` does); 0 for None."""
+    if not color:
+        return 0.0
+    r, g, b = (int(color[i:i + 2], 16) / 255.0 for i in (1, 3, 5))
+    return 0.2125 * r + 0.7154 * g + 0.0721 * b
+
+
+def mask_items_region(sub, segments: np.ndarray, seg_stroke: np.ndarray, kept: np.ndarray):
+    """What a mask sub-reader's shapes let through (metres, y down), in paint order: a shape's
+    fill area (by its ``fill-rule``) and stroke area (its centreline grown by half its stroke
+    width) let through where their paint's luminance is above 0 (``mask-type: alpha``: where
+    anything is painted) and hide where it is 0 (black); each inside its own clip. A paint of
+    partial opacity or a gradient counts as visible, with one warning."""
+    import shapely
+
+    from .regions import fill_region, stroke_rings
+
+    clips = resolve(sub, segments, seg_stroke, kept, None)
+    stroke_item = np.asarray(sub.stroke_item)[kept]
+    rings = stroke_rings(segments, seg_stroke, tolerances.CLIP_TOLERANCE)
+    alpha = _mask_type(sub) == "alpha"
+    region = empty_region()
+    for item in np.flatnonzero(np.bincount(stroke_item, minlength=len(sub.item_stroke))).tolist():
+        mine = [rings[i] for i in np.flatnonzero(stroke_item == item)]
+        for color, what in ((sub.item_fill[item], "fill"), (sub.item_stroke[item], "stroke")):
+            if color is None:
+                continue
+            part = fill_region(mine, sub.item_rule[item]) if what == "fill" else _stroke_area(mine, sub.item_width[item])
+            node = sub.item_clip[item]
+            if node >= 0 and clips[node] is not None:
+                part = part.intersection(clips[node])
+            if alpha or luminance(color) > 0 or sub.item_partial[item]:
+                region = shapely.union(region, part)
+            else:
+                region = shapely.difference(region, part)
+        if sub.item_partial[item] and PARTIAL_NOTE not in sub.problems:
+            sub.problems.append(PARTIAL_NOTE)
+    return region
+
+
+def _stroke_area(polylines: list, width: float):
+    """The area a stroke of ``width`` metres paints along ``polylines`` (butt caps, mitre joins)."""
+    import shapely
+
+    if width <= 0:
+        return empty_region()
+    lines = shapely.linestrings([p for p in polylines if len(p) >= 2]) if polylines else []
+    return shapely.union_all(shapely.buffer(lines, width / 2.0, cap_style="flat", join_style="mitre")) \
+        if len(lines) else empty_region()
+
+
+def _mask_type(sub) -> str:
+    """``mask-type`` of the <mask> being read ("luminance" or "alpha")."""
+    target = getattr(sub, "mask_target", None)
+    if target is None:
+        return "luminance"
+    value = own_property(sub, target, "mask-type") or "luminance"
+    return "alpha" if value == "alpha" else "luminance"

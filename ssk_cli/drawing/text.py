@@ -16,8 +16,12 @@ does it for a single line of text:
 * ``text-anchor`` (start, middle, end) shifts each chunk by 0, ½ or all of its advance.
 
 A character the font has no glyph for advances by the width of the font's space (a warning
-counts them). ``<textPath>`` and vertical text are not laid out (the characters are drawn on
-the line).
+counts them). ``<textPath>``: its characters are laid along the path (:func:`_on_path`): each
+glyph's middle at its arc length (``startOffset`` plus the advances before it, ``dx`` added,
+``text-anchor`` shifting the run by ½ or all of its advance), the glyph turned to the path's
+tangent there and ``dy`` moving it along the normal; a glyph whose middle falls off the path
+is not drawn (SVG 1.1 §10.13). Vertical text is not laid out (the characters are drawn on the
+line).
 """
 
 from __future__ import annotations
@@ -95,7 +99,20 @@ def layout(chars: list, font_name: str) -> tuple[list, int]:
     pen_x = pen_y = 0.0
     chunks: list[list] = []
     missing = 0
+    out = []
+    runs = _path_runs(chars)
     for ch, info in chars:
+        if info.get("path") is not None:
+            run = runs.get(id(info["path"]))
+            if run is not None:              # the first character of a <textPath>: lay it all
+                del runs[id(info["path"])]
+                placed, lost, end = _on_path(run, font_name, space_advance)
+                out += placed
+                missing += lost
+                if end is not None:
+                    pen_x, pen_y = end
+                chunks.append([])
+            continue
         new_chunk = not chunks
         if info.get("x") is not None:
             pen_x, new_chunk = float(info["x"]), True
@@ -115,7 +132,6 @@ def layout(chars: list, font_name: str) -> tuple[list, int]:
         placed = [s * scale + [pen_x, pen_y] for s in strokes]
         chunks[-1].append((info, placed, advance * scale, pen_x))
         pen_x += advance * scale
-    out = []
     for chunk in chunks:
         if not chunk:
             continue
@@ -127,3 +143,50 @@ def layout(chars: list, font_name: str) -> tuple[list, int]:
             if placed:
                 out.append((info.get("key"), [p + [shift, 0.0] for p in placed]))
     return out, missing
+
+
+def _path_runs(chars: list) -> dict:
+    """The characters of each ``<textPath>`` (by ``id`` of its path tuple), in order."""
+    runs: dict[int, list] = {}
+    for ch, info in chars:
+        if info.get("path") is not None:
+            runs.setdefault(id(info["path"]), []).append((ch, info))
+    return runs
+
+
+def _on_path(run: list, font_name: str, space_advance: float) -> tuple[list, int, tuple | None]:
+    """Pen lines of one ``<textPath>``'s characters ``run`` laid along its path (``info["path"]``
+    = (chords (p, 2, 2), arc length at chord starts and the end (p + 1,), start offset), user
+    units). Returns ([(key, polylines)], characters without a glyph, the end of the last glyph
+    drawn or None)."""
+    chords, cum, start = run[0][1]["path"]
+    total = float(cum[-1])
+    items, missing, advance_sum = [], 0, 0.0
+    for ch, info in run:
+        scale = float(info["size"]) / EM_UNITS
+        g = glyph(font_name, ch)
+        if g is None:
+            missing += ch != " "
+            g = ((), space_advance)
+        items.append((info, g[0], g[1] * scale, scale, float(info.get("dx") or 0.0), float(info.get("dy") or 0.0)))
+        advance_sum += g[1] * scale + float(info.get("dx") or 0.0)
+    anchor = run[0][1].get("anchor", "start")
+    pos = start + {"middle": -advance_sum / 2.0, "end": -advance_sum}.get(anchor, 0.0)
+    normal_shift, out, end = 0.0, [], None
+    for info, strokes, advance, scale, dx, dy in items:
+        pos += dx
+        normal_shift += dy
+        mid = pos + advance / 2.0
+        pos += advance
+        if not (0.0 <= mid <= total) or not strokes:
+            continue
+        k = int(np.clip(np.searchsorted(cum, mid, side="right") - 1, 0, len(chords) - 1))
+        a, b = chords[k]
+        length = max(float(cum[k + 1] - cum[k]), 1e-300)
+        point = a + (b - a) * ((mid - cum[k]) / length)
+        u = (b - a) / length
+        rot = np.array([[u[0], -u[1]], [u[1], u[0]]])          # glyph x along the tangent, y down = normal
+        placed = [((s * scale - [advance / 2.0, -normal_shift]) @ rot.T) + point for s in strokes]
+        out.append((info.get("key"), placed))
+        end = tuple(point + u * (advance / 2.0))
+    return out, missing, end
