@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
@@ -50,7 +51,8 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
     chosen after occlusion; width, height : metres, see :func:`rescale_strokes`. Raster images
     (PNG, JPEG, TIFF, by suffix or magic bytes) go to :func:`ssk_cli.drawing.raster.read_raster`
     with style, pen_width (metres), colors, max_pixels and seed (the report is then a
-    ``RasterReport``); the SVG options do not apply to them. text : ``"hershey"`` (SVG
+    ``RasterReport``); the SVG options do not apply to them, and they draw an SVG's ``<image>``s
+    (files named relative to ``name``'s folder, :mod:`.svg_image`). text : ``"hershey"`` (SVG
     ``<text>`` in the single-stroke font ``font``) | ``"skip"``.
     """
     from .raster import is_raster
@@ -73,9 +75,12 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
 
             strokes = recording_to_strokes(data)
         else:
+            images = {"style": style, "pen_width": pen_width, "colors": colors, "max_pixels": max_pixels,
+                      "seed": seed, "folder": None if name in ("stdin", "-") else os.path.dirname(os.path.abspath(name))}
             strokes, report = _read_svg(data, fills=fills, width=width, height=height, clip=clip,
                                         occlude=occlude, hatch_spacing=hatch_spacing,
-                                        hatch_angle=hatch_angle, crosshatch=crosshatch, text=text, font=font)
+                                        hatch_angle=hatch_angle, crosshatch=crosshatch, text=text, font=font,
+                                        images=images)
     except InputError as exc:  # the parsers see bytes only: say which file
         message = str(exc)
         if not message.startswith(f"{name}:"):
@@ -101,14 +106,18 @@ def _read_raster(name, data, *, width, height, layers, style, pen_width, colors,
 
 
 def _read_svg(data: bytes, *, fills, width, height, clip, occlude, hatch_spacing, hatch_angle, crosshatch,
-              text="hershey", font="futural"):
+              text="hershey", font="futural", images=None):
     """SVG → (strokes at the document's size, report); hatch spacing and the cutting
-    tolerance are taken on the drawing as it will be scaled."""
+    tolerance are taken on the drawing as it will be scaled. images : the raster options of
+    its ``<image>``s and ``folder``, where the files they name are (None: stdin, none read)."""
     from .. import tolerances
     from .compose import compose
     from .svg import svg_scene
 
-    scene = svg_scene(data, viewports=clip != "none", text=text, font=font)
+    images = dict(images or {})
+    folder = images.pop("folder", None)
+    scene = svg_scene(data, viewports=clip != "none", text=text, font=font, folder=folder, images=images,
+                      size_to=(width, height))
     scale = scale_factor(scene.width, scene.height, width, height)
     return compose(scene, fills=fills, clip=clip, occlude=occlude, hatch_spacing=hatch_spacing / scale,
                    hatch_angle=hatch_angle, crosshatch=crosshatch,

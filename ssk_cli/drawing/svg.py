@@ -53,6 +53,8 @@ What is read, and how:
   Segments whose four control points coincide are dropped. A fill-only shape's open
   subpaths are closed as the fill's boundary (``<line>`` has no fill). What is drawn of them
   (outline, hatch, nothing) and the layers are decided by :func:`~.compose.compose`.
+* Images: ``<image>`` (PNG, JPEG, TIFF; a data URI or a file beside the SVG) drawn by the
+  raster pipeline, placed by x/y/width/height/preserveAspectRatio and transform (:mod:`.svg_image`).
 * Text: ``<text>``/``<tspan>`` drawn in a single-stroke Hershey font (:mod:`.text`,
   ``text="hershey"``, the default) or skipped with a warning (``text="skip"``).
   Dashes: ``stroke-dasharray``/``stroke-dashoffset`` are recorded per item in metres and cut
@@ -63,8 +65,8 @@ What is read, and how:
   or ``preserveAspectRatio``, a ``<use>`` in a cycle (that ``<use>`` is not drawn), a
   ``clip-path`` naming nothing or something that is not a ``<clipPath>``, or leading back into
   the clip path being read (that reference is dropped), path data after a syntax error (drawn
-  up to it, SVG F.2), ``points`` after their first error (drawn up to it), ``<image>``,
-  ``<use>`` of external files. ``transform-origin`` (lengths, %, keywords of the viewport) and
+  up to it, SVG F.2), ``points`` after their first error (drawn up to it), an ``<image>`` that
+  cannot be read (:mod:`.svg_image`), ``<use>`` of external files. ``transform-origin`` (lengths, %, keywords of the viewport) and
   a CSS ``transform`` in ``style`` apply; ``em``/``ex`` follow the inherited ``font-size``.
   Refused with an InputError only what cannot be drawn at all: malformed XML, a root that is
   not ``<svg>``, a negative or non-finite root size, non-finite numbers. A broken leading
@@ -138,11 +140,15 @@ def svg_to_strokes(data: bytes, *, fills: str = "outline",
 
 
 def svg_scene(data: bytes, *, arc_tolerance: float = tolerances.ARC_TOLERANCE, viewports: bool = True,
-              text: str = "hershey", font: str = "futural", language: str = DEFAULT_LANGUAGE):
+              text: str = "hershey", font: str = "futural", language: str = DEFAULT_LANGUAGE,
+              folder: str | None = None, images: dict | None = None, size_to: tuple | None = None):
     """Read an SVG document into a :class:`~ssk_cli.drawing.compose.Scene`: every painted
     shape's geometry in paper space (metres, y up), its paints, fill rule and clip region
     (``clip-path``, ``mask`` and, when ``viewports``, nested viewports, as shapely geometry),
-    and the page. language : the language tag ``systemLanguage`` is matched against.
+    and the page. language : the language tag ``systemLanguage`` is matched against. folder :
+    where files an ``<image>`` names are looked for (None: none are read); images : the raster
+    options of ``<image>``s (:data:`.svg_image.DEFAULTS`); size_to : (width, height) metres or
+    None the drawing will be scaled to (the images' pen width is taken on the drawing so scaled).
     Raises like :func:`svg_to_strokes`."""
     if not (isinstance(arc_tolerance, (int, float)) and math.isfinite(arc_tolerance) and arc_tolerance > 0):
         raise UsageError(f"arc tolerance must be a positive number of metres, got {arc_tolerance}")
@@ -153,6 +159,7 @@ def svg_scene(data: bytes, *, arc_tolerance: float = tolerances.ARC_TOLERANCE, v
     reader.viewport_clip = bool(viewports)
     reader.text_mode, reader.font = text, font      # the font is loaded (and checked) at the first <text>
     reader.language = str(language)
+    reader.folder, reader.image_options, reader.size_to = folder, images, size_to
     return reader.read()
 
 
@@ -266,6 +273,10 @@ class _Reader:
         self.em = 16.0                  # px: the font size in force where lengths are read
         self.text_mode = parent.text_mode if parent else "hershey"
         self.language = parent.language if parent else DEFAULT_LANGUAGE
+        self.folder = parent.folder if parent else None             # <image> files are read beside the SVG
+        self.image_options = parent.image_options if parent else None
+        self.image_scale = parent.image_scale if parent else 1.0    # paper metres per document metre
+        self.size_to = None
         self.font = parent.font if parent else "futural"
         self.root_viewport = parent.root_viewport if parent else (300.0, 150.0)
         self.parents = parent.parents if parent else None
@@ -334,6 +345,10 @@ class _Reader:
         width_px, height_px, vb_matrix, viewport = self._root_viewport(root)
         vb = self.root_viewbox
         self.root_viewport = viewport
+        if self.size_to is not None and None not in (width_px, height_px) and any(v is not None for v in self.size_to):
+            unit = tolerances.SVG_USER_UNIT     # as load.scale_factor: the largest size that fits
+            self.image_scale = min(t / (d * unit) for t, d in zip(self.size_to, (width_px, height_px))
+                                   if t is not None)
         to_metres = G.scale(tolerances.SVG_USER_UNIT, tolerances.SVG_USER_UNIT)
         matrix = to_metres @ self._transform(root) @ vb_matrix
         props = self._properties(root, dict(_ROOT_PROPS))
@@ -576,11 +591,7 @@ class _Reader:
             if child is None:
                 return
             if tag == "switch":
-                for sub in elem:
-                    if isinstance(sub.tag, str) and _split_tag(sub.tag)[0] in ("", SVG_NS) \
-                            and self._conditions_hold(sub):
-                        self._element(sub, child)
-                        break
+                self._switch(elem, child)
             else:
                 self._children(elem, child)
         elif tag == "svg":
@@ -593,10 +604,21 @@ class _Reader:
                 self._text(elem, child)
         elif tag in _TEXT:
             self.counts["text"] += 1
-        elif tag == "image":
-            self.counts["image"] += 1
+        elif tag == "image" and not (self.clip_mode or self.mask_mode):
+            child = self._child_context(ctx, elem)
+            if child is not None:
+                from .svg_image import draw_image
+
+                draw_image(self, elem, child)
         # everything else (defs, symbol, clipPath, mask, marker, pattern, gradients,
         # style, metadata, animation, ...) is not drawn by itself
+
+    def _switch(self, elem, ctx: _Context) -> None:
+        """A ``<switch>``: its first SVG child element whose conditions hold is drawn."""
+        for sub in elem:
+            if isinstance(sub.tag, str) and _split_tag(sub.tag)[0] in ("", SVG_NS) and self._conditions_hold(sub):
+                self._element(sub, ctx)
+                break
 
     def _conditions_hold(self, elem) -> bool:
         """SVG's conditional processing (§5.8): ``requiredExtensions`` present is false (ssk
@@ -1051,9 +1073,6 @@ class _Reader:
         if c["text"]:
             warnings.warn(f"skipped {c['text']} <text> element(s): text is not drawn; "
                           f"draw it with `text` hershey, or convert it to paths in your editor",
-                          SskWarning, stacklevel=3)
-        if c["image"]:
-            warnings.warn(f"skipped {c['image']} <image> element(s): only vector shapes are drawn",
                           SskWarning, stacklevel=3)
         if self.problems:
             more = f" (and {len(self.problems) - 3} more)" if len(self.problems) > 3 else ""
