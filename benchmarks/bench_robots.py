@@ -102,6 +102,7 @@ def _z_range(paths) -> str:
 
 def _cover_row(rows, name, label, poses, reach, robot, tmp, cache, universe):
     from ssk_cli import artifacts as A
+    from ssk_cli.words import plural
 
     stem = f"{label.replace(' ', '-')}-{cache.name}"
     try:
@@ -112,9 +113,11 @@ def _cover_row(rows, name, label, poses, reach, robot, tmp, cache, universe):
         return
     plan = A.load(tmp / f"{stem}.plan.h5", A.Plan)
     if universe == "surface":          # Table IV: the cover of the whole wall inside the slab; the tick's bases draw
-        what = f"{plan.cover_size} base poses cover the wall ({plan.distinct_bases()} draw the tick)"
+        drawing = plan.distinct_bases()
+        what = f"{plural(plan.cover_size, 'base pose')} cover the wall ({drawing} draw{'s' if drawing == 1 else ''} the tick)"
     else:
-        what = f"{plan.distinct_bases()} base poses draw, {len(plan.base_pose)} visits"
+        n = plan.distinct_bases()
+        what = f"{plural(n, 'base pose')} draw{'s' if n == 1 else ''}, {plural(len(plan.base_pose), 'visit')}"
     rows.append((f"{label}, {name}: cover ({universe}, {plan.coverage})", f"{what}; {cpu:.1f} s CPU",
                  PAPER.get(label, "—"),
                  f"{_margins(plan)}; IK-verified {100 * plan.reachable_fraction:.0f} %, seams {plan.seams}"))
