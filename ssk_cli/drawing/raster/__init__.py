@@ -59,7 +59,7 @@ def draw_tone(style: str, tone, pen_width: float, seed: int = 0) -> list[np.ndar
     if style == "hatch":
         from .hatch import hatch
 
-        return hatch(tone, pen_width)
+        return hatch(tone, pen_width, seed)
     if style == "contours":
         from .contours import contours
 

@@ -3,17 +3,17 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from ._jit import njit_cached
 
 
-@njit(cache=True)
+@njit_cached
 def _cell(x, y, W, H, ny, nx):
     c = int(x / W * nx)
     r = int((H - y) / H * ny)
     return min(max(r, 0), ny - 1), min(max(c, 0), nx - 1)
 
 
-@njit(cache=True)
+@njit_cached
 def _clear(x, y, radius, line, arc, xs, ys, lid, sarc, head, nxt, bucket, nbx, nby):
     """No sample within ``radius`` of (x, y) but those of ``line`` within 2·radius of arc."""
     bx, by = int(x / bucket), int(y / bucket)
@@ -32,7 +32,7 @@ def _clear(x, y, radius, line, arc, xs, ys, lid, sarc, head, nxt, bucket, nbx, n
     return True
 
 
-@njit(cache=True)
+@njit_cached
 def _direction(tx, ty, x, y, W, H, px, py):
     ny, nx = tx.shape
     r, c = _cell(x, y, W, H, ny, nx)
@@ -42,7 +42,7 @@ def _direction(tx, ty, x, y, W, H, px, py):
     return dx, dy
 
 
-@njit(cache=True)
+@njit_cached
 def _insert(k, x, y, line, arc, xs, ys, lid, sarc, head, nxt, bucket, nbx):
     """Store sample ``k`` at (x, y), metres, of ``line`` at signed arc length ``arc``, metres,
     into xs, ys, lid, sarc (max_samples,) and link it at the head of its bucket's list:
@@ -54,7 +54,7 @@ def _insert(k, x, y, line, arc, xs, ys, lid, sarc, head, nxt, bucket, nbx):
     head[b] = k
 
 
-@njit(cache=True)
+@njit_cached
 def _seed_beside_line(k0, k1, tx, ty, dsep, W, H, xs, ys, lid, sarc, head, nxt, bucket, nbx, nby):
     """A seed one dsep either side of the samples k0, k0 + 2, ... <= k1 of a line: (k, sx, sy)
     with k the sample beside which the clear seed (sx, sy), metres, lies, or (-1, 0, 0) when
@@ -78,7 +78,7 @@ def _seed_beside_line(k0, k1, tx, ty, dsep, W, H, xs, ys, lid, sarc, head, nxt, 
     return -1, 0.0, 0.0
 
 
-@njit(cache=True)
+@njit_cached
 def _next_seed(parent, lines, next_seed, seeds, line_first, line_last, tx, ty, dsep, W, H,
                xs, ys, lid, sarc, head, nxt, bucket, nbx, nby):
     """The next seed: beside the samples of line ``parent`` or a later one of the ``lines``
@@ -103,7 +103,7 @@ def _next_seed(parent, lines, next_seed, seeds, line_first, line_last, tx, ty, d
     return False, 0.0, 0.0, parent, next_seed
 
 
-@njit(cache=True)
+@njit_cached
 def _grow(way, sx, sy, first, m, line, tx, ty, dsep, W, H, step, test, max_samples, max_turn,
           xs, ys, lid, sarc, head, nxt, bucket, nbx, nby):
     """Grow ``line`` from its seed (sx, sy), metres, along ``way`` (1.0 or -1.0) times the
@@ -141,7 +141,7 @@ def _grow(way, sx, sy, first, m, line, tx, ty, dsep, W, H, step, test, max_sampl
     return m
 
 
-@njit(cache=True)
+@njit_cached
 def streamlines(tx, ty, dsep, W, H, step, test, bucket, seeds, max_samples, max_turn):
     """Evenly spaced streamlines (Jobard & Lefer 1997) with a separation that varies over the
     drawing. tx, ty (ny, nx): unit tangent field (sign free); dsep (ny, nx): separation,

@@ -9,17 +9,17 @@ both ends equal). ``order[p]`` is the item at position p, ``pos[s]`` its positio
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from ._jit import njit_cached
 
 
-@njit(cache=True)
+@njit_cached
 def _dist(ends, e, f):
     dx = ends[e, 0] - ends[f, 0]
     dy = ends[e, 1] - ends[f, 1]
     return np.sqrt(dx * dx + dy * dy)
 
 
-@njit(cache=True)
+@njit_cached
 def nearest_neighbour(ends, start, cell):
     """Greedy tour from item ``start``: always the nearest endpoint of an unvisited item (ties:
     the lower index), exact, found by rings of a bucket grid of side ``cell``.
@@ -93,17 +93,17 @@ def nearest_neighbour(ends, start, cell):
     return order, flip
 
 
-@njit(cache=True)
+@njit_cached
 def _end_in(s, flip):
     return 2 * s + flip[s]
 
 
-@njit(cache=True)
+@njit_cached
 def _end_out(s, flip):
     return 2 * s + 1 - flip[s]
 
 
-@njit(cache=True)
+@njit_cached
 def _reverse(order, pos, flip, i, j):
     """Reverse the cyclic run of positions i..j (inclusive), or its complement when shorter
     (the same cyclic tour traversed the other way); every item moved is flipped."""
@@ -124,7 +124,7 @@ def _reverse(order, pos, flip, i, j):
         flip[order[(i + length // 2) % n]] ^= 1
 
 
-@njit(cache=True)
+@njit_cached
 def _push(queue, queued, head, size, s):
     n = queue.shape[0]
     if not queued[s]:
@@ -134,7 +134,7 @@ def _push(queue, queued, head, size, s):
     return size
 
 
-@njit(cache=True)
+@njit_cached
 def two_opt(ends, order, flip, neighbours, max_moves):
     """2-opt on oriented items with neighbour lists and a work queue (don't-look bits).
 
@@ -207,7 +207,7 @@ def two_opt(ends, order, flip, neighbours, max_moves):
     return moves
 
 
-@njit(cache=True)
+@njit_cached
 def _move2(order, pos, flip, a, b, c, d):
     """The 2-opt move replacing edges {a,b}, {c,d} (items adjacent in either direction) by
     {a,c}, {b,d}, for items whose ends coincide (stipples)."""
@@ -217,7 +217,7 @@ def _move2(order, pos, flip, a, b, c, d):
     _reverse(order, pos, flip, (pos[a] + 1) % n, pos[c])
 
 
-@njit(cache=True)
+@njit_cached
 def or_opt(ends, order, flip, neighbours, max_moves):
     """Or-opt for points (both ends of an item equal): move a run of 1-3 consecutive items
     between two others near it (either way round) when that shortens the tour; the insertion

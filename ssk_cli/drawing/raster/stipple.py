@@ -35,8 +35,6 @@ LLOYD_CELL = 0.7          # their side, pen widths (the darkest dots are ~1 pen 
 def stipple_points(tone: ToneMap, pen_width: float, seed: int = 0,
                    iterations: int = ITERATIONS) -> np.ndarray:
     """Dot positions (n, 2) metres for ``tone``; see the module docstring."""
-    from scipy.spatial import cKDTree
-
     grid = tone.at_cell(LLOYD_CELL * pen_width, max_cells=LLOYD_CELLS)
     d = np.where(grid.darkness < tolerances.RASTER_MIN_DARKNESS, 0.0, grid.darkness).ravel()
     ny, nx = grid.darkness.shape
@@ -49,12 +47,25 @@ def stipple_points(tone: ToneMap, pen_width: float, seed: int = 0,
                       f"{tolerances.RASTER_MAX_STIPPLES:,} (lighter tones); a broader --pen-width needs fewer",
                       SskWarning)
         n = tolerances.RASTER_MAX_STIPPLES
+    return relaxed_points(grid, rho, seed, iterations, n)
+
+
+def relaxed_points(grid: ToneMap, rho: np.ndarray, seed: int = 0, iterations: int = ITERATIONS,
+                   n: int | None = None) -> np.ndarray:
+    """n points (default ∑ ρ·cell area) (n, 2) metres at density ∝ ``rho`` (per m², one value a
+    cell of ``grid``, row-major), blue noise: drawn ∝ ρ (seeded), then ``iterations`` Lloyd steps
+    to the centroids of their Voronoi cells weighted by ρ² (see the module docstring)."""
+    from scipy.spatial import cKDTree
+
+    ny, nx = grid.darkness.shape
+    if n is None:
+        n = int(round(rho.sum() * (grid.width / nx) * (grid.height / ny)))
     if n == 0:
         return np.zeros((0, 2))
     rng = np.random.default_rng(seed)
     centres = grid.cell_centres()
     pick = rng.choice(len(rho), size=n, p=rho / rho.sum())
-    size = np.array([tone.width / nx, tone.height / ny])
+    size = np.array([grid.width / nx, grid.height / ny])
     points = centres[pick] + (rng.random((n, 2)) - 0.5) * size
     live = rho > 0
     xy, w = centres[live], rho[live] ** 2
