@@ -167,8 +167,8 @@ def test_colors_make_one_layer_per_pen_in_its_colour():
 @pytest.mark.parametrize("style,threshold", [("hatch", 0.5), ("stipple-tsp", 0.5), ("flow", 0.45)])
 def test_tone_fidelity_of_the_portrait(style, threshold):
     """SSIM seen from 20 m (1 arcmin = 5.8 mm) above what was measured minus a margin
-    (hatch 0.56, stipple 0.59, flow 0.51 at 0.3 m wide), and the mean tone error under 0.08
-    (measured 0.043, 0.047, 0.073)."""
+    (hatch 0.77 — 0.56 before its bands of even line families —, stipple 0.59, flow 0.51 at 0.3 m
+    wide), and the mean tone error under 0.08 (measured 0.033, 0.047, 0.073)."""
     data = R.png_bytes(R.portrait(150, 200))
     strokes, _ = read_raster("face.png", data, style=style, width=0.3, pen_width=PEN)
     fid = tone_fidelity(strokes, luminance(decode("face.png", data).rgb), PEN)
@@ -193,3 +193,49 @@ def test_strokes_are_ordered_and_valid():
     assert strokes.source == "raster" and strokes.layer_color == ["#000000"]
     A.from_bytes(A.to_bytes(strokes)).validate()
     assert report.ink_length > 0 and 0 < report.pen_up < 0.4 * 20
+
+
+def test_hatch_bands_are_evenly_spaced_lines():
+    """A flat tone on a ladder step (½: one family, every second line) is lines at 45° exactly
+    two pen widths apart, none shorter than the square is across at its corners."""
+    lines = draw_tone("hatch", flat(0.5), PEN)
+    seg = np.array([np.asarray(p)[[0, -1]] for p in lines])
+    d = seg[:, 1] - seg[:, 0]
+    assert np.allclose(np.abs(d[:, 0]), np.abs(d[:, 1]), atol=1e-9)          # 45°
+    v = np.array([-1.0, 1.0]) / np.sqrt(2.0)
+    offsets = np.unique(np.round(seg.mean(axis=1) @ v / PEN, 6))
+    assert np.allclose(np.diff(offsets), 2.0)
+
+
+def test_light_tones_are_evenly_spread_dashes():
+    """Below ⅓ the hatch is dashes one pen width long, as many as the tone's ink area over a
+    dash's area (p² (1 + π/4)), spread evenly: the nearest-neighbour distances vary far less
+    than those of as many random points (blue noise, not clumps)."""
+    from scipy.spatial import cKDTree
+
+    d, size = 0.15, 0.2
+    lines = draw_tone("hatch", flat(d, size), PEN)
+    seg = np.array([np.asarray(p)[[0, -1]] for p in lines])
+    assert np.allclose(np.linalg.norm(seg[:, 1] - seg[:, 0], axis=1), PEN, atol=1e-6)
+    assert len(seg) == pytest.approx(d * size ** 2 / (PEN ** 2 * (1 + np.pi / 4)), rel=0.05)
+    centres = seg.mean(axis=1)
+    random = np.random.default_rng(0).random(centres.shape) * size
+
+    def spread(points):
+        nn = cKDTree(points).query(points, k=2)[0][:, 1]
+        return nn.std() / nn.mean()
+
+    assert spread(centres) < 0.5 * spread(random), (spread(centres), spread(random))
+
+
+def test_error_diffusion_keeps_the_counts():
+    """The dashes' start: Floyd–Steinberg puts ∑q points in any large block, within what its
+    border carries (the whole grid loses at most ½ a point per cell of the sides and the bottom
+    row, the error diffused off the grid)."""
+    from ssk_cli.drawing.raster._dash_kernels import diffuse
+
+    q = np.random.default_rng(1).random((200, 300)) * 0.3
+    on = diffuse(q)
+    assert abs(on.sum() - q.sum()) < min(0.5 * (2 * 200 + 300), 0.01 * q.sum())
+    for block in (np.s_[:100, :150], np.s_[100:, 150:], np.s_[50:150, 100:250]):
+        assert abs(on[block].sum() - q[block].sum()) < 0.1 * q[block].sum()

@@ -51,22 +51,28 @@ def stipple_points(tone: ToneMap, pen_width: float, seed: int = 0,
 
 
 def relaxed_points(grid: ToneMap, rho: np.ndarray, seed: int = 0, iterations: int = ITERATIONS,
-                   n: int | None = None) -> np.ndarray:
+                   n: int | None = None, start: np.ndarray | None = None) -> np.ndarray:
     """n points (default ∑ ρ·cell area) (n, 2) metres at density ∝ ``rho`` (per m², one value a
     cell of ``grid``, row-major), blue noise: drawn ∝ ρ (seeded), then ``iterations`` Lloyd steps
-    to the centroids of their Voronoi cells weighted by ρ² (see the module docstring)."""
+    to the centroids of their Voronoi cells weighted by ρ² (see the module docstring); ``start``
+    (m, 2) metres: begin from these points instead (n is then m)."""
     from scipy.spatial import cKDTree
 
     ny, nx = grid.darkness.shape
-    if n is None:
+    if start is not None:
+        n = len(start)
+    elif n is None:
         n = int(round(rho.sum() * (grid.width / nx) * (grid.height / ny)))
     if n == 0:
         return np.zeros((0, 2))
-    rng = np.random.default_rng(seed)
     centres = grid.cell_centres()
-    pick = rng.choice(len(rho), size=n, p=rho / rho.sum())
-    size = np.array([grid.width / nx, grid.height / ny])
-    points = centres[pick] + (rng.random((n, 2)) - 0.5) * size
+    if start is not None:
+        points = np.array(start, dtype=np.float64)
+    else:
+        rng = np.random.default_rng(seed)
+        pick = rng.choice(len(rho), size=n, p=rho / rho.sum())
+        size = np.array([grid.width / nx, grid.height / ny])
+        points = centres[pick] + (rng.random((n, 2)) - 0.5) * size
     live = rho > 0
     xy, w = centres[live], rho[live] ** 2
     for _ in range(iterations):
