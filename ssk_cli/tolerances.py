@@ -82,6 +82,7 @@ PEN_CHANGE_TIME = 60.0                 # s an operator needs to change the pen
 FACING_DEG = 60.0                      # deg, a wall point is covered only with the base heading this near -normal
 MARGIN_CLEARANCE = 0.02               # m, the default pen lift clears the model-error margin by this much
 SESSION_CLOSE_TIME = 120.0             # s to end a work session: arm tucked, pen capped, base parked (plus the lift down)
+REPARK_ERROR = (0.05, 2.0)             # m, deg (1 sigma): a base driven away overnight and parked at the wall again by an operator on floor marks (an assumption: a hand-driven holonomic base stops within a few cm and degrees of a taped mark; twice the xy of LOCALIZE_ODOMETRY, a mobile base's odometry over a short drive)
 SESSION_OPEN_TIME = 120.0              # s to open the next one: the base back at the wall, scanned and re-localised
 
 # --- run (ssk simulate): the defaults and bounds of sim/options.SimOptions ------------------

@@ -76,8 +76,15 @@ class SimOptions(Options):
         flag="--cluster", metavar="ADDRESS")
     session: int | None = option(
         None, "draw only work session K of a plan made with 'ssk cover --shift' (0-based); its first visit starts "
-        "from a base driven back to the wall and, with --base-error, is re-localised like every visit; default the "
-        "whole plan", flag="--session", metavar="K", low=0, high=1e6)
+        "from a base driven back to the wall: for K >= 1 it stands off its plan by --repark-error and is "
+        "re-localised from a scan before drawing (with --localize); default the whole plan", flag="--session",
+        metavar="K", low=0, high=1e6)
+    repark_error: tuple[float, float] = option(
+        T.REPARK_ERROR, "how far off its plan a base parked at the wall again after a shift boundary stands "
+        "(the first visit of every session after the first): standard deviations in x and y (metres) and yaw "
+        f"(degrees), drawn from --seed, re-localised before drawing; default {T.REPARK_ERROR[0]:g},"
+        f"{T.REPARK_ERROR[1]:g} (an operator parking on floor marks); 0,0 = back exactly on the plan",
+        flag="--repark-error", metavar="XY,YAW", low=0.0, parse=parse_pair("repark_error", "XY,YAW"))
     verify_ik: bool = option(
         True, "IK-check every pose before simulating (--no-check skips it); default on", flag="--check/--no-check")
     # the Python API's own knob (no flag)
@@ -89,11 +96,11 @@ class SimOptions(Options):
         """Odometry errors and a sensor mount a robot can have (beyond them a run is meaningless)."""
         from ..errors import UsageError
 
-        xy, yaw = self.base_error
-        if xy > T.BASE_ERROR_MAX_XY or yaw > T.BASE_ERROR_MAX_YAW:
-            raise UsageError(f"`base_error` {xy:g},{yaw:g}: odometry errors are at most {T.BASE_ERROR_MAX_XY:g} m and "
-                             f"{T.BASE_ERROR_MAX_YAW:g} degrees (standard deviations); a base that far off its plan "
-                             "needs a new plan")
+        for name, (xy, yaw) in (("base_error", self.base_error), ("repark_error", self.repark_error)):
+            if xy > T.BASE_ERROR_MAX_XY or yaw > T.BASE_ERROR_MAX_YAW:
+                raise UsageError(f"`{name}` {xy:g},{yaw:g}: odometry errors are at most {T.BASE_ERROR_MAX_XY:g} m and "
+                                 f"{T.BASE_ERROR_MAX_YAW:g} degrees (standard deviations); a base that far off its "
+                                 "plan needs a new plan")
         if self.sensor_pose is not None:
             offset, angle = max(abs(v) for v in self.sensor_pose[:3]), max(abs(v) for v in self.sensor_pose[3:])
             if offset > T.SENSOR_POSE_MAX_OFFSET:

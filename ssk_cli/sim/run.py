@@ -112,7 +112,7 @@ def simulate(plan: A.Plan, options: SimOptions | None = None, *, true_surface: A
     speed = o.draw_speed(plan)
     wall, deviation = _wall_to_draw(plan, true_surface, o.perturb, seed)
     near = wall_near(wall, plan.poses.position, WALL_MARGIN)  # what pybullet needs (and can hold)
-    visits = _visits(plan, wall, o.base_error, o.localize, seed, o.sensor(sensor))
+    visits = _visits(plan, wall, o.base_error, o.localize, seed, o.sensor(sensor), o.repark_error)
 
     from ..robot import ik as _ik
 
@@ -237,15 +237,18 @@ class SimulationInterrupted(Exception):
         self.signum = signum
 
 
-def _visits(plan: A.Plan, wall: A.Surface, base_error, localize: bool, seed: int, sensor):
-    """Each base visit's true and believed pose (:func:`ssk_cli.sim.visits.plan_visits`)."""
+def _visits(plan: A.Plan, wall: A.Surface, base_error, localize: bool, seed: int, sensor, repark_error=(0.0, 0.0)):
+    """Each base visit's true and believed pose (:func:`ssk_cli.sim.visits.plan_visits`); the
+    visits that open a session after a shift boundary (:func:`~ssk_cli.sim.visits.resumed_visits`)
+    re-parked ``repark_error`` (σ_xy m, σ_yaw deg) off their plan and re-localised."""
     import warnings
 
     from ..errors import SskWarning
-    from .visits import plan_visits
+    from .visits import plan_visits, resumed_visits
 
     return plan_visits(plan, wall, base_error=tuple(base_error), localize=localize, seed=seed, sensor=sensor,
-                       warn=lambda m: warnings.warn(m, SskWarning))
+                       warn=lambda m: warnings.warn(m, SskWarning), resumed=resumed_visits(plan),
+                       repark_error=tuple(repark_error))
 
 
 def _with_seams(run: A.Run, plan: A.Plan, visits, base_error, localize: bool) -> A.Run:

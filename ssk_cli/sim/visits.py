@@ -21,13 +21,32 @@ from .scan import Scanner, Sensor, base_matrix, wall_in_range
 
 # ----------------------------------------------------------------------------------------
 # base error and the correction of a visit's targets
-def draw_base_errors(visits: int, sigma_xy: float, sigma_yaw_deg: float, seed: int) -> np.ndarray:
-    """Odometry errors (visits, 3) = (dx m, dy m, dyaw rad), independent normal per visit, from ``seed``."""
+def draw_base_errors(visits: int, sigma_xy, sigma_yaw_deg, seed: int) -> np.ndarray:
+    """Odometry errors (visits, 3) = (dx m, dy m, dyaw rad), independent normal per visit, from
+    ``seed``; ``sigma_xy`` m and ``sigma_yaw_deg`` deg are scalars or (visits,) per visit (the same
+    draws scaled: a visit's error does not depend on the others' sigmas)."""
     rng = np.random.default_rng([int(seed), 16])
     out = np.zeros((visits, 3))
-    out[:, :2] = rng.normal(0.0, float(sigma_xy), (visits, 2))
-    out[:, 2] = np.radians(rng.normal(0.0, float(sigma_yaw_deg), visits))
+    sxy = np.broadcast_to(np.asarray(sigma_xy, float), (visits,))
+    syaw = np.broadcast_to(np.asarray(sigma_yaw_deg, float), (visits,))
+    out[:, :2] = rng.standard_normal((visits, 2)) * sxy[:, None]
+    out[:, 2] = np.radians(rng.standard_normal(visits) * syaw)
     return out
+
+
+def resumed_visits(plan) -> np.ndarray:
+    """(R,) the visits that open a work session after a shift boundary (``cover --shift``): the
+    base was driven away overnight and parked at the wall again before them. A one-session plan
+    (``session_plan``, ``plan.session`` = K) has it at its first visit when K >= 1; a whole plan
+    with ``visit_session`` at the first visit of each session but the first; else none."""
+    session = getattr(plan, "session", -1)
+    if session is not None and session >= 1:
+        return np.array([0], dtype=np.int64)
+    vs = getattr(plan, "visit_session", None)
+    if vs is None or len(vs) < 2:
+        return np.zeros(0, dtype=np.int64)
+    vs = np.asarray(vs)
+    return (np.flatnonzero(vs[1:] != vs[:-1]) + 1).astype(np.int64)
 
 
 def correction(true_pose, believed_pose) -> np.ndarray:
@@ -62,7 +81,7 @@ class Visits:
 
 
 def plan_visits(plan, wall, *, base_error=(0.0, 0.0), localize: bool = True, seed: int = 0,
-                sensor: Sensor | None = None, warn=None) -> Visits:
+                sensor: Sensor | None = None, warn=None, resumed=(), repark_error=(0.0, 0.0)) -> Visits:
     """Each visit's true base pose (the plan's, off by ``base_error`` = (σ_xy m, σ_yaw deg) drawn
     per visit from ``seed``) and the pose the robot believes: the plan's (odometry) without
     ``localize``, else the registration of a simulated scan of ``wall`` (an ssk Surface: the wall
@@ -72,15 +91,21 @@ def plan_visits(plan, wall, *, base_error=(0.0, 0.0), localize: bool = True, see
     robot keeps the plan's pose: there is nothing to correct, and on a wall that differs from its
     model (``--perturb``) the registration is biased by the difference (millimetres for
     centimetres of smooth model error), which would move the drawing for nothing. A refusal
-    there is only warned about, an unconstrained direction only counted.""" 
+    there is only warned about, an unconstrained direction only counted. The visits ``resumed``
+    (:func:`resumed_visits`: a session's first after the base was driven away) stand off their plan
+    by ``repark_error`` (σ_xy m, σ_yaw deg) where that is larger than ``base_error``, and are
+    re-localised from it like any visit with base error."""
     sensor = sensor or Sensor()
     planned = np.asarray(plan.base_pose, float)
-    true = planned + draw_base_errors(len(planned), base_error[0], base_error[1], seed)
+    sigma = np.tile(np.asarray(base_error, float), (len(planned), 1))
+    resumed = np.asarray(resumed, dtype=np.int64)
+    if resumed.size:
+        sigma[resumed] = np.maximum(sigma[resumed], np.asarray(repark_error, float))
+    true = planned + draw_base_errors(len(planned), sigma[:, 0], sigma[:, 1], seed)
     believed = planned.copy()
     registered = planned.copy()
     results = [None] * len(planned)
     draws = [j for j in range(len(planned)) if len(plan.runs_of_base(j))]
-    exact = not (base_error[0] > 0 or base_error[1] > 0)
     if not localize or not draws:
         return Visits(true=true, believed=believed, results=results)
     reach = float(sensor.range[1]) + float(np.linalg.norm(sensor.pose[:2]))
@@ -93,10 +118,11 @@ def plan_visits(plan, wall, *, base_error=(0.0, 0.0), localize: bool = True, see
     rng = np.random.default_rng([int(seed), 17])
     with Scanner(V, F) as scanner:
         for j in draws:
+            exact = not (sigma[j, 0] > 0 or sigma[j, 1] > 0)
             points = scanner.scan(true[j], sensor, rng)
             try:
                 loc = register(points, model, planned[j], sensor.pose,
-                               odometry=T.LOCALIZE_ODOMETRY if exact else tuple(base_error))
+                               odometry=T.LOCALIZE_ODOMETRY if exact else tuple(sigma[j]))
             except LocalizationError as exc:
                 if exact:
                     if warn is not None:
