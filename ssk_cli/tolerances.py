@@ -98,6 +98,7 @@ SIM_MAX_OFFSET = 0.5                   # m, the largest γz simulate accepts
 REACH_CONE_DEG = 15.0                  # deg, half-angle of the pen-axis cone every cell must reach
 REACH_Z_RANGE = (0.75, 1.25)           # m, the height slab of the canvas (world z)
 REACH_SAFETY = 0.05                    # m, margin added to the base bounding circle B
+COVER_WORKERS = 2                      # processes verifying a facade's poses by IK (the plan does not depend on it)
 REACH_WORKERS = 2                      # worker processes (the map does not depend on it)
 
 # --- plausible values inside artifacts (validate(): beyond these a file is crafted or damaged) ---

@@ -137,18 +137,18 @@ def stroke_ranges(stroke: np.ndarray) -> np.ndarray:
 
 
 def verify_by_ik(poses: A.Poses, bases: np.ndarray, point_base: np.ndarray, todo: np.ndarray, solve,
-                 ik_options: dict, seed: int, batch=None) -> tuple[np.ndarray, dict]:
+                 ik_options: dict, seed: int, batch=None, workers: int = 1) -> tuple[np.ndarray, dict]:
     """IK-check poses ``todo`` (T,) from their bases ``point_base`` (N,), pen along −normal, by
     ``solve`` (:func:`ssk_cli.robot.ik.solve_pen_poses`, the one reachability judge); with
     ``batch`` (the tips' offsets along the normal that ``solve`` checks too, m) and at least
     :data:`ik_runs.MIN_POSES` poses, by :func:`ik_runs.verify_runs` (the same judge, run by run
-    in lock-step batches, each pose seeded from its run: consistent branches). Returns
+    in ``workers`` processes, each pose seeded from its predecessor: consistent branches). Returns
     (ok (T,) bool, joints {(base, pose): q (7,)} of the poses accepted)."""
     ok_all = np.zeros(len(todo), dtype=bool)
     q_of = {}
     if batch is not None and len(todo) >= ik_runs.MIN_POSES:
         ok_all, q = ik_runs.verify_runs(poses.position, -poses.normal, poses.stroke, bases, point_base, todo,
-                                        offsets=batch, seed=seed, **ik_options)
+                                        offsets=batch, seed=seed, workers=workers, **ik_options)
         b_of = point_base[todo]
         q_of = {(int(b_of[k]), int(todo[k])): q[k] for k in np.flatnonzero(ok_all)}
         return ok_all, q_of
@@ -173,7 +173,7 @@ def _point_base(pieces: np.ndarray, n: int) -> np.ndarray:
 @progress.timed("assign and verify")
 def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centres: np.ndarray, active: int, *,
                       candidates: int, rng, seed: int, solve, ik_options: dict, refuse=None,
-                      batch=None) -> Assignment:
+                      batch=None, workers: int = 1) -> Assignment:
     """Phase 3: split the strokes among the cover's ``bases`` (J, 4) with ``centres`` (J, 2), as the
     coverage ``model`` (:class:`~ssk_cli.plan.slab.SlabCoverage` or ``coverage3d.Coverage3D``) sees
     them, ``wall_tree`` the wall's floor-plane KD-tree; with ``solve`` (an IK, or None) verify every
@@ -182,7 +182,7 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
     seams where a neighbouring base can draw one more pose. The bases beyond the first
     ``active`` are kept in reserve: poses IK refuses go to them before new bases are added.
     ``refuse(bases, point_base, bad)`` (plans with a model-error margin, :func:`margin.pose_refusal`)
-    makes the error for poses no base draws. ``batch``: see :func:`verify_by_ik`."""
+    makes the error for poses no base draws. ``batch``, ``workers``: see :func:`verify_by_ik`."""
     n = len(poses.position)
     drawable, margin = model.coverage_of(poses.position, poses.normal, bases, centres)
     reserve = drawable.copy()
@@ -216,7 +216,7 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
         todo = np.flatnonzero(~verified[np.arange(n), point_base])
         if todo.size == 0:
             break
-        ok, found = verify_by_ik(poses, bases, point_base, todo, solve, ik_options, seed, batch)
+        ok, found = verify_by_ik(poses, bases, point_base, todo, solve, ik_options, seed, batch, workers)
         verified[todo[ok], point_base[todo[ok]]] = True
         drawable[todo[~ok], point_base[todo[~ok]]] = False
         q_of.update(found)

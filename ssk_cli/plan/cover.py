@@ -375,7 +375,8 @@ def _assign_with_margins(poses: A.Poses, reach: A.Reach, o: CoverOptions, seed: 
                                            cover.active, candidates=o.candidates, rng=rng, seed=seed,
                                            solve=margin_mod.margin_solver(raw_solve, margins, pen_lift)
                                            if verify_ik else None, ik_options=ik_options, refuse=refuse,
-                                           batch=tuple(s for s in (-low, low, pen_lift) if s) if verify_ik else None)
+                                           batch=tuple(s for s in (-low, low, pen_lift) if s) if verify_ik else None,
+                                           workers=o.workers)
         except _MarginShort as short:
             margins = _lowered_margins(short, margins, poses, raw_solve, floor, model_error, pen_lift, hop_asked,
                                        seed, ik_options)

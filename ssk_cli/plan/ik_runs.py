@@ -1,26 +1,38 @@
-"""IK of a whole drawing's poses, run by run, in lock-step batches (facade scale).
+"""IK of a whole drawing's poses, run by run, on every core (facade scale).
 
 A drawing is drawn along runs whose poses are millimetres apart, so each pose's IK is best
-started from its predecessor's solution: it converges in a few iterations and stays on the
-predecessor's branch (no jumps for the motion check to repair). Pose by pose that is one solver
-call per pose; here every run advances together: the k-th anchor (every :data:`ANCHOR_STRIDE`-th
-pose) of every run is one batch seeded from the run's previous anchor, then all the poses
-between anchors are one batch seeded from the anchor before them. Each pose is still judged by
-the robot's IK (:func:`ssk_cli.robot.ik.solve_in_base` and its tolerances): an exact
-verification of every pose from its base, not an interpolation. Poses that fail from their seed
-are solved again from the rest posture with the solver's random restarts, as alone. The tips
-``offsets`` m along the normal (the model-error margin and the hop, :mod:`.margin`) are solved
-from the pose's own solution, each judged the same way.
+started from its predecessor's solution: it converges in an iteration or two and stays on the
+predecessor's branch (no jumps for the motion check to repair). Where the predecessor's joints
+already meet the solver's own stopping test at the next pose (tip within 0.1 mm, pen axis within
+1e-3 rad — stricter than the acceptance tolerances), the solver stops before its first step:
+that pose costs one FK, and its verdict is still the FK's. Poses are never accepted by
+interpolation or by a neighbour's verdict.
+
+How: the runs are cut into chunks of about :data:`CHUNK_POSES` poses (whole runs, fixed by the
+drawing alone) solved in ``workers`` processes (:func:`ssk_cli.workers.process_map`: the
+project's pool, Ctrl-C and SIGTERM stop it as they stop every pool); each chunk walks its runs
+pose by pose in the compiled damped-least-squares of :mod:`._ik_kernels` (the update of
+``robot.ik._dls``). Every pose is then judged by the robot's FK (:meth:`ArmChain.fk`) and IK
+tolerances (``tolerances.IK_*``, ``robot.ik._accept``). Poses that fail from their seed are
+solved again as alone by :func:`ssk_cli.robot.ik.solve_in_base` (rest posture, warm starts, random
+restarts). The tips ``offsets`` m along the normal (the model-error margin and the hop,
+:mod:`.margin`) are solved the same way, each started from the previous pose's tip solution, else
+from the pose's own joints, and judged the same way. A chunk's result depends on the chunk
+alone, so the verdicts and joints are the same for any number of workers.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-#: every this many poses of a run is an anchor, solved from the previous anchor's joints
+#: kept for callers that name it: the previous version's anchor spacing (unused: every pose is seeded from its predecessor)
 ANCHOR_STRIDE = 8
 #: batches of fewer poses are verified base by base as before (plans of that size stay as they were)
 MIN_POSES = 20000
+#: poses per chunk of whole runs (one job of the worker pool; fixed, so results do not depend on workers)
+CHUNK_POSES = 16384
 
 
 def _runs(todo: np.ndarray, point_base: np.ndarray, stroke: np.ndarray) -> list[np.ndarray]:
@@ -32,25 +44,76 @@ def _runs(todo: np.ndarray, point_base: np.ndarray, stroke: np.ndarray) -> list[
     return np.split(todo, cut)
 
 
-def verify_runs(positions: np.ndarray, pen_axes: np.ndarray, stroke: np.ndarray, bases: np.ndarray,
-                point_base: np.ndarray, todo: np.ndarray, *, offsets=(), seed: int = 0, urdf=None,
-                pen_length=None, tip=None, restarts: int = 8, stride: int = ANCHOR_STRIDE):
-    """IK of poses ``todo`` (T,) from their bases: positions (N, 3) m and pen axes (N, 3) unit
-    (into the wall), world frame; ``bases`` (J, 3|4) (x, y, yaw[, lift m]); ``point_base`` (N,)
-    each pose's base. A pose passes when it and its tips ``offsets`` m out along the normal
-    (−pen axis) are reached. Returns (ok (T,) bool, q (T, n) the joints at each pose).
-    Deterministic for a seed: the batches depend on the runs alone."""
+def _chunks(run_lengths: np.ndarray, size: int) -> list[tuple[int, int, np.ndarray]]:
+    """Consecutive runs grouped into chunks of at least ``size`` rows: (first row, end row, run starts
+    relative to the chunk (R + 1,))."""
+    out, first, starts, rows = [], 0, [0], 0
+    for length in run_lengths:
+        rows += int(length)
+        starts.append(rows)
+        if rows >= size:
+            out.append((first, first + rows, np.array(starts, dtype=np.int64)))
+            first, starts, rows = first + rows, [0], 0
+    if rows:
+        out.append((first, first + rows, np.array(starts, dtype=np.int64)))
+    return out
+
+
+def _chain(robot: dict):
     from ..robot import ik, model
 
-    def ik_home(chain):
-        return model.REST_POSTURE.copy() if chain.names == model.ARM_JOINTS else np.clip(
-            np.zeros(chain.dof), chain.lower, chain.upper)
+    return ik.arm_chain(robot.get("urdf"), robot.get("pen_length"), robot.get("tip") or model.TIP_LINK)
 
-    positions, pen_axes = np.asarray(positions, float), np.asarray(pen_axes, float)
-    todo = np.asarray(todo, dtype=np.int64)
-    chain = ik.arm_chain(urdf, pen_length, tip or model.TIP_LINK)
-    bases = np.asarray(bases, dtype=float)
-    # every pose in its base's frame (the lift lowers the target by its height)
+
+def _start_posture(chain) -> np.ndarray:
+    from ..robot import model
+
+    return model.REST_POSTURE.copy() if chain.names == model.ARM_JOINTS else np.clip(
+        np.zeros(chain.dof), chain.lower, chain.upper)
+
+
+def _walk(chain, pos, axes, runs, start, use):
+    """The compiled run-by-run DLS (:func:`._ik_kernels.dls_runs`) from ``start`` (N, n) of the
+    rows ``use`` (N,) bool, then the robot's own verdict: (ok (N,), q (N, n))."""
+    from .. import tolerances as T
+    from ..robot import ik
+    from . import _ik_kernels as K
+
+    q = np.empty_like(start)
+    reached = np.zeros(len(pos), dtype=bool)
+    revolute = np.array([k != "prismatic" for k in chain.kinds])
+    K.dls_runs(np.ascontiguousarray(chain.pre, float), np.ascontiguousarray(chain.axes, float), revolute,
+               np.ascontiguousarray(chain.post, float), np.asarray(chain.lower, float),
+               np.asarray(chain.upper, float), np.asarray(ik.home_posture(chain), float),
+               np.ascontiguousarray(pos), np.ascontiguousarray(axes), runs, np.ascontiguousarray(start), use, q,
+               reached, 100, 0.3, 0.03, 0.05, 1e-4, 1e-3, T.IK_POSITION_TOLERANCE,
+               math.radians(T.IK_ANGLE_TOLERANCE_DEG))
+    ok = np.zeros(len(pos), dtype=bool)
+    rows = np.flatnonzero(use)
+    if rows.size:
+        pe, ae = ik._errors(chain, q[rows], pos[rows], axes[rows])
+        ok[rows] = ik._accept(chain, q[rows], pe, ae)
+    return ok, q
+
+
+def solve_chunk(job) -> list[tuple[np.ndarray, np.ndarray]]:
+    """One chunk of runs (a worker's job): ``job`` = (robot keywords, positions (N, 3) m and unit
+    pen axes (N, 3) in the base frame, the rows to solve ``use`` (N,) bool, the start postures (N,
+    n) or None (the rest posture), run starts (R + 1,), offsets m). Offsets () solve the poses;
+    else the tips s m out along the normal from the poses' joints ``start``, each started from the
+    previous pose's tip solution. Returns [(ok (N,) bool, q (N, n))] per target set."""
+    robot, pos, axes, use, start, runs, offsets = job
+    chain = _chain(robot)
+    if start is None:
+        start = np.broadcast_to(_start_posture(chain), (len(pos), chain.dof))
+    if not offsets:
+        return [_walk(chain, pos, axes, runs, start, use)]
+    return [_walk(chain, pos - s * axes, axes, runs, start, use) for s in offsets]
+
+
+def _in_base_frame(chain, positions, pen_axes, bases, point_base, todo):
+    """Poses ``todo`` in their bases' frames (the lift lowers the target by its height):
+    positions (T, 3) m, unit axes (T, 3)."""
     pos_b = np.zeros((len(todo), 3))
     axes_b = np.zeros((len(todo), 3))
     for b in np.unique(point_base[todo]):
@@ -61,54 +124,55 @@ def verify_runs(positions: np.ndarray, pen_axes: np.ndarray, stroke: np.ndarray,
         pos_b[sel] = (positions[todo[sel]] - lift - t) @ R
         axes_b[sel] = pen_axes[todo[sel]] @ R
     axes_b /= np.linalg.norm(axes_b, axis=1, keepdims=True)
+    return pos_b, axes_b
+
+
+def verify_runs(positions: np.ndarray, pen_axes: np.ndarray, stroke: np.ndarray, bases: np.ndarray,
+                point_base: np.ndarray, todo: np.ndarray, *, offsets=(), seed: int = 0, urdf=None,
+                pen_length=None, tip=None, restarts: int = 8, stride: int = ANCHOR_STRIDE, workers: int = 1):
+    """IK of poses ``todo`` (T,) from their bases: positions (N, 3) m and pen axes (N, 3) unit
+    (into the wall), world frame; ``bases`` (J, 3|4) (x, y, yaw[, lift m]); ``point_base`` (N,)
+    each pose's base. A pose passes when it and its tips ``offsets`` m out along the normal
+    (−pen axis) are reached. Returns (ok (T,) bool, q (T, n) the joints at each pose).
+    Deterministic for a seed, and the same for any ``workers`` (processes): the chunks depend on
+    the runs alone. ``stride`` is accepted for older callers and unused."""
+    from .. import workers as W
+    from ..robot import ik
+
+    positions, pen_axes = np.asarray(positions, float), np.asarray(pen_axes, float)
+    todo = np.asarray(todo, dtype=np.int64)
+    chain = _chain({"urdf": urdf, "pen_length": pen_length, "tip": tip})
+    if todo.size == 0:
+        return np.zeros(0, bool), np.zeros((0, chain.dof))
+    pos_b, axes_b = _in_base_frame(chain, positions, pen_axes, np.asarray(bases, dtype=float), point_base, todo)
     prefilter = ik.wrist_shell_ok(pos_b, axes_b, pen_length) if urdf is None else np.ones(len(todo), bool)
-    q = np.zeros((len(todo), chain.dof))
-    ok = np.zeros(len(todo), dtype=bool)
-    where = {int(i): k for k, i in enumerate(todo)}
+    lengths = np.array([len(r) for r in _runs(todo, point_base, np.asarray(stroke))])
+    robot = {"urdf": urdf, "pen_length": pen_length, "tip": tip}
+    chunks = _chunks(lengths, CHUNK_POSES)
+    offsets = tuple(float(s) for s in offsets if s != 0)
+    if len(chunks) > 1 and workers > 1:      # compiled (or read from numba's cache) once, before forking
+        solve_chunk((robot, pos_b[:1], axes_b[:1], prefilter[:1], None, np.array([0, 1]), ()))
 
-    home = ik_home(chain)[None]
+    def pool(use, start, offs):
+        jobs = [(robot, pos_b[a:b], axes_b[a:b], use[a:b], None if start is None else start[a:b], runs, offs)
+                for a, b, runs in chunks]
+        out = W.process_map(solve_chunk, jobs, workers, "IK check" if not offs else "IK check › margins",
+                            unit="chunks")
+        return [(np.concatenate([r[k][0] for r in out]), np.concatenate([r[k][1] for r in out]))
+                for k in range(max(len(offs), 1))]
 
-    def solve(rows, start):
-        """Solve rows (indices into todo) from ``start`` (len(rows), n) joints, no restarts."""
-        if rows.size:
-            res = ik.solve_in_base(chain, pos_b[rows], axes_b[rows], q_start=start, restarts=0, seed=seed,
-                                   warm_start=False, prefilter=prefilter[rows])
-            q[rows], ok[rows] = res.q, res.ok
-
-    def seeded(rows, prev):
-        good = ok[prev]
-        solve(rows[good], q[prev[good]])
-        solve(rows[~good], np.broadcast_to(home, (int((~good).sum()), chain.dof)))
-
-    runs = [np.array([where[int(i)] for i in r]) for r in _runs(todo, point_base, np.asarray(stroke))]
-    anchors = [np.unique(np.r_[np.arange(0, len(r), stride), len(r) - 1]) for r in runs]
-    steps = max((len(a) for a in anchors), default=0)
-    for k in range(steps):
-        live = [i for i, a in enumerate(anchors) if len(a) > k]
-        rows = np.array([runs[i][anchors[i][k]] for i in live], dtype=np.int64)
-        if k == 0:
-            solve(rows, np.broadcast_to(home, (len(rows), chain.dof)))
-            continue
-        seeded(rows, np.array([runs[i][anchors[i][k - 1]] for i in live], dtype=np.int64))
-    rest, seed_of = [], []
-    for r, a in zip(runs, anchors):
-        mask = np.ones(len(r), bool)
-        mask[a] = False
-        idx = np.flatnonzero(mask)
-        rest.append(r[idx])
-        seed_of.append(r[a[np.searchsorted(a, idx) - 1]])
-    if rest:
-        seeded(np.concatenate(rest).astype(np.int64), np.concatenate(seed_of).astype(np.int64))
+    [(ok, q)] = pool(prefilter, None, ())
     # what failed from its seed: alone, as the solver would (rest posture, warm starts, restarts)
     failed = np.flatnonzero(~ok & prefilter)
     if failed.size:
         res = ik.solve_in_base(chain, pos_b[failed], axes_b[failed], restarts=restarts, seed=seed)
         q[failed], ok[failed] = res.q, res.ok
-    for s in offsets:                       # the tips s m out along the normal, from the pose's joints
-        rows = np.flatnonzero(ok)
-        if not rows.size or s == 0:
-            continue
-        res = ik.solve_in_base(chain, pos_b[rows] - s * axes_b[rows], axes_b[rows], q_start=q[rows],
-                               restarts=restarts, seed=seed, warm_start=False)
-        ok[rows] &= res.ok
+    if offsets and ok.any():                 # the tips s m out along the normal
+        for s, (ok_s, _) in zip(offsets, pool(ok, q, offsets)):
+            again = np.flatnonzero(ok & ~ok_s)
+            if again.size:
+                res = ik.solve_in_base(chain, pos_b[again] - s * axes_b[again], axes_b[again], q_start=q[again],
+                                       restarts=restarts, seed=seed, warm_start=False)
+                ok_s[again] = res.ok
+            ok = ok & ok_s
     return ok, q
