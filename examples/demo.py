@@ -121,8 +121,9 @@ def summary(d: Demo, total: float) -> None:
         ("conformal distortion σ1/σ2", f"median {uv.conformal_median:.5f}, p95 {uv.conformal_p95:.5f}, {uv.flipped_faces} flipped"),
         ("drawing poses", f"{len(poses.position):,} poses in {len(poses.stroke_layer)} strokes, "
                           f"{1000 * poses.width:.0f} × {1000 * poses.height:.0f} mm"),
-        ("base poses", f"{plan.distinct_bases()} ({_visits(plan)}{plan.solver}, gap {plan.optimality_gap:.3f}), "
-                       f"reachable {100 * plan.reachable_fraction:.1f} %, seams {plan.seams}"),
+        ("base poses", f"{plan.distinct_bases()} draw{'s' * (plan.distinct_bases() == 1)} the drawing "
+                       f"({_visits(plan)}reachable {100 * plan.reachable_fraction:.1f} %, seams {plan.seams}); "
+                       f"the wall's cover has {plan.cover_size} ({plan.solver}, gap {plan.optimality_gap:.3f})"),
         ("pen travel", f"down {plan.pen_down_length:.2f} m, up {plan.pen_up_length:.2f} m "
                        f"(input order {plan.pen_up_length_input:.2f} m), est. {plan.estimated_time / 60:.1f} min at 20 %"),
         ("simulation contact", f"{100 * run.contact_ratio:.1f} % of the pen-down path "

@@ -145,9 +145,14 @@ def plan_title(plan) -> str:
         words = COLOR_MODE_WORDS.get(plan.color_mode, plan.color_mode)
         text += (f";\n{plural(n_colors, 'colour')}, {plural(int(plan.pen_changes), 'pen change')} "
                  f"({plan.color_mode}): {words}")
-    if plan.cover_size > distinct:
-        text += (f";\nreaching {what} takes {plural(int(plan.cover_size), 'base pose')} ({solver} cover), "
-                 f"{plan.cover_size - distinct} of which draw nothing")
+    drawing = cover_poses_drawing(plan)
+    if plan.cover_size and (drawing is None or drawing < plan.cover_size):
+        size = int(plan.cover_size)
+        idle = size - distinct if drawing is None else size - drawing
+        others = "the drawing's base pose is another" if distinct == 1 else "the drawing's base poses are others"
+        what_idle = (f"none of them draws ({others})" if idle == size else
+                     f"{idle} of which draw{'s' * (idle == 1)} nothing")
+        text += f";\nreaching {what} takes {plural(size, 'base pose')} ({solver} cover), {what_idle}"
     elif plan.cover_size:
         text += f" ({solver} cover of {what})"
     if getattr(plan, "session_time", None) is not None:
@@ -156,6 +161,14 @@ def plan_title(plan) -> str:
     if getattr(plan, "pen_swaps", 0):
         text += f", {plural(int(plan.pen_swaps), 'pen swap')} ({plan.pen_capacity:g} m of line a pen)"
     return text
+
+
+def cover_poses_drawing(plan) -> int | None:
+    """How many of the plan's cover poses (``cover_pose``: the set cover of the universe) are base
+    poses that draw (the same pose within 1e-9), None for a plan that records no cover poses."""
+    if plan.cover_pose is None:
+        return None
+    return sum(bool(np.any(np.all(np.isclose(plan.base_pose, c, atol=1e-9), axis=1))) for c in plan.cover_pose)
 
 
 def render_plan(art, *, view: str | None = None, title: str | None = None, pen_up: bool = False, **_):

@@ -20,6 +20,23 @@ def test_the_plan_title_says_what_draws_and_what_reaching_the_wall_takes():
     assert "to reach the whole wall" not in title
 
 
+def test_the_plan_title_counts_the_cover_poses_that_draw_among_the_cover():
+    """make demo's plan: its one drawing base pose is none of the wall's 4 cover poses, so the
+    title may not say "3 of which draw nothing" (all 4 do)."""
+    from ssk_cli.render.plan import plan_title
+
+    plan = two_base_plan()
+    plan.cover_size, plan.solver, plan.universe = 4, "ilp", "surface"
+    plan.cover_pose = np.array([[1.0, -0.7, 1.5], [2.0, -0.7, 1.5], [3.0, -0.7, 1.5], [4.0, -0.7, 1.5]])
+    assert "takes 4 base poses (ILP cover), none of them draws" in plan_title(plan)
+    plan.cover_pose[1] = plan.base_pose[1]
+    assert "takes 4 base poses (ILP cover), 3 of which draw nothing" in plan_title(plan)
+    plan.cover_pose[2] = plan.base_pose[0]
+    plan.cover_pose = plan.cover_pose[1:3]
+    plan.cover_size = 2
+    assert plan_title(plan).endswith("split between bases (ILP cover of the whole wall)")
+
+
 def test_the_cover_summary_names_the_cover_and_its_lower_bound():
     from ssk_cli.cli.plan import cover_wording
 
