@@ -1,16 +1,17 @@
 """Benchmark section `facade` (issue 25): `ssk cover` of a building-sized mural, timed as the CLI
-runs (its own process: wall clock, CPU, peak resident memory through benchmarks/measure.py).
+runs (its own process: wall clock, CPU of the command and its worker processes, peak resident
+memory through benchmarks/measure.py).
 
 The job, made with the CLI: a 30 x 8 m wave wall (`ssk canvas wave --width 30 --height 8 --grid
 301x81`), the skyline of examples/skyline.py scaled to the pose count asked (28 x 7 m for the
 full facade, smaller drawings of the same density below it; 1 M poses = the full facade sampled
-denser) placed with `ssk map --max-spacing 0.0024`, planned with `ssk cover --lift 0,6`. Rows:
-the growth of the cover from 10k to 1M poses, without IK (`--no-ik`: universe, candidates, set
-cover, assignment, ordering, timing) and with the default exact IK and motion check of every
-pose where it finishes within ``IK_LIMIT`` poses; then the full facade with `--shift 8h
---pen-capacity 150`: its sessions and pen swaps.
+denser) placed with `ssk map --max-spacing 0.0024`, planned with `ssk cover --lift 0,6` and its
+DEFAULTS (exact IK of every pose and its margin tips on --workers 2, motion check). Rows: the
+growth of the cover from 10k to 1M poses, ``REPEATS`` runs each (median and max of wall and CPU,
+the larger peak), the `--no-ik` planner beside it where ``NO_IK`` asks; then the full facade with
+`--shift 8h --pen-capacity 150`: its sessions and pen swaps.
 
-Run alone: ``python benchmarks/run.py --only facade`` (minutes; the 1 M-pose row needs ~3 GB).
+Run alone: ``python benchmarks/run.py --only facade`` (tens of minutes; the 1 M-pose row needs ~4 GB).
 """
 
 from __future__ import annotations
@@ -28,8 +29,10 @@ from benchmarks.measure import run_measured  # noqa: E402
 
 #: pose counts of the growth table (approximate: the drawing is scaled to them)
 SIZES = (10_000, 30_000, 100_000, 300_000, 600_000, 1_000_000)
-#: the largest job also covered with exact IK and the motion check (the rest: --no-ik only)
-IK_LIMIT = 30_000
+#: runs of each size (median and max quoted)
+REPEATS = 2
+#: sizes also planned with --no-ik (the planner without the IK check, for comparison)
+NO_IK = (600_000,)
 #: poses of the full 28 x 7 m skyline at --max-spacing 0.0024 (measured)
 FULL = 600_000
 
@@ -54,38 +57,50 @@ def make_job(tmp: Path, poses: int) -> Path:
     return out
 
 
-def _plan_row(label: str, poses: Path, extra: list, tmp: Path):
+def _plan_row(label: str, poses: Path, extra: list, tmp: Path, repeats: int = 1):
+    from statistics import median
+
     from ssk_cli import artifacts as A
 
     out = tmp / "plan.h5"
-    try:
-        wall, cpu, peak = run_measured(_ssk("cover", str(poses), "--lift", "0,6", *extra, "-o", str(out)))
-    except subprocess.CalledProcessError as exc:
-        return (label, "failed", "—", (exc.stderr or "").strip().splitlines()[-1][:200] if exc.stderr else "failed"), None
+    walls, cpus, peaks = [], [], []
+    for _ in range(repeats):
+        try:
+            wall, cpu, peak = run_measured(_ssk("cover", str(poses), "--lift", "0,6", *extra, "-o", str(out)))
+        except subprocess.CalledProcessError as exc:
+            last = (exc.stderr or "").strip().splitlines()[-1][:200] if exc.stderr else "failed"
+            return (label, "failed", "—", last), None
+        walls.append(wall)
+        cpus.append(cpu)
+        peaks.append(peak)
+    timing = (f"{median(walls):.1f} s wall (max {max(walls):.1f}), {median(cpus):.1f} s CPU (max {max(cpus):.1f}), "
+              f"{max(peaks):.0f} MiB peak, {repeats} run{'s' * (repeats != 1)}")
     try:
         plan = A.load(out)
     except A.ArtifactError as exc:
-        return (label, f"{wall:.1f} s wall, {cpu:.1f} s CPU, {peak:.0f} MiB peak", "—", f"plan unreadable: {exc}"), None
+        return (label, timing, "—", f"plan unreadable: {exc}"), None
     n = len(plan.poses.position)
-    return (label, f"{wall:.1f} s wall, {cpu:.1f} s CPU, {peak:.0f} MiB peak",
-            "—", f"{n:,} poses, {plan.distinct_bases()} base poses draw, the wall's cover {plan.cover_size} "
-                 f"(LP bound {plan.lower_bound}), drawing about {plan.estimated_time / 3600:.1f} h"), plan
+    return (label, timing, "—", f"{n:,} poses, {plan.distinct_bases()} base poses draw, the wall's cover "
+                                f"{plan.cover_size} (LP bound {plan.lower_bound}), reachable "
+                                f"{100 * plan.reachable_fraction:.0f} %, drawing about "
+                                f"{plan.estimated_time / 3600:.1f} h"), plan
 
 
-def bench_facade(table, sizes=SIZES):
+def bench_facade(table, sizes=SIZES, repeats=REPEATS):
     rows = table.section("Facade scale: `ssk cover` of a 30 x 8 m mural, lift 0..6 m (issue 25)")
     with tempfile.TemporaryDirectory(prefix="ssk-bench-facade-") as tmp:
         tmp = Path(tmp)
         for size in sizes:
             poses = make_job(tmp, size)
-            rows.append(_plan_row(f"{size // 1000}k poses, --no-ik", poses, ["--no-ik"], tmp)[0])
+            rows.append(_plan_row(f"{size // 1000}k poses, defaults (exact IK + motion check, 2 workers)", poses,
+                                  [], tmp, repeats)[0])
             print("[facade]", rows[-1], file=sys.stderr, flush=True)
-            if size <= IK_LIMIT:
-                rows.append(_plan_row(f"{size // 1000}k poses, exact IK + motion check", poses, [], tmp)[0])
+            if size in NO_IK:
+                rows.append(_plan_row(f"{size // 1000}k poses, --no-ik", poses, ["--no-ik"], tmp)[0])
                 print("[facade]", rows[-1], file=sys.stderr, flush=True)
         poses = make_job(tmp, FULL)
-        row, plan = _plan_row("full facade, --shift 8h --pen-capacity 150 (--no-ik)", poses,
-                              ["--no-ik", "--shift", "8h", "--pen-capacity", "150"], tmp)
+        row, plan = _plan_row("full facade, --shift 8h --pen-capacity 150", poses,
+                              ["--shift", "8h", "--pen-capacity", "150"], tmp)
         rows.append(row)
         print("[facade]", row, file=sys.stderr, flush=True)
         if plan is not None and plan.session_time is not None:
