@@ -327,7 +327,7 @@ def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = No
     t0 = _time.perf_counter()
     o = CoverOptions.of(options, **overrides)
     check_cover_inputs(poses, reach)
-    raw_solve = _ik_solver() if o.verify_ik else None
+    raw_solve = _ik_solver(len(poses.position)) if o.verify_ik else None
     ik_options = _ik_options(reach) if o.verify_ik else {}
     assignment, margins, space, cover, report = _assign_with_margins(poses, reach, o, seed, raw_solve, ik_options)
     if o.verify_ik and o.check_motion:
@@ -502,11 +502,14 @@ def _refusal(solve, bases, assigned, poses, bad, margins, floor, hop_asked, seed
 
 # ----------------------------------------------------------------------------------------
 # IK
-def _ik_solver():
-    """IK of the pen from a base pose (x, y, yaw[, lift]) (``robot.ik`` through ``robot.lift``)."""
+def _ik_solver(poses: int = 0):
+    """IK of the pen from a base pose (x, y, yaw[, lift]) (``robot.ik`` through ``robot.lift``);
+    for drawings of :data:`ik_runs.MIN_POSES` poses or more its first attempt compiled
+    (:func:`ik_runs.solve_lifted`: the same judge)."""
     from ..robot import lift
+    from . import ik_runs
 
-    return lift.solve_lifted
+    return ik_runs.solve_lifted if poses >= ik_runs.MIN_POSES else lift.solve_lifted
 
 
 def _ik_options(reach: A.Reach) -> dict:

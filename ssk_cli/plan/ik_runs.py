@@ -176,3 +176,43 @@ def verify_runs(positions: np.ndarray, pen_axes: np.ndarray, stroke: np.ndarray,
                 ok_s[again] = res.ok
             ok = ok & ok_s
     return ok, q
+
+
+def solve_lifted(base, positions, pen_axes, *, urdf=None, pen_length=None, tip=None, q_start=None,
+                 restarts: int = 8, seed: int = 0, client=None):
+    """:func:`ssk_cli.robot.lift.solve_lifted` (the pen IK from a base (x, y, yaw[, lift m]),
+    :func:`ssk_cli.robot.ik.solve_pen_poses`) with its first attempt compiled: every target
+    (N, 3) m with pen axis (N, 3), world frame, is solved from ``q_start`` (n,) or (N, n) (default
+    the chain's home posture) by the kernel — the solver's own first attempt — and judged by the
+    robot's FK and tolerances; the targets that fail it (inside the reach shell) go to
+    :func:`ssk_cli.robot.ik.solve_in_base` with its warm starts and ``restarts`` random postures.
+    Returns an :class:`~ssk_cli.robot.ik.IKResult`. Bad input is left to ``robot.lift``'s checks."""
+    from ..robot import ik, lift as lift_mod
+
+    base = np.asarray(base, dtype=float).reshape(-1)
+    positions = np.asarray(positions, dtype=float).reshape(-1, 3)
+    pen_axes = np.asarray(pen_axes, dtype=float).reshape(-1, 3)
+    norms = np.linalg.norm(pen_axes, axis=1) if len(pen_axes) else np.zeros(0)
+    if (len(positions) != len(pen_axes) or not len(positions) or np.any(~(norms > 1e-9))
+            or not np.all(np.isfinite(positions)) or not np.all(np.isfinite(base))):
+        return lift_mod.solve_lifted(base, positions, pen_axes, urdf=urdf, pen_length=pen_length, tip=tip,
+                                     q_start=q_start, restarts=restarts, seed=seed)
+    chain = _chain({"urdf": urdf, "pen_length": pen_length, "tip": tip})
+    W = chain.base_transform(base[:3])
+    R, t = W[:3, :3], W[:3, 3]
+    lifted = np.array([0.0, 0.0, float(base[3]) if len(base) > 3 else 0.0])
+    pos_b = np.ascontiguousarray((positions - lifted - t) @ R)
+    axes_b = np.ascontiguousarray((pen_axes / norms[:, None]) @ R)
+    n = len(pos_b)
+    start = ik.home_posture(chain) if q_start is None else np.asarray(q_start, dtype=float)
+    start = np.broadcast_to(np.clip(start, chain.lower, chain.upper), (n, chain.dof)).copy()
+    prefilter = ik.wrist_shell_ok(pos_b, axes_b, chain)
+    ok, q = _walk(chain, pos_b, axes_b, np.arange(n + 1, dtype=np.int64), start, prefilter)
+    q[~prefilter] = start[~prefilter]
+    pe, ae = ik._errors(chain, q, pos_b, axes_b)
+    failed = np.flatnonzero(~ok & prefilter)
+    if failed.size:
+        res = ik.solve_in_base(chain, pos_b[failed], axes_b[failed], q_start=start[failed], restarts=restarts,
+                               seed=seed, warm_start=True)
+        q[failed], ok[failed], pe[failed], ae[failed] = res.q, res.ok, res.position_error, res.axis_error
+    return ik.IKResult(ok=ok, q=q, position_error=pe, axis_error=ae)

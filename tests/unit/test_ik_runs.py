@@ -96,3 +96,26 @@ def test_nothing_to_verify():
     ok, q = ik_runs.verify_runs(np.zeros((3, 3)), np.tile([0.0, 1.0, 0.0], (3, 1)), np.zeros(3, np.int64),
                                 np.zeros((1, 3)), np.zeros(3, np.int64), np.zeros(0, np.int64))
     assert ok.shape == (0,) and q.shape == (0, 7)
+
+
+def test_the_compiled_pen_ik_agrees_with_the_robots(chain):
+    """ik_runs.solve_lifted (cover's IK) against robot.lift.solve_lifted on reachable, far and
+    lifted targets: the same verdicts, joints the FK confirms, the same refusals of bad input."""
+    from ssk_cli.errors import UsageError
+    from ssk_cli.robot import lift
+
+    pos, axes, _ = _paths(chain, runs=3, length=40)
+    yaw = 0.4
+    Rz = np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
+    base = (0.5, -0.2, yaw, 0.3)
+    world, waxes = pos @ Rz.T + [0.5, -0.2, 0.3], axes @ Rz.T
+    ours = ik_runs.solve_lifted(base, world, waxes, seed=2)
+    theirs = lift.solve_lifted(base, world, waxes, seed=2)
+    assert np.array_equal(ours.ok, theirs.ok) and ours.ok.sum() == 80
+    assert ours.position_error[ours.ok].max() < T.IK_POSITION_TOLERANCE
+    start = ik.home_posture(chain) + 0.05
+    assert np.array_equal(ik_runs.solve_lifted(base, world, waxes, q_start=start, restarts=0).ok,
+                          lift.solve_lifted(base, world, waxes, q_start=start, restarts=0).ok)
+    with pytest.raises(UsageError):
+        ik_runs.solve_lifted(base, world[:2], np.zeros((2, 3)))
+    assert ik_runs.solve_lifted(base, np.zeros((0, 3)), np.zeros((0, 3))).ok.shape == (0,)
