@@ -62,7 +62,7 @@ def run_on_cluster(task: Callable, shared, jobs: Sequence, address, progress: Ca
         futures = [client.submit(task, common, job, pure=False, key=f"ssk-piece-{k}-{run_id}")
                    for k, job in enumerate(jobs)]
         done = 0
-        for fut in as_completed(futures):
+        for fut in as_completed(futures, loop=client.loop):   # the client is no default (set_as_default=False)
             if fut.status == "error":
                 k = futures.index(fut)
                 raise SimulationError(f"piece {k} of the simulation failed on the cluster: {fut.exception()}; "
