@@ -82,6 +82,7 @@ PEN_CHANGE_TIME = 60.0                 # s an operator needs to change the pen
 FACING_DEG = 60.0                      # deg, a wall point is covered only with the base heading this near -normal
 MARGIN_CLEARANCE = 0.02               # m, the default pen lift clears the model-error margin by this much
 SESSION_CLOSE_TIME = 120.0             # s to end a work session: arm tucked, pen capped, base parked (plus the lift down)
+REPARK_ERROR = (0.05, 2.0)             # m, deg (1 sigma): a base driven away overnight and parked at the wall again by an operator on floor marks (an assumption: a hand-driven holonomic base stops within a few cm and degrees of a taped mark; twice the xy of LOCALIZE_ODOMETRY, a mobile base's odometry over a short drive)
 SESSION_OPEN_TIME = 120.0              # s to open the next one: the base back at the wall, scanned and re-localised
 
 # --- run (ssk simulate): the defaults and bounds of sim/options.SimOptions ------------------
@@ -97,6 +98,7 @@ SIM_MAX_OFFSET = 0.5                   # m, the largest γz simulate accepts
 REACH_CONE_DEG = 15.0                  # deg, half-angle of the pen-axis cone every cell must reach
 REACH_Z_RANGE = (0.75, 1.25)           # m, the height slab of the canvas (world z)
 REACH_SAFETY = 0.05                    # m, margin added to the base bounding circle B
+COVER_WORKERS = 2                      # processes verifying a facade's poses by IK (the plan does not depend on it)
 REACH_WORKERS = 2                      # worker processes (the map does not depend on it)
 
 # --- plausible values inside artifacts (validate(): beyond these a file is crafted or damaged) ---
