@@ -283,7 +283,8 @@ def _cell_from_urdf(urdf: Path, tip: str, data: dict, *, source: str, name: str,
     chain = CH.chain_from_text(text, tip, where, lift_joint)
     movable = chain.names
     base_link = _base_link(base, base_joints, joints, links, root, source, where)
-    radius = _footprint(base, links[base_link], base_link, bool(base_joints), urdf.parent, source, where)
+    group = [(links[name], frame) for name, frame in _rigid_group(text, base_link) if name in links]
+    radius = _footprint(base, group, base_link, bool(base_joints), urdf.parent, source, where)
     size = _box_size(links[base_link]) or (2.0 * radius, 2.0 * radius)
     velocity, effort = _arm_limits(joints, movable, arm, source)
     rest = _posture(arm["rest"], chain, "rest", source) if "rest" in arm else None
@@ -350,12 +351,14 @@ def _base_link(base: dict, base_joints: tuple[str, ...], joints: dict, links: di
     return root
 
 
-def _footprint(base: dict, link, base_link: str, mobile: bool, folder: Path, source: str, where: str) -> float:
+def _footprint(base: dict, group, base_link: str, mobile: bool, folder: Path, source: str, where: str) -> float:
     """Circle B's radius (m) before the safety margin: [base] ``footprint_radius``, else from the
-    base ``link``'s collision geometry (a mobile base without any: 0, with a warning)."""
+    collision geometry of the base link and every link rigidly attached to it (``group``: (link
+    element, (4, 4) base link -> link) pairs, :func:`_rigid_group`; a mobile base without any: 0,
+    with a warning)."""
     if "footprint_radius" in base:
         return _positive(base["footprint_radius"], "footprint_radius", source)
-    radius = footprint_radius(link, folder, where)
+    radius = max([footprint_radius(link, folder, where, frame) for link, frame in group] + [0.0])
     if radius <= 0 and mobile:
         import warnings
 
@@ -421,15 +424,41 @@ def _read_text(path: Path) -> str:
 
 
 # ----------------------------------------------------------------------------------------
-def footprint_radius(link, folder: Path, where: str) -> float:
-    """Radius (m) of the smallest circle about the link frame's vertical axis holding the link's
+@functools.lru_cache(maxsize=32)
+def _rigid_group(text: str, start: str) -> tuple:
+    """((link name, (4, 4) ``start`` frame -> link frame), ...): link ``start`` and every link
+    hanging from it through fixed joints only (depth first, ``start`` first) — the rigid body
+    whose collision geometry is the base (a URDF with its base joints frozen, or an arm on a
+    fixed mount, has the base body below the root link). Text parsed by :func:`_urdf_facts`."""
+    from .chain import origin_matrix
+
+    root = ET.fromstring(text)
+    below = {}
+    for j in root.findall("joint"):
+        if j.get("type") == "fixed":
+            below.setdefault(j.find("parent").get("link"), []).append((j.find("child").get("link"),
+                                                                       origin_matrix(j.find("origin"))))
+    out, todo, seen = [], [(start, np.eye(4))], set()
+    while todo:
+        name, frame = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        out.append((name, frame))
+        todo.extend((child, frame @ T) for child, T in reversed(below.get(name, [])))
+    return tuple(out)
+
+
+def footprint_radius(link, folder: Path, where: str, frame: np.ndarray | None = None) -> float:
+    """Radius (m) of the smallest circle about the base frame's vertical axis holding the link's
     collision geometry seen from above (box corners, cylinder/sphere rims, mesh vertices; an
-    ``origin`` rpy is applied). A link without collision geometry: 0."""
+    ``origin`` rpy is applied; ``frame`` (4, 4) the link's pose in the base frame, default the
+    identity). A link without collision geometry: 0."""
     from .chain import origin_matrix
 
     best = -1.0
     for coll in link.findall("collision"):
-        T = origin_matrix(coll.find("origin"))
+        T = (np.eye(4) if frame is None else np.asarray(frame)) @ origin_matrix(coll.find("origin"))
         geom = coll.find("geometry")
         if geom is None or len(geom) == 0:
             continue

@@ -158,8 +158,6 @@ def test_height_levels_include_both_ends():
 
 
 @pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
-@pytest.mark.xfail(strict=True, reason="known gap (#22, noted): a URDF with its base joints frozen takes circle B from "
-                   "the root link alone, not from every link rigidly attached to it, so C comes out 0.20 m, not 0.67 m")
 def test_own_urdf_without_base_joints_gives_the_same_map(tmp_path, coarse):
     # the built-in robot with its base joints frozen, loaded as "another arm" (no prefilter,
     # generic start posture): the maps must agree up to a few cells found from other starts
