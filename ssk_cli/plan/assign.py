@@ -143,14 +143,20 @@ def verify_by_ik(poses: A.Poses, bases: np.ndarray, point_base: np.ndarray, todo
     ``batch`` (the tips' offsets along the normal that ``solve`` checks too, m) and at least
     :data:`ik_runs.MIN_POSES` poses, by :func:`ik_runs.verify_runs` (the same judge, run by run
     in lock-step batches, each pose seeded from its run: consistent branches). Returns
-    (ok (T,) bool, joints {(base, pose): q (7,)} of the poses accepted)."""
+    (ok (T,) bool, joints {(base, pose): q (7,)} of the poses accepted). ``batch`` may also be a
+    function of ``todo`` giving [(positions in ``todo`` (K,), offsets)]: poses verified at
+    margins of their own (cover's lowered ones), each group with its offsets."""
     ok_all = np.zeros(len(todo), dtype=bool)
     q_of = {}
     if batch is not None and len(todo) >= ik_runs.MIN_POSES:
-        ok_all, q = ik_runs.verify_runs(poses.position, -poses.normal, poses.stroke, bases, point_base, todo,
-                                        offsets=batch, seed=seed, **ik_options)
-        b_of = point_base[todo]
-        q_of = {(int(b_of[k]), int(todo[k])): q[k] for k in np.flatnonzero(ok_all)}
+        groups = batch(todo) if callable(batch) else [(np.arange(len(todo)), batch)]
+        for sel, offsets in groups:
+            sub = todo[sel]
+            ok, q = ik_runs.verify_runs(poses.position, -poses.normal, poses.stroke, bases, point_base, sub,
+                                        offsets=offsets, seed=seed, **ik_options)
+            ok_all[sel] = ok
+            b_of = point_base[sub]
+            q_of.update({(int(b_of[k]), int(sub[k])): q[k] for k in np.flatnonzero(ok)})
         return ok_all, q_of
     for b in progress.iterate(np.unique(point_base[todo]), "IK check", unit="bases"):
         sel = np.flatnonzero(point_base[todo] == b)
@@ -173,7 +179,7 @@ def _point_base(pieces: np.ndarray, n: int) -> np.ndarray:
 @progress.timed("assign and verify")
 def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centres: np.ndarray, active: int, *,
                       candidates: int, rng, seed: int, solve, ik_options: dict, refuse=None,
-                      batch=None) -> Assignment:
+                      batch=None, pinned=None, prior=None) -> Assignment:
     """Phase 3: split the strokes among the cover's ``bases`` (J, 4) with ``centres`` (J, 2), as the
     coverage ``model`` (:class:`~ssk_cli.plan.slab.SlabCoverage` or ``coverage3d.Coverage3D``) sees
     them, ``wall_tree`` the wall's floor-plane KD-tree; with ``solve`` (an IK, or None) verify every
@@ -182,15 +188,27 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
     seams where a neighbouring base can draw one more pose. The bases beyond the first
     ``active`` are kept in reserve: poses IK refuses go to them before new bases are added.
     ``refuse(bases, point_base, bad)`` (plans with a model-error margin, :func:`margin.pose_refusal`)
-    makes the error for poses no base draws. ``batch``: see :func:`verify_by_ik`."""
+    makes the error for poses no base draws (called as ``refuse(bases, point_base, bad, state)``,
+    ``state`` = :class:`RoundState`, what this round learnt, for the next round's ``prior``).
+    ``batch``: see :func:`verify_by_ik`. A re-plan after lowered margins (cover's margin rounds)
+    passes ``pinned`` {pose index: (J0,) bool, the bases that hold its lowered margin, already
+    verified there} and ``prior`` (a :class:`RoundState` of the same bases: its IK verdicts stand,
+    so only what changed is solved again)."""
     n = len(poses.position)
     drawable, margin = model.coverage_of(poses.position, poses.normal, bases, centres)
     reserve = drawable.copy()
     drawable[:, active:] = False
     reserve[:, :active] = False
     verified = np.zeros_like(drawable)      # IK succeeded for (pose, base)
+    failed = np.zeros_like(drawable)        # IK refused (pose, base)
     ranges = stroke_ranges(poses.stroke)
     q_of, first_pass, added = {}, None, 0
+    if prior is not None:
+        _apply_prior(prior, drawable, reserve, verified, failed, q_of)
+    for i, mask in (pinned or {}).items():
+        drawable[i], reserve[i] = False, False
+        drawable[i, :len(mask)] = mask
+        verified[i, :len(mask)] = mask
     for round_ in range(MAX_REPAIR_ROUNDS + 1):
         orphans = np.flatnonzero(~drawable.any(axis=1))
         if orphans.size and reserve[orphans].any():
@@ -207,6 +225,7 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
             new_cov, new_marg = model.coverage_of(poses.position, poses.normal, new_b, new_c)
             drawable, margin = np.hstack([drawable, new_cov]), np.hstack([margin, new_marg])
             verified = np.hstack([verified, np.zeros_like(new_cov)])
+            failed = np.hstack([failed, np.zeros_like(new_cov)])
             reserve = np.hstack([reserve, np.zeros_like(new_cov)])
             continue
         if solve is None:
@@ -219,14 +238,16 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
         ok, found = verify_by_ik(poses, bases, point_base, todo, solve, ik_options, seed, batch)
         verified[todo[ok], point_base[todo[ok]]] = True
         drawable[todo[~ok], point_base[todo[~ok]]] = False
+        failed[todo[~ok], point_base[todo[~ok]]] = True
         q_of.update(found)
         if first_pass is None:
             first_pass = 1.0 - int((~ok).sum()) / n
         if ok.all():
             break
+    state = RoundState(bases=bases, centres=centres, verified=verified, failed=failed, q_of=q_of, added=added)
     orphans = np.flatnonzero(~drawable.any(axis=1))
     if orphans.size and refuse is not None:
-        raise refuse(bases, np.full(n, -1), orphans)
+        raise refuse(bases, np.full(n, -1), orphans, state)
     _refuse_orphans(poses, drawable)
     pieces, seams = assign_strokes(ranges, drawable, margin)
     point_base = _point_base(pieces, n)
@@ -234,7 +255,7 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
     if solve is not None and not np.all(mine):
         bad = np.flatnonzero(~mine)
         if refuse is not None:
-            raise refuse(bases, point_base, bad)
+            raise refuse(bases, point_base, bad, state)
         raise ReachError(f"{bad.size} of {n} poses failed IK from every base that covers them (first at pose "
                          f"{bad[0]}); the reach map is optimistic for this wall: recompute it with a smaller "
                          f"`cone` or a larger `safety`")
@@ -243,6 +264,33 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
     return Assignment(bases=bases, centres=centres, pieces=pieces, seams=seams, point_base=point_base, q_of=q_of,
                       reachable_fraction=float(np.mean(mine)) if solve is not None else 0.0, added_bases=added,
                       ik_first_pass=first_pass)
+
+
+@dataclass
+class RoundState:
+    """What one :func:`assign_and_verify` round learnt on its bases (J, 4) and centres (J, 2):
+    the (pose, base) pairs IK verified and refused (N, J) bool, the joints of the verified
+    {(base, pose): q}, and how many bases it added to the ones it was given."""
+
+    bases: np.ndarray
+    centres: np.ndarray
+    verified: np.ndarray
+    failed: np.ndarray
+    q_of: dict
+    added: int = 0
+
+
+def _apply_prior(prior: RoundState, drawable, reserve, verified, failed, q_of: dict):
+    """An earlier round's verdicts on this round's bases (the same columns: the earlier round's
+    bases, those it added included): its refusals are not drawable, its verified pairs need no
+    IK again. Updates the masks and ``q_of`` in place."""
+    if prior.verified.shape != verified.shape:
+        raise ValueError(f"a prior round on {prior.verified.shape[1]} bases given for {verified.shape[1]}")
+    verified |= prior.verified
+    failed |= prior.failed
+    drawable &= ~failed
+    reserve &= ~failed
+    q_of.update(prior.q_of)
 
 
 def _refuse_orphans(poses: A.Poses, drawable: np.ndarray) -> None:

@@ -347,41 +347,59 @@ def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = No
 
 
 def _assign_with_margins(poses: A.Poses, reach: A.Reach, o: CoverOptions, seed: int, raw_solve, ik_options: dict):
-    """Phases 1–3 (universe, set cover, assignment verified by IK), re-run up to
-    :data:`MARGIN_ROUNDS` times: each round lowers the IK margin (m, toward ``min_model_error``)
-    of the poses that held less than asked (:func:`_lowered_margins`) and plans again with the
-    lowest margin in the coverage model's offsets and the IK batches.
+    """Phases 1–3 (universe, set cover, assignment verified by IK) at the full margin, then, while
+    poses hold less than ``model_error``, up to :data:`MARGIN_ROUNDS` re-assignments on the same
+    bases: each short pose gets the best margin any base within reach holds for it, computed
+    once (:func:`margin_mod.best_margins`, down to ``min_model_error``), and is pinned to the
+    bases that hold it; the others keep the full margin and every IK verdict of the round before
+    (:class:`assign.RoundState`). The pinned set only grows and the bases stay, so the rounds
+    converge; a pose below the floor is refused (:func:`_refusal`).
 
     raw_solve : the IK solver (None without ``verify_ik``); ik_options : its robot keywords.
-    Returns (Assignment, margin_mod.PoseMargins, Universe, Cover, CoverReport) of the last round.
+    Returns (Assignment, margin_mod.PoseMargins, Universe, Cover, CoverReport).
     """
     model_error, pen_lift, hop_asked, verify_ik = o.model_error, o.hop, o.pen_lift, o.verify_ik
     floor = min(float(o.min_model_error), float(model_error))
     margins = margin_mod.PoseMargins(model_error)
+    model = _coverage_model(poses, reach, o.coverage, o.lift, o.facing_deg,
+                            offsets=(-model_error, model_error, pen_lift) if verify_ik else ())
+    rng = np.random.default_rng(seed)
+    report = CoverReport()
+    space = build_universe(poses, reach, o.universe, report, model)
+    cover = choose_cover(space, poses, solver=o.solver, candidates=o.candidates, rng=rng, time_limit=o.time_limit,
+                         seed=seed, report=report)
+    bases, centres, pinned, prior, added = cover.bases, cover.centres, {}, None, 0
+    current = np.full(len(poses.position), float(model_error))
     for attempt in range(MARGIN_ROUNDS + 1):
-        low = min([model_error, *margins.margin.values()])
-        model = _coverage_model(poses, reach, o.coverage, o.lift, o.facing_deg,
-                                offsets=(-low, low, pen_lift) if verify_ik else ())
-        rng = np.random.default_rng(seed)
-        report = CoverReport()
-        space = build_universe(poses, reach, o.universe, report, model)
-        cover = choose_cover(space, poses, solver=o.solver, candidates=o.candidates, rng=rng, time_limit=o.time_limit,
-                             seed=seed, report=report)
         refuse = None
         if verify_ik and (model_error > 0 or hop_asked is not None):
             refuse = _refusal_hook(raw_solve, poses, margins, floor, model_error, hop_asked, attempt, seed, ik_options)
         try:
-            assignment = assign_and_verify(poses, space.model, space.wall_tree, cover.bases, cover.centres,
-                                           cover.active, candidates=o.candidates, rng=rng, seed=seed,
+            assignment = assign_and_verify(poses, space.model, space.wall_tree, bases, centres, cover.active,
+                                           candidates=o.candidates, rng=rng, seed=seed,
                                            solve=margin_mod.margin_solver(raw_solve, margins, pen_lift)
                                            if verify_ik else None, ik_options=ik_options, refuse=refuse,
-                                           batch=tuple(s for s in (-low, low, pen_lift) if s) if verify_ik else None)
+                                           batch=_batch_offsets(current, pen_lift) if verify_ik else None,
+                                           pinned=pinned, prior=prior)
         except _MarginShort as short:
-            margins = _lowered_margins(short, margins, poses, raw_solve, floor, model_error, pen_lift, hop_asked,
-                                       seed, ik_options)
+            margins = _lowered_margins(short, margins, current, pinned, poses, reach, raw_solve, floor, model_error,
+                                       pen_lift, hop_asked, seed, ik_options,
+                                       extra=_floor_bases(poses, reach, o, floor, space.wall_tree, rng))
+            prior, bases, centres = short.state, short.state.bases, short.state.centres
+            added += short.state.added
             continue
         break
+    assignment.added_bases += added
     return assignment, margins, space, cover, report
+
+
+def _batch_offsets(current: np.ndarray, pen_lift: float):
+    """The ``batch`` of :func:`assign_and_verify`: poses grouped by their margin (``current``
+    (N,) m), each group's tips ±margin and the hop ``pen_lift`` m out along the normal."""
+    def groups(todo):
+        m = current[todo]
+        return [(np.flatnonzero(m == v), tuple(s for s in (-v, v, pen_lift) if s)) for v in np.unique(m)]
+    return groups
 
 
 def _refusal_hook(raw_solve, poses: A.Poses, margins, floor: float, model_error: float, hop_asked, attempt: int,
@@ -389,28 +407,77 @@ def _refusal_hook(raw_solve, poses: A.Poses, margins, floor: float, model_error:
     """The ``refuse`` hook of :func:`assign_and_verify` for round ``attempt``: while margins can
     still be lowered (``floor`` < ``model_error``, rounds left) a :class:`_MarginShort` for the
     poses ``bad``, else the ReachError of :func:`_refusal`."""
-    def refuse(bases, assigned, bad):
-        if floor < model_error and attempt < MARGIN_ROUNDS:
-            return _MarginShort(bases, assigned, bad)
+    def refuse(bases, assigned, bad, state=None):
+        if floor < model_error and attempt < MARGIN_ROUNDS and state is not None:
+            return _MarginShort(bases, assigned, bad, state)
         return _refusal(raw_solve, bases, assigned, poses, bad, margins, floor, hop_asked, seed, ik_options)
     return refuse
 
 
-def _lowered_margins(short: _MarginShort, margins, poses: A.Poses, raw_solve, floor: float, model_error: float,
-                     pen_lift: float, hop_asked, seed: int, ik_options: dict):
-    """The next round's margins: the short poses' margins lowered to what they hold from their
-    bases (:func:`margin_mod.degrade_margins`); the ReachError of :func:`_refusal` if some hold
-    less than ``floor`` m. Returns margin_mod.PoseMargins of the poses below ``model_error``."""
-    held = margin_mod.degrade_margins(raw_solve, short.bases, poses.position, poses.normal, short.bad,
-                                      float(margins(poses.position[short.bad]).min()), floor, pen_lift,
-                                      seed=seed, **ik_options)
+def _lowered_margins(short: _MarginShort, margins, current: np.ndarray, pinned: dict, poses: A.Poses, reach: A.Reach,
+                     raw_solve, floor: float, model_error: float, pen_lift: float, hop_asked, seed: int,
+                     ik_options: dict, extra=None):
+    """The next round's margins: each short pose's best margin over the round's bases within
+    reach (:func:`margin_mod.best_margins`), ``current`` (N,) m and ``pinned`` {pose: bases that
+    hold it} updated in place, and the verified joints added to the round's state; poses no base
+    holds at ``floor`` get new bases (``extra(pose indices) -> (bases (K, 4), centres (K, 2))``,
+    Algorithm 1 on them with the floor's margin) and are tried there; the ReachError of :func:`_refusal` if some hold less than ``floor`` m. Returns
+    margin_mod.PoseMargins of the poses below ``model_error``."""
+    state = short.state
+    bad = np.asarray(short.bad, dtype=np.int64)
+    held, holders, q = margin_mod.best_margins(raw_solve, state.bases, poses.position, poses.normal, bad,
+                                               float(current[bad].min()), floor, pen_lift,
+                                               reach=_margin_reach(reach), seed=seed, **ik_options)
+    if np.any(held < floor) and extra is not None:       # new bases for them, from the floor's coverage
+        low = held < floor
+        new_b, new_c = extra(bad[low])
+        if len(new_b):
+            j0 = len(state.bases)
+            _grow_state(state, new_b, new_c)
+            h2, hold2, q2 = margin_mod.best_margins(raw_solve, state.bases, poses.position, poses.normal, bad[low],
+                                                    float(current[bad].min()), floor, pen_lift,
+                                                    reach=_margin_reach(reach), seed=seed, **ik_options)
+            holders = np.hstack([holders, np.zeros((len(bad), len(state.bases) - j0), dtype=bool)])
+            held[low], holders[low] = h2, hold2
+            q.update(q2)
     if np.any(held < floor):
-        raise _refusal(raw_solve, short.bases, short.assigned, poses, short.bad, margins, floor, hop_asked,
+        low = bad[held < floor]
+        raise _refusal(raw_solve, state.bases, short.assigned, poses, low, margins, floor, hop_asked,
                        seed, ik_options) from None
-    current = margins(poses.position)
-    current[short.bad] = np.minimum(current[short.bad], held)
+    current[bad] = held
+    for k, i in enumerate(bad):
+        pinned[int(i)] = holders[k]
+    state.q_of.update(q)
     changed = np.flatnonzero(current < model_error)
     return margin_mod.PoseMargins(model_error, poses.position[changed], current[changed])
+
+
+def _grow_state(state, new_b: np.ndarray, new_c: np.ndarray) -> None:
+    """``state`` (assign.RoundState) with bases ``new_b`` (K, 4) and centres (K, 2) appended
+    (nothing known of them yet), in place."""
+    k = len(new_b)
+    pad = np.zeros((len(state.verified), k), dtype=bool)
+    state.bases, state.centres = np.vstack([state.bases, new_b]), np.vstack([state.centres, new_c])
+    state.verified, state.failed = np.hstack([state.verified, pad]), np.hstack([state.failed, pad])
+    state.added += k
+
+
+def _floor_bases(poses: A.Poses, reach: A.Reach, o: CoverOptions, floor: float, wall_tree, rng):
+    """``extra`` of :func:`_lowered_margins`: new bases for poses by Algorithm 1 on them, the
+    coverage model's tips at ±``floor`` instead of ±model error."""
+    from .assign import bases_for_orphans
+
+    def extra(idx):
+        model = _coverage_model(poses, reach, o.coverage, o.lift, o.facing_deg, offsets=(-floor, floor, o.hop))
+        return bases_for_orphans(poses, np.asarray(idx), model, wall_tree, candidates=o.candidates, rng=rng)
+    return extra
+
+
+def _margin_reach(reach: A.Reach) -> float:
+    """m: how far from a base, in the floor plane, a pose may lie for the margin search to try
+    that base (twice circle C's radius plus circle B: beyond it the IK's shell prefilter refuses
+    at once anyway)."""
+    return 2.0 * float(reach.coverage_radius) + float(reach.base_radius)
 
 
 def _check_run_motion(poses: A.Poses, assignment: Assignment, report: CoverReport, o: CoverOptions, raw_solve,
@@ -476,16 +543,18 @@ def cut_sessions(plan: A.Plan, motion, timeline, shift: float) -> None:
     plan.shift = float(shift)
 
 
-#: how many times cover re-plans with lowered margins for the poses that hold less than asked
-MARGIN_ROUNDS = 3
+#: how many times cover re-assigns with lowered margins for the poses that hold less than asked
+#: (each round pins the poses short in the round before; few rounds are ever needed)
+MARGIN_ROUNDS = 6
 
 
 class _MarginShort(Exception):
-    """Raised by the refusal hook: poses ``bad`` hold less margin than asked; cover lowers theirs."""
+    """Raised by the refusal hook: poses ``bad`` hold less margin than asked; cover lowers theirs.
+    ``state``: the round's :class:`assign.RoundState`."""
 
-    def __init__(self, bases, assigned, bad):
+    def __init__(self, bases, assigned, bad, state):
         super().__init__("margin short")
-        self.bases, self.assigned, self.bad = bases, assigned, np.asarray(bad)
+        self.bases, self.assigned, self.bad, self.state = bases, assigned, np.asarray(bad), state
 
 
 def _refusal(solve, bases, assigned, poses, bad, margins, floor, hop_asked, seed, ik_options):

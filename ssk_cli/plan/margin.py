@@ -154,6 +154,46 @@ def degrade_margins(solve, bases: np.ndarray, positions: np.ndarray, normals: np
     return best
 
 
+def best_margins(solve, bases: np.ndarray, positions: np.ndarray, normals: np.ndarray, bad: np.ndarray,
+                 margin: float, floor: float, lift: float, *, reach: float, step: float = MARGIN_STEP, **options):
+    """Each pose's best achievable margin over every base that might reach it, computed once.
+
+    For each pose ``bad`` (B,) the largest of ``margin``, the multiples of ``step`` below it and
+    ``floor`` (m) at which some base of ``bases`` (J, 3|4) within ``reach`` m in the floor plane
+    draws it by :func:`margin_solver` (the targets ±margin along the normal and the hop ``lift``
+    m in front), and every base that does at that margin. Each base is tried once per level, on
+    the poses still short of it, from the largest level down (a pose stops at the first level
+    some base meets; levels below it are not tried).
+
+    Returns (held (B,) m, -1 where no base reaches the pose even at ``floor``; holders (B, J)
+    bool, the bases that reach it at ``held``; q {(base, pose index): (n,) joints there})."""
+    bad = np.asarray(bad, dtype=np.int64)
+    bases = np.asarray(bases, dtype=float)
+    levels = [float(margin)] + [float(v) for v in np.arange(np.floor((margin - 1e-9) / step) * step, floor - 1e-9,
+                                                             -step) if v < margin - 1e-9]
+    if levels[-1] > floor + 1e-12:
+        levels.append(float(floor))
+    held = np.full(len(bad), -1.0)
+    holders = np.zeros((len(bad), len(bases)), dtype=bool)
+    q = {}
+    P, X = positions[bad], -normals[bad]
+    near = np.linalg.norm(P[:, None, :2] - bases[None, :, :2], axis=2) <= reach        # (B, J)
+    for m in levels:
+        todo_any = held < 0
+        if not todo_any.any():
+            break
+        solver = margin_solver(solve, m, lift)
+        for b in np.flatnonzero(near[todo_any].any(axis=0)):
+            todo = np.flatnonzero(todo_any & near[:, b])
+            res = solver(bases[b], P[todo], X[todo], **options)
+            ok = np.asarray(res.ok, dtype=bool)
+            holders[todo[ok], b] = True
+            for k, qq in zip(todo[ok], np.asarray(res.q)[ok]):
+                q[(int(b), int(bad[k]))] = np.asarray(qq)
+        held[todo_any & holders.any(axis=1)] = m
+    return held, holders, q
+
+
 def largest_margin(solve, base_pose, positions: np.ndarray, pen_axes: np.ndarray, margin: float,
                    step: float = MARGIN_STEP, lift: float | None = None, **options) -> float:
     """The largest multiple of ``step`` below ``margin`` (m) at which every target passes
