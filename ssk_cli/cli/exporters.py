@@ -13,6 +13,9 @@ import importlib
 
 from ..errors import UsageError
 
+#: ``--format joints``: a plan's (or a run's plan's) joint trajectory as CSV in the robot's joint names
+JOINTS = "ssk_cli.plan.export_joints:export_joints"
+
 #: artifact kind -> "module:function"
 EXPORTERS = {
     "poses": "ssk_cli.plan.export_plan:export_poses",
@@ -24,6 +27,8 @@ EXPORTERS = {
 def export(art, fmt: str, from_run: int | None = None) -> dict[str, bytes]:
     """``{name: bytes}`` of ``art`` in ``fmt``; ``from_run`` (plans only): resume at that
     0-based row of the plan's ``sequence``."""
+    if fmt == "joints":
+        return _export_joints(art, from_run)
     target = EXPORTERS.get(art.kind)
     if target is None:
         raise UsageError(f"cannot export an artifact of kind '{art.kind}' (can: {', '.join(sorted(EXPORTERS))})")
@@ -39,3 +44,14 @@ def export(art, fmt: str, from_run: int | None = None) -> dict[str, bytes]:
     if not 0 <= from_run < len(art.sequence):
         raise UsageError(f"`from_run` {from_run} is not a row of the plan's sequence (0..{len(art.sequence) - 1})")
     return fn(art, fmt, first_run=int(from_run))
+
+
+def _export_joints(art, from_run: int | None) -> dict[str, bytes]:
+    """The joint-trajectory CSV of a plan, or of the plan a run holds (the joints it followed)."""
+    if art.kind not in ("plan", "run"):
+        raise UsageError(f"`format` joints takes a plan or a run (its plan's joints), not a {art.kind} artifact")
+    plan = art if art.kind == "plan" else art.plan
+    if plan is not None and from_run is not None and not 0 <= from_run < len(plan.sequence):
+        raise UsageError(f"`from_run` {from_run} is not a row of the plan's sequence (0..{len(plan.sequence) - 1})")
+    module, func = JOINTS.split(":")
+    return getattr(importlib.import_module(module), func)(plan, int(from_run or 0))

@@ -120,8 +120,10 @@ def export(
     artifact: str = typer.Argument(..., help="poses, plan or run artifact (.h5) or '-'"),
     output: str = typer.Option(..., "-o", "--output", metavar="PATH",
                                help="output file (.csv .json .ply) or, for a plan, a folder"),
-    fmt: Optional[str] = typer.Option(None, "--format", metavar="csv|json|ply|rosbag",
-                                      help="csv, json, ply, or rosbag (a plan as a ROS 2 bag folder) (default: "
+    fmt: Optional[str] = typer.Option(None, "--format", metavar="csv|json|ply|rosbag|joints",
+                                      help="csv, json, ply, rosbag (a plan as a ROS 2 bag folder), or joints (a plan's or "
+                                           "a run's joint trajectory as one CSV: time, then the robot's joint "
+                                           "names) (default: "
                                            "from the output's suffix; a plan without a suffix: a folder)"),
     from_run: Optional[int] = typer.Option(None, "--from-run", metavar="N",
                                            help="plans: start at row N of the plan's sequence (0-based), as "
