@@ -219,6 +219,13 @@ def _errors(chain: ArmChain, q, target_pos, target_axis):
     return pos_err, np.arccos(cosang)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b over the last axis (size 3), broadcast: np.cross without its per-call overhead."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def _dls(chain: ArmChain, target_pos, target_axis, q0, q_home, *, iterations: int = 120,
          rotation_weight: float = 0.3, damping: float = 0.03, posture_gain: float = 0.05,
          stop_position: float = 1e-4, stop_angle: float = 1e-3):
@@ -236,7 +243,7 @@ def _dls(chain: ArmChain, target_pos, target_axis, q0, q_home, *, iterations: in
         tip = T[:, :3, 3]
         z = T[:, :3, 2]
         e_pos = target_pos[active] - tip
-        e_rot = np.cross(z, target_axis[active])          # rotation that tilts z onto the target axis
+        e_rot = _cross(z, target_axis[active])            # rotation that tilts z onto the target axis
         done = (np.linalg.norm(e_pos, axis=1) < stop_position) & (np.linalg.norm(e_rot, axis=1) < stop_angle) \
             & (np.einsum("ij,ij->i", z, target_axis[active]) > 0)
         # a pen pointing backwards (angle > 90 deg) has a tiny cross product: push it sideways
@@ -247,7 +254,7 @@ def _dls(chain: ArmChain, target_pos, target_axis, q0, q_home, *, iterations: in
             e_rot[backwards] = side / np.linalg.norm(side, axis=1, keepdims=True)
         revolute = np.array([k != "prismatic" for k in chain.kinds])
         lever = tip[:, None, :] - origins
-        J_pos = np.where(revolute[None, :, None], np.cross(axes, lever), axes)        # (m, n, 3)
+        J_pos = np.where(revolute[None, :, None], _cross(axes, lever), axes)          # (m, n, 3)
         J_rot = np.where(revolute[None, :, None], axes, 0.0)
         # only the rotations perpendicular to the pen axis matter (roll is free)
         J_rot = J_rot - np.einsum("mnk,mk->mn", J_rot, z)[:, :, None] * z[:, None, :]
