@@ -245,6 +245,15 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
         if ok.all():
             break
     state = RoundState(bases=bases, centres=centres, verified=verified, failed=failed, q_of=q_of, added=added)
+    return _final_assignment(poses, state, drawable, margin, ranges, solve, refuse, seed, ik_options, first_pass)
+
+
+def _final_assignment(poses: A.Poses, state: "RoundState", drawable, margin, ranges, solve, refuse, seed: int,
+                      ik_options: dict, first_pass) -> Assignment:
+    """The end of :func:`assign_and_verify`: the refusals (``refuse``'s or a ReachError) of poses
+    no base draws or IK refuses from every base, else the strokes assigned and seams bridged."""
+    n = len(poses.position)
+    bases, centres, verified, q_of = state.bases, state.centres, state.verified, state.q_of
     orphans = np.flatnonzero(~drawable.any(axis=1))
     if orphans.size and refuse is not None:
         raise refuse(bases, np.full(n, -1), orphans, state)
@@ -262,8 +271,8 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
     pieces = bridge_seams(pieces, poses, bases, drawable, verified, q_of, solve, seed,
                           ik_options if solve is not None else {})
     return Assignment(bases=bases, centres=centres, pieces=pieces, seams=seams, point_base=point_base, q_of=q_of,
-                      reachable_fraction=float(np.mean(mine)) if solve is not None else 0.0, added_bases=added,
-                      ik_first_pass=first_pass)
+                      reachable_fraction=float(np.mean(mine)) if solve is not None else 0.0,
+                      added_bases=state.added, ik_first_pass=first_pass)
 
 
 @dataclass
