@@ -163,7 +163,8 @@ def best_margins(solve, bases: np.ndarray, positions: np.ndarray, normals: np.nd
     draws it by :func:`margin_solver` (the targets ±margin along the normal and the hop ``lift``
     m in front), and every base that does at that margin. Each base is tried once per level, on
     the poses still short of it, from the largest level down (a pose stops at the first level
-    some base meets; levels below it are not tried).
+    some base meets; levels below it are not tried). A pose a base does not reach on the model
+    wall is not tried there again; the others start each level from that solution.
 
     Returns (held (B,) m, -1 where no base reaches the pose even at ``floor``; holders (B, J)
     bool, the bases that reach it at ``held``; q {(base, pose index): (n,) joints there})."""
@@ -178,6 +179,13 @@ def best_margins(solve, bases: np.ndarray, positions: np.ndarray, normals: np.nd
     q = {}
     P, X = positions[bad], -normals[bad]
     near = np.linalg.norm(P[:, None, :2] - bases[None, :, :2], axis=2) <= reach        # (B, J)
+    start = {}
+    for b in np.flatnonzero(near.any(axis=0)):          # the pose itself first, once per base:
+        sel = np.flatnonzero(near[:, b])                 # no margin is held where it is not reached
+        res = solve(bases[b], P[sel], X[sel], **options)
+        ok = np.asarray(res.ok, dtype=bool)
+        near[sel[~ok], b] = False
+        start[int(b)] = dict(zip(sel[ok].tolist(), np.asarray(res.q)[ok]))
     for m in levels:
         todo_any = held < 0
         if not todo_any.any():
@@ -185,7 +193,8 @@ def best_margins(solve, bases: np.ndarray, positions: np.ndarray, normals: np.nd
         solver = margin_solver(solve, m, lift)
         for b in np.flatnonzero(near[todo_any].any(axis=0)):
             todo = np.flatnonzero(todo_any & near[:, b])
-            res = solver(bases[b], P[todo], X[todo], **options)
+            seeded = {**options, "q_start": np.array([start[int(b)][int(k)] for k in todo])}
+            res = solver(bases[b], P[todo], X[todo], **seeded)
             ok = np.asarray(res.ok, dtype=bool)
             holders[todo[ok], b] = True
             for k, qq in zip(todo[ok], np.asarray(res.q)[ok]):

@@ -1,0 +1,34 @@
+"""margin.best_margins (cover's search for the margin each short pose can hold) against the
+older per-pose search margin.degrade_margins over the same bases, and against the IK itself."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ssk_cli.plan import margin as M
+from ssk_cli.robot import lift
+
+
+def test_best_margins_agree_with_the_per_pose_search_and_the_holders_hold_it():
+    rng = np.random.default_rng(3)
+    P = np.column_stack([rng.uniform(0.6, 1.0, 12), rng.uniform(-0.3, 0.3, 12), rng.uniform(0.9, 1.75, 12)])
+    P[0] = (3.0, 0.0, 1.0)                                   # beyond every base's reach
+    N = np.tile([-1.0, 0.0, 0.0], (len(P), 1))
+    bases = np.array([[0.0, 0.0, 0.0], [0.1, 0.1, 0.2], [-0.2, -0.1, -0.2]])
+    idx = np.arange(len(P))
+    held, holders, q = M.best_margins(lift.solve_lifted, bases, P, N, idx, 0.05, 0.02, 0.07, reach=3.0)
+    other = M.degrade_margins(lift.solve_lifted, bases, P, N, idx, 0.05, 0.02, 0.07, nearest=len(bases))
+    np.testing.assert_allclose(held, other)
+    assert held[0] == -1 and not holders[0].any()
+    assert (held > 0).any() and (held[held > 0] >= 0.02).all()
+    for i in np.flatnonzero(held > 0):                       # every holder holds the margin, by the IK
+        for b in np.flatnonzero(holders[i]):
+            assert M.margin_solver(lift.solve_lifted, held[i], 0.07)(bases[b], P[i:i + 1], N[i:i + 1] * -1).ok[0]
+            assert (b, i) in q
+
+
+def test_no_base_in_reach_is_no_margin():
+    P = np.array([[0.8, 0.0, 1.0]])
+    held, holders, q = M.best_margins(lift.solve_lifted, np.array([[5.0, 5.0, 0.0]]), P, np.array([[-1.0, 0, 0]]),
+                                      np.array([0]), 0.05, 0.02, 0.07, reach=1.0)
+    assert held.tolist() == [-1.0] and not holders.any() and not q
