@@ -91,33 +91,20 @@ class ArmChain:
 
     def fk(self, q: np.ndarray):
         """Batched FK in the base frame. ``q`` (N, n) → tip transforms (N, 4, 4), joint origins
-        (N, n, 3) and joint axes (N, n, 3) (both in the base frame). Rotations (3, 3) and
-        translations are chained apart, each product with a constant matrix one (3N, 3) × (3, 3)
-        BLAS product, each revolute joint by Rodrigues' formula R ← R + sin q (R K) +
-        (1 − cos q) (R K²), K its axis' cross-product matrix (exact: the same transforms)."""
+        (N, n, 3) and joint axes (N, n, 3) (both in the base frame). Each product with a
+        constant matrix is one (4N, 4) × (4, 4) BLAS product on the stacked transforms (the
+        same values, bit for bit, as the batched product, in about half the time)."""
         q = np.atleast_2d(np.asarray(q, dtype=float))
         n_targets = len(q)
-        R = np.tile(np.eye(3), (n_targets, 1))            # (3N, 3): the rotations stacked
-        p = np.zeros((n_targets, 3))
+        T = np.broadcast_to(np.eye(4), (n_targets, 4, 4)).copy()
         origins = np.empty((n_targets, self.dof, 3))
         axes = np.empty((n_targets, self.dof, 3))
         for k in range(self.dof):
-            pre, a = self.pre[k], self.axes[k]
-            p = p + (R @ pre[:3, 3]).reshape(n_targets, 3)
-            R = R @ pre[:3, :3]
-            origins[:, k] = p
-            axes[:, k] = (R @ a).reshape(n_targets, 3)
-            if self.kinds[k] == "prismatic":
-                p = p + q[:, k, None] * axes[:, k]
-                continue
-            K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-            RK = R @ K
-            R = R + np.repeat(np.sin(q[:, k]), 3)[:, None] * RK + np.repeat(1.0 - np.cos(q[:, k]), 3)[:, None] * (RK @ K)
-        T = np.zeros((n_targets, 4, 4))
-        T[:, :3, :3] = (R @ self.post[:3, :3]).reshape(n_targets, 3, 3)
-        T[:, :3, 3] = p + (R @ self.post[:3, 3]).reshape(n_targets, 3)
-        T[:, 3, 3] = 1.0
-        return T, origins, axes
+            T = (T.reshape(-1, 4) @ self.pre[k]).reshape(n_targets, 4, 4)
+            origins[:, k] = T[:, :3, 3]
+            axes[:, k] = (T[:, :3, :3].reshape(-1, 3) @ self.axes[k]).reshape(n_targets, 3)
+            T = T @ _joint_motion(self.kinds[k], self.axes[k], q[:, k])
+        return (T.reshape(-1, 4) @ self.post).reshape(n_targets, 4, 4), origins, axes
 
     def base_transform(self, base_pose) -> np.ndarray:
         """(4, 4) world ← base frame for a base pose (x, y, yaw)."""
