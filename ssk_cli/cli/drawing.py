@@ -67,6 +67,10 @@ DRAWING = OptionGroup(
                             help="--text hershey: the Hershey font (futural, futuram, timesr, timesi, "
                                  "scripts, scriptc, gothiceng, rowmans, ...) [default: futural]",
                             show_default=False)),
+    language=(str, typer.Option("en", "--language", metavar="NAME",
+                                help="SVG systemLanguage: the language tag <switch> and conditional "
+                                     "elements are matched against (en matches en-GB) [default: en]",
+                                show_default=False)),
 )
 
 

@@ -40,7 +40,7 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
                  hatch_spacing: float = 0.003, hatch_angle: float = 45.0, crosshatch: bool = False,
                  layers: list[str] | None = None, style: str = "hatch", pen_width: float | None = None,
                  colors: int | None = None, max_pixels: int | None = None, seed: int = 0, text: str = "hershey",
-                 font: str = "futural"):
+                 font: str = "futural", language: str = "en"):
     """Strokes of the drawing ``data`` (SVG or pen recording) and a
     :class:`~ssk_cli.drawing.compose.ComposeReport` of what was cut.
 
@@ -53,7 +53,8 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
     with style, pen_width (metres), colors, max_pixels and seed (the report is then a
     ``RasterReport``); the SVG options do not apply to them, and they draw an SVG's ``<image>``s
     (files named relative to ``name``'s folder, :mod:`.svg_image`). text : ``"hershey"`` (SVG
-    ``<text>`` in the single-stroke font ``font``) | ``"skip"``.
+    ``<text>`` in the single-stroke font ``font``) | ``"skip"``. language : the tag SVG's
+    ``systemLanguage`` is matched against.
     """
     from .raster import is_raster
 
@@ -80,7 +81,7 @@ def read_drawing(name: str, data: bytes, *, fills: str = "outline", width: float
             strokes, report = _read_svg(data, fills=fills, width=width, height=height, clip=clip,
                                         occlude=occlude, hatch_spacing=hatch_spacing,
                                         hatch_angle=hatch_angle, crosshatch=crosshatch, text=text, font=font,
-                                        images=images)
+                                        images=images, language=language)
     except InputError as exc:  # the parsers see bytes only: say which file
         message = str(exc)
         if not message.startswith(f"{name}:"):
@@ -106,7 +107,7 @@ def _read_raster(name, data, *, width, height, layers, style, pen_width, colors,
 
 
 def _read_svg(data: bytes, *, fills, width, height, clip, occlude, hatch_spacing, hatch_angle, crosshatch,
-              text="hershey", font="futural", images=None):
+              text="hershey", font="futural", images=None, language="en"):
     """SVG → (strokes at the document's size, report); hatch spacing and the cutting
     tolerance are taken on the drawing as it will be scaled. images : the raster options of
     its ``<image>``s and ``folder``, where the files they name are (None: stdin, none read)."""
@@ -117,7 +118,7 @@ def _read_svg(data: bytes, *, fills, width, height, clip, occlude, hatch_spacing
     images = dict(images or {})
     folder = images.pop("folder", None)
     scene = svg_scene(data, viewports=clip != "none", text=text, font=font, folder=folder, images=images,
-                      size_to=(width, height))
+                      size_to=(width, height), language=language)
     scale = scale_factor(scene.width, scene.height, width, height)
     return compose(scene, fills=fills, clip=clip, occlude=occlude, hatch_spacing=hatch_spacing / scale,
                    hatch_angle=hatch_angle, crosshatch=crosshatch,

@@ -52,3 +52,12 @@ def test_mask_textpath_and_switch_through_the_cli(tmp_path):
     assert square[:, 0].min() == pytest.approx(20, abs=1e-3) and square[:, 0].max() == pytest.approx(60, abs=1e-3)
     text = xy[(y > 120) & (y < 160)]
     assert text[:, 0].min() >= 110 - 1e-6                              # the text starts 100 along the path
+
+
+def test_language_option_picks_the_switch_child(tmp_path):
+    svg = tmp_path / "d.svg"
+    svg.write_text(DOC.format('<switch><circle cx="50" cy="50" r="5" fill="red" systemLanguage="fr-CA"/>'
+                              '<circle cx="80" cy="50" r="5" fill="blue"/></switch>'))
+    for language, color in (("fr", "#ff0000"), ("en", "#0000ff")):
+        run_ssk("strokes", svg, "--language", language, "-o", tmp_path / "s.h5", "-q", check=True)
+        assert A.load(tmp_path / "s.h5", A.Strokes).layer_color == [color]
