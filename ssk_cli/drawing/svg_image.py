@@ -6,7 +6,7 @@ SVG; a path that is absolute, a URL, or leads out of that folder is not read). T
 placed as SVG 1.1 §5.7 says: its pixel grid (``0 0 iw ih``) mapped into the viewport ``x``,
 ``y``, ``width``, ``height`` (a missing or ``auto`` size: the image's own size in px, or the
 other side scaled by its aspect ratio) by ``preserveAspectRatio`` (every align value, meet
-and slice; with slice the viewport clips), under the element's ``transform``. The raster
+and slice; with slice the viewport clips; CSS ``clip: rect(…)`` insets it), under the element's ``transform``. The raster
 pipeline draws it at its size on the paper (the placed width, metres, with the document's
 ``--width``/``--height`` scale) with ``style``, ``pen_width``, ``colors``, ``seed``,
 ``max_pixels`` (``--style`` and the other raster options of ``ssk strokes``); its strokes are
@@ -23,6 +23,8 @@ import os
 import urllib.parse
 
 import numpy as np
+
+from . import svg_geom as G
 
 XLINK_HREF = "{http://www.w3.org/1999/xlink}href"
 #: raster options of an SVG's images (those of ``ssk strokes`` for raster files)
@@ -116,6 +118,12 @@ def draw_image(reader, elem, ctx) -> None:
     if placed is None:
         return
     vb, rect, slice_ = placed
+    inset = _clip_rect(reader, elem)
+    if inset is not None:               # CSS clip: rect(top, right, bottom, left) insets of the viewport
+        top, right, bottom, left = inset
+        rect, slice_ = (rect[0] + left, rect[1] + top, rect[2] - left - right, rect[3] - top - bottom), True
+        if rect[2] <= 0 or rect[3] <= 0:
+            return
     if slice_ and reader.viewport_clip:
         reader.clip_nodes.append(("rect", rect, ctx.matrix, ctx.clip))
         ctx.clip = len(reader.clip_nodes) - 1
@@ -166,6 +174,23 @@ def _raster_layers(reader, name: str, data: bytes, size, px_metres: float):
         pts = np.column_stack([pts[:, 0], strokes.height - pts[:, 1]]) * to_px
         layers.setdefault(int(strokes.stroke_layer[k]), []).append(pts)
     return [(strokes.layer_color[i], lines) for i, lines in sorted(layers.items())]
+
+
+def _clip_rect(reader, elem) -> tuple | None:
+    """The CSS ``clip: rect(top, right, bottom, left)`` of an ``<image>`` as insets of its
+    viewport in user units (``auto`` = 0), or None (``auto``, absent or unreadable)."""
+    from .svg_clip import own_property
+
+    text = (own_property(reader, elem, "clip") or "").strip()
+    if not text.startswith("rect(") or not text.endswith(")"):
+        return None
+    parts = text[5:-1].replace(",", " ").split()
+    if len(parts) != 4:
+        return None
+    try:
+        return tuple(0.0 if p == "auto" else G.parse_length(p, 0.0, reader.em) for p in parts)
+    except G.ValueSyntaxError:
+        return None
 
 
 def _short(name: str) -> str:

@@ -92,3 +92,10 @@ def test_an_svg_image_and_a_damaged_one_are_skipped_with_a_warning():
             warnings.simplefilter("always")
             s = load_drawing("d.svg", svg(f'<rect width="5" height="5"/><image width="50" height="50" href="{href}"/>'))
         assert s.n_strokes == 1 and any(why in str(w.message) for w in caught)
+
+
+def test_css_clip_rect_insets_the_image():
+    s = load_drawing("d.svg", svg(f'<image x="0" y="0" width="100" height="50" clip="rect(10, 20, 5, 15)" '
+                                  f'href="{data_uri(png())}"/>'))
+    x, y = s.segments[..., 0].reshape(-1) / U, 200 - s.segments[..., 1].reshape(-1) / U
+    assert x.min() >= 15 - 1e-3 and x.max() <= 80 + 1e-3 and y.min() >= 10 - 1e-3 and y.max() <= 45 + 1e-3

@@ -25,6 +25,12 @@ CASES = [
     ("structure/transform-origin/center.svg", 0.02, 0.10),
     ("structure/style-attribute/transform.svg", 0.02, 0.10),
     ("painting/stroke-dasharray/odd-count.svg", 0.05, 0.20),
+    # wrong before masks, textPath and <image> were read (stray 34 %, 30 %, 35 %, 28 %)
+    ("masking/mask/half-width-region-with-rotation.svg", 0.02, 0.10),
+    ("masking/mask/on-a-small-object.svg", 0.02, 0.10),
+    ("text/textPath/invalid-link.svg", 0.02, 0.10),
+    ("text/textPath/no-link.svg", 0.02, 0.10),
+    ("masking/clip/simple-case.svg", 0.02, 0.20),          # an <image> under CSS clip: rect(...)
 ]
 
 
