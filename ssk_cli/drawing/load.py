@@ -53,7 +53,7 @@ def read_drawing(name: str, data: bytes, options: DrawingOptions | None = None, 
     :func:`ssk_cli.drawing.raster.read_raster` with style, pen_width (metres), colors,
     max_pixels and ``seed`` (the report is then a ``RasterReport``); the SVG options do not
     apply to them, and they draw an SVG's ``<image>``s (files named relative to ``name``'s
-    folder, :mod:`.svg_image`).
+    folder, :mod:`.svg_image`). language: the tag SVG's ``systemLanguage`` is matched against.
     """
     o = DrawingOptions.of(options, **overrides)
     fills, clip, hatch_spacing, hatch_angle, layers = o.fills, o.clip, o.hatch_spacing, o.hatch_angle, o.layers
@@ -82,7 +82,7 @@ def read_drawing(name: str, data: bytes, options: DrawingOptions | None = None, 
             strokes, report = _read_svg(data, fills=fills, width=width, height=height, clip=clip,
                                         occlude=o.occlude, hatch_spacing=hatch_spacing,
                                         hatch_angle=hatch_angle, crosshatch=o.crosshatch, text=o.text, font=o.font,
-                                        images=images)
+                                        images=images, language=o.language)
     except InputError as exc:  # the parsers see bytes only: say which file
         message = str(exc)
         if not message.startswith(f"{name}:"):
@@ -108,7 +108,7 @@ def _read_raster(name, data, *, width, height, layers, style, pen_width, colors,
 
 
 def _read_svg(data: bytes, *, fills, width, height, clip, occlude, hatch_spacing, hatch_angle, crosshatch,
-              text="hershey", font="futural", images=None):
+              text="hershey", font="futural", images=None, language="en"):
     """SVG → (strokes at the document's size, report); hatch spacing and the cutting
     tolerance are taken on the drawing as it will be scaled. images : the raster options of
     its ``<image>``s and ``folder``, where the files they name are (None: stdin, none read)."""
@@ -119,7 +119,7 @@ def _read_svg(data: bytes, *, fills, width, height, clip, occlude, hatch_spacing
     images = dict(images or {})
     folder = images.pop("folder", None)
     scene = svg_scene(data, viewports=clip != "none", text=text, font=font, folder=folder, images=images,
-                      size_to=(width, height))
+                      size_to=(width, height), language=language)
     scale = scale_factor(scene.width, scene.height, width, height)
     return compose(scene, fills=fills, clip=clip, occlude=occlude, hatch_spacing=hatch_spacing / scale,
                    hatch_angle=hatch_angle, crosshatch=crosshatch,

@@ -59,3 +59,6 @@ class DrawingOptions(Options):
     font: str = option(
         "futural", "--text hershey: the Hershey font (futural, futuram, timesr, timesi, scripts, scriptc, "
         "gothiceng, rowmans, ...) [default: futural]", flag="--font", metavar="NAME")
+    language: str = option(
+        "en", "SVG systemLanguage: the language tag <switch> and conditional elements are matched against "
+        "(en matches en-GB) [default: en]", flag="--language", metavar="NAME")
