@@ -747,10 +747,11 @@ LOADING = OptionGroup(
                              help="length unit of the mesh's or scan's coordinates (default: m); a wall of "
                                   "implausible size warns")),
     scanner=(Optional[List[str]], typer.Option(
-        None, "--scanner", metavar="X,Y,Z",
+        None, "--scanner", metavar="X,Y,Z|FILE",
         help="clouds: a scanner station, metres, the file's frame, for files that record none (repeat it for "
-             "several; each point faces the nearest station that sees it, or the station its LAS "
-             "point_source_id names when there is one id per station) (default: the file's stations)")),
+             "several, or name a .csv/.json station file: one X,Y,Z or SCAN,X,Y,Z a line, SCAN the LAS "
+             "point_source_id of the points that station saw; each point faces the nearest station that sees "
+             "it, or the station its LAS point_source_id names) (default: the file's stations)")),
     flip_normals=(bool, typer.Option(
         False, "--flip-normals",
         help="meshes: reverse every face's winding, so the normals point the other way, for a mesh whose faces "
@@ -765,8 +766,28 @@ def loading_parameters(options: dict) -> dict:
             "voxel": positive_length(options["voxel"], "--voxel"), "crop": parse_crop(options["crop"]),
             "fill_holes": options["fill_holes"], "smooth": smoothing(options["smooth"], options["smooth_radius"]),
             "units": options["units"], "flip_normals": options["flip_normals"],
-            "scanner": [parse_floats(text, 3, "--scanner") for text in options["scanner"] or ()] or None,
-            "crop_plane": parse_crop_plane(options["crop_plane"])}
+            **parse_scanners(options["scanner"]), "crop_plane": parse_crop_plane(options["crop_plane"])}
+
+
+def parse_scanners(texts) -> dict:
+    """``--scanner`` values -> {"scanner": [(x, y, z), ...] or None, "scanner_scan": ids or None}:
+    each value X,Y,Z, or a station file (.csv/.json, ``surface.scanners.read_stations``: one
+    station a line or entry, with an optional scan id) whose stations are added in order."""
+    from ..surface.scanners import STATION_FILE_SUFFIXES, read_stations
+
+    stations, ids = [], []
+    for text in texts or ():
+        if text.lower().rsplit(".", 1)[-1] in STATION_FILE_SUFFIXES:
+            positions, scans = read_stations(*read_input(text))
+            stations += [tuple(map(float, p)) for p in positions]
+            ids += [None] * len(positions) if scans is None else [int(k) for k in scans]
+        else:
+            stations.append(parse_floats(text, 3, "--scanner"))
+            ids.append(None)
+    if any(k is not None for k in ids) and any(k is None for k in ids):
+        raise UsageError("--scanner: some stations carry a scan id (from a station file) and some do not; give "
+                         "the ids for every station or for none")
+    return {"scanner": stations or None, "scanner_scan": ids if stations and ids[0] is not None else None}
 
 
 def parse_crop_plane(text: str | None):

@@ -51,7 +51,7 @@ PLACEMENT = OptionGroup(
 #: the loading options' defaults: any other value given with an artifact input is ignored (warned)
 _SURFACE_DEFAULTS = {"viewpoint": None, "voxel": None, "crop": None, "fill_holes": False, "smooth": True,
                      "units": "m", "flip_normals": False, "scanner": None,
-                     "crop_plane": None}
+                     "crop_plane": None, "scanner_scan": None}
 
 
 def _read_surface(path: str, options: dict):
@@ -60,7 +60,7 @@ def _read_surface(path: str, options: dict):
 
     name, data = read_input(path)
     if data.startswith(A.HDF5_SIGNATURE):
-        given = [f"--{k.replace('_', '-')}" for k, v in options.items() if v != _SURFACE_DEFAULTS[k]]
+        given = [f"--{k.replace('_', '-')}" for k, v in options.items() if v != _SURFACE_DEFAULTS[k] and k != "scanner_scan"]
         if given:
             warnings.warn(f"{', '.join(given)} only apply to mesh/scan files; ignored for the artifact {name}",
                           SskWarning)

@@ -454,7 +454,7 @@ def load_surface(name: str, data: bytes, **options) -> A.Surface:
 def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, crop=None, fill_holes: bool = False,
                         outlier_neighbors: int = 16, outlier_std: float = 2.0, max_edge=None,
                         smooth: bool | float = True, units: str = "m", flip_normals: bool = False, scanner=None,
-                        crop_plane=None):
+                        crop_plane=None, scanner_scan=None):
     """A Surface from a mesh or cloud file's ``name`` and bytes, and a report dict for the CLI
     summary (``input``: "mesh" or "cloud", the cloud's or the mesh's smoothing report,
     ``side``: the :class:`~ssk_cli.surface.side.SideReport`, ``site_origin`` (3,) m).
@@ -463,7 +463,8 @@ def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, c
     file's frame. viewpoint : (3,) or None — the robot's side. Meshes: None keeps the face
     winding. Clouds: the stations the file records (E57 scan poses, PCD VIEWPOINT, PLY
     ``ssk_viewpoint``; in ``units``) or ``scanner`` (a sequence of (3,), metres, for files that
-    record none; it replaces the file's) orient each point toward the station that saw it and
+    record none; it replaces the file's; ``scanner_scan`` (S,) int, each one's scan id — the LAS
+    ``point_source_id`` of the points it saw —, or None) orient each point toward the station that saw it and
     ``viewpoint`` checks them; without stations ``viewpoint`` decides; with neither the shape
     guesses (:mod:`ssk_cli.surface.side`). ``voxel``, ``max_edge`` and ``outlier_*`` apply to
     clouds only; ``smooth`` to both (True = denoise when the estimated noise calls for it —
@@ -487,7 +488,7 @@ def load_surface_report(name: str, data: bytes, *, viewpoint=None, voxel=None, c
         surface, result = _cloud_surface(name, vertices, scan, near, shift, units, viewpoint=viewpoint, voxel=voxel,
                                          crop=crop, outlier_neighbors=outlier_neighbors, outlier_std=outlier_std,
                                          max_edge=max_edge, smooth=smooth, flip_normals=flip_normals,
-                                         scanner=scanner)
+                                         scanner=scanner, scanner_scan=scanner_scan)
     else:
         surface, result = _mesh_surface(name, vertices, faces, near, crop_plane, viewpoint=viewpoint, voxel=voxel,
                                         crop=crop, fill_holes=fill_holes, max_edge=max_edge, smooth=smooth,
@@ -521,7 +522,7 @@ def _near_plane(name: str, vertices: np.ndarray, crop_plane, shift: np.ndarray) 
 
 def _cloud_surface(name: str, vertices: np.ndarray, scan: SC.Scan, near: np.ndarray | None, shift: np.ndarray,
                    units: str, *, viewpoint, voxel, crop, outlier_neighbors, outlier_std, max_edge, smooth,
-                   flip_normals, scanner):
+                   flip_normals, scanner, scanner_scan=None):
     """The Surface of a cloud's points ``vertices`` (N, 3), metres, local frame, those of
     ``near`` (N,) only when given, oriented by the ``scan``'s stations (in ``units``, the file's
     frame; ``shift`` (3,) metres apart) or ``scanner``'s (metres, the file's frame), and the
@@ -540,7 +541,7 @@ def _cloud_surface(name: str, vertices: np.ndarray, scan: SC.Scan, near: np.ndar
             warnings.warn(f"`scanner` replaces the {len(stations)} station position(s) {name} records",
                           SskWarning, stacklevel=3)
         stations = np.array([_shifted(p, shift) for p in scanner], dtype=float)
-        station_of, recorded = _scan_index_stations(name, scan, len(stations)), "station"
+        station_of, recorded = _scan_index_stations(name, scan, len(stations), scanner_scan), "station"
     surface, report = cloud_to_surface_report(
         vertices, viewpoint=viewpoint, voxel=voxel, crop=crop, outlier_neighbors=outlier_neighbors,
         outlier_std=outlier_std, max_edge=max_edge, smooth=smooth, stations=stations, station_of=station_of,
@@ -579,12 +580,29 @@ def _mesh_surface(name: str, vertices: np.ndarray, faces: np.ndarray, near: np.n
                      "smoothing": smoothing, "side": side}
 
 
-def _scan_index_stations(name: str, scan: SC.Scan, n_stations: int):
+def _scan_index_stations(name: str, scan: SC.Scan, n_stations: int, scanner_scan=None):
     """(N,) each point's index into the ``n_stations`` given with ``scanner`` from the scan's
-    own per-point scan id (LAS ``point_source_id``: the i-th smallest id is the i-th station)
-    when it holds exactly that many ids; else None (each point gets the nearest station that
-    sees it). Its warning names the caller of :func:`load_surface_report` (two calls up)."""
+    own per-point scan id (LAS ``point_source_id``): the station whose id ``scanner_scan`` (S,)
+    names it (-1, no station, for an id none names), or without those ids the i-th smallest id
+    is the i-th station when the scan holds exactly that many ids; else None (each point gets
+    the nearest station that sees it). Its warning names the caller of
+    :func:`load_surface_report` (two calls up)."""
     ids = scan.scan_index
+    if scanner_scan is not None:
+        given = np.asarray(scanner_scan, dtype=np.int64)
+        if ids is None:
+            warnings.warn(f"{name} records no scan id per point, so the stations' scan ids are not used: each "
+                          f"point is given the nearest station that sees it", SskWarning, stacklevel=4)
+            return None
+        order = np.argsort(given)
+        at = np.clip(np.searchsorted(given[order], ids), 0, len(given) - 1)
+        named = given[order][at] == ids
+        if not named.any():
+            warnings.warn(f"no point of {name} carries one of the stations' scan ids "
+                          f"({', '.join(map(str, given[:5]))}): each point is given the nearest station that sees it",
+                          SskWarning, stacklevel=4)
+            return None
+        return np.where(named, order[at], -1).astype(np.int64)
     if ids is None or n_stations < 2:
         return None
     distinct = np.unique(ids)

@@ -165,3 +165,85 @@ def read_pcd(name: str, data: bytes) -> Scan:
         return Scan(points=points, format="pcd")
     return Scan(points=points, stations=np.array([viewpoint[:3]]), station_of=np.zeros(len(points), np.int64),
                 recorded="header", format="pcd")
+
+
+#: the suffixes of a ``--scanner`` sidecar file (one station per line or entry)
+STATION_FILE_SUFFIXES = ("csv", "json")
+
+
+def read_stations(name: str, data: bytes) -> tuple[np.ndarray, np.ndarray | None]:
+    """Scanner stations from a sidecar file's ``name`` (``.csv`` or ``.json``) and bytes:
+    (positions (S, 3) float64, the file's frame and unit; scan ids (S,) int64 or None).
+
+    CSV: one station a line, ``X,Y,Z`` or ``SCAN,X,Y,Z`` (SCAN an integer id, the LAS
+    ``point_source_id`` of the points that station saw); blank lines, ``#`` comments and one
+    header line of words (``x,y,z``) are skipped. JSON: a list of ``[X, Y, Z]``, ``[SCAN, X, Y,
+    Z]`` or objects ``{"x": X, "y": Y, "z": Z, "scan": SCAN}`` (``scan`` optional). Every
+    station of a file gives a scan id or none does; ids are distinct. A bad file is one
+    InputError naming the file and the line or entry."""
+    kind = name.lower().rsplit(".", 1)[-1]
+    if kind not in STATION_FILE_SUFFIXES:
+        raise InputError(f"{name}: a station file is .csv or .json, not '.{kind}'")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"{name} is not a UTF-8 text file of stations") from None
+    rows = _station_rows_json(name, text) if kind == "json" else _station_rows_csv(name, text)
+    if not rows:
+        raise EmptyInputError(f"{name} holds no station; give one 'X,Y,Z' (or 'SCAN,X,Y,Z') per line")
+    widths = {len(r) for r in rows}
+    if len(widths) > 1:
+        raise InputError(f"{name}: some stations give a scan id and some do not; give it for all or none")
+    table = np.array(rows, dtype=float)
+    if not np.all(np.isfinite(table)):
+        raise InputError(f"{name}: a station has a coordinate that is not a finite number")
+    if widths == {3}:
+        return table, None
+    ids = table[:, 0]
+    if np.any(ids != np.round(ids)) or len(np.unique(ids)) != len(ids):
+        raise InputError(f"{name}: the scan ids (first column) must be distinct integers")
+    return table[:, 1:], ids.astype(np.int64)
+
+
+def _station_rows_csv(name: str, text: str) -> list[list[float]]:
+    rows = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        cells = [c.strip() for c in line.replace(";", ",").split(",")]
+        try:
+            values = [float(c) for c in cells]
+        except ValueError:
+            if not rows and all(c.replace("_", "").isalpha() for c in cells):
+                continue                                  # a header line: x,y,z or scan,x,y,z
+            raise InputError(f"{name}, line {number}: '{line[:60]}' is not X,Y,Z or SCAN,X,Y,Z numbers") from None
+        if len(values) not in (3, 4):
+            raise InputError(f"{name}, line {number}: {len(values)} numbers; a station is X,Y,Z or SCAN,X,Y,Z")
+        rows.append(values)
+    return rows
+
+
+def _station_rows_json(name: str, text: str) -> list[list[float]]:
+    import json
+
+    try:
+        entries = json.loads(text)
+    except ValueError as exc:
+        raise InputError(f"{name} is not valid JSON ({exc}); give a list of [X, Y, Z] or "
+                         "{\"x\": X, \"y\": Y, \"z\": Z, \"scan\": ID}") from None
+    if not isinstance(entries, list):
+        raise InputError(f"{name}: the JSON must be a list of stations")
+    rows = []
+    for k, entry in enumerate(entries):
+        if isinstance(entry, dict):
+            keys = ["scan", "x", "y", "z"] if "scan" in entry else ["x", "y", "z"]
+            values = [entry.get(key) for key in keys]
+        else:
+            values = entry if isinstance(entry, list) else [entry]
+        if len(values) not in (3, 4) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                for v in values):
+            raise InputError(f"{name}: entry {k} is not [X, Y, Z], [SCAN, X, Y, Z] or "
+                             "{\"x\": X, \"y\": Y, \"z\": Z, \"scan\": ID} numbers")
+        rows.append([float(v) for v in values])
+    return rows

@@ -24,6 +24,7 @@ import numpy as np
 from .. import progress, tolerances
 from ..artifacts import UV, Surface
 from ..errors import GeometryError, SskWarning, UsageError
+from ..geometry import face_areas, face_cross
 
 METHODS = ("lscm", "projection", "arap")
 #: σ1/σ2 reported for UV triangles collapsed to a segment or a point (σ2 = 0)
@@ -178,41 +179,123 @@ def lscm_matrix(vertices: np.ndarray, faces: np.ndarray, boundary_edges: np.ndar
     return (sparse.block_diag([laplacian, laplacian]) - area).tocsr()
 
 
+def half_cotangents(vertices: np.ndarray, faces: np.ndarray, chunk: int = 1 << 20) -> np.ndarray:
+    """(F, 3) ½ cot of each face's angle at corner k, the weight of the edge opposite it
+    (between corners k+1 and k+2) in the cotangent Laplacian; computed ``chunk`` faces at a
+    time so that no (F, 3, 3) array is made. Exact to rounding, as igl.cotmatrix's entries."""
+    out = np.empty((len(faces), 3))
+    for start in range(0, len(faces), chunk):
+        tri = vertices[faces[start:start + chunk]]                      # (c, 3, 3)
+        for k in range(3):
+            e1 = tri[:, (k + 1) % 3] - tri[:, k]
+            e2 = tri[:, (k + 2) % 3] - tri[:, k]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                out[start:start + chunk, k] = 0.5 * np.einsum("ij,ij->i", e1, e2) / np.linalg.norm(
+                    np.cross(e1, e2), axis=1)
+    return out
+
+
+def lscm_triplets(vertices: np.ndarray, faces: np.ndarray, boundary_edges: np.ndarray):
+    """The lower triangle of :func:`lscm_matrix` as triplets (rows, cols, values), (K,) each,
+    built without the (2V, 2V) matrix: per undirected edge the summed ½-cotangent weights
+    (faces' half-edges sorted once by :func:`ssk_cli.surface.mesh.edge_table`; edges of weight
+    exactly 0 left out), the diagonal, and the boundary's area form. About 2·(E + V) + 2B entries, E edges, B boundary edges."""
+    from .mesh import edge_table
+
+    n = len(vertices)
+    table = edge_table(faces)
+    weights = half_cotangents(vertices, faces)
+    # half-edge rows f, F+f, 2F+f are the edges (0,1), (1,2), (2,0): opposite corners 2, 0, 1
+    per_half = np.concatenate([weights[:, 2], weights[:, 0], weights[:, 1]])
+    del weights
+    edge_weight = np.bincount(table.half_to_edge, per_half, minlength=len(table.edges))
+    del per_half
+    lo, hi = table.edges[:, 0], table.edges[:, 1]
+    del table
+    diagonal = np.bincount(lo, edge_weight, minlength=n) + np.bincount(hi, edge_weight, minlength=n)
+    # an edge of weight exactly 0 (the diagonal of a right-angled grid cell) is left out of the
+    # pattern, as igl.cotmatrix's matrix leaves it: it would only add fill to the factor
+    weighted = edge_weight != 0
+    lo, hi, edge_weight = lo[weighted], hi[weighted], edge_weight[weighted]
+    i, j = boundary_edges[:, 0], boundary_edges[:, 1]
+    every = np.arange(n, dtype=np.int64)
+    # Q[v_j, u_i] = -1/2 and Q[v_i, u_j] = +1/2 for each boundary half-edge (i, j): v rows come last
+    rows = np.concatenate([hi, every, hi + n, every + n, j + n, i + n])
+    cols = np.concatenate([lo, every, lo + n, every + n, i, j])
+    values = np.concatenate([-edge_weight, diagonal, -edge_weight, diagonal, np.full(len(i), -0.5),
+                             np.full(len(i), 0.5)])
+    return rows, cols, values
+
+
 def _lscm(vertices: np.ndarray, faces: np.ndarray, boundary: np.ndarray, boundary_edges: np.ndarray) -> np.ndarray:
     """LSCM with two far-apart boundary vertices pinned at (0, 0) and (span, 0): Q's free block
     (symmetric positive definite once two points are pinned) solved by a supernodal sparse
     Cholesky — CHOLMOD with an AMD ordering and OpenBLAS, as cvxopt ships it. The same system
     as igl.lscm; on the 174k-vertex bench wall the solve takes 1.3 s against 5.4 s for CHOLMOD
-    on a reference BLAS (cholespy) and 6.2 s for igl's simplicial factorisation."""
+    on a reference BLAS (cholespy) and 6.2 s for igl's simplicial factorisation. The free
+    block's lower triangle is assembled as triplets (:func:`lscm_triplets`), never as the whole
+    (2V, 2V) matrix and its slices: on a 2.4 M-vertex facade that saves about 2 GB."""
     n = len(vertices)
     pins = _far_apart_pins(vertices, boundary)
     span = float(np.linalg.norm(vertices[pins[1]] - vertices[pins[0]]))
+    rows, cols, values = lscm_triplets(vertices, faces, boundary_edges)
     fixed = np.r_[pins, pins + n]
-    known = np.array([0.0, span, 0.0, 0.0])
     free = np.ones(2 * n, dtype=bool)
     free[fixed] = False
-    matrix = lscm_matrix(vertices, faces, boundary_edges)
-    rows = matrix[free]
-    rhs = -(rows[:, fixed] @ known)
-    solution = spd_solve(rows[:, free], rhs)
+    # the right-hand side -Q[free, fixed] @ known; only u of the second pin is non-zero (span)
+    rhs = np.zeros(2 * n)
+    at = cols == pins[1]
+    np.add.at(rhs, rows[at], -span * values[at])
+    at = (rows == pins[1]) & (cols != pins[1])
+    np.add.at(rhs, cols[at], -span * values[at])
+    keep = free[rows] & free[cols]
+    index = np.cumsum(free) - 1
+    rows, cols, values = index[rows[keep]], index[cols[keep]], values[keep]
+    del keep
+    system = cholmod_lower(rows, cols, values, 2 * n - 4)
+    del rows, cols, values                    # the factorisation's peak holds only cvxopt's copy
+    solution = cholmod_solve(system, rhs[free])
     x = np.zeros(2 * n)
-    x[free], x[fixed] = solution, known
+    x[free], x[fixed] = solution, [0.0, span, 0.0, 0.0]
     return x.reshape(2, n).T
 
 
 def spd_solve(matrix, rhs: np.ndarray) -> np.ndarray:
     """x (N,) with ``matrix`` x = ``rhs`` for a sparse symmetric positive definite (N, N)
-    ``matrix`` (only its lower triangle is read), by CHOLMOD's supernodal Cholesky.
-
-    Raises GeometryError when the factorisation fails (the matrix is not positive definite:
-    for LSCM, a surface that is not one clean disk)."""
-    import cvxopt
-    import cvxopt.cholmod
+    ``matrix`` (only its lower triangle is read), by CHOLMOD's supernodal Cholesky
+    (:func:`spd_solve_triplets`)."""
     from scipy import sparse
 
     lower = sparse.tril(matrix, format="coo")
-    system = cvxopt.spmatrix(lower.data.astype(float), lower.row.astype(np.int64), lower.col.astype(np.int64),
-                             size=matrix.shape)
+    return spd_solve_triplets(lower.row, lower.col, lower.data, matrix.shape[0], rhs)
+
+
+def spd_solve_triplets(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, size: int,
+                       rhs: np.ndarray) -> np.ndarray:
+    """x (N,) with A x = ``rhs`` (N,) for the sparse symmetric positive definite (N, N) A whose
+    lower triangle the triplets ``rows``, ``cols``, ``values`` (K,) hold (duplicates summed),
+    by CHOLMOD's supernodal Cholesky (AMD ordering) through cvxopt. The triplets are copied
+    into cvxopt's matrix and may be freed by the caller meanwhile.
+
+    Raises GeometryError when the factorisation fails (the matrix is not positive definite:
+    for LSCM, a surface that is not one clean disk)."""
+    return cholmod_solve(cholmod_lower(rows, cols, values, size), rhs)
+
+
+def cholmod_lower(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, size: int):
+    """cvxopt's sparse (size, size) matrix of the triplets (K,) each (duplicates summed)."""
+    import cvxopt
+
+    return cvxopt.spmatrix(np.asarray(values, dtype=float), np.asarray(rows, dtype=np.int64),
+                           np.asarray(cols, dtype=np.int64), size=(size, size))
+
+
+def cholmod_solve(system, rhs: np.ndarray) -> np.ndarray:
+    """x (N,) with ``system`` x = ``rhs`` (N,), ``system`` a cvxopt sparse symmetric positive
+    definite matrix of which the lower triangle is read (:func:`spd_solve_triplets`)."""
+    import cvxopt
+    import cvxopt.cholmod
+
     solution = cvxopt.matrix(np.ascontiguousarray(rhs, dtype=float).reshape(-1, 1))
     try:
         cvxopt.cholmod.linsolve(system, solution)
@@ -282,6 +365,26 @@ def _cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
 
 
+def winding_side(vertices: np.ndarray, faces: np.ndarray, vertex_normals: np.ndarray,
+                 chunk: int = 1 << 20) -> float:
+    """:func:`drawing_side` from the mesh itself (V, 3), (F, 3), (V, 3), ``chunk`` faces at a
+    time: the sign of Σ (e1 × e2) · Σ vertex normals over the faces, twice the area-weighted sum
+    drawing_side takes."""
+    total = 0.0
+    for start in range(0, len(faces), chunk):
+        part = faces[start:start + chunk]
+        total += float(np.sum(face_cross(vertices, part) * vertex_normals[part].sum(axis=1)))
+    return 1.0 if total >= 0 else -1.0
+
+
+def _face_geometry_with_area(vertices: np.ndarray, faces: np.ndarray):
+    """:func:`face_geometry`, refusing a surface of zero area (GeometryError)."""
+    geometry = face_geometry(vertices, faces)
+    if np.sum(geometry[3]) <= 0:
+        raise GeometryError("the surface has zero area: all its triangles are degenerate")
+    return geometry
+
+
 def drawing_side(normal: np.ndarray, area: np.ndarray, faces: np.ndarray, vertex_normals: np.ndarray) -> float:
     """+1 if the faces' winding normals point to the drawing side (the vertex normals'), else −1."""
     face_vn = vertex_normals[faces].sum(axis=1)
@@ -330,13 +433,10 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
     centre = 0.5 * (surface.vertices.min(axis=0) + surface.vertices.max(axis=0))
     vertices = np.ascontiguousarray(surface.vertices - centre)  # conditioning: far-off meshes
     faces = np.ascontiguousarray(surface.faces, dtype=np.int64)
-    geometry = face_geometry(vertices, faces)
-    _, _, normal, area, _ = geometry
-    if np.sum(area) <= 0:
-        raise GeometryError("the surface has zero area: all its triangles are degenerate")
-    side = drawing_side(normal, area, faces, surface.vertex_normals)
-
+    side = winding_side(vertices, faces, surface.vertex_normals)
     if method == "projection":
+        geometry = _face_geometry_with_area(vertices, faces)
+        _, _, normal, area, _ = geometry
         mean_normal = side * np.sum(area[:, None] * np.nan_to_num(normal), axis=0)
         length = np.linalg.norm(mean_normal)
         if length < 1e-12 * np.sum(area):
@@ -344,8 +444,14 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
                                 "projection plane: use `method` lscm")
         raw = _projection(vertices, faces, mean_normal / length)
     else:
+        if not np.sum(face_areas(vertices, faces)) > 0:
+            raise GeometryError("the surface has zero area: all its triangles are degenerate")
         progress.note(f"solving {method.upper()} on {len(faces):,} faces")
         raw = _lscm(vertices, faces, boundary, boundary_edges)
+        del boundary, boundary_edges
+        # the faces' frames (14 floats a face) only now, after the factorisation's peak
+        geometry = _face_geometry_with_area(vertices, faces)
+        area = geometry[3]
     if not np.all(np.isfinite(raw)):
         raise GeometryError(f"{method.upper()} gave non-finite coordinates: the mesh has degenerate "
                             "(zero-area) or badly shaped triangles; clean it with 'ssk surface' "

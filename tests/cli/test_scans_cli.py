@@ -73,3 +73,55 @@ def test_bad_scanner_files_exit_2_with_one_line(tmp_path, suffix, data, fragment
     scan = tmp_path / f"bad.{suffix}"
     scan.write_bytes(data)
     assert_one_line_error(run_ssk("surface", scan, "-o", tmp_path / "s.h5"), fragment)
+
+
+def test_a_station_file_names_the_stations_and_their_scan_ids(tmp_path):
+    """--scanner FILE (.csv, .json): the stations of a LAZ whose point_source_id says which
+    saw each point, listed out of order with their ids; each point's station is the one its id
+    names (checked against the cloud's own owner labels), the side is the stations'."""
+    import json
+
+    from ssk_cli.surface import load as L
+    from ssk_cli.surface.scanners import read_scan
+
+    points, owner, stations, _ = column_case(3)
+    scan, out = tmp_path / "c.laz", tmp_path / "s.h5"
+    scan.write_bytes(write_las(points, owner, compress=True))
+    order = [2, 0, 1]
+    csv = tmp_path / "stations.csv"
+    csv.write_text("# station file\nscan,x,y,z\n" + "".join(
+        f"{k + 7},{stations[k][0]:.4f},{stations[k][1]:.4f},{stations[k][2]:.4f}\n" for k in order))
+    listed = tmp_path / "stations.json"
+    listed.write_text(json.dumps([{"scan": k + 7, "x": stations[k][0], "y": stations[k][1], "z": stations[k][2]}
+                                  for k in order]))
+    for sidecar in (csv, listed):
+        proc = run_ssk("surface", scan, "--scanner", sidecar, "-o", out, check=True)
+        s = A.load(out, A.Surface)
+        assert s.side == "station" and "side: station (3 stations" in proc.stderr.decode()
+        radial = (s.vertices + s.site_origin - SITE)[:, :2]
+        radial /= np.linalg.norm(radial, axis=1, keepdims=True)
+        assert np.median(np.einsum("ij,ij->i", s.vertex_normals[:, :2], radial)) > 0.99
+    parsed = read_scan("c.laz", scan.read_bytes(), "laz")
+    station_of = L._scan_index_stations("c.laz", parsed, 3, [k + 7 for k in order])
+    np.testing.assert_array_equal(station_of, [order.index(k) for k in owner])
+
+
+@pytest.mark.parametrize("name, text, fragment", [
+    ("s.csv", "", "holds no station"),
+    ("s.csv", "1,2\n", "2 numbers"),
+    ("s.csv", "1,2,3\n4,5,6,7\n", "some stations give a scan id"),
+    ("s.csv", "1,1,2,3\n1,4,5,6\n", "distinct integers"),
+    ("s.csv", "x,y,z\n1,2,zz\n", "line 2"),
+    ("s.json", "{\"x\": 1}", "must be a list"),
+    ("s.json", "[[1, 2]]", "entry 0"),
+    ("s.json", "[1, 2", "not valid JSON"),
+])
+def test_bad_station_files_exit_2_with_one_line(tmp_path, name, text, fragment):
+    cloud = tmp_path / "c.laz"
+    points, owner, _, _ = column_case(2)
+    cloud.write_bytes(write_las(points, owner, compress=True))
+    sidecar = tmp_path / name
+    sidecar.write_text(text)
+    proc = run_ssk("surface", cloud, "--scanner", sidecar, "-o", tmp_path / "s.h5")
+    assert_one_line_error(proc, fragment)
+    assert not (tmp_path / "s.h5").exists()
