@@ -475,7 +475,8 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
     return UV(
         vertices=surface.vertices, faces=surface.faces, vertex_normals=surface.vertex_normals,
         area=float(surface.area), source=surface.source, noise=surface.noise,
-        smooth_radius=surface.smooth_radius,
+        smooth_radius=surface.smooth_radius, side=surface.side, side_agreement=surface.side_agreement,
+        site_origin=surface.site_origin,
         uv=uv, face_conformal=conformal, face_area_ratio=ratio, method=method,
         conformal_median=weighted_quantile(conformal[ok], area[ok], 0.5),
         conformal_p95=weighted_quantile(conformal[ok], area[ok], 0.95),

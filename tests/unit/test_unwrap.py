@@ -246,3 +246,25 @@ def test_degenerate_capsule_gives_a_clear_error(shared_data):
     surface = _trimesh_surface(shared_data / "mesh" / "trimesh" / "capsule.obj")
     with pytest.raises(GeometryError, match="non-finite"):
         U.unwrap(surface)
+
+
+def test_uv_carries_the_surfaces_side_and_site_origin_on():
+    """A wall in site coordinates oriented by --viewpoint: its Ω keeps how the side was decided
+    and the site offset (through the artifact's bytes too), so later stages can report them."""
+    import warnings as _warnings
+
+    from ssk_cli import artifacts as A
+    from ssk_cli.surface.canvas import make_canvas, to_ply_bytes
+    from ssk_cli.surface.load import load_surface_report
+
+    v, f = make_canvas("wave")
+    site = np.array([5e5, 5e6, 100.0])
+    with _warnings.catch_warnings():
+        _warnings.simplefilter("ignore")
+        surface, _ = load_surface_report("w.ply", to_ply_bytes(v + site, f), viewpoint=tuple(site + [0, -3, 1]))
+    uv = A.from_bytes(A.to_bytes(U.unwrap(surface)))
+    assert surface.side == uv.side == "viewpoint" and uv.side_agreement == surface.side_agreement == 1.0
+    np.testing.assert_array_equal(uv.site_origin, surface.site_origin)
+    assert uv.site_origin[0] == 5e5
+    plain = U.unwrap(load_surface_report("w.ply", to_ply_bytes(v, f))[0])
+    assert plain.side is None and plain.site_origin is None
