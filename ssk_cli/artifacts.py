@@ -506,7 +506,8 @@ class Surface(Artifact):
 
 @dataclass(kw_only=True)
 class UV(Surface):
-    """A surface with its parameterization Ω (metres, area-preserving scale, upright)."""
+    """A surface with its parameterization Ω (metres, area-preserving scale, upright); it carries its
+    surface's drawing side (``side``, ``side_agreement``) and ``site_origin`` on, as unwrap made it."""
 
     kind: ClassVar[str] = "uv"
     uv: np.ndarray = dataset(("V", 2), "f", unit="m", doc="parameter coordinates, upright, not mirrored")
