@@ -25,6 +25,47 @@ def _method_option():
     return typer.Option("lscm", "--method", help=METHOD_HELP, metavar="lscm|projection|arap")
 
 
+def _crop_polygon_option():
+    return typer.Option(None, "--crop-polygon", metavar="U,V;U,V;...|FILE",
+                        help="keep only the part of the unwrapped wall inside this polygon of Ω, metres (the uv's "
+                             "coordinates; at least 3 vertices in order), or a .csv (U,V a line) / .json ([[U, V], "
+                             "...]) file of them; Ω's coordinates are kept (default: the whole wall)")
+
+
+def parse_polygon(text: str | None):
+    """--crop-polygon 'u,v;u,v;...' or a .csv/.json file of U,V vertices -> (P, 2) floats, or None."""
+    import json
+
+    from ..errors import InputError, UsageError
+
+    if text is None:
+        return None
+    if text.lower().rsplit(".", 1)[-1] in ("csv", "json"):
+        name, data = read_input(text)
+        try:
+            body = data.decode("utf-8")
+            if name.lower().endswith(".json"):
+                rows = json.loads(body)
+            else:
+                rows = [[float(c) for c in line.split("#")[0].split(",")] for line in body.splitlines()
+                        if line.split("#")[0].strip()]
+            points = np.asarray(rows, dtype=float)
+        except (ValueError, TypeError):
+            raise InputError(f"{name}: --crop-polygon's file must list U,V numbers, one vertex a line (.csv) or "
+                             f"[[U, V], ...] (.json)") from None
+    else:
+        points = np.array([parse_floats(part, 2, "--crop-polygon") for part in text.split(";") if part.strip()])
+    if points.ndim != 2 or points.shape[1:] != (2,) or len(points) < 3:
+        raise UsageError(f"--crop-polygon needs at least 3 U,V vertices, got {len(points)}")
+    return points
+
+
+def _crop(omega, polygon):
+    from ..surface.unwrap import crop_uv
+
+    return omega if polygon is None else crop_uv(omega, polygon)
+
+
 #: where a drawing goes in Ω (``ssk place``, passed on by ``ssk map``)
 PLACEMENT = OptionGroup(
     center=(Optional[str], typer.Option(None, "--center", metavar="U,V",
@@ -115,16 +156,18 @@ def unwrap(
     output: Optional[str] = output_option(),
     method: str = _method_option(),
     loading: dict = None,
+    crop_polygon: Optional[str] = _crop_polygon_option(),
 ):
     """Flatten a surface into the drawing domain Ω (ssk.uv/1): upright, not mirrored, at the
     surface's area, with the per-face distortion measured."""
     from ..surface.unwrap import unwrap as core_unwrap
 
     started = time.perf_counter()
+    polygon = parse_polygon(crop_polygon)
     surf, source = _read_surface(surface, loading_parameters(loading))
-    uv = core_unwrap(surf, method=method)
-    finish(uv, output, _uv_summary(uv), inputs=[source], parameters=params(method=method, **loading),
-           started=started)
+    uv = _crop(core_unwrap(surf, method=method), polygon)
+    finish(uv, output, _uv_summary(uv), inputs=[source],
+           parameters=params(method=method, **loading, crop_polygon=crop_polygon), started=started)
 
 
 @app.command()
@@ -165,6 +208,7 @@ def map_(
                                       help="sampling: longest step between points, metres"),
     loading: dict = None,
     method: str = _method_option(),
+    crop_polygon: Optional[str] = _crop_polygon_option(),
     placement: dict = None,
     max_points: int = max_points_option(),
 ):
@@ -180,6 +224,7 @@ def map_(
     if placement["fit"] and (width is not None or height is not None):
         raise UsageError("--fit chooses the size itself: give either --fit or --width/--height")
     surface_options = loading_parameters(loading)
+    polygon = parse_polygon(crop_polygon)
     drawing_name, drawing_data = read_input(drawing)
     # --width/--height rescale the Béziers before sampling, so --tolerance and --max-spacing hold
     # at the drawn size (place would scale the sampled points instead)
@@ -191,12 +236,12 @@ def map_(
         stages.advance(note="drawing sampled")
         surf, scan_src = _read_surface(scan, surface_options)
         stages.advance(note="wall read")
-        omega = _unwrap(surf, method)
+        omega = _crop(_unwrap(surf, method), polygon)
         stages.advance(note="wall unwrapped")
         poses = _place(points, omega, placement, max_points, sized=True)
         stages.advance(note="drawing placed")
     finish(poses, output, _poses_summary(poses, len(points.xy)) + "; " + _uv_summary(omega),
            inputs=[scan_src, (drawing_name, drawing_data)],
            parameters=params(**drawing_options, tolerance=tolerance, max_spacing=max_spacing, **loading,
-                             method=method, **placement),
+                             method=method, crop_polygon=crop_polygon, **placement),
            started=started)

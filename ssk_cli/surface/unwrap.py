@@ -484,3 +484,47 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
         area_ratio_p95=weighted_quantile(ratio[ok], area[ok], 0.95),
         flipped_faces=int(flipped.sum()),
     )
+
+
+def crop_uv(uv: UV, polygon) -> UV:
+    """The part of ``uv``'s mesh inside ``polygon`` ((P, 2) vertices, Ω metres, P >= 3, closed
+    implicitly; a hole-free simple polygon): the faces whose UV centroid lies inside it, their
+    vertices compacted. Ω's coordinates are kept as they are (the polygon and a drawing placed
+    later speak of the same Ω), the area, distortion quantiles and flipped count are those of
+    the kept faces. The cut follows the triangles, so the kept area differs from the polygon ∩ Ω
+    area by at most about the polygon's perimeter inside Ω times half a triangle's size.
+
+    Raises UsageError for a polygon that is not simple or has no area, GeometryError when no
+    face of Ω lies inside it."""
+    import shapely
+
+    points = np.asarray(polygon, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 2 or len(points) < 3 or not np.all(np.isfinite(points)):
+        raise UsageError("`crop_polygon` needs at least 3 finite U,V vertices, metres in Ω")
+    shape = shapely.Polygon(points)
+    if not shape.is_valid or not shape.area > 0:
+        raise UsageError(f"`crop_polygon` is not a simple polygon with an area ({shapely.is_valid_reason(shape)}): "
+                         f"list its vertices in order around it, without crossing edges")
+    centroids = uv.uv[uv.faces].mean(axis=1)
+    inside = shapely.contains_xy(shape, centroids[:, 0], centroids[:, 1])
+    if not inside.any():
+        lo, hi = uv.uv.min(axis=0), uv.uv.max(axis=0)
+        raise GeometryError(f"no face of Ω lies inside `crop_polygon` (Ω spans u {lo[0]:.3f}..{hi[0]:.3f}, "
+                            f"v {lo[1]:.3f}..{hi[1]:.3f} m): give its vertices in Ω metres, as 'ssk info' of the uv shows")
+    from .mesh import compact
+
+    vertices, faces, used = compact(uv.vertices, uv.faces[inside])
+    conformal, ratio = uv.face_conformal[inside], uv.face_area_ratio[inside]
+    area = face_areas(vertices, faces)
+    ok = area > tolerances.DEGENERATE_AREA
+    return UV(
+        vertices=vertices, faces=faces, vertex_normals=uv.vertex_normals[used], area=float(area.sum()),
+        source=uv.source, noise=uv.noise, smooth_radius=uv.smooth_radius, side=uv.side,
+        side_agreement=uv.side_agreement, site_origin=uv.site_origin, uv=uv.uv[used], face_conformal=conformal,
+        face_area_ratio=ratio, method=uv.method,
+        conformal_median=weighted_quantile(conformal[ok], area[ok], 0.5),
+        conformal_p95=weighted_quantile(conformal[ok], area[ok], 0.95),
+        area_ratio_p05=weighted_quantile(ratio[ok], area[ok], 0.05),
+        area_ratio_p95=weighted_quantile(ratio[ok], area[ok], 0.95),
+        flipped_faces=int(np.count_nonzero(ok & ((ratio <= 0) | (np.abs(ratio) * area < tolerances.DEGENERATE_AREA)))),
+    )

@@ -162,3 +162,36 @@ def test_map_passes_the_drawing_options_on(files):
     assert poses.layer_color == ["#00ff00"] and len(poses.stroke_layer) == 1
     assert wall_length(poses) == pytest.approx(50 * 0.5 + 49 * 0.01, rel=0.005)
     assert poses.provenance["parameters"]["hatch_spacing"] == 0.01
+
+
+def test_crop_polygon_on_unwrap_and_map(files, tmp_path):
+    """--crop-polygon (inline and as a .csv file) keeps the part of Ω inside it, in Ω's own
+    coordinates: the cropped uv's area is shapely's area of the polygon ∩ Ω's outline within a
+    strip of one triangle along the cut; a drawing placed there maps, one that leaves it is refused."""
+    import shapely
+
+    root, _ = files
+    whole = A.load(root / "uv.h5", A.UV)
+    outline = shapely.Polygon(whole.uv[__import__("igl").boundary_loop(whole.faces)])
+    box = [(-0.5, -0.6), (0.6, -0.6), (0.6, 0.5), (-0.5, 0.5)]
+    out = tmp_path / "crop.h5"
+    run_ssk("unwrap", root / "wall.ply", "--crop-polygon", ";".join(f"{u},{v}" for u, v in box), "-o", out,
+            check=True)
+    cropped = A.load(out, A.UV)
+    truth = shapely.Polygon(box).intersection(outline)
+    assert abs(cropped.area - truth.area) <= shapely.Polygon(box).boundary.length * 0.05
+    assert cropped.uv[:, 0].min() >= -0.5 - 0.05 and cropped.uv[:, 0].max() <= 0.6 + 0.05
+    polygon_file = tmp_path / "crop.csv"
+    polygon_file.write_text("# u,v\n" + "".join(f"{u},{v}\n" for u, v in box))
+    poses = tmp_path / "poses.h5"
+    run_ssk("map", root / "wall.ply", root / "square.svg", "--crop-polygon", polygon_file, "--center", "0,0",
+            "-o", poses, check=True)
+    assert len(A.load(poses, A.Poses).surface.faces) == len(cropped.faces)
+    proc = run_ssk("map", root / "wall.ply", root / "square.svg", "--crop-polygon", polygon_file, "--center",
+                   "0.58,0", "-o", tmp_path / "no.h5")
+    assert_one_line_error(proc, "fall outside")
+    proc = run_ssk("unwrap", root / "wall.ply", "--crop-polygon", "0,0;1,1", "-o", tmp_path / "no.h5")
+    assert_one_line_error(proc, "at least 3")
+    proc = run_ssk("unwrap", root / "wall.ply", "--crop-polygon", "50,50;51,50;51,51", "-o", tmp_path / "no.h5")
+    assert_one_line_error(proc, "no face of Ω lies inside")
+    assert not (tmp_path / "no.h5").exists()

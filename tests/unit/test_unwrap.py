@@ -268,3 +268,62 @@ def test_uv_carries_the_surfaces_side_and_site_origin_on():
     assert uv.site_origin[0] == 5e5
     plain = U.unwrap(load_surface_report("w.ply", to_ply_bytes(v, f))[0])
     assert plain.side is None and plain.site_origin is None
+
+
+def plane_disk(radius: float = 1.0, spacing: float = 0.02):
+    """A disk of ``radius`` m in the vertical plane y = 0 facing -y, Delaunay-triangulated rings
+    ``spacing`` m apart: (vertices (V, 3), faces (F, 3))."""
+    from scipy.spatial import Delaunay
+
+    points = [np.zeros((1, 2))]
+    for r in np.arange(spacing, radius + 1e-9, spacing):
+        a = np.linspace(0, 2 * np.pi, max(6, int(2 * np.pi * r / spacing)), endpoint=False)
+        points.append(np.column_stack([r * np.cos(a), r * np.sin(a)]))
+    xy = np.vstack(points)
+    faces = Delaunay(xy).simplices
+    vertices = np.column_stack([xy[:, 0], np.zeros(len(xy)), xy[:, 1] + 1.5])
+    normal = np.cross(vertices[faces[:, 1]] - vertices[faces[:, 0]], vertices[faces[:, 2]] - vertices[faces[:, 0]])
+    faces[normal[:, 1] > 0] = faces[normal[:, 1] > 0][:, ::-1]          # wound toward -y
+    return vertices, faces
+
+
+@pytest.mark.parametrize("polygon", [
+    [(0.2, -1.5), (1.5, -1.5), (1.5, 0.7), (0.2, 0.7)],                   # a box over the edge
+    [(-0.9, -0.2), (0.0, 0.9), (0.6, 0.1), (0.1, -0.3), (0.4, -0.95)],     # a concave pentagon
+])
+def test_crop_polygon_keeps_the_area_of_the_polygon_within_the_disk(polygon):
+    """On a plane disk Ω is the disk itself (centred, upright): the cropped wall's area (3-D and
+    Ω) is shapely's area of polygon ∩ disk within the perimeter × a triangle's size."""
+    import shapely
+
+    from ssk_cli.surface.load import mesh_to_surface
+
+    spacing = 0.02
+    surface = mesh_to_surface(*plane_disk(spacing=spacing), viewpoint=(0.0, -3.0, 1.5))
+    uv = U.unwrap(surface)
+    cropped = U.crop_uv(uv, polygon)
+    disk = shapely.Point(0.0, 0.0).buffer(1.0, quad_segs=512)
+    truth = shapely.Polygon(polygon).intersection(disk)
+    cut_length = shapely.Polygon(polygon).boundary.intersection(disk).length
+    assert abs(cropped.area - truth.area) <= cut_length * spacing
+    assert abs(cropped.area - truth.area) < 0.02 * truth.area
+    e1 = cropped.uv[cropped.faces[:, 1]] - cropped.uv[cropped.faces[:, 0]]
+    e2 = cropped.uv[cropped.faces[:, 2]] - cropped.uv[cropped.faces[:, 0]]
+    uv_area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]).sum()
+    assert abs(uv_area - cropped.area) < 1e-6 * cropped.area
+    kept = np.isin(uv.uv, cropped.uv).all(axis=1).sum()
+    assert kept == len(cropped.vertices) and len(cropped.faces) < len(uv.faces)
+    assert cropped.flipped_faces == 0 and cropped.side == uv.side
+    cropped.validate()
+
+
+def test_crop_polygon_refuses_a_polygon_off_omega_or_without_area():
+    from ssk_cli.errors import GeometryError, UsageError
+
+    uv = U.unwrap(vertical_plane())
+    with pytest.raises(GeometryError, match="no face of Ω lies inside"):
+        U.crop_uv(uv, [(50, 50), (51, 50), (51, 51)])
+    with pytest.raises(UsageError, match="not a simple polygon"):
+        U.crop_uv(uv, [(0, 0), (1, 1), (1, 0), (0, 1)])                  # a bow tie
+    with pytest.raises(UsageError, match="at least 3"):
+        U.crop_uv(uv, [(0, 0), (1, 1)])
