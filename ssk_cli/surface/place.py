@@ -21,9 +21,9 @@ import numpy as np
 from .. import progress, tolerances
 from ..artifacts import UV, Points, Poses
 from ..errors import EmptyInputError, GeometryError, SskWarning, UsageError
-from ..geometry import barycentric, interpolate
+from ..geometry import barycentric, face_areas, face_cross, interpolate
 from .frames import pen_frames
-from .unwrap import drawing_side, face_geometry, face_uv_tangents, weighted_quantile
+from .unwrap import face_uv_tangents, weighted_quantile, winding_side
 
 OUTSIDE_MODES = ("error", "clip")
 MAX_DENSIFY_ROUNDS = 30
@@ -63,6 +63,21 @@ class UVLocator:
         face = np.asarray(face, dtype=np.int64)
         bary = barycentric(self.uv[self.faces[face]], np.asarray(closest)[:, :2])
         return face, bary, np.sqrt(np.maximum(sq_dist, 0.0))
+
+
+class FaceNormals:
+    """Unit winding normals of a mesh's faces made when asked for: ``normals[ids]`` (K, 3) for
+    face ids (K,) of ``faces`` (F, 3) over ``vertices`` (V, 3); zero on degenerate faces (as
+    :func:`ssk_cli.surface.unwrap.face_geometry`'s). Spares the (F, 3) array of all of them when
+    only the faces a drawing lands on are asked for."""
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray):
+        self.vertices, self.faces = vertices, faces
+
+    def __getitem__(self, ids) -> np.ndarray:
+        cross = face_cross(self.vertices, self.faces[ids])
+        length = np.linalg.norm(cross, axis=1, keepdims=True)
+        return cross / np.where(length > 0, length, 1.0)
 
 
 # ----------------------------------------------------------------------------------------
@@ -311,8 +326,8 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
                          f"{tolerances.PLAUSIBLE_COORDINATE:g} m: check `width`/`height` (metres)")
 
     vertices = uv.vertices
-    _, _, face_normal, face_area, _ = face_geometry(vertices, uv.faces)
-    side = drawing_side(face_normal, face_area, uv.faces, uv.vertex_normals)
+    face_normal = FaceNormals(vertices, uv.faces)
+    side = winding_side(vertices, uv.faces, uv.vertex_normals)
     position, normal, face, dist = _map_points(uv, locator, placed, side, face_normal)
     inside = dist <= INSIDE_TOLERANCE
     stroke, pressure = points.stroke, points.pressure
@@ -335,7 +350,7 @@ def place(points: Points, uv: UV, *, center=None, width=None, height=None, rotat
     used, where = np.unique(face, return_inverse=True)
     du, _ = face_uv_tangents(vertices, uv.faces[used], uv.uv)  # +u on the wall: x where n is vertical
     quaternion = pen_frames(normal, du[where])
-    conformal_p95, ratio_p05, ratio_p95 = drawing_distortion(uv, used, face_area[used])
+    conformal_p95, ratio_p05, ratio_p95 = drawing_distortion(uv, used, face_areas(vertices, uv.faces[used]))
     message = distortion_warning(conformal_p95, ratio_p05, ratio_p95, uv.method)
     if message:
         warnings.warn(message, SskWarning, stacklevel=2)
