@@ -155,9 +155,45 @@ def facade_mesh_ply(columns: int, rows: int) -> bytes:
     return head + vertices.astype("<f8").tobytes() + body.tobytes()
 
 
-def bench_map_facade(table, sizes=(100_000, 300_000, 1_000_000, 2_400_000)) -> None:
+_BARE_LSCM = """
+import json, resource, sys
+import numpy as np, igl
+data = np.load(sys.argv[1])
+v, f = np.ascontiguousarray(data["v"]), np.ascontiguousarray(data["f"])
+usage = resource.getrusage(resource.RUSAGE_SELF)
+cpu = usage.ru_utime + usage.ru_stime
+loop = igl.boundary_loop(f)
+pins = np.array([loop[0], loop[len(loop) // 2]])
+uv = igl.lscm(v, f, pins, np.array([[0.0, 0.0], [1.0, 0.0]]))
+usage = resource.getrusage(resource.RUSAGE_SELF)
+print(json.dumps({"cpu": usage.ru_utime + usage.ru_stime - cpu}))
+"""
+
+
+def _bare_lscm_cpu(ply: Path, tmp: str) -> float:
+    """CPU seconds of igl.lscm alone on the facade mesh ``ply`` (read back with ssk's PLY
+    reader), in a fresh process."""
+    import json
+    import subprocess
+
+    from ssk_cli.surface.ply import read_simple_ply
+
+    vertices, faces = read_simple_ply(ply.read_bytes())
+    arrays = Path(tmp, "facade.npz")
+    np.savez(arrays, v=vertices, f=faces)
+    del vertices, faces
+    out = subprocess.run([sys.executable, "-c", _BARE_LSCM, str(arrays)], check=True, capture_output=True,
+                         text=True).stdout
+    arrays.unlink()
+    return json.loads(out.strip().splitlines()[-1])["cpu"]
+
+
+def bench_map_facade(table, sizes=(100_000, 300_000, 1_000_000, 2_400_000), repeats: int = 3,
+                     bare_lscm_at: int = 1_000_000) -> None:
     """`ssk map` of a 30 x 8 m facade mesh (:func:`facade_mesh_ply`) at growing
-    resolution with a 20 x 6 m line drawing: the growth table (one run each)."""
+    resolution with a 20 x 6 m line drawing: the growth table, wall clock and CPU (median and
+    max of ``repeats`` runs up to 1 M vertices, one run above: a run at 2.4 M holds 5 GB) and
+    peak memory; beside the ``bare_lscm_at`` case, igl.lscm of the same mesh alone (CPU)."""
     from ssk_cli import artifacts as A
 
     rows = table.section("`ssk map` of a 30 x 8 m facade mesh with a 20 x 6 m line drawing (issue 23: 2.4 M "
@@ -171,12 +207,21 @@ def bench_map_facade(table, sizes=(100_000, 300_000, 1_000_000, 2_400_000)) -> N
             rows_ = int(round(n / columns))
             wall = Path(tmp, "facade.ply")
             wall.write_bytes(facade_mesh_ply(columns, rows_))
-            wall_clock, cpu, memory = run_measured([ssk, "map", str(wall), str(drawing), "--width", "20", "-o",
-                                                    str(out)])
+            times = repeats if n <= 1_000_000 else 1
+            runs = np.array([run_measured([ssk, "map", str(wall), str(drawing), "--width", "20", "-o", str(out)])
+                             for _ in range(times)])
+            wall_clock, cpu, memory = runs.T
             poses = A.read_artifact(str(out), (A.Poses,))
             goal = ""
             if n == 2_400_000:
-                met = wall_clock <= 60.0 and memory <= GOAL_MIB
+                met = wall_clock.max() <= 60.0 and memory.max() <= GOAL_MIB
                 goal = f"goal ≤ 60 s, ≤ 4 GB ({'met' if met else 'NOT met'})"
-            rows.append((f"{columns * rows_ / 1e6:.2g} M vertices ({columns} x {rows_})", f"{wall_clock:.1f} s", goal,
-                         f"CPU {cpu:.1f} s; peak memory {memory:.0f} MiB; {len(poses.position):,} poses; 1 run"))
+            if n == bare_lscm_at:
+                lscm = _bare_lscm_cpu(wall, tmp)
+                goal = (f"bare igl.lscm {lscm:.1f} CPU s: map/lscm {np.median(cpu) / lscm:.2f}× "
+                        f"(goal ≤ 1×, {'met' if np.median(cpu) <= lscm else 'NOT met'})")
+            rows.append((f"{columns * rows_ / 1e6:.2g} M vertices ({columns} x {rows_})", _spread(wall_clock, " s"),
+                         goal, f"CPU {_spread(cpu, ' s')}; peak memory {_spread(memory, ' MiB')}; "
+                               f"{len(poses.position):,} poses; {times} run(s)"))
+            print(rows[-1], flush=True)
+            wall.unlink()
