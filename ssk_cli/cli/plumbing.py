@@ -108,12 +108,14 @@ class OptionGroup:
 
 
 
-def options_into(options_class, argument: str):
+def options_into(options_class, argument: str, prepare=None):
     """``@options_into(CoverOptions, "options")`` under ``@app.command()``: the command's typer options
     generated from a stage's options dataclass (:mod:`ssk_cli.options`: flag, metavar, help and
     default declared once there), put where the command has its parameter ``argument``; the
     command is called with ``argument`` = the checked options object (an ``ssk: error`` line
-    naming the flag when a value is refused). Fields without a flag stay at their defaults."""
+    naming the flag when a value is refused). Fields without a flag stay at their defaults.
+    ``prepare(values)`` (the raw flag values, a dict) returns them changed before the object is
+    made: where the CLI reads a file an option names (``--scanner stations.csv``)."""
     import functools
 
     from ..options import base_type, spec_of
@@ -139,7 +141,8 @@ def options_into(options_class, argument: str):
     def decorate(command):
         @functools.wraps(command)
         def with_object(*args, **kwargs):
-            kwargs[argument] = options_class(**kwargs[argument]).check()
+            values = kwargs[argument] if prepare is None else prepare(dict(kwargs[argument]))
+            kwargs[argument] = options_class(**values).check()
             return command(*args, **kwargs)
 
         return group.into(argument)(with_object)
@@ -191,3 +194,29 @@ def text_option(text: str) -> str:
     except UnicodeEncodeError:  # a surrogate that no byte made
         data = text.encode("utf-8", "surrogatepass")
     return data.decode("utf-8", "replace")
+
+
+def station_files(values: dict) -> dict:
+    """``prepare`` of the loading options: each ``--scanner`` value naming a station file
+    (.csv/.json, :func:`ssk_cli.surface.scanners.read_stations`) replaced by its stations in
+    order, their scan ids put in ``scanner_scan`` (every station carries one or none does)."""
+    from ..surface.scanners import STATION_FILE_SUFFIXES, read_stations
+
+    texts = values.get("scanner") or ()
+    if not any(t.lower().rsplit(".", 1)[-1] in STATION_FILE_SUFFIXES for t in texts):
+        return values
+    stations, ids = [], []
+    for text in texts:
+        if text.lower().rsplit(".", 1)[-1] in STATION_FILE_SUFFIXES:
+            positions, scans = read_stations(*read_input(text))
+            stations += [",".join(repr(float(c)) for c in p) for p in positions]
+            ids += [None] * len(positions) if scans is None else [int(k) for k in scans]
+        else:
+            stations.append(text)
+            ids.append(None)
+    if any(k is not None for k in ids) and any(k is None for k in ids):
+        raise UsageError("--scanner: some stations carry a scan id (from a station file) and some do not; give "
+                         "the ids for every station or for none")
+    values["scanner"] = stations or None
+    values["scanner_scan"] = tuple(ids) if stations and ids[0] is not None else None
+    return values

@@ -11,12 +11,12 @@ from .. import tolerances
 
 from ..surface.options import SurfaceOptions
 from .common import (SEED, app, echo_err, finish, options_into, output_option, quiet, read_input, smoothing_summary,
-                     write_output)
+                     station_files, write_output)
 from ..errors import UsageError
 
 
 @app.command("surface")
-@options_into(SurfaceOptions, "loading")
+@options_into(SurfaceOptions, "loading", prepare=station_files)
 def surface_command(
     scan: str = typer.Argument(..., help="mesh (.ply .obj .stl .off .glb) or point cloud (.ply without faces, "
                                          ".xyz, .npy, .e57, .las, .laz, .pcd), or '-' for stdin (then give "

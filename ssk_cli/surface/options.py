@@ -79,8 +79,12 @@ class LoadingOptions(Options):
     scanner: tuple[tuple[float, float, float], ...] | None = option(
         None, "clouds: a scanner station, metres, the file's frame, for files that record none (repeat it for "
         "several; each point faces the nearest station that sees it, or the station its LAS point_source_id "
-        "names when there is one id per station) (default: the file's stations)", flag="--scanner",
-        metavar="X,Y,Z", parse=parse_floats("scanner", 3), multiple=True)
+        "names when there is one id per station), or a station file (.csv: X,Y,Z or SCAN,X,Y,Z a line; .json: "
+        "a list of them) whose stations are added in order (default: the file's stations)", flag="--scanner",
+        metavar="X,Y,Z|FILE", parse=parse_floats("scanner", 3), multiple=True)
+    scanner_scan: tuple[int, ...] | None = option(
+        None, "the scan id of each --scanner station (the LAS point_source_id of the points it saw), from a station "
+        "file; None when the stations carry none")
     flip_normals: bool = option(
         False, "meshes: reverse every face's winding, so the normals point the other way, for a mesh whose faces "
         "are wound away from the side the robot draws on (default: keep the file's winding)", flag="--flip-normals")
@@ -103,6 +107,9 @@ class LoadingOptions(Options):
         for station in self.scanner or ():
             if len(station) != 3:
                 raise UsageError(f"`scanner` expects 3 comma-separated numbers, got {len(station)}")
+        if self.scanner_scan is not None and len(self.scanner_scan) != len(self.scanner or ()):
+            raise UsageError(f"`scanner_scan` names {len(self.scanner_scan)} scan ids for "
+                             f"{len(self.scanner or ())} stations: give one id per station")
 
     def smoothing(self) -> bool | float:
         """The denoising the loaders take: True (when the noise calls for it), False, or a fit radius, metres."""
