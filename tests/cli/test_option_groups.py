@@ -5,6 +5,8 @@ the same flags with the same help."""
 from __future__ import annotations
 
 import typer
+
+from ssk_cli.options import spec_of
 from typer.testing import CliRunner
 
 from ssk_cli.cli import app as ssk_app
@@ -48,6 +50,6 @@ def test_commands_sharing_a_group_list_the_same_flags_with_the_same_help():
     for group, commands in ((DrawingOptions, ("strokes", "map")), (LoadingOptions, ("surface", "unwrap", "map")),
                             (PlaceOptions, ("place", "map"))):
         helps = [_option_help(name) for name in commands]
-        for keyword in (field.name for field in group.fields()):
+        for keyword in (field.name for field in group.fields() if spec_of(field).flag):  # flagless: set by the CLI
             assert all(keyword in h for h in helps), (keyword, commands)
             assert len({h[keyword] for h in helps}) == 1, (keyword, commands)
