@@ -9,6 +9,7 @@ refused with a message that says which versions this ssk reads).
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -266,7 +267,19 @@ class Reach(Artifact):
             axis = getattr(self, name)
             if axis is not None and np.any(np.diff(axis) <= 0):
                 raise ArtifactError(f"{self.schema}: '{name}' must increase strictly (it is an axis of 'table')")
+        if (self.robot_embedded is None) != (self.robot_digest is None):
+            raise ArtifactError(f"{self.schema}: 'robot_embedded' and 'robot_digest' come together; rerun ssk reach")
+        if self.robot_embedded is not None and (len(self.robot_embedded) != 1 or not
+                                                re.fullmatch(r"[0-9a-f]{64}", self.robot_digest)):
+            raise ArtifactError(f"{self.schema}: 'robot_embedded' holds one text and 'robot_digest' its 64-digit "
+                                "SHA-256 hex; rerun ssk reach")
     table_mount: np.ndarray = dataset((2,), "f", optional=True, unit="m", doc="the arm's mount axis (x, y), base frame")
+    robot_embedded: list = dataset(("RE",), STRING_DTYPE_TAG, optional=True,
+                                   doc="the robot file's copy (one JSON text: cell TOML text, URDF text, tip, name; "
+                                       "meshes as pybullet_data:/ssk_assets: references): later stages build the robot "
+                                       "from it, reading no file the map names; robot.embedded")
+    robot_digest: str = attribute(str, default=None, doc="SHA-256 hex of robot_embedded[0]; a copy that does not "
+                                                         "match is refused (altered)")
 
 
 @dataclass(kw_only=True)
