@@ -11,7 +11,8 @@ import typer
 
 from ..robot.options import RobotOptions
 from ..sim.options import LocalizeOptions
-from .common import app, flush_warnings, options_into, quiet, read_artifact, read_input, shown, write_output
+from .common import (app, flush_warnings, options_into, quiet, read_artifact, read_input, shown, trusted_robot,
+                     write_output)
 
 
 @app.command()
@@ -41,6 +42,7 @@ def localize(
 
     started = time.perf_counter()
     plan_art, _ = read_artifact(plan, A.Plan)
+    trusted_robot(plan_art.reach, robot_options.robot, "the plan")
     cell = robot_options.cell(plan_art.reach.robot, plan_art.reach.tip_link)     # the scanner's mount
     mount = registration.mount(cell.scanner_pose)
     name, data = read_input(scan)

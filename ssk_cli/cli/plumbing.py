@@ -156,17 +156,23 @@ ROBOT_FILE = typer.Option(
 
 def trusted_robot(reach, named: str | None, what: str = "the reach map") -> None:
     """Refuse ``reach`` (an ``artifacts.Reach``) whose ``robot`` is a file (a cell file or a URDF)
-    unless ``named`` (the command's ``--robot``) is that same file; a ``named`` file is read as
+    unless it carries its robot's copy (``robot_embedded``, checked against ``robot_digest``:
+    the robot is then built from it, reading no file, ``robot.embedded``) or ``named`` (the
+    command's ``--robot``, which overrides the copy) is that same file; a ``named`` file is read as
     an input. The built-in robot is recorded by name and needs nothing."""
+    from ..robot import embedded
     from ..robot.cell import BUILTIN_NAME
 
+    embedded.forget()
     recorded = reach.robot or ""
     is_file = recorded.lower().endswith((".urdf", ".toml")) or (recorded not in ("", BUILTIN_NAME)
                                                                  and os.sep in recorded)
     if named is None:
-        if is_file:
-            raise UsageError(f"{what} was made for the robot file {shown(recorded)}; ssk reads a robot file only "
-                             f"when you name it: pass --robot {shown(recorded)} if you trust it")
+        if is_file and not embedded.use(reach, what):
+            raise UsageError(f"{what} was made for the robot file {shown(recorded)} and carries no copy of it (its "
+                             "URDF names mesh files outside pybullet_data and ssk's assets, or an older ssk wrote it); "
+                             f"ssk reads a robot file only when you name it: pass --robot {shown(recorded)} if you "
+                             "trust it")
         return
     if not is_file:
         raise UsageError(f"{what} was made for the built-in robot {shown(recorded)}, not for --robot "

@@ -30,6 +30,27 @@ def _with_table(art, robot, pen_length, tip, seed, safety, quiet: bool):
     return reach_table.attach(art, reach_table.from_reach(table_art))
 
 
+def _with_robot_copy(art, cell):
+    """The reach map holding its robot file's copy (``robot.embedded``: later stages need no
+    --robot); the built-in robot's map unchanged, and a robot whose URDF names mesh files outside
+    pybullet_data and ssk's assets gets no copy (a warning says the next stages need --robot)."""
+    import dataclasses
+    import warnings
+
+    from ..errors import SskWarning
+    from ..robot import embedded
+
+    if cell.builtin:
+        return art
+    text = embedded.embedding(cell)
+    if text is None:
+        warnings.warn(f"the robot {cell.source} names mesh files outside pybullet_data and ssk's assets: the map "
+                      "carries no copy of it, so cover, simulate, export and localize need --robot "
+                      f"{cell.source}", SskWarning)
+        return art
+    return dataclasses.replace(art, robot_embedded=[text], robot_digest=embedded.digest(text))
+
+
 @app.command("reach")
 @options_into(ReachOptions, "options")
 @options_into(RobotOptions, "robot_options")
@@ -63,6 +84,7 @@ def reach_command(
 
     art, hit = cached_reach(options, urdf=robot, pen_length=pen_length, tip=tip, seed=seed)
     art = _with_table(art, robot, pen_length, tip, seed, options.safety, quiet())
+    art = _with_robot_copy(art, cell)
     n_tested = len(art.tested_cells) if art.tested_cells is not None else 0
     summary = (f"reach {len(art.cells)}/{n_tested} cells reachable, C radius {art.coverage_radius:.3f} m at "
                f"{art.coverage_offset:.3f} m, B radius {art.base_radius:.3f} m, "

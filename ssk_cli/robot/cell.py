@@ -71,6 +71,11 @@ BUILTIN_CELL = ROOT / "assets" / "robots" / "iiwa7_ridgeback.toml"
 #: the name the built-in robot's artifacts record (older artifacts say the same)
 BUILTIN_NAME = "iiwa7_r800_ridgeback"
 HOLONOMIC_JOINTS = ("base_x", "base_y", "base_yaw")
+#: the keys a cell file may hold
+CELL_KEYS = frozenset({"name", "urdf", "tip", "base", "arm", "lift", "scanner", "compose"})
+#: recorded robot path -> (its embedded copy, the artifact's name) that ``robot.embedded.use``
+#: checked: :func:`cached` builds that robot from the copy, reading no file the artifact names
+_EMBEDDED: dict[str, tuple[str, str]] = {}
 DEFAULT_LIFT_JOINT = "arm_lift"
 
 
@@ -104,6 +109,7 @@ class Cell:
     builtin: bool = False
     footprint_size: tuple[float, float] = (0.0, 0.0)   # m, the base body's length (x) and width (y) for pictures
     home: np.ndarray | None = field(default=None, repr=False)   # (n,) rad: rest, else 0 within the limits
+    embedded_cell: str | None = field(default=None, repr=False)  # built from an artifact's copy: its cell text
 
     @property
     def dof(self) -> int:
@@ -130,7 +136,11 @@ def resolve(robot: str | os.PathLike | None = None, tip: str | None = None) -> C
 
 def cached(robot=None, tip: str | None = "pen_tip") -> Cell:
     """:func:`resolve`, remembered per (path, tip, file time); the default tip ``pen_tip`` yields to
-    a cell file's own tip."""
+    a cell file's own tip. A robot an artifact carries (``robot.embedded.use``) comes from its copy."""
+    if robot is not None and str(robot) in _EMBEDDED:
+        from .embedded import cell_of
+
+        return cell_of(str(robot), *_EMBEDDED[str(robot)])
     key = None if robot is None else (str(Path(robot).resolve()) if Path(str(robot)).exists() else str(robot))
     is_cell = key is None or key == BUILTIN_NAME or key.lower().endswith(".toml")
     try:
@@ -150,7 +160,7 @@ def load_cell(path: str | os.PathLike, tip: str | None = None, *, builtin: bool 
     path = Path(path).resolve()
     data = _read_toml(path)
     here = path.parent
-    unknown = set(data) - {"name", "urdf", "tip", "base", "arm", "lift", "scanner", "compose"}
+    unknown = set(data) - CELL_KEYS
     if unknown:
         raise InputError(f"cell {path}: unknown key(s) {', '.join(sorted(unknown))}; the keys are name, urdf, tip, "
                          "[base], [arm], [lift], [scanner], [compose] (docs/robot.md)")
@@ -170,18 +180,26 @@ def load_cell(path: str | os.PathLike, tip: str | None = None, *, builtin: bool 
 
 
 def _read_toml(path: Path) -> dict:
+    return _parse_toml(_read_toml_text(path), str(path))
+
+
+def _read_toml_text(path: Path) -> str:
+    try:
+        return path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read the cell file {path} ({getattr(exc, 'strerror', None) or exc})") from None
+
+
+def _parse_toml(text: str, where: str) -> dict:
+    """A cell file's TOML ``text`` as a dict (InputError naming ``where`` if it is not TOML)."""
     try:
         import tomllib
     except ModuleNotFoundError:          # Python 3.10
         import tomli as tomllib
     try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read the cell file {path} ({getattr(exc, 'strerror', None) or exc})") from None
-    try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"cell {path} is not valid TOML ({exc})") from None
+        raise InputError(f"cell {where} is not valid TOML ({exc})") from None
 
 
 def _numbers(value, count: int | None, what: str, where: str) -> np.ndarray:
@@ -473,11 +491,17 @@ def _box_size(link) -> tuple[float, float] | None:
 
 
 def of_reach(reach) -> Cell:
-    """The cell a reach map (``artifacts.Reach``) records (the built-in for older maps and names)."""
+    """The cell a reach map (``artifacts.Reach``) records: its embedded copy (``robot.embedded``)
+    when it holds one, else the recorded file (the built-in for older maps, names, moved files)."""
     robot = reach.robot or ""
     if not robot.lower().endswith((".urdf", ".toml")):
         return cached(None)
     try:
+        from . import embedded
+
+        text = embedded.check(reach, "the reach map")
+        if text is not None:            # the map's own copy of its robot: no file read
+            return embedded.cell_of(robot, text)
         return cached(robot, reach.tip_link or None)
     except InputError:          # the recorded cell file moved: pictures fall back on the built-in
         return cached(None)

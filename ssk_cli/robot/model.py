@@ -283,6 +283,10 @@ def _pen_links(pen_length: float) -> list[str]:
 def urdf_path(pen_length: float | None = None, urdf: str | os.PathLike | None = None) -> Path:
     """The URDF file to load: ``urdf`` if given, the shipped default, or a cached pen-length variant."""
     if urdf is not None and str(urdf) != ROBOT_NAME:
+        from . import cell as C
+
+        if str(urdf) in C._EMBEDDED:                # an artifact's copy of its robot (robot.embedded)
+            return C.cached(urdf).urdf
         path = Path(urdf)
         if not path.is_file():
             raise InputError(f"robot {path} does not exist; give a cell file (.toml) or a URDF (.urdf)")

@@ -227,6 +227,8 @@ def robot_text(urdf=None, pen_length=None, tip=ik.TIP) -> bytes:
     if pen_length is not None and cell.builtin:
         return model.urdf_text(pen_length).encode()
     data = Path(cell.urdf).read_bytes()
+    if cell.embedded_cell is not None:      # an artifact's copy (robot.embedded): its cell text, no file
+        return (cell.embedded_cell.encode() + b"\0" + data) if cell.embedded_cell else data
     if str(cell.source).lower().endswith(".toml"):
         data = Path(cell.source).read_bytes() + b"\0" + data
     return data
