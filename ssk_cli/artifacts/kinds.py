@@ -244,7 +244,7 @@ class Reach(Artifact):
     base_radius: float = attribute(float, unit="m", doc="radius of the base bounding circle B (with safety)",
                                    values=_GE0)
     robot: str = attribute(str, doc="robot model name or URDF path (read only when the user names it: "
-                                    "built-in, or the --robot given)")
+                                    "built-in, or the --robot given; else robot_embedded, its copy)")
     tested_cells: np.ndarray = dataset(("T", 3), "f", optional=True, unit="m", doc="every cell tested")
     tip_link: str = attribute(str, default="pen_tip")
     pen_length: float = attribute(float, default=0.0, unit="m", values=_GE0)
