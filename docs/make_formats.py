@@ -34,7 +34,9 @@ dimension — `poses:N` is a dimension of the `poses/` group —, the allowed ch
 means "not measured"; floats are finite unless NaN is allowed, times within
 `tolerances.PLAUSIBLE_DURATION`, forces within `tolerances.PLAUSIBLE_FORCE`). A file breaking one
 is refused with one line naming the field. A reach map's `robot` naming a URDF file is read only when
-the command's `--robot` names the same file.
+the command's `--robot` names the same file; a map made by `ssk reach --robot FILE` carries the
+robot's copy instead (`robot_embedded`, checked against `robot_digest`; docs/robot.md), which the
+later stages build the robot from without reading any file the map names.
 
 Conventions (see also `../shared/SPEC.md`, the contract between stages):
 

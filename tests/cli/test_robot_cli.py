@@ -1,6 +1,7 @@
 """Issue 22 as a user runs it: a public arm ssk did not write (pybullet_data's xArm 6, six axes,
 and Franka Panda, seven) on a cart of our own description, through reach → cover → simulate →
-export, with no --robot after `reach` (the map and the plan carry the robot).
+export, with no --robot after `reach` (the map and the plan carry the robot's copy, so the
+cell file may even be gone).
 
 Slow (about 1-2 min each on an idle 2-core machine: the 3-D reach table of a new arm and a
 simulated drawing), so marked slow."""
@@ -25,23 +26,26 @@ CELLS = ROOT / "assets" / "robots" / "cells"
 def test_public_arm_reach_cover_simulate_export(tmp_path, monkeypatch, cell, joints):
     pytest.importorskip("pybullet_data", reason="the public arm URDFs ship with pybullet (pybullet_data)")
     monkeypatch.setenv("SSK_CACHE", str(tmp_path / "cache"))
+    mine = tmp_path / cell                       # the user's own copy of the cell file
+    mine.write_text((CELLS / cell).read_text())
     for args in (("canvas", "plane", "--width", "1.2", "--height", "1.6", "-o", "wall.ply"),
                  ("pattern", "grid", "--size", "0.12,0.08", "--order", "1", "-o", "grid.svg"),
                  ("map", "wall.ply", "grid.svg", "--width", "0.12", "-o", "poses.h5"),
-                 ("reach", "--robot", str(CELLS / cell), "--z-range", "0.75,1.05", "-o", "reach.h5"),
-                 # a map or plan naming a robot file is read only with --robot naming that file (#27)
-                 ("cover", "poses.h5", "--reach", "reach.h5", "--robot", str(CELLS / cell), "-o", "plan.h5"),
-                 ("simulate", "plan.h5", "--robot", str(CELLS / cell), "-o", "run.h5"),
-                 ("export", "plan.h5", "--robot", str(CELLS / cell), "--format", "rosbag", "-o", "bag")):
+                 ("reach", "--robot", str(mine), "--z-range", "0.75,1.05", "-o", "reach.h5"),
+                 # the map carries its robot (issue 22): no --robot after reach, and the cell file is
+                 # not read again (#27: deleted here, so a read would fail)
+                 ("cover", "poses.h5", "--reach", "reach.h5", "-o", "plan.h5"),
+                 ("simulate", "plan.h5", "-o", "run.h5"),
+                 ("export", "plan.h5", "--format", "rosbag", "-o", "bag")):
         proc = run_ssk(*args, "-q", cwd=tmp_path)
         assert proc.returncode == 0, f"{args[0]}: {proc.stderr.decode()}"
-    refused = run_ssk("simulate", "plan.h5", "-o", "run2.h5", cwd=tmp_path)
-    assert refused.returncode == 2 and f"pass --robot {(CELLS / cell).resolve()}" in refused.stderr.decode()
-    assert not (tmp_path / "run2.h5").exists()
+        if args[0] == "reach":
+            mine.unlink()
     reach = A.load(tmp_path / "reach.h5", A.Reach)
-    assert reach.robot == str((CELLS / cell).resolve())
+    assert reach.robot == str(mine.resolve()) and reach.robot_embedded is not None
     plan = A.load(tmp_path / "plan.h5", A.Plan)
     assert plan.reach.robot == reach.robot and plan.reachable_fraction == 1.0
+    assert plan.reach.robot_digest == reach.robot_digest
     run = A.load(tmp_path / "run.h5", A.Run)
     assert run.complete and run.contact_ratio >= 0.99
     assert abs(run.force_mean - 2.5) < 0.3 and run.ink_gap_max <= 0.005
