@@ -24,7 +24,7 @@ PEN_UP_COLOR = "#9a9a9a"
 
 def _footprint(plan):
     """(length, width) m of the plan's robot's base body (robot.cell)."""
-    from ..robot.cell import of_reach
+    from ..robot.embedded import of_reach
 
     return tuple(of_reach(plan.reach).footprint_size)
 

@@ -12,7 +12,7 @@ def render_reach(art, view: str = "top", title: str | None = None, **options):
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle, FancyArrow, Rectangle
 
-    from ..robot.cell import of_reach
+    from ..robot.embedded import of_reach
 
     cells = np.asarray(art.cells, dtype=float)
     heading = f"reach map: slab {art.z_min:.2f}..{art.z_max:.2f} m, cone {art.cone_deg:g} deg"

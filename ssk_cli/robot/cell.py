@@ -73,9 +73,9 @@ BUILTIN_NAME = "iiwa7_r800_ridgeback"
 HOLONOMIC_JOINTS = ("base_x", "base_y", "base_yaw")
 #: the keys a cell file may hold
 CELL_KEYS = frozenset({"name", "urdf", "tip", "base", "arm", "lift", "scanner", "compose"})
-#: recorded robot path -> (its embedded copy, the artifact's name) that ``robot.embedded.use``
-#: checked: :func:`cached` builds that robot from the copy, reading no file the artifact names
-_EMBEDDED: dict[str, tuple[str, str]] = {}
+#: recorded robot path -> the Cell ``robot.embedded.use`` built from an artifact's checked copy:
+#: :func:`cached` returns it, reading no file the artifact names
+_EMBEDDED: dict[str, "Cell"] = {}
 DEFAULT_LIFT_JOINT = "arm_lift"
 
 
@@ -138,9 +138,7 @@ def cached(robot=None, tip: str | None = "pen_tip") -> Cell:
     """:func:`resolve`, remembered per (path, tip, file time); the default tip ``pen_tip`` yields to
     a cell file's own tip. A robot an artifact carries (``robot.embedded.use``) comes from its copy."""
     if robot is not None and str(robot) in _EMBEDDED:
-        from .embedded import cell_of
-
-        return cell_of(str(robot), *_EMBEDDED[str(robot)])
+        return _EMBEDDED[str(robot)]
     key = None if robot is None else (str(Path(robot).resolve()) if Path(str(robot)).exists() else str(robot))
     is_cell = key is None or key == BUILTIN_NAME or key.lower().endswith(".toml")
     try:
@@ -488,23 +486,6 @@ def _box_size(link) -> tuple[float, float] | None:
         return None
     sx, sy, _ = (float(v) for v in box.get("size").split())
     return float(sx), float(sy)
-
-
-def of_reach(reach) -> Cell:
-    """The cell a reach map (``artifacts.Reach``) records: its embedded copy (``robot.embedded``)
-    when it holds one, else the recorded file (the built-in for older maps, names, moved files)."""
-    robot = reach.robot or ""
-    if not robot.lower().endswith((".urdf", ".toml")):
-        return cached(None)
-    try:
-        from . import embedded
-
-        text = embedded.check(reach, "the reach map")
-        if text is not None:            # the map's own copy of its robot: no file read
-            return embedded.cell_of(robot, text)
-        return cached(robot, reach.tip_link or None)
-    except InputError:          # the recorded cell file moved: pictures fall back on the built-in
-        return cached(None)
 
 
 def _mesh_points(shape, folder: Path, where: str) -> np.ndarray:

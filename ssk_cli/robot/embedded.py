@@ -159,11 +159,25 @@ def use(reach, what: str) -> bool:
     text = check(reach, what)
     if text is None:
         return False
-    cell_of(reach.robot, text, what)
-    C._EMBEDDED[reach.robot] = (text, what)
+    C._EMBEDDED[reach.robot] = cell_of(reach.robot, text, what)
     return True
 
 
 def forget() -> None:
     """Drop every embedded robot :func:`use` registered (a new command starts clean)."""
     C._EMBEDDED.clear()
+
+
+def of_reach(reach) -> C.Cell:
+    """The cell a reach map (``artifacts.Reach``) records, for pictures: its embedded copy when it
+    holds one, else the recorded file (the built-in for older maps, names, moved files)."""
+    robot = reach.robot or ""
+    if not robot.lower().endswith((".urdf", ".toml")):
+        return C.cached(None)
+    try:
+        text = check(reach, "the reach map")
+        if text is not None:            # the map's own copy of its robot: no file read
+            return cell_of(robot, text)
+        return C.cached(robot, reach.tip_link or None)
+    except InputError:          # the recorded cell file moved: pictures fall back on the built-in
+        return C.cached(None)

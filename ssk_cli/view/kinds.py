@@ -70,7 +70,7 @@ def _plan_traces(plan, *, drawing: bool = True):
     """Layers, pen-up moves and one legend group per base visit of ``plan``."""
     from ..errors import SskError
     from ..robot import ik
-    from ..robot.cell import of_reach
+    from ..robot.embedded import of_reach
 
     cell = of_reach(plan.reach)
     BASE_FOOTPRINT = cell.footprint_size
