@@ -150,11 +150,6 @@ def options_into(options_class, argument: str, prepare=None):
 
 
 # ---- files an artifact points at (issue 27): read only when the user names them ----
-ROBOT_FILE = typer.Option(
-    None, "--robot", metavar="URDF",
-    help="the robot URDF the reach map or plan was made for: an artifact that names a URDF file is read only "
-         "when you name the same file here, so a crafted artifact cannot make ssk read a file you did not "
-         "choose (default: the artifact's built-in robot)")
 
 
 def trusted_robot(reach, named: str | None, what: str = "the reach map") -> None:
