@@ -178,9 +178,6 @@ def _run(case, argv, ssk, monkeypatch, tmp_path):
     assert not any(p.name.startswith("o.") or p.name == "o" for p in Path(ssk.root).iterdir())
 
 
-#: each field once, through the kind's reading commands in turn (every command gets fields)
-CYCLED = [(c, READERS[c[1]][i % len(READERS[c[1]])]) for i, c in enumerate(QUICK)]
-ALL_CLI = [(c, argv) for c in QUICK for argv in READERS[c[1]]]
 
 
 #: quick suite: every (kind, reading command) pair once, each on another field of the kind
@@ -189,19 +186,18 @@ for _kind, _argvs in READERS.items():
     _fields = [c for c in QUICK if c[1] == _kind]
     PAIRS += [(_fields[(7 * i) % len(_fields)], argv) for i, argv in enumerate(_argvs)]
 
+#: every command reading the kind on every field, less the quick suite's PAIRS (run there). It
+#: holds every (field, command) pair the earlier 'each field once, commands in turn' test ran
+#: (273 runs, each the same case and the same assertions again), so that test is gone
+ALL_CLI = [(c, argv) for c in QUICK for argv in READERS[c[1]] if (c, argv) not in PAIRS]
+
 
 @pytest.mark.parametrize("case, argv", PAIRS, ids=[f"{c[0]}:{a[0]}" for c, a in PAIRS])
 def test_each_reading_command_refuses_in_one_line(case, argv, ssk, monkeypatch, tmp_path):
     _run(case, argv, ssk, monkeypatch, tmp_path)
 
 
-@pytest.mark.slow  # each field once (~265 runs, ~2 minutes)
-@pytest.mark.parametrize("case, argv", CYCLED, ids=[f"{c[0]}:{a[0]}" for c, a in CYCLED])
-def test_reading_commands_refuse_in_one_line(case, argv, ssk, monkeypatch, tmp_path):
-    _run(case, argv, ssk, monkeypatch, tmp_path)
-
-
-@pytest.mark.slow  # every command reading the kind on every field: ~600 runs
+@pytest.mark.slow  # every command reading the kind on every field: ~880 runs, ~90 s of CPU
 @pytest.mark.parametrize("case, argv", ALL_CLI, ids=[f"{c[0]}:{a[0]}" for c, a in ALL_CLI])
 def test_every_reading_command_refuses_every_field(case, argv, ssk, monkeypatch, tmp_path):
     _run(case, argv, ssk, monkeypatch, tmp_path)

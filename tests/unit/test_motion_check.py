@@ -33,9 +33,9 @@ def test_joint_steps_flag_branch_jumps_and_speeding():
     assert M.joint_steps(q, positions, 0.005, LIMITS).all()  # at a tenth of the speed: within limits
 
 
-def _stroke():
+def _stroke(points=((0.7, 1.0), (1.3, 1.05))):
     wall = make_wall("plane", length=2.0, height=2.0)
-    poses = make_poses(wall, [polyline([(0.7, 1.0), (1.3, 1.05)])])
+    poses = make_poses(wall, [polyline(points)])
     base = np.array([1.0, -0.75, math.pi / 2])
     res = ik.solve_pen_poses(base, poses.position, -poses.normal, seed=0)
     assert res.ok.all()
@@ -176,13 +176,15 @@ def test_a_run_whose_elbow_meets_a_shelf_is_split_and_drawn_without_contact():
     assert report.splits == len(pieces) - 1 == len(report.seams)
 
 
-@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_a_run_no_posture_draws_without_touching_is_refused_naming_it():
     import pytest
 
     from ssk_cli.errors import ReachError
 
-    poses, base, q = _stroke()
+    # 2 cm of the stroke (6 poses, the part at x = 0.98..1.00 m): each pose is refused on its
+    # own (every posture tried touches), so the refusal is the same as for the whole 60 cm
+    # stroke, which took a minute (121 poses, 22 postures tried at each)
+    poses, base, q = _stroke(((0.98, 1.024), (1.0, 1.025)))
     poses, _ = _shelf_wall(poses, 1.06, 0.55)                       # just above the pen: the wrist must pass it
     n = len(q)
     q_of = {(0, i): q[i] for i in range(n)}
