@@ -177,8 +177,6 @@ def test_a_run_whose_elbow_meets_a_shelf_is_split_and_drawn_without_contact():
 
 
 def test_a_run_no_posture_draws_without_touching_is_refused_naming_it():
-    import pytest
-
     from ssk_cli.errors import ReachError
 
     # 2 cm of the stroke (6 poses, the part at x = 0.98..1.00 m): each pose is refused on its
