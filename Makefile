@@ -17,16 +17,22 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install -q -e '.[test]'
 	touch $(STAMP)
 
-# the whole suite on every core (pytest-xdist; a test file stays on one worker, so its module
-# fixtures are built once), the 25 slowest tests named at the end; the lint first
+# the whole suite on every logical core (pytest-xdist; 2 workers on a 2-core CI machine): tests are
+# dealt out in two halves in file order and an idle worker takes over half of the other's
+# remaining tests (worksteal), so both end within about the longest test of each other; a file
+# split that way builds its module fixtures on both workers. The 25 slowest tests are named at
+# the end; the lint first. Bytecode is written (__pycache__, ignored by git) even where the
+# environment says PYTHONDONTWRITEBYTECODE: else each worker rewrites every test module's asserts
+# again (half of the 10 s of CPU collection takes) and each ssk subprocess compiles ssk_cli
+TESTENV := PYTHONDONTWRITEBYTECODE=
 test: install
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q -n auto --dist loadfile --durations=25 tests
+	$(TESTENV) $(BIN)/python -m pytest -q -n logical --dist worksteal --durations=25 tests
 
 # the inner loop, a few minutes: the lint and the unit tests not marked slow
 check: install
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q -n auto --dist loadfile -m "not slow" tests/unit
+	$(TESTENV) $(BIN)/python -m pytest -q -n logical --dist worksteal -m "not slow" tests/unit
 
 demo: install
 	$(BIN)/python examples/demo.py --out $(OUT)

@@ -29,15 +29,82 @@ def assets() -> Path:
     return ROOT / "assets"
 
 
+@pytest.fixture(scope="session")
+def warm_cache(tmp_path_factory):
+    """``warm_cache(folder)``: ``folder`` made an ssk cache (``$SSK_CACHE``) that already holds
+    the built-in robot's 3-D reach table for the default pen, tip, seed and safety, and its
+    secret; returns ``folder``. The table (about 20 s of CPU) is computed once per test run, by
+    the first worker that asks (the others wait for it; a lock file beside the run's temporary
+    folders), in a subprocess with that folder as its cache; each test gets its own copy, so a
+    test's cache is still its own. For tests whose point is not the table's computation."""
+    import fcntl
+    import shutil
+
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent                       # pytest-of-USER/pytest-N, shared by the workers
+    seed, done = root / "ssk-table-cache", root / "ssk-table-cache.done"
+
+    def warm(folder: Path) -> Path:
+        if not done.exists():
+            with open(root / "ssk-table-cache.lock", "w") as lock:
+                fcntl.flock(lock, fcntl.LOCK_EX)
+                if not done.exists():
+                    shutil.rmtree(seed, ignore_errors=True)
+                    code = "from ssk_cli.robot import reach_table as RT; RT.cached_table_reach()"
+                    subprocess.run([sys.executable, "-c", code], env={**os.environ, "SSK_CACHE": str(seed)},
+                                   check=True, capture_output=True, timeout=900)
+                    done.touch()
+        shutil.copytree(seed, folder, dirs_exist_ok=True)
+        return Path(folder)
+
+    return warm
+
+
+#: ``SSK_TEST_SUBPROCESS=1`` runs every :func:`run_ssk` in its own process, as before
+SUBPROCESS = bool(os.environ.get("SSK_TEST_SUBPROCESS"))
+
+
 def run_ssk(*args: str, input: bytes | None = None, cwd: Path | None = None, check: bool = False,
-            timeout: float = 600) -> subprocess.CompletedProcess:
-    """Run ``python -m ssk_cli ARGS`` in a subprocess (real stdin/stdout pipes)."""
-    proc = subprocess.run([sys.executable, "-m", "ssk_cli", *map(str, args)], input=input,
-                          capture_output=True, cwd=cwd, timeout=timeout)
+            timeout: float = 600, process: bool = False) -> subprocess.CompletedProcess:
+    """Run ``ssk ARGS``: in this process by default (typer's CliRunner on the same ``app`` that
+    ``python -m ssk_cli`` runs, in ``cwd``; exit code, stdout and stderr bytes as a subprocess
+    gives them), which saves the interpreter's and the libraries' start-up (0.5-1.5 s of CPU
+    a call); with ``process=True`` (or ``$SSK_TEST_SUBPROCESS``) in a subprocess,
+    ``python -m ssk_cli ARGS`` with real stdin/stdout pipes, for what only a process shows
+    (signals, exit at interpreter shutdown, file descriptors, a timeout)."""
+    if not (process or SUBPROCESS):
+        proc = _run_in_process([str(a) for a in args], input, cwd)
+    else:
+        proc = subprocess.run([sys.executable, "-m", "ssk_cli", *map(str, args)], input=input,
+                              capture_output=True, cwd=cwd, timeout=timeout)
     if check and proc.returncode != 0:
         raise AssertionError(f"ssk {' '.join(map(str, args))} failed ({proc.returncode}):\n"
                              f"{proc.stderr.decode(errors='replace')}")
     return proc
+
+
+def _run_in_process(argv: list[str], input: bytes | None, cwd: Path | None) -> subprocess.CompletedProcess:
+    """``ssk ARGV`` through CliRunner in ``cwd``; an exception escaping the CLI is what the
+    interpreter would make of it: its traceback on stderr and exit 1."""
+    import traceback
+
+    from typer.testing import CliRunner
+
+    from ssk_cli.cli import app
+
+    here = os.getcwd()
+    if cwd is not None:
+        os.chdir(cwd)
+    try:
+        result = CliRunner().invoke(app, argv, input=input)
+    finally:
+        os.chdir(here)
+    code, err = result.exit_code, result.stderr_bytes or b""
+    if result.exception is not None and not isinstance(result.exception, SystemExit):
+        err += "".join(traceback.format_exception(result.exception)).encode()
+        code = 1
+    return subprocess.CompletedProcess(["ssk", *argv], code, result.stdout_bytes, err)
 
 
 @pytest.fixture

@@ -15,8 +15,10 @@ from tests.golden.pipeline import GOLDEN, STEPS, argv, compare
 
 
 @pytest.mark.parametrize("name,args,output", STEPS, ids=[s[0] for s in STEPS])
-def test_stage_reproduces_golden(name, args, output, tmp_path, monkeypatch):
-    monkeypatch.setenv("SSK_CACHE", str(tmp_path / "cache"))
+def test_stage_reproduces_golden(name, args, output, tmp_path, monkeypatch, warm_cache):
+    # reach: --no-cache recomputes the slab map compared here; the 3-D table it attaches comes from
+    # a cache holding the stock table (built once per test run, the same bytes as computed here)
+    monkeypatch.setenv("SSK_CACHE", str(warm_cache(tmp_path / "cache") if name == "reach" else tmp_path / "cache"))
     out = tmp_path / output
     run_ssk(*argv(args, out), check=True)
     if out.suffix == ".ply":

@@ -29,7 +29,8 @@ def test_simulate_prints_plain_progress_lines_with_eta_when_piped(tmp_path):
     assert lines[-1].startswith("ssk: impedance run:")                 # the summary stays last
 
 
-def test_quiet_silences_progress_and_short_work_is_silent(tmp_path):
+def test_quiet_silences_progress_and_short_work_is_silent(tmp_path, warm_cache):
+    warm_cache(tmp_path / "cache")   # the stock 3-D table from the cache: the slab map alone takes seconds
     proc = _run(["reach", "--resolution", "0.1", "--z-range", "0.9,1.1", "--no-cache", "-q", "-o",
                  tmp_path / "r.h5"], tmp_path)
     assert proc.returncode == 0 and proc.stderr == b""

@@ -12,8 +12,10 @@ FAST = ["--resolution", "0.1", "--z-range", "0.95,1.05"]
 
 
 @pytest.fixture
-def cache_env(tmp_path, monkeypatch):
-    monkeypatch.setenv("SSK_CACHE", str(tmp_path / "cache"))
+def cache_env(tmp_path, monkeypatch, warm_cache):
+    # a fresh cache but for the stock 3-D reach table (built once per test run): the slab maps
+    # these tests ask for are still computed (a miss), then stored and hit
+    monkeypatch.setenv("SSK_CACHE", str(warm_cache(tmp_path / "cache")))
     return tmp_path
 
 

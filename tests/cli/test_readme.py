@@ -22,14 +22,16 @@ def readme_commands(text: str) -> list[str]:
     return commands
 
 
-def test_readme_examples_run_as_written(tmp_path):
+def test_readme_examples_run_as_written(tmp_path, warm_cache):
     commands = readme_commands((ROOT / "README.md").read_text(encoding="utf-8"))
     assert len(commands) >= 10, commands
     work = tmp_path / "fresh"
     work.mkdir()
     bindir = str(Path(sys.executable).parent)          # the venv's `ssk`
     env = {**os.environ, "PATH": bindir + os.pathsep + os.environ.get("PATH", ""),
-           "SSK_CACHE": str(tmp_path / "cache"), "SSK_PROGRESS_INTERVAL": "60"}
+           # a cache of its own holding the stock 3-D reach table (built once per test run): the
+           # commands run as written, only the table's 20 s of CPU are not paid again here
+           "SSK_CACHE": str(warm_cache(tmp_path / "cache")), "SSK_PROGRESS_INTERVAL": "60"}
     for command in commands:
         proc = subprocess.run(["bash", "-o", "pipefail", "-c", command], cwd=work, env=env, capture_output=True,
                               timeout=600)

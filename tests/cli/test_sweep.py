@@ -70,9 +70,10 @@ class Ssk:
 
 
 @pytest.fixture(scope="module")
-def ssk(tmp_path_factory) -> Ssk:
+def ssk(tmp_path_factory, warm_cache) -> Ssk:
     """The normal pipeline on tiny inputs, every artifact checked, plus the empty/degenerate files."""
     d = tmp_path_factory.mktemp("sweep")
+    warm_cache(d / "cache")      # the stock 3-D reach table (built once per test run) for reach and cover
     run = Ssk(d)
     (d / "square.svg").write_text(SQUARE_SVG)
     (d / "pen.json").write_text(json.dumps(PEN))

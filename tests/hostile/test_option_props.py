@@ -159,13 +159,16 @@ def test_extreme_option_values_exit_0_with_finite_output_or_one_line(name, tmp_p
 
 @pytest.mark.slow  # physics and reach tables: up to a minute per example
 @pytest.mark.parametrize("name", sorted(SLOW))
-def test_extreme_option_values_of_the_slow_commands(name, tmp_path_factory):
+def test_extreme_option_values_of_the_slow_commands(name, tmp_path_factory, warm_cache):
     from tests.cli.test_sweep import Ssk
 
     @settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow],
               derandomize=True, database=None)
     @given(chosen=_values(name))
     def run(chosen):
-        _check(name, Ssk(tmp_path_factory.mktemp(name)), list(chosen))
+        ssk = Ssk(tmp_path_factory.mktemp(name))
+        if name == "reach":     # the stock 3-D table (built once per run); other pens, seeds, safeties: computed
+            warm_cache(ssk.root / "cache")
+        _check(name, ssk, list(chosen))
 
     run()
