@@ -373,7 +373,8 @@ def _assign_with_margins(poses: A.Poses, reach: A.Reach, o: CoverOptions, seed: 
     for attempt in range(MARGIN_ROUNDS + 1):
         refuse = None
         if verify_ik and (model_error > 0 or hop_asked is not None):
-            refuse = _refusal_hook(raw_solve, poses, margins, floor, model_error, hop_asked, attempt, seed, ik_options)
+            refuse = _refusal_hook(raw_solve, poses, margins, floor, model_error, hop_asked, attempt, seed, ik_options,
+                                   near=_margin_reach(reach, max(model_error, pen_lift)))
         try:
             assignment = assign_and_verify(poses, space.model, space.wall_tree, bases, centres, cover.active,
                                            candidates=o.candidates, rng=rng, seed=seed,
@@ -403,14 +404,15 @@ def _batch_offsets(current: np.ndarray, pen_lift: float):
 
 
 def _refusal_hook(raw_solve, poses: A.Poses, margins, floor: float, model_error: float, hop_asked, attempt: int,
-                  seed: int, ik_options: dict):
+                  seed: int, ik_options: dict, near: float | None = None):
     """The ``refuse`` hook of :func:`assign_and_verify` for round ``attempt``: while margins can
     still be lowered (``floor`` < ``model_error``, rounds left) a :class:`_MarginShort` for the
-    poses ``bad``, else the ReachError of :func:`_refusal`."""
+    poses ``bad``, else the ReachError of :func:`_refusal` (``near``: see there)."""
     def refuse(bases, assigned, bad, state=None):
         if floor < model_error and attempt < MARGIN_ROUNDS and state is not None:
             return _MarginShort(bases, assigned, bad, state)
-        return _refusal(raw_solve, bases, assigned, poses, bad, margins, floor, hop_asked, seed, ik_options)
+        return _refusal(raw_solve, bases, assigned, poses, bad, margins, floor, hop_asked, seed, ik_options,
+                        near=near)
     return refuse
 
 
@@ -425,9 +427,10 @@ def _lowered_margins(short: _MarginShort, margins, current: np.ndarray, pinned: 
     margin_mod.PoseMargins of the poses below ``model_error``."""
     state = short.state
     bad = np.asarray(short.bad, dtype=np.int64)
+    near = _margin_reach(reach, max(model_error, pen_lift))
     held, holders, q = margin_mod.best_margins(raw_solve, state.bases, poses.position, poses.normal, bad,
                                                float(current[bad].min()), floor, pen_lift,
-                                               reach=_margin_reach(reach), seed=seed, **ik_options)
+                                               reach=near, seed=seed, **ik_options)
     if np.any(held < floor) and extra is not None:       # new bases for them, from the floor's coverage
         low = held < floor
         new_b, new_c = extra(bad[low])
@@ -436,14 +439,14 @@ def _lowered_margins(short: _MarginShort, margins, current: np.ndarray, pinned: 
             _grow_state(state, new_b, new_c)
             h2, hold2, q2 = margin_mod.best_margins(raw_solve, state.bases, poses.position, poses.normal, bad[low],
                                                     float(current[bad].min()), floor, pen_lift,
-                                                    reach=_margin_reach(reach), seed=seed, **ik_options)
+                                                    reach=near, seed=seed, **ik_options)
             holders = np.hstack([holders, np.zeros((len(bad), len(state.bases) - j0), dtype=bool)])
             held[low], holders[low] = h2, hold2
             q.update(q2)
     if np.any(held < floor):
         low = bad[held < floor]
         raise _refusal(raw_solve, state.bases, short.assigned, poses, low, margins, floor, hop_asked,
-                       seed, ik_options) from None
+                       seed, ik_options, near=near) from None
     current[bad] = held
     for k, i in enumerate(bad):
         pinned[int(i)] = holders[k]
@@ -473,11 +476,23 @@ def _floor_bases(poses: A.Poses, reach: A.Reach, o: CoverOptions, floor: float, 
     return extra
 
 
-def _margin_reach(reach: A.Reach) -> float:
-    """m: how far from a base, in the floor plane, a pose may lie for the margin search to try
-    that base (twice circle C's radius plus circle B: beyond it the IK's shell prefilter refuses
-    at once anyway)."""
-    return 2.0 * float(reach.coverage_radius) + float(reach.base_radius)
+def _margin_reach(reach: A.Reach, reach_out: float = 0.0) -> float:
+    """m: how far from a base (its centre), in the floor plane, a pose may lie for the margin
+    search to try that base — the farther of the slab model's reach (twice circle C's radius plus
+    circle B) and the 3-D table's (the mount's offset from the base centre, the table's farthest
+    reachable distance, one distance step, and ``reach_out`` m, the farthest tip tested along the
+    normal). Beyond it the IK's shell prefilter refuses at once anyway. A reach map made of the
+    table alone (the built-in robot's) has no circle C (radius 0): its slab bound alone is circle
+    B, nearer than most bases that draw a pose."""
+    from ..robot import reach_table
+
+    slab = 2.0 * float(reach.coverage_radius) + float(reach.base_radius)
+    table = reach_table.from_reach(reach)
+    if table is None or len(table.distance) < 2:
+        return slab
+    arm = (float(np.linalg.norm(table.mount)) + table.max_distance + float(table.distance[1] - table.distance[0])
+           + abs(float(reach_out)))
+    return max(slab, arm)
 
 
 def _check_run_motion(poses: A.Poses, assignment: Assignment, report: CoverReport, o: CoverOptions, raw_solve,
@@ -557,11 +572,12 @@ class _MarginShort(Exception):
         self.bases, self.assigned, self.bad, self.state = bases, assigned, np.asarray(bad), state
 
 
-def _refusal(solve, bases, assigned, poses, bad, margins, floor, hop_asked, seed, ik_options):
-    """The ReachError for poses no base draws even at their lowered margins (>= ``floor``)."""
+def _refusal(solve, bases, assigned, poses, bad, margins, floor, hop_asked, seed, ik_options, near=None):
+    """The ReachError for poses no base draws even at their lowered margins (>= ``floor``);
+    ``near`` m: poses without a base are tried from every base that close (:func:`margin_mod.pose_refusal`)."""
     asked = float(margins(poses.position[bad]).min())
     err = margin_mod.pose_refusal(solve, bases, assigned, poses.position, poses.normal, bad, asked, hop_asked,
-                                  seed=seed, **ik_options)
+                                  near=near, seed=seed, **ik_options)
     if floor < margins.default:
         return ReachError(f"{err} (margins were lowered down to `min_model_error` {floor:.3f} m; "
                           "a smaller `min_model_error` lets cover go lower)")

@@ -216,20 +216,44 @@ def largest_margin(solve, base_pose, positions: np.ndarray, pen_axes: np.ndarray
     return -1.0
 
 
+def _refusal_bases(plan_bases: np.ndarray, assigned: np.ndarray, position: np.ndarray, near: float | None):
+    """The bases :func:`pose_refusal` tries for one pose: its own (``assigned`` >= 0), else those
+    within ``near`` m in the floor plane (nearest first; None or none within: the nearest)."""
+    if assigned >= 0:
+        return [int(assigned)]
+    d = np.linalg.norm(plan_bases[:, :2] - position[:2], axis=1)
+    within = np.flatnonzero(d <= near) if near is not None else np.zeros(0, dtype=np.int64)
+    return [int(b) for b in within[np.argsort(d[within])]] if within.size else [int(np.argmin(d))]
+
+
+#: poses without a base of their own that :func:`pose_refusal` tries from every base within reach
+#: (each costs IK from every such base at every margin step)
+REFUSAL_POSES_NEAR = 5
+
+
 def pose_refusal(solve, plan_bases: np.ndarray, assigned: np.ndarray, positions: np.ndarray, normals: np.ndarray,
-                 bad: np.ndarray, margin: float, lift: float | None = None, **options) -> ReachError:
+                 bad: np.ndarray, margin: float, lift: float | None = None, *, near: float | None = None,
+                 **options) -> ReachError:
     """The error for poses ``bad`` that no base reaches within ±``margin`` (with the hop ``lift``
     in front; None = cover's default, margin + CLEARANCE): names the first poses and the margin
-    that can be met for them from their bases (``assigned`` (N,) base index, -1 = none: the
-    nearest base then)."""
+    that can be met for them from their bases (``assigned`` (N,) base index; -1 = none: every
+    base within ``near`` m in the floor plane, for the first :data:`REFUSAL_POSES_NEAR` such
+    poses, else the nearest base). "Out of reach even on the model wall" is said only when none
+    of the bases tried reaches the pose itself (margin 0, no hop)."""
     met, on_model = margin, True
+    tried_near = 0
     for i in bad[:50]:
-        b = int(assigned[i]) if assigned[i] >= 0 else \
-            int(np.argmin(np.linalg.norm(plan_bases[:, :2] - positions[i, :2], axis=1)))
-        args = (plan_bases[b], positions[i:i + 1], -normals[i:i + 1])
-        met = min(met, largest_margin(solve, *args, margin, lift=lift, **options))
+        if assigned[i] < 0:
+            if tried_near >= REFUSAL_POSES_NEAR:
+                continue
+            tried_near += 1
+        cands = _refusal_bases(plan_bases, int(assigned[i]), positions[i], near)
+        best = max(largest_margin(solve, plan_bases[b], positions[i:i + 1], -normals[i:i + 1], margin, lift=lift,
+                                  **options) for b in cands)
+        met = min(met, best)
         if met < 0:
-            on_model = bool(np.all(solve(*args, **options).ok))
+            on_model = any(bool(np.all(solve(plan_bases[b], positions[i:i + 1], -normals[i:i + 1], **options).ok))
+                           for b in cands)
             break
     names = ", ".join(str(int(i)) for i in bad[:5]) + (", …" if len(bad) > 5 else "")
     where = positions[bad[0]]
