@@ -32,3 +32,44 @@ def test_no_base_in_reach_is_no_margin():
     held, holders, q = M.best_margins(lift.solve_lifted, np.array([[5.0, 5.0, 0.0]]), P, np.array([[-1.0, 0, 0]]),
                                       np.array([0]), 0.05, 0.02, 0.07, reach=1.0)
     assert held.tolist() == [-1.0] and not holders.any() and not q
+
+
+# ----------------------------------------------------------------------------------------
+# the built-in robot's reach map is its 3-D table alone (no circle C: coverage_radius 0), yet its
+# arm draws poses well beyond circle B: cover's margin search must try the bases that far away
+def _builtin_reach():
+    from ssk_cli.robot import reach_table as RT
+
+    reach, _ = RT.cached_table_reach()
+    return reach
+
+
+def test_the_margin_search_reaches_as_far_as_the_arm_on_a_table_only_reach_map():
+    from ssk_cli.plan import cover
+
+    reach = _builtin_reach()
+    assert reach.coverage_radius == 0                        # the case: the slab bound is circle B alone
+    P, N = np.array([[0.85, 0.0, 1.0]]), np.array([[-1.0, 0.0, 0.0]])
+    base = np.array([[0.0, 0.0, 0.0, 0.0]])
+    assert 0.85 > reach.base_radius                          # the pose lies beyond circle B ...
+    assert M.margin_solver(lift.solve_lifted, 0.05, 0.07)(base[0], P, -N).ok[0]   # ... and the IK holds ±5 cm there
+    held, holders, _ = M.best_margins(lift.solve_lifted, base, P, N, np.array([0]), 0.05, 0.02, 0.07,
+                                      reach=cover._margin_reach(reach, 0.07))
+    assert held.tolist() == [0.05] and holders[0, 0]
+
+
+def test_a_refused_pose_without_a_base_is_tried_from_every_base_within_reach():
+    from ssk_cli.plan import cover
+
+    reach = _builtin_reach()
+    P, N = np.array([[0.85, 0.0, 1.0]]), np.array([[-1.0, 0.0, 0.0]])
+    # the nearest base is lifted 4 m (the pose is far below its arm); the other, 0.85 m away, draws it
+    bases = np.array([[0.65, 0.0, 0.0, 4.0], [0.0, 0.0, 0.0, 0.0]])
+    assert not lift.solve_lifted(bases[0], P, -N).ok[0]
+    err = M.pose_refusal(lift.solve_lifted, bases, np.array([-1]), P, N, np.array([0]), 0.05,
+                         near=cover._margin_reach(reach, 0.07))
+    assert "out of reach even on the model wall" not in str(err)
+    assert "reached with a margin of 0.045 m" in str(err)
+    alone = M.pose_refusal(lift.solve_lifted, bases[:1], np.array([-1]), P, N, np.array([0]), 0.05,
+                           near=cover._margin_reach(reach, 0.07))
+    assert "out of reach even on the model wall" in str(alone)          # true: the only base does not reach it
