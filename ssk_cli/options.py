@@ -60,6 +60,22 @@ class Spec:
     multiple: bool = False
 
 
+def number_list(text: str, count: int, label: str) -> tuple[float, ...]:
+    """``count`` finite numbers from comma-separated ``text`` (blanks ignored); a UsageError
+    naming ``label`` (a flag, or a field name in backquotes) otherwise. The one parser of
+    number lists, for the options' ``parse`` and the CLI's own flags."""
+    parts = [p for p in str(text).replace(" ", "").split(",") if p != ""]
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise UsageError(f"{label} expects {count} comma-separated numbers, got '{text}'") from None
+    if len(values) != count:
+        raise UsageError(f"{label} expects {count} comma-separated numbers, got {len(values)} in '{text}'")
+    if not all(math.isfinite(v) for v in values):
+        raise UsageError(f"{label} values must be finite, got '{text}'")
+    return values
+
+
 def option(default: Any, help: str, *, flag: str | None = None, metavar: str | None = None,
            choices: Sequence[str] | None = None, low: float | None = None, high: float | None = None,
            low_open: bool = False, high_open: bool = False, parse: Callable[[str], Any] | None = None,

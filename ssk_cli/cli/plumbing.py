@@ -33,19 +33,10 @@ def max_points_option():
 
 
 def parse_floats(text: str | None, count: int, option: str) -> tuple[float, ...] | None:
-    """Parse 'a,b,c' into ``count`` floats; a clear error otherwise."""
-    if text is None:
-        return None
-    parts = [p for p in text.replace(" ", "").split(",") if p != ""]
-    try:
-        values = tuple(float(p) for p in parts)
-    except ValueError:
-        raise UsageError(f"{option} expects {count} comma-separated numbers, got '{text}'") from None
-    if len(values) != count:
-        raise UsageError(f"{option} expects {count} comma-separated numbers, got {len(values)} in '{text}'")
-    if not all(map(_finite, values)):
-        raise UsageError(f"{option} values must be finite, got '{text}'")
-    return values
+    """Parse 'a,b,c' into ``count`` floats (:func:`ssk_cli.options.number_list`); None for None."""
+    from ..options import number_list
+
+    return None if text is None else number_list(text, count, option)
 
 
 def positive_length(value: float | None, option: str) -> float | None:

@@ -292,8 +292,21 @@ class _Reader:
         """Painted area (shapely, metres, y down) of the children of the <mask> ``target``
         placed by ``matrix`` (its content space → metres): what the mask lets through, by
         :func:`~.svg_clip.mask_items_region`; chain : the clip paths and masks being read."""
-        sub = self.spawn(mask=True)
-        sub.clip_chain, sub.mask_target = chain, target
+        return self._defined_region(target, matrix, chain, mask=True)
+
+    def clip_geometry(self, target, matrix: np.ndarray, chain: tuple):
+        """Filled area (shapely, metres, y down) of the children of the <clipPath> ``target``
+        placed by ``matrix`` (its user space → metres); chain : the clip paths being read."""
+        return self._defined_region(target, matrix, chain, mask=False)
+
+    def _defined_region(self, target, matrix: np.ndarray, chain: tuple, *, mask: bool):
+        """The region a <mask> (``mask``) or <clipPath> ``target`` defines: its children read by a
+        sub-reader with the properties inherited from where it stands (clip-rule & co.), placed by
+        ``matrix``; :func:`~.svg_clip.mask_items_region` or :func:`~.svg_clip.items_region` of them."""
+        sub = self.spawn(mask=mask)
+        sub.clip_chain = chain
+        if mask:
+            sub.mask_target = target
         props = dict(_ROOT_PROPS)
         for ancestor in self._ancestors(target):
             props = sub._properties(ancestor, props) or props
@@ -307,27 +320,8 @@ class _Reader:
             return svg_clip.empty_region()
         segments, seg_stroke = sub._metre_segments()
         kept, seg_stroke = np.unique(seg_stroke, return_inverse=True)
-        return svg_clip.mask_items_region(sub, segments, seg_stroke, kept)
-
-    def clip_geometry(self, target, matrix: np.ndarray, chain: tuple):
-        """Filled area (shapely, metres, y down) of the children of the <clipPath> ``target``
-        placed by ``matrix`` (its user space → metres); chain : the clip paths being read."""
-        sub = self.spawn()
-        sub.clip_chain = chain
-        props = dict(_ROOT_PROPS)
-        for ancestor in self._ancestors(target):   # clip-rule & co. inherited from where it stands
-            props = sub._properties(ancestor, props) or props
-        props = sub._properties(target, props)
-        if props is None:
-            return svg_clip.empty_region()
-        sub.root_viewport = self.root_viewport
-        sub._children(target, _Context(matrix, sub._add_matrix(matrix), self.root_viewport, props,
-                                       None, (), 0))
-        if not sub.stroke_matrix:
-            return svg_clip.empty_region()
-        segments, seg_stroke = sub._metre_segments()
-        kept, seg_stroke = np.unique(seg_stroke, return_inverse=True)
-        return svg_clip.items_region(sub, segments, seg_stroke, kept)
+        region = svg_clip.mask_items_region if mask else svg_clip.items_region
+        return region(sub, segments, seg_stroke, kept)
 
     def _ancestors(self, elem) -> list:
         """The elements enclosing ``elem``, outermost (the root) first."""

@@ -17,23 +17,14 @@ from dataclasses import dataclass, fields
 
 from .. import tolerances as T
 from ..errors import UsageError
-from ..options import Options, option
+from ..options import Options, number_list, option
 
 
 def parse_floats(name: str, count: int):
     """A ``parse`` for ``count`` comma-separated finite numbers (blanks ignored); UsageError
-    naming `name` otherwise."""
+    naming `name` otherwise (:func:`ssk_cli.options.number_list`)."""
     def parse(text: str) -> tuple[float, ...]:
-        parts = [p for p in str(text).replace(" ", "").split(",") if p != ""]
-        try:
-            values = tuple(float(p) for p in parts)
-        except ValueError:
-            raise UsageError(f"`{name}` expects {count} comma-separated numbers, got '{text}'") from None
-        if len(values) != count:
-            raise UsageError(f"`{name}` expects {count} comma-separated numbers, got {len(values)} in '{text}'")
-        if not all(math.isfinite(v) for v in values):
-            raise UsageError(f"`{name}` values must be finite, got '{text}'")
-        return values
+        return number_list(text, count, f"`{name}`")
     return parse
 
 
