@@ -864,13 +864,7 @@ class _Reader:
         for key, polylines in runs:
             by_key.setdefault(key, []).extend(polylines)
         for (color, sub_ctx), polylines in by_key.items():
-            subpaths = []
-            for line in polylines:
-                b = PathBuilder()
-                b.move(float(line[0, 0]), float(line[0, 1]))
-                for x, y in line[1:].tolist():
-                    b.line(x, y)
-                subpaths.extend(b.result())
+            subpaths = [sp for line in polylines for sp in polyline_subpaths(np.asarray(line, dtype=float), False)]
             if subpaths:
                 self.counts["text_drawn"] = self.counts.get("text_drawn", 0) + 1
                 self._record(elem, subpaths, color, None, sub_ctx)

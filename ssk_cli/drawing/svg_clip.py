@@ -147,16 +147,8 @@ def _clip_path_region(reader, target, matrix, under_segments, depth: int):
         matrix = matrix @ G.translate(box[0], box[1]) @ G.scale(box[2], box[3])
     region = grown(reader.clip_geometry(target, matrix @ reader._transform(target), reader.clip_chain + (ident,)))
     outer = _reference(reader, target, own_property(reader, target, "clip-path") or "")
-    if outer is not None:
-        saved = reader.clip_chain
-        reader.clip_chain = saved + (ident,)
-        try:
-            outer_region = _clip_path_region(reader, outer, matrix, under_segments, depth + 1)
-        finally:
-            reader.clip_chain = saved
-        if outer_region is not None:
-            region = region.intersection(outer_region)
-    return region
+    return _within_outer(reader, ident, region, outer, lambda: _clip_path_region(reader, outer, matrix, under_segments,
+                                                                                   depth + 1))
 
 
 def items_region(sub, segments: np.ndarray, seg_stroke: np.ndarray, kept: np.ndarray):
@@ -279,16 +271,23 @@ def _mask_region(reader, target, matrix, under_segments, depth: int):
     painted = reader.mask_geometry(target, content, reader.clip_chain + (ident,))
     region = grown(painted).intersection(_rect_region(rect, matrix))
     outer = _reference(reader, target, own_property(reader, target, "mask") or "", "mask")
-    if outer is not None:
-        saved = reader.clip_chain
-        reader.clip_chain = saved + (ident,)
-        try:
-            outer_region = _mask_region(reader, outer, matrix, under_segments, depth + 1)
-        finally:
-            reader.clip_chain = saved
-        if outer_region is not None:
-            region = region.intersection(outer_region)
-    return region
+    return _within_outer(reader, ident, region, outer, lambda: _mask_region(reader, outer, matrix, under_segments,
+                                                                              depth + 1))
+
+
+def _within_outer(reader, ident: str, region, outer, read_outer):
+    """``region`` cut by the region of the clip path or mask ``outer`` that the element
+    ``ident`` itself refers to (None: no such reference), read by ``read_outer()`` with
+    ``ident`` on the reader's chain of references being read (so a loop back to it is dropped)."""
+    if outer is None:
+        return region
+    saved = reader.clip_chain
+    reader.clip_chain = saved + (ident,)
+    try:
+        outer_region = read_outer()
+    finally:
+        reader.clip_chain = saved
+    return region if outer_region is None else region.intersection(outer_region)
 
 
 def luminance(color: str | None) -> float:

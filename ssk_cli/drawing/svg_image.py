@@ -101,7 +101,7 @@ def placement(reader, elem, viewport, size: tuple[int, int]):
 
 def draw_image(reader, elem, ctx) -> None:
     """Record the strokes of the ``<image>`` ``elem`` into ``reader`` (see the module doc)."""
-    from .svg_path import PathBuilder
+    from .svg_path import polyline_subpaths
 
     href = (elem.get(XLINK_HREF) or elem.get("href") or "").strip()
     where = reader._where(elem)
@@ -133,14 +133,7 @@ def draw_image(reader, elem, ctx) -> None:
     if layers is None:
         return
     for color, polylines in layers:
-        subpaths = []
-        for line in polylines:
-            local = line @ vb[:2, :2].T + vb[:2, 2]
-            b = PathBuilder()
-            b.move(float(local[0, 0]), float(local[0, 1]))
-            for u, v in local[1:].tolist():
-                b.line(u, v)
-            subpaths.extend(b.result())
+        subpaths = [sp for line in polylines for sp in polyline_subpaths(line @ vb[:2, :2].T + vb[:2, 2], False)]
         if subpaths:
             reader._record(elem, subpaths, color, None, ctx)
 
