@@ -15,7 +15,7 @@ from ssk_cli.plan.options import CoverOptions  # noqa: E402
 from ssk_cli.robot.options import ReachOptions  # noqa: E402
 from ssk_cli.sim.options import LocalizeOptions, SimOptions  # noqa: E402
 from ssk_cli.drawing.options import DrawingOptions  # noqa: E402
-from ssk_cli.surface.options import LoadingOptions, PlaceOptions, SurfaceOptions  # noqa: E402
+from ssk_cli.surface.options import LoadingOptions, PlaceOptions, SurfaceOptions, UnwrapOptions  # noqa: E402
 
 #: (command, its options class, the core function that takes it)
 STAGES = [
@@ -25,6 +25,7 @@ STAGES = [
     ("strokes, map", DrawingOptions, "ssk_cli.drawing.load.read_drawing"),
     ("surface, unwrap, map", LoadingOptions, "ssk_cli.surface.load.load_surface_report"),
     ("surface", SurfaceOptions, "ssk_cli.surface.load.load_surface_report"),
+    ("unwrap, map", UnwrapOptions, "ssk_cli.surface.unwrap.unwrap"),
     ("place, map", PlaceOptions, "ssk_cli.surface.place.place"),
     ("localize", LocalizeOptions, "ssk_cli.sim.registration.localize_scan"),
 ]

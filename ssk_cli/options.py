@@ -186,16 +186,28 @@ def _checked(name: str, value: Any, spec: Spec, annotation: Any) -> Any:
                 raise UsageError(f"`{name}` must be {_one_of(spec.choices)}, got '{value}'")
         return value
     if kind is tuple and isinstance(value, (tuple, list)):
-        length = _tuple_length(annotation)
-        if length is not None and len(value) != length:
-            raise UsageError(f"`{name}` wants {length} numbers, got {len(value)}")
-        floats = tuple(float(v) for v in value)
-        if not all(math.isfinite(v) for v in floats):
-            raise UsageError(f"`{name}` must hold finite numbers, got {','.join(f'{v:g}' for v in floats)}")
-        for v in floats:
-            _in_range(name, v, spec)
-        return floats
+        rows = _row_length(annotation)
+        if rows is not None:        # a tuple of number rows: a polygon's (u, v) vertices
+            return tuple(_numbers(name, row, spec, rows) for row in value)
+        return _numbers(name, value, spec, _tuple_length(annotation))
     return value
+
+
+def _numbers(name: str, value: Any, spec: Spec, length: int | None) -> tuple[float, ...]:
+    """``value`` as a tuple of finite floats in the option's range, of ``length`` items when given."""
+    if not isinstance(value, (tuple, list)) and not hasattr(value, "__len__"):
+        raise UsageError(f"`{name}` wants {length or 'some'} numbers, got {value!r}")
+    if length is not None and len(value) != length:
+        raise UsageError(f"`{name}` wants {length} numbers, got {len(value)}")
+    try:
+        floats = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise UsageError(f"`{name}` must hold numbers, got {value!r}") from None
+    if not all(math.isfinite(v) for v in floats):
+        raise UsageError(f"`{name}` must hold finite numbers, got {','.join(f'{v:g}' for v in floats)}")
+    for v in floats:
+        _in_range(name, v, spec)
+    return floats
 
 
 def _items(name: str, value: Any, spec: Spec) -> tuple | None:
@@ -224,6 +236,18 @@ def _tuple_length(annotation: Any) -> int | None:
         rest = [a for a in args if a is not type(None)]
         args = typing.get_args(rest[0]) if len(rest) == 1 else ()
     return None if not args or Ellipsis in args else len(args)
+
+
+def _row_length(annotation: Any) -> int | None:
+    """The row length of a ``tuple[tuple[float, float], ...]`` annotation (inside ``| None``
+    too); None when the items are numbers."""
+    args = typing.get_args(annotation)
+    if args and type(None) in args:
+        rest = [a for a in args if a is not type(None)]
+        args = typing.get_args(rest[0]) if len(rest) == 1 else ()
+    if not args or typing.get_origin(args[0]) is not tuple:
+        return None
+    return _tuple_length(args[0])
 
 
 def _in_range(name: str, value: float, spec: Spec) -> None:

@@ -31,7 +31,7 @@ from ..errors import SskError, SskWarning
 from .invocation import Invocation, _flags_of, current, echo_err, flush_warnings, quiet, shown  # noqa: F401
 from .output import finish, partial_output, read_artifact, read_input, write_file, write_output  # noqa: F401
 from .plumbing import (SEED, OptionGroup, max_points_option, options_into, output_option, params,  # noqa: F401
-                       parse_floats, positive_length, station_files, text_option, trusted_robot)
+                       parse_floats, polygon_file, positive_length, station_files, text_option, trusted_robot)
 from .progress_bar import progress_reporter
 
 _NO_ARGS_HELP = getattr(click_exceptions, "NoArgsIsHelpError", ())

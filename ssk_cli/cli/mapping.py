@@ -14,60 +14,12 @@ from .. import progress, tolerances
 from ..words import plural
 from ..errors import SskWarning
 from ..drawing.options import DrawingOptions
-from ..surface.options import LoadingOptions, PlaceOptions
-from .common import (app, finish, max_points_option, options_into, output_option, params, parse_floats,
+from ..surface.options import LoadingOptions, PlaceOptions, UnwrapOptions
+from .common import (app, finish, max_points_option, options_into, output_option, params, polygon_file,
                      read_artifact, read_input, station_files)
 
-METHOD_HELP = ("parameterization: lscm (conformal), projection (orthographic, the paper's baseline) or "
-               "arap (keeps areas: curved caps and noisy scans)")
 
-
-# ---- shared option declarations -------------------------------------------------------------
-def _method_option():
-    return typer.Option("lscm", "--method", help=METHOD_HELP, metavar="lscm|projection|arap")
-
-
-def _crop_polygon_option():
-    return typer.Option(None, "--crop-polygon", metavar="U,V;U,V;...|FILE",
-                        help="keep only the part of the unwrapped wall inside this polygon of Ω, metres (the uv's "
-                             "coordinates; at least 3 vertices in order), or a .csv (U,V a line) / .json ([[U, V], "
-                             "...]) file of them; Ω's coordinates are kept (default: the whole wall)")
-
-
-def parse_polygon(text: str | None):
-    """--crop-polygon 'u,v;u,v;...' or a .csv/.json file of U,V vertices -> (P, 2) floats, or None."""
-    import json
-
-    from ..errors import InputError, UsageError
-
-    if text is None:
-        return None
-    if text.lower().rsplit(".", 1)[-1] in ("csv", "json"):
-        name, data = read_input(text)
-        try:
-            body = data.decode("utf-8")
-            if name.lower().endswith(".json"):
-                rows = json.loads(body)
-            else:
-                rows = [[float(c) for c in line.split("#")[0].split(",")] for line in body.splitlines()
-                        if line.split("#")[0].strip()]
-            points = np.asarray(rows, dtype=float)
-        except (ValueError, TypeError):
-            raise InputError(f"{name}: --crop-polygon's file must list U,V numbers, one vertex a line (.csv) or "
-                             f"[[U, V], ...] (.json)") from None
-    else:
-        points = np.array([parse_floats(part, 2, "--crop-polygon") for part in text.split(";") if part.strip()])
-    if points.ndim != 2 or points.shape[1:] != (2,) or len(points) < 3:
-        raise UsageError(f"--crop-polygon needs at least 3 U,V vertices, got {len(points)}")
-    return points
-
-
-def _crop(omega, polygon):
-    from ..surface.unwrap import crop_uv
-
-    return omega if polygon is None else crop_uv(omega, polygon)
-
-
+# ---- shared helpers ---------------------------------------------------------------------
 def _read_surface(path: str, options: LoadingOptions):
     """A Surface/UV artifact, or a mesh/scan file loaded with ``options``; and its (name, bytes)."""
     from .. import artifacts as A
@@ -110,36 +62,36 @@ def _place(points, uv, placement: PlaceOptions, max_points: int, *, sized: bool 
     return place(points, uv, placement, max_points=max_points)
 
 
-def _unwrap(surface, method):
+def _unwrap(surface, flattening: UnwrapOptions):
+    """``surface`` flattened (an uv artifact of the same method is kept as it is), cropped."""
     from .. import artifacts as A
-    from ..surface.unwrap import unwrap as core_unwrap
+    from ..surface.unwrap import crop_uv, unwrap as core_unwrap
 
-    if isinstance(surface, A.UV) and surface.method == method:
-        return surface
-    return core_unwrap(surface, method=method)
+    if isinstance(surface, A.UV) and surface.method == flattening.method:
+        polygon = flattening.crop_polygon
+        return surface if polygon is None else crop_uv(surface, polygon)
+    return core_unwrap(surface, flattening)
 
 
 # ---- commands ---------------------------------------------------------------------------
 @app.command()
+@options_into(UnwrapOptions, "flattening", prepare=polygon_file)
 @options_into(LoadingOptions, "loading", prepare=station_files)
 def unwrap(
     surface: str = typer.Argument(..., help="surface or uv artifact (.h5), a mesh/scan file, or '-'"),
     output: Optional[str] = output_option(),
-    method: str = _method_option(),
+    flattening: UnwrapOptions = None,
     loading: LoadingOptions = None,
-    crop_polygon: Optional[str] = _crop_polygon_option(),
 ):
     """Flatten a surface into the drawing domain Ω (ssk.uv/1): upright, not mirrored, at the
     surface's area, with the per-face distortion measured."""
     from ..surface.unwrap import unwrap as core_unwrap
 
     started = time.perf_counter()
-    polygon = parse_polygon(crop_polygon)
     surf, source = _read_surface(surface, loading)
-    uv = _crop(core_unwrap(surf, method=method), polygon)
+    uv = core_unwrap(surf, flattening)
     finish(uv, output, _uv_summary(uv), inputs=[source],
-           parameters=params(method=method, **loading.parameters(), crop_polygon=crop_polygon),
-           started=started)
+           parameters=params(**flattening.parameters(), **loading.parameters()), started=started)
 
 
 @app.command()
@@ -168,6 +120,7 @@ def place(
 @app.command("map")
 @options_into(DrawingOptions, "reading")
 @options_into(LoadingOptions, "loading", prepare=station_files)
+@options_into(UnwrapOptions, "flattening", prepare=polygon_file)
 @options_into(PlaceOptions, "placement")
 def map_(
     scan: str = typer.Argument(..., help="wall: mesh/scan file, or a surface/uv artifact (.h5)"),
@@ -179,8 +132,7 @@ def map_(
     max_spacing: float = typer.Option(tolerances.SAMPLE_MAX_SPACING, "--max-spacing", metavar="M",
                                       help="sampling: longest step between points, metres"),
     loading: LoadingOptions = None,
-    method: str = _method_option(),
-    crop_polygon: Optional[str] = _crop_polygon_option(),
+    flattening: UnwrapOptions = None,
     placement: PlaceOptions = None,
     max_points: int = max_points_option(),
 ):
@@ -195,7 +147,6 @@ def map_(
     width, height = placement.width, placement.height
     if placement.fit and (width is not None or height is not None):
         raise UsageError("--fit chooses the size itself: give either --fit or --width/--height")
-    polygon = parse_polygon(crop_polygon)
     drawing_name, drawing_data = read_input(drawing)
     # --width/--height rescale the Béziers before sampling, so --tolerance and --max-spacing hold
     # at the drawn size (place would scale the sampled points instead)
@@ -205,13 +156,12 @@ def map_(
         stages.advance(note="drawing sampled")
         surf, scan_src = _read_surface(scan, loading)
         stages.advance(note="wall read")
-        omega = _crop(_unwrap(surf, method), polygon)
+        omega = _unwrap(surf, flattening)
         stages.advance(note="wall unwrapped")
         poses = _place(points, omega, placement, max_points, sized=True)
         stages.advance(note="drawing placed")
     finish(poses, output, _poses_summary(poses, len(points.xy)) + "; " + _uv_summary(omega),
            inputs=[scan_src, (drawing_name, drawing_data)],
            parameters=params(**reading.parameters(), tolerance=tolerance, max_spacing=max_spacing,
-                             **loading.parameters(), method=method, crop_polygon=crop_polygon,
-                             **placement.parameters()),
+                             **loading.parameters(), **flattening.parameters(), **placement.parameters()),
            started=started)

@@ -10,7 +10,7 @@ from typing import Any, List, Optional
 
 import typer
 
-from ..errors import UsageError
+from ..errors import InputError, UsageError
 from .invocation import shown
 from .output import read_input
 
@@ -211,4 +211,32 @@ def station_files(values: dict) -> dict:
                          "the ids for every station or for none")
     values["scanner"] = stations or None
     values["scanner_scan"] = tuple(ids) if stations and ids[0] is not None else None
+    return values
+
+
+def polygon_file(values: dict) -> dict:
+    """``prepare`` of the unwrap options: a ``--crop-polygon`` naming a .csv (U,V a line, ``#``
+    comments) or .json (``[[U, V], ...]``) file replaced by its vertices, metres in Ω."""
+    import json
+
+    import numpy as np
+
+    text = values.get("crop_polygon")
+    if text is None or text.lower().rsplit(".", 1)[-1] not in ("csv", "json"):
+        return values
+    name, data = read_input(text)
+    try:
+        body = data.decode("utf-8")
+        if name.lower().endswith(".json"):
+            rows = json.loads(body)
+        else:
+            rows = [[float(c) for c in line.split("#")[0].split(",")] for line in body.splitlines()
+                    if line.split("#")[0].strip()]
+        points = np.asarray(rows, dtype=float)
+    except (ValueError, TypeError, UnicodeDecodeError):
+        points = None
+    if points is None or points.ndim != 2 or points.shape[1] != 2:
+        raise InputError(f"{name}: --crop-polygon's file must list U,V numbers, one vertex a line (.csv) or "
+                         f"[[U, V], ...] (.json)")
+    values["crop_polygon"] = tuple((float(u), float(v)) for u, v in points)
     return values

@@ -1,9 +1,11 @@
 """The options of loading a wall (``ssk surface``, passed on by ``ssk unwrap`` and ``ssk map``) and
-of placing a drawing on it (``ssk place``, passed on by ``ssk map``), each declared once.
+of flattening it (``ssk unwrap``, passed on by ``ssk map``) and of placing a drawing on it
+(``ssk place``, passed on by ``ssk map``), each declared once.
 
 :class:`LoadingOptions` are the options every command that reads a mesh or scan file shares;
 :class:`SurfaceOptions` adds those only ``ssk surface`` offers (cloud meshing); both are taken by
-:func:`ssk_cli.surface.load.load_surface_report`. :class:`PlaceOptions` are taken by
+:func:`ssk_cli.surface.load.load_surface_report`. :class:`UnwrapOptions` are taken by
+:func:`ssk_cli.surface.unwrap.unwrap`, :class:`PlaceOptions` by
 :func:`ssk_cli.surface.place.place`. Each field's default (from :mod:`ssk_cli.tolerances`),
 unit, help text and check is here (see :mod:`ssk_cli.options`); the CLI's options are generated
 from them and provenance records their ``parameters()``. Choices that the core checks where it
@@ -166,3 +168,36 @@ class PlaceOptions(Options):
     outside: str = option(
         "error", "points outside Ω: error or clip (drop them, splitting strokes)", flag="--outside",
         metavar="error|clip")
+
+
+#: the parameterizations :func:`ssk_cli.surface.unwrap.unwrap` offers
+UNWRAP_METHODS = ("lscm", "projection", "arap")
+
+#: a polygon's vertices in Ω as text: ``U,V;U,V;...``
+POLYGON_METAVAR = "U,V;U,V;...|FILE"
+
+
+def parse_polygon(text: str) -> tuple[tuple[float, float], ...]:
+    """``'u,v;u,v;...'`` → the polygon's vertices as (u, v) pairs, metres (a UsageError naming
+    `crop_polygon` for anything but pairs of finite numbers)."""
+    return tuple(number_list(part, 2, "`crop_polygon`") for part in str(text).split(";") if part.strip())
+
+
+@dataclass(frozen=True)
+class UnwrapOptions(Options):
+    """How a wall is flattened into Ω: the parameterization and the part of Ω kept."""
+
+    method: str = option(
+        "lscm", "parameterization: lscm (conformal), projection (orthographic, the paper's baseline) or arap (keeps "
+        "areas: curved caps and noisy scans)", flag="--method", metavar="|".join(UNWRAP_METHODS),
+        choices=UNWRAP_METHODS)
+    crop_polygon: tuple[tuple[float, float], ...] | None = option(
+        None, "keep only the part of the unwrapped wall inside this polygon of Ω, metres (the uv's coordinates; at "
+        "least 3 vertices in order), or a .csv (U,V a line) / .json ([[U, V], ...]) file of them; Ω's coordinates "
+        "are kept (default: the whole wall)", flag="--crop-polygon", metavar=POLYGON_METAVAR, parse=parse_polygon)
+
+    def check_together(self) -> None:
+        """A polygon of at least 3 vertices (whether it is simple is checked where it is used,
+        :func:`ssk_cli.surface.unwrap.crop_uv`)."""
+        if self.crop_polygon is not None and len(self.crop_polygon) < 3:
+            raise UsageError(f"`crop_polygon` needs at least 3 U,V vertices, got {len(self.crop_polygon)}")

@@ -25,8 +25,9 @@ from .. import progress, tolerances
 from ..artifacts import UV, Surface
 from ..errors import GeometryError, SskWarning, UsageError
 from ..geometry import face_areas, face_cross
+from .options import UNWRAP_METHODS, UnwrapOptions
 
-METHODS = ("lscm", "projection", "arap")
+METHODS = UNWRAP_METHODS
 #: σ1/σ2 reported for UV triangles collapsed to a segment or a point (σ2 = 0)
 CONFORMAL_CAP = 1e6
 ARAP_ITERATIONS = 30
@@ -414,8 +415,20 @@ def distortion(vertices: np.ndarray, faces: np.ndarray, uv: np.ndarray, side: fl
 
 
 @progress.timed("unwrap")
-def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
-    """Parameterize ``surface`` (V vertices, F faces, metres) into Ω; return the ``UV`` artifact.
+def unwrap(surface: Surface, options: UnwrapOptions | None = None, **overrides) -> UV:
+    """Parameterize ``surface`` (V vertices, F faces, metres) into Ω; return the ``UV`` artifact,
+    cropped to ``crop_polygon`` (:func:`crop_uv`) when the options give one.
+
+    options : :class:`~ssk_cli.surface.options.UnwrapOptions` (default: its defaults);
+    ``overrides`` replace single fields (``unwrap(surface, method="projection")``).
+    """
+    o = UnwrapOptions.of(options, **overrides)
+    uv = flatten(surface, o.method)
+    return uv if o.crop_polygon is None else crop_uv(uv, o.crop_polygon)
+
+
+def flatten(surface: Surface, method: str = "lscm") -> UV:
+    """The whole of ``surface`` parameterized into Ω by ``method`` (:func:`unwrap`'s work).
 
     ``method``: ``"lscm"`` (igl.lscm, two far-apart boundary vertices pinned), ``"projection"``
     (orthographic onto the plane of the area-weighted mean drawing-side normal, the paper's

@@ -12,12 +12,13 @@ from ssk_cli.plan.options import CoverOptions
 from ssk_cli.robot.options import ReachOptions
 from ssk_cli.drawing.options import DrawingOptions
 from ssk_cli.sim.options import LocalizeOptions, SimOptions
-from ssk_cli.surface.options import LoadingOptions, PlaceOptions, SurfaceOptions
+from ssk_cli.surface.options import LoadingOptions, PlaceOptions, SurfaceOptions, UnwrapOptions
 
 #: (options class, command name) of every command whose options are generated from a class
 GENERATED = [(CoverOptions, "cover"), (SimOptions, "simulate"), (ReachOptions, "reach"),
              (DrawingOptions, "strokes"), (DrawingOptions, "map"), (SurfaceOptions, "surface"),
              (LoadingOptions, "unwrap"), (LoadingOptions, "map"), (PlaceOptions, "place"), (PlaceOptions, "map"),
+             (UnwrapOptions, "unwrap"), (UnwrapOptions, "map"),
              (LocalizeOptions, "localize")]
 
 

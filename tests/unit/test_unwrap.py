@@ -327,3 +327,29 @@ def test_crop_polygon_refuses_a_polygon_off_omega_or_without_area():
         U.crop_uv(uv, [(0, 0), (1, 1), (1, 0), (0, 1)])                  # a bow tie
     with pytest.raises(UsageError, match="at least 3"):
         U.crop_uv(uv, [(0, 0), (1, 1)])
+
+
+def test_unwrap_options_carry_the_method_and_the_polygon_to_the_core():
+    """UnwrapOptions: the polygon's text parses to its (u, v) vertices, unwrap(crop_polygon=...)
+    is crop_uv of the whole Ω (the same arrays), and bad values are refused naming the option."""
+    from ssk_cli.errors import UsageError
+    from ssk_cli.surface.options import UnwrapOptions
+
+    options = UnwrapOptions(crop_polygon="-0.3,-0.3; 0.4,-0.3;0.4,0.2 ;-0.3,0.2").check()
+    assert options.crop_polygon == ((-0.3, -0.3), (0.4, -0.3), (0.4, 0.2), (-0.3, 0.2))
+    assert options.parameters()["crop_polygon"] == [(-0.3, -0.3), (0.4, -0.3), (0.4, 0.2), (-0.3, 0.2)]
+    surface = vertical_plane()
+    whole = U.unwrap(surface)
+    cropped = U.unwrap(surface, options)
+    by_hand = U.crop_uv(whole, options.crop_polygon)
+    assert np.array_equal(cropped.uv, by_hand.uv) and np.array_equal(cropped.faces, by_hand.faces)
+    assert len(cropped.faces) < len(whole.faces)
+    assert U.unwrap(surface, method="projection").method == "projection"
+    with pytest.raises(UsageError, match="`crop_polygon` expects 2"):
+        UnwrapOptions(crop_polygon="0,0;1,0,3;1,1").check()
+    with pytest.raises(UsageError, match="at least 3"):
+        UnwrapOptions(crop_polygon="0,0;1,1").check()
+    with pytest.raises(UsageError, match="finite"):
+        UnwrapOptions(crop_polygon=((0, 0), (1, float("nan")), (1, 1))).check()
+    with pytest.raises(UsageError, match="`method` must be lscm, projection or arap"):
+        UnwrapOptions(method="conformal").check()
