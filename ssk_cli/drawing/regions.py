@@ -137,13 +137,18 @@ def _inside_intervals(segments: np.ndarray, region, tolerance: float):
         # be further apart than chord and curve are
         owner, t0, t1, ends = flatten(segments[mixed], tolerance / 10.0)
         chords = shapely.linestrings(ends)
-        cut = shapely.intersection(chords, region)
-        parts, index = shapely.get_parts(cut, return_index=True)
+        # only the chords crossing the region's boundary are cut (the prepared region tells a
+        # chord wholly inside, or wholly outside, without building an intersection)
+        whole = shapely.contains_properly(region, chords)
+        crossing = np.flatnonzero(~whole & shapely.intersects(region, chords))
+        parts, index = shapely.get_parts(shapely.intersection(chords[crossing], region), return_index=True)
         is_line = (shapely.get_type_id(parts) == 1) & ~shapely.is_empty(parts)
-        parts, index = parts[is_line], index[is_line]
-        if len(parts):
-            p0 = shapely.get_coordinates(shapely.get_point(parts, 0))
-            p1 = shapely.get_coordinates(shapely.get_point(parts, -1))
+        parts, index = parts[is_line], crossing[index[is_line]]
+        inner = np.flatnonzero(whole)
+        index = np.concatenate([inner, index])
+        if len(index):
+            p0 = np.concatenate([ends[inner, 0], shapely.get_coordinates(shapely.get_point(parts, 0))])
+            p1 = np.concatenate([ends[inner, 1], shapely.get_coordinates(shapely.get_point(parts, -1))])
             a, b = ends[index, 0], ends[index, 1]
             ab = b - a
             denom = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)

@@ -304,7 +304,6 @@ def test_fill_region_of_a_pentagram_by_rule():
     assert evenodd.intersection(inner).area == pytest.approx(0, abs=1e-12)
 
 
-@pytest.mark.slow  # over 20 s (pytest --durations, 2 cores): make check leaves it out
 def test_clip_segments_against_shapely_line_clipping():
     rng = np.random.default_rng(3)
     segments = rng.uniform(-1, 2, size=(40, 4, 2))
