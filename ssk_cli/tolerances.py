@@ -154,6 +154,10 @@ CELL_PEN_AXIS_DEG = 30.0               # deg, the tip frame's z may lean this fa
 CELL_MIN_PEN_OFFSET = 0.01             # m, a tip closer than this to the last joint has no pen
 CELL_SHELL_MARGIN = 0.005              # m, the reach prefilter's shell: the refined sampled extremes widened by this
 MIN_MODEL_ERROR = 0.02                 # m, cover refuses a pose that holds less model-error margin than this
+#: bytes of a robot's own mesh files a reach map may carry (robot.embedded): above the meshes of public arm
+#: descriptions (pybullet_data's xArm 6: 2.6 MB, Panda: 9 MB with its visuals) with room for fine visual
+#: meshes, and small enough that every plan and run carrying the map stays quick to read and write
+EMBED_MESH_MAX_BYTES = 64_000_000
 
 # ---- defaults of the drawing, loading and placing options (drawing/options.py, surface/options.py) ----
 HATCH_SPACING = 0.003                  # --hatch-spacing default, metres between hatch lines on the drawing as sized

@@ -274,11 +274,22 @@ class Reach(Artifact):
                                                 re.fullmatch(r"[0-9a-f]{64}", self.robot_digest)):
             raise ArtifactError(f"{self.schema}: 'robot_embedded' holds one text and 'robot_digest' its 64-digit "
                                 "SHA-256 hex; rerun ssk reach")
+        if self.robot_meshes is not None and self.robot_embedded is None:
+            raise ArtifactError(f"{self.schema}: 'robot_meshes' belongs to a robot copy ('robot_embedded'); rerun ssk reach")
+        if self.robot_meshes is not None and 8 * len(self.robot_meshes) > tolerances.EMBED_MESH_MAX_BYTES + 7:
+            raise ArtifactError(f"{self.schema}: 'robot_meshes' holds {8 * len(self.robot_meshes) / 1e6:,.1f} MB, more "
+                                f"than the {tolerances.EMBED_MESH_MAX_BYTES / 1e6:g} MB of meshes a map carries; "
+                                "rerun ssk reach, or pass --robot PATH")
     table_mount: np.ndarray = dataset((2,), "f", optional=True, unit="m", doc="the arm's mount axis (x, y), base frame")
     robot_embedded: list = dataset(("RE",), STRING_DTYPE_TAG, optional=True,
                                    doc="the robot file's copy (one JSON text: cell TOML text, URDF text, tip, name; "
-                                       "meshes as pybullet_data:/ssk_assets: references): later stages build the robot "
-                                       "from it, reading no file the map names; robot.embedded")
+                                       "meshes as pybullet_data:/ssk_assets: references, the robot's own mesh files "
+                                       "as ssk_mesh:K with 'meshes': K's suffix, byte count and SHA-256): later stages "
+                                       "build the robot from it, reading no file the map names; robot.embedded")
+    robot_meshes: np.ndarray = dataset(("RM",), "i", optional=True,
+                                       doc="the bytes of the robot's own mesh files robot_embedded names (ssk_mesh:0, "
+                                           "1, ... concatenated), packed 8 to a value (little-endian int64, the last "
+                                           "zero-padded); at most tolerances.EMBED_MESH_MAX_BYTES bytes; robot.embedded")
     robot_digest: str = attribute(str, default=None, doc="SHA-256 hex of robot_embedded[0]; a copy that does not "
                                                          "match is refused (altered)")
 
