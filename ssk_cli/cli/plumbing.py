@@ -158,8 +158,8 @@ def trusted_robot(reach, named: str | None, what: str = "the reach map") -> None
                                                                  and os.sep in recorded)
     if named is None:
         if is_file and not embedded.use(reach, what):
-            raise UsageError(f"{what} was made for the robot file {shown(recorded)} and carries no copy of it (its "
-                             "URDF names mesh files outside pybullet_data and ssk's assets, or an older ssk wrote it); "
+            raise UsageError(f"{what} was made for the robot file {shown(recorded)} and carries no copy of it (ssk "
+                             "reach could not copy it and warned why, or an older ssk wrote it); "
                              f"ssk reads a robot file only when you name it: pass --robot {shown(recorded)} if you "
                              "trust it")
         return

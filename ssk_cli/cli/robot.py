@@ -32,8 +32,10 @@ def _with_table(art, robot, pen_length, tip, seed, safety, quiet: bool):
 
 def _with_robot_copy(art, cell):
     """The reach map holding its robot file's copy (``robot.embedded``: later stages need no
-    --robot); the built-in robot's map unchanged, and a robot whose URDF names mesh files outside
-    pybullet_data and ssk's assets gets no copy (a warning says the next stages need --robot)."""
+    --robot; the robot's own mesh files travel in ``robot_meshes``); the built-in robot's map
+    unchanged, and a robot that cannot be copied (a file its URDF names is no mesh, cannot be
+    read, or its meshes exceed the cap) gets no copy (a warning says why and that the next stages
+    need --robot)."""
     import dataclasses
     import warnings
 
@@ -42,13 +44,14 @@ def _with_robot_copy(art, cell):
 
     if cell.builtin:
         return art
-    text = embedded.embedding(cell)
-    if text is None:
-        warnings.warn(f"the robot {cell.source} names mesh files outside pybullet_data and ssk's assets: the map "
-                      "carries no copy of it, so cover, simulate, export and localize need --robot "
-                      f"{cell.source}", SskWarning)
+    try:
+        copy = embedded.robot_copy(cell)
+    except embedded.NotEmbedded as why:
+        warnings.warn(f"the robot {cell.source} is not copied into the map: {why}; pass --robot {cell.source} "
+                      "to cover, simulate, export and localize, or simplify its meshes", SskWarning)
         return art
-    return dataclasses.replace(art, robot_embedded=[text], robot_digest=embedded.digest(text))
+    return dataclasses.replace(art, robot_embedded=[copy.text], robot_digest=embedded.digest(copy.text),
+                               robot_meshes=embedded.pack(copy.meshes))
 
 
 @app.command("reach")

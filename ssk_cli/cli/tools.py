@@ -155,6 +155,7 @@ def export(
         cell = robot_options.cell(art.reach.robot, art.reach.tip_link)
         art = dataclasses.replace(art, reach=dataclasses.replace(art.reach, robot=cell.record(), tip_link=cell.tip,
                                                                  robot_embedded=None, robot_digest=None,
+                                                                 robot_meshes=None,
                                                                  pen_length=art.reach.pen_length if cell.builtin
                                                                  else 0.0))
     out = Path(output)

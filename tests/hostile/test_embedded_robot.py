@@ -1,7 +1,7 @@
 """Issue 22 on top of issue 27: a reach map made for a robot file carries a copy of the robot
 (``robot_embedded`` + ``robot_digest``), so `cover` and the stages after it need no --robot and
 read no file the artifact names; an altered copy, or one naming a file outside pybullet_data
-and ssk's assets, is refused in one line."""
+and ssk's assets (and not among the meshes it carries), is refused in one line."""
 
 from __future__ import annotations
 
@@ -92,8 +92,9 @@ def test_a_copy_naming_a_file_outside_is_refused_even_with_its_digest(tmp_path, 
     assert not (ssk.root / "p.h5").exists()
 
 
-def test_a_urdf_with_its_own_meshes_is_not_embedded(tmp_path):
-    """A mesh file of the user's own is not copied: the next stages ask for --robot as before."""
+def test_a_urdf_naming_a_mesh_that_cannot_be_read_is_not_embedded(tmp_path):
+    """A mesh file of the user's own travels with the copy (tests/hostile/test_embedded_meshes.py);
+    one that is not there cannot: the next stages ask for --robot as before."""
     import dataclasses
 
     urdf = tmp_path / "robot.urdf"
