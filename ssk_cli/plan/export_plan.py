@@ -105,7 +105,7 @@ def base_trajectory(plan, base: int, motion=None, timeline=None, first_run: int 
         t_draw, _ = timeline.segment("draw", r)
         s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pos, axis=0), axis=1))])
         t_lift, d_lift = timeline.segment("lift", r)
-        time = np.r_[timeline.segment("approach", r)[0], t_draw + s / motion.draw_speed, t_lift + d_lift]
+        time = np.r_[timeline.segment("approach", r)[0], t_draw + motion_mod.draw_clock(s, motion), t_lift + d_lift]
         p = np.vstack([approach, pos, retract])
         q = np.vstack([quat[:1], quat, quat[-1:]])
         pen = np.r_[0, np.ones(len(idx)), 0]

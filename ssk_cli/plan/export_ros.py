@@ -78,8 +78,8 @@ def visit_waypoints(plan, motion, timeline, j: int, runs: list, tuck_time: float
         d_s, _ = timeline.segment("draw", r)
         arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pos[idx], axis=0), axis=1))])
         rows.append((a_s + a_d - t0, pos[idx[0]], -nrm[idx[0]], 1, idx[0]))
-        for i, s in zip(idx, arc):
-            rows.append((d_s + s / motion.draw_speed - t0, pos[i], -nrm[i], 1, i))
+        for i, t in zip(idx, motion_mod.draw_clock(arc, motion)):
+            rows.append((d_s + t - t0, pos[i], -nrm[i], 1, i))
         far, hop = motion_mod.hop_points(pos[idx[-1]], nrm[idx[-1]], motion, travel)
         l_s, l_d = timeline.segment("lift", r)
         rows.append((l_s + l_d - t0, hop, -nrm[idx[-1]], 0, idx[-1]))

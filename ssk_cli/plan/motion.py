@@ -45,6 +45,11 @@ PEN_LIFT = 0.02
 #: pen-up travel between runs happens at least this far (m) off the wall: a move close to a
 #: curved wall brushes it
 TRAVEL_HEIGHT = 0.08
+#: s, the pen-down speed's ramp from rest at a run's start and to rest at its end (ramp_warp): the
+#: period of the pen-on-wall mode, the pen's contact spring (2 kN/m) against the arm's inertia along
+#: the pen (built-in 3.1 kg: 2π sqrt(3.1 / 2000) = 0.25 s; the shipped arms 0.18-0.30 s), so the
+#: smooth rise excites it little (docs/robot.md, "The speed ramp")
+DRAW_RAMP = 0.25
 #: the kinds of timeline segments, in the order they occur within a run
 KINDS = ("tuck", "pen_change", "drive", "lift_axis", "move", "travel", "descend", "approach", "press", "dwell",
          "draw", "lift", "retreat")
@@ -63,6 +68,8 @@ class Motion:
                                          # that ends further out (the joint sweep keeps off a bulging wall)
     settle_time: float = 0.2             # s, holding still after a joint move
     draw_speed: float = 0.05             # m/s along the path, pen down
+    draw_ramp: float = DRAW_RAMP         # s, a run's speed rises from rest over this at its start and falls to
+                                         # rest over it at its end (ramp_warp; docs/robot.md)
     travel_speed: float = 0.2            # m/s, peak of Cartesian pen-up travel
     turn_speed: float = 0.5              # rad/s, peak turn of the pen frame during travel
     travel_min_time: float = 0.5
@@ -182,9 +189,73 @@ def travel_time(a, b, qa, qb, m: Motion) -> float:
 
 
 def draw_time(positions: np.ndarray, m: Motion) -> float:
-    """Duration (s) of a pen-down run through ``positions`` (n, 3) m at the drawing speed."""
+    """Duration (s) of a pen-down run through ``positions`` (n, 3) m at the drawing speed, its
+    speed ramped from and to rest over ``draw_ramp`` s at either end (:func:`ramped_time`)."""
     p = np.asarray(positions, dtype=float)
-    return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum() / m.draw_speed) if len(p) > 1 else 0.0
+    length = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
+    return ramped_time(length / m.draw_speed, m.draw_ramp)
+
+
+def ramped_time(t0: float, ramp: float) -> float:
+    """Duration (s) of a run that takes ``t0`` s at its unramped speed once its speed rises from
+    rest over ``ramp`` s and falls to rest over ``ramp`` s (:func:`ramp_warp`): ``t0 + ramp``,
+    and ``2 ramp`` for a run shorter than ``ramp`` at full speed; 0 for a run of no length."""
+    t0, ramp = float(t0), max(float(ramp), 0.0)
+    return t0 if t0 <= 0 or ramp == 0 else max(t0 + ramp, 2.0 * ramp)
+
+
+def _ramp_area(u):
+    """∫₀ᵘ h, h(u) = 3u² − 2u³ (smoothstep: 0 → 1 with zero slope at both ends), u clipped to [0, 1]."""
+    u = np.clip(u, 0.0, 1.0)
+    return u ** 3 - 0.5 * u ** 4
+
+
+def ramp_warp(tau, t0: float, ramp: float) -> np.ndarray:
+    """The unramped run's clock φ (s, same shape as ``tau``) at the ramped run's times ``tau`` (s):
+    a run that follows its unramped schedule s₀(t) (``t0`` s long) as s₀(φ(τ)) starts and ends at
+    rest. φ' = c h(τ / ramp) over the first ``ramp`` s, 1 in between, c h((T − τ) / ramp) over the
+    last ``ramp`` s, T = :func:`ramped_time`, h the smoothstep, c = min(1, t0 / ramp) (a short run
+    peaks at c times its speed instead of accelerating harder). The speed's rise is smooth (zero
+    acceleration at rest and at full speed, peak acceleration 1.5 v / ramp), each ramp costs
+    ramp / 2 s, and φ(T) = t0 exactly."""
+    tau = np.asarray(tau, dtype=float)
+    total = ramped_time(t0, ramp)
+    if total == t0:
+        return np.clip(tau, 0.0, max(t0, 0.0))
+    c = min(1.0, t0 / ramp)
+    rise = c * ramp * _ramp_area(tau / ramp)
+    fall = t0 - c * ramp * _ramp_area((total - tau) / ramp)
+    middle = c * ramp / 2.0 + (tau - ramp)
+    return np.where(tau <= ramp, rise, np.where(tau >= total - ramp, fall, middle))
+
+
+def ramped_clock(t, t0: float, ramp: float) -> np.ndarray:
+    """The inverse of :func:`ramp_warp`: the ramped run's time τ (s) at which its unramped clock
+    reads ``t`` (s, 0..t0, e.g. arc length / drawing speed), for the exports' time stamps.
+    Exact in between the ramps; within them ∫h is inverted by interpolation on samples dense
+    where it is flat (error under 1 µs for a 0.25 s ramp)."""
+    t = np.asarray(t, dtype=float)
+    total = ramped_time(t0, ramp)
+    if total == t0:
+        return t.copy()
+    c = min(1.0, t0 / ramp)
+    u = np.r_[0.0, np.geomspace(1e-7, 0.02, 600), np.linspace(0.02, 1.0, 4000)[1:]]
+    area = _ramp_area(u)
+
+    def inverse(a):
+        return np.interp(a, area, u)
+    rise = ramp * inverse(t / (c * ramp))
+    fall = total - ramp * inverse((t0 - t) / (c * ramp))
+    middle = t + ramp / 2.0
+    return np.where(t <= c * ramp / 2.0, rise, np.where(t >= t0 - c * ramp / 2.0, fall, middle))
+
+
+def draw_clock(arc: np.ndarray, m: Motion) -> np.ndarray:
+    """Times (s) from a run's draw start at which the pen passes the arc lengths ``arc`` (K,) m
+    (0 .. the run's length, ``arc[-1]``), at the drawing speed ramped as :func:`draw_time` says."""
+    arc = np.asarray(arc, dtype=float)
+    length = float(arc[-1]) if len(arc) else 0.0
+    return ramped_clock(arc / m.draw_speed, length / m.draw_speed, m.draw_ramp)
 
 
 def base_leg_times(waypoints: np.ndarray, m: Motion) -> np.ndarray:

@@ -442,12 +442,15 @@ class Execution:
         faster than JOINT_SPEED_FRACTION of its limit (sim/posture.py)."""
         from .posture import arc_schedule, posture_at, posture_path, speed_profile
 
+        ramp = self.motion.draw_ramp          # the speed rises from rest and falls to it (plan.motion.ramp_warp)
         if not (FOLLOW_POSTURE and self.controller == "impedance"):
-            return (*stroke_targets(P, N, Q, self.offset, self.speed, self.dt)[:4], None)
+            length = float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum())
+            s_steps = arc_schedule(length, np.array([0.0, length]), np.full(2, self.speed), self.dt, ramp)
+            return (*stroke_targets(P, N, Q, self.offset, self.speed, self.dt, s=s_steps)[:4], None)
         w = self.world
         s_path, q_path = posture_path(w, P, Q, w.arm_positions())
         v_path = speed_profile(s_path, q_path, w.velocity_limit, self.speed, JOINT_SPEED_FRACTION)
-        s_steps = arc_schedule(float(s_path[-1]), s_path, v_path, self.dt)
+        s_steps = arc_schedule(float(s_path[-1]), s_path, v_path, self.dt, ramp)
         x, v, R, s, _ = stroke_targets(P, N, Q, self.offset, self.speed, self.dt, s=s_steps)
         return x, v, R, s, posture_at(s_path, q_path, s)
 

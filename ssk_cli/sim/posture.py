@@ -63,14 +63,25 @@ def speed_profile(s_path: np.ndarray, q_path: np.ndarray, velocity_limit: np.nda
     return out
 
 
-def arc_schedule(length: float, s_nodes: np.ndarray, v_nodes: np.ndarray, dt: float) -> np.ndarray:
+def arc_schedule(length: float, s_nodes: np.ndarray, v_nodes: np.ndarray, dt: float,
+                 ramp: float = 0.0) -> np.ndarray:
     """Arc length (T,) m reached at each control step (dt s) when the pen moves at the speed
     v_nodes (K,) m/s given at arc lengths s_nodes (K,), linear in between, up to ``length``:
-    the time t(s) = integral of ds / v, inverted at t = dt, 2 dt, ..."""
+    the time t(s) = integral of ds / v, inverted at t = dt, 2 dt, ... With ``ramp`` (s) the pen
+    starts and ends at rest: the schedule is followed on the motion model's ramped clock
+    (:func:`~ssk_cli.plan.motion.ramp_warp`: the speed rises smoothly from 0 over the first
+    ``ramp`` s and falls to 0 over the last, ``ramped_time`` long in all), so the target's
+    velocity never steps at a run's ends."""
+    from ..plan.motion import ramp_warp, ramped_time
+
     if length <= 0:
         return np.array([0.0])
     grid = np.linspace(0.0, length, max(2, int(np.ceil(length / 1e-4)) + 1))
     v = np.maximum(np.interp(grid, s_nodes, v_nodes), 1e-3)
     t = np.concatenate([[0.0], np.cumsum(np.diff(grid) * 0.5 * (1 / v[1:] + 1 / v[:-1]))])
-    steps = max(1, int(np.ceil(t[-1] / dt)))
-    return np.interp(np.arange(1, steps + 1) * dt, t, grid)
+    total = ramped_time(t[-1], ramp)
+    steps = max(1, int(np.ceil(total / dt)))
+    clock = np.arange(1, steps + 1) * dt
+    if total != t[-1]:
+        clock = ramp_warp(clock, t[-1], ramp)
+    return np.interp(clock, t, grid)

@@ -6,10 +6,12 @@ pose 0.52 m before the wall, facing it (where `ssk cover` puts these carts: 0.49
 plane). The plan is made here (not by `cover`, whose reach map of a new arm takes a minute) with
 the reach map naming the cell, so `simulate --robot CELL` loads the arm as after `cover`.
 
-The bound: force_max <= FORCE_BOUND x the 2.5 N target. On a plane the force tracking holds the
-force within a few tenths of a newton of its target while drawing; what remains is the
-touchdown (the creep meets the pen's 2 kN/m spring at v·sqrt(k·m) <= 2 N for these arms) and
-the press and lift ramps (measured 2.9 N Panda, 3.4 N xArm, 2.75 N built-in). Before the cells
+The bounds: force_max <= FORCE_BOUND x the 2.5 N target, and the pen-down steps' force <=
+STROKE_BOUND x. On a plane the force tracking holds the force within a few tenths of a newton of
+its target while drawing, and each run's speed ramps from and to rest, so its ends stay there
+too (before the ramp the runs' ends stepped the target's velocity: 3.07 N at the Panda's stroke
+start here, 3.35 N at an xArm lift on the bench's grid); what remains of force_max is the
+touchdown (the Panda's 4.28 N here). Before the cells
 had a tuck posture, the first move out of the tuck (their rest posture, reaching past the wall)
 dragged the pen through the wall: 9-27 N.
 """
@@ -27,7 +29,8 @@ from tests.conftest import run_ssk
 
 ROOT = Path(__file__).resolve().parents[2]
 CELLS = ROOT / "assets" / "robots" / "cells"
-FORCE_BOUND = 2.0          # x the target force
+FORCE_BOUND = 2.0          # x the target force, at any step (the Panda's touchdown here: 4.28 N)
+STROKE_BOUND = 1.2         # x the target force, at the pen-down steps
 
 
 def _line_plan(cell: Path, height: float) -> A.Plan:
@@ -56,3 +59,6 @@ def test_public_arm_peak_force_under_bound(tmp_path, monkeypatch, cell, height):
     assert abs(run.force_mean - 2.5) < 0.2
     assert run.pen_up_contact_time == 0.0
     assert 2.5 <= run.force_max <= FORCE_BOUND * run.force_target, run.force_max
+    # pen down, the runs' ends included: each run's speed ramps from and to rest (plan.motion.ramp_warp;
+    # without it the Panda's stroke began at 3.07 N), measured 2.62 N Panda, 2.56 N xArm
+    assert run.force_trace[:, 1].max() <= STROKE_BOUND * run.force_target, run.force_trace[:, 1].max()

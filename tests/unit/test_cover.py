@@ -365,7 +365,7 @@ def test_render_shows_two_circles_and_a_footprint_per_base(wave_plan):
 
 def test_time_estimate_is_the_motion_models_timeline():
     """estimated_time is plan/motion.py's timeline of the plan; its pen-down part is the
-    planned length at the drawing speed, and halving the joint-speed share adds exactly the
+    planned length at the drawing speed plus each run's speed ramps, and halving the joint-speed share adds exactly the
     joint moves' time again (they scale with 1/fraction, nothing else does: not their settle or
     move-in times)."""
     from ssk_cli.plan import motion as M
@@ -379,7 +379,8 @@ def test_time_estimate_is_the_motion_models_timeline():
     q = M.travel_configs(a, m, seed=2)
     parts = M.plan_timeline(a, m, q).by_kind()
     assert a.estimated_time == pytest.approx(parts["total"])
-    assert parts["draw"] == pytest.approx(a.pen_down_length / 0.04, rel=1e-6)
+    # each run's speed ramps from and to rest (draw_ramp / 2 s per ramp; the runs are longer than v draw_ramp)
+    assert parts["draw"] == pytest.approx(a.pen_down_length / 0.04 + len(a.sequence) * m.draw_ramp, rel=1e-6)
     assert a.draw_speed == 0.04 and a.pen_lift == pytest.approx(a.model_error + 0.02)
     joint = sum(parts[k] for k in ("move", "tuck"))
     kinds = M.plan_timeline(a, m, q).kind

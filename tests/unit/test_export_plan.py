@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from ssk_cli.errors import UsageError
+from ssk_cli.plan.motion import Motion
 from ssk_cli.plan.cover import plan_cover
 from ssk_cli.plan.export_plan import export_plan, export_poses
 from tests.unit.test_cover import grid_drawing, make_poses, make_reach, make_wall
@@ -78,13 +79,19 @@ def test_plan_files_transform_back_to_the_world_poses(plan):
         assert np.allclose(offset, plan.pen_lift * poses.normal[point[up]], atol=2e-6)
         assert summary["pen_lift"] == plan.pen_lift
         # each run is framed: pen up, pen down..., pen up; time rises, at the drawing speed pen-down
+        # between the speed's ramps from and to rest (draw_ramp s each, v draw_ramp / 2 m of path)
+        v, ramp = plan.draw_speed, Motion().draw_ramp
         for r in np.unique(t[:, 10]):
             mine = t[t[:, 10] == r]
             pen = mine[:, 8]
             assert pen[0] == 0 and pen[-1] == 0 and np.all(pen[1:-1] == 1)
             assert np.all(np.diff(mine[:, 7]) > 0)
             step = np.linalg.norm(np.diff(mine[1:-1, :3], axis=0), axis=1)
-            assert np.allclose(np.diff(mine[1:-1, 7]), step / plan.draw_speed, atol=1e-4)  # µm, µs in the CSV
+            arc = np.r_[0.0, np.cumsum(step)]
+            middle = (arc[:-1] >= v * ramp / 2) & (arc[1:] <= arc[-1] - v * ramp / 2)
+            assert np.allclose(np.diff(mine[1:-1, 7])[middle], step[middle] / v, atol=1e-4)  # µm, µs in the CSV
+            # each ramp costs ramp / 2 s; a run too short for both peaks lower and takes 2 ramps
+            assert mine[-2, 7] - mine[1, 7] == pytest.approx(max(arc[-1] / v + ramp, 2 * ramp), abs=1e-4)
         drawn.append(point[down])
     assert np.array_equal(np.unique(np.concatenate(drawn)), np.arange(len(poses.position)))
 
