@@ -240,7 +240,7 @@ def test_the_skip_reader_sees_a_bare_skip(tmp_path):
 #: ("Where file I/O happens"); the CLI (ssk_cli/cli) reads and writes as it needs
 FILE_IO = {"ssk_cli.artifacts.store", "ssk_cli.files", "ssk_cli.robot.ik", "ssk_cli.robot.reach", "ssk_cli.robot.cache",
            "ssk_cli.robot.cell", "ssk_cli.robot.lift", "ssk_cli.surface.scanners", "ssk_cli.plan.export_ros",
-           "ssk_cli.view.document"}
+           "ssk_cli.view.document", "ssk_cli.robot.embedded"}
 _FILE_CALLS = {"read_text", "write_text", "read_bytes", "write_bytes", "TemporaryDirectory", "NamedTemporaryFile",
                "mkstemp", "mkdtemp", "replace", "rename", "unlink", "rmtree"}
 
