@@ -45,11 +45,14 @@ PEN_LIFT = 0.02
 #: pen-up travel between runs happens at least this far (m) off the wall: a move close to a
 #: curved wall brushes it
 TRAVEL_HEIGHT = 0.08
-#: s, the pen-down speed's ramp from rest at a run's start and to rest at its end (ramp_warp): the
-#: period of the pen-on-wall mode, the pen's contact spring (2 kN/m) against the arm's inertia along
-#: the pen (built-in 3.1 kg: 2π sqrt(3.1 / 2000) = 0.25 s; the shipped arms 0.18-0.30 s), so the
-#: smooth rise excites it little (docs/robot.md, "The speed ramp")
+#: s, the shortest pen-down speed ramp, from rest at a run's start and to rest at its end
+#: (ramp_warp): the period of the pen-on-wall mode, the pen's contact spring (2 kN/m) against the
+#: arm's inertia along the pen (built-in 3.1 kg: 2π sqrt(3.1 / 2000) = 0.25 s; the shipped arms
+#: 0.18-0.30 s), so the smooth rise excites it little (docs/robot.md, "The speed ramp")
 DRAW_RAMP = 0.25
+#: m/s², the ramp's peak acceleration (1.5 v / T for a smoothstep of T s): a faster drawing speed
+#: ramps longer, T = max(DRAW_RAMP, 1.5 v / this); 0.3 m/s² is DRAW_RAMP's at the 5 cm/s default
+DRAW_RAMP_ACCEL = 0.3
 #: the kinds of timeline segments, in the order they occur within a run
 KINDS = ("tuck", "pen_change", "drive", "lift_axis", "move", "travel", "descend", "approach", "press", "dwell",
          "draw", "lift", "retreat")
@@ -68,8 +71,9 @@ class Motion:
                                          # that ends further out (the joint sweep keeps off a bulging wall)
     settle_time: float = 0.2             # s, holding still after a joint move
     draw_speed: float = 0.05             # m/s along the path, pen down
-    draw_ramp: float = DRAW_RAMP         # s, a run's speed rises from rest over this at its start and falls to
-                                         # rest over it at its end (ramp_warp; docs/robot.md)
+    draw_ramp: float = DRAW_RAMP         # s, a run's speed rises from rest over at least this at its start and
+                                         # falls to rest over it at its end (ramp_time, ramp_warp; docs/robot.md)
+    draw_ramp_accel: float = DRAW_RAMP_ACCEL  # m/s², at most this acceleration in the ramps (a longer ramp if needed)
     travel_speed: float = 0.2            # m/s, peak of Cartesian pen-up travel
     turn_speed: float = 0.5              # rad/s, peak turn of the pen frame during travel
     travel_min_time: float = 0.5
@@ -129,6 +133,12 @@ class Motion:
         return replace(self, **changes) if changes else self
 
     @property
+    def ramp_time(self) -> float:
+        """s, how long a run's speed ramps from rest and to rest take: ``draw_ramp``, longer when
+        the drawing speed would then accelerate faster than ``draw_ramp_accel`` (peak 1.5 v / T)."""
+        return max(float(self.draw_ramp), 1.5 * float(self.draw_speed) / float(self.draw_ramp_accel))
+
+    @property
     def hop_out(self) -> float:
         """Distance (m) off the wall of the pen-up travel points."""
         return max(self.pen_lift, self.travel_height)
@@ -137,7 +147,7 @@ class Motion:
 def check_motion(m: Motion) -> None:
     """UsageError when a speed or time is not a positive finite number (times may be 0)."""
     for name in ("joint_fraction", "draw_speed", "travel_speed", "turn_speed", "approach_speed", "hop_speed",
-                 "lift_speed", "base_speed", "base_yaw_speed", "base_accel", "lift_axis_speed"):
+                 "lift_speed", "base_speed", "base_yaw_speed", "base_accel", "lift_axis_speed", "draw_ramp_accel"):
         v = float(getattr(m, name))
         if not np.isfinite(v) or v <= 0:
             raise UsageError(f"the motion model's {name} must be a positive number, got {v}")
@@ -190,10 +200,10 @@ def travel_time(a, b, qa, qb, m: Motion) -> float:
 
 def draw_time(positions: np.ndarray, m: Motion) -> float:
     """Duration (s) of a pen-down run through ``positions`` (n, 3) m at the drawing speed, its
-    speed ramped from and to rest over ``draw_ramp`` s at either end (:func:`ramped_time`)."""
+    speed ramped from and to rest over ``m.ramp_time`` s at either end (:func:`ramped_time`)."""
     p = np.asarray(positions, dtype=float)
     length = float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
-    return ramped_time(length / m.draw_speed, m.draw_ramp)
+    return ramped_time(length / m.draw_speed, m.ramp_time)
 
 
 def ramped_time(t0: float, ramp: float) -> float:
@@ -255,7 +265,7 @@ def draw_clock(arc: np.ndarray, m: Motion) -> np.ndarray:
     (0 .. the run's length, ``arc[-1]``), at the drawing speed ramped as :func:`draw_time` says."""
     arc = np.asarray(arc, dtype=float)
     length = float(arc[-1]) if len(arc) else 0.0
-    return ramped_clock(arc / m.draw_speed, length / m.draw_speed, m.draw_ramp)
+    return ramped_clock(arc / m.draw_speed, length / m.draw_speed, m.ramp_time)
 
 
 def base_leg_times(waypoints: np.ndarray, m: Motion) -> np.ndarray:

@@ -442,7 +442,7 @@ class Execution:
         faster than JOINT_SPEED_FRACTION of its limit (sim/posture.py)."""
         from .posture import arc_schedule, posture_at, posture_path, speed_profile
 
-        ramp = self.motion.draw_ramp          # the speed rises from rest and falls to it (plan.motion.ramp_warp)
+        ramp = self.motion.ramp_time          # the speed rises from rest and falls to it (plan.motion.ramp_warp)
         if not (FOLLOW_POSTURE and self.controller == "impedance"):
             length = float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum())
             s_steps = arc_schedule(length, np.array([0.0, length]), np.full(2, self.speed), self.dt, ramp)

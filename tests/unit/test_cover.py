@@ -380,7 +380,7 @@ def test_time_estimate_is_the_motion_models_timeline():
     parts = M.plan_timeline(a, m, q).by_kind()
     assert a.estimated_time == pytest.approx(parts["total"])
     # each run's speed ramps from and to rest (draw_ramp / 2 s per ramp; the runs are longer than v draw_ramp)
-    assert parts["draw"] == pytest.approx(a.pen_down_length / 0.04 + len(a.sequence) * m.draw_ramp, rel=1e-6)
+    assert parts["draw"] == pytest.approx(a.pen_down_length / 0.04 + len(a.sequence) * m.ramp_time, rel=1e-6)
     assert a.draw_speed == 0.04 and a.pen_lift == pytest.approx(a.model_error + 0.02)
     joint = sum(parts[k] for k in ("move", "tuck"))
     kinds = M.plan_timeline(a, m, q).kind

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ssk_cli.errors import UsageError
 from ssk_cli.plan import motion as M
 from ssk_cli.sim.posture import arc_schedule
 
@@ -22,7 +23,7 @@ def _speeds(s: np.ndarray, dt: float = DT) -> np.ndarray:
 @pytest.mark.parametrize("length", [0.1, 0.004])
 def test_a_run_starts_and_ends_at_rest_and_takes_the_models_time(length):
     """A 10 cm run (longer than its ramps) and a 4 mm one (shorter: it peaks below the speed)."""
-    v, ramp = 0.05, M.Motion().draw_ramp
+    v, ramp = 0.05, M.Motion().ramp_time
     s = arc_schedule(length, np.array([0.0, length]), np.array([v, v]), DT, ramp)
     m = M.Motion(draw_speed=v)
     positions = np.c_[np.linspace(0.0, length, 7), np.zeros((7, 2))]
@@ -70,6 +71,20 @@ def test_the_exports_clock_inverts_the_simulations():
     m = M.Motion(draw_speed=0.05)
     arc = np.linspace(0.0, 0.2, 41)
     clock = M.draw_clock(arc, m)
-    assert clock[0] == 0.0 and clock[-1] == pytest.approx(0.2 / 0.05 + m.draw_ramp, abs=1e-6)
-    middle = (arc > 0.05 * m.draw_ramp) & (arc < 0.2 - 0.05 * m.draw_ramp)
+    assert clock[0] == 0.0 and clock[-1] == pytest.approx(0.2 / 0.05 + m.ramp_time, abs=1e-6)
+    middle = (arc > 0.05 * m.ramp_time) & (arc < 0.2 - 0.05 * m.ramp_time)
     assert np.allclose(np.diff(clock)[middle[1:] & middle[:-1]], 0.005 / 0.05, atol=1e-9)
+
+
+def test_a_faster_drawing_speed_ramps_longer_to_keep_its_acceleration():
+    """The ramp lasts draw_ramp, or longer where the speed would accelerate faster than
+    draw_ramp_accel: 1.5 v / T <= 0.3 m/s² (8 cm/s: 0.4 s)."""
+    slow, fast = M.Motion(draw_speed=0.05), M.Motion(draw_speed=0.08)
+    assert slow.ramp_time == pytest.approx(slow.draw_ramp) and fast.ramp_time == pytest.approx(0.4)
+    for m in (slow, fast, M.Motion(draw_speed=0.02)):
+        s = arc_schedule(0.1, np.array([0.0, 0.1]), np.full(2, m.draw_speed), DT, m.ramp_time)
+        accel = np.abs(np.diff(_speeds(s))) / DT
+        assert accel.max() <= 1.02 * m.draw_ramp_accel
+        assert len(s) * DT == pytest.approx(0.1 / m.draw_speed + m.ramp_time, abs=1.5 * DT)   # ceil(T / dt) steps
+    with pytest.raises(UsageError, match="draw_ramp_accel"):
+        M.check_motion(M.Motion(draw_ramp_accel=0.0))

@@ -80,7 +80,7 @@ def test_plan_files_transform_back_to_the_world_poses(plan):
         assert summary["pen_lift"] == plan.pen_lift
         # each run is framed: pen up, pen down..., pen up; time rises, at the drawing speed pen-down
         # between the speed's ramps from and to rest (draw_ramp s each, v draw_ramp / 2 m of path)
-        v, ramp = plan.draw_speed, Motion().draw_ramp
+        v, ramp = plan.draw_speed, Motion(draw_speed=plan.draw_speed).ramp_time
         for r in np.unique(t[:, 10]):
             mine = t[t[:, 10] == r]
             pen = mine[:, 8]

@@ -116,7 +116,7 @@ def test_times_follow_the_motion_model(bag):
     t = np.array([p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in traj.points])
     assert np.all(np.diff(t) > 0)
     # pen-down stretch of the first run: FK points 2 mm apart along the line, at the drawing speed
-    # between the ramps from and to rest (m.draw_ramp s, v draw_ramp / 2 m of path each), slower in them
+    # between the ramps from and to rest (m.ramp_time s, v draw_ramp / 2 m of path each), slower in them
     q = np.array([p.positions for p in traj.points])
     tip, _ = ik.forward_kinematics(q, plan.base_pose[0])
     start = traj.header.stamp.sec + 1e-9 * traj.header.stamp.nanosec
@@ -124,7 +124,7 @@ def test_times_follow_the_motion_model(bag):
     down = (t + start > d0 - 1e-6) & (t + start < d0 + dd + 1e-6)
     step = np.linalg.norm(np.diff(tip[down], axis=0), axis=1)
     speed = step / np.diff(t[down])
-    arc, ramp_path = np.r_[0.0, np.cumsum(step)], m.draw_speed * m.draw_ramp / 2
+    arc, ramp_path = np.r_[0.0, np.cumsum(step)], m.draw_speed * m.ramp_time / 2
     middle = (arc[:-1] >= ramp_path) & (arc[1:] <= arc[-1] - ramp_path)
     assert middle.sum() > 30 and speed[middle] == pytest.approx(np.full(middle.sum(), m.draw_speed), rel=0.1)
     assert np.all(speed[~middle] < 1.01 * m.draw_speed) and speed[0] < 0.5 * m.draw_speed

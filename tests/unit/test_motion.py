@@ -86,7 +86,7 @@ def test_timeline_of_a_one_base_plan_is_the_sum_of_its_parts():
     tl = M.plan_timeline(plan, m, q)
     parts = tl.by_kind()
     # lines drawn on a plane, each run's speed ramped from and to rest (draw_ramp / 2 s more per ramp)
-    assert parts["draw"] == pytest.approx(3 * (0.2 / 0.04 + m.draw_ramp), rel=1e-6)
+    assert parts["draw"] == pytest.approx(3 * (0.2 / 0.04 + m.ramp_time), rel=1e-6)
     tuck = np.asarray(m.with_plan(plan).tuck)                                     # the cell's tuck posture
     assert parts["move"] == pytest.approx(M.joint_move_time(tuck, q[(0, 0)], m) + m.settle_time + m.move_in_time)
     assert parts["tuck"] == parts["drive"] == parts["pen_change"] == 0.0          # one visit
