@@ -60,5 +60,5 @@ def test_public_arm_peak_force_under_bound(tmp_path, monkeypatch, cell, height):
     assert run.pen_up_contact_time == 0.0
     assert 2.5 <= run.force_max <= FORCE_BOUND * run.force_target, run.force_max
     # pen down, the runs' ends included: each run's speed ramps from and to rest (plan.motion.ramp_warp;
-    # without it the Panda's stroke began at 3.07 N), measured 2.62 N Panda, 2.56 N xArm
+    # without it the Panda's stroke began at 3.07 N), measured 2.62 N Panda, 2.57 N xArm
     assert run.force_trace[:, 1].max() <= STROKE_BOUND * run.force_target, run.force_trace[:, 1].max()
