@@ -362,10 +362,18 @@ class Plan(Artifact):
     session: int = attribute(int, default=-1, doc="the one work session this plan holds (simulate/export --session; "
                                                   "the other sessions' poses have point_base -1), -1 = the whole plan",
                              values=Values(ge=-1))
+    pose_axis: np.ndarray = dataset(("N", 3), "f", optional=True,
+                                    doc="unit pen axis (into the wall, world frame) each pose is drawn with: "
+                                        "-normal, or tilted from it within cover's --max-tilt where only a "
+                                        "tilted pen holds the pose's margin; absent: every pose along -normal",
+                                    values=Values(ge=-1, le=1))
 
     def check(self):
         n = len(self.poses.position)
         j = len(self.base_pose)
+        if self.pose_axis is not None and (len(self.pose_axis) != n or (
+                n and np.abs(np.linalg.norm(self.pose_axis, axis=1) - 1.0).max() > 1e-6)):
+            raise ArtifactError(f"{self.schema}: 'pose_axis' must hold one unit pen axis for each of the {n} poses")
         for name in ("base_pose", "cover_pose", "base_path"):
             rows = getattr(self, name)
             if rows is not None and rows.size and np.abs(rows[:, :2]).max() > tolerances.PLAUSIBLE_COORDINATE:
@@ -390,6 +398,13 @@ class Plan(Artifact):
                                 f"'session_time' each")
 
     # derived views (computed, never stored)
+    def pen_axes(self) -> np.ndarray:
+        """(N, 3) unit pen axes (into the wall, world frame) the poses are drawn with:
+        ``pose_axis``, or −normal for plans without it."""
+        if self.pose_axis is not None:
+            return np.asarray(self.pose_axis, dtype=float)
+        return -np.asarray(self.poses.normal, dtype=float)
+
     def run_points(self, r: int) -> np.ndarray:
         """Pose indices (k,) of ``sequence`` row ``r`` in drawing order."""
         return sequence_run_points(self.sequence[r])
