@@ -160,3 +160,6 @@ HATCH_SPACING = 0.003                  # --hatch-spacing default, metres between
 HATCH_ANGLE = 45.0                     # --hatch-angle default, degrees counter-clockwise from paper +x
 OUTLIER_NEIGHBORS = 16                 # --outlier-neighbors default: neighbours of the statistical outlier removal
 OUTLIER_STD = 2.0                      # --outlier-std default: standard deviations past the mean neighbour distance
+# ---- pen tilt (issue 22: cover tilts the pen within the reach cone to win a pose's margin) ----
+MAX_TILT_DEG = REACH_CONE_DEG          # --max-tilt default, deg: the most cover tilts a pen from -normal
+TILT_STEPS = 3                         # tilt angles tried, evenly up to --max-tilt (5, 10, 15 deg)

@@ -115,7 +115,7 @@ def cover_summary(plan, report, options: CoverOptions) -> str:
     return (f"{distinct} base pose{'s' * (distinct != 1)} draw{'s' * (distinct == 1)} the drawing{visits}{lift_text}, {options.coverage}, {cover_text}, "
             f"covered {plan.covered_fraction:.0%}, {reach_text}, {plan.seams} seam{'s' * (plan.seams != 1)}"
             f"{motion_text}, pen-up {plan.pen_up_length_input:.2f} -> {plan.pen_up_length:.2f} m{colors}, "
-            f"{swaps_text}{margin_text(plan, min(options.min_model_error, options.model_error))}, "
+            f"{swaps_text}{margin_text(plan, min(options.min_model_error, options.model_error))}, {tilt_text(plan)}"
             f"pen lift {plan.pen_lift:.3f} m, "
             f"about {_duration(plan.estimated_time)}{sessions_text}")
 
@@ -152,3 +152,16 @@ def margin_text(plan, floor: float) -> str:
     spread = ", ".join(f"{c} at ±{v:.3f}" for v, c in zip(values[:3], counts[:3])) + (" ..." if len(values) > 3 else "")
     return (f"{text} for {int((~low).sum())} poses, less for {int(low.sum())} ({spread} m; heights "
             f"{z.min():.2f}..{z.max():.2f} m; floor --min-model-error {floor:.3f})")
+
+
+def tilt_text(plan) -> str:
+    """'' for a plan drawn with the pen along −normal, else 'pen tilted for 120 poses (max 15.0 deg,
+    p95 10.0 deg; heights 1.62..1.68 m), ' (plan/tilt.py)."""
+    from ..plan import tilt
+
+    info = tilt.tilt_summary(plan.poses.normal, plan.pose_axis)
+    if not info["tilted"]:
+        return ""
+    z = plan.poses.position[tilt.tilt_degrees(plan.poses.normal, plan.pose_axis) > 0.01, 2]
+    return (f"pen tilted for {info['tilted']} poses (max {info['max']:.1f} deg, p95 {info['p95']:.1f} deg; heights "
+            f"{z.min():.2f}..{z.max():.2f} m), ")

@@ -331,9 +331,10 @@ def bases_for_orphans(poses: A.Poses, orphans: np.ndarray, model, wall_tree, *, 
     return sub.base[pick], sub.centre[pick]
 
 
-def check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed, verify=None):
+def check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed, verify=None, pen_axes=None):
     """:func:`plan.motion_check.check_runs` with a pybullet probe of the wall (``verify``: the IK
-    a pose must pass from a new posture or base); returns (pieces, MotionReport)."""
+    a pose must pass from a new posture or base; ``pen_axes`` (N, 3): each pose's pen axis,
+    default −normal); returns (pieces, MotionReport)."""
     from ..robot import ik
     from . import motion_check
 
@@ -349,7 +350,8 @@ def check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw
     try:
         pieces, motion = motion_check.check_runs(pieces, poses, bases, q_of, solve, speed=draw_speed,
                                                  velocity_limits=np.asarray(ik.robot_cell(ik_options.get("urdf"), ik_options.get("tip", ik.TIP)).velocity, float),
-                                                 seed=seed, options=ik_options, probe=probe, verify=verify)
+                                                 seed=seed, options=ik_options, probe=probe, verify=verify,
+                                                 pen_axes=pen_axes)
     finally:
         if probe is not None:
             probe.close()

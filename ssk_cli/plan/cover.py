@@ -370,11 +370,12 @@ def _assign_with_margins(poses: A.Poses, reach: A.Reach, o: CoverOptions, seed: 
                          seed=seed, report=report)
     bases, centres, pinned, prior, added = cover.bases, cover.centres, {}, None, 0
     current = np.full(len(poses.position), float(model_error))
+    pen_axes = -np.asarray(poses.normal, dtype=float)       # each pose's pen axis, tilted by the margin rounds
     for attempt in range(MARGIN_ROUNDS + 1):
         refuse = None
         if verify_ik and (model_error > 0 or hop_asked is not None):
             refuse = _refusal_hook(raw_solve, poses, margins, floor, model_error, hop_asked, attempt, seed, ik_options,
-                                   near=_margin_reach(reach, max(model_error, pen_lift)))
+                                   near=_margin_reach(reach, max(model_error, pen_lift)), tilt=o.max_tilt)
         try:
             assignment = assign_and_verify(poses, space.model, space.wall_tree, bases, centres, cover.active,
                                            candidates=o.candidates, rng=rng, seed=seed,
@@ -385,7 +386,8 @@ def _assign_with_margins(poses: A.Poses, reach: A.Reach, o: CoverOptions, seed: 
         except _MarginShort as short:
             margins = _lowered_margins(short, margins, current, pinned, poses, reach, raw_solve, floor, model_error,
                                        pen_lift, hop_asked, seed, ik_options,
-                                       extra=_floor_bases(poses, reach, o, floor, space.wall_tree, rng))
+                                       extra=_floor_bases(poses, reach, o, floor, space.wall_tree, rng),
+                                       tilt=(o.max_tilt, pen_axes))
             prior, bases, centres = short.state, short.state.bases, short.state.centres
             added += short.state.added
             continue
@@ -404,55 +406,64 @@ def _batch_offsets(current: np.ndarray, pen_lift: float):
 
 
 def _refusal_hook(raw_solve, poses: A.Poses, margins, floor: float, model_error: float, hop_asked, attempt: int,
-                  seed: int, ik_options: dict, near: float | None = None):
+                  seed: int, ik_options: dict, near: float | None = None, tilt: float = 0.0):
     """The ``refuse`` hook of :func:`assign_and_verify` for round ``attempt``: while margins can
-    still be lowered (``floor`` < ``model_error``, rounds left) a :class:`_MarginShort` for the
-    poses ``bad``, else the ReachError of :func:`_refusal` (``near``: see there)."""
+    still be lowered (``floor`` < ``model_error``) or pens tilted (``tilt`` > 0 deg), rounds left,
+    a :class:`_MarginShort` for the poses ``bad``, else the ReachError of :func:`_refusal`
+    (``near``: see there)."""
     def refuse(bases, assigned, bad, state=None):
-        if floor < model_error and attempt < MARGIN_ROUNDS and state is not None:
+        if (floor < model_error or tilt > 0) and attempt < MARGIN_ROUNDS and state is not None:
             return _MarginShort(bases, assigned, bad, state)
         return _refusal(raw_solve, bases, assigned, poses, bad, margins, floor, hop_asked, seed, ik_options,
-                        near=near)
+                        near=near, tilt=tilt)
     return refuse
 
 
 def _lowered_margins(short: _MarginShort, margins, current: np.ndarray, pinned: dict, poses: A.Poses, reach: A.Reach,
                      raw_solve, floor: float, model_error: float, pen_lift: float, hop_asked, seed: int,
-                     ik_options: dict, extra=None):
+                     ik_options: dict, extra=None, tilt=(0.0, None)):
     """The next round's margins: each short pose's best margin over the round's bases within
     reach (:func:`margin_mod.best_margins`), ``current`` (N,) m and ``pinned`` {pose: bases that
     hold it} updated in place, and the verified joints added to the round's state; poses no base
     holds at ``floor`` get new bases (``extra(pose indices) -> (bases (K, 4), centres (K, 2))``,
-    Algorithm 1 on them with the floor's margin) and are tried there; the ReachError of :func:`_refusal` if some hold less than ``floor`` m. Returns
-    margin_mod.PoseMargins of the poses below ``model_error``."""
+    Algorithm 1 on them with the floor's margin) and are tried there; the ReachError of :func:`_refusal` if some hold less than ``floor`` m.
+    ``tilt`` (max deg, pen axes (N, 3)): the pens tried up to that tilt from −normal for the
+    margin (:func:`margin_mod.best_tilted_margins`), the axes updated in place. Returns
+    margin_mod.PoseMargins of the poses below ``model_error`` or tilted."""
     state = short.state
     bad = np.asarray(short.bad, dtype=np.int64)
     near = _margin_reach(reach, max(model_error, pen_lift))
-    held, holders, q = margin_mod.best_margins(raw_solve, state.bases, poses.position, poses.normal, bad,
-                                               float(current[bad].min()), floor, pen_lift,
-                                               reach=near, seed=seed, **ik_options)
+    max_tilt, pen_axes = tilt
+    pen_axes = -np.asarray(poses.normal, dtype=float) if pen_axes is None else pen_axes
+    held, holders, q, axes = margin_mod.best_tilted_margins(raw_solve, state.bases, poses.position, poses.normal, bad,
+                                                            float(current[bad].min()), floor, pen_lift, reach=near,
+                                                            max_tilt_deg=max_tilt, seed=seed, **ik_options)
     if np.any(held < floor) and extra is not None:       # new bases for them, from the floor's coverage
         low = held < floor
         new_b, new_c = extra(bad[low])
         if len(new_b):
             j0 = len(state.bases)
             _grow_state(state, new_b, new_c)
-            h2, hold2, q2 = margin_mod.best_margins(raw_solve, state.bases, poses.position, poses.normal, bad[low],
-                                                    float(current[bad].min()), floor, pen_lift,
-                                                    reach=near, seed=seed, **ik_options)
+            h2, hold2, q2, ax2 = margin_mod.best_tilted_margins(raw_solve, state.bases, poses.position, poses.normal,
+                                                                bad[low], float(current[bad].min()), floor, pen_lift,
+                                                                reach=near, max_tilt_deg=max_tilt, seed=seed,
+                                                                **ik_options)
             holders = np.hstack([holders, np.zeros((len(bad), len(state.bases) - j0), dtype=bool)])
-            held[low], holders[low] = h2, hold2
+            held[low], holders[low], axes[low] = h2, hold2, ax2
             q.update(q2)
     if np.any(held < floor):
         low = bad[held < floor]
         raise _refusal(raw_solve, state.bases, short.assigned, poses, low, margins, floor, hop_asked,
-                       seed, ik_options, near=near) from None
+                       seed, ik_options, near=near, tilt=max_tilt) from None
     current[bad] = held
+    pen_axes[bad] = axes
     for k, i in enumerate(bad):
         pinned[int(i)] = holders[k]
     state.q_of.update(q)
     changed = np.flatnonzero(current < model_error)
-    return margin_mod.PoseMargins(model_error, poses.position[changed], current[changed])
+    tilted = np.flatnonzero(np.any(pen_axes != -np.asarray(poses.normal, dtype=float), axis=1))
+    return margin_mod.PoseMargins(model_error, poses.position[changed], current[changed], poses.position[tilted],
+                                  pen_axes[tilted], poses.normal[tilted])
 
 
 def _grow_state(state, new_b: np.ndarray, new_c: np.ndarray) -> None:
@@ -501,7 +512,8 @@ def _check_run_motion(poses: A.Poses, assignment: Assignment, report: CoverRepor
     and poses moved to other bases as it says, ``report.motion`` its MotionReport."""
     assignment.pieces, report.motion = check_motion(
         assignment.pieces, poses, assignment.bases, assignment.q_of, raw_solve, seed, ik_options, o.lift, o.speed,
-        verify=margin_mod.margin_solver(raw_solve, margins, o.hop))
+        verify=margin_mod.margin_solver(raw_solve, margins, o.hop), pen_axes=margins.axes_of(poses.position, poses.normal)
+        if margins.axis else None)
     assignment.seams += report.motion.splits
     for i, b in report.motion.moved.items():
         assignment.point_base[i] = b
@@ -532,6 +544,7 @@ def _assemble_plan(poses: A.Poses, reach: A.Reach, o: CoverOptions, seed: int, s
         base_lift=None if lift is None else ordering.bases[:, 3],
         lift_min=0.0 if lift is None else float(lift[0]), lift_max=0.0 if lift is None else float(lift[1]),
         motion_splits=0 if report.motion is None else int(report.motion.splits),
+        pose_axis=margins.axes_of(poses.position, poses.normal) if o.verify_ik and margins.axis else None,
     )
 
 
@@ -572,16 +585,18 @@ class _MarginShort(Exception):
         self.bases, self.assigned, self.bad, self.state = bases, assigned, np.asarray(bad), state
 
 
-def _refusal(solve, bases, assigned, poses, bad, margins, floor, hop_asked, seed, ik_options, near=None):
-    """The ReachError for poses no base draws even at their lowered margins (>= ``floor``);
-    ``near`` m: poses without a base are tried from every base that close (:func:`margin_mod.pose_refusal`)."""
+def _refusal(solve, bases, assigned, poses, bad, margins, floor, hop_asked, seed, ik_options, near=None, tilt=0.0):
+    """The ReachError for poses no base draws even at their lowered margins (>= ``floor``) and
+    with the pen tilted up to ``tilt`` deg; ``near`` m: poses without a base are tried from every
+    base that close (:func:`margin_mod.pose_refusal`, which names the margin met along −normal)."""
     asked = float(margins(poses.position[bad]).min())
     err = margin_mod.pose_refusal(solve, bases, assigned, poses.position, poses.normal, bad, asked, hop_asked,
                                   near=near, seed=seed, **ik_options)
+    tilted = f"; the pen was tilted up to `max_tilt` {tilt:g} deg from -normal too" if tilt > 0 else ""
     if floor < margins.default:
-        return ReachError(f"{err} (margins were lowered down to `min_model_error` {floor:.3f} m; "
+        return ReachError(f"{err} (margins were lowered down to `min_model_error` {floor:.3f} m{tilted}; "
                           "a smaller `min_model_error` lets cover go lower)")
-    return err
+    return ReachError(f"{err} ({tilted[2:]})") if tilted else err
 
 
 # ----------------------------------------------------------------------------------------

@@ -86,12 +86,16 @@ def _turn(yaw: float, positions: np.ndarray, quaternions: np.ndarray):
 def base_trajectory(plan, base: int, motion=None, timeline=None, first_run: int = 0) -> np.ndarray:
     """The rows (m, 12) a base's arm runs, in the base frame: BASE_COLUMNS but ``color``, runs
     from ``first_run`` in order, each framed by an approach and a retract point the pen lift off
-    the wall along the normal; ``time`` (s from the start of the execution) from the motion
+    the wall along the normal, the pen frames those it is drawn with (its z the plan's
+    ``pen_axes``); ``time`` (s from the start of the execution) from the motion
     model: the approach row when the pen leaves the hop point, pen-down rows at the drawing
     speed, the retract row when the lift ends."""
     if motion is None or timeline is None:
         motion, timeline = motion_mod.plan_motion(plan, first_run)
+    from .tilt import plan_frames
+
     poses = plan.poses
+    frames = plan_frames(plan)              # the poses' pen frames, tilted where the plan tilts the pen
     run_layer = plan.runs_layer()
     parts = []
     for r, (b, _first, _last, _rev) in enumerate(plan.sequence):
@@ -99,7 +103,7 @@ def base_trajectory(plan, base: int, motion=None, timeline=None, first_run: int 
             continue
         idx = motion_mod.run_points(plan.sequence[r])
         pos = poses.position[idx]
-        quat = poses.quaternion[idx]
+        quat = frames[idx]
         approach = pos[0] + motion.pen_lift * poses.normal[idx[0]]
         retract = pos[-1] + motion.pen_lift * poses.normal[idx[-1]]
         t_draw, _ = timeline.segment("draw", r)

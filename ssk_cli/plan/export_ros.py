@@ -13,7 +13,8 @@ Topics (SPEC):
   (the layer and colour to put in), ``done`` — the operator's steps.
 
 Bag time 0 is the start of the (resumed) execution. Joint values come from the numpy IK
-(robot.ik) with the pen along −normal, each solution seeded from the previous point's.
+(robot.ik) with the pen along −normal (or the plan's tilted ``pose_axis``), each solution seeded from
+the previous point's.
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ def visit_waypoints(plan, motion, timeline, j: int, runs: list, tuck_time: float
     """The arm's Cartesian waypoints at visit ``j``: (times (k,) s from the visit's arm start,
     positions (k, 3) world m or None for the tuck, pen axes (k, 3), pen (k,) 1 = on the wall,
     point (k,) pose index or -1). Starts and ends tucked (the last tuck lasts ``tuck_time``)."""
-    pos, nrm = plan.poses.position, plan.poses.normal
+    pos, nrm, pen = plan.poses.position, plan.poses.normal, plan.pen_axes()
     t0 = timeline.segment("move", runs[0])[0]
     rows = [(0.0, None, None, 0, -1)]
     for r in runs:
@@ -72,20 +73,20 @@ def visit_waypoints(plan, motion, timeline, j: int, runs: list, tuck_time: float
         travel = motion_mod.run_travel(plan, motion, r)
         far, hop = motion_mod.hop_points(pos[idx[0]], nrm[idx[0]], motion, travel)
         start = timeline.segment("travel" if ("travel", r) in _keys(timeline) else "move", r)
-        rows.append((sum(start) - t0, far, -nrm[idx[0]], 0, idx[0]))
+        rows.append((sum(start) - t0, far, pen[idx[0]], 0, idx[0]))
         a_s, a_d = timeline.segment("approach", r)
-        rows.append((a_s - t0, hop, -nrm[idx[0]], 0, idx[0]))
+        rows.append((a_s - t0, hop, pen[idx[0]], 0, idx[0]))
         d_s, _ = timeline.segment("draw", r)
         arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pos[idx], axis=0), axis=1))])
-        rows.append((a_s + a_d - t0, pos[idx[0]], -nrm[idx[0]], 1, idx[0]))
+        rows.append((a_s + a_d - t0, pos[idx[0]], pen[idx[0]], 1, idx[0]))
         for i, s in zip(idx, arc):
-            rows.append((d_s + s / motion.draw_speed - t0, pos[i], -nrm[i], 1, i))
+            rows.append((d_s + s / motion.draw_speed - t0, pos[i], pen[i], 1, i))
         far, hop = motion_mod.hop_points(pos[idx[-1]], nrm[idx[-1]], motion, travel)
         l_s, l_d = timeline.segment("lift", r)
-        rows.append((l_s + l_d - t0, hop, -nrm[idx[-1]], 0, idx[-1]))
+        rows.append((l_s + l_d - t0, hop, pen[idx[-1]], 0, idx[-1]))
         if ("retreat", r) in _keys(timeline):
             s, d = timeline.segment("retreat", r)
-            rows.append((s + d - t0, far, -nrm[idx[-1]], 0, idx[-1]))
+            rows.append((s + d - t0, far, pen[idx[-1]], 0, idx[-1]))
     rows.append((rows[-1][0] + tuck_time, None, None, 0, -1))
     # a segment of zero length (no descend when the travel point is the hop point) gives two
     # rows at one time: keep the first, so time rises strictly

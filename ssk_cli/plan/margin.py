@@ -19,6 +19,7 @@ import numpy as np
 from .. import tolerances as T
 from ..errors import ReachError
 from . import motion as motion_mod
+from . import tilt as tilt_mod
 
 #: resolution (m) of the margin reported when the asked one cannot be met
 MARGIN_STEP = 0.005
@@ -27,16 +28,24 @@ CLEARANCE = T.MARGIN_CLEARANCE
 
 
 class PoseMargins:
-    """The model-error margin (m) each pose is verified against: ``default`` for every pose but
-    those of ``margin`` {position bytes: m} (poses that hold less, ``degrade_margins``). Called
-    with positions (N, 3) m (rows of the poses' ``position``), returns (N,) m."""
+    """What each pose is verified against: the model-error margin (m), ``default`` for every pose
+    but those of ``margin`` {position bytes: m} (poses that hold less, ``degrade_margins``), and
+    the pen axis, −normal for every pose but those of ``axis`` {position bytes: (pen axis (3,),
+    −normal (3,))} (poses drawn with a tilted pen, :mod:`.tilt`). Called with positions (N, 3) m
+    (rows of the poses' ``position``), returns (N,) m."""
 
-    def __init__(self, default: float, positions: np.ndarray | None = None, margins: np.ndarray | None = None):
+    def __init__(self, default: float, positions: np.ndarray | None = None, margins: np.ndarray | None = None,
+                 tilted: np.ndarray | None = None, axes: np.ndarray | None = None, normals: np.ndarray | None = None):
         self.default = float(default)
         self.margin = {}
+        self.axis = {}
         if positions is not None:
             for p, m in zip(np.asarray(positions, dtype=float), np.asarray(margins, dtype=float)):
                 self.margin[p.tobytes()] = float(m)
+        if tilted is not None:
+            for p, a, n in zip(np.asarray(tilted, dtype=float), np.asarray(axes, dtype=float),
+                               np.asarray(normals, dtype=float)):
+                self.axis[p.tobytes()] = (np.array(a, dtype=float), -np.array(n, dtype=float))
 
     def __call__(self, positions: np.ndarray) -> np.ndarray:
         rows = np.ascontiguousarray(positions, dtype=float).reshape(-1, 3)
@@ -46,25 +55,53 @@ class PoseMargins:
         """(N,) m, the ``pose_margin`` dataset of a plan of these poses."""
         return self(positions)
 
+    def axes_of(self, positions: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        """(N, 3) the unit pen axis each pose (positions, normals (N, 3)) is drawn with: −normal,
+        or its tilted axis."""
+        out = -np.array(normals, dtype=float).reshape(-1, 3)
+        if self.axis:
+            rows = np.ascontiguousarray(positions, dtype=float).reshape(-1, 3)
+            for k, r in enumerate(rows):
+                hit = self.axis.get(r.tobytes())
+                if hit is not None:
+                    out[k] = hit[0]
+        return out
+
+    def along(self, positions: np.ndarray, pen_axes: np.ndarray) -> np.ndarray:
+        """(N, 3) the direction into the wall along which the poses' tips ±margin and hop lie:
+        −normal for the tilted poses, the given ``pen_axes`` (N, 3) (the untilted ones' −normal)
+        for the others."""
+        out = np.array(pen_axes, dtype=float).reshape(-1, 3)
+        if self.axis:
+            rows = np.ascontiguousarray(positions, dtype=float).reshape(-1, 3)
+            for k, r in enumerate(rows):
+                hit = self.axis.get(r.tobytes())
+                if hit is not None:
+                    out[k] = hit[1]
+        return out
+
 
 def margin_solver(solve, margin, lift: float = 0.0):
     """Wrap an IK ``solve(base_pose, positions, pen_axes, **options) -> IKResult`` (robot.ik)
     so that a target counts as reached only when the targets ``margin`` m in front of and behind
     it along the normal, and the hop point ``lift`` m in front (where a run starting or ending
-    there is approached and left), are reached too (each seeded from the target's own solution).
-    ``margin`` is a number or a :class:`PoseMargins` (each target its own margin). The returned
-    result's ``q`` is the solution at the target itself. Both 0: ``solve`` itself."""
+    there is approached and left), are reached too (each seeded from the target's own solution,
+    with the target's pen axis). ``margin`` is a number or a :class:`PoseMargins` (each target its
+    own margin). The normal is −``pen_axes``, or ``along`` (N, 3) (the direction into the wall,
+    given for poses drawn with a tilted pen; a PoseMargins knows its tilted poses' own). The
+    returned result's ``q`` is the solution at the target itself. Both 0: ``solve`` itself."""
     if not isinstance(margin, PoseMargins):
         margin = PoseMargins(float(margin))
     if not margin.margin and margin.default == 0 and lift == 0:
         return solve
 
-    def solve_with_margin(base_pose, positions, pen_axes, **options):
+    def solve_with_margin(base_pose, positions, pen_axes, along=None, **options):
         res = solve(base_pose, positions, pen_axes, **options)
         ok = np.asarray(res.ok, dtype=bool).copy()
         if not ok.any():
             return res
         p, axes = np.asarray(positions, dtype=float), np.asarray(pen_axes, dtype=float)
+        into = margin.along(p, axes) if along is None else np.asarray(along, dtype=float).reshape(-1, 3)
         m = margin(p)
         for sign in (-1.0, 1.0, None):
             step = np.full(len(p), float(lift)) if sign is None else sign * m
@@ -72,7 +109,7 @@ def margin_solver(solve, margin, lift: float = 0.0):
             if not sel.size:
                 continue
             seeded = {**options, "q_start": np.asarray(res.q)[sel]}
-            ok[sel] &= np.asarray(solve(base_pose, p[sel] - step[sel, None] * axes[sel], axes[sel], **seeded).ok,
+            ok[sel] &= np.asarray(solve(base_pose, p[sel] - step[sel, None] * into[sel], axes[sel], **seeded).ok,
                                   dtype=bool)
         return type(res)(ok=ok, q=res.q, position_error=res.position_error, axis_error=res.axis_error)
 
@@ -154,53 +191,91 @@ def degrade_margins(solve, bases: np.ndarray, positions: np.ndarray, normals: np
     return best
 
 
-def best_margins(solve, bases: np.ndarray, positions: np.ndarray, normals: np.ndarray, bad: np.ndarray,
-                 margin: float, floor: float, lift: float, *, reach: float, step: float = MARGIN_STEP, **options):
-    """Each pose's best achievable margin over every base that might reach it, computed once.
-
-    For each pose ``bad`` (B,) the largest of ``margin``, the multiples of ``step`` below it and
-    ``floor`` (m) at which some base of ``bases`` (J, 3|4) within ``reach`` m in the floor plane
-    draws it by :func:`margin_solver` (the targets ±margin along the normal and the hop ``lift``
-    m in front), and every base that does at that margin. Each base is tried once per level, on
-    the poses still short of it, from the largest level down (a pose stops at the first level
-    some base meets; levels below it are not tried). A pose a base does not reach on the model
-    wall is not tried there again; the others start each level from that solution.
-
-    Returns (held (B,) m, -1 where no base reaches the pose even at ``floor``; holders (B, J)
-    bool, the bases that reach it at ``held``; q {(base, pose index): (n,) joints there})."""
-    bad = np.asarray(bad, dtype=np.int64)
-    bases = np.asarray(bases, dtype=float)
+def _levels(margin: float, floor: float, step: float) -> list[float]:
+    """The margins tried (m): ``margin``, the multiples of ``step`` below it, then ``floor``."""
     levels = [float(margin)] + [float(v) for v in np.arange(np.floor((margin - 1e-9) / step) * step, floor - 1e-9,
                                                              -step) if v < margin - 1e-9]
     if levels[-1] > floor + 1e-12:
         levels.append(float(floor))
+    return levels
+
+
+def best_margins(solve, bases: np.ndarray, positions: np.ndarray, normals: np.ndarray, bad: np.ndarray,
+                 margin: float, floor: float, lift: float, *, reach: float, step: float = MARGIN_STEP, **options):
+    """Each pose's best achievable margin over every base that might reach it, computed once,
+    the pen along −normal: :func:`best_tilted_margins` without tilt. Returns (held (B,) m,
+    holders (B, J) bool, q {(base, pose index): joints})."""
+    held, holders, q, _ = best_tilted_margins(solve, bases, positions, normals, bad, margin, floor, lift,
+                                              reach=reach, step=step, max_tilt_deg=0.0, **options)
+    return held, holders, q
+
+
+def best_tilted_margins(solve, bases: np.ndarray, positions: np.ndarray, normals: np.ndarray, bad: np.ndarray,
+                        margin: float, floor: float, lift: float, *, reach: float, step: float = MARGIN_STEP,
+                        max_tilt_deg: float = 0.0, tilt_steps: int = tilt_mod.TILT_STEPS, **options):
+    """Each pose's best achievable margin over every base that might reach it and every pen axis
+    tried, computed once; for that margin the smallest tilt.
+
+    For each pose ``bad`` (B,) the largest of ``margin``, the multiples of ``step`` below it and
+    ``floor`` (m) at which some base of ``bases`` (J, 3|4) within ``reach`` m in the floor plane
+    draws it by :func:`margin_solver` (the targets ±margin along the normal and the hop ``lift``
+    m in front, all with one pen axis) with one of the pen axes of :func:`.tilt.candidate_axes`
+    (−normal, then tilts up to ``max_tilt_deg`` in ``tilt_steps`` angles, smallest first), and
+    every base that does at that margin with the first such axis. The search runs margin by
+    margin from the largest down, axis by axis within a margin, base by base within an axis, on
+    the poses still short (a pose stops at the first margin and axis some base meets). A (pose,
+    base, axis) the base does not reach on the model wall (no margin, no hop) is not tried
+    there again; the others start each level from that solution.
+
+    Returns (held (B,) m, -1 where no base reaches the pose even at ``floor``; holders (B, J)
+    bool, the bases that reach it at ``held`` with its axis; q {(base, pose index): (n,) joints
+    there}; axes (B, 3) the pen axis each pose is held with, −normal where untilted or not held)."""
+    bad = np.asarray(bad, dtype=np.int64)
+    bases = np.asarray(bases, dtype=float)
     held = np.full(len(bad), -1.0)
     holders = np.zeros((len(bad), len(bases)), dtype=bool)
     q = {}
-    P, X = positions[bad], -normals[bad]
+    P, N = positions[bad], normals[bad]
+    tilts = tilt_mod.candidate_axes(N, max_tilt_deg, tilt_steps)
+    axes = tilts[0][1].copy()
     near = np.linalg.norm(P[:, None, :2] - bases[None, :, :2], axis=2) <= reach        # (B, J)
-    start = {}
-    for b in np.flatnonzero(near.any(axis=0)):          # the pose itself first, once per base:
-        sel = np.flatnonzero(near[:, b])                 # no margin is held where it is not reached
+    reached, start = {}, {}
+    for m in _levels(margin, floor, step):
+        for t, (_, X) in enumerate(tilts):
+            todo_any = held < 0
+            if not todo_any.any():
+                break
+            if t not in reached:          # the pose itself first, once per base and axis, on the poses still short
+                reached[t] = _model_wall(solve, bases, P, X, near & todo_any[:, None], start, t, options)
+            solver = margin_solver(solve, m, lift)
+            for b in np.flatnonzero((reached[t] & todo_any[:, None]).any(axis=0)):
+                todo = np.flatnonzero(todo_any & reached[t][:, b])
+                seeded = {**options, "q_start": np.array([start[(t, int(b))][int(k)] for k in todo])}
+                if m > 0 or lift:
+                    seeded["along"] = -N[todo]
+                res = solver(bases[b], P[todo], X[todo], **seeded)
+                ok = np.asarray(res.ok, dtype=bool)
+                holders[todo[ok], b] = True
+                for k, qq in zip(todo[ok], np.asarray(res.q)[ok]):
+                    q[(int(b), int(bad[k]))] = np.asarray(qq)
+            won = todo_any & holders.any(axis=1)
+            held[won] = m
+            axes[won] = X[won]
+    return held, holders, q, axes
+
+
+def _model_wall(solve, bases, P, X, near, start: dict, t: int, options: dict) -> np.ndarray:
+    """(B, J) bool: the poses P (B, 3) with pen axes X (B, 3) each base of ``bases`` (J, 3|4)
+    marked in ``near`` (B, J) reaches on the model wall (no margin, no hop); their joints go to
+    ``start[(t, base)]`` {pose row: q}."""
+    reached = near.copy()
+    for b in np.flatnonzero(near.any(axis=0)):
+        sel = np.flatnonzero(near[:, b])
         res = solve(bases[b], P[sel], X[sel], **options)
         ok = np.asarray(res.ok, dtype=bool)
-        near[sel[~ok], b] = False
-        start[int(b)] = dict(zip(sel[ok].tolist(), np.asarray(res.q)[ok]))
-    for m in levels:
-        todo_any = held < 0
-        if not todo_any.any():
-            break
-        solver = margin_solver(solve, m, lift)
-        for b in np.flatnonzero(near[todo_any].any(axis=0)):
-            todo = np.flatnonzero(todo_any & near[:, b])
-            seeded = {**options, "q_start": np.array([start[int(b)][int(k)] for k in todo])}
-            res = solver(bases[b], P[todo], X[todo], **seeded)
-            ok = np.asarray(res.ok, dtype=bool)
-            holders[todo[ok], b] = True
-            for k, qq in zip(todo[ok], np.asarray(res.q)[ok]):
-                q[(int(b), int(bad[k]))] = np.asarray(qq)
-        held[todo_any & holders.any(axis=1)] = m
-    return held, holders, q
+        reached[sel[~ok], b] = False
+        start[(t, int(b))] = dict(zip(sel[ok].tolist(), np.asarray(res.q)[ok]))
+    return reached
 
 
 def largest_margin(solve, base_pose, positions: np.ndarray, pen_axes: np.ndarray, margin: float,
@@ -272,16 +347,16 @@ def pose_refusal(solve, plan_bases: np.ndarray, assigned: np.ndarray, positions:
 
 def hop_targets(plan, motion: motion_mod.Motion, rows: np.ndarray, travel: float | None = None):
     """Pen-up points of sequence ``rows``: (positions (2R, 3), pen axes (2R, 3), run (2R,)) —
-    before the start and after the end of each run, ``travel`` m off the wall (default: the
-    hop point, ``pen_lift``)."""
-    pos, nrm = plan.poses.position, plan.poses.normal
+    before the start and after the end of each run, ``travel`` m off the wall along the normal
+    (default: the hop point, ``pen_lift``), the pen as at the pose (the plan's ``pen_axes``)."""
+    pos, nrm, pen = plan.poses.position, plan.poses.normal, plan.pen_axes()
     pts, axes, run = [], [], []
     for r in rows:
         idx = motion_mod.run_points(plan.sequence[r])
         for i in (idx[0], idx[-1]):
             far, hop = motion_mod.hop_points(pos[i], nrm[i], motion, travel)
             pts.append(hop if travel is None else far)
-            axes.append(-nrm[i])
+            axes.append(pen[i])
             run.append(r)
     return np.array(pts).reshape(-1, 3), np.array(axes).reshape(-1, 3), np.array(run, dtype=np.int64)
 

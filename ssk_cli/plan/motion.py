@@ -346,7 +346,9 @@ def plan_timeline(plan, m: Motion, q_travel: dict | None = None, first_run: int 
     travel point before / after it (:func:`travel_configs`); missing entries use the robot's
     rest posture."""
     check_motion(m)
-    pos, nrm, quat = plan.poses.position, plan.poses.normal, plan.poses.quaternion
+    from .tilt import plan_frames
+
+    pos, nrm, quat = plan.poses.position, plan.poses.normal, plan_frames(plan)
     q_travel = q_travel or {}
     if not m.rest or not m.tuck:
         m = m.with_plan(plan)
@@ -396,11 +398,12 @@ def travel_configs(plan, m: Motion, first_run: int = 0, *, urdf=None, pen_length
                    seed: int = 0) -> dict:
     """Arm joints at the travel points next to every joint move: {(run, 0): q before the
     first run of a visit (or after a pen change), (run, 1): q after the last one}, solved by the
-    numpy IK (robot.ik, the arm raised by the visit's lift) with the pen along −normal;
+    numpy IK (robot.ik, the arm raised by the visit's lift) with the pen as at the pose (−normal or
+    the plan's tilted ``pose_axis``);
     unreachable points are left out."""
     from ..robot import lift
 
-    pos, nrm = plan.poses.position, plan.poses.normal
+    pos, nrm, pen = plan.poses.position, plan.poses.normal, plan.pen_axes()
     layers = [_layer(plan, r) for r in range(len(plan.sequence))]
     out = {}
     for j, runs in visit_runs(plan, first_run):
@@ -412,7 +415,7 @@ def travel_configs(plan, m: Motion, first_run: int = 0, *, urdf=None, pen_length
             if k == len(runs) - 1 or layers[r] != layers[runs[k + 1]]:
                 want.append(((r, 1), idx[-1]))
         points = np.array([hop_points(pos[i], nrm[i], m, run_travel(plan, m, key[0]))[0] for key, i in want])
-        res = lift.solve_lifted(visit_pose(plan, j), points, -nrm[[i for _, i in want]], urdf=urdf,
+        res = lift.solve_lifted(visit_pose(plan, j), points, pen[[i for _, i in want]], urdf=urdf,
                                  pen_length=pen_length, tip=tip, seed=seed)
         for (key, _), ok, q in zip(want, res.ok, res.q):
             if ok:

@@ -201,19 +201,21 @@ def _resolve(solve, base, positions, axes, q_prev, seed, options, q_first=None):
 
 def check_runs(pieces: np.ndarray, poses, bases: np.ndarray, q_of: dict, solve, *, speed: float,
                velocity_limits: np.ndarray, seed: int = 0, options: dict | None = None,
-               probe: WallProbe | None = None, verify=None) -> tuple[np.ndarray, MotionReport]:
+               probe: WallProbe | None = None, verify=None,
+               pen_axes=None) -> tuple[np.ndarray, MotionReport]:
     """Check every run (base, first, last) of ``pieces`` (R, 3) as a motion; return the runs
     after splitting (R', 3) and the report. ``q_of[(base, pose)]`` holds the IK solutions and
     is updated with re-solved ones; ``solve`` is the IK (``robot.lift.solve_lifted``);
     ``verify`` (default ``solve``) the IK a pose must pass from a new posture or base (cover's
     margin solver). Poses where a link touches the wall get another posture from the same base,
     else another base of ``bases`` (``report.moved``: pose -> base); the run is split where its
-    base or posture changes. ReachError naming the run and its poses when neither is possible."""
+    base or posture changes. ReachError naming the run and its poses when neither is possible.
+    ``pen_axes`` (N, 3): the pen axis each pose is solved with (default −normal; cover's tilted ones)."""
     options = options or {}
     verify = verify or solve
     report = MotionReport()
     out = []
-    pos, axes = poses.position, -poses.normal
+    pos, axes = poses.position, -poses.normal if pen_axes is None else np.asarray(pen_axes, dtype=float)
     for r, (b, f, l) in enumerate(np.asarray(pieces, dtype=np.int64)):
         report.checked_runs += 1
         idx = np.arange(f, l + 1)

@@ -83,6 +83,11 @@ class CoverOptions(Options):
     workers: int = option(
         T.COVER_WORKERS, "worker processes for the IK check of large drawings (from 20k poses); the plan does not "
         f"depend on it; default {T.COVER_WORKERS}", flag="--workers", metavar="N", low=1, high=64)
+    max_tilt: float = option(
+        T.MAX_TILT_DEG, "the most a pen may be tilted from -normal, degrees: a pose no base holds at --model-error "
+        "with the pen along -normal is tried with the pen tilted up, down and sideways in steps up to this, "
+        f"the smallest tilt that holds the largest margin kept (plan dataset pose_axis); default {T.MAX_TILT_DEG:g} "
+        "(the reach map's cone); 0 = never tilt", flag="--max-tilt", metavar="DEG", low=0.0, high=45.0)
     # the Python API's own knobs (no flag)
     facing_deg: float = option(
         T.FACING_DEG, "a wall point counts as covered only with the base heading within this angle of "

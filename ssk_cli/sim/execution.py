@@ -4,6 +4,9 @@ Per base pose: the base drives along the plan's ``base_path`` (or a straight mov
 tucked; per run of ``sequence``: a joint-space move above the first point, an approach along
 the normal, the stroke under Cartesian impedance control with the target pushed γz beyond the
 model (paper Eq. 7), and a lift along the normal. Ink is recorded only during pen-down runs.
+A pose cover drew with a tilted pen (the plan's ``pose_axis``) is held in its tilted frame, and its
+press and force tracking push along the pen (the approach, creep and lift stay along the normal,
+where cover verified the margin): the contact force is the wall's, along the normal.
 :class:`Execution` holds one method per kind of motion; :func:`execution_motion` is the motion
 model (plan/motion.py) it executes; :func:`stroke_targets` a run's per-step targets.
 """
@@ -139,19 +142,28 @@ class Execution:
         # where the base really stands at each visit, and the targets as the robot draws them from
         # where it believes it stands (sim/localize); without visits both are the plan's
         self.visits = visits
-        self.P, self.N, self.Q = plan.poses.position, plan.poses.normal, plan.poses.quaternion
+        # the pen frames the poses are drawn with: the poses' own, tilted where the plan tilts the pen
+        # (pose_axis); U is the direction the press and the force tracking push the target, out of
+        # the wall: the normal, or −pen axis for a tilted pose (the pen is pushed along itself)
+        from ..plan.tilt import plan_frames
+
+        self.frames = plan_frames(plan)
+        self.tilted = None if plan.pose_axis is None else np.any(plan.pose_axis != -plan.poses.normal, axis=1)
+        self.P, self.N, self.Q = plan.poses.position, plan.poses.normal, self.frames
+        self.U = _push_directions(self.N, self.Q, self.tilted)
 
     def visit(self, j: int) -> np.ndarray:
         """Base visit j's true pose (3,); re-expresses the targets for it (self.P, N, Q)."""
         poses = self.plan.poses
         if self.visits is None or np.array_equal(self.visits.true[j], self.visits.believed[j]):
             # the robot knows where it stands: the plan's targets, bit for bit
-            self.P, self.N, self.Q = poses.position, poses.normal, poses.quaternion
+            self.P, self.N, self.Q = poses.position, poses.normal, self.frames
+            self.U = _push_directions(self.N, self.Q, self.tilted)
             return self.plan.base_pose[j] if self.visits is None else self.visits.true[j]
         from .visits import move_poses
 
-        self.P, self.N, self.Q = move_poses(self.visits.correction(j), poses.position, poses.normal,
-                                            poses.quaternion)
+        self.P, self.N, self.Q = move_poses(self.visits.correction(j), poses.position, poses.normal, self.frames)
+        self.U = _push_directions(self.N, self.Q, self.tilted)
         return self.visits.true[j]
 
     # --- one physics step and what the pen touches ---
@@ -366,14 +378,16 @@ class Execution:
         travel = run_travel(self.plan, self.motion, r)
         phase = run_phase_times(self.motion, travel)
         idx = self.plan.run_points(r)
-        P, N, Q = self.P[idx], self.N[idx], self.Q[idx]
+        P, N, Q, U = self.P[idx], self.N[idx], self.Q[idx], self.U[idx]
         # approach along the normal until the pen touches, then push the target γz beyond the
-        # touch point (Eq. 7) with zero velocity feed-forward: the force ramps up instead of an impact
+        # touch point (Eq. 7; along the pen, −U, for a tilted pen) with zero velocity feed-forward:
+        # the force ramps up instead of an impact
         c = self.touch_down(P[0], N[0], Q[0], phase)
-        x, _ = _segment(P[0] + c * N[0], P[0] + (c - off) * N[0], phase["press"], dt)
+        pressed = _pressed(P[0], N[0], U[0], c, off)
+        x, _ = _segment(P[0] + c * N[0], pressed, phase["press"], dt)
         self.track(x, np.zeros_like(x), _frames(Q[0], len(x)))
-        self.dwell(P[0] + (c - off) * N[0], _frames(Q[0], 1)[0])
-        x, v, R, s, posture = self.stroke(P, N, Q)
+        self.dwell(pressed, _frames(Q[0], 1)[0])
+        x, v, R, s, posture = self.stroke(P, U, Q)
         push = self.track(x, v, R, run=r, s=s, posture=posture, extra=-c)
         # lift along the normal from where the stroke's target ended, pushed by the force
         # tracking (starting at the unpushed target made the pen press up to 8 N harder for the
@@ -436,7 +450,8 @@ class Execution:
         return float((x_k - P0) @ N0)
 
     def stroke(self, P: np.ndarray, N: np.ndarray, Q: np.ndarray):
-        """Targets of a pen-down run (poses P, N (n, 3), Q (n, 4)) from where the pen stands:
+        """Targets of a pen-down run (poses P, push directions N (n, 3) — the normals, or −pen axis
+        where tilted —, pen frames Q (n, 4)) from where the pen stands:
         (x_d, v_d, R_d, s, posture (T, 7) or None). The null-space posture follows the IK branch
         of the arm's start posture along the run, and the pen slows where a joint would turn
         faster than JOINT_SPEED_FRACTION of its limit (sim/posture.py)."""
@@ -515,6 +530,28 @@ class Execution:
 
     def _close_record(self) -> None:
         self.rec.pen_up_contact, self.rec.sim_time, self.rec.steps = self.smear * self.dt, self.t, self.steps
+
+
+def _push_directions(normals: np.ndarray, frames: np.ndarray, tilted) -> np.ndarray:
+    """(N, 3) the unit direction, out of the wall, the press and stroke targets are pushed γz
+    against: the normal, or where ``tilted`` (N,) bool the pen frame's −z (the pen's own axis
+    reversed: a tilted pen is pushed along itself, so the target's offset lies along the soft
+    axis of the impedance and not across the pen). ``normals`` itself when nothing is tilted."""
+    if tilted is None or not np.any(tilted):
+        return normals
+    from ..geometry import quat_to_matrix
+
+    out = np.array(normals, dtype=float, copy=True)
+    out[tilted] = -quat_to_matrix(frames[tilted])[:, :, 2]
+    return out
+
+
+def _pressed(P0: np.ndarray, N0: np.ndarray, U0: np.ndarray, c: float, off: float) -> np.ndarray:
+    """(3,) the pressed start target: ``off`` m (γz) beyond the touch point ``c`` m along the
+    normal N0, pushed against U0 (:func:`_push_directions`)."""
+    if np.array_equal(U0, N0):
+        return P0 + (c - off) * N0
+    return P0 + c * N0 - off * U0
 
 
 def creep_speed_bound(force: float, stiffness: float, inertia: float) -> float:

@@ -47,7 +47,8 @@ def check_plan(plan: A.Plan) -> None:
 def unreachable_poses(plan: A.Plan, urdf: str | None = None) -> dict[int, np.ndarray]:
     """For each base pose j that draws: the pose indices (sorted) of its runs that the robot
     cannot reach from it. The judge is :func:`ssk_cli.robot.ik.solve_pen_poses`, the IK that
-    ``cover`` verifies with, called as cover calls it (pen along −normal, the plan's seed, the
+    ``cover`` verifies with, called as cover calls it (pen along −normal or the plan's tilted
+    ``pose_axis``, the plan's seed, the
     reach map's robot, the tolerances of :mod:`ssk_cli.tolerances`), so both agree."""
     from ..robot import ik, lift
 
@@ -61,7 +62,7 @@ def unreachable_poses(plan: A.Plan, urdf: str | None = None) -> dict[int, np.nda
             continue
         idx = np.unique(np.concatenate([plan.run_points(r) for r in rows]))
         raised = (*base, 0.0 if plan.base_lift is None else float(plan.base_lift[j]))
-        res = lift.solve_lifted(raised, plan.poses.position[idx], -plan.poses.normal[idx], seed=plan.seed,
+        res = lift.solve_lifted(raised, plan.poses.position[idx], plan.pen_axes()[idx], seed=plan.seed,
                                 **options)
         out[j] = idx[~np.asarray(res.ok, dtype=bool)]
     return out
