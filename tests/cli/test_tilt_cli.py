@@ -1,0 +1,136 @@
+"""Issue 22's pen tilt: a 0.2 x 0.04 m grid at 1.64-1.68 m on a plane wall, just above what the
+built-in arm holds with the pen along -normal (main: "97 poses cannot be drawn from any base pose
+... out of reach even on the model wall"). `ssk cover` now tilts the pen (up, within --max-tilt) for
+the poses that need it; the joint trajectory it exports is checked by pybullet's own forward
+kinematics (an independent judge): the pen tip on every drawn pose, its axis the plan's pose_axis,
+within the cone of -normal. --max-tilt 0 is main's behaviour: refused."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ssk_cli import artifacts as A
+from ssk_cli.plan import tilt
+from tests.conftest import assert_one_line_error, run_ssk
+
+
+@pytest.fixture(scope="module")
+def high_strip(tmp_path_factory, warm_cache):
+    out = tmp_path_factory.mktemp("tilt")
+    warm_cache(out / "cache")
+    env_cache = str(out / "cache")
+    import os
+
+    old = os.environ.get("SSK_CACHE")
+    os.environ["SSK_CACHE"] = env_cache
+    try:
+        for args in (("canvas", "plane", "--width", "2", "--height", "2.2", "-o", "plane.ply"),
+                     ("pattern", "grid", "--size", "0.2,0.04", "--order", "1", "-o", "grid.svg"),
+                     ("map", "plane.ply", "grid.svg", "--width", "0.2", "--center", "0,0.56", "-o", "poses.h5"),
+                     ("reach", "-o", "reach.h5")):
+            proc = run_ssk(*args, "-q", cwd=out)
+            assert proc.returncode == 0, proc.stderr.decode()
+        proc = run_ssk("cover", "poses.h5", "--reach", "reach.h5", "--seed", "0", "-o", "plan.h5", cwd=out)
+        assert proc.returncode == 0, proc.stderr.decode()
+        yield out, proc.stderr.decode().strip().splitlines()[-1]
+    finally:
+        if old is None:
+            os.environ.pop("SSK_CACHE", None)
+        else:
+            os.environ["SSK_CACHE"] = old
+
+
+def _pen_states(header, table, urdf_text, tmp_path):
+    """Pen tip positions (K, 3) and tip-frame z axes (K, 3) of every row, by pybullet."""
+    import pybullet as p
+
+    urdf = tmp_path / "robot.urdf"
+    urdf.write_text(urdf_text)
+    cid = p.connect(p.DIRECT)
+    try:
+        body = p.loadURDF(str(urdf), useFixedBase=True, physicsClientId=cid)
+        index = {p.getJointInfo(body, i, physicsClientId=cid)[1].decode(): i
+                 for i in range(p.getNumJoints(body, physicsClientId=cid))}
+        tip = next(i for i in range(p.getNumJoints(body, physicsClientId=cid))
+                   if p.getJointInfo(body, i, physicsClientId=cid)[12].decode() == "pen_tip")
+        pos, axis = [], []
+        for row in table:
+            for name, value in zip(header[1:], row[1:]):
+                p.resetJointState(body, index[name], value, physicsClientId=cid)
+            state = p.getLinkState(body, tip, computeForwardKinematics=True, physicsClientId=cid)
+            pos.append(state[4])
+            axis.append(np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)[:, 2])
+        return np.array(pos), np.array(axis)
+    finally:
+        p.disconnect(cid)
+
+
+@pytest.mark.slow  # cover ~19 CPU s (the tilt search at the top of the arm's reach) + reach from the cache
+def test_a_strip_above_the_untilted_reach_is_planned_with_tilted_pens(high_strip, tmp_path):
+    import csv
+
+    from ssk_cli.robot import model as M
+
+    folder, summary = high_strip
+    plan = A.load(folder / "plan.h5", A.Plan)
+    assert plan.reachable_fraction == 1.0 and plan.pose_axis is not None
+    deg = tilt.tilt_degrees(plan.poses.normal, plan.pose_axis)
+    assert deg.max() <= 15.0 + 1e-6 and (deg > 0.01).sum() > len(deg) // 4
+    assert np.all(plan.pose_axis[deg > 0.01, 2] > 0)          # tilted up: the wrist lower, for a pose this high
+    assert f"pen tilted for {int((deg > 0.01).sum())} poses" in summary
+    # the exported joints, by pybullet's FK: tip on each drawn pose, pen along its recorded axis
+    out = tmp_path / "joints.csv"
+    run_ssk("export", folder / "plan.h5", "--format", "joints", "-o", out, "-q", check=True)
+    with open(out, newline="") as f:
+        rows = list(csv.reader(f))
+    header, table = rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
+    tips, axes = _pen_states(header, table, M.urdf_text(), tmp_path)
+    drawn = np.unique(np.concatenate(plan.runs()))
+    d = np.linalg.norm(plan.poses.position[drawn][:, None] - tips[None], axis=2)
+    row = d.argmin(axis=1)
+    assert d.min(axis=1).max() < 1e-3
+    got = axes[row]
+    cos_recorded = np.einsum("ij,ij->i", got, plan.pose_axis[drawn])
+    cos_normal = np.einsum("ij,ij->i", got, -plan.poses.normal[drawn])
+    assert np.degrees(np.arccos(np.clip(cos_recorded, -1, 1))).max() < 1.0     # IK's axis tolerance
+    assert np.degrees(np.arccos(np.clip(cos_normal, -1, 1))).max() < 15.0 + 1.0
+
+
+@pytest.mark.slow  # shares the fixture; one more cover (~5 CPU s)
+def test_without_tilt_the_strip_is_refused_in_one_line(high_strip):
+    folder, _ = high_strip
+    proc = run_ssk("cover", "poses.h5", "--reach", "reach.h5", "--seed", "0", "--max-tilt", "0", "-o", "no.h5",
+                   cwd=folder)
+    assert_one_line_error(proc, "cannot be drawn from any base pose")
+    assert not (folder / "no.h5").exists()
+
+
+def test_tilted_frames_put_z_on_the_axis_and_leave_untilted_ones_alone():
+    from ssk_cli.geometry import quat_to_matrix
+    from ssk_cli.surface.frames import pen_frames
+
+    n = np.array([[0.0, -1.0, 0.0], [0.6, -0.8, 0.0], [0.0, 0.0, 1.0]])
+    q = pen_frames(n)
+    for deg, a in tilt.candidate_axes(n, 15.0):
+        np.testing.assert_allclose(tilt.tilt_degrees(n, a), deg, atol=1e-9)
+        t = tilt.tilted_quaternions(q, a)
+        np.testing.assert_allclose(quat_to_matrix(t)[:, :, 2], a, atol=1e-12)
+    assert np.array_equal(tilt.tilted_quaternions(q, quat_to_matrix(q)[:, :, 2]), q)
+    assert len(tilt.candidate_axes(n, 0.0)) == 1
+
+
+def test_the_margin_search_tilts_only_where_the_pen_along_the_normal_falls_short():
+    from ssk_cli.plan import margin as MG
+    from ssk_cli.robot import lift
+
+    P = np.array([[0.0, 0.0, 1.20], [0.0, 0.0, 1.68]])        # mid-height, and above the untilted ±5 cm reach
+    N = np.tile([0.0, -1.0, 0.0], (2, 1))
+    base = np.array([[0.0, -0.68, np.pi / 2, 0.0]])
+    flat, _, _ = MG.best_margins(lift.solve_lifted, base, P, N, np.arange(2), 0.05, 0.02, 0.07, reach=2.0)
+    held, holders, _, axes = MG.best_tilted_margins(lift.solve_lifted, base, P, N, np.arange(2), 0.05, 0.02, 0.07,
+                                                    reach=2.0, max_tilt_deg=15.0)
+    assert flat[0] == held[0] == 0.05 and np.array_equal(axes[0], -N[0])   # no tilt where none is needed
+    assert held[1] > flat[1] and holders[1, 0] and axes[1, 2] > 0
+    # the IK itself, with the axis found: the pose and its tips ±held along the normal
+    assert MG.margin_solver(lift.solve_lifted, held[1], 0.07)(base[0], P[1:], axes[1:], along=-N[1:]).ok[0]
