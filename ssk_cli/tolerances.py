@@ -163,3 +163,4 @@ OUTLIER_STD = 2.0                      # --outlier-std default: standard deviati
 # ---- pen tilt (issue 22: cover tilts the pen within the reach cone to win a pose's margin) ----
 MAX_TILT_DEG = REACH_CONE_DEG          # --max-tilt default, deg: the most cover tilts a pen from -normal
 TILT_STEPS = 3                         # tilt angles tried, evenly up to --max-tilt (5, 10, 15 deg)
+TILT_RATE = 200.0                      # deg/m: a tilted pen turns at most this fast along a stroke (2 deg per cm)

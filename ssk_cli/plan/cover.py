@@ -23,6 +23,7 @@ import numpy as np
 
 from .. import artifacts as A
 from .. import progress
+from .. import tolerances as T
 from ..errors import EmptyInputError, ReachError, UsageError
 from . import order as order_mod
 from . import margin as margin_mod
@@ -330,6 +331,9 @@ def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = No
     raw_solve = _ik_solver(len(poses.position)) if o.verify_ik else None
     ik_options = _ik_options(reach) if o.verify_ik else {}
     assignment, margins, space, cover, report = _assign_with_margins(poses, reach, o, seed, raw_solve, ik_options)
+    if o.verify_ik and margins.axis:                  # tilted pens turn gradually along their strokes
+        margins = margin_mod.ramp_tilts(raw_solve, poses, assignment.bases, assignment.point_base, assignment.q_of,
+                                        margins, o.hop, rate=T.TILT_RATE, seed=seed, **ik_options)
     if o.verify_ik and o.check_motion:
         _check_run_motion(poses, assignment, report, o, raw_solve, margins, seed, ik_options)
     ordering = order_plan(poses, assignment, space.wall_xy, pen_change_time=o.pen_change_time,

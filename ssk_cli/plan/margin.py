@@ -278,6 +278,38 @@ def _model_wall(solve, bases, P, X, near, start: dict, t: int, options: dict) ->
     return reached
 
 
+def ramp_tilts(solve, poses, bases: np.ndarray, point_base: np.ndarray, q_of: dict, margins: PoseMargins,
+               lift: float, *, rate: float, seed: int = 0, **options) -> PoseMargins:
+    """The tilted pens of ``margins`` ramped along their strokes (:func:`.tilt.ramped_axes`, at
+    most ``rate`` deg per m of path), each pose whose axis that changes verified again from its
+    base (``point_base`` (N,) into ``bases``) at its own margin with the hop ``lift`` by
+    :func:`margin_solver` (seeded from its joints in ``q_of``, updated); a pose that fails keeps
+    its axis. A pen whose tilt jumps between neighbouring poses turns fast under the impedance
+    controller (simulated: ±1.6 N where 5 deg steps meet, ±0.15 N along a constant 15 deg).
+    Returns the PoseMargins with the ramped axes."""
+    if not margins.axis:
+        return margins
+    P, N = np.asarray(poses.position, dtype=float), np.asarray(poses.normal, dtype=float)
+    axes = margins.axes_of(P, N)
+    want = tilt_mod.ramped_axes(P, N, poses.stroke, axes, rate)
+    change = np.flatnonzero(np.any(want != axes, axis=1) & (point_base >= 0))
+    solver = margin_solver(solve, margins, lift)
+    for b in np.unique(point_base[change]):
+        sel = change[point_base[change] == b]
+        seeded = dict(options)
+        if all((int(b), int(i)) in q_of for i in sel):
+            seeded["q_start"] = np.array([q_of[(int(b), int(i))] for i in sel])
+        res = solver(bases[b], P[sel], want[sel], along=-N[sel], seed=seed, **seeded)
+        ok = np.asarray(res.ok, dtype=bool)
+        axes[sel[ok]] = want[sel[ok]]
+        for i, qq in zip(sel[ok], np.asarray(res.q)[ok]):
+            q_of[(int(b), int(i))] = np.asarray(qq)
+    held = margins(P)
+    low = np.flatnonzero(held < margins.default)
+    tilted = np.flatnonzero(np.any(axes != -N, axis=1))
+    return PoseMargins(margins.default, P[low], held[low], P[tilted], axes[tilted], N[tilted])
+
+
 def largest_margin(solve, base_pose, positions: np.ndarray, pen_axes: np.ndarray, margin: float,
                    step: float = MARGIN_STEP, lift: float | None = None, **options) -> float:
     """The largest multiple of ``step`` below ``margin`` (m) at which every target passes

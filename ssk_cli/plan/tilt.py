@@ -98,3 +98,43 @@ def tilt_summary(normals: np.ndarray, axes: np.ndarray | None) -> dict:
     if not tilted.size:
         return {"tilted": 0, "max": 0.0, "p95": 0.0}
     return {"tilted": int(tilted.size), "max": float(tilted.max()), "p95": float(np.percentile(tilted, 95))}
+
+
+def ramped_axes(positions: np.ndarray, normals: np.ndarray, stroke: np.ndarray, axes: np.ndarray,
+                rate_deg_per_m: float) -> np.ndarray:
+    """(N, 3) pen axes whose tilt changes along each stroke by at most ``rate_deg_per_m`` deg per
+    metre of path: each pose's tilt raised to the largest of its own and every other pose's of
+    its stroke less ``rate`` × the path between them (a running maximum forward and backward, the
+    direction — the tangent component of the axis — taken from the pose it comes from, put into
+    this pose's tangent plane). Poses whose tilt is not raised keep their axis bit for bit; a
+    stroke without a tilted pose is left alone. positions, normals, axes (N, 3); stroke (N,)
+    non-decreasing."""
+    n = np.asarray(normals, dtype=float).reshape(-1, 3)
+    a = np.asarray(axes, dtype=float).reshape(-1, 3)
+    out = a.copy()
+    theta = tilt_degrees(n, a)
+    flat = a + np.einsum("ij,ij->i", a, n)[:, None] * n            # the tilt's tangent component
+    size = np.linalg.norm(flat, axis=1)
+    d = np.where(size[:, None] > 1e-12, flat / np.maximum(size, 1e-12)[:, None], 0.0)
+    stroke = np.asarray(stroke)
+    for s in np.unique(stroke[theta > 0.01]):
+        idx = np.flatnonzero(stroke == s)
+        step = np.r_[0.0, np.linalg.norm(np.diff(positions[idx], axis=0), axis=1)]
+        best, src = theta[idx].copy(), idx.copy()
+        for order in (range(1, len(idx)), range(len(idx) - 2, -1, -1)):
+            for k in order:
+                prev = k - 1 if order.step > 0 else k + 1
+                ds = step[k] if order.step > 0 else step[k + 1]
+                carry = best[prev] - rate_deg_per_m * ds
+                if carry > best[k] + 1e-9:
+                    best[k], src[k] = carry, src[prev]
+        for k, i in enumerate(idx):
+            if src[k] == i or best[k] <= theta[i] + 1e-9:
+                continue
+            t = d[src[k]] - (d[src[k]] @ n[i]) * n[i]
+            if np.linalg.norm(t) < 1e-9:
+                continue
+            t /= np.linalg.norm(t)
+            c, s_ = np.cos(np.radians(best[k])), np.sin(np.radians(best[k]))
+            out[i] = -c * n[i] + s_ * t
+    return out
