@@ -482,12 +482,17 @@ def _grow_state(state, new_b: np.ndarray, new_c: np.ndarray) -> None:
 
 def _floor_bases(poses: A.Poses, reach: A.Reach, o: CoverOptions, floor: float, wall_tree, rng):
     """``extra`` of :func:`_lowered_margins`: new bases for poses by Algorithm 1 on them, the
-    coverage model's tips at ±``floor`` instead of ±model error."""
+    coverage model's tips at ±``floor`` instead of ±model error, and bases straight in front of
+    them (:func:`margin_mod.facing_bases`: at the edge of the arm's reach the sampled candidates
+    that the reach table grants often miss the one the IK accepts)."""
     from .assign import bases_for_orphans
 
     def extra(idx):
         model = _coverage_model(poses, reach, o.coverage, o.lift, o.facing_deg, offsets=(-floor, floor, o.hop))
-        return bases_for_orphans(poses, np.asarray(idx), model, wall_tree, candidates=o.candidates, rng=rng)
+        new_b, new_c = bases_for_orphans(poses, np.asarray(idx), model, wall_tree, candidates=o.candidates, rng=rng)
+        front = margin_mod.facing_bases(poses.position[idx], poses.normal[idx], reach.base_radius, wall_tree,
+                                        0.0 if o.lift is None else float(o.lift[0]))   # and straight in front
+        return np.vstack([new_b, front]), np.vstack([new_c, front[:, :2]])
     return extra
 
 

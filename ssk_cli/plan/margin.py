@@ -310,6 +310,41 @@ def ramp_tilts(solve, poses, bases: np.ndarray, point_base: np.ndarray, q_of: di
     return PoseMargins(margins.default, P[low], held[low], P[tilted], axes[tilted], N[tilted])
 
 
+#: the gaps (m) beyond circle B at which :func:`facing_bases` places a base in front of short poses
+FACING_GAPS = (0.01, 0.05, 0.10)
+#: poses within this (m, floor plane) share one facing base
+FACING_GROUP = 0.3
+
+
+def facing_bases(positions: np.ndarray, normals: np.ndarray, base_radius: float, wall_tree, lift: float = 0.0,
+                 *, group: float = FACING_GROUP, gaps=FACING_GAPS) -> np.ndarray:
+    """Bases (K, 4) (x, y, yaw, lift) straight in front of poses (positions, normals (N, 3)),
+    for poses at the edge of the arm's reach that the sampled candidates miss: the poses grouped
+    greedily (each group: the poses within ``group`` m in the floor plane of its first), each
+    group's base facing its mean floor-plane normal, its centre ``base_radius`` + each of ``gaps``
+    m out from the group's centroid, kept where the wall (``wall_tree``, a KD-tree of its
+    floor-plane samples) lies at least ``base_radius`` away. K = 0 for horizontal normals none."""
+    xy = np.asarray(positions, dtype=float)[:, :2]
+    nxy = np.asarray(normals, dtype=float)[:, :2]
+    left = np.ones(len(xy), dtype=bool)
+    out = []
+    while left.any():
+        first = int(np.flatnonzero(left)[0])
+        mine = left & (np.linalg.norm(xy - xy[first], axis=1) <= group)
+        left &= ~mine
+        n = nxy[mine].mean(axis=0)
+        if np.linalg.norm(n) < 1e-6:
+            continue
+        n /= np.linalg.norm(n)
+        centre = xy[mine].mean(axis=0)
+        yaw = float(np.arctan2(-n[1], -n[0]))
+        for gap in gaps:
+            c = centre + n * (float(base_radius) + float(gap))
+            if wall_tree.query(c)[0] >= base_radius:
+                out.append((c[0], c[1], yaw, float(lift)))
+    return np.array(out, dtype=float).reshape(-1, 4)
+
+
 def largest_margin(solve, base_pose, positions: np.ndarray, pen_axes: np.ndarray, margin: float,
                    step: float = MARGIN_STEP, lift: float | None = None, **options) -> float:
     """The largest multiple of ``step`` below ``margin`` (m) at which every target passes

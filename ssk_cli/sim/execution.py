@@ -387,8 +387,12 @@ class Execution:
         x, _ = _segment(P[0] + c * N[0], pressed, phase["press"], dt)
         self.track(x, np.zeros_like(x), _frames(Q[0], len(x)))
         self.dwell(pressed, _frames(Q[0], 1)[0])
-        x, v, R, s, posture = self.stroke(P, U, Q)
-        push = self.track(x, v, R, run=r, s=s, posture=posture, extra=-c)
+        if U is N or np.array_equal(U, N):
+            x, v, R, s, posture = self.stroke(P, U, Q)
+            push = self.track(x, v, R, run=r, s=s, posture=posture, extra=-c)
+        else:   # a tilted pen: the path moved c along the normal, where the pen touched; pushed along the pen
+            x, v, R, s, posture = self.stroke(P + c * N, U, Q)
+            push = self.track(x, v, R, run=r, s=s, posture=posture, extra=0.0)
         # lift along the normal from where the stroke's target ended, pushed by the force
         # tracking (starting at the unpushed target made the pen press up to 8 N harder for the
         # first ~50 ms of the lift where the wall lies in front of its model)
