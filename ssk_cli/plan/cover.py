@@ -357,7 +357,9 @@ def _assign_with_margins(poses: A.Poses, reach: A.Reach, o: CoverOptions, seed: 
     once (:func:`margin_mod.best_margins`, down to ``min_model_error``), and is pinned to the
     bases that hold it; the others keep the full margin and every IK verdict of the round before
     (:class:`assign.RoundState`). The pinned set only grows and the bases stay, so the rounds
-    converge; a pose below the floor is refused (:func:`_refusal`).
+    converge; a pose below the floor is refused (:func:`_refusal`). The search also tilts the pen
+    up to ``max_tilt`` deg (:func:`margin_mod.best_tilted_margins`, also when the floor is the
+    target); the tilted poses' axes live in the returned PoseMargins.
 
     raw_solve : the IK solver (None without ``verify_ik``); ik_options : its robot keywords.
     Returns (Assignment, margin_mod.PoseMargins, Universe, Cover, CoverReport).
@@ -377,7 +379,7 @@ def _assign_with_margins(poses: A.Poses, reach: A.Reach, o: CoverOptions, seed: 
     pen_axes = -np.asarray(poses.normal, dtype=float)       # each pose's pen axis, tilted by the margin rounds
     for attempt in range(MARGIN_ROUNDS + 1):
         refuse = None
-        if verify_ik and (model_error > 0 or hop_asked is not None):
+        if verify_ik and (model_error > 0 or hop_asked is not None or o.max_tilt > 0):
             refuse = _refusal_hook(raw_solve, poses, margins, floor, model_error, hop_asked, attempt, seed, ik_options,
                                    near=_margin_reach(reach, max(model_error, pen_lift)), tilt=o.max_tilt)
         try:
