@@ -390,9 +390,11 @@ class Execution:
         if U is N or np.array_equal(U, N):
             x, v, R, s, posture = self.stroke(P, U, Q)
             push = self.track(x, v, R, run=r, s=s, posture=posture, extra=-c)
-        else:   # a tilted pen: the path moved c along the normal, where the pen touched; pushed along the pen
-            x, v, R, s, posture = self.stroke(P + c * N, U, Q)
-            push = self.track(x, v, R, run=r, s=s, posture=posture, extra=0.0)
+        else:   # a tilted pen: the path moved along the normal to where the pen tip touches the wall (the
+            # wall's offset from its model), the target's lag behind the tip pushed along the pen
+            d = c if self.contact_point is None else float((np.asarray(self.contact_point) - P[0]) @ N[0])
+            x, v, R, s, posture = self.stroke(P + d * N, U, Q)
+            push = self.track(x, v, R, run=r, s=s, posture=posture, extra=-(c - d) / max(float(U[0] @ N[0]), 0.5))
         # lift along the normal from where the stroke's target ended, pushed by the force
         # tracking (starting at the unpushed target made the pen press up to 8 N harder for the
         # first ~50 ms of the lift where the wall lies in front of its model)
