@@ -44,8 +44,9 @@ def test_a_drawing_up_to_the_arms_reach_gets_a_plan_with_its_margins(high_drawin
 @pytest.mark.slow  # shares the fixture above
 def test_no_room_below_the_target_is_one_line(high_drawing):
     # --min-model-error at the target and --max-tilt 0 leave cover nothing to lower or tilt: the
-    # poses a first base cannot hold at ±5 cm are refused, naming what can be met (with the default
-    # --max-tilt the same drawing is planned at ±5 cm throughout: the top poses' pens tilt up 5 deg)
+    # poses a first base cannot hold at ±5 cm are refused, naming what can be met (with tilts allowed,
+    # the default, the search over every base within reach runs even then, and finds bases that hold
+    # ±5 cm for them: the plan is made at ±5 cm throughout, no pen tilted)
     proc = run_ssk("cover", "poses.h5", "--reach", "reach.h5", "--seed", "0", "--min-model-error", "0.05",
                    "--max-tilt", "0", "-o", "refused.h5", cwd=high_drawing)
     assert_one_line_error(proc, "cannot be drawn from any base pose", "--model-error")
