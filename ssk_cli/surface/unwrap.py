@@ -107,23 +107,40 @@ def face_uv_tangents(vertices: np.ndarray, faces: np.ndarray, uv: np.ndarray) ->
 
 def weighted_quantile(values: np.ndarray, weights: np.ndarray, q: float) -> float:
     """The ``q``-quantile (0..1) of ``values`` weighted by ``weights`` (e.g. face areas)."""
+    return weighted_quantiles(values, weights, (q,))[0]
+
+
+def weighted_quantiles(values: np.ndarray, weights: np.ndarray, qs) -> tuple[float, ...]:
+    """:func:`weighted_quantile` of ``values`` (N,) weighted by ``weights`` (N,) at each of
+    ``qs`` (0..1), from one sort."""
     if len(values) == 0:
-        return 1.0
+        return tuple(1.0 for _ in qs)
     order = np.argsort(values)
     cum = np.cumsum(weights[order])
     if cum[-1] <= 0:
-        return float(np.quantile(values, q))
-    return float(values[order][min(np.searchsorted(cum, q * cum[-1]), len(values) - 1)])
+        return tuple(float(np.quantile(values, q)) for q in qs)
+    ranked = values[order]
+    return tuple(float(ranked[min(np.searchsorted(cum, q * cum[-1]), len(values) - 1)]) for q in qs)
 
 
 # ----------------------------------------------------------------------------------------
 # checks
 def _check_disk(surface: Surface) -> tuple[np.ndarray, np.ndarray]:
     """The boundary vertex ids (B,) and boundary half-edges (E, 2), in face order, of a
-    single-piece open surface (numpy edge counting and a scipy component count: cheaper than
-    igl.boundary_loop + igl.facet_components)."""
+    single-piece open surface (:func:`_disk_topology` without its edge table)."""
+    return _disk_topology(surface)[:2]
+
+
+def _disk_topology(surface: Surface):
+    """``(boundary, boundary_edges, table)``: the boundary vertex ids (B,), the boundary
+    half-edges (E, 2) in face order and the mesh's :class:`~ssk_cli.surface.mesh.EdgeTable`, of
+    a single-piece open surface; GeometryError otherwise. One integer sort of the edges
+    (:func:`ssk_cli.surface.mesh.edge_table`, reused by LSCM's assembly) and a scipy component
+    count over the unique edges: cheaper than igl.boundary_loop + igl.facet_components."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
+
+    from .mesh import edge_table
 
     faces = surface.faces
     n = len(surface.vertices)
@@ -134,20 +151,21 @@ def _check_disk(surface: Surface) -> tuple[np.ndarray, np.ndarray]:
     if not used.all():
         raise GeometryError(f"the surface has {int((~used).sum())} vertices that no triangle uses: "
                             "clean it with 'ssk surface' first")
-    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    edges = np.sort(directed, axis=1)
-    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    del used
+    table = edge_table(faces)
+    graph = coo_matrix((np.ones(len(table.edges), dtype=np.int8), (table.edges[:, 0], table.edges[:, 1])),
+                       shape=(n, n))
     n_comp, _ = connected_components(graph, directed=False)
+    del graph
     if n_comp > 1:
         raise GeometryError(f"the surface has {n_comp} separate pieces; unwrap needs one disk: "
                             "keep the largest piece with 'ssk surface'")
-    _, inverse, counts = np.unique(edges[:, 0] * n + edges[:, 1], return_inverse=True, return_counts=True)
-    boundary_edges = directed[counts[inverse.ravel()] == 1]
+    boundary_edges = table.boundary
     boundary = np.unique(boundary_edges)
     if len(boundary) < 3:
         raise GeometryError("the surface is closed (it has no boundary), so it cannot be unwrapped "
                             "into a plane: cut it open or crop it to the part to draw on")
-    return boundary, boundary_edges
+    return boundary, boundary_edges, table
 
 
 def _far_apart_pins(vertices: np.ndarray, boundary: np.ndarray) -> np.ndarray:
@@ -195,15 +213,16 @@ def half_cotangents(vertices: np.ndarray, faces: np.ndarray, chunk: int = 1 << 2
     return out
 
 
-def lscm_triplets(vertices: np.ndarray, faces: np.ndarray, boundary_edges: np.ndarray):
+def lscm_triplets(vertices: np.ndarray, faces: np.ndarray, boundary_edges: np.ndarray, table=None):
     """The lower triangle of :func:`lscm_matrix` as triplets (rows, cols, values), (K,) each,
     built without the (2V, 2V) matrix: per undirected edge the summed ½-cotangent weights
     (faces' half-edges sorted once by :func:`ssk_cli.surface.mesh.edge_table`; edges of weight
-    exactly 0 left out), the diagonal, and the boundary's area form. About 2·(E + V) + 2B entries, E edges, B boundary edges."""
+    exactly 0 left out), the diagonal, and the boundary's area form. About 2·(E + V) + 2B entries, E edges, B boundary edges.
+    ``table``: the faces' edge table if already made (:func:`_disk_topology`)."""
     from .mesh import edge_table
 
     n = len(vertices)
-    table = edge_table(faces)
+    table = edge_table(faces) if table is None else table
     weights = half_cotangents(vertices, faces)
     # half-edge rows f, F+f, 2F+f are the edges (0,1), (1,2), (2,0): opposite corners 2, 0, 1
     per_half = np.concatenate([weights[:, 2], weights[:, 0], weights[:, 1]])
@@ -227,18 +246,29 @@ def lscm_triplets(vertices: np.ndarray, faces: np.ndarray, boundary_edges: np.nd
     return rows, cols, values
 
 
-def _lscm(vertices: np.ndarray, faces: np.ndarray, boundary: np.ndarray, boundary_edges: np.ndarray) -> np.ndarray:
+def _lscm(vertices: np.ndarray, faces: np.ndarray, boundary: np.ndarray, boundary_edges: np.ndarray,
+          table=None) -> np.ndarray:
     """LSCM with two far-apart boundary vertices pinned at (0, 0) and (span, 0): Q's free block
     (symmetric positive definite once two points are pinned) solved by a supernodal sparse
     Cholesky — CHOLMOD with an AMD ordering and OpenBLAS, as cvxopt ships it. The same system
     as igl.lscm; on the 174k-vertex bench wall the solve takes 1.3 s against 5.4 s for CHOLMOD
     on a reference BLAS (cholespy) and 6.2 s for igl's simplicial factorisation. The free
     block's lower triangle is assembled as triplets (:func:`lscm_triplets`), never as the whole
-    (2V, 2V) matrix and its slices: on a 2.4 M-vertex facade that saves about 2 GB."""
+    (2V, 2V) matrix and its slices: on a 2.4 M-vertex facade that saves about 2 GB. Returns
+    the raw layout (V, 2) metres. (:func:`_lscm_owned` is the same, freeing its inputs.)"""
+    return _lscm_owned({"vertices": vertices, "table": table}, faces, boundary, boundary_edges)
+
+
+def _lscm_owned(given: dict, faces: np.ndarray, boundary: np.ndarray, boundary_edges: np.ndarray) -> np.ndarray:
+    """:func:`_lscm` of ``given["vertices"]`` (V, 3) with ``given["table"]`` (the faces' edge
+    table, or None), which it takes out of ``given``: they, and every other array but the
+    factor's input, are freed before the factorisation, whose peak is the run's."""
+    vertices, table = given.pop("vertices"), given.pop("table", None)
     n = len(vertices)
     pins = _far_apart_pins(vertices, boundary)
     span = float(np.linalg.norm(vertices[pins[1]] - vertices[pins[0]]))
-    rows, cols, values = lscm_triplets(vertices, faces, boundary_edges)
+    rows, cols, values = lscm_triplets(vertices, faces, boundary_edges, table)
+    del vertices, table
     fixed = np.r_[pins, pins + n]
     free = np.ones(2 * n, dtype=bool)
     free[fixed] = False
@@ -248,16 +278,31 @@ def _lscm(vertices: np.ndarray, faces: np.ndarray, boundary: np.ndarray, boundar
     np.add.at(rhs, rows[at], -span * values[at])
     at = (rows == pins[1]) & (cols != pins[1])
     np.add.at(rhs, cols[at], -span * values[at])
+    del at
+    rhs = rhs[free]
     keep = free[rows] & free[cols]
     index = np.cumsum(free) - 1
     rows, cols, values = index[rows[keep]], index[cols[keep]], values[keep]
-    del keep
+    del keep, index
     system = cholmod_lower(rows, cols, values, 2 * n - 4)
     del rows, cols, values                    # the factorisation's peak holds only cvxopt's copy
-    solution = cholmod_solve(system, rhs[free])
+    solution = cholmod_solve(system, rhs)
+    del system, rhs
     x = np.zeros(2 * n)
     x[free], x[fixed] = solution, [0.0, span, 0.0, 0.0]
     return x.reshape(2, n).T
+
+
+def return_freed_memory() -> None:
+    """Hand the C heap's free pages back to the system (glibc's ``malloc_trim``) before a big
+    allocation, so that the peak resident memory does not carry earlier temporaries that the
+    allocator kept; nothing where the C library is not glibc."""
+    import ctypes
+
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
 
 
 def spd_solve(matrix, rhs: np.ndarray) -> np.ndarray:
@@ -298,7 +343,14 @@ def cholmod_solve(system, rhs: np.ndarray) -> np.ndarray:
 
     solution = cvxopt.matrix(np.ascontiguousarray(rhs, dtype=float).reshape(-1, 1))
     try:
-        cvxopt.cholmod.linsolve(system, solution)
+        return_freed_memory()
+        progress.note(f"ordering {system.size[0]:,} unknowns (AMD)")
+        factor = cvxopt.cholmod.symbolic(system)
+        progress.note("factorising (supernodal Cholesky)")
+        cvxopt.cholmod.numeric(system, factor)
+        progress.note("solving")
+        cvxopt.cholmod.solve(factor, solution)
+        del factor
     except (ArithmeticError, ValueError) as exc:
         raise GeometryError(f"LSCM failed on this surface (the system is not positive definite: {exc}); "
                             "check it is a clean disk mesh (run it through 'ssk surface')") from None
@@ -334,10 +386,18 @@ def _arap(vertices: np.ndarray, faces: np.ndarray, start: np.ndarray) -> np.ndar
 # ----------------------------------------------------------------------------------------
 def _normalise(uv: np.ndarray, faces: np.ndarray, geometry, side: float, *, rotate: bool) -> np.ndarray:
     """Unmirror, turn upright, scale to the surface's area and centre a raw UV layout."""
+    return _normalised(uv, faces, geometry, side, rotate=rotate)[0]
+
+
+def _normalised(uv: np.ndarray, faces: np.ndarray, geometry, side: float, *, rotate: bool):
+    """:func:`_normalise`'s layout (V, 2) and, when ``rotate``, its faces' Jacobians (F, 2, 2)
+    (:func:`face_jacobians` of the new layout, carried through the rotation and scale from the
+    ones the rotation was chosen with: equal to rounding); None when not rotating."""
     t1, t2, _, area, local = geometry
     signed = 0.5 * _cross2(uv[faces[:, 1]] - uv[faces[:, 0]], uv[faces[:, 2]] - uv[faces[:, 0]])
     if np.sum(side * signed) < 0:  # orientation reversed as seen from the drawing side
         uv = uv * np.array([-1.0, 1.0])
+    jac = None
     if rotate:
         jac = face_jacobians(local, area, faces, uv)
         ok = np.all(np.isfinite(jac), axis=(1, 2))
@@ -348,17 +408,23 @@ def _normalise(uv: np.ndarray, faces: np.ndarray, geometry, side: float, *, rota
             # a horizontal surface: no "up" on it; use world +y as up instead
             side_y = np.stack([t1[:, 1], t2[:, 1]], axis=1)
             direction = np.sum(area[ok, None] * np.einsum("fij,fj->fi", jac[ok], side_y[ok]), axis=0)
+        del ok, up_local, up_uv
         angle = np.pi / 2 - np.arctan2(direction[1], direction[0])
         c, s = np.cos(angle), np.sin(angle)
-        uv = uv @ np.array([[c, s], [-s, c]])
+        rotation = np.array([[c, s], [-s, c]])
+        uv = uv @ rotation
+        jac = np.matmul(rotation.T, jac, out=jac)   # row-vector uv @ R: the Jacobian becomes Rᵀ J
     signed = 0.5 * _cross2(uv[faces[:, 1]] - uv[faces[:, 0]], uv[faces[:, 2]] - uv[faces[:, 0]])
     uv_area = float(np.sum(np.abs(signed)))
     if not np.isfinite(uv_area) or uv_area <= 0:
         raise GeometryError("the parameterization collapsed to zero area: the mesh is degenerate; "
                             "clean it with 'ssk surface'")
-    uv = uv * np.sqrt(np.sum(area) / uv_area)
+    scale = np.sqrt(np.sum(area) / uv_area)
+    uv = uv * scale
+    if jac is not None:
+        jac *= scale
     centre = 0.5 * (uv.min(axis=0) + uv.max(axis=0))
-    return uv - centre
+    return uv - centre, jac
 
 
 def _cross2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -391,16 +457,18 @@ def drawing_side(normal: np.ndarray, area: np.ndarray, faces: np.ndarray, vertex
     return 1.0 if np.sum(area * np.sum(normal * face_vn, axis=1)) >= 0 else -1.0
 
 
-def distortion(vertices: np.ndarray, faces: np.ndarray, uv: np.ndarray, side: float = 1.0, geometry=None):
+def distortion(vertices: np.ndarray, faces: np.ndarray, uv: np.ndarray, side: float = 1.0, geometry=None,
+               jacobians=None):
     """Per-face ``(face_conformal, face_area_ratio, flipped)`` of a UV layout.
 
     ``side`` = ±1 as from :func:`drawing_side`; ``face_area_ratio`` is negative where the
     UV triangle is reversed as seen from the drawing side; ``flipped`` (F,) bool marks those
     and UV-degenerate triangles. 3-D-degenerate faces get σ1/σ2 = 1, ratio 0, not flipped.
+    ``jacobians``: the layout's :func:`face_jacobians` (F, 2, 2) if already known.
     """
     geometry = face_geometry(vertices, faces) if geometry is None else geometry
     _, _, _, area, local = geometry
-    jac = face_jacobians(local, area, faces, uv)
+    jac = face_jacobians(local, area, faces, uv) if jacobians is None else jacobians
     ok = area > tolerances.DEGENERATE_AREA
     s1, s2 = singular_values_2x2(np.where(ok[:, None, None], jac, 0.0))
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -429,12 +497,13 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
     """
     if method not in METHODS:
         raise UsageError(f"unknown unwrap method '{method}': use one of {', '.join(METHODS)}")
-    boundary, boundary_edges = _check_disk(surface)
+    boundary, boundary_edges, table = _disk_topology(surface)
     centre = 0.5 * (surface.vertices.min(axis=0) + surface.vertices.max(axis=0))
     vertices = np.ascontiguousarray(surface.vertices - centre)  # conditioning: far-off meshes
     faces = np.ascontiguousarray(surface.faces, dtype=np.int64)
     side = winding_side(vertices, faces, surface.vertex_normals)
     if method == "projection":
+        del table
         geometry = _face_geometry_with_area(vertices, faces)
         _, _, normal, area, _ = geometry
         mean_normal = side * np.sum(area[:, None] * np.nan_to_num(normal), axis=0)
@@ -447,8 +516,12 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
         if not np.sum(face_areas(vertices, faces)) > 0:
             raise GeometryError("the surface has zero area: all its triangles are degenerate")
         progress.note(f"solving {method.upper()} on {len(faces):,} faces")
-        raw = _lscm(vertices, faces, boundary, boundary_edges)
+        # the centred copy and the edge table go to the solve, which frees them before factorising
+        given = {"vertices": vertices, "table": table}
+        del vertices, table
+        raw = _lscm_owned(given, faces, boundary, boundary_edges)
         del boundary, boundary_edges
+        vertices = np.ascontiguousarray(surface.vertices - centre)
         # the faces' frames (14 floats a face) only now, after the factorisation's peak
         geometry = _face_geometry_with_area(vertices, faces)
         area = geometry[3]
@@ -456,15 +529,17 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
         raise GeometryError(f"{method.upper()} gave non-finite coordinates: the mesh has degenerate "
                             "(zero-area) or badly shaped triangles; clean it with 'ssk surface' "
                             "or remesh it")
-    uv = _normalise(raw, faces, geometry, side, rotate=method != "projection")
+    uv, jac = _normalised(raw, faces, geometry, side, rotate=method != "projection")
+    del raw
     if method == "arap":
         uv = _arap(vertices, faces, uv)
         if not np.all(np.isfinite(uv)):
             raise GeometryError("ARAP gave non-finite coordinates: try `method` lscm")
-        uv = _normalise(uv, faces, geometry, side, rotate=True)
+        uv, jac = _normalised(uv, faces, geometry, side, rotate=True)
 
     progress.note("measuring distortion")
-    conformal, ratio, flipped = distortion(vertices, faces, uv, side, geometry)
+    conformal, ratio, flipped = distortion(vertices, faces, uv, side, geometry, jacobians=jac)
+    del jac
     ok = area > tolerances.DEGENERATE_AREA
     if flipped.any():
         share = float(area[flipped].sum() / area.sum())
@@ -472,16 +547,16 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
         warnings.warn(f"{method} flips {int(flipped.sum())} of {len(faces)} faces ({100 * share:.0f} % of the area): "
                       f"Ω folds over itself there and a drawing landing there is refused; try {other}, or "
                       f"`crop` the surface to the part drawn on", SskWarning, stacklevel=2)
+    conformal_median, conformal_p95 = weighted_quantiles(conformal[ok], area[ok], (0.5, 0.95))
+    area_ratio_p05, area_ratio_p95 = weighted_quantiles(ratio[ok], area[ok], (0.05, 0.95))
     return UV(
         vertices=surface.vertices, faces=surface.faces, vertex_normals=surface.vertex_normals,
         area=float(surface.area), source=surface.source, noise=surface.noise,
         smooth_radius=surface.smooth_radius, side=surface.side, side_agreement=surface.side_agreement,
         site_origin=surface.site_origin,
         uv=uv, face_conformal=conformal, face_area_ratio=ratio, method=method,
-        conformal_median=weighted_quantile(conformal[ok], area[ok], 0.5),
-        conformal_p95=weighted_quantile(conformal[ok], area[ok], 0.95),
-        area_ratio_p05=weighted_quantile(ratio[ok], area[ok], 0.05),
-        area_ratio_p95=weighted_quantile(ratio[ok], area[ok], 0.95),
+        conformal_median=conformal_median, conformal_p95=conformal_p95,
+        area_ratio_p05=area_ratio_p05, area_ratio_p95=area_ratio_p95,
         flipped_faces=int(flipped.sum()),
     )
 
