@@ -47,29 +47,48 @@ class EdgeTable:
 
 def edge_table(faces: np.ndarray) -> EdgeTable:
     """The :class:`EdgeTable` of ``faces`` (F, 3): what ``np.unique(keys, return_inverse=True,
-    return_counts=True)`` of the sorted vertex pairs gives, from one integer sort of the keys
-    with each half-edge's index packed in their low bits when they fit (no argsort)."""
+    return_counts=True)`` of the sorted vertex pairs gives, from integer sorts of the keys with
+    each half-edge's index packed in their low bits (no argsort): one sort when the pair key
+    and the index fit in 62 bits, else two (by the larger vertex, then stably by the smaller:
+    :func:`_order_by_edge`), else ``np.unique``."""
     halves = half_edges(np.asarray(faces, dtype=np.int64))
     lo = halves.min(axis=1)
     hi = halves.max(axis=1)
     base = np.int64(hi.max() + 1) if len(hi) else np.int64(1)
-    key = lo * base + hi
-    shift = max(int(len(key) - 1).bit_length(), 1)
-    if len(key) == 0 or int(base) ** 2 >= 1 << (62 - shift):
-        keys, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+    shift = max(int(len(lo) - 1).bit_length(), 1)
+    if len(lo) == 0 or int(base) >= 1 << (62 - shift):
+        keys, inverse, counts = np.unique(lo * base + hi, return_inverse=True, return_counts=True)
         edges = np.column_stack([keys // base, keys % base])
         return EdgeTable(edges=edges, counts=counts, half_to_edge=inverse.ravel(), halves=halves)
-    packed = np.sort((key << shift) | np.arange(len(key), dtype=np.int64))
-    by_edge = packed & ((1 << shift) - 1)
-    packed >>= shift
-    start = np.ones(len(key), dtype=bool)
-    start[1:] = packed[1:] != packed[:-1]
+    start = np.ones(len(lo), dtype=bool)
+    if int(base) ** 2 < 1 << (62 - shift):
+        packed = np.sort(((lo * base + hi) << shift) | np.arange(len(lo), dtype=np.int64))
+        by_edge = packed & ((1 << shift) - 1)
+        packed >>= shift
+        start[1:] = packed[1:] != packed[:-1]
+        del packed
+    else:
+        by_edge = _order_by_edge(lo, hi, shift)
+        sorted_lo, sorted_hi = lo[by_edge], hi[by_edge]
+        start[1:] = (sorted_lo[1:] != sorted_lo[:-1]) | (sorted_hi[1:] != sorted_hi[:-1])
+        del sorted_lo, sorted_hi
     first = by_edge[start]
-    counts = np.diff(np.append(np.flatnonzero(start), len(key)))
-    inverse = np.empty(len(key), dtype=np.int64)
+    counts = np.diff(np.append(np.flatnonzero(start), len(lo)))
+    inverse = np.empty(len(lo), dtype=np.int64)
     inverse[by_edge] = np.cumsum(start) - 1
     return EdgeTable(edges=np.column_stack([lo[first], hi[first]]), counts=counts, half_to_edge=inverse,
                      halves=halves, by_edge=by_edge)
+
+
+def _order_by_edge(lo: np.ndarray, hi: np.ndarray, shift: int) -> np.ndarray:
+    """The half-edge indices (H,) ordered by (lo, hi, index), lo/hi (H,) their vertex pairs:
+    a sort by (hi, index), then one by (lo, rank in the first), each an integer sort of a value
+    with the index (below 2**shift) in its low bits — a two-digit radix order of the pairs."""
+    mask = (1 << shift) - 1
+    index = np.arange(len(lo), dtype=np.int64)
+    by_hi = np.sort((hi << shift) | index) & mask
+    by_lo = np.sort((lo[by_hi] << shift) | index) & mask
+    return by_hi[by_lo]
 
 
 def euler_characteristic(n_vertices: int, faces: np.ndarray) -> int:

@@ -196,6 +196,44 @@ def test_distortion_of_known_affine_maps():
     assert np.allclose(conformal, 1.0) and np.allclose(ratio, -1.0) and flipped.all()
 
 
+def test_carried_jacobians_equal_the_ones_of_the_final_layout():
+    # unwrap carries the Jacobians it chose "up" with through the rotation and scale instead of
+    # recomputing them from the final layout: both ways agree, and so do the quantiles from one sort
+    bumpy = cylinder_section(nu=41, nv=31, bumps=0.02)
+    vertices = bumpy.vertices - bumpy.vertices.mean(axis=0)
+    boundary, edges = U._check_disk(bumpy)
+    raw = U._lscm(vertices, bumpy.faces, boundary, edges)
+    geometry = U.face_geometry(vertices, bumpy.faces)
+    side = U.drawing_side(geometry[2], geometry[3], bumpy.faces, bumpy.vertex_normals)
+    for layout in (raw, raw * [-1.0, 1.0]):          # as LSCM gave it, and mirrored
+        uv, carried = U._normalised(layout, bumpy.faces, geometry, side, rotate=True)
+        direct = U.face_jacobians(geometry[4], geometry[3], bumpy.faces, uv)
+        assert np.abs(carried - direct).max() < 1e-12 * np.abs(direct).max()
+        assert np.array_equal(uv, U._normalise(layout, bumpy.faces, geometry, side, rotate=True))
+    values, weights = np.random.default_rng(4).normal(size=(2, 500))
+    weights = np.abs(weights)
+    qs = (0.05, 0.5, 0.95)
+    assert U.weighted_quantiles(values, weights, qs) == tuple(U.weighted_quantile(values, weights, q) for q in qs)
+
+
+@pytest.mark.parametrize("spread", [1, 40_000])
+def test_edge_table_equals_numpy_unique_on_small_and_huge_vertex_ids(spread):
+    # spread 40 000: vertex ids up to ~4e7, whose pair keys and half-edge index do not fit one
+    # 62-bit sort, so edge_table takes its two-sort path; both must give np.unique's table
+    from ssk_cli.surface.mesh import edge_table, half_edges
+
+    rng = np.random.default_rng(7)
+    faces = rng.choice(1000, size=(1500, 3)) * spread
+    faces = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])]
+    table = edge_table(faces)
+    halves = half_edges(faces)
+    lo, hi = halves.min(axis=1), halves.max(axis=1)
+    keys, inverse, counts = np.unique(lo * (hi.max() + 1) + hi, return_inverse=True, return_counts=True)
+    assert np.array_equal(table.half_to_edge, inverse.ravel()) and np.array_equal(table.counts, counts)
+    assert np.array_equal(table.edges, np.c_[keys // (hi.max() + 1), keys % (hi.max() + 1)])
+    assert np.array_equal(table.by_edge, np.lexsort((np.arange(len(lo)), hi, lo)))
+
+
 def test_closed_surface_is_refused():
     vertices = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
     faces = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
