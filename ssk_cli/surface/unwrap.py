@@ -24,7 +24,7 @@ import numpy as np
 from .. import progress, tolerances
 from ..artifacts import UV, Surface
 from ..errors import GeometryError, SskWarning, UsageError
-from ..geometry import face_areas, face_cross
+from ..geometry import face_areas
 
 METHODS = ("lscm", "projection", "arap")
 #: σ1/σ2 reported for UV triangles collapsed to a segment or a point (σ2 = 0)
@@ -44,18 +44,30 @@ def face_geometry(vertices: np.ndarray, faces: np.ndarray):
     """
     p0, p1, p2 = (vertices[faces[:, k]] for k in range(3))
     e1, e2 = p1 - p0, p2 - p0
-    cross = np.cross(e1, e2)
+    cross = cross3(e1, e2)
     double_area = np.linalg.norm(cross, axis=1)
     len1 = np.linalg.norm(e1, axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         t1 = e1 / np.where(len1 > 0, len1, 1.0)[:, None]
         normal = cross / np.where(double_area > 0, double_area, 1.0)[:, None]
-    t2 = np.cross(normal, t1)
+    t2 = cross3(normal, t1)
     local = np.zeros((len(faces), 2, 2))
     local[:, 0, 0] = len1
     local[:, 0, 1] = np.sum(e2 * t1, axis=1)
     local[:, 1, 1] = np.sum(e2 * t2, axis=1)
     return t1, t2, normal, 0.5 * double_area, local
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross products (N, 3) of ``a``, ``b`` (N, 3): the same operations as
+    ``np.cross`` (so the same bits), without its generic axis handling (about twice as fast)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    np.subtract(a1 * b2, a2 * b1, out=out[:, 0])
+    np.subtract(a2 * b0, a0 * b2, out=out[:, 1])
+    np.subtract(a0 * b1, a1 * b0, out=out[:, 2])
+    return out
 
 
 def face_jacobians(local: np.ndarray, area: np.ndarray, faces: np.ndarray, uv: np.ndarray) -> np.ndarray:
@@ -209,7 +221,7 @@ def half_cotangents(vertices: np.ndarray, faces: np.ndarray, chunk: int = 1 << 2
             e2 = tri[:, (k + 2) % 3] - tri[:, k]
             with np.errstate(invalid="ignore", divide="ignore"):
                 out[start:start + chunk, k] = 0.5 * np.einsum("ij,ij->i", e1, e2) / np.linalg.norm(
-                    np.cross(e1, e2), axis=1)
+                    cross3(e1, e2), axis=1)
     return out
 
 
@@ -436,11 +448,20 @@ def winding_side(vertices: np.ndarray, faces: np.ndarray, vertex_normals: np.nda
     """:func:`drawing_side` from the mesh itself (V, 3), (F, 3), (V, 3), ``chunk`` faces at a
     time: the sign of Σ (e1 × e2) · Σ vertex normals over the faces, twice the area-weighted sum
     drawing_side takes."""
-    total = 0.0
+    return _side_and_area(vertices, faces, vertex_normals, chunk)[0]
+
+
+def _side_and_area(vertices: np.ndarray, faces: np.ndarray, vertex_normals: np.ndarray,
+                   chunk: int = 1 << 20) -> tuple[float, float]:
+    """(:func:`winding_side`, the faces' total area m²) from one pass over the faces."""
+    total = area = 0.0
     for start in range(0, len(faces), chunk):
         part = faces[start:start + chunk]
-        total += float(np.sum(face_cross(vertices, part) * vertex_normals[part].sum(axis=1)))
-    return 1.0 if total >= 0 else -1.0
+        p0 = vertices[part[:, 0]]
+        cross = cross3(vertices[part[:, 1]] - p0, vertices[part[:, 2]] - p0)   # as geometry.face_cross
+        total += float(np.sum(cross * vertex_normals[part].sum(axis=1)))
+        area += 0.5 * float(np.sum(np.linalg.norm(cross, axis=1)))
+    return (1.0 if total >= 0 else -1.0), area
 
 
 def _face_geometry_with_area(vertices: np.ndarray, faces: np.ndarray):
@@ -501,7 +522,7 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
     centre = 0.5 * (surface.vertices.min(axis=0) + surface.vertices.max(axis=0))
     vertices = np.ascontiguousarray(surface.vertices - centre)  # conditioning: far-off meshes
     faces = np.ascontiguousarray(surface.faces, dtype=np.int64)
-    side = winding_side(vertices, faces, surface.vertex_normals)
+    side, total_area = _side_and_area(vertices, faces, surface.vertex_normals)
     if method == "projection":
         del table
         geometry = _face_geometry_with_area(vertices, faces)
@@ -513,7 +534,7 @@ def unwrap(surface: Surface, *, method: str = "lscm") -> UV:
                                 "projection plane: use `method` lscm")
         raw = _projection(vertices, faces, mean_normal / length)
     else:
-        if not np.sum(face_areas(vertices, faces)) > 0:
+        if not total_area > 0:
             raise GeometryError("the surface has zero area: all its triangles are degenerate")
         progress.note(f"solving {method.upper()} on {len(faces):,} faces")
         # the centred copy and the edge table go to the solve, which frees them before factorising

@@ -214,6 +214,8 @@ def test_carried_jacobians_equal_the_ones_of_the_final_layout():
     weights = np.abs(weights)
     qs = (0.05, 0.5, 0.95)
     assert U.weighted_quantiles(values, weights, qs) == tuple(U.weighted_quantile(values, weights, q) for q in qs)
+    a, b = np.random.default_rng(5).normal(size=(2, 300, 3))
+    assert np.array_equal(U.cross3(a, b), np.cross(a, b))      # the same bits as numpy's
 
 
 @pytest.mark.parametrize("spread", [1, 40_000])
