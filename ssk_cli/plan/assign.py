@@ -51,23 +51,36 @@ def _run_lengths(mask: np.ndarray) -> np.ndarray:
     return nxt_false - idx
 
 
-def assign_strokes(stroke_ranges: np.ndarray, drawable: np.ndarray, margin: np.ndarray):
+def _margin_block(margin, first: int, last: int, cols: np.ndarray) -> np.ndarray:
+    """Rows ``first..last`` and columns ``cols`` of ``margin`` (dense, or scipy.sparse: implicit 0) dense."""
+    block = margin[first:last + 1]
+    return block[:, cols].toarray() if hasattr(block, "toarray") else np.asarray(block[:, cols])
+
+
+def assign_strokes(stroke_ranges: np.ndarray, drawable: np.ndarray, margin):
     """Split the drawing among bases: a stroke whole when one base can draw all of it (the one
     with the widest margin), else greedy longest pieces (fewest cuts for that stroke).
 
     stroke_ranges : (S, 2) first/last pose index of each stroke; drawable : (N, J) bool;
-    margin : (N, J) m, how far inside the coverage circle each pose is.
+    margin : (N, J) m, how far inside the coverage circle each pose is (dense, or a
+    ``scipy.sparse`` matrix whose missing entries are 0). Each stroke looks only at the bases
+    that draw one of its poses (in column order, so ties go as over all columns).
     Returns (pieces (R, 3) int = (base, first, last), seams = number of cuts). Poses no base
     can draw are left out (the caller checks).
     """
     pieces = []
     seams = 0
     for first, last in stroke_ranges:
-        ok = drawable[first:last + 1]
+        block = drawable[first:last + 1]
+        cols = np.flatnonzero(block.any(axis=0))
+        if cols.size == 0:
+            continue
+        ok = block[:, cols]
+        marg = _margin_block(margin, first, last, cols)
         whole = np.flatnonzero(ok.all(axis=0))
         if whole.size:
-            worst = margin[first:last + 1][:, whole].min(axis=0)
-            pieces.append((int(whole[np.argmax(worst)]), int(first), int(last)))
+            worst = marg[:, whole].min(axis=0)
+            pieces.append((int(cols[whole[np.argmax(worst)]]), int(first), int(last)))
             continue
         runs = _run_lengths(ok)
         i = 0
@@ -79,7 +92,7 @@ def assign_strokes(stroke_ranges: np.ndarray, drawable: np.ndarray, margin: np.n
                 i += 1
                 continue
             tied = np.flatnonzero(runs[i] == best_len)
-            b = int(tied[np.argmax(margin[first + i, tied])])
+            b = int(cols[tied[np.argmax(marg[i, tied])]])
             pieces.append((b, int(first + i), int(first + i + best_len - 1)))
             parts += 1
             i += best_len
@@ -169,6 +182,13 @@ def verify_by_ik(poses: A.Poses, bases: np.ndarray, point_base: np.ndarray, todo
     return ok_all, q_of
 
 
+def _hstack_sparse(a, b):
+    """Two margin matrices (N, J1) and (N, J2) side by side, CSR (sparse) or dense as ``a``."""
+    import scipy.sparse as sp
+
+    return sp.hstack([a, b], format="csr") if sp.issparse(a) else np.hstack([a, b])
+
+
 def _point_base(pieces: np.ndarray, n: int) -> np.ndarray:
     point_base = np.full(n, -1, dtype=np.int64)
     for b, f, l in pieces:
@@ -195,7 +215,7 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
     verified there} and ``prior`` (a :class:`RoundState` of the same bases: its IK verdicts stand,
     so only what changed is solved again)."""
     n = len(poses.position)
-    drawable, margin = model.coverage_of(poses.position, poses.normal, bases, centres)
+    drawable, margin = model.coverage_of(poses.position, poses.normal, bases, centres, sparse=True)
     reserve = drawable.copy()
     drawable[:, active:] = False
     reserve[:, :active] = False
@@ -222,8 +242,10 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
             if not len(new_b):
                 break
             bases, centres, added = np.vstack([bases, new_b]), np.vstack([centres, new_c]), added + len(new_b)
-            new_cov, new_marg = model.coverage_of(poses.position, poses.normal, new_b, new_c)
-            drawable, margin = np.hstack([drawable, new_cov]), np.hstack([margin, new_marg])
+            new_cov, new_marg = model.coverage_of(poses.position, poses.normal, new_b, new_c, sparse=True)
+            margin = _hstack_sparse(margin, new_marg)
+            # one (N, J) array replaced at a time: the old one is freed before the next grows
+            drawable = np.hstack([drawable, new_cov])
             verified = np.hstack([verified, np.zeros_like(new_cov)])
             failed = np.hstack([failed, np.zeros_like(new_cov)])
             reserve = np.hstack([reserve, np.zeros_like(new_cov)])
@@ -331,25 +353,30 @@ def bases_for_orphans(poses: A.Poses, orphans: np.ndarray, model, wall_tree, *, 
     return sub.base[pick], sub.centre[pick]
 
 
-def check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed, verify=None):
+def check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed, verify=None, workers: int = 1):
     """:func:`plan.motion_check.check_runs` with a pybullet probe of the wall (``verify``: the IK
-    a pose must pass from a new posture or base); returns (pieces, MotionReport)."""
+    a pose must pass from a new posture or base), on ``workers`` processes (each its own probe;
+    the same result); returns (pieces, MotionReport)."""
     from ..robot import ik
     from . import motion_check
 
     from ..errors import SimulationError
 
+    def make_probe():
+        return motion_check.WallProbe(poses.surface, urdf=ik_options.get("urdf"),
+                                      pen_length=ik_options.get("pen_length"), lift=lift, near=poses.position,
+                                      tip=ik_options.get("tip"))
+
     try:
-        probe = motion_check.WallProbe(poses.surface, urdf=ik_options.get("urdf"),
-                                       pen_length=ik_options.get("pen_length"), lift=lift, near=poses.position,
-                                       tip=ik_options.get("tip"))
+        probe = make_probe()
     except SimulationError as exc:
         warnings.warn(f"the arm's links were not checked against the wall: {exc}", SskWarning)
         probe = None
     try:
         pieces, motion = motion_check.check_runs(pieces, poses, bases, q_of, solve, speed=draw_speed,
                                                  velocity_limits=np.asarray(ik.robot_cell(ik_options.get("urdf"), ik_options.get("tip", ik.TIP)).velocity, float),
-                                                 seed=seed, options=ik_options, probe=probe, verify=verify)
+                                                 seed=seed, options=ik_options, probe=probe, verify=verify,
+                                                 workers=workers, probe_factory=make_probe if probe is not None else None)
     finally:
         if probe is not None:
             probe.close()

@@ -501,7 +501,7 @@ def _check_run_motion(poses: A.Poses, assignment: Assignment, report: CoverRepor
     and poses moved to other bases as it says, ``report.motion`` its MotionReport."""
     assignment.pieces, report.motion = check_motion(
         assignment.pieces, poses, assignment.bases, assignment.q_of, raw_solve, seed, ik_options, o.lift, o.speed,
-        verify=margin_mod.margin_solver(raw_solve, margins, o.hop))
+        verify=margin_mod.margin_solver(raw_solve, margins, o.hop), workers=o.workers)
     assignment.seams += report.motion.splits
     for i, b in report.motion.moved.items():
         assignment.point_base[i] = b

@@ -112,30 +112,45 @@ class Coverage3D:
             worst[sel] = np.minimum(worst[sel], m)
         return ok, np.where(ok, worst, 0.0)
 
-    def coverage_of(self, points, normals, bases: np.ndarray, centres=None, chunk: int = 2_000_000):
-        """(N, J) bool coverage and (N, J) float32 margin (table grid steps) of every point (N, 3)
-        with its surface normal (N, 3) (the pen along −normal) from every base (J, 4);
-        ``centres`` is not used.
+    def coverage_of(self, points, normals, bases: np.ndarray, centres=None, chunk: int = 2_000_000,
+                    sparse: bool = False, block: int = 32):
+        """(N, J) bool coverage and (N, J) float32 margin (table grid steps; 0 where not covered)
+        of every point (N, 3) with its surface normal (N, 3) (the pen along −normal) from every
+        base (J, 4); ``centres`` is not used. ``sparse``: the margin as a ``scipy.sparse``
+        CSR matrix holding the covered pairs only (a facade's dense margin is GBs).
 
         Only the (point, base) pairs whose floor distance to the base's mount is within the
-        table's farthest distance (and whose height lies in the lifted band) are tested — a
-        KD-tree of the points in the floor plane answers each base —, so the work grows with
+        table's farthest distance (and whose height lies in the lifted band) are tested — the
+        points sorted by x, ``block`` bases at a time (bounded memory) —, so the work grows with
         the pairs that can cover (each point meets the few bases around it), not with N × J;
         the test of each pair is :meth:`covers` exactly, so the result equals the dense one."""
+        import scipy.sparse as sp
+
         points, normals = self.representatives(np.asarray(points, dtype=float), np.asarray(normals, dtype=float))
         bases = np.asarray(bases, dtype=float).reshape(-1, 4)
         n, j = len(points), len(bases)
         ok = np.zeros((n, j), dtype=bool)
-        marg = np.zeros((n, j), dtype=np.float32)
-        if n == 0 or j == 0:
+        marg = None if sparse else np.zeros((n, j), dtype=np.float32)
+        got = ([], [], [])
+        if n and j:
+            order = np.argsort(points[:, 0], kind="stable")
+            for b0 in range(0, j, block):
+                rows, owner = pairs_in_reach(self, points, bases[b0:b0 + block], order=order)
+                owner += b0
+                for s in range(0, len(rows), chunk):
+                    r, o = rows[s:s + chunk], owner[s:s + chunk]
+                    good, m = self.covers(points[r], -normals[r], bases, o)
+                    r, o, m = r[good], o[good], m[good].astype(np.float32)
+                    ok[r, o] = True
+                    if sparse:
+                        for acc, v in zip(got, (r, o, m)):
+                            acc.append(v)
+                    else:
+                        marg[r, o] = m
+        if not sparse:
             return ok, marg
-        rows, owner = pairs_in_reach(self, points, bases)
-        for s in range(0, len(rows), chunk):
-            r, o = rows[s:s + chunk], owner[s:s + chunk]
-            good, m = self.covers(points[r], -normals[r], bases, o)
-            ok[r[good], o[good]] = True
-            marg[r[good], o[good]] = m[good]
-        return ok, marg
+        r, o, m = (np.concatenate(v) if v else np.zeros(0, t) for v, t in zip(got, (np.int64, np.int64, np.float32)))
+        return ok, sp.csr_matrix((m, (r, o)), shape=(n, j), dtype=np.float32)
 
     def targets(self, points: np.ndarray, normals: np.ndarray, remember: bool = False, coarse=None):
         """The universe: points (n, 3) merged on a 3-D grid; returns (points, normals, grid m).
@@ -217,15 +232,17 @@ def find_rows(keys: np.ndarray, queries: np.ndarray) -> np.ndarray:
     return np.where(found, order[pos], -1)
 
 
-def pairs_in_reach(model: Coverage3D, points: np.ndarray, bases: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def pairs_in_reach(model: Coverage3D, points: np.ndarray, bases: np.ndarray,
+                   order: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The (point, base) pairs worth testing: points (N, 3) within the table's farthest floor
     distance (+ one distance step) of each base's (J, 4) mount, at heights inside that base's
-    lifted table. Returns (rows (M,), owner (M,)) int64, grouped by base. The points sorted by x,
-    each base tests the band of x within reach: O(N log N + J·band). The offsets' tips may lie that much farther: the radius grows by the largest."""
+    lifted table. Returns (rows (M,), owner (M,)) int64, grouped by base. The points sorted by x
+    (``order``, their stable argsort by x, when the caller has it), each base tests the band of x
+    within reach: O(N log N + J·band). The offsets' tips may lie that much farther: the radius grows by the largest."""
     t = model.table
     mx, my = RT.mount_position(bases[:, :3], t.mount)
     radius = float(t.max_distance) + float(t.distance[1] - t.distance[0]) + max((abs(o) for o in model.offsets), default=0.0)
-    order = np.argsort(points[:, 0], kind="stable")
+    order = np.argsort(points[:, 0], kind="stable") if order is None else order
     xs, ys = points[order, 0], points[order, 1]
     lo, hi = np.searchsorted(xs, mx - radius), np.searchsorted(xs, mx + radius, side="right")
     rows, owner = [], []

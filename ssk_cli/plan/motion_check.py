@@ -199,41 +199,169 @@ def _resolve(solve, base, positions, axes, q_prev, seed, options, q_first=None):
     return ok, out, tried
 
 
+#: runs per job when the check runs on several worker processes (fixed: the jobs depend on the
+#: plan alone; the merge makes the result that of one process anyway, see :func:`check_runs`)
+CHUNK_RUNS = 48
+
+
+@dataclass
+class _Checker:
+    """What every run's check reads (:func:`_check_run`): the poses, bases (J, 4), the IK
+    ``solve`` and ``verify``, the drawing speed (m/s), joint speed limits (n,), seed, IK keywords."""
+
+    poses: object
+    bases: np.ndarray
+    solve: object
+    verify: object
+    speed: float
+    velocity_limits: np.ndarray
+    seed: int
+    options: dict
+
+
+def _check_run(c: _Checker, r: int, row, q_of: dict, report: MotionReport, probe) -> list:
+    """Run ``r`` = ``row`` (base, first, last) checked as a motion (jumps repaired, touches moved
+    to another posture or base); ``q_of`` and ``report`` updated; returns its segments."""
+    b, f, l = (int(v) for v in row)
+    pos, axes = c.poses.position, -c.poses.normal
+    report.checked_runs += 1
+    idx = np.arange(f, l + 1)
+    q = np.array([q_of[(b, int(i))] for i in idx])
+    q, ok = _repair_jumps(q, idx, b, pos, axes, c.bases, q_of, c.solve, c.speed, c.velocity_limits, c.seed,
+                          c.options, report)
+    base_of = np.full(len(idx), b)
+    if probe is not None:
+        probe.set_base(c.bases[b])
+        touch = probe_sampled(probe, q, pos[idx])
+        if touch.any():
+            report.collisions += [int(i) for i in idx[touch]]
+            base_of, q = _untouch(r, b, idx, touch, q, pos, axes, c.bases, c.verify, probe, c.seed, c.options)
+            for i, bb, qrow in zip(idx, base_of, q):
+                q_of[(int(bb), int(i))] = qrow
+                if bb != b:
+                    report.moved[int(i)] = int(bb)
+            ok = (base_of[1:] == base_of[:-1]) & joint_steps(q, pos[idx], c.speed, c.velocity_limits)
+            report.reposed += int(np.count_nonzero(touch & (base_of == b)))
+    return _segments(idx, base_of, ok, report)
+
+
 def check_runs(pieces: np.ndarray, poses, bases: np.ndarray, q_of: dict, solve, *, speed: float,
                velocity_limits: np.ndarray, seed: int = 0, options: dict | None = None,
-               probe: WallProbe | None = None, verify=None) -> tuple[np.ndarray, MotionReport]:
+               probe: WallProbe | None = None, verify=None, workers: int = 1,
+               probe_factory=None) -> tuple[np.ndarray, MotionReport]:
     """Check every run (base, first, last) of ``pieces`` (R, 3) as a motion; return the runs
     after splitting (R', 3) and the report. ``q_of[(base, pose)]`` holds the IK solutions and
     is updated with re-solved ones; ``solve`` is the IK (``robot.lift.solve_lifted``);
     ``verify`` (default ``solve``) the IK a pose must pass from a new posture or base (cover's
     margin solver). Poses where a link touches the wall get another posture from the same base,
     else another base of ``bases`` (``report.moved``: pose -> base); the run is split where its
-    base or posture changes. ReachError naming the run and its poses when neither is possible."""
-    options = options or {}
-    verify = verify or solve
+    base or posture changes. ReachError naming the run and its poses when neither is possible.
+
+    ``workers`` > 1 (and more than :data:`CHUNK_RUNS` runs): chunks of runs are checked in worker
+    processes (:func:`ssk_cli.workers.process_map`, forked: they read the arguments as they are),
+    each with its own probe from ``probe_factory()`` (None: no probe), and merged in run order;
+    a chunk whose runs read a joint entry an earlier chunk rewrote (a pose shared at a seam) is
+    checked again in this process after the merge of those before it. The result is therefore
+    the one-process result, for any ``workers``."""
+    c = _Checker(poses, bases, solve, verify or solve, speed, velocity_limits, seed, options or {})
+    pieces = np.asarray(pieces, dtype=np.int64).reshape(-1, 3)
+    if workers > 1 and len(pieces) > CHUNK_RUNS and _can_fork():
+        return _check_parallel(c, pieces, q_of, probe, probe_factory, workers)
     report = MotionReport()
     out = []
-    pos, axes = poses.position, -poses.normal
-    for r, (b, f, l) in enumerate(np.asarray(pieces, dtype=np.int64)):
-        report.checked_runs += 1
-        idx = np.arange(f, l + 1)
-        q = np.array([q_of[(int(b), int(i))] for i in idx])
-        q, ok = _repair_jumps(q, idx, int(b), pos, axes, bases, q_of, solve, speed, velocity_limits, seed,
-                              options, report)
-        base_of = np.full(len(idx), int(b))
-        if probe is not None:
-            probe.set_base(bases[b])
-            touch = probe_sampled(probe, q, pos[idx])
-            if touch.any():
-                report.collisions += [int(i) for i in idx[touch]]
-                base_of, q = _untouch(r, int(b), idx, touch, q, pos, axes, bases, verify, probe, seed, options)
-                for i, bb, row in zip(idx, base_of, q):
-                    q_of[(int(bb), int(i))] = row
-                    if bb != b:
-                        report.moved[int(i)] = int(bb)
-                ok = (base_of[1:] == base_of[:-1]) & joint_steps(q, pos[idx], speed, velocity_limits)
-                report.reposed += int(np.count_nonzero(touch & (base_of == b)))
-        out += _segments(idx, base_of, ok, report)
+    for r, row in enumerate(pieces):
+        out += _check_run(c, r, row, q_of, report, probe)
+    return np.array(out, dtype=np.int64).reshape(-1, 3), report
+
+
+def _can_fork() -> bool:
+    import multiprocessing as mp
+
+    return "fork" in mp.get_all_start_methods()
+
+
+class _Overlay(dict):
+    """A worker's view of the parent's joints ``base`` {(base, pose): q}: reads fall through to
+    it, writes stay here (they are the chunk's result)."""
+
+    def __init__(self, base: dict):
+        super().__init__()
+        self.base = base
+
+    def __missing__(self, key):
+        return self.base[key]
+
+
+#: the parallel check's arguments, set before the workers fork (they inherit them; never pickled)
+_JOB: dict = {}
+
+
+def _check_chunk(span):
+    """A worker's job: runs ``span`` = (first, end) checked against the inherited arguments and
+    this process's own probe. Returns (segments, MotionReport, joints written, None) or, when
+    the chunk fails, (None, None, None, the exception) — raised in order by the merge."""
+    c, pieces = _JOB["checker"], _JOB["pieces"]
+    if "probe" not in _JOB:
+        factory = _JOB["probe_factory"]
+        _JOB["probe"] = factory() if factory is not None else None
+    writes, report, out = _Overlay(_JOB["q_of"]), MotionReport(), []
+    try:
+        for r in range(*span):
+            out += _check_run(c, r, pieces[r], writes, report, _JOB["probe"])
+    except Exception as exc:            # noqa: BLE001 - handed to the merge, which decides
+        return None, None, None, exc
+    return out, report, dict(writes), None
+
+
+def _merge_report(into: MotionReport, part: MotionReport) -> None:
+    into.splits += part.splits
+    into.seams += part.seams
+    into.repaired += part.repaired
+    into.collisions += part.collisions
+    into.checked_runs += part.checked_runs
+    into.reposed += part.reposed
+    into.moved.update(part.moved)
+
+
+def _reads_written(pieces: np.ndarray, span, written: dict) -> bool:
+    """True when a run of ``pieces[span[0]:span[1]]`` reads a joint entry (its base, one of its
+    poses) that ``written`` {(base, pose): q} holds."""
+    if not written:
+        return False
+    keys = np.array(list(written), dtype=np.int64).reshape(-1, 2)
+    for b, f, l in pieces[span[0]:span[1]]:
+        if np.any((keys[:, 0] == b) & (keys[:, 1] >= f) & (keys[:, 1] <= l)):
+            return True
+    return False
+
+
+def _check_parallel(c: _Checker, pieces: np.ndarray, q_of: dict, probe, probe_factory, workers: int):
+    """:func:`check_runs` on worker processes, merged in run order (see there)."""
+    from .. import workers as W
+
+    spans = [(a, min(a + CHUNK_RUNS, len(pieces))) for a in range(0, len(pieces), CHUNK_RUNS)]
+    _JOB.clear()
+    _JOB.update(checker=c, pieces=pieces, q_of=q_of, probe_factory=probe_factory)
+    try:
+        results = W.process_map(_check_chunk, spans, workers)
+    finally:
+        own = _JOB.get("probe")       # made here when the map ran inline (inside a worker)
+        _JOB.clear()
+        if own is not None:
+            own.close()
+    report, out, written = MotionReport(), [], {}
+    for span, (segs, part, writes, exc) in zip(spans, results):
+        if _reads_written(pieces, span, written):
+            part, segs, writes = MotionReport(), [], _Overlay(q_of)   # again here, on the merged joints
+            for r in range(*span):
+                segs += _check_run(c, r, pieces[r], writes, part, probe)
+            writes, exc = dict(writes), None
+        if exc is not None:
+            raise exc
+        q_of.update(writes)
+        written.update(writes)
+        _merge_report(report, part)
+        out += segs
     return np.array(out, dtype=np.int64).reshape(-1, 3), report
 
 

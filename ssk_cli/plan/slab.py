@@ -272,14 +272,22 @@ class SlabCoverage:
         base = np.column_stack([cands.base, np.zeros(len(cands.base))])
         return Candidates(cands.centre, base, cands.members), uncovered
 
-    def coverage_of(self, positions, normals, bases, centres):
+    def coverage_of(self, positions, normals, bases, centres, sparse: bool = False):
+        """(N, J) bool coverage and (N, J) margin (m inside circle C, negative outside) of the
+        poses from the bases (J, 4) with their circles' centres (J, 2); ``sparse``: the margin as
+        a ``scipy.sparse`` CSR matrix (the same values: the slab model's instances are small)."""
         n = len(positions)
         if not len(bases):
-            return np.zeros((n, 0), bool), np.zeros((n, 0))
-        nxy = unit_xy(normals)
-        cov = np.column_stack([covered_mask(positions[:, :2], nxy, bb[:3], cc, self.reach, self.facing_deg)
-                               for bb, cc in zip(bases, centres)])
-        marg = self.reach.coverage_radius - np.linalg.norm(positions[:, None, :2] - centres[None], axis=2)
+            cov, marg = np.zeros((n, 0), bool), np.zeros((n, 0))
+        else:
+            nxy = unit_xy(normals)
+            cov = np.column_stack([covered_mask(positions[:, :2], nxy, bb[:3], cc, self.reach, self.facing_deg)
+                                   for bb, cc in zip(bases, centres)])
+            marg = self.reach.coverage_radius - np.linalg.norm(positions[:, None, :2] - centres[None], axis=2)
+        if sparse:
+            import scipy.sparse as sp
+
+            return cov, sp.csr_matrix(marg)
         return cov, marg
 
     def nothing_reached(self) -> str:
