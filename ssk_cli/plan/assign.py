@@ -182,6 +182,46 @@ def verify_by_ik(poses: A.Poses, bases: np.ndarray, point_base: np.ndarray, todo
     return ok_all, q_of
 
 
+@dataclass
+class KnownCoverage:
+    """The coverage ``model``'s verdicts on ``bases`` (J, 4) as it gave them (before a round
+    edits them): bit-packed blocks of the (N, J) bool matrix [(packed (N, ⌈w/8⌉) uint8, w)] and
+    the (N, J) margin; the next margin round on the same bases reads them instead of asking
+    the model again (the model is a pure function of the poses and the bases)."""
+
+    model: object
+    blocks: list
+    margin: object
+    bases: np.ndarray
+
+    def add(self, ok: np.ndarray, margin, bases: np.ndarray) -> None:
+        self.blocks.append((np.packbits(ok, axis=1), ok.shape[1]))
+        self.margin = margin if self.margin is None else _hstack_sparse(self.margin, margin)
+        self.bases = np.vstack([self.bases, bases])
+
+    def matrix(self) -> np.ndarray:
+        return np.hstack([np.unpackbits(p, axis=1, count=w).view(bool) for p, w in self.blocks])
+
+
+def _coverage(model, poses: A.Poses, bases: np.ndarray, centres: np.ndarray, prior, workers: int):
+    """(drawable (N, J) bool, margin (N, J) sparse, :class:`KnownCoverage`) of ``bases`` (J, 4):
+    what ``prior`` (an earlier round's :class:`RoundState`) knows of the leading ones, the
+    coverage ``model`` for the rest."""
+    known = getattr(prior, "coverage", None)
+    if known is None or known.model is not model or len(known.bases) > len(bases) \
+            or not np.array_equal(known.bases, bases[:len(known.bases)]):
+        known = KnownCoverage(model, [], None, np.zeros((0, bases.shape[1])))
+    k = len(known.bases)
+    known = KnownCoverage(model, list(known.blocks), known.margin, known.bases)
+    fresh = None
+    if k < len(bases) or not known.blocks:
+        fresh, marg = model.coverage_of(poses.position, poses.normal, bases[k:], centres[k:], sparse=True,
+                                        workers=workers)
+        known.add(fresh, marg, bases[k:])
+    drawable = fresh if k == 0 and fresh is not None else known.matrix()
+    return drawable, known.margin, known
+
+
 def _hstack_sparse(a, b):
     """Two margin matrices (N, J1) and (N, J2) side by side, CSR (sparse) or dense as ``a``."""
     import scipy.sparse as sp
@@ -215,7 +255,7 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
     verified there} and ``prior`` (a :class:`RoundState` of the same bases: its IK verdicts stand,
     so only what changed is solved again)."""
     n = len(poses.position)
-    drawable, margin = model.coverage_of(poses.position, poses.normal, bases, centres, sparse=True)
+    drawable, margin, known = _coverage(model, poses, bases, centres, prior, workers)
     reserve = drawable.copy()
     drawable[:, active:] = False
     reserve[:, :active] = False
@@ -242,8 +282,10 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
             if not len(new_b):
                 break
             bases, centres, added = np.vstack([bases, new_b]), np.vstack([centres, new_c]), added + len(new_b)
-            new_cov, new_marg = model.coverage_of(poses.position, poses.normal, new_b, new_c, sparse=True)
+            new_cov, new_marg = model.coverage_of(poses.position, poses.normal, new_b, new_c, sparse=True,
+                                                  workers=workers)
             margin = _hstack_sparse(margin, new_marg)
+            known.add(new_cov, new_marg, new_b)
             # one (N, J) array replaced at a time: the old one is freed before the next grows
             drawable = np.hstack([drawable, new_cov])
             verified = np.hstack([verified, np.zeros_like(new_cov)])
@@ -266,7 +308,8 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
             first_pass = 1.0 - int((~ok).sum()) / n
         if ok.all():
             break
-    state = RoundState(bases=bases, centres=centres, verified=verified, failed=failed, q_of=q_of, added=added)
+    state = RoundState(bases=bases, centres=centres, verified=verified, failed=failed, q_of=q_of, added=added,
+                       coverage=known)
     return _final_assignment(poses, state, drawable, margin, ranges, solve, refuse, seed, ik_options, first_pass)
 
 
@@ -309,6 +352,7 @@ class RoundState:
     failed: np.ndarray
     q_of: dict
     added: int = 0
+    coverage: KnownCoverage | None = None
 
 
 def _apply_prior(prior: RoundState, drawable, reserve, verified, failed, q_of: dict):

@@ -113,44 +113,36 @@ class Coverage3D:
         return ok, np.where(ok, worst, 0.0)
 
     def coverage_of(self, points, normals, bases: np.ndarray, centres=None, chunk: int = 2_000_000,
-                    sparse: bool = False, block: int = 32):
+                    sparse: bool = False, block: int = 32, workers: int = 1):
         """(N, J) bool coverage and (N, J) float32 margin (table grid steps; 0 where not covered)
         of every point (N, 3) with its surface normal (N, 3) (the pen along −normal) from every
-        base (J, 4); ``centres`` is not used. ``sparse``: the margin as a ``scipy.sparse``
-        CSR matrix holding the covered pairs only (a facade's dense margin is GBs).
+        base (J, 4); ``centres`` is not used. ``sparse``: the margin as a ``scipy.sparse`` CSR
+        matrix holding the covered pairs only (a facade's dense margin is GBs).
 
         Only the (point, base) pairs whose floor distance to the base's mount is within the
         table's farthest distance (and whose height lies in the lifted band) are tested — the
-        points sorted by x, ``block`` bases at a time (bounded memory) —, so the work grows with
-        the pairs that can cover (each point meets the few bases around it), not with N × J;
-        the test of each pair is :meth:`covers` exactly, so the result equals the dense one."""
+        points sorted by x, ``block`` bases at a time (bounded memory; the blocks on ``workers``
+        processes, :func:`ssk_cli.workers.process_map`) —, so the work grows with the pairs
+        that can cover (each point meets the few bases around it), not with N × J; the test of
+        each pair is :meth:`covers` exactly, so the result equals the dense one for any blocks
+        and workers."""
         import scipy.sparse as sp
 
         points, normals = self.representatives(np.asarray(points, dtype=float), np.asarray(normals, dtype=float))
         bases = np.asarray(bases, dtype=float).reshape(-1, 4)
         n, j = len(points), len(bases)
         ok = np.zeros((n, j), dtype=bool)
-        marg = None if sparse else np.zeros((n, j), dtype=np.float32)
-        got = ([], [], [])
-        if n and j:
-            order = np.argsort(points[:, 0], kind="stable")
-            for b0 in range(0, j, block):
-                rows, owner = pairs_in_reach(self, points, bases[b0:b0 + block], order=order)
-                owner += b0
-                for s in range(0, len(rows), chunk):
-                    r, o = rows[s:s + chunk], owner[s:s + chunk]
-                    good, m = self.covers(points[r], -normals[r], bases, o)
-                    r, o, m = r[good], o[good], m[good].astype(np.float32)
-                    ok[r, o] = True
-                    if sparse:
-                        for acc, v in zip(got, (r, o, m)):
-                            acc.append(v)
-                    else:
-                        marg[r, o] = m
-        if not sparse:
-            return ok, marg
-        r, o, m = (np.concatenate(v) if v else np.zeros(0, t) for v, t in zip(got, (np.int64, np.int64, np.float32)))
-        return ok, sp.csr_matrix((m, (r, o)), shape=(n, j), dtype=np.float32)
+        parts = _covered_pairs(self, points, normals, bases, block, chunk, workers) if n and j else []
+        if parts:
+            r, o, m = (np.concatenate(v) for v in zip(*parts))
+        else:
+            r, o, m = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.float32)
+        ok[r, o] = True
+        if sparse:
+            return ok, sp.csr_matrix((m, (r, o)), shape=(n, j), dtype=np.float32)
+        marg = np.zeros((n, j), dtype=np.float32)
+        marg[r, o] = m
+        return ok, marg
 
     def targets(self, points: np.ndarray, normals: np.ndarray, remember: bool = False, coarse=None):
         """The universe: points (n, 3) merged on a 3-D grid; returns (points, normals, grid m).
@@ -230,6 +222,43 @@ def find_rows(keys: np.ndarray, queries: np.ndarray) -> np.ndarray:
     pos = np.clip(np.searchsorted(kv[order], qv), 0, len(kv) - 1)
     found = kv[order][pos] == qv
     return np.where(found, order[pos], -1)
+
+
+#: what the coverage blocks' workers read (set before they fork; never pickled)
+_BLOCKS: dict = {}
+
+
+def _block_pairs(span) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The covered (point, base) pairs of bases ``span`` = (first, end) of the inherited job:
+    rows (M,), bases (M,) int64 and margins (M,) float32 (:meth:`Coverage3D.covers`)."""
+    model, points, normals, bases, order, chunk = (_BLOCKS[k] for k in ("model", "points", "normals", "bases",
+                                                                         "order", "chunk"))
+    rows, owner = pairs_in_reach(model, points, bases[span[0]:span[1]], order=order)
+    owner += span[0]
+    out = ([], [], [])
+    for s in range(0, len(rows), chunk):
+        r, o = rows[s:s + chunk], owner[s:s + chunk]
+        good, m = model.covers(points[r], -normals[r], bases, o)
+        for acc, v in zip(out, (r[good], o[good], m[good].astype(np.float32))):
+            acc.append(v)
+    return tuple(np.concatenate(v) if v else np.zeros(0, t) for v, t in zip(out, (np.int64, np.int64, np.float32)))
+
+
+def _covered_pairs(model: Coverage3D, points, normals, bases, block: int, chunk: int, workers: int) -> list:
+    """:func:`_block_pairs` of every ``block`` bases, in order, on ``workers`` processes."""
+    import multiprocessing as mp
+
+    from .. import workers as W
+
+    spans = [(b0, min(b0 + block, len(bases))) for b0 in range(0, len(bases), block)]
+    _BLOCKS.update(model=model, points=points, normals=normals, bases=bases, chunk=chunk,
+                   order=np.argsort(points[:, 0], kind="stable"))
+    try:
+        if workers > 1 and len(spans) > 1 and "fork" in mp.get_all_start_methods():
+            return W.process_map(_block_pairs, spans, workers)
+        return [_block_pairs(span) for span in spans]
+    finally:
+        _BLOCKS.clear()
 
 
 def pairs_in_reach(model: Coverage3D, points: np.ndarray, bases: np.ndarray,

@@ -272,10 +272,11 @@ class SlabCoverage:
         base = np.column_stack([cands.base, np.zeros(len(cands.base))])
         return Candidates(cands.centre, base, cands.members), uncovered
 
-    def coverage_of(self, positions, normals, bases, centres, sparse: bool = False):
+    def coverage_of(self, positions, normals, bases, centres, sparse: bool = False, workers: int = 1):
         """(N, J) bool coverage and (N, J) margin (m inside circle C, negative outside) of the
         poses from the bases (J, 4) with their circles' centres (J, 2); ``sparse``: the margin as
-        a ``scipy.sparse`` CSR matrix (the same values: the slab model's instances are small)."""
+        a ``scipy.sparse`` CSR matrix (the same values: the slab model's instances are small);
+        ``workers`` is not used."""
         n = len(positions)
         if not len(bases):
             cov, marg = np.zeros((n, 0), bool), np.zeros((n, 0))
