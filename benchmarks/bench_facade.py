@@ -7,8 +7,8 @@ The job, made with the CLI: a 30 x 8 m wave wall (`ssk canvas wave --width 30 --
 full facade, smaller drawings of the same density below it; 1 M poses = the full facade sampled
 denser) placed with `ssk map --max-spacing 0.0024`, planned with `ssk cover --lift 0,6` and its
 DEFAULTS (exact IK of every pose and its margin tips on --workers 2, motion check). Rows: the
-growth of the cover from 10k to 1M poses, ``REPEATS`` runs each (median and max of wall and CPU,
-the larger peak), the `--no-ik` planner beside it where ``NO_IK`` asks; then the full facade with
+growth of the cover from 10k to 1M poses, ``REPEATS`` runs each below ``ONCE_FROM`` poses, one
+above (median and max of wall and CPU, the larger peak), the `--no-ik` planner beside it where ``NO_IK`` asks; then the full facade with
 `--shift 8h --pen-capacity 150`: its sessions and pen swaps.
 
 Run alone: ``python benchmarks/run.py --only facade`` (tens of minutes; the 1 M-pose row needs ~4 GB).
@@ -31,6 +31,8 @@ from benchmarks.measure import run_measured  # noqa: E402
 SIZES = (10_000, 30_000, 100_000, 300_000, 600_000, 1_000_000)
 #: runs of each size (median and max quoted)
 REPEATS = 2
+#: sizes from this many poses up are run once (each is minutes of CPU and GBs on a shared machine)
+ONCE_FROM = 300_000
 #: sizes also planned with --no-ik (the planner without the IK check, for comparison)
 NO_IK = (600_000,)
 #: poses of the full 28 x 7 m skyline at --max-spacing 0.0024 (measured)
@@ -81,7 +83,8 @@ def _plan_row(label: str, poses: Path, extra: list, tmp: Path, repeats: int = 1)
         return (label, timing, "—", f"plan unreadable: {exc}"), None
     n = len(plan.poses.position)
     return (label, timing, "—", f"{n:,} poses, {plan.distinct_bases()} base poses draw, the wall's cover "
-                                f"{plan.cover_size} (LP bound {plan.lower_bound}), reachable "
+                                f"{plan.cover_size} (LP bound {plan.lower_bound}, gap at most "
+                                f"{100 * plan.optimality_gap:.0f} %), reachable "
                                 f"{100 * plan.reachable_fraction:.0f} %, drawing about "
                                 f"{plan.estimated_time / 3600:.1f} h"), plan
 
@@ -93,7 +96,7 @@ def bench_facade(table, sizes=SIZES, repeats=REPEATS):
         for size in sizes:
             poses = make_job(tmp, size)
             rows.append(_plan_row(f"{size // 1000}k poses, defaults (exact IK + motion check, 2 workers)", poses,
-                                  [], tmp, repeats)[0])
+                                  [], tmp, repeats if size < ONCE_FROM else 1)[0])
             print("[facade]", rows[-1], file=sys.stderr, flush=True)
             if size in NO_IK:
                 rows.append(_plan_row(f"{size // 1000}k poses, --no-ik", poses, ["--no-ik"], tmp)[0])

@@ -187,7 +187,7 @@ def solve_lifted(base, positions, pen_axes, *, urdf=None, pen_length=None, tip=N
     robot's FK and tolerances; the targets that fail it (inside the reach shell) go to
     :func:`ssk_cli.robot.ik.solve_in_base` with its warm starts and ``restarts`` random postures.
     Returns an :class:`~ssk_cli.robot.ik.IKResult`. Bad input is left to ``robot.lift``'s checks."""
-    from ..robot import ik, lift as lift_mod
+    from ..robot import lift as lift_mod
 
     base = np.asarray(base, dtype=float).reshape(-1)
     positions = np.asarray(positions, dtype=float).reshape(-1, 3)
@@ -198,9 +198,21 @@ def solve_lifted(base, positions, pen_axes, *, urdf=None, pen_length=None, tip=N
         return lift_mod.solve_lifted(base, positions, pen_axes, urdf=urdf, pen_length=pen_length, tip=tip,
                                      q_start=q_start, restarts=restarts, seed=seed)
     chain = _chain({"urdf": urdf, "pen_length": pen_length, "tip": tip})
+    return _solve_in_frame(chain, _frame(chain, base), positions, pen_axes, norms, q_start, restarts, seed)
+
+
+def _frame(chain, base: np.ndarray):
+    """(R (3, 3), t (3,), lift offset (3,)) of a base (x, y, yaw[, lift m]) for ``chain``."""
     W = chain.base_transform(base[:3])
-    R, t = W[:3, :3], W[:3, 3]
-    lifted = np.array([0.0, 0.0, float(base[3]) if len(base) > 3 else 0.0])
+    return W[:3, :3], W[:3, 3], np.array([0.0, 0.0, float(base[3]) if len(base) > 3 else 0.0])
+
+
+def _solve_in_frame(chain, frame, positions, pen_axes, norms, q_start, restarts: int, seed: int):
+    """The body of :func:`solve_lifted` once the chain and the base's ``frame`` (:func:`_frame`)
+    are known: targets (N, 3) m, pen axes (N, 3) of lengths ``norms`` (N,), world frame."""
+    from ..robot import ik
+
+    R, t, lifted = frame
     pos_b = np.ascontiguousarray((positions - lifted - t) @ R)
     axes_b = np.ascontiguousarray((pen_axes / norms[:, None]) @ R)
     n = len(pos_b)
@@ -216,3 +228,32 @@ def solve_lifted(base, positions, pen_axes, *, urdf=None, pen_length=None, tip=N
                                seed=seed, warm_start=True)
         q[failed], ok[failed], pe[failed], ae[failed] = res.q, res.ok, res.position_error, res.axis_error
     return ik.IKResult(ok=ok, q=q, position_error=pe, axis_error=ae)
+
+
+def resolve_each(base, positions, pen_axes, q_prev, *, seed: int = 0, urdf=None, pen_length=None, tip=None,
+                 **_ignored):
+    """The motion check's re-solve of a run (``plan.motion_check``) with this module's solver:
+    each target (L, 3) m with pen axis (L, 3), world frame, in order, by
+    ``solve_lifted(base, target, axis, q_start=q, restarts=0, seed=seed)`` where ``q`` (n,) is
+    the last accepted solution (``q_prev`` before any) — the chain and the base's frame found
+    once, each target transformed alone (the same arithmetic as the call on it alone). Returns
+    (ok (L,) bool, q (L, n))."""
+    base = np.asarray(base, dtype=float).reshape(-1)
+    positions = np.asarray(positions, dtype=float).reshape(-1, 3)
+    pen_axes = np.asarray(pen_axes, dtype=float).reshape(-1, 3)
+    chain = _chain({"urdf": urdf, "pen_length": pen_length, "tip": tip})
+    frame = _frame(chain, base) if np.all(np.isfinite(base)) else None
+    out = np.empty((len(positions), len(q_prev)))
+    ok = np.zeros(len(positions), dtype=bool)
+    q = q_prev
+    for i in range(len(positions)):
+        p, a = positions[i:i + 1], pen_axes[i:i + 1]
+        norms = np.linalg.norm(a, axis=1)
+        if frame is None or not norms[0] > 1e-9 or not np.all(np.isfinite(p)):
+            res = solve_lifted(base, p, a, urdf=urdf, pen_length=pen_length, tip=tip, q_start=q, restarts=0,
+                               seed=seed)
+        else:
+            res = _solve_in_frame(chain, frame, p, a, norms, q, 0, seed)
+        ok[i], out[i] = bool(res.ok[0]), res.q[0]
+        q = res.q[0] if ok[i] else q
+    return ok, out

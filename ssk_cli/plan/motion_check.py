@@ -157,11 +157,16 @@ def _resolve(solve, base, positions, axes, q_prev, seed, options, q_first=None):
     """Re-solve a run's poses one after another, each from the previous pose's joints (the
     robot's IK, :func:`ssk_cli.robot.ik.solve_in_base`, on the targets in the frame of ``base``
     (x, y, yaw[, lift]) — what ``robot.lift.solve_lifted`` solves —, the chain read once) when
-    ``solve`` is that judge; any other ``solve`` is called pose by pose. With ``q_first`` (L, n),
+    ``solve`` is that judge; any other ``solve`` is called pose by pose (the compiled
+    ``plan.ik_runs.solve_lifted`` by :func:`ik_runs.resolve_each`, the same calls). With ``q_first`` (L, n),
     the poses' first solutions, it stops once 3 re-solved poses in a row lie within REJOIN rad of
     them. Returns (ok (L,), q (L, n), tried (L,) the poses re-solved)."""
     from ..robot import ik, lift as lift_mod, model
+    from . import ik_runs
 
+    if solve is ik_runs.solve_lifted:          # the same calls, the chain and the base's frame found once
+        ok, out = ik_runs.resolve_each(base, positions, axes, q_prev, seed=seed, **options)
+        return ok, out, np.ones(len(positions), bool)
     if solve not in (lift_mod.solve_lifted, ik.solve_pen_poses):
         out = np.empty((len(positions), len(q_prev)))
         ok = np.zeros(len(positions), dtype=bool)

@@ -147,3 +147,22 @@ def test_a_chunk_reading_a_joint_an_earlier_chunk_rewrote_is_checked_again():
     assert M._reads_written(pieces, (1, 3), {(0, 10): np.zeros(7)})        # the seam pose, same base
     assert not M._reads_written(pieces, (2, 3), {(0, 20): np.zeros(7)})    # another base's entry
     assert not M._reads_written(pieces, (1, 3), {})
+
+
+def test_resolve_each_equals_the_compiled_solver_called_pose_by_pose():
+    from ssk_cli.plan import ik_runs
+
+    wall = make_wall("plane", length=3.0, height=2.0)
+    poses = make_poses(wall, [polyline(((0.4, 1.0), (2.2, 1.2)))])    # runs out of reach at its far end
+    base = np.array([1.0, -0.75, math.pi / 2, 0.1])
+    pos, axes = poses.position[::4], -poses.normal[::4]
+    q0 = model.REST_POSTURE.copy()
+    ok, q = ik_runs.resolve_each(base, pos, axes, q0, seed=3)
+    want_ok, want_q, prev = [], [], q0
+    for i in range(len(pos)):
+        res = ik_runs.solve_lifted(base, pos[i:i + 1], axes[i:i + 1], q_start=prev, restarts=0, seed=3)
+        want_ok.append(bool(res.ok[0]))
+        want_q.append(res.q[0])
+        prev = res.q[0] if res.ok[0] else prev
+    assert ok.tolist() == want_ok and 0 < sum(want_ok) < len(want_ok)
+    assert np.array_equal(q, np.array(want_q))
