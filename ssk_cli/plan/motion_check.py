@@ -134,9 +134,9 @@ class WallProbe:
         """(L,) bool: the arm at each row of q (L, n) has a link other than the pen on the wall."""
         p, c, body = self.p, self.client, self.robot.body
         out = np.zeros(len(q), dtype=bool)
-        for i, row in enumerate(q):
-            for j, v in zip(self.robot.arm_joints, row):
-                p.resetJointState(body, j, float(v), physicsClientId=c)
+        joints = [int(j) for j in self.robot.arm_joints]
+        for i, row in enumerate(q):      # one call sets the arm (as resetJointState joint by joint would)
+            p.resetJointStatesMultiDof(body, joints, [[float(v)] for v in row], physicsClientId=c)
             hits = [h for h in p.getClosestPoints(body, self.wall, PROBE_DISTANCE, physicsClientId=c)
                     if h[3] in self.links]
             if not hits:

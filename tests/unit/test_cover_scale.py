@@ -166,3 +166,26 @@ def test_resolve_each_equals_the_compiled_solver_called_pose_by_pose():
         prev = res.q[0] if res.ok[0] else prev
     assert ok.tolist() == want_ok and 0 < sum(want_ok) < len(want_ok)
     assert np.array_equal(q, np.array(want_q))
+
+
+def test_the_probe_sets_the_arm_in_one_call_as_joint_by_joint_resets_do():
+    from tests.unit.test_motion_check import _shelf_wall, _stroke
+
+    poses, base, q = _stroke()
+    poses, _ = _shelf_wall(poses, 1.25, 0.55)
+    rows = np.vstack([q[::6], q[::6] + np.random.default_rng(0).normal(0, 0.3, q[::6].shape)])
+    probe = M.WallProbe(poses.surface, near=poses.position)
+    try:
+        probe.set_base(base)
+        p, c, body = probe.p, probe.client, probe.robot.body
+        touched = 0
+        for row in rows:
+            for j, v in zip(probe.robot.arm_joints, row):       # the second method: joint by joint
+                p.resetJointState(body, j, float(v), physicsClientId=c)
+            want = p.getClosestPoints(body, probe.wall, M.PROBE_DISTANCE, physicsClientId=c)
+            probe.touching(np.zeros((1, 7)))                      # elsewhere first
+            touched += int(probe.touching(row[None])[0])          # leaves the arm where it set it
+            assert p.getClosestPoints(body, probe.wall, M.PROBE_DISTANCE, physicsClientId=c) == want
+    finally:
+        probe.close()
+    assert 0 < touched < len(rows)
