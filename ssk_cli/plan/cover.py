@@ -341,7 +341,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = No
         schedule_pen_swaps(plan, o.pen_capacity)
     report.timing = finish_motion(plan, motion_mod.Motion(joint_fraction=o.speed_fraction, base_speed=o.base_speed),
                                   raw_solve, o.model_error, seed, _ik_options(reach),
-                                  after=None if o.shift is None else lambda p, m, tl: cut_sessions(p, m, tl, o.shift))
+                                  after=None if o.shift is None else lambda p, m, tl: cut_sessions(p, m, tl, o.shift),
+                                  workers=o.workers)
     report.time = _time.perf_counter() - t0
     return plan.validate(), report
 

@@ -29,6 +29,8 @@ MAX_UNIVERSE = 20000
 #: than the drawing's poses: it only steers the cover to reach the whole wall (the table's own
 #: step is 5 cm), while each pose answers for its own cell
 WALL_GRID_FACTOR = 2
+#: bases per block of :meth:`Coverage3D.coverage_of` (a job of its workers; bounds its memory)
+COVERAGE_BLOCK = 32
 #: lift positions are multiples of this step (m) inside the travel
 LIFT_STEP = 0.05
 #: a candidate's tip bearing from the wall normal, and its heading jitter (deg)
@@ -113,7 +115,7 @@ class Coverage3D:
         return ok, np.where(ok, worst, 0.0)
 
     def coverage_of(self, points, normals, bases: np.ndarray, centres=None, chunk: int = 2_000_000,
-                    sparse: bool = False, block: int = 32, workers: int = 1):
+                    sparse: bool = False, block: int | None = None, workers: int = 1):
         """(N, J) bool coverage and (N, J) float32 margin (table grid steps; 0 where not covered)
         of every point (N, 3) with its surface normal (N, 3) (the pen along −normal) from every
         base (J, 4); ``centres`` is not used. ``sparse``: the margin as a ``scipy.sparse`` CSR
@@ -121,7 +123,7 @@ class Coverage3D:
 
         Only the (point, base) pairs whose floor distance to the base's mount is within the
         table's farthest distance (and whose height lies in the lifted band) are tested — the
-        points sorted by x, ``block`` bases at a time (bounded memory; the blocks on ``workers``
+        points sorted by x, ``block`` (default :data:`COVERAGE_BLOCK`) bases at a time (bounded memory; the blocks on ``workers``
         processes, :func:`ssk_cli.workers.process_map`) —, so the work grows with the pairs
         that can cover (each point meets the few bases around it), not with N × J; the test of
         each pair is :meth:`covers` exactly, so the result equals the dense one for any blocks
@@ -132,6 +134,7 @@ class Coverage3D:
         bases = np.asarray(bases, dtype=float).reshape(-1, 4)
         n, j = len(points), len(bases)
         ok = np.zeros((n, j), dtype=bool)
+        block = COVERAGE_BLOCK if block is None else block
         parts = _covered_pairs(self, points, normals, bases, block, chunk, workers) if n and j else []
         if parts:
             r, o, m = (np.concatenate(v) for v in zip(*parts))

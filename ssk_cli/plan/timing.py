@@ -59,17 +59,76 @@ def base_travel_time(bases: np.ndarray, wall_tree, base_radius: float, clearance
 
 
 def finish_motion(plan: A.Plan, motion, solve, model_error: float, seed: int, ik_options: dict,
-                  after=None) -> dict:
+                  after=None, workers: int = 1) -> dict:
     """Phase 5: verify the plan's pen-up hops (when ``solve`` is given), set its per-run travel
     heights and its ``estimated_time`` from the motion model; ``after(plan, motion, timeline)``
-    then sees the timeline (the sessions, :mod:`.sessions`); return the time by kind of segment (s)."""
+    then sees the timeline (the sessions, :mod:`.sessions`); return the time by kind of segment (s).
+    The travel heights and joints of the visits are found on ``workers`` processes (:func:`_travel`)."""
     motion = motion.with_plan(plan)
     if solve is not None:
         margin_mod.check_hops(plan, motion, solve, model_error, seed=seed, **ik_options)
-        plan.run_travel = margin_mod.travel_heights(plan, motion, solve, seed=seed, **ik_options)
-    timeline = motion_mod.plan_timeline(plan, motion, motion_mod.travel_configs(plan, motion, seed=seed,
-                                                                                **ik_options))
+    heights, q_travel = _travel(plan, motion, solve, seed, ik_options, workers)
+    if heights is not None:
+        plan.run_travel = heights
+    timeline = motion_mod.plan_timeline(plan, motion, q_travel)
     plan.estimated_time = timeline.total
     if after is not None:
         after(plan, motion, timeline)
     return timeline.by_kind()
+
+
+class _Visits:
+    """The runs of some visits of a plan (rows (R',) of its sequence, whole visits, in order),
+    as :func:`margin.travel_heights` and :func:`motion.travel_configs` read a plan."""
+
+    def __init__(self, plan, rows: np.ndarray, run_travel=None):
+        self.poses, self.base_pose, self.base_lift = plan.poses, plan.base_pose, plan.base_lift
+        self.sequence = np.asarray(plan.sequence)[rows]
+        self.run_layer = plan.runs_layer()[rows]
+        self.run_travel = None if run_travel is None else np.asarray(run_travel)[rows]
+
+
+#: visits per job of :func:`_travel` (fixed; each visit's IK batches are the same in any job)
+VISITS_PER_JOB = 24
+#: what the jobs of :func:`_travel` read (set before the workers fork; never pickled)
+_TRAVEL: dict = {}
+
+
+def _travel_job(visits) -> tuple:
+    """Travel heights (R',) (None without IK) and joints {(local run, 0|1): q} of the runs of visits
+    ``visits`` = (first, end) of the inherited plan."""
+    plan, motion, solve, seed, ik_options = (_TRAVEL[k] for k in ("plan", "motion", "solve", "seed", "ik_options"))
+    rows = np.flatnonzero((plan.sequence[:, 0] >= visits[0]) & (plan.sequence[:, 0] < visits[1]))
+    view = _Visits(plan, rows, plan.run_travel)
+    heights = None
+    if solve is not None:
+        heights = view.run_travel = margin_mod.travel_heights(view, motion, solve, seed=seed, **ik_options)
+    return rows, heights, motion_mod.travel_configs(view, motion, seed=seed, **ik_options)
+
+
+def _travel(plan, motion, solve, seed: int, ik_options: dict, workers: int):
+    """(travel heights (R,) m or None without ``solve``, travel joints {(run, 0|1): q}) of every
+    run, as :func:`margin.travel_heights` and :func:`motion.travel_configs` give them for the
+    whole plan: each visit's runs are solved in the same batches whichever job holds them,
+    jobs of :data:`VISITS_PER_JOB` visits on ``workers`` processes (``workers.process_map``)."""
+    import multiprocessing as mp
+
+    from .. import workers as W
+
+    visits = len(plan.base_pose)
+    spans = [(a, min(a + VISITS_PER_JOB, visits)) for a in range(0, visits, VISITS_PER_JOB)]
+    _TRAVEL.update(plan=plan, motion=motion, solve=solve, seed=seed, ik_options=ik_options)
+    try:
+        if workers > 1 and len(spans) > 1 and "fork" in mp.get_all_start_methods():
+            parts = W.process_map(_travel_job, spans, workers)
+        else:
+            parts = [_travel_job(span) for span in spans]
+    finally:
+        _TRAVEL.clear()
+    heights = None if solve is None else np.full(len(plan.sequence), motion.pen_lift)
+    q_travel = {}
+    for rows, h, q in parts:
+        if heights is not None:
+            heights[rows] = h
+        q_travel.update({(int(rows[r]), side): v for (r, side), v in q.items()})
+    return heights, q_travel

@@ -189,3 +189,31 @@ def test_the_probe_sets_the_arm_in_one_call_as_joint_by_joint_resets_do():
     finally:
         probe.close()
     assert 0 < touched < len(rows)
+
+
+def test_a_plan_on_two_workers_equals_the_plan_on_one(monkeypatch):
+    """Every parallel stage on (the IK check, coverage blocks, motion check, travel), cut small."""
+    import dataclasses
+
+    from ssk_cli.plan import ik_runs, timing
+    from ssk_cli.plan.cover import plan_cover
+
+    monkeypatch.setattr(ik_runs, "MIN_POSES", 1)
+    monkeypatch.setattr(ik_runs, "CHUNK_POSES", 60)
+    monkeypatch.setattr(C, "COVERAGE_BLOCK", 2)
+    monkeypatch.setattr(M, "CHUNK_RUNS", 1)
+    monkeypatch.setattr(timing, "VISITS_PER_JOB", 1)
+    wall = make_wall("wave", length=4.0, height=2.8)
+    strokes = [polyline([(0.4, 0.6), (1.0, 0.7)]), polyline([(0.6, 2.3), (1.6, 2.4)]),
+               polyline([(3.0, 0.6), (3.1, 2.0)])]
+    poses = make_poses(wall, strokes)
+    reach, _ = RT.cached_table_reach()
+    reach = dataclasses.replace(reach, z_min=0.5, z_max=2.5)
+    plans = [plan_cover(poses, reach, lift=(0.0, 1.0), universe="drawing", shift=600.0, pen_capacity=1.0,
+                        workers=w, seed=2)[0] for w in (1, 2)]
+    one, two = plans
+    assert len(one.base_pose) >= 3 and len(one.sequence) >= 3 and one.reachable_fraction == 1.0
+    for name in ("base_pose", "point_base", "sequence", "base_lift", "run_travel", "cover_pose", "base_path",
+                 "visit_session", "session_time", "run_pen_swap", "pose_margin"):
+        assert np.array_equal(getattr(one, name), getattr(two, name)), name
+    assert (one.estimated_time, one.seams, one.pen_swaps) == (two.estimated_time, two.seams, two.pen_swaps)
