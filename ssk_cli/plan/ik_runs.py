@@ -165,8 +165,8 @@ def verify_runs(positions: np.ndarray, pen_axes: np.ndarray, stroke: np.ndarray,
     # what failed from its seed: alone, as the solver would (rest posture, warm starts, restarts)
     failed = np.flatnonzero(~ok & prefilter)
     if failed.size:
-        res = ik.solve_in_base(chain, pos_b[failed], axes_b[failed], restarts=restarts, seed=seed)
-        q[failed], ok[failed] = res.q, res.ok
+        ok[failed], q[failed] = solve_alone(robot, chain, pos_b[failed], axes_b[failed], restarts=restarts,
+                                            seed=seed, workers=workers)
     if offsets and ok.any():                 # the tips s m out along the normal
         for s, (ok_s, _) in zip(offsets, pool(ok, q, offsets)):
             again = np.flatnonzero(ok & ~ok_s)
@@ -175,6 +175,89 @@ def verify_runs(positions: np.ndarray, pen_axes: np.ndarray, stroke: np.ndarray,
                                        restarts=restarts, seed=seed, warm_start=False)
                 ok_s[again] = res.ok
             ok = ok & ok_s
+    return ok, q
+
+
+#: targets per job when :func:`solve_alone` splits the failures among the workers
+ALONE_CHUNK = 512
+
+
+def _attempt_job(job):
+    """One job of :func:`solve_alone`: ``robot.ik``'s DLS attempt (``_dls``, then the FK errors)
+    of targets (M, 3) with axes (M, 3), base frame, from ``q_init`` (M, n) for ``iterations``
+    iterations; with ``restarts`` > 0 the restart postures are tried after it as
+    ``robot.ik.solve_in_base`` tries them, on the targets still failing (the job's own state:
+    a target's restarts depend on it alone). Returns (q (M, n), position error (M,), axis
+    error (M,), ok (M,)) of the best attempt so far, given the errors ``best`` (M,) × 2 it beats."""
+    from ..robot import ik
+
+    robot, pos, axes, q, pe, ae, q_init, iterations, restarts, seed = job
+    chain = _chain(robot)
+    home = ik.home_posture(chain)
+    q, pe, ae = q.copy(), pe.copy(), ae.copy()
+    ok = ik._accept(chain, q, pe, ae)
+
+    def attempt(idx, start, its):
+        q_try = ik._dls(chain, pos[idx], axes[idx], start, home, iterations=its)
+        e_p, e_a = ik._errors(chain, q_try, pos[idx], axes[idx])
+        better = (e_p + 0.1 * e_a) < (pe[idx] + 0.1 * ae[idx])
+        sel = idx[better]
+        q[sel], pe[sel], ae[sel] = q_try[better], e_p[better], e_a[better]
+        ok[idx] = ik._accept(chain, q[idx], pe[idx], ae[idx])
+
+    if q_init is not None:
+        attempt(np.arange(len(pos)), q_init, iterations)
+    seeds = ik.restart_postures(chain, restarts, seed)
+    for r in range(restarts):
+        failed = np.flatnonzero(~ok)
+        if failed.size == 0:
+            break
+        attempt(failed, np.broadcast_to(seeds[r], (failed.size, chain.dof)), 60)
+    return q, pe, ae, ok
+
+
+def solve_alone(robot: dict, chain, positions: np.ndarray, pen_axes: np.ndarray, *, restarts: int = 8,
+                seed: int = 0, workers: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """``robot.ik.solve_in_base(chain, positions, pen_axes, restarts=restarts, seed=seed)`` (the
+    rest posture, two rounds of warm starts from the nearest solved target, then ``restarts``
+    random postures) with its attempts split among ``workers`` processes in jobs of
+    :data:`ALONE_CHUNK` targets: every attempt of a target depends on that target alone (its
+    DLS rows are independent; the warm starts' choice of the nearest solved target is made here,
+    over all), so the result is solve_in_base's. Targets (N, 3) m and unit axes (N, 3), base
+    frame. Returns (ok (N,) bool, q (N, n))."""
+    from .. import workers as W
+    from ..robot import ik
+
+    n = len(positions)
+    if workers <= 1 or n <= ALONE_CHUNK:
+        res = ik.solve_in_base(chain, positions, pen_axes, restarts=restarts, seed=seed)
+        return res.ok, res.q
+    axes = pen_axes / np.linalg.norm(pen_axes, axis=1)[:, None]
+    home = ik.home_posture(chain)
+    q = np.broadcast_to(np.clip(home, chain.lower, chain.upper), (n, chain.dof)).copy()
+    pe, ae = np.full(n, np.inf), np.full(n, np.pi)
+
+    def run(idx, q_init, its, rs):
+        spans = [idx[a:a + ALONE_CHUNK] for a in range(0, len(idx), ALONE_CHUNK)]
+        jobs = [(robot, positions[i], axes[i], q[i], pe[i], ae[i], None if q_init is None else q_init[k:k + len(i)],
+                 its, rs, seed) for k, i in zip(range(0, len(idx), ALONE_CHUNK), spans)]
+        for i, (qq, p, a, _) in zip(spans, W.process_map(_attempt_job, jobs, workers, "IK check › alone",
+                                                         unit="jobs")):
+            q[i], pe[i], ae[i] = qq, p, a
+        return ik._accept(chain, q, pe, ae)
+
+    ok = run(np.arange(n), q.copy(), 100, 0)
+    for _ in range(2):                       # warm starts: the nearest solved target (the previous preferred)
+        failed, solved = np.flatnonzero(~ok), np.flatnonzero(ok)
+        if failed.size == 0 or solved.size == 0:
+            break
+        at = np.searchsorted(solved, failed)
+        prev, nxt = solved[np.clip(at - 1, 0, solved.size - 1)], solved[np.clip(at, 0, solved.size - 1)]
+        use = np.where(np.abs(prev - failed) <= np.abs(nxt - failed), prev, nxt)
+        ok = run(failed, q[use], 100, 0)
+    failed = np.flatnonzero(~ok)
+    if failed.size and restarts:
+        ok = run(failed, None, 0, restarts)
     return ok, q
 
 

@@ -217,3 +217,19 @@ def test_a_plan_on_two_workers_equals_the_plan_on_one(monkeypatch):
                  "visit_session", "session_time", "run_pen_swap", "pose_margin"):
         assert np.array_equal(getattr(one, name), getattr(two, name)), name
     assert (one.estimated_time, one.seams, one.pen_swaps) == (two.estimated_time, two.seams, two.pen_swaps)
+
+
+def test_failures_solved_alone_on_workers_equal_solve_in_base(monkeypatch):
+    from ssk_cli.plan import ik_runs
+
+    monkeypatch.setattr(ik_runs, "ALONE_CHUNK", 8)
+    chain = ik.arm_chain()
+    rng = np.random.default_rng(4)
+    # targets in the base frame: some near the rest posture's tip, some far, some out of reach
+    pos = np.column_stack([rng.uniform(0.2, 1.25, 30), rng.uniform(-0.7, 0.7, 30), rng.uniform(0.1, 1.6, 30)])
+    axes = np.column_stack([np.ones(30), rng.normal(0, 0.4, (30, 2))])
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    want = ik.solve_in_base(chain, pos, axes, restarts=2, seed=5)
+    ok, q = ik_runs.solve_alone({}, chain, pos, axes, restarts=2, seed=5, workers=2)
+    assert 0 < want.ok.sum() < len(pos)
+    assert np.array_equal(ok, want.ok) and np.array_equal(q, want.q)
