@@ -259,12 +259,12 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
     reserve = drawable.copy()
     drawable[:, active:] = False
     reserve[:, :active] = False
-    verified = np.zeros_like(drawable)      # IK succeeded for (pose, base)
-    failed = np.zeros_like(drawable)        # IK refused (pose, base)
     ranges = stroke_ranges(poses.stroke)
     q_of, first_pass, added = {}, None, 0
-    if prior is not None:
-        _apply_prior(prior, drawable, reserve, verified, failed, q_of)
+    if prior is not None:                   # IK succeeded / refused for (pose, base): the earlier round's
+        verified, failed = _apply_prior(prior, drawable, reserve, q_of)
+    else:
+        verified, failed = np.zeros_like(drawable), np.zeros_like(drawable)
     for i, mask in (pinned or {}).items():
         drawable[i], reserve[i] = False, False
         drawable[i, :len(mask)] = mask
@@ -355,17 +355,17 @@ class RoundState:
     coverage: KnownCoverage | None = None
 
 
-def _apply_prior(prior: RoundState, drawable, reserve, verified, failed, q_of: dict):
+def _apply_prior(prior: RoundState, drawable, reserve, q_of: dict):
     """An earlier round's verdicts on this round's bases (the same columns: the earlier round's
     bases, those it added included): its refusals are not drawable, its verified pairs need no
-    IK again. Updates the masks and ``q_of`` in place."""
-    if prior.verified.shape != verified.shape:
-        raise ValueError(f"a prior round on {prior.verified.shape[1]} bases given for {verified.shape[1]}")
-    verified |= prior.verified
-    failed |= prior.failed
-    drawable &= ~failed
-    reserve &= ~failed
+    IK again. Updates the masks and ``q_of`` in place; returns (verified, failed) (N, J) bool,
+    the earlier round's own arrays, which this round takes over (no copies of (N, J) arrays)."""
+    if prior.verified.shape != drawable.shape:
+        raise ValueError(f"a prior round on {prior.verified.shape[1]} bases given for {drawable.shape[1]}")
+    np.greater(drawable, prior.failed, out=drawable)        # a and not failed
+    np.greater(reserve, prior.failed, out=reserve)
     q_of.update(prior.q_of)
+    return prior.verified, prior.failed
 
 
 def _refuse_orphans(poses: A.Poses, drawable: np.ndarray) -> None:
