@@ -255,7 +255,8 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
     verified there} and ``prior`` (a :class:`RoundState` of the same bases: its IK verdicts stand,
     so only what changed is solved again)."""
     n = len(poses.position)
-    drawable, margin, known = _coverage(model, poses, bases, centres, prior, workers)
+    pool = workers if n >= ik_runs.MIN_POSES else 1    # small drawings stay in one process, as before
+    drawable, margin, known = _coverage(model, poses, bases, centres, prior, pool)
     reserve = drawable.copy()
     drawable[:, active:] = False
     reserve[:, :active] = False
@@ -283,7 +284,7 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
                 break
             bases, centres, added = np.vstack([bases, new_b]), np.vstack([centres, new_c]), added + len(new_b)
             new_cov, new_marg = model.coverage_of(poses.position, poses.normal, new_b, new_c, sparse=True,
-                                                  workers=workers)
+                                                  workers=pool)
             margin = _hstack_sparse(margin, new_marg)
             known.add(new_cov, new_marg, new_b)
             # one (N, J) array replaced at a time: the old one is freed before the next grows

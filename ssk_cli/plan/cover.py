@@ -342,7 +342,7 @@ def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = No
     report.timing = finish_motion(plan, motion_mod.Motion(joint_fraction=o.speed_fraction, base_speed=o.base_speed),
                                   raw_solve, o.model_error, seed, _ik_options(reach),
                                   after=None if o.shift is None else lambda p, m, tl: cut_sessions(p, m, tl, o.shift),
-                                  workers=o.workers)
+                                  workers=_pool(o, poses))
     report.time = _time.perf_counter() - t0
     return plan.validate(), report
 
@@ -496,13 +496,21 @@ def _margin_reach(reach: A.Reach, reach_out: float = 0.0) -> float:
     return max(slab, arm)
 
 
+def _pool(o: CoverOptions, poses: A.Poses) -> int:
+    """Worker processes for a stage of cover: ``o.workers`` for drawings of
+    :data:`ik_runs.MIN_POSES` poses or more (facade scale), else 1 (small plans stay in one process)."""
+    from . import ik_runs
+
+    return o.workers if len(poses.position) >= ik_runs.MIN_POSES else 1
+
+
 def _check_run_motion(poses: A.Poses, assignment: Assignment, report: CoverReport, o: CoverOptions, raw_solve,
                       margins, seed: int, ik_options: dict) -> None:
     """The runs checked as motions (:func:`check_motion`), in place: ``assignment``'s pieces split
     and poses moved to other bases as it says, ``report.motion`` its MotionReport."""
     assignment.pieces, report.motion = check_motion(
         assignment.pieces, poses, assignment.bases, assignment.q_of, raw_solve, seed, ik_options, o.lift, o.speed,
-        verify=margin_mod.margin_solver(raw_solve, margins, o.hop), workers=o.workers)
+        verify=margin_mod.margin_solver(raw_solve, margins, o.hop), workers=_pool(o, poses))
     assignment.seams += report.motion.splits
     for i, b in report.motion.moved.items():
         assignment.point_base[i] = b

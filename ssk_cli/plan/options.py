@@ -81,8 +81,8 @@ class CoverOptions(Options):
         "like colour changes (--pen-change-time; plan attribute pen_swaps); default unlimited",
         flag="--pen-capacity", metavar="M", low=0.0, low_open=True, high=1e6)
     workers: int = option(
-        T.COVER_WORKERS, "worker processes for the IK check of large drawings (from 20k poses); the plan does not "
-        f"depend on it; default {T.COVER_WORKERS}", flag="--workers", metavar="N", low=1, high=64)
+        T.COVER_WORKERS, "worker processes for the IK check of large drawings (from 20k poses), the coverage "
+        f"matrix, the motion check and the travel heights; the plan does not depend on it; default {T.COVER_WORKERS}", flag="--workers", metavar="N", low=1, high=64)
     # the Python API's own knobs (no flag)
     facing_deg: float = option(
         T.FACING_DEG, "a wall point counts as covered only with the base heading within this angle of "
