@@ -178,8 +178,9 @@ def verify_runs(positions: np.ndarray, pen_axes: np.ndarray, stroke: np.ndarray,
     return ok, q
 
 
-#: targets per job when :func:`solve_alone` splits the failures among the workers
-ALONE_CHUNK = 512
+#: :func:`solve_alone` splits the failures among the workers from this many targets per worker (each
+#: of its DLS iterations costs a fixed overhead per job, so the jobs are as few as the workers)
+ALONE_CHUNK = 32
 
 
 def _attempt_job(job):
@@ -220,8 +221,8 @@ def solve_alone(robot: dict, chain, positions: np.ndarray, pen_axes: np.ndarray,
                 seed: int = 0, workers: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """``robot.ik.solve_in_base(chain, positions, pen_axes, restarts=restarts, seed=seed)`` (the
     rest posture, two rounds of warm starts from the nearest solved target, then ``restarts``
-    random postures) with its attempts split among ``workers`` processes in jobs of
-    :data:`ALONE_CHUNK` targets: every attempt of a target depends on that target alone (its
+    random postures) with its attempts split among ``workers`` processes, one job each (from
+    :data:`ALONE_CHUNK` targets a worker): every attempt of a target depends on that target alone (its
     DLS rows are independent; the warm starts' choice of the nearest solved target is made here,
     over all), so the result is solve_in_base's. Targets (N, 3) m and unit axes (N, 3), base
     frame. Returns (ok (N,) bool, q (N, n))."""
@@ -229,7 +230,7 @@ def solve_alone(robot: dict, chain, positions: np.ndarray, pen_axes: np.ndarray,
     from ..robot import ik
 
     n = len(positions)
-    if workers <= 1 or n <= ALONE_CHUNK:
+    if workers <= 1 or n < 2 * ALONE_CHUNK:
         res = ik.solve_in_base(chain, positions, pen_axes, restarts=restarts, seed=seed)
         return res.ok, res.q
     axes = pen_axes / np.linalg.norm(pen_axes, axis=1)[:, None]
@@ -238,9 +239,10 @@ def solve_alone(robot: dict, chain, positions: np.ndarray, pen_axes: np.ndarray,
     pe, ae = np.full(n, np.inf), np.full(n, np.pi)
 
     def run(idx, q_init, its, rs):
-        spans = [idx[a:a + ALONE_CHUNK] for a in range(0, len(idx), ALONE_CHUNK)]
+        size = max(ALONE_CHUNK, -(-len(idx) // workers))
+        spans = [idx[a:a + size] for a in range(0, len(idx), size)]
         jobs = [(robot, positions[i], axes[i], q[i], pe[i], ae[i], None if q_init is None else q_init[k:k + len(i)],
-                 its, rs, seed) for k, i in zip(range(0, len(idx), ALONE_CHUNK), spans)]
+                 its, rs, seed) for k, i in zip(range(0, len(idx), size), spans)]
         for i, (qq, p, a, _) in zip(spans, W.process_map(_attempt_job, jobs, workers, "IK check › alone",
                                                          unit="jobs")):
             q[i], pe[i], ae[i] = qq, p, a

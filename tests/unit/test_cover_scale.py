@@ -222,7 +222,7 @@ def test_a_plan_on_two_workers_equals_the_plan_on_one(monkeypatch):
 def test_failures_solved_alone_on_workers_equal_solve_in_base(monkeypatch):
     from ssk_cli.plan import ik_runs
 
-    monkeypatch.setattr(ik_runs, "ALONE_CHUNK", 8)
+    monkeypatch.setattr(ik_runs, "ALONE_CHUNK", 4)
     chain = ik.arm_chain()
     rng = np.random.default_rng(4)
     # targets in the base frame: some near the rest posture's tip, some far, some out of reach
@@ -231,5 +231,7 @@ def test_failures_solved_alone_on_workers_equal_solve_in_base(monkeypatch):
     axes /= np.linalg.norm(axes, axis=1, keepdims=True)
     want = ik.solve_in_base(chain, pos, axes, restarts=2, seed=5)
     ok, q = ik_runs.solve_alone({}, chain, pos, axes, restarts=2, seed=5, workers=2)
+    ok3, q3 = ik_runs.solve_alone({}, chain, pos, axes, restarts=2, seed=5, workers=3)     # other jobs
     assert 0 < want.ok.sum() < len(pos)
     assert np.array_equal(ok, want.ok) and np.array_equal(q, want.q)
+    assert np.array_equal(ok3, want.ok) and np.array_equal(q3, want.q)
