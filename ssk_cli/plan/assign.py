@@ -285,8 +285,8 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
             bases, centres, added = np.vstack([bases, new_b]), np.vstack([centres, new_c]), added + len(new_b)
             new_cov, new_marg = model.coverage_of(poses.position, poses.normal, new_b, new_c, sparse=True,
                                                   workers=pool)
-            margin = _hstack_sparse(margin, new_marg)
             known.add(new_cov, new_marg, new_b)
+            margin = known.margin
             # one (N, J) array replaced at a time: the old one is freed before the next grows
             drawable = np.hstack([drawable, new_cov])
             verified = np.hstack([verified, np.zeros_like(new_cov)])
