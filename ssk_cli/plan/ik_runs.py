@@ -171,9 +171,9 @@ def verify_runs(positions: np.ndarray, pen_axes: np.ndarray, stroke: np.ndarray,
         for s, (ok_s, _) in zip(offsets, pool(ok, q, offsets)):
             again = np.flatnonzero(ok & ~ok_s)
             if again.size:
-                res = ik.solve_in_base(chain, pos_b[again] - s * axes_b[again], axes_b[again], q_start=q[again],
-                                       restarts=restarts, seed=seed, warm_start=False)
-                ok_s[again] = res.ok
+                ok_s[again], _ = solve_alone(robot, chain, pos_b[again] - s * axes_b[again], axes_b[again],
+                                             q_start=q[again], restarts=restarts, seed=seed, warm_start=False,
+                                             workers=workers)
             ok = ok & ok_s
     return ok, q
 
@@ -218,10 +218,11 @@ def _attempt_job(job):
 
 
 def solve_alone(robot: dict, chain, positions: np.ndarray, pen_axes: np.ndarray, *, restarts: int = 8,
-                seed: int = 0, workers: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """``robot.ik.solve_in_base(chain, positions, pen_axes, restarts=restarts, seed=seed)`` (the
-    rest posture, two rounds of warm starts from the nearest solved target, then ``restarts``
-    random postures) with its attempts split among ``workers`` processes, one job each (from
+                seed: int = 0, workers: int = 1, q_start=None, warm_start: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """``robot.ik.solve_in_base(chain, positions, pen_axes, q_start=q_start, restarts=restarts,
+    seed=seed, warm_start=warm_start)`` (from ``q_start`` (n,) or (N, n), default the rest posture;
+    with ``warm_start`` two rounds of warm starts from the nearest solved target; then
+    ``restarts`` random postures) with its attempts split among ``workers`` processes, one job each (from
     :data:`ALONE_CHUNK` targets a worker): every attempt of a target depends on that target alone (its
     DLS rows are independent; the warm starts' choice of the nearest solved target is made here,
     over all), so the result is solve_in_base's. Targets (N, 3) m and unit axes (N, 3), base
@@ -231,11 +232,12 @@ def solve_alone(robot: dict, chain, positions: np.ndarray, pen_axes: np.ndarray,
 
     n = len(positions)
     if workers <= 1 or n < 2 * ALONE_CHUNK:
-        res = ik.solve_in_base(chain, positions, pen_axes, restarts=restarts, seed=seed)
+        res = ik.solve_in_base(chain, positions, pen_axes, q_start=q_start, restarts=restarts, seed=seed,
+                               warm_start=warm_start)
         return res.ok, res.q
     axes = pen_axes / np.linalg.norm(pen_axes, axis=1)[:, None]
-    home = ik.home_posture(chain)
-    q = np.broadcast_to(np.clip(home, chain.lower, chain.upper), (n, chain.dof)).copy()
+    start = ik.home_posture(chain) if q_start is None else np.asarray(q_start, dtype=float)
+    q = np.broadcast_to(np.clip(start, chain.lower, chain.upper), (n, chain.dof)).copy()
     pe, ae = np.full(n, np.inf), np.full(n, np.pi)
 
     def run(idx, q_init, its, rs):
@@ -249,7 +251,7 @@ def solve_alone(robot: dict, chain, positions: np.ndarray, pen_axes: np.ndarray,
         return ik._accept(chain, q, pe, ae)
 
     ok = run(np.arange(n), q.copy(), 100, 0)
-    for _ in range(2):                       # warm starts: the nearest solved target (the previous preferred)
+    for _ in range(2 if warm_start else 0):  # warm starts: the nearest solved target (the previous preferred)
         failed, solved = np.flatnonzero(~ok), np.flatnonzero(ok)
         if failed.size == 0 or solved.size == 0:
             break

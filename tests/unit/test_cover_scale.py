@@ -235,3 +235,8 @@ def test_failures_solved_alone_on_workers_equal_solve_in_base(monkeypatch):
     assert 0 < want.ok.sum() < len(pos)
     assert np.array_equal(ok, want.ok) and np.array_equal(q, want.q)
     assert np.array_equal(ok3, want.ok) and np.array_equal(q3, want.q)
+    start = np.where(want.ok[:, None], want.q, model.REST_POSTURE)             # the margin tips' call
+    tips = ik.solve_in_base(chain, pos - 0.05 * axes, axes, q_start=start, restarts=2, seed=5, warm_start=False)
+    ok_t, q_t = ik_runs.solve_alone({}, chain, pos - 0.05 * axes, axes, q_start=start, restarts=2, seed=5,
+                                    warm_start=False, workers=2)
+    assert np.array_equal(ok_t, tips.ok) and np.array_equal(q_t, tips.q) and 0 < tips.ok.sum() < len(pos)
