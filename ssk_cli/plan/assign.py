@@ -51,23 +51,36 @@ def _run_lengths(mask: np.ndarray) -> np.ndarray:
     return nxt_false - idx
 
 
-def assign_strokes(stroke_ranges: np.ndarray, drawable: np.ndarray, margin: np.ndarray):
+def _margin_block(margin, first: int, last: int, cols: np.ndarray) -> np.ndarray:
+    """Rows ``first..last`` and columns ``cols`` of ``margin`` (dense, or scipy.sparse: implicit 0) dense."""
+    block = margin[first:last + 1]
+    return block[:, cols].toarray() if hasattr(block, "toarray") else np.asarray(block[:, cols])
+
+
+def assign_strokes(stroke_ranges: np.ndarray, drawable: np.ndarray, margin):
     """Split the drawing among bases: a stroke whole when one base can draw all of it (the one
     with the widest margin), else greedy longest pieces (fewest cuts for that stroke).
 
     stroke_ranges : (S, 2) first/last pose index of each stroke; drawable : (N, J) bool;
-    margin : (N, J) m, how far inside the coverage circle each pose is.
+    margin : (N, J) m, how far inside the coverage circle each pose is (dense, or a
+    ``scipy.sparse`` matrix whose missing entries are 0). Each stroke looks only at the bases
+    that draw one of its poses (in column order, so ties go as over all columns).
     Returns (pieces (R, 3) int = (base, first, last), seams = number of cuts). Poses no base
     can draw are left out (the caller checks).
     """
     pieces = []
     seams = 0
     for first, last in stroke_ranges:
-        ok = drawable[first:last + 1]
+        block = drawable[first:last + 1]
+        cols = np.flatnonzero(block.any(axis=0))
+        if cols.size == 0:
+            continue
+        ok = block[:, cols]
+        marg = _margin_block(margin, first, last, cols)
         whole = np.flatnonzero(ok.all(axis=0))
         if whole.size:
-            worst = margin[first:last + 1][:, whole].min(axis=0)
-            pieces.append((int(whole[np.argmax(worst)]), int(first), int(last)))
+            worst = marg[:, whole].min(axis=0)
+            pieces.append((int(cols[whole[np.argmax(worst)]]), int(first), int(last)))
             continue
         runs = _run_lengths(ok)
         i = 0
@@ -79,7 +92,7 @@ def assign_strokes(stroke_ranges: np.ndarray, drawable: np.ndarray, margin: np.n
                 i += 1
                 continue
             tied = np.flatnonzero(runs[i] == best_len)
-            b = int(tied[np.argmax(margin[first + i, tied])])
+            b = int(cols[tied[np.argmax(marg[i, tied])]])
             pieces.append((b, int(first + i), int(first + i + best_len - 1)))
             parts += 1
             i += best_len
@@ -169,6 +182,53 @@ def verify_by_ik(poses: A.Poses, bases: np.ndarray, point_base: np.ndarray, todo
     return ok_all, q_of
 
 
+@dataclass
+class KnownCoverage:
+    """The coverage ``model``'s verdicts on ``bases`` (J, 4) as it gave them (before a round
+    edits them): bit-packed blocks of the (N, J) bool matrix [(packed (N, ⌈w/8⌉) uint8, w)] and
+    the (N, J) margin; the next margin round on the same bases reads them instead of asking
+    the model again (the model is a pure function of the poses and the bases)."""
+
+    model: object
+    blocks: list
+    margin: object
+    bases: np.ndarray
+
+    def add(self, ok: np.ndarray, margin, bases: np.ndarray) -> None:
+        self.blocks.append((np.packbits(ok, axis=1), ok.shape[1]))
+        self.margin = margin if self.margin is None else _hstack_sparse(self.margin, margin)
+        self.bases = np.vstack([self.bases, bases])
+
+    def matrix(self) -> np.ndarray:
+        return np.hstack([np.unpackbits(p, axis=1, count=w).view(bool) for p, w in self.blocks])
+
+
+def _coverage(model, poses: A.Poses, bases: np.ndarray, centres: np.ndarray, prior, workers: int):
+    """(drawable (N, J) bool, margin (N, J) sparse, :class:`KnownCoverage`) of ``bases`` (J, 4):
+    what ``prior`` (an earlier round's :class:`RoundState`) knows of the leading ones, the
+    coverage ``model`` for the rest."""
+    known = getattr(prior, "coverage", None)
+    if known is None or known.model is not model or len(known.bases) > len(bases) \
+            or not np.array_equal(known.bases, bases[:len(known.bases)]):
+        known = KnownCoverage(model, [], None, np.zeros((0, bases.shape[1])))
+    k = len(known.bases)
+    known = KnownCoverage(model, list(known.blocks), known.margin, known.bases)
+    fresh = None
+    if k < len(bases) or not known.blocks:
+        fresh, marg = model.coverage_of(poses.position, poses.normal, bases[k:], centres[k:], sparse=True,
+                                        workers=workers)
+        known.add(fresh, marg, bases[k:])
+    drawable = fresh if k == 0 and fresh is not None else known.matrix()
+    return drawable, known.margin, known
+
+
+def _hstack_sparse(a, b):
+    """Two margin matrices (N, J1) and (N, J2) side by side, CSR (sparse) or dense as ``a``."""
+    import scipy.sparse as sp
+
+    return sp.hstack([a, b], format="csr") if sp.issparse(a) else np.hstack([a, b])
+
+
 def _point_base(pieces: np.ndarray, n: int) -> np.ndarray:
     point_base = np.full(n, -1, dtype=np.int64)
     for b, f, l in pieces:
@@ -195,16 +255,17 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
     verified there} and ``prior`` (a :class:`RoundState` of the same bases: its IK verdicts stand,
     so only what changed is solved again)."""
     n = len(poses.position)
-    drawable, margin = model.coverage_of(poses.position, poses.normal, bases, centres)
+    pool = workers if n >= ik_runs.MIN_POSES else 1    # small drawings stay in one process, as before
+    drawable, margin, known = _coverage(model, poses, bases, centres, prior, pool)
     reserve = drawable.copy()
     drawable[:, active:] = False
     reserve[:, :active] = False
-    verified = np.zeros_like(drawable)      # IK succeeded for (pose, base)
-    failed = np.zeros_like(drawable)        # IK refused (pose, base)
     ranges = stroke_ranges(poses.stroke)
     q_of, first_pass, added = {}, None, 0
-    if prior is not None:
-        _apply_prior(prior, drawable, reserve, verified, failed, q_of)
+    if prior is not None:                   # IK succeeded / refused for (pose, base): the earlier round's
+        verified, failed = _apply_prior(prior, drawable, reserve, q_of)
+    else:
+        verified, failed = np.zeros_like(drawable), np.zeros_like(drawable)
     for i, mask in (pinned or {}).items():
         drawable[i], reserve[i] = False, False
         drawable[i, :len(mask)] = mask
@@ -222,8 +283,12 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
             if not len(new_b):
                 break
             bases, centres, added = np.vstack([bases, new_b]), np.vstack([centres, new_c]), added + len(new_b)
-            new_cov, new_marg = model.coverage_of(poses.position, poses.normal, new_b, new_c)
-            drawable, margin = np.hstack([drawable, new_cov]), np.hstack([margin, new_marg])
+            new_cov, new_marg = model.coverage_of(poses.position, poses.normal, new_b, new_c, sparse=True,
+                                                  workers=pool)
+            known.add(new_cov, new_marg, new_b)
+            margin = known.margin
+            # one (N, J) array replaced at a time: the old one is freed before the next grows
+            drawable = np.hstack([drawable, new_cov])
             verified = np.hstack([verified, np.zeros_like(new_cov)])
             failed = np.hstack([failed, np.zeros_like(new_cov)])
             reserve = np.hstack([reserve, np.zeros_like(new_cov)])
@@ -244,7 +309,8 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
             first_pass = 1.0 - int((~ok).sum()) / n
         if ok.all():
             break
-    state = RoundState(bases=bases, centres=centres, verified=verified, failed=failed, q_of=q_of, added=added)
+    state = RoundState(bases=bases, centres=centres, verified=verified, failed=failed, q_of=q_of, added=added,
+                       coverage=known)
     return _final_assignment(poses, state, drawable, margin, ranges, solve, refuse, seed, ik_options, first_pass)
 
 
@@ -287,19 +353,20 @@ class RoundState:
     failed: np.ndarray
     q_of: dict
     added: int = 0
+    coverage: KnownCoverage | None = None
 
 
-def _apply_prior(prior: RoundState, drawable, reserve, verified, failed, q_of: dict):
+def _apply_prior(prior: RoundState, drawable, reserve, q_of: dict):
     """An earlier round's verdicts on this round's bases (the same columns: the earlier round's
     bases, those it added included): its refusals are not drawable, its verified pairs need no
-    IK again. Updates the masks and ``q_of`` in place."""
-    if prior.verified.shape != verified.shape:
-        raise ValueError(f"a prior round on {prior.verified.shape[1]} bases given for {verified.shape[1]}")
-    verified |= prior.verified
-    failed |= prior.failed
-    drawable &= ~failed
-    reserve &= ~failed
+    IK again. Updates the masks and ``q_of`` in place; returns (verified, failed) (N, J) bool,
+    the earlier round's own arrays, which this round takes over (no copies of (N, J) arrays)."""
+    if prior.verified.shape != drawable.shape:
+        raise ValueError(f"a prior round on {prior.verified.shape[1]} bases given for {drawable.shape[1]}")
+    np.greater(drawable, prior.failed, out=drawable)        # a and not failed
+    np.greater(reserve, prior.failed, out=reserve)
     q_of.update(prior.q_of)
+    return prior.verified, prior.failed
 
 
 def _refuse_orphans(poses: A.Poses, drawable: np.ndarray) -> None:
@@ -331,19 +398,24 @@ def bases_for_orphans(poses: A.Poses, orphans: np.ndarray, model, wall_tree, *, 
     return sub.base[pick], sub.centre[pick]
 
 
-def check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed, verify=None, pen_axes=None):
+def check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw_speed, verify=None,
+                 pen_axes=None, workers: int = 1):
     """:func:`plan.motion_check.check_runs` with a pybullet probe of the wall (``verify``: the IK
     a pose must pass from a new posture or base; ``pen_axes`` (N, 3): each pose's pen axis,
-    default −normal); returns (pieces, MotionReport)."""
+    default −normal), on ``workers`` processes (each its own probe; the same result); returns
+    (pieces, MotionReport)."""
     from ..robot import ik
     from . import motion_check
 
     from ..errors import SimulationError
 
+    def make_probe():
+        return motion_check.WallProbe(poses.surface, urdf=ik_options.get("urdf"),
+                                      pen_length=ik_options.get("pen_length"), lift=lift, near=poses.position,
+                                      tip=ik_options.get("tip"))
+
     try:
-        probe = motion_check.WallProbe(poses.surface, urdf=ik_options.get("urdf"),
-                                       pen_length=ik_options.get("pen_length"), lift=lift, near=poses.position,
-                                       tip=ik_options.get("tip"))
+        probe = make_probe()
     except SimulationError as exc:
         warnings.warn(f"the arm's links were not checked against the wall: {exc}", SskWarning)
         probe = None
@@ -351,7 +423,8 @@ def check_motion(pieces, poses, bases, q_of, solve, seed, ik_options, lift, draw
         pieces, motion = motion_check.check_runs(pieces, poses, bases, q_of, solve, speed=draw_speed,
                                                  velocity_limits=np.asarray(ik.robot_cell(ik_options.get("urdf"), ik_options.get("tip", ik.TIP)).velocity, float),
                                                  seed=seed, options=ik_options, probe=probe, verify=verify,
-                                                 pen_axes=pen_axes)
+                                                 pen_axes=pen_axes, workers=workers,
+                                                 probe_factory=make_probe if probe is not None else None)
     finally:
         if probe is not None:
             probe.close()

@@ -345,7 +345,8 @@ def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = No
         schedule_pen_swaps(plan, o.pen_capacity)
     report.timing = finish_motion(plan, motion_mod.Motion(joint_fraction=o.speed_fraction, base_speed=o.base_speed),
                                   raw_solve, o.model_error, seed, _ik_options(reach),
-                                  after=None if o.shift is None else lambda p, m, tl: cut_sessions(p, m, tl, o.shift))
+                                  after=None if o.shift is None else lambda p, m, tl: cut_sessions(p, m, tl, o.shift),
+                                  workers=_pool(o, poses))
     report.time = _time.perf_counter() - t0
     return plan.validate(), report
 
@@ -517,6 +518,14 @@ def _margin_reach(reach: A.Reach, reach_out: float = 0.0) -> float:
     return max(slab, arm)
 
 
+def _pool(o: CoverOptions, poses: A.Poses) -> int:
+    """Worker processes for a stage of cover: ``o.workers`` for drawings of
+    :data:`ik_runs.MIN_POSES` poses or more (facade scale), else 1 (small plans stay in one process)."""
+    from . import ik_runs
+
+    return o.workers if len(poses.position) >= ik_runs.MIN_POSES else 1
+
+
 def _check_run_motion(poses: A.Poses, assignment: Assignment, report: CoverReport, o: CoverOptions, raw_solve,
                       margins, seed: int, ik_options: dict) -> None:
     """The runs checked as motions (:func:`check_motion`), in place: ``assignment``'s pieces split
@@ -524,7 +533,7 @@ def _check_run_motion(poses: A.Poses, assignment: Assignment, report: CoverRepor
     assignment.pieces, report.motion = check_motion(
         assignment.pieces, poses, assignment.bases, assignment.q_of, raw_solve, seed, ik_options, o.lift, o.speed,
         verify=margin_mod.margin_solver(raw_solve, margins, o.hop), pen_axes=margins.axes_of(poses.position, poses.normal)
-        if margins.axis else None)
+        if margins.axis else None, workers=_pool(o, poses))
     assignment.seams += report.motion.splits
     for i, b in report.motion.moved.items():
         assignment.point_base[i] = b

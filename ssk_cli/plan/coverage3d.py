@@ -29,6 +29,8 @@ MAX_UNIVERSE = 20000
 #: than the drawing's poses: it only steers the cover to reach the whole wall (the table's own
 #: step is 5 cm), while each pose answers for its own cell
 WALL_GRID_FACTOR = 2
+#: bases per block of :meth:`Coverage3D.coverage_of` (a job of its workers; bounds its memory)
+COVERAGE_BLOCK = 32
 #: lift positions are multiples of this step (m) inside the travel
 LIFT_STEP = 0.05
 #: a candidate's tip bearing from the wall normal, and its heading jitter (deg)
@@ -112,29 +114,37 @@ class Coverage3D:
             worst[sel] = np.minimum(worst[sel], m)
         return ok, np.where(ok, worst, 0.0)
 
-    def coverage_of(self, points, normals, bases: np.ndarray, centres=None, chunk: int = 2_000_000):
-        """(N, J) bool coverage and (N, J) float32 margin (table grid steps) of every point (N, 3)
-        with its surface normal (N, 3) (the pen along −normal) from every base (J, 4);
-        ``centres`` is not used.
+    def coverage_of(self, points, normals, bases: np.ndarray, centres=None, chunk: int = 2_000_000,
+                    sparse: bool = False, block: int | None = None, workers: int = 1):
+        """(N, J) bool coverage and (N, J) float32 margin (table grid steps; 0 where not covered)
+        of every point (N, 3) with its surface normal (N, 3) (the pen along −normal) from every
+        base (J, 4); ``centres`` is not used. ``sparse``: the margin as a ``scipy.sparse`` CSR
+        matrix holding the covered pairs only (a facade's dense margin is GBs).
 
         Only the (point, base) pairs whose floor distance to the base's mount is within the
-        table's farthest distance (and whose height lies in the lifted band) are tested — a
-        KD-tree of the points in the floor plane answers each base —, so the work grows with
-        the pairs that can cover (each point meets the few bases around it), not with N × J;
-        the test of each pair is :meth:`covers` exactly, so the result equals the dense one."""
+        table's farthest distance (and whose height lies in the lifted band) are tested — the
+        points sorted by x, ``block`` (default :data:`COVERAGE_BLOCK`) bases at a time (bounded memory; the blocks on ``workers``
+        processes, :func:`ssk_cli.workers.process_map`) —, so the work grows with the pairs
+        that can cover (each point meets the few bases around it), not with N × J; the test of
+        each pair is :meth:`covers` exactly, so the result equals the dense one for any blocks
+        and workers."""
+        import scipy.sparse as sp
+
         points, normals = self.representatives(np.asarray(points, dtype=float), np.asarray(normals, dtype=float))
         bases = np.asarray(bases, dtype=float).reshape(-1, 4)
         n, j = len(points), len(bases)
         ok = np.zeros((n, j), dtype=bool)
+        block = COVERAGE_BLOCK if block is None else block
+        parts = _covered_pairs(self, points, normals, bases, block, chunk, workers) if n and j else []
+        if parts:
+            r, o, m = (np.concatenate(v) for v in zip(*parts))
+        else:
+            r, o, m = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.float32)
+        ok[r, o] = True
+        if sparse:
+            return ok, sp.csr_matrix((m, (r, o)), shape=(n, j), dtype=np.float32)
         marg = np.zeros((n, j), dtype=np.float32)
-        if n == 0 or j == 0:
-            return ok, marg
-        rows, owner = pairs_in_reach(self, points, bases)
-        for s in range(0, len(rows), chunk):
-            r, o = rows[s:s + chunk], owner[s:s + chunk]
-            good, m = self.covers(points[r], -normals[r], bases, o)
-            ok[r[good], o[good]] = True
-            marg[r[good], o[good]] = m[good]
+        marg[r, o] = m
         return ok, marg
 
     def targets(self, points: np.ndarray, normals: np.ndarray, remember: bool = False, coarse=None):
@@ -217,15 +227,54 @@ def find_rows(keys: np.ndarray, queries: np.ndarray) -> np.ndarray:
     return np.where(found, order[pos], -1)
 
 
-def pairs_in_reach(model: Coverage3D, points: np.ndarray, bases: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+#: what the coverage blocks' workers read (set before they fork; never pickled)
+_BLOCKS: dict = {}
+
+
+def _block_pairs(span) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The covered (point, base) pairs of bases ``span`` = (first, end) of the inherited job:
+    rows (M,), bases (M,) int64 and margins (M,) float32 (:meth:`Coverage3D.covers`)."""
+    model, points, normals, bases, order, chunk = (_BLOCKS[k] for k in ("model", "points", "normals", "bases",
+                                                                         "order", "chunk"))
+    rows, owner = pairs_in_reach(model, points, bases[span[0]:span[1]], order=order)
+    owner += span[0]
+    out = ([], [], [])
+    for s in range(0, len(rows), chunk):
+        r, o = rows[s:s + chunk], owner[s:s + chunk]
+        good, m = model.covers(points[r], -normals[r], bases, o)
+        for acc, v in zip(out, (r[good], o[good], m[good].astype(np.float32))):
+            acc.append(v)
+    return tuple(np.concatenate(v) if v else np.zeros(0, t) for v, t in zip(out, (np.int64, np.int64, np.float32)))
+
+
+def _covered_pairs(model: Coverage3D, points, normals, bases, block: int, chunk: int, workers: int) -> list:
+    """:func:`_block_pairs` of every ``block`` bases, in order, on ``workers`` processes."""
+    import multiprocessing as mp
+
+    from .. import workers as W
+
+    spans = [(b0, min(b0 + block, len(bases))) for b0 in range(0, len(bases), block)]
+    _BLOCKS.update(model=model, points=points, normals=normals, bases=bases, chunk=chunk,
+                   order=np.argsort(points[:, 0], kind="stable"))
+    try:
+        if workers > 1 and len(spans) > 1 and "fork" in mp.get_all_start_methods():
+            return W.process_map(_block_pairs, spans, workers)
+        return [_block_pairs(span) for span in spans]
+    finally:
+        _BLOCKS.clear()
+
+
+def pairs_in_reach(model: Coverage3D, points: np.ndarray, bases: np.ndarray,
+                   order: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The (point, base) pairs worth testing: points (N, 3) within the table's farthest floor
     distance (+ one distance step) of each base's (J, 4) mount, at heights inside that base's
-    lifted table. Returns (rows (M,), owner (M,)) int64, grouped by base. The points sorted by x,
-    each base tests the band of x within reach: O(N log N + J·band). The offsets' tips may lie that much farther: the radius grows by the largest."""
+    lifted table. Returns (rows (M,), owner (M,)) int64, grouped by base. The points sorted by x
+    (``order``, their stable argsort by x, when the caller has it), each base tests the band of x
+    within reach: O(N log N + J·band). The offsets' tips may lie that much farther: the radius grows by the largest."""
     t = model.table
     mx, my = RT.mount_position(bases[:, :3], t.mount)
     radius = float(t.max_distance) + float(t.distance[1] - t.distance[0]) + max((abs(o) for o in model.offsets), default=0.0)
-    order = np.argsort(points[:, 0], kind="stable")
+    order = np.argsort(points[:, 0], kind="stable") if order is None else order
     xs, ys = points[order, 0], points[order, 1]
     lo, hi = np.searchsorted(xs, mx - radius), np.searchsorted(xs, mx + radius, side="right")
     rows, owner = [], []

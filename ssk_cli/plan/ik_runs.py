@@ -165,16 +165,103 @@ def verify_runs(positions: np.ndarray, pen_axes: np.ndarray, stroke: np.ndarray,
     # what failed from its seed: alone, as the solver would (rest posture, warm starts, restarts)
     failed = np.flatnonzero(~ok & prefilter)
     if failed.size:
-        res = ik.solve_in_base(chain, pos_b[failed], axes_b[failed], restarts=restarts, seed=seed)
-        q[failed], ok[failed] = res.q, res.ok
+        ok[failed], q[failed] = solve_alone(robot, chain, pos_b[failed], axes_b[failed], restarts=restarts,
+                                            seed=seed, workers=workers)
     if offsets and ok.any():                 # the tips s m out along the normal
         for s, (ok_s, _) in zip(offsets, pool(ok, q, offsets)):
             again = np.flatnonzero(ok & ~ok_s)
             if again.size:
-                res = ik.solve_in_base(chain, pos_b[again] - s * axes_b[again], axes_b[again], q_start=q[again],
-                                       restarts=restarts, seed=seed, warm_start=False)
-                ok_s[again] = res.ok
+                ok_s[again], _ = solve_alone(robot, chain, pos_b[again] - s * axes_b[again], axes_b[again],
+                                             q_start=q[again], restarts=restarts, seed=seed, warm_start=False,
+                                             workers=workers)
             ok = ok & ok_s
+    return ok, q
+
+
+#: :func:`solve_alone` splits the failures among the workers from this many targets per worker (each
+#: of its DLS iterations costs a fixed overhead per job, so the jobs are as few as the workers)
+ALONE_CHUNK = 32
+
+
+def _attempt_job(job):
+    """One job of :func:`solve_alone`: ``robot.ik``'s DLS attempt (``_dls``, then the FK errors)
+    of targets (M, 3) with axes (M, 3), base frame, from ``q_init`` (M, n) for ``iterations``
+    iterations; with ``restarts`` > 0 the restart postures are tried after it as
+    ``robot.ik.solve_in_base`` tries them, on the targets still failing (the job's own state:
+    a target's restarts depend on it alone). Returns (q (M, n), position error (M,), axis
+    error (M,), ok (M,)) of the best attempt so far, given the errors ``best`` (M,) × 2 it beats."""
+    from ..robot import ik
+
+    robot, pos, axes, q, pe, ae, q_init, iterations, restarts, seed = job
+    chain = _chain(robot)
+    home = ik.home_posture(chain)
+    q, pe, ae = q.copy(), pe.copy(), ae.copy()
+    ok = ik._accept(chain, q, pe, ae)
+
+    def attempt(idx, start, its):
+        q_try = ik._dls(chain, pos[idx], axes[idx], start, home, iterations=its)
+        e_p, e_a = ik._errors(chain, q_try, pos[idx], axes[idx])
+        better = (e_p + 0.1 * e_a) < (pe[idx] + 0.1 * ae[idx])
+        sel = idx[better]
+        q[sel], pe[sel], ae[sel] = q_try[better], e_p[better], e_a[better]
+        ok[idx] = ik._accept(chain, q[idx], pe[idx], ae[idx])
+
+    if q_init is not None:
+        attempt(np.arange(len(pos)), q_init, iterations)
+    seeds = ik.restart_postures(chain, restarts, seed)
+    for r in range(restarts):
+        failed = np.flatnonzero(~ok)
+        if failed.size == 0:
+            break
+        attempt(failed, np.broadcast_to(seeds[r], (failed.size, chain.dof)), 60)
+    return q, pe, ae, ok
+
+
+def solve_alone(robot: dict, chain, positions: np.ndarray, pen_axes: np.ndarray, *, restarts: int = 8,
+                seed: int = 0, workers: int = 1, q_start=None, warm_start: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """``robot.ik.solve_in_base(chain, positions, pen_axes, q_start=q_start, restarts=restarts,
+    seed=seed, warm_start=warm_start)`` (from ``q_start`` (n,) or (N, n), default the rest posture;
+    with ``warm_start`` two rounds of warm starts from the nearest solved target; then
+    ``restarts`` random postures) with its attempts split among ``workers`` processes, one job each (from
+    :data:`ALONE_CHUNK` targets a worker): every attempt of a target depends on that target alone (its
+    DLS rows are independent; the warm starts' choice of the nearest solved target is made here,
+    over all), so the result is solve_in_base's. Targets (N, 3) m and unit axes (N, 3), base
+    frame. Returns (ok (N,) bool, q (N, n))."""
+    from .. import workers as W
+    from ..robot import ik
+
+    n = len(positions)
+    if workers <= 1 or n < 2 * ALONE_CHUNK:
+        res = ik.solve_in_base(chain, positions, pen_axes, q_start=q_start, restarts=restarts, seed=seed,
+                               warm_start=warm_start)
+        return res.ok, res.q
+    axes = pen_axes / np.linalg.norm(pen_axes, axis=1)[:, None]
+    start = ik.home_posture(chain) if q_start is None else np.asarray(q_start, dtype=float)
+    q = np.broadcast_to(np.clip(start, chain.lower, chain.upper), (n, chain.dof)).copy()
+    pe, ae = np.full(n, np.inf), np.full(n, np.pi)
+
+    def run(idx, q_init, its, rs):
+        size = max(ALONE_CHUNK, -(-len(idx) // workers))
+        spans = [idx[a:a + size] for a in range(0, len(idx), size)]
+        jobs = [(robot, positions[i], axes[i], q[i], pe[i], ae[i], None if q_init is None else q_init[k:k + len(i)],
+                 its, rs, seed) for k, i in zip(range(0, len(idx), size), spans)]
+        for i, (qq, p, a, _) in zip(spans, W.process_map(_attempt_job, jobs, workers, "IK check › alone",
+                                                         unit="jobs")):
+            q[i], pe[i], ae[i] = qq, p, a
+        return ik._accept(chain, q, pe, ae)
+
+    ok = run(np.arange(n), q.copy(), 100, 0)
+    for _ in range(2 if warm_start else 0):  # warm starts: the nearest solved target (the previous preferred)
+        failed, solved = np.flatnonzero(~ok), np.flatnonzero(ok)
+        if failed.size == 0 or solved.size == 0:
+            break
+        at = np.searchsorted(solved, failed)
+        prev, nxt = solved[np.clip(at - 1, 0, solved.size - 1)], solved[np.clip(at, 0, solved.size - 1)]
+        use = np.where(np.abs(prev - failed) <= np.abs(nxt - failed), prev, nxt)
+        ok = run(failed, q[use], 100, 0)
+    failed = np.flatnonzero(~ok)
+    if failed.size and restarts:
+        ok = run(failed, None, 0, restarts)
     return ok, q
 
 
@@ -187,7 +274,7 @@ def solve_lifted(base, positions, pen_axes, *, urdf=None, pen_length=None, tip=N
     robot's FK and tolerances; the targets that fail it (inside the reach shell) go to
     :func:`ssk_cli.robot.ik.solve_in_base` with its warm starts and ``restarts`` random postures.
     Returns an :class:`~ssk_cli.robot.ik.IKResult`. Bad input is left to ``robot.lift``'s checks."""
-    from ..robot import ik, lift as lift_mod
+    from ..robot import lift as lift_mod
 
     base = np.asarray(base, dtype=float).reshape(-1)
     positions = np.asarray(positions, dtype=float).reshape(-1, 3)
@@ -198,9 +285,21 @@ def solve_lifted(base, positions, pen_axes, *, urdf=None, pen_length=None, tip=N
         return lift_mod.solve_lifted(base, positions, pen_axes, urdf=urdf, pen_length=pen_length, tip=tip,
                                      q_start=q_start, restarts=restarts, seed=seed)
     chain = _chain({"urdf": urdf, "pen_length": pen_length, "tip": tip})
+    return _solve_in_frame(chain, _frame(chain, base), positions, pen_axes, norms, q_start, restarts, seed)
+
+
+def _frame(chain, base: np.ndarray):
+    """(R (3, 3), t (3,), lift offset (3,)) of a base (x, y, yaw[, lift m]) for ``chain``."""
     W = chain.base_transform(base[:3])
-    R, t = W[:3, :3], W[:3, 3]
-    lifted = np.array([0.0, 0.0, float(base[3]) if len(base) > 3 else 0.0])
+    return W[:3, :3], W[:3, 3], np.array([0.0, 0.0, float(base[3]) if len(base) > 3 else 0.0])
+
+
+def _solve_in_frame(chain, frame, positions, pen_axes, norms, q_start, restarts: int, seed: int):
+    """The body of :func:`solve_lifted` once the chain and the base's ``frame`` (:func:`_frame`)
+    are known: targets (N, 3) m, pen axes (N, 3) of lengths ``norms`` (N,), world frame."""
+    from ..robot import ik
+
+    R, t, lifted = frame
     pos_b = np.ascontiguousarray((positions - lifted - t) @ R)
     axes_b = np.ascontiguousarray((pen_axes / norms[:, None]) @ R)
     n = len(pos_b)
@@ -216,3 +315,32 @@ def solve_lifted(base, positions, pen_axes, *, urdf=None, pen_length=None, tip=N
                                seed=seed, warm_start=True)
         q[failed], ok[failed], pe[failed], ae[failed] = res.q, res.ok, res.position_error, res.axis_error
     return ik.IKResult(ok=ok, q=q, position_error=pe, axis_error=ae)
+
+
+def resolve_each(base, positions, pen_axes, q_prev, *, seed: int = 0, urdf=None, pen_length=None, tip=None,
+                 **_ignored):
+    """The motion check's re-solve of a run (``plan.motion_check``) with this module's solver:
+    each target (L, 3) m with pen axis (L, 3), world frame, in order, by
+    ``solve_lifted(base, target, axis, q_start=q, restarts=0, seed=seed)`` where ``q`` (n,) is
+    the last accepted solution (``q_prev`` before any) — the chain and the base's frame found
+    once, each target transformed alone (the same arithmetic as the call on it alone). Returns
+    (ok (L,) bool, q (L, n))."""
+    base = np.asarray(base, dtype=float).reshape(-1)
+    positions = np.asarray(positions, dtype=float).reshape(-1, 3)
+    pen_axes = np.asarray(pen_axes, dtype=float).reshape(-1, 3)
+    chain = _chain({"urdf": urdf, "pen_length": pen_length, "tip": tip})
+    frame = _frame(chain, base) if np.all(np.isfinite(base)) else None
+    out = np.empty((len(positions), len(q_prev)))
+    ok = np.zeros(len(positions), dtype=bool)
+    q = q_prev
+    for i in range(len(positions)):
+        p, a = positions[i:i + 1], pen_axes[i:i + 1]
+        norms = np.linalg.norm(a, axis=1)
+        if frame is None or not norms[0] > 1e-9 or not np.all(np.isfinite(p)):
+            res = solve_lifted(base, p, a, urdf=urdf, pen_length=pen_length, tip=tip, q_start=q, restarts=0,
+                               seed=seed)
+        else:
+            res = _solve_in_frame(chain, frame, p, a, norms, q, 0, seed)
+        ok[i], out[i] = bool(res.ok[0]), res.q[0]
+        q = res.q[0] if ok[i] else q
+    return ok, out

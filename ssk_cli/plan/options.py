@@ -81,8 +81,9 @@ class CoverOptions(Options):
         "like colour changes (--pen-change-time; plan attribute pen_swaps); default unlimited",
         flag="--pen-capacity", metavar="M", low=0.0, low_open=True, high=1e6)
     workers: int = option(
-        T.COVER_WORKERS, "worker processes for the IK check of large drawings (from 20k poses); the plan does not "
-        f"depend on it; default {T.COVER_WORKERS}", flag="--workers", metavar="N", low=1, high=64)
+        T.COVER_WORKERS, "worker processes for the IK check of large drawings (from 20k poses), the coverage "
+        f"matrix, the motion check and the travel heights; the plan does not depend on it; default {T.COVER_WORKERS}",
+        flag="--workers", metavar="N", low=1, high=64)
     max_tilt: float = option(
         T.MAX_TILT_DEG, "the most a pen may be tilted from -normal, degrees: a pose no base holds at --model-error "
         "with the pen along -normal is tried with the pen tilted up, down and sideways in steps up to this, "
