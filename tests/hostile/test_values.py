@@ -75,11 +75,15 @@ def _bad_values(art: A.Artifact, meta: dict, current) -> list[tuple[str, object]
     return out
 
 
+#: the golden artifact of each kind, as read
+_LOADED: dict[str, A.Artifact] = {}
+
+
 def _cases():
     """(id, kind, path of groups, field name, value, cols) for every declared field present."""
     cases = []
     for kind, name in FILES.items():
-        root = A.load(GOLDEN / name)
+        root = _LOADED[kind] = A.load(GOLDEN / name)
 
         def walk(art, path):
             for f in dataclasses.fields(art):
@@ -107,21 +111,18 @@ def _cases():
 CASES = _cases()
 
 
-_LOADED: dict[str, A.Artifact] = {}
+#: the golden artifact of each kind as this ssk writes it (validated, with its digests), once
+_WRITTEN: dict[str, bytes] = {}
 
 
-def _crafted(kind, path, name, value, cols, monkeypatch) -> bytes:
-    """The golden artifact with ``value`` put into field ``name`` (first row, columns ``cols``)
-    of the group at ``path``, written with a valid digest (validation off while writing)."""
-    if kind not in _LOADED:
-        _LOADED[kind] = A.load(GOLDEN / FILES[kind])
-    art = copy.deepcopy(_LOADED[kind])
-    target = art
-    for p in path:
-        target = getattr(target, p)
+def _put(target, name, value, cols) -> dataclasses.Field:
+    """Put ``value`` into field ``name`` of ``target`` (an attribute, or the first row, columns
+    ``cols``, of a new copy of the dataset); return the field."""
     f = next(f for f in dataclasses.fields(target) if f.name == name)
     if f.metadata["role"] == "attribute":
-        setattr(target, name, value)
+        # a bound of a float attribute may be an int (cone_deg lt 90): stored as the float the
+        # artifact's constructor makes of it, else the digest (of "90", read back as 90.0) refused it
+        setattr(target, name, float(value) if f.metadata["type"] is float and type(value) is int else value)
     else:
         arr = np.array(getattr(target, name), dtype=float if isinstance(value, float) else None)
         if isinstance(value, float) and f.metadata["dtype"] == "i":
@@ -129,6 +130,62 @@ def _crafted(kind, path, name, value, cols, monkeypatch) -> bytes:
         flat = arr.reshape(len(arr), -1) if arr.ndim > 1 else arr.reshape(-1, 1)
         flat[0, cols if cols is not None else slice(None)] = value
         setattr(target, name, flat.reshape(arr.shape).astype(arr.dtype if f.metadata["dtype"] != "f" else float))
+    return f
+
+
+def _crafted(kind, path, name, value, cols, monkeypatch=None) -> bytes:
+    """The golden artifact with ``value`` put into field ``name`` (first row, columns ``cols``)
+    of the group at ``path``, with a valid digest in every group.
+
+    The bytes are those the writer (:func:`A.to_bytes`, validation off) gives for the changed
+    artifact, up to the order of the members in the HDF5 group: the golden file as written by this
+    ssk is edited in memory with h5py (the one attribute set, or the one dataset written again
+    the way the writer writes it) and the content digest of the changed group and of each group
+    above it recomputed with :func:`A.content_digest`, as the writer computes it. Writing the whole
+    file for each of ~1,400 cases took as long as reading it back (the assertion)."""
+    import io
+
+    import h5py
+
+    if kind not in _WRITTEN:
+        _WRITTEN[kind] = A.to_bytes(_LOADED[kind])
+    chain = [_LOADED[kind]]
+    for p in path:
+        chain.append(getattr(chain[-1], p))
+    target = copy.copy(chain[-1])          # the changed group; its arrays are not written to
+    f = _put(target, name, value, cols)
+    buf = io.BytesIO(_WRITTEN[kind])
+    with h5py.File(buf, "r+") as h5:
+        groups = [h5]
+        for p in path:
+            groups.append(groups[-1][p])
+        g = groups[-1]
+        new = getattr(target, name)
+        if f.metadata["role"] == "attribute":
+            g.attrs[name] = new
+        else:                              # as hdf5._write_group writes a numeric dataset
+            del g[name]
+            kwargs = {"compression": "gzip", "compression_opts": 1, "shuffle": True} if new.size > 4096 else {}
+            g.create_dataset(name, data=new, track_times=False, **kwargs)
+        arts = chain[:-1] + [target]
+        for level in range(len(groups) - 1, -1, -1):
+            here = groups[level]
+            subs = {s.name: str(here[s.name].attrs[A.DIGEST_ATTR]) for s in arts[level].fields_by_role("group")
+                    if getattr(arts[level], s.name) is not None}
+            prov = here.attrs["provenance"]
+            prov = prov.decode() if isinstance(prov, bytes) else str(prov)
+            here.attrs[A.DIGEST_ATTR] = A.content_digest(arts[level], prov, subs)
+    return buf.getvalue()
+
+
+def _crafted_by_writer(kind, path, name, value, cols, monkeypatch) -> bytes:
+    """The same artifact written whole by :func:`A.to_bytes` (validation off): the slow way,
+    kept as the truth :func:`_crafted` is checked against."""
+    art = copy.deepcopy(_LOADED[kind])
+    target = art
+    for p in path:
+        target = getattr(target, p)
+    _put(target, name, value, cols)
     monkeypatch.setattr(A.Artifact, "validate", lambda self: self)
     data = A.to_bytes(art)
     monkeypatch.undo()
@@ -153,8 +210,48 @@ REST = [c for c in CASES if c not in QUICK]
 def _refused(case, monkeypatch):
     _, kind, path, name, value, cols = case
     data = _crafted(kind, path, name, value, cols, monkeypatch)
-    with pytest.raises(ArtifactError):
+    with pytest.raises(ArtifactError) as err:
         A.from_bytes(data, "crafted.h5")
+    assert "digest" not in str(err.value)     # refused for the value, not for a wrong digest
+
+
+def _h5_content(data: bytes) -> dict:
+    """Everything an HDF5 file stores, by path: each group's attributes, each dataset's dtype,
+    shape, filters and values (the order of the members left out)."""
+    import io
+
+    import h5py
+
+    out = {}
+    with h5py.File(io.BytesIO(data), "r") as h5:
+        def visit(where, obj):
+            attrs = {k: repr(np.asarray(obj.attrs[k]).tolist()) for k in obj.attrs}   # NaN == NaN
+            out[where] = ("group", attrs) if isinstance(obj, h5py.Group) else (
+                "dataset", attrs, obj.dtype.str, obj.shape, obj.compression, obj.shuffle,
+                repr(obj[()].tolist()) if obj.dtype.kind == "O" else np.asarray(obj[()]).tobytes())
+        visit("/", h5)
+        h5.visititems(visit)
+    return out
+
+
+#: one case of each kind for each way a field is stored (root or nested, attribute or dataset)
+_SHAPES = {}
+for _c in CASES:
+    _group = _LOADED[_c[1]]
+    for _p in _c[2]:
+        _group = getattr(_group, _p)
+    _role = next(f.metadata["role"] for f in dataclasses.fields(_group) if f.name == _c[3])
+    _SHAPES.setdefault((_c[1], bool(_c[2]), _role), _c)
+
+
+@pytest.mark.parametrize("case", list(_SHAPES.values()), ids=[c[0] for c in _SHAPES.values()])
+def test_the_edited_file_is_the_one_the_writer_writes(case, monkeypatch):
+    """:func:`_crafted` edits the written golden file in place; the writer, given the changed
+    artifact, writes the same attributes, datasets and digests (the refusal then comes from the
+    value, as the reader of a file the writer wrote sees it)."""
+    _, kind, path, name, value, cols = case
+    fast = _crafted(kind, path, name, value, cols)
+    assert _h5_content(fast) == _h5_content(_crafted_by_writer(kind, path, name, value, cols, monkeypatch))
 
 
 @pytest.mark.parametrize("case", QUICK, ids=[c[0] for c in QUICK])
@@ -174,7 +271,7 @@ def _run(case, argv, ssk, monkeypatch, tmp_path):
     crafted.write_bytes(_crafted(kind, path, name, value, cols, monkeypatch))
     proc = ssk(*[a.replace("{f}", str(crafted)) for a in argv])
     line = one_line(proc)
-    assert "internal error" not in line
+    assert "internal error" not in line and "digest" not in line   # refused for the value
     assert not any(p.name.startswith("o.") or p.name == "o" for p in Path(ssk.root).iterdir())
 
 
