@@ -15,6 +15,15 @@ from ssk_cli.errors import ArtifactError
 from .conftest import GOLDEN
 
 ORIGINALS = {name: A.to_bytes(A.load(GOLDEN / name)) for name in ("strokes.h5", "points.h5", "reach.h5", "poses.h5")}
+#: each original as the reader reads it: read once, not again for each of the 150 examples (it
+#: was half the file's CPU); the comparison only reads it
+READ: dict[str, A.Artifact] = {}
+
+
+def _original(name: str) -> A.Artifact:
+    if name not in READ:
+        READ[name] = A.from_bytes(ORIGINALS[name])
+    return READ[name]
 
 
 def _same(a: A.Artifact, b: A.Artifact) -> bool:
@@ -46,7 +55,7 @@ def test_flipped_bytes_are_refused_or_harmless(name, changes):
     data = bytearray(ORIGINALS[name])
     for where, xor in changes:
         data[int(where * len(data))] ^= xor
-    original = A.from_bytes(ORIGINALS[name])
+    original = _original(name)
     try:
         back = A.from_bytes(bytes(data), where=name)
     except ArtifactError:
