@@ -61,6 +61,38 @@ def warm_cache(tmp_path_factory):
     return warm
 
 
+@pytest.fixture(scope="session")
+def shared_artifact(tmp_path_factory):
+    """``shared_artifact(name, make)``: the artifact ``make()`` returns (a simulated run, say),
+    computed once per test run for every module and xdist worker that asks by the same ``name``
+    (the first computes it under a lock file beside the run's temporary folders and writes it with
+    ``A.save``; the others wait and read it). Every caller, the first too, gets what ``A.load``
+    reads back, so a test sees the same object whichever worker made it. For results two modules
+    compute alike (the same plan, seed and options): ``name`` must say all of those."""
+    import fcntl
+
+    from ssk_cli import artifacts as A
+
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent                       # pytest-of-USER/pytest-N, shared by the workers
+    memo: dict = {}
+
+    def get(name: str, make):
+        if name not in memo:
+            path, done = root / f"ssk-shared-{name}.h5", root / f"ssk-shared-{name}.done"
+            if not done.exists():
+                with open(root / f"ssk-shared-{name}.lock", "w") as lock:
+                    fcntl.flock(lock, fcntl.LOCK_EX)
+                    if not done.exists():
+                        A.save(make(), path)
+                        done.touch()
+            memo[name] = A.load(path)
+        return memo[name]
+
+    return get
+
+
 #: ``SSK_TEST_SUBPROCESS=1`` runs every :func:`run_ssk` in its own process, as before
 SUBPROCESS = bool(os.environ.get("SSK_TEST_SUBPROCESS"))
 

@@ -15,7 +15,7 @@ import distributed  # a dependency (pyproject.toml): simulate --cluster
 
 from ssk_cli.sim.cluster import run_on_cluster
 from ssk_cli.sim.run import simulate
-from tests.unit.test_sim_resume import two_base_plan
+from tests.unit.test_sim_resume import one_core_run, two_base_plan
 
 
 @pytest.fixture(scope="module")
@@ -28,9 +28,9 @@ def client():
     cluster.close()
 
 
-def test_the_run_on_a_local_cluster_equals_the_run_on_one_core(client):
+def test_the_run_on_a_local_cluster_equals_the_run_on_one_core(client, shared_artifact):
     plan = two_base_plan()
-    one = simulate(plan, perturb=0.01, seed=3, workers=1)
+    one = one_core_run(shared_artifact)          # simulate(plan, perturb=0.01, seed=3, workers=1), shared
     seen = []
     far = simulate(plan, perturb=0.01, seed=3, cluster=client.scheduler.address, progress=seen.append)
     assert len(one.ink) > 50

@@ -47,10 +47,17 @@ def test_a_long_visit_is_cut_into_pieces_of_about_the_piece_length():
     assert [(p.rows, p.after) for p in plan_pieces(seq, 3, lengths=[1.0] * 5)] == [([3], 2), ([4], None)]
 
 
+def one_core_run(shared_artifact) -> A.Run:
+    """``two_base_plan`` simulated on one core (perturb 1 cm, seed 3), as written and read back:
+    computed once per test run for this module and test_sim_cluster (the same call in both)."""
+    return shared_artifact("two-base-plan-perturb0.01-seed3-workers1",
+                           lambda: simulate(two_base_plan(), perturb=0.01, seed=3, workers=1))
+
+
 @pytest.fixture(scope="module")
-def runs():
+def runs(shared_artifact):
     plan = two_base_plan()
-    return plan, simulate(plan, perturb=0.01, seed=3, workers=1), simulate(plan, perturb=0.01, seed=3, workers=2)
+    return plan, one_core_run(shared_artifact), simulate(plan, perturb=0.01, seed=3, workers=2)
 
 
 def test_the_same_seed_gives_the_same_run_for_one_or_two_workers(runs):
