@@ -31,7 +31,9 @@ def test_public_arm_reach_cover_simulate_export(tmp_path, monkeypatch, cell, joi
     for args in (("canvas", "plane", "--width", "1.2", "--height", "1.6", "-o", "wall.ply"),
                  ("pattern", "grid", "--size", "0.12,0.08", "--order", "1", "-o", "grid.svg"),
                  ("map", "wall.ply", "grid.svg", "--width", "0.12", "-o", "poses.h5"),
-                 ("reach", "--robot", str(mine), "--z-range", "0.75,1.05", "-o", "reach.h5"),
+                 # cells of 10 cm (the default 5 cm ones cost a fifth more of the reach step's CPU): the
+                 # 12 x 8 cm drawing is still covered from one base and drawn as below
+                 ("reach", "--robot", str(mine), "--z-range", "0.75,1.05", "--resolution", "0.1", "-o", "reach.h5"),
                  # the map carries its robot (issue 22): no --robot after reach, and the cell file is
                  # not read again (#27: deleted here, so a read would fail)
                  ("cover", "poses.h5", "--reach", "reach.h5", "-o", "plan.h5"),
