@@ -14,6 +14,29 @@ ROOT = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("SSK_SHARED", ROOT.parent / "shared"))
 
 
+def _build_each_app_once() -> None:
+    """typer's CliRunner builds the click command of the ``app`` (every command's parameters from
+    its signature) again on each ``invoke``: half the CPU of a quick in-process ``ssk`` call (about
+    50 ms of 100 in tests/hostile/test_values.py). ``python -m ssk_cli`` builds it once per process
+    and so do the tests now: the build is memoised per app (and per count of its registered commands
+    and groups, should a test add one); the command run is the one typer would build."""
+    import typer.testing
+
+    build = typer.testing._get_command
+    built: dict = {}
+
+    def once(app):
+        key = (id(app), len(app.registered_commands), len(app.registered_groups))
+        if key not in built:
+            built[key] = (app, build(app))      # the app kept, so its id is not reused
+        return built[key][1]
+
+    typer.testing._get_command = once
+
+
+_build_each_app_once()
+
+
 @pytest.fixture(scope="session")
 def shared_data() -> Path:
     """``../shared/data`` (third-party SVGs and meshes); tests using it skip when it is absent."""

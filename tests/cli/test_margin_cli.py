@@ -13,8 +13,15 @@ from tests.conftest import run_ssk
 
 
 @pytest.fixture(scope="module")
-def wave_plan(tmp_path_factory):
+def wave_plan(tmp_path_factory, warm_cache):
     out = tmp_path_factory.mktemp("margin")
+    # the stock 3-D reach table computed once per test run, not in the user's ~/.cache/ssk
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("SSK_CACHE", str(warm_cache(out / "cache")))
+        yield from _wave_plan(out)
+
+
+def _wave_plan(out):
     for args in (("canvas", "wave", "--width", "1.2", "--height", "1.6", "--depth", "0.1", "-o", "wave.ply"),
                  ("pattern", "grid", "--size", "0.2,0.12", "--order", "1", "-o", "grid.svg"),
                  ("map", "wave.ply", "grid.svg", "--width", "0.2", "-o", "poses.h5"),
@@ -22,7 +29,7 @@ def wave_plan(tmp_path_factory):
                  ("cover", "poses.h5", "--reach", "reach.h5", "--seed", "0", "-o", "plan.h5")):
         proc = run_ssk(*args, "-q", cwd=out)
         assert proc.returncode == 0, proc.stderr.decode()
-    return out
+    yield out
 
 
 def test_a_plan_cover_accepted_draws_on_a_wall_at_the_edge_of_its_margin(wave_plan):

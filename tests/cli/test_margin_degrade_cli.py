@@ -14,18 +14,26 @@ from tests.conftest import assert_one_line_error, run_ssk
 
 
 @pytest.fixture(scope="module")
-def high_drawing(tmp_path_factory):
+def high_drawing(tmp_path_factory, warm_cache):
     out = tmp_path_factory.mktemp("degrade")
+    # the stock 3-D reach table computed once per test run (not in the user's ~/.cache/ssk, which
+    # on a fresh machine made this module compute it again: ~27 s of CPU)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("SSK_CACHE", str(warm_cache(out / "cache")))
+        yield from _high_drawing(out)
+
+
+def _high_drawing(out):
     for args in (("canvas", "wave", "--width", "3", "--height", "2.0", "-o", "wave.ply"),
                  ("pattern", "grid", "--size", "0.6,1.17", "--order", "3", "-o", "grid.svg"),
                  ("map", "wave.ply", "grid.svg", "--width", "0.6", "--center", "0,0.09", "-o", "poses.h5"),
                  ("reach", "-o", "reach.h5")):
         proc = run_ssk(*args, "-q", cwd=out)
         assert proc.returncode == 0, proc.stderr.decode()
-    return out
+    yield out
 
 
-@pytest.mark.slow  # reach (~27 CPU s) + cover (~15 CPU s) on 2 cores
+@pytest.mark.slow  # cover (~15 CPU s) on 2 cores (and reach's table, unless another test made it)
 def test_a_drawing_up_to_the_arms_reach_gets_a_plan_with_its_margins(high_drawing):
     poses = A.load(high_drawing / "poses.h5", A.Poses)
     assert poses.position[:, 2].max() > 1.61                  # the top row the old re-plan refused

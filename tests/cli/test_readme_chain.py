@@ -30,7 +30,9 @@ def readme_rows() -> list[tuple[str, list[str]]]:
     return rows
 
 
-def test_the_readme_table_runs_in_order(tmp_path):
+def test_the_readme_table_runs_in_order(tmp_path, monkeypatch, warm_cache):
+    # the stock 3-D reach table computed once per test run, not in the user's ~/.cache/ssk
+    monkeypatch.setenv("SSK_CACHE", str(warm_cache(tmp_path / "cache")))
     rows = readme_rows()
     names = [name for name, _ in rows]
     assert {"strokes", "place", "reach", "cover", "canvas"} <= set(names)
