@@ -4,11 +4,22 @@ band shown for it — checked against the plan's own poses and assignment, a 3-D
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from ssk_cli.plan.cover import plan_cover
 from ssk_cli.render.plan import height_bands, render_plan
 from ssk_cli.robot import reach_table as RT
 from tests.unit.test_cover import make_poses, make_wall, polyline
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _stock_table(warm_cache, tmp_path_factory):
+    """``RT.cached_table_reach()`` reads the stock 3-D reach table built once per test run
+    (tests/conftest.py warm_cache), not the user's ~/.cache/ssk (computed there again on a fresh
+    machine: ~20 s of CPU)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("SSK_CACHE", str(warm_cache(tmp_path_factory.mktemp("cache"))))
+        yield
 
 
 def test_each_visit_draws_inside_the_height_band_the_picture_shows():
