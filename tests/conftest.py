@@ -14,6 +14,29 @@ ROOT = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("SSK_SHARED", ROOT.parent / "shared"))
 
 
+def _build_each_app_once() -> None:
+    """typer's CliRunner builds the click command of the ``app`` (every command's parameters from
+    its signature) again on each ``invoke``: half the CPU of a quick in-process ``ssk`` call (about
+    50 ms of 100 in tests/hostile/test_values.py). ``python -m ssk_cli`` builds it once per process
+    and so do the tests now: the build is memoised per app (and per count of its registered commands
+    and groups, should a test add one); the command run is the one typer would build."""
+    import typer.testing
+
+    build = typer.testing._get_command
+    built: dict = {}
+
+    def once(app):
+        key = (id(app), len(app.registered_commands), len(app.registered_groups))
+        if key not in built:
+            built[key] = (app, build(app))      # the app kept, so its id is not reused
+        return built[key][1]
+
+    typer.testing._get_command = once
+
+
+_build_each_app_once()
+
+
 @pytest.fixture(scope="session")
 def shared_data() -> Path:
     """``../shared/data`` (third-party SVGs and meshes); tests using it skip when it is absent."""
@@ -59,6 +82,38 @@ def warm_cache(tmp_path_factory):
         return Path(folder)
 
     return warm
+
+
+@pytest.fixture(scope="session")
+def shared_artifact(tmp_path_factory):
+    """``shared_artifact(name, make)``: the artifact ``make()`` returns (a simulated run, say),
+    computed once per test run for every module and xdist worker that asks by the same ``name``
+    (the first computes it under a lock file beside the run's temporary folders and writes it with
+    ``A.save``; the others wait and read it). Every caller, the first too, gets what ``A.load``
+    reads back, so a test sees the same object whichever worker made it. For results two modules
+    compute alike (the same plan, seed and options): ``name`` must say all of those."""
+    import fcntl
+
+    from ssk_cli import artifacts as A
+
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent                       # pytest-of-USER/pytest-N, shared by the workers
+    memo: dict = {}
+
+    def get(name: str, make):
+        if name not in memo:
+            path, done = root / f"ssk-shared-{name}.h5", root / f"ssk-shared-{name}.done"
+            if not done.exists():
+                with open(root / f"ssk-shared-{name}.lock", "w") as lock:
+                    fcntl.flock(lock, fcntl.LOCK_EX)
+                    if not done.exists():
+                        A.save(make(), path)
+                        done.touch()
+            memo[name] = A.load(path)
+        return memo[name]
+
+    return get
 
 
 #: ``SSK_TEST_SUBPROCESS=1`` runs every :func:`run_ssk` in its own process, as before
