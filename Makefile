@@ -10,11 +10,14 @@ STAMP  := $(VENV)/.ssk-installed
 
 install: $(STAMP)
 
+# the bytecode of the installed packages compiled on every core (pip compiles them one by one:
+# 48 -> 39 s for the whole install on 2 cores)
 $(STAMP): pyproject.toml
 	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test]'
+	$(BIN)/python -m pip install -q --no-compile -e '.[test]'
+	$(BIN)/python -m compileall -q -j 0 $(VENV)/lib > /dev/null || true   # a file no Python parses is skipped, as pip does
 	touch $(STAMP)
 
 # the whole suite on every logical core (pytest-xdist; 2 workers on a 2-core CI machine): tests are
