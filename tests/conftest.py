@@ -189,3 +189,51 @@ def assert_one_line_error(proc: subprocess.CompletedProcess, *fragments: str) ->
     for frag in fragments:
         assert frag.lower() in lines[0].lower(), f"'{frag}' not in: {lines[0]}"
     return lines[0]
+
+
+def pen_states(header: list[str], table, urdf_text: str, folder: Path):
+    """Play a joint CSV (``header``: ``time`` then joint names; ``table`` (K, 1 + J) rows) on the
+    URDF ``urdf_text`` in pybullet, setting each joint by its name: the pen tip's world positions
+    (K, 3) and its frame's z axes (K, 3) at every row (pybullet's own kinematics, the tests'
+    independent truth for ``export --format joints``)."""
+    import numpy as np
+    import pybullet as p
+
+    urdf = Path(folder) / "robot.urdf"
+    urdf.write_text(urdf_text)
+    cid = p.connect(p.DIRECT)
+    try:
+        body = p.loadURDF(str(urdf), useFixedBase=True, physicsClientId=cid)
+        joints = range(p.getNumJoints(body, physicsClientId=cid))
+        index = {p.getJointInfo(body, i, physicsClientId=cid)[1].decode(): i for i in joints}
+        tip = next(i for i in joints if p.getJointInfo(body, i, physicsClientId=cid)[12].decode() == "pen_tip")
+        pos, axis = [], []
+        for row in table:
+            for name, value in zip(header[1:], row[1:]):
+                p.resetJointState(body, index[name], value, physicsClientId=cid)
+            state = p.getLinkState(body, tip, computeForwardKinematics=True, physicsClientId=cid)
+            pos.append(state[4])
+            axis.append(np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)[:, 2])
+        return np.array(pos), np.array(axis)
+    finally:
+        p.disconnect(cid)
+
+
+def assert_run_goals(run) -> None:
+    """The goals a run report must meet on a wall 5 cm off its model (issue 12): full contact, no
+    ink gap over 5 mm, force peaks and spread bounded, no pen-up contact."""
+    assert run.contact_ratio >= 0.995
+    assert run.ink_gap_max <= 0.005
+    assert run.force_max <= 10.0 and run.force_std <= 0.5
+    assert run.pen_up_contact_time == 0.0
+
+
+@pytest.fixture(scope="module")
+def stock_table(warm_cache, tmp_path_factory):
+    """For a module whose core calls read the stock 3-D reach table (``RT.cached_table_reach()``):
+    ``$SSK_CACHE`` set, for the module, to a copy of the table built once per test run
+    (:func:`warm_cache`), not the user's ~/.cache/ssk (computed there again on a fresh machine:
+    ~20 s of CPU). Use as ``pytestmark = pytest.mark.usefixtures("stock_table")``."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("SSK_CACHE", str(warm_cache(tmp_path_factory.mktemp("cache"))))
+        yield

@@ -58,26 +58,23 @@ class PoseMargins:
     def axes_of(self, positions: np.ndarray, normals: np.ndarray) -> np.ndarray:
         """(N, 3) the unit pen axis each pose (positions, normals (N, 3)) is drawn with: −normal,
         or its tilted axis."""
-        out = -np.array(normals, dtype=float).reshape(-1, 3)
-        if self.axis:
-            rows = np.ascontiguousarray(positions, dtype=float).reshape(-1, 3)
-            for k, r in enumerate(rows):
-                hit = self.axis.get(r.tobytes())
-                if hit is not None:
-                    out[k] = hit[0]
-        return out
+        return self._tilted(positions, -np.array(normals, dtype=float).reshape(-1, 3), 0)
 
     def along(self, positions: np.ndarray, pen_axes: np.ndarray) -> np.ndarray:
         """(N, 3) the direction into the wall along which the poses' tips ±margin and hop lie:
         −normal for the tilted poses, the given ``pen_axes`` (N, 3) (the untilted ones' −normal)
         for the others."""
-        out = np.array(pen_axes, dtype=float).reshape(-1, 3)
+        return self._tilted(positions, np.array(pen_axes, dtype=float).reshape(-1, 3), 1)
+
+    def _tilted(self, positions: np.ndarray, out: np.ndarray, item: int) -> np.ndarray:
+        """``out`` (N, 3) with the rows of the tilted poses among ``positions`` (N, 3) replaced
+        by item ``item`` of their ``axis`` entry (0: the pen axis, 1: the −normal)."""
         if self.axis:
             rows = np.ascontiguousarray(positions, dtype=float).reshape(-1, 3)
             for k, r in enumerate(rows):
                 hit = self.axis.get(r.tobytes())
                 if hit is not None:
-                    out[k] = hit[1]
+                    out[k] = hit[item]
         return out
 
 

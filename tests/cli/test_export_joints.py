@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from ssk_cli import artifacts as A
-from tests.conftest import assert_one_line_error, run_ssk
+from tests.conftest import assert_one_line_error, pen_states, run_ssk
 from tests.golden.pipeline import GOLDEN
 
 
@@ -18,29 +18,6 @@ def _read(path):
     with open(path, newline="") as f:
         rows = list(csv.reader(f))
     return rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
-
-
-def _tips(header, table, urdf_text, tmp_path):
-    """World positions (K, 3) of the pen tip for every row, by pybullet from the joint names."""
-    import pybullet as p
-
-    urdf = tmp_path / "robot.urdf"
-    urdf.write_text(urdf_text)
-    cid = p.connect(p.DIRECT)
-    try:
-        body = p.loadURDF(str(urdf), useFixedBase=True, physicsClientId=cid)
-        index = {p.getJointInfo(body, i, physicsClientId=cid)[1].decode(): i
-                 for i in range(p.getNumJoints(body, physicsClientId=cid))}
-        tip = next(i for i in range(p.getNumJoints(body, physicsClientId=cid))
-                   if p.getJointInfo(body, i, physicsClientId=cid)[12].decode() == "pen_tip")
-        out = []
-        for row in table:
-            for name, value in zip(header[1:], row[1:]):
-                p.resetJointState(body, index[name], value, physicsClientId=cid)
-            out.append(p.getLinkState(body, tip, computeForwardKinematics=True, physicsClientId=cid)[4])
-        return np.array(out)
-    finally:
-        p.disconnect(cid)
 
 
 @pytest.mark.parametrize("artifact", ["plan.h5", "run.h5"])
@@ -58,7 +35,7 @@ def test_joint_csv_draws_every_pose_of_the_plan(tmp_path, artifact):
     assert np.all(np.diff(table[:, 0]) > 0) and table[-1, 0] == pytest.approx(plan.estimated_time + final_tuck, abs=1e-3)
     # the base joints hold a visit's pose of the plan
     assert {tuple(np.round(r, 6)) for r in table[:, 1:4]} <= {tuple(np.round(b, 6)) for b in plan.base_pose}
-    tips = _tips(header, table, M.urdf_text(), tmp_path)
+    tips = pen_states(header, table, M.urdf_text(), tmp_path)[0]
     drawn = np.unique(np.concatenate([plan.run_points(r) for r in range(len(plan.sequence))]))
     gap = np.linalg.norm(plan.poses.position[drawn][:, None] - tips[None], axis=2).min(axis=1)
     assert gap.max() < 1e-3          # every pose drawn is a waypoint of the trajectory, within IK tolerance

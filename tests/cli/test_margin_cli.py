@@ -9,7 +9,7 @@ from __future__ import annotations
 import pytest
 
 from ssk_cli import artifacts as A
-from tests.conftest import run_ssk
+from tests.conftest import assert_run_goals, run_ssk
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +42,4 @@ def test_a_plan_cover_accepted_draws_on_a_wall_at_the_edge_of_its_margin(wave_pl
     assert run.complete and run.next_run == len(plan.sequence)
     assert run.surface_deviation == pytest.approx(0.05, rel=1e-4)
     # the goals for the run report
-    assert run.contact_ratio >= 0.995
-    assert run.ink_gap_max <= 0.005
-    assert run.force_max <= 10.0 and run.force_std <= 0.5
-    assert run.pen_up_contact_time == 0.0
+    assert_run_goals(run)

@@ -13,7 +13,7 @@ import pytest
 
 from ssk_cli import artifacts as A
 from ssk_cli.plan import tilt
-from tests.conftest import assert_one_line_error, run_ssk
+from tests.conftest import assert_one_line_error, assert_run_goals, pen_states, run_ssk
 
 
 LINE_SVG = ('<svg xmlns="http://www.w3.org/2000/svg" width="80mm" height="10mm" viewBox="0 0 80 10">'
@@ -47,31 +47,6 @@ def high_line(tmp_path_factory, warm_cache):
             os.environ["SSK_CACHE"] = old
 
 
-def _pen_states(header, table, urdf_text, tmp_path):
-    """Pen tip positions (K, 3) and tip-frame z axes (K, 3) of every row, by pybullet."""
-    import pybullet as p
-
-    urdf = tmp_path / "robot.urdf"
-    urdf.write_text(urdf_text)
-    cid = p.connect(p.DIRECT)
-    try:
-        body = p.loadURDF(str(urdf), useFixedBase=True, physicsClientId=cid)
-        index = {p.getJointInfo(body, i, physicsClientId=cid)[1].decode(): i
-                 for i in range(p.getNumJoints(body, physicsClientId=cid))}
-        tip = next(i for i in range(p.getNumJoints(body, physicsClientId=cid))
-                   if p.getJointInfo(body, i, physicsClientId=cid)[12].decode() == "pen_tip")
-        pos, axis = [], []
-        for row in table:
-            for name, value in zip(header[1:], row[1:]):
-                p.resetJointState(body, index[name], value, physicsClientId=cid)
-            state = p.getLinkState(body, tip, computeForwardKinematics=True, physicsClientId=cid)
-            pos.append(state[4])
-            axis.append(np.array(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)[:, 2])
-        return np.array(pos), np.array(axis)
-    finally:
-        p.disconnect(cid)
-
-
 def test_a_line_above_the_untilted_reach_is_planned_with_tilted_pens(high_line, tmp_path):
     import csv
 
@@ -90,7 +65,7 @@ def test_a_line_above_the_untilted_reach_is_planned_with_tilted_pens(high_line, 
     with open(out, newline="") as f:
         rows = list(csv.reader(f))
     header, table = rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
-    tips, axes = _pen_states(header, table, M.urdf_text(), tmp_path)
+    tips, axes = pen_states(header, table, M.urdf_text(), tmp_path)
     drawn = np.unique(np.concatenate(plan.runs()))
     d = np.linalg.norm(plan.poses.position[drawn][:, None] - tips[None], axis=2)
     row = d.argmin(axis=1)
@@ -149,10 +124,7 @@ def test_the_tilted_plan_draws_on_a_wall_at_the_edge_of_its_margin(high_line):
     assert run.complete and run.next_run == len(plan.sequence)
     assert run.surface_deviation == pytest.approx(0.05, rel=1e-4)
     # the goals of the run report (as tests/cli/test_margin_cli.py asks of an untilted plan)
-    assert run.contact_ratio >= 0.995
-    assert run.ink_gap_max <= 0.005
-    assert run.force_max <= 10.0 and run.force_std <= 0.5
-    assert run.pen_up_contact_time == 0.0
+    assert_run_goals(run)
 
 
 def test_tilts_ramp_along_a_stroke():

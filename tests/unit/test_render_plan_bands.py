@@ -12,14 +12,8 @@ from ssk_cli.robot import reach_table as RT
 from tests.unit.test_cover import make_poses, make_wall, polyline
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _stock_table(warm_cache, tmp_path_factory):
-    """``RT.cached_table_reach()`` reads the stock 3-D reach table built once per test run
-    (tests/conftest.py warm_cache), not the user's ~/.cache/ssk (computed there again on a fresh
-    machine: ~20 s of CPU)."""
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("SSK_CACHE", str(warm_cache(tmp_path_factory.mktemp("cache"))))
-        yield
+# the stock 3-D reach table built once per test run (tests/conftest.py stock_table)
+pytestmark = pytest.mark.usefixtures("stock_table")
 
 
 def test_each_visit_draws_inside_the_height_band_the_picture_shows():
