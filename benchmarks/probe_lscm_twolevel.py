@@ -56,20 +56,9 @@ def main(n: int, ratio: float, tol: float, direct: bool = True) -> None:
 def lscm_parts(vertices: np.ndarray, faces: np.ndarray, boundary_edges: np.ndarray):
     """(laplacian lower triplets (rows, cols, values), boundary half-edges i, j)."""
     from ssk_cli.surface import unwrap as U
-    from ssk_cli.surface.mesh import edge_table
 
     n = len(vertices)
-    table = edge_table(faces)
-    weights = U.half_cotangents(vertices, faces)
-    per_half = np.concatenate([weights[:, 2], weights[:, 0], weights[:, 1]])
-    del weights
-    edge_weight = np.bincount(table.half_to_edge, per_half, minlength=len(table.edges))
-    del per_half
-    lo, hi = table.edges[:, 0], table.edges[:, 1]
-    del table
-    diagonal = np.bincount(lo, edge_weight, minlength=n) + np.bincount(hi, edge_weight, minlength=n)
-    weighted = edge_weight != 0
-    lo, hi, edge_weight = lo[weighted], hi[weighted], edge_weight[weighted]
+    lo, hi, edge_weight, diagonal = U.cotangent_edges(vertices, faces)
     every = np.arange(n, dtype=np.int64)
     return (np.concatenate([hi, every]), np.concatenate([lo, every]), np.concatenate([-edge_weight, diagonal]))
 

@@ -226,12 +226,13 @@ def half_cotangents(vertices: np.ndarray, faces: np.ndarray, chunk: int = 1 << 2
     return out
 
 
-def lscm_triplets(vertices: np.ndarray, faces: np.ndarray, boundary_edges: np.ndarray, table=None):
-    """The lower triangle of :func:`lscm_matrix` as triplets (rows, cols, values), (K,) each,
-    built without the (2V, 2V) matrix: per undirected edge the summed ½-cotangent weights
-    (faces' half-edges sorted once by :func:`ssk_cli.surface.mesh.edge_table`; edges of weight
-    exactly 0 left out), the diagonal, and the boundary's area form. About 2·(E + V) + 2B entries, E edges, B boundary edges.
-    ``table``: the faces' edge table if already made (:func:`_disk_topology`)."""
+def cotangent_edges(vertices: np.ndarray, faces: np.ndarray, table=None):
+    """The cotangent Laplacian of a mesh (V vertices, F faces) as its undirected edges: (lo, hi)
+    (E',) vertex indices (lo < hi), their summed ½-cotangent weights (E',) and the diagonal (V,)
+    (the weights' sums per vertex). The faces' half-edges are sorted once by
+    :func:`ssk_cli.surface.mesh.edge_table` (``table``: that table if already made). An edge of
+    weight exactly 0 (the diagonal of a right-angled grid cell) is left out, as igl.cotmatrix's
+    matrix leaves it: it would only add fill to a factor."""
     from .mesh import edge_table
 
     n = len(vertices)
@@ -245,10 +246,19 @@ def lscm_triplets(vertices: np.ndarray, faces: np.ndarray, boundary_edges: np.nd
     lo, hi = table.edges[:, 0], table.edges[:, 1]
     del table
     diagonal = np.bincount(lo, edge_weight, minlength=n) + np.bincount(hi, edge_weight, minlength=n)
-    # an edge of weight exactly 0 (the diagonal of a right-angled grid cell) is left out of the
-    # pattern, as igl.cotmatrix's matrix leaves it: it would only add fill to the factor
     weighted = edge_weight != 0
-    lo, hi, edge_weight = lo[weighted], hi[weighted], edge_weight[weighted]
+    return lo[weighted], hi[weighted], edge_weight[weighted], diagonal
+
+
+def lscm_triplets(vertices: np.ndarray, faces: np.ndarray, boundary_edges: np.ndarray, table=None):
+    """The lower triangle of :func:`lscm_matrix` as triplets (rows, cols, values), (K,) each,
+    built without the (2V, 2V) matrix: per undirected edge the summed ½-cotangent weights
+    (faces' half-edges sorted once by :func:`ssk_cli.surface.mesh.edge_table`; edges of weight
+    exactly 0 left out), the diagonal, and the boundary's area form. About 2·(E + V) + 2B entries, E edges, B boundary edges.
+    ``table``: the faces' edge table if already made (:func:`_disk_topology`)."""
+    n = len(vertices)
+    lo, hi, edge_weight, diagonal = cotangent_edges(vertices, faces, table)
+    del table                   # this frame's reference: the table is not needed past the weights
     i, j = boundary_edges[:, 0], boundary_edges[:, 1]
     every = np.arange(n, dtype=np.int64)
     # Q[v_j, u_i] = -1/2 and Q[v_i, u_j] = +1/2 for each boundary half-edge (i, j): v rows come last
