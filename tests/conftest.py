@@ -233,7 +233,8 @@ def stock_table(warm_cache, tmp_path_factory):
     """For a module whose core calls read the stock 3-D reach table (``RT.cached_table_reach()``):
     ``$SSK_CACHE`` set, for the module, to a copy of the table built once per test run
     (:func:`warm_cache`), not the user's ~/.cache/ssk (computed there again on a fresh machine:
-    ~20 s of CPU). Use as ``pytestmark = pytest.mark.usefixtures("stock_table")``."""
+    ~20 s of CPU). Use as ``pytestmark = pytest.mark.usefixtures("stock_table")``, or request it
+    from a module fixture that runs ssk."""
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("SSK_CACHE", str(warm_cache(tmp_path_factory.mktemp("cache"))))
         yield

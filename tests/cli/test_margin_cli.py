@@ -13,12 +13,9 @@ from tests.conftest import assert_run_goals, run_ssk
 
 
 @pytest.fixture(scope="module")
-def wave_plan(tmp_path_factory, warm_cache):
-    out = tmp_path_factory.mktemp("margin")
-    # the stock 3-D reach table computed once per test run, not in the user's ~/.cache/ssk
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("SSK_CACHE", str(warm_cache(out / "cache")))
-        yield from _wave_plan(out)
+def wave_plan(tmp_path_factory, stock_table):
+    # stock_table: the stock 3-D reach table computed once per test run, not in the user's ~/.cache/ssk
+    yield from _wave_plan(tmp_path_factory.mktemp("margin"))
 
 
 def _wave_plan(out):

@@ -14,13 +14,10 @@ from tests.conftest import assert_one_line_error, run_ssk
 
 
 @pytest.fixture(scope="module")
-def high_drawing(tmp_path_factory, warm_cache):
-    out = tmp_path_factory.mktemp("degrade")
-    # the stock 3-D reach table computed once per test run (not in the user's ~/.cache/ssk, which
-    # on a fresh machine made this module compute it again: ~27 s of CPU)
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("SSK_CACHE", str(warm_cache(out / "cache")))
-        yield from _high_drawing(out)
+def high_drawing(tmp_path_factory, stock_table):
+    # stock_table: the stock 3-D reach table computed once per test run (not in the user's
+    # ~/.cache/ssk, which on a fresh machine made this module compute it again: ~27 s of CPU)
+    yield from _high_drawing(tmp_path_factory.mktemp("degrade"))
 
 
 def _high_drawing(out):

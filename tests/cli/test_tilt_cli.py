@@ -21,30 +21,21 @@ LINE_SVG = ('<svg xmlns="http://www.w3.org/2000/svg" width="80mm" height="10mm" 
 
 
 @pytest.fixture(scope="module")
-def high_line(tmp_path_factory, warm_cache):
-    """An 8 cm line at 1.68 m on a plane wall, planned by cover with its defaults: (folder, summary)."""
-    import os
-
+def high_line(tmp_path_factory, stock_table):
+    """An 8 cm line at 1.68 m on a plane wall, planned by cover with its defaults: (folder, summary);
+    the stock reach table from ``stock_table`` (computed once per run)."""
     out = tmp_path_factory.mktemp("tilt")
     (out / "line.svg").write_text(LINE_SVG)
-    old = os.environ.get("SSK_CACHE")
-    os.environ["SSK_CACHE"] = str(warm_cache(out / "cache"))      # the stock reach table, computed once per run
-    try:
-        for args in (("canvas", "plane", "--width", "2", "--height", "2.2", "-o", "plane.ply"),
-                     ("map", "plane.ply", "line.svg", "--width", "0.08", "--center", "0,0.58", "-o", "poses.h5")):
-            proc = run_ssk(*args, "-q", cwd=out)
-            assert proc.returncode == 0, proc.stderr.decode()
-        from ssk_cli.robot import reach_table as RT
-
-        A.save(RT.cached_table_reach()[0], out / "reach.h5")   # the built-in robot's reach map: its 3-D table
-        proc = run_ssk("cover", "poses.h5", "--reach", "reach.h5", "--seed", "0", "-o", "plan.h5", cwd=out)
+    for args in (("canvas", "plane", "--width", "2", "--height", "2.2", "-o", "plane.ply"),
+                 ("map", "plane.ply", "line.svg", "--width", "0.08", "--center", "0,0.58", "-o", "poses.h5")):
+        proc = run_ssk(*args, "-q", cwd=out)
         assert proc.returncode == 0, proc.stderr.decode()
-        yield out, proc.stderr.decode().strip().splitlines()[-1]
-    finally:
-        if old is None:
-            os.environ.pop("SSK_CACHE", None)
-        else:
-            os.environ["SSK_CACHE"] = old
+    from ssk_cli.robot import reach_table as RT
+
+    A.save(RT.cached_table_reach()[0], out / "reach.h5")   # the built-in robot's reach map: its 3-D table
+    proc = run_ssk("cover", "poses.h5", "--reach", "reach.h5", "--seed", "0", "-o", "plan.h5", cwd=out)
+    assert proc.returncode == 0, proc.stderr.decode()
+    return out, proc.stderr.decode().strip().splitlines()[-1]
 
 
 def test_a_line_above_the_untilted_reach_is_planned_with_tilted_pens(high_line, tmp_path):
