@@ -29,7 +29,7 @@ CLEARANCE = T.MARGIN_CLEARANCE
 
 class PoseMargins:
     """What each pose is verified against: the model-error margin (m), ``default`` for every pose
-    but those of ``margin`` {position bytes: m} (poses that hold less, ``degrade_margins``), and
+    but those of ``margin`` {position bytes: m} (poses that hold less, :func:`best_tilted_margins`), and
     the pen axis, −normal for every pose but those of ``axis`` {position bytes: (pen axis (3,),
     −normal (3,))} (poses drawn with a tilted pen, :mod:`.tilt`). Called with positions (N, 3) m
     (rows of the poses' ``position``), returns (N,) m."""
@@ -159,33 +159,6 @@ def seeded_solver(solve, stride: int = SEED_STRIDE):
         return type(first)(ok=ok, q=q, position_error=pos_err, axis_error=ang_err)
 
     return solve_seeded
-
-
-def degrade_margins(solve, bases: np.ndarray, positions: np.ndarray, normals: np.ndarray, bad: np.ndarray,
-                    margin: float, floor: float, lift: float, *, step: float = MARGIN_STEP, nearest: int = 3,
-                    **options) -> np.ndarray:
-    """(len(bad),) m: for each pose ``bad`` the largest margin in ``floor`` .. ``margin`` (``margin``
-    itself, a multiple of ``step`` below it, or ``floor``) at which some base of ``bases``
-    (J, 3|4) — its ``nearest`` in the floor plane — reaches it by :func:`margin_solver` with the
-    hop ``lift`` m in front; -1 where none reaches it even at ``floor``."""
-    bad = np.asarray(bad, dtype=np.int64)
-    best = np.full(len(bad), -1.0)
-    levels = [float(margin)] + [float(v) for v in np.arange(np.floor((margin - 1e-9) / step) * step, floor - 1e-9,
-                                                             -step)]
-    if not levels or levels[-1] > floor + 1e-12:
-        levels.append(float(floor))
-    P, X = positions[bad], -normals[bad]
-    d = np.linalg.norm(P[:, None, :2] - np.asarray(bases)[None, :, :2], axis=2)        # (B, J)
-    near = np.argsort(d, axis=1)[:, :max(1, int(nearest))]
-    for b in np.unique(near):
-        mine = np.flatnonzero((near == b).any(axis=1))
-        for m in levels:
-            todo = mine[best[mine] < m - 1e-12]
-            if not todo.size:
-                break
-            ok = np.asarray(margin_solver(solve, m, lift)(bases[b], P[todo], X[todo], **options).ok, dtype=bool)
-            best[todo[ok]] = np.maximum(best[todo[ok]], m)
-    return best
 
 
 def _levels(margin: float, floor: float, step: float) -> list[float]:

@@ -84,17 +84,46 @@ def test_travel_heights_back_off_as_far_as_the_arm_reaches():
     assert h[0] <= max(room, m.pen_lift) + 1e-9 and h[0] >= min(m.hop_out, room) - 0.011
 
 
-def test_degrade_margins_finds_what_each_pose_holds():
+def per_pose_margins(solve, bases: np.ndarray, positions: np.ndarray, normals: np.ndarray, bad: np.ndarray,
+                    margin: float, floor: float, lift: float, *, step: float = MG.MARGIN_STEP, nearest: int = 3,
+                    **options) -> np.ndarray:
+    """(len(bad),) m: for each pose ``bad`` the largest margin in ``floor`` .. ``margin`` (``margin``
+    itself, a multiple of ``step`` below it, or ``floor``) at which some base of ``bases``
+    (J, 3|4) — its ``nearest`` in the floor plane — reaches it by :func:`margin.margin_solver` with the
+    hop ``lift`` m in front; -1 where none reaches it even at ``floor``. The plain per-pose,
+    per-base search: the second method cover's :func:`margin.best_margins` is checked against
+    (tests/unit/test_margin_best.py)."""
+    bad = np.asarray(bad, dtype=np.int64)
+    best = np.full(len(bad), -1.0)
+    levels = [float(margin)] + [float(v) for v in np.arange(np.floor((margin - 1e-9) / step) * step, floor - 1e-9,
+                                                             -step)]
+    if not levels or levels[-1] > floor + 1e-12:
+        levels.append(float(floor))
+    P, X = positions[bad], -normals[bad]
+    d = np.linalg.norm(P[:, None, :2] - np.asarray(bases)[None, :, :2], axis=2)        # (B, J)
+    near = np.argsort(d, axis=1)[:, :max(1, int(nearest))]
+    for b in np.unique(near):
+        mine = np.flatnonzero((near == b).any(axis=1))
+        for m in levels:
+            todo = mine[best[mine] < m - 1e-12]
+            if not todo.size:
+                break
+            ok = np.asarray(MG.margin_solver(solve, m, lift)(bases[b], P[todo], X[todo], **options).ok, dtype=bool)
+            best[todo[ok]] = np.maximum(best[todo[ok]], m)
+    return best
+
+
+def test_the_per_pose_search_finds_what_each_pose_holds():
     """Each pose gets the largest margin some base allows (the analytic stretch: 27.5 mm and
     12.5 mm short of it hold 25 and 10 mm), -1 below the floor; a second base that holds more wins."""
     p = np.vstack([tip_at(0.7725), tip_at(0.7875), tip_at(0.7975)])
     normals = -np.tile(FORWARD, (3, 1))
     bases = np.zeros((1, 3))
-    held = MG.degrade_margins(ik.solve_pen_poses, bases, p, normals, np.arange(3), 0.05, 0.01, 0.0)
+    held = per_pose_margins(ik.solve_pen_poses, bases, p, normals, np.arange(3), 0.05, 0.01, 0.0)
     assert held == pytest.approx([0.025, 0.01, -1.0])
     # a base 3 cm closer holds 3 cm more for every pose (capped at the asked margin)
     closer = np.array([[0.0, 0.0, 0.0], [0.03, 0.0, 0.0]])
-    held = MG.degrade_margins(ik.solve_pen_poses, closer, p, normals, np.arange(3), 0.05, 0.01, 0.0)
+    held = per_pose_margins(ik.solve_pen_poses, closer, p, normals, np.arange(3), 0.05, 0.01, 0.0)
     assert held == pytest.approx([0.05, 0.04, 0.03])
 
 

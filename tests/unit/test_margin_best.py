@@ -1,5 +1,5 @@
 """margin.best_margins (cover's search for the margin each short pose can hold) against the
-older per-pose search margin.degrade_margins over the same bases, and against the IK itself."""
+plain per-pose search (tests/unit/test_margin.py per_pose_margins) over the same bases, and against the IK itself."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import pytest
 
 from ssk_cli.plan import margin as M
 from ssk_cli.robot import lift
+from tests.unit.test_margin import per_pose_margins
 
 
 # the stock 3-D reach table built once per test run (tests/conftest.py stock_table)
@@ -22,7 +23,7 @@ def test_best_margins_agree_with_the_per_pose_search_and_the_holders_hold_it():
     bases = np.array([[0.0, 0.0, 0.0], [0.1, 0.1, 0.2], [-0.2, -0.1, -0.2]])
     idx = np.arange(len(P))
     held, holders, q = M.best_margins(lift.solve_lifted, bases, P, N, idx, 0.05, 0.02, 0.07, reach=3.0)
-    other = M.degrade_margins(lift.solve_lifted, bases, P, N, idx, 0.05, 0.02, 0.07, nearest=len(bases))
+    other = per_pose_margins(lift.solve_lifted, bases, P, N, idx, 0.05, 0.02, 0.07, nearest=len(bases))
     np.testing.assert_allclose(held, other)
     assert held[0] == -1 and not holders[0].any()
     assert (held > 0).any() and (held[held > 0] >= 0.02).all()
