@@ -255,7 +255,7 @@ def assign_and_verify(poses: A.Poses, model, wall_tree, bases: np.ndarray, centr
     verified there} and ``prior`` (a :class:`RoundState` of the same bases: its IK verdicts stand,
     so only what changed is solved again)."""
     n = len(poses.position)
-    pool = workers if n >= ik_runs.MIN_POSES else 1    # small drawings stay in one process, as before
+    pool = ik_runs.workers_for(n, workers)
     drawable, margin, known = _coverage(model, poses, bases, centres, prior, pool)
     reserve = drawable.copy()
     drawable[:, active:] = False

@@ -334,13 +334,15 @@ def plan_cover(poses: A.Poses, reach: A.Reach, options: CoverOptions | None = No
     if o.verify_ik and margins.axis:                  # tilted pens turn gradually along their strokes
         margins = margin_mod.ramp_tilts(raw_solve, poses, assignment.bases, assignment.point_base, assignment.q_of,
                                         margins, o.hop, rate=T.TILT_RATE, seed=seed, **ik_options)
+    # (N, 3) each pose's pen axis where some pose is tilted (None: every pen along −normal)
+    pen_axes = margins.axes_of(poses.position, poses.normal) if o.verify_ik and margins.axis else None
     if o.verify_ik and o.check_motion:
-        _check_run_motion(poses, assignment, report, o, raw_solve, margins, seed, ik_options)
+        _check_run_motion(poses, assignment, report, o, raw_solve, margins, pen_axes, seed, ik_options)
     ordering = order_plan(poses, assignment, space.wall_xy, pen_change_time=o.pen_change_time,
                           color_mode=o.color_mode,
                           travel_time=lambda b: base_travel_time(b, space.wall_tree, reach.base_radius, o.clearance,
                                                                  o.base_speed))
-    plan = _assemble_plan(poses, reach, o, seed, space, cover, assignment, ordering, margins, report)
+    plan = _assemble_plan(poses, reach, o, seed, space, cover, assignment, ordering, margins, pen_axes, report)
     if o.pen_capacity is not None:
         schedule_pen_swaps(plan, o.pen_capacity)
     report.timing = finish_motion(plan, motion_mod.Motion(joint_fraction=o.speed_fraction, base_speed=o.base_speed),
@@ -519,30 +521,30 @@ def _margin_reach(reach: A.Reach, reach_out: float = 0.0) -> float:
 
 
 def _pool(o: CoverOptions, poses: A.Poses) -> int:
-    """Worker processes for a stage of cover: ``o.workers`` for drawings of
-    :data:`ik_runs.MIN_POSES` poses or more (facade scale), else 1 (small plans stay in one process)."""
+    """Worker processes for a stage of cover on ``poses`` (:func:`ik_runs.workers_for`)."""
     from . import ik_runs
 
-    return o.workers if len(poses.position) >= ik_runs.MIN_POSES else 1
+    return ik_runs.workers_for(len(poses.position), o.workers)
 
 
 def _check_run_motion(poses: A.Poses, assignment: Assignment, report: CoverReport, o: CoverOptions, raw_solve,
-                      margins, seed: int, ik_options: dict) -> None:
-    """The runs checked as motions (:func:`check_motion`), in place: ``assignment``'s pieces split
-    and poses moved to other bases as it says, ``report.motion`` its MotionReport."""
+                      margins, pen_axes, seed: int, ik_options: dict) -> None:
+    """The runs checked as motions (:func:`check_motion`, the poses' ``pen_axes`` (N, 3) or None
+    for −normal), in place: ``assignment``'s pieces split and poses moved to other bases as it
+    says, ``report.motion`` its MotionReport."""
     assignment.pieces, report.motion = check_motion(
         assignment.pieces, poses, assignment.bases, assignment.q_of, raw_solve, seed, ik_options, o.lift, o.speed,
-        verify=margin_mod.margin_solver(raw_solve, margins, o.hop), pen_axes=margins.axes_of(poses.position, poses.normal)
-        if margins.axis else None, workers=_pool(o, poses))
+        verify=margin_mod.margin_solver(raw_solve, margins, o.hop), pen_axes=pen_axes, workers=_pool(o, poses))
     assignment.seams += report.motion.splits
     for i, b in report.motion.moved.items():
         assignment.point_base[i] = b
 
 
 def _assemble_plan(poses: A.Poses, reach: A.Reach, o: CoverOptions, seed: int, space: Universe, cover: Cover,
-                   assignment: Assignment, ordering: Ordering, margins, report: CoverReport) -> A.Plan:
-    """The plan artifact (before pen swaps, timing and validation) from the phases' results; the
-    base moves planned clear of the wall; ``report``'s base, added-base, seam and IK counts filled."""
+                   assignment: Assignment, ordering: Ordering, margins, pen_axes, report: CoverReport) -> A.Plan:
+    """The plan artifact (before pen swaps, timing and validation) from the phases' results
+    (``pen_axes`` (N, 3) its ``pose_axis``, None when no pen is tilted); the base moves planned
+    clear of the wall; ``report``'s base, added-base, seam and IK counts filled."""
     lift = o.lift
     base_path = plan_base_moves(ordering.bases[:, :3], space.wall_tree, reach.base_radius, o.clearance)
     pen_down = A.runs_length(ordering.sequence, poses.position, poses.stroke)
@@ -564,7 +566,7 @@ def _assemble_plan(poses: A.Poses, reach: A.Reach, o: CoverOptions, seed: int, s
         base_lift=None if lift is None else ordering.bases[:, 3],
         lift_min=0.0 if lift is None else float(lift[0]), lift_max=0.0 if lift is None else float(lift[1]),
         motion_splits=0 if report.motion is None else int(report.motion.splits),
-        pose_axis=margins.axes_of(poses.position, poses.normal) if o.verify_ik and margins.axis else None,
+        pose_axis=pen_axes,
     )
 
 

@@ -27,12 +27,17 @@ import math
 
 import numpy as np
 
-#: kept for callers that name it: the previous version's anchor spacing (unused: every pose is seeded from its predecessor)
-ANCHOR_STRIDE = 8
 #: batches of fewer poses are verified base by base as before (plans of that size stay as they were)
 MIN_POSES = 20000
+
 #: poses per chunk of whole runs (one job of the worker pool; fixed, so results do not depend on workers)
 CHUNK_POSES = 16384
+
+
+def workers_for(poses: int, workers: int) -> int:
+    """Worker processes for a parallel stage of cover on ``poses`` poses: ``workers`` from
+    :data:`MIN_POSES` poses on (facade scale), else 1 (small plans stay in one process)."""
+    return int(workers) if poses >= MIN_POSES else 1
 
 
 def _runs(todo: np.ndarray, point_base: np.ndarray, stroke: np.ndarray) -> list[np.ndarray]:
@@ -129,13 +134,13 @@ def _in_base_frame(chain, positions, pen_axes, bases, point_base, todo):
 
 def verify_runs(positions: np.ndarray, pen_axes: np.ndarray, stroke: np.ndarray, bases: np.ndarray,
                 point_base: np.ndarray, todo: np.ndarray, *, offsets=(), seed: int = 0, urdf=None,
-                pen_length=None, tip=None, restarts: int = 8, stride: int = ANCHOR_STRIDE, workers: int = 1):
+                pen_length=None, tip=None, restarts: int = 8, workers: int = 1):
     """IK of poses ``todo`` (T,) from their bases: positions (N, 3) m and pen axes (N, 3) unit
     (into the wall), world frame; ``bases`` (J, 3|4) (x, y, yaw[, lift m]); ``point_base`` (N,)
     each pose's base. A pose passes when it and its tips ``offsets`` m out along the normal
     (−pen axis) are reached. Returns (ok (T,) bool, q (T, n) the joints at each pose).
     Deterministic for a seed, and the same for any ``workers`` (processes): the chunks depend on
-    the runs alone. ``stride`` is accepted for older callers and unused."""
+    the runs alone."""
     from .. import workers as W
     from ..robot import ik
 
