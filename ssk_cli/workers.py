@@ -255,6 +255,25 @@ def process_map(task: Callable, jobs: Iterable, workers: int, label: str | None 
         return list(progress.iterate(results, label, len(jobs), unit) if label else results)
 
 
+def can_fork() -> bool:
+    """Whether worker processes can be forked here (they then inherit this process's memory)."""
+    import multiprocessing as mp
+
+    return "fork" in mp.get_all_start_methods()
+
+
+def forked_map(task: Callable, jobs: Iterable, workers: int, shared: dict, **values) -> list:
+    """:func:`process_map` of ``task`` over ``jobs`` whose arguments too big to send are read
+    from the module dict ``shared`` (``values`` put there before the workers fork, cleared
+    after): the jobs run inline where processes cannot be forked, since a spawned worker would
+    find ``shared`` empty."""
+    shared.update(values)
+    try:
+        return process_map(task, jobs, workers if can_fork() else 1)
+    finally:
+        shared.clear()
+
+
 def thread_map(fn: Callable, items: Iterable, workers: int) -> list:
     """``[fn(x) for x in items]`` on ``workers`` threads (in one when that is 1); on an
     exception (the first error of a piece, Ctrl-C) pieces not yet started are cancelled and the

@@ -249,19 +249,11 @@ def _block_pairs(span) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def _covered_pairs(model: Coverage3D, points, normals, bases, block: int, chunk: int, workers: int) -> list:
     """:func:`_block_pairs` of every ``block`` bases, in order, on ``workers`` processes."""
-    import multiprocessing as mp
-
     from .. import workers as W
 
     spans = [(b0, min(b0 + block, len(bases))) for b0 in range(0, len(bases), block)]
-    _BLOCKS.update(model=model, points=points, normals=normals, bases=bases, chunk=chunk,
-                   order=np.argsort(points[:, 0], kind="stable"))
-    try:
-        if workers > 1 and len(spans) > 1 and "fork" in mp.get_all_start_methods():
-            return W.process_map(_block_pairs, spans, workers)
-        return [_block_pairs(span) for span in spans]
-    finally:
-        _BLOCKS.clear()
+    return W.forked_map(_block_pairs, spans, workers, _BLOCKS, model=model, points=points, normals=normals,
+                        bases=bases, chunk=chunk, order=np.argsort(points[:, 0], kind="stable"))
 
 
 def pairs_in_reach(model: Coverage3D, points: np.ndarray, bases: np.ndarray,

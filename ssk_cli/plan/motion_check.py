@@ -274,19 +274,15 @@ def check_runs(pieces: np.ndarray, poses, bases: np.ndarray, q_of: dict, solve, 
     axes = None if pen_axes is None else np.asarray(pen_axes, dtype=float)
     c = _Checker(poses, bases, solve, verify or solve, speed, velocity_limits, seed, options or {}, axes)
     pieces = np.asarray(pieces, dtype=np.int64).reshape(-1, 3)
-    if workers > 1 and len(pieces) > CHUNK_RUNS and _can_fork():
+    from .. import workers as W
+
+    if workers > 1 and len(pieces) > CHUNK_RUNS and W.can_fork():
         return _check_parallel(c, pieces, q_of, probe, probe_factory, workers)
     report = MotionReport()
     out = []
     for r, row in enumerate(pieces):
         out += _check_run(c, r, row, q_of, report, probe)
     return np.array(out, dtype=np.int64).reshape(-1, 3), report
-
-
-def _can_fork() -> bool:
-    import multiprocessing as mp
-
-    return "fork" in mp.get_all_start_methods()
 
 
 class _Overlay(dict):

@@ -112,20 +112,12 @@ def _travel(plan, motion, solve, seed: int, ik_options: dict, workers: int):
     run, as :func:`margin.travel_heights` and :func:`motion.travel_configs` give them for the
     whole plan: each visit's runs are solved in the same batches whichever job holds them,
     jobs of :data:`VISITS_PER_JOB` visits on ``workers`` processes (``workers.process_map``)."""
-    import multiprocessing as mp
-
     from .. import workers as W
 
     visits = len(plan.base_pose)
     spans = [(a, min(a + VISITS_PER_JOB, visits)) for a in range(0, visits, VISITS_PER_JOB)]
-    _TRAVEL.update(plan=plan, motion=motion, solve=solve, seed=seed, ik_options=ik_options)
-    try:
-        if workers > 1 and len(spans) > 1 and "fork" in mp.get_all_start_methods():
-            parts = W.process_map(_travel_job, spans, workers)
-        else:
-            parts = [_travel_job(span) for span in spans]
-    finally:
-        _TRAVEL.clear()
+    parts = W.forked_map(_travel_job, spans, workers, _TRAVEL, plan=plan, motion=motion, solve=solve, seed=seed,
+                         ik_options=ik_options)
     heights = None if solve is None else np.full(len(plan.sequence), motion.pen_lift)
     q_travel = {}
     for rows, h, q in parts:
