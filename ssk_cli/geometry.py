@@ -13,10 +13,22 @@ import numpy as np
 
 # ----------------------------------------------------------------------------------------
 # triangles
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross products (N, 3) of ``a``, ``b`` (N, 3): the same operations as
+    ``np.cross`` (so the same bits), without its generic axis handling (about twice as fast)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape), dtype=np.result_type(a, b))
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    np.subtract(a1 * b2, a2 * b1, out=out[:, 0])
+    np.subtract(a2 * b0, a0 * b2, out=out[:, 1])
+    np.subtract(a0 * b1, a1 * b0, out=out[:, 2])
+    return out
+
+
 def face_cross(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(F, 3) cross products (v1 - v0) x (v2 - v0): winding normals of length 2 x area (m²)."""
     v = np.asarray(vertices)[np.asarray(faces)]
-    return np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    return cross3(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
 
 
 def triangle_areas(triangles: np.ndarray) -> np.ndarray:

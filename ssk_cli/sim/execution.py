@@ -387,7 +387,7 @@ class Execution:
         x, _ = _segment(P[0] + c * N[0], pressed, phase["press"], dt)
         self.track(x, np.zeros_like(x), _frames(Q[0], len(x)))
         self.dwell(pressed, _frames(Q[0], 1)[0])
-        if U is N or np.array_equal(U, N):
+        if np.array_equal(U, N):
             x, v, R, s, posture = self.stroke(P, U, Q)
             push = self.track(x, v, R, run=r, s=s, posture=posture, extra=-c)
         else:   # a tilted pen: the path moved along the normal to where the pen tip touches the wall (the

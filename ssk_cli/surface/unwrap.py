@@ -24,7 +24,7 @@ import numpy as np
 from .. import progress, tolerances
 from ..artifacts import UV, Surface
 from ..errors import GeometryError, SskWarning, UsageError
-from ..geometry import face_areas
+from ..geometry import cross3, face_areas, face_cross
 from .options import UNWRAP_METHODS, UnwrapOptions
 
 METHODS = UNWRAP_METHODS
@@ -57,18 +57,6 @@ def face_geometry(vertices: np.ndarray, faces: np.ndarray):
     local[:, 0, 1] = np.sum(e2 * t1, axis=1)
     local[:, 1, 1] = np.sum(e2 * t2, axis=1)
     return t1, t2, normal, 0.5 * double_area, local
-
-
-def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross products (N, 3) of ``a``, ``b`` (N, 3): the same operations as
-    ``np.cross`` (so the same bits), without its generic axis handling (about twice as fast)."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
-    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
-    np.subtract(a1 * b2, a2 * b1, out=out[:, 0])
-    np.subtract(a2 * b0, a0 * b2, out=out[:, 1])
-    np.subtract(a0 * b1, a1 * b0, out=out[:, 2])
-    return out
 
 
 def face_jacobians(local: np.ndarray, area: np.ndarray, faces: np.ndarray, uv: np.ndarray) -> np.ndarray:
@@ -468,8 +456,7 @@ def _side_and_area(vertices: np.ndarray, faces: np.ndarray, vertex_normals: np.n
     total = area = 0.0
     for start in range(0, len(faces), chunk):
         part = faces[start:start + chunk]
-        p0 = vertices[part[:, 0]]
-        cross = cross3(vertices[part[:, 1]] - p0, vertices[part[:, 2]] - p0)   # as geometry.face_cross
+        cross = face_cross(vertices, part)
         total += float(np.sum(cross * vertex_normals[part].sum(axis=1)))
         area += 0.5 * float(np.sum(np.linalg.norm(cross, axis=1)))
     return (1.0 if total >= 0 else -1.0), area
