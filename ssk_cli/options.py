@@ -195,7 +195,7 @@ def _checked(name: str, value: Any, spec: Spec, annotation: Any) -> Any:
 
 def _numbers(name: str, value: Any, spec: Spec, length: int | None) -> tuple[float, ...]:
     """``value`` as a tuple of finite floats in the option's range, of ``length`` items when given."""
-    if not isinstance(value, (tuple, list)) and not hasattr(value, "__len__"):
+    if not hasattr(value, "__len__"):
         raise UsageError(f"`{name}` wants {length or 'some'} numbers, got {value!r}")
     if length is not None and len(value) != length:
         raise UsageError(f"`{name}` wants {length} numbers, got {len(value)}")
